@@ -1,0 +1,65 @@
+"""The typer application behind the ``placelab`` console script.
+
+Commands are defined one per module (``*_cmd.py``) and registered here, so that each can grow
+without touching the others. Errors that placelab raises on purpose (:class:`PlacelabError`)
+become a one-line message on stderr and exit code 2; anything else is a bug and keeps its
+traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from placelab import __version__
+from placelab.cli import info_cmd
+from placelab.cli._common import err
+from placelab.exceptions import PlacelabError
+
+app = typer.Typer(
+    name="placelab",
+    help="Semantic place classification (corridor, room, doorway, ...) from 2D laser scans.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"placelab {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
+    ),
+) -> None:
+    """placelab: what kind of place is the robot in?"""
+
+
+app.command("info")(info_cmd.info)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console-script entry point; returns the exit code (0 ok, 2 bad input or usage).
+
+    Placelab's own errors become one line on stderr instead of a traceback; anything else is a
+    bug and keeps its traceback.
+    """
+    try:
+        app(args=argv, prog_name="placelab", standalone_mode=True)
+    except SystemExit as exc:  # click exits after --help, usage errors and normal completion
+        code = exc.code
+        return code if isinstance(code, int) else (0 if code is None else 1)
+    except PlacelabError as exc:
+        err.print(f"error: {exc}", markup=False, highlight=False)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
