@@ -56,7 +56,7 @@ class TestScanSetValidation:
             ScanSet(np.ones((0, 4)), _layout(), range_max=10)
 
     def test_beam_count_mismatch(self) -> None:
-        with pytest.raises(ScanError, match="5 beams per scan.*n_beams=4"):
+        with pytest.raises(ScanError, match=r"5 beams per scan.*n_beams=4"):
             ScanSet(np.ones((2, 5)), _layout(4), range_max=10)
 
     def test_not_2d(self) -> None:
