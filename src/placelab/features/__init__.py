@@ -1,0 +1,43 @@
+"""The 50 B & P laser place features of ``shared/spec/features.md``.
+
+``B`` features (x1..x39) are computed on the raw beams, ``P`` features (x40..x50) on the polygon
+of the beam end points. Typical use::
+
+    X = extract_features(scans)                      # (M, 50), columns FEATURE_NAMES
+    XB = X[:, subset_indices("B")]                   # the 39 B features
+    fx = FeatureExtractor(layout, 0.02, 30.0)        # online: one scan at a time
+    x = fx(ranges)                                   # (50,)
+"""
+
+from placelab.features.config import INVALID_POLICIES, FeatureConfig
+from placelab.features.errors import FeatureError
+from placelab.features.extract import (
+    FeatureExtractor,
+    compute_features,
+    compute_features_one,
+    extract_features,
+)
+from placelab.features.names import (
+    FEATURE_NAMES,
+    GAP_THRESHOLDS,
+    N_FEATURES,
+    REL_GAP_THRESHOLDS,
+    SUBSETS,
+    subset_indices,
+)
+
+__all__ = [
+    "FEATURE_NAMES",
+    "GAP_THRESHOLDS",
+    "INVALID_POLICIES",
+    "N_FEATURES",
+    "REL_GAP_THRESHOLDS",
+    "SUBSETS",
+    "FeatureConfig",
+    "FeatureError",
+    "FeatureExtractor",
+    "compute_features",
+    "compute_features_one",
+    "extract_features",
+    "subset_indices",
+]

@@ -1,0 +1,71 @@
+"""The parameters of the feature extractor that must be recorded with every model."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from placelab.features.errors import FeatureError
+
+#: Invalid-reading policies: what replaces NaN, +/-inf, ``<= range_min`` and ``>= range_max``.
+#: ``"range_max"`` (the spec's default) puts them at the sensor's maximum range; ``"zero"``
+#: puts them at the sensor (0 m), so their polygon vertices collapse onto the origin.
+INVALID_POLICIES: tuple[str, ...] = ("range_max", "zero")
+
+
+@dataclass(frozen=True)
+class FeatureConfig:
+    """How ranges are cleaned before the features are computed.
+
+    Attributes:
+        invalid_policy: one of :data:`INVALID_POLICIES`; default ``"range_max"`` (the spec's).
+        range_cap: after the policy, ranges above this value (m) are set to it; ``None`` = no
+            cap. Lets a model trained on one sensor be applied to another maximum range.
+    """
+
+    invalid_policy: str = "range_max"
+    range_cap: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.invalid_policy not in INVALID_POLICIES:
+            raise FeatureError(
+                f"invalid_policy: got {self.invalid_policy!r}, expected one of "
+                f"{list(INVALID_POLICIES)}"
+            )
+        if self.range_cap is not None:
+            try:
+                cap = float(self.range_cap)
+            except (TypeError, ValueError):
+                raise FeatureError(
+                    f"range_cap: got {self.range_cap!r}, expected a number of metres or None"
+                ) from None
+            if not (math.isfinite(cap) and cap > 0.0):
+                raise FeatureError(f"range_cap: got {cap!r} m, expected a finite value > 0")
+            object.__setattr__(self, "range_cap", cap)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable form, stored with every model and feature file."""
+        return {"invalid_policy": self.invalid_policy, "range_cap": self.range_cap}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any] | None) -> FeatureConfig:
+        """Inverse of :meth:`to_dict`; missing keys take their defaults, unknown keys are errors."""
+        if d is None:
+            return cls()
+        if not isinstance(d, Mapping):
+            raise FeatureError(f"feature config: expected a mapping, got {type(d).__name__}")
+        unknown = set(d) - {"invalid_policy", "range_cap"}
+        if unknown:
+            raise FeatureError(
+                f"feature config: unknown keys {sorted(unknown)}; expected 'invalid_policy' "
+                f"and 'range_cap'"
+            )
+        return cls(
+            invalid_policy=d.get("invalid_policy", "range_max"), range_cap=d.get("range_cap")
+        )
+
+    def describe(self) -> str:
+        cap = "none" if self.range_cap is None else f"{self.range_cap:g} m"
+        return f"invalid readings -> {self.invalid_policy}, range cap {cap}"

@@ -1,0 +1,179 @@
+"""The public entry points of the feature extractor: batch, scan-set and single-scan paths.
+
+All paths run the same compiled kernel (:mod:`placelab.features._kernels`), with the arguments
+normalised to one set of types (C-contiguous float64 arrays, Python floats and bools), so numba
+compiles it once per process (and caches the machine code on disk, ``cache=True``).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numba
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from placelab.features import _kernels
+from placelab.features.config import FeatureConfig
+from placelab.features.errors import FeatureError
+from placelab.features.names import N_FEATURES
+from placelab.scan import BeamLayout, ScanSet
+
+# Below this many scans a parallel batch is not worth waking the threads.
+_PARALLEL_MIN_SCANS = 2048
+
+
+@lru_cache(maxsize=32)
+def _beam_tables(angle_min: float, angle_increment: float, n_beams: int) -> tuple[np.ndarray, ...]:
+    """Read-only ``cos`` and ``sin`` of the beam angles ``angle_min + i * angle_increment``."""
+    angles = angle_min + np.arange(n_beams, dtype=np.float64) * angle_increment
+    cosb = np.cos(angles)
+    sinb = np.sin(angles)
+    cosb.flags.writeable = False
+    sinb.flags.writeable = False
+    return cosb, sinb
+
+
+def _check_limits(range_min: float, range_max: float) -> tuple[float, float]:
+    try:
+        rmin = float(range_min)
+        rmax = float(range_max)
+    except (TypeError, ValueError):
+        raise FeatureError(
+            f"range limits: expected numbers of metres, got range_min={range_min!r}, "
+            f"range_max={range_max!r}"
+        ) from None
+    if not (math.isfinite(rmin) and rmin >= 0.0):
+        raise FeatureError(f"range_min: got {rmin!r} m, expected a finite value >= 0")
+    if not (math.isfinite(rmax) and rmax > rmin):
+        raise FeatureError(f"range_max: got {rmax!r} m, expected a finite value > range_min={rmin}")
+    return rmin, rmax
+
+
+class FeatureExtractor:
+    """The features of scans of one beam layout and range limits, set up once.
+
+    Meant for the online filter: ``extractor(ranges)`` computes the 50 features of one scan
+    ``(N,)`` with little per-call overhead (a few microseconds); ``extractor.batch(ranges)`` does
+    the same for ``(M, N)``.
+
+    Args:
+        layout: the beam layout of the scans.
+        range_min: smallest valid range (m); readings ``<= range_min`` are invalid.
+        range_max: largest valid range (m); readings ``>= range_max`` are invalid.
+        config: invalid-reading policy and range cap (default :class:`FeatureConfig()`).
+    """
+
+    __slots__ = ("_args", "config", "layout", "range_max", "range_min")
+
+    def __init__(
+        self,
+        layout: BeamLayout,
+        range_min: float,
+        range_max: float,
+        config: FeatureConfig | None = None,
+    ) -> None:
+        if not isinstance(layout, BeamLayout):
+            raise FeatureError(f"layout: expected a BeamLayout, got {type(layout).__name__}")
+        if config is None:
+            config = FeatureConfig()
+        elif not isinstance(config, FeatureConfig):
+            raise FeatureError(f"config: expected a FeatureConfig, got {type(config).__name__}")
+        self.layout = layout
+        self.config = config
+        self.range_min, self.range_max = _check_limits(range_min, range_max)
+        cosb, sinb = _beam_tables(layout.angle_min, layout.angle_increment, layout.n_beams)
+        repl = self.range_max if config.invalid_policy == "range_max" else 0.0
+        cap = math.inf if config.range_cap is None else float(config.range_cap)
+        self._args = (
+            cosb,
+            sinb,
+            bool(layout.is_cyclic),
+            self.range_min,
+            self.range_max,
+            float(repl),
+            cap,
+        )
+
+    def _as_ranges(self, ranges: ArrayLike, ndim: int) -> np.ndarray:
+        r = np.ascontiguousarray(ranges, dtype=np.float64)
+        n = self.layout.n_beams
+        if r.ndim != ndim or r.shape[-1] != n:
+            want = f"({n},)" if ndim == 1 else f"(M, {n})"
+            raise FeatureError(
+                f"ranges: got shape {r.shape}, expected {want} for the layout "
+                f"{self.layout.describe()}"
+            )
+        return r
+
+    def __call__(self, ranges: ArrayLike) -> NDArray[np.float64]:
+        """The 50 features of one scan ``ranges (N,)`` (m) as a ``(50,)`` float64 array."""
+        r = self._as_ranges(ranges, 1)
+        out = np.empty((1, N_FEATURES))
+        _kernels.batch_features(r.reshape(1, -1), *self._args, out)
+        return out[0]
+
+    def batch(self, ranges: ArrayLike, *, parallel: bool = False) -> NDArray[np.float64]:
+        """The features of every scan of ``ranges (M, N)`` (m) as an ``(M, 50)`` float64 array.
+
+        ``parallel=True`` splits large batches over numba's threads (``NUMBA_NUM_THREADS``).
+        """
+        r = self._as_ranges(ranges, 2)
+        out = np.empty((r.shape[0], N_FEATURES))
+        if parallel and r.shape[0] >= _PARALLEL_MIN_SCANS and numba.get_num_threads() > 1:
+            n_chunks = min(r.shape[0], 4 * numba.get_num_threads())
+            _kernels.batch_features_parallel(r, *self._args, out, n_chunks)
+        elif r.shape[0]:
+            _kernels.batch_features(r, *self._args, out)
+        return out
+
+
+def compute_features(
+    ranges: ArrayLike,
+    layout: BeamLayout,
+    range_min: float,
+    range_max: float,
+    config: FeatureConfig | None = None,
+    *,
+    parallel: bool = False,
+) -> NDArray[np.float64]:
+    """The 50 B & P features of a batch of scans.
+
+    Args:
+        ranges: ``(M, N)`` ranges (m), ``N = layout.n_beams``; invalid readings (NaN, +/-inf,
+            ``<= range_min``, ``>= range_max``) are handled by ``config.invalid_policy``.
+        layout: the beam layout (angles) of every scan.
+        range_min, range_max: the sensor's valid range limits (m).
+        config: invalid-reading policy and range cap; default :class:`FeatureConfig()`.
+        parallel: split large batches over numba's threads (default: one thread).
+
+    Returns:
+        ``(M, 50)`` float64, columns in the order of :data:`FEATURE_NAMES`.
+    """
+    return FeatureExtractor(layout, range_min, range_max, config).batch(ranges, parallel=parallel)
+
+
+def compute_features_one(
+    ranges: ArrayLike,
+    layout: BeamLayout,
+    range_min: float,
+    range_max: float,
+    config: FeatureConfig | None = None,
+) -> NDArray[np.float64]:
+    """The 50 features of one scan ``ranges (N,)`` as a ``(50,)`` float64 array.
+
+    For many calls with one layout, build a :class:`FeatureExtractor` once instead.
+    """
+    return FeatureExtractor(layout, range_min, range_max, config)(ranges)
+
+
+def extract_features(
+    scans: ScanSet, config: FeatureConfig | None = None, *, parallel: bool = False
+) -> NDArray[np.float64]:
+    """The ``(M, 50)`` features of every scan of a :class:`ScanSet` (its layout and limits)."""
+    if not isinstance(scans, ScanSet):
+        raise FeatureError(f"scans: expected a ScanSet, got {type(scans).__name__}")
+    return compute_features(
+        scans.ranges, scans.layout, scans.range_min, scans.range_max, config, parallel=parallel
+    )

@@ -1,0 +1,68 @@
+"""Names, order and subsets of the 50 B & P features of ``shared/spec/features.md``.
+
+The order is the spec's ``x1..x50``; the names are stable (they are CSV/Parquet column names and
+are stored with models), so never reorder or rename them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from placelab.features.errors import FeatureError
+
+#: Absolute gap thresholds of B.7 (m): 0.5, 1.0, ..., 10.0, computed as ``k / 2`` (exact).
+GAP_THRESHOLDS: tuple[float, ...] = tuple(k / 2 for k in range(1, 21))
+#: Relative gap thresholds of B.15: the decimals ``k / 10`` (not ``0.1 * k``).
+REL_GAP_THRESHOLDS: tuple[float, ...] = tuple(k / 10 for k in range(1, 11))
+
+#: The 50 feature names, in the spec's order x1..x50.
+FEATURE_NAMES: tuple[str, ...] = (
+    "B1_mean_diff",
+    "B2_std_diff",
+    "B5_mean_range",
+    "B6_std_range",
+    *(f"B7_gaps_{t:.1f}m" for t in GAP_THRESHOLDS),
+    "B11_mean_rel_diff",
+    "B12_std_rel_diff",
+    "B13_mean_norm_range",
+    "B14_std_norm_range",
+    *(f"B15_rel_gaps_{t:.1f}" for t in REL_GAP_THRESHOLDS),
+    "B16_kurtosis_range",
+    "P1_area",
+    "P2_perimeter",
+    "P3_area_per_perimeter",
+    "P4_mean_centroid_dist",
+    "P5_std_centroid_dist",
+    "P7_major_axis",
+    "P8_minor_axis",
+    "P9_axis_ratio",
+    "P16_mean_norm_centroid_dist",
+    "P17_std_norm_centroid_dist",
+    "P15_circularity",
+)
+
+#: Number of features (50).
+N_FEATURES = len(FEATURE_NAMES)
+#: Number of B features (x1..x39); the P features are x40..x50.
+N_B = 39
+
+#: Named feature subsets: ``"B"`` (39 beam features), ``"P"`` (11 polygon features), ``"BP"``.
+SUBSETS: dict[str, tuple[int, ...]] = {
+    "B": tuple(range(N_B)),
+    "P": tuple(range(N_B, N_FEATURES)),
+    "BP": tuple(range(N_FEATURES)),
+}
+
+
+def subset_indices(name: str) -> NDArray[np.intp]:
+    """Column indices (0-based, into the ``(M, 50)`` matrix) of subset ``"B"``, ``"P"`` or ``"BP"``.
+
+    Returns a fresh array each call, so callers may modify it.
+    """
+    try:
+        return np.array(SUBSETS[name], dtype=np.intp)
+    except (KeyError, TypeError):
+        raise FeatureError(
+            f"unknown feature subset {name!r}; expected one of {list(SUBSETS)}"
+        ) from None
