@@ -1,19 +1,145 @@
 """Loading the inputs of a command: one or more files of any supported format -> one ScanSet.
 
 Every command that reads scans (``info``, ``features``, ``train``, ``classify``, ``evaluate``)
-goes through :func:`load_inputs`, so they all accept the same formats and options.
+goes through :func:`load_inputs`, so they all accept the same formats and options. A command
+declares the options with the ``*Opt`` aliases below and passes them on::
+
+    from placelab.cli._inputs import (FormatOpt, LabelsOpt, LaserOpt, LayoutOpt, OdomTopicOpt,
+                                      RangeMaxOpt, SkipBadOpt, TopicOpt, load_inputs)
+
+    def features(inputs: list[Path] = typer.Argument(...), format: FormatOpt = None,
+                 skip_bad: SkipBadOpt = False, topic: TopicOpt = None,
+                 odom_topic: OdomTopicOpt = None, labels: LabelsOpt = None,
+                 layout: LayoutOpt = None, laser: LaserOpt = "front",
+                 range_max: RangeMaxOpt = None) -> None:
+        scans = load_inputs(inputs, format=format, skip_bad=skip_bad, topic=topic,
+                            odom_topic=odom_topic, labels=labels, layout=layout, laser=laser,
+                            range_max=range_max)
+
+Any subset of the options works (the others keep their defaults).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Annotated, Any
 
+import typer
+
+from placelab.cli._common import err
 from placelab.io.auto import read_scans
+from placelab.io.labels import read_labels_for
 from placelab.scan import ScanSet
 
+FormatOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--format",
+        help="Input format: scanset, carmen, ros1, ros2, cold (default: from the path).",
+    ),
+]
+SkipBadOpt = Annotated[
+    bool,
+    typer.Option(
+        "--skip-bad",
+        help="Skip bad records (lines, messages) instead of stopping; reports how many and where.",
+    ),
+]
+TopicOpt = Annotated[
+    str | None,
+    typer.Option("--topic", help="sensor_msgs/LaserScan topic of a bag (default: the only one)."),
+]
+OdomTopicOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--odom-topic",
+        help="nav_msgs/Odometry topic for poses (default: the only one, else /tf when present).",
+    ),
+]
+LabelsOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--labels",
+        help="Labels: a CSV (scan_index or timestamp, label) or a labelled map (looked up at "
+        "each scan's pose).",
+    ),
+]
+LayoutOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--layout",
+        help="CARMEN old-format beam angles 'START:STEP' in degrees, e.g. '-90:0.5' "
+        "(default: PARAM lines, else by beam count).",
+    ),
+]
+LaserOpt = Annotated[
+    str,
+    typer.Option("--laser", help="CARMEN laser: front, rear, or merge (front+rear -> 360 deg)."),
+]
+RangeMaxOpt = Annotated[
+    float | None,
+    typer.Option("--range-max", help="Largest valid range in metres (default: from the input)."),
+]
 
-def load_inputs(paths: Sequence[Path], *, format: str | None = None) -> ScanSet:
-    """Read every path and concatenate them (they must share one beam layout)."""
-    sets = [read_scans(p, format=format) for p in paths]
-    return sets[0] if len(sets) == 1 else ScanSet.concat(sets)
+#: How many skipped records are listed on stderr per input (all are in meta["skipped"]).
+_SHOW_SKIPPED = 10
+
+
+def load_inputs(
+    paths: Sequence[Path],
+    *,
+    format: str | None = None,
+    skip_bad: bool = False,
+    topic: str | None = None,
+    odom_topic: str | None = None,
+    labels: Path | None = None,
+    layout: str | None = None,
+    laser: str | None = None,
+    range_max: float | None = None,
+    quiet: bool = False,
+) -> ScanSet:
+    """Read every path and concatenate them (they must share one beam layout).
+
+    Reader options apply to the inputs whose format takes them. Records left out (bad ones
+    with ``skip_bad``, unpaired front/rear scans) are counted on stderr with their first
+    positions unless ``quiet``. ``labels`` (CSV or labelled map) is applied to the
+    concatenated scans: scan indices count through all inputs in the order given.
+    """
+    if not paths:
+        raise typer.BadParameter("no input given; expected at least one file or bag")
+    options: dict[str, Any] = {
+        "skip_bad": skip_bad,
+        "topic": topic,
+        "odom_topic": odom_topic,
+        "layout": layout,
+        "laser": laser,
+        "range_max": range_max,
+    }
+    sets = []
+    for p in paths:
+        scans = read_scans(p, format=format, **options)
+        if not quiet:
+            report_skipped(p, scans)
+        sets.append(scans)
+    scans = sets[0] if len(sets) == 1 else ScanSet.concat(sets)
+    if labels is not None:
+        scans = read_labels_for(scans, labels)
+    return scans
+
+
+def report_skipped(path: Path, scans: ScanSet) -> None:
+    """One stderr line per input with left-out records: how many and where (first few)."""
+    skipped = scans.meta.get("skipped") or []
+    if not skipped:
+        return
+    where = []
+    for item in skipped[:_SHOW_SKIPPED]:
+        pos = f"line {item['line']}" if "line" in item else f"message {item.get('index')}"
+        where.append(f"{pos} ({item['reason']})")
+    more = f"; and {len(skipped) - _SHOW_SKIPPED} more" if len(skipped) > _SHOW_SKIPPED else ""
+    err.print(
+        f"{path}: skipped {len(skipped)} record(s): " + "; ".join(where) + more,
+        markup=False,
+        highlight=False,
+    )

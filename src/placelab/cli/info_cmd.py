@@ -9,30 +9,91 @@ import numpy as np
 import typer
 
 from placelab.cli._common import out
-from placelab.io.auto import read_scans
+from placelab.cli._inputs import (
+    FormatOpt,
+    LabelsOpt,
+    LaserOpt,
+    LayoutOpt,
+    OdomTopicOpt,
+    RangeMaxOpt,
+    SkipBadOpt,
+    TopicOpt,
+    load_inputs,
+)
+from placelab.io.auto import detect_format
+from placelab.io.errors import InputError
+
+#: meta keys printed as their own lines (when present), in this order.
+_META_LINES = (
+    ("format", "format"),
+    ("message", "message"),
+    ("topic", "topic"),
+    ("layout_source", "layout from"),
+    ("pose_source", "poses from"),
+    ("labels_source", "labels from"),
+)
 
 
 def info(
-    input: Path = typer.Argument(..., help="Input file (scan-set .npz, robot log, bag)."),
-    format: str | None = typer.Option(None, "--format", help="Input format (default: by name)."),
+    input: Path = typer.Argument(..., help="Input: scan-set .npz, CARMEN log, ROS bag, COLD."),
+    format: FormatOpt = None,
+    skip_bad: SkipBadOpt = False,
+    topic: TopicOpt = None,
+    odom_topic: OdomTopicOpt = None,
+    labels: LabelsOpt = None,
+    layout: LayoutOpt = None,
+    laser: LaserOpt = "front",
+    range_max: RangeMaxOpt = None,
 ) -> None:
-    """Describe an input: scans, beams, field of view, range limits, poses, duration, classes."""
-    scans = read_scans(input, format=format)
+    """Describe an input: scans, beams, field of view, range limits, poses, duration, topics."""
+    fmt = format or detect_format(input)
+    out.print(f"[bold]{input}[/bold]")
+    if fmt in ("ros1", "ros2", "cold"):
+        _print_topics(input, fmt)
+    scans = load_inputs(
+        [input],
+        format=fmt,
+        skip_bad=skip_bad,
+        topic=topic,
+        odom_topic=odom_topic,
+        labels=labels,
+        layout=layout,
+        laser=laser,
+        range_max=range_max,
+    )
     ts = scans.timestamps
     finite = ts[np.isfinite(ts)]
     duration = f"{finite.max() - finite.min():.1f} s" if finite.size > 1 else "unknown"
-    out.print(f"[bold]{input}[/bold]")
+    meta = scans.meta
     out.print(f"  scans:      {len(scans)}")
     out.print(f"  beams:      {scans.layout.describe()}")
     out.print(f"  fov:        {math.degrees(scans.layout.fov):.1f} deg")
     out.print(f"  range:      {scans.range_min:g} .. {scans.range_max:g} m")
-    out.print(f"  poses:      {'yes' if scans.has_poses else 'no'}")
+    n_pose = 0 if scans.poses is None else int(np.isfinite(scans.poses).all(axis=1).sum())
+    out.print(f"  poses:      {'yes' if scans.has_poses else 'no'} ({n_pose} of {len(scans)})")
     out.print(f"  duration:   {duration}")
-    out.print(f"  runs:       {', '.join(scans.run_names)}")
-    for key, value in scans.meta.items():
-        if isinstance(value, str | int | float):
-            out.print(f"  {key + ':':<11} {value}")
+    out.print(f"  runs:       {', '.join(scans.run_names)}", markup=False)
+    for key, title in _META_LINES:
+        if isinstance(meta.get(key), str | int | float):
+            out.print(f"  {title + ':':<11} {meta[key]}", markup=False)
+    if isinstance(meta.get("counts"), dict) and meta["counts"]:
+        summary = ", ".join(f"{k} {v}" for k, v in meta["counts"].items())
+        out.print(f"  records:    {summary}", markup=False)
+    if "n_skipped" in meta:
+        out.print(f"  skipped:    {meta['n_skipped']}")
     if scans.class_names:
         for run, counts in scans.class_counts().items():
             summary = ", ".join(f"{c} {n}" for c, n in counts.items())
             out.print(f"  labels {run}: {summary}", markup=False)
+
+
+def _print_topics(path: Path, fmt: str) -> None:
+    from placelab.io.rosbag import list_topics
+
+    try:
+        topics = list_topics(path, format=fmt)
+    except InputError:
+        return  # the reader reports the problem in full
+    out.print("  topics:")
+    for name, msgtype, count in topics:
+        out.print(f"    {name}  {msgtype}  ({count} messages)", markup=False)

@@ -2,31 +2,84 @@
 
 from __future__ import annotations
 
+import importlib
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from placelab.io.errors import InputError
-from placelab.io.scanset import read_scanset
 from placelab.scan import ScanSet
 
-#: Input formats by name (``--format``), each with a reader ``path -> ScanSet``.
-FORMATS = ("scanset",)
+#: Input formats by name (``--format``).
+FORMATS = ("scanset", "carmen", "ros1", "ros2", "cold")
+
+_SUFFIXES = {
+    ".npz": "scanset",
+    ".log": "carmen",
+    ".clf": "carmen",
+    ".gz": "carmen",
+    ".bag": "ros1",
+    ".db3": "ros2",
+    ".mcap": "ros2",
+}
 
 
 def detect_format(path: str | Path) -> str:
-    """The format name for ``path``, from its suffix (or folder layout)."""
+    """The format name for ``path``: from its suffix, or ``"ros2"`` for a folder.
+
+    ``.npz`` scan set; ``.log``/``.clf``/``.gz`` CARMEN; ``.bag`` ROS 1; ``.db3``/``.mcap``
+    or a folder ROS 2.
+    """
     p = Path(path)
-    if p.suffix == ".npz":
-        return "scanset"
-    raise InputError(
-        f"cannot tell the format from the name; expected one of the suffixes: .npz; "
-        f"or give the format explicitly (one of {list(FORMATS)})",
-        path=p,
-    )
+    if p.is_dir():
+        return "ros2"
+    fmt = _SUFFIXES.get(p.suffix.lower())
+    if fmt is None:
+        raise InputError(
+            f"cannot tell the format from the name (suffix {p.suffix!r}); expected one of the "
+            f"suffixes {sorted(_SUFFIXES)} or a ROS 2 bag folder, or give the format explicitly "
+            f"(--format, one of {list(FORMATS)})",
+            path=p,
+        )
+    return fmt
 
 
-def read_scans(path: str | Path, *, format: str | None = None) -> ScanSet:
-    """Read ``path`` as ``format`` (auto-detected from the path when ``None``)."""
+#: Format -> (module, function) of its reader, imported on first use (rosbags is heavy).
+_READERS = {
+    "scanset": ("placelab.io.scanset", "read_scanset"),
+    "carmen": ("placelab.io.carmen", "read_carmen"),
+    "ros1": ("placelab.io.rosbag", "read_rosbag"),
+    "ros2": ("placelab.io.rosbag", "read_rosbag"),
+    "cold": ("placelab.io.cold", "read_cold"),
+}
+
+
+def _reader(fmt: str) -> Callable[..., ScanSet]:
+    module, name = _READERS[fmt]
+    return getattr(importlib.import_module(module), name)
+
+
+#: Options each format's reader accepts (others given to :func:`read_scans` are ignored for it,
+#: so one command line can carry options for several kinds of input).
+READER_OPTIONS: dict[str, tuple[str, ...]] = {
+    "scanset": (),
+    "carmen": ("layout", "laser", "skip_bad", "range_min", "range_max", "merge_tolerance", "run"),
+    "ros1": ("topic", "odom_topic", "skip_bad", "run", "tf_frame"),
+    "ros2": ("topic", "odom_topic", "skip_bad", "run", "tf_frame"),
+    "cold": ("topic", "odom_topic", "skip_bad", "run", "label_file", "tolerance"),
+}
+
+
+def read_scans(path: str | Path, *, format: str | None = None, **options: Any) -> ScanSet:
+    """Read ``path`` as ``format`` (auto-detected from the path when ``None``).
+
+    ``options`` go to the format's reader (see :data:`READER_OPTIONS`); options that reader
+    does not take, or whose value is ``None``, are dropped, so callers may pass one set of
+    options for inputs of different formats.
+    """
     fmt = format or detect_format(path)
-    if fmt == "scanset":
-        return read_scanset(path)
-    raise InputError(f"unknown format {fmt!r}; expected one of {list(FORMATS)}", path=path)
+    if fmt not in _READERS:
+        raise InputError(f"unknown format {fmt!r}; expected one of {list(FORMATS)}", path=path)
+    allowed = READER_OPTIONS[fmt]
+    kw = {k: v for k, v in options.items() if k in allowed and v is not None}
+    return _reader(fmt)(path, **kw)

@@ -1,0 +1,118 @@
+"""Shared helpers of the readers: skipped-record bookkeeping and opening (maybe gzipped) text."""
+
+from __future__ import annotations
+
+import gzip
+import io
+import zlib
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from placelab.io.errors import InputError
+
+_GZIP_MAGIC = b"\x1f\x8b"
+
+
+class BadRecord(Exception):
+    """One record (line or message) that cannot be used; ``reason`` says what was expected."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+class SkipLog:
+    """Collects bad records: raises at the first one, or (``skip_bad``) records and goes on.
+
+    ``where`` is ``"line"`` (text logs, 1-based) or ``"index"`` (messages of a bag, 0-based).
+    """
+
+    def __init__(self, path: str | Path, *, skip_bad: bool, where: str = "line") -> None:
+        self.path = Path(path)
+        self.skip_bad = skip_bad
+        self.where = where
+        self.items: list[dict[str, Any]] = []
+
+    def bad(self, position: int, reason: str) -> None:
+        """A bad record at ``position``: an :class:`InputError` unless skipping."""
+        if not self.skip_bad:
+            kw = {"line": position} if self.where == "line" else {"index": position}
+            raise InputError(reason, path=self.path, **kw)
+        self.items.append({self.where: position, "reason": reason})
+
+    def note(self, position: int, reason: str) -> None:
+        """A record left out on purpose (not an error, e.g. an unpaired rear scan): recorded."""
+        self.items.append({self.where: position, "reason": reason})
+
+    def to_meta(self) -> dict[str, Any]:
+        return {"skipped": list(self.items), "n_skipped": len(self.items)}
+
+
+def open_text_lines(path: str | Path) -> Iterator[tuple[int, str]]:
+    """``(line number, text)`` of a plain or gzipped text file (gzip told by its magic bytes).
+
+    Undecodable bytes become U+FFFD rather than failing (the parser then reports the field). A
+    corrupt or truncated gzip stream raises :class:`InputError` naming the last good line.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise InputError("is a folder; expected a CARMEN log file (.log, .clf, .gz)", path=path)
+    if not path.is_file():
+        raise InputError("no such file", path=path)
+    with path.open("rb") as fh:
+        magic = fh.read(2)
+    opener: Any = gzip.open if magic == _GZIP_MAGIC else open
+    lineno = 0
+    try:
+        with (
+            opener(path, "rb") as raw,
+            io.TextIOWrapper(raw, encoding="utf-8", errors="replace") as text,
+        ):
+            for lineno, line in enumerate(text, start=1):
+                yield lineno, line
+    except (gzip.BadGzipFile, EOFError, zlib.error, OSError) as exc:
+        raise InputError(
+            f"corrupt or truncated gzip stream after line {lineno} ({exc}); expected a complete "
+            "gzip file",
+            path=path,
+            line=lineno + 1,
+        ) from None
+
+
+def interpolate_poses(
+    t_src: np.ndarray, poses_src: np.ndarray, t_query: np.ndarray, *, max_gap: float = 1.0
+) -> np.ndarray:
+    """Poses ``(x, y, theta)`` at ``t_query`` (s) by linear interpolation of timed poses.
+
+    ``t_src`` ``(K,)`` seconds, ``poses_src`` ``(K, 3)``; theta is unwrapped before
+    interpolating and wrapped to ``(-pi, pi]`` after. A query more than ``max_gap`` seconds from
+    the nearest source pose, or outside the source time span, gets a NaN row (unknown). Returns
+    ``(len(t_query), 3)``.
+    """
+    t_query = np.asarray(t_query, dtype=np.float64)
+    out = np.full((t_query.shape[0], 3), np.nan)
+    if t_src.shape[0] == 0:
+        return out
+    order = np.argsort(t_src, kind="stable")
+    t = np.asarray(t_src, dtype=np.float64)[order]
+    p = np.asarray(poses_src, dtype=np.float64)[order]
+    theta = np.unwrap(p[:, 2])
+    inside = (t_query >= t[0]) & (t_query <= t[-1]) & np.isfinite(t_query)
+    if t.shape[0] > 1:
+        j = np.clip(np.searchsorted(t, t_query, side="left"), 1, t.shape[0] - 1)
+        gap = np.minimum(np.abs(t_query - t[j - 1]), np.abs(t[j] - t_query))
+    else:
+        gap = np.abs(t_query - t[0])
+    ok = inside & (gap <= max_gap)
+    if t.shape[0] == 1:
+        out[ok] = p[0]
+        return out
+    q = t_query[ok]
+    out[ok, 0] = np.interp(q, t, p[:, 0])
+    out[ok, 1] = np.interp(q, t, p[:, 1])
+    th = np.interp(q, t, theta)
+    out[ok, 2] = np.arctan2(np.sin(th), np.cos(th))
+    return out

@@ -1,0 +1,253 @@
+"""Labels for any run: a CSV of (scan index or timestamp, label), or a labelled map at each pose.
+
+CSV files (``,``, ``;`` or tab separated; ``#`` lines are comments):
+
+* with a header: the label column is ``label`` (or ``class``, ``place``, ``category``); the scan
+  column is ``scan_index`` (or ``index``, ``scan``, ``idx``; 0-based order of the scans as read)
+  and/or ``timestamp`` (or ``time``, ``stamp``, ``t``; seconds, matched to the nearest scan within
+  ``tolerance``). With both, the index is used and the timestamp must agree with the scan's.
+  Other columns (e.g. ``x,y,theta``) are ignored.
+* without a header: two columns, ``index,label`` when the first column holds whole numbers,
+  else ``timestamp,label``.
+
+Labels are stripped and lower-cased. :data:`UNLABELED_NAMES` (``unknown``, ``unlabeled``, empty,
+...) mark a scan as unlabeled. The file replaces every label of the scans: scans without a row
+are unlabeled.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from placelab.io.errors import InputError
+from placelab.scan import ScanSet
+
+#: Label strings that mean "no label" (compared after strip + lower-case).
+UNLABELED_NAMES = frozenset({"", "unknown", "unlabeled", "unlabelled", "none", "un", "-", "?"})
+
+_INDEX_COLS = ("scan_index", "index", "scan", "idx")
+_TIME_COLS = ("timestamp", "time", "stamp", "t")
+_LABEL_COLS = ("label", "class", "place", "category")
+_MAP_SUFFIXES = (".png", ".pgm", ".yaml", ".yml", ".bmp", ".tif", ".tiff")
+
+
+class LabelMap(Protocol):
+    """What :func:`labels_from_map` needs of a labelled map (see ``placelab.io.maps``)."""
+
+    def lookup(self, xy: np.ndarray) -> Any:
+        """Class at each world point ``xy`` ``(K, 2)`` (m)."""
+        ...
+
+
+def _clean(label: str, mapping: Mapping[str, str | None] | None) -> str:
+    s = label.strip().lower()
+    if mapping is not None and s in mapping:
+        s = (mapping[s] or "").strip().lower()
+    return "" if s in UNLABELED_NAMES else s
+
+
+def _nearest(times: np.ndarray, t: float) -> tuple[int, float]:
+    """Index of the scan time nearest ``t`` and the distance (s); ``times`` need not be sorted."""
+    d = np.abs(times - t)
+    if not np.isfinite(d).any():
+        return -1, math.inf
+    k = int(np.nanargmin(d))
+    return k, float(d[k])
+
+
+def apply_label_csv(
+    scans: ScanSet,
+    path: str | Path,
+    *,
+    tolerance: float = 0.05,
+    mapping: Mapping[str, str | None] | None = None,
+) -> ScanSet:
+    """A copy of ``scans`` labelled from the CSV at ``path`` (format in the module docstring).
+
+    Args:
+        scans: the scans, in the order they were read.
+        path: the CSV.
+        tolerance: largest difference (s) between a row's timestamp and its scan's.
+        mapping: optional renaming of labels (after lower-casing), ``None`` = unlabeled.
+
+    Raises:
+        InputError: naming the line, for a row without a label, a non-numeric or out-of-range
+            index, a timestamp no scan is near, two different labels for one scan, or an
+            empty file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("no such label file", path=path)
+    text = path.read_text(encoding="utf-8", errors="replace")
+    rows = [
+        (k, row)
+        for k, row in enumerate(_csv_rows(text), start=1)
+        if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
+    ]
+    if not rows:
+        raise InputError(
+            "empty label file; expected rows of (scan index or timestamp, label)", path=path
+        )
+    idx_col, time_col, label_col, body = _columns(rows, path)
+    m = len(scans)
+    times = scans.timestamps
+    out = np.full(m, "", dtype=object)
+    seen = np.zeros(m, dtype=bool)
+    for line, row in body:
+        if max(c for c in (idx_col, time_col, label_col) if c is not None) >= len(row):
+            raise InputError(
+                f"{len(row)} columns; expected at least "
+                f"{1 + max(c for c in (idx_col, time_col, label_col) if c is not None)}",
+                path=path,
+                line=line,
+            )
+        label = _clean(row[label_col], mapping)
+        if idx_col is not None:
+            cell = row[idx_col].strip()
+            try:
+                k = int(cell)
+            except ValueError:
+                raise InputError(
+                    f"scan index {cell!r}; expected a whole number", path=path, line=line
+                ) from None
+            if not 0 <= k < m:
+                raise InputError(
+                    f"scan index {k} is out of range; the input has {m} scans (0..{m - 1})",
+                    path=path,
+                    line=line,
+                )
+            if time_col is not None:
+                t = _float(row[time_col], "timestamp", path, line)
+                if not abs(times[k] - t) <= tolerance:
+                    raise InputError(
+                        f"timestamp {t} s of scan {k} does not match the scan's {times[k]} s "
+                        f"(tolerance {tolerance} s); is this the label file of this input?",
+                        path=path,
+                        line=line,
+                    )
+        else:
+            assert time_col is not None
+            t = _float(row[time_col], "timestamp", path, line)
+            k, dt = _nearest(times, t)
+            if dt > tolerance:
+                raise InputError(
+                    f"no scan within {tolerance} s of timestamp {t} s (nearest is {dt:.3g} s away)",
+                    path=path,
+                    line=line,
+                )
+        if seen[k] and out[k] != label:
+            raise InputError(
+                f"scan {k} labelled {label!r} here but {out[k]!r} on an earlier line",
+                path=path,
+                line=line,
+            )
+        out[k] = label
+        seen[k] = True
+    labelled = scans.with_labels(out.astype(str), class_names=sorted({s for s in out if s}))
+    labelled.meta["labels_source"] = str(path)
+    return labelled
+
+
+def _csv_rows(text: str) -> list[list[str]]:
+    sample = text[:4096]
+    try:
+        dialect: Any = csv.Sniffer().sniff(sample, delimiters=",;\t")
+    except csv.Error:
+        dialect = csv.excel
+    return list(csv.reader(text.splitlines(), dialect))
+
+
+def _float(cell: str, what: str, path: Path, line: int) -> float:
+    try:
+        v = float(cell)
+    except ValueError:
+        raise InputError(
+            f"{what} {cell.strip()!r}; expected a number", path=path, line=line
+        ) from None
+    if not math.isfinite(v):
+        raise InputError(f"{what} {cell.strip()!r}; expected a finite number", path=path, line=line)
+    return v
+
+
+def _columns(
+    rows: list[tuple[int, list[str]]], path: Path
+) -> tuple[int | None, int | None, int, list[tuple[int, list[str]]]]:
+    """(index column, time column, label column, data rows) from the header or the shape."""
+    _, first = rows[0]
+    names = [c.strip().lower() for c in first]
+    if any(n in _LABEL_COLS for n in names):
+        label_col = next(names.index(n) for n in _LABEL_COLS if n in names)
+        idx_col = next((names.index(n) for n in _INDEX_COLS if n in names), None)
+        time_col = next((names.index(n) for n in _TIME_COLS if n in names), None)
+        if idx_col is None and time_col is None:
+            raise InputError(
+                f"header {first}: no scan column; expected one of {list(_INDEX_COLS + _TIME_COLS)}",
+                path=path,
+                line=rows[0][0],
+            )
+        return idx_col, time_col, label_col, rows[1:]
+    if len(first) != 2:
+        raise InputError(
+            f"no header and {len(first)} columns; expected a header naming the columns "
+            f"(label and scan_index or timestamp) or two columns (index or timestamp, label)",
+            path=path,
+            line=rows[0][0],
+        )
+    whole = all(r[0].strip().lstrip("-").isdigit() for _, r in rows if r)
+    return (0, None, 1, rows) if whole else (None, 0, 1, rows)
+
+
+def labels_from_map(
+    scans: ScanSet,
+    label_map: LabelMap,
+    *,
+    mapping: Mapping[str, str | None] | None = None,
+) -> ScanSet:
+    """A copy of ``scans`` labelled by looking up each scan's pose ``(x, y)`` in ``label_map``.
+
+    ``label_map.lookup(xy)`` takes ``(K, 2)`` world points (m) and returns one class per point:
+    names (``""``/``None`` = none) or integer codes into ``label_map.class_names`` (-1 = none).
+    Scans without a pose, or whose pose falls outside the labelled area, are unlabeled.
+
+    Raises:
+        InputError: the scans have no poses.
+    """
+    if scans.poses is None or not scans.has_poses:
+        raise InputError(
+            "labels from a map need scan poses, but the input has none; give a label CSV "
+            "(scan index or timestamp, label) instead",
+            path=scans.meta.get("source"),
+        )
+    poses = scans.poses
+    ok = np.isfinite(poses[:, :2]).all(axis=1)
+    found = np.asarray(label_map.lookup(poses[ok, :2]))
+    if np.issubdtype(found.dtype, np.integer):
+        lut = np.array([*label_map.class_names, ""], dtype=object)
+        found = lut[found]
+    names = np.full(len(scans), "", dtype=object)
+    names[ok] = [_clean("" if v is None else str(v), mapping) for v in found.tolist()]
+    labelled = scans.with_labels(names.astype(str), class_names=sorted({s for s in names if s}))
+    labelled.meta["labels_source"] = str(getattr(label_map, "source", "label map"))
+    return labelled
+
+
+def read_labels_for(scans: ScanSet, path: str | Path, **options: Any) -> ScanSet:
+    """Label ``scans`` from ``path``: a labelled map (image / map YAML) or else a CSV."""
+    path = Path(path)
+    if path.suffix.lower() in _MAP_SUFFIXES:
+        try:
+            from placelab.io.maps import read_label_map
+        except ImportError:
+            raise InputError(
+                "labelled maps need placelab.io.maps.read_label_map, which this installation "
+                "lacks; give a label CSV instead",
+                path=path,
+            ) from None
+        return labels_from_map(scans, read_label_map(path, **options))
+    return apply_label_csv(scans, path, **options)
