@@ -1,0 +1,191 @@
+"""Loading the data of an experiment: ``{building name: ScanSet}`` for each data source.
+
+Every loader returns scan sets whose runs are the drives of the robot; the protocols pick the
+training and test runs from them by position (``run_names[0]`` = training run, ``[1]`` = test).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from placelab.evaluation.errors import EvaluationError
+from placelab.evaluation.experiment import DataSpec
+from placelab.scan import ScanSet
+
+#: Files of the real material, relative to ``datasets-raw``.
+_VRF = "ipa-freiburg-labeled-maps/training_maps/voronoi_random_field_training/training_maps"
+FR_MAPS = {"fr52": f"{_VRF}/training_Fr52.png", "fr101": f"{_VRF}/training_Fr101.png"}
+INTEL_LOG = "radish-carmen-corrected/intel-corrected.log.gz"
+INTEL_LABELS = "intel-place-labels/intel-labels.csv"
+
+
+def default_data_root() -> Path:
+    """``$PLACELAB_SHARED/datasets-raw``, else ``../shared/datasets-raw`` of cwd or source tree."""
+    env = os.environ.get("PLACELAB_SHARED")
+    if env:
+        return Path(env) / "datasets-raw"
+    for base in (Path.cwd(), Path(__file__).resolve().parents[3]):
+        cand = base.parent / "shared" / "datasets-raw"
+        if cand.is_dir():
+            return cand
+    return Path.cwd().parent / "shared" / "datasets-raw"
+
+
+def _root(spec: DataSpec) -> Path:
+    root = Path(spec.root) if spec.root else default_data_root()
+    if not root.is_dir():
+        raise EvaluationError(
+            f"data source {spec.source!r}: the real data folder {root} does not exist; "
+            f"pass its path with --data (the folder that holds ipa-freiburg-labeled-maps/, "
+            f"radish-carmen-corrected/, intel-place-labels/)"
+        )
+    return root
+
+
+def _need(root: Path, rel: str, source: str) -> Path:
+    p = root / rel
+    if not p.is_file():
+        raise EvaluationError(
+            f"data source {source!r}: expected the file {p}, which is absent "
+            f"(is {root} the datasets-raw folder?)"
+        )
+    return p
+
+
+def _laser(name: str | None) -> Any:
+    if name is None:
+        return None
+    from placelab.sim import LASER_PRESETS
+
+    if name not in LASER_PRESETS:
+        raise EvaluationError(f"laser preset {name!r}; expected one of {sorted(LASER_PRESETS)}")
+    return LASER_PRESETS[name]
+
+
+def load_fr_synthetic(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
+    """The simulator's suite (two runs per building)."""
+    from placelab.sim import simulate_suite
+
+    return dict(
+        simulate_suite(spec.suite, scale=spec.scale, seed=seed, n_runs=2, laser=_laser(spec.laser))
+    )
+
+
+def load_scansets(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
+    """Scan-set files; grouped by ``meta["building"]`` (else the file stem)."""
+    from placelab.io.auto import read_scans
+
+    groups: dict[str, list[ScanSet]] = {}
+    for p in spec.paths:
+        path = Path(p)
+        if path.is_dir():
+            files = sorted(path.glob("*.npz"))
+            if not files:
+                raise EvaluationError(f"{path}: folder without .npz scan-set files")
+        else:
+            files = [path]
+        for f in files:
+            s = read_scans(f)
+            building = str(s.meta.get("building") or f.stem)
+            groups.setdefault(building, []).append(s)
+    return {b: (v[0] if len(v) == 1 else ScanSet.concat(v)) for b, v in groups.items()}
+
+
+def load_fr_maps(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
+    """Scans ray-cast from the human-labelled Freiburg FR52 and FR101 maps (two runs each)."""
+    from placelab.sim import simulate_map
+
+    root = _root(spec)
+    opts = dict(spec.options)
+    buildings = opts.pop("buildings", list(FR_MAPS))
+    out: dict[str, ScanSet] = {}
+    for k, b in enumerate(buildings):
+        if b not in FR_MAPS:
+            raise EvaluationError(
+                f"data.options.buildings: {b!r}; expected some of {list(FR_MAPS)}"
+            )
+        path = _need(root, FR_MAPS[b], "fr-maps")
+        out[b] = simulate_map(
+            path,
+            seed=seed + 1000 * k,
+            n_runs=2,
+            scale=spec.scale,
+            laser=_laser(spec.laser),
+            name=b,
+            **opts,
+        )
+    return out
+
+
+def load_intel_real(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
+    """The real Intel lab log with the per-scan labels of ``intel-place-labels`` (one run).
+
+    Label ``unknown`` becomes unlabeled; a label row whose scan index is not in the log, or a
+    log whose scan count differs from the label file, is an error naming both counts.
+    """
+    from placelab.io.auto import read_scans
+
+    root = _root(spec)
+    log = _need(root, INTEL_LOG, "intel-real")
+    lab_path = _need(root, INTEL_LABELS, "intel-real")
+    scans = read_scans(log, format="carmen")
+    idx: list[int] = []
+    names: list[str] = []
+    with lab_path.open(newline="", encoding="utf-8") as fh:
+        for line, row in enumerate(csv.DictReader(fh), start=2):
+            try:
+                idx.append(int(row["scan_index"]))
+                names.append(row["label"].strip())
+            except (KeyError, ValueError, AttributeError):
+                raise EvaluationError(
+                    f"{lab_path}, line {line}: expected scan_index,label columns, got {row}"
+                ) from None
+    if len(scans) != len(idx) or (np.asarray(idx) >= len(scans)).any():
+        raise EvaluationError(
+            f"{lab_path}: {len(idx)} labelled scans, but {log} has {len(scans)} laser scans; "
+            f"expected one label per scan"
+        )
+    labels = np.full(len(scans), "", dtype=object)
+    for i, n in zip(idx, names, strict=True):
+        labels[i] = "" if n in ("unknown", "") else n
+    classes = [c for c in ("corridor", "room", "doorway", "hall") if c in set(labels.tolist())]
+    s = scans.with_labels(labels, class_names=classes)
+    s = s.with_runs(np.full(len(s), "intel/run-0"))
+    s.meta["building"] = "intel"
+    return {"intel": s}
+
+
+def load_data(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
+    """``{building: ScanSet}`` for a data section (the default data loader of the runner)."""
+    loaders = {
+        "fr-synthetic": load_fr_synthetic,
+        "scansets": load_scansets,
+        "fr-maps": load_fr_maps,
+        "intel-real": load_intel_real,
+    }
+    data = loaders[spec.source](spec, seed)
+    if not data:
+        raise EvaluationError(f"data source {spec.source!r} gave no scans")
+    return data
+
+
+def is_fixed(spec: DataSpec) -> bool:
+    """True when the data does not depend on the seed (real logs, files)."""
+    return spec.source in ("scansets", "intel-real")
+
+
+def layout_summary(s: ScanSet) -> dict[str, Any]:
+    """A short JSON description of a scan set: scans, beams, classes per run."""
+    return {
+        "scans": len(s),
+        "beams": s.layout.n_beams,
+        "fov_deg": round(math.degrees(s.layout.fov), 3),
+        "range_max": s.range_max,
+        "class_counts": s.class_counts(),
+    }

@@ -1,0 +1,225 @@
+"""Classification metrics as the seed paper reports them, plus calibration of the posteriors.
+
+All rates are in percent (0..100), as in the seed's tables. Labels are integer codes into a list
+of class names; a true label of ``-1`` (unlabeled) is left out of every metric.
+
+Conventions (fixed here so that every report computes the same numbers):
+
+- precision of a class that is never predicted is 0; recall of a class that never occurs is not
+  defined and the class is left out of the average F-measure;
+- F-measure = ``2 P R / (P + R)``, 0 when ``P + R = 0``;
+- F-bar (the seed's average F-measure) = the mean F-measure over the classes that occur in the
+  ground truth (support > 0) -- scikit-learn's ``f1_score(..., labels=<present classes>,
+  average="macro", zero_division=0)``;
+- accuracy = the share of labelled scans whose predicted class is the true one;
+- the standard deviation over repetitions is the sample standard deviation (``ddof=1``; 0 for a
+  single repetition).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from placelab.evaluation.errors import EvaluationError
+
+#: Top-level keys of :func:`classification_metrics` that are one number each.
+SCALAR_METRICS = ("accuracy", "f_bar")
+#: Per-class keys of :func:`classification_metrics`.
+CLASS_METRICS = ("precision", "recall", "f_measure")
+
+
+def _codes(name: str, values: ArrayLike, n_classes: int, *, allow_unlabeled: bool) -> np.ndarray:
+    arr = np.asarray(values)
+    if arr.ndim != 1:
+        raise EvaluationError(f"{name}: expected a 1-D array of class codes, got shape {arr.shape}")
+    if arr.size and not np.issubdtype(arr.dtype, np.integer):
+        raise EvaluationError(f"{name}: expected integer class codes, got dtype {arr.dtype}")
+    arr = arr.astype(np.int64)
+    lo = -1 if allow_unlabeled else 0
+    bad = (arr < lo) | (arr >= n_classes)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise EvaluationError(
+            f"{name}: code {arr[i]} at position {i} is outside {lo}..{n_classes - 1} "
+            f"({n_classes} classes)"
+        )
+    return arr
+
+
+def confusion_matrix(y_true: ArrayLike, y_pred: ArrayLike, n_classes: int) -> NDArray[np.int64]:
+    """Counts ``C[i, j]`` of scans of true class ``i`` predicted as ``j``, shape ``(K, K)``.
+
+    Scans with ``y_true == -1`` (unlabeled) are not counted.
+    """
+    t = _codes("y_true", y_true, n_classes, allow_unlabeled=True)
+    p = _codes("y_pred", y_pred, n_classes, allow_unlabeled=False)
+    if t.shape != p.shape:
+        raise EvaluationError(
+            f"y_true has {t.shape[0]} labels but y_pred has {p.shape[0]}; expected one per scan"
+        )
+    keep = t >= 0
+    flat = t[keep] * n_classes + p[keep]
+    return np.bincount(flat, minlength=n_classes * n_classes).reshape(n_classes, n_classes)
+
+
+def metrics_from_confusion(cm: ArrayLike, class_names: Sequence[str]) -> dict[str, Any]:
+    """The seed's metrics from a confusion matrix (rows = true class, columns = predicted).
+
+    Returns a dict with ``class_names``, ``n`` (labelled scans), ``accuracy`` and ``f_bar``
+    (percent), ``per_class`` (``{class: {precision, recall, f_measure (percent), support}}``;
+    ``recall`` and ``f_measure`` are ``None`` for a class with no support) and ``confusion``
+    (the matrix as nested lists).
+    """
+    c = np.asarray(cm, dtype=np.int64)
+    k = len(class_names)
+    if c.shape != (k, k):
+        raise EvaluationError(
+            f"confusion matrix of shape {c.shape}, expected ({k}, {k}) for classes "
+            f"{list(class_names)}"
+        )
+    tp = np.diag(c).astype(np.float64)
+    support = c.sum(axis=1)
+    predicted = c.sum(axis=0)
+    n = int(c.sum())
+    per_class: dict[str, dict[str, float | int | None]] = {}
+    f_present: list[float] = []
+    for i, name in enumerate(class_names):
+        prec = 100.0 * tp[i] / predicted[i] if predicted[i] else 0.0
+        if support[i]:
+            rec = 100.0 * tp[i] / support[i]
+            f = 2.0 * prec * rec / (prec + rec) if prec + rec > 0 else 0.0
+            f_present.append(f)
+            per_class[name] = {
+                "precision": prec,
+                "recall": rec,
+                "f_measure": f,
+                "support": int(support[i]),
+            }
+        else:
+            per_class[name] = {"precision": prec, "recall": None, "f_measure": None, "support": 0}
+    return {
+        "class_names": list(class_names),
+        "n": n,
+        "accuracy": 100.0 * float(tp.sum()) / n if n else float("nan"),
+        "f_bar": float(np.mean(f_present)) if f_present else float("nan"),
+        "per_class": per_class,
+        "confusion": c.tolist(),
+    }
+
+
+def classification_metrics(
+    y_true: ArrayLike, y_pred: ArrayLike, class_names: Sequence[str]
+) -> dict[str, Any]:
+    """Per-class precision/recall/F-measure, F-bar, accuracy and confusion matrix (percent).
+
+    Args:
+        y_true: ``(M,)`` true class codes into ``class_names``; ``-1`` = unlabeled (ignored).
+        y_pred: ``(M,)`` predicted class codes into ``class_names``.
+        class_names: the ``K`` class names (the order of the confusion matrix).
+
+    See :func:`metrics_from_confusion` for the returned dict.
+    """
+    return metrics_from_confusion(confusion_matrix(y_true, y_pred, len(class_names)), class_names)
+
+
+def _mean_std(values: Sequence[float]) -> dict[str, float | int]:
+    v = np.asarray([x for x in values if x is not None and np.isfinite(x)], dtype=np.float64)
+    if v.size == 0:
+        return {"mean": float("nan"), "std": float("nan"), "n": 0}
+    std = float(v.std(ddof=1)) if v.size > 1 else 0.0
+    return {"mean": float(v.mean()), "std": std, "n": int(v.size)}
+
+
+def aggregate_metrics(runs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """Mean and sample standard deviation over repetitions of :func:`classification_metrics`.
+
+    Returns ``{"accuracy": {mean, std, n}, "f_bar": {...}, "per_class": {class: {precision:
+    {...}, recall: {...}, f_measure: {...}}}, "confusion": summed counts, "repetitions": R}``.
+    Per-class values that are undefined in a repetition (no support) are left out of that
+    class's mean.
+    """
+    if not runs:
+        raise EvaluationError("aggregate_metrics: no repetitions given")
+    names = list(runs[0]["class_names"])
+    for k, r in enumerate(runs[1:], start=1):
+        if list(r["class_names"]) != names:
+            raise EvaluationError(
+                f"aggregate_metrics: repetition {k} has classes {list(r['class_names'])}, "
+                f"expected {names}"
+            )
+    out: dict[str, Any] = {key: _mean_std([r[key] for r in runs]) for key in SCALAR_METRICS}
+    out["per_class"] = {
+        c: {m: _mean_std([r["per_class"][c][m] for r in runs]) for m in CLASS_METRICS}
+        for c in names
+    }
+    out["confusion"] = np.sum([np.asarray(r["confusion"]) for r in runs], axis=0).tolist()
+    out["class_names"] = names
+    out["repetitions"] = len(runs)
+    return out
+
+
+def calibration(y_true: ArrayLike, proba: ArrayLike, *, n_bins: int = 10) -> dict[str, Any]:
+    """Reliability of class posteriors: expected calibration error, Brier score, log loss.
+
+    The top-label confidence ``max_c p(c|x)`` of every labelled scan is binned into ``n_bins``
+    equal-width bins on ``[0, 1]``; ECE = ``sum_b (n_b / n) |acc_b - conf_b|`` in percent.
+
+    Args:
+        y_true: ``(M,)`` true class codes (``-1`` = unlabeled, ignored).
+        proba: ``(M, K)`` class probabilities (rows sum to 1).
+
+    Returns:
+        ``{"ece": percent, "brier": mean squared error of the probability vector (0..2),
+        "nll": mean negative log-likelihood (nats, probabilities floored at 1e-12), "n": count,
+        "bins": [{"lo", "hi", "count", "confidence", "accuracy"}]}``; empty bins carry NaN.
+    """
+    p = np.asarray(proba, dtype=np.float64)
+    if p.ndim != 2:
+        raise EvaluationError(f"proba: expected shape (M, K), got {p.shape}")
+    t = _codes("y_true", y_true, p.shape[1], allow_unlabeled=True)
+    if t.shape[0] != p.shape[0]:
+        raise EvaluationError(f"y_true has {t.shape[0]} labels but proba has {p.shape[0]} rows")
+    if n_bins < 1:
+        raise EvaluationError(f"n_bins: expected >= 1, got {n_bins}")
+    keep = t >= 0
+    t, p = t[keep], p[keep]
+    n = int(t.size)
+    conf = p.max(axis=1) if n else np.zeros(0)
+    correct = (p.argmax(axis=1) == t) if n else np.zeros(0, dtype=bool)
+    edges = np.linspace(0.0, 1.0, n_bins + 1)
+    # Right-closed bins, with confidence 0 falling into the first one.
+    which = np.clip(np.searchsorted(edges, conf, side="left") - 1, 0, n_bins - 1)
+    bins = []
+    ece = 0.0
+    for b in range(n_bins):
+        sel = which == b
+        cnt = int(sel.sum())
+        c_b = float(conf[sel].mean()) if cnt else float("nan")
+        a_b = float(correct[sel].mean()) if cnt else float("nan")
+        if cnt:
+            ece += cnt / n * abs(a_b - c_b)
+        bins.append(
+            {
+                "lo": float(edges[b]),
+                "hi": float(edges[b + 1]),
+                "count": cnt,
+                "confidence": c_b,
+                "accuracy": a_b,
+            }
+        )
+    onehot = np.zeros_like(p)
+    if n:
+        onehot[np.arange(n), t] = 1.0
+    return {
+        "ece": 100.0 * ece if n else float("nan"),
+        "brier": float(((p - onehot) ** 2).sum(axis=1).mean()) if n else float("nan"),
+        "nll": float(-np.log(np.clip(p[np.arange(n), t], 1e-12, 1.0)).mean())
+        if n
+        else float("nan"),
+        "n": n,
+        "bins": bins,
+    }

@@ -1,0 +1,464 @@
+"""Writing a report folder from experiment results.
+
+Layout of ``DIR`` (one or more experiments)::
+
+    report.md                       tables laid out like the seed's Tables III-V, figure links
+    results.json                    everything machine-readable: config, seed, versions, metrics
+    metrics.csv                     one row per (experiment, table, split, method, metric, class)
+    config/<experiment>.toml        the experiment file as given (when it came from a file)
+    predictions/<experiment>/<split>__<method>__rep<r>.csv   per-scan predictions
+    figures/<experiment>/...png     maps, confusion matrices, per-class bars, reliability
+
+The numbers in report.md, results.json and metrics.csv are computed from the same predictions
+that the CSV files hold (a test recomputes them from the CSVs).
+"""
+
+from __future__ import annotations
+
+import csv
+import datetime as _dt
+import json
+import math
+import platform
+import re
+import sys
+from collections.abc import Sequence
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from placelab import __version__
+from placelab.evaluation.plots import (
+    plot_class_bars,
+    plot_confusions,
+    plot_reliability,
+    plot_run_map,
+)
+from placelab.evaluation.runner import ExperimentResult, Prediction, TableResult
+
+_PROTOCOL_TEXT = {
+    "intra": "intra-building: train on one run of the building, test on another run of the same "
+    "building",
+    "cross": "cross-building: train on the training run of building A, test on the test run of "
+    "building B (column A->B)",
+    "transfer": "transfer: train on every scan of the training data, test on every scan of the "
+    "evaluation data",
+}
+
+
+def versions() -> dict[str, str]:
+    """Versions of placelab, Python and the numeric libraries (for reproducibility)."""
+    out = {
+        "placelab": __version__,
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+    }
+    for pkg in ("numpy", "scipy", "scikit-learn", "numba", "matplotlib", "skops"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = "absent"
+    return out
+
+
+def safe_name(s: str) -> str:
+    """A file-name-safe version of a split or method id (``a->b`` -> ``a_to_b``)."""
+    s = s.replace("->", "_to_")
+    return re.sub(r"[^A-Za-z0-9_.=-]+", "-", s).strip("-")
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
+
+
+def _clean(o: Any) -> Any:
+    """NaN -> None recursively (JSON has no NaN)."""
+    if isinstance(o, dict):
+        return {k: _clean(v) for k, v in o.items()}
+    if isinstance(o, list | tuple):
+        return [_clean(v) for v in o]
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return o
+
+
+def prediction_file(exp_name: str, p: Prediction) -> str:
+    """Relative path of a prediction CSV inside the report folder."""
+    return (
+        f"predictions/{safe_name(exp_name)}/{safe_name(p.split)}__{safe_name(p.method)}"
+        f"__rep{p.repetition}.csv"
+    )
+
+
+def write_predictions_csv(path: Path, p: Prediction) -> None:
+    """Per-scan predictions: ``scan_index, run, timestamp, x, y, theta, true_label, label,
+    p_<class>...`` (``true_label`` empty for unlabeled scans)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    names = p.class_names
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(
+            [
+                "scan_index",
+                "run",
+                "timestamp",
+                "x",
+                "y",
+                "theta",
+                "true_label",
+                "label",
+                *[f"p_{c}" for c in names],
+            ]
+        )
+        for i in range(len(p.y_pred)):
+            pose = p.poses[i] if p.poses is not None else (math.nan,) * 3
+            w.writerow(
+                [
+                    i,
+                    p.runs[i],
+                    _fmt_float(p.timestamps[i]),
+                    *(_fmt_float(v) for v in pose),
+                    names[p.y_true[i]] if p.y_true[i] >= 0 else "",
+                    names[p.y_pred[i]],
+                    *(f"{v:.6g}" for v in p.proba[i]),
+                ]
+            )
+
+
+def _fmt_float(v: float) -> str:
+    return "" if not math.isfinite(float(v)) else f"{float(v):.6f}"
+
+
+def _cell(stat: dict[str, Any] | None, reps: int) -> str:
+    if stat is None or stat.get("mean") is None or not math.isfinite(stat["mean"]):
+        return "-"
+    if reps > 1:
+        return f"{stat['mean']:.1f} ± {stat['std']:.1f}"
+    return f"{stat['mean']:.1f}"
+
+
+def _table_columns(t: TableResult, labels: dict[str, str]) -> list[tuple[str, str, str]]:
+    """``(split, method key, header)`` for every column, with the best-of column per split."""
+    cols = []
+    for s in t.splits:
+        for m in t.methods:
+            if (s, m) in t.cells:
+                cols.append((s, m, f"{s}<br>{labels.get(m, m)}"))
+        if s in t.best:
+            cols.append((s, t.best[s], f"{s}<br>{t.spec.best_label}*"))
+    return cols
+
+
+def table_markdown(t: TableResult, labels: dict[str, str], reps: int) -> str:
+    """One seed-style table: rows F-bar, per-class recall, accuracy, ECE; columns split/method."""
+    cols = _table_columns(t, labels)
+    class_names = next(iter(t.cells.values()))["class_names"] if t.cells else []
+    lines = ["| | " + " | ".join(h for _, _, h in cols) + " |", "|---|" + "---:|" * len(cols)]
+
+    def row(name: str, get: Any) -> None:
+        lines.append(
+            f"| {name} | "
+            + " | ".join(_cell(get(t.cells[(s, m)]), reps) for s, m, _ in cols)
+            + " |"
+        )
+
+    row("**F-bar**", lambda c: c["f_bar"])
+    for cname in class_names:
+        row(f"Re {cname}", lambda c, cname=cname: c["per_class"][cname]["recall"])
+    row("accuracy", lambda c: c["accuracy"])
+    row("ECE", lambda c: c["ece"])
+    out = "\n".join(lines)
+    if t.best:
+        chosen = ", ".join(f"{s}: {labels.get(m, m)}" for s, m in t.best.items())
+        among = [labels.get(m, m) for m in t.spec.best_of]
+        out += (
+            f"\n\n\\* {t.spec.best_label}: the method of {among} "
+            f"with the highest test F-bar on that split ({chosen}). The choice is made on the "
+            f"test data, so it favours the baseline."
+        )
+    return out
+
+
+def _figures(
+    res: ExperimentResult, t: TableResult, fig_dir: Path, rel: Path
+) -> list[tuple[str, str]]:
+    """Draw the table's figures; returns ``(caption, relative path)``."""
+    exp = res.experiment
+    out: list[tuple[str, str]] = []
+    labels = res.labels
+    tid = safe_name(t.spec.id)
+    preds0 = {(s, m): res.predictions.get((s, m, 0)) for s in t.splits for m in t.methods}
+    if "maps" in t.spec.figures:
+        mm = t.spec.map_method or t.spec.methods[-1]
+        for s in t.splits:
+            p = preds0.get((s, mm))
+            if p is None or p.poses is None or not np.isfinite(p.poses[:, :2]).any():
+                continue
+            meta = res.test_meta.get(s, {})
+            walls = meta.get("walls")
+            path = fig_dir / f"table-{tid}_map_{safe_name(s)}.png"
+            plot_run_map(
+                path,
+                p.poses,
+                p.y_true,
+                p.y_pred,
+                p.class_names,
+                walls=walls if walls else None,
+                endpoints=None if walls else meta.get("endpoints"),
+                title=f"{exp.name}, table {t.spec.id}, {s}: test run",
+                pred_title=labels.get(mm, mm),
+            )
+            out.append(
+                (
+                    f"Test run of {s}: ground truth (left), {labels.get(mm, mm)} (right)",
+                    str(rel / path.name),
+                )
+            )
+    if "confusion" in t.spec.figures and t.cells:
+        cells = [
+            (f"{s}: {labels.get(m, m)}", c["confusion"])
+            for (s, m), c in t.cells.items()
+            if m in t.spec.methods
+        ]
+        names = next(iter(t.cells.values()))["class_names"]
+        path = fig_dir / f"table-{tid}_confusion.png"
+        plot_confusions(
+            path,
+            cells,
+            names,
+            title=f"Table {t.spec.id}: confusion matrices "
+            f"(rows true, columns predicted; summed over repetitions)",
+            ncols=len([m for m in t.methods if m in t.spec.methods]) or None,
+        )
+        out.append(("Confusion matrices", str(rel / path.name)))
+    if "bars" in t.spec.figures and t.cells:
+        names = next(iter(t.cells.values()))["class_names"]
+        groups = []
+        for s in t.splits:
+            by_m = {}
+            for m in t.methods:
+                c = t.cells.get((s, m))
+                if c is None:
+                    continue
+                vals = {cn: c["per_class"][cn]["f_measure"]["mean"] for cn in names}
+                vals = {
+                    k: (None if v is None or not math.isfinite(v) else v) for k, v in vals.items()
+                }
+                vals["__mean__"] = c["f_bar"]["mean"]
+                by_m[labels.get(m, m)] = vals
+            groups.append((s, by_m))
+        path = fig_dir / f"table-{tid}_per-class.png"
+        plot_class_bars(
+            path,
+            groups,
+            names,
+            metric="F-measure",
+            title=f"Table {t.spec.id}: per-class F-measure (mean = F-bar)",
+        )
+        out.append(("Per-class F-measure", str(rel / path.name)))
+    if "reliability" in t.spec.figures:
+        from placelab.evaluation.metrics import calibration
+
+        curves = []
+        for m in t.methods:
+            ps = [p for (s, mk, _r), p in res.predictions.items() if mk == m and s in t.splits]
+            if not ps:
+                continue
+            y = np.concatenate([p.y_true for p in ps])
+            pr = np.concatenate([p.proba for p in ps])
+            curves.append((labels.get(m, m), calibration(y, pr)))
+        path = fig_dir / f"table-{tid}_reliability.png"
+        plot_reliability(
+            path,
+            curves,
+            title=f"Table {t.spec.id}: reliability of the posteriors (all splits pooled)",
+        )
+        out.append(("Reliability diagram", str(rel / path.name)))
+    return out
+
+
+def _data_markdown(res: ExperimentResult) -> str:
+    lines = []
+    for part, label in (("train_data", "training data"), ("data", "evaluation data")):
+        d = res.data_summary.get(part)
+        if not d:
+            continue
+        spec = res.experiment.train_data if part == "train_data" else res.experiment.data
+        lines.append(
+            f"- {label}: source `{spec.source}`"
+            + (f", scale {spec.scale:g}" if spec.source in ("fr-synthetic", "fr-maps") else "")
+        )
+        for b, info in d.items():
+            counts = "; ".join(
+                f"{run}: " + ", ".join(f"{c} {n}" for c, n in cc.items())
+                for run, cc in info["class_counts"].items()
+            )
+            lines.append(
+                f"  - `{b}`: {info['scans']} scans, {info['beams']} beams over "
+                f"{info['fov_deg']:g} deg, range_max {info['range_max']:g} m ({counts})"
+            )
+    return "\n".join(lines)
+
+
+def write_report(
+    results: ExperimentResult | Sequence[ExperimentResult],
+    out_dir: str | Path,
+    *,
+    figures: bool = True,
+    command: Sequence[str] | None = None,
+) -> Path:
+    """Write report.md, results.json, metrics.csv, predictions and figures to ``out_dir``.
+
+    Returns the path of report.md.
+    """
+    res_list = [results] if isinstance(results, ExperimentResult) else list(results)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    created = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+    vers = versions()
+    md = [
+        "# placelab evaluation report",
+        "",
+        f"Created {created} with placelab {vers['placelab']} (Python {vers['python']}, "
+        f"scikit-learn {vers['scikit-learn']}, numpy {vers['numpy']}). The exact configuration, "
+        f"seeds and versions are in `results.json` (and `config/`); per-scan predictions in "
+        f"`predictions/`. Cells are percent; with several repetitions, mean ± sample std.",
+        "",
+    ]
+    js: dict[str, Any] = {
+        "placelab_version": __version__,
+        "created": created,
+        "versions": vers,
+        "command": list(command) if command is not None else None,
+        "experiments": [],
+    }
+    csv_rows: list[list[Any]] = []
+    for res in res_list:
+        exp = res.experiment
+        ename = safe_name(exp.name)
+        md += [f"## {exp.title}", ""]
+        if exp.description:
+            md += [exp.description.strip(), ""]
+        md += [
+            f"Experiment `{exp.name}`, seed {exp.seed}, {exp.repetitions} repetition(s) "
+            f"(seeds {exp.seed}..{exp.seed + exp.repetitions - 1}), ran in {res.seconds:.1f} s.",
+            "",
+            _data_markdown(res),
+            "",
+        ]
+        if exp.source_path and Path(exp.source_path).is_file():
+            cfg = out / "config" / f"{ename}.toml"
+            cfg.parent.mkdir(parents=True, exist_ok=True)
+            cfg.write_text(Path(exp.source_path).read_text(encoding="utf-8"), encoding="utf-8")
+        pred_entries = []
+        for p in res.predictions.values():
+            rel = prediction_file(exp.name, p)
+            write_predictions_csv(out / rel, p)
+            pred_entries.append(
+                {
+                    "split": p.split,
+                    "method": p.method,
+                    "repetition": p.repetition,
+                    "file": rel,
+                    "class_names": p.class_names,
+                    "metrics": p.metrics,
+                    "calibration": {k: v for k, v in p.calibration.items()},
+                    "fit_seconds": p.fit_seconds,
+                    "predict_seconds": p.predict_seconds,
+                }
+            )
+        tables_js = []
+        for t in res.tables:
+            md += [
+                f"### Table {t.spec.id}: {t.spec.title}",
+                "",
+                f"Protocol: {_PROTOCOL_TEXT[t.spec.protocol]}.",
+                "",
+            ]
+            if t.spec.note:
+                md += [t.spec.note.strip(), ""]
+            md += [table_markdown(t, res.labels, exp.repetitions), ""]
+            if figures:
+                rel = Path("figures") / ename
+                for caption, path in _figures(res, t, out / rel, rel):
+                    md += [f"![{caption}]({path})", ""]
+            cells_js = []
+            for (s, m), c in t.cells.items():
+                cells_js.append(
+                    {"split": s, "method": m, "label": res.labels.get(m, m), "metrics": c}
+                )
+                csv_rows += _csv_rows(exp.name, t.spec.id, s, m, res.labels.get(m, m), c)
+            tables_js.append(
+                {
+                    "id": t.spec.id,
+                    "title": t.spec.title,
+                    "protocol": t.spec.protocol,
+                    "splits": t.splits,
+                    "methods": t.methods,
+                    "best": t.best,
+                    "cells": cells_js,
+                }
+            )
+        js["experiments"].append(
+            {
+                "name": exp.name,
+                "title": exp.title,
+                "seed": exp.seed,
+                "repetitions": exp.repetitions,
+                "seconds": res.seconds,
+                "config": exp.to_dict(),
+                "config_raw": exp.raw,
+                "data": res.data_summary,
+                "labels": res.labels,
+                "tables": tables_js,
+                "predictions": pred_entries,
+            }
+        )
+    (out / "results.json").write_text(
+        json.dumps(_clean(js), indent=1, default=_json_default), encoding="utf-8"
+    )
+    with (out / "metrics.csv").open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(
+            [
+                "experiment",
+                "table",
+                "split",
+                "method",
+                "label",
+                "metric",
+                "class",
+                "mean",
+                "std",
+                "n",
+            ]
+        )
+        w.writerows(csv_rows)
+    path = out / "report.md"
+    path.write_text("\n".join(md).rstrip() + "\n", encoding="utf-8")
+    return path
+
+
+def _csv_rows(
+    exp: str, table: str, split: str, method: str, label: str, c: dict[str, Any]
+) -> list[list[Any]]:
+    rows = []
+    for key in ("f_bar", "accuracy", "ece"):
+        st = c[key]
+        rows.append(
+            [exp, table, split, method, label, key, "", st["mean"], st["std"], st.get("n", "")]
+        )
+    for cname, d in c["per_class"].items():
+        for key, st in d.items():
+            rows.append(
+                [exp, table, split, method, label, key, cname, st["mean"], st["std"], st["n"]]
+            )
+    return rows

@@ -1,0 +1,462 @@
+"""Running an experiment: data -> features -> fit every method on every split -> predictions.
+
+The runner knows the protocols (which scans train, which test) and nothing about particular
+models: it calls the injected :class:`Components` (by default the real simulator/readers,
+feature extractor and ``placelab.models.make_model``), so tests can run it on tiny fakes.
+A fit is shared between tables that ask for the same method on the same split (Table IV
+reuses Table III's SVMs).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from placelab.evaluation.data import is_fixed, layout_summary, load_data
+from placelab.evaluation.errors import EvaluationError
+from placelab.evaluation.experiment import DataSpec, Experiment, MethodSpec, TableSpec
+from placelab.evaluation.metrics import aggregate_metrics, calibration, classification_metrics
+from placelab.scan import UNLABELED, ScanSet
+
+
+class Progress(Protocol):
+    """Progress hook: ``start(total)`` once, then ``step(description)`` per finished unit."""
+
+    def start(self, total: int) -> None: ...
+
+    def step(self, description: str) -> None: ...
+
+
+class _NoProgress:
+    def start(self, total: int) -> None:
+        pass
+
+    def step(self, description: str) -> None:
+        pass
+
+
+def _default_features(scans: ScanSet, config: Mapping[str, Any]) -> np.ndarray:
+    from placelab.features import FeatureConfig, extract_features
+
+    return extract_features(scans, FeatureConfig.from_dict(dict(config)) if config else None)
+
+
+def _default_make_model(name: str, params: Mapping[str, Any]) -> Any:
+    from placelab.models import make_model
+
+    return make_model(name, **dict(params))
+
+
+@dataclass
+class Components:
+    """What the runner calls; defaults are the real packages."""
+
+    load_data: Callable[[DataSpec, int], dict[str, ScanSet]] = load_data
+    extract_features: Callable[[ScanSet, Mapping[str, Any]], np.ndarray] = _default_features
+    make_model: Callable[[str, Mapping[str, Any]], Any] = _default_make_model
+
+
+@dataclass
+class Split:
+    """One train/test split of a protocol (``id`` e.g. ``fr52`` or ``fr52->fr101``)."""
+
+    id: str
+    train_building: str
+    test_building: str
+    train: ScanSet
+    test: ScanSet
+    X_train: np.ndarray
+    X_test: np.ndarray
+
+
+@dataclass
+class Prediction:
+    """A method's output on a split's test scans (one repetition).
+
+    ``y_true``/``y_pred`` are codes into ``class_names``; ``proba`` is ``(M, K)``.
+    """
+
+    split: str
+    method: str
+    repetition: int
+    class_names: list[str]
+    y_true: np.ndarray
+    y_pred: np.ndarray
+    proba: np.ndarray
+    runs: np.ndarray
+    timestamps: np.ndarray
+    poses: np.ndarray | None
+    fit_seconds: float
+    predict_seconds: float
+    metrics: dict[str, Any] = field(default_factory=dict)
+    calibration: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class TableResult:
+    """The aggregated cells of one table: ``cells[(split, method)] = aggregate_metrics``."""
+
+    spec: TableSpec
+    splits: list[str]
+    methods: list[str]
+    cells: dict[tuple[str, str], dict[str, Any]]
+    best: dict[str, str] = field(default_factory=dict)  # split -> chosen method (best_of)
+
+
+@dataclass
+class ExperimentResult:
+    experiment: Experiment
+    predictions: dict[tuple[str, str, int], Prediction]
+    tables: list[TableResult]
+    labels: dict[str, str]  # method key -> display label
+    data_summary: dict[str, Any]
+    seconds: float
+    # split id -> what a map figure needs about its test building (walls, endpoints)
+    test_meta: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+
+def _split_runs(exp: Experiment, building: str, s: ScanSet) -> tuple[ScanSet, ScanSet]:
+    runs = s.run_names
+    need = max(exp.train_run, exp.test_run) + 1
+    if len(runs) < need:
+        raise EvaluationError(
+            f"building {building!r} has runs {list(runs)}; the intra-building protocol needs "
+            f"run {exp.train_run} for training and run {exp.test_run} for testing"
+        )
+    return s.by_run(runs[exp.train_run]), s.by_run(runs[exp.test_run])
+
+
+class _FeatureCache:
+    def __init__(self, comp: Components, config: Mapping[str, Any]) -> None:
+        self.comp = comp
+        self.config = config
+        self._cache: dict[int, tuple[ScanSet, np.ndarray]] = {}
+
+    def __call__(self, s: ScanSet) -> np.ndarray:
+        hit = self._cache.get(id(s))
+        if hit is None:
+            x = np.asarray(self.comp.extract_features(s, self.config), dtype=np.float64)
+            if x.ndim != 2 or x.shape[0] != len(s):
+                raise EvaluationError(
+                    f"feature extractor returned shape {x.shape} for {len(s)} scans"
+                )
+            hit = (s, x)  # keep s alive so its id stays unique
+            self._cache[id(s)] = hit
+        return hit[1]
+
+
+def _make_splits(
+    exp: Experiment,
+    table: TableSpec,
+    data: dict[str, ScanSet],
+    train_data: dict[str, ScanSet] | None,
+    feats: _FeatureCache,
+) -> list[Split]:
+    out: list[Split] = []
+
+    def run_idx(s: ScanSet, sub: ScanSet) -> np.ndarray:
+        return np.isin(s.runs, np.unique(sub.runs))
+
+    if table.protocol in ("intra", "cross"):
+        parts = {b: _split_runs(exp, b, s) for b, s in data.items()}
+        pairs = (
+            [(b, b) for b in data]
+            if table.protocol == "intra"
+            else [(a, b) for a in data for b in data if a != b]
+        )
+        if not pairs:
+            raise EvaluationError(
+                f"table {table.id}: the cross-building protocol needs at least two buildings, "
+                f"got {list(data)}"
+            )
+        for a, b in pairs:
+            tr, te = parts[a][0], parts[b][1]
+            xa, xb = feats(data[a]), feats(data[b])
+            out.append(
+                Split(
+                    id=a if a == b else f"{a}->{b}",
+                    train_building=a,
+                    test_building=b,
+                    train=tr,
+                    test=te,
+                    X_train=xa[run_idx(data[a], tr)],
+                    X_test=xb[run_idx(data[b], te)],
+                )
+            )
+        return out
+    assert train_data is not None
+    src = list(train_data)
+    train_sets = [train_data[b] for b in src]
+    train = train_sets[0] if len(train_sets) == 1 else ScanSet.concat(train_sets)
+    x_train = np.concatenate([feats(s) for s in train_sets])
+    name = "+".join(src)
+    for b, s in data.items():
+        out.append(Split(f"{name}->{b}", name, b, train, s, x_train, feats(s)))
+    return out
+
+
+def _align(train: ScanSet, test: ScanSet) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """Common class list (training classes first) and both label arrays re-coded into it."""
+    names = list(train.class_names) + [c for c in test.class_names if c not in train.class_names]
+    lut_tr = np.array([names.index(c) for c in train.class_names] + [UNLABELED], dtype=np.int64)
+    lut_te = np.array([names.index(c) for c in test.class_names] + [UNLABELED], dtype=np.int64)
+    return names, lut_tr[np.asarray(train.labels)], lut_te[np.asarray(test.labels)]
+
+
+def _full_proba(model: Any, p: np.ndarray, k: int) -> np.ndarray:
+    """Model probabilities (columns = ``model.classes_``) spread over all ``k`` classes."""
+    classes = np.asarray(getattr(model, "classes_", np.arange(p.shape[1])), dtype=np.int64)
+    out = np.zeros((p.shape[0], k))
+    out[:, classes] = p
+    return out
+
+
+def _check_layouts(split: Split) -> None:
+    if not split.train.layout.matches(split.test.layout):
+        raise EvaluationError(
+            f"split {split.id}: training scans have {split.train.layout.describe()} but test "
+            f"scans have {split.test.layout.describe()}; a model is valid only for the beam "
+            f"layout it was trained on (simulate the training data with the test layout)"
+        )
+
+
+def _count_units(exp: Experiment, data: Mapping[str, ScanSet], n_train: int) -> int:
+    nb = len(data)
+    fits = 0
+    for t in exp.tables:
+        n_split = {"intra": nb, "cross": nb * (nb - 1), "transfer": nb}[t.protocol]
+        fits += n_split * len(t.methods)
+    return exp.repetitions * (1 + fits)
+
+
+def _record(
+    split: Split,
+    key: str,
+    rep: int,
+    names: list[str],
+    y_te: np.ndarray,
+    proba: np.ndarray,
+    fit_s: float,
+    pred_s: float,
+) -> Prediction:
+    y_pred = proba.argmax(axis=1).astype(np.int64)
+    pred = Prediction(
+        split=split.id,
+        method=key,
+        repetition=rep,
+        class_names=names,
+        y_true=y_te,
+        y_pred=y_pred,
+        proba=proba,
+        runs=np.asarray(split.test.runs),
+        timestamps=np.asarray(split.test.timestamps),
+        poses=None if split.test.poses is None else np.asarray(split.test.poses),
+        fit_seconds=fit_s,
+        predict_seconds=pred_s,
+    )
+    pred.metrics = classification_metrics(y_te, y_pred, names)
+    pred.calibration = calibration(y_te, proba)
+    return pred
+
+
+def run_experiment(
+    exp: Experiment,
+    *,
+    components: Components | None = None,
+    progress: Progress | None = None,
+) -> ExperimentResult:
+    """Run every table of ``exp`` for every repetition; returns predictions and aggregates.
+
+    Repetition ``r`` uses seed ``exp.seed + r`` for the simulated data. Data that does not
+    depend on the seed (files, real logs) is loaded once and the repetitions differ only by
+    the models' seeds, if any.
+    """
+    comp = components or Components()
+    prog = progress or _NoProgress()
+    t0 = time.perf_counter()
+    predictions: dict[tuple[str, str, int], Prediction] = {}
+    splits_of: dict[str, list[str]] = {t.id: [] for t in exp.tables}
+    data_summary: dict[str, Any] = {}
+    test_meta: dict[str, dict[str, Any]] = {}
+    cached: dict[str, dict[str, ScanSet]] = {}
+    started = False
+    for rep in range(exp.repetitions):
+        seed = exp.seed + rep
+
+        def get(spec: DataSpec, tag: str, seed: int = seed) -> dict[str, ScanSet]:
+            if is_fixed(spec) and tag in cached:
+                return cached[tag]
+            d = comp.load_data(spec, seed)
+            cached[tag] = d
+            return d
+
+        data = get(exp.data, "data")
+        train_data = get(exp.train_data, "train") if exp.train_data is not None else None
+        if not started:
+            prog.start(_count_units(exp, data, 0))
+            started = True
+            data_summary = {
+                "data": {b: layout_summary(s) for b, s in data.items()},
+                "train_data": None
+                if train_data is None
+                else {b: layout_summary(s) for b, s in train_data.items()},
+            }
+        feats = _FeatureCache(comp, exp.features)
+        prog.step(f"rep {rep + 1}: data and features")
+        fitted: dict[tuple[str, str], tuple[Any, float]] = {}
+        for table in exp.tables:
+            splits = _make_splits(exp, table, data, train_data, feats)
+            if rep == 0:
+                splits_of[table.id] = [s.id for s in splits]
+            for split in splits:
+                _check_layouts(split)
+                if split.id not in test_meta:
+                    test_meta[split.id] = {
+                        "walls": split.test.meta.get("walls"),
+                        "building": split.test_building,
+                        "train_building": split.train_building,
+                    }
+                    if split.test.poses is not None and not split.test.meta.get("walls"):
+                        from placelab.viz import scan_endpoints
+
+                        test_meta[split.id]["endpoints"] = scan_endpoints(
+                            split.test.ranges,
+                            split.test.layout.angles,
+                            split.test.poses,
+                            range_max=split.test.range_max,
+                            max_points=60_000,
+                        )
+                names, y_tr, y_te = _align(split.train, split.test)
+                keep = y_tr >= 0
+                for key in table.methods:
+                    if (split.id, key, rep) in predictions:
+                        prog.step(f"{split.id}: {key} (shared)")
+                        continue
+                    m = exp.methods[key]
+                    _fit_predict(
+                        comp,
+                        m,
+                        exp.methods,
+                        split,
+                        rep,
+                        names,
+                        y_tr,
+                        keep,
+                        y_te,
+                        fitted,
+                        predictions,
+                    )
+                    prog.step(f"{split.id}: {m.display}")
+    tables = [_aggregate(t, splits_of[t.id], predictions, exp) for t in exp.tables]
+    labels = {k: m.display for k, m in exp.methods.items()}
+    for _s, key, _r in predictions:
+        if key not in labels:  # DBMM components
+            base, _, part = key.partition(":")
+            labels[key] = f"{labels.get(base, base)} {part}"
+    return ExperimentResult(
+        experiment=exp,
+        predictions=predictions,
+        tables=tables,
+        labels=labels,
+        data_summary=data_summary,
+        seconds=time.perf_counter() - t0,
+        test_meta=test_meta,
+    )
+
+
+def _fit_predict(
+    comp: Components,
+    m: MethodSpec,
+    methods: Mapping[str, MethodSpec],
+    split: Split,
+    rep: int,
+    names: list[str],
+    y_tr: np.ndarray,
+    keep: np.ndarray,
+    y_te: np.ndarray,
+    fitted: dict[tuple[str, str], tuple[Any, float]],
+    predictions: dict[tuple[str, str, int], Prediction],
+) -> None:
+    k = len(names)
+    if keep.sum() == 0:
+        raise EvaluationError(f"split {split.id}: the training scans carry no labels")
+    owner = m.shares_fit_with or m.key
+    hit = fitted.get((split.id, owner))
+    if hit is None:
+        spec = methods[owner]
+        model = comp.make_model(spec.model, spec.params)
+        if spec.predict_params:
+            model.set_params(**spec.predict_params)
+        t = time.perf_counter()
+        model.fit(split.X_train[keep], y_tr[keep], runs=np.asarray(split.train.runs)[keep])
+        hit = (model, time.perf_counter() - t)
+        fitted[(split.id, owner)] = hit
+    model, fit_s = hit
+    if m.predict_params:
+        model.set_params(**m.predict_params)
+    runs = np.asarray(split.test.runs)
+    t = time.perf_counter()
+    proba = _full_proba(model, np.asarray(model.predict_proba(split.X_test, runs=runs)), k)
+    pred_s = time.perf_counter() - t
+    predictions[(split.id, m.key, rep)] = _record(
+        split, m.key, rep, names, y_te, proba, fit_s, pred_s
+    )
+    if m.components and hasattr(model, "base_proba"):
+        # The seed compares the base classifiers, the static mixture and the dynamic model on
+        # the same scans; the model exposes the first two.
+        bases = model.base_proba(split.X_test)
+        for i, p in enumerate(bases):
+            key = f"{m.key}:base-{_base_name(model, i)}"
+            predictions[(split.id, key, rep)] = _record(
+                split, key, rep, names, y_te, _full_proba(model, np.asarray(p), k), fit_s, 0.0
+            )
+        mix = model.mixture_proba(split.X_test)
+        key = f"{m.key}:static-mixture"
+        predictions[(split.id, key, rep)] = _record(
+            split, key, rep, names, y_te, _full_proba(model, np.asarray(mix), k), fit_s, 0.0
+        )
+
+
+def _base_name(model: Any, i: int) -> str:
+    names = getattr(model, "base_names_", None)
+    return str(names[i]) if names is not None and i < len(names) else str(i + 1)
+
+
+def _aggregate(
+    table: TableSpec,
+    splits: list[str],
+    predictions: Mapping[tuple[str, str, int], Prediction],
+    exp: Experiment,
+) -> TableResult:
+    methods = list(table.methods)
+    extra = sorted(
+        {k for (_s, k, _r) in predictions if any(k.startswith(m + ":") for m in methods)}
+    )
+    methods += extra
+    cells: dict[tuple[str, str], dict[str, Any]] = {}
+    for s in splits:
+        for m in methods:
+            reps = [
+                predictions[(s, m, r)] for r in range(exp.repetitions) if (s, m, r) in predictions
+            ]
+            if reps:
+                agg = aggregate_metrics([p.metrics for p in reps])
+                agg["ece"] = _mean([p.calibration["ece"] for p in reps])
+                agg["fit_seconds"] = _mean([p.fit_seconds for p in reps])
+                cells[(s, m)] = agg
+    best: dict[str, str] = {}
+    if table.best_of:
+        for s in splits:
+            cand = [m for m in table.best_of if (s, m) in cells]
+            if cand:
+                best[s] = max(cand, key=lambda m: cells[(s, m)]["f_bar"]["mean"])
+    return TableResult(table, splits, methods, cells, best)
+
+
+def _mean(v: list[float]) -> dict[str, float]:
+    a = np.asarray(v, dtype=np.float64)
+    return {"mean": float(a.mean()), "std": float(a.std(ddof=1)) if a.size > 1 else 0.0}

@@ -1,0 +1,162 @@
+"""The runner and the report writer on fake components: files exist, parse, and every number
+equals what the metrics compute on the saved per-scan predictions."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from placelab.evaluation import (
+    EvaluationError,
+    aggregate_metrics,
+    classification_metrics,
+    parse_experiment,
+    run_experiment,
+    write_report,
+)
+from test_eval_fakes import FAKE_TOML, fake_components
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    exp = parse_experiment(FAKE_TOML)
+    res = run_experiment(exp, components=fake_components())
+    out = tmp_path_factory.mktemp("report")
+    write_report(res, out)
+    return out
+
+
+def _read_predictions(path: Path) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    pcols = [c for c in rows[0] if c.startswith("p_")]
+    names = [c[2:] for c in pcols]
+    y_true = np.array([names.index(r["true_label"]) if r["true_label"] else -1 for r in rows])
+    y_pred = np.array([names.index(r["label"]) for r in rows])
+    proba = np.array([[float(r[c]) for c in pcols] for r in rows])
+    assert [int(r["scan_index"]) for r in rows] == list(range(len(rows)))
+    return names, y_true, y_pred, proba
+
+
+def test_report_files_exist(report: Path) -> None:
+    md = (report / "report.md").read_text()
+    for tid in ("III", "IV", "V"):
+        assert f"### Table {tid}:" in md
+    assert "best single SVM*" in md
+    figs = sorted((report / "figures" / "fake").glob("*.png"))
+    names = {f.name for f in figs}
+    assert {"table-III_map_a.png", "table-IV_reliability.png", "table-V_confusion.png"} <= names
+    for f in figs:  # real PNGs, not empty files
+        assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert f.stat().st_size > 5000
+    # every figure linked from report.md exists
+    for line in md.splitlines():
+        if line.startswith("!["):
+            assert (report / line.split("](")[1].rstrip(")")).is_file()
+
+
+def test_results_json_matches_saved_predictions(report: Path) -> None:
+    js = json.loads((report / "results.json").read_text())
+    assert js["versions"]["placelab"] and js["versions"]["scikit-learn"]
+    exp = js["experiments"][0]
+    assert exp["seed"] == 3 and exp["repetitions"] == 2
+    assert exp["config"]["methods"]["lr"]["model"] == "svm-b"
+    by_key: dict[tuple[str, str], list[dict]] = {}
+    for entry in exp["predictions"]:
+        names, y_true, y_pred, proba = _read_predictions(report / entry["file"])
+        assert np.allclose(proba.sum(axis=1), 1.0, atol=1e-4)
+        m = classification_metrics(y_true, y_pred, names)
+        assert m["confusion"] == entry["metrics"]["confusion"]
+        assert m["f_bar"] == pytest.approx(entry["metrics"]["f_bar"])
+        by_key.setdefault((entry["split"], entry["method"]), []).append(m)
+    for table in exp["tables"]:
+        for cell in table["cells"]:
+            agg = aggregate_metrics(by_key[(cell["split"], cell["method"])])
+            got = cell["metrics"]
+            assert got["f_bar"]["mean"] == pytest.approx(agg["f_bar"]["mean"])
+            assert got["f_bar"]["std"] == pytest.approx(agg["f_bar"]["std"])
+            assert got["accuracy"]["mean"] == pytest.approx(agg["accuracy"]["mean"])
+    assert {tuple(s) for s in [exp["tables"][2]["splits"]]} == {("a->b", "b->a")}
+
+
+def test_report_md_and_csv_carry_the_same_numbers(report: Path) -> None:
+    js = json.loads((report / "results.json").read_text())
+    cell = js["experiments"][0]["tables"][0]["cells"][0]
+    fbar = cell["metrics"]["f_bar"]
+    md = (report / "report.md").read_text()
+    assert f"{fbar['mean']:.1f} ± {fbar['std']:.1f}" in md
+    with (report / "metrics.csv").open(newline="") as fh:
+        rows = [
+            r
+            for r in csv.DictReader(fh)
+            if r["table"] == "III"
+            and r["split"] == cell["split"]
+            and r["method"] == cell["method"]
+            and r["metric"] == "f_bar"
+        ]
+    assert len(rows) == 1 and float(rows[0]["mean"]) == pytest.approx(fbar["mean"])
+
+
+def test_best_of_picks_the_highest_test_fbar(report: Path) -> None:
+    js = json.loads((report / "results.json").read_text())
+    t4 = js["experiments"][0]["tables"][1]
+    for split, chosen in t4["best"].items():
+        cells = {
+            c["method"]: c["metrics"]["f_bar"]["mean"]
+            for c in js["experiments"][0]["tables"][0]["cells"]
+            if c["split"] == split
+        }
+        assert cells[chosen] == max(cells.values())
+
+
+@pytest.mark.parametrize(
+    ("patch", "match"),
+    [
+        (('protocol = "cross"', 'protocol = "sideways"'), "protocol"),
+        (('methods = ["lr"]\n', 'methods = ["nope"]\n'), "unknown method 'nope'"),
+        (("repetitions = 2", "repetitions = 0"), "repetitions"),
+        (("[data]", "bogus = 1\n[data]"), "unknown field"),
+        (('source = "fr-synthetic"', 'source = "mars"'), "data.source"),
+    ],
+)
+def test_bad_experiment_files_name_the_field(patch: tuple[str, str], match: str) -> None:
+    with pytest.raises(EvaluationError, match=match):
+        parse_experiment(FAKE_TOML.replace(*patch), source="x.toml")
+
+
+def test_sweep_expands_and_shares_one_fit() -> None:
+    exp = parse_experiment(FAKE_TOML)
+    keys = [k for k in exp.methods if k.startswith("sweep[")]
+    assert keys == ["sweep[C=0.01]", "sweep[C=1.0]"]
+    assert exp.methods[keys[1]].shares_fit_with == keys[0]
+    assert exp.methods[keys[1]].predict_params == {"C": 1.0}
+
+
+def test_layout_mismatch_between_train_and_test_is_an_error() -> None:
+    from placelab.evaluation import Components
+    from placelab.scan import BeamLayout, ScanSet
+    from test_eval_fakes import fake_building
+
+    def load(spec, seed):  # building b has 8 beams, a has 16
+        b = fake_building("b", seed)
+        b8 = ScanSet(
+            np.asarray(b.ranges)[:, :8],
+            BeamLayout.from_fov(180.0, 8),
+            range_max=20.0,
+            labels=b.labels,
+            class_names=b.class_names,
+            runs=b.runs,
+        )
+        return {"a": fake_building("a", seed), "b": b8}
+
+    comp = fake_components()
+    comp = Components(load, comp.extract_features, comp.make_model)
+    text = (
+        FAKE_TOML.split("[[tables]]")[0] + '[[tables]]\nid="V"\nprotocol="cross"\nmethods=["lr"]\n'
+    )
+    with pytest.raises(EvaluationError, match="beam layout"):
+        run_experiment(parse_experiment(text), components=comp)
