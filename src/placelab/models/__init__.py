@@ -1,0 +1,36 @@
+"""Base classifiers, DBMM (``../shared/spec/dbmm.md``), baselines and model persistence.
+
+Every model is a scikit-learn classifier on a feature matrix ``X (M, F)`` with labels
+``y (M,)`` and, for the temporal models, the run of each row ``runs (M,)``:
+``fit(X, y, runs=None)``, ``predict_proba(X, runs=None)``, ``predict(X, runs=None)``.
+"""
+
+from placelab.models.base import CalibratedSVC, SubsetClassifier, make_mlp, resolve_subset
+from placelab.models.dbmm import DBMMClassifier, HMMClassifier, MixtureModel, OnlineFilter
+from placelab.models.errors import ModelError
+from placelab.models.fusion import dynamic_posterior, entropy_weights, hmm_forward, mean_entropy
+from placelab.models.persistence import TRUSTED_TYPES, check_metadata, load_model, save_model
+from placelab.models.presets import MODEL_DESCRIPTIONS, MODEL_NAMES, make_model
+
+__all__ = [
+    "MODEL_DESCRIPTIONS",
+    "MODEL_NAMES",
+    "TRUSTED_TYPES",
+    "CalibratedSVC",
+    "DBMMClassifier",
+    "HMMClassifier",
+    "MixtureModel",
+    "ModelError",
+    "OnlineFilter",
+    "SubsetClassifier",
+    "check_metadata",
+    "dynamic_posterior",
+    "entropy_weights",
+    "hmm_forward",
+    "load_model",
+    "make_mlp",
+    "make_model",
+    "mean_entropy",
+    "resolve_subset",
+    "save_model",
+]

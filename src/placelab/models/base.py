@@ -1,0 +1,233 @@
+"""Base classifiers and their feature subsets.
+
+``CalibratedSVC`` is the seed's base classifier: an RBF SVM on standardised inputs whose
+decision values are calibrated into probabilities by ``CalibratedClassifierCV`` (Platt sigmoid
+on internal cross-validation, like libsvm's ``-b 1``; ``SVC(probability=True)`` is deprecated
+in scikit-learn 1.9). ``SubsetClassifier`` applies any classifier to a feature subset and is the
+single-classifier baseline (``svm-b``, ``svm-p``, ``svm-bp``).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+
+import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin, clone
+from sklearn.calibration import CalibratedClassifierCV
+from sklearn.frozen import FrozenEstimator
+from sklearn.model_selection import StratifiedKFold
+from sklearn.neural_network import MLPClassifier
+from sklearn.pipeline import Pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from placelab.models.errors import ModelError
+
+#: A feature subset: a name of placelab.features ("B", "P", "BP"), column indices, or None (all).
+FeatureSubset = str | Sequence[int] | np.ndarray | None
+
+#: Number of features of placelab.features; named subsets need exactly this many columns.
+N_LASER_FEATURES = 50
+
+
+def resolve_subset(subset: FeatureSubset, n_features: int) -> np.ndarray:
+    """Column indices (int64, sorted as given) of ``subset`` for a matrix with ``n_features``.
+
+    Named subsets come from :func:`placelab.features.subset_indices` and need the 50 laser
+    features; a list of indices works for any matrix; None takes every column.
+    """
+    if subset is None:
+        return np.arange(n_features, dtype=np.int64)
+    if isinstance(subset, str):
+        if n_features != N_LASER_FEATURES:
+            raise ModelError(
+                f"feature subset {subset!r} names columns of the {N_LASER_FEATURES} laser "
+                f"features, "
+                f"but X has {n_features} columns; give column indices instead"
+            )
+        # Imported here: models otherwise depends on NumPy matrices only (docs/architecture.md).
+        from placelab.features import subset_indices
+
+        try:
+            return np.asarray(subset_indices(subset), dtype=np.int64)
+        except Exception as exc:  # the features package raises its own error class
+            raise ModelError(f"unknown feature subset {subset!r}: {exc}") from exc
+    idx = np.asarray(subset)
+    if idx.ndim != 1 or idx.size == 0 or not np.issubdtype(idx.dtype, np.integer):
+        raise ModelError(
+            f"feature subset must be a name or a non-empty list of ints, got {subset!r}"
+        )
+    if idx.min() < 0 or idx.max() >= n_features:
+        raise ModelError(
+            f"feature subset {idx.tolist()} has indices outside 0..{n_features - 1} (X has "
+            f"{n_features} columns)"
+        )
+    return idx.astype(np.int64)
+
+
+def align_proba(proba: np.ndarray, est_classes: np.ndarray, classes: np.ndarray) -> np.ndarray:
+    """Columns of ``proba`` (M, k) for ``est_classes`` placed into (M, K) columns of ``classes``
+    (sorted); classes the estimator never saw get probability 0."""
+    if len(est_classes) == len(classes) and np.array_equal(est_classes, classes):
+        return np.asarray(proba, dtype=np.float64)
+    pos = np.searchsorted(classes, est_classes)
+    if np.any(pos >= len(classes)) or not np.array_equal(classes[pos], est_classes):
+        raise ModelError(f"estimator classes {est_classes.tolist()} not in {classes.tolist()}")
+    out = np.zeros((proba.shape[0], len(classes)))
+    out[:, pos] = proba
+    return out
+
+
+class CalibratedSVC(ClassifierMixin, BaseEstimator):
+    """RBF SVM with standardised inputs and calibrated probabilities (the seed's base classifier).
+
+    Parameters
+    ----------
+    C, gamma, kernel, class_weight, cache_size:
+        Passed to :class:`sklearn.svm.SVC` (``cache_size`` in MB).
+    method:
+        Calibration, ``"sigmoid"`` (Platt, as libsvm) or ``"isotonic"``.
+    cv:
+        Folds of the internal calibration split (reduced to the smallest class count; with a
+        class of a single sample the SVM is calibrated on its own training data).
+    ensemble:
+        False (default): one SVM on all data, calibrated on cross-validated decision values
+        (libsvm ``-b 1``; one SVM to evaluate at prediction). True: average of ``cv`` SVMs.
+    standardize:
+        Standardise each feature (zero mean, unit variance) before the SVM.
+    random_state:
+        Seed of the calibration folds' shuffling.
+    """
+
+    def __init__(
+        self,
+        C: float = 1.0,
+        gamma: float | str = "scale",
+        kernel: str = "rbf",
+        class_weight: dict | str | None = None,
+        method: str = "sigmoid",
+        cv: int = 3,
+        ensemble: bool = False,
+        standardize: bool = True,
+        cache_size: float = 500.0,
+        random_state: int | None = None,
+    ) -> None:
+        self.C = C
+        self.gamma = gamma
+        self.kernel = kernel
+        self.class_weight = class_weight
+        self.method = method
+        self.cv = cv
+        self.ensemble = ensemble
+        self.standardize = standardize
+        self.cache_size = cache_size
+        self.random_state = random_state
+
+    def fit(self, X: np.ndarray, y: np.ndarray) -> CalibratedSVC:
+        """Fit on X (M, F) and labels y (M,)."""
+        X, y = validate_data(self, X, y)
+        check_classification_targets(y)
+        classes, counts = np.unique(y, return_counts=True)
+        if len(classes) < 2:
+            raise ModelError(
+                f"CalibratedSVC needs at least 2 classes in y, got {len(classes)} class"
+            )
+        svc = SVC(
+            C=self.C,
+            kernel=self.kernel,
+            gamma=self.gamma,
+            class_weight=self.class_weight,
+            cache_size=self.cache_size,
+        )
+        pre = [("scaler", StandardScaler())] if self.standardize else []
+        n_cv = int(min(self.cv, counts.min()))
+        if n_cv >= 2:
+            folds = StratifiedKFold(n_cv, shuffle=True, random_state=self.random_state)
+            cal = CalibratedClassifierCV(
+                svc, method=self.method, cv=folds, ensemble=bool(self.ensemble)
+            )
+            model = Pipeline([*pre, ("calibrated", cal)]) if pre else cal
+            model.fit(X, y)
+        else:
+            # No fold can hold out a one-sample class: calibrate on the training decisions.
+            inner = Pipeline([*pre, ("svc", svc)]).fit(X, y)
+            # A frozen model ignores the folds (so the warning about the one-sample class is
+            # moot), and ensemble=False fits one calibrator on all rows.
+            cal = CalibratedClassifierCV(FrozenEstimator(inner), method=self.method, ensemble=False)
+            with warnings.catch_warnings():
+                warnings.filterwarnings("ignore", "The least populated class", UserWarning)
+                model = cal.fit(X, y)
+        self.model_ = model
+        self.classes_ = model.classes_
+        return self
+
+    def predict_proba(self, X: np.ndarray) -> np.ndarray:
+        """Calibrated class probabilities (M, K), columns in ``classes_`` order."""
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False)
+        return self.model_.predict_proba(X)
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        """Arg-max class of :meth:`predict_proba` (M,)."""
+        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+
+
+def make_mlp(
+    hidden_layer_sizes: tuple[int, ...] = (64,),
+    alpha: float = 1e-3,
+    max_iter: int = 500,
+    random_state: int | None = None,
+) -> Pipeline:
+    """Standardised-input MLP with probabilities (the RGB-D DBMM's second base classifier)."""
+    return Pipeline(
+        [
+            ("scaler", StandardScaler()),
+            (
+                "mlp",
+                MLPClassifier(
+                    hidden_layer_sizes=hidden_layer_sizes,
+                    alpha=alpha,
+                    max_iter=max_iter,
+                    early_stopping=False,
+                    random_state=random_state,
+                ),
+            ),
+        ]
+    )
+
+
+class SubsetClassifier(ClassifierMixin, BaseEstimator):
+    """Any probabilistic classifier applied to a feature subset: the single-classifier baseline.
+
+    ``fit(X, y, runs=None)`` / ``predict_proba(X, runs=None)``: ``runs`` is accepted for the
+    common interface and ignored (the baseline has no temporal model).
+    """
+
+    def __init__(self, estimator: BaseEstimator, feature_subset: FeatureSubset = None) -> None:
+        self.estimator = estimator
+        self.feature_subset = feature_subset
+
+    def fit(self, X: np.ndarray, y: np.ndarray, runs: object = None) -> SubsetClassifier:
+        """Fit a clone of ``estimator`` on the subset's columns of X (M, F)."""
+        X, y = validate_data(self, X, y)
+        check_classification_targets(y)
+        self.feature_indices_ = resolve_subset(self.feature_subset, X.shape[1])
+        est = clone(self.estimator).fit(X[:, self.feature_indices_], y)
+        if not hasattr(est, "predict_proba"):
+            raise ModelError(f"{type(est).__name__} has no predict_proba")
+        self.estimator_ = est
+        self.classes_ = est.classes_
+        return self
+
+    def predict_proba(self, X: np.ndarray, runs: object = None) -> np.ndarray:
+        """Class probabilities (M, K) in ``classes_`` order; ``runs`` is ignored."""
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False)
+        return self.estimator_.predict_proba(X[:, self.feature_indices_])
+
+    def predict(self, X: np.ndarray, runs: object = None) -> np.ndarray:
+        """Arg-max class (M,); ``runs`` is ignored."""
+        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]

@@ -1,0 +1,474 @@
+"""DBMM (``../shared/spec/dbmm.md``) and the HMM-style baseline, as scikit-learn estimators.
+
+Both share :class:`MixtureModel`: base classifiers on their own feature subsets, combined by a
+static mixture (eq. 1) whose weights come from out-of-fold entropies (eq. 4/5), a fixed list, or
+are uniform. They differ in the temporal model applied to the mixture: DBMM's eq. 3 product of
+smoothed previous posteriors, or an HMM forward filter with a learned transition matrix.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from joblib import Parallel, delayed
+from sklearn.base import BaseEstimator, ClassifierMixin, clone
+from sklearn.model_selection import GroupKFold, StratifiedKFold
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from placelab.models.base import FeatureSubset, align_proba, resolve_subset
+from placelab.models.errors import ModelError
+from placelab.models.fusion import (
+    _dbmm_step,
+    _hmm_step,
+    check_filter_params,
+    check_weights,
+    dynamic_posterior,
+    entropy_weights,
+    hmm_forward,
+    mean_entropy,
+    mix,
+    run_codes,
+)
+
+#: One base classifier: (name, estimator, feature subset); a 2-tuple means all columns.
+EstimatorSpec = tuple[str, Any, FeatureSubset] | tuple[str, Any]
+
+WEIGHTINGS = ("entropy", "uniform", "fixed")
+PRIORS = ("uniform", "empirical")
+
+
+def _fit_one(est: Any, X: np.ndarray, y: np.ndarray) -> Any:
+    return clone(est).fit(X, y)
+
+
+def _fold_proba(est: Any, X_tr, y_tr, X_te, classes: np.ndarray) -> np.ndarray:
+    """Probabilities (n_te, K) on a held-out fold, columns aligned with ``classes``."""
+    present = np.unique(y_tr)
+    if len(present) == 1:
+        # Most classifiers refuse one class; the honest prediction is that class for sure.
+        out = np.zeros((X_te.shape[0], len(classes)))
+        out[:, np.searchsorted(classes, present[0])] = 1.0
+        return out
+    fitted = clone(est).fit(X_tr, y_tr)
+    return align_proba(fitted.predict_proba(X_te), fitted.classes_, classes)
+
+
+class MixtureModel(ClassifierMixin, BaseEstimator):
+    """Base classifiers on feature subsets and their weighted static mixture (spec eq. 1, 4, 5).
+
+    Not used directly: :class:`DBMMClassifier` and :class:`HMMClassifier` add the temporal part.
+    """
+
+    # Names that cannot be used for base classifiers (they are constructor parameters).
+    _own_params: tuple[str, ...] = ()
+
+    # ---- parameters (nested keys like ``svm_b__C`` for grid searches) ----------------------
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """Constructor parameters; with ``deep``, also ``<name>`` and ``<name>__<param>`` for
+        every base classifier."""
+        out = super().get_params(deep=False)
+        if not deep or not isinstance(self.estimators, list | tuple):
+            return out
+        for spec in self.estimators:
+            if not isinstance(spec, tuple) or len(spec) not in (2, 3):
+                continue
+            name, est = spec[0], spec[1]
+            out[name] = est
+            if hasattr(est, "get_params"):
+                for key, value in est.get_params(deep=True).items():
+                    out[f"{name}__{key}"] = value
+        return out
+
+    def set_params(self, **params: Any) -> MixtureModel:
+        """Set parameters; ``<name>=est`` replaces a base classifier (in a new list, the
+        caller's list is not modified), ``<name>__<param>`` sets one of its parameters."""
+        if "estimators" in params:
+            self.estimators = params.pop("estimators")
+        names = [s[0] for s in self.estimators] if isinstance(self.estimators, list | tuple) else []
+        for key in [k for k in params if k in names]:
+            new = params.pop(key)
+            self.estimators = [(s[0], new, *s[2:]) if s[0] == key else s for s in self.estimators]
+        super().set_params(**params)
+        return self
+
+    # ---- fitting -----------------------------------------------------------------------------
+    def _check_estimators(self) -> list[tuple[str, Any, FeatureSubset]]:
+        ests = self.estimators
+        if not isinstance(ests, list | tuple) or len(ests) == 0:
+            raise ModelError(
+                f"estimators must be a non-empty list of (name, estimator, feature_subset), "
+                f"got {ests!r}"
+            )
+        specs = []
+        for spec in ests:
+            if not isinstance(spec, tuple) or len(spec) not in (2, 3):
+                raise ModelError(
+                    f"each estimator must be (name, estimator, feature_subset), got {spec!r}"
+                )
+            name, est = spec[0], spec[1]
+            subset = spec[2] if len(spec) == 3 else None
+            if not isinstance(name, str) or not name or "__" in name:
+                raise ModelError(f"estimator name must be a non-empty str without '__': {name!r}")
+            if name in self._own_params or name == "estimators":
+                raise ModelError(f"estimator name {name!r} clashes with a parameter name")
+            if not hasattr(est, "fit") or not hasattr(est, "predict_proba"):
+                raise ModelError(
+                    f"base classifier {name!r} ({type(est).__name__}) needs fit and predict_proba"
+                )
+            specs.append((name, est, subset))
+        names = [s[0] for s in specs]
+        if len(set(names)) != len(names):
+            raise ModelError(f"estimator names must be unique, got {names}")
+        return specs
+
+    def _splits(self, X: np.ndarray, y: np.ndarray, codes: np.ndarray) -> list:
+        """Out-of-fold splits: grouped by run with >= 2 runs, stratified otherwise."""
+        cv = self.cv
+        if hasattr(cv, "split"):
+            return list(cv.split(X, y, codes))
+        if isinstance(cv, bool) or not isinstance(cv, int | np.integer) or cv < 2:
+            raise ModelError(f"cv must be an int >= 2 or a CV splitter, got {cv!r}")
+        n_runs = int(codes.max()) + 1
+        if n_runs >= 2:
+            return list(GroupKFold(n_splits=int(min(cv, n_runs))).split(X, y, codes))
+        _, counts = np.unique(y, return_counts=True)
+        n_splits = int(min(cv, counts.max(), X.shape[0]))
+        if n_splits < 2:
+            raise ModelError(f"out-of-fold entropies need >= 2 samples per class; got {counts}")
+        folds = StratifiedKFold(n_splits=n_splits, shuffle=True, random_state=self.random_state)
+        return list(folds.split(X, y))
+
+    def _fit_mixture(
+        self, X: np.ndarray, y: np.ndarray, runs: object, X_val: np.ndarray | None
+    ) -> np.ndarray:
+        """Fit base classifiers and weights; returns the run codes of the rows."""
+        if self.weighting not in WEIGHTINGS:
+            raise ModelError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
+        specs = self._check_estimators()
+        X, y = validate_data(self, X, y)
+        check_classification_targets(y)
+        self.classes_ = np.unique(y)
+        if len(self.classes_) < 2:
+            raise ModelError(f"{type(self).__name__} needs >= 2 classes in y, got 1 class")
+        codes = run_codes(runs, X.shape[0])
+        idx = [resolve_subset(subset, X.shape[1]) for _, _, subset in specs]
+        n = len(specs)
+        if self.weighting == "fixed":
+            weights = check_weights(self.weights, n)
+        elif self.weights is not None:
+            raise ModelError(f'weights are only used with weighting="fixed", got {self.weights!r}')
+        parallel = Parallel(n_jobs=self.n_jobs)
+        fitted = parallel(
+            delayed(_fit_one)(est, X[:, ix], y) for (_, est, _), ix in zip(specs, idx, strict=True)
+        )
+        self.entropies_: np.ndarray | None = None
+        if self.weighting == "entropy" and n > 1:
+            if X_val is not None:
+                X_val = validate_data(self, X_val, reset=False)
+                probas = [
+                    align_proba(f.predict_proba(X_val[:, ix]), f.classes_, self.classes_)
+                    for f, ix in zip(fitted, idx, strict=True)
+                ]
+            else:
+                splits = self._splits(X, y, codes)
+                jobs = [
+                    delayed(_fold_proba)(est, X[tr][:, ix], y[tr], X[te][:, ix], self.classes_)
+                    for (_, est, _), ix in zip(specs, idx, strict=True)
+                    for tr, te in splits
+                ]
+                results = parallel(jobs)
+                probas = []
+                for i in range(n):
+                    oof = np.zeros((X.shape[0], len(self.classes_)))
+                    for (_, te), p in zip(
+                        splits, results[i * len(splits) : (i + 1) * len(splits)], strict=True
+                    ):
+                        oof[te] = p
+                    probas.append(oof)
+            self.entropies_ = np.array([mean_entropy(p) for p in probas])
+            weights = entropy_weights(self.entropies_)
+        elif self.weighting != "fixed":
+            weights = np.full(n, 1.0 / n)
+        self.weights_ = weights
+        self.estimators_ = list(fitted)
+        self.names_ = [s[0] for s in specs]
+        self.named_estimators_ = dict(zip(self.names_, self.estimators_, strict=True))
+        self.feature_indices_ = dict(zip(self.names_, idx, strict=True))
+        counts = np.bincount(np.searchsorted(self.classes_, y), minlength=len(self.classes_))
+        self.class_prior_ = counts / counts.sum()
+        return codes
+
+    # ---- outputs -----------------------------------------------------------------------------
+    def base_proba(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        """Each base classifier's probabilities: name -> (M, K), columns in ``classes_`` order."""
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False)
+        return {
+            name: align_proba(
+                est.predict_proba(X[:, self.feature_indices_[name]]), est.classes_, self.classes_
+            )
+            for name, est in zip(self.names_, self.estimators_, strict=True)
+        }
+
+    def mixture_proba(self, X: np.ndarray) -> np.ndarray:
+        """Static mixture of eq. 1, ``sum_i w_i p_i`` (M, K); no temporal model."""
+        return mix(list(self.base_proba(X).values()), self.weights_)
+
+    def predict_proba(self, X: np.ndarray, runs: object = None) -> np.ndarray:
+        """Filtered posterior (M, K) of every row; ``runs`` (M,) gives each row's run (None: all
+        rows are one run, in row order). Causal: row t depends only on earlier rows of its run."""
+        m = self.mixture_proba(X)
+        return self._filter(m, run_codes(runs, m.shape[0]))
+
+    def predict(self, X: np.ndarray, runs: object = None) -> np.ndarray:
+        """Arg-max class (M,) of :meth:`predict_proba`."""
+        return self.classes_[np.argmax(self.predict_proba(X, runs), axis=1)]
+
+    def online(self) -> OnlineFilter:
+        """A causal filter that takes one scan's features at a time (same numbers as batch)."""
+        check_is_fitted(self)
+        return OnlineFilter(self)
+
+    # Implemented by subclasses.
+    def _filter(self, mixture: np.ndarray, codes: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _new_state(self) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def _step(self, state: dict[str, Any], mixture_t: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+class DBMMClassifier(MixtureModel):
+    """Dynamic Bayesian Mixture Model (``../shared/spec/dbmm.md``).
+
+    Parameters
+    ----------
+    estimators:
+        ``[(name, estimator, feature_subset), ...]``: any classifiers with ``predict_proba``;
+        each is cloned at fit (the given objects are never fitted). ``feature_subset`` is
+        ``"B"``, ``"P"`` or ``"BP"`` for the 50 laser features, a list of column indices, or
+        None (all columns).
+    weighting:
+        ``"entropy"`` (eq. 4/5, from out-of-fold probabilities), ``"uniform"`` or ``"fixed"``.
+    weights:
+        The n weights for ``"fixed"`` (normalised to sum 1).
+    time_slice:
+        T >= 0, number of previous posteriors multiplied in (0: static mixture times prior).
+    alpha:
+        Additive smoothing of previous posteriors toward uniform, in [0, 1).
+    prior:
+        ``"uniform"`` or ``"empirical"`` (training class frequencies).
+    cv:
+        Folds (int) or a splitter for the out-of-fold entropies: ``GroupKFold(min(cv, n_runs))``
+        over runs when fit gets >= 2 runs, else ``StratifiedKFold(cv, shuffle=True)``.
+    random_state:
+        Seed of the stratified (single-run) folds.
+    n_jobs:
+        joblib workers for fitting base classifiers and folds.
+
+    Attributes
+    ----------
+    classes_, weights_ (n,), entropies_ (n,) mean out-of-fold entropies in nats (None unless
+    ``weighting="entropy"`` with n >= 2), estimators_, named_estimators_, feature_indices_,
+    class_prior_ (K,) training class frequencies, prior_ (K,) the prior used by eq. 3.
+    """
+
+    _own_params = (
+        "weighting", "weights", "time_slice", "alpha", "prior", "cv", "random_state", "n_jobs",
+    )  # fmt: skip
+
+    def __init__(
+        self,
+        estimators: Sequence[EstimatorSpec],
+        *,
+        weighting: str = "entropy",
+        weights: Sequence[float] | None = None,
+        time_slice: int = 1,
+        alpha: float = 0.1,
+        prior: str = "uniform",
+        cv: int | Any = 5,
+        random_state: int | None = None,
+        n_jobs: int | None = None,
+    ) -> None:
+        self.estimators = estimators
+        self.weighting = weighting
+        self.weights = weights
+        self.time_slice = time_slice
+        self.alpha = alpha
+        self.prior = prior
+        self.cv = cv
+        self.random_state = random_state
+        self.n_jobs = n_jobs
+
+    def fit(
+        self, X: np.ndarray, y: np.ndarray, runs: object = None, *, X_val: np.ndarray | None = None
+    ) -> DBMMClassifier:
+        """Fit on X (M, F), labels y (M,) and the run of each row ``runs`` (M,) (None: one run).
+
+        ``X_val`` (V, F), if given, replaces the out-of-fold predictions as the data on which
+        the entropies of eq. 4 are measured (the base classifiers are then fitted once).
+        """
+        check_filter_params(self.time_slice, self.alpha)
+        if self.prior not in PRIORS:
+            raise ModelError(f"prior must be one of {PRIORS}, got {self.prior!r}")
+        self._fit_mixture(X, y, runs, X_val)
+        k = len(self.classes_)
+        self.prior_ = self.class_prior_.copy() if self.prior == "empirical" else np.full(k, 1 / k)
+        return self
+
+    def _filter(self, mixture: np.ndarray, codes: np.ndarray) -> np.ndarray:
+        return dynamic_posterior(
+            mixture, codes, time_slice=self.time_slice, alpha=self.alpha, prior=self.prior_
+        )
+
+    def _new_state(self) -> dict[str, Any]:
+        t_slice, alpha = check_filter_params(self.time_slice, self.alpha)
+        k = len(self.classes_)
+        return {
+            "hist": np.zeros((max(t_slice, 1), k)),
+            "n_hist": 0,
+            "pos": 0,
+            "T": t_slice,
+            "alpha": alpha,
+            "log_prior": np.log(np.maximum(self.prior_, 1e-12)),
+        }
+
+    def _step(self, state: dict[str, Any], mixture_t: np.ndarray) -> np.ndarray:
+        out = np.empty(mixture_t.shape[0])
+        state["pos"] = _dbmm_step(
+            mixture_t, state["log_prior"], state["hist"], state["n_hist"], state["T"],
+            state["alpha"], state["pos"], out,
+        )  # fmt: skip
+        state["n_hist"] = min(state["n_hist"] + 1, state["T"])
+        return out
+
+
+class HMMClassifier(MixtureModel):
+    """HMM-style forward filter on the static mixture (a baseline beyond the seed paper).
+
+    The transition matrix ``transmat_[j, c] = P(c_t = c | c_{t-1} = j)`` is counted from
+    consecutive training labels within each run, plus ``transition_smoothing`` pseudo-counts per
+    cell. The mixture is turned into an emission either by dividing by the class prior
+    (``emission="scaled"``, the hybrid-HMM scaled likelihood ``p(c|x)/p(c) ∝ p(x|c)``) or used
+    as is (``"mixture"``). The initial distribution of a run is the training class prior.
+    Parameters ``estimators``, ``weighting``, ``weights``, ``cv``, ``random_state``, ``n_jobs``
+    are those of :class:`DBMMClassifier`.
+    """
+
+    _own_params = (
+        "weighting", "weights", "transition_smoothing", "emission", "cv", "random_state", "n_jobs",
+    )  # fmt: skip
+
+    def __init__(
+        self,
+        estimators: Sequence[EstimatorSpec],
+        *,
+        weighting: str = "entropy",
+        weights: Sequence[float] | None = None,
+        transition_smoothing: float = 1.0,
+        emission: str = "scaled",
+        cv: int | Any = 5,
+        random_state: int | None = None,
+        n_jobs: int | None = None,
+    ) -> None:
+        self.estimators = estimators
+        self.weighting = weighting
+        self.weights = weights
+        self.transition_smoothing = transition_smoothing
+        self.emission = emission
+        self.cv = cv
+        self.random_state = random_state
+        self.n_jobs = n_jobs
+
+    def fit(
+        self, X: np.ndarray, y: np.ndarray, runs: object = None, *, X_val: np.ndarray | None = None
+    ) -> HMMClassifier:
+        """Fit base classifiers, weights and the transition matrix (see :class:`DBMMClassifier`
+        for the arguments). Transitions are counted between consecutive rows of the same run."""
+        if self.emission not in ("scaled", "mixture"):
+            raise ModelError(f'emission must be "scaled" or "mixture", got {self.emission!r}')
+        smooth = float(self.transition_smoothing)
+        if not np.isfinite(smooth) or smooth < 0:
+            raise ModelError(f"transition_smoothing must be >= 0, got {self.transition_smoothing}")
+        codes = self._fit_mixture(X, y, runs, X_val)
+        y_enc = np.searchsorted(self.classes_, np.asarray(y).ravel())
+        k = len(self.classes_)
+        order = np.argsort(codes, kind="stable")
+        same_run = codes[order][1:] == codes[order][:-1]
+        prev, nxt = y_enc[order][:-1][same_run], y_enc[order][1:][same_run]
+        counts = np.full((k, k), smooth)
+        np.add.at(counts, (prev, nxt), 1.0)
+        totals = counts.sum(axis=1, keepdims=True)
+        # A class never followed by anything (and no smoothing): assume any next class.
+        self.transmat_ = np.where(totals > 0, counts / np.where(totals > 0, totals, 1), 1.0 / k)
+        self.startprob_ = self.class_prior_.copy()
+        return self
+
+    def _emission(self, mixture: np.ndarray) -> np.ndarray:
+        if self.emission == "scaled":
+            return mixture / np.maximum(self.class_prior_, 1e-12)
+        return mixture
+
+    def _filter(self, mixture: np.ndarray, codes: np.ndarray) -> np.ndarray:
+        return hmm_forward(self._emission(mixture), self.transmat_, self.startprob_, codes)
+
+    def _new_state(self) -> dict[str, Any]:
+        return {
+            "prev": np.zeros(len(self.classes_)),
+            "first": True,
+            "log_init": np.log(np.maximum(self.startprob_, 1e-12)),
+            "transmat": np.ascontiguousarray(self.transmat_, dtype=np.float64),
+        }
+
+    def _step(self, state: dict[str, Any], mixture_t: np.ndarray) -> np.ndarray:
+        out = np.empty(mixture_t.shape[0])
+        emit = np.ascontiguousarray(self._emission(mixture_t[None, :])[0])
+        _hmm_step(emit, state["log_init"], state["transmat"], state["prev"], state["first"], out)
+        state["prev"] = out
+        state["first"] = False
+        return out
+
+
+class OnlineFilter:
+    """Causal filter over one run, one scan at a time, built by ``model.online()``.
+
+    ``update(x)`` takes one scan's feature vector (F,) and returns the posterior (K,) over
+    ``classes_``; ``update_mixture(m)`` does the same from a mixture (K,) already computed;
+    ``reset()`` starts a new run. Results equal the batch ``predict_proba`` of the same run.
+    """
+
+    def __init__(self, model: MixtureModel) -> None:
+        self.model = model
+        self.classes_ = model.classes_
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the past: the next scan starts a new run."""
+        self._state = self.model._new_state()
+        self.n_steps = 0
+        self.posterior: np.ndarray | None = None
+
+    def update(self, x: np.ndarray) -> np.ndarray:
+        """Posterior (K,) after one more scan with features ``x`` (F,) or (1, F)."""
+        row = np.asarray(x, dtype=np.float64)
+        if row.ndim == 1:
+            row = row[None, :]
+        n_feat = self.model.n_features_in_
+        if row.shape != (1, n_feat):
+            raise ModelError(f"update expects one scan's {n_feat} features, got shape {row.shape}")
+        return self.update_mixture(self.model.mixture_proba(row)[0])
+
+    def update_mixture(self, mixture_t: np.ndarray) -> np.ndarray:
+        """Posterior (K,) after one more scan whose static mixture is ``mixture_t`` (K,)."""
+        m = np.ascontiguousarray(mixture_t, dtype=np.float64)
+        if m.shape != (len(self.classes_),):
+            raise ModelError(f"mixture must have shape ({len(self.classes_)},), got {m.shape}")
+        post = self.model._step(self._state, m)
+        self.n_steps += 1
+        self.posterior = post
+        return post

@@ -1,0 +1,258 @@
+"""The numerical core of DBMM: entropy weights (spec eq. 4/5) and the dynamic posterior (eq. 3).
+
+Everything here works on plain probability arrays, so the formulas can be tested against hand
+computations without any classifier. The time recursion runs in numba; one step of it
+(:func:`_dbmm_step`) is shared by the batch filter and the online filter, so both produce the
+same floating-point numbers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from placelab.models.errors import ModelError
+
+#: Floor applied to probabilities before a logarithm (spec: clip to [1e-12, 1]).
+PROB_FLOOR = 1e-12
+
+
+def mean_entropy(proba: np.ndarray) -> float:
+    """Mean Shannon entropy (nats) of the rows of ``proba`` (M, K): spec eq. 4.
+
+    ``H = mean_t -sum_c p log(clip(p, 1e-12, 1))``.
+    """
+    p = np.asarray(proba, dtype=np.float64)
+    if p.ndim != 2 or p.shape[0] == 0:
+        raise ModelError(f"mean_entropy expects a non-empty (M, K) array, got shape {p.shape}")
+    logp = np.log(np.clip(p, PROB_FLOOR, 1.0))
+    return float(np.mean(-np.sum(p * logp, axis=1)))
+
+
+def entropy_weights(entropies: np.ndarray) -> np.ndarray:
+    """Weights of spec eq. 5 from the mean entropies ``H_i`` (n,) of n base classifiers.
+
+    ``w_i = (1 - H_i / sum_j H_j) / sum_k (1 - H_k / sum_j H_j)``; one classifier gets weight 1,
+    and all-zero entropies give uniform weights.
+    """
+    h = np.asarray(entropies, dtype=np.float64)
+    if h.ndim != 1 or h.size == 0:
+        raise ModelError(f"entropy_weights expects a non-empty 1-d array, got shape {h.shape}")
+    if not np.all(np.isfinite(h)) or np.any(h < 0):
+        raise ModelError(f"entropies must be finite and >= 0, got {h.tolist()}")
+    n = h.size
+    total = h.sum()
+    if n == 1 or total == 0.0:
+        return np.full(n, 1.0 / n)
+    raw = 1.0 - h / total
+    return raw / raw.sum()
+
+
+def check_weights(weights: object, n: int) -> np.ndarray:
+    """Validate user weights for ``weighting="fixed"`` and normalise them to sum to 1."""
+    if weights is None:
+        raise ModelError('weighting="fixed" needs weights=[w_1, ..., w_n], got None')
+    w = np.asarray(weights, dtype=np.float64)
+    if w.shape != (n,):
+        raise ModelError(
+            f"weights must have one entry per base classifier ({n}), got shape {w.shape}"
+        )
+    if not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+        raise ModelError(f"weights must be finite, >= 0 and not all 0, got {w.tolist()}")
+    return w / w.sum()
+
+
+def mix(probas: list[np.ndarray], weights: np.ndarray) -> np.ndarray:
+    """Static mixture of spec eq. 1: ``m = sum_i w_i p_i`` (M, K), summed in classifier order."""
+    out = weights[0] * probas[0]
+    for w, p in zip(weights[1:], probas[1:], strict=True):
+        out = out + w * p
+    return out
+
+
+@njit(cache=True)
+def _exp_normalise(out, best):  # pragma: no cover
+    """In place: log values -> probabilities summing to 1 (shifted by the maximum ``best``)."""
+    total = 0.0
+    for c in range(out.shape[0]):
+        e = np.exp(out[c] - best)
+        out[c] = e
+        total += e
+    for c in range(out.shape[0]):
+        out[c] /= total
+
+
+@njit(cache=True)
+def _dbmm_step(mix_t, log_prior, hist, n_hist, time_slice, alpha, pos, out):  # pragma: no cover
+    """One step of eq. 3 in log space; writes post_t to ``out`` and pushes log s(post_t).
+
+    ``hist`` (max(T,1), K) is a ring buffer of log s(post_{t-k}); its first ``n_hist`` rows are
+    valid (fewer than T at the start of a run: the missing posteriors are uniform, i.e. a
+    constant that the normalisation removes). Returns the next ring position.
+    """
+    k_cls = mix_t.shape[0]
+    best = -np.inf
+    for c in range(k_cls):
+        v = log_prior[c] + np.log(max(mix_t[c], 1e-12))
+        for k in range(n_hist):
+            v += hist[k, c]
+        out[c] = v
+        if v > best:
+            best = v
+    _exp_normalise(out, best)
+    if time_slice > 0:
+        for c in range(k_cls):
+            hist[pos, c] = np.log(max((1.0 - alpha) * out[c] + alpha / k_cls, 1e-12))
+        pos = (pos + 1) % time_slice
+    return pos
+
+
+@njit(cache=True)
+def _dbmm_batch(mixture, log_prior, starts, time_slice, alpha):  # pragma: no cover
+    m, k_cls = mixture.shape
+    out = np.empty((m, k_cls))
+    hist = np.zeros((max(time_slice, 1), k_cls))
+    n_hist = 0
+    pos = 0
+    for t in range(m):
+        if starts[t]:
+            n_hist = 0
+            pos = 0
+        pos = _dbmm_step(mixture[t], log_prior, hist, n_hist, time_slice, alpha, pos, out[t])
+        if n_hist < time_slice:
+            n_hist += 1
+    return out
+
+
+@njit(cache=True)
+def _hmm_step(emit_t, log_init, transmat, prev, first, out):  # pragma: no cover
+    """One forward step: out ∝ emit_t * (trans^T prev) (or * init at a run start), log space."""
+    k_cls = emit_t.shape[0]
+    best = -np.inf
+    for c in range(k_cls):
+        if first:
+            v = log_init[c]
+        else:
+            # log sum_j prev_j A_jc, with prev already normalised (no underflow for K classes)
+            acc = 0.0
+            for j in range(k_cls):
+                acc += prev[j] * transmat[j, c]
+            v = np.log(max(acc, 1e-300))
+        v += np.log(max(emit_t[c], 1e-12))
+        out[c] = v
+        if v > best:
+            best = v
+    _exp_normalise(out, best)
+
+
+@njit(cache=True)
+def _hmm_batch(emission, log_init, transmat, starts):  # pragma: no cover
+    m, k_cls = emission.shape
+    out = np.empty((m, k_cls))
+    for t in range(m):
+        first = starts[t] or t == 0
+        prev = out[t - 1] if t > 0 else out[0]
+        _hmm_step(emission[t], log_init, transmat, prev, first, out[t])
+    return out
+
+
+def run_codes(runs: object, n_rows: int) -> np.ndarray:
+    """Integer run codes (M,) from explicit run ids (any hashable dtype); None means one run."""
+    if runs is None:
+        return np.zeros(n_rows, dtype=np.int64)
+    r = np.asarray(runs)
+    if r.ndim != 1 or r.shape[0] != n_rows:
+        raise ModelError(f"runs must have shape ({n_rows},) like the rows of X, got {r.shape}")
+    _, codes = np.unique(r, return_inverse=True)
+    return codes.astype(np.int64).ravel()
+
+
+def by_run(codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Row order that groups runs (stable, so each run keeps its row order) and the run-start
+    flags (M,) in that order. Runs may be interleaved in the input; they are never inferred from
+    row order."""
+    order = np.argsort(codes, kind="stable")
+    sorted_codes = codes[order]
+    starts = np.ones(codes.shape[0], dtype=np.bool_)
+    starts[1:] = sorted_codes[1:] != sorted_codes[:-1]
+    return order, starts
+
+
+def _check_mixture(mixture: np.ndarray) -> np.ndarray:
+    m = np.ascontiguousarray(mixture, dtype=np.float64)
+    if m.ndim != 2 or m.shape[1] == 0:
+        raise ModelError(f"expected class probabilities of shape (M, K), got {m.shape}")
+    if not np.all(np.isfinite(m)) or np.any(m < 0):
+        raise ModelError("class probabilities must be finite and >= 0")
+    return m
+
+
+def dynamic_posterior(
+    mixture: np.ndarray,
+    runs: object = None,
+    *,
+    time_slice: int = 1,
+    alpha: float = 0.1,
+    prior: np.ndarray | None = None,
+) -> np.ndarray:
+    """Dynamic posterior of spec eq. 3 for every row of ``mixture`` (M, K).
+
+    ``post_t ∝ prior * m_t * prod_{k=1..T} s(post_{t-k})`` with ``s(p) = (1-alpha) p + alpha/K``,
+    restarted (missing previous posteriors uniform) at the first row of every run. ``runs`` (M,)
+    gives each row's run; rows of one run are taken in their order in the array. ``prior`` (K,)
+    defaults to uniform. Computed in log space; returns (M, K) rows that sum to 1.
+    """
+    m = _check_mixture(mixture)
+    k_cls = m.shape[1]
+    t_slice, a = check_filter_params(time_slice, alpha)
+    log_prior = _log_prior(prior, k_cls)
+    codes = run_codes(runs, m.shape[0])
+    order, starts = by_run(codes)
+    post = _dbmm_batch(np.ascontiguousarray(m[order]), log_prior, starts, t_slice, a)
+    out = np.empty_like(post)
+    out[order] = post
+    return out
+
+
+def hmm_forward(
+    emission: np.ndarray,
+    transmat: np.ndarray,
+    init: np.ndarray,
+    runs: object = None,
+) -> np.ndarray:
+    """Causal HMM forward filter: ``post_t ∝ e_t * (A^T post_{t-1})``, ``post_0 ∝ e_0 * init``,
+    restarted at every run. ``emission`` (M, K) are (scaled) likelihoods, ``transmat`` (K, K) has
+    rows ``A[j, c] = P(c_t = c | c_{t-1} = j)``, ``init`` (K,) the initial distribution."""
+    e = _check_mixture(emission)
+    k_cls = e.shape[1]
+    trans = np.ascontiguousarray(transmat, dtype=np.float64)
+    if trans.shape != (k_cls, k_cls) or not np.all(np.isfinite(trans)) or np.any(trans < 0):
+        raise ModelError(f"transmat must be ({k_cls}, {k_cls}) and >= 0, got {trans.shape}")
+    log_init = _log_prior(init, k_cls)
+    codes = run_codes(runs, e.shape[0])
+    order, starts = by_run(codes)
+    post = _hmm_batch(np.ascontiguousarray(e[order]), log_init, trans, starts)
+    out = np.empty_like(post)
+    out[order] = post
+    return out
+
+
+def check_filter_params(time_slice: object, alpha: object) -> tuple[int, float]:
+    """Validate T (int >= 0) and alpha (in [0, 1))."""
+    if isinstance(time_slice, bool) or not isinstance(time_slice, int | np.integer):
+        raise ModelError(f"time_slice must be an integer >= 0, got {time_slice!r}")
+    if time_slice < 0:
+        raise ModelError(f"time_slice must be >= 0, got {time_slice}")
+    a = float(alpha)  # type: ignore[arg-type]
+    if not 0.0 <= a < 1.0:
+        raise ModelError(f"alpha must be in [0, 1), got {alpha!r}")
+    return int(time_slice), a
+
+
+def _log_prior(prior: np.ndarray | None, k_cls: int) -> np.ndarray:
+    if prior is None:
+        return np.zeros(k_cls)
+    p = np.asarray(prior, dtype=np.float64)
+    if p.shape != (k_cls,) or not np.all(np.isfinite(p)) or np.any(p < 0) or p.sum() <= 0:
+        raise ModelError(f"prior must be {k_cls} finite non-negative numbers, got {p.tolist()}")
+    return np.log(np.maximum(p / p.sum(), PROB_FLOOR))

@@ -1,0 +1,117 @@
+"""Saving and loading fitted models as skops files (never pickle).
+
+A model file holds ``{"format": "placelab-model", "format_version": 1, "model": <estimator>,
+"metadata": {...}}``. Loading first lists the file's types without building anything and
+refuses the file unless every type is skops' default-safe set or :data:`TRUSTED_TYPES`.
+"""
+
+from __future__ import annotations
+
+from os import PathLike
+from pathlib import Path
+from typing import Any
+
+import skops.io as sio
+from sklearn.base import BaseEstimator
+from sklearn.utils.validation import check_is_fitted
+
+from placelab.models.errors import ModelError
+
+FORMAT = "placelab-model"
+FORMAT_VERSION = 1
+
+#: Types a placelab model file may contain beyond skops' own default-trusted set: placelab's
+#: estimators and the scikit-learn / NumPy internals that fitted presets hold.
+TRUSTED_TYPES: tuple[str, ...] = (
+    "placelab.models.base.CalibratedSVC",
+    "placelab.models.base.SubsetClassifier",
+    "placelab.models.dbmm.DBMMClassifier",
+    "placelab.models.dbmm.HMMClassifier",
+    "sklearn.calibration._CalibratedClassifier",
+    "sklearn.calibration._SigmoidCalibration",
+    "sklearn.frozen._frozen.FrozenEstimator",
+    "sklearn.model_selection._split.StratifiedKFold",
+    "sklearn.neural_network._stochastic_optimizers.AdamOptimizer",
+    "sklearn.neural_network._stochastic_optimizers.SGDOptimizer",
+    "sklearn.preprocessing._label.LabelBinarizer",
+    "sklearn.preprocessing._label.LabelEncoder",
+    "numpy.random._mt19937.MT19937",
+    "numpy.random.mtrand.RandomState",
+)
+
+
+def save_model(model: BaseEstimator, path: str | PathLike[str], metadata: dict[str, Any]) -> Path:
+    """Write fitted ``model`` and ``metadata`` (plain dicts/lists/str/numbers: feature config,
+    beam layout, class names, placelab version, filled in by the caller) to ``path`` (.skops).
+    Returns the path."""
+    try:
+        check_is_fitted(model)
+    except Exception as exc:
+        raise ModelError(f"only fitted models can be saved: {exc}") from exc
+    if not isinstance(metadata, dict):
+        raise ModelError(f"metadata must be a dict, got {type(metadata).__name__}")
+    out = Path(path)
+    payload = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "model": model,
+        "metadata": dict(metadata),
+    }
+    try:
+        sio.dump(payload, out)
+    except Exception as exc:
+        raise ModelError(f"cannot save model to {out}: {exc}") from exc
+    return out
+
+
+def load_model(path: str | PathLike[str]) -> tuple[BaseEstimator, dict[str, Any]]:
+    """Read a model file written by :func:`save_model`; returns ``(model, metadata)``.
+
+    Raises :class:`ModelError` for a missing, unreadable or tampered file, for types outside
+    :data:`TRUSTED_TYPES`, and for skops files that are not placelab models.
+    """
+    src = Path(path)
+    if not src.is_file():
+        raise ModelError(f"model file not found: {src}")
+    try:
+        untrusted = sio.get_untrusted_types(file=src)
+    except Exception as exc:
+        raise ModelError(
+            f"{src}: not a readable skops model file ({type(exc).__name__}: {exc})"
+        ) from exc
+    refused = sorted(set(untrusted) - set(TRUSTED_TYPES))
+    if refused:
+        raise ModelError(
+            f"{src}: refusing to load types outside placelab's trusted list: {', '.join(refused)}"
+        )
+    try:
+        payload = sio.load(src, trusted=list(TRUSTED_TYPES))
+    except Exception as exc:
+        raise ModelError(f"{src}: cannot load model ({type(exc).__name__}: {exc})") from exc
+    if (
+        not isinstance(payload, dict)
+        or payload.get("format") != FORMAT
+        or "model" not in payload
+        or not isinstance(payload.get("metadata"), dict)
+    ):
+        raise ModelError(f"{src}: a skops file, but not a placelab model (no {FORMAT!r} header)")
+    if payload.get("format_version") != FORMAT_VERSION:
+        raise ModelError(
+            f"{src}: model format version {payload.get('format_version')!r}, this placelab "
+            f"reads version {FORMAT_VERSION}"
+        )
+    model = payload["model"]
+    if not isinstance(model, BaseEstimator):
+        raise ModelError(f"{src}: 'model' is a {type(model).__name__}, expected an estimator")
+    return model, payload["metadata"]
+
+
+def check_metadata(metadata: dict[str, Any], **expected: Any) -> None:
+    """Raise :class:`ModelError` if any ``metadata[key]`` differs from ``expected[key]`` (e.g.
+    ``layout=scans.layout.to_dict()`` when applying a model to new scans)."""
+    for key, want in expected.items():
+        have = metadata.get(key)
+        if have != want:
+            raise ModelError(
+                f"model was trained with {key}={have!r}, but the input has {key}={want!r}"
+            )

@@ -1,0 +1,71 @@
+"""Named model configurations: the seed's DBMMs and the baselines of the reports."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sklearn.base import BaseEstimator
+
+from placelab.models.base import CalibratedSVC, SubsetClassifier, make_mlp
+from placelab.models.dbmm import DBMMClassifier, HMMClassifier
+from placelab.models.errors import ModelError
+
+#: What each preset is (shown by ``placelab`` commands and docs/models.md).
+MODEL_DESCRIPTIONS: dict[str, str] = {
+    "dbmm": "laser DBMM: calibrated RBF-SVM on B + calibrated RBF-SVM on P, entropy weights, T=1",
+    "dbmm-rgbd": "RGB-D DBMM: calibrated RBF-SVM + MLP on the same (all) features",
+    "svm-b": "single calibrated RBF-SVM on the 39 B features (no temporal model)",
+    "svm-p": "single calibrated RBF-SVM on the 11 P features (no temporal model)",
+    "svm-bp": "single calibrated RBF-SVM on all 50 features (no temporal model)",
+    "voting": "soft voting: SVM-B and SVM-P averaged with fixed weights 0.5/0.5 (T=0)",
+    "hmm": "HMM forward filter (learned transitions) on the entropy-weighted SVM-B/SVM-P mixture",
+}
+MODEL_NAMES: tuple[str, ...] = tuple(MODEL_DESCRIPTIONS)
+
+
+def _laser_bases(random_state: int | None) -> list[tuple[str, BaseEstimator, str]]:
+    return [
+        ("svm_b", CalibratedSVC(random_state=random_state), "B"),
+        ("svm_p", CalibratedSVC(random_state=random_state), "P"),
+    ]
+
+
+def make_model(name: str, *, random_state: int | None = None, **params: Any) -> BaseEstimator:
+    """A fresh (unfitted) model of preset ``name`` (one of :data:`MODEL_NAMES`).
+
+    ``random_state`` seeds the base classifiers' calibration folds, the MLP and DBMM's
+    out-of-fold split; ``params`` are then applied with ``set_params``, so both the model's own
+    parameters (``time_slice=2``) and nested ones (``svm_b__C=10``, ``estimator__gamma=0.1``
+    for the ``svm-*`` presets) work.
+    """
+    if name == "dbmm":
+        model: BaseEstimator = DBMMClassifier(_laser_bases(random_state), random_state=random_state)
+    elif name == "dbmm-rgbd":
+        model = DBMMClassifier(
+            [
+                ("svm", CalibratedSVC(random_state=random_state), None),
+                ("mlp", make_mlp(random_state=random_state), None),
+            ],
+            random_state=random_state,
+        )
+    elif name in ("svm-b", "svm-p", "svm-bp"):
+        subset = name.split("-")[1].upper()
+        model = SubsetClassifier(CalibratedSVC(random_state=random_state), subset)
+    elif name == "voting":
+        model = DBMMClassifier(
+            _laser_bases(random_state),
+            weighting="fixed",
+            weights=[0.5, 0.5],
+            time_slice=0,
+            random_state=random_state,
+        )
+    elif name == "hmm":
+        model = HMMClassifier(_laser_bases(random_state), random_state=random_state)
+    else:
+        raise ModelError(f"unknown model {name!r}; expected one of {', '.join(MODEL_NAMES)}")
+    if params:
+        try:
+            model.set_params(**params)
+        except ValueError as exc:
+            raise ModelError(f"model {name!r}: {exc}") from exc
+    return model

@@ -1,0 +1,175 @@
+"""Hand-computed checks of spec eq. 4/5 (entropy weights) and eq. 3 (dynamic posterior)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from placelab.models import ModelError, dynamic_posterior, entropy_weights, hmm_forward
+from placelab.models.fusion import mean_entropy
+
+
+def test_entropy_weights_by_hand() -> None:
+    # H = (1, 3): sum 4; raw = (1 - 1/4, 1 - 3/4) = (0.75, 0.25), sum 1.
+    np.testing.assert_allclose(entropy_weights([1.0, 3.0]), [0.75, 0.25])
+    # H = (1, 2, 3): sum 6; raw = (5/6, 4/6, 3/6), sum 2 -> (5/12, 4/12, 3/12).
+    np.testing.assert_allclose(entropy_weights([1.0, 2.0, 3.0]), [5 / 12, 4 / 12, 3 / 12])
+    # equal entropies -> equal weights; one classifier -> 1; all zero -> uniform.
+    np.testing.assert_allclose(entropy_weights([0.7, 0.7]), [0.5, 0.5])
+    np.testing.assert_allclose(entropy_weights([0.4]), [1.0])
+    np.testing.assert_allclose(entropy_weights([0.0, 0.0, 0.0]), [1 / 3] * 3)
+    # a perfectly certain classifier next to an uncertain one takes all the weight (n = 2).
+    np.testing.assert_allclose(entropy_weights([0.0, 0.5]), [1.0, 0.0])
+
+
+def test_entropy_weights_rejects_bad_input() -> None:
+    with pytest.raises(ModelError, match="finite"):
+        entropy_weights([0.1, np.nan])
+    with pytest.raises(ModelError, match="non-empty"):
+        entropy_weights([])
+
+
+@given(st.lists(st.floats(0.0, 5.0), min_size=1, max_size=6))
+@settings(max_examples=50, deadline=None)
+def test_entropy_weights_are_a_distribution_ordered_against_entropy(h: list[float]) -> None:
+    w = entropy_weights(h)
+    assert np.all(w >= -1e-15)
+    assert w.sum() == pytest.approx(1.0)
+    order = np.argsort(h, kind="stable")
+    # lower entropy never gets a smaller weight
+    assert np.all(np.diff(w[order]) <= 1e-12)
+
+
+def test_mean_entropy_by_hand() -> None:
+    p = np.array([[0.5, 0.5], [1.0, 0.0]])
+    # rows: ln 2 and 0 (0 log 0 = 0 through the clip) -> mean ln2 / 2
+    assert mean_entropy(p) == pytest.approx(np.log(2) / 2)
+
+
+# Three steps, two classes: mixtures m_1..m_3.
+M3 = np.array([[0.8, 0.2], [0.4, 0.6], [0.3, 0.7]])
+
+
+def _norm(v: np.ndarray) -> np.ndarray:
+    return v / v.sum()
+
+
+def _s(p: np.ndarray, alpha: float) -> np.ndarray:
+    return (1 - alpha) * p + alpha / p.size
+
+
+def test_eq3_time_slice_0_is_the_static_mixture() -> None:
+    np.testing.assert_allclose(dynamic_posterior(M3, time_slice=0, alpha=0.1), M3)
+
+
+@pytest.mark.parametrize("alpha", [0.0, 0.2])
+def test_eq3_time_slice_1_by_hand(alpha: float) -> None:
+    p1 = M3[0]
+    p2 = _norm(M3[1] * _s(p1, alpha))
+    p3 = _norm(M3[2] * _s(p2, alpha))
+    got = dynamic_posterior(M3, time_slice=1, alpha=alpha)
+    np.testing.assert_allclose(got, [p1, p2, p3], rtol=1e-12)
+
+
+def test_eq3_time_slice_1_numbers() -> None:
+    # alpha = 0: p2 ∝ (0.4*0.8, 0.6*0.2) = (0.32, 0.12) -> (8/11, 3/11);
+    # p3 ∝ (0.3*8/11, 0.7*3/11) ∝ (2.4, 2.1) -> (8/15, 7/15).
+    got = dynamic_posterior(M3, time_slice=1, alpha=0.0)
+    np.testing.assert_allclose(got[1], [8 / 11, 3 / 11], rtol=1e-12)
+    np.testing.assert_allclose(got[2], [8 / 15, 7 / 15], rtol=1e-12)
+
+
+@pytest.mark.parametrize("alpha", [0.0, 0.1])
+def test_eq3_time_slice_2_by_hand(alpha: float) -> None:
+    p1 = M3[0]
+    p2 = _norm(M3[1] * _s(p1, alpha))  # only one previous posterior exists yet
+    p3 = _norm(M3[2] * _s(p2, alpha) * _s(p1, alpha))
+    got = dynamic_posterior(M3, time_slice=2, alpha=alpha)
+    np.testing.assert_allclose(got, [p1, p2, p3], rtol=1e-12)
+
+
+def test_eq3_empirical_prior_by_hand() -> None:
+    prior = np.array([0.25, 0.75])
+    alpha = 0.1
+    p1 = _norm(prior * M3[0])
+    p2 = _norm(prior * M3[1] * _s(p1, alpha))
+    p3 = _norm(prior * M3[2] * _s(p2, alpha))
+    got = dynamic_posterior(M3, time_slice=1, alpha=alpha, prior=prior)
+    np.testing.assert_allclose(got, [p1, p2, p3], rtol=1e-12)
+
+
+def test_alpha_zero_floors_and_alpha_lets_the_filter_recover() -> None:
+    # 50 scans certain of class 0, then 50 certain of class 1 (exact zeros in the mixture).
+    m = np.vstack([np.tile([1.0, 0.0], (50, 1)), np.tile([0.0, 1.0], (50, 1))])
+    hard = dynamic_posterior(m, time_slice=1, alpha=0.0)
+    assert np.all(np.isfinite(hard))
+    # The 1e-12 floors meet: the first scan of the second block is a tie, the next flips.
+    np.testing.assert_allclose(hard[50], [0.5, 0.5])
+    assert hard[51, 1] > 0.99
+    # with smoothing the filter follows the very first contradicting scan
+    soft = dynamic_posterior(m, time_slice=1, alpha=0.1)
+    assert soft[50, 1] > 0.99
+
+
+def test_reset_at_run_boundaries_and_interleaved_runs() -> None:
+    rng = np.random.default_rng(1)
+    a = rng.dirichlet([1, 1, 1], size=7)
+    b = rng.dirichlet([1, 1, 1], size=5)
+    pa = dynamic_posterior(a, time_slice=2, alpha=0.1)
+    pb = dynamic_posterior(b, time_slice=2, alpha=0.1)
+    # concatenated: the first row of run b equals its mixture row (filter restarted)
+    both = dynamic_posterior(np.vstack([a, b]), ["a"] * 7 + ["b"] * 5, time_slice=2, alpha=0.1)
+    np.testing.assert_array_equal(both, np.vstack([pa, pb]))
+    np.testing.assert_allclose(both[7], b[0] / b[0].sum(), rtol=1e-12)
+    # interleaved rows: each run is filtered in its own row order
+    perm = rng.permutation(12)
+    runs = np.array(["a"] * 7 + ["b"] * 5)
+    stacked = np.vstack([a, b])
+    # keep each run's internal order while interleaving: sort perm within each run
+    rows = np.empty(12, dtype=int)
+    for r in ("a", "b"):
+        slots = np.sort(perm[runs == r])
+        rows[slots] = np.flatnonzero(runs == r)
+    inter = dynamic_posterior(stacked[rows], runs[rows], time_slice=2, alpha=0.1)
+    np.testing.assert_array_equal(inter, both[rows])
+    # without runs the same rows are one run and differ
+    assert not np.allclose(dynamic_posterior(np.vstack([a, b]), time_slice=2)[7], both[7])
+
+
+def test_million_scan_run_is_finite_and_fast() -> None:
+    rng = np.random.default_rng(2)
+    m = rng.dirichlet([0.2] * 4, size=1_000_000)
+    m[::7] = [1.0, 0.0, 0.0, 0.0]  # exact zeros, the hard case for a product of probabilities
+    dynamic_posterior(m[:10], time_slice=3, alpha=0.0)  # compile (numba cache) outside timing
+    t0 = time.perf_counter()
+    post = dynamic_posterior(m, time_slice=3, alpha=0.0)
+    elapsed = time.perf_counter() - t0
+    assert np.all(np.isfinite(post))
+    np.testing.assert_allclose(post.sum(axis=1), 1.0, rtol=1e-12)
+    assert elapsed < 5.0, f"a million scans took {elapsed:.2f} s"
+
+
+def test_bad_filter_parameters() -> None:
+    with pytest.raises(ModelError, match="alpha"):
+        dynamic_posterior(M3, alpha=1.0)
+    with pytest.raises(ModelError, match="time_slice"):
+        dynamic_posterior(M3, time_slice=-1)
+    with pytest.raises(ModelError, match="runs"):
+        dynamic_posterior(M3, runs=[0, 1])
+
+
+def test_hmm_forward_by_hand() -> None:
+    a = np.array([[0.9, 0.1], [0.2, 0.8]])
+    init = np.array([0.5, 0.5])
+    e = M3
+    f1 = _norm(init * e[0])
+    f2 = _norm(e[1] * (a.T @ f1))
+    f3 = _norm(e[2] * (a.T @ f2))
+    np.testing.assert_allclose(hmm_forward(e, a, init), [f1, f2, f3], rtol=1e-12)
+    # a second run restarts from init
+    got = hmm_forward(np.vstack([e, e]), a, init, runs=[0, 0, 0, 1, 1, 1])
+    np.testing.assert_allclose(got[3:], [f1, f2, f3], rtol=1e-12)
