@@ -4,6 +4,14 @@ from placelab.io.auto import FORMATS, detect_format, read_scans
 from placelab.io.carmen import DEFAULT_LAYOUTS, DEFAULT_RANGE_MAX, read_carmen
 from placelab.io.errors import InputError
 from placelab.io.labels import UNLABELED_NAMES, apply_label_csv, labels_from_map, read_labels_for
+from placelab.io.maps import (
+    LabelMap,
+    OccupancyMap,
+    parse_label_values,
+    read_label_map,
+    read_label_values,
+    read_occupancy_map,
+)
 from placelab.io.scanset import SCANSET_FORMAT_VERSION, read_scanset, write_scanset
 
 __all__ = [
@@ -13,11 +21,17 @@ __all__ = [
     "SCANSET_FORMAT_VERSION",
     "UNLABELED_NAMES",
     "InputError",
+    "LabelMap",
+    "OccupancyMap",
     "apply_label_csv",
     "detect_format",
     "labels_from_map",
+    "parse_label_values",
     "read_carmen",
+    "read_label_map",
+    "read_label_values",
     "read_labels_for",
+    "read_occupancy_map",
     "read_scans",
     "read_scanset",
     "write_scanset",

@@ -1,0 +1,408 @@
+"""Occupancy maps (ROS map_server YAML + PGM/PNG) and label images over them.
+
+A ROS map YAML names the image and its geometry::
+
+    image: map.pgm            # relative to the YAML file
+    resolution: 0.05          # m per pixel
+    origin: [-10.0, -5.0, 0.0]  # world pose (x, y, yaw) of the lower-left pixel
+    negate: 0
+    occupied_thresh: 0.65
+    free_thresh: 0.196
+
+As in map_server (trinary mode), a pixel of grey value ``v`` has occupancy probability
+``p = (255 - v) / 255`` (``v / 255`` when ``negate`` is 1): occupied when ``p >
+occupied_thresh``, free when ``p < free_thresh``, unknown otherwise. Grids here are stored with
+row 0 at the *bottom* (``y = origin_y``), i.e. the image flipped upside down, so that
+``cell (row, col)`` covers ``x in origin_x + [col, col + 1) * res``,
+``y in origin_y + [row, row + 1) * res``. The origin's yaw is recorded but must be 0 (as
+map_server assumes in practice).
+
+A label image has the map's size; its pixel values name classes through a mapping
+``{value: class name}`` (e.g. 77 room, 115 corridor, 179 doorway in the ipa Freiburg maps).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+from numpy.typing import ArrayLike, NDArray
+
+from placelab.io.errors import InputError
+
+_IMAGE_SUFFIXES = (".pgm", ".png", ".bmp", ".tif", ".tiff", ".jpg", ".jpeg", ".ppm")
+
+
+@dataclass(frozen=True)
+class OccupancyMap:
+    """An occupancy grid.
+
+    Attributes:
+        occupied: ``(H, W)`` bool, row 0 at the bottom.
+        free: ``(H, W)`` bool (neither occupied nor free = unknown).
+        resolution: cell side (m).
+        origin: world ``(x, y, yaw)`` of the lower-left corner of cell (0, 0) (m, m, rad).
+        source: the file read (YAML or image).
+    """
+
+    occupied: NDArray[np.bool_]
+    free: NDArray[np.bool_]
+    resolution: float
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    source: str = ""
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(H, W)`` cells."""
+        return self.occupied.shape  # type: ignore[return-value]
+
+    @property
+    def unknown(self) -> NDArray[np.bool_]:
+        return ~(self.occupied | self.free)
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """``(x0, x1, y0, y1)`` of the map in metres (for ``imshow(..., origin="lower")``)."""
+        h, w = self.shape
+        x0, y0 = self.origin[0], self.origin[1]
+        return (x0, x0 + w * self.resolution, y0, y0 + h * self.resolution)
+
+    def cells(
+        self, xy: ArrayLike
+    ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
+        """``(rows, cols, inside)`` of world points ``(M, 2)``; rows/cols are 0 where not inside."""
+        p = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        col = np.floor((p[:, 0] - self.origin[0]) / self.resolution)
+        row = np.floor((p[:, 1] - self.origin[1]) / self.resolution)
+        h, w = self.shape
+        inside = (
+            np.isfinite(col) & np.isfinite(row) & (row >= 0) & (row < h) & (col >= 0) & (col < w)
+        )
+        row = np.where(inside, row, 0).astype(np.int64)
+        col = np.where(inside, col, 0).astype(np.int64)
+        return row, col, inside
+
+    def centres(self, rows: ArrayLike, cols: ArrayLike) -> NDArray[np.float64]:
+        """World ``(M, 2)`` centres of cells."""
+        r = np.asarray(rows, dtype=np.float64)
+        c = np.asarray(cols, dtype=np.float64)
+        return np.column_stack(
+            [
+                self.origin[0] + (c + 0.5) * self.resolution,
+                self.origin[1] + (r + 0.5) * self.resolution,
+            ]
+        )
+
+
+@dataclass(frozen=True)
+class LabelMap:
+    """Per-cell class labels on an occupancy map's grid.
+
+    Attributes:
+        codes: ``(H, W)`` int64 codes into ``class_names``; -1 = no label.
+        class_names: the classes, in the order of the value mapping.
+        resolution, origin: as the map's.
+        source: the label image read.
+    """
+
+    codes: NDArray[np.int64]
+    class_names: tuple[str, ...]
+    resolution: float
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    source: str = ""
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.codes.shape  # type: ignore[return-value]
+
+    def lookup_codes(self, xy: ArrayLike) -> NDArray[np.int64]:
+        """Label codes ``(M,)`` at world points ``(M, 2)`` (m); -1 outside the map or unlabeled."""
+        p = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        col = np.floor((p[:, 0] - self.origin[0]) / self.resolution)
+        row = np.floor((p[:, 1] - self.origin[1]) / self.resolution)
+        h, w = self.shape
+        inside = (
+            np.isfinite(col) & np.isfinite(row) & (row >= 0) & (row < h) & (col >= 0) & (col < w)
+        )
+        out = np.full(len(p), -1, dtype=np.int64)
+        out[inside] = self.codes[row[inside].astype(np.int64), col[inside].astype(np.int64)]
+        return out
+
+    def lookup(self, xy: ArrayLike) -> NDArray[np.str_]:
+        """Class names ``(M,)`` at world points ``(M, 2)`` (m); ``""`` where there is no label.
+
+        This is how a pose (e.g. from a log) gets the label of the labelled map region it
+        stands in.
+        """
+        lut = np.array([*self.class_names, ""], dtype=np.str_)
+        return lut[self.lookup_codes(xy)]
+
+
+def _read_image(path: Path, *, what: str, context: Path | None = None) -> NDArray[np.uint8]:
+    """An 8-bit greyscale image as stored (row 0 = top)."""
+    from PIL import Image, UnidentifiedImageError
+
+    where = context or path
+    if not path.is_file():
+        raise InputError(f"{what}: image file {str(path)!r} not found", path=where)
+    try:
+        with Image.open(path) as im:
+            if im.mode in ("I;16", "I;16B", "I"):
+                a = np.asarray(im, dtype=np.float64)
+                return np.clip(a / max(a.max(), 1.0) * 255.0, 0, 255).astype(np.uint8)
+            if im.mode != "L":
+                im = im.convert("L")
+            return np.array(im, dtype=np.uint8)
+    except (UnidentifiedImageError, OSError) as exc:
+        raise InputError(
+            f"{what}: cannot read {str(path)!r} as an image ({exc})", path=where
+        ) from None
+
+
+def _number(doc: Mapping[str, Any], key: str, default: float | None, path: Path) -> float:
+    if key not in doc:
+        if default is None:
+            raise InputError(f"missing field {key!r} (expected a number)", path=path)
+        return default
+    v = doc[key]
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise InputError(f"field {key!r}: expected a finite number, got {v!r}", path=path)
+    return float(v)
+
+
+def read_occupancy_map(
+    path: str | Path,
+    *,
+    resolution: float | None = None,
+    origin: tuple[float, float, float] | None = None,
+    negate: bool | None = None,
+    occupied_thresh: float | None = None,
+    free_thresh: float | None = None,
+) -> OccupancyMap:
+    """Read a ROS map_server map: a YAML file, or an image with the geometry given here.
+
+    Args:
+        path: ``.yaml``/``.yml`` map description, or the image itself.
+        resolution: m/pixel; required for a bare image, overrides the YAML when given.
+        origin: ``(x, y, yaw)`` of the lower-left pixel (default ``(0, 0, 0)`` for an image).
+        negate, occupied_thresh, free_thresh: as in map_server (defaults 0, 0.65, 0.196).
+
+    Raises:
+        InputError: the YAML is malformed or misses a field, the image is missing or
+            unreadable, the numbers are out of range (the message names the file and field).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("no such file (expected a ROS map YAML or an occupancy image)", path=path)
+    doc: dict[str, Any] = {}
+    if path.suffix.lower() in (".yaml", ".yml"):
+        try:
+            doc = yaml.safe_load(path.read_text()) or {}
+        except (yaml.YAMLError, UnicodeDecodeError) as exc:
+            raise InputError(f"not valid YAML ({exc})", path=path) from None
+        if not isinstance(doc, dict):
+            raise InputError(
+                f"expected a mapping of map fields, got {type(doc).__name__}", path=path
+            )
+        if "image" not in doc or not isinstance(doc["image"], str):
+            raise InputError("missing field 'image' (the map image file name)", path=path)
+        img_path = Path(doc["image"])
+        if not img_path.is_absolute():
+            img_path = path.parent / img_path
+        image = _read_image(img_path, what="field 'image'", context=path)
+    elif path.suffix.lower() in _IMAGE_SUFFIXES:
+        if resolution is None:
+            raise InputError(
+                "an occupancy image without a YAML needs resolution= (m/pixel)", path=path
+            )
+        img_path = path
+        image = _read_image(path, what="occupancy map")
+    else:
+        raise InputError(
+            f"unknown map file type {path.suffix!r}; expected .yaml/.yml or an image "
+            f"({', '.join(_IMAGE_SUFFIXES)})",
+            path=path,
+        )
+    res = float(resolution) if resolution is not None else _number(doc, "resolution", None, path)
+    if not (res > 0 and math.isfinite(res)):
+        raise InputError(f"field 'resolution': expected a positive number, got {res!r}", path=path)
+    if origin is None:
+        o = doc.get("origin", [0.0, 0.0, 0.0])
+        if (
+            not isinstance(o, list | tuple)
+            or len(o) != 3
+            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in o)
+        ):
+            raise InputError(f"field 'origin': expected [x, y, yaw], got {o!r}", path=path)
+        origin = (float(o[0]), float(o[1]), float(o[2]))
+    if abs(origin[2]) > 1e-9:
+        raise InputError(
+            f"field 'origin': yaw {origin[2]!r} rad is not supported; expected 0", path=path
+        )
+    neg = bool(doc.get("negate", 0)) if negate is None else bool(negate)
+    occ_t = (
+        float(occupied_thresh)
+        if occupied_thresh is not None
+        else _number(doc, "occupied_thresh", 0.65, path)
+    )
+    free_t = (
+        float(free_thresh) if free_thresh is not None else _number(doc, "free_thresh", 0.196, path)
+    )
+    if not (0.0 <= free_t <= occ_t <= 1.0):
+        raise InputError(
+            f"thresholds: expected 0 <= free_thresh <= occupied_thresh <= 1, got "
+            f"free_thresh={free_t}, occupied_thresh={occ_t}",
+            path=path,
+        )
+    v = np.flipud(image).astype(np.float64)
+    p = v / 255.0 if neg else (255.0 - v) / 255.0
+    occupied = p > occ_t
+    free = p < free_t
+    return OccupancyMap(
+        occupied=occupied,
+        free=free,
+        resolution=res,
+        origin=origin,
+        source=str(path),
+        meta={
+            "image": str(img_path),
+            "negate": neg,
+            "occupied_thresh": occ_t,
+            "free_thresh": free_t,
+        },
+    )
+
+
+def read_label_values(path: str | Path) -> dict[int, str | None]:
+    """A value -> class mapping from a small YAML or JSON file.
+
+    Either orientation is accepted: ``{77: room, 115: corridor}`` or ``{room: 77, corridor:
+    115}`` (a class may list several values: ``{room: [77, 78]}``); ``null`` marks a value
+    without a label.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("no such file (expected a YAML/JSON value -> class mapping)", path=path)
+    try:
+        text = path.read_text()
+        doc = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
+    except (json.JSONDecodeError, yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot parse the value mapping ({exc})", path=path) from None
+    if not isinstance(doc, dict) or not doc:
+        raise InputError("expected a non-empty mapping of pixel value -> class name", path=path)
+    return parse_label_values(doc, source=str(path))
+
+
+def parse_label_values(doc: Mapping[Any, Any], *, source: str = "values") -> dict[int, str | None]:
+    """Normalise a value mapping (see :func:`read_label_values`) to ``{int value: name}``."""
+    out: dict[int, str | None] = {}
+
+    def as_value(v: Any) -> int:
+        try:
+            iv = int(v)
+        except (TypeError, ValueError):
+            raise InputError(f"{source}: pixel value {v!r} is not an integer 0..255") from None
+        if not (0 <= iv <= 255) or str(iv) != str(v).strip():
+            raise InputError(f"{source}: pixel value {v!r} is not an integer 0..255")
+        return iv
+
+    for k, v in doc.items():
+        if isinstance(k, int) or (isinstance(k, str) and k.strip().isdigit()):
+            if v is not None and not (isinstance(v, str) and v):
+                raise InputError(f"{source}: value {k}: expected a class name, got {v!r}")
+            out[as_value(k)] = v
+        elif isinstance(k, str):
+            for iv in v if isinstance(v, list) else [v]:
+                out[as_value(iv)] = k
+        else:
+            raise InputError(
+                f"{source}: unexpected key {k!r}; expected pixel values or class names"
+            )
+    return out
+
+
+def read_label_map(
+    image_path: str | Path,
+    values: Mapping[int, str | None],
+    *,
+    like: OccupancyMap | None = None,
+    resolution: float | None = None,
+    origin: tuple[float, float, float] | None = None,
+    unlabeled: tuple[int, ...] = (0,),
+    unknown: Literal["error", "unlabeled"] = "error",
+) -> LabelMap:
+    """Read a label image: pixel value -> class name through ``values``.
+
+    Args:
+        image_path: greyscale image (PNG/PGM), same size as the map.
+        values: ``{pixel value: class name}``; a value mapped to None has no label.
+        like: the occupancy map the labels belong to (size, resolution and origin are taken
+            from it, and the sizes must agree).
+        resolution, origin: geometry when ``like`` is not given (resolution required then).
+        unlabeled: pixel values that mean "no label" (walls, outside) unless ``values`` names
+            them.
+        unknown: what to do with other pixel values: ``"error"`` (default) or ``"unlabeled"``.
+
+    Raises:
+        InputError: missing/unreadable image, a size different from the map's, or a pixel value
+            that is neither in ``values`` nor in ``unlabeled`` (with ``unknown="error"``).
+    """
+    image_path = Path(image_path)
+    if not values:
+        raise InputError(
+            "empty value -> class mapping; expected e.g. {77: 'room'}", path=image_path
+        )
+    img = _read_image(image_path, what="label image")
+    if like is not None:
+        if img.shape != like.shape:
+            raise InputError(
+                f"label image is {img.shape[1]} x {img.shape[0]} pixels, expected "
+                f"{like.shape[1]} x {like.shape[0]} like the map {like.source!r}",
+                path=image_path,
+            )
+        res, org = like.resolution, like.origin
+    else:
+        if resolution is None:
+            raise InputError(
+                "label image without a map needs resolution= (m/pixel)", path=image_path
+            )
+        res, org = float(resolution), origin or (0.0, 0.0, 0.0)
+    names: list[str] = []
+    for v in values.values():
+        if v is not None and v not in names:
+            names.append(str(v))
+    lut = np.full(256, -2, dtype=np.int64)  # -2 = not mapped
+    for u in unlabeled:
+        lut[int(u)] = -1
+    for val, name in values.items():
+        if not (0 <= int(val) <= 255):
+            raise InputError(f"pixel value {val!r} is not in 0..255", path=image_path)
+        lut[int(val)] = -1 if name is None else names.index(str(name))
+    codes = lut[np.flipud(img)]
+    bad = codes == -2
+    if bad.any():
+        vals, counts = np.unique(np.flipud(img)[bad], return_counts=True)
+        if unknown == "error":
+            r, c = np.argwhere(np.flipud(bad))[0]
+            listing = ", ".join(
+                f"{int(v)} ({int(n)} px)" for v, n in zip(vals, counts, strict=True)
+            )
+            raise InputError(
+                f"pixel values not in the value mapping: {listing}, first at image row {r}, "
+                f"column {c}; expected one of {sorted(int(k) for k in values)} "
+                f"(or {list(unlabeled)} for no label); pass unknown='unlabeled' to ignore them",
+                path=image_path,
+            )
+        if unknown != "unlabeled":
+            raise InputError(f"unknown= must be 'error' or 'unlabeled', got {unknown!r}")
+        codes[bad] = -1
+    return LabelMap(
+        codes=codes, class_names=tuple(names), resolution=res, origin=org, source=str(image_path)
+    )

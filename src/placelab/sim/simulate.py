@@ -1,0 +1,255 @@
+"""Simulated scan sets: a world, runs through it, a laser -> :class:`~placelab.scan.ScanSet`.
+
+``simulate_building`` (procedural floor plans), ``simulate_map`` (real occupancy + label maps)
+and ``simulate_suite`` (named sets of buildings, e.g. ``fr-synthetic``) all return the same scan
+container as the file readers, with a label, pose and timestamp per scan and one run id
+``"<building>/run-<k>"`` per run (run 0 = training run, run 1 = test run).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from placelab.scan import ScanSet
+from placelab.sim.buildings import CANONICAL_ORDER, generate_building
+from placelab.sim.errors import SimError
+from placelab.sim.laser import LaserConfig, laser_preset
+from placelab.sim.rooms import get_style
+from placelab.sim.trajectory import DriveConfig, drive
+from placelab.sim.world import World
+
+#: Named suites: building name -> (style, building seed offset).
+SUITES: dict[str, dict[str, tuple[str, int]]] = {
+    "fr-synthetic": {
+        "synth-fr52": ("compact", 52),
+        "synth-fr79": ("long", 79),
+        "synth-fr101": ("hall", 101),
+    },
+    "cold-synthetic": {
+        "synth-cold-a": ("cold", 1),
+        "synth-cold-b": ("cold", 2),
+    },
+}
+
+
+def _laser(laser: LaserConfig | str | None) -> LaserConfig:
+    if laser is None:
+        return LaserConfig()
+    if isinstance(laser, str):
+        return laser_preset(laser)
+    if not isinstance(laser, LaserConfig):
+        raise SimError(
+            f"laser: expected a LaserConfig or a preset name, got {type(laser).__name__}"
+        )
+    return laser
+
+
+def _people(
+    poses: NDArray[np.float64], world: World, laser: LaserConfig, rng: np.random.Generator
+) -> NDArray[np.float64] | None:
+    """Per-scan circles ``(M, P, 3)`` of people walking the robot's own route.
+
+    Each person follows the run's path ahead of or behind the robot, in either direction, at
+    a sideways offset; a person is left out of a scan when it would stand in an obstacle or
+    within 0.6 m of the robot.
+    """
+    if laser.n_people == 0:
+        return None
+    m = len(poses)
+    out = np.zeros((m, laser.n_people, 3))
+    idx = np.arange(m)
+    for k in range(laser.n_people):
+        offset = int(rng.integers(15, 150)) * (1 if rng.random() < 0.5 else -1)
+        direction = 1 if rng.random() < 0.6 else -1
+        j = (direction * idx + offset) % m
+        lateral = rng.uniform(-0.5, 0.5)
+        th = poses[j, 2] + math.pi / 2
+        xy = poses[j, :2] + lateral * np.column_stack([np.cos(th), np.sin(th)])
+        ok = world.is_free(xy) & (world.nav.clearance_at(xy) > laser.person_radius)
+        ok &= np.hypot(*(xy - poses[:, :2]).T) > 0.6
+        out[:, k, :2] = xy
+        out[:, k, 2] = np.where(ok, laser.person_radius, 0.0)
+    return out
+
+
+def scan_world(
+    world: World,
+    *,
+    name: str,
+    seed: int,
+    n_runs: int = 2,
+    laser: LaserConfig | str | None = None,
+    scale: float = 1.0,
+    drive_config: DriveConfig | None = None,
+    meta: Mapping[str, Any] | None = None,
+) -> ScanSet:
+    """Drive ``n_runs`` runs through ``world`` and scan along them.
+
+    Args:
+        world: the world (procedural or from a map).
+        name: building name; run ids are ``"<name>/run-<k>"``.
+        seed: random seed of the routes and the sensor noise.
+        n_runs: number of runs (>= 1).
+        laser: a :class:`LaserConfig`, a preset name, or None (the 360-degree default).
+        scale: run length factor (number of place visits).
+    """
+    if int(n_runs) != n_runs or n_runs < 1:
+        raise SimError(f"n_runs must be a positive integer, got {n_runs!r}")
+    if not (math.isfinite(scale) and scale > 0):
+        raise SimError(f"scale must be > 0, got {scale!r}")
+    las = _laser(laser)
+    angles = las.layout.angles
+    ranges, poses, times, runs, codes = [], [], [], [], []
+    t0 = 0.0
+    for k in range(int(n_runs)):
+        p, t = drive(world, seed=[int(seed), k, 1], scale=scale, config=drive_config)
+        rng = np.random.default_rng([int(seed), k, 2])
+        dyn = _people(p, world, las, rng)
+        exact = world.cast(p, angles, max_range=las.max_range, dynamic=dyn)
+        ranges.append(las.apply_noise(exact, rng))
+        poses.append(p)
+        times.append(t + t0)
+        t0 += float(t[-1]) + 60.0  # a minute between runs
+        runs.append(np.full(len(p), f"{name}/run-{k}"))
+        codes.append(world.label_codes(p[:, :2]))
+    lab = np.concatenate(codes)
+    present = sorted(set(lab[lab >= 0].tolist()))
+    names = [world.class_names[i] for i in present]
+    # class order: canonical FR order first, then the rest as the world lists them
+    order = [c for c in CANONICAL_ORDER if c in names] + [
+        c for c in names if c not in CANONICAL_ORDER
+    ]
+    lut = np.full(len(world.class_names) + 1, -1, dtype=np.int64)
+    for i in present:
+        lut[i] = order.index(world.class_names[i])
+    m = dict(world.meta)
+    m.update(meta or {})
+    m.update(
+        {
+            "building": name,
+            "seed": int(seed),
+            "generator": "placelab.sim",
+            "laser": las.to_dict(),
+            "scale": float(scale),
+            "n_runs": int(n_runs),
+        }
+    )
+    return ScanSet(
+        np.concatenate(ranges),
+        las.layout,
+        range_min=las.range_min,
+        range_max=las.max_range,
+        timestamps=np.concatenate(times),
+        poses=np.concatenate(poses),
+        labels=lut[lab],
+        class_names=order,
+        runs=np.concatenate(runs),
+        meta=m,
+    )
+
+
+def simulate_building(
+    style: str = "compact",
+    *,
+    seed: int = 0,
+    n_runs: int = 2,
+    laser: LaserConfig | str | None = None,
+    scale: float = 1.0,
+    size: float = 1.0,
+    name: str | None = None,
+) -> ScanSet:
+    """Scans of ``n_runs`` runs through a procedural building.
+
+    Args:
+        style: ``compact`` (FR52-like), ``long`` (FR79-like), ``hall`` (FR101-like), ``cold``
+            (COLD-like, nine classes), or the aliases ``fr52``, ``fr79``, ``fr101``.
+        seed: seed of the floor plan, the routes and the noise.
+        n_runs: runs (run 0 = training, run 1 = test).
+        laser: laser config or preset name (default: 360 beams, 1 deg, 30 m).
+        scale: run length factor (1: ~1-3k scans per run).
+        size: floor plan size factor (corridor lengths).
+        name: building name (default ``"<style>-<seed>"``).
+    """
+    st = get_style(style)
+    world = generate_building(st, seed=seed, size=size, name=name)
+    bname = name or f"{st.name}-{seed}"
+    return scan_world(
+        world,
+        name=bname,
+        seed=seed,
+        n_runs=n_runs,
+        laser=laser,
+        scale=scale,
+        meta={"style": st.name},
+    )
+
+
+def simulate_suite(
+    name: str = "fr-synthetic",
+    *,
+    scale: float = 1.0,
+    seed: int = 0,
+    n_runs: int = 2,
+    laser: LaserConfig | str | None = None,
+) -> dict[str, ScanSet]:
+    """The buildings of a named suite (see :data:`SUITES`): building name -> its scans."""
+    if name not in SUITES:
+        raise SimError(f"unknown suite {name!r}; expected one of {sorted(SUITES)}")
+    out: dict[str, ScanSet] = {}
+    for bname, (style, offset) in SUITES[name].items():
+        out[bname] = simulate_building(
+            style,
+            seed=int(seed) * 1000 + offset,
+            n_runs=n_runs,
+            laser=laser,
+            scale=scale,
+            name=bname,
+        )
+        out[bname].meta["suite"] = name
+    return out
+
+
+def simulate_map(
+    map_path: str | Path,
+    label_image: str | Path,
+    values: Mapping[int, str | None],
+    *,
+    seed: int = 0,
+    n_runs: int = 2,
+    laser: LaserConfig | str | None = None,
+    scale: float = 1.0,
+    resolution: float | None = None,
+    name: str | None = None,
+    unknown: str = "error",
+) -> ScanSet:
+    """Scans of runs through a real occupancy map with a label image.
+
+    Args:
+        map_path: ROS map_server YAML, or an occupancy image (then ``resolution`` is needed).
+        label_image: image of the same size as the map; pixel value -> class via ``values``.
+        values: pixel value -> class name (None: no label).
+        resolution: m/pixel when ``map_path`` is an image (0.05 for the ipa Freiburg maps).
+        unknown: label pixel values missing from ``values``: ``"error"`` or ``"unlabeled"``.
+    """
+    from placelab.io.maps import read_label_map, read_occupancy_map
+    from placelab.sim.mapworld import grid_world
+
+    occ = read_occupancy_map(map_path, resolution=resolution)
+    labels = read_label_map(label_image, values, like=occ, unknown=unknown)
+    world = grid_world(occ, labels)
+    bname = name or Path(map_path).stem
+    return scan_world(
+        world,
+        name=bname,
+        seed=seed,
+        n_runs=n_runs,
+        laser=laser,
+        scale=scale,
+        meta={"style": "map", "map": str(map_path), "label_image": str(label_image)},
+    )

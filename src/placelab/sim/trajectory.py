@@ -1,0 +1,225 @@
+"""Trajectories: routes through a world's places, planned on its free-space grid.
+
+A run visits a random selection of places (rooms, the hall, stretches of corridor) in a
+random, roughly nearest-first order, with one or more waypoints inside each. Consecutive
+waypoints are joined by A* on the planning grid (8-connected; cells closer than
+``min_clearance`` to an obstacle are forbidden and cells near obstacles cost more, so the
+robot keeps to the middle of corridors and door openings). The grid path is smoothed, the
+heading follows the direction of travel (smoothed), and the robot moves at a speed that drifts
+between ``speed`` bounds; a scan is taken every ``scan_period`` seconds, i.e. every 0.1-0.25 m
+of travel at the default speeds.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+from numpy.typing import NDArray
+from scipy.ndimage import gaussian_filter1d
+
+from placelab.sim.errors import SimError
+from placelab.sim.world import NavGrid, Place, World
+
+
+@dataclass(frozen=True)
+class DriveConfig:
+    """How the robot drives.
+
+    Attributes:
+        speed: (min, max) speed (m/s); the speed drifts smoothly between them.
+        scan_period: time between scans (s).
+        min_clearance: smallest distance to an obstacle the planner accepts (m).
+        visit_fraction: fraction of the rooms visited per run at scale 1.
+        waypoints: mean number of waypoints inside a visited room.
+    """
+
+    speed: tuple[float, float] = (0.3, 0.8)
+    scan_period: float = 0.3
+    min_clearance: float = 0.25
+    visit_fraction: float = 0.75
+    waypoints: float = 2.0
+
+
+@nb.njit(cache=True)
+def _astar(cost, sr, sc, gr, gc):  # pragma: no cover - numba
+    h, w = cost.shape
+    g = np.full(h * w, np.inf)
+    parent = np.full(h * w, -1, dtype=np.int64)
+    closed = np.zeros(h * w, dtype=np.bool_)
+    start = sr * w + sc
+    goal = gr * w + gc
+    g[start] = 0.0
+    heap = [(0.0, start)]
+    dr = np.array([-1, -1, -1, 0, 0, 1, 1, 1])
+    dc = np.array([-1, 0, 1, -1, 1, -1, 0, 1])
+    dl = np.array(
+        [math.sqrt(2.0), 1.0, math.sqrt(2.0), 1.0, 1.0, math.sqrt(2.0), 1.0, math.sqrt(2.0)]
+    )
+    while len(heap) > 0:
+        _, cur = heapq.heappop(heap)
+        if closed[cur]:
+            continue
+        if cur == goal:
+            break
+        closed[cur] = True
+        r = cur // w
+        c = cur % w
+        for k in range(8):
+            nr = r + dr[k]
+            nc = c + dc[k]
+            if nr < 0 or nc < 0 or nr >= h or nc >= w:
+                continue
+            cn = cost[nr, nc]
+            if not np.isfinite(cn):
+                continue
+            nid = nr * w + nc
+            if closed[nid]:
+                continue
+            ng = g[cur] + dl[k] * 0.5 * (cost[r, c] + cn)
+            if ng < g[nid]:
+                g[nid] = ng
+                parent[nid] = cur
+                dy = abs(nr - gr)
+                dx = abs(nc - gc)
+                hh = max(dx, dy) + (math.sqrt(2.0) - 1.0) * min(dx, dy)
+                heapq.heappush(heap, (ng + hh, nid))
+    if not np.isfinite(g[goal]):
+        return np.zeros((0, 2), dtype=np.int64)
+    n = 0
+    cur = goal
+    while cur != -1:
+        n += 1
+        cur = parent[cur]
+    out = np.empty((n, 2), dtype=np.int64)
+    cur = goal
+    for i in range(n - 1, -1, -1):
+        out[i, 0] = cur // w
+        out[i, 1] = cur % w
+        cur = parent[cur]
+    return out
+
+
+def cost_grid(nav: NavGrid, min_clearance: float) -> NDArray[np.float64]:
+    """Per-cell travel cost: inf closer than ``min_clearance`` to obstacles, higher near them."""
+    c = nav.clearance
+    cost = 1.0 + 4.0 * np.clip(1.0 - c / 1.2, 0.0, 1.0) ** 2
+    cost[c < min_clearance] = np.inf
+    return cost
+
+
+def plan_path(
+    nav: NavGrid, cost: NDArray[np.float64], a: NDArray[np.int64], b: NDArray[np.int64]
+) -> NDArray[np.int64]:
+    """Grid cells ``(K, 2)`` (row, col) of the cheapest path from cell ``a`` to cell ``b``."""
+    path = _astar(cost, int(a[0]), int(a[1]), int(b[0]), int(b[1]))
+    if len(path) == 0:
+        raise SimError(f"trajectory: no path from cell {tuple(a)} to cell {tuple(b)}")
+    return path
+
+
+def _reachable(cost: NDArray[np.float64], seed_cell: NDArray[np.int64]) -> NDArray[np.bool_]:
+    from scipy import ndimage
+
+    lab, _ = ndimage.label(np.isfinite(cost), structure=np.ones((3, 3)))
+    return lab == lab[seed_cell[0], seed_cell[1]]
+
+
+def _route(
+    world: World, rng: np.random.Generator, cfg: DriveConfig, scale: float, cost: NDArray
+) -> list[NDArray[np.int64]]:
+    """Waypoint cells of one run, in visiting order."""
+    ok = np.isfinite(cost)
+    places = [p for p in world.places if ok[p.cells[:, 0], p.cells[:, 1]].any()]
+    if not places:
+        raise SimError("trajectory: no place with enough clearance to drive to")
+    # keep only what is reachable from the largest connected free area
+    sizes = [int(ok[p.cells[:, 0], p.cells[:, 1]].sum()) for p in places]
+    biggest = places[int(np.argmax(sizes))].cells
+    reach = _reachable(cost, biggest[ok[biggest[:, 0], biggest[:, 1]]][0])
+    places = [p for p in places if reach[p.cells[:, 0], p.cells[:, 1]].any()]
+    rooms = [p for p in places if not p.area]
+    big = [p for p in places if p.area]
+    n_visits = max(1, round(scale * cfg.visit_fraction * len(rooms)))
+    visits: list[Place] = []
+    while len(visits) < n_visits and rooms:
+        k = min(n_visits - len(visits), len(rooms))
+        visits += [rooms[i] for i in rng.choice(len(rooms), size=k, replace=False)]
+    for p in big:  # corridors and the hall: visited in proportion to their size
+        visits += [p] * max(1, round(scale * p.weight * rng.uniform(0.6, 1.2)))
+    centres = np.array([world.nav.centre_of(p.cells).mean(axis=0) for p in visits])
+    # nearest-first tour with noise from a random start: distinct order per run
+    order = [int(rng.integers(len(visits)))]
+    left = set(range(len(visits))) - set(order)
+    while left:
+        cur = centres[order[-1]]
+        cand = np.array(sorted(left))
+        d = np.hypot(*(centres[cand] - cur).T) * rng.uniform(0.5, 1.5, len(cand))
+        nxt = int(cand[int(np.argmin(d))])
+        order.append(nxt)
+        left.remove(nxt)
+    wps: list[NDArray[np.int64]] = []
+    for i in order:
+        p = visits[i]
+        good = p.cells[ok[p.cells[:, 0], p.cells[:, 1]] & reach[p.cells[:, 0], p.cells[:, 1]]]
+        n = 1 + int(rng.poisson(max(cfg.waypoints - 1.0, 0.0))) if p in rooms else 1
+        for _ in range(n):
+            wps.append(good[int(rng.integers(len(good)))])
+    return wps
+
+
+def drive(
+    world: World,
+    *,
+    seed: int | tuple[int, ...] | list[int],
+    scale: float = 1.0,
+    config: DriveConfig | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """One run through ``world``: poses ``(M, 3)`` (x, y, theta; m, m, rad) and timestamps
+    ``(M,)`` (s, from 0).
+
+    ``scale`` multiplies the number of visits (so the run length grows about linearly).
+    """
+    cfg = config or DriveConfig()
+    rng = np.random.default_rng(seed)
+    nav = world.nav
+    cost = cost_grid(nav, cfg.min_clearance)
+    wps = _route(world, rng, cfg, scale, cost)
+    pieces = [plan_path(nav, cost, a, b) for a, b in itertools.pairwise(wps)]
+    cells = np.concatenate(pieces) if pieces else np.asarray(wps[:1])
+    raw = nav.centre_of(cells)
+    keep = np.ones(len(raw), dtype=bool)
+    keep[1:] = np.any(raw[1:] != raw[:-1], axis=1)
+    raw = raw[keep]
+    # smooth corners, but never into low clearance
+    sm = gaussian_filter1d(raw, sigma=3.0, axis=0, mode="nearest")
+    bad = nav.clearance_at(sm) < cfg.min_clearance - 0.05
+    sm[bad] = raw[bad]
+    seg = np.hypot(*np.diff(sm, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if s[-1] < 1.0:
+        raise SimError(f"trajectory: the route is only {s[-1]:.2f} m long")
+    # speed: a smooth random walk between the bounds, one value per ~2 m of path
+    n_knots = max(int(s[-1] / 2.0), 2)
+    knots = rng.uniform(cfg.speed[0], cfg.speed[1], n_knots)
+    speed_at = lambda q: np.interp(q, np.linspace(0, s[-1], n_knots), knots)  # noqa: E731
+    samples = [0.0]
+    t = [0.0]
+    while True:
+        ds = float(speed_at(samples[-1])) * cfg.scan_period
+        if samples[-1] + ds > s[-1]:
+            break
+        samples.append(samples[-1] + ds)
+        t.append(t[-1] + cfg.scan_period)
+    q = np.asarray(samples)
+    x = np.interp(q, s, sm[:, 0])
+    y = np.interp(q, s, sm[:, 1])
+    heading = np.unwrap(np.arctan2(np.gradient(y), np.gradient(x)))
+    heading = gaussian_filter1d(heading, sigma=2.0, mode="nearest")
+    heading = (heading + np.pi) % (2 * np.pi) - np.pi
+    poses = np.column_stack([x, y, heading])
+    return poses, np.asarray(t)
