@@ -13,7 +13,14 @@ import sys
 import typer
 
 from placelab import __version__
-from placelab.cli import info_cmd
+from placelab.cli import (
+    classify_cmd,
+    demo_cmd,
+    evaluate_cmd,
+    info_cmd,
+    simulate_cmd,
+    train_cmd,
+)
 from placelab.cli._common import err
 from placelab.exceptions import PlacelabError
 
@@ -42,6 +49,11 @@ def _root(
 
 
 app.command("info")(info_cmd.info)
+app.command("simulate")(simulate_cmd.simulate)
+app.command("demo")(demo_cmd.demo)
+app.command("evaluate")(evaluate_cmd.evaluate)
+app.command("train")(train_cmd.train)
+app.command("classify")(classify_cmd.classify)
 
 
 def main(argv: list[str] | None = None) -> int:

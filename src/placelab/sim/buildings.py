@@ -32,7 +32,7 @@ WALL = 0.15  #: wall thickness (m)
 DOORWAY_DEPTH = 0.5  #: doorway region reaches this far from the opening on either side (m)
 ROBOT_RADIUS = 0.25  #: the planner keeps this clearance from obstacles (m)
 NAV_RES = 0.1  #: planning grid resolution (m)
-AREA_PER_VISIT = 60.0  #: a corridor or hall is visited once per this many m^2 at scale 1
+AREA_PER_VISIT = 120.0  #: a corridor or hall is visited once per this many m^2 at scale 1
 CANONICAL_ORDER = ("corridor", "room", "doorway", "hall")
 
 
@@ -102,7 +102,7 @@ def _layout(name: str, rng: np.random.Generator, size: float) -> tuple[list[_Spi
         a = _Spine(np.array([0.0, 0.0]), ex, la, wa)
         ub = _u(rng, (0.35, 0.65)) * la
         b = _Spine(
-            np.array([ub, wa / 2 - 0.01]), ey, _u(rng, (7.0, 10.0)) * size, _u(rng, (1.6, 2.0))
+            np.array([ub, wa / 2 - 0.01]), ey, _u(rng, (12.0, 15.0)) * size, _u(rng, (1.6, 2.0))
         )
         return [a, b], extra
     if name == "long":
@@ -540,5 +540,8 @@ def _places(nav: NavGrid, plan: _Plan, regions: list[Region]) -> list[Place]:
         big = reg.name.startswith(("corridor", "hall"))
         weight = float(reg.polygon.area) / AREA_PER_VISIT if big else 1.0
         cells = np.column_stack([rows[inside], cols[inside]])
-        out.append(Place(reg.name, reg.label, cells, weight, area=big))
+        hall = reg.name == "hall"
+        out.append(
+            Place(reg.name, reg.label, cells, weight, area=big, waypoints=5.0 if hall else None)
+        )
     return out

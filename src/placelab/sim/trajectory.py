@@ -41,8 +41,8 @@ class DriveConfig:
     speed: tuple[float, float] = (0.3, 0.8)
     scan_period: float = 0.3
     min_clearance: float = 0.25
-    visit_fraction: float = 0.75
-    waypoints: float = 2.0
+    visit_fraction: float = 0.65
+    waypoints: float = 4.0
 
 
 @nb.njit(cache=True)
@@ -166,9 +166,17 @@ def _route(
     for i in order:
         p = visits[i]
         good = p.cells[ok[p.cells[:, 0], p.cells[:, 1]] & reach[p.cells[:, 0], p.cells[:, 1]]]
-        n = 1 + int(rng.poisson(max(cfg.waypoints - 1.0, 0.0))) if p in rooms else 1
+        mean = p.waypoints if p.waypoints is not None else (1.0 if p.area else cfg.waypoints)
+        n = 1 + int(rng.poisson(max(mean - 1.0, 0.0)))
         for _ in range(n):
-            wps.append(good[int(rng.integers(len(good)))])
+            # of three random spots, the one farthest from the last waypoint: the robot
+            # crosses the room instead of circling near the door
+            cand = good[rng.integers(len(good), size=3)]
+            if wps:
+                far = np.hypot(*(cand - wps[-1]).T)
+                wps.append(cand[int(np.argmax(far))])
+            else:
+                wps.append(cand[0])
     return wps
 
 

@@ -35,6 +35,7 @@ class Place:
         weight: for an ``area`` place, how many times a run visits it at scale 1.
         area: a large open area (corridor, hall) visited ``weight`` times with one waypoint
             each, rather than a room entered once with a few waypoints.
+        waypoints: mean waypoints per visit (None: the drive config's, for rooms; 1 for areas).
     """
 
     name: str
@@ -42,6 +43,7 @@ class Place:
     cells: NDArray[np.int64]
     weight: float = 1.0
     area: bool = False
+    waypoints: float | None = None
 
 
 @dataclass

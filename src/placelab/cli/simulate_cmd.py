@@ -1,0 +1,188 @@
+"""``placelab simulate``: labelled scans from procedural buildings or a labelled map."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import typer
+from rich.table import Table
+
+from placelab.cli._common import err, out
+from placelab.io import parse_label_values, read_label_values, write_scanset
+from placelab.scan import ScanSet
+from placelab.sim import (
+    LASER_PRESETS,
+    STYLES,
+    SUITES,
+    LaserConfig,
+    SimError,
+    laser_preset,
+    simulate_building,
+    simulate_map,
+    simulate_suite,
+)
+
+
+def _values(spec: str) -> dict[int, str | None]:
+    """``--values``: a YAML/JSON file, or inline ``77=room,115=corridor,179=doorway``."""
+    if "=" in spec and not Path(spec).is_file():
+        pairs = {}
+        for part in spec.split(","):
+            k, sep, v = part.partition("=")
+            if not sep or not k.strip() or not v.strip():
+                raise SimError(f"--values: {part!r} is not VALUE=CLASS (e.g. 77=room)")
+            pairs[k.strip()] = v.strip()
+        return parse_label_values(pairs, source="--values")
+    return read_label_values(spec)
+
+
+def _laser(
+    preset: str,
+    angle_min: float | None,
+    increment: float | None,
+    beams: int | None,
+    fov: float | None,
+    max_range: float | None,
+    noise: float | None,
+    people: int | None,
+    p_invalid: float | None,
+) -> LaserConfig:
+    las = laser_preset(preset)
+    changes: dict[str, float | int] = {}
+    if fov is not None:
+        if angle_min is not None or increment is not None:
+            raise SimError("--fov cannot be combined with --angle-min/--increment")
+        n = beams if beams is not None else las.n_beams
+        las = LaserConfig.from_fov(
+            fov,
+            n,
+            **{
+                k: v
+                for k, v in las.to_dict().items()
+                if k not in ("angle_min", "angle_increment", "n_beams")
+            },
+        )
+    else:
+        if angle_min is not None:
+            changes["angle_min"] = math.radians(angle_min)
+        if increment is not None:
+            changes["angle_increment"] = math.radians(increment)
+        if beams is not None:
+            changes["n_beams"] = beams
+    if max_range is not None:
+        changes["max_range"] = max_range
+    if noise is not None:
+        changes["noise_std"] = noise
+    if people is not None:
+        changes["n_people"] = people
+    if p_invalid is not None:
+        changes["p_invalid"] = p_invalid
+    return las.with_(**changes) if changes else las
+
+
+def _table(sets: dict[str, ScanSet]) -> Table:
+    classes: list[str] = []
+    for s in sets.values():
+        classes += [c for c in s.class_names if c not in classes]
+    t = Table(title="simulated scans per class and run")
+    t.add_column("run")
+    t.add_column("scans", justify="right")
+    for c in classes:
+        t.add_column(c, justify="right")
+    for s in sets.values():
+        for run, counts in s.class_counts().items():
+            t.add_row(run, str(sum(counts.values())), *(str(counts.get(c, 0)) for c in classes))
+    return t
+
+
+def simulate(
+    output: Path = typer.Option(..., "--out", "-o", help="Output folder (one .npz per building)."),
+    suite: str | None = typer.Option(
+        None, "--suite", help=f"Named suite: {', '.join(SUITES)} (default fr-synthetic)."
+    ),
+    building: str | None = typer.Option(
+        None,
+        "--building",
+        help=f"One procedural building of a style: {', '.join(STYLES)}, fr52, fr79, fr101.",
+    ),
+    map_path: Path | None = typer.Option(
+        None, "--map", help="Occupancy map: ROS map YAML, or an image (with --resolution)."
+    ),
+    labels: Path | None = typer.Option(None, "--labels", help="Label image of the map's size."),
+    values: str | None = typer.Option(
+        None,
+        "--values",
+        help="Label value -> class: YAML/JSON file or inline 77=room,115=corridor,179=doorway.",
+    ),
+    resolution: float | None = typer.Option(None, "--resolution", help="Map m/pixel (image maps)."),
+    unknown_labels: str = typer.Option(
+        "error", "--unknown-labels", help="Label values not in --values: error or unlabeled."
+    ),
+    seed: int = typer.Option(0, "--seed", help="Random seed (floor plans, routes, noise)."),
+    scale: float = typer.Option(1.0, "--scale", help="Run length factor (10: FR-sized runs)."),
+    size: float = typer.Option(1.0, "--size", help="Floor plan size factor (--building only)."),
+    runs: int = typer.Option(2, "--runs", help="Runs per building (run 0 train, run 1 test)."),
+    laser: str = typer.Option(
+        "default", "--laser", help=f"Laser preset: {', '.join(LASER_PRESETS)}."
+    ),
+    angle_min: float | None = typer.Option(None, "--angle-min", help="Angle of beam 0 (deg)."),
+    increment: float | None = typer.Option(None, "--increment", help="Beam step (deg)."),
+    beams: int | None = typer.Option(None, "--beams", help="Beams per scan."),
+    fov: float | None = typer.Option(
+        None, "--fov", help="Field of view (deg): beams spread evenly from -FOV/2."
+    ),
+    max_range: float | None = typer.Option(None, "--max-range", help="Max range (m)."),
+    noise: float | None = typer.Option(None, "--noise", help="Range noise std (m)."),
+    people: int | None = typer.Option(None, "--people", help="Moving people (dynamic clutter)."),
+    p_invalid: float | None = typer.Option(
+        None, "--p-invalid", help="Probability of a random invalid return per beam."
+    ),
+    plot: bool = typer.Option(False, "--plot", help="Also write a PNG per building."),
+) -> None:
+    """Simulate labelled laser scans: a suite, one building, or runs through a labelled map."""
+    chosen = [x is not None for x in (suite, building, map_path)]
+    if sum(chosen) > 1:
+        raise SimError("give one of --suite, --building or --map")
+    if (labels is not None or values is not None) and map_path is None:
+        raise SimError("--labels and --values go with --map")
+    las = _laser(laser, angle_min, increment, beams, fov, max_range, noise, people, p_invalid)
+    t0 = time.perf_counter()
+    if map_path is not None:
+        if labels is None or values is None:
+            raise SimError("--map needs --labels (label image) and --values (value -> class)")
+        if unknown_labels not in ("error", "unlabeled"):
+            raise SimError(f"--unknown-labels: expected error or unlabeled, got {unknown_labels!r}")
+        s = simulate_map(
+            map_path,
+            labels,
+            _values(values),
+            seed=seed,
+            n_runs=runs,
+            laser=las,
+            scale=scale,
+            resolution=resolution,
+            unknown=unknown_labels,
+        )
+        sets = {str(s.meta["building"]): s}
+    elif building is not None:
+        s = simulate_building(building, seed=seed, n_runs=runs, laser=las, scale=scale, size=size)
+        sets = {str(s.meta["building"]): s}
+    else:
+        sets = simulate_suite(
+            suite or "fr-synthetic", scale=scale, seed=seed, n_runs=runs, laser=las
+        )
+    elapsed = time.perf_counter() - t0
+    output.mkdir(parents=True, exist_ok=True)
+    for name, s in sets.items():
+        path = write_scanset(s, output / f"{name.replace('/', '_')}.npz")
+        err.print(f"wrote {path}")
+        if plot:
+            from placelab.sim.plot import plot_building
+
+            png = plot_building(s, output / f"{name.replace('/', '_')}.png")
+            err.print(f"wrote {png}")
+    out.print(_table(sets))
+    total = sum(len(s) for s in sets.values())
+    err.print(f"{total} scans ({las.layout.describe()}) in {elapsed:.1f} s")
