@@ -142,4 +142,5 @@ def report_skipped(path: Path, scans: ScanSet) -> None:
         f"{path}: skipped {len(skipped)} record(s): " + "; ".join(where) + more,
         markup=False,
         highlight=False,
+        soft_wrap=True,
     )

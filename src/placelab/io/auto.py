@@ -28,11 +28,14 @@ def detect_format(path: str | Path) -> str:
     """The format name for ``path``: from its suffix, or ``"ros2"`` for a folder.
 
     ``.npz`` scan set; ``.log``/``.clf``/``.gz`` CARMEN; ``.bag`` ROS 1; ``.db3``/``.mcap``
-    or a folder ROS 2.
+    or a folder ROS 2; a folder with one bag and a COLD place-label file (``nodes.dat``,
+    ``places.lst``, ...) ``"cold"``.
     """
     p = Path(path)
     if p.is_dir():
-        return "ros2"
+        from placelab.io.cold import find_cold_parts
+
+        return "cold" if find_cold_parts(p) is not None else "ros2"
     fmt = _SUFFIXES.get(p.suffix.lower())
     if fmt is None:
         raise InputError(
@@ -66,7 +69,7 @@ READER_OPTIONS: dict[str, tuple[str, ...]] = {
     "carmen": ("layout", "laser", "skip_bad", "range_min", "range_max", "merge_tolerance", "run"),
     "ros1": ("topic", "odom_topic", "skip_bad", "run", "tf_frame"),
     "ros2": ("topic", "odom_topic", "skip_bad", "run", "tf_frame"),
-    "cold": ("topic", "odom_topic", "skip_bad", "run", "label_file", "tolerance"),
+    "cold": ("topic", "odom_topic", "skip_bad", "run", "label_file", "tolerance", "classes"),
 }
 
 

@@ -155,12 +155,13 @@ def apply_label_csv(
 
 
 def _csv_rows(text: str) -> list[list[str]]:
-    sample = text[:4096]
+    lines = text.splitlines()
+    sample = "\n".join(ln for ln in lines[:50] if not ln.lstrip().startswith("#"))
     try:
         dialect: Any = csv.Sniffer().sniff(sample, delimiters=",;\t")
     except csv.Error:
         dialect = csv.excel
-    return list(csv.reader(text.splitlines(), dialect))
+    return list(csv.reader(lines, dialect))
 
 
 def _float(cell: str, what: str, path: Path, line: int) -> float:
@@ -227,7 +228,7 @@ def labels_from_map(
     poses = scans.poses
     ok = np.isfinite(poses[:, :2]).all(axis=1)
     found = np.asarray(label_map.lookup(poses[ok, :2]))
-    if np.issubdtype(found.dtype, np.integer):
+    if found.size and np.issubdtype(found.dtype, np.integer):
         lut = np.array([*label_map.class_names, ""], dtype=object)
         found = lut[found]
     names = np.full(len(scans), "", dtype=object)
@@ -237,17 +238,72 @@ def labels_from_map(
     return labelled
 
 
+def read_labelled_map(path: str | Path) -> Any:
+    """A labelled map from its YAML description (or a label image with a same-named YAML).
+
+    The YAML names the label image, its geometry and the pixel-value -> class mapping::
+
+        image: labels.png            # label image, relative to the YAML
+        values: {77: room, 115: corridor, 179: doorway}   # null = no label
+        resolution: 0.05             # m per pixel, with origin: [x, y, 0] ...
+        origin: [-10.0, -5.0, 0.0]
+        map: map.yaml                # ... or the ROS occupancy map YAML it belongs to
+        unknown: unlabeled           # pixel values not in `values`: error (default)/unlabeled
+
+    Returns the ``placelab.io.maps.LabelMap``.
+    """
+    import yaml
+
+    from placelab.io.maps import parse_label_values, read_label_map, read_occupancy_map
+
+    path = Path(path)
+    if path.suffix.lower() not in (".yaml", ".yml"):
+        side = [p for p in (path.with_suffix(".yaml"), path.with_suffix(".yml")) if p.is_file()]
+        if not side:
+            raise InputError(
+                "a label image needs a YAML beside it (same name, .yaml) giving its "
+                "resolution/origin (or map) and its pixel values -> classes",
+                path=path,
+            )
+        path = side[0]
+    if not path.is_file():
+        raise InputError("no such labelled-map YAML", path=path)
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot parse the labelled-map YAML ({exc})", path=path) from None
+    if not isinstance(doc, dict) or "image" not in doc or "values" not in doc:
+        raise InputError(
+            "labelled-map YAML needs 'image' (the label image) and 'values' (pixel value -> "
+            "class), plus 'resolution'/'origin' or 'map'",
+            path=path,
+        )
+    if not isinstance(doc["values"], dict):
+        raise InputError("'values' must map pixel values to class names", path=path)
+    values = parse_label_values(doc["values"], source=f"{path}: values")
+    like = read_occupancy_map(path.parent / str(doc["map"])) if doc.get("map") else None
+    origin = doc.get("origin")
+    try:
+        origin_t = None if origin is None else tuple(float(v) for v in origin)[:3]
+        resolution = None if doc.get("resolution") is None else float(doc["resolution"])
+    except (TypeError, ValueError):
+        raise InputError(
+            f"resolution {doc.get('resolution')!r} / origin {origin!r}: expected numbers",
+            path=path,
+        ) from None
+    return read_label_map(
+        path.parent / str(doc["image"]),
+        values,
+        like=like,
+        resolution=resolution,
+        origin=origin_t,  # type: ignore[arg-type]
+        unknown="unlabeled" if doc.get("unknown") == "unlabeled" else "error",
+    )
+
+
 def read_labels_for(scans: ScanSet, path: str | Path, **options: Any) -> ScanSet:
-    """Label ``scans`` from ``path``: a labelled map (image / map YAML) or else a CSV."""
+    """Label ``scans`` from ``path``: a labelled map (YAML / label image) or else a CSV."""
     path = Path(path)
     if path.suffix.lower() in _MAP_SUFFIXES:
-        try:
-            from placelab.io.maps import read_label_map
-        except ImportError:
-            raise InputError(
-                "labelled maps need placelab.io.maps.read_label_map, which this installation "
-                "lacks; give a label CSV instead",
-                path=path,
-            ) from None
-        return labels_from_map(scans, read_label_map(path, **options))
+        return labels_from_map(scans, read_labelled_map(path), **options)
     return apply_label_csv(scans, path, **options)

@@ -1,0 +1,326 @@
+"""ROS bags -> :class:`~placelab.scan.ScanSet`, without a ROS install (the ``rosbags`` library).
+
+Inputs: ROS 1 ``.bag`` files, ROS 2 bag folders (``metadata.yaml`` + storage files), and bare
+ROS 2 storage files ``.db3`` (SQLite) and ``.mcap``.
+
+* Scans: the ``sensor_msgs/LaserScan`` messages of ``topic`` (default: the only LaserScan topic;
+  with none or several, the error lists the topics and their types). Scan time = the header
+  stamp (the bag's receive time when the stamp is zero). Layout from ``angle_min`` /
+  ``angle_increment`` and the number of ranges (a negative increment is turned around);
+  range limits from the first message. REP 117 values go through unchanged: ``-inf`` (too
+  close), ``+inf`` (no return) and NaN (invalid) are invalid readings for the feature
+  extractor.
+* Poses ``(x, y, yaw)``: from a ``nav_msgs/Odometry`` topic (``odom_topic``, default: the only
+  one), else from ``/tf`` (+ ``/tf_static``): the chain of transforms from the root frame down
+  to ``tf_frame`` (default: the scans' ``frame_id``, else ``base_link`` / ``base_footprint``),
+  projected to the plane. Both are interpolated linearly to the scan times; scans more than
+  1 s from a pose, or outside the poses' time span, get NaN poses.
+* Bad messages (undecodable, a layout that changes, negative finite ranges) raise
+  :class:`InputError` with their ``index`` (0-based position among the topic's messages), or
+  with ``skip_bad`` are listed in ``meta["skipped"]``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from placelab.io._records import SkipLog, interpolate_poses
+from placelab.io.errors import InputError
+from placelab.scan import BeamLayout, ScanError, ScanSet
+
+LASERSCAN = "sensor_msgs/msg/LaserScan"
+ODOMETRY = "nav_msgs/msg/Odometry"
+TFMESSAGE = "tf2_msgs/msg/TFMessage"
+_BASE_FRAMES = ("base_link", "base_footprint")
+
+
+def _kind(path: Path, format: str | None) -> str:
+    if format in ("ros1", "ros2"):
+        return format
+    return "ros1" if path.suffix.lower() == ".bag" else "ros2"
+
+
+@contextmanager
+def _open(path: str | Path, format: str | None = None) -> Iterator[Any]:
+    """An open rosbags ``AnyReader`` for ``path``; opening problems become :class:`InputError`."""
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    path = Path(path)
+    if not path.exists():
+        raise InputError("no such file or folder (expected a ROS bag)", path=path)
+    kind = _kind(path, format)
+    if kind == "ros1" and path.suffix.lower() != ".bag":
+        raise InputError("a ROS 1 bag must be a .bag file", path=path)
+    store = get_typestore(Stores.ROS1_NOETIC if kind == "ros1" else Stores.ROS2_HUMBLE)
+    try:
+        reader = AnyReader([path], default_typestore=store)
+        reader.open()
+    except Exception as exc:
+        expected = {
+            "ros1": "a ROS 1 .bag",
+            "ros2": "a ROS 2 bag folder, .db3 or .mcap",
+        }[kind]
+        raise InputError(
+            f"cannot open as {expected} ({type(exc).__name__}: {exc})", path=path
+        ) from None
+    try:
+        yield reader
+    finally:
+        reader.close()
+
+
+def list_topics(path: str | Path, *, format: str | None = None) -> list[tuple[str, str, int]]:
+    """``(topic, message type, message count)`` of every topic in a bag, sorted by topic."""
+    with _open(path, format) as reader:
+        return _topics(reader)
+
+
+def _topics(reader: Any) -> list[tuple[str, str, int]]:
+    out: dict[str, tuple[str, int]] = {}
+    for c in reader.connections:
+        mt, n = out.get(c.topic, (c.msgtype, 0))
+        out[c.topic] = (mt, n + c.msgcount)
+    return sorted((t, mt, n) for t, (mt, n) in out.items())
+
+
+def _describe(topics: list[tuple[str, str, int]]) -> str:
+    return ", ".join(f"{t} ({mt}, {n} msgs)" for t, mt, n in topics) or "none"
+
+
+def _choose(
+    topics: list[tuple[str, str, int]], msgtype: str, wanted: str | None, what: str, path: Path
+) -> str | None:
+    """The topic to read: ``wanted`` (checked) or the only one of ``msgtype`` (None if none)."""
+    if wanted is not None:
+        found = [t for t in topics if t[0] == wanted]
+        if not found:
+            raise InputError(
+                f"bag has no topic {wanted!r}; expected a {msgtype} topic; its topics: "
+                f"{_describe(topics)}",
+                path=path,
+            )
+        if found[0][1] != msgtype:
+            raise InputError(
+                f"topic {wanted!r} carries {found[0][1]}, expected {msgtype}", path=path
+            )
+        return wanted
+    candidates = [t[0] for t in topics if t[1] == msgtype]
+    if len(candidates) == 1:
+        return candidates[0]
+    if len(candidates) > 1:
+        raise InputError(
+            f"bag has several {msgtype} topics {candidates}; choose one with --{what}; "
+            f"its topics: {_describe(topics)}",
+            path=path,
+        )
+    return None
+
+
+def _stamp(header: Any, fallback_ns: int) -> float:
+    t = float(header.stamp.sec) + 1e-9 * float(header.stamp.nanosec)
+    return t if t > 0 else fallback_ns * 1e-9
+
+
+def _yaw(q: Any) -> float:
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def read_rosbag(
+    path: str | Path,
+    *,
+    topic: str | None = None,
+    odom_topic: str | None = None,
+    tf_frame: str | None = None,
+    skip_bad: bool = False,
+    run: str | None = None,
+    format: str | None = None,
+) -> ScanSet:
+    """Read the LaserScan messages of a ROS 1 / ROS 2 / MCAP bag (see the module docstring).
+
+    Args:
+        path: ``.bag``, ROS 2 bag folder, ``.db3`` or ``.mcap``.
+        topic: LaserScan topic (default: the only one).
+        odom_topic: Odometry topic for poses (default: the only one; else ``/tf``).
+        tf_frame: frame whose pose is taken from ``/tf`` (default: the scans' frame).
+        skip_bad: skip bad messages (listed in ``meta["skipped"]``) instead of raising.
+        run: run id (default: the bag's name without suffix).
+        format: ``"ros1"`` / ``"ros2"`` (default: by suffix).
+
+    Returns:
+        ``M`` scans in message order; ``meta`` has ``source``, ``format``, ``topic``,
+        ``topics`` (name, type, count), ``pose_source``, ``frame_id``, ``skipped``.
+    """
+    path = Path(path)
+    log = SkipLog(path, skip_bad=skip_bad, where="index")
+    with _open(path, format) as reader:
+        topics = _topics(reader)
+        scan_topic = _choose(topics, LASERSCAN, topic, "topic", path)
+        if scan_topic is None:
+            raise InputError(
+                f"bag has no {LASERSCAN} topic; its topics: {_describe(topics)}", path=path
+            )
+        odom = _choose(topics, ODOMETRY, odom_topic, "odom-topic", path)
+        ranges, times, header, frame = _read_scans(reader, scan_topic, log)
+        if odom is not None:
+            pt, pp = _read_odometry(reader, odom)
+            pose_src = f"{odom} (nav_msgs/Odometry, interpolated)"
+        elif any(t[0] in ("/tf", "tf") for t in topics):
+            target = tf_frame or frame
+            pt, pp, target = _read_tf(reader, topics, target)
+            pose_src = f"/tf: {target} (interpolated)" if pt.size else "none"
+        else:
+            pt, pp, pose_src = np.empty(0), np.empty((0, 3)), "none"
+    if not ranges:
+        raise InputError(
+            f"topic {scan_topic!r} has no usable {LASERSCAN} messages "
+            f"({log.to_meta()['n_skipped']} skipped)",
+            path=path,
+        )
+    times_a = np.array(times)
+    poses = interpolate_poses(pt, pp, times_a) if pt.size else None
+    if poses is not None and not np.isfinite(poses).any():
+        pose_src += " - no pose overlaps the scan times"
+    lay, rmin, rmax = header
+    meta: dict[str, Any] = {
+        "source": str(path),
+        "format": _kind(path, format),
+        "topic": scan_topic,
+        "topics": [list(t) for t in topics],
+        "frame_id": frame,
+        "pose_source": pose_src,
+        **log.to_meta(),
+    }
+    try:
+        return ScanSet(
+            np.stack(ranges),
+            lay,
+            range_min=rmin,
+            range_max=rmax,
+            timestamps=times_a,
+            poses=poses,
+            runs=np.full(len(ranges), run or path.stem or "run-0"),
+            meta=meta,
+        )
+    except ScanError as exc:
+        raise InputError(f"cannot build scans: {exc}", path=path) from None
+
+
+def _read_scans(
+    reader: Any, topic: str, log: SkipLog
+) -> tuple[list[np.ndarray], list[float], tuple[BeamLayout, float, float], str]:
+    conns = [c for c in reader.connections if c.topic == topic]
+    ranges: list[np.ndarray] = []
+    times: list[float] = []
+    ref: tuple[BeamLayout, float, float] | None = None
+    ref_index = 0
+    frame = ""
+    for index, (conn, t_ns, raw) in enumerate(reader.messages(connections=conns)):
+        try:
+            msg = reader.deserialize(raw, conn.msgtype)
+        except Exception as exc:
+            log.bad(index, f"cannot decode {conn.msgtype} ({type(exc).__name__}: {exc})")
+            continue
+        r = np.asarray(msg.ranges, dtype=np.float64)
+        inc = float(msg.angle_increment)
+        a0 = float(msg.angle_min)
+        if inc < 0:  # a scanner that turns clockwise: put the beams in increasing angle
+            r = r[::-1]
+            a0 = a0 + (r.shape[0] - 1) * inc
+            inc = -inc
+        try:
+            lay = BeamLayout(a0, inc, r.shape[0])
+            limits = (lay, float(msg.range_min), float(msg.range_max))
+        except ScanError as exc:
+            log.bad(index, f"bad beam layout: {exc}")
+            continue
+        neg = np.isfinite(r) & (r < 0)
+        if neg.any():
+            k = int(np.flatnonzero(neg)[0])
+            log.bad(index, f"negative range {r[k]!r} m at beam {k}; expected >= 0 or +-inf/NaN")
+            continue
+        if ref is None:
+            ref, ref_index, frame = limits, index, str(msg.header.frame_id)
+        elif not lay.matches(ref[0], atol=1e-6):
+            log.bad(
+                index,
+                f"beam layout {lay.describe()}, but message {ref_index} has "
+                f"{ref[0].describe()}; expected the same beams in every scan",
+            )
+            continue
+        ranges.append(r)
+        times.append(_stamp(msg.header, t_ns))
+    if ref is None:
+        ref = (BeamLayout(0.0, 1.0, 1), 0.0, 1.0)
+    return ranges, times, ref, frame
+
+
+def _read_odometry(reader: Any, topic: str) -> tuple[np.ndarray, np.ndarray]:
+    conns = [c for c in reader.connections if c.topic == topic]
+    t, p = [], []
+    for conn, t_ns, raw in reader.messages(connections=conns):
+        msg = reader.deserialize(raw, conn.msgtype)
+        pose = msg.pose.pose
+        t.append(_stamp(msg.header, t_ns))
+        p.append((pose.position.x, pose.position.y, _yaw(pose.orientation)))
+    return np.array(t, dtype=np.float64), np.array(p, dtype=np.float64).reshape(-1, 3)
+
+
+def _read_tf(
+    reader: Any, topics: list[tuple[str, str, int]], target: str
+) -> tuple[np.ndarray, np.ndarray, str]:
+    """Planar pose of ``target`` in the root frame of the tf tree over time."""
+    series: dict[str, tuple[str, list[float], list[tuple[float, float, float]]]] = {}
+    names = {t[0] for t in topics if t[1] == TFMESSAGE}
+    conns = [c for c in reader.connections if c.topic in names]
+    for conn, t_ns, raw in reader.messages(connections=conns):
+        msg = reader.deserialize(raw, conn.msgtype)
+        static = conn.topic.endswith("tf_static")
+        for tr in msg.transforms:
+            child = str(tr.child_frame_id).lstrip("/")
+            parent = str(tr.header.frame_id).lstrip("/")
+            v = tr.transform.translation
+            xyt = (float(v.x), float(v.y), _yaw(tr.transform.rotation))
+            entry = series.setdefault(child, (parent, [], []))
+            entry[1].append(-math.inf if static else _stamp(tr.header, t_ns))
+            entry[2].append(xyt)
+    target = target.lstrip("/")
+    if target not in series:
+        target = next((f for f in _BASE_FRAMES if f in series), target)
+    if target not in series:
+        return np.empty(0), np.empty((0, 3)), target
+    chain = []
+    frame = target
+    while frame in series and len(chain) < 32:
+        chain.append(series[frame])
+        frame = series[frame][0]
+    # the times of the moving links; static links hold at all times
+    times = np.unique(np.concatenate([[t for t in c[1] if math.isfinite(t)] for c in chain]))
+    if times.size == 0:
+        times = np.array([0.0])
+    pose = np.zeros((times.size, 3))
+    for parent_link in reversed(chain):  # root first: pose = T_root..p1 * T_p1..p2 * ...
+        t = np.array(parent_link[1])
+        xyt = np.array(parent_link[2])
+        if not np.isfinite(t).any():
+            link = np.repeat(xyt[-1:], times.size, axis=0)
+        else:
+            ok = np.isfinite(t)
+            link = interpolate_poses(t[ok], xyt[ok], times, max_gap=math.inf)
+        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+        pose = np.stack(
+            [
+                pose[:, 0] + c * link[:, 0] - s * link[:, 1],
+                pose[:, 1] + s * link[:, 0] + c * link[:, 1],
+                np.arctan2(np.sin(pose[:, 2] + link[:, 2]), np.cos(pose[:, 2] + link[:, 2])),
+            ],
+            axis=1,
+        )
+    ok = np.isfinite(pose).all(axis=1)
+    return times[ok], pose[ok], target

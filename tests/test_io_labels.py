@@ -1,0 +1,132 @@
+"""Labels for any run: CSV (index or timestamp) and labelled maps looked up at the poses."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from placelab.io import InputError, apply_label_csv, labels_from_map, read_carmen
+from placelab.io.labels import read_labelled_map, read_labels_for
+from placelab.scan import UNLABELED, BeamLayout, ScanSet
+
+
+def _scans(m: int = 6, poses: bool = True) -> ScanSet:
+    xy = np.stack([np.arange(m) * 1.0 + 0.5, np.full(m, 0.5), np.zeros(m)], axis=1)
+    return ScanSet(
+        np.ones((m, 4)),
+        BeamLayout.from_fov(180.0, 4),
+        range_max=10.0,
+        timestamps=10.0 + np.arange(m) * 0.5,
+        poses=xy if poses else None,
+        meta={"source": "test"},
+    )
+
+
+@pytest.mark.shared
+def test_intel_log_with_its_label_csv(datasets_raw: Path) -> None:
+    log = datasets_raw / "radish-carmen-corrected/intel-corrected.log.gz"
+    table = datasets_raw / "intel-place-labels/intel-labels.csv"
+    with table.open() as fh:
+        rows = list(csv.DictReader(fh))
+    scans = apply_label_csv(read_carmen(log), table)
+    assert len(scans) == len(rows) == 910
+    assert scans.class_names == ("corridor", "doorway", "room")
+    want = ["" if r["label"] == "unknown" else r["label"] for r in rows]
+    assert scans.label_names.tolist() == want
+    counts = scans.class_counts()["intel-corrected"]
+    assert counts == {"corridor": 641, "doorway": 24, "room": 243, "unlabeled": 2}
+    # the CSV's poses are those of the log's FLASER lines
+    xy = np.array([[float(r["x"]), float(r["y"])] for r in rows])
+    np.testing.assert_allclose(scans.poses[:, :2], xy, atol=1e-5)
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "0,room\n2,corridor\n5,Unknown\n",
+        "10.0,room\n11.0,corridor\n12.5,unknown\n",
+        "scan_index;label\n0;room\n2;corridor\n",
+        "# comment\ntimestamp\tx\tlabel\n10.01\t3\troom\n11.0\t3\tcorridor\n",
+        "idx,time,class\n0,10.0,ROOM\n2,11.0,corridor\n",
+    ],
+)
+def test_csv_shapes(tmp_path: Path, text: str) -> None:
+    p = tmp_path / "labels.csv"
+    p.write_text(text)
+    scans = apply_label_csv(_scans(), p)
+    assert scans.label_names.tolist() == ["room", "", "corridor", "", "", ""]
+    assert scans.meta["labels_source"] == str(p)
+
+
+@pytest.mark.parametrize(
+    ("text", "match", "line"),
+    [
+        ("scan_index,label\n0,room\n6,room\n", "scan index 6 is out of range", 3),
+        ("scan_index,label\nzero,room\n", "expected a whole number", 2),
+        ("timestamp,label\n10.0,room\n99.0,room\n", "no scan within 0.05 s", 3),
+        ("scan_index,timestamp,label\n1,10.0,room\n", "does not match the scan's 10.5", 2),
+        ("0,room\n0,corridor\n", "scan 0 labelled 'corridor' here but 'room'", 2),
+        ("x,label\n1,room\n", "no scan column", 1),
+        ("0,room,extra\n", "no header and 3 columns", 1),
+        ("scan_index,label\n3\n", "1 columns; expected at least 2", 2),
+    ],
+)
+def test_csv_errors_name_the_line(tmp_path: Path, text: str, match: str, line: int) -> None:
+    p = tmp_path / "labels.csv"
+    p.write_text(text)
+    with pytest.raises(InputError, match=match) as info:
+        apply_label_csv(_scans(), p)
+    assert info.value.line == line and info.value.path == str(p)
+
+
+def test_csv_empty_or_missing(tmp_path: Path) -> None:
+    (tmp_path / "e.csv").write_text("\n# nothing\n")
+    with pytest.raises(InputError, match="empty label file"):
+        apply_label_csv(_scans(), tmp_path / "e.csv")
+    with pytest.raises(InputError, match="no such label file"):
+        apply_label_csv(_scans(), tmp_path / "nope.csv")
+
+
+def _label_map_files(tmp_path: Path) -> Path:
+    # a 6 x 2 m strip at 0.5 m/pixel: x < 2 room (77), 2..4 doorway (179), > 4 corridor (115)
+    img = np.zeros((4, 12), dtype=np.uint8)
+    img[:, :4], img[:, 4:8], img[:, 8:] = 77, 179, 115
+    img[:, 11] = 0  # no label
+    Image.fromarray(img).save(tmp_path / "labels.png")
+    (tmp_path / "labels.yaml").write_text(
+        "image: labels.png\nresolution: 0.5\norigin: [0.0, 0.0, 0.0]\n"
+        "values: {77: room, 115: corridor, 179: doorway}\n"
+    )
+    return tmp_path / "labels.png"
+
+
+def test_labels_from_a_labelled_map(tmp_path: Path) -> None:
+    png = _label_map_files(tmp_path)
+    lmap = read_labelled_map(png)
+    scans = labels_from_map(_scans(), lmap)
+    assert scans.label_names.tolist() == ["room", "room", "doorway", "doorway", "corridor", ""]
+    same = read_labels_for(_scans(), tmp_path / "labels.yaml")
+    assert same.label_names.tolist() == scans.label_names.tolist()
+    with pytest.raises(InputError, match="need scan poses"):
+        labels_from_map(_scans(poses=False), lmap)
+    (tmp_path / "lonely.png").write_bytes(png.read_bytes())
+    with pytest.raises(InputError, match="needs a YAML beside it"):
+        read_labelled_map(tmp_path / "lonely.png")
+    (tmp_path / "bad.yaml").write_text("image: labels.png\n")
+    with pytest.raises(InputError, match="needs 'image'"):
+        read_labelled_map(tmp_path / "bad.yaml")
+
+
+def test_poses_outside_the_map_are_unlabeled(tmp_path: Path) -> None:
+    lmap = read_labelled_map(_label_map_files(tmp_path))
+    s = _scans()
+    poses = s.poses.copy()
+    poses[0] = [-5.0, 0.5, 0.0]
+    poses[1] = np.nan
+    out = labels_from_map(ScanSet(s.ranges, s.layout, range_max=10.0, poses=poses), lmap)
+    assert out.labels[0] == UNLABELED and out.labels[1] == UNLABELED
+    assert out.label_names[2] == "doorway"
