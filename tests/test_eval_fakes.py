@@ -75,7 +75,7 @@ def fake_components() -> Components:
     return Components(
         load_data=fake_load,
         extract_features=fake_features,
-        make_model=lambda name, params: FakeModel(**dict(params)),
+        make_model=lambda name, params, seed: FakeModel(**dict(params)),
     )
 
 

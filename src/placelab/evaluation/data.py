@@ -6,7 +6,6 @@ training and test runs from them by position (``run_names[0]`` = training run, `
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 from pathlib import Path
@@ -19,8 +18,18 @@ from placelab.evaluation.experiment import DataSpec
 from placelab.scan import ScanSet
 
 #: Files of the real material, relative to ``datasets-raw``.
-_VRF = "ipa-freiburg-labeled-maps/training_maps/voronoi_random_field_training/training_maps"
-FR_MAPS = {"fr52": f"{_VRF}/training_Fr52.png", "fr101": f"{_VRF}/training_Fr101.png"}
+_VRF = "ipa-freiburg-labeled-maps/training_maps/voronoi_random_field_training"
+#: building -> (occupancy image, label image) of the labelled Freiburg maps (0.05 m/pixel).
+FR_MAPS = {
+    "fr52": (f"{_VRF}/original_maps/Fr52_original.png", f"{_VRF}/training_maps/training_Fr52.png"),
+    "fr101": (
+        f"{_VRF}/original_maps/Fr101_original.png",
+        f"{_VRF}/training_maps/training_Fr101.png",
+    ),
+}
+#: Pixel values of the label images (SOURCE.md): 77 room, 115 hallway, 179 doorway.
+FR_MAP_VALUES: dict[int, str | None] = {0: None, 77: "room", 115: "corridor", 179: "doorway"}
+FR_MAP_RESOLUTION = 0.05
 INTEL_LOG = "radish-carmen-corrected/intel-corrected.log.gz"
 INTEL_LABELS = "intel-place-labels/intel-labels.csv"
 
@@ -58,23 +67,11 @@ def _need(root: Path, rel: str, source: str) -> Path:
     return p
 
 
-def _laser(name: str | None) -> Any:
-    if name is None:
-        return None
-    from placelab.sim import LASER_PRESETS
-
-    if name not in LASER_PRESETS:
-        raise EvaluationError(f"laser preset {name!r}; expected one of {sorted(LASER_PRESETS)}")
-    return LASER_PRESETS[name]
-
-
 def load_fr_synthetic(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     """The simulator's suite (two runs per building)."""
     from placelab.sim import simulate_suite
 
-    return dict(
-        simulate_suite(spec.suite, scale=spec.scale, seed=seed, n_runs=2, laser=_laser(spec.laser))
-    )
+    return dict(simulate_suite(spec.suite, scale=spec.scale, seed=seed, n_runs=2, laser=spec.laser))
 
 
 def load_scansets(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
@@ -110,14 +107,19 @@ def load_fr_maps(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
             raise EvaluationError(
                 f"data.options.buildings: {b!r}; expected some of {list(FR_MAPS)}"
             )
-        path = _need(root, FR_MAPS[b], "fr-maps")
+        occ, lab = (_need(root, rel, "fr-maps") for rel in FR_MAPS[b])
         out[b] = simulate_map(
-            path,
-            seed=seed + 1000 * k,
+            occ,
+            lab,
+            FR_MAP_VALUES,
+            seed=seed * 1000 + k,
             n_runs=2,
             scale=spec.scale,
-            laser=_laser(spec.laser),
+            laser=spec.laser,
+            resolution=FR_MAP_RESOLUTION,
             name=b,
+            # a few stray pixel values (anti-aliasing) in the FR101 label image
+            unknown="unlabeled",
             **opts,
         )
     return out
@@ -126,36 +128,24 @@ def load_fr_maps(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
 def load_intel_real(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     """The real Intel lab log with the per-scan labels of ``intel-place-labels`` (one run).
 
-    Label ``unknown`` becomes unlabeled; a label row whose scan index is not in the log, or a
-    log whose scan count differs from the label file, is an error naming both counts.
+    Label ``unknown`` becomes unlabeled. The label file must have one row per laser scan of
+    the log (an error names both counts otherwise).
     """
     from placelab.io.auto import read_scans
+    from placelab.io.labels import apply_label_csv
 
     root = _root(spec)
     log = _need(root, INTEL_LOG, "intel-real")
     lab_path = _need(root, INTEL_LABELS, "intel-real")
     scans = read_scans(log, format="carmen")
-    idx: list[int] = []
-    names: list[str] = []
-    with lab_path.open(newline="", encoding="utf-8") as fh:
-        for line, row in enumerate(csv.DictReader(fh), start=2):
-            try:
-                idx.append(int(row["scan_index"]))
-                names.append(row["label"].strip())
-            except (KeyError, ValueError, AttributeError):
-                raise EvaluationError(
-                    f"{lab_path}, line {line}: expected scan_index,label columns, got {row}"
-                ) from None
-    if len(scans) != len(idx) or (np.asarray(idx) >= len(scans)).any():
+    with lab_path.open(encoding="utf-8") as fh:
+        n_rows = sum(1 for line in fh if line.strip()) - 1  # minus the header
+    if n_rows != len(scans):
         raise EvaluationError(
-            f"{lab_path}: {len(idx)} labelled scans, but {log} has {len(scans)} laser scans; "
+            f"{lab_path}: {n_rows} labelled scans, but {log} has {len(scans)} laser scans; "
             f"expected one label per scan"
         )
-    labels = np.full(len(scans), "", dtype=object)
-    for i, n in zip(idx, names, strict=True):
-        labels[i] = "" if n in ("unknown", "") else n
-    classes = [c for c in ("corridor", "room", "doorway", "hall") if c in set(labels.tolist())]
-    s = scans.with_labels(labels, class_names=classes)
+    s = apply_label_csv(scans, lab_path, mapping={"unknown": None})
     s = s.with_runs(np.full(len(s), "intel/run-0"))
     s.meta["building"] = "intel"
     return {"intel": s}

@@ -31,7 +31,7 @@ def _save(fig: Any, path: Path) -> Path:
 def plot_run_map(
     path: Path,
     poses: ArrayLike,
-    y_true: ArrayLike,
+    y_true: ArrayLike | None,
     y_pred: ArrayLike,
     class_names: Sequence[str],
     *,
@@ -40,38 +40,37 @@ def plot_run_map(
     title: str = "",
     pred_title: str = "predicted",
 ) -> Path:
-    """Ground truth (left) next to the predicted classes (right) of one test run (seed Fig. 2).
+    """Ground truth (left) next to the predicted classes (right) of one run (seed Fig. 2).
 
     Args:
         poses: ``(M, 3)`` robot poses (m, m, rad); scans without a finite pose are not drawn.
-        y_true, y_pred: ``(M,)`` class codes into ``class_names`` (-1 = unlabeled, grey).
+        y_true: ``(M,)`` true class codes into ``class_names`` (-1 = unlabeled, grey), or
+            ``None`` for unlabeled input (then only the predictions are drawn).
+        y_pred: ``(M,)`` predicted class codes.
         walls: ``(K, 4)`` wall segments (m), or ``endpoints`` ``(P, 2)`` scan end points.
     """
     plt = _plt()
     p = np.asarray(poses, dtype=np.float64)
     ok = np.isfinite(p[:, :2]).all(axis=1)
-    yt = np.asarray(y_true)[ok]
     yp = np.asarray(y_pred)[ok]
-    fig, axes = plt.subplots(1, 2, figsize=(12, 5.5))
-    acc = float((yt[yt >= 0] == yp[yt >= 0]).mean() * 100) if (yt >= 0).any() else float("nan")
-    for ax, lab, ttl in (
-        (axes[0], yt, "ground truth"),
-        (axes[1], yp, f"{pred_title} (accuracy {acc:.1f} %)"),
-    ):
+    panels = []
+    if y_true is not None:
+        yt = np.asarray(y_true)[ok]
+        lab = yt >= 0
+        acc = float((yt[lab] == yp[lab]).mean() * 100) if lab.any() else float("nan")
+        panels = [(yt, "ground truth"), (yp, f"{pred_title} (accuracy {acc:.1f} %)")]
+    else:
+        panels = [(yp, pred_title)]
+    fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels), 5.5), squeeze=False)
+    axes = axes[0]
+    for k, (ax, (lab_codes, ttl)) in enumerate(zip(axes, panels, strict=True)):
         draw_run(
-            ax,
-            p[ok],
-            lab,
-            class_names,
-            walls=walls,
-            endpoints=endpoints,
-            title=ttl,
-            marker_size=7.0,
-            legend=ax is axes[0],
-        )
+            ax, p[ok], lab_codes, class_names, walls=walls, endpoints=endpoints, title=ttl,
+            marker_size=7.0, legend=k == 0,
+        )  # fmt: skip
     # Same view on both panels (shared axes are not allowed with equal aspect).
-    xs = np.array([axes[0].get_xlim(), axes[1].get_xlim()])
-    ys = np.array([axes[0].get_ylim(), axes[1].get_ylim()])
+    xs = np.array([ax.get_xlim() for ax in axes])
+    ys = np.array([ax.get_ylim() for ax in axes])
     for ax in axes:
         ax.set_aspect("equal", adjustable="box")
         ax.set_xlim(xs[:, 0].min(), xs[:, 1].max())

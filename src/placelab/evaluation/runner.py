@@ -45,10 +45,10 @@ def _default_features(scans: ScanSet, config: Mapping[str, Any]) -> np.ndarray:
     return extract_features(scans, FeatureConfig.from_dict(dict(config)) if config else None)
 
 
-def _default_make_model(name: str, params: Mapping[str, Any]) -> Any:
+def _default_make_model(name: str, params: Mapping[str, Any], seed: int) -> Any:
     from placelab.models import make_model
 
-    return make_model(name, **dict(params))
+    return make_model(name, random_state=seed, **dict(params))
 
 
 @dataclass
@@ -57,7 +57,8 @@ class Components:
 
     load_data: Callable[[DataSpec, int], dict[str, ScanSet]] = load_data
     extract_features: Callable[[ScanSet, Mapping[str, Any]], np.ndarray] = _default_features
-    make_model: Callable[[str, Mapping[str, Any]], Any] = _default_make_model
+    #: ``(preset name, parameters, seed) -> unfitted model``
+    make_model: Callable[[str, Mapping[str, Any], int], Any] = _default_make_model
 
 
 @dataclass
@@ -343,6 +344,7 @@ def run_experiment(
                         exp.methods,
                         split,
                         rep,
+                        seed,
                         names,
                         y_tr,
                         keep,
@@ -374,6 +376,7 @@ def _fit_predict(
     methods: Mapping[str, MethodSpec],
     split: Split,
     rep: int,
+    seed: int,
     names: list[str],
     y_tr: np.ndarray,
     keep: np.ndarray,
@@ -388,7 +391,7 @@ def _fit_predict(
     hit = fitted.get((split.id, owner))
     if hit is None:
         spec = methods[owner]
-        model = comp.make_model(spec.model, spec.params)
+        model = comp.make_model(spec.model, spec.params, seed)
         if spec.predict_params:
             model.set_params(**spec.predict_params)
         t = time.perf_counter()
@@ -408,9 +411,9 @@ def _fit_predict(
     if m.components and hasattr(model, "base_proba"):
         # The seed compares the base classifiers, the static mixture and the dynamic model on
         # the same scans; the model exposes the first two.
-        bases = model.base_proba(split.X_test)
-        for i, p in enumerate(bases):
-            key = f"{m.key}:base-{_base_name(model, i)}"
+        bases = model.base_proba(split.X_test)  # {base name: (M, K)}
+        for name, p in bases.items():
+            key = f"{m.key}:base-{name}"
             predictions[(split.id, key, rep)] = _record(
                 split, key, rep, names, y_te, _full_proba(model, np.asarray(p), k), fit_s, 0.0
             )
@@ -419,11 +422,6 @@ def _fit_predict(
         predictions[(split.id, key, rep)] = _record(
             split, key, rep, names, y_te, _full_proba(model, np.asarray(mix), k), fit_s, 0.0
         )
-
-
-def _base_name(model: Any, i: int) -> str:
-    names = getattr(model, "base_names_", None)
-    return str(names[i]) if names is not None and i < len(names) else str(i + 1)
 
 
 def _aggregate(

@@ -1,0 +1,153 @@
+"""``placelab evaluate``: run experiments (TOML files or names) and write a report folder."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from placelab.cli._common import err, out
+from placelab.cli._inputs import FormatOpt, LabelsOpt, RangeMaxOpt, SkipBadOpt, load_inputs
+from placelab.evaluation import (
+    Components,
+    list_experiments,
+    load_experiment,
+    run_experiment,
+    write_report,
+)
+from placelab.evaluation.demo import demo_experiment
+from placelab.scan import ScanSet
+
+
+class RichProgress:
+    """A rich progress bar on stderr for :func:`placelab.evaluation.run_experiment`."""
+
+    def __init__(self, label: str) -> None:
+        self.label = label
+        self._bar = Progress(
+            TextColumn("[bold]{task.fields[label]}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            TextColumn("{task.description}"),
+            console=err,
+            transient=False,
+        )
+        self._task: Any = None
+
+    def __enter__(self) -> RichProgress:
+        self._bar.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._bar.stop()
+
+    def start(self, total: int) -> None:
+        self._task = self._bar.add_task("", total=total, label=self.label)
+
+    def step(self, description: str) -> None:
+        if self._task is not None:
+            self._bar.update(self._task, advance=1, description=description)
+
+
+def _input_loader(paths: list[Path], **options: Any) -> Any:
+    """A data loader for the runner: every input file is one building (its meta or stem)."""
+    groups: dict[str, list[ScanSet]] = {}
+    for p in paths:
+        s = load_inputs([p], **options)
+        groups.setdefault(str(s.meta.get("building") or p.stem), []).append(s)
+    data = {b: v[0] if len(v) == 1 else ScanSet.concat(v) for b, v in groups.items()}
+
+    def load(spec: Any, seed: int) -> dict[str, ScanSet]:
+        return data
+
+    return load
+
+
+def evaluate(
+    experiments: list[str] = typer.Argument(
+        None, help="Experiment TOML files or names (see --list); default: demo."
+    ),
+    output: Path = typer.Option(Path("placelab-report"), "-o", "--out", help="Report folder."),
+    data: Path | None = typer.Option(
+        None, "--data", help="Folder of the real data (datasets-raw) for fr-maps / intel-real."
+    ),
+    inputs: list[Path] = typer.Option(
+        None,
+        "--input",
+        "-i",
+        help="Scan-set files (or logs) to evaluate on instead of the "
+        "experiment's data; each file is one building, its runs are the drives.",
+    ),
+    seed: int | None = typer.Option(None, "--seed", help="Override the experiment's seed."),
+    scale: float | None = typer.Option(
+        None, "--scale", help="Multiply the size of simulated data by this factor."
+    ),
+    repetitions: int | None = typer.Option(None, "--repetitions", help="Override repetitions."),
+    figures: bool = typer.Option(True, "--figures/--no-figures", help="Draw the figures."),
+    list_: bool = typer.Option(False, "--list", help="List the known experiments and exit."),
+    format: FormatOpt = None,
+    labels: LabelsOpt = None,
+    skip_bad: SkipBadOpt = False,
+    range_max: RangeMaxOpt = None,
+) -> None:
+    """Run experiments (the seed's Tables III-V and more) and write report.md, results.json,
+    metrics.csv, per-scan predictions and figures to the report folder."""
+    known = list_experiments()
+    if list_:
+        out.print("demo  (built in)  seed Tables III-V on the simulated fr-synthetic suite")
+        for name, path in known.items():
+            out.print(f"{name}  {path}", markup=False)
+        return
+    names = experiments or ["demo"]
+    loaded = []
+    for name in names:
+        exp = (
+            demo_experiment()
+            if name == "demo" and name not in known and not Path(name).exists()
+            else load_experiment(name)
+        )
+        exp = exp.with_overrides(
+            seed=seed,
+            scale=scale,
+            repetitions=repetitions,
+            data_root=None if data is None else str(data),
+            paths=[str(p) for p in inputs] if inputs else None,
+        )
+        loaded.append(exp)
+    components = Components()
+    if inputs:
+        components.load_data = _wrap_inputs(
+            components.load_data,
+            _input_loader(
+                list(inputs), format=format, labels=labels, skip_bad=skip_bad, range_max=range_max
+            ),
+        )
+    results = []
+    for exp in loaded:
+        with RichProgress(exp.name) as prog:
+            results.append(run_experiment(exp, components=components, progress=prog))
+    report = write_report(results, output, figures=figures, command=["placelab", *sys.argv[1:]])
+    for res in results:
+        for t in res.tables:
+            best = max(t.cells.items(), key=lambda kv: kv[1]["f_bar"]["mean"], default=None)
+            if best is not None:
+                (s, m), c = best
+                out.print(
+                    f"{res.experiment.name} table {t.spec.id}: best F-bar "
+                    f"{c['f_bar']['mean']:.1f} % ({res.labels.get(m, m)} on {s})",
+                    markup=False,
+                )
+    out.print(f"report: {report}", markup=False)
+
+
+def _wrap_inputs(default: Any, inputs_loader: Any) -> Any:
+    """Evaluation data from the --input files; [train_data] still from the experiment."""
+
+    def load(spec: Any, seed: int) -> dict[str, ScanSet]:
+        return inputs_loader(spec, seed) if spec.source == "scansets" else default(spec, seed)
+
+    return load
