@@ -21,121 +21,127 @@ import math
 import numpy as np
 from numba import njit, prange
 
-_FASTMATH = {"reassoc", "contract", "nsz"}
+# after cleaning every value is finite, so the no-NaN/no-inf flags are safe there and let the
+# min/max reductions vectorise too
+_FASTMATH_FINITE = {"reassoc", "contract", "nsz", "nnan", "ninf"}
 EPS = 1e-4
 _TWO_PI = 2.0 * math.pi
 _FOUR_PI2 = 4.0 * math.pi * math.pi
+# 0 then the relative-gap thresholds k/10 (the correctly rounded decimals)
+_REL_THRESHOLDS = np.array([k / 10 for k in range(11)])
 
 
-@njit(cache=True, fastmath=_FASTMATH, inline="always")
+# Cephes' minimax coefficients of sin and cos on [-pi/4, pi/4] (sin.c; relative error ~1e-16)
+_S1 = -1.66666666666666307295e-1
+_S2 = 8.33333333332211858878e-3
+_S3 = -1.98412698295895385996e-4
+_S4 = 2.75573136213857245213e-6
+_S5 = -2.50507477628578072866e-8
+_S6 = 1.58962301576546568060e-10
+_C1 = 4.16666666666665929218e-2
+_C2 = -1.38888888888730564116e-3
+_C3 = 2.48015872888517045348e-5
+_C4 = -2.75573141792967388112e-7
+_C5 = 2.08757008419747316778e-9
+_C6 = -1.13585365213876817300e-11
+
+
+@njit(cache=True, fastmath=_FASTMATH_FINITE, inline="always")
 def _sincos_turn(a: float) -> tuple[float, float]:
-    """``(cos, sin)`` of ``2 pi a`` for ``a`` in [0, 1] (a fraction of a turn), to ~1 ulp.
+    """``(cos, sin)`` of ``2 pi a`` for ``a`` in [0, 1] (a fraction of a turn), to ~1e-16.
 
-    Reduced to a quarter-turn ``n`` and a remainder in [-1/8, 1/8] turn (exact subtraction),
-    then Taylor polynomials up to x^17 / x^18 on [-pi/4, pi/4] (truncation < 1e-17).
+    Reduced to ``n`` quarter turns and a remainder in [-1/8, 1/8] turn (an exact subtraction),
+    then minimax polynomials on [-pi/4, pi/4]; no branches and no libm calls, so the loop that
+    calls it vectorises.
     """
-    n = math.floor(4.0 * a + 0.5)
+    n = np.floor(4.0 * a + 0.5)  # a float (llvm.floor) vectorises; a float->int64 cast does not
     x = _TWO_PI * (a - 0.25 * n)
-    x2 = x * x
-    s = x * (
-        1.0
-        + x2
-        * (
-            -1.0 / 6.0
-            + x2
-            * (
-                1.0 / 120.0
-                + x2
-                * (
-                    -1.0 / 5040.0
-                    + x2
-                    * (
-                        1.0 / 362880.0
-                        + x2
-                        * (
-                            -1.0 / 39916800.0
-                            + x2
-                            * (
-                                1.0 / 6227020800.0
-                                + x2 * (-1.0 / 1307674368000.0 + x2 * (1.0 / 355687428096000.0))
-                            )
-                        )
-                    )
-                )
-            )
-        )
-    )
-    c = 1.0 + x2 * (
-        -0.5
-        + x2
-        * (
-            1.0 / 24.0
-            + x2
-            * (
-                -1.0 / 720.0
-                + x2
-                * (
-                    1.0 / 40320.0
-                    + x2
-                    * (
-                        -1.0 / 3628800.0
-                        + x2
-                        * (
-                            1.0 / 479001600.0
-                            + x2
-                            * (
-                                -1.0 / 87178291200.0
-                                + x2 * (1.0 / 20922789888000.0 + x2 * (-1.0 / 6402373705728000.0))
-                            )
-                        )
-                    )
-                )
-            )
-        )
-    )
-    q = int(n) & 3
-    # rotate (c, s) by q quarter turns without branches the vectoriser cannot handle
-    cq = c if q == 0 else (-s if q == 1 else (-c if q == 2 else s))
-    sq = s if q == 0 else (c if q == 1 else (-s if q == 2 else -c))
+    z = x * x
+    s = x + x * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
+    c = 1.0 - 0.5 * z + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
+    # rotate (c, s) by n quarter turns (n in 0..4) with selects, which vectorise
+    odd = (n == 1.0) | (n == 3.0)
+    cc = s if odd else c
+    ss = c if odd else s
+    cq = -cc if (n == 1.0) | (n == 2.0) else cc
+    sq = -ss if (n == 2.0) | (n == 3.0) else ss
     return cq, sq
 
 
-@njit(cache=True, fastmath=_FASTMATH)
+@njit(cache=True, fastmath=_FASTMATH_FINITE)
+def _fourier_sums(
+    ux: np.ndarray, uy: np.ndarray, t: np.ndarray, nv: int, inv_per: float
+) -> tuple[float, float, float, float]:
+    """``sum wx cos, sum wy sin, sum wy cos, sum wx sin`` over the vertices, ``w = u_{k-1} - u_k``.
+
+    ``u[k]`` holds the direction of edge ``k - 1`` (``u[0]`` the last edge's), ``t[k]`` the arc
+    length at vertex ``k``; the phase is ``2 pi t[k] / L`` with ``inv_per = 1 / L``. A function
+    of its own so that this loop is vectorised whatever the surrounding kernel looks like.
+    """
+    pc = 0.0  # sum wx cos
+    qs = 0.0  # sum wy sin
+    rc = 0.0  # sum wy cos
+    ss = 0.0  # sum wx sin
+    for j in range(nv):
+        wx = ux[j] - ux[j + 1]  # u_{j-1} - u_j
+        wy = uy[j] - uy[j + 1]
+        c, s = _sincos_turn(t[j] * inv_per)
+        pc += wx * c
+        qs += wy * s
+        rc += wy * c
+        ss += wx * s
+    return pc, qs, rc, ss
+
+
+@njit(cache=True, fastmath={"nsz"})
+def _clean(
+    raw: np.ndarray, rmin: float, rmax: float, repl: float, cap: float, r: np.ndarray
+) -> None:
+    """The invalid-reading policy, then the cap: ``raw (N,)`` -> ``r (N,)``, all finite.
+
+    Compiled without the no-NaN/no-inf assumptions of the other kernels: it is what tests them.
+    """
+    for i in range(raw.shape[0]):
+        v = raw[i]
+        v = v if (v > rmin) & (v < rmax) else repl  # NaN fails both comparisons
+        r[i] = v if v < cap else cap
+
+
+@njit(cache=True, fastmath=_FASTMATH_FINITE)
 def _scan_features(
     raw: np.ndarray,
     cosb: np.ndarray,
     sinb: np.ndarray,
     cyclic: bool,
-    rmin: float,
-    rmax: float,
-    repl: float,
-    cap: float,
-    r: np.ndarray,
-    d: np.ndarray,
-    q: np.ndarray,
-    x: np.ndarray,
-    y: np.ndarray,
-    ux: np.ndarray,
-    uy: np.ndarray,
-    t: np.ndarray,
+    par: np.ndarray,
+    work: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """The 50 features of one scan ``raw (N,)`` into ``out (50,)``; the rest are scratch (N,)."""
+    """The 50 features of one scan ``raw (N,)`` into ``out (50,)``.
+
+    ``cosb``, ``sinb`` (N,): the beam directions; ``par``: ``(range_min, range_max, value of an
+    invalid reading, range cap)``; ``work`` (8, N + 1): scratch.
+    """
+    qth = _REL_THRESHOLDS
     n = raw.shape[0]
-    # ---- invalid-reading policy, then the cap
+    r = work[0]
+    d = work[1]
+    q = work[2]
+    x = work[3]
+    y = work[4]
+    ux = work[5]
+    uy = work[6]
+    t = work[7]
+    _clean(raw, par[0], par[1], par[2], par[3], r)
+    # separate loops: a min/max select in the same loop as a sum or a sqrt stops vectorisation
     s_r = 0.0
-    r_max = -np.inf
-    r_min = np.inf
     for i in range(n):
-        v = raw[i]
-        if not (v > rmin and v < rmax):  # NaN fails both comparisons
-            v = repl
-        if v > cap:
-            v = cap
-        r[i] = v
-        s_r += v
-        r_max = max(r_max, v)
-        r_min = min(r_min, v)
+        s_r += r[i]
+    r_max = r[0]
+    r_min = r[0]
+    for i in range(n):
+        r_max = max(r_max, r[i])
+        r_min = min(r_min, r[i])
     mean_r = s_r / n
     m2 = 0.0
     m4 = 0.0
@@ -161,8 +167,8 @@ def _scan_features(
         b = r[0]
         d[n - 1] = abs(a - b)
         q[n - 1] = (min(a, b) + EPS) / (max(a, b) + EPS)
-    for k in range(30):
-        out[4 + k] = 0.0
+    for k in range(4, 38):
+        out[k] = 0.0
     mean_d = 0.0
     std_d = 0.0
     mean_q = 0.0
@@ -184,30 +190,20 @@ def _scan_features(
             v_q += e * e
         std_d = math.sqrt(v_d / n_pairs)
         std_q = math.sqrt(v_q / n_pairs)
-        # gap counts through cumulative histograms: one bin per pair instead of 30 compares.
-        # bin of d = #{k in 1..20 : k/2 < d} = clip(ceil(2d) - 1, 0, 20), exact since 2d is.
-        hd = np.zeros(21, dtype=np.int64)
-        hq = np.zeros(11, dtype=np.int64)
-        for i in range(n_pairs):
-            jd = math.ceil(2.0 * d[i]) - 1.0
-            jd = min(max(jd, 0.0), 20.0)
-            hd[int(jd)] += 1
-            # bin of q = #{k in 1..10 : k/10 <= q}; floor(10 q) is off by at most one
-            qi = q[i]
-            jq = int(min(max(math.floor(10.0 * qi), 0.0), 10.0))
-            if jq < 10 and (jq + 1) / 10 <= qi:
-                jq += 1
-            if jq > 0 and jq / 10 > qi:
-                jq -= 1
-            hq[jq] += 1
-        acc = 0
-        for k in range(20, 0, -1):  # count of d > k/2 = pairs in bins >= k
-            acc += hd[k]
-            out[4 + k - 1] = acc
-        acc = 0
-        for k in range(1, 11):  # count of q < k/10 = pairs in bins < k
-            acc += hq[k - 1]
-            out[28 + k - 1] = acc
+        # gap counts: branch-free compare-and-add passes, which vectorise (a histogram of the
+        # pairs does not, and its branches mispredict on irregular scans)
+        for k in range(20):
+            th = (k + 1) / 2
+            c = 0
+            for i in range(n_pairs):
+                c += d[i] > th
+            out[4 + k] = c
+        for k in range(10):
+            th = qth[k + 1]
+            c = 0
+            for i in range(n_pairs):
+                c += q[i] < th
+            out[28 + k] = c
     out[0] = mean_d
     out[1] = std_d
     out[2] = mean_r
@@ -220,16 +216,20 @@ def _scan_features(
     out[38] = kurt
 
     # ---- polygon of the end points, consecutive duplicates dropped (also across the closure)
-    x[0] = r[0] * cosb[0]
-    y[0] = r[0] * sinb[0]
-    k = 1
+    for i in range(n):
+        x[i] = r[i] * cosb[i]
+        y[i] = r[i] * sinb[i]
+    n_dup = 0
     for i in range(1, n):
-        xi = r[i] * cosb[i]
-        yi = r[i] * sinb[i]
-        x[k] = xi
-        y[k] = yi
-        if xi != x[k - 1] or yi != y[k - 1]:
-            k += 1
+        n_dup += (x[i] == x[i - 1]) & (y[i] == y[i - 1])
+    k = n
+    if n_dup:  # rare: only zeroed readings coincide (distinct angles give distinct points)
+        k = 1
+        for i in range(1, n):
+            if x[i] != x[k - 1] or y[i] != y[k - 1]:
+                x[k] = x[i]
+                y[k] = y[i]
+                k += 1
     while k > 1 and x[k - 1] == x[0] and y[k - 1] == y[0]:
         k -= 1
     for j in range(39, 50):
@@ -243,12 +243,13 @@ def _scan_features(
     cy = 0.0
     sx = 0.0
     sy = 0.0
+    x[nv] = x[0]  # closing vertex, so the edge loop has no wrap-around branch
+    y[nv] = y[0]
     for j in range(nv):
-        j1 = j + 1 if j + 1 < nv else 0
         x0 = x[j]
         y0 = y[j]
-        x1 = x[j1]
-        y1 = y[j1]
+        x1 = x[j + 1]
+        y1 = y[j + 1]
         ex = x1 - x0
         ey = y1 - y0
         ln = math.sqrt(ex * ex + ey * ey)
@@ -261,9 +262,11 @@ def _scan_features(
         sy += y0
         # ln > 0 as duplicates are gone, unless ex^2 + ey^2 underflowed (sub-1e-154 m edges)
         inv = 1.0 / ln if ln > 0.0 else 0.0
-        ux[j] = ex * inv
-        uy[j] = ey * inv
+        ux[j + 1] = ex * inv
+        uy[j + 1] = ey * inv
         t[j] = ln
+    ux[0] = ux[nv]  # u[j] holds the direction of edge j - 1 (cyclic)
+    uy[0] = uy[nv]
     area_s = 0.5 * a2
     area = abs(area_s)
     if area < 1e-9:
@@ -287,7 +290,8 @@ def _scan_features(
         dl = math.sqrt(ex * ex + ey * ey)
         d[j] = dl
         s_dl += dl
-        dl_max = max(dl_max, dl)
+    for j in range(nv):
+        dl_max = max(dl_max, d[j])
     mean_dl = s_dl / nv
     v_dl = 0.0
     for j in range(nv):
@@ -296,19 +300,7 @@ def _scan_features(
     std_dl = math.sqrt(v_dl / nv)
     # first Fourier harmonics c(+1), c(-1) of the arc-length parameterised curve
     inv_per = 1.0 / per
-    pc = 0.0  # sum wx cos
-    qs = 0.0  # sum wy sin
-    rc = 0.0  # sum wy cos
-    ss = 0.0  # sum wx sin
-    for j in range(nv):
-        jm = j - 1 if j > 0 else nv - 1
-        wx = ux[jm] - ux[j]
-        wy = uy[jm] - uy[j]
-        c, s = _sincos_turn(t[j] * inv_per)
-        pc += wx * c
-        qs += wy * s
-        rc += wy * c
-        ss += wx * s
+    pc, qs, rc, ss = _fourier_sums(ux, uy, t, nv, inv_per)
     scale = per / _FOUR_PI2
     # c(+1) = sum w e^{-i phi}, c(-1) = sum w e^{+i phi}, w = wx + i wy
     abs_p = scale * math.sqrt((pc + qs) ** 2 + (rc - ss) ** 2)
@@ -335,26 +327,17 @@ def batch_features(
     cosb: np.ndarray,
     sinb: np.ndarray,
     cyclic: bool,
-    rmin: float,
-    rmax: float,
-    repl: float,
-    cap: float,
+    par: np.ndarray,
+    work: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """Features of every row of ``ranges (M, N)`` into ``out (M, 50)``, on one thread."""
-    n = ranges.shape[1]
-    r = np.empty(n)
-    d = np.empty(n)
-    q = np.empty(n)
-    x = np.empty(n)
-    y = np.empty(n)
-    ux = np.empty(n)
-    uy = np.empty(n)
-    t = np.empty(n)
+    """Features of every row of ``ranges (M, N)`` into ``out (M, 50)``, on one thread.
+
+    Arguments as in :func:`_scan_features`; the caller owns ``work`` so that a single scan
+    costs no allocation.
+    """
     for m in range(ranges.shape[0]):
-        _scan_features(
-            ranges[m], cosb, sinb, cyclic, rmin, rmax, repl, cap, r, d, q, x, y, ux, uy, t, out[m]
-        )
+        _scan_features(ranges[m], cosb, sinb, cyclic, par, work, out[m])
 
 
 @njit(cache=True, parallel=True)
@@ -363,10 +346,7 @@ def batch_features_parallel(
     cosb: np.ndarray,
     sinb: np.ndarray,
     cyclic: bool,
-    rmin: float,
-    rmax: float,
-    repl: float,
-    cap: float,
+    par: np.ndarray,
     out: np.ndarray,
     n_chunks: int,
 ) -> None:
@@ -376,31 +356,6 @@ def batch_features_parallel(
     for c in prange(n_chunks):
         lo = c * m_total // n_chunks
         hi = (c + 1) * m_total // n_chunks
-        r = np.empty(n)
-        d = np.empty(n)
-        q = np.empty(n)
-        x = np.empty(n)
-        y = np.empty(n)
-        ux = np.empty(n)
-        uy = np.empty(n)
-        t = np.empty(n)
+        work = np.empty((8, n + 1))
         for m in range(lo, hi):
-            _scan_features(
-                ranges[m],
-                cosb,
-                sinb,
-                cyclic,
-                rmin,
-                rmax,
-                repl,
-                cap,
-                r,
-                d,
-                q,
-                x,
-                y,
-                ux,
-                uy,
-                t,
-                out[m],
-            )
+            _scan_features(ranges[m], cosb, sinb, cyclic, par, work, out[m])

@@ -56,7 +56,8 @@ class FeatureExtractor:
 
     Meant for the online filter: ``extractor(ranges)`` computes the 50 features of one scan
     ``(N,)`` with little per-call overhead (a few microseconds); ``extractor.batch(ranges)`` does
-    the same for ``(M, N)``.
+    the same for ``(M, N)``. One extractor must not be called from several threads at once (the
+    single-scan path reuses a scratch buffer); ``batch`` is safe.
 
     Args:
         layout: the beam layout of the scans.
@@ -65,7 +66,17 @@ class FeatureExtractor:
         config: invalid-reading policy and range cap (default :class:`FeatureConfig()`).
     """
 
-    __slots__ = ("_args", "config", "layout", "range_max", "range_min")
+    __slots__ = (
+        "_cosb",
+        "_cyclic",
+        "_par",
+        "_sinb",
+        "_work",
+        "config",
+        "layout",
+        "range_max",
+        "range_min",
+    )
 
     def __init__(
         self,
@@ -86,15 +97,12 @@ class FeatureExtractor:
         cosb, sinb = _beam_tables(layout.angle_min, layout.angle_increment, layout.n_beams)
         repl = self.range_max if config.invalid_policy == "range_max" else 0.0
         cap = math.inf if config.range_cap is None else float(config.range_cap)
-        self._args = (
-            cosb,
-            sinb,
-            bool(layout.is_cyclic),
-            self.range_min,
-            self.range_max,
-            float(repl),
-            cap,
-        )
+        self._cosb = cosb
+        self._sinb = sinb
+        self._cyclic = bool(layout.is_cyclic)
+        self._par = np.array([self.range_min, self.range_max, repl, cap], dtype=np.float64)
+        # scratch of the single-scan path (so one scan costs no allocation; not thread-safe)
+        self._work = np.empty((8, layout.n_beams + 1))
 
     def _as_ranges(self, ranges: ArrayLike, ndim: int) -> np.ndarray:
         r = np.ascontiguousarray(ranges, dtype=np.float64)
@@ -111,7 +119,9 @@ class FeatureExtractor:
         """The 50 features of one scan ``ranges (N,)`` (m) as a ``(50,)`` float64 array."""
         r = self._as_ranges(ranges, 1)
         out = np.empty((1, N_FEATURES))
-        _kernels.batch_features(r.reshape(1, -1), *self._args, out)
+        _kernels.batch_features(
+            r.reshape(1, -1), self._cosb, self._sinb, self._cyclic, self._par, self._work, out
+        )
         return out[0]
 
     def batch(self, ranges: ArrayLike, *, parallel: bool = False) -> NDArray[np.float64]:
@@ -123,9 +133,12 @@ class FeatureExtractor:
         out = np.empty((r.shape[0], N_FEATURES))
         if parallel and r.shape[0] >= _PARALLEL_MIN_SCANS and numba.get_num_threads() > 1:
             n_chunks = min(r.shape[0], 4 * numba.get_num_threads())
-            _kernels.batch_features_parallel(r, *self._args, out, n_chunks)
+            _kernels.batch_features_parallel(
+                r, self._cosb, self._sinb, self._cyclic, self._par, out, n_chunks
+            )
         elif r.shape[0]:
-            _kernels.batch_features(r, *self._args, out)
+            work = np.empty((8, self.layout.n_beams + 1))
+            _kernels.batch_features(r, self._cosb, self._sinb, self._cyclic, self._par, work, out)
         return out
 
 
