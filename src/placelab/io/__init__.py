@@ -2,8 +2,15 @@
 
 from placelab.io.auto import FORMATS, detect_format, read_scans
 from placelab.io.carmen import DEFAULT_LAYOUTS, DEFAULT_RANGE_MAX, read_carmen
+from placelab.io.cold import COLD_COARSE, COLD_PLACES, read_cold
 from placelab.io.errors import InputError
-from placelab.io.labels import UNLABELED_NAMES, apply_label_csv, labels_from_map, read_labels_for
+from placelab.io.labels import (
+    UNLABELED_NAMES,
+    apply_label_csv,
+    labels_from_map,
+    read_labelled_map,
+    read_labels_for,
+)
 from placelab.io.maps import (
     LabelMap,
     OccupancyMap,
@@ -12,9 +19,12 @@ from placelab.io.maps import (
     read_label_values,
     read_occupancy_map,
 )
+from placelab.io.rosbag import list_topics, read_rosbag
 from placelab.io.scanset import SCANSET_FORMAT_VERSION, read_scanset, write_scanset
 
 __all__ = [
+    "COLD_COARSE",
+    "COLD_PLACES",
     "DEFAULT_LAYOUTS",
     "DEFAULT_RANGE_MAX",
     "FORMATS",
@@ -26,12 +36,16 @@ __all__ = [
     "apply_label_csv",
     "detect_format",
     "labels_from_map",
+    "list_topics",
     "parse_label_values",
     "read_carmen",
+    "read_cold",
     "read_label_map",
     "read_label_values",
+    "read_labelled_map",
     "read_labels_for",
     "read_occupancy_map",
+    "read_rosbag",
     "read_scans",
     "read_scanset",
     "write_scanset",

@@ -37,7 +37,7 @@ _LABEL_COLS = ("label", "class", "place", "category")
 _MAP_SUFFIXES = (".png", ".pgm", ".yaml", ".yml", ".bmp", ".tif", ".tiff")
 
 
-class LabelMap(Protocol):
+class LabelLookup(Protocol):
     """What :func:`labels_from_map` needs of a labelled map (see ``placelab.io.maps``)."""
 
     def lookup(self, xy: np.ndarray) -> Any:
@@ -206,7 +206,7 @@ def _columns(
 
 def labels_from_map(
     scans: ScanSet,
-    label_map: LabelMap,
+    label_map: LabelLookup,
     *,
     mapping: Mapping[str, str | None] | None = None,
 ) -> ScanSet:
