@@ -129,6 +129,44 @@ def _reachable(cost: NDArray[np.float64], seed_cell: NDArray[np.int64]) -> NDArr
     return lab == lab[seed_cell[0], seed_cell[1]]
 
 
+def _pick_rooms(rooms: list[Place], k: int, rng: np.random.Generator) -> list[Place]:
+    """``k`` distinct rooms, at least one of every class first (so no class goes missing)."""
+    if not rooms:
+        return []
+    order = [int(i) for i in rng.permutation(len(rooms))]
+    first: dict[str, int] = {}
+    for i in order:
+        first.setdefault(rooms[i].label, i)
+    picked = list(first.values())
+    picked += [i for i in order if i not in picked][: max(k - len(picked), 0)]
+    return [rooms[i] for i in picked]
+
+
+def _tour(
+    world: World, visits: list[Place], rng: np.random.Generator, after: Place | None
+) -> list[Place]:
+    """``visits`` in a nearest-first order with noise, from a random start (or from ``after``),
+    so that every run and round visits the places in its own order."""
+    if not visits:
+        return []
+    centres = np.array([world.nav.centre_of(p.cells).mean(axis=0) for p in visits])
+    if after is None:
+        order = [int(rng.integers(len(visits)))]
+    else:
+        c0 = world.nav.centre_of(after.cells).mean(axis=0)
+        d0 = np.hypot(*(centres - c0).T) * rng.uniform(0.5, 1.5, len(visits))
+        order = [int(np.argmin(d0))]
+    left = set(range(len(visits))) - set(order)
+    while left:
+        cur = centres[order[-1]]
+        cand = np.array(sorted(left))
+        d = np.hypot(*(centres[cand] - cur).T) * rng.uniform(0.5, 1.5, len(cand))
+        nxt = int(cand[int(np.argmin(d))])
+        order.append(nxt)
+        left.remove(nxt)
+    return [visits[i] for i in order]
+
+
 def _route(
     world: World, rng: np.random.Generator, cfg: DriveConfig, scale: float, cost: NDArray
 ) -> list[NDArray[np.int64]]:
@@ -144,27 +182,19 @@ def _route(
     places = [p for p in places if reach[p.cells[:, 0], p.cells[:, 1]].any()]
     rooms = [p for p in places if not p.area]
     big = [p for p in places if p.area]
-    n_visits = max(1, round(scale * cfg.visit_fraction * len(rooms)))
+    # one round = one tour over a random selection of rooms plus the open areas; a larger
+    # scale drives more rounds (the last one partial), each in its own order
     visits: list[Place] = []
-    while len(visits) < n_visits and rooms:
-        k = min(n_visits - len(visits), len(rooms))
-        visits += [rooms[i] for i in rng.choice(len(rooms), size=k, replace=False)]
-    for p in big:  # corridors and the hall: visited in proportion to their size
-        visits += [p] * max(1, round(scale * p.weight * rng.uniform(0.6, 1.2)))
-    centres = np.array([world.nav.centre_of(p.cells).mean(axis=0) for p in visits])
-    # nearest-first tour with noise from a random start: distinct order per run
-    order = [int(rng.integers(len(visits)))]
-    left = set(range(len(visits))) - set(order)
-    while left:
-        cur = centres[order[-1]]
-        cand = np.array(sorted(left))
-        d = np.hypot(*(centres[cand] - cur).T) * rng.uniform(0.5, 1.5, len(cand))
-        nxt = int(cand[int(np.argmin(d))])
-        order.append(nxt)
-        left.remove(nxt)
+    rounds = max(math.ceil(scale - 1e-9), 1)
+    for r in range(rounds):
+        part = min(scale - r, 1.0)
+        k = min(max(1, round(part * cfg.visit_fraction * len(rooms))), len(rooms))
+        tour = _pick_rooms(rooms, k, rng)
+        for p in big:  # corridors and the hall: visited in proportion to their size
+            tour += [p] * max(1, round(part * p.weight * rng.uniform(0.6, 1.2)))
+        visits += _tour(world, tour, rng, visits[-1] if visits else None)
     wps: list[NDArray[np.int64]] = []
-    for i in order:
-        p = visits[i]
+    for p in visits:
         good = p.cells[ok[p.cells[:, 0], p.cells[:, 1]] & reach[p.cells[:, 0], p.cells[:, 1]]]
         mean = p.waypoints if p.waypoints is not None else (1.0 if p.area else cfg.waypoints)
         n = 1 + int(rng.poisson(max(mean - 1.0, 0.0)))

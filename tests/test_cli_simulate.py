@@ -1,0 +1,99 @@
+"""``placelab simulate``."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from placelab.cli.app import main
+from placelab.io import read_scanset
+
+
+def test_single_building_with_plot_and_layout(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    code = main(
+        [
+            "simulate", "--building", "fr52", "--seed", "2", "--runs", "3", "--laser",
+            "freiburg-front", "--max-range", "40", "--noise", "0.02", "--plot", "-o", str(tmp_path),
+        ]
+    )  # fmt: skip
+    assert code == 0
+    files = sorted(p.name for p in tmp_path.iterdir())
+    assert files == ["compact-2.npz", "compact-2.png"]
+    s = read_scanset(tmp_path / "compact-2.npz")
+    assert s.run_names == ("compact-2/run-0", "compact-2/run-1", "compact-2/run-2")
+    assert s.layout.n_beams == 360 and math.degrees(s.layout.angle_min) == pytest.approx(-90)
+    assert s.range_max == 40.0 and s.meta["laser"]["noise_std"] == 0.02
+    out = capsys.readouterr().out
+    assert "compact-2/run-2" in out and "doorway" in out
+    with Image.open(tmp_path / "compact-2.png") as im:
+        assert im.size[0] > 500
+
+
+def test_fov_shorthand_and_explicit_layout(tmp_path: Path) -> None:
+    assert main(["simulate", "--building", "long", "--fov", "180", "--beams", "90",
+                 "-o", str(tmp_path / "a")]) == 0  # fmt: skip
+    s = read_scanset(tmp_path / "a" / "long-0.npz")
+    assert s.layout.n_beams == 90
+    assert math.degrees(s.layout.angle_min) == pytest.approx(-90)
+    assert math.degrees(s.layout.angle_max) == pytest.approx(88.0)
+    assert main(["simulate", "--building", "compact", "--angle-min", "-45", "--increment", "0.25",
+                 "--beams", "360", "-o", str(tmp_path / "b")]) == 0  # fmt: skip
+    s = read_scanset(tmp_path / "b" / "compact-0.npz")
+    assert np.allclose(np.degrees(s.layout.angles[[0, -1]]), [-45.0, 44.75])
+
+
+@pytest.mark.slow
+def test_default_suite(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    assert main(["simulate", "-o", str(tmp_path)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "synth-fr101.npz", "synth-fr52.npz", "synth-fr79.npz",
+    ]  # fmt: skip
+    assert "synth-fr101/run-1" in capsys.readouterr().out
+
+
+def test_map_with_inline_values(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    occ = np.full((40, 60), 255, dtype=np.uint8)
+    occ[[0, -1], :] = 0
+    occ[:, [0, -1]] = 0
+    occ[20, :] = 0
+    occ[20, 25:35] = 255
+    lab = np.where(occ == 0, 0, 77).astype(np.uint8)
+    lab[21:-1, 1:-1] = 115
+    lab[15:26, 25:35] = 179
+    lab[occ == 0] = 0
+    Image.fromarray(occ).save(tmp_path / "occ.png")
+    Image.fromarray(lab).save(tmp_path / "lab.png")
+    args = ["simulate", "--map", str(tmp_path / "occ.png"), "--labels", str(tmp_path / "lab.png"),
+            "--resolution", "0.1", "-o", str(tmp_path / "out")]  # fmt: skip
+    assert main([*args, "--values", "77=room,115=corridor,179=doorway"]) == 0
+    s = read_scanset(tmp_path / "out" / "occ.npz")
+    assert set(s.class_names) == {"room", "corridor", "doorway"}
+    (tmp_path / "v.yaml").write_text("77: room\n115: corridor\n")
+    assert main([*args, "--values", str(tmp_path / "v.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert "lab.png" in err and "179" in err
+
+
+@pytest.mark.parametrize(
+    ("args", "msg"),
+    [
+        (["--building", "castle"], "unknown building style"),
+        (["--suite", "x"], "unknown suite"),
+        (["--laser", "nope"], "unknown preset"),
+        (["--suite", "fr-synthetic", "--building", "compact"], "one of --suite"),
+        (["--map", "m.yaml"], "--map needs --labels"),
+        (["--fov", "180", "--increment", "1"], "--fov cannot"),
+        (["--building", "compact", "--beams", "800"], "cover more than 360"),
+    ],
+)
+def test_bad_options(
+    tmp_path: Path, capsys: pytest.CaptureFixture, args: list[str], msg: str
+) -> None:
+    assert main(["simulate", *args, "-o", str(tmp_path)]) == 2
+    assert msg in capsys.readouterr().err

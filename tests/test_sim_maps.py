@@ -1,0 +1,103 @@
+"""Simulated scans from occupancy maps with label images, including the real Freiburg maps."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from placelab.io import InputError
+from placelab.sim import LaserConfig, SimError, simulate_map
+
+FR = {77: "room", 115: "corridor", 179: "doorway"}
+IPA = "ipa-freiburg-labeled-maps/training_maps/voronoi_random_field_training"
+
+
+def _toy_map(tmp_path: Path) -> tuple[Path, Path]:
+    """A 12 x 6 m two-room map at 0.1 m/pixel: a corridor below, two rooms with doors."""
+    h, w = 60, 120
+    occ = np.full((h, w), 255, dtype=np.uint8)
+    lab = np.zeros((h, w), dtype=np.uint8)
+    occ[[0, -1], :] = 0
+    occ[:, [0, -1]] = 0
+    occ[40, :] = 0  # wall between corridor (bottom 2 m, image rows 41..58) and rooms
+    occ[:40, 60] = 0  # wall between the two rooms
+    lab[1:40, 1:60] = 77
+    lab[1:40, 61:-1] = 77
+    lab[41:-1, 1:-1] = 115
+    for c in (25, 90):  # 1 m doors
+        occ[40, c : c + 10] = 255
+        lab[35:46, c : c + 10] = 179
+    lab[occ == 0] = 0
+    Image.fromarray(occ).save(tmp_path / "occ.png")
+    Image.fromarray(lab).save(tmp_path / "lab.png")
+    (tmp_path / "map.yaml").write_text(
+        "image: occ.png\nresolution: 0.1\norigin: [2.0, -1.0, 0.0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
+    return tmp_path / "map.yaml", tmp_path / "lab.png"
+
+
+def test_toy_map_scans(tmp_path: Path) -> None:
+    yaml_path, lab = _toy_map(tmp_path)
+    las = LaserConfig(noise_std=0.0, noise_rel=0.0, p_invalid=0.0)
+    s = simulate_map(yaml_path, lab, FR, seed=1, laser=las)
+    assert s.run_names == ("map/run-0", "map/run-1")
+    assert set(s.class_names) == {"room", "corridor", "doorway"}
+    x, y = s.poses[:, 0], s.poses[:, 1]
+    assert (x > 2.0).all() and (x < 14.0).all() and (y > -1.0).all() and (y < 5.0).all()
+    # beams straight up and down from a corridor pose measure the corridor's walls
+    corr = s.label_names == "corridor"
+    assert corr.any()
+    # a corridor pose sees the corridor's floor wall below it within one cell
+    i = np.flatnonzero(corr)[0]
+    _px, py, th = s.poses[i]
+    angles = s.layout.angles
+    down = int(np.argmin(np.abs(np.angle(np.exp(1j * (angles + th + np.pi / 2))))))
+    expect = (py - (-1.0 + 0.1)) / abs(np.sin(angles[down] + th))
+    assert s.ranges[i, down] == pytest.approx(expect, abs=0.15)
+    walls = np.asarray(s.meta["walls"])
+    assert walls.shape[1] == 4 and len(walls) >= 4
+
+
+def test_same_seed_same_map_scans(tmp_path: Path) -> None:
+    yaml_path, lab = _toy_map(tmp_path)
+    a = simulate_map(yaml_path, lab, FR, seed=4, n_runs=1)
+    b = simulate_map(yaml_path, lab, FR, seed=4, n_runs=1)
+    assert np.array_equal(a.ranges, b.ranges) and np.array_equal(a.labels, b.labels)
+
+
+def test_map_errors(tmp_path: Path) -> None:
+    yaml_path, lab = _toy_map(tmp_path)
+    with pytest.raises(InputError, match=r"lab\.png.*pixel values not in the value mapping"):
+        simulate_map(yaml_path, lab, {77: "room"})
+    Image.fromarray(np.zeros((10, 10), dtype=np.uint8)).save(tmp_path / "small.png")
+    with pytest.raises(InputError, match=r"small\.png.*10 x 10 pixels, expected 120 x 60"):
+        simulate_map(yaml_path, tmp_path / "small.png", FR)
+    Image.fromarray(np.zeros((60, 120), dtype=np.uint8)).save(tmp_path / "nolabel.png")
+    with pytest.raises(SimError, match="no labelled free area"):
+        simulate_map(yaml_path, tmp_path / "nolabel.png", FR)
+
+
+@pytest.mark.shared
+@pytest.mark.parametrize("building", ["Fr52", "Fr101"])
+def test_real_freiburg_maps_give_all_three_classes(datasets_raw: Path, building: str) -> None:
+    base = datasets_raw / IPA
+    s = simulate_map(
+        base / f"original_maps/{building}_original.png",
+        base / f"training_maps/training_{building}.png",
+        FR,
+        resolution=0.05,
+        unknown="unlabeled",  # Fr101 has two stray pixel values
+        laser="freiburg-front",
+        seed=0,
+    )
+    assert s.is_labeled
+    for run, counts in s.class_counts().items():
+        assert set(counts) == {"room", "corridor", "doorway"}, run
+        assert min(counts.values()) >= 10, (run, counts)
+    assert s.layout.n_beams == 360 and s.range_max == pytest.approx(81.91)
+    # scans were cast in a closed building: most beams hit something
+    assert (s.ranges < s.range_max).mean() > 0.9
