@@ -46,7 +46,7 @@ _C5 = 2.08757008419747316778e-9
 _C6 = -1.13585365213876817300e-11
 
 
-@njit(cache=True, fastmath=_FASTMATH_FINITE, inline="always")
+@njit(cache=True, fastmath=_FASTMATH_FINITE, error_model="numpy", inline="always")
 def _sincos_turn(a: float) -> tuple[float, float]:
     """``(cos, sin)`` of ``2 pi a`` for ``a`` in [0, 1] (a fraction of a turn), to ~1e-16.
 
@@ -68,7 +68,7 @@ def _sincos_turn(a: float) -> tuple[float, float]:
     return cq, sq
 
 
-@njit(cache=True, fastmath=_FASTMATH_FINITE)
+@njit(cache=True, fastmath=_FASTMATH_FINITE, error_model="numpy")
 def _fourier_sums(
     ux: np.ndarray, uy: np.ndarray, t: np.ndarray, nv: int, inv_per: float
 ) -> tuple[float, float, float, float]:
@@ -93,7 +93,7 @@ def _fourier_sums(
     return pc, qs, rc, ss
 
 
-@njit(cache=True, fastmath={"nsz"})
+@njit(cache=True, fastmath={"nsz"}, error_model="numpy")
 def _clean(
     raw: np.ndarray, rmin: float, rmax: float, repl: float, cap: float, r: np.ndarray
 ) -> None:
@@ -107,7 +107,7 @@ def _clean(
         r[i] = v if v < cap else cap
 
 
-@njit(cache=True, fastmath=_FASTMATH_FINITE)
+@njit(cache=True, fastmath=_FASTMATH_FINITE, error_model="numpy")
 def _scan_features(
     raw: np.ndarray,
     cosb: np.ndarray,
@@ -267,6 +267,8 @@ def _scan_features(
         t[j] = ln
     ux[0] = ux[nv]  # u[j] holds the direction of edge j - 1 (cyclic)
     uy[0] = uy[nv]
+    if per <= 0.0:  # all edges underflowed (vertices within ~1e-154 m): degenerate as well
+        return
     area_s = 0.5 * a2
     area = abs(area_s)
     if area < 1e-9:
@@ -321,7 +323,7 @@ def _scan_features(
     out[49] = 4.0 * math.pi * area / (per * per + EPS)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def batch_features(
     ranges: np.ndarray,
     cosb: np.ndarray,
@@ -340,7 +342,7 @@ def batch_features(
         _scan_features(ranges[m], cosb, sinb, cyclic, par, work, out[m])
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def batch_features_parallel(
     ranges: np.ndarray,
     cosb: np.ndarray,
