@@ -55,8 +55,12 @@ def test_every_radish_log_parses_completely(datasets_raw: Path) -> None:
         assert scans.n_beams == n
         assert all(int(p[1]) == n for p in flaser)
         first, last = flaser[0], flaser[-1]
-        np.testing.assert_allclose(scans.ranges[0], np.array(first[2 : 2 + n], dtype=float))
-        np.testing.assert_allclose(scans.ranges[-1], np.array(last[2 : 2 + n], dtype=float))
+        raw = np.array([p[2 : 2 + n] for p in (first, last)], dtype=float)
+        # the log's "no return" code (81.91, 81.83, 51.1x, 32.77 ...) reads as +inf
+        code = scans.meta["max_range_code"]["front"]["value"]
+        assert 30.0 < code <= raw.max() or code <= 81.91
+        want = np.where(raw >= code, np.inf, raw)
+        np.testing.assert_allclose(scans.ranges[[0, -1]], want)
         np.testing.assert_allclose(scans.poses[-1], np.array(last[2 + n : 5 + n], dtype=float))
         assert scans.timestamps[-1] == pytest.approx(float(last[8 + n]))
         # the layout: 180 degrees in front, beam 0 at -90 degrees
@@ -65,7 +69,9 @@ def test_every_radish_log_parses_completely(datasets_raw: Path) -> None:
         assert math.degrees(scans.layout.angle_increment) == pytest.approx(step)
         assert scans.range_max == pytest.approx(81.91)
         assert scans.meta["n_skipped"] == 0 and scans.meta["source"] == str(log)
-        assert np.isfinite(scans.ranges).all() and (scans.ranges >= 0).all()
+        r = scans.ranges
+        assert (np.isfinite(r) | np.isposinf(r)).all() and (r[np.isfinite(r)] < code).all()
+        assert scans.meta["max_range_code"]["front"]["count"] == int(np.isposinf(r).sum())
 
 
 def test_robotlaser1_poses_come_from_vertex2(datasets_raw: Path) -> None:
@@ -130,6 +136,29 @@ def test_param_layout_and_option(tmp_path: Path) -> None:
     assert parse_layout("-90:1", 100).n_beams == 100
     with pytest.raises(InputError, match="START:STEP"):
         parse_layout("ninety", 100)
+
+
+def test_max_range_code(tmp_path: Path) -> None:
+    rng = np.random.default_rng(1)
+    text = ""
+    for k in range(40):
+        r = rng.uniform(0.5, 20.0, 180)
+        r[rng.random(180) < 0.1] = 81.91
+        r[0] = 81.83
+        text += _flaser(list(r), float(k))
+    p = _write(tmp_path, text)
+    scans = read_carmen(p)
+    assert scans.meta["max_range_code"]["front"]["value"] == pytest.approx(81.83)
+    assert np.isposinf(scans.ranges[:, 0]).all() and np.isfinite(scans.ranges).mean() > 0.8
+    assert np.isfinite(read_carmen(p, max_range_code="off").ranges).all()
+    explicit = read_carmen(p, max_range_code=20.0)
+    assert (explicit.ranges[np.isfinite(explicit.ranges)] < 20.0).all()
+    assert read_carmen(p, range_max=30.0).meta["max_range_code"] == {}  # the user decides
+    # long readings that thin out are real: no code
+    smooth = "".join(_flaser(list(rng.uniform(0.5, 40.0, 180)), float(k)) for k in range(40))
+    assert read_carmen(_write(tmp_path, smooth, "s.log")).meta["max_range_code"] == {}
+    with pytest.raises(InputError, match="max_range_code"):
+        read_carmen(p, max_range_code="high")
 
 
 def test_gzip_plain_and_robotlaser_remissions(tmp_path: Path) -> None:

@@ -66,7 +66,16 @@ def _reader(fmt: str) -> Callable[..., ScanSet]:
 #: so one command line can carry options for several kinds of input).
 READER_OPTIONS: dict[str, tuple[str, ...]] = {
     "scanset": (),
-    "carmen": ("layout", "laser", "skip_bad", "range_min", "range_max", "merge_tolerance", "run"),
+    "carmen": (
+        "layout",
+        "laser",
+        "skip_bad",
+        "range_min",
+        "range_max",
+        "merge_tolerance",
+        "max_range_code",
+        "run",
+    ),
     "ros1": ("topic", "odom_topic", "skip_bad", "run", "tf_frame"),
     "ros2": ("topic", "odom_topic", "skip_bad", "run", "tf_frame"),
     "cold": ("topic", "odom_topic", "skip_bad", "run", "label_file", "tolerance", "classes"),

@@ -34,7 +34,10 @@ lasers' mounting offsets are ignored). Unpaired scans are left out and listed in
 ``meta["skipped"]``.
 
 Readings at or above range_max (81.91 m, the SICK max-range code, by default for the old format)
-are invalid readings for the feature extractor, not errors.
+are invalid readings for the feature extractor, not errors. Old-format logs use other "no
+return" codes too (81.83, 32.77, 51.1x, 50.0 m): with the default range_max the log's code is
+found (:func:`find_max_range_code`) and its readings become ``+inf`` (REP 117 "no return"),
+recorded in ``meta["max_range_code"]``.
 """
 
 from __future__ import annotations
@@ -247,6 +250,7 @@ def read_carmen(
     range_min: float | None = None,
     range_max: float | None = None,
     merge_tolerance: float = 0.05,
+    max_range_code: float | str | None = "auto",
     run: str | None = None,
 ) -> ScanSet:
     """Read a CARMEN log (plain or gzip) into a scan set.
@@ -262,6 +266,9 @@ def read_carmen(
         range_max: largest valid range (m); default the ROBOTLASER ``max_range`` field, or
             :data:`DEFAULT_RANGE_MAX` for old-format lines.
         merge_tolerance: largest time difference (s) of a front/rear pair for ``"merge"``.
+        max_range_code: readings at or above this value (m) are "no return" codes and become
+            ``+inf``; ``"auto"`` (default) finds the code of old-format lines with the default
+            range_max (see :func:`find_max_range_code`); ``None`` or ``"off"`` keeps them.
         run: run id of every scan (default: the file name without ``.gz``/``.log``/``.clf``).
 
     Returns:
@@ -334,6 +341,7 @@ def read_carmen(
     wanted = [_one_kind(group, log) for group in wanted]
 
     parts_out = []
+    codes: dict[str, dict[str, float | int]] = {}
     for group in wanted:
         side = "front" if group[0].tag in ("FLASER", "ROBOTLASER1") else "rear"
         lay, lay_src = _layout(group[0], side, layout, params, path)
@@ -344,6 +352,12 @@ def read_carmen(
             ranges = ranges[:, ::-1]
         if side == "rear":  # rear laser looks backwards: angles in the robot frame
             lay = BeamLayout(lay.angle_min + math.pi, lay.angle_increment, lay.n_beams)
+        code = max_range_code
+        if code == "auto":  # only where no max range is known from the line or the user
+            code = None if group[0].range_max is not None or range_max is not None else "auto"
+        ranges, found = _apply_max_code(ranges, code, path)
+        if found is not None:
+            codes[side] = found
         parts_out.append((group, lay, lay_src, ranges))
 
     if laser == "merge":
@@ -366,6 +380,7 @@ def read_carmen(
         "layout_source": lay_src,
         "pose_source": pose_src,
         "params": {k: v for k, v in params.items() if "laser" in k},
+        "max_range_code": codes,
         **log.to_meta(),
     }
     try:
@@ -381,6 +396,50 @@ def read_carmen(
         )
     except ScanError as exc:
         raise InputError(f"cannot build scans: {exc}", path=path) from None
+
+
+def find_max_range_code(ranges: np.ndarray) -> float | None:
+    """The "no return" code of a laser log, or None when its longest readings look real.
+
+    Old CARMEN logs write a fixed value where the laser got no return: 81.91 m (SICK LMS,
+    cm mode), also 81.83-81.89 (its other overflow codes), 32.77 (mm mode), 51.1x or 50.0 on
+    other setups. Such a code shows as a pile of readings within 0.15 m of the log's
+    maximum. It counts as a code when the pile holds at least 20 readings and 0.05 % of all
+    (but not nearly all: under 90 %), and the 2 m below it hold fewer than a fifth as many
+    (real long readings thin out smoothly). Returns the lowest value of the pile (m).
+    """
+    v = ranges[np.isfinite(ranges)]
+    if v.size == 0:
+        return None
+    vmax = float(v.max())
+    pile = v[v >= vmax - 0.15]
+    below = int(((v >= vmax - 2.15) & (v < vmax - 0.15)).sum())
+    if max(20, 5e-4 * v.size) <= pile.size < 0.9 * v.size and below * 5 < pile.size:
+        return float(pile.min())
+    return None
+
+
+def _apply_max_code(
+    ranges: np.ndarray, code: float | str | None, path: Path
+) -> tuple[np.ndarray, dict[str, float | int] | None]:
+    """Readings at or above the max-range code -> +inf (REP 117 "no return")."""
+    if code is None or code == "off":
+        return ranges, None
+    if code == "auto":
+        value = find_max_range_code(ranges)
+        if value is None:
+            return ranges, None
+    else:
+        try:
+            value = float(code)
+        except (TypeError, ValueError):
+            raise InputError(
+                f"max_range_code={code!r}; expected a range in metres, 'auto' or 'off'", path=path
+            ) from None
+    hit = ranges >= value - 1e-9
+    out = ranges.copy()
+    out[hit] = np.inf
+    return out, {"value": value, "count": int(hit.sum())}
 
 
 def _run_name(path: Path) -> str:
