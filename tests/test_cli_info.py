@@ -38,6 +38,7 @@ def test_info_carmen_with_skip_bad(tmp_path: Path, capsys: pytest.CaptureFixture
     assert "-45.00..44.50 deg" in capsys.readouterr().out
 
 
+@pytest.mark.shared
 def test_info_real_log(datasets_raw: Path, capsys: pytest.CaptureFixture[str]) -> None:
     log = datasets_raw / "radish-carmen-corrected/csail-corrected.log.gz"
     assert main(["info", str(log)]) == 0

@@ -25,6 +25,7 @@ def _lines(path: Path) -> list[list[str]]:
 
 
 # ----------------------------------------------------------------- real logs
+@pytest.mark.shared
 @pytest.mark.parametrize(
     ("name", "n_scans", "n_beams"),
     [
@@ -40,6 +41,7 @@ def test_issue_counts(datasets_raw: Path, name: str, n_scans: int, n_beams: int)
     assert scans.meta["n_skipped"] == 0
 
 
+@pytest.mark.shared
 def test_every_radish_log_parses_completely(datasets_raw: Path) -> None:
     logs = sorted((datasets_raw / RADISH).glob("*.log.gz"))
     assert len(logs) == 13
@@ -74,6 +76,7 @@ def test_every_radish_log_parses_completely(datasets_raw: Path) -> None:
         assert scans.meta["max_range_code"]["front"]["count"] == int(np.isposinf(r).sum())
 
 
+@pytest.mark.shared
 def test_robotlaser1_poses_come_from_vertex2(datasets_raw: Path) -> None:
     expected = {
         "fr079.log": (1464, 360),
@@ -204,6 +207,17 @@ def test_merge_of_361_beam_lasers_has_no_duplicate_beam(tmp_path: Path) -> None:
 def test_only_rear_asks_for_laser_option(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="try laser='rear'"):
         read_carmen(_write(tmp_path, _flaser([1.0] * 180, 0.0, tag="RLASER")))
+
+
+def test_rawlaser_gets_odometry_poses(tmp_path: Path) -> None:
+    raw = "RAWLASER1 0 -1.570796 3.141593 0.785398 20.0 0.1 0 4 1 2 3 4 2 0.5 0.5 1.0 host 1.0\n"
+    text = "ODOM 0 0 0 0 0 0 0.0 h 0\nODOM 2 2 0 0 0 0 2.0 h 2\n" + raw
+    scans = read_carmen(_write(tmp_path, text))
+    np.testing.assert_allclose(scans.ranges, [[1, 2, 3, 4]])
+    assert scans.range_max == 20.0 and scans.meta["message"] == "RAWLASER1"
+    np.testing.assert_allclose(scans.poses, [[1.0, 1.0, 0.0]])
+    both = read_carmen(_write(tmp_path, text + _flaser([1.0] * 180, 1.0), "b.log"))
+    assert both.meta["message"] == "FLASER" and both.meta["ignored"]["RAWLASER1"] == 1
 
 
 def test_odom_poses_when_lines_carry_none(tmp_path: Path) -> None:

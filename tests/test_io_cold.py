@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from placelab.cli.app import main
 from placelab.io import InputError, detect_format, read_scans
 from placelab.io.cold import COLD_COARSE, COLD_PLACES, read_cold, read_cold_labels
 from test_io_rosbag import write_ros1
@@ -19,6 +20,7 @@ def _nodes(path: Path) -> list[tuple[float, str]]:
     return [(float(r[9]), r[8]) for r in rows]
 
 
+@pytest.mark.shared
 def test_every_code_of_the_real_annotations_is_mapped(datasets_raw: Path) -> None:
     codes = set()
     for nodes in (datasets_raw / "cold-graphspn-annotations/cold-topomaps").glob("*/*/nodes.dat"):
@@ -49,7 +51,9 @@ def test_cold_sequence_labels_by_timestamp(datasets_raw: Path, tmp_path: Path) -
     ]
 
 
-def test_cold_folder_detection_and_label_shapes(tmp_path: Path) -> None:
+def test_cold_folder_detection_and_label_shapes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     seq = tmp_path / "seq"
     seq.mkdir()
     write_ros1(seq / "scans.bag", odom=False, times=[10.0, 11.0, 12.0, 30.0])
@@ -60,6 +64,8 @@ def test_cold_folder_detection_and_label_shapes(tmp_path: Path) -> None:
         "t12.000000_x0.0_y0.0_a0.0.jpeg KT\n"
     )
     assert detect_format(seq) == "cold"
+    assert main(["info", str(seq)]) == 0
+    assert "/scan  sensor_msgs/msg/LaserScan  (4 messages)" in capsys.readouterr().out
     scans = read_scans(seq)
     assert scans.label_names.tolist() == ["corridor", "doorway", "room", ""]
     (seq / "places.lst").write_text("10.0 CR\n11.0 XYZ\n12.0 UN\n")

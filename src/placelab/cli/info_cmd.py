@@ -88,8 +88,13 @@ def info(
 
 
 def _print_topics(path: Path, fmt: str) -> None:
+    """Every topic of the bag (of a COLD sequence: its bag), with type and message count."""
+    from placelab.io.cold import find_cold_parts
     from placelab.io.rosbag import list_topics
 
+    if fmt == "cold":
+        parts = find_cold_parts(path if path.is_dir() else path.parent)
+        path, fmt = (parts[0], None) if parts else (path, None)
     try:
         topics = list_topics(path, format=fmt)
     except InputError:

@@ -1,7 +1,7 @@
 """CARMEN text logs (plain or gzipped) -> :class:`~placelab.scan.ScanSet`.
 
 Messages read (one per line; ``#`` lines are comments; other message types such as ``NEFF``,
-``SYNC``, ``TRUEPOS`` or ``RAWLASER*`` are counted in ``meta["ignored"]`` and otherwise left
+``SYNC``, ``TRUEPOS`` or ``RAWLASER3/4`` are counted in ``meta["ignored"]`` and otherwise left
 alone):
 
 ``FLASER`` / ``RLASER`` (old format, front / rear laser)
@@ -16,6 +16,11 @@ alone):
     side_safety turn_axis timestamp host logger_timestamp``; the counts ``n`` and ``m`` are
     read, not assumed (``24 + n + m`` fields). Layout from ``start_angle`` / ``angular_res``,
     range_max from ``max_range``, pose = the laser pose.
+``RAWLASER1`` / ``RAWLASER2`` (front / rear)
+    as ROBOTLASER up to the remissions, then ``timestamp host logger_timestamp``
+    (``13 + n + m`` fields); no pose (ODOM is used). When a log has several kinds of lines for
+    one laser, ROBOTLASER wins over FLASER/RLASER, which win over RAWLASER; the others are
+    counted in ``meta["ignored"]``.
 ``ODOM``
     ``x y theta tv rv accel timestamp host logger_timestamp``: used (interpolated to scan
     times) only when the scans themselves carry no pose.
@@ -67,7 +72,19 @@ DEFAULT_RANGE_MAX = 81.91
 
 Laser = Literal["front", "rear", "merge"]
 _TWO_PI = 2.0 * math.pi
-_SCAN_TAGS = {"FLASER": "front", "RLASER": "rear", "ROBOTLASER1": "front", "ROBOTLASER2": "rear"}
+_SCAN_TAGS = {
+    "FLASER": "front",
+    "RLASER": "rear",
+    "ROBOTLASER1": "front",
+    "ROBOTLASER2": "rear",
+    "RAWLASER1": "front",
+    "RAWLASER2": "rear",
+}
+#: Which lines stand for a laser when a log has several kinds (the first one present wins).
+_PREFERENCE = {
+    "front": ("ROBOTLASER1", "FLASER", "RAWLASER1"),
+    "rear": ("ROBOTLASER2", "RLASER", "RAWLASER2"),
+}
 _LASER_PARAM = re.compile(r"^laser_(front|rear)_?laser_(resolution|fov|flipped)$")
 
 
@@ -186,6 +203,9 @@ def _parse_old_laser(parts: list[str], line: int, ordinal: int) -> _Scan:
 
 
 def _parse_robotlaser(parts: list[str], line: int, ordinal: int) -> _Scan:
+    """ROBOTLASERn, or RAWLASERn (the same up to the remissions, then only the timestamps)."""
+    raw = parts[0].startswith("RAWLASER")
+    n_tail = 3 if raw else 14  # [poses, velocities, safety, turn axis] timestamp host logger
     if len(parts) < 10:
         raise BadRecord(
             f"truncated line? {parts[0]} needs at least 10 fields (7 laser settings, counts), "
@@ -197,11 +217,12 @@ def _parse_robotlaser(parts: list[str], line: int, ordinal: int) -> _Scan:
     n = _count(parts, 8, "number of readings")
     if len(parts) < 10 + n:
         raise BadRecord(
-            f"truncated line? {parts[0]} with {n} readings needs at least {n + 24} fields, "
+            f"truncated line? {parts[0]} with {n} readings needs at least {n + 10 + n_tail} "
+            "fields, "
             f"got {len(parts)}"
         )
     m = _count(parts, 9 + n, "number of remissions")
-    _need(parts, 24 + n + m, f"with {n} readings and {m} remissions")
+    _need(parts, 10 + n_tail + n + m, f"with {n} readings and {m} remissions")
     if not (step > 0 and n * step <= _TWO_PI + 1e-6):
         raise BadRecord(
             f"angular resolution {step!r} rad for {n} readings; expected > 0 and at most "
@@ -211,10 +232,10 @@ def _parse_robotlaser(parts: list[str], line: int, ordinal: int) -> _Scan:
         raise BadRecord(f"max range {max_range!r} m; expected > 0")
     ranges = _floats(parts, 9, 9 + n, "range")
     _check_ranges(ranges)
-    tail = _floats(parts, 10 + n + m, 10 + n + m + 12, "poses/velocities/timestamp")
+    tail = _floats(parts, 10 + n + m, 10 + n + m + n_tail - 2, "poses/velocities/timestamp")
     _check_finite(tail, "poses, velocities and timestamp")
-    pose = tail[0:3].copy()  # the laser pose
-    return _Scan(parts[0], line, ordinal, ranges, float(tail[11]), pose, start, step, max_range)
+    pose = np.zeros(3) if raw else tail[0:3].copy()  # the laser pose
+    return _Scan(parts[0], line, ordinal, ranges, float(tail[-1]), pose, start, step, max_range)
 
 
 def _parse_odom(parts: list[str]) -> tuple[float, np.ndarray]:
@@ -303,7 +324,7 @@ def read_carmen(
         try:
             if tag in ("FLASER", "RLASER"):
                 scans[tag].append(_parse_old_laser(parts, lineno, counts[tag] - 1))
-            elif tag in ("ROBOTLASER1", "ROBOTLASER2"):
+            elif tag in ("ROBOTLASER1", "ROBOTLASER2", "RAWLASER1", "RAWLASER2"):
                 scans[tag].append(_parse_robotlaser(parts, lineno, counts[tag] - 1))
             elif tag == "ODOM":
                 t, p = _parse_odom(parts)
@@ -325,8 +346,8 @@ def read_carmen(
     if n_lines == 0:
         raise InputError("empty file; expected a CARMEN log (FLASER/ROBOTLASER lines)", path=path)
 
-    front = _pick(scans, "ROBOTLASER1", "FLASER", ignored)
-    rear = _pick(scans, "ROBOTLASER2", "RLASER", ignored)
+    front = _pick(scans, _PREFERENCE["front"], ignored)
+    rear = _pick(scans, _PREFERENCE["rear"], ignored)
     wanted = {"front": [front], "rear": [rear], "merge": [front, rear]}[laser]
     if any(not group for group in wanted):
         seen = {t: len(v) for t, v in scans.items() if v}
@@ -334,8 +355,8 @@ def read_carmen(
         raise InputError(
             f"no {'front and rear' if laser == 'merge' else laser} laser scans found "
             f"(laser scans per type: {seen or 'none'}; line types: {dict(counts) or 'none'}); "
-            "expected FLASER/ROBOTLASER1 (front) or RLASER/ROBOTLASER2 (rear) lines"
-            + (f"; try laser='{hint}'" if hint and seen else ""),
+            "expected FLASER/ROBOTLASER1/RAWLASER1 (front) or RLASER/ROBOTLASER2/RAWLASER2 "
+            "(rear) lines" + (f"; try laser='{hint}'" if hint and seen else ""),
             path=path,
         )
     wanted = [_one_kind(group, log) for group in wanted]
@@ -343,7 +364,7 @@ def read_carmen(
     parts_out = []
     codes: dict[str, dict[str, float | int]] = {}
     for group in wanted:
-        side = "front" if group[0].tag in ("FLASER", "ROBOTLASER1") else "rear"
+        side = _SCAN_TAGS[group[0].tag]
         lay, lay_src = _layout(group[0], side, layout, params, path)
         ranges = np.stack([s.ranges for s in group])
         if side == "front" and params.get("laser_front_laser_flipped", "0") in ("1", "on"):
@@ -449,13 +470,17 @@ def _run_name(path: Path) -> str:
     return name or "run-0"
 
 
-def _pick(scans: dict[str, list[_Scan]], new: str, old: str, ignored: Counter[str]) -> list[_Scan]:
-    """The scans of one laser: ROBOTLASER lines when present (they carry their layout)."""
-    if scans[new]:
-        if scans[old]:
-            ignored[old] += len(scans[old])
-        return scans[new]
-    return scans[old]
+def _pick(
+    scans: dict[str, list[_Scan]], tags: tuple[str, ...], ignored: Counter[str]
+) -> list[_Scan]:
+    """The scans of one laser: the first kind of line in ``tags`` the log has; the other
+    kinds (the same laser written twice) are counted as ignored."""
+    present = [t for t in tags if scans[t]]
+    if not present:
+        return []
+    for t in present[1:]:
+        ignored[t] += len(scans[t])
+    return scans[present[0]]
 
 
 def _one_kind(group: list[_Scan], log: SkipLog) -> list[_Scan]:
