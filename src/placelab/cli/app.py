@@ -17,6 +17,7 @@ from placelab.cli import (
     classify_cmd,
     demo_cmd,
     evaluate_cmd,
+    features_cmd,
     info_cmd,
     simulate_cmd,
     train_cmd,
@@ -49,6 +50,7 @@ def _root(
 
 
 app.command("info")(info_cmd.info)
+app.command("features")(features_cmd.features)
 app.command("simulate")(simulate_cmd.simulate)
 app.command("demo")(demo_cmd.demo)
 app.command("evaluate")(evaluate_cmd.evaluate)

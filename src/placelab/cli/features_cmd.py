@@ -1,0 +1,134 @@
+"""``placelab features``: the 50 B & P features of every scan, as a CSV or Parquet table."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.csv as pa_csv
+import pyarrow.parquet as pq
+import typer
+
+from placelab import __version__
+from placelab.cli._common import err, out
+from placelab.cli._inputs import (
+    FormatOpt,
+    LabelsOpt,
+    LaserOpt,
+    LayoutOpt,
+    OdomTopicOpt,
+    RangeMaxOpt,
+    SkipBadOpt,
+    TopicOpt,
+    load_inputs,
+)
+from placelab.features import (
+    FEATURE_NAMES,
+    INVALID_POLICIES,
+    SUBSETS,
+    FeatureConfig,
+    FeatureError,
+    extract_features,
+    subset_indices,
+)
+from placelab.scan import ScanSet
+
+#: Output formats by file suffix.
+TABLE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
+
+
+def feature_table(scans: ScanSet, x: np.ndarray, columns: np.ndarray) -> pa.Table:
+    """One row per scan: scan_index, run, timestamp (s, null if unknown), label (when the
+    scans carry class names; null if unlabeled), then the chosen feature columns."""
+    ts = np.asarray(scans.timestamps, dtype=np.float64)
+    data: dict[str, pa.Array] = {
+        "scan_index": pa.array(np.arange(len(scans), dtype=np.int64)),
+        "run": pa.array(np.asarray(scans.runs).astype(str)),
+        "timestamp": pa.array(ts, mask=np.isnan(ts)),
+    }
+    if scans.class_names:
+        names = np.asarray(scans.label_names).astype(str)
+        data["label"] = pa.array(names, mask=names == "")
+    for k in columns:
+        data[FEATURE_NAMES[k]] = pa.array(x[:, k])
+    return pa.table(data)
+
+
+def table_kind(path: Path) -> str:
+    """``"csv"`` or ``"parquet"`` from the suffix of ``path``."""
+    kind = TABLE_SUFFIXES.get(path.suffix.lower())
+    if kind is None:
+        raise FeatureError(
+            f"{path}: cannot tell the output format from the suffix {path.suffix!r}; expected "
+            f"one of {sorted(TABLE_SUFFIXES)}"
+        )
+    return kind
+
+
+def write_table(table: pa.Table, path: Path, metadata: dict) -> None:
+    """CSV or Parquet by the suffix of ``path``; Parquet keeps ``metadata`` (JSON, key
+    ``placelab``) in its schema."""
+    kind = table_kind(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if kind == "csv":
+        pa_csv.write_csv(table, path)
+    else:
+        schema_meta = {b"placelab": json.dumps(metadata).encode()}
+        pq.write_table(table.replace_schema_metadata(schema_meta), path)
+
+
+def features(
+    inputs: list[Path] = typer.Argument(..., help="Scan-set files or robot logs."),
+    output: Path = typer.Option(..., "-o", "--out", help="Table to write: .csv or .parquet."),
+    range_cap: float | None = typer.Option(
+        None, "--range-cap", help="Cap ranges at this many metres before the features."
+    ),
+    invalid_policy: str = typer.Option(
+        "range_max",
+        "--invalid-policy",
+        help=f"What replaces invalid readings: {', '.join(INVALID_POLICIES)}.",
+    ),
+    subset: str = typer.Option(
+        "BP", "--subset", help=f"Feature columns: {', '.join(SUBSETS)} (B 39, P 11, BP all 50)."
+    ),
+    format: FormatOpt = None,
+    labels: LabelsOpt = None,
+    skip_bad: SkipBadOpt = False,
+    topic: TopicOpt = None,
+    odom_topic: OdomTopicOpt = None,
+    layout: LayoutOpt = None,
+    laser: LaserOpt = "front",
+    range_max: RangeMaxOpt = None,
+) -> None:
+    """Compute the 50 B & P place features of every scan and write them, one row per scan."""
+    # check the options before reading what may be a large log
+    table_kind(output)
+    config = FeatureConfig(invalid_policy=invalid_policy, range_cap=range_cap)
+    columns = subset_indices(subset)
+    scans = load_inputs(
+        inputs, format=format, labels=labels, skip_bad=skip_bad, topic=topic,
+        odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
+    )  # fmt: skip
+    t0 = time.perf_counter()
+    x = extract_features(scans, config)
+    seconds = time.perf_counter() - t0
+    metadata = {
+        "placelab_version": __version__,
+        "feature_config": config.to_dict(),
+        "subset": subset,
+        "layout": scans.layout.to_dict(),
+        "range_min": scans.range_min,
+        "range_max": scans.range_max,
+        "class_names": list(scans.class_names),
+        "inputs": [str(p) for p in inputs],
+    }
+    write_table(feature_table(scans, x, columns), output, metadata)
+    err.print(
+        f"features of {len(scans)} scans ({scans.layout.describe()}; {config.describe()}) "
+        f"in {seconds:.2f} s",
+        markup=False,
+    )
+    out.print(f"{output}: {len(scans)} rows, {len(columns)} features", markup=False)
