@@ -18,6 +18,7 @@ from placelab.io.maps import (
     read_label_map,
     read_label_values,
     read_occupancy_map,
+    world_to_cells,
 )
 from placelab.io.rosbag import list_topics, read_rosbag
 from placelab.io.scanset import SCANSET_FORMAT_VERSION, read_scanset, write_scanset
@@ -48,5 +49,6 @@ __all__ = [
     "read_rosbag",
     "read_scans",
     "read_scanset",
+    "world_to_cells",
     "write_scanset",
 ]

@@ -39,6 +39,22 @@ from placelab.io.errors import InputError
 _IMAGE_SUFFIXES = (".pgm", ".png", ".bmp", ".tif", ".tiff", ".jpg", ".jpeg", ".ppm")
 
 
+def world_to_cells(
+    xy: ArrayLike, origin: tuple[float, ...], res: float, shape: tuple[int, int]
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
+    """Cells ``(rows, cols, inside)`` of world points ``xy (M, 2)`` (m) in a grid of ``shape``
+    ``(H, W)`` with row 0 at ``origin[1]`` and ``res``-metre cells; rows/cols are 0 where the
+    point is outside the grid (``inside`` False)."""
+    p = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    col = np.floor((p[:, 0] - origin[0]) / res)
+    row = np.floor((p[:, 1] - origin[1]) / res)
+    h, w = shape
+    inside = np.isfinite(col) & np.isfinite(row) & (row >= 0) & (row < h) & (col >= 0) & (col < w)
+    row = np.where(inside, row, 0).astype(np.int64)
+    col = np.where(inside, col, 0).astype(np.int64)
+    return row, col, inside
+
+
 @dataclass(frozen=True)
 class OccupancyMap:
     """An occupancy grid.
@@ -78,16 +94,7 @@ class OccupancyMap:
         self, xy: ArrayLike
     ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
         """``(rows, cols, inside)`` of world points ``(M, 2)``; rows/cols are 0 where not inside."""
-        p = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        col = np.floor((p[:, 0] - self.origin[0]) / self.resolution)
-        row = np.floor((p[:, 1] - self.origin[1]) / self.resolution)
-        h, w = self.shape
-        inside = (
-            np.isfinite(col) & np.isfinite(row) & (row >= 0) & (row < h) & (col >= 0) & (col < w)
-        )
-        row = np.where(inside, row, 0).astype(np.int64)
-        col = np.where(inside, col, 0).astype(np.int64)
-        return row, col, inside
+        return world_to_cells(xy, self.origin, self.resolution, self.shape)
 
     def centres(self, rows: ArrayLike, cols: ArrayLike) -> NDArray[np.float64]:
         """World ``(M, 2)`` centres of cells."""
@@ -124,16 +131,8 @@ class LabelMap:
 
     def lookup_codes(self, xy: ArrayLike) -> NDArray[np.int64]:
         """Label codes ``(M,)`` at world points ``(M, 2)`` (m); -1 outside the map or unlabeled."""
-        p = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        col = np.floor((p[:, 0] - self.origin[0]) / self.resolution)
-        row = np.floor((p[:, 1] - self.origin[1]) / self.resolution)
-        h, w = self.shape
-        inside = (
-            np.isfinite(col) & np.isfinite(row) & (row >= 0) & (row < h) & (col >= 0) & (col < w)
-        )
-        out = np.full(len(p), -1, dtype=np.int64)
-        out[inside] = self.codes[row[inside].astype(np.int64), col[inside].astype(np.int64)]
-        return out
+        row, col, inside = world_to_cells(xy, self.origin, self.resolution, self.shape)
+        return np.where(inside, self.codes[row, col], -1)
 
     def lookup(self, xy: ArrayLike) -> NDArray[np.str_]:
         """Class names ``(M,)`` at world points ``(M, 2)`` (m); ``""`` where there is no label.

@@ -181,6 +181,21 @@ def _ray_circle(ox, oy, dx, dy, cx, cy, r):  # pragma: no cover - numba
     return -b - math.sqrt(disc)
 
 
+@nb.njit(cache=True, inline="always")
+def _dda_axis(f, d, cs):  # pragma: no cover - numba
+    """Amanatides-Woo set-up on one axis: cell index, step, t per cell, t to the first border.
+
+    ``f`` is the start coordinate in cell units, ``d`` the ray direction component, ``cs``
+    the cell size (m).
+    """
+    i = math.floor(f)
+    if d > 0.0:
+        return i, 1, cs / d, ((i + 1) - f) * cs / d
+    if d < 0.0:
+        return i, -1, -cs / d, (f - i) * cs / -d
+    return i, 0, np.inf, np.inf
+
+
 @nb.njit(cache=True, parallel=True)
 def _cast_index(
     poses, angles, seg, cir, start, items, gx0, gy0, cs, nx, ny, max_range, dyn
@@ -207,34 +222,8 @@ def _cast_index(
                     if t < best:
                         best = t
             # Amanatides-Woo traversal of the uniform grid
-            fx = (ox - gx0) / cs
-            fy = (oy - gy0) / cs
-            ix = math.floor(fx)
-            iy = math.floor(fy)
-            if dx > 0.0:
-                stepx = 1
-                tdx = cs / dx
-                tmx = ((ix + 1) - fx) * cs / dx
-            elif dx < 0.0:
-                stepx = -1
-                tdx = -cs / dx
-                tmx = (fx - ix) * cs / -dx
-            else:
-                stepx = 0
-                tdx = np.inf
-                tmx = np.inf
-            if dy > 0.0:
-                stepy = 1
-                tdy = cs / dy
-                tmy = ((iy + 1) - fy) * cs / dy
-            elif dy < 0.0:
-                stepy = -1
-                tdy = -cs / dy
-                tmy = (fy - iy) * cs / -dy
-            else:
-                stepy = 0
-                tdy = np.inf
-                tmy = np.inf
+            ix, stepx, tdx, tmx = _dda_axis((ox - gx0) / cs, dx, cs)
+            iy, stepy, tdy, tmy = _dda_axis((oy - gy0) / cs, dy, cs)
             t_enter = 0.0
             while t_enter <= max_range and t_enter < best:
                 if ix < 0 or iy < 0 or ix >= nx or iy >= ny:
@@ -379,38 +368,12 @@ def _cast_grid(poses, angles, occ, gx0, gy0, res, max_range):  # pragma: no cove
         th = poses[si, 2]
         fx = (ox - gx0) / res
         fy = (oy - gy0) / res
-        ix0 = math.floor(fx)
-        iy0 = math.floor(fy)
         for bi in range(n):
             a = th + angles[bi]
             dx = math.cos(a)
             dy = math.sin(a)
-            ix = ix0
-            iy = iy0
-            if dx > 0.0:
-                stepx = 1
-                tdx = res / dx
-                tmx = ((ix + 1) - fx) * res / dx
-            elif dx < 0.0:
-                stepx = -1
-                tdx = -res / dx
-                tmx = (fx - ix) * res / -dx
-            else:
-                stepx = 0
-                tdx = np.inf
-                tmx = np.inf
-            if dy > 0.0:
-                stepy = 1
-                tdy = res / dy
-                tmy = ((iy + 1) - fy) * res / dy
-            elif dy < 0.0:
-                stepy = -1
-                tdy = -res / dy
-                tmy = (fy - iy) * res / -dy
-            else:
-                stepy = 0
-                tdy = np.inf
-                tmy = np.inf
+            ix, stepx, tdx, tmx = _dda_axis(fx, dx, res)
+            iy, stepy, tdy, tmy = _dda_axis(fy, dy, res)
             t = 0.0
             hit = np.inf
             while t <= max_range:

@@ -42,7 +42,7 @@ class DriveConfig:
     scan_period: float = 0.3
     min_clearance: float = 0.25
     visit_fraction: float = 0.65
-    waypoints: float = 4.0
+    waypoints: float = 5.0
 
 
 @nb.njit(cache=True)

@@ -19,6 +19,7 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
+from placelab.io import world_to_cells
 from placelab.scan import UNLABELED
 from placelab.sim.errors import SimError
 from placelab.sim.raycast import SegmentIndex, build_index, cast_grid, cast_world
@@ -78,14 +79,8 @@ class NavGrid:
 
     def clearance_at(self, xy: ArrayLike) -> NDArray[np.float64]:
         """Clearance (m) of the cell containing each point ``(M, 2)``; 0 outside the grid."""
-        p = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        col = np.floor((p[:, 0] - self.origin[0]) / self.resolution).astype(np.int64)
-        row = np.floor((p[:, 1] - self.origin[1]) / self.resolution).astype(np.int64)
-        h, w = self.free.shape
-        inside = (row >= 0) & (row < h) & (col >= 0) & (col < w)
-        out = np.zeros(len(p))
-        out[inside] = self.clearance[row[inside], col[inside]]
-        return out
+        row, col, inside = world_to_cells(xy, self.origin, self.resolution, self.free.shape)
+        return np.where(inside, self.clearance[row, col], 0.0)
 
 
 def make_navgrid(free: NDArray[np.bool_], origin: tuple[float, float], res: float) -> NavGrid:
@@ -224,12 +219,7 @@ class GridWorld(World):
         return r
 
     def _cells(self, xy: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray]:
-        p = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        col = np.floor((p[:, 0] - self.origin[0]) / self.resolution).astype(np.int64)
-        row = np.floor((p[:, 1] - self.origin[1]) / self.resolution).astype(np.int64)
-        h, w = self.occupied.shape
-        inside = (row >= 0) & (row < h) & (col >= 0) & (col < w)
-        return np.where(inside, row, 0), np.where(inside, col, 0), inside
+        return world_to_cells(xy, self.origin, self.resolution, self.occupied.shape)
 
     def label_codes(self, xy: ArrayLike) -> NDArray[np.int64]:
         row, col, inside = self._cells(xy)
