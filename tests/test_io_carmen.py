@@ -166,6 +166,9 @@ def test_max_range_code(tmp_path: Path) -> None:
 
 def test_gzip_plain_and_robotlaser_remissions(tmp_path: Path) -> None:
     text = _robotlaser([1.0, 2.0, 3.0, 4.0], 1.0, rem=4) + _robotlaser([1.5] * 4, 2.0)
+    with pytest.raises(TypeError, match="skipbad"):
+        read_scans(_write(tmp_path, text), skipbad=True)
+    assert len(read_scans(_write(tmp_path, text), topic="/scan", skip_bad=True)) == 2
     for name in ("a.log", "a.log.gz", "a.clf"):
         scans = read_scans(_write(tmp_path, text, name))
         assert len(scans) == 2

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from PIL import Image
 
 from placelab.io import InputError, apply_label_csv, labels_from_map, read_carmen
@@ -130,3 +132,31 @@ def test_poses_outside_the_map_are_unlabeled(tmp_path: Path) -> None:
     out = labels_from_map(ScanSet(s.ranges, s.layout, range_max=10.0, poses=poses), lmap)
     assert out.labels[0] == UNLABELED and out.labels[1] == UNLABELED
     assert out.label_names[2] == "doorway"
+
+
+@settings(
+    max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    st.lists(
+        st.lists(
+            st.one_of(
+                st.sampled_from(["scan_index", "timestamp", "label", "room", "unknown", ""]),
+                st.integers(-3, 9).map(str),
+                st.floats(9.0, 13.0).map(lambda v: f"{v:.2f}"),
+                st.text(alphabet='ab,;\t"#0.5-', max_size=6),
+            ),
+            min_size=1,
+            max_size=4,
+        ),
+        max_size=6,
+    )
+)
+def test_malformed_csv_raises_only_input_error(tmp_path: Path, rows: list[list[str]]) -> None:
+    p = tmp_path / "fuzz.csv"
+    p.write_text("\n".join(",".join(r) for r in rows) + "\n")
+    try:
+        out = apply_label_csv(_scans(), p)
+    except InputError:
+        return
+    assert len(out) == 6

@@ -87,11 +87,14 @@ def read_scans(path: str | Path, *, format: str | None = None, **options: Any) -
 
     ``options`` go to the format's reader (see :data:`READER_OPTIONS`); options that reader
     does not take, or whose value is ``None``, are dropped, so callers may pass one set of
-    options for inputs of different formats.
+    options for inputs of different formats; an option no reader takes is a ``TypeError``.
     """
     fmt = format or detect_format(path)
     if fmt not in _READERS:
         raise InputError(f"unknown format {fmt!r}; expected one of {list(FORMATS)}", path=path)
+    known = {k for opts in READER_OPTIONS.values() for k in opts}
+    if unknown := sorted(set(options) - known):
+        raise TypeError(f"read_scans(): unknown option(s) {unknown}; known: {sorted(known)}")
     allowed = READER_OPTIONS[fmt]
     kw = {k: v for k, v in options.items() if k in allowed and v is not None}
     return _reader(fmt)(path, **kw)
