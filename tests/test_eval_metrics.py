@@ -130,3 +130,20 @@ def test_calibration_perfect_and_overconfident() -> None:
     assert cal["ece"] == pytest.approx(40.0)
     assert sum(b["count"] for b in cal["bins"]) == 4
     assert cal["nll"] == pytest.approx(-(math.log(0.9) + math.log(0.1)) / 2)
+
+
+def test_pooled_calibration_equals_calibration_of_the_concatenation() -> None:
+    from placelab.evaluation.metrics import pooled_calibration
+
+    rng = np.random.default_rng(1)
+    p1 = rng.dirichlet(np.ones(3), size=30)
+    y1 = rng.integers(0, 3, size=30)
+    p2 = rng.dirichlet(np.ones(3), size=20)
+    y2 = rng.integers(0, 3, size=20)
+    whole = calibration(np.concatenate([y1, y2]), np.concatenate([p1, p2]))
+    pooled = pooled_calibration([(y1, p1), (y2, p2)])
+    for key in ("ece", "brier", "nll"):
+        assert pooled[key] == pytest.approx(whole[key])
+    # parts with different class counts pool too
+    p3 = rng.dirichlet(np.ones(4), size=10)
+    assert pooled_calibration([(y1, p1), (rng.integers(0, 4, size=10), p3)])["n"] == 40

@@ -34,6 +34,11 @@ INTEL_LOG = "radish-carmen-corrected/intel-corrected.log.gz"
 INTEL_LABELS = "intel-place-labels/intel-labels.csv"
 
 
+#: Options of every data source: ``buildings`` (keep these, in this order) and ``class_map``
+#: (rename or merge classes, ``""`` = unlabeled), applied after loading.
+GENERIC_OPTIONS = ("buildings", "class_map")
+
+
 def default_data_root() -> Path:
     """``$PLACELAB_SHARED/datasets-raw``, else ``../shared/datasets-raw`` of cwd or source tree."""
     env = os.environ.get("PLACELAB_SHARED")
@@ -99,8 +104,8 @@ def load_fr_maps(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     from placelab.sim import simulate_map
 
     root = _root(spec)
-    opts = dict(spec.options)
-    buildings = opts.pop("buildings", list(FR_MAPS))
+    opts = {k: v for k, v in spec.options.items() if k not in GENERIC_OPTIONS}
+    buildings = spec.options.get("buildings", list(FR_MAPS))
     out: dict[str, ScanSet] = {}
     for k, b in enumerate(buildings):
         if b not in FR_MAPS:
@@ -162,7 +167,29 @@ def load_data(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     data = loaders[spec.source](spec, seed)
     if not data:
         raise EvaluationError(f"data source {spec.source!r} gave no scans")
+    keep = spec.options.get("buildings")
+    if keep is not None and spec.source != "fr-maps":
+        missing = [b for b in keep if b not in data]
+        if missing:
+            raise EvaluationError(
+                f"data.options.buildings: {missing} not in the data; it has {list(data)}"
+            )
+        data = {b: data[b] for b in keep}
+    class_map = spec.options.get("class_map")
+    if class_map:
+        if not isinstance(class_map, dict):
+            raise EvaluationError(f"data.options.class_map: expected a table, got {class_map!r}")
+        # "" in the TOML = unlabeled (TOML has no null)
+        mapping = {str(k): (str(v) or None) for k, v in class_map.items()}
+        data = {b: _remap(s, mapping) for b, s in data.items()}
     return data
+
+
+def _remap(s: ScanSet, mapping: dict[str, str | None]) -> ScanSet:
+    meta = dict(s.meta)
+    out = s.map_classes(mapping)
+    out.meta.update(meta)
+    return out
 
 
 def is_fixed(spec: DataSpec) -> bool:

@@ -70,6 +70,7 @@ methods = ["svm-b", "svm-p", "svm-bp", "dbmm"]
 best_of = ["svm-b", "svm-p", "svm-bp"]
 map_method = "dbmm"
 figures = ["maps", "confusion", "bars", "reliability"]
+figure_methods = ["best", "dbmm"]
 
 [[tables]]
 id = "V"
@@ -79,6 +80,7 @@ methods = ["svm-b", "svm-p", "svm-bp", "dbmm"]
 best_of = ["svm-b", "svm-p", "svm-bp"]
 map_method = "dbmm"
 figures = ["confusion", "bars"]
+figure_methods = ["best", "dbmm"]
 """
 
 

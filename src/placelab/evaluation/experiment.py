@@ -227,6 +227,9 @@ class TableSpec:
     figures: tuple[str, ...] = ("maps", "confusion", "bars")
     map_method: str | None = None
     note: str = ""
+    #: methods shown in the confusion and bar figures (default: all); ``"best"`` = the
+    #: best_of choice of each split (keeps figures of wide tables readable)
+    figure_methods: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -298,6 +301,7 @@ class Experiment:
                     "figures",
                     "map_method",
                     "note",
+                    "figure_methods",
                 },
             )
             protocol = _get(where, t, "protocol", str)
@@ -332,6 +336,7 @@ class Experiment:
                     figures=tuple(figs),
                     map_method=mm,
                     note=_get(where, t, "note", str, ""),
+                    figure_methods=tuple(_figure_methods(where, t, keys)),
                 )
             )
         ids = [t.id for t in tables]
@@ -420,11 +425,31 @@ class Experiment:
                     "best_of": list(t.best_of),
                     "figures": list(t.figures),
                     "map_method": t.map_method,
+                    "figure_methods": list(t.figure_methods),
                 }
                 for t in self.tables
             ],
             "source_path": self.source_path,
         }
+
+
+def _figure_methods(where: str, t: Mapping[str, Any], keys: list[str]) -> list[str]:
+    out: list[str] = []
+    for m in _get(where, t, "figure_methods", list, []):
+        if m == "best":
+            if not t.get("best_of"):
+                raise EvaluationError(f"{where}.figure_methods: 'best' needs best_of")
+            out.append(m)
+        elif m in keys:
+            out.append(m)
+        else:
+            swept = [k for k in keys if k.startswith(f"{m}[")]
+            if not swept:
+                raise EvaluationError(
+                    f"{where}.figure_methods: {m!r} is not one of the table's methods {keys}"
+                )
+            out += swept
+    return out
 
 
 def _resolve_method(where: str, methods: Mapping[str, MethodSpec], key: Any) -> list[str]:

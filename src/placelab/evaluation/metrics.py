@@ -162,6 +162,40 @@ def aggregate_metrics(runs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def pooled_calibration(
+    parts: Sequence[tuple[ArrayLike, ArrayLike]], *, n_bins: int = 10
+) -> dict[str, Any]:
+    """:func:`calibration` over several ``(y_true, proba)`` parts that may have different class
+    counts (splits of different buildings): the bins pool the scans; Brier score and log loss
+    are the scan-weighted means of the parts'."""
+    cals = [calibration(y, p, n_bins=n_bins) for y, p in parts]
+    if not cals:
+        raise EvaluationError("pooled_calibration: no parts given")
+    n = sum(c["n"] for c in cals)
+    bins = []
+    ece = 0.0
+    for b in range(n_bins):
+        cnt = sum(c["bins"][b]["count"] for c in cals)
+        conf = sum(c["bins"][b]["count"] * np.nan_to_num(c["bins"][b]["confidence"]) for c in cals)
+        acc = sum(c["bins"][b]["count"] * np.nan_to_num(c["bins"][b]["accuracy"]) for c in cals)
+        c_b = float(conf / cnt) if cnt else float("nan")
+        a_b = float(acc / cnt) if cnt else float("nan")
+        if cnt:
+            ece += cnt / n * abs(a_b - c_b)
+        bins.append({**cals[0]["bins"][b], "count": int(cnt), "confidence": c_b, "accuracy": a_b})
+
+    def wmean(key: str) -> float:
+        return float(sum(c[key] * c["n"] for c in cals if c["n"]) / n) if n else float("nan")
+
+    return {
+        "ece": 100.0 * ece if n else float("nan"),
+        "brier": wmean("brier"),
+        "nll": wmean("nll"),
+        "n": n,
+        "bins": bins,
+    }
+
+
 def calibration(y_true: ArrayLike, proba: ArrayLike, *, n_bins: int = 10) -> dict[str, Any]:
     """Reliability of class posteriors: expected calibration error, Brier score, log loss.
 

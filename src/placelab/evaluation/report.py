@@ -148,12 +148,14 @@ def _cell(stat: dict[str, Any] | None, reps: int) -> str:
 def _table_columns(t: TableResult, labels: dict[str, str]) -> list[tuple[str, str, str]]:
     """``(split, method key, header)`` for every column, with the best-of column per split."""
     cols = []
+    one = len(t.splits) == 1  # then the split is named above the table, not in every header
     for s in t.splits:
+        pre = "" if one else f"{s}<br>"
         for m in t.methods:
             if (s, m) in t.cells:
-                cols.append((s, m, f"{s}<br>{labels.get(m, m)}"))
+                cols.append((s, m, f"{pre}{labels.get(m, m)}"))
         if s in t.best:
-            cols.append((s, t.best[s], f"{s}<br>{t.spec.best_label}*"))
+            cols.append((s, t.best[s], f"{pre}{t.spec.best_label}*"))
     return cols
 
 
@@ -222,59 +224,47 @@ def _figures(
                     str(rel / path.name),
                 )
             )
-    if "confusion" in t.spec.figures and t.cells:
-        cells = [
-            (f"{s}: {labels.get(m, m)}", c["confusion"])
-            for (s, m), c in t.cells.items()
-            if m in t.spec.methods
-        ]
-        names = next(iter(t.cells.values()))["class_names"]
+    shown = _figure_cells(t, labels)
+    names = next(iter(t.cells.values()))["class_names"] if t.cells else []
+    if "confusion" in t.spec.figures and shown:
+        cells = [(f"{s}: {lab}", t.cells[(s, m)]["confusion"]) for s, m, lab in shown]
         path = fig_dir / f"table-{tid}_confusion.png"
         plot_confusions(
-            path,
-            cells,
-            names,
-            title=f"Table {t.spec.id}: confusion matrices "
-            f"(rows true, columns predicted; summed over repetitions)",
-            ncols=len([m for m in t.methods if m in t.spec.methods]) or None,
-        )
+            path, cells, names,
+            title=f"Table {t.spec.id}: confusion matrices (rows true, columns predicted; "
+            f"summed over repetitions)",
+            ncols=max(1, len(shown) // len(t.splits)),
+        )  # fmt: skip
         out.append(("Confusion matrices", str(rel / path.name)))
-    if "bars" in t.spec.figures and t.cells:
-        names = next(iter(t.cells.values()))["class_names"]
+    if "bars" in t.spec.figures and shown:
         groups = []
         for s in t.splits:
             by_m = {}
-            for m in t.methods:
-                c = t.cells.get((s, m))
-                if c is None:
+            for s2, m, lab in shown:
+                if s2 != s:
                     continue
+                c = t.cells[(s, m)]
                 vals = {cn: c["per_class"][cn]["f_measure"]["mean"] for cn in names}
-                vals = {
-                    k: (None if v is None or not math.isfinite(v) else v) for k, v in vals.items()
-                }
+                vals = {k: (None if not _finite(v) else v) for k, v in vals.items()}
                 vals["__mean__"] = c["f_bar"]["mean"]
-                by_m[labels.get(m, m)] = vals
+                by_m[lab] = vals
             groups.append((s, by_m))
         path = fig_dir / f"table-{tid}_per-class.png"
         plot_class_bars(
-            path,
-            groups,
-            names,
-            metric="F-measure",
+            path, groups, names, metric="F-measure",
             title=f"Table {t.spec.id}: per-class F-measure (mean = F-bar)",
-        )
+        )  # fmt: skip
         out.append(("Per-class F-measure", str(rel / path.name)))
     if "reliability" in t.spec.figures:
-        from placelab.evaluation.metrics import calibration
+        from placelab.evaluation.metrics import pooled_calibration
 
         curves = []
         for m in t.methods:
             ps = [p for (s, mk, _r), p in res.predictions.items() if mk == m and s in t.splits]
             if not ps:
                 continue
-            y = np.concatenate([p.y_true for p in ps])
-            pr = np.concatenate([p.proba for p in ps])
-            curves.append((labels.get(m, m), calibration(y, pr)))
+            parts = [(p.y_true, p.proba) for p in ps]
+            curves.append((labels.get(m, m), pooled_calibration(parts)))
         path = fig_dir / f"table-{tid}_reliability.png"
         plot_reliability(
             path,
@@ -282,6 +272,25 @@ def _figures(
             title=f"Table {t.spec.id}: reliability of the posteriors (all splits pooled)",
         )
         out.append(("Reliability diagram", str(rel / path.name)))
+    return out
+
+
+def _finite(v: Any) -> bool:
+    return v is not None and math.isfinite(v)
+
+
+def _figure_cells(t: TableResult, labels: dict[str, str]) -> list[tuple[str, str, str]]:
+    """``(split, method, label)`` of the cells the confusion and bar figures show."""
+    chosen = t.spec.figure_methods or tuple(m for m in t.spec.methods)
+    out = []
+    for s in t.splits:
+        for m in chosen:
+            if m == "best":
+                if s in t.best:
+                    b = t.best[s]
+                    out.append((s, b, f"{t.spec.best_label} ({labels.get(b, b)})"))
+            elif (s, m) in t.cells:
+                out.append((s, m, labels.get(m, m)))
     return out
 
 
@@ -385,6 +394,8 @@ def write_report(
             ]
             if t.spec.note:
                 md += [t.spec.note.strip(), ""]
+            if len(t.splits) == 1:
+                md += [f"Split: train -> test = `{t.splits[0]}`.", ""]
             md += [table_markdown(t, res.labels, exp.repetitions), ""]
             if figures:
                 rel = Path("figures") / ename

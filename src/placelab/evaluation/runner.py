@@ -195,8 +195,10 @@ def _make_splits(
     train = train_sets[0] if len(train_sets) == 1 else ScanSet.concat(train_sets)
     x_train = np.concatenate([feats(s) for s in train_sets])
     name = "+".join(src)
+    # short column names: the training source ("fr-synthetic") rather than every building
+    tag = exp.train_data.source if exp.train_data is not None else name
     for b, s in data.items():
-        out.append(Split(f"{name}->{b}", name, b, train, s, x_train, feats(s)))
+        out.append(Split(f"{tag}->{b}", name, b, train, s, x_train, feats(s)))
     return out
 
 

@@ -1,0 +1,96 @@
+"""``placelab demo`` end to end at a tiny scale (the real simulator, features and models)."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from placelab.cli.app import main
+from placelab.evaluation import aggregate_metrics, classification_metrics
+
+
+@pytest.fixture(scope="module")
+def demo_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
+    out = tmp_path_factory.mktemp("demo") / "report"
+    capture = pytest.MonkeyPatch()
+    import io
+
+    from placelab.cli import _common
+    from placelab.evaluation import demo
+
+    buf = io.StringIO()
+    capture.setattr(_common.out, "file", buf)
+    # The demo's whole code path, on two of the three buildings and with 3-fold DBMM
+    # entropies, to keep the test fast (the full demo is timed by benchmarks/bench_demo.py).
+    small = demo.DEMO_TOML.replace(
+        "scale = 0.5\n", 'scale = 0.5\noptions = { buildings = ["synth-fr52", "synth-fr79"] }\n'
+    ).replace('model = "dbmm"\n', 'model = "dbmm"\nparams = { cv = 3 }\n')
+    assert small != demo.DEMO_TOML
+    capture.setattr(demo, "DEMO_TOML", small)
+    try:
+        code = main(["demo", "--quick", "--scale", "0.1", "--seed", "1", "-o", str(out)])
+    finally:
+        capture.undo()
+    assert code == 0
+    return out, buf.getvalue()
+
+
+def test_demo_writes_the_report(demo_run: tuple[Path, str]) -> None:
+    out, stdout = demo_run
+    md = (out / "report.md").read_text()
+    for tid in ("III", "IV", "V"):
+        assert f"### Table {tid}:" in md
+    for b in ("synth-fr52", "synth-fr79"):
+        assert f"| {b}<br>" in md or f"{b}<br>" in md
+    figs = list((out / "figures" / "demo").glob("*.png"))
+    assert any("map" in f.name for f in figs) and any("reliability" in f.name for f in figs)
+    js = json.loads((out / "results.json").read_text())
+    exp = js["experiments"][0]
+    assert exp["seed"] == 1
+    assert exp["config"]["data"]["scale"] == pytest.approx(0.1 * 0.3)
+    # the summary on stdout: one row per intra and cross split, SVM vs DBMM
+    assert "best SVM" in stdout and "DBMM" in stdout
+    assert "synth-fr52->synth-fr79" in stdout
+    assert "report:" in stdout
+
+
+def test_demo_numbers_equal_metrics_of_saved_predictions(demo_run: tuple[Path, str]) -> None:
+    out, _ = demo_run
+    exp = json.loads((out / "results.json").read_text())["experiments"][0]
+    table4 = next(t for t in exp["tables"] if t["id"] == "IV")
+    for cell in table4["cells"]:
+        entry = next(
+            p
+            for p in exp["predictions"]
+            if p["split"] == cell["split"] and p["method"] == cell["method"]
+        )
+        with (out / entry["file"]).open(newline="") as fh:
+            rows = list(csv.DictReader(fh))
+        names = entry["class_names"]
+        y_true = np.array([names.index(r["true_label"]) if r["true_label"] else -1 for r in rows])
+        y_pred = np.array([names.index(r["label"]) for r in rows])
+        agg = aggregate_metrics([classification_metrics(y_true, y_pred, names)])
+        assert cell["metrics"]["f_bar"]["mean"] == pytest.approx(agg["f_bar"]["mean"])
+        for c in names:
+            got = cell["metrics"]["per_class"][c]["recall"]["mean"]
+            want = agg["per_class"][c]["recall"]["mean"]
+            assert (got is None and not np.isfinite(want)) or got == pytest.approx(want)
+    # DBMM really is in Table IV, and the best SVM column is one of the three SVMs
+    assert {c["method"] for c in table4["cells"]} >= {"svm-b", "svm-p", "svm-bp", "dbmm"}
+    assert set(table4["best"].values()) <= {"svm-b", "svm-p", "svm-bp"}
+
+
+def test_seed_tables_file_is_the_demo_at_full_size() -> None:
+    from placelab.evaluation import load_experiment
+    from placelab.evaluation.demo import demo_experiment
+
+    full = load_experiment(Path(__file__).resolve().parents[1] / "experiments/seed-tables.toml")
+    demo = demo_experiment()
+    assert full.methods == demo.methods
+    assert full.tables == demo.tables
+    assert full.features == demo.features
+    assert full.repetitions == 3 and demo.repetitions == 1

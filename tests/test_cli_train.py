@@ -1,0 +1,95 @@
+"""``placelab train`` and ``placelab classify`` on simulated scan-set files."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from placelab.cli.app import main
+from placelab.io import read_scanset, write_scanset
+from placelab.models import load_model
+
+
+@pytest.fixture(scope="module")
+def sim_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    from placelab.sim import simulate_building
+
+    d = tmp_path_factory.mktemp("sim")
+    s = simulate_building("compact", seed=5, n_runs=2, scale=0.05, name="b1")
+    write_scanset(s.by_run(s.run_names[0]), d / "b1-run0.npz")
+    write_scanset(s.by_run(s.run_names[1]), d / "b1-run1.npz")
+    return d
+
+
+@pytest.fixture(scope="module")
+def model_path(sim_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("model") / "m.skops"
+    code = main([
+        "train", str(sim_dir / "b1-run0.npz"), "--model", "dbmm", "--param", "cv=3",
+        "--param", "time_slice=2", "-o", str(out),
+    ])  # fmt: skip
+    assert code == 0
+    return out
+
+
+def test_train_stores_what_classify_needs(model_path: Path, sim_dir: Path) -> None:
+    model, meta = load_model(model_path)
+    train = read_scanset(sim_dir / "b1-run0.npz")
+    assert meta["layout"] == train.layout.to_dict()
+    assert meta["class_names"] == list(train.class_names)
+    assert meta["feature_config"] == {"invalid_policy": "range_max", "range_cap": None}
+    assert meta["placelab_version"]
+    assert meta["model"] == "dbmm" and meta["params"] == {"cv": 3, "time_slice": 2}
+    assert model.time_slice == 2
+
+
+def test_train_reads_a_simulate_folder(sim_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "svm.skops"
+    assert main(["train", str(sim_dir), "--model", "svm-b", "-o", str(out)]) == 0
+    _, meta = load_model(out)
+    assert len(meta["inputs"]) == 2  # both .npz files of the folder
+
+
+def test_classify_writes_one_row_per_scan(model_path: Path, sim_dir: Path, tmp_path: Path) -> None:
+    test = read_scanset(sim_dir / "b1-run1.npz")
+    pred = tmp_path / "pred.csv"
+    png = tmp_path / "map.png"
+    code = main([
+        "classify", str(sim_dir / "b1-run1.npz"), "--model", str(model_path), "-o", str(pred),
+        "--plot", str(png),
+    ])  # fmt: skip
+    assert code == 0
+    with pred.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    names = list(test.class_names)
+    assert list(rows[0]) == ["scan_index", "timestamp", "label", *[f"p_{c}" for c in names]]
+    assert [int(r["scan_index"]) for r in rows] == list(range(len(test)))
+    assert np.allclose([float(r["timestamp"]) for r in rows], test.timestamps, atol=1e-6)
+    proba = np.array([[float(r[f"p_{c}"]) for c in names] for r in rows])
+    assert np.allclose(proba.sum(axis=1), 1.0, atol=1e-4)
+    labels = [r["label"] for r in rows]
+    assert labels == [names[k] for k in proba.argmax(axis=1)]
+    acc = np.mean(np.array(labels) == test.label_names)
+    assert acc > 0.6  # a working model on the same building's other run
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_classify_refuses_another_beam_layout(model_path: Path, tmp_path: Path) -> None:
+    from placelab.sim import simulate_building
+
+    other = simulate_building("compact", seed=6, n_runs=1, scale=0.05, laser="intel")
+    path = tmp_path / "intel-layout.npz"
+    write_scanset(other, path)
+    code = main(["classify", str(path), "--model", str(model_path), "-o", str(tmp_path / "p.csv")])
+    assert code == 2
+    assert not (tmp_path / "p.csv").exists()
+
+
+def test_train_needs_labels(tmp_path: Path, sim_dir: Path) -> None:
+    s = read_scanset(sim_dir / "b1-run0.npz")
+    unl = s.with_labels(np.full(len(s), -1), class_names=s.class_names)
+    write_scanset(unl, tmp_path / "unl.npz")
+    assert main(["train", str(tmp_path / "unl.npz"), "-o", str(tmp_path / "m.skops")]) == 2
