@@ -45,6 +45,7 @@ def test_info_real_log(datasets_raw: Path, capsys: pytest.CaptureFixture[str]) -
     out = capsys.readouterr().out
     assert "scans:      406" in out and "361 beams" in out and "layout from: PARAM" in out
     assert "range:      0 .. 81.91 m" in out and "FLASER 406" in out
+    assert "no return:  front laser code 81.91 m, 3907 readings read as +inf" in out
 
 
 def test_info_bags_list_topics(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -79,6 +79,11 @@ def info(
     if isinstance(meta.get("counts"), dict) and meta["counts"]:
         summary = ", ".join(f"{k} {v}" for k, v in meta["counts"].items())
         out.print(f"  records:    {summary}", markup=False)
+    for side, code in (meta.get("max_range_code") or {}).items():
+        out.print(
+            f"  no return:  {side} laser code {code['value']:g} m, "
+            f"{code['count']} readings read as +inf"
+        )
     if "n_skipped" in meta:
         out.print(f"  skipped:    {meta['n_skipped']}")
     if scans.class_names:
