@@ -249,3 +249,21 @@ def test_broken_bag_files(tmp_path: Path) -> None:
     empty.write_bytes(b"")
     with pytest.raises(InputError, match="cannot open"):
         read_scans(empty)
+
+
+def test_damaged_bag_bytes_raise_only_input_error(tmp_path: Path) -> None:
+    data = bytearray(write_ros1(tmp_path / "a.bag", odom=False).read_bytes())
+    rng = np.random.default_rng(0)
+    outcomes = set()
+    for trial in range(40):
+        broken = bytearray(data)
+        pos = int(rng.integers(200, len(broken) - 200))
+        broken[pos : pos + 8] = rng.integers(0, 256, 8).astype(np.uint8).tobytes()
+        p = tmp_path / f"broken{trial}.bag"
+        p.write_bytes(bytes(broken))
+        try:
+            read_rosbag(p, skip_bad=True)
+            outcomes.add("read")
+        except InputError:
+            outcomes.add("error")
+    assert "error" in outcomes  # some damage is caught, none escapes as another exception

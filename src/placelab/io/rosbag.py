@@ -36,7 +36,8 @@ from placelab.scan import BeamLayout, ScanError, ScanSet
 
 LASERSCAN = "sensor_msgs/msg/LaserScan"
 ODOMETRY = "nav_msgs/msg/Odometry"
-TFMESSAGE = "tf2_msgs/msg/TFMessage"
+#: tf message types: tf2 (ROS 2, newer ROS 1) and the old ROS 1 ``tf/tfMessage``.
+TFMESSAGES = ("tf2_msgs/msg/TFMessage", "tf/msg/tfMessage")
 _BASE_FRAMES = ("base_link", "base_footprint")
 
 
@@ -62,7 +63,7 @@ def _open(path: str | Path, format: str | None = None) -> Iterator[Any]:
     try:
         reader = AnyReader([path], default_typestore=store)
         reader.open()
-    except Exception as exc:
+    except Exception as exc:  # rosbags raises many types on a broken file
         expected = {
             "ros1": "a ROS 1 .bag",
             "ros2": "a ROS 2 bag folder, .db3 or .mcap",
@@ -123,6 +124,49 @@ def _choose(
     return None
 
 
+def _raw_messages(
+    reader: Any, topics: set[str], path: Path
+) -> Iterator[tuple[int, Any, int, bytes]]:
+    """``(index, connection, bag time ns, raw bytes)`` of ``topics``, index counted over them.
+
+    A bag that breaks while being read raises :class:`InputError` naming the message index.
+    """
+    conns = [c for c in reader.connections if c.topic in topics]
+    it = iter(reader.messages(connections=conns))
+    index = 0
+    while True:
+        try:
+            conn, t_ns, raw = next(it)
+        except StopIteration:
+            return
+        except Exception as exc:  # rosbags raises many types on a damaged file
+            raise InputError(
+                f"damaged bag: cannot read message {index} of {sorted(topics)} "
+                f"({type(exc).__name__}: {exc})",
+                path=path,
+                index=index,
+            ) from None
+        yield index, conn, t_ns, raw
+        index += 1
+
+
+def _messages(reader: Any, topics: set[str], path: Path) -> Iterator[tuple[Any, int, Any]]:
+    """``(connection, bag time ns, decoded message)`` of ``topics``; errors as InputError."""
+    for index, conn, t_ns, raw in _raw_messages(reader, topics, path):
+        yield conn, t_ns, _decode(reader, conn, raw, index, path)
+
+
+def _decode(reader: Any, conn: Any, raw: bytes, index: int, path: Path) -> Any:
+    try:
+        return reader.deserialize(raw, conn.msgtype)
+    except Exception as exc:  # any decoding failure is a bad message
+        raise InputError(
+            f"cannot decode {conn.msgtype} on {conn.topic} ({type(exc).__name__}: {exc})",
+            path=path,
+            index=index,
+        ) from None
+
+
 def _stamp(header: Any, fallback_ns: int) -> float:
     t = float(header.stamp.sec) + 1e-9 * float(header.stamp.nanosec)
     return t if t > 0 else fallback_ns * 1e-9
@@ -169,11 +213,11 @@ def read_rosbag(
         odom = _choose(topics, ODOMETRY, odom_topic, "odom-topic", path)
         ranges, times, header, frame = _read_scans(reader, scan_topic, log)
         if odom is not None:
-            pt, pp = _read_odometry(reader, odom)
+            pt, pp = _read_odometry(reader, odom, path)
             pose_src = f"{odom} (nav_msgs/Odometry, interpolated)"
-        elif any(t[0] in ("/tf", "tf") for t in topics):
+        elif any(t[1] in TFMESSAGES for t in topics):
             target = tf_frame or frame
-            pt, pp, target = _read_tf(reader, topics, target)
+            pt, pp, target = _read_tf(reader, topics, target, path)
             pose_src = f"/tf: {target} (interpolated)" if pt.size else "none"
         else:
             pt, pp, pose_src = np.empty(0), np.empty((0, 3)), "none"
@@ -215,19 +259,19 @@ def read_rosbag(
 def _read_scans(
     reader: Any, topic: str, log: SkipLog
 ) -> tuple[list[np.ndarray], list[float], tuple[BeamLayout, float, float], str]:
-    conns = [c for c in reader.connections if c.topic == topic]
     ranges: list[np.ndarray] = []
     times: list[float] = []
     ref: tuple[BeamLayout, float, float] | None = None
     ref_index = 0
     frame = ""
-    for index, (conn, t_ns, raw) in enumerate(reader.messages(connections=conns)):
+    for index, conn, t_ns, raw in _raw_messages(reader, {topic}, log.path):
         try:
-            msg = reader.deserialize(raw, conn.msgtype)
-        except Exception as exc:
-            log.bad(index, f"cannot decode {conn.msgtype} ({type(exc).__name__}: {exc})")
+            msg = _decode(reader, conn, raw, index, log.path)
+        except InputError as bad:
+            log.bad(index, bad.reason)
             continue
-        r = np.asarray(msg.ranges, dtype=np.float64)
+        with np.errstate(invalid="ignore"):  # damaged data may not be float32 at all
+            r = np.asarray(msg.ranges, dtype=np.float64)
         inc = float(msg.angle_increment)
         a0 = float(msg.angle_min)
         if inc < 0:  # a scanner that turns clockwise: put the beams in increasing angle
@@ -261,11 +305,9 @@ def _read_scans(
     return ranges, times, ref, frame
 
 
-def _read_odometry(reader: Any, topic: str) -> tuple[np.ndarray, np.ndarray]:
-    conns = [c for c in reader.connections if c.topic == topic]
+def _read_odometry(reader: Any, topic: str, path: Path) -> tuple[np.ndarray, np.ndarray]:
     t, p = [], []
-    for conn, t_ns, raw in reader.messages(connections=conns):
-        msg = reader.deserialize(raw, conn.msgtype)
+    for _conn, t_ns, msg in _messages(reader, {topic}, path):
         pose = msg.pose.pose
         t.append(_stamp(msg.header, t_ns))
         p.append((pose.position.x, pose.position.y, _yaw(pose.orientation)))
@@ -273,14 +315,12 @@ def _read_odometry(reader: Any, topic: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _read_tf(
-    reader: Any, topics: list[tuple[str, str, int]], target: str
+    reader: Any, topics: list[tuple[str, str, int]], target: str, path: Path
 ) -> tuple[np.ndarray, np.ndarray, str]:
     """Planar pose of ``target`` in the root frame of the tf tree over time."""
     series: dict[str, tuple[str, list[float], list[tuple[float, float, float]]]] = {}
-    names = {t[0] for t in topics if t[1] == TFMESSAGE}
-    conns = [c for c in reader.connections if c.topic in names]
-    for conn, t_ns, raw in reader.messages(connections=conns):
-        msg = reader.deserialize(raw, conn.msgtype)
+    names = {t[0] for t in topics if t[1] in TFMESSAGES}
+    for conn, t_ns, msg in _messages(reader, names, path):
         static = conn.topic.endswith("tf_static")
         for tr in msg.transforms:
             child = str(tr.child_frame_id).lstrip("/")
