@@ -275,6 +275,24 @@ def _figures(
     return out
 
 
+def _weights_markdown(res: ExperimentResult, t: TableResult) -> str:
+    """The mixture weights (and entropies) of the table's fitted mixtures, repetition 0."""
+    parts = []
+    for s in t.splits:
+        for m in t.spec.methods:
+            p = res.predictions.get((s, m, 0))
+            info = p.model_info if p is not None else {}
+            if "weights" not in info:
+                continue
+            w = " / ".join(f"{n} {v:.2f}" for n, v in info["weights"].items())
+            h = info.get("entropies")
+            hs = f" (H {' / '.join(f'{v:.2f}' for v in h.values())} nats)" if h else ""
+            parts.append(f"{s} {res.labels.get(m, m)}: {w}{hs}")
+    if not parts:
+        return ""
+    return "Mixture weights (repetition 0): " + "; ".join(parts) + "."
+
+
 def _finite(v: Any) -> bool:
     return v is not None and math.isfinite(v)
 
@@ -380,6 +398,7 @@ def write_report(
                     "class_names": p.class_names,
                     "metrics": p.metrics,
                     "calibration": {k: v for k, v in p.calibration.items()},
+                    "model_info": p.model_info,
                     "fit_seconds": p.fit_seconds,
                     "predict_seconds": p.predict_seconds,
                 }
@@ -397,6 +416,9 @@ def write_report(
             if len(t.splits) == 1:
                 md += [f"Split: train -> test = `{t.splits[0]}`.", ""]
             md += [table_markdown(t, res.labels, exp.repetitions), ""]
+            weights = _weights_markdown(res, t)
+            if weights:
+                md += [weights, ""]
             if figures:
                 rel = Path("figures") / ename
                 for caption, path in _figures(res, t, out / rel, rel):

@@ -95,6 +95,8 @@ class Prediction:
     predict_seconds: float
     metrics: dict[str, Any] = field(default_factory=dict)
     calibration: dict[str, Any] = field(default_factory=dict)
+    #: what the fitted model says about itself: mixture weights and entropies (DBMM, HMM)
+    model_info: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -407,9 +409,9 @@ def _fit_predict(
     t = time.perf_counter()
     proba = _full_proba(model, np.asarray(model.predict_proba(split.X_test, runs=runs)), k)
     pred_s = time.perf_counter() - t
-    predictions[(split.id, m.key, rep)] = _record(
-        split, m.key, rep, names, y_te, proba, fit_s, pred_s
-    )
+    rec = _record(split, m.key, rep, names, y_te, proba, fit_s, pred_s)
+    rec.model_info = _model_info(model)
+    predictions[(split.id, m.key, rep)] = rec
     if m.components and hasattr(model, "base_proba"):
         # The seed compares the base classifiers, the static mixture and the dynamic model on
         # the same scans; the model exposes the first two.
@@ -424,6 +426,19 @@ def _fit_predict(
         predictions[(split.id, key, rep)] = _record(
             split, key, rep, names, y_te, _full_proba(model, np.asarray(mix), k), fit_s, 0.0
         )
+
+
+def _model_info(model: Any) -> dict[str, Any]:
+    """Mixture weights ``{base name: w}`` and mean out-of-fold entropies (nats), if any."""
+    info: dict[str, Any] = {}
+    names = getattr(model, "names_", None)
+    w = getattr(model, "weights_", None)
+    if names is not None and w is not None:
+        info["weights"] = {str(n): float(v) for n, v in zip(names, w, strict=True)}
+        h = getattr(model, "entropies_", None)
+        if h is not None:
+            info["entropies"] = {str(n): float(v) for n, v in zip(names, h, strict=True)}
+    return info
 
 
 def _aggregate(
