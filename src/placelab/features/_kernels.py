@@ -93,6 +93,12 @@ def _fourier_sums(
     return pc, qs, rc, ss
 
 
+@njit(cache=True)
+def work_shape(n_beams: int) -> tuple[int, int]:
+    """Shape of the scratch of one scan: 8 rows of N + 1 values."""
+    return (8, n_beams + 1)
+
+
 @njit(cache=True, fastmath={"nsz"}, error_model="numpy")
 def _clean(
     raw: np.ndarray, rmin: float, rmax: float, repl: float, cap: float, r: np.ndarray
@@ -120,7 +126,7 @@ def _scan_features(
     """The 50 features of one scan ``raw (N,)`` into ``out (50,)``.
 
     ``cosb``, ``sinb`` (N,): the beam directions; ``par``: ``(range_min, range_max, value of an
-    invalid reading, range cap)``; ``work`` (8, N + 1): scratch.
+    invalid reading, range cap)``; ``work``: scratch of :func:`work_shape`.
     """
     qth = _REL_THRESHOLDS
     n = raw.shape[0]
@@ -191,7 +197,7 @@ def _scan_features(
         std_d = math.sqrt(v_d / n_pairs)
         std_q = math.sqrt(v_q / n_pairs)
         # gap counts: branch-free compare-and-add passes, which vectorise (a histogram of the
-        # pairs does not, and its branches mispredict on irregular scans)
+        # pairs does not: measured no faster, and its branches mispredict on irregular scans)
         for k in range(20):
             th = (k + 1) / 2
             c = 0
@@ -358,6 +364,6 @@ def batch_features_parallel(
     for c in prange(n_chunks):
         lo = c * m_total // n_chunks
         hi = (c + 1) * m_total // n_chunks
-        work = np.empty((8, n + 1))
+        work = np.empty(work_shape(n))
         for m in range(lo, hi):
             _scan_features(ranges[m], cosb, sinb, cyclic, par, work, out[m])

@@ -102,7 +102,7 @@ class FeatureExtractor:
         self._cyclic = bool(layout.is_cyclic)
         self._par = np.array([self.range_min, self.range_max, repl, cap], dtype=np.float64)
         # scratch of the single-scan path (so one scan costs no allocation; not thread-safe)
-        self._work = np.empty((8, layout.n_beams + 1))
+        self._work = np.empty(_kernels.work_shape(layout.n_beams))
 
     def _as_ranges(self, ranges: ArrayLike, ndim: int) -> np.ndarray:
         r = np.ascontiguousarray(ranges, dtype=np.float64)
@@ -137,7 +137,7 @@ class FeatureExtractor:
                 r, self._cosb, self._sinb, self._cyclic, self._par, out, n_chunks
             )
         elif r.shape[0]:
-            work = np.empty((8, self.layout.n_beams + 1))
+            work = np.empty(_kernels.work_shape(self.layout.n_beams))
             _kernels.batch_features(r, self._cosb, self._sinb, self._cyclic, self._par, work, out)
         return out
 
