@@ -29,9 +29,11 @@ from placelab.sim.rooms import BuildingStyle, RoomKind, get_style
 from placelab.sim.world import NavGrid, Place, PolygonWorld, Region, make_navgrid, rasterise_free
 
 WALL = 0.15  #: wall thickness (m)
+DOOR_LEAF_P = 0.85  #: probability that a door's open leaf stands in the room
 DOORWAY_DEPTH = 0.5  #: doorway region reaches this far from the opening on either side (m)
 ROBOT_RADIUS = 0.25  #: the planner keeps this clearance from obstacles (m)
 NAV_RES = 0.1  #: planning grid resolution (m)
+_LAYOUT_ATTEMPTS = 8
 AREA_PER_VISIT = 120.0  #: a corridor or hall is visited once per this many m^2 at scale 1
 CANONICAL_ORDER = ("corridor", "room", "doorway", "hall")
 
@@ -86,6 +88,7 @@ class _Plan:
     legs: list[tuple[float, float, float]] = field(default_factory=list)  # casts as circles only
     blocks: list[Polygon] = field(default_factory=list)  # blocks the robot only (table tops)
     circles: list[tuple[float, float, float]] = field(default_factory=list)  # casts and blocks
+    furnished: list[_Room] = field(default_factory=list)  # furnished areas besides the rooms
 
 
 def _u(rng: np.random.Generator, lo_hi: tuple[float, float]) -> float:
@@ -140,7 +143,9 @@ def _free_of(poly: Polygon, taken: list[Polygon], margin: float) -> bool:
     return not any(grown.intersects(t) for t in taken)
 
 
-def _add_hall(plan: _Plan, spine: _Spine, spec: dict, rng: np.random.Generator) -> None:
+def _add_hall(
+    plan: _Plan, spine: _Spine, spec: dict, rng: np.random.Generator, kind: RoomKind | None
+) -> None:
     e = spine.width / 2 + WALL
     u0 = spec["u"] - spec["width"] / 2
     u1 = spec["u"] + spec["width"] / 2
@@ -155,13 +160,17 @@ def _add_hall(plan: _Plan, spine: _Spine, spec: dict, rng: np.random.Generator) 
         ou - spec["opening"] / 2, ou + spec["opening"] / 2, spine.width / 2 - 0.01, e + 0.01
     )
     plan.connectors.append((gap, "hall"))
-    # hall furniture: pillars on a loose grid, a few tables and sofas near the walls
+    # pillars on a loose grid; tables, benches, shelves... from the style's hall kind
     for fx in (0.3, 0.7):
         for fy in (0.35, 0.7):
-            if rng.random() < 0.8:
+            if rng.random() < 0.6:
                 c = spine.pt(u0 + fx * spec["width"], e + fy * d)
                 plan.circles.append((c[0], c[1], _u(rng, (0.15, 0.3))))
     plan.keepout.append(gap.buffer(1.5))
+    if kind is not None:
+        plan.furnished.append(
+            _Room("hall", kind, hall, spine, 1, u0, u1, d - cut, d - cut, ou, spec["opening"])
+        )
 
 
 def _place_rooms(
@@ -214,7 +223,7 @@ def _place_rooms(
     if required:
         raise SimError(
             f"building style {style.name!r}: no space for the room kinds "
-            f"{[r.name for r in required]}; use a larger scale"
+            f"{[r.name for r in required]}; use a larger size"
         )
 
 
@@ -237,6 +246,19 @@ def _add_door(plan: _Plan, room: _Room, style: BuildingStyle, rng: np.random.Gen
     if style.doorway_label and not room.kind.open_front:
         a, b = s * (sp.width / 2 - DOORWAY_DEPTH), s * (e + DOORWAY_DEPTH)
         plan.doorways.append(sp.quad(c - wd / 2, c + wd / 2, min(a, b), max(a, b)))
+    if not room.kind.open_front and rng.random() < DOOR_LEAF_P:
+        # the open door leaf: hinged at one edge of the opening, swung into the room, about
+        # perpendicular to the wall and never into the opening
+        side = 1.0 if rng.random() < 0.5 else -1.0
+        hinge = np.array(sp.pt(c + side * wd / 2, s * (e + 0.02)))
+        phi = math.radians(_u(rng, (0.0, 25.0)))
+        into = s * sp.n * math.cos(phi) + side * sp.d * math.sin(phi)
+        mid = hinge + into * (wd / 2) + side * sp.d * 0.03
+        leaf = _rect(
+            float(mid[0]), float(mid[1]), 0.04, wd, math.atan2(into[1], into[0]) - math.pi / 2
+        )
+        plan.solid.append(leaf)
+        room.furniture.append(leaf)
 
 
 def _add_internal_doors(plan: _Plan, style: BuildingStyle, rng: np.random.Generator) -> None:
@@ -380,7 +402,7 @@ def _try_piece(
 
 
 def _furnish(plan: _Plan, rng: np.random.Generator) -> None:
-    for room in plan.rooms:
+    for room in [*plan.rooms, *plan.furnished]:
         sp, s = room.spine, room.side
         door_pt = sp.pt(room.door_u, s * (sp.width / 2 + WALL + 0.4))
         for spec in room.kind.furniture:
@@ -453,14 +475,22 @@ def generate_building(
     if not (0.5 <= size <= 4.0):
         raise SimError(f"building size must be in [0.5, 4], got {size!r}")
     rng = np.random.default_rng([int(seed), 7919])
-    plan = _Plan()
-    plan.spines, extra = _layout(st.layout, rng, size)
-    taken: list[Polygon] = [sp.polygon() for sp in plan.spines]
-    if "hall" in extra:
-        _add_hall(plan, plan.spines[0], extra["hall"], rng)
-        assert plan.hall is not None
-        taken.append(plan.hall)
-    _place_rooms(plan, st, rng, taken)
+    for attempt in range(_LAYOUT_ATTEMPTS):
+        # a layout too small for the style's required room kinds is drawn again (from the
+        # same random stream, so the result stays a function of the seed)
+        plan = _Plan()
+        plan.spines, extra = _layout(st.layout, rng, size)
+        taken: list[Polygon] = [sp.polygon() for sp in plan.spines]
+        if "hall" in extra:
+            _add_hall(plan, plan.spines[0], extra["hall"], rng, st.hall_kind)
+            assert plan.hall is not None
+            taken.append(plan.hall)
+        try:
+            _place_rooms(plan, st, rng, taken)
+            break
+        except SimError:
+            if attempt == _LAYOUT_ATTEMPTS - 1:
+                raise
     for room in plan.rooms:
         _add_door(plan, room, st, rng)
     _add_internal_doors(plan, st, rng)

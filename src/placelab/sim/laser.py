@@ -123,14 +123,16 @@ _DEG = math.pi / 180.0
 
 #: Named laser layouts. ``freiburg-front``: the front SICK of the Freiburg CARMEN logs (360
 #: beams from -90 deg in 0.5 deg steps, 81.91 m); ``intel``: the Intel lab log (180 beams from
-#: -90 deg in 1 deg steps); ``default``: 360 beams over the full circle (1 deg), 30 m.
+#: -90 deg in 1 deg steps; 81.91 m as the CARMEN reader's default for FLASER lines);
+#: ``sick-180``: 181 beams over -90..+90 deg (1 deg), 30 m; ``full-720``: 720 beams over
+#: 360 deg (0.5 deg), 30 m; ``default``: 360 beams over 360 deg (1 deg), 30 m.
 LASER_PRESETS: dict[str, LaserConfig] = {
     "default": LaserConfig(),
     "freiburg-front": LaserConfig(
         angle_min=-90.0 * _DEG, angle_increment=0.5 * _DEG, n_beams=360, max_range=81.91
     ),
     "intel": LaserConfig(
-        angle_min=-90.0 * _DEG, angle_increment=1.0 * _DEG, n_beams=180, max_range=50.0
+        angle_min=-90.0 * _DEG, angle_increment=1.0 * _DEG, n_beams=180, max_range=81.91
     ),
     "sick-180": LaserConfig(
         angle_min=-90.0 * _DEG, angle_increment=1.0 * _DEG, n_beams=181, max_range=30.0

@@ -150,6 +150,23 @@ COLD_KINDS: dict[str, RoomKind] = {
 }
 
 
+#: Furniture of an FR101-like hall (an open area with tables, benches, shelves, exhibits).
+HALL_KIND = RoomKind(
+    "hall",
+    "hall",
+    (10.0, 14.0),
+    (9.0, 12.0),
+    (
+        _f("table", 2, 4),
+        _f("chair", 2, 8),
+        _f("shelf", 1, 3),
+        _f("cabinet", 1, 3),
+        _f("machine", 0, 2),
+        _f("bin", 1, 3),
+    ),
+)
+
+
 @dataclass(frozen=True)
 class BuildingStyle:
     """A building style.
@@ -161,6 +178,7 @@ class BuildingStyle:
         required: kinds that appear at least once (placed first).
         doorway_label: class of the door regions, or None (doors take the room's label).
         hall_label: class of the hall (``"hall"`` layout only).
+        hall_kind: the hall's furniture (its size comes from the layout).
         description: one line for docs and the CLI.
     """
 
@@ -170,6 +188,7 @@ class BuildingStyle:
     required: tuple[RoomKind, ...] = ()
     doorway_label: str | None = "doorway"
     hall_label: str = "hall"
+    hall_kind: RoomKind | None = None
     description: str = ""
 
 
@@ -190,7 +209,11 @@ STYLES: dict[str, BuildingStyle] = {
         "long", "long", _FR_MIX, description="FR79-like: one long corridor, rooms on both sides"
     ),
     "hall": BuildingStyle(
-        "hall", "hall", _FR_MIX, description="FR101-like: corridors, rooms and a large hall"
+        "hall",
+        "hall",
+        _FR_MIX,
+        hall_kind=HALL_KIND,
+        description="FR101-like: corridors, rooms and a large hall",
     ),
     "cold": BuildingStyle(
         "cold",

@@ -236,7 +236,8 @@ def rasterise_free(
     bounds: tuple[float, float, float, float],
     res: float,
 ) -> tuple[NDArray[np.bool_], tuple[float, float]]:
-    """Boolean grid of cell centres inside ``free_space`` and outside every circle."""
+    """Boolean grid: True for cells that lie wholly (up to rounding) inside ``free_space`` and
+    outside every circle ``(C, 3)``; ``bounds`` ``(x0, y0, x1, y1)`` (m), ``res`` (m)."""
     x0, y0, x1, y1 = bounds
     x0 -= res
     y0 -= res
@@ -245,8 +246,11 @@ def rasterise_free(
     xs = x0 + (np.arange(w) + 0.5) * res
     ys = y0 + (np.arange(h) + 0.5) * res
     gx, gy = np.meshgrid(xs, ys)
-    shapely.prepare(free_space)
-    free = shapely.contains_xy(free_space, gx.ravel(), gy.ravel()).reshape(h, w)
+    # shrink the free space by half a cell diagonal first, so that thin obstacles (door
+    # leaves, partitions) block every cell they touch instead of slipping between centres
+    inner = free_space.buffer(-res * 0.71, join_style="mitre")
+    shapely.prepare(inner)
+    free = shapely.contains_xy(inner, gx.ravel(), gy.ravel()).reshape(h, w)
     for cx, cy, r in circles:
         c0 = max(int((cx - r - x0) / res) - 1, 0)
         c1 = min(int((cx + r - x0) / res) + 2, w)
