@@ -259,3 +259,42 @@ def test_make_model_errors_and_nested_params() -> None:
     assert isinstance(make_model("svm-p"), SubsetClassifier)
     with pytest.raises(ModelError, match="dbmm"):
         make_model("dbmm", no_such_param=1)
+
+
+def test_dbmm_beats_its_best_base_classifier_on_sequential_toy_data() -> None:
+    """Seeded, real fits: two noisy calibrated SVMs on disjoint feature subsets of a sticky
+    Markov chain of 3 classes. (Across seeds 0-9 of this set-up DBMM wins 9 times; seed 0 is
+    the first, not a picked one.)"""
+    from sklearn.metrics import f1_score
+
+    X, y, runs = markov_runs(n_runs=3, length=100, k=3, noise=1.5, seed=0)
+    Xt, yt, rt = markov_runs(n_runs=2, length=200, k=3, noise=1.5, seed=100)
+    bases = [
+        ("svm_a", CalibratedSVC(random_state=0), [0, 1, 2]),
+        ("svm_b", CalibratedSVC(random_state=0), [3, 4, 5]),
+    ]
+    model = DBMMClassifier(bases, cv=3).fit(X, y, runs)
+
+    def f_bar(proba: np.ndarray) -> float:
+        return f1_score(yt, model.classes_[proba.argmax(axis=1)], average="macro")
+
+    best_base = max(f_bar(p) for p in model.base_proba(Xt).values())
+    static = f_bar(model.mixture_proba(Xt))
+    dynamic = f_bar(model.predict_proba(Xt, rt))
+    assert dynamic > best_base + 0.05, (dynamic, best_base)
+    assert dynamic > static
+    # Without runs the two test runs are glued into one: still a valid, different filter.
+    assert not np.array_equal(model.predict_proba(Xt), model.predict_proba(Xt, rt))
+
+
+def test_model_level_interleaved_runs_and_wrong_width() -> None:
+    X, y, runs = markov_runs()
+    model = two_lr(time_slice=2).fit(X, y, runs)
+    batch = model.predict_proba(X, runs)
+    # interleave the runs row by row (each run keeps its internal order)
+    rows = np.argsort(np.arange(X.shape[0]) % 120, kind="stable")
+    np.testing.assert_array_equal(model.predict_proba(X[rows], runs[rows]), batch[rows])
+    with pytest.raises(ModelError, match="expecting 6 features"):
+        model.predict_proba(X[:, :4])
+    with pytest.raises(ModelError, match="NaN"):
+        model.fit(np.full_like(X, np.nan), y)

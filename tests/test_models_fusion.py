@@ -173,3 +173,19 @@ def test_hmm_forward_by_hand() -> None:
     # a second run restarts from init
     got = hmm_forward(np.vstack([e, e]), a, init, runs=[0, 0, 0, 1, 1, 1])
     np.testing.assert_allclose(got[3:], [f1, f2, f3], rtol=1e-12)
+
+
+@pytest.mark.parametrize("alpha", [0.0, 0.3])
+def test_eq3_with_t1_is_a_forward_filter_with_smoothed_identity_transitions(alpha: float) -> None:
+    # s(p) = (1 - alpha) p + alpha/K = A^T p for A = (1 - alpha) I + alpha/K: the two kernels
+    # must agree (docs/models.md relates DBMM and the HMM baseline this way).
+    rng = np.random.default_rng(4)
+    m = rng.dirichlet([1, 1, 1, 1], size=40)
+    k = 4
+    a = (1 - alpha) * np.eye(k) + alpha / k
+    runs = np.repeat([0, 1], 20)
+    np.testing.assert_allclose(
+        hmm_forward(m, a, np.full(k, 1 / k), runs),
+        dynamic_posterior(m, runs, time_slice=1, alpha=alpha),
+        rtol=1e-10,
+    )

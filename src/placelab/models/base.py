@@ -21,6 +21,7 @@ from sklearn.neural_network import MLPClassifier
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
+from sklearn.utils.class_weight import compute_sample_weight
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
@@ -81,6 +82,19 @@ def align_proba(proba: np.ndarray, est_classes: np.ndarray, classes: np.ndarray)
     return out
 
 
+def check_data(est: BaseEstimator, X: object, *y: object, reset: bool = True):
+    """scikit-learn's input validation (shapes, finite values, feature count against the
+    fitted model; ``check_data(est, X, y)`` at fit), raising :class:`ModelError` (a ValueError,
+    same message) so callers get a placelab error, e.g. "X has 39 features, but
+    DBMMClassifier is expecting 50"."""
+    try:
+        return validate_data(est, X, *y, reset=reset)
+    except ModelError:
+        raise
+    except ValueError as exc:
+        raise ModelError(str(exc)) from exc
+
+
 class CalibratedSVC(ClassifierMixin, BaseEstimator):
     """RBF SVM with standardised inputs and calibrated probabilities (the seed's base classifier).
 
@@ -128,20 +142,18 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
 
     def fit(self, X: np.ndarray, y: np.ndarray) -> CalibratedSVC:
         """Fit on X (M, F) and labels y (M,)."""
-        X, y = validate_data(self, X, y)
+        X, y = check_data(self, X, y)
         check_classification_targets(y)
         classes, counts = np.unique(y, return_counts=True)
         if len(classes) < 2:
             raise ModelError(
                 f"CalibratedSVC needs at least 2 classes in y, got {len(classes)} class"
             )
-        svc = SVC(
-            C=self.C,
-            kernel=self.kernel,
-            gamma=self.gamma,
-            class_weight=self.class_weight,
-            cache_size=self.cache_size,
-        )
+        svc = SVC(C=self.C, kernel=self.kernel, gamma=self.gamma, cache_size=self.cache_size)
+        # class_weight as sample weights, so that the calibration honours it too (SVC's own
+        # class_weight would shift the SVM only, and Platt scaling on unweighted labels undoes
+        # the shift).
+        sw = None if self.class_weight is None else compute_sample_weight(self.class_weight, y)
         pre = [("scaler", StandardScaler())] if self.standardize else []
         n_cv = int(min(self.cv, counts.min()))
         if n_cv >= 2:
@@ -149,17 +161,20 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
             cal = CalibratedClassifierCV(
                 svc, method=self.method, cv=folds, ensemble=bool(self.ensemble)
             )
-            model = Pipeline([*pre, ("calibrated", cal)]) if pre else cal
-            model.fit(X, y)
+            if pre:
+                model = Pipeline([*pre, ("calibrated", cal)])
+                model.fit(X, y, calibrated__sample_weight=sw)
+            else:
+                model = cal.fit(X, y, sample_weight=sw)
         else:
             # No fold can hold out a one-sample class: calibrate on the training decisions.
-            inner = Pipeline([*pre, ("svc", svc)]).fit(X, y)
+            inner = Pipeline([*pre, ("svc", svc)]).fit(X, y, svc__sample_weight=sw)
             # A frozen model ignores the folds (so the warning about the one-sample class is
             # moot), and ensemble=False fits one calibrator on all rows.
             cal = CalibratedClassifierCV(FrozenEstimator(inner), method=self.method, ensemble=False)
             with warnings.catch_warnings():
                 warnings.filterwarnings("ignore", "The least populated class", UserWarning)
-                model = cal.fit(X, y)
+                model = cal.fit(X, y, sample_weight=sw)
         self.model_ = model
         self.classes_ = model.classes_
         return self
@@ -167,11 +182,12 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Calibrated class probabilities (M, K), columns in ``classes_`` order."""
         check_is_fitted(self)
-        X = validate_data(self, X, reset=False)
+        X = check_data(self, X, reset=False)
         return self.model_.predict_proba(X)
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Arg-max class of :meth:`predict_proba` (M,)."""
+        check_is_fitted(self)
         return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
 
 
@@ -212,7 +228,7 @@ class SubsetClassifier(ClassifierMixin, BaseEstimator):
 
     def fit(self, X: np.ndarray, y: np.ndarray, runs: object = None) -> SubsetClassifier:
         """Fit a clone of ``estimator`` on the subset's columns of X (M, F)."""
-        X, y = validate_data(self, X, y)
+        X, y = check_data(self, X, y)
         check_classification_targets(y)
         self.feature_indices_ = resolve_subset(self.feature_subset, X.shape[1])
         est = clone(self.estimator).fit(X[:, self.feature_indices_], y)
@@ -225,9 +241,10 @@ class SubsetClassifier(ClassifierMixin, BaseEstimator):
     def predict_proba(self, X: np.ndarray, runs: object = None) -> np.ndarray:
         """Class probabilities (M, K) in ``classes_`` order; ``runs`` is ignored."""
         check_is_fitted(self)
-        X = validate_data(self, X, reset=False)
+        X = check_data(self, X, reset=False)
         return self.estimator_.predict_proba(X[:, self.feature_indices_])
 
     def predict(self, X: np.ndarray, runs: object = None) -> np.ndarray:
         """Arg-max class (M,); ``runs`` is ignored."""
+        check_is_fitted(self)
         return self.classes_[np.argmax(self.predict_proba(X), axis=1)]

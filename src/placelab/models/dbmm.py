@@ -16,9 +16,9 @@ from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.model_selection import GroupKFold, StratifiedKFold
 from sklearn.utils.multiclass import check_classification_targets
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.utils.validation import check_is_fitted
 
-from placelab.models.base import FeatureSubset, align_proba, resolve_subset
+from placelab.models.base import FeatureSubset, align_proba, check_data, resolve_subset
 from placelab.models.errors import ModelError
 from placelab.models.fusion import (
     _dbmm_step,
@@ -87,10 +87,14 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
         caller's list is not modified), ``<name>__<param>`` sets one of its parameters."""
         if "estimators" in params:
             self.estimators = params.pop("estimators")
-        names = [s[0] for s in self.estimators] if isinstance(self.estimators, list | tuple) else []
+        specs = self.estimators if isinstance(self.estimators, list | tuple) else []
+        names = [s[0] for s in specs if isinstance(s, tuple) and s]
         for key in [k for k in params if k in names]:
             new = params.pop(key)
-            self.estimators = [(s[0], new, *s[2:]) if s[0] == key else s for s in self.estimators]
+            self.estimators = [
+                (s[0], new, *s[2:]) if isinstance(s, tuple) and s and s[0] == key else s
+                for s in self.estimators
+            ]
         super().set_params(**params)
         return self
 
@@ -148,7 +152,7 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
         if self.weighting not in WEIGHTINGS:
             raise ModelError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
         specs = self._check_estimators()
-        X, y = validate_data(self, X, y)
+        X, y = check_data(self, X, y)
         check_classification_targets(y)
         self.classes_ = np.unique(y)
         if len(self.classes_) < 2:
@@ -167,7 +171,7 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
         self.entropies_: np.ndarray | None = None
         if self.weighting == "entropy" and n > 1:
             if X_val is not None:
-                X_val = validate_data(self, X_val, reset=False)
+                X_val = check_data(self, X_val, reset=False)
                 probas = [
                     align_proba(f.predict_proba(X_val[:, ix]), f.classes_, self.classes_)
                     for f, ix in zip(fitted, idx, strict=True)
@@ -205,7 +209,7 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
     def base_proba(self, X: np.ndarray) -> dict[str, np.ndarray]:
         """Each base classifier's probabilities: name -> (M, K), columns in ``classes_`` order."""
         check_is_fitted(self)
-        X = validate_data(self, X, reset=False)
+        X = check_data(self, X, reset=False)
         return {
             name: align_proba(
                 est.predict_proba(X[:, self.feature_indices_[name]]), est.classes_, self.classes_
@@ -225,6 +229,7 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
 
     def predict(self, X: np.ndarray, runs: object = None) -> np.ndarray:
         """Arg-max class (M,) of :meth:`predict_proba`."""
+        check_is_fitted(self)
         return self.classes_[np.argmax(self.predict_proba(X, runs), axis=1)]
 
     def online(self) -> OnlineFilter:

@@ -1,0 +1,56 @@
+"""scikit-learn's estimator checks on placelab's models."""
+
+from __future__ import annotations
+
+from sklearn.linear_model import LogisticRegression
+from sklearn.naive_bayes import GaussianNB
+from sklearn.utils.estimator_checks import parametrize_with_checks
+
+from placelab.models import CalibratedSVC, DBMMClassifier, HMMClassifier, SubsetClassifier
+
+
+def _bases():
+    # Column [0] exists for every matrix the checks build (some have a single feature); naive
+    # Bayes keeps the ~1000 fits of the checks fast.
+    return [("nb_all", GaussianNB(), None), ("nb_0", GaussianNB(), [0])]
+
+
+ESTIMATORS = [
+    CalibratedSVC(random_state=0),
+    SubsetClassifier(LogisticRegression(), None),
+    DBMMClassifier(_bases(), time_slice=0, cv=3, random_state=0),
+    DBMMClassifier(_bases(), time_slice=1, cv=3, random_state=0),
+    HMMClassifier(_bases(), cv=3, random_state=0),
+]
+
+
+def expected_failed_checks(estimator) -> dict[str, str]:
+    """Checks that contradict a temporal model by design (documented in docs/models.md)."""
+    temporal = isinstance(estimator, HMMClassifier) or (
+        isinstance(estimator, DBMMClassifier) and estimator.time_slice > 0
+    )
+    if not temporal:
+        return {}
+    why = (
+        "the posterior of a row depends on the earlier rows of its run (runs=None: one run in "
+        "row order), so predictions change when rows are reordered or taken apart"
+    )
+    failed = {
+        "check_methods_subset_invariance": why,
+        "check_methods_sample_order_invariance": why,
+    }
+    if isinstance(estimator, DBMMClassifier):
+        # Eq. 3 multiplies in the previous posterior whatever the data; on the checks' shuffled
+        # i.i.d. blobs that mixes unrelated samples (static mixture 0.94, T=1 0.76 < 0.83). The
+        # HMM learns near-uniform transitions from shuffled labels and passes.
+        failed["check_classifiers_train"] = (
+            "eq. 3 assumes consecutive rows of a run are related; the check's rows are shuffled"
+        )
+    return failed
+
+
+@parametrize_with_checks(
+    ESTIMATORS, expected_failed_checks=expected_failed_checks, xfail_strict=True
+)
+def test_sklearn_compatible(estimator, check) -> None:
+    check(estimator)
