@@ -490,3 +490,28 @@ def test_errors_name_what_was_received():
     with pytest.raises(FeatureError, match="scans: expected a ScanSet"):
         extract_features(np.ones((1, 360)))
     assert issubclass(FeatureError, PlacelabError) and issubclass(FeatureError, ValueError)
+
+
+# ----------------------------------------------------------------------------- numpy baseline
+
+
+@pytest.mark.parametrize(
+    "layout",
+    [BeamLayout.from_degrees(-90.0, 0.5, 361), CIRCLE_360, BeamLayout(0.0, math.pi / 2, 4)],
+    ids=lambda lay: str(lay.n_beams),
+)
+@pytest.mark.parametrize("config", [FeatureConfig(), FeatureConfig("zero", 6.0)], ids=str)
+def test_numpy_baseline_equals_the_kernel(layout, config):
+    from placelab.features.numpy_impl import compute_features_numpy
+
+    rng = np.random.default_rng(11)
+    r = rng.uniform(0.0, 12.0, size=(40, layout.n_beams))
+    r[rng.random(r.shape) < 0.3] = np.nan  # with "zero": runs of duplicate vertices
+    r[:, :4] = np.round(r[:, :4] * 2) / 2  # gaps exactly at thresholds
+    r[0] = np.nan
+    r[1] = 3.0
+    x = compute_features(r, layout, 0.02, 81.91, config)
+    y = compute_features_numpy(r, layout, 0.02, 81.91, config)
+    np.testing.assert_array_equal(x[:, GAPS], y[:, GAPS])
+    np.testing.assert_array_equal(x[:, REL_GAPS], y[:, REL_GAPS])
+    np.testing.assert_allclose(x, y, rtol=1e-9, atol=1e-9)
