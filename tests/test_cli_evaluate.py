@@ -95,3 +95,24 @@ def test_real_data_experiments_say_when_the_data_is_absent(tmp_path: Path) -> No
         code = main(["evaluate", name, "--data", str(tmp_path / "nowhere"), "-o", str(tmp_path)])
         assert code == 2
     assert not (tmp_path / "report.md").exists()
+
+
+def test_evaluate_on_given_scan_set_files(tmp_path: Path) -> None:
+    from placelab.io import write_scanset
+    from placelab.sim import simulate_building
+
+    for k, name in enumerate(("house-a", "house-b")):
+        s = simulate_building("compact", seed=10 + k, n_runs=2, scale=0.05, name=name)
+        write_scanset(s, tmp_path / f"{name}.npz")
+    (tmp_path / "tiny.toml").write_text(TINY)
+    out = tmp_path / "out"
+    code = main([
+        "evaluate", str(tmp_path / "tiny.toml"), "--input", str(tmp_path / "house-a.npz"),
+        "--input", str(tmp_path / "house-b.npz"), "-o", str(out), "--no-figures",
+    ])  # fmt: skip
+    assert code == 0
+    exp = json.loads((out / "results.json").read_text())["experiments"][0]
+    assert exp["config"]["data"]["source"] == "scansets"
+    assert exp["tables"][0]["splits"] == ["house-a", "house-b"]
+    assert exp["tables"][1]["splits"] == ["house-a->house-b", "house-b->house-a"]
+    assert not (out / "figures").exists()
