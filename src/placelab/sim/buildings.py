@@ -74,6 +74,13 @@ class _Room:
     door_u: float = math.nan
     door_w: float = 0.0
     furniture: list[Polygon] = field(default_factory=list)
+    _shrunk: dict[float, Polygon] = field(default_factory=dict)
+
+    def shrunk(self, d: float) -> Polygon:
+        """The room polygon shrunk by ``d`` m (cached: furniture placement asks many times)."""
+        if d not in self._shrunk:
+            self._shrunk[d] = self.polygon.buffer(-d)
+        return self._shrunk[d]
 
 
 @dataclass
@@ -353,7 +360,7 @@ def _try_piece(
         else:
             solid.append(fp)
     elif item in ("table", "machine"):
-        b = room.polygon.buffer(-1.0)
+        b = room.shrunk(1.0)
         if b.is_empty:
             return False
         x0, y0, x1, y1 = b.bounds
@@ -368,7 +375,7 @@ def _try_piece(
             solid.append(fp)
     elif item in ("chair", "bin", "robot"):
         r = {"chair": (0.06, 0.1), "bin": (0.12, 0.18), "robot": (0.2, 0.3)}[item]
-        b = room.polygon.buffer(-0.35)
+        b = room.shrunk(0.35)
         if b.is_empty:
             return False
         x0, y0, x1, y1 = b.bounds
@@ -379,14 +386,14 @@ def _try_piece(
         raise SimError(f"unknown furniture item {item!r}")
 
     foot = shapely.unary_union([*solid, *block, fp])
-    if not room.polygon.buffer(-0.01).contains(foot):
+    if not room.shrunk(0.01).contains(foot):
         return False
     if any(foot.intersects(k) for k in plan.keepout):
         return False
-    if any(foot.buffer(0.1).intersects(f) for f in room.furniture):
+    if any(shapely.dwithin(foot, f, 0.1) for f in room.furniture):
         return False
     # the room must stay reachable: the free part (robot-sized) around the door stays large
-    nav0 = room.polygon.buffer(-ROBOT_RADIUS)
+    nav0 = room.shrunk(ROBOT_RADIUS)
     blocked = shapely.unary_union([*room.furniture, foot]).buffer(ROBOT_RADIUS)
     nav = nav0.difference(blocked)
     parts = list(getattr(nav, "geoms", [nav]))
