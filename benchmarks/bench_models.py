@@ -1,0 +1,108 @@
+"""Speed of the laser DBMM preset: fit time against training size, prediction throughput and
+online update latency (base classifiers + fusion; feature extraction is benchmarked by the
+features package).
+
+Data: synthetic 50-d features (39 "B" + 11 "P" columns) of a sticky Markov chain of 4 place
+classes in runs of 2000 scans, class means + Gaussian noise tuned so that a single SVM is
+~80-90 % right (the overlap sets the number of support vectors, which drives SVM cost).
+
+Run: python benchmarks/bench_models.py [--sizes 5000 20000 60000] [--max-n N] [--cv K]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+from placelab.models import CalibratedSVC, make_model
+
+
+def synthetic_features(n: int, seed: int = 0, run_length: int = 2000) -> tuple[np.ndarray, ...]:
+    """X (n, 50), y (n,), runs (n,): a sticky 4-class Markov chain with noisy class means."""
+    rng = np.random.default_rng(seed)
+    k = 4
+    stay = 0.99
+    switch = rng.random(n) > stay
+    y = np.empty(n, dtype=np.int64)
+    c = 0
+    for t in range(n):
+        if switch[t] or t % run_length == 0:
+            c = int(rng.integers(k))
+        y[t] = c
+    means = np.random.default_rng(12345).normal(0.0, 0.35, size=(k, 50))  # same for every set
+    X = means[y] + rng.normal(0.0, 1.0, size=(n, 50))
+    runs = np.arange(n) // run_length
+    return X, y, runs
+
+
+def timed(fn, *args, **kw) -> tuple[float, object]:
+    t0 = time.perf_counter()
+    out = fn(*args, **kw)
+    return time.perf_counter() - t0, out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[5000, 20000, 60000])
+    ap.add_argument("--max-n", type=int, default=None, help="skip sizes above this")
+    ap.add_argument("--cv", type=int, default=5, help="DBMM out-of-fold folds (preset: 5)")
+    ap.add_argument("--test-n", type=int, default=5000, help="rows for prediction throughput")
+    ap.add_argument("--online-n", type=int, default=500, help="scans for online latency")
+    ap.add_argument(
+        "--svm-only",
+        action="store_true",
+        help="time only the calibrated SVM on B (the unit of DBMM's fit cost)",
+    )
+    args = ap.parse_args()
+    sizes = [n for n in args.sizes if args.max_n is None or n <= args.max_n]
+    print(f"cores: {os.cpu_count()}, load average: {os.getloadavg()[0]:.1f}")
+    Xt, yt, rt = synthetic_features(args.test_n, seed=99)
+    header = (
+        f"{'n_train':>8} {'svm_B fit s':>11} {'DBMM fit s':>10} {'n_SV(B)':>8} "
+        f"{'predict scans/s':>15} {'acc SVM-B':>9} {'acc DBMM':>8} {'online ms/scan':>14}"
+    )
+    print(header)
+    for n in sizes:
+        X, y, runs = synthetic_features(n, seed=n)
+        # One calibrated SVM on B alone: the unit of cost (DBMM = 2 SVMs x (1 + folds) fits).
+        t_svm, svm = timed(CalibratedSVC(random_state=0).fit, X[:, :39], y)
+        n_sv = int(svm.model_[-1].calibrated_classifiers_[0].estimator.n_support_.sum())
+        if args.svm_only:
+            t_pred, _ = timed(svm.predict_proba, Xt[:, :39])
+            print(
+                f"{n:>8} {t_svm:>11.1f} {'-':>10} {n_sv:>8} {args.test_n / t_pred:>15.0f} "
+                f"(SVM-B alone)  load {os.getloadavg()[0]:.1f}",
+                flush=True,
+            )
+            continue
+        model = make_model("dbmm", random_state=0, cv=args.cv)
+        t_fit, _ = timed(model.fit, X, y, runs)
+        t_pred, post = timed(model.predict_proba, Xt, rt)
+        acc_dbmm = float(np.mean(model.classes_[post.argmax(axis=1)] == yt))
+        acc_svm = float(np.mean(svm.predict(Xt[:, :39]) == yt))
+        filt = model.online()
+        lat = []
+        for i in range(args.online_n):
+            t0 = time.perf_counter()
+            filt.update(Xt[i])
+            lat.append(time.perf_counter() - t0)
+        lat_ms = 1e3 * np.median(lat)
+        print(
+            f"{n:>8} {t_svm:>11.1f} {t_fit:>10.1f} {n_sv:>8} {args.test_n / t_pred:>15.0f} "
+            f"{acc_svm:>9.3f} {acc_dbmm:>8.3f} {lat_ms:>14.2f}  load {os.getloadavg()[0]:.1f}",
+            flush=True,
+        )
+    # Fusion alone (eq. 3 over a long run, numba): the cost DBMM adds on top of the SVMs.
+    from placelab.models import dynamic_posterior
+
+    mix = np.random.default_rng(0).dirichlet([0.5] * 4, size=1_000_000)
+    dynamic_posterior(mix[:10])
+    t_dyn, _ = timed(dynamic_posterior, mix, time_slice=1, alpha=0.1)
+    print(f"eq. 3 filter alone: {1e6 / t_dyn:,.0f} scans/s (1e6 scans, K=4, T=1)")
+
+
+if __name__ == "__main__":
+    main()
