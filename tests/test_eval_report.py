@@ -160,3 +160,27 @@ def test_layout_mismatch_between_train_and_test_is_an_error() -> None:
     )
     with pytest.raises(EvaluationError, match="beam layout"):
         run_experiment(parse_experiment(text), components=comp)
+
+
+def test_buildings_with_different_classes(tmp_path: Path) -> None:
+    """Only one building has a 'hall': rows, figures and the cross split still work."""
+    from placelab.evaluation import Components
+    from test_eval_fakes import fake_building
+
+    def load(spec, seed):
+        b = fake_building("b", seed + 1)
+        names = np.asarray(b.label_names).astype(object)
+        names[::7] = "hall"
+        return {"a": fake_building("a", seed), "b": b.with_labels(names.tolist())}
+
+    comp = fake_components()
+    comp = Components(load, comp.extract_features, comp.make_model)
+    text = FAKE_TOML.replace("repetitions = 2", "repetitions = 1")
+    res = run_experiment(parse_experiment(text), components=comp)
+    write_report(res, tmp_path)
+    md = (tmp_path / "report.md").read_text()
+    assert "| Re hall |" in md
+    cross = next(t for t in res.tables if t.spec.id == "V")
+    # the a->b model never saw a hall: recall 0 for it, counted in F-bar
+    assert cross.cells[("a->b", "lr")]["per_class"]["hall"]["recall"]["mean"] == 0.0
+    assert (tmp_path / "figures" / "fake" / "table-V_confusion.png").is_file()

@@ -83,27 +83,27 @@ def plot_run_map(
 
 def plot_confusions(
     path: Path,
-    cells: Sequence[tuple[str, Sequence[Sequence[int]]]],
-    class_names: Sequence[str],
+    cells: Sequence[tuple[str, Sequence[Sequence[int]], Sequence[str]]],
     *,
     title: str = "",
     ncols: int | None = None,
 ) -> Path:
-    """A grid of confusion matrices, each ``(label, counts)``; colour = row-normalised percent,
-    text = percent and count. Rows are the true classes, columns the predicted ones.
+    """A grid of confusion matrices, each ``(label, counts (K, K), K class names)``; colour =
+    row-normalised percent, text = percent and count. Rows are the true classes, columns the
+    predicted ones.
     """
     plt = _plt()
     n = len(cells)
     ncols = ncols or min(n, 4)
     nrows = int(np.ceil(n / ncols))
-    k = len(class_names)
-    size = 1.0 + 0.75 * k
+    size = 1.0 + 0.75 * max(len(c[2]) for c in cells)
     fig, axes = plt.subplots(
         nrows, ncols, figsize=(size * ncols + 0.5, size * nrows + 0.6), squeeze=False
     )
     for ax in axes.ravel()[n:]:
         ax.axis("off")
-    for ax, (label, counts) in zip(axes.ravel(), cells, strict=False):
+    for ax, (label, counts, class_names) in zip(axes.ravel(), cells, strict=False):
+        k = len(class_names)
         c = np.asarray(counts, dtype=np.float64)
         rows = c.sum(axis=1, keepdims=True)
         pct = np.divide(100.0 * c, rows, out=np.zeros_like(c), where=rows > 0)

@@ -162,7 +162,7 @@ def _table_columns(t: TableResult, labels: dict[str, str]) -> list[tuple[str, st
 def table_markdown(t: TableResult, labels: dict[str, str], reps: int) -> str:
     """One seed-style table: rows F-bar, per-class recall, accuracy, ECE; columns split/method."""
     cols = _table_columns(t, labels)
-    class_names = next(iter(t.cells.values()))["class_names"] if t.cells else []
+    class_names = _class_union(t)
     lines = ["| | " + " | ".join(h for _, _, h in cols) + " |", "|---|" + "---:|" * len(cols)]
 
     def row(name: str, get: Any) -> None:
@@ -174,7 +174,7 @@ def table_markdown(t: TableResult, labels: dict[str, str], reps: int) -> str:
 
     row("**F-bar**", lambda c: c["f_bar"])
     for cname in class_names:
-        row(f"Re {cname}", lambda c, cname=cname: c["per_class"][cname]["recall"])
+        row(f"Re {cname}", lambda c, cname=cname: c["per_class"].get(cname, {}).get("recall"))
     row("accuracy", lambda c: c["accuracy"])
     row("ECE", lambda c: c["ece"])
     out = "\n".join(lines)
@@ -225,12 +225,15 @@ def _figures(
                 )
             )
     shown = _figure_cells(t, labels)
-    names = next(iter(t.cells.values()))["class_names"] if t.cells else []
+    names = _class_union(t)
     if "confusion" in t.spec.figures and shown:
-        cells = [(f"{s}: {lab}", t.cells[(s, m)]["confusion"]) for s, m, lab in shown]
+        cells = [
+            (f"{s}: {lab}", t.cells[(s, m)]["confusion"], t.cells[(s, m)]["class_names"])
+            for s, m, lab in shown
+        ]
         path = fig_dir / f"table-{tid}_confusion.png"
         plot_confusions(
-            path, cells, names,
+            path, cells,
             title=f"Table {t.spec.id}: confusion matrices (rows true, columns predicted; "
             f"summed over repetitions)",
             ncols=max(1, len(shown) // len(t.splits)),
@@ -244,7 +247,10 @@ def _figures(
                 if s2 != s:
                     continue
                 c = t.cells[(s, m)]
-                vals = {cn: c["per_class"][cn]["f_measure"]["mean"] for cn in names}
+                vals = {
+                    cn: c["per_class"][cn]["f_measure"]["mean"] if cn in c["per_class"] else None
+                    for cn in names
+                }
                 vals = {k: (None if not _finite(v) else v) for k, v in vals.items()}
                 vals["__mean__"] = c["f_bar"]["mean"]
                 by_m[lab] = vals
@@ -291,6 +297,15 @@ def _weights_markdown(res: ExperimentResult, t: TableResult) -> str:
     if not parts:
         return ""
     return "Mixture weights (repetition 0): " + "; ".join(parts) + "."
+
+
+def _class_union(t: TableResult) -> list[str]:
+    """Every class of the table's cells, in order of first appearance (splits of different
+    buildings can have different classes, e.g. only FR101 has a hall)."""
+    names: list[str] = []
+    for c in t.cells.values():
+        names += [n for n in c["class_names"] if n not in names]
+    return names
 
 
 def _finite(v: Any) -> bool:
