@@ -8,6 +8,7 @@
 - :func:`run_demo`: the whole pipeline on the simulated fr-synthetic suite.
 """
 
+from placelab.evaluation.demo import run_demo
 from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import (
     DataSpec,
@@ -24,6 +25,7 @@ from placelab.evaluation.metrics import (
     classification_metrics,
     confusion_matrix,
     metrics_from_confusion,
+    pooled_calibration,
 )
 from placelab.evaluation.report import write_report
 from placelab.evaluation.runner import Components, ExperimentResult, Prediction, run_experiment
@@ -45,6 +47,8 @@ __all__ = [
     "load_experiment",
     "metrics_from_confusion",
     "parse_experiment",
+    "pooled_calibration",
+    "run_demo",
     "run_experiment",
     "write_report",
 ]

@@ -229,7 +229,8 @@ def _check_layouts(split: Split) -> None:
         )
 
 
-def _count_units(exp: Experiment, data: Mapping[str, ScanSet], n_train: int) -> int:
+def _count_units(exp: Experiment, data: Mapping[str, ScanSet]) -> int:
+    """Progress units: one per repetition for data and features, one per fit."""
     nb = len(data)
     fits = 0
     for t in exp.tables:
@@ -302,7 +303,7 @@ def run_experiment(
         data = get(exp.data, "data")
         train_data = get(exp.train_data, "train") if exp.train_data is not None else None
         if not started:
-            prog.start(_count_units(exp, data, 0))
+            prog.start(_count_units(exp, data))
             started = True
             data_summary = {
                 "data": {b: layout_summary(s) for b, s in data.items()},
