@@ -61,7 +61,17 @@ def plot_run_map(
         panels = [(yt, "ground truth"), (yp, f"{pred_title} (accuracy {acc:.1f} %)")]
     else:
         panels = [(yp, pred_title)]
-    fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels), 5.5), squeeze=False)
+    # Figure height from the map's aspect ratio, so wide buildings get no empty band.
+    pts = [p[ok, :2]]
+    if walls is not None and len(walls):
+        pts.append(np.asarray(walls, dtype=np.float64).reshape(-1, 2))
+    elif endpoints is not None and len(endpoints):
+        pts.append(np.asarray(endpoints, dtype=np.float64))
+    allp = np.concatenate(pts)
+    span = np.ptp(allp, axis=0) if len(allp) else np.ones(2)
+    aspect = float(span[1] / span[0]) if span[0] > 0 else 1.0
+    height = float(np.clip(6.0 * aspect + 1.2, 3.0, 9.0))
+    fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels), height), squeeze=False)
     axes = axes[0]
     for k, (ax, (lab_codes, ttl)) in enumerate(zip(axes, panels, strict=True)):
         draw_run(
