@@ -117,3 +117,10 @@ def test_bad_inputs() -> None:
         cast_world(idx, [[1.0, 2.0]], ANGLES, max_range=10.0)
     with pytest.raises(SimError, match="non-finite pose"):
         cast_world(idx, [[np.nan, 2.0, 0.0]], ANGLES, max_range=10.0)
+
+
+def test_empty_world_casts_only_dynamic_circles() -> None:
+    idx = build_index(np.zeros((0, 4)), None, allow_empty=True)
+    dyn = np.array([[[3.0, 0.0, 1.0], [0.0, 0.0, 0.0]]])
+    r = cast_world(idx, [[0.0, 0.0, 0.0]], np.array([0.0, math.pi]), max_range=50.0, dynamic=dyn)
+    assert r[0, 0] == pytest.approx(2.0) and math.isinf(r[0, 1])

@@ -13,14 +13,14 @@ from placelab.sim.world import GridWorld, Place, make_navgrid
 NAV_RES = 0.1  #: planning grid resolution (m); coarser maps are planned at their own
 MIN_ROOM_M2 = 1.0  #: labelled components smaller than this are not visited
 AREA_M2 = 40.0  #: labelled components larger than this are open areas (visited repeatedly)
-AREA_PER_VISIT = 60.0  #: m^2 of open area per visit at scale 1
+AREA_PER_VISIT = 150.0  #: m^2 of open area per visit at scale 1
 
 
 def _boundary_segments(occ: NDArray[np.bool_], res: float, x0: float, y0: float) -> NDArray:
     """Edges between occupied and free cells, merged into runs, as ``(K, 4)`` segments (m)."""
     segs: list[tuple[float, float, float, float]] = []
     h, w = occ.shape
-    pad = np.pad(occ, 1, constant_values=False)
+    pad = np.pad(occ, 1, constant_values=True)  # outside the map counts as occupied
     # horizontal edges: between row r-1 and r
     diff_h = pad[1:, 1:-1] != pad[:-1, 1:-1]  # (h+1, w)
     for r in np.flatnonzero(diff_h.any(axis=1)):

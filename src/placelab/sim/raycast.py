@@ -46,12 +46,17 @@ class SegmentIndex:
 
 
 def build_index(
-    segments: ArrayLike, circles: ArrayLike | None = None, *, cell: float = 0.5
+    segments: ArrayLike,
+    circles: ArrayLike | None = None,
+    *,
+    cell: float = 0.5,
+    allow_empty: bool = False,
 ) -> SegmentIndex:
     """Bin ``segments (K, 4)`` and ``circles (C, 3)`` (m) into a grid of ``cell``-metre cells.
 
     A segment is listed in every cell its line crosses (tested exactly against the cell box,
-    slightly enlarged so that hits on cell borders are never missed).
+    slightly enlarged so that hits on cell borders are never missed). ``allow_empty`` accepts
+    a world without primitives (for casting only the per-scan circles of :func:`cast_world`).
     """
     seg = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
     cir = (
@@ -60,7 +65,12 @@ def build_index(
         else np.asarray(circles, dtype=np.float64).reshape(-1, 3)
     )
     if len(seg) == 0 and len(cir) == 0:
-        raise SimError("ray casting: the world has no walls (0 segments, 0 circles)")
+        if not allow_empty:
+            raise SimError("ray casting: the world has no walls (0 segments, 0 circles)")
+        # an empty world (only per-scan circles will be cast): one empty cell
+        return SegmentIndex(
+            seg, cir, (0.0, 0.0), float(cell), (1, 1), np.zeros(2, np.int64), np.zeros(0, np.int64)
+        )
     if not (cell > 0 and math.isfinite(cell)):
         raise SimError(f"ray casting: cell size must be > 0 m, got {cell!r}")
     if not (np.isfinite(seg).all() and np.isfinite(cir).all()):

@@ -213,8 +213,7 @@ class GridWorld(World):
             # people on a grid map: cast them exactly and keep the nearer hit
             dyn = np.asarray(dynamic, dtype=np.float64)
             p = np.asarray(poses, dtype=np.float64)
-            far = np.array([[-1e6, -1e6, -1e6 + 1e-3, -1e6]])
-            idx = build_index(far, None, cell=1.0)
+            idx = build_index(np.zeros((0, 4)), None, allow_empty=True)
             r = np.minimum(r, cast_world(idx, p, angles, max_range=max_range, dynamic=dyn))
         return r
 
