@@ -18,7 +18,7 @@ BOX = np.array([[0, 0, 10, 0], [10, 0, 10, 6], [10, 6, 0, 6], [0, 6, 0, 0]], dty
 
 def _box_distance(x: float, y: float, a: np.ndarray, w: float = 10.0, h: float = 6.0) -> np.ndarray:
     dx, dy = np.cos(a), np.sin(a)
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", over="ignore"):
         tx = np.where(dx > 0, (w - x) / dx, np.where(dx < 0, -x / dx, np.inf))
         ty = np.where(dy > 0, (h - y) / dy, np.where(dy < 0, -y / dy, np.inf))
     return np.minimum(tx, ty)
