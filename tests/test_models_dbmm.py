@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sklearn.base import clone
 from sklearn.linear_model import LogisticRegression
 from sklearn.model_selection import GridSearchCV, GroupKFold
@@ -298,3 +300,36 @@ def test_model_level_interleaved_runs_and_wrong_width() -> None:
         model.predict_proba(X[:, :4])
     with pytest.raises(ModelError, match="NaN"):
         model.fit(np.full_like(X, np.nan), y)
+
+
+_FITTED: dict[str, DBMMClassifier] = {}
+
+
+def _fitted_model() -> DBMMClassifier:
+    if "m" not in _FITTED:
+        X, y, runs = markov_runs(length=60)
+        _FITTED["m"] = two_lr(weighting="uniform", prior="empirical").fit(X, y, runs)
+    return _FITTED["m"]
+
+
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    time_slice=st.integers(0, 4),
+    alpha=st.floats(0.0, 0.9),
+    n_rows=st.integers(1, 40),
+)
+@settings(max_examples=40, deadline=None)
+def test_online_fusion_equals_batch_for_any_mixture(seed, time_slice, alpha, n_rows) -> None:
+    # eq. 3 parameters are read at prediction time, so one fitted model serves all examples
+    model = _fitted_model().set_params(time_slice=time_slice, alpha=alpha)
+    rng = np.random.default_rng(seed)
+    mix = rng.dirichlet([0.3, 0.3, 0.3], size=n_rows)
+    mix[rng.random(n_rows) < 0.2] = [1.0, 0.0, 0.0]  # exact zeros too
+    runs = rng.integers(0, 3, size=n_rows)
+    batch = model._filter(mix, runs)
+    filt = model.online()
+    for r in np.unique(runs):
+        filt.reset()
+        rows = np.flatnonzero(runs == r)
+        online = np.array([filt.update_mixture(mix[i]) for i in rows])
+        np.testing.assert_array_equal(online, batch[rows])
