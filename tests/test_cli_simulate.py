@@ -30,7 +30,10 @@ def test_single_building_with_plot_and_layout(
     assert s.layout.n_beams == 360 and math.degrees(s.layout.angle_min) == pytest.approx(-90)
     assert s.range_max == 40.0 and s.meta["laser"]["noise_std"] == 0.02
     out = capsys.readouterr().out
-    assert "compact-2/run-2" in out and "doorway" in out
+    assert "compact-2: scans per class and run" in out and "run-2" in out
+    doorway_row = next(line for line in out.splitlines() if "doorway" in line)
+    counts = [int(v) for v in doorway_row.replace("│", " ").split()[1:]]
+    assert counts == [int((run.label_names == "doorway").sum()) for _, run in s.iter_runs()]
     with Image.open(tmp_path / "compact-2.png") as im:
         assert im.size[0] > 500
 
@@ -54,7 +57,7 @@ def test_default_suite(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         "synth-fr101.npz", "synth-fr52.npz", "synth-fr79.npz",
     ]  # fmt: skip
-    assert "synth-fr101/run-1" in capsys.readouterr().out
+    assert "synth-fr101: scans per class and run" in capsys.readouterr().out
 
 
 def test_map_with_inline_values(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:

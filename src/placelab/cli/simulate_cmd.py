@@ -82,19 +82,21 @@ def _laser(
     return las.with_(**changes) if changes else las
 
 
-def _table(sets: dict[str, ScanSet]) -> Table:
-    classes: list[str] = []
-    for s in sets.values():
-        classes += [c for c in s.class_names if c not in classes]
-    t = Table(title="simulated scans per class and run")
-    t.add_column("run")
-    t.add_column("scans", justify="right")
-    for c in classes:
-        t.add_column(c, justify="right")
-    for s in sets.values():
-        for run, counts in s.class_counts().items():
-            t.add_row(run, str(sum(counts.values())), *(str(counts.get(c, 0)) for c in classes))
-    return t
+def _tables(sets: dict[str, ScanSet]) -> list[Table]:
+    """One table per building: a row per class, a column per run (narrow enough for 80
+    columns even with the nine COLD classes)."""
+    tables = []
+    for name, s in sets.items():
+        counts = s.class_counts()
+        t = Table(title=f"{name}: scans per class and run")
+        t.add_column("class")
+        for run in counts:
+            t.add_column(run.removeprefix(f"{name}/"), justify="right")
+        for c in s.class_names:
+            t.add_row(c, *(str(counts[run].get(c, 0)) for run in counts))
+        t.add_row("[bold]all[/bold]", *(str(sum(counts[run].values())) for run in counts))
+        tables.append(t)
+    return tables
 
 
 def simulate(
@@ -183,6 +185,7 @@ def simulate(
 
             png = plot_building(s, output / f"{name.replace('/', '_')}.png")
             err.print(f"wrote {png}")
-    out.print(_table(sets))
+    for table in _tables(sets):
+        out.print(table)
     total = sum(len(s) for s in sets.values())
     err.print(f"{total} scans ({las.layout.describe()}) in {elapsed:.1f} s")
