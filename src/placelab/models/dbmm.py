@@ -141,7 +141,10 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
         _, counts = np.unique(y, return_counts=True)
         n_splits = int(min(cv, counts.max(), X.shape[0]))
         if n_splits < 2:
-            raise ModelError(f"out-of-fold entropies need >= 2 samples per class; got {counts}")
+            raise ModelError(
+                f"out-of-fold entropies need at least 2 samples of some class, got class counts "
+                f"{counts.tolist()}; pass X_val or use weighting='uniform'"
+            )
         folds = StratifiedKFold(n_splits=n_splits, shuffle=True, random_state=self.random_state)
         return list(folds.split(X, y))
 
