@@ -128,6 +128,20 @@ def test_labels_agree_with_geometry(compact) -> None:
         )
 
 
+def test_hall_label_inside_the_hall() -> None:
+    w = generate_building("hall", seed=2)
+    hall = next(r.polygon for r in w.regions if r.label == "hall")
+    rng = np.random.default_rng(1)
+    x0, y0, x1, y1 = hall.bounds
+    pts = rng.uniform((x0, y0), (x1, y1), (2000, 2))
+    inside = shapely.contains_xy(hall, pts[:, 0], pts[:, 1])
+    names = np.array([*w.class_names, ""])[w.label_codes(pts)]
+    assert inside.sum() > 500 and (names[inside] == "hall").all()
+    assert hall.area > 80.0
+    # the corridor side is an open front: no doorway on the way in
+    assert not (names == "doorway").any()
+
+
 def test_scan_labels_match_pose_regions(suite) -> None:
     s = suite["synth-fr101"]
     w = generate_building("hall", seed=101, name="synth-fr101")

@@ -112,17 +112,17 @@ def _layout(name: str, rng: np.random.Generator, size: float) -> tuple[list[_Spi
         a = _Spine(np.array([0.0, 0.0]), ex, la, wa)
         ub = _u(rng, (0.35, 0.65)) * la
         b = _Spine(
-            np.array([ub, wa / 2 - 0.01]), ey, _u(rng, (12.0, 15.0)) * size, _u(rng, (1.6, 2.0))
+            np.array([ub, wa / 2 - 0.01]), ey, _u(rng, (12.0, 15.0)) * size, _u(rng, (1.5, 2.0))
         )
         return [a, b], extra
     if name == "long":
         la, wa = _u(rng, (48.0, 56.0)) * size, _u(rng, (1.8, 2.4))
         a = _Spine(np.array([0.0, 0.0]), ex, la, wa)
-        wb = _u(rng, (1.6, 2.0))
+        wb = _u(rng, (1.5, 2.0))
         b = _Spine(np.array([la - wb / 2, -wa / 2 + 0.01]), -ey, _u(rng, (5.0, 8.0)), wb)
         return [a, b], extra
     if name == "hall":
-        la, wa = _u(rng, (34.0, 40.0)) * size, _u(rng, (2.4, 3.2))
+        la, wa = _u(rng, (34.0, 40.0)) * size, _u(rng, (2.6, 4.0))
         a = _Spine(np.array([0.0, 0.0]), ex, la, wa)
         ub = _u(rng, (0.15, 0.3)) * la
         b = _Spine(
