@@ -107,6 +107,7 @@ id = "III"
 title = "intra"
 protocol = "intra"
 methods = ["lr", "lr-weak"]
+figures = ["bars"]
 
 [[tables]]
 id = "IV"
@@ -121,4 +122,5 @@ id = "V"
 title = "cross"
 protocol = "cross"
 methods = ["lr"]
+figures = ["confusion"]
 """

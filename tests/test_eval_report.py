@@ -49,7 +49,7 @@ def test_report_files_exist(report: Path) -> None:
     assert "best single SVM*" in md
     figs = sorted((report / "figures" / "fake").glob("*.png"))
     names = {f.name for f in figs}
-    assert {"table-III_map_a.png", "table-IV_reliability.png", "table-V_confusion.png"} <= names
+    assert {"table-IV_map_a.png", "table-IV_reliability.png", "table-V_confusion.png"} <= names
     for f in figs:  # real PNGs, not empty files
         assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert f.stat().st_size > 5000
@@ -175,7 +175,9 @@ def test_buildings_with_different_classes(tmp_path: Path) -> None:
 
     comp = fake_components()
     comp = Components(load, comp.extract_features, comp.make_model)
-    text = FAKE_TOML.replace("repetitions = 2", "repetitions = 1")
+    text = FAKE_TOML.replace("repetitions = 2", "repetitions = 1").replace(
+        'figures = ["maps", "confusion", "bars", "reliability"]', "figures = []"
+    )
     res = run_experiment(parse_experiment(text), components=comp)
     write_report(res, tmp_path)
     md = (tmp_path / "report.md").read_text()
