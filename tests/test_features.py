@@ -306,6 +306,8 @@ def test_duplicate_vertices_are_dropped():
         (BeamLayout.from_fov(180.0, 2), [3.0, 5.0], "range_max"),
         (BeamLayout(0.0, math.pi / 2, 4), [1.0, np.nan, np.nan, np.nan], "zero"),
         (BeamLayout(0.0, math.pi / 2, 4), [np.nan] * 4, "zero"),
+        # beams 1e-17 rad apart: the angles round to one, so do the end points
+        (BeamLayout(1.0, 1e-17, 4), [2.0, 2.0, 2.0, 2.0], "range_max"),
     ],
 )
 def test_degenerate_polygons_give_zero_p_features(layout, ranges, policy):

@@ -126,7 +126,8 @@ def _scan_features(
     """The 50 features of one scan ``raw (N,)`` into ``out (50,)``.
 
     ``cosb``, ``sinb`` (N,): the beam directions; ``par``: ``(range_min, range_max, value of an
-    invalid reading, range cap)``; ``work``: scratch of :func:`work_shape`.
+    invalid reading, range cap, 1 if the beams are >= 1e-6 rad apart else 0)``; ``work``:
+    scratch of :func:`work_shape`.
     """
     qth = _REL_THRESHOLDS
     n = raw.shape[0]
@@ -225,11 +226,15 @@ def _scan_features(
     for i in range(n):
         x[i] = r[i] * cosb[i]
         y[i] = r[i] * sinb[i]
+    # Consecutive end points can only coincide at the sensor (r = 0): beams at least 1e-6 rad
+    # apart (par[4] = 1) at r > 0 differ in direction far beyond rounding. So the check is
+    # skipped when no range is 0, as under the default policy.
     n_dup = 0
-    for i in range(1, n):
-        n_dup += (x[i] == x[i - 1]) & (y[i] == y[i - 1])
+    if r_min <= 0.0 or par[4] == 0.0:
+        for i in range(1, n):
+            n_dup += (x[i] == x[i - 1]) & (y[i] == y[i - 1])
     k = n
-    if n_dup:  # rare: only zeroed readings coincide (distinct angles give distinct points)
+    if n_dup:
         k = 1
         for i in range(1, n):
             if x[i] != x[k - 1] or y[i] != y[k - 1]:
@@ -283,12 +288,39 @@ def _scan_features(
     else:
         cx = cx / (6.0 * area_s)
         cy = cy / (6.0 * area_s)
-    # arc length at each vertex (prefix sum; sequential)
-    acc_t = 0.0
-    for j in range(nv):
+    # arc length at each vertex: an exclusive prefix sum of the edge lengths, as four
+    # interleaved chains (a single chain waits on every addition), then the chunk offsets
+    nq = nv // 4
+    p0 = 0.0
+    p1 = 0.0
+    p2 = 0.0
+    p3 = 0.0
+    for j in range(nq):
+        l0 = t[j]
+        l1 = t[nq + j]
+        l2 = t[2 * nq + j]
+        l3 = t[3 * nq + j]
+        t[j] = p0
+        t[nq + j] = p1
+        t[2 * nq + j] = p2
+        t[3 * nq + j] = p3
+        p0 += l0
+        p1 += l1
+        p2 += l2
+        p3 += l3
+    acc_t = p0 + p1 + p2 + p3
+    for j in range(4 * nq, nv):  # the remainder, after the four chunks
         ln = t[j]
         t[j] = acc_t
         acc_t += ln
+    for j in range(nq, 2 * nq):
+        t[j] += p0
+    o2 = p0 + p1
+    for j in range(2 * nq, 3 * nq):
+        t[j] += o2
+    o3 = o2 + p2
+    for j in range(3 * nq, 4 * nq):
+        t[j] += o3
     # distances to the centroid
     s_dl = 0.0
     dl_max = 0.0

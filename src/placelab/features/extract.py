@@ -100,7 +100,8 @@ class FeatureExtractor:
         self._cosb = cosb
         self._sinb = sinb
         self._cyclic = bool(layout.is_cyclic)
-        self._par = np.array([self.range_min, self.range_max, repl, cap], dtype=np.float64)
+        spread = 1.0 if layout.angle_increment >= 1e-6 else 0.0
+        self._par = np.array([self.range_min, self.range_max, repl, cap, spread])
         # scratch of the single-scan path (so one scan costs no allocation; not thread-safe)
         self._work = np.empty(_kernels.work_shape(layout.n_beams))
 

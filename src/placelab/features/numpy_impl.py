@@ -62,7 +62,7 @@ def _count_below(v: np.ndarray, th: np.ndarray) -> np.ndarray:
 
 
 def _chunk(raw: np.ndarray, fx: FeatureExtractor) -> np.ndarray:
-    rmin, rmax, repl, cap = fx._par
+    rmin, rmax, repl, cap = fx._par[:4]
     m, n = raw.shape
     out = np.zeros((m, N_FEATURES))
     with np.errstate(invalid="ignore"):
