@@ -13,6 +13,16 @@ from placelab.io import write_scanset
 from test_io_rosbag import write_ros1, write_ros2
 
 
+@pytest.fixture(autouse=True)
+def _consoles_follow_capsys(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Let the CLI consoles write to the current sys.stdout/stderr (captured by capsys) even
+    if an earlier test left a file bound to them (rich keeps ``_file`` once it is set)."""
+    from placelab.cli import _common
+
+    monkeypatch.setattr(_common.out, "_file", None)
+    monkeypatch.setattr(_common.err, "_file", None)
+
+
 def _flat(text: str) -> str:
     """stderr without the console's line wrapping."""
     return " ".join(text.split())

@@ -12,6 +12,17 @@ from placelab.io import InputError, detect_format, read_scans
 from placelab.io.cold import COLD_COARSE, COLD_PLACES, read_cold, read_cold_labels
 from test_io_rosbag import write_ros1
 
+
+@pytest.fixture(autouse=True)
+def _consoles_follow_capsys(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Let the CLI consoles write to the current sys.stdout/stderr (captured by capsys) even
+    if an earlier test left a file bound to them (rich keeps ``_file`` once it is set)."""
+    from placelab.cli import _common
+
+    monkeypatch.setattr(_common.out, "_file", None)
+    monkeypatch.setattr(_common.err, "_file", None)
+
+
 SEQ = "cold-graphspn-annotations/cold-topomaps/Saarbrucken/seq1_cloudy1/nodes.dat"
 
 
