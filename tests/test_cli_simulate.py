@@ -100,3 +100,23 @@ def test_bad_options(
 ) -> None:
     assert main(["simulate", *args, "-o", str(tmp_path)]) == 2
     assert msg in capsys.readouterr().err
+
+
+def test_map_with_polygons_and_origin(tmp_path: Path) -> None:
+    occ = np.full((40, 60), 255, dtype=np.uint8)
+    occ[[0, -1], :] = 0
+    occ[:, [0, -1]] = 0
+    Image.fromarray(occ).save(tmp_path / "occ.png")
+    # origin (10, 20): the map covers x 10..16, y 20..24 m
+    (tmp_path / "poly.json").write_text(
+        '{"regions": [{"label": "A", "polygon": [[10, 20], [13, 20], [13, 24], [10, 24]]},'
+        ' {"label": "B", "polygon": [[13, 20], [16, 20], [16, 24], [13, 24]]}]}'
+    )
+    args = ["simulate", "--map", str(tmp_path / "occ.png"), "--resolution", "0.1", "--origin",
+            "10,20", "--labels", str(tmp_path / "poly.json"), "--values", "A=room,B=hall",
+            "-o", str(tmp_path / "out")]  # fmt: skip
+    assert main(args) == 0
+    s = read_scanset(tmp_path / "out" / "occ.npz")
+    assert set(s.class_names) == {"room", "hall"}
+    assert (s.poses[:, 0] > 10).all() and (s.poses[:, 1] > 20).all()
+    assert (s.label_names[s.poses[:, 0] < 12.9] == "room").all()

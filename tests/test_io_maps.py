@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -146,3 +147,38 @@ def test_real_freiburg_label_maps(datasets_raw: Path) -> None:
     # Fr101 carries two stray pixel values (79, 82): the default is to say so
     with pytest.raises(InputError, match=r"training_Fr101\.png.*79 \(1 px\), 82 \(1 px\)"):
         read_label_map(base / "training_maps/training_Fr101.png", FR, resolution=0.05)
+
+
+def test_label_polygons_generic_and_cold(tmp_path: Path) -> None:
+    from placelab.io import label_map_from_polygons, read_label_polygons
+
+    Image.fromarray(np.full((20, 40), 255, dtype=np.uint8)).save(tmp_path / "occ.png")
+    occ = read_occupancy_map(tmp_path / "occ.png", resolution=0.5, origin=(-10.0, 0.0, 0.0))
+    (tmp_path / "p.yaml").write_text(
+        "regions:\n"
+        "  - {label: room, polygon: [[-10, 0], [0, 0], [0, 10], [-10, 10]]}\n"
+        "  - {label: door, polygon: [[-1, 4], [1, 4], [1, 5], [-1, 5]]}\n"
+    )
+    regions = read_label_polygons(tmp_path / "p.yaml")
+    assert [r[0] for r in regions] == ["room", "door"]
+    lm = label_map_from_polygons(regions, {"room": "room", "door": "doorway"}, like=occ)
+    got = lm.lookup([[-5.0, 5.0], [-0.5, 4.5], [0.5, 4.5], [5.0, 5.0]])
+    # the smaller polygon (the door) wins where they overlap
+    assert got.tolist() == ["room", "doorway", "doorway", ""]
+    with pytest.raises(InputError, match=r"polygon labels \['door'\] are not in"):
+        label_map_from_polygons(regions, {"room": "room"}, like=occ)
+    edges = [
+        [[0, 0, 0], [4, 0, 0]],
+        [[4, 0, 0], [4, 3, 0]],
+        [[4, 3, 0], [0, 3, 0]],
+        [[0, 3, 0], [0, 0, 0]],
+    ]
+    (tmp_path / "labels.json").write_text(json.dumps({"rooms": {"1-CR-1": {"outline": edges}}}))
+    ((code, verts),) = read_label_polygons(tmp_path / "labels.json")
+    assert code == "CR" and verts.shape == (4, 2)
+    (tmp_path / "bad.json").write_text(json.dumps({"rooms": {"1-CR-1": {"outline": [[1, 2]]}}}))
+    with pytest.raises(InputError, match=r"bad\.json.*outline"):
+        read_label_polygons(tmp_path / "bad.json")
+    (tmp_path / "none.json").write_text("{}")
+    with pytest.raises(InputError, match=r"none\.json.*'regions'"):
+        read_label_polygons(tmp_path / "none.json")

@@ -101,3 +101,30 @@ def test_real_freiburg_maps_give_all_three_classes(datasets_raw: Path, building:
     assert s.layout.n_beams == 360 and s.range_max == pytest.approx(81.91)
     # scans were cast in a closed building: most beams hit something
     assert (s.ranges < s.range_max).mean() > 0.9
+
+
+def test_map_with_labelled_polygons(tmp_path: Path) -> None:
+    yaml_path, _ = _toy_map(tmp_path)
+    # world frame: origin (2, -1); rooms above y = 3.0 (image row 40), corridor below
+    (tmp_path / "poly.yaml").write_text(
+        "regions:\n"
+        "  - {label: R, polygon: [[2, 3.1], [14, 3.1], [14, 5], [2, 5]]}\n"
+        "  - {label: C, polygon: [[2, -1], [14, -1], [14, 3.0], [2, 3.0]]}\n"
+    )
+    s = simulate_map(yaml_path, tmp_path / "poly.yaml", {"R": "room", "C": "corridor"}, seed=2)
+    assert set(s.class_names) == {"room", "corridor"}
+    up = s.poses[:, 1] > 3.1
+    assert (s.label_names[up] == "room").all() and (
+        s.label_names[s.poses[:, 1] < 3.0] == "corridor"
+    ).all()
+
+
+@pytest.mark.shared
+@pytest.mark.slow
+def test_real_cold_polygons(datasets_raw: Path) -> None:
+    d = datasets_raw / "cold-graphspn-annotations/cold-groundtruth/Freiburg/groundtruth/seq1"
+    codes = {"CR": "corridor", "2PO": "two_person_office", "BA": "bathroom", "DW": "doorway",
+             "PT": "printer_area", "ST": "stairs"}  # fmt: skip
+    # map.yaml names map.pgm, which the snapshot lacks: read map.png with the YAML's geometry
+    s = simulate_map(d / "map.png", d / "labels.json", codes, resolution=0.02, origin=(-50, -50, 0))
+    assert {"corridor", "doorway"} <= set(s.class_names) and len(s.class_names) >= 4

@@ -5,8 +5,10 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
+from typing import Any
 
 import typer
+import yaml
 from rich.table import Table
 
 from placelab.cli._common import err, out
@@ -25,8 +27,11 @@ from placelab.sim import (
 )
 
 
-def _values(spec: str) -> dict[int, str | None]:
-    """``--values``: a YAML/JSON file, or inline ``77=room,115=corridor,179=doorway``."""
+def _values(spec: str, *, polygons: bool) -> dict[Any, str | None]:
+    """``--values``: a YAML/JSON file, or inline ``77=room,115=corridor,179=doorway``.
+
+    For labelled polygons (``polygons``) the keys are polygon labels (``CR=corridor,...``).
+    """
     if "=" in spec and not Path(spec).is_file():
         pairs = {}
         for part in spec.split(","):
@@ -34,8 +39,28 @@ def _values(spec: str) -> dict[int, str | None]:
             if not sep or not k.strip() or not v.strip():
                 raise SimError(f"--values: {part!r} is not VALUE=CLASS (e.g. 77=room)")
             pairs[k.strip()] = v.strip()
-        return parse_label_values(pairs, source="--values")
+        return dict(pairs) if polygons else parse_label_values(pairs, source="--values")
+    if polygons:
+        path = Path(spec)
+        if not path.is_file():
+            raise SimError(f"--values: no such file {spec!r} (expected LABEL: class lines)")
+        doc = yaml.safe_load(path.read_text())
+        if not isinstance(doc, dict) or not doc:
+            raise SimError(f"--values {spec}: expected a mapping of polygon label -> class")
+        return {str(k): (None if v is None else str(v)) for k, v in doc.items()}
     return read_label_values(spec)
+
+
+def _origin(spec: str | None) -> tuple[float, float, float] | None:
+    if spec is None:
+        return None
+    try:
+        parts = [float(v) for v in spec.split(",")]
+    except ValueError:
+        raise SimError(f"--origin: expected X,Y (m), got {spec!r}") from None
+    if len(parts) not in (2, 3):
+        raise SimError(f"--origin: expected X,Y (m), got {spec!r}")
+    return (parts[0], parts[1], parts[2] if len(parts) == 3 else 0.0)
 
 
 def _laser(
@@ -112,13 +137,18 @@ def simulate(
     map_path: Path | None = typer.Option(
         None, "--map", help="Occupancy map: ROS map YAML, or an image (with --resolution)."
     ),
-    labels: Path | None = typer.Option(None, "--labels", help="Label image of the map's size."),
+    labels: Path | None = typer.Option(
+        None, "--labels", help="Label image of the map's size, or labelled polygons (.json/.yaml)."
+    ),
     values: str | None = typer.Option(
         None,
         "--values",
         help="Label value -> class: YAML/JSON file or inline 77=room,115=corridor,179=doorway.",
     ),
     resolution: float | None = typer.Option(None, "--resolution", help="Map m/pixel (image maps)."),
+    origin: str | None = typer.Option(
+        None, "--origin", help="Map origin X,Y (m) of the lower-left pixel (image maps)."
+    ),
     unknown_labels: str = typer.Option(
         "error", "--unknown-labels", help="Label values not in --values: error or unlabeled."
     ),
@@ -159,12 +189,13 @@ def simulate(
         s = simulate_map(
             map_path,
             labels,
-            _values(values),
+            _values(values, polygons=labels.suffix.lower() in (".json", ".yaml", ".yml")),
             seed=seed,
             n_runs=runs,
             laser=las,
             scale=scale,
             resolution=resolution,
+            origin=_origin(origin),
             unknown=unknown_labels,
         )
         sets = {str(s.meta["building"]): s}

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -404,4 +404,130 @@ def read_label_map(
         codes[bad] = -1
     return LabelMap(
         codes=codes, class_names=tuple(names), resolution=res, origin=org, source=str(image_path)
+    )
+
+
+def read_label_polygons(path: str | Path) -> list[tuple[str, NDArray[np.float64]]]:
+    """Labelled polygons (world coordinates, m) from a JSON or YAML file.
+
+    Two layouts are read:
+
+    * ``{"regions": [{"label": "room", "polygon": [[x, y], ...]}, ...]}``;
+    * COLD ground truth ``labels.json``: ``{"rooms": {"<floor>-<CODE>-<n>": {"outline":
+      [[[x0, y0, z], [x1, y1, z]], ...]}}}`` (outline = the polygon's edges); the label is
+      ``CODE`` (e.g. ``CR``, ``1PO``, ``DW``).
+
+    Returns ``[(label, (K, 2) vertices), ...]`` in file order.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("no such file (expected labelled polygons, JSON or YAML)", path=path)
+    try:
+        text = path.read_text()
+        doc = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
+    except (json.JSONDecodeError, yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot parse labelled polygons ({exc})", path=path) from None
+    out: list[tuple[str, NDArray[np.float64]]] = []
+    if isinstance(doc, dict) and isinstance(doc.get("regions"), list):
+        for k, reg in enumerate(doc["regions"]):
+            if not isinstance(reg, dict) or "label" not in reg or "polygon" not in reg:
+                raise InputError(
+                    f"regions[{k}]: expected {{label: ..., polygon: [[x, y], ...]}}, got {reg!r}",
+                    path=path,
+                )
+            out.append((str(reg["label"]), _vertices(reg["polygon"], f"regions[{k}]", path)))
+    elif isinstance(doc, dict) and isinstance(doc.get("rooms"), dict):
+        for rid, room in doc["rooms"].items():
+            parts = str(rid).split("-")
+            if len(parts) < 3 or not isinstance(room, dict) or "outline" not in room:
+                raise InputError(
+                    f"rooms[{rid!r}]: expected id <floor>-<CODE>-<n> with an 'outline'", path=path
+                )
+            try:
+                edges = np.asarray(room["outline"], dtype=np.float64)
+            except (TypeError, ValueError):
+                raise InputError(
+                    f"rooms[{rid!r}].outline: not a list of edges", path=path
+                ) from None
+            if edges.ndim != 3 or edges.shape[1] != 2 or edges.shape[2] < 2:
+                raise InputError(
+                    f"rooms[{rid!r}].outline: expected edges [[x0, y0, z], [x1, y1, z]], got "
+                    f"shape {edges.shape}",
+                    path=path,
+                )
+            out.append(("-".join(parts[1:-1]), _vertices(edges[:, 0, :2], f"rooms[{rid!r}]", path)))
+    else:
+        raise InputError(
+            "expected a mapping with 'regions' (list of {label, polygon}) or 'rooms' (COLD "
+            "labels.json)",
+            path=path,
+        )
+    if not out:
+        raise InputError("no labelled polygons in the file", path=path)
+    return out
+
+
+def _vertices(value: Any, where: str, path: Path) -> NDArray[np.float64]:
+    try:
+        v = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"{where}: polygon is not a list of [x, y] points", path=path) from None
+    if v.ndim != 2 or v.shape[1] < 2 or len(v) < 3 or not np.isfinite(v).all():
+        raise InputError(
+            f"{where}: expected at least 3 finite [x, y] points, got shape {v.shape}", path=path
+        )
+    return v[:, :2]
+
+
+def label_map_from_polygons(
+    regions: Sequence[tuple[str, ArrayLike]],
+    classes: Mapping[str, str | None],
+    *,
+    like: OccupancyMap,
+    source: str = "",
+) -> LabelMap:
+    """Rasterise labelled polygons onto a map's grid (a cell takes the label of its centre).
+
+    Args:
+        regions: ``[(label, (K, 2) vertices in m), ...]`` (e.g. from :func:`read_label_polygons`).
+        classes: polygon label -> class name (None: no label); a label missing from it is an
+            error naming the missing labels.
+        like: the occupancy map whose grid the labels go on.
+
+    Where polygons overlap, the smaller one wins (doorways and alcoves drawn over rooms).
+    """
+    import shapely
+
+    missing = sorted({lab for lab, _ in regions} - set(classes))
+    if missing:
+        raise InputError(
+            f"polygon labels {missing} are not in the class mapping {sorted(classes)}",
+            path=source or None,
+        )
+    names: list[str] = []
+    for c in classes.values():
+        if c is not None and c not in names:
+            names.append(str(c))
+    polys = [(lab, shapely.Polygon(np.asarray(v, dtype=np.float64))) for lab, v in regions]
+    polys = [(lab, p if p.is_valid else p.buffer(0)) for lab, p in polys]
+    polys.sort(key=lambda lp: -lp[1].area)
+    h, w = like.shape
+    codes = np.full((h, w), -1, dtype=np.int64)
+    res, (ox, oy) = like.resolution, like.origin[:2]
+    for lab, poly in polys:
+        cls = classes[lab]
+        if cls is None or poly.is_empty:
+            continue
+        x0, y0, x1, y1 = poly.bounds
+        c0, c1 = max(int((x0 - ox) / res), 0), min(int((x1 - ox) / res) + 1, w)
+        r0, r1 = max(int((y0 - oy) / res), 0), min(int((y1 - oy) / res) + 1, h)
+        if c0 >= c1 or r0 >= r1:
+            continue
+        gx, gy = np.meshgrid(
+            ox + (np.arange(c0, c1) + 0.5) * res, oy + (np.arange(r0, r1) + 0.5) * res
+        )
+        inside = shapely.contains_xy(poly, gx.ravel(), gy.ravel()).reshape(gx.shape)
+        codes[r0:r1, c0:c1][inside] = names.index(cls)
+    return LabelMap(
+        codes=codes, class_names=tuple(names), resolution=res, origin=like.origin, source=source
     )

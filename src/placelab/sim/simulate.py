@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -215,33 +215,53 @@ def simulate_suite(
     return out
 
 
+_POLYGON_SUFFIXES = (".json", ".yaml", ".yml")
+
+
 def simulate_map(
     map_path: str | Path,
     label_image: str | Path,
-    values: Mapping[int, str | None],
+    values: Mapping[Any, str | None],
     *,
     seed: int = 0,
     n_runs: int = 2,
     laser: LaserConfig | str | None = None,
     scale: float = 1.0,
     resolution: float | None = None,
+    origin: tuple[float, float, float] | None = None,
     name: str | None = None,
-    unknown: str = "error",
+    unknown: Literal["error", "unlabeled"] = "error",
 ) -> ScanSet:
-    """Scans of runs through a real occupancy map with a label image.
+    """Scans of runs through a real occupancy map with a label image or labelled polygons.
 
     Args:
-        map_path: ROS map_server YAML, or an occupancy image (then ``resolution`` is needed).
-        label_image: image of the same size as the map; pixel value -> class via ``values``.
-        values: pixel value -> class name (None: no label).
+        map_path: ROS map_server YAML, or an occupancy image (then ``resolution`` is needed and
+            ``origin`` defaults to (0, 0, 0)).
+        label_image: image of the same size as the map (pixel value -> class via ``values``),
+            or a JSON/YAML file of labelled polygons in world coordinates (see
+            :func:`placelab.io.read_label_polygons`; ``values`` then maps polygon labels, e.g.
+            COLD codes ``CR``, ``1PO``, to classes).
+        values: pixel value (or polygon label) -> class name (None: no label).
         resolution: m/pixel when ``map_path`` is an image (0.05 for the ipa Freiburg maps).
+        origin: world ``(x, y, yaw)`` of the map's lower-left pixel, overriding the YAML's.
         unknown: label pixel values missing from ``values``: ``"error"`` or ``"unlabeled"``.
     """
-    from placelab.io.maps import read_label_map, read_occupancy_map
+    from placelab.io.maps import (
+        label_map_from_polygons,
+        read_label_map,
+        read_label_polygons,
+        read_occupancy_map,
+    )
     from placelab.sim.mapworld import grid_world
 
-    occ = read_occupancy_map(map_path, resolution=resolution)
-    labels = read_label_map(label_image, values, like=occ, unknown=unknown)
+    occ = read_occupancy_map(map_path, resolution=resolution, origin=origin)
+    if Path(label_image).suffix.lower() in _POLYGON_SUFFIXES:
+        classes = {str(k): v for k, v in values.items()}
+        labels = label_map_from_polygons(
+            read_label_polygons(label_image), classes, like=occ, source=str(label_image)
+        )
+    else:
+        labels = read_label_map(label_image, values, like=occ, unknown=unknown)
     world = grid_world(occ, labels)
     bname = name or Path(map_path).stem
     return scan_world(
