@@ -252,8 +252,6 @@ def _scan_features(
     per = 0.0
     cx = 0.0
     cy = 0.0
-    sx = 0.0
-    sy = 0.0
     x[nv] = x[0]  # closing vertex, so the edge loop has no wrap-around branch
     y[nv] = y[0]
     for j in range(nv):
@@ -269,8 +267,6 @@ def _scan_features(
         per += ln
         cx += (x0 + x1) * cr
         cy += (y0 + y1) * cr
-        sx += x0
-        sy += y0
         # ln > 0 as duplicates are gone, unless ex^2 + ey^2 underflowed (sub-1e-154 m edges)
         inv = 1.0 / ln if ln > 0.0 else 0.0
         ux[j + 1] = ex * inv
@@ -283,8 +279,13 @@ def _scan_features(
     area_s = 0.5 * a2
     area = abs(area_s)
     if area < 1e-9:
-        cx = sx / nv
-        cy = sy / nv
+        cx = 0.0  # (rare) the mean of the vertices
+        cy = 0.0
+        for j in range(nv):
+            cx += x[j]
+            cy += y[j]
+        cx /= nv
+        cy /= nv
     else:
         cx = cx / (6.0 * area_s)
         cy = cy / (6.0 * area_s)
