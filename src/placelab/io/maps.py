@@ -279,6 +279,17 @@ def read_occupancy_map(
     )
 
 
+def _load_doc(path: Path, what: str) -> Any:
+    """The parsed content of a JSON (by suffix) or YAML file; errors name the file and ``what``."""
+    if not path.is_file():
+        raise InputError(f"no such file (expected {what})", path=path)
+    try:
+        text = path.read_text()
+        return json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
+    except (json.JSONDecodeError, yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot parse {what} ({exc})", path=path) from None
+
+
 def read_label_values(path: str | Path) -> dict[int, str | None]:
     """A value -> class mapping from a small YAML or JSON file.
 
@@ -287,13 +298,7 @@ def read_label_values(path: str | Path) -> dict[int, str | None]:
     without a label.
     """
     path = Path(path)
-    if not path.is_file():
-        raise InputError("no such file (expected a YAML/JSON value -> class mapping)", path=path)
-    try:
-        text = path.read_text()
-        doc = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
-    except (json.JSONDecodeError, yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot parse the value mapping ({exc})", path=path) from None
+    doc = _load_doc(path, "a YAML/JSON value -> class mapping")
     if not isinstance(doc, dict) or not doc:
         raise InputError("expected a non-empty mapping of pixel value -> class name", path=path)
     return parse_label_values(doc, source=str(path))
@@ -420,13 +425,7 @@ def read_label_polygons(path: str | Path) -> list[tuple[str, NDArray[np.float64]
     Returns ``[(label, (K, 2) vertices), ...]`` in file order.
     """
     path = Path(path)
-    if not path.is_file():
-        raise InputError("no such file (expected labelled polygons, JSON or YAML)", path=path)
-    try:
-        text = path.read_text()
-        doc = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
-    except (json.JSONDecodeError, yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot parse labelled polygons ({exc})", path=path) from None
+    doc = _load_doc(path, "labelled polygons, JSON or YAML")
     out: list[tuple[str, NDArray[np.float64]]] = []
     if isinstance(doc, dict) and isinstance(doc.get("regions"), list):
         for k, reg in enumerate(doc["regions"]):
