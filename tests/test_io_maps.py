@@ -65,6 +65,7 @@ def test_missing_image_names_yaml_and_image(tmp_path: Path) -> None:
         ("image: map.pgm\nresolution: 0.1\norigin: [1, 2]\n", r"origin.*\[x, y, yaw\]"),
         ("image: map.pgm\nresolution: 0.1\norigin: [0, 0, 0.5]\n", "yaw"),
         ("image: [\n", "not valid YAML"),
+        ("image: map.pgm\nresolution: 0.1\nmode: raw\n", "mode.*raw"),
     ],
 )
 def test_bad_yaml_fields(tmp_path: Path, text: str, match: str) -> None:

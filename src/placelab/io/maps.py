@@ -9,10 +9,11 @@ A ROS map YAML names the image and its geometry::
     occupied_thresh: 0.65
     free_thresh: 0.196
 
-As in map_server (trinary mode), a pixel of grey value ``v`` has occupancy probability
-``p = (255 - v) / 255`` (``v / 255`` when ``negate`` is 1): occupied when ``p >
-occupied_thresh``, free when ``p < free_thresh``, unknown otherwise. Grids here are stored with
-row 0 at the *bottom* (``y = origin_y``), i.e. the image flipped upside down, so that
+As in map_server (``mode: trinary``, the default; ``scale`` is read the same way, as only
+occupied/free/unknown matter here; ``raw`` is refused), a pixel of grey value ``v`` has
+occupancy probability ``p = (255 - v) / 255`` (``v / 255`` when ``negate`` is 1): occupied when
+``p > occupied_thresh``, free when ``p < free_thresh``, unknown otherwise. Grids here are
+stored with row 0 at the *bottom* (``y = origin_y``), i.e. the image flipped upside down, so that
 ``cell (row, col)`` covers ``x in origin_x + [col, col + 1) * res``,
 ``y in origin_y + [row, row + 1) * res``. The origin's yaw is recorded but must be 0 (as
 map_server assumes in practice).
@@ -244,6 +245,11 @@ def read_occupancy_map(
     if abs(origin[2]) > 1e-9:
         raise InputError(
             f"field 'origin': yaw {origin[2]!r} rad is not supported; expected 0", path=path
+        )
+    mode = doc.get("mode", "trinary")
+    if mode not in ("trinary", "scale"):
+        raise InputError(
+            f"field 'mode': {mode!r} is not supported; expected trinary or scale", path=path
         )
     neg = bool(doc.get("negate", 0)) if negate is None else bool(negate)
     occ_t = (

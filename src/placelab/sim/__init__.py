@@ -15,6 +15,7 @@ from placelab.sim.buildings import generate_building
 from placelab.sim.errors import SimError
 from placelab.sim.laser import LASER_PRESETS, LaserConfig, laser_preset
 from placelab.sim.mapworld import grid_world
+from placelab.sim.plot import plot_building
 from placelab.sim.rooms import COLD_KINDS, FR_KINDS, STYLES, BuildingStyle, RoomKind, get_style
 from placelab.sim.simulate import (
     SUITES,
@@ -45,6 +46,7 @@ __all__ = [
     "get_style",
     "grid_world",
     "laser_preset",
+    "plot_building",
     "scan_world",
     "simulate_building",
     "simulate_map",
