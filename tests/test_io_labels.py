@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from PIL import Image
 
 from placelab.io import InputError, apply_label_csv, labels_from_map, read_carmen
-from placelab.io.labels import read_labelled_map, read_labels_for
+from placelab.io.labels import labels_from_polygons, read_labelled_map, read_labels_for
 from placelab.scan import UNLABELED, BeamLayout, ScanSet
 
 
@@ -160,3 +162,34 @@ def test_malformed_csv_raises_only_input_error(tmp_path: Path, rows: list[list[s
     except InputError:
         return
     assert len(out) == 6
+
+
+@pytest.mark.shared
+def test_labels_from_cold_room_polygons(datasets_raw: Path) -> None:
+    gt = datasets_raw / "cold-graphspn-annotations/cold-groundtruth/Saarbrucken/groundtruth"
+    path = gt / "seq1/labels.json"
+    rooms = json.loads(path.read_text())["rooms"]
+    # one pose at a point inside each room polygon, and one far outside
+    pts, want = [], []
+    for rid, room in rooms.items():
+        poly = shapely.Polygon([e[0][:2] for e in room["outline"]]).buffer(0)
+        p = poly.representative_point()
+        code = rid.split("-")[1]
+        others = [
+            shapely.Polygon([e[0][:2] for e in r["outline"]]).buffer(0)
+            for k, r in rooms.items()
+            if k != rid
+        ]
+        if any(o.contains(p) and o.area < poly.area for o in others):
+            continue  # covered by a smaller room: that one wins
+        pts.append([p.x, p.y, 0.0])
+        want.append({"CR": "corridor", "DW": "doorway"}.get(code, "room"))
+    pts.append([1e4, 1e4, 0.0])
+    want.append("")
+    m = len(pts)
+    scans = ScanSet(np.ones((m, 4)), BeamLayout.from_fov(180.0, 4), range_max=10.0, poses=pts)
+    out = read_labels_for(scans, path)
+    assert out.label_names.tolist() == want
+    assert {"corridor", "doorway", "room"} <= set(out.class_names)
+    with pytest.raises(InputError, match="need scan poses"):
+        labels_from_polygons(_scans(poses=False), path)

@@ -301,9 +301,55 @@ def read_labelled_map(path: str | Path) -> Any:
     )
 
 
-def read_labels_for(scans: ScanSet, path: str | Path, **options: Any) -> ScanSet:
-    """Label ``scans`` from ``path``: a labelled map (YAML / label image) or else a CSV."""
+def labels_from_polygons(
+    scans: ScanSet,
+    path: str | Path,
+    *,
+    mapping: Mapping[str, str | None] | None = None,
+) -> ScanSet:
+    """A copy of ``scans`` labelled by the polygon each scan's ``(x, y)`` lies in.
+
+    ``path``: labelled polygons read by ``placelab.io.maps.read_label_polygons`` — a
+    ``{"regions": [{"label", "polygon"}]}`` JSON/YAML, or a COLD ground-truth ``labels.json``
+    (room polygons ``<floor>-<CODE>-<n>``, in the COLD map frame). Where polygons overlap the
+    smallest wins (doorways drawn over rooms). COLD codes are mapped with
+    ``placelab.io.cold.COLD_COARSE`` when every label is a COLD code, unless ``mapping`` is
+    given; other labels are used as they are (lower-cased). Scans without a pose or outside
+    every polygon are unlabeled.
+    """
+    import shapely
+
+    from placelab.io.cold import COLD_COARSE
+    from placelab.io.maps import read_label_polygons
+
     path = Path(path)
+    if scans.poses is None or not scans.has_poses:
+        raise InputError("labels from polygons need scan poses, but the input has none",
+                         path=path)  # fmt: skip
+    regions = read_label_polygons(path)
+    if mapping is None and all(lab.upper() in COLD_COARSE for lab, _ in regions):
+        mapping = {k.lower(): v for k, v in COLD_COARSE.items()}
+    polys = [shapely.Polygon(v) for _, v in regions]
+    polys = [p if p.is_valid else p.buffer(0) for p in polys]
+    order = np.argsort([p.area for p in polys], kind="stable")[::-1]  # small ones last: win
+    xy = scans.poses[:, :2]
+    ok = np.isfinite(xy).all(axis=1)
+    names = np.full(len(scans), "", dtype=object)
+    for k in order:
+        inside = np.zeros(len(scans), dtype=bool)
+        inside[ok] = shapely.contains_xy(polys[k], xy[ok, 0], xy[ok, 1])
+        names[inside] = _clean(regions[k][0], mapping)
+    labelled = scans.with_labels(names.astype(str), class_names=sorted({s for s in names if s}))
+    labelled.meta["labels_source"] = str(path)
+    return labelled
+
+
+def read_labels_for(scans: ScanSet, path: str | Path, **options: Any) -> ScanSet:
+    """Label ``scans`` from ``path``: labelled polygons (``.json``), a labelled map (YAML /
+    label image) or else a CSV."""
+    path = Path(path)
+    if path.suffix.lower() == ".json":
+        return labels_from_polygons(scans, path, **options)
     if path.suffix.lower() in _MAP_SUFFIXES:
         return labels_from_map(scans, read_labelled_map(path), **options)
     return apply_label_csv(scans, path, **options)
