@@ -70,6 +70,7 @@ class FeatureExtractor:
         "_cosb",
         "_cyclic",
         "_par",
+        "_shape1",
         "_sinb",
         "_work",
         "config",
@@ -100,6 +101,7 @@ class FeatureExtractor:
         self._cosb = cosb
         self._sinb = sinb
         self._cyclic = bool(layout.is_cyclic)
+        self._shape1 = (layout.n_beams,)
         spread = 1.0 if layout.angle_increment >= 1e-6 else 0.0
         self._par = np.array([self.range_min, self.range_max, repl, cap, spread])
         # scratch of the single-scan path (so one scan costs no allocation; not thread-safe)
@@ -118,10 +120,18 @@ class FeatureExtractor:
 
     def __call__(self, ranges: ArrayLike) -> NDArray[np.float64]:
         """The 50 features of one scan ``ranges (N,)`` (m) as a ``(50,)`` float64 array."""
-        r = self._as_ranges(ranges, 1)
+        r = ranges
+        # fast path for what an online filter passes (checks cost ~1 us of a ~10 us call)
+        if not (
+            type(r) is np.ndarray
+            and r.dtype == np.float64
+            and r.shape == self._shape1
+            and r.flags.c_contiguous
+        ):
+            r = self._as_ranges(ranges, 1)
         out = np.empty((1, N_FEATURES))
         _kernels.batch_features(
-            r.reshape(1, -1), self._cosb, self._sinb, self._cyclic, self._par, self._work, out
+            r[None], self._cosb, self._sinb, self._cyclic, self._par, self._work, out
         )
         return out[0]
 
