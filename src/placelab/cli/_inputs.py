@@ -61,8 +61,8 @@ LabelsOpt = Annotated[
     Path | None,
     typer.Option(
         "--labels",
-        help="Labels: a CSV (scan_index or timestamp, label) or a labelled map (looked up at "
-        "each scan's pose).",
+        help="Labels: a CSV (scan_index or timestamp, label), a labelled map YAML/image or "
+        "labelled polygons .json (COLD labels.json), the last two looked up at each pose.",
     ),
 ]
 LayoutOpt = Annotated[
