@@ -93,6 +93,7 @@ def test_map_with_inline_values(tmp_path: Path, capsys: pytest.CaptureFixture) -
         (["--map", "m.yaml"], "--map needs --labels"),
         (["--fov", "180", "--increment", "1"], "--fov cannot"),
         (["--building", "compact", "--beams", "800"], "cover more than 360"),
+        (["--size", "2"], "--size 2 goes with --building"),
     ],
 )
 def test_bad_options(

@@ -179,6 +179,8 @@ def simulate(
         raise SimError("give one of --suite, --building or --map")
     if (labels is not None or values is not None) and map_path is None:
         raise SimError("--labels and --values go with --map")
+    if size != 1.0 and building is None:
+        raise SimError(f"--size {size:g} goes with --building (suites and maps have fixed sizes)")
     las = _laser(laser, angle_min, increment, beams, fov, max_range, noise, people, p_invalid)
     t0 = time.perf_counter()
     if map_path is not None:
