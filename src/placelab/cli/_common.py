@@ -7,4 +7,4 @@ from rich.console import Console
 #: Tables and results go to stdout, so they can be piped.
 out = Console(highlight=False, soft_wrap=True)
 #: Progress bars, warnings and errors go to stderr.
-err = Console(stderr=True, highlight=False)
+err = Console(stderr=True, highlight=False, soft_wrap=True)  # error lines stay whole
