@@ -71,7 +71,7 @@ def test_same_seed_same_arrays_other_seed_differs() -> None:
     a = simulate_building("compact", seed=3, n_runs=1)
     b = simulate_building("compact", seed=3, n_runs=1)
     c = simulate_building("compact", seed=4, n_runs=1)
-    assert np.array_equal(a.ranges, b.ranges, equal_nan=True)
+    assert a.ranges.tobytes() == b.ranges.tobytes()  # same bytes, not just close
     assert np.array_equal(a.poses, b.poses)
     assert np.array_equal(a.labels, b.labels) and np.array_equal(a.timestamps, b.timestamps)
     assert a.meta == b.meta

@@ -128,3 +128,12 @@ def test_real_cold_polygons(datasets_raw: Path) -> None:
     # map.yaml names map.pgm, which the snapshot lacks: read map.png with the YAML's geometry
     s = simulate_map(d / "map.png", d / "labels.json", codes, resolution=0.02, origin=(-50, -50, 0))
     assert {"corridor", "doorway"} <= set(s.class_names) and len(s.class_names) >= 4
+
+
+def test_io_labels_from_map_agrees_with_simulated_labels(tmp_path: Path) -> None:
+    from placelab.io import labels_from_map, read_label_map, read_occupancy_map
+
+    yaml_path, lab = _toy_map(tmp_path)
+    s = simulate_map(yaml_path, lab, FR, seed=3, n_runs=1)
+    lm = read_label_map(lab, FR, like=read_occupancy_map(yaml_path))
+    assert (labels_from_map(s, lm).label_names == s.label_names).all()
