@@ -517,3 +517,21 @@ def test_numpy_baseline_equals_the_kernel(layout, config):
     np.testing.assert_array_equal(x[:, GAPS], y[:, GAPS])
     np.testing.assert_array_equal(x[:, REL_GAPS], y[:, REL_GAPS])
     np.testing.assert_allclose(x, y, rtol=1e-9, atol=1e-9)
+
+
+def test_every_path_runs_one_compiled_kernel(small_scans):
+    """Read-only ScanSet columns, writable arrays, float32, single scans: one specialisation,
+    so the (slow) numba compile happens once per process, or never with a warm cache."""
+    from placelab.features import _kernels
+
+    layout = small_scans.layout
+    r = np.array(small_scans.ranges)
+    extract_features(small_scans)
+    compute_features(r, layout, 0.02, 30.0)
+    compute_features(r.astype(np.float32), layout, 0.02, 30.0)
+    compute_features(r[:, ::-1].T.T, layout, 0.02, 30.0)  # non-contiguous
+    fx = FeatureExtractor(layout, 0.02, 30.0)
+    fx(r[0])
+    fx(small_scans.ranges[1])
+    fx(list(r[2]))
+    assert len(_kernels.batch_features.signatures) == 1

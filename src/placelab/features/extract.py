@@ -51,6 +51,14 @@ def _check_limits(range_min: float, range_max: float) -> tuple[float, float]:
     return rmin, rmax
 
 
+def _readonly(a: np.ndarray) -> np.ndarray:
+    """A read-only view: numba compiles a separate kernel for read-only arrays (ScanSet's
+    columns are read-only), so every input is passed as one, and the kernel compiles once."""
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
 class FeatureExtractor:
     """The features of scans of one beam layout and range limits, set up once.
 
@@ -70,6 +78,8 @@ class FeatureExtractor:
         "_cosb",
         "_cyclic",
         "_par",
+        "_scan_ro",
+        "_scan_w",
         "_shape1",
         "_sinb",
         "_work",
@@ -106,6 +116,8 @@ class FeatureExtractor:
         self._par = np.array([self.range_min, self.range_max, repl, cap, spread])
         # scratch of the single-scan path (so one scan costs no allocation; not thread-safe)
         self._work = np.empty(_kernels.work_shape(layout.n_beams))
+        self._scan_w = np.empty((1, layout.n_beams))  # the single scan, written here ...
+        self._scan_ro = _readonly(self._scan_w)  # ... and passed as this (one kernel type)
 
     def _as_ranges(self, ranges: ArrayLike, ndim: int) -> np.ndarray:
         r = np.ascontiguousarray(ranges, dtype=np.float64)
@@ -120,18 +132,14 @@ class FeatureExtractor:
 
     def __call__(self, ranges: ArrayLike) -> NDArray[np.float64]:
         """The 50 features of one scan ``ranges (N,)`` (m) as a ``(50,)`` float64 array."""
-        r = ranges
-        # fast path for what an online filter passes (checks cost ~1 us of a ~10 us call)
-        if not (
-            type(r) is np.ndarray
-            and r.dtype == np.float64
-            and r.shape == self._shape1
-            and r.flags.c_contiguous
-        ):
-            r = self._as_ranges(ranges, 1)
+        # an ndarray of the right shape is copied into the scan buffer as it is (any float
+        # dtype, any strides); anything else is validated first
+        if not (type(ranges) is np.ndarray and ranges.shape == self._shape1):
+            ranges = self._as_ranges(ranges, 1)
+        self._scan_w[0] = ranges
         out = np.empty((1, N_FEATURES))
         _kernels.batch_features(
-            r[None], self._cosb, self._sinb, self._cyclic, self._par, self._work, out
+            self._scan_ro, self._cosb, self._sinb, self._cyclic, self._par, self._work, out
         )
         return out[0]
 
@@ -140,7 +148,7 @@ class FeatureExtractor:
 
         ``parallel=True`` splits large batches over numba's threads (``NUMBA_NUM_THREADS``).
         """
-        r = self._as_ranges(ranges, 2)
+        r = _readonly(self._as_ranges(ranges, 2))
         out = np.empty((r.shape[0], N_FEATURES))
         if parallel and r.shape[0] >= _PARALLEL_MIN_SCANS and numba.get_num_threads() > 1:
             n_chunks = min(r.shape[0], 4 * numba.get_num_threads())
