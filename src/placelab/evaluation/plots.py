@@ -21,6 +21,12 @@ def _plt() -> Any:
     return plt
 
 
+def _layout(fig: Any) -> None:
+    """tight_layout that leaves ~0.45 inch at the top for the suptitle (any figure height)."""
+    top = 1.0 - 0.45 / fig.get_figheight()
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, top))
+
+
 def _save(fig: Any, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=90, bbox_inches="tight")
@@ -87,7 +93,7 @@ def plot_run_map(
         ax.set_ylim(ys[:, 0].min(), ys[:, 1].max())
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
+    _layout(fig)
     return _save(fig, path)
 
 
@@ -136,7 +142,7 @@ def plot_confusions(
         ax.set_title(label, fontsize=8)
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    _layout(fig)
     return _save(fig, path)
 
 
@@ -184,7 +190,7 @@ def plot_class_bars(
         ax.legend(fontsize=6, loc="lower left", framealpha=0.8)
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    _layout(fig)
     return _save(fig, path)
 
 
