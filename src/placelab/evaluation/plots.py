@@ -187,7 +187,9 @@ def plot_class_bars(
         ax.set_ylabel(f"{metric} [%]")
         ax.set_title(label, fontsize=9)
         ax.grid(axis="y", alpha=0.3)
-        ax.legend(fontsize=6, loc="lower left", framealpha=0.8)
+        ax.legend(
+            fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=min(4, len(methods))
+        )
     if title:
         fig.suptitle(title, fontsize=10)
     _layout(fig)
