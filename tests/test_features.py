@@ -483,6 +483,8 @@ def test_errors_name_what_was_received():
         compute_features(np.ones((1, 360)), CIRCLE_360, 0.0, math.nan)
     with pytest.raises(FeatureError, match=r"range_max: got 1\.0 m, expected a finite value > "):
         compute_features(np.ones((1, 360)), CIRCLE_360, 2.0, 1.0)
+    with pytest.raises(FeatureError, match=r"expected at most 1e\+15 m"):
+        compute_features(np.ones((1, 360)), CIRCLE_360, 0.0, 1e300)
     with pytest.raises(FeatureError, match=r"range_min: got -1\.0"):
         compute_features(np.ones((1, 360)), CIRCLE_360, -1.0, 30.0)
     with pytest.raises(FeatureError, match="layout: expected a BeamLayout, got tuple"):

@@ -5,13 +5,17 @@ LLVM can vectorise the loops; :func:`batch_features` runs it over a batch with t
 buffers allocated once, :func:`batch_features_parallel` splits the batch over threads.
 
 Floating-point choices (the tests compare against a plain reference to ~1e-9):
-- ``fastmath`` is restricted to re-association / contraction / signed zeros: it lets the sums
-  vectorise, but keeps NaN/inf semantics (the input cleaning tests them) and exact divisions
-  (the relative-gap thresholds ``q < k/10`` must see the correctly rounded ``q``).
+- The input cleaning (:func:`_clean`) is compiled with IEEE NaN/inf semantics: it is what
+  tests them. Everything after it sees finite values only (range_max <= 1e15 m), so it may
+  assume no NaN/inf and re-associate sums (``fastmath`` without ``arcp``/``afn``): the sums and
+  min/max reductions vectorise, and divisions stay exact, as the relative-gap thresholds
+  ``q < k/10`` need the correctly rounded ``q``.
 - Standard deviations are two-pass (mean first), which keeps the circle's std at ~1e-16 and the
   kurtosis of nearly constant scans meaningful.
-- ``cos``/``sin`` of the Fourier phases use a branch-free polynomial (:func:`_sincos_turn`)
-  instead of libm calls, which would stop the vectorisation of that loop.
+- ``cos``/``sin`` of the Fourier phases are branch-free polynomials (:func:`_sincos_turn`),
+  not libm calls, which would stop the vectorisation of that loop.
+- Serial results are reproducible bit for bit; the threaded batch may differ by 1 ulp (the
+  kernel is inlined into another loop and its sums may associate differently).
 """
 
 from __future__ import annotations
@@ -21,8 +25,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-# after cleaning every value is finite, so the no-NaN/no-inf flags are safe there and let the
-# min/max reductions vectorise too
+# after cleaning every value is finite: no-NaN/no-inf flags are safe (see the module docstring)
 _FASTMATH_FINITE = {"reassoc", "contract", "nsz", "nnan", "ninf"}
 EPS = 1e-4
 _TWO_PI = 2.0 * math.pi

@@ -20,6 +20,8 @@ from placelab.features.errors import FeatureError
 from placelab.features.names import N_FEATURES
 from placelab.scan import BeamLayout, ScanSet
 
+#: Largest accepted range_max (m).
+_RANGE_LIMIT = 1e15
 # Below this many scans a parallel batch is not worth waking the threads.
 _PARALLEL_MIN_SCANS = 2048
 
@@ -48,6 +50,8 @@ def _check_limits(range_min: float, range_max: float) -> tuple[float, float]:
         raise FeatureError(f"range_min: got {rmin!r} m, expected a finite value >= 0")
     if not (math.isfinite(rmax) and rmax > rmin):
         raise FeatureError(f"range_max: got {rmax!r} m, expected a finite value > range_min={rmin}")
+    if rmax > _RANGE_LIMIT:  # keeps r^4 (kurtosis) and r^2 (area) far from overflow
+        raise FeatureError(f"range_max: got {rmax!r} m, expected at most {_RANGE_LIMIT:g} m")
     return rmin, rmax
 
 
