@@ -13,6 +13,16 @@ from placelab.cli.app import main
 from placelab.io import read_scanset
 
 
+@pytest.fixture(autouse=True)
+def _consoles_follow_capsys(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The CLI consoles write to the current (captured) sys.stdout/stderr, even when an
+    earlier test left a file bound to them (rich keeps ``_file`` once it is set)."""
+    from placelab.cli import _common
+
+    monkeypatch.setattr(_common.out, "_file", None)
+    monkeypatch.setattr(_common.err, "_file", None)
+
+
 def test_single_building_with_plot_and_layout(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
