@@ -104,6 +104,8 @@ def test_report_md_and_csv_carry_the_same_numbers(report: Path) -> None:
 def test_best_of_picks_the_highest_test_fbar(report: Path) -> None:
     js = json.loads((report / "results.json").read_text())
     t4 = js["experiments"][0]["tables"][1]
+    # lr-weak is only in best_of, not in the table's methods: it is run and measured anyway
+    assert {c["method"] for c in t4["cells"]} >= {"lr", "lr-weak"}
     for split, chosen in t4["best"].items():
         cells = {
             c["method"]: c["metrics"]["f_bar"]["mean"]
@@ -186,3 +188,16 @@ def test_buildings_with_different_classes(tmp_path: Path) -> None:
     # the a->b model never saw a hall: recall 0 for it, counted in F-bar
     assert cross.cells[("a->b", "lr")]["per_class"]["hall"]["recall"]["mean"] == 0.0
     assert (tmp_path / "figures" / "fake" / "table-V_confusion.png").is_file()
+
+
+def test_show_best_of_false_keeps_only_the_best_column(tmp_path: Path) -> None:
+    text = FAKE_TOML.replace(
+        'best_of = ["lr", "lr-weak"]', 'best_of = ["lr", "lr-weak"]\nshow_best_of = false'
+    )
+    res = run_experiment(parse_experiment(text), components=fake_components())
+    from placelab.evaluation.report import table_markdown
+
+    t4 = next(t for t in res.tables if t.spec.id == "IV")
+    header = table_markdown(t4, res.labels, 2).splitlines()[0]
+    assert "best single SVM*" in header and "<br>LR |" not in header
+    assert ("a", "lr") in t4.cells  # still measured

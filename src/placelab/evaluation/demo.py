@@ -68,6 +68,7 @@ title = "best single SVM against the laser DBMM, intra-building"
 protocol = "intra"
 methods = ["svm-b", "svm-p", "svm-bp", "dbmm"]
 best_of = ["svm-b", "svm-p", "svm-bp"]
+show_best_of = false
 map_method = "dbmm"
 figures = ["maps", "confusion", "bars", "reliability"]
 figure_methods = ["best", "dbmm"]

@@ -230,6 +230,9 @@ class TableSpec:
     #: methods shown in the confusion and bar figures (default: all); ``"best"`` = the
     #: best_of choice of each split (keeps figures of wide tables readable)
     figure_methods: tuple[str, ...] = ()
+    #: False: the best_of methods appear only through the "best" column (e.g. Table IV, whose
+    #: single SVMs Table III already shows); they are still in results.json and metrics.csv
+    show_best_of: bool = True
 
 
 @dataclass(frozen=True)
@@ -302,6 +305,7 @@ class Experiment:
                     "map_method",
                     "note",
                     "figure_methods",
+                    "show_best_of",
                 },
             )
             protocol = _get(where, t, "protocol", str)
@@ -337,6 +341,7 @@ class Experiment:
                     map_method=mm,
                     note=_get(where, t, "note", str, ""),
                     figure_methods=tuple(_figure_methods(where, t, keys)),
+                    show_best_of=_get(where, t, "show_best_of", bool, True),
                 )
             )
         ids = [t.id for t in tables]
@@ -426,6 +431,7 @@ class Experiment:
                     "figures": list(t.figures),
                     "map_method": t.map_method,
                     "figure_methods": list(t.figure_methods),
+                    "show_best_of": t.show_best_of,
                 }
                 for t in self.tables
             ],

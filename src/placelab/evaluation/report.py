@@ -152,6 +152,8 @@ def _table_columns(t: TableResult, labels: dict[str, str]) -> list[tuple[str, st
     for s in t.splits:
         pre = "" if one else f"{s}<br>"
         for m in t.methods:
+            if not t.spec.show_best_of and m in t.spec.best_of and s in t.best:
+                continue
             if (s, m) in t.cells:
                 cols.append((s, m, f"{pre}{labels.get(m, m)}"))
         if s in t.best:

@@ -235,7 +235,7 @@ def _count_units(exp: Experiment, data: Mapping[str, ScanSet]) -> int:
     fits = 0
     for t in exp.tables:
         n_split = {"intra": nb, "cross": nb * (nb - 1), "transfer": nb}[t.protocol]
-        fits += n_split * len(t.methods)
+        fits += n_split * len(set(t.methods) | set(t.best_of))
     return exp.repetitions * (1 + fits)
 
 
@@ -338,7 +338,8 @@ def run_experiment(
                         )
                 names, y_tr, y_te = _align(split.train, split.test)
                 keep = y_tr >= 0
-                for key in table.methods:
+                # best_of methods must run even when the table does not list them
+                for key in dict.fromkeys([*table.methods, *table.best_of]):
                     if (split.id, key, rep) in predictions:
                         prog.step(f"{split.id}: {key} (shared)")
                         continue
@@ -453,9 +454,10 @@ def _aggregate(
         {k for (_s, k, _r) in predictions if any(k.startswith(m + ":") for m in methods)}
     )
     methods += extra
+    measured = methods + [m for m in table.best_of if m not in methods]
     cells: dict[tuple[str, str], dict[str, Any]] = {}
     for s in splits:
-        for m in methods:
+        for m in measured:
             reps = [
                 predictions[(s, m, r)] for r in range(exp.repetitions) if (s, m, r) in predictions
             ]
