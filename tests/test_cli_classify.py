@@ -1,0 +1,66 @@
+"""``placelab classify`` on inputs without labels or poses, and a temporal model over runs."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from placelab.cli.app import main
+from placelab.io import read_scanset, write_scanset
+from placelab.scan import ScanSet
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, ScanSet]:
+    from placelab.sim import simulate_building
+
+    d = tmp_path_factory.mktemp("cls")
+    s = simulate_building("compact", seed=7, n_runs=2, scale=0.05, name="c")
+    write_scanset(s.by_run(s.run_names[0]), d / "train.npz")
+    test = s.by_run(s.run_names[1])
+    model = d / "hmm.skops"
+    assert main(["train", str(d / "train.npz"), "--model", "hmm", "--param", "cv=3",
+                 "-o", str(model)]) == 0  # fmt: skip
+    return model, test
+
+
+def test_unlabeled_input_without_poses(trained: tuple[Path, ScanSet], tmp_path: Path) -> None:
+    model, test = trained
+    bare = ScanSet(
+        np.asarray(test.ranges), test.layout, range_min=test.range_min,
+        range_max=test.range_max, timestamps=test.timestamps,
+    )  # fmt: skip
+    write_scanset(bare, tmp_path / "bare.npz")
+    out = tmp_path / "p.csv"
+    assert (
+        main(["classify", str(tmp_path / "bare.npz"), "--model", str(model), "-o", str(out)]) == 0
+    )
+    with out.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == len(test)
+    # --plot needs poses: a clear error, and nothing written
+    out2 = tmp_path / "q.csv"
+    code = main(["classify", str(tmp_path / "bare.npz"), "--model", str(model), "-o", str(out2),
+                 "--plot", str(tmp_path / "m.png")])  # fmt: skip
+    assert code == 2 and not out2.exists()
+
+
+def test_runs_are_filtered_separately(trained: tuple[Path, ScanSet], tmp_path: Path) -> None:
+    """Two copies of the test run as two runs: the temporal model restarts at the second."""
+    model, test = trained
+    twice = ScanSet.concat([test, test.with_runs(np.full(len(test), "copy"))])
+    write_scanset(twice, tmp_path / "twice.npz")
+    out = tmp_path / "p.csv"
+    assert (
+        main(["classify", str(tmp_path / "twice.npz"), "--model", str(model), "-o", str(out)]) == 0
+    )
+    with out.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    names = [c for c in rows[0] if c.startswith("p_")]
+    p = np.array([[float(r[c]) for c in names] for r in rows])
+    n = len(test)
+    assert np.allclose(p[:n], p[n:], atol=1e-6)
+    assert read_scanset(tmp_path / "twice.npz").run_names == (str(test.runs[0]), "copy")
