@@ -30,6 +30,7 @@ from placelab.sim.world import NavGrid, Place, PolygonWorld, Region, make_navgri
 
 WALL = 0.15  #: wall thickness (m)
 DOOR_LEAF_P = 0.85  #: probability that a door's open leaf stands in the room
+WINDOW_P = 0.25  #: probability that a long outer wall has a window (transparent to the laser)
 DOORWAY_DEPTH = 0.5  #: doorway region reaches this far from the opening on either side (m)
 ROBOT_RADIUS = 0.25  #: the planner keeps this clearance from obstacles (m)
 NAV_RES = 0.1  #: planning grid resolution (m)
@@ -460,6 +461,27 @@ def _segments_of(geom) -> list[tuple[float, float, float, float]]:  # type: igno
     return out
 
 
+def _windows(
+    outline: list[tuple[float, float, float, float]], rng: np.random.Generator
+) -> tuple[list[tuple[float, float, float, float]], int]:
+    """The building outline as the laser sees it: some long outer walls get a window (glass
+    the beams pass through, so they read max range as in real logs), 1-2.5 m wide."""
+    out: list[tuple[float, float, float, float]] = []
+    n = 0
+    for x0, y0, x1, y1 in outline:
+        length = math.hypot(x1 - x0, y1 - y0)
+        if length < 3.0 or rng.random() >= WINDOW_P:
+            out.append((x0, y0, x1, y1))
+            continue
+        w = _u(rng, (1.0, min(2.5, length - 1.5)))
+        a = _u(rng, (0.75, length - 0.75 - w)) / length
+        b = a + w / length
+        out.append((x0, y0, x0 + a * (x1 - x0), y0 + a * (y1 - y0)))
+        out.append((x0 + b * (x1 - x0), y0 + b * (y1 - y0), x1, y1))
+        n += 1
+    return out, n
+
+
 def _circle_outline(c: tuple[float, float, float], n: int = 10) -> list[list[float]]:
     t = np.linspace(0, 2 * np.pi, n + 1)
     x = c[0] + c[2] * np.cos(t)
@@ -514,7 +536,11 @@ def generate_building(
     solid = shapely.unary_union(plan.solid) if plan.solid else Polygon()
     blocks = shapely.unary_union(plan.blocks) if plan.blocks else Polygon()
     free_space = interior.difference(solid).difference(blocks)
-    segments = np.array(_segments_of(interior) + _segments_of(solid), dtype=np.float64).reshape(
+    outline = _segments_of(shapely.Polygon(interior.exterior))
+    inner_rings = _segments_of(interior)[len(outline) :]
+    outline_cast, n_windows = _windows(outline, rng)
+    walls_all = np.array(outline + inner_rings + _segments_of(solid), dtype=np.float64)
+    segments = np.array(outline_cast + inner_rings + _segments_of(solid), dtype=np.float64).reshape(
         -1, 4
     )
     all_circles = plan.legs + plan.circles
@@ -540,13 +566,16 @@ def generate_building(
     nav_free, origin = rasterise_free(free_space, blocking, interior.bounds, NAV_RES)
     nav = make_navgrid(nav_free, origin, NAV_RES)
     places = _places(nav, plan, regions)
-    walls = segments.tolist() + [s for c in plan.circles if c[2] >= 0.1 for s in _circle_outline(c)]
+    walls = walls_all.tolist() + [
+        s for c in plan.circles if c[2] >= 0.1 for s in _circle_outline(c)
+    ]
     meta = {
         "building": name or f"{st.name}-{seed}",
         "style": st.name,
         "seed": int(seed),
         "size": float(size),
         "n_rooms": len(plan.rooms),
+        "n_windows": n_windows,
         "area_m2": round(float(interior.area), 1),
         "bounds": [round(float(b), 3) for b in interior.bounds],
         "walls": walls,
