@@ -18,7 +18,9 @@ def demo(
     output: Path = typer.Option(Path("placelab-report"), "-o", "--out", help="Report folder."),
     seed: int = typer.Option(0, "--seed", help="Seed of the simulated buildings and runs."),
     scale: float = typer.Option(
-        DEMO_SCALE, "--scale", help="Size of the simulated runs (1.0 = full suite size)."
+        DEMO_SCALE,
+        "--scale",
+        help="Run length factor of the simulator (as in placelab simulate --scale).",
     ),
     quick: bool = typer.Option(False, "--quick", help="A smaller, faster run (scale x 0.3)."),
 ) -> None:

@@ -15,8 +15,8 @@ from placelab.evaluation.experiment import Experiment, parse_experiment
 from placelab.evaluation.report import write_report
 from placelab.evaluation.runner import Components, ExperimentResult, Progress, run_experiment
 
-#: Size of the simulated runs in the demo (1.0 = the suite's full size, ~1-3k scans per run),
-#: chosen so that the demo takes about a minute on two cores.
+#: Run length factor of the simulated suite in the demo (the simulator's ``scale``; 0.5 gives
+#: ~500-1700 scans per run), chosen so that the demo takes about a minute on two cores.
 DEMO_SCALE = 0.5
 #: ``--quick`` multiplies the scale by this.
 QUICK_FACTOR = 0.3
