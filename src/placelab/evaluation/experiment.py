@@ -484,13 +484,15 @@ def parse_experiment(text: str, *, source: str = "<string>") -> Experiment:
 
 
 def experiment_dirs() -> list[Path]:
-    """Where experiments are looked up by name: ``./experiments``, then the source tree's."""
-    here = Path(__file__).resolve()
+    """Where experiments are looked up by name: ``./experiments``, then the shipped ones.
+
+    The shipped experiments are package data (``placelab/experiments/*.toml``), so a plain
+    ``pip install`` finds them by name too; ``experiments/`` at the repository root links there.
+    """
+    shipped = Path(__file__).resolve().parents[1] / "experiments"
     dirs = [Path.cwd() / "experiments"]
-    # <repo>/src/placelab/evaluation/experiment.py -> <repo>/experiments (source checkouts)
-    repo = here.parents[3] / "experiments"
-    if repo not in dirs:
-        dirs.append(repo)
+    if shipped.resolve() != dirs[0].resolve():
+        dirs.append(shipped)
     return [d for d in dirs if d.is_dir()]
 
 
