@@ -93,3 +93,16 @@ def test_train_needs_labels(tmp_path: Path, sim_dir: Path) -> None:
     unl = s.with_labels(np.full(len(s), -1), class_names=s.class_names)
     write_scanset(unl, tmp_path / "unl.npz")
     assert main(["train", str(tmp_path / "unl.npz"), "-o", str(tmp_path / "m.skops")]) == 2
+
+
+def test_train_reports_unlabelled_scans_it_leaves_out(
+    tmp_path: Path, sim_dir: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    s = read_scanset(sim_dir / "b1-run0.npz")
+    codes = np.asarray(s.labels).copy()
+    codes[:7] = -1
+    write_scanset(s.with_labels(codes, class_names=s.class_names), tmp_path / "part.npz")
+    out = tmp_path / "m.skops"
+    assert main(["train", str(tmp_path / "part.npz"), "--model", "svm-b", "-o", str(out)]) == 0
+    err = " ".join(capsys.readouterr().err.split())
+    assert f"7 of {len(s)} input scans are unlabelled and left out of training" in err

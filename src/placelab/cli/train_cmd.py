@@ -106,6 +106,12 @@ def train(
     t0 = time.perf_counter()
     err.print(f"features of {len(scans)} scans ({scans.layout.describe()}) ...", markup=False)
     X = extract_features(scans, config)
+    n_left_out = int((~keep).sum())
+    if n_left_out:  # say so: a scan that does not take part must never vanish silently
+        err.print(
+            f"{n_left_out} of {len(scans)} input scans are unlabelled and left out of training",
+            markup=False,
+        )
     err.print(f"fitting {model} on {int(keep.sum())} labelled scans ...", markup=False)
     est.fit(X[keep], np.asarray(scans.labels)[keep], runs=np.asarray(scans.runs)[keep])
     seconds = time.perf_counter() - t0
