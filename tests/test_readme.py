@@ -1,0 +1,50 @@
+"""The README's library examples run as written.
+
+Every fenced ``python`` block of README.md is executed verbatim in a fresh namespace (in a
+temporary working directory, so a block that writes files leaves nothing behind). A block that
+raises, or a README without any Python example, fails the test.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+_BLOCK = re.compile(r"^```python[ \t]*\n(.*?)^```[ \t]*$", re.MULTILINE | re.DOTALL)
+
+
+def python_blocks(text: str) -> list[tuple[int, str]]:
+    """``(line number of the opening fence, code)`` of every fenced ``python`` block."""
+    return [(text.count("\n", 0, m.start()) + 1, m.group(1)) for m in _BLOCK.finditer(text)]
+
+
+BLOCKS = python_blocks(README.read_text(encoding="utf-8"))
+
+
+def test_readme_has_a_python_example() -> None:
+    assert BLOCKS, f"no ```python block in {README}"
+
+
+def test_block_extraction() -> None:
+    text = "intro\n```python\nx = 1\n```\n```bash\nls\n```\n\n```python\ny = 2\n```\n"
+    assert python_blocks(text) == [(2, "x = 1\n"), (9, "y = 2\n")]
+
+
+@pytest.mark.parametrize(("line", "code"), BLOCKS, ids=[f"README.md:{n}" for n, _ in BLOCKS])
+def test_readme_example_runs(
+    line: int, code: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    namespace: dict[str, object] = {"__name__": "__readme__"}
+    exec(compile(code, f"README.md:{line}", "exec"), namespace)
+    # The example ends with class posteriors: one row per test scan, each a distribution.
+    proba = namespace.get("proba")
+    if proba is not None:
+        proba = np.asarray(proba)
+        assert proba.ndim == 2 and proba.shape[0] > 0
+        assert np.all(np.isfinite(proba))
+        np.testing.assert_allclose(proba.sum(axis=1), 1.0, atol=1e-6)
