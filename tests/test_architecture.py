@@ -6,7 +6,7 @@ functions and ``if TYPE_CHECKING:`` blocks, is checked against four rules:
 
 ``layer``
     imports point downwards only: a package imports only from packages of a lower layer
-    (``LAYERS``); ``sim`` depends on ``scan`` only (and the plotting helpers of ``viz``).
+    (``LAYERS``); ``sim`` depends on ``scan`` only (and the plotting functions of ``viz``).
 ``via-init``
     another package is used only through the names its ``__init__`` exports, so
     ``from placelab.models.dbmm import X`` and ``from placelab.io import auto`` are refused
@@ -14,8 +14,8 @@ functions and ``if TYPE_CHECKING:`` blocks, is checked against four rules:
 ``private``
     no private name (``_foo``, module or attribute) is imported from another package.
 ``command``
-    no CLI command module imports another one; shared CLI code lives in the CLI's private
-    helper modules (``cli/_common.py``, ``cli/_inputs.py``).
+    no CLI command module imports another one; shared CLI code lives in the CLI's
+    private modules (``cli/_common.py``, ``cli/_inputs.py``).
 
 Violations that are known and being removed by open work are listed in ``KNOWN_VIOLATIONS``;
 every other one fails the test, and an entry that no longer matches anything fails too, so the
@@ -36,7 +36,7 @@ ROOT = "placelab"
 
 #: Layer of each package (or top-level module); a package may import a strictly lower layer.
 #: `classifier` (issue 9) may not exist yet; a package that does not exist is simply absent.
-#: `viz` holds plotting helpers that sit below `sim` and `evaluation` (docs/architecture.md).
+#: `viz` holds plotting functions that sit below `sim` and `evaluation` (docs/architecture.md).
 LAYERS: dict[str, int] = {
     "exceptions": 0,
     "scan": 1,
@@ -56,7 +56,7 @@ ONLY: dict[str, frozenset[str]] = {
 }
 #: The facade and entry point: `placelab/__init__.py` and `python -m placelab` may import anything.
 TOP_MODULES = frozenset({ROOT, f"{ROOT}.__main__"})
-#: Modules of `cli` that are not commands: the app that registers the commands, and helpers.
+#: Modules of `cli` that are not commands besides the private ones: the package and its app.
 CLI_NON_COMMANDS = frozenset({"__init__", "app"})
 
 
@@ -351,8 +351,8 @@ def test_checker_flags_bypassing_init() -> None:
 
 
 def test_checker_flags_private_names() -> None:
-    assert _check("placelab.features.extract", "from placelab.scan import _helper") == [
-        ("private", "placelab.scan._helper")
+    assert _check("placelab.features.extract", "from placelab.scan import _shared") == [
+        ("private", "placelab.scan._shared")
     ]
     assert ("private", "placelab.io._records.SkipLog") in _check(
         "placelab.sim.world", "from placelab.io._records import SkipLog"
@@ -368,8 +368,8 @@ def test_checker_flags_command_importing_command() -> None:
     assert _check("placelab.cli.classify_cmd", "from placelab.cli import train_cmd") == [
         ("command", "placelab.cli.train_cmd")
     ]
-    helpers = "from placelab.cli._common import err\nfrom placelab.cli._inputs import load_inputs"
-    assert _check("placelab.cli.classify_cmd", helpers) == []
+    shared = "from placelab.cli._common import err\nfrom placelab.cli._inputs import load_inputs"
+    assert _check("placelab.cli.classify_cmd", shared) == []
     assert _check("placelab.cli.app", "from placelab.cli import train_cmd") == []
 
 
