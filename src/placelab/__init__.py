@@ -7,6 +7,7 @@ Layers (imports point downwards only)::
     sim         simulator: floor plans, trajectories, ray casting -> ScanSet
     features    the 50 B & P geometric features of a scan
     models      base classifiers, DBMM, baselines, persistence
+    classifier  PlaceClassifier: a fitted model + everything needed to apply it to scans
     evaluation  metrics, protocols, reports, plots
     cli         the ``placelab`` command
 """
@@ -15,4 +16,13 @@ from placelab.exceptions import PlacelabError
 
 __version__ = "0.1.0"
 
-__all__ = ["PlacelabError", "__version__"]
+__all__ = ["PlaceClassifier", "PlacelabError", "__version__"]
+
+
+def __getattr__(name: str) -> object:
+    # Lazy, so that ``import placelab`` stays light (no scikit-learn until a model is used).
+    if name == "PlaceClassifier":
+        from placelab.classifier import PlaceClassifier
+
+        return PlaceClassifier
+    raise AttributeError(f"module 'placelab' has no attribute {name!r}")

@@ -5,7 +5,13 @@ Every model is a scikit-learn classifier on a feature matrix ``X (M, F)`` with l
 ``fit(X, y, runs=None)``, ``predict_proba(X, runs=None)``, ``predict(X, runs=None)``.
 """
 
-from placelab.models.base import CalibratedSVC, SubsetClassifier, make_mlp, resolve_subset
+from placelab.models.base import (
+    CalibratedSVC,
+    SubsetClassifier,
+    align_proba,
+    make_mlp,
+    resolve_subset,
+)
 from placelab.models.dbmm import DBMMClassifier, HMMClassifier, MixtureModel, OnlineFilter
 from placelab.models.errors import ModelError
 from placelab.models.fusion import dynamic_posterior, entropy_weights, hmm_forward, mean_entropy
@@ -23,6 +29,7 @@ __all__ = [
     "ModelError",
     "OnlineFilter",
     "SubsetClassifier",
+    "align_proba",
     "check_metadata",
     "dynamic_posterior",
     "entropy_weights",

@@ -1,0 +1,34 @@
+"""The trained place classifier: a fitted model together with everything needed to apply it to
+new scans (feature configuration, beam layout, range limits, class names, placelab version).
+
+Sits between :mod:`placelab.models` (estimators on feature matrices) and
+:mod:`placelab.evaluation`::
+
+    clf = PlaceClassifier("dbmm", random_state=0).fit(train_scans)
+    proba = clf.predict_proba(test_scans)      # (M, K), columns clf.classes_ (names)
+    clf.save("model.skops"); clf = PlaceClassifier.load("model.skops")
+    live = clf.online(); live.reset(); p = live.update(ranges)   # one scan (N,) -> (K,)
+"""
+
+from placelab.classifier.core import (
+    DEFAULT_MODEL,
+    OnlineClassifier,
+    PlaceClassifier,
+    labelled_segments,
+    proba_for,
+)
+from placelab.classifier.errors import ClassifierError, ClassifierWarning
+from placelab.classifier.records import CLASSIFIER_FORMAT, FitReport, ModelInfo
+
+__all__ = [
+    "CLASSIFIER_FORMAT",
+    "DEFAULT_MODEL",
+    "ClassifierError",
+    "ClassifierWarning",
+    "FitReport",
+    "ModelInfo",
+    "OnlineClassifier",
+    "PlaceClassifier",
+    "labelled_segments",
+    "proba_for",
+]

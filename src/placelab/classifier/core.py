@@ -1,0 +1,439 @@
+"""The trained place classifier: estimator + feature configuration + beam layout + range limits
++ class names, fitted and applied on :class:`~placelab.scan.ScanSet`s.
+
+Everything that applies a model to scans goes through :class:`PlaceClassifier` (``placelab
+train`` / ``classify``, the evaluation runner, the demo, user scripts, an online node), so the
+checks (beam layout, range limits, classes) and the conversions (labels to class names, columns
+to class order) exist once.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+import warnings
+from collections.abc import Mapping, Sequence
+from os import PathLike
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from placelab import __version__
+from placelab.classifier.errors import ClassifierError, ClassifierWarning
+from placelab.classifier.records import FitReport, ModelInfo, utc_now
+from placelab.features import FeatureConfig, FeatureExtractor, extract_features
+from placelab.models import align_proba, load_model, make_model, save_model
+from placelab.scan import UNLABELED, BeamLayout, ScanSet
+
+#: Preset fitted when no model is named (``placelab train``'s default too).
+DEFAULT_MODEL = "dbmm"
+
+
+def labelled_segments(runs: ArrayLike, labelled: ArrayLike) -> NDArray[np.int64]:
+    """Run codes (M,) of the labelled stretches of each run; -1 for unlabelled rows.
+
+    Leaving unlabelled scans out of a temporal fit must not join the scans on either side of
+    the gap into one sequence: each contiguous labelled stretch of a run (in stored order)
+    gets its own code. Runs may be interleaved in the input.
+    """
+    r = np.asarray(runs)
+    keep = np.asarray(labelled, dtype=bool)
+    if r.shape != keep.shape or r.ndim != 1:
+        raise ClassifierError(f"runs {r.shape} and labelled mask {keep.shape} must be (M,) alike")
+    out = np.full(r.shape[0], -1, dtype=np.int64)
+    next_code = 0
+    for run in dict.fromkeys(r.tolist()):
+        idx = np.flatnonzero(r == run)
+        k = keep[idx]
+        # a new segment starts at every labelled row whose predecessor in the run is unlabelled
+        start = k & np.concatenate([[True], ~k[:-1]])
+        seg = np.cumsum(start) - 1 + next_code
+        out[idx[k]] = seg[k]
+        next_code += int(start.sum())
+    return out
+
+
+def proba_for(
+    proba: ArrayLike, classes: ArrayLike, target: Sequence[str]
+) -> NDArray[np.float64]:
+    """Columns of ``proba`` (M, k) over ``classes`` rearranged into (M, K) over ``target`` (any
+    order, a superset of ``classes``); target classes the model does not know get 0."""
+    cls = np.asarray(classes).astype(str)
+    tgt = np.asarray(list(target), dtype=str)
+    order = np.argsort(tgt, kind="stable")
+    sorted_tgt = tgt[order]
+    if len(np.unique(sorted_tgt)) != len(sorted_tgt):
+        raise ClassifierError(f"class list {tgt.tolist()} has repeated names")
+    try:
+        full = align_proba(np.asarray(proba), cls, sorted_tgt)
+    except ValueError as exc:
+        raise ClassifierError(
+            f"the model's classes {cls.tolist()} are not all in {tgt.tolist()}"
+        ) from exc
+    out = np.empty_like(full)
+    out[:, order] = full
+    return out
+
+
+def _fresh(model: Any) -> Any:
+    """An unfitted copy of ``model`` (clone for scikit-learn estimators)."""
+    if hasattr(model, "get_params"):
+        from sklearn.base import clone
+
+        return clone(model)
+    return copy.deepcopy(model)
+
+
+class PlaceClassifier:
+    """A place classifier trained on laser scans.
+
+    Parameters
+    ----------
+    model:
+        A preset name of :data:`placelab.models.MODEL_NAMES` (default ``"dbmm"``) or an unfitted
+        estimator with ``fit(X, y, runs=)`` / ``predict_proba(X, runs=)`` (a copy is fitted).
+    feature_config:
+        How ranges are cleaned before the 50 features.
+    params:
+        Parameters of the preset (``{"time_slice": 2, "svm_b__C": 10}``); with an estimator
+        they are applied by ``set_params`` to the copy.
+    random_state:
+        Seed of the preset's internal folds.
+
+    Attributes (after :meth:`fit` or :meth:`load`)
+    ----------------------------------------------
+    classes_ : (K,) str
+        Class names, sorted; the column order of :meth:`predict_proba`.
+    estimator_ :
+        The fitted estimator (fitted on class names).
+    metadata : ModelInfo
+        Layout, range limits, feature configuration, preset, version, ...
+    fit_report_ : FitReport
+        What the fit did (only after :meth:`fit`).
+    """
+
+    def __init__(
+        self,
+        model: str | Any = DEFAULT_MODEL,
+        *,
+        feature_config: FeatureConfig | None = None,
+        params: Mapping[str, Any] | None = None,
+        random_state: int | None = None,
+    ) -> None:
+        self.model = model
+        self.feature_config = feature_config if feature_config is not None else FeatureConfig()
+        self.params = dict(params or {})
+        self.random_state = random_state
+
+    # ---------------------------------------------------------------- fitted state
+    def _fitted(self) -> ModelInfo:
+        info: ModelInfo | None = getattr(self, "metadata", None)
+        if info is None:
+            raise ClassifierError("this PlaceClassifier is not fitted; call fit() or load()")
+        return info
+
+    @property
+    def layout(self) -> BeamLayout:
+        """Beam layout the model was trained on."""
+        return self._fitted().layout
+
+    @property
+    def range_min(self) -> float:
+        """Smallest valid range of the training scans (m)."""
+        return self._fitted().range_min
+
+    @property
+    def range_max(self) -> float:
+        """Largest valid range of the training scans (m)."""
+        return self._fitted().range_max
+
+    @property
+    def model_name(self) -> str:
+        """Preset name or estimator class name."""
+        return self._fitted().model_name
+
+    @property
+    def placelab_version(self) -> str:
+        """placelab version that fitted the model."""
+        return self._fitted().placelab_version
+
+    def _set_fitted(self, estimator: Any, column_names: Sequence[str], info: ModelInfo) -> None:
+        cols = np.asarray(list(column_names), dtype=str)
+        self._perm = np.argsort(cols, kind="stable")
+        self.classes_ = cols[self._perm]
+        self.estimator_ = estimator
+        self.metadata = info
+        self.feature_config = info.feature_config
+        self.params = dict(info.params)
+        self.random_state = info.random_state
+
+    # ---------------------------------------------------------------- fit
+    def _make_estimator(self) -> tuple[Any, str]:
+        if isinstance(self.model, str):
+            try:
+                est = make_model(self.model, random_state=self.random_state, **self.params)
+            except ValueError as exc:
+                raise ClassifierError(str(exc)) from exc
+            return est, self.model
+        if not (hasattr(self.model, "fit") and hasattr(self.model, "predict_proba")):
+            raise ClassifierError(
+                f"model: expected a preset name or an estimator with fit/predict_proba, got "
+                f"{type(self.model).__name__}"
+            )
+        est = _fresh(self.model)
+        if self.params:
+            est.set_params(**self.params)
+        return est, type(self.model).__name__
+
+    def fit(
+        self,
+        scans: ScanSet,
+        *,
+        features: ArrayLike | None = None,
+        inputs: Sequence[str | PathLike[str]] = (),
+    ) -> PlaceClassifier:
+        """Fit on the labelled scans of ``scans``; unlabelled ones are left out and counted in
+        :attr:`fit_report_`.
+
+        ``features`` (M, F): the scans' feature matrix when the caller has it already (it must
+        come from this classifier's ``feature_config``); ``inputs``: the files the scans came
+        from, recorded in :attr:`metadata`.
+        """
+        _check_scans(scans)
+        t0 = time.perf_counter()
+        labels = np.asarray(scans.labels)
+        keep = labels != UNLABELED
+        if not keep.any():
+            raise ClassifierError(
+                f"{len(scans)} input scans, none labelled; training needs labels (--labels FILE "
+                f"for a log, or labelled scan sets)"
+            )
+        names = np.asarray(scans.label_names)
+        present = sorted(set(names[keep].tolist()))
+        if len(present) < 2:
+            raise ClassifierError(
+                f"the labelled scans have one class ({present[0]!r}); expected at least two"
+            )
+        est, model_name = self._make_estimator()
+        X = self._features(scans, features)
+        segments = labelled_segments(scans.runs, keep)
+        est.fit(X[keep], names[keep], runs=segments[keep])
+        cols = [str(c) for c in np.asarray(est.classes_).tolist()]
+        if set(cols) != set(present):
+            raise ClassifierError(
+                f"{model_name}: fitted classes {cols}, expected the training classes {present}"
+            )
+        info = ModelInfo(
+            model_name=model_name,
+            params=dict(self.params),
+            random_state=self.random_state,
+            feature_config=self.feature_config,
+            layout=scans.layout,
+            range_min=float(scans.range_min),
+            range_max=float(scans.range_max),
+            class_names=tuple(sorted(cols)),
+            placelab_version=__version__,
+            created=utc_now(),
+            class_counts=scans.class_counts(),
+            inputs=tuple(str(p) for p in inputs),
+        )
+        self._set_fitted(est, cols, info)
+        counts = {c: int((names[keep] == c).sum()) for c in self.classes_.tolist()}
+        self.fit_report_ = FitReport(
+            n_scans=len(scans),
+            n_unlabelled=int((~keep).sum()),
+            n_fitted=int(keep.sum()),
+            n_runs=len(scans.run_names),
+            n_segments=int(segments.max()) + 1,
+            class_counts=counts,
+            seconds=time.perf_counter() - t0,
+        )
+        return self
+
+    def _features(self, scans: ScanSet, features: ArrayLike | None) -> NDArray[np.float64]:
+        if features is None:
+            return extract_features(scans, self.feature_config)
+        X = np.asarray(features, dtype=np.float64)
+        if X.ndim != 2 or X.shape[0] != len(scans):
+            raise ClassifierError(
+                f"features: expected shape ({len(scans)}, F) for {len(scans)} scans, got {X.shape}"
+            )
+        return X
+
+    # ---------------------------------------------------------------- apply
+    def check_input(self, scans: ScanSet) -> list[str]:
+        """Raise :class:`ClassifierError` if the model cannot be applied to ``scans`` (another
+        beam layout); return warnings about input it can be applied to with care."""
+        info = self._fitted()
+        _check_scans(scans)
+        if not info.layout.matches(scans.layout):
+            raise ClassifierError(
+                f"the model was trained on scans with {info.layout.describe()}, but the input "
+                f"has {scans.layout.describe()}; the features depend on the beam layout, so "
+                f"train a model on scans of this layout (e.g. simulate with a matching --laser "
+                f"preset)"
+            )
+        notes = []
+        if (
+            info.feature_config.range_cap is None
+            and math.isfinite(info.range_max)
+            and not math.isclose(info.range_max, scans.range_max)
+        ):
+            notes.append(
+                f"the model was trained with range_max {info.range_max:g} m, the input has "
+                f"{scans.range_max:g} m and no range cap is set; features of long readings will "
+                f"differ (train with --range-cap)"
+            )
+        return notes
+
+    def predict_proba(
+        self,
+        scans: ScanSet,
+        *,
+        features: ArrayLike | None = None,
+        classes: Sequence[str] | None = None,
+    ) -> NDArray[np.float64]:
+        """Posterior (M, K) of every scan, columns in ``classes_`` order (or in the order of
+        ``classes``, a superset of ``classes_``, unknown classes 0). Each run of ``scans`` is
+        filtered on its own, in stored order. Warns (:class:`ClassifierWarning`) for input
+        that :meth:`check_input` has notes about."""
+        for note in self.check_input(scans):
+            warnings.warn(note, ClassifierWarning, stacklevel=2)
+        X = self._features(scans, features)
+        return self.proba_from_features(X, runs=np.asarray(scans.runs), classes=classes)
+
+    def proba_from_features(
+        self,
+        X: ArrayLike,
+        *,
+        runs: ArrayLike | None = None,
+        classes: Sequence[str] | None = None,
+        method: str = "predict_proba",
+    ) -> NDArray[np.float64]:
+        """Like :meth:`predict_proba` on a feature matrix (M, F) the caller checked itself.
+
+        ``method`` names another estimator output with the same columns (the DBMM's
+        ``mixture_proba``; ``base_proba`` returns a dict and is not accepted here).
+        """
+        self._fitted()
+        fn = getattr(self.estimator_, method, None)
+        if fn is None:
+            raise ClassifierError(f"{self.model_name} has no {method}()")
+        raw = np.asarray(fn(X, runs=runs) if method == "predict_proba" else fn(X))
+        return self._columns(raw, classes)
+
+    def _columns(self, raw: NDArray[Any], classes: Sequence[str] | None) -> NDArray[np.float64]:
+        p = np.asarray(raw, dtype=np.float64)[:, self._perm]
+        return p if classes is None else proba_for(p, self.classes_, classes)
+
+    def predict(self, scans: ScanSet, *, features: ArrayLike | None = None) -> NDArray[np.str_]:
+        """Most probable class name (M,) of every scan."""
+        return self.classes_[np.argmax(self.predict_proba(scans, features=features), axis=1)]
+
+    def online(self) -> OnlineClassifier:
+        """A filter that takes one scan's raw ranges at a time (same numbers as batch)."""
+        self._fitted()
+        return OnlineClassifier(self)
+
+    # ---------------------------------------------------------------- files
+    def save(self, path: str | PathLike[str]) -> Path:
+        """Write the fitted classifier to a skops file; returns the path."""
+        info = self._fitted()
+        try:
+            return save_model(self.estimator_, path, info.to_dict())
+        except ValueError as exc:
+            raise ClassifierError(str(exc)) from exc
+
+    @classmethod
+    def load(cls, path: str | PathLike[str]) -> PlaceClassifier:
+        """Read a model file written by :meth:`save` or by an earlier ``placelab train``
+        (classifier format 1, estimator fitted on integer codes: converted on load)."""
+        try:
+            est, meta = load_model(path)
+        except ValueError as exc:
+            raise ClassifierError(str(exc)) from exc
+        info = ModelInfo.from_dict(meta, source=str(path))
+        raw = np.asarray(est.classes_)
+        if info.format_version == 1:
+            # format 1: classes_ are codes into class_names (every class of the training input,
+            # also those without scans); keep the fitted ones and store them sorted
+            if not np.issubdtype(raw.dtype, np.integer) or raw.min() < 0 or raw.max() >= len(
+                info.class_names
+            ):
+                raise ClassifierError(
+                    f"{path}: classifier format 1 expects integer classes into class_names "
+                    f"{list(info.class_names)}, the model has {raw.tolist()}"
+                )
+            cols = [info.class_names[int(c)] for c in raw]
+            info = _replace_classes(info, sorted(cols))
+        else:
+            cols = [str(c) for c in raw.tolist()]
+            if sorted(cols) != list(info.class_names):
+                raise ClassifierError(
+                    f"{path}: the model's classes {cols} differ from its metadata's class_names "
+                    f"{list(info.class_names)}"
+                )
+        clf = cls(info.model_name or DEFAULT_MODEL)
+        clf._set_fitted(est, cols, info)
+        return clf
+
+    def __repr__(self) -> str:
+        info = getattr(self, "metadata", None)
+        if info is None:
+            return f"PlaceClassifier(model={self.model!r}, unfitted)"
+        return (
+            f"PlaceClassifier({info.model_name}, classes={self.classes_.tolist()}, "
+            f"{info.layout.describe()})"
+        )
+
+
+def _replace_classes(info: ModelInfo, names: Sequence[str]) -> ModelInfo:
+    from dataclasses import replace
+
+    return replace(info, class_names=tuple(names))
+
+
+def _check_scans(scans: object) -> None:
+    if not isinstance(scans, ScanSet):
+        raise ClassifierError(f"scans: expected a ScanSet, got {type(scans).__name__}")
+
+
+class OnlineClassifier:
+    """One scan at a time: ``update(ranges)`` with one scan's raw ranges (N,) returns its
+    posterior (K,) in ``classes_`` order; ``reset()`` at the start of every run.
+
+    Built by :meth:`PlaceClassifier.online`. The features come from a
+    :class:`~placelab.features.FeatureExtractor` set up once; temporal estimators (DBMM, HMM)
+    filter with their own online filter, others classify each scan on its own. The posteriors
+    equal :meth:`PlaceClassifier.predict_proba` on the same run.
+    """
+
+    def __init__(self, classifier: PlaceClassifier) -> None:
+        info = classifier._fitted()
+        self.classes_ = classifier.classes_
+        self._clf = classifier
+        self._extractor = FeatureExtractor(
+            info.layout, info.range_min, info.range_max, info.feature_config
+        )
+        est = classifier.estimator_
+        self._filter = est.online() if hasattr(est, "online") else None
+        self.n_steps = 0
+
+    def reset(self) -> None:
+        """Forget the past: the next scan starts a new run."""
+        if self._filter is not None:
+            self._filter.reset()
+        self.n_steps = 0
+
+    def update(self, ranges: ArrayLike) -> NDArray[np.float64]:
+        """Posterior (K,) after one more scan of raw ranges (N,) in metres."""
+        x = self._extractor(ranges)
+        if self._filter is not None:
+            raw = np.asarray(self._filter.update(x))[None, :]
+        else:
+            raw = np.asarray(self._clf.estimator_.predict_proba(np.asarray(x)[None, :]))
+        self.n_steps += 1
+        return self._clf._columns(raw, None)[0]

@@ -1,0 +1,145 @@
+"""Typed records of the trained-classifier layer: what a model file says about its model
+(:class:`ModelInfo`) and what a fit did (:class:`FitReport`). JSON only at the file edge."""
+
+from __future__ import annotations
+
+import datetime as _dt
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from placelab.classifier.errors import ClassifierError
+from placelab.features import FeatureConfig
+from placelab.scan import BeamLayout
+
+#: Version of the metadata a model file carries (``metadata["classifier_format"]``).
+#: 1: written by ``placelab train`` before the classifier layer existed (no version key; the
+#: estimator was fitted on integer codes into ``class_names``). 2: estimator fitted on class
+#: names, ``class_names`` are its ``classes_``.
+CLASSIFIER_FORMAT = 2
+#: Metadata versions this placelab reads.
+READABLE_FORMATS = (1, 2)
+
+
+def utc_now() -> str:
+    """The current UTC time as ``YYYY-MM-DDTHH:MM:SSZ``."""
+    return _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """Everything needed to apply a fitted estimator to new scans correctly, and what a reader
+    of a model file wants to know about it.
+
+    Attributes:
+        model_name: preset name (``"dbmm"``) or the estimator's class name.
+        params: the preset's parameters (``{"time_slice": 2}``); JSON values.
+        random_state: seed given to the preset (None: not seeded).
+        feature_config: how ranges were cleaned before the features.
+        layout: beam layout of the training scans; the features depend on it.
+        range_min, range_max: sensor range limits of the training scans (m).
+        class_names: the classes (sorted), in the order of ``predict_proba``'s columns.
+        class_counts: ``{run: {class: count}}`` of the training input (with ``"unlabeled"``).
+        placelab_version: version that fitted the model.
+        created: UTC time of the fit, ``YYYY-MM-DDTHH:MM:SSZ``.
+        inputs: the files the training scans came from (as given), if known.
+        format_version: metadata version (:data:`CLASSIFIER_FORMAT` when written now).
+    """
+
+    model_name: str
+    params: Mapping[str, Any]
+    random_state: int | None
+    feature_config: FeatureConfig
+    layout: BeamLayout
+    range_min: float
+    range_max: float
+    class_names: tuple[str, ...]
+    placelab_version: str
+    created: str = ""
+    class_counts: Mapping[str, Mapping[str, int]] = field(default_factory=dict)
+    inputs: tuple[str, ...] = ()
+    format_version: int = CLASSIFIER_FORMAT
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON-like dict stored in a model file (keys as ``placelab train`` always wrote
+        them, plus ``classifier_format``)."""
+        return {
+            "classifier_format": self.format_version,
+            "placelab_version": self.placelab_version,
+            "created": self.created,
+            "model": self.model_name,
+            "params": dict(self.params),
+            "seed": self.random_state,
+            "feature_config": self.feature_config.to_dict(),
+            "layout": self.layout.to_dict(),
+            "range_min": self.range_min,
+            "range_max": self.range_max,
+            "class_names": list(self.class_names),
+            "class_counts": {r: dict(c) for r, c in self.class_counts.items()},
+            "inputs": list(self.inputs),
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], *, source: str = "model metadata") -> ModelInfo:
+        """Inverse of :meth:`to_dict`; also reads format-1 metadata (no ``classifier_format``).
+
+        Raises :class:`ClassifierError` naming ``source`` for a newer/unknown format version or
+        a missing field.
+        """
+        version = d.get("classifier_format", 1)
+        if version not in READABLE_FORMATS:
+            raise ClassifierError(
+                f"{source}: classifier format version {version!r}; this placelab reads versions "
+                f"{', '.join(map(str, READABLE_FORMATS))} (a newer placelab wrote it?)"
+            )
+        missing = [k for k in ("layout", "class_names", "feature_config") if k not in d]
+        if missing:
+            raise ClassifierError(
+                f"{source}: model metadata lacks {', '.join(map(repr, missing))}; was it "
+                f"written by placelab train?"
+            )
+        try:
+            return cls(
+                model_name=str(d.get("model", "")),
+                params=dict(d.get("params") or {}),
+                random_state=d.get("seed"),
+                feature_config=FeatureConfig.from_dict(d["feature_config"]),
+                layout=BeamLayout.from_dict(d["layout"]),
+                range_min=float(d.get("range_min", 0.0)),
+                range_max=float(d["range_max"]) if d.get("range_max") is not None else float("nan"),
+                class_names=tuple(str(c) for c in d["class_names"]),
+                placelab_version=str(d.get("placelab_version", "")),
+                created=str(d.get("created", "")),
+                class_counts=dict(d.get("class_counts") or {}),
+                inputs=tuple(str(p) for p in d.get("inputs") or ()),
+                format_version=int(version),
+            )
+        except ClassifierError:
+            raise
+        except (ValueError, TypeError) as exc:  # the scan/features layers' errors are ValueErrors
+            raise ClassifierError(f"{source}: bad model metadata: {exc}") from exc
+
+
+@dataclass(frozen=True)
+class FitReport:
+    """What :meth:`PlaceClassifier.fit` did with its input.
+
+    Attributes:
+        n_scans: scans given.
+        n_unlabelled: scans without a label, left out of the fit (never silently).
+        n_fitted: scans the estimator was fitted on (``n_scans - n_unlabelled``).
+        n_runs: runs of the input.
+        n_segments: labelled stretches the estimator saw as runs (a run is split where
+            unlabelled scans were left out, so no transition joins scans that were not
+            neighbours).
+        class_counts: ``{class: labelled scans}`` of the fitted scans.
+        seconds: wall time of feature extraction and fit (s).
+    """
+
+    n_scans: int
+    n_unlabelled: int
+    n_fitted: int
+    n_runs: int
+    n_segments: int
+    class_counts: Mapping[str, int]
+    seconds: float
