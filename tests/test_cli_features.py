@@ -71,7 +71,7 @@ def test_unlabelled_scans_have_no_label_column(tmp_path, small_scans):
     ("extra", "message"),
     [
         (["-o", "f.txt"], "expected one of ['.csv', '.parquet', '.pq']"),
-        (["-o", "f.csv", "--invalid-policy", "drop"], "invalid_policy: got 'drop'"),
+        (["-o", "f.csv", "--invalid-policy", "drop"], "'drop' is not one of 'range_max', 'zero'"),
         (["-o", "f.csv", "--range-cap", "-1"], "range_cap: got -1.0 m"),
         (["-o", "f.csv", "--subset", "X"], "unknown feature subset 'X'"),
     ],
@@ -79,7 +79,8 @@ def test_unlabelled_scans_have_no_label_column(tmp_path, small_scans):
 def test_bad_options_exit_2_with_a_message(tmp_path, scanset_file, capsys, extra, message):
     extra = [str(tmp_path / a) if a.startswith("f.") else a for a in extra]
     assert main(["features", str(scanset_file), *extra]) == 2
-    assert message in " ".join(capsys.readouterr().err.split())  # rich wraps long lines
+    # rich wraps long lines (and usage errors in a box)
+    assert message in " ".join(capsys.readouterr().err.replace("│", " ").split())
 
 
 @pytest.mark.shared

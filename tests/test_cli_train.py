@@ -39,11 +39,14 @@ def test_train_stores_what_classify_needs(model_path: Path, sim_dir: Path) -> No
     model, meta = load_model(model_path)
     train = read_scanset(sim_dir / "b1-run0.npz")
     assert meta["layout"] == train.layout.to_dict()
-    assert meta["class_names"] == list(train.class_names)
+    # the classes the model was fitted on, sorted: the columns of its probabilities
+    assert meta["class_names"] == sorted(set(train.label_names.tolist()) - {""})
+    assert meta["classifier_format"] == 2
     assert meta["feature_config"] == {"invalid_policy": "range_max", "range_cap": None}
     assert meta["placelab_version"]
     assert meta["model"] == "dbmm" and meta["params"] == {"cv": 3, "time_slice": 2}
     assert model.time_slice == 2
+    assert list(model.classes_) == meta["class_names"]  # fitted on names
 
 
 def test_train_reads_a_simulate_folder(sim_dir: Path, tmp_path: Path) -> None:
@@ -65,7 +68,12 @@ def test_classify_writes_one_row_per_scan(model_path: Path, sim_dir: Path, tmp_p
     with pred.open(newline="") as fh:
         rows = list(csv.DictReader(fh))
     names = list(test.class_names)
-    assert list(rows[0]) == ["scan_index", "timestamp", "label", *[f"p_{c}" for c in names]]
+    names = sorted(names)
+    assert list(rows[0]) == [
+        "scan_index", "run", "timestamp", "x", "y", "theta", "true_label", "label",
+        *[f"p_{c}" for c in names],
+    ]  # fmt: skip
+    assert [r["true_label"] for r in rows] == test.label_names.tolist()
     assert [int(r["scan_index"]) for r in rows] == list(range(len(test)))
     assert np.allclose([float(r["timestamp"]) for r in rows], test.timestamps, atol=1e-6)
     proba = np.array([[float(r[f"p_{c}"]) for c in names] for r in rows])

@@ -9,10 +9,13 @@ class list).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from placelab.scan import ScanSet
 
 if TYPE_CHECKING:  # matplotlib is imported lazily: it costs ~0.3 s at start-up
     from matplotlib.axes import Axes
@@ -93,6 +96,39 @@ def scan_endpoints(
         rng = np.random.default_rng(seed)
         pts = pts[rng.choice(len(pts), size=max_points, replace=False)]
     return pts
+
+
+@dataclass(frozen=True)
+class MapBackground:
+    """What a map figure draws behind a run: the building's wall segments ``(K, 4)`` (m) when
+    the scans know them (simulated sets), else the scans' own end points ``(P, 2)`` (m)."""
+
+    walls: NDArray[np.float64] | None = None
+    endpoints: NDArray[np.float64] | None = None
+
+
+def scan_walls(scans: ScanSet) -> NDArray[np.float64] | None:
+    """The wall segments ``(K, 4)`` (x0, y0, x1, y1 in m) a scan set carries (``meta["walls"]``
+    of simulated sets), or None."""
+    walls = scans.meta.get("walls")
+    if walls is None or len(walls) == 0:
+        return None
+    return np.asarray(walls, dtype=np.float64).reshape(-1, 4)
+
+
+def map_background(scans: ScanSet, *, max_points: int = 80_000) -> MapBackground:
+    """The one place that decides what is drawn as the map of ``scans``: their walls, else the
+    end points of their beams (needs poses; None of both without them)."""
+    walls = scan_walls(scans)
+    if walls is not None:
+        return MapBackground(walls=walls)
+    if scans.poses is None:
+        return MapBackground()
+    pts = scan_endpoints(
+        scans.ranges, scans.layout.angles, scans.poses, range_max=scans.range_max,
+        max_points=max_points,
+    )  # fmt: skip
+    return MapBackground(endpoints=pts)
 
 
 def draw_run(

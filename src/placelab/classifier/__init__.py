@@ -18,17 +18,20 @@ from placelab.classifier.core import (
     proba_for,
 )
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
+from placelab.classifier.predictions import PREDICTION_COLUMNS, ScanPredictions
 from placelab.classifier.records import CLASSIFIER_FORMAT, FitReport, ModelInfo
 
 __all__ = [
     "CLASSIFIER_FORMAT",
     "DEFAULT_MODEL",
+    "PREDICTION_COLUMNS",
     "ClassifierError",
     "ClassifierWarning",
     "FitReport",
     "ModelInfo",
     "OnlineClassifier",
     "PlaceClassifier",
+    "ScanPredictions",
     "labelled_segments",
     "proba_for",
 ]

@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from placelab import __version__
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
+from placelab.classifier.predictions import ScanPredictions
 from placelab.classifier.records import FitReport, ModelInfo, utc_now
 from placelab.features import FeatureConfig, FeatureExtractor, extract_features
 from placelab.models import align_proba, load_model, make_model, save_model
@@ -328,6 +329,25 @@ class PlaceClassifier:
     def _columns(self, raw: NDArray[Any], classes: Sequence[str] | None) -> NDArray[np.float64]:
         p = np.asarray(raw, dtype=np.float64)[:, self._perm]
         return p if classes is None else proba_for(p, self.classes_, classes)
+
+    def classify(
+        self,
+        scans: ScanSet,
+        *,
+        features: ArrayLike | None = None,
+        classes: Sequence[str] | None = None,
+    ) -> ScanPredictions:
+        """:meth:`predict_proba` with each scan's run, time, pose and own label: the record
+        the predictions CSV is written from (:meth:`ScanPredictions.write_csv`)."""
+        proba = self.predict_proba(scans, features=features, classes=classes)
+        return ScanPredictions(
+            class_names=tuple(self.classes_.tolist() if classes is None else classes),
+            proba=proba,
+            true_labels=np.asarray(scans.label_names, dtype=str),
+            runs=np.asarray(scans.runs, dtype=str),
+            timestamps=np.asarray(scans.timestamps, dtype=np.float64),
+            poses=None if scans.poses is None else np.asarray(scans.poses, dtype=np.float64),
+        )
 
     def predict(self, scans: ScanSet, *, features: ArrayLike | None = None) -> NDArray[np.str_]:
         """Most probable class name (M,) of every scan."""

@@ -10,7 +10,7 @@ declares the options with the ``*Opt`` aliases below and passes them on::
     def features(inputs: list[Path] = typer.Argument(...), format: FormatOpt = None,
                  skip_bad: SkipBadOpt = False, topic: TopicOpt = None,
                  odom_topic: OdomTopicOpt = None, labels: LabelsOpt = None,
-                 layout: LayoutOpt = None, laser: LaserOpt = "front",
+                 layout: LayoutOpt = None, laser: LaserOpt = CarmenLaser.front,
                  range_max: RangeMaxOpt = None) -> None:
         scans = load_inputs(inputs, format=format, skip_bad=skip_bad, topic=topic,
                             odom_topic=odom_topic, labels=labels, layout=layout, laser=laser,
@@ -27,6 +27,7 @@ from typing import Annotated, Any
 
 import typer
 
+from placelab.cli._choices import CarmenLaser
 from placelab.cli._common import err
 from placelab.io.auto import read_scans
 from placelab.io.labels import read_labels_for
@@ -74,8 +75,8 @@ LayoutOpt = Annotated[
     ),
 ]
 LaserOpt = Annotated[
-    str,
-    typer.Option("--laser", help="CARMEN laser: front, rear, or merge (front+rear -> 360 deg)."),
+    CarmenLaser,
+    typer.Option("--laser", help="CARMEN laser (merge: front+rear -> 360 deg)."),
 ]
 RangeMaxOpt = Annotated[
     float | None,
@@ -95,7 +96,7 @@ def load_inputs(
     odom_topic: str | None = None,
     labels: Path | None = None,
     layout: str | None = None,
-    laser: str | None = None,
+    laser: str | CarmenLaser | None = None,
     range_max: float | None = None,
     quiet: bool = False,
 ) -> ScanSet:
@@ -113,7 +114,7 @@ def load_inputs(
         "topic": topic,
         "odom_topic": odom_topic,
         "layout": layout,
-        "laser": laser,
+        "laser": None if laser is None else str(laser),
         "range_max": range_max,
     }
     sets = []
@@ -126,6 +127,16 @@ def load_inputs(
     if labels is not None:
         scans = read_labels_for(scans, labels)
     return scans
+
+
+def expand_inputs(paths: Sequence[Path]) -> list[Path]:
+    """Folders of scan-set files (what ``placelab simulate`` writes) become their ``.npz``
+    files, sorted; other paths (files, bag folders) stay as they are."""
+    outp: list[Path] = []
+    for p in paths:
+        npz = sorted(p.glob("*.npz")) if p.is_dir() else []
+        outp.extend(npz or [p])
+    return outp
 
 
 def report_skipped(path: Path, scans: ScanSet) -> None:

@@ -13,6 +13,7 @@ import pyarrow.parquet as pq
 import typer
 
 from placelab import __version__
+from placelab.cli._choices import CarmenLaser, InvalidPolicy
 from placelab.cli._common import err, out
 from placelab.cli._inputs import (
     FormatOpt,
@@ -27,7 +28,6 @@ from placelab.cli._inputs import (
 )
 from placelab.features import (
     FEATURE_NAMES,
-    INVALID_POLICIES,
     SUBSETS,
     FeatureConfig,
     FeatureError,
@@ -86,10 +86,8 @@ def features(
     range_cap: float | None = typer.Option(
         None, "--range-cap", help="Cap ranges at this many metres before the features."
     ),
-    invalid_policy: str = typer.Option(
-        "range_max",
-        "--invalid-policy",
-        help=f"What replaces invalid readings: {', '.join(INVALID_POLICIES)}.",
+    invalid_policy: InvalidPolicy = typer.Option(
+        InvalidPolicy("range_max"), "--invalid-policy", help="What replaces invalid readings."
     ),
     subset: str = typer.Option(
         "BP", "--subset", help=f"Feature columns: {', '.join(SUBSETS)} (B 39, P 11, BP all 50)."
@@ -100,13 +98,13 @@ def features(
     topic: TopicOpt = None,
     odom_topic: OdomTopicOpt = None,
     layout: LayoutOpt = None,
-    laser: LaserOpt = "front",
+    laser: LaserOpt = CarmenLaser.front,
     range_max: RangeMaxOpt = None,
 ) -> None:
     """Compute the 50 B & P place features of every scan and write them, one row per scan."""
     # check the options before reading what may be a large log
     table_kind(output)
-    config = FeatureConfig(invalid_policy=invalid_policy, range_cap=range_cap)
+    config = FeatureConfig(invalid_policy=invalid_policy.value, range_cap=range_cap)
     columns = subset_indices(subset)
     scans = load_inputs(
         inputs, format=format, labels=labels, skip_bad=skip_bad, topic=topic,

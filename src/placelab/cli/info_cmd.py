@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import typer
 
+from placelab.cli._choices import CarmenLaser
 from placelab.cli._common import out
 from placelab.cli._inputs import (
     FormatOpt,
@@ -42,7 +43,7 @@ def info(
     odom_topic: OdomTopicOpt = None,
     labels: LabelsOpt = None,
     layout: LayoutOpt = None,
-    laser: LaserOpt = "front",
+    laser: LaserOpt = CarmenLaser.front,
     range_max: RangeMaxOpt = None,
 ) -> None:
     """Describe an input: scans, beams, field of view, range limits, poses, duration, topics."""

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import datetime as _dt
 import json
-import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import typer
 
-from placelab import __version__
+from placelab.classifier import PlaceClassifier
+from placelab.cli._choices import DEFAULT_TRAIN_MODEL, CarmenLaser, InvalidPolicy, ModelPreset
 from placelab.cli._common import err, out
 from placelab.cli._inputs import (
     FormatOpt,
@@ -22,22 +20,10 @@ from placelab.cli._inputs import (
     RangeMaxOpt,
     SkipBadOpt,
     TopicOpt,
+    expand_inputs,
     load_inputs,
 )
-from placelab.evaluation import EvaluationError
-from placelab.features import FeatureConfig, extract_features
-from placelab.models import MODEL_NAMES, make_model, save_model
-from placelab.scan import ScanSet
-
-
-def expand_inputs(paths: list[Path]) -> list[Path]:
-    """Folders of scan-set files (what ``placelab simulate`` writes) become their ``.npz``
-    files, sorted; other paths (files, bag folders) stay as they are."""
-    outp: list[Path] = []
-    for p in paths:
-        npz = sorted(p.glob("*.npz")) if p.is_dir() else []
-        outp.extend(npz or [p])
-    return outp
+from placelab.features import FeatureConfig
 
 
 def parse_params(items: list[str] | None) -> dict[str, Any]:
@@ -46,7 +32,9 @@ def parse_params(items: list[str] | None) -> dict[str, Any]:
     for item in items or []:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
-            raise EvaluationError(f"--param {item!r}: expected key=value, e.g. time_slice=2")
+            raise typer.BadParameter(
+                f"{item!r}: expected key=value, e.g. time_slice=2", param_hint="--param"
+            )
         try:
             params[key.strip()] = json.loads(value)
         except json.JSONDecodeError:
@@ -58,8 +46,8 @@ def train(
     inputs: list[Path] = typer.Argument(
         ..., help="Labelled scan-set files, folders of them (placelab simulate), or robot logs."
     ),
-    model: str = typer.Option(
-        "dbmm", "--model", "-m", help=f"Model preset: {', '.join(MODEL_NAMES)}."
+    model: ModelPreset = typer.Option(
+        ModelPreset(DEFAULT_TRAIN_MODEL), "--model", "-m", help="Model preset."
     ),
     output: Path = typer.Option(..., "-o", "--out", help="Model file to write (.skops)."),
     param: list[str] = typer.Option(
@@ -68,8 +56,8 @@ def train(
     range_cap: float | None = typer.Option(
         None, "--range-cap", help="Cap ranges at this many metres before the features."
     ),
-    invalid_policy: str = typer.Option(
-        "range_max", "--invalid-policy", help="What replaces invalid readings: range_max, zero."
+    invalid_policy: InvalidPolicy = typer.Option(
+        InvalidPolicy("range_max"), "--invalid-policy", help="What replaces invalid readings."
     ),
     seed: int = typer.Option(0, "--seed", help="Seed of the model's internal folds."),
     format: FormatOpt = None,
@@ -78,7 +66,7 @@ def train(
     topic: TopicOpt = None,
     odom_topic: OdomTopicOpt = None,
     layout: LayoutOpt = None,
-    laser: LaserOpt = "front",
+    laser: LaserOpt = CarmenLaser.front,
     range_max: RangeMaxOpt = None,
 ) -> None:
     """Train a model on labelled scans; stores the feature config, beam layout, range limits,
@@ -88,66 +76,27 @@ def train(
         paths, format=format, labels=labels, skip_bad=skip_bad, topic=topic,
         odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
     )  # fmt: skip
-    keep = np.asarray(scans.labels) >= 0
-    if not keep.any():
-        raise EvaluationError(
-            f"{len(scans)} input scans, none labelled; training needs labels (--labels FILE "
-            f"for a log, or labelled scan sets)"
-        )
-    classes = sorted(set(np.asarray(scans.labels)[keep].tolist()))
-    if len(classes) < 2:
-        raise EvaluationError(
-            f"the labelled scans have one class ({scans.class_names[classes[0]]!r}); "
-            f"expected at least two"
-        )
-    config = FeatureConfig(invalid_policy=invalid_policy, range_cap=range_cap)
-    params = parse_params(param)
-    est = make_model(model, random_state=seed, **params)
-    t0 = time.perf_counter()
-    err.print(f"features of {len(scans)} scans ({scans.layout.describe()}) ...", markup=False)
-    X = extract_features(scans, config)
-    n_left_out = int((~keep).sum())
-    if n_left_out:  # say so: a scan that does not take part must never vanish silently
-        err.print(
-            f"{n_left_out} of {len(scans)} input scans are unlabelled and left out of training",
-            markup=False,
-        )
-    err.print(f"fitting {model} on {int(keep.sum())} labelled scans ...", markup=False)
-    est.fit(X[keep], np.asarray(scans.labels)[keep], runs=np.asarray(scans.runs)[keep])
-    seconds = time.perf_counter() - t0
-    save_model(est, output, model_metadata(scans, model, params, config, paths, seed))
-    counts = {scans.class_names[c]: int((np.asarray(scans.labels) == c).sum()) for c in classes}
-    out.print(
-        f"{output}: {model} on {int(keep.sum())} scans, {len(scans.run_names)} run(s), "
-        f"classes {counts}, {seconds:.1f} s",
+    clf = PlaceClassifier(
+        model.value,
+        feature_config=FeatureConfig(invalid_policy=invalid_policy.value, range_cap=range_cap),
+        params=parse_params(param),
+        random_state=seed,
+    )
+    err.print(
+        f"fitting {model.value} on {len(scans)} scans ({scans.layout.describe()}) ...",
         markup=False,
     )
-
-
-def model_metadata(
-    scans: ScanSet,
-    model: str,
-    params: dict[str, Any],
-    config: FeatureConfig,
-    inputs: list[Path],
-    seed: int,
-) -> dict[str, Any]:
-    """What ``classify`` needs to apply the model correctly (and what a reader wants to know).
-
-    ``class_names`` are the names of the label codes the model was fitted on (its
-    ``classes_`` index into them).
-    """
-    return {
-        "placelab_version": __version__,
-        "created": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
-        "model": model,
-        "params": params,
-        "seed": seed,
-        "feature_config": config.to_dict(),
-        "layout": scans.layout.to_dict(),
-        "range_min": scans.range_min,
-        "range_max": scans.range_max,
-        "class_names": list(scans.class_names),
-        "class_counts": scans.class_counts(),
-        "inputs": [str(p) for p in inputs],
-    }
+    clf.fit(scans, inputs=paths)
+    rep = clf.fit_report_
+    if rep.n_unlabelled:  # say so: a scan that does not take part must never vanish silently
+        err.print(
+            f"{rep.n_unlabelled} of {rep.n_scans} input scans are unlabelled and left out of "
+            f"training ({rep.n_segments} labelled stretch(es) in {rep.n_runs} run(s))",
+            markup=False,
+        )
+    clf.save(output)
+    out.print(
+        f"{output}: {model.value} on {rep.n_fitted} scans, {rep.n_runs} run(s), "
+        f"classes {dict(rep.class_counts)}, {rep.seconds:.1f} s",
+        markup=False,
+    )

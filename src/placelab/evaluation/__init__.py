@@ -8,6 +8,7 @@
 - :func:`run_demo`: the whole pipeline on the simulated fr-synthetic suite.
 """
 
+from placelab.evaluation.apply import ClassifyResult, classify_scans
 from placelab.evaluation.demo import run_demo
 from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import (
@@ -31,6 +32,7 @@ from placelab.evaluation.report import write_report
 from placelab.evaluation.runner import Components, ExperimentResult, Prediction, run_experiment
 
 __all__ = [
+    "ClassifyResult",
     "Components",
     "DataSpec",
     "EvaluationError",
@@ -42,6 +44,7 @@ __all__ = [
     "aggregate_metrics",
     "calibration",
     "classification_metrics",
+    "classify_scans",
     "confusion_matrix",
     "list_experiments",
     "load_experiment",
