@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from placelab.cli.app import main
-from placelab.evaluation import aggregate_metrics, classification_metrics
+from placelab.evaluation import aggregate_metrics, classification_metrics, parse_experiment
 
 
 @pytest.fixture(scope="module")
@@ -26,11 +26,12 @@ def demo_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
     capture.setattr(_common.out, "file", buf)
     # The demo's whole code path, on two of the three buildings and with 3-fold DBMM
     # entropies, to keep the test fast (the full demo is timed by benchmarks/bench_demo.py).
-    small = demo.DEMO_TOML.replace(
-        "scale = 0.5\n", 'scale = 0.5\noptions = { buildings = ["synth-fr52", "synth-fr79"] }\n'
+    text = demo.SEED_TABLES.read_text()
+    small = text.replace(
+        "scale = 1.0\n", 'scale = 1.0\noptions = { buildings = ["synth-fr52", "synth-fr79"] }\n'
     ).replace('model = "dbmm"\n', 'model = "dbmm"\nparams = { cv = 3 }\n')
-    assert small != demo.DEMO_TOML
-    capture.setattr(demo, "DEMO_TOML", small)
+    assert small != text
+    capture.setattr(demo, "seed_tables", lambda: parse_experiment(small, source="small"))
     try:
         code = main(["demo", "--quick", "--scale", "0.1", "--seed", "1", "-o", str(out)])
     finally:

@@ -1,8 +1,7 @@
 """The demo: the seed's Tables III-V on the simulated fr-synthetic suite, no files needed.
 
-:data:`DEMO_TOML` is the experiment (built in, so the demo runs on a fresh install without the
-repository's ``experiments/`` folder); ``experiments/seed-tables.toml`` is the same experiment
-at full size with repetitions (a test keeps the two in step).
+The experiment is the shipped ``seed-tables`` (package data, so a fresh install has it) run
+smaller and once: a column added there shows up in the demo too.
 """
 
 from __future__ import annotations
@@ -11,7 +10,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from placelab.evaluation.experiment import Experiment, parse_experiment
+from placelab.evaluation.experiment import Experiment, load_experiment
 from placelab.evaluation.report import write_report
 from placelab.evaluation.runner import Components, ExperimentResult, Progress, run_experiment
 
@@ -21,80 +20,27 @@ DEMO_SCALE = 0.5
 #: ``--quick`` multiplies the scale by this.
 QUICK_FACTOR = 0.3
 
-DEMO_TOML = """\
-name = "demo"
-title = "Seed Tables III-V on the simulated fr-synthetic suite"
-description = '''
-The seed paper's laser experiments (Tables III, IV and V) on placelab's simulated FR-style
-buildings: single SVMs on the B, P and all 50 features, the laser DBMM (SVM-B + SVM-P,
-entropy weights, T = 1, alpha = 0.1), intra- and cross-building.
-'''
-seed = 0
-repetitions = 1
+#: The shipped experiment the demo is a smaller run of (package data, found without a checkout).
+SEED_TABLES = Path(__file__).resolve().parents[1] / "experiments" / "seed-tables.toml"
+DEMO_TITLE = "Seed Tables III-V on the simulated fr-synthetic suite"
 
-[data]
-source = "fr-synthetic"
-scale = 0.5
 
-[features]
-invalid_policy = "range_max"
-
-[methods.svm-b]
-model = "svm-b"
-label = "SVM (B)"
-
-[methods.svm-p]
-model = "svm-p"
-label = "SVM (P)"
-
-[methods.svm-bp]
-model = "svm-bp"
-label = "SVM (B+P)"
-
-[methods.dbmm]
-model = "dbmm"
-label = "DBMM"
-
-[[tables]]
-id = "III"
-title = "single SVM on the B, P and all 50 features, intra-building"
-protocol = "intra"
-methods = ["svm-b", "svm-p", "svm-bp"]
-figures = ["confusion", "bars"]
-
-[[tables]]
-id = "IV"
-title = "best single SVM against the laser DBMM, intra-building"
-protocol = "intra"
-methods = ["svm-b", "svm-p", "svm-bp", "dbmm"]
-best_of = ["svm-b", "svm-p", "svm-bp"]
-show_best_of = false
-map_method = "dbmm"
-figures = ["maps", "confusion", "bars", "reliability"]
-figure_methods = ["best", "dbmm"]
-
-[[tables]]
-id = "V"
-title = "cross-building: train on building A, test on building B"
-protocol = "cross"
-methods = ["svm-b", "svm-p", "svm-bp", "dbmm"]
-best_of = ["svm-b", "svm-p", "svm-bp"]
-map_method = "dbmm"
-figures = ["confusion", "bars"]
-figure_methods = ["best", "dbmm"]
-"""
+def seed_tables() -> Experiment:
+    """The shipped ``seed-tables`` experiment (full size, with repetitions)."""
+    return load_experiment(SEED_TABLES)
 
 
 def demo_experiment(
     *, seed: int = 0, scale: float | None = None, quick: bool = False
 ) -> Experiment:
-    """The demo experiment; ``scale`` replaces :data:`DEMO_SCALE`, ``quick`` shrinks it."""
-    exp = parse_experiment(DEMO_TOML, source="<built-in demo>")
+    """The demo experiment: :func:`seed_tables` with one repetition at :data:`DEMO_SCALE`
+    (``scale`` replaces it, ``quick`` shrinks it); methods, tables and features as shipped."""
+    exp = seed_tables()
     s = DEMO_SCALE if scale is None else float(scale)
     if quick:
         s *= QUICK_FACTOR
     raw = dict(exp.raw)
-    raw["seed"] = int(seed)
+    raw.update(name="demo", title=DEMO_TITLE, seed=int(seed), repetitions=1)
     raw["data"] = {**raw["data"], "scale": s}
     return Experiment.from_dict(raw, source_path=None)
 

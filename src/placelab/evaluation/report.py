@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from placelab import __version__
+from placelab.classifier import ScanPredictions
 from placelab.evaluation.plots import (
     plot_class_bars,
     plot_confusions,
@@ -99,38 +100,15 @@ def prediction_file(exp_name: str, p: Prediction) -> str:
 
 
 def write_predictions_csv(path: Path, p: Prediction) -> None:
-    """Per-scan predictions: ``scan_index, run, timestamp, x, y, theta, true_label, label,
-    p_<class>...`` (``true_label`` empty for unlabeled scans)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    names = p.class_names
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(
-            [
-                "scan_index",
-                "run",
-                "timestamp",
-                "x",
-                "y",
-                "theta",
-                "true_label",
-                "label",
-                *[f"p_{c}" for c in names],
-            ]
-        )
-        for i in range(len(p.y_pred)):
-            pose = p.poses[i] if p.poses is not None else (math.nan,) * 3
-            w.writerow(
-                [
-                    i,
-                    p.runs[i],
-                    _fmt_float(p.timestamps[i]),
-                    *(_fmt_float(v) for v in pose),
-                    names[p.y_true[i]] if p.y_true[i] >= 0 else "",
-                    names[p.y_pred[i]],
-                    *(f"{v:.6g}" for v in p.proba[i]),
-                ]
-            )
+    """Per-scan predictions in the one predictions schema of ``placelab classify``
+    (:data:`placelab.classifier.PREDICTION_COLUMNS`, then ``p_<class>...``)."""
+    names = np.asarray(p.class_names, dtype=str)
+    true = np.where(p.y_true >= 0, names[np.maximum(p.y_true, 0)], "")
+    ScanPredictions(
+        class_names=tuple(p.class_names), proba=np.asarray(p.proba, dtype=np.float64),
+        true_labels=true, runs=np.asarray(p.runs, dtype=str),
+        timestamps=np.asarray(p.timestamps, dtype=np.float64), poses=p.poses,
+    ).write_csv(path)  # fmt: skip
 
 
 def _fmt_float(v: float) -> str:
@@ -206,8 +184,8 @@ def _figures(
             p = preds0.get((s, mm))
             if p is None or p.poses is None or not np.isfinite(p.poses[:, :2]).any():
                 continue
-            meta = res.test_meta.get(s, {})
-            walls = meta.get("walls")
+            info = res.test_meta.get(s)
+            bg = info.background if info is not None else None
             path = fig_dir / f"table-{tid}_map_{safe_name(s)}.png"
             plot_run_map(
                 path,
@@ -215,8 +193,8 @@ def _figures(
                 p.y_true,
                 p.y_pred,
                 p.class_names,
-                walls=walls if walls else None,
-                endpoints=None if walls else meta.get("endpoints"),
+                walls=None if bg is None else bg.walls,
+                endpoints=None if bg is None else bg.endpoints,
                 title=f"{exp.name}, table {t.spec.id}, {s}: test run",
                 pred_title=labels.get(mm, mm),
             )

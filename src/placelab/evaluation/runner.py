@@ -12,15 +12,20 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from placelab.classifier import ClassifierError, PlaceClassifier, proba_for
 from placelab.evaluation.data import is_fixed, layout_summary, load_data
 from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import DataSpec, Experiment, MethodSpec, TableSpec
 from placelab.evaluation.metrics import aggregate_metrics, calibration, classification_metrics
 from placelab.scan import UNLABELED, ScanSet
+from placelab.viz import MapBackground, map_background
+
+if TYPE_CHECKING:
+    from placelab.features import FeatureConfig
 
 
 class Progress(Protocol):
@@ -110,6 +115,16 @@ class TableResult:
     best: dict[str, str] = field(default_factory=dict)  # split -> chosen method (best_of)
 
 
+@dataclass(frozen=True)
+class SplitInfo:
+    """What a report needs about a split's test scans beyond the predictions: the buildings
+    and the map drawn behind the test run."""
+
+    building: str
+    train_building: str
+    background: MapBackground
+
+
 @dataclass
 class ExperimentResult:
     experiment: Experiment
@@ -118,8 +133,8 @@ class ExperimentResult:
     labels: dict[str, str]  # method key -> display label
     data_summary: dict[str, Any]
     seconds: float
-    # split id -> what a map figure needs about its test building (walls, endpoints)
-    test_meta: dict[str, dict[str, Any]] = field(default_factory=dict)
+    # split id -> what a map figure needs about its test building
+    test_meta: dict[str, SplitInfo] = field(default_factory=dict)
 
 
 def _split_runs(exp: Experiment, building: str, s: ScanSet) -> tuple[ScanSet, ScanSet]:
@@ -204,29 +219,11 @@ def _make_splits(
     return out
 
 
-def _align(train: ScanSet, test: ScanSet) -> tuple[list[str], np.ndarray, np.ndarray]:
-    """Common class list (training classes first) and both label arrays re-coded into it."""
+def _align(train: ScanSet, test: ScanSet) -> tuple[list[str], np.ndarray]:
+    """Common class list (training classes first) and the test labels re-coded into it."""
     names = list(train.class_names) + [c for c in test.class_names if c not in train.class_names]
-    lut_tr = np.array([names.index(c) for c in train.class_names] + [UNLABELED], dtype=np.int64)
     lut_te = np.array([names.index(c) for c in test.class_names] + [UNLABELED], dtype=np.int64)
-    return names, lut_tr[np.asarray(train.labels)], lut_te[np.asarray(test.labels)]
-
-
-def _full_proba(model: Any, p: np.ndarray, k: int) -> np.ndarray:
-    """Model probabilities (columns = ``model.classes_``) spread over all ``k`` classes."""
-    classes = np.asarray(getattr(model, "classes_", np.arange(p.shape[1])), dtype=np.int64)
-    out = np.zeros((p.shape[0], k))
-    out[:, classes] = p
-    return out
-
-
-def _check_layouts(split: Split) -> None:
-    if not split.train.layout.matches(split.test.layout):
-        raise EvaluationError(
-            f"split {split.id}: training scans have {split.train.layout.describe()} but test "
-            f"scans have {split.test.layout.describe()}; a model is valid only for the beam "
-            f"layout it was trained on (simulate the training data with the test layout)"
-        )
+    return names, lut_te[np.asarray(test.labels)]
 
 
 def _count_units(exp: Experiment, data: Mapping[str, ScanSet]) -> int:
@@ -287,7 +284,7 @@ def run_experiment(
     predictions: dict[tuple[str, str, int], Prediction] = {}
     splits_of: dict[str, list[str]] = {t.id: [] for t in exp.tables}
     data_summary: dict[str, Any] = {}
-    test_meta: dict[str, dict[str, Any]] = {}
+    test_meta: dict[str, SplitInfo] = {}
     cached: dict[str, dict[str, ScanSet]] = {}
     started = False
     for rep in range(exp.repetitions):
@@ -313,51 +310,27 @@ def run_experiment(
             }
         feats = _FeatureCache(comp, exp.features)
         prog.step(f"rep {rep + 1}: data and features")
-        fitted: dict[tuple[str, str], tuple[Any, float]] = {}
+        fitted: dict[tuple[str, str], _Fit] = {}
         for table in exp.tables:
             splits = _make_splits(exp, table, data, train_data, feats)
             if rep == 0:
                 splits_of[table.id] = [s.id for s in splits]
             for split in splits:
-                _check_layouts(split)
                 if split.id not in test_meta:
-                    test_meta[split.id] = {
-                        "walls": split.test.meta.get("walls"),
-                        "building": split.test_building,
-                        "train_building": split.train_building,
-                    }
-                    if split.test.poses is not None and not split.test.meta.get("walls"):
-                        from placelab.viz import scan_endpoints
-
-                        test_meta[split.id]["endpoints"] = scan_endpoints(
-                            split.test.ranges,
-                            split.test.layout.angles,
-                            split.test.poses,
-                            range_max=split.test.range_max,
-                            max_points=60_000,
-                        )
-                names, y_tr, y_te = _align(split.train, split.test)
-                keep = y_tr >= 0
+                    test_meta[split.id] = SplitInfo(
+                        building=split.test_building,
+                        train_building=split.train_building,
+                        background=map_background(split.test, max_points=60_000),
+                    )
+                names, y_te = _align(split.train, split.test)
                 # best_of methods must run even when the table does not list them
                 for key in dict.fromkeys([*table.methods, *table.best_of]):
                     if (split.id, key, rep) in predictions:
                         prog.step(f"{split.id}: {key} (shared)")
                         continue
                     m = exp.methods[key]
-                    _fit_predict(
-                        comp,
-                        m,
-                        exp.methods,
-                        split,
-                        rep,
-                        seed,
-                        names,
-                        y_tr,
-                        keep,
-                        y_te,
-                        fitted,
-                        predictions,
-                    )
+                    fit = _fitted(comp, exp, m, split, seed, fitted)
+                    predictions.update(_predict(fit, m, split, rep, names, y_te))
                     prog.step(f"{split.id}: {m.display}")
     tables = [_aggregate(t, splits_of[t.id], predictions, exp) for t in exp.tables]
     labels = {k: m.display for k, m in exp.methods.items()}
@@ -376,58 +349,83 @@ def run_experiment(
     )
 
 
-def _fit_predict(
+@dataclass
+class _Fit:
+    classifier: PlaceClassifier
+    seconds: float
+
+
+def _fitted(
     comp: Components,
+    exp: Experiment,
     m: MethodSpec,
-    methods: Mapping[str, MethodSpec],
     split: Split,
-    rep: int,
     seed: int,
-    names: list[str],
-    y_tr: np.ndarray,
-    keep: np.ndarray,
-    y_te: np.ndarray,
-    fitted: dict[tuple[str, str], tuple[Any, float]],
-    predictions: dict[tuple[str, str, int], Prediction],
-) -> None:
-    k = len(names)
-    if keep.sum() == 0:
-        raise EvaluationError(f"split {split.id}: the training scans carry no labels")
+    fitted: dict[tuple[str, str], _Fit],
+) -> _Fit:
+    """The classifier of method ``m`` on ``split``, fitted once per (split, owner of the fit)."""
     owner = m.shares_fit_with or m.key
     hit = fitted.get((split.id, owner))
     if hit is None:
-        spec = methods[owner]
-        model = comp.make_model(spec.model, spec.params, seed)
+        spec = exp.methods[owner]
+        est = comp.make_model(spec.model, spec.params, seed)
         if spec.predict_params:
-            model.set_params(**spec.predict_params)
+            est.set_params(**spec.predict_params)
+        clf = PlaceClassifier(est, feature_config=_feature_config(exp))
         t = time.perf_counter()
-        model.fit(split.X_train[keep], y_tr[keep], runs=np.asarray(split.train.runs)[keep])
-        hit = (model, time.perf_counter() - t)
+        try:
+            clf.fit(split.train, features=split.X_train)
+        except ClassifierError as exc:
+            raise EvaluationError(f"split {split.id}: {exc}") from exc
+        hit = _Fit(clf, time.perf_counter() - t)
         fitted[(split.id, owner)] = hit
-    model, fit_s = hit
+    return hit
+
+
+def _feature_config(exp: Experiment) -> FeatureConfig | None:
+    from placelab.features import FeatureConfig
+
+    try:
+        return FeatureConfig.from_dict(dict(exp.features)) if exp.features else None
+    except ValueError:  # a fake extractor's own options: not the real features' config
+        return None
+
+
+def _predict(
+    fit: _Fit, m: MethodSpec, split: Split, rep: int, names: list[str], y_te: np.ndarray
+) -> dict[tuple[str, str, int], Prediction]:
+    """Predictions of method ``m`` (and its components, if asked) on the split's test scans."""
+    clf = fit.classifier
+    try:
+        clf.check_input(split.test)
+    except ClassifierError as exc:
+        raise EvaluationError(
+            f"split {split.id}: {exc}; a model is valid only for the beam layout it was "
+            f"trained on (simulate the training data with the test layout)"
+        ) from exc
     if m.predict_params:
-        model.set_params(**m.predict_params)
+        clf.estimator_.set_params(**m.predict_params)
     runs = np.asarray(split.test.runs)
     t = time.perf_counter()
-    proba = _full_proba(model, np.asarray(model.predict_proba(split.X_test, runs=runs)), k)
+    proba = clf.proba_from_features(split.X_test, runs=runs, classes=names)
     pred_s = time.perf_counter() - t
-    rec = _record(split, m.key, rep, names, y_te, proba, fit_s, pred_s)
-    rec.model_info = _model_info(model)
-    predictions[(split.id, m.key, rep)] = rec
-    if m.components and hasattr(model, "base_proba"):
+    rec = _record(split, m.key, rep, names, y_te, proba, fit.seconds, pred_s)
+    rec.model_info = _model_info(clf.estimator_)
+    out = {(split.id, m.key, rep): rec}
+    est = clf.estimator_
+    if m.components and hasattr(est, "base_proba"):
         # The seed compares the base classifiers, the static mixture and the dynamic model on
         # the same scans; the model exposes the first two.
-        bases = model.base_proba(split.X_test)  # {base name: (M, K)}
-        for name, p in bases.items():
+        for name, p in est.base_proba(split.X_test).items():  # {base name: (M, K)}
             key = f"{m.key}:base-{name}"
-            predictions[(split.id, key, rep)] = _record(
-                split, key, rep, names, y_te, _full_proba(model, np.asarray(p), k), fit_s, 0.0
+            full = proba_for(p, clf.classes_, names)
+            out[(split.id, key, rep)] = _record(
+                split, key, rep, names, y_te, full, fit.seconds, 0.0
             )
-        mix = model.mixture_proba(split.X_test)
+        mix = clf.proba_from_features(split.X_test, classes=names, method="mixture_proba")
         key = f"{m.key}:static-mixture"
-        predictions[(split.id, key, rep)] = _record(
-            split, key, rep, names, y_te, _full_proba(model, np.asarray(mix), k), fit_s, 0.0
-        )
+        out[(split.id, key, rep)] = _record(split, key, rep, names, y_te, mix, fit.seconds, 0.0)
+    return out
 
 
 def _model_info(model: Any) -> dict[str, Any]:
