@@ -98,7 +98,7 @@ def test_map_with_inline_values(tmp_path: Path, capsys: pytest.CaptureFixture) -
     [
         (["--building", "castle"], "unknown building style"),
         (["--suite", "x"], "unknown suite"),
-        (["--laser", "nope"], "unknown preset"),
+        (["--laser", "nope"], "'nope' is not one of 'default'"),
         (["--suite", "fr-synthetic", "--building", "compact"], "one of --suite"),
         (["--map", "m.yaml"], "--map needs --labels"),
         (["--fov", "180", "--increment", "1"], "--fov cannot"),
@@ -110,7 +110,8 @@ def test_bad_options(
     tmp_path: Path, capsys: pytest.CaptureFixture, args: list[str], msg: str
 ) -> None:
     assert main(["simulate", *args, "-o", str(tmp_path)]) == 2
-    assert msg in capsys.readouterr().err
+    # usage errors come in a box whose lines wrap
+    assert msg in " ".join(capsys.readouterr().err.replace("│", " ").split())
 
 
 def test_map_with_polygons_and_origin(tmp_path: Path) -> None:

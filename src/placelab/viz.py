@@ -157,11 +157,11 @@ def draw_run(
     p = np.asarray(poses, dtype=np.float64)
     lab = np.asarray(labels, dtype=np.int64)
     colours = class_colours(class_names)
-    if walls is not None and len(walls):
-        w = np.asarray(walls, dtype=np.float64).reshape(-1, 2, 2)
-        ax.add_collection(LineCollection(w, colors="black", linewidths=0.8, zorder=1))
-    if endpoints is not None and len(endpoints):
-        e = np.asarray(endpoints, dtype=np.float64)
+    w = None if walls is None else np.asarray(walls, dtype=np.float64).reshape(-1, 2, 2)
+    if w is not None and len(w):
+        ax.add_collection(LineCollection(list(w), colors="black", linewidths=0.8, zorder=1))
+    e = None if endpoints is None else np.asarray(endpoints, dtype=np.float64).reshape(-1, 2)
+    if e is not None and len(e):
         ax.scatter(e[:, 0], e[:, 1], s=0.2, c="#444444", alpha=0.35, linewidths=0, zorder=1)
     handles: list[Any] = []
     for k, name in enumerate(class_names):

@@ -93,7 +93,7 @@ def info(
             out.print(f"  labels {run}: {summary}", markup=False)
 
 
-def _print_topics(path: Path, fmt: str) -> None:
+def _print_topics(path: Path, fmt: str | None) -> None:
     """Every topic of the bag (of a COLD sequence: its bag), with type and message count."""
     from placelab.io.cold import find_cold_parts
     from placelab.io.rosbag import list_topics

@@ -11,15 +11,14 @@ import typer
 import yaml
 from rich.table import Table
 
+from placelab.cli._choices import LaserPreset, UnknownLabels
 from placelab.cli._common import err, out
 from placelab.io import parse_label_values, read_label_values, write_scanset
 from placelab.scan import ScanSet
 from placelab.sim import (
-    LASER_PRESETS,
     STYLES,
     SUITES,
     LaserConfig,
-    SimError,
     laser_preset,
     simulate_building,
     simulate_map,
@@ -37,16 +36,20 @@ def _values(spec: str, *, polygons: bool) -> dict[Any, str | None]:
         for part in spec.split(","):
             k, sep, v = part.partition("=")
             if not sep or not k.strip() or not v.strip():
-                raise SimError(f"--values: {part!r} is not VALUE=CLASS (e.g. 77=room)")
+                raise typer.BadParameter(f"--values: {part!r} is not VALUE=CLASS (e.g. 77=room)")
             pairs[k.strip()] = v.strip()
         return dict(pairs) if polygons else parse_label_values(pairs, source="--values")
     if polygons:
         path = Path(spec)
         if not path.is_file():
-            raise SimError(f"--values: no such file {spec!r} (expected LABEL: class lines)")
+            raise typer.BadParameter(
+                f"--values: no such file {spec!r} (expected LABEL: class lines)"
+            )
         doc = yaml.safe_load(path.read_text())
         if not isinstance(doc, dict) or not doc:
-            raise SimError(f"--values {spec}: expected a mapping of polygon label -> class")
+            raise typer.BadParameter(
+                f"--values {spec}: expected a mapping of polygon label -> class"
+            )
         return {str(k): (None if v is None else str(v)) for k, v in doc.items()}
     return read_label_values(spec)
 
@@ -57,9 +60,9 @@ def _origin(spec: str | None) -> tuple[float, float, float] | None:
     try:
         parts = [float(v) for v in spec.split(",")]
     except ValueError:
-        raise SimError(f"--origin: expected X,Y (m), got {spec!r}") from None
+        raise typer.BadParameter(f"--origin: expected X,Y (m), got {spec!r}") from None
     if len(parts) not in (2, 3):
-        raise SimError(f"--origin: expected X,Y (m), got {spec!r}")
+        raise typer.BadParameter(f"--origin: expected X,Y (m), got {spec!r}")
     return (parts[0], parts[1], parts[2] if len(parts) == 3 else 0.0)
 
 
@@ -78,7 +81,7 @@ def _laser(
     changes: dict[str, float | int] = {}
     if fov is not None:
         if angle_min is not None or increment is not None:
-            raise SimError("--fov cannot be combined with --angle-min/--increment")
+            raise typer.BadParameter("--fov cannot be combined with --angle-min/--increment")
         n = beams if beams is not None else las.n_beams
         las = LaserConfig.from_fov(
             fov,
@@ -149,16 +152,14 @@ def simulate(
     origin: str | None = typer.Option(
         None, "--origin", help="Map origin X,Y (m) of the lower-left pixel (image maps)."
     ),
-    unknown_labels: str = typer.Option(
-        "error", "--unknown-labels", help="Label values not in --values: error or unlabeled."
+    unknown_labels: UnknownLabels = typer.Option(
+        UnknownLabels.error, "--unknown-labels", help="What label values not in --values become."
     ),
     seed: int = typer.Option(0, "--seed", help="Random seed (floor plans, routes, noise)."),
     scale: float = typer.Option(1.0, "--scale", help="Run length factor (10: FR-sized runs)."),
     size: float = typer.Option(1.0, "--size", help="Floor plan size factor (--building only)."),
     runs: int = typer.Option(2, "--runs", help="Runs per building (run 0 train, run 1 test)."),
-    laser: str = typer.Option(
-        "default", "--laser", help=f"Laser preset: {', '.join(LASER_PRESETS)}."
-    ),
+    laser: LaserPreset = typer.Option(LaserPreset("default"), "--laser", help="Laser preset."),
     angle_min: float | None = typer.Option(None, "--angle-min", help="Angle of beam 0 (deg)."),
     increment: float | None = typer.Option(None, "--increment", help="Beam step (deg)."),
     beams: int | None = typer.Option(None, "--beams", help="Beams per scan."),
@@ -176,18 +177,20 @@ def simulate(
     """Simulate labelled laser scans: a suite, one building, or runs through a labelled map."""
     chosen = [x is not None for x in (suite, building, map_path)]
     if sum(chosen) > 1:
-        raise SimError("give one of --suite, --building or --map")
+        raise typer.BadParameter("give one of --suite, --building or --map")
     if (labels is not None or values is not None) and map_path is None:
-        raise SimError("--labels and --values go with --map")
+        raise typer.BadParameter("--labels and --values go with --map")
     if size != 1.0 and building is None:
-        raise SimError(f"--size {size:g} goes with --building (suites and maps have fixed sizes)")
-    las = _laser(laser, angle_min, increment, beams, fov, max_range, noise, people, p_invalid)
+        raise typer.BadParameter(
+            f"--size {size:g} goes with --building (suites and maps have fixed sizes)"
+        )
+    las = _laser(laser.value, angle_min, increment, beams, fov, max_range, noise, people, p_invalid)
     t0 = time.perf_counter()
     if map_path is not None:
         if labels is None or values is None:
-            raise SimError("--map needs --labels (label image) and --values (value -> class)")
-        if unknown_labels not in ("error", "unlabeled"):
-            raise SimError(f"--unknown-labels: expected error or unlabeled, got {unknown_labels!r}")
+            raise typer.BadParameter(
+                "--map needs --labels (label image) and --values (value -> class)"
+            )
         s = simulate_map(
             map_path,
             labels,
@@ -198,7 +201,7 @@ def simulate(
             scale=scale,
             resolution=resolution,
             origin=_origin(origin),
-            unknown=unknown_labels,
+            unknown="error" if unknown_labels is UnknownLabels.error else "unlabeled",
         )
         sets = {str(s.meta["building"]): s}
     elif building is not None:

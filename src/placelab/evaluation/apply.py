@@ -56,6 +56,7 @@ def classify_scans(
         from placelab.viz import map_background
 
         bg = map_background(scans)
+        assert scans.poses is not None  # checked above
         has_labels = bool((scans.label_names != "").any())
         plot_run_map(
             plot, scans.poses, y_true if has_labels else None, preds.codes,

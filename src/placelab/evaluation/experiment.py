@@ -34,7 +34,7 @@ import copy
 import itertools
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -157,6 +157,17 @@ class MethodSpec:
     def display(self) -> str:
         return self.label or self.key
 
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form of the resolved method (what ran)."""
+        return {
+            "model": self.model,
+            "params": self.params,
+            "label": self.display,
+            "predict_params": self.predict_params,
+            "shares_fit_with": self.shares_fit_with,
+            "components": self.components,
+        }
+
 
 def _expand_methods(d: Mapping[str, Any]) -> dict[str, MethodSpec]:
     out: dict[str, MethodSpec] = {}
@@ -234,6 +245,66 @@ class TableSpec:
     #: single SVMs Table III already shows); they are still in results.json and metrics.csv
     show_best_of: bool = True
 
+    @classmethod
+    def from_dict(
+        cls,
+        t: Any,
+        where: str,
+        methods: Mapping[str, MethodSpec],
+        *,
+        default_id: str,
+        has_train_data: bool,
+    ) -> TableSpec:
+        """A table of an experiment file (its keys are this class's field names)."""
+        if not isinstance(t, Mapping):
+            raise EvaluationError(f"{where}: expected a table, got {t!r}")
+        _check_keys(where, t, {f.name for f in fields(cls)})
+        protocol = _get(where, t, "protocol", str)
+        if protocol not in PROTOCOLS:
+            raise EvaluationError(
+                f"{where}.protocol: {protocol!r}; expected one of {list(PROTOCOLS)}"
+            )
+        if protocol == "transfer" and not has_train_data:
+            raise EvaluationError(f"{where}.protocol: 'transfer' needs a [train_data] section")
+        keys = [
+            k for m in _get(where, t, "methods", list) for k in _resolve_method(where, methods, m)
+        ]
+        best = [
+            k
+            for m in _get(where, t, "best_of", list, [])
+            for k in _resolve_method(where, methods, m)
+        ]
+        figs = [str(f) for f in _get(where, t, "figures", list, list(cls.figures))]
+        for f in figs:
+            if f not in FIGURES:
+                raise EvaluationError(f"{where}.figures: {f!r}; expected some of {list(FIGURES)}")
+        mm = _get(where, t, "map_method", str, None)
+        if mm is not None and mm not in keys:
+            raise EvaluationError(
+                f"{where}.map_method: {mm!r} is not one of the table's methods {keys}"
+            )
+        return cls(
+            id=str(_get(where, t, "id", str, default_id)),
+            title=_get(where, t, "title", str, f"Table {default_id}"),
+            protocol=protocol,
+            methods=tuple(keys),
+            best_of=tuple(best),
+            best_label=_get(where, t, "best_label", str, cls.best_label),
+            figures=tuple(figs),
+            map_method=mm,
+            note=_get(where, t, "note", str, cls.note),
+            figure_methods=tuple(_figure_methods(where, t, keys)),
+            show_best_of=_get(where, t, "show_best_of", bool, cls.show_best_of),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form: every field (tuples as lists), the keys of an experiment file."""
+        return {
+            f.name: list(v) if isinstance(v, tuple) else v
+            for f in fields(self)
+            for v in [getattr(self, f.name)]
+        }
+
 
 @dataclass(frozen=True)
 class Experiment:
@@ -286,64 +357,13 @@ class Experiment:
         raw_tables = _get("experiment", d, "tables", list)
         if not raw_tables:
             raise EvaluationError("experiment.tables: no tables defined")
-        tables = []
-        for i, t in enumerate(raw_tables):
-            where = f"tables[{i}]"
-            if not isinstance(t, Mapping):
-                raise EvaluationError(f"{where}: expected a table, got {t!r}")
-            _check_keys(
-                where,
-                t,
-                {
-                    "id",
-                    "title",
-                    "protocol",
-                    "methods",
-                    "best_of",
-                    "best_label",
-                    "figures",
-                    "map_method",
-                    "note",
-                    "figure_methods",
-                    "show_best_of",
-                },
+        tables = [
+            TableSpec.from_dict(
+                t, f"tables[{i}]", methods, default_id=str(i + 1),
+                has_train_data=train_data is not None,
             )
-            protocol = _get(where, t, "protocol", str)
-            if protocol not in PROTOCOLS:
-                raise EvaluationError(
-                    f"{where}.protocol: {protocol!r}; expected one of {list(PROTOCOLS)}"
-                )
-            if protocol == "transfer" and train_data is None:
-                raise EvaluationError(f"{where}.protocol: 'transfer' needs a [train_data] section")
-            keys = [_resolve_method(where, methods, m) for m in _get(where, t, "methods", list)]
-            keys = [k for ks in keys for k in ks]
-            best = [_resolve_method(where, methods, m) for m in _get(where, t, "best_of", list, [])]
-            figs = _get(where, t, "figures", list, ["maps", "confusion", "bars"])
-            for f in figs:
-                if f not in FIGURES:
-                    raise EvaluationError(
-                        f"{where}.figures: {f!r}; expected some of {list(FIGURES)}"
-                    )
-            mm = _get(where, t, "map_method", str, None)
-            if mm is not None and mm not in keys:
-                raise EvaluationError(
-                    f"{where}.map_method: {mm!r} is not one of the table's methods {keys}"
-                )
-            tables.append(
-                TableSpec(
-                    id=str(_get(where, t, "id", str, str(i + 1))),
-                    title=_get(where, t, "title", str, f"Table {i + 1}"),
-                    protocol=protocol,
-                    methods=tuple(keys),
-                    best_of=tuple(k for ks in best for k in ks),
-                    best_label=_get(where, t, "best_label", str, "best single SVM"),
-                    figures=tuple(figs),
-                    map_method=mm,
-                    note=_get(where, t, "note", str, ""),
-                    figure_methods=tuple(_figure_methods(where, t, keys)),
-                    show_best_of=_get(where, t, "show_best_of", bool, True),
-                )
-            )
+            for i, t in enumerate(raw_tables)
+        ]  # fmt: skip
         ids = [t.id for t in tables]
         if len(set(ids)) != len(ids):
             raise EvaluationError(f"experiment.tables: duplicate table ids {ids}")
@@ -410,31 +430,8 @@ class Experiment:
             "data": self.data.to_dict(),
             "train_data": None if self.train_data is None else self.train_data.to_dict(),
             "features": dict(self.features),
-            "methods": {
-                k: {
-                    "model": m.model,
-                    "params": m.params,
-                    "label": m.display,
-                    "predict_params": m.predict_params,
-                    "shares_fit_with": m.shares_fit_with,
-                    "components": m.components,
-                }
-                for k, m in self.methods.items()
-            },
-            "tables": [
-                {
-                    "id": t.id,
-                    "title": t.title,
-                    "protocol": t.protocol,
-                    "methods": list(t.methods),
-                    "best_of": list(t.best_of),
-                    "figures": list(t.figures),
-                    "map_method": t.map_method,
-                    "figure_methods": list(t.figure_methods),
-                    "show_best_of": t.show_best_of,
-                }
-                for t in self.tables
-            ],
+            "methods": {k: m.to_dict() for k, m in self.methods.items()},
+            "tables": [t.to_dict() for t in self.tables],
             "source_path": self.source_path,
         }
 

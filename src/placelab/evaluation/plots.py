@@ -69,10 +69,12 @@ def plot_run_map(
         panels = [(yp, pred_title)]
     # Figure height from the map's aspect ratio, so wide buildings get no empty band.
     pts = [p[ok, :2]]
-    if walls is not None and len(walls):
-        pts.append(np.asarray(walls, dtype=np.float64).reshape(-1, 2))
-    elif endpoints is not None and len(endpoints):
-        pts.append(np.asarray(endpoints, dtype=np.float64))
+    w = None if walls is None else np.asarray(walls, dtype=np.float64).reshape(-1, 2)
+    e = None if endpoints is None else np.asarray(endpoints, dtype=np.float64).reshape(-1, 2)
+    if w is not None and len(w):
+        pts.append(w)
+    elif e is not None and len(e):
+        pts.append(e)
     allp = np.concatenate(pts)
     span = np.ptp(allp, axis=0) if len(allp) else np.ones(2)
     aspect = float(span[1] / span[0]) if span[0] > 0 else 1.0

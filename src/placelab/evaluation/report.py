@@ -22,7 +22,8 @@ import math
 import platform
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -314,6 +315,8 @@ def _data_markdown(res: ExperimentResult) -> str:
         if not d:
             continue
         spec = res.experiment.train_data if part == "train_data" else res.experiment.data
+        if spec is None:
+            continue
         lines.append(
             f"- {label}: source `{spec.source}`"
             + (f", scale {spec.scale:g}" if spec.source in ("fr-synthetic", "fr-maps") else "")
@@ -330,6 +333,15 @@ def _data_markdown(res: ExperimentResult) -> str:
     return "\n".join(lines)
 
 
+@dataclass(frozen=True)
+class ReportContext:
+    """What every part of a report states about the run: time, versions, command."""
+
+    created: str
+    versions: dict[str, str]
+    command: tuple[str, ...] | None
+
+
 def write_report(
     results: ExperimentResult | Sequence[ExperimentResult],
     out_dir: str | Path,
@@ -339,103 +351,89 @@ def write_report(
 ) -> Path:
     """Write report.md, results.json, metrics.csv, predictions and figures to ``out_dir``.
 
-    Returns the path of report.md.
+    Each file has its own writer (:func:`write_predictions`, :func:`write_results_json`,
+    :func:`write_metrics_csv`, :func:`write_markdown`); they read the same results, so their
+    numbers agree. Returns the path of report.md.
     """
     res_list = [results] if isinstance(results, ExperimentResult) else list(results)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    created = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
-    vers = versions()
-    md = [
-        "# placelab evaluation report",
-        "",
-        f"Created {created} with placelab {vers['placelab']} (Python {vers['python']}, "
-        f"scikit-learn {vers['scikit-learn']}, numpy {vers['numpy']}). The exact configuration, "
-        f"seeds and versions are in `results.json` (and `config/`); per-scan predictions in "
-        f"`predictions/`. Cells are percent; with several repetitions, mean ± sample std.",
-        "",
-    ]
-    js: dict[str, Any] = {
-        "placelab_version": __version__,
-        "created": created,
-        "versions": vers,
-        "command": list(command) if command is not None else None,
-        "experiments": [],
+    ctx = ReportContext(
+        created=_dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        versions=versions(),
+        command=None if command is None else tuple(command),
+    )
+    for res in res_list:
+        _copy_config(res, out)
+    files = {id(res): write_predictions(res, out) for res in res_list}
+    write_results_json(res_list, out, ctx, files)
+    write_metrics_csv(res_list, out)
+    return write_markdown(res_list, out, ctx, figures=figures)
+
+
+def _copy_config(res: ExperimentResult, out: Path) -> None:
+    exp = res.experiment
+    if exp.source_path and Path(exp.source_path).is_file():
+        cfg = out / "config" / f"{safe_name(exp.name)}.toml"
+        cfg.parent.mkdir(parents=True, exist_ok=True)
+        cfg.write_text(Path(exp.source_path).read_text(encoding="utf-8"), encoding="utf-8")
+
+
+def write_predictions(res: ExperimentResult, out: Path) -> dict[tuple[str, str, int], str]:
+    """One predictions CSV per (split, method, repetition) under ``out``; returns the relative
+    file of each."""
+    files = {}
+    for key, p in res.predictions.items():
+        rel = prediction_file(res.experiment.name, p)
+        write_predictions_csv(out / rel, p)
+        files[key] = rel
+    return files
+
+
+def _prediction_entry(p: Prediction, rel: str) -> dict[str, Any]:
+    return {
+        "split": p.split,
+        "method": p.method,
+        "repetition": p.repetition,
+        "file": rel,
+        "class_names": p.class_names,
+        "metrics": p.metrics,
+        "calibration": dict(p.calibration),
+        "model_info": p.model_info,
+        "fit_seconds": p.fit_seconds,
+        "predict_seconds": p.predict_seconds,
     }
-    csv_rows: list[list[Any]] = []
+
+
+def _table_entry(res: ExperimentResult, t: TableResult) -> dict[str, Any]:
+    cells = [
+        {"split": s, "method": m, "label": res.labels.get(m, m), "metrics": c}
+        for (s, m), c in t.cells.items()
+    ]
+    return {
+        "id": t.spec.id,
+        "title": t.spec.title,
+        "protocol": t.spec.protocol,
+        "splits": t.splits,
+        "methods": t.methods,
+        "best": t.best,
+        "cells": cells,
+    }
+
+
+def write_results_json(
+    res_list: Sequence[ExperimentResult],
+    out: Path,
+    ctx: ReportContext,
+    files: Mapping[int, Mapping[tuple[str, str, int], str]],
+) -> Path:
+    """results.json: configuration, data summary, table cells and every prediction's metrics
+    (``files``: the prediction CSVs of :func:`write_predictions`, by ``id`` of the result)."""
+    experiments = []
     for res in res_list:
         exp = res.experiment
-        ename = safe_name(exp.name)
-        md += [f"## {exp.title}", ""]
-        if exp.description:
-            md += [exp.description.strip(), ""]
-        md += [
-            f"Experiment `{exp.name}`, seed {exp.seed}, {exp.repetitions} repetition(s) "
-            f"(seeds {exp.seed}..{exp.seed + exp.repetitions - 1}), ran in {res.seconds:.1f} s.",
-            "",
-            _data_markdown(res),
-            "",
-        ]
-        if exp.source_path and Path(exp.source_path).is_file():
-            cfg = out / "config" / f"{ename}.toml"
-            cfg.parent.mkdir(parents=True, exist_ok=True)
-            cfg.write_text(Path(exp.source_path).read_text(encoding="utf-8"), encoding="utf-8")
-        pred_entries = []
-        for p in res.predictions.values():
-            rel = prediction_file(exp.name, p)
-            write_predictions_csv(out / rel, p)
-            pred_entries.append(
-                {
-                    "split": p.split,
-                    "method": p.method,
-                    "repetition": p.repetition,
-                    "file": rel,
-                    "class_names": p.class_names,
-                    "metrics": p.metrics,
-                    "calibration": {k: v for k, v in p.calibration.items()},
-                    "model_info": p.model_info,
-                    "fit_seconds": p.fit_seconds,
-                    "predict_seconds": p.predict_seconds,
-                }
-            )
-        tables_js = []
-        for t in res.tables:
-            md += [
-                f"### Table {t.spec.id}: {t.spec.title}",
-                "",
-                f"Protocol: {_PROTOCOL_TEXT[t.spec.protocol]}.",
-                "",
-            ]
-            if t.spec.note:
-                md += [t.spec.note.strip(), ""]
-            if len(t.splits) == 1:
-                md += [f"Split: train -> test = `{t.splits[0]}`.", ""]
-            md += [table_markdown(t, res.labels, exp.repetitions), ""]
-            weights = _weights_markdown(res, t)
-            if weights:
-                md += [weights, ""]
-            if figures:
-                rel = Path("figures") / ename
-                for caption, path in _figures(res, t, out / rel, rel):
-                    md += [f"![{caption}]({path})", ""]
-            cells_js = []
-            for (s, m), c in t.cells.items():
-                cells_js.append(
-                    {"split": s, "method": m, "label": res.labels.get(m, m), "metrics": c}
-                )
-                csv_rows += _csv_rows(exp.name, t.spec.id, s, m, res.labels.get(m, m), c)
-            tables_js.append(
-                {
-                    "id": t.spec.id,
-                    "title": t.spec.title,
-                    "protocol": t.spec.protocol,
-                    "splits": t.splits,
-                    "methods": t.methods,
-                    "best": t.best,
-                    "cells": cells_js,
-                }
-            )
-        js["experiments"].append(
+        rels = files.get(id(res), {})
+        experiments.append(
             {
                 "name": exp.name,
                 "title": exp.title,
@@ -446,30 +444,99 @@ def write_report(
                 "config_raw": exp.raw,
                 "data": res.data_summary,
                 "labels": res.labels,
-                "tables": tables_js,
-                "predictions": pred_entries,
+                "tables": [_table_entry(res, t) for t in res.tables],
+                "predictions": [
+                    _prediction_entry(p, rels.get(k, prediction_file(exp.name, p)))
+                    for k, p in res.predictions.items()
+                ],
             }
         )
-    (out / "results.json").write_text(
-        json.dumps(_clean(js), indent=1, default=_json_default), encoding="utf-8"
-    )
-    with (out / "metrics.csv").open("w", newline="", encoding="utf-8") as fh:
+    js = {
+        "placelab_version": __version__,
+        "created": ctx.created,
+        "versions": ctx.versions,
+        "command": None if ctx.command is None else list(ctx.command),
+        "experiments": experiments,
+    }
+    path = out / "results.json"
+    path.write_text(json.dumps(_clean(js), indent=1, default=_json_default), encoding="utf-8")
+    return path
+
+
+#: Columns of metrics.csv.
+METRICS_CSV_COLUMNS = (
+    "experiment", "table", "split", "method", "label", "metric", "class", "mean", "std", "n",
+)  # fmt: skip
+
+
+def write_metrics_csv(res_list: Sequence[ExperimentResult], out: Path) -> Path:
+    """metrics.csv: one row per (experiment, table, split, method, metric, class)."""
+    path = out / "metrics.csv"
+    with path.open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow(
-            [
-                "experiment",
-                "table",
-                "split",
-                "method",
-                "label",
-                "metric",
-                "class",
-                "mean",
-                "std",
-                "n",
-            ]
-        )
-        w.writerows(csv_rows)
+        w.writerow(METRICS_CSV_COLUMNS)
+        for res in res_list:
+            for t in res.tables:
+                for (s, m), c in t.cells.items():
+                    label = res.labels.get(m, m)
+                    w.writerows(_csv_rows(res.experiment.name, t.spec.id, s, m, label, c))
+    return path
+
+
+def _header_markdown(ctx: ReportContext) -> list[str]:
+    vers = ctx.versions
+    return [
+        "# placelab evaluation report",
+        "",
+        f"Created {ctx.created} with placelab {vers['placelab']} (Python {vers['python']}, "
+        f"scikit-learn {vers['scikit-learn']}, numpy {vers['numpy']}). The exact configuration, "
+        f"seeds and versions are in `results.json` (and `config/`); per-scan predictions in "
+        f"`predictions/`. Cells are percent; with several repetitions, mean ± sample std.",
+        "",
+    ]
+
+
+def _experiment_markdown(res: ExperimentResult, out: Path, *, figures: bool) -> list[str]:
+    exp = res.experiment
+    md = [f"## {exp.title}", ""]
+    if exp.description:
+        md += [exp.description.strip(), ""]
+    md += [
+        f"Experiment `{exp.name}`, seed {exp.seed}, {exp.repetitions} repetition(s) "
+        f"(seeds {exp.seed}..{exp.seed + exp.repetitions - 1}), ran in {res.seconds:.1f} s.",
+        "",
+        _data_markdown(res),
+        "",
+    ]
+    for t in res.tables:
+        md += [
+            f"### Table {t.spec.id}: {t.spec.title}",
+            "",
+            f"Protocol: {_PROTOCOL_TEXT[t.spec.protocol]}.",
+            "",
+        ]
+        if t.spec.note:
+            md += [t.spec.note.strip(), ""]
+        if len(t.splits) == 1:
+            md += [f"Split: train -> test = `{t.splits[0]}`.", ""]
+        md += [table_markdown(t, res.labels, exp.repetitions), ""]
+        weights = _weights_markdown(res, t)
+        if weights:
+            md += [weights, ""]
+        if figures:
+            rel = Path("figures") / safe_name(exp.name)
+            for caption, fig in _figures(res, t, out / rel, rel):
+                md += [f"![{caption}]({fig})", ""]
+    return md
+
+
+def write_markdown(
+    res_list: Sequence[ExperimentResult], out: Path, ctx: ReportContext, *, figures: bool = True
+) -> Path:
+    """report.md (seed Tables III-V layout) and, with ``figures``, the figures it shows."""
+    md = _header_markdown(ctx)
+    for res in res_list:
+        md += _experiment_markdown(res, out, figures=figures)
     path = out / "report.md"
     path.write_text("\n".join(md).rstrip() + "\n", encoding="utf-8")
     return path
