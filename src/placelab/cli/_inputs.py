@@ -29,8 +29,7 @@ import typer
 
 from placelab.cli._choices import CarmenLaser
 from placelab.cli._common import err
-from placelab.io.auto import read_scans
-from placelab.io.labels import read_labels_for
+from placelab.io import read_labels_for, read_scans
 from placelab.scan import ScanSet
 
 FormatOpt = Annotated[

@@ -9,9 +9,8 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
-from placelab.cli._common import err, out
-from placelab.cli.evaluate_cmd import RichProgress
-from placelab.evaluation.demo import DEMO_SCALE, run_demo, summary_rows
+from placelab.cli._common import RichProgress, err, out
+from placelab.evaluation import DEMO_SCALE, run_demo, summary_rows
 
 
 def demo(

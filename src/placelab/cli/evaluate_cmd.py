@@ -7,59 +7,24 @@ from pathlib import Path
 from typing import Any
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from placelab.cli._common import err, out
+from placelab.cli._common import RichProgress, out
 from placelab.cli._inputs import FormatOpt, LabelsOpt, RangeMaxOpt, SkipBadOpt, load_inputs
 from placelab.evaluation import (
     Components,
+    demo_experiment,
+    group_buildings,
     list_experiments,
     load_experiment,
     run_experiment,
     write_report,
 )
-from placelab.evaluation.demo import demo_experiment
 from placelab.scan import ScanSet
-
-
-class RichProgress:
-    """A rich progress bar on stderr for :func:`placelab.evaluation.run_experiment`."""
-
-    def __init__(self, label: str) -> None:
-        self.label = label
-        self._bar = Progress(
-            TextColumn("[bold]{task.fields[label]}"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeElapsedColumn(),
-            TextColumn("{task.description}"),
-            console=err,
-            transient=False,
-        )
-        self._task: Any = None
-
-    def __enter__(self) -> RichProgress:
-        self._bar.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._bar.stop()
-
-    def start(self, total: int) -> None:
-        self._task = self._bar.add_task("", total=total, label=self.label)
-
-    def step(self, description: str) -> None:
-        if self._task is not None:
-            self._bar.update(self._task, advance=1, description=description)
 
 
 def _input_loader(paths: list[Path], **options: Any) -> Any:
     """A data loader for the runner: every input file is one building (its meta or stem)."""
-    groups: dict[str, list[ScanSet]] = {}
-    for p in paths:
-        s = load_inputs([p], **options)
-        groups.setdefault(str(s.meta.get("building") or p.stem), []).append(s)
-    data = {b: v[0] if len(v) == 1 else ScanSet.concat(v) for b, v in groups.items()}
+    data = group_buildings((load_inputs([p], **options), p.stem) for p in paths)
 
     def load(spec: Any, seed: int) -> dict[str, ScanSet]:
         return data

@@ -21,8 +21,7 @@ from placelab.cli._inputs import (
     TopicOpt,
     load_inputs,
 )
-from placelab.io.auto import detect_format
-from placelab.io.errors import InputError
+from placelab.io import InputError, detect_format
 
 #: meta keys printed as their own lines (when present), in this order.
 _META_LINES = (
@@ -95,8 +94,8 @@ def info(
 
 def _print_topics(path: Path, fmt: str | None) -> None:
     """Every topic of the bag (of a COLD sequence: its bag), with type and message count."""
+    from placelab.io import list_topics
     from placelab.io.cold import find_cold_parts
-    from placelab.io.rosbag import list_topics
 
     if fmt == "cold":
         parts = find_cold_parts(path if path.is_dir() else path.parent)

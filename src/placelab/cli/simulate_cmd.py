@@ -217,7 +217,7 @@ def simulate(
         path = write_scanset(s, output / f"{name.replace('/', '_')}.npz")
         err.print(f"wrote {path}")
         if plot:
-            from placelab.sim.plot import plot_building
+            from placelab.sim import plot_building
 
             png = plot_building(s, output / f"{name.replace('/', '_')}.png")
             err.print(f"wrote {png}")

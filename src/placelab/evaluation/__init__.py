@@ -9,7 +9,8 @@
 """
 
 from placelab.evaluation.apply import ClassifyResult, classify_scans
-from placelab.evaluation.demo import run_demo
+from placelab.evaluation.data import building_name, group_buildings
+from placelab.evaluation.demo import DEMO_SCALE, demo_experiment, run_demo, summary_rows
 from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import (
     DataSpec,
@@ -32,6 +33,7 @@ from placelab.evaluation.report import write_report
 from placelab.evaluation.runner import Components, ExperimentResult, Prediction, run_experiment
 
 __all__ = [
+    "DEMO_SCALE",
     "ClassifyResult",
     "Components",
     "DataSpec",
@@ -42,10 +44,13 @@ __all__ = [
     "Prediction",
     "TableSpec",
     "aggregate_metrics",
+    "building_name",
     "calibration",
     "classification_metrics",
     "classify_scans",
     "confusion_matrix",
+    "demo_experiment",
+    "group_buildings",
     "list_experiments",
     "load_experiment",
     "metrics_from_confusion",
@@ -53,5 +58,6 @@ __all__ = [
     "pooled_calibration",
     "run_demo",
     "run_experiment",
+    "summary_rows",
     "write_report",
 ]

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -79,24 +80,36 @@ def load_fr_synthetic(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     return dict(simulate_suite(spec.suite, scale=spec.scale, seed=seed, n_runs=2, laser=spec.laser))
 
 
+def building_name(scans: ScanSet, fallback: str) -> str:
+    """The building a scan set belongs to: its ``meta["building"]`` (simulated sets, loaders
+    that know it), else ``fallback`` (e.g. the file stem)."""
+    return str(scans.meta.get("building") or fallback)
+
+
+def group_buildings(items: Iterable[tuple[ScanSet, str]]) -> dict[str, ScanSet]:
+    """``{building: ScanSet}`` from ``(scans, fallback name)`` pairs: sets of the same building
+    (:func:`building_name`) are concatenated in the order given (their runs stay apart)."""
+    groups: dict[str, list[ScanSet]] = {}
+    for scans, fallback in items:
+        groups.setdefault(building_name(scans, fallback), []).append(scans)
+    return {b: (v[0] if len(v) == 1 else ScanSet.concat(v)) for b, v in groups.items()}
+
+
 def load_scansets(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     """Scan-set files; grouped by ``meta["building"]`` (else the file stem)."""
-    from placelab.io.auto import read_scans
+    from placelab.io import read_scans
 
-    groups: dict[str, list[ScanSet]] = {}
+    files: list[Path] = []
     for p in spec.paths:
         path = Path(p)
         if path.is_dir():
-            files = sorted(path.glob("*.npz"))
-            if not files:
+            found = sorted(path.glob("*.npz"))
+            if not found:
                 raise EvaluationError(f"{path}: folder without .npz scan-set files")
+            files += found
         else:
-            files = [path]
-        for f in files:
-            s = read_scans(f)
-            building = str(s.meta.get("building") or f.stem)
-            groups.setdefault(building, []).append(s)
-    return {b: (v[0] if len(v) == 1 else ScanSet.concat(v)) for b, v in groups.items()}
+            files.append(path)
+    return group_buildings((read_scans(f), f.stem) for f in files)
 
 
 def load_fr_maps(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
@@ -136,8 +149,7 @@ def load_intel_real(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     Label ``unknown`` becomes unlabeled. The label file must have one row per laser scan of
     the log (an error names both counts otherwise).
     """
-    from placelab.io.auto import read_scans
-    from placelab.io.labels import apply_label_csv
+    from placelab.io import apply_label_csv, read_scans
 
     root = _root(spec)
     log = _need(root, INTEL_LOG, "intel-real")
