@@ -13,7 +13,13 @@ from rich.table import Table
 
 from placelab.cli._choices import LaserPreset, UnknownLabels
 from placelab.cli._common import err, out
-from placelab.io import parse_label_values, read_label_values, write_scanset
+from placelab.io import (
+    LabelFileKind,
+    label_file_kind,
+    parse_label_values,
+    read_label_values,
+    write_scanset,
+)
 from placelab.scan import ScanSet
 from placelab.sim import (
     STYLES,
@@ -194,7 +200,7 @@ def simulate(
         s = simulate_map(
             map_path,
             labels,
-            _values(values, polygons=labels.suffix.lower() in (".json", ".yaml", ".yml")),
+            _values(values, polygons=label_file_kind(labels) is LabelFileKind.POLYGONS),
             seed=seed,
             n_runs=runs,
             laser=las,

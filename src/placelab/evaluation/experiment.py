@@ -298,11 +298,13 @@ class TableSpec:
         )
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON form: every field (tuples as lists), the keys of an experiment file."""
+        """JSON form: every field that is set (tuples as lists), the keys of an experiment
+        file; :meth:`from_dict` reads it back."""
         return {
             f.name: list(v) if isinstance(v, tuple) else v
             for f in fields(self)
             for v in [getattr(self, f.name)]
+            if v is not None
         }
 
 

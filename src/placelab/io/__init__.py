@@ -6,7 +6,9 @@ from placelab.io.cold import COLD_COARSE, COLD_PLACES, read_cold
 from placelab.io.errors import InputError
 from placelab.io.labels import (
     UNLABELED_NAMES,
+    LabelFileKind,
     apply_label_csv,
+    label_file_kind,
     labels_from_map,
     read_labelled_map,
     read_labels_for,
@@ -34,10 +36,12 @@ __all__ = [
     "SCANSET_FORMAT_VERSION",
     "UNLABELED_NAMES",
     "InputError",
+    "LabelFileKind",
     "LabelMap",
     "OccupancyMap",
     "apply_label_csv",
     "detect_format",
+    "label_file_kind",
     "label_map_from_polygons",
     "labels_from_map",
     "list_topics",

@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Mapping
+from enum import StrEnum
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -344,12 +345,42 @@ def labels_from_polygons(
     return labelled
 
 
-def read_labels_for(scans: ScanSet, path: str | Path, **options: Any) -> ScanSet:
-    """Label ``scans`` from ``path``: labelled polygons (``.json``), a labelled map (YAML /
-    label image) or else a CSV."""
+class LabelFileKind(StrEnum):
+    """What a label file is (see :func:`label_file_kind`)."""
+
+    CSV = "csv"  # scan_index or timestamp, label
+    POLYGONS = "polygons"  # labelled polygons (.json, or .yaml with 'regions')
+    LABELLED_MAP = "labelled-map"  # a labelled-map YAML, or a label image with its YAML
+
+
+def label_file_kind(path: str | Path) -> LabelFileKind:
+    """Decide once what the label file ``path`` is: by suffix, and by content for ``.yaml``
+    (a mapping with ``regions`` is polygons, anything else a labelled-map description)."""
     path = Path(path)
-    if path.suffix.lower() == ".json":
+    suffix = path.suffix.lower()
+    if suffix == ".json":
+        return LabelFileKind.POLYGONS
+    if suffix in (".yaml", ".yml") and path.is_file():
+        import yaml
+
+        try:
+            doc = yaml.safe_load(path.read_text())
+        except (yaml.YAMLError, UnicodeDecodeError) as exc:
+            raise InputError(f"cannot parse the label YAML ({exc})", path=path) from None
+        if isinstance(doc, dict) and "regions" in doc:
+            return LabelFileKind.POLYGONS
+    if suffix in _MAP_SUFFIXES:
+        return LabelFileKind.LABELLED_MAP
+    return LabelFileKind.CSV
+
+
+def read_labels_for(scans: ScanSet, path: str | Path, **options: Any) -> ScanSet:
+    """Label ``scans`` from ``path``: labelled polygons, a labelled map (YAML / label image)
+    or a CSV, as :func:`label_file_kind` decides."""
+    path = Path(path)
+    kind = label_file_kind(path)
+    if kind is LabelFileKind.POLYGONS:
         return labels_from_polygons(scans, path, **options)
-    if path.suffix.lower() in _MAP_SUFFIXES:
+    if kind is LabelFileKind.LABELLED_MAP:
         return labels_from_map(scans, read_labelled_map(path), **options)
     return apply_label_csv(scans, path, **options)
