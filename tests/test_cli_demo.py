@@ -75,10 +75,10 @@ def test_demo_numbers_equal_metrics_of_saved_predictions(demo_run: tuple[Path, s
         y_true = np.array([names.index(r["true_label"]) if r["true_label"] else -1 for r in rows])
         y_pred = np.array([names.index(r["label"]) for r in rows])
         agg = aggregate_metrics([classification_metrics(y_true, y_pred, names)])
-        assert cell["metrics"]["f_bar"]["mean"] == pytest.approx(agg["f_bar"]["mean"])
+        assert cell["metrics"]["f_bar"]["mean"] == pytest.approx(agg.f_bar.mean)
         for c in names:
             got = cell["metrics"]["per_class"][c]["recall"]["mean"]
-            want = agg["per_class"][c]["recall"]["mean"]
+            want = agg.per_class[c].recall.mean
             assert (got is None and not np.isfinite(want)) or got == pytest.approx(want)
     # DBMM really is in Table IV, and the best SVM column is one of the three SVMs
     assert {c["method"] for c in table4["cells"]} >= {"svm-b", "svm-p", "svm-bp", "dbmm"}

@@ -78,8 +78,8 @@ def test_report_numbers_equal_metrics_on_saved_predictions(tiny_report: Path) ->
         y_true = np.array([names.index(r["true_label"]) if r["true_label"] else -1 for r in rows])
         y_pred = np.array([names.index(r["label"]) for r in rows])
         m = classification_metrics(y_true, y_pred, names)
-        assert m["confusion"] == entry["metrics"]["confusion"]
-        assert f"{m['f_bar']:.1f}" in md
+        assert m.confusion.tolist() == entry["metrics"]["confusion"]
+        assert f"{m.f_bar:.1f}" in md
         # the csv's label is the arg-max of its probabilities
         proba = np.array([[float(r[f"p_{c}"]) for c in names] for r in rows])
         assert (proba.argmax(axis=1) == y_pred).all()

@@ -37,23 +37,23 @@ def _check_against_sklearn(cm: np.ndarray) -> None:
     names = NAMES[:k]
     y_true, y_pred = _labels_from_confusion(cm)
     m = classification_metrics(y_true, y_pred, names)
-    assert m["confusion"] == sk_confusion(y_true, y_pred, labels=range(k)).tolist()
-    assert m["accuracy"] == pytest.approx(100 * accuracy_score(y_true, y_pred))
+    assert m.confusion.tolist() == sk_confusion(y_true, y_pred, labels=range(k)).tolist()
+    assert m.accuracy == pytest.approx(100 * accuracy_score(y_true, y_pred))
     present = [i for i in range(k) if cm[i].sum() > 0]
     prec, rec, f1, sup = precision_recall_fscore_support(
         y_true, y_pred, labels=range(k), zero_division=0
     )
     for i, c in enumerate(names):
-        pc = m["per_class"][c]
-        assert pc["precision"] == pytest.approx(100 * prec[i])
-        assert pc["support"] == sup[i]
+        pc = m.per_class[c]
+        assert pc.precision == pytest.approx(100 * prec[i])
+        assert pc.support == sup[i]
         if i in present:
-            assert pc["recall"] == pytest.approx(100 * rec[i])
-            assert pc["f_measure"] == pytest.approx(100 * f1[i])
+            assert pc.recall == pytest.approx(100 * rec[i])
+            assert pc.f_measure == pytest.approx(100 * f1[i])
         else:
-            assert pc["recall"] is None and pc["f_measure"] is None
+            assert pc.recall is None and pc.f_measure is None
     f_bar = f1_score(y_true, y_pred, labels=present, average="macro", zero_division=0)
-    assert m["f_bar"] == pytest.approx(100 * f_bar)
+    assert m.f_bar == pytest.approx(100 * f_bar)
 
 
 def test_known_confusion_matrix() -> None:
@@ -62,8 +62,8 @@ def test_known_confusion_matrix() -> None:
     m = metrics_from_confusion(cm, NAMES)
     # corridor: P = 50/60, R = 50/55
     p, r = 50 / 60, 50 / 55
-    assert m["per_class"]["corridor"]["f_measure"] == pytest.approx(100 * 2 * p * r / (p + r))
-    assert m["accuracy"] == pytest.approx(100 * 107 / 130)
+    assert m.per_class["corridor"].f_measure == pytest.approx(100 * 2 * p * r / (p + r))
+    assert m.accuracy == pytest.approx(100 * 107 / 130)
 
 
 def test_class_never_predicted_and_class_absent() -> None:
@@ -71,8 +71,8 @@ def test_class_never_predicted_and_class_absent() -> None:
     cm = np.array([[10, 2, 0, 0], [3, 9, 0, 0], [4, 1, 0, 0], [0, 0, 0, 0]])
     _check_against_sklearn(cm)
     m = metrics_from_confusion(cm, NAMES)
-    assert m["per_class"]["doorway"]["f_measure"] == 0.0
-    assert m["per_class"]["hall"]["recall"] is None
+    assert m.per_class["doorway"].f_measure == 0.0
+    assert m.per_class["hall"].recall is None
 
 
 @settings(max_examples=60, deadline=None)
@@ -93,8 +93,8 @@ def test_unlabeled_scans_are_ignored() -> None:
     y_true = np.array([0, 1, -1, 1, -1])
     y_pred = np.array([0, 1, 0, 0, 1])
     m = classification_metrics(y_true, y_pred, ["a", "b"])
-    assert m["n"] == 3
-    assert m["confusion"] == [[1, 0], [1, 1]]
+    assert m.n == 3
+    assert m.confusion.tolist() == [[1, 0], [1, 1]]
 
 
 def test_bad_codes_are_errors() -> None:
@@ -110,12 +110,19 @@ def test_aggregate_mean_and_sample_std() -> None:
     a = classification_metrics([0, 0, 1, 1], [0, 0, 1, 1], ["a", "b"])  # 100 %
     b = classification_metrics([0, 0, 1, 1], [0, 1, 1, 1], ["a", "b"])  # 75 %
     agg = aggregate_metrics([a, b])
-    assert agg["accuracy"]["mean"] == pytest.approx(87.5)
-    assert agg["accuracy"]["std"] == pytest.approx(np.std([100, 75], ddof=1))
-    assert agg["per_class"]["a"]["recall"]["mean"] == pytest.approx(75.0)
-    assert agg["confusion"] == [[3, 1], [0, 4]]
+    assert agg.accuracy.mean == pytest.approx(87.5)
+    assert agg.accuracy.std == pytest.approx(np.std([100, 75], ddof=1))
+    assert agg.per_class["a"].recall.mean == pytest.approx(75.0)
+    assert agg.confusion.tolist() == [[3, 1], [0, 4]]
     one = aggregate_metrics([a])
-    assert one["f_bar"]["std"] == 0.0
+    assert one.f_bar.std == 0.0
+    # the JSON form keeps the keys results.json always had
+    d = agg.to_dict()
+    assert d["per_class"]["a"]["recall"]["mean"] == pytest.approx(75.0)
+    assert d["accuracy"]["n"] == 2 and d["repetitions"] == 2
+    assert a.to_dict()["per_class"]["b"] == {
+        "precision": 100.0, "recall": 100.0, "f_measure": 100.0, "support": 2,
+    }  # fmt: skip
 
 
 def test_calibration_perfect_and_overconfident() -> None:

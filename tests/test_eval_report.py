@@ -70,16 +70,16 @@ def test_results_json_matches_saved_predictions(report: Path) -> None:
         names, y_true, y_pred, proba = _read_predictions(report / entry["file"])
         assert np.allclose(proba.sum(axis=1), 1.0, atol=1e-4)
         m = classification_metrics(y_true, y_pred, names)
-        assert m["confusion"] == entry["metrics"]["confusion"]
-        assert m["f_bar"] == pytest.approx(entry["metrics"]["f_bar"])
+        assert m.confusion.tolist() == entry["metrics"]["confusion"]
+        assert m.f_bar == pytest.approx(entry["metrics"]["f_bar"])
         by_key.setdefault((entry["split"], entry["method"]), []).append(m)
     for table in exp["tables"]:
         for cell in table["cells"]:
             agg = aggregate_metrics(by_key[(cell["split"], cell["method"])])
             got = cell["metrics"]
-            assert got["f_bar"]["mean"] == pytest.approx(agg["f_bar"]["mean"])
-            assert got["f_bar"]["std"] == pytest.approx(agg["f_bar"]["std"])
-            assert got["accuracy"]["mean"] == pytest.approx(agg["accuracy"]["mean"])
+            assert got["f_bar"]["mean"] == pytest.approx(agg.f_bar.mean)
+            assert got["f_bar"]["std"] == pytest.approx(agg.f_bar.std)
+            assert got["accuracy"]["mean"] == pytest.approx(agg.accuracy.mean)
     assert {tuple(s) for s in [exp["tables"][2]["splits"]]} == {("a->b", "b->a")}
 
 
@@ -186,7 +186,7 @@ def test_buildings_with_different_classes(tmp_path: Path) -> None:
     assert "| Re hall |" in md
     cross = next(t for t in res.tables if t.spec.id == "V")
     # the a->b model never saw a hall: recall 0 for it, counted in F-bar
-    assert cross.cells[("a->b", "lr")]["per_class"]["hall"]["recall"]["mean"] == 0.0
+    assert cross.cells[("a->b", "lr")].per_class["hall"].recall.mean == 0.0
     assert (tmp_path / "figures" / "fake" / "table-V_confusion.png").is_file()
 
 

@@ -61,8 +61,8 @@ def classify(
     if res.metrics is not None:
         m = res.metrics
         out.print(
-            f"against the input's labels ({m['n']} scans): accuracy {m['accuracy']:.1f} %, "
-            f"F-bar {m['f_bar']:.1f} %",
+            f"against the input's labels ({m.n} scans): accuracy {m.accuracy:.1f} %, "
+            f"F-bar {m.f_bar:.1f} %",
             markup=False,
         )
     if res.plot is not None:

@@ -98,12 +98,12 @@ def evaluate(
     report = write_report(results, output, figures=figures, command=["placelab", *sys.argv[1:]])
     for res in results:
         for t in res.tables:
-            best = max(t.cells.items(), key=lambda kv: kv[1]["f_bar"]["mean"], default=None)
+            best = max(t.cells.items(), key=lambda kv: kv[1].f_bar.mean, default=None)
             if best is not None:
                 (s, m), c = best
                 out.print(
                     f"{res.experiment.name} table {t.spec.id}: best F-bar "
-                    f"{c['f_bar']['mean']:.1f} % ({res.labels.get(m, m)} on {s})",
+                    f"{c.f_bar.mean:.1f} % ({res.labels.get(m, m)} on {s})",
                     markup=False,
                 )
     out.print(f"report: {report}", markup=False)

@@ -22,6 +22,11 @@ from placelab.evaluation.experiment import (
     parse_experiment,
 )
 from placelab.evaluation.metrics import (
+    AggregateMetrics,
+    ClassMetrics,
+    ClassStats,
+    Metrics,
+    Stat,
     aggregate_metrics,
     calibration,
     classification_metrics,
@@ -34,6 +39,9 @@ from placelab.evaluation.runner import Components, ExperimentResult, Prediction,
 
 __all__ = [
     "DEMO_SCALE",
+    "AggregateMetrics",
+    "ClassMetrics",
+    "ClassStats",
     "ClassifyResult",
     "Components",
     "DataSpec",
@@ -41,7 +49,9 @@ __all__ = [
     "Experiment",
     "ExperimentResult",
     "MethodSpec",
+    "Metrics",
     "Prediction",
+    "Stat",
     "TableSpec",
     "aggregate_metrics",
     "building_name",

@@ -6,11 +6,10 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from placelab.classifier import ClassifierWarning, PlaceClassifier, ScanPredictions
 from placelab.evaluation.errors import EvaluationError
-from placelab.evaluation.metrics import classification_metrics
+from placelab.evaluation.metrics import Metrics, classification_metrics
 from placelab.scan import ScanSet
 
 
@@ -29,7 +28,7 @@ class ClassifyResult:
 
     predictions: ScanPredictions
     csv: Path
-    metrics: dict[str, Any] | None
+    metrics: Metrics | None
     plot: Path | None
     notes: tuple[str, ...]
 

@@ -71,8 +71,8 @@ def summary_rows(res: ExperimentResult) -> list[SummaryRow]:
                     split=s,
                     protocol=t.spec.protocol,
                     svm_method=res.labels.get(best, best),
-                    svm_f_bar=t.cells[(s, best)]["f_bar"]["mean"],
-                    dbmm_f_bar=t.cells[(s, "dbmm")]["f_bar"]["mean"],
+                    svm_f_bar=t.cells[(s, best)].f_bar.mean,
+                    dbmm_f_bar=t.cells[(s, "dbmm")].f_bar.mean,
                 )
             )
     return rows

@@ -18,13 +18,119 @@ Conventions (fixed here so that every report computes the same numbers):
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from placelab.evaluation.errors import EvaluationError
+
+
+@dataclass(frozen=True)
+class ClassMetrics:
+    """One class's scores (percent); ``recall``/``f_measure`` are None without support."""
+
+    precision: float
+    recall: float | None
+    f_measure: float | None
+    support: int
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """The seed's metrics of one prediction (see the module docstring for the conventions).
+
+    Attributes:
+        class_names: the K classes (order of ``confusion``).
+        n: labelled scans counted.
+        accuracy, f_bar: percent (NaN when ``n == 0``).
+        per_class: ``{class: ClassMetrics}``.
+        confusion: (K, K) counts, rows true class, columns predicted.
+    """
+
+    class_names: tuple[str, ...]
+    n: int
+    accuracy: float
+    f_bar: float
+    per_class: dict[str, ClassMetrics]
+    confusion: NDArray[np.int64]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form (as results.json stores it)."""
+        return {
+            "class_names": list(self.class_names),
+            "n": self.n,
+            "accuracy": self.accuracy,
+            "f_bar": self.f_bar,
+            "per_class": {c: m.to_dict() for c, m in self.per_class.items()},
+            "confusion": np.asarray(self.confusion).tolist(),
+        }
+
+
+@dataclass(frozen=True)
+class Stat:
+    """Mean and sample standard deviation (``ddof=1``; 0 for one value) of ``n`` values."""
+
+    mean: float
+    std: float
+    n: int
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class ClassStats:
+    """One class's scores over repetitions."""
+
+    precision: Stat
+    recall: Stat
+    f_measure: Stat
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: getattr(self, k).to_dict() for k in CLASS_METRICS}
+
+
+@dataclass(frozen=True)
+class AggregateMetrics:
+    """:class:`Metrics` over repetitions (one cell of a report table).
+
+    ``ece`` (percent) and ``fit_seconds`` are filled in by the runner from the predictions'
+    calibration and fit times.
+    """
+
+    class_names: tuple[str, ...]
+    repetitions: int
+    accuracy: Stat
+    f_bar: Stat
+    per_class: dict[str, ClassStats]
+    confusion: NDArray[np.int64]
+    ece: Stat | None = None
+    fit_seconds: Stat | None = None
+
+    def stat(self, metric: str) -> Stat | None:
+        """A top-level statistic by name (``"f_bar"``, ``"accuracy"``, ``"ece"``, ...)."""
+        value = getattr(self, metric)
+        return value if isinstance(value, Stat) else None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form (as results.json stores it)."""
+        out: dict[str, Any] = {k: getattr(self, k).to_dict() for k in SCALAR_METRICS}
+        out["per_class"] = {c: m.to_dict() for c, m in self.per_class.items()}
+        out["confusion"] = np.asarray(self.confusion).tolist()
+        out["class_names"] = list(self.class_names)
+        out["repetitions"] = self.repetitions
+        for extra in ("ece", "fit_seconds"):
+            v = getattr(self, extra)
+            if v is not None:
+                out[extra] = {"mean": v.mean, "std": v.std}
+        return out
+
 
 #: Top-level keys of :func:`classification_metrics` that are one number each.
 SCALAR_METRICS = ("accuracy", "f_bar")
@@ -66,13 +172,10 @@ def confusion_matrix(y_true: ArrayLike, y_pred: ArrayLike, n_classes: int) -> ND
     return np.bincount(flat, minlength=n_classes * n_classes).reshape(n_classes, n_classes)
 
 
-def metrics_from_confusion(cm: ArrayLike, class_names: Sequence[str]) -> dict[str, Any]:
+def metrics_from_confusion(cm: ArrayLike, class_names: Sequence[str]) -> Metrics:
     """The seed's metrics from a confusion matrix (rows = true class, columns = predicted).
 
-    Returns a dict with ``class_names``, ``n`` (labelled scans), ``accuracy`` and ``f_bar``
-    (percent), ``per_class`` (``{class: {precision, recall, f_measure (percent), support}}``;
-    ``recall`` and ``f_measure`` are ``None`` for a class with no support) and ``confusion``
-    (the matrix as nested lists).
+    ``recall`` and ``f_measure`` of a class with no support are None; see :class:`Metrics`.
     """
     c = np.asarray(cm, dtype=np.int64)
     k = len(class_names)
@@ -85,7 +188,7 @@ def metrics_from_confusion(cm: ArrayLike, class_names: Sequence[str]) -> dict[st
     support = c.sum(axis=1)
     predicted = c.sum(axis=0)
     n = int(c.sum())
-    per_class: dict[str, dict[str, float | int | None]] = {}
+    per_class: dict[str, ClassMetrics] = {}
     f_present: list[float] = []
     for i, name in enumerate(class_names):
         prec = 100.0 * tp[i] / predicted[i] if predicted[i] else 0.0
@@ -93,73 +196,70 @@ def metrics_from_confusion(cm: ArrayLike, class_names: Sequence[str]) -> dict[st
             rec = 100.0 * tp[i] / support[i]
             f = 2.0 * prec * rec / (prec + rec) if prec + rec > 0 else 0.0
             f_present.append(f)
-            per_class[name] = {
-                "precision": prec,
-                "recall": rec,
-                "f_measure": f,
-                "support": int(support[i]),
-            }
+            per_class[name] = ClassMetrics(float(prec), float(rec), float(f), int(support[i]))
         else:
-            per_class[name] = {"precision": prec, "recall": None, "f_measure": None, "support": 0}
-    return {
-        "class_names": list(class_names),
-        "n": n,
-        "accuracy": 100.0 * float(tp.sum()) / n if n else float("nan"),
-        "f_bar": float(np.mean(f_present)) if f_present else float("nan"),
-        "per_class": per_class,
-        "confusion": c.tolist(),
-    }
+            per_class[name] = ClassMetrics(float(prec), None, None, 0)
+    return Metrics(
+        class_names=tuple(class_names),
+        n=n,
+        accuracy=100.0 * float(tp.sum()) / n if n else float("nan"),
+        f_bar=float(np.mean(f_present)) if f_present else float("nan"),
+        per_class=per_class,
+        confusion=c,
+    )
 
 
 def classification_metrics(
     y_true: ArrayLike, y_pred: ArrayLike, class_names: Sequence[str]
-) -> dict[str, Any]:
+) -> Metrics:
     """Per-class precision/recall/F-measure, F-bar, accuracy and confusion matrix (percent).
 
     Args:
         y_true: ``(M,)`` true class codes into ``class_names``; ``-1`` = unlabeled (ignored).
         y_pred: ``(M,)`` predicted class codes into ``class_names``.
         class_names: the ``K`` class names (the order of the confusion matrix).
-
-    See :func:`metrics_from_confusion` for the returned dict.
     """
     return metrics_from_confusion(confusion_matrix(y_true, y_pred, len(class_names)), class_names)
 
 
-def _mean_std(values: Sequence[float]) -> dict[str, float | int]:
+def mean_std(values: Sequence[float | None]) -> Stat:
+    """:class:`Stat` of the finite values (None and NaN left out; NaN stats without any)."""
     v = np.asarray([x for x in values if x is not None and np.isfinite(x)], dtype=np.float64)
     if v.size == 0:
-        return {"mean": float("nan"), "std": float("nan"), "n": 0}
+        return Stat(float("nan"), float("nan"), 0)
     std = float(v.std(ddof=1)) if v.size > 1 else 0.0
-    return {"mean": float(v.mean()), "std": std, "n": int(v.size)}
+    return Stat(float(v.mean()), std, int(v.size))
 
 
-def aggregate_metrics(runs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+def aggregate_metrics(runs: Sequence[Metrics]) -> AggregateMetrics:
     """Mean and sample standard deviation over repetitions of :func:`classification_metrics`.
 
-    Returns ``{"accuracy": {mean, std, n}, "f_bar": {...}, "per_class": {class: {precision:
-    {...}, recall: {...}, f_measure: {...}}}, "confusion": summed counts, "repetitions": R}``.
     Per-class values that are undefined in a repetition (no support) are left out of that
-    class's mean.
+    class's mean; the confusion matrices are summed.
     """
     if not runs:
         raise EvaluationError("aggregate_metrics: no repetitions given")
-    names = list(runs[0]["class_names"])
+    names = runs[0].class_names
     for k, r in enumerate(runs[1:], start=1):
-        if list(r["class_names"]) != names:
+        if r.class_names != names:
             raise EvaluationError(
-                f"aggregate_metrics: repetition {k} has classes {list(r['class_names'])}, "
-                f"expected {names}"
+                f"aggregate_metrics: repetition {k} has classes {list(r.class_names)}, "
+                f"expected {list(names)}"
             )
-    out: dict[str, Any] = {key: _mean_std([r[key] for r in runs]) for key in SCALAR_METRICS}
-    out["per_class"] = {
-        c: {m: _mean_std([r["per_class"][c][m] for r in runs]) for m in CLASS_METRICS}
+    per_class = {
+        c: ClassStats(
+            *(mean_std([getattr(r.per_class[c], m) for r in runs]) for m in CLASS_METRICS)
+        )
         for c in names
     }
-    out["confusion"] = np.sum([np.asarray(r["confusion"]) for r in runs], axis=0).tolist()
-    out["class_names"] = names
-    out["repetitions"] = len(runs)
-    return out
+    return AggregateMetrics(
+        class_names=names,
+        repetitions=len(runs),
+        accuracy=mean_std([r.accuracy for r in runs]),
+        f_bar=mean_std([r.f_bar for r in runs]),
+        per_class=per_class,
+        confusion=np.sum([np.asarray(r.confusion) for r in runs], axis=0),
+    )
 
 
 def pooled_calibration(

@@ -32,6 +32,7 @@ import numpy as np
 
 from placelab import __version__
 from placelab.classifier import ScanPredictions
+from placelab.evaluation.metrics import CLASS_METRICS, AggregateMetrics, Stat
 from placelab.evaluation.plots import (
     plot_class_bars,
     plot_confusions,
@@ -116,12 +117,12 @@ def _fmt_float(v: float) -> str:
     return "" if not math.isfinite(float(v)) else f"{float(v):.6f}"
 
 
-def _cell(stat: dict[str, Any] | None, reps: int) -> str:
-    if stat is None or stat.get("mean") is None or not math.isfinite(stat["mean"]):
+def _cell(stat: Stat | None, reps: int) -> str:
+    if stat is None or not math.isfinite(stat.mean):
         return "-"
     if reps > 1:
-        return f"{stat['mean']:.1f} ± {stat['std']:.1f}"
-    return f"{stat['mean']:.1f}"
+        return f"{stat.mean:.1f} ± {stat.std:.1f}"
+    return f"{stat.mean:.1f}"
 
 
 def _table_columns(t: TableResult, labels: dict[str, str]) -> list[tuple[str, str, str]]:
@@ -153,11 +154,15 @@ def table_markdown(t: TableResult, labels: dict[str, str], reps: int) -> str:
             + " |"
         )
 
-    row("**F-bar**", lambda c: c["f_bar"])
+    def recall(c: AggregateMetrics, cname: str) -> Stat | None:
+        pc = c.per_class.get(cname)
+        return None if pc is None else pc.recall
+
+    row("**F-bar**", lambda c: c.f_bar)
     for cname in class_names:
-        row(f"Re {cname}", lambda c, cname=cname: c["per_class"].get(cname, {}).get("recall"))
-    row("accuracy", lambda c: c["accuracy"])
-    row("ECE", lambda c: c["ece"])
+        row(f"Re {cname}", lambda c, cname=cname: recall(c, cname))
+    row("accuracy", lambda c: c.accuracy)
+    row("ECE", lambda c: c.ece)
     out = "\n".join(lines)
     if t.best:
         chosen = ", ".join(f"{s}: {labels.get(m, m)}" for s, m in t.best.items())
@@ -209,7 +214,7 @@ def _figures(
     names = _class_union(t)
     if "confusion" in t.spec.figures and shown:
         cells = [
-            (f"{s}: {lab}", t.cells[(s, m)]["confusion"], t.cells[(s, m)]["class_names"])
+            (f"{s}: {lab}", t.cells[(s, m)].confusion.tolist(), list(t.cells[(s, m)].class_names))
             for s, m, lab in shown
         ]
         path = fig_dir / f"table-{tid}_confusion.png"
@@ -229,11 +234,11 @@ def _figures(
                     continue
                 c = t.cells[(s, m)]
                 vals = {
-                    cn: c["per_class"][cn]["f_measure"]["mean"] if cn in c["per_class"] else None
+                    cn: c.per_class[cn].f_measure.mean if cn in c.per_class else None
                     for cn in names
                 }
                 vals = {k: (None if not _finite(v) else v) for k, v in vals.items()}
-                vals["__mean__"] = c["f_bar"]["mean"]
+                vals["__mean__"] = c.f_bar.mean
                 by_m[lab] = vals
             groups.append((s, by_m))
         path = fig_dir / f"table-{tid}_per-class.png"
@@ -285,7 +290,7 @@ def _class_union(t: TableResult) -> list[str]:
     buildings can have different classes, e.g. only FR101 has a hall)."""
     names: list[str] = []
     for c in t.cells.values():
-        names += [n for n in c["class_names"] if n not in names]
+        names += [n for n in c.class_names if n not in names]
     return names
 
 
@@ -397,7 +402,7 @@ def _prediction_entry(p: Prediction, rel: str) -> dict[str, Any]:
         "repetition": p.repetition,
         "file": rel,
         "class_names": p.class_names,
-        "metrics": p.metrics,
+        "metrics": None if p.metrics is None else p.metrics.to_dict(),
         "calibration": dict(p.calibration),
         "model_info": p.model_info,
         "fit_seconds": p.fit_seconds,
@@ -407,7 +412,7 @@ def _prediction_entry(p: Prediction, rel: str) -> dict[str, Any]:
 
 def _table_entry(res: ExperimentResult, t: TableResult) -> dict[str, Any]:
     cells = [
-        {"split": s, "method": m, "label": res.labels.get(m, m), "metrics": c}
+        {"split": s, "method": m, "label": res.labels.get(m, m), "metrics": c.to_dict()}
         for (s, m), c in t.cells.items()
     ]
     return {
@@ -543,17 +548,17 @@ def write_markdown(
 
 
 def _csv_rows(
-    exp: str, table: str, split: str, method: str, label: str, c: dict[str, Any]
+    exp: str, table: str, split: str, method: str, label: str, c: AggregateMetrics
 ) -> list[list[Any]]:
     rows = []
     for key in ("f_bar", "accuracy", "ece"):
-        st = c[key]
-        rows.append(
-            [exp, table, split, method, label, key, "", st["mean"], st["std"], st.get("n", "")]
-        )
-    for cname, d in c["per_class"].items():
-        for key, st in d.items():
-            rows.append(
-                [exp, table, split, method, label, key, cname, st["mean"], st["std"], st["n"]]
-            )
+        st = c.stat(key)
+        if st is None:
+            continue
+        n = st.n if key != "ece" else ""  # as before: the ECE's count is not a metric count
+        rows.append([exp, table, split, method, label, key, "", st.mean, st.std, n])
+    for cname, d in c.per_class.items():
+        for key in CLASS_METRICS:
+            st = getattr(d, key)
+            rows.append([exp, table, split, method, label, key, cname, st.mean, st.std, st.n])
     return rows

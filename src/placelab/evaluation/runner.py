@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
@@ -20,7 +20,14 @@ from placelab.classifier import ClassifierError, PlaceClassifier, proba_for
 from placelab.evaluation.data import is_fixed, layout_summary, load_data
 from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import DataSpec, Experiment, MethodSpec, TableSpec
-from placelab.evaluation.metrics import aggregate_metrics, calibration, classification_metrics
+from placelab.evaluation.metrics import (
+    AggregateMetrics,
+    Metrics,
+    Stat,
+    aggregate_metrics,
+    calibration,
+    classification_metrics,
+)
 from placelab.scan import UNLABELED, ScanSet
 from placelab.viz import MapBackground, map_background
 
@@ -98,7 +105,7 @@ class Prediction:
     poses: np.ndarray | None
     fit_seconds: float
     predict_seconds: float
-    metrics: dict[str, Any] = field(default_factory=dict)
+    metrics: Metrics | None = None
     calibration: dict[str, Any] = field(default_factory=dict)
     #: what the fitted model says about itself: mixture weights and entropies (DBMM, HMM)
     model_info: dict[str, Any] = field(default_factory=dict)
@@ -111,7 +118,7 @@ class TableResult:
     spec: TableSpec
     splits: list[str]
     methods: list[str]
-    cells: dict[tuple[str, str], dict[str, Any]]
+    cells: dict[tuple[str, str], AggregateMetrics]
     best: dict[str, str] = field(default_factory=dict)  # split -> chosen method (best_of)
 
 
@@ -453,26 +460,27 @@ def _aggregate(
     )
     methods += extra
     measured = methods + [m for m in table.best_of if m not in methods]
-    cells: dict[tuple[str, str], dict[str, Any]] = {}
+    cells: dict[tuple[str, str], AggregateMetrics] = {}
     for s in splits:
         for m in measured:
             reps = [
                 predictions[(s, m, r)] for r in range(exp.repetitions) if (s, m, r) in predictions
             ]
             if reps:
-                agg = aggregate_metrics([p.metrics for p in reps])
-                agg["ece"] = _mean([p.calibration["ece"] for p in reps])
-                agg["fit_seconds"] = _mean([p.fit_seconds for p in reps])
-                cells[(s, m)] = agg
+                cells[(s, m)] = replace(
+                    aggregate_metrics([p.metrics for p in reps if p.metrics is not None]),
+                    ece=_mean([p.calibration["ece"] for p in reps]),
+                    fit_seconds=_mean([p.fit_seconds for p in reps]),
+                )
     best: dict[str, str] = {}
     if table.best_of:
         for s in splits:
             cand = [m for m in table.best_of if (s, m) in cells]
             if cand:
-                best[s] = max(cand, key=lambda m: cells[(s, m)]["f_bar"]["mean"])
+                best[s] = max(cand, key=lambda m: cells[(s, m)].f_bar.mean)
     return TableResult(table, splits, methods, cells, best)
 
 
-def _mean(v: list[float]) -> dict[str, float]:
+def _mean(v: list[float]) -> Stat:
     a = np.asarray(v, dtype=np.float64)
-    return {"mean": float(a.mean()), "std": float(a.std(ddof=1)) if a.size > 1 else 0.0}
+    return Stat(float(a.mean()), float(a.std(ddof=1)) if a.size > 1 else 0.0, int(a.size))
