@@ -76,3 +76,34 @@ def test_choice_enums_follow_the_library_lists() -> None:
     assert [m.value for m in InvalidPolicy] == list(INVALID_POLICIES)
     assert [m.value for m in LaserPreset] == list(LASER_PRESETS)
     assert DEFAULT_TRAIN_MODEL in MODEL_NAMES
+
+
+def test_components_are_reported_as_parts_of_their_method() -> None:
+    """A DBMM with ``components = true``: its base classifiers and static mixture become
+    predictions that name the method they belong to (no key parsing)."""
+    from sklearn.linear_model import LogisticRegression
+    from test_eval_fakes import FAKE_TOML, fake_components
+
+    from placelab.evaluation import Components, parse_experiment, run_experiment
+    from placelab.models import DBMMClassifier
+
+    def make(name: str, params: object, seed: int) -> DBMMClassifier:
+        bases = [("lr", LogisticRegression(max_iter=500), [0, 1]),
+                 ("lr2", LogisticRegression(max_iter=500), [2, 3])]  # fmt: skip
+        return DBMMClassifier(bases, cv=2, random_state=seed)
+
+    text = FAKE_TOML.split("[methods.lr-weak]")[0].replace(
+        'label = "LR"', 'label = "LR"\ncomponents = true'
+    ) + '[[tables]]\nid = "IV"\nprotocol = "intra"\nmethods = ["lr"]\nfigures = []\n'
+    text = text.replace("repetitions = 2", "repetitions = 1")
+    fake = fake_components()
+    res = run_experiment(
+        parse_experiment(text), components=Components(fake.load_data, fake.extract_features, make)
+    )
+    parts = {p.method: p for p in res.predictions.values() if p.split == "a"}
+    assert set(parts) == {"lr", "lr:base-lr", "lr:base-lr2", "lr:static-mixture"}
+    mix = parts["lr:static-mixture"]
+    assert (mix.base_method, mix.component) == ("lr", "static-mixture")
+    assert res.labels["lr:base-lr2"] == "LR base-lr2"
+    assert res.tables[0].methods == ["lr", "lr:base-lr", "lr:base-lr2", "lr:static-mixture"]
+    np.testing.assert_allclose(mix.proba.sum(axis=1), 1.0)

@@ -14,7 +14,6 @@ from sklearn.linear_model import LogisticRegression
 from placelab.models import (
     MODEL_NAMES,
     ModelError,
-    check_metadata,
     load_model,
     make_model,
     save_model,
@@ -122,8 +121,3 @@ def test_save_needs_a_fitted_model_and_dict_metadata(tmp_path: Path) -> None:
     with pytest.raises(ModelError, match="dict"):
         save_model(model, tmp_path / "m.skops", [("a", 1)])  # type: ignore[arg-type]
 
-
-def test_check_metadata_names_the_mismatch() -> None:
-    check_metadata(METADATA, class_names=["corridor", "doorway", "room"])
-    with pytest.raises(ModelError, match="layout"):
-        check_metadata(METADATA, layout={"n_beams": 360})

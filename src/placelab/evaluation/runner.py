@@ -109,6 +109,11 @@ class Prediction:
     calibration: dict[str, Any] = field(default_factory=dict)
     #: what the fitted model says about itself: mixture weights and entropies (DBMM, HMM)
     model_info: dict[str, Any] = field(default_factory=dict)
+    #: for a part of a method (a DBMM's base classifier or static mixture): the method it is
+    #: part of and which part (``"base-svm_b"``, ``"static-mixture"``); ``method`` is then
+    #: :func:`component_key` of the two
+    base_method: str = ""
+    component: str = ""
 
 
 @dataclass
@@ -243,6 +248,12 @@ def _count_units(exp: Experiment, data: Mapping[str, ScanSet]) -> int:
     return exp.repetitions * (1 + fits)
 
 
+def component_key(method: str, component: str) -> str:
+    """The method key of a part of ``method`` (``dbmm:base-svm_b``): built here only; the
+    parts stay in :attr:`Prediction.base_method` / :attr:`Prediction.component`."""
+    return f"{method}:{component}"
+
+
 def _record(
     split: Split,
     key: str,
@@ -252,11 +263,14 @@ def _record(
     proba: np.ndarray,
     fit_s: float,
     pred_s: float,
+    component: str = "",
 ) -> Prediction:
     y_pred = proba.argmax(axis=1).astype(np.int64)
     pred = Prediction(
         split=split.id,
-        method=key,
+        method=component_key(key, component) if component else key,
+        base_method=key if component else "",
+        component=component,
         repetition=rep,
         class_names=names,
         y_true=y_te,
@@ -341,10 +355,9 @@ def run_experiment(
                     prog.step(f"{split.id}: {m.display}")
     tables = [_aggregate(t, splits_of[t.id], predictions, exp) for t in exp.tables]
     labels = {k: m.display for k, m in exp.methods.items()}
-    for _s, key, _r in predictions:
-        if key not in labels:  # DBMM components
-            base, _, part = key.partition(":")
-            labels[key] = f"{labels.get(base, base)} {part}"
+    for p in predictions.values():
+        if p.method not in labels:  # DBMM components
+            labels[p.method] = f"{labels.get(p.base_method, p.base_method)} {p.component}"
     return ExperimentResult(
         experiment=exp,
         predictions=predictions,
@@ -423,15 +436,16 @@ def _predict(
     if m.components and hasattr(est, "base_proba"):
         # The seed compares the base classifiers, the static mixture and the dynamic model on
         # the same scans; the model exposes the first two.
-        for name, p in est.base_proba(split.X_test).items():  # {base name: (M, K)}
-            key = f"{m.key}:base-{name}"
-            full = proba_for(p, clf.classes_, names)
-            out[(split.id, key, rep)] = _record(
-                split, key, rep, names, y_te, full, fit.seconds, 0.0
-            )
-        mix = clf.proba_from_features(split.X_test, classes=names, method="mixture_proba")
-        key = f"{m.key}:static-mixture"
-        out[(split.id, key, rep)] = _record(split, key, rep, names, y_te, mix, fit.seconds, 0.0)
+        parts = {
+            f"base-{name}": proba_for(p, clf.classes_, names)
+            for name, p in est.base_proba(split.X_test).items()  # {base name: (M, K)}
+        }
+        parts["static-mixture"] = clf.proba_from_features(
+            split.X_test, classes=names, method="mixture_proba"
+        )
+        for part, p in parts.items():
+            r = _record(split, m.key, rep, names, y_te, p, fit.seconds, 0.0, component=part)
+            out[(split.id, r.method, rep)] = r
     return out
 
 
@@ -455,9 +469,7 @@ def _aggregate(
     exp: Experiment,
 ) -> TableResult:
     methods = list(table.methods)
-    extra = sorted(
-        {k for (_s, k, _r) in predictions if any(k.startswith(m + ":") for m in methods)}
-    )
+    extra = sorted({p.method for p in predictions.values() if p.base_method in methods})
     methods += extra
     measured = methods + [m for m in table.best_of if m not in methods]
     cells: dict[tuple[str, str], AggregateMetrics] = {}

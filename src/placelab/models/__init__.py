@@ -15,7 +15,7 @@ from placelab.models.base import (
 from placelab.models.dbmm import DBMMClassifier, HMMClassifier, MixtureModel, OnlineFilter
 from placelab.models.errors import ModelError
 from placelab.models.fusion import dynamic_posterior, entropy_weights, hmm_forward, mean_entropy
-from placelab.models.persistence import TRUSTED_TYPES, check_metadata, load_model, save_model
+from placelab.models.persistence import TRUSTED_TYPES, load_model, save_model
 from placelab.models.presets import MODEL_DESCRIPTIONS, MODEL_NAMES, make_model
 
 __all__ = [
@@ -30,7 +30,6 @@ __all__ = [
     "OnlineFilter",
     "SubsetClassifier",
     "align_proba",
-    "check_metadata",
     "dynamic_posterior",
     "entropy_weights",
     "hmm_forward",

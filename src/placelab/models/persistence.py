@@ -105,13 +105,3 @@ def load_model(path: str | PathLike[str]) -> tuple[BaseEstimator, dict[str, Any]
         raise ModelError(f"{src}: 'model' is a {type(model).__name__}, expected an estimator")
     return model, payload["metadata"]
 
-
-def check_metadata(metadata: dict[str, Any], **expected: Any) -> None:
-    """Raise :class:`ModelError` if any ``metadata[key]`` differs from ``expected[key]`` (e.g.
-    ``layout=scans.layout.to_dict()`` when applying a model to new scans)."""
-    for key, want in expected.items():
-        have = metadata.get(key)
-        if have != want:
-            raise ModelError(
-                f"model was trained with {key}={have!r}, but the input has {key}={want!r}"
-            )
