@@ -82,10 +82,10 @@ def test_components_are_reported_as_parts_of_their_method() -> None:
     """A DBMM with ``components = true``: its base classifiers and static mixture become
     predictions that name the method they belong to (no key parsing)."""
     from sklearn.linear_model import LogisticRegression
-    from test_eval_fakes import FAKE_TOML, fake_components
 
     from placelab.evaluation import Components, parse_experiment, run_experiment
     from placelab.models import DBMMClassifier
+    from test_eval_fakes import FAKE_TOML, fake_components
 
     def make(name: str, params: object, seed: int) -> DBMMClassifier:
         bases = [("lr", LogisticRegression(max_iter=500), [0, 1]),
