@@ -30,7 +30,6 @@ from placelab.features import (
     FEATURE_NAMES,
     SUBSETS,
     FeatureConfig,
-    FeatureError,
     extract_features,
     subset_indices,
 )
@@ -61,9 +60,10 @@ def table_kind(path: Path) -> str:
     """``"csv"`` or ``"parquet"`` from the suffix of ``path``."""
     kind = TABLE_SUFFIXES.get(path.suffix.lower())
     if kind is None:
-        raise FeatureError(
+        raise typer.BadParameter(
             f"{path}: cannot tell the output format from the suffix {path.suffix!r}; expected "
-            f"one of {sorted(TABLE_SUFFIXES)}"
+            f"one of {sorted(TABLE_SUFFIXES)}",
+            param_hint="--out",
         )
     return kind
 
