@@ -3,12 +3,15 @@ the online filter) and its conversions."""
 
 from __future__ import annotations
 
+import itertools
 import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import placelab
 from placelab.classifier import (
@@ -227,3 +230,33 @@ def test_any_estimator_with_runs_keyword(train: ScanSet, test: ScanSet) -> None:
         warnings.simplefilter("error")
         assert clf.predict_proba(test).shape == (len(test), len(clf.classes_))
     assert clf.model.__dict__.get("estimator_") is None  # the given estimator stays unfitted
+
+
+def test_plain_sklearn_estimator_without_runs(train: ScanSet, test: ScanSet) -> None:
+    from sklearn.ensemble import RandomForestClassifier
+
+    clf = PlaceClassifier(RandomForestClassifier(n_estimators=20, random_state=0)).fit(train)
+    p = clf.predict_proba(test)
+    assert clf.estimator_.classes_.tolist() == clf.classes_.tolist()
+    live = clf.online()
+    live.reset()
+    np.testing.assert_allclose(live.update(test.ranges[3]), p[3])
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from("abc"), st.booleans()), min_size=1, max_size=40))
+def test_segments_never_span_a_gap(rows: list[tuple[str, bool]]) -> None:
+    runs = np.array([r for r, _ in rows])
+    keep = np.array([k for _, k in rows])
+    seg = labelled_segments(runs, keep)
+    assert ((seg >= 0) == keep).all()
+    for run in set(runs.tolist()):
+        idx = np.flatnonzero(runs == run)
+        for a, b in itertools.pairwise(idx):  # neighbours within the run
+            if keep[a] and keep[b]:
+                assert seg[a] == seg[b]
+        # a segment is one contiguous stretch of one run
+        for code in set(seg[idx][keep[idx]].tolist()):
+            pos = np.flatnonzero(seg[idx] == code)
+            assert (np.diff(pos) == 1).all()
+    assert len(set(seg[keep].tolist())) == len(set(seg.tolist()) - {-1})

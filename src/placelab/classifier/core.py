@@ -10,6 +10,7 @@ to class order) exist once.
 from __future__ import annotations
 
 import copy
+import inspect
 import math
 import time
 import warnings
@@ -79,6 +80,15 @@ def proba_for(
     return out
 
 
+def _takes_runs(fn: Any) -> bool:
+    """Whether an estimator method has a ``runs`` keyword (placelab's models do; a plain
+    scikit-learn classifier has none and sees each scan on its own)."""
+    try:
+        return "runs" in inspect.signature(fn).parameters
+    except (TypeError, ValueError):  # builtins without a signature
+        return False
+
+
 def _fresh(model: Any) -> Any:
     """An unfitted copy of ``model`` (clone for scikit-learn estimators)."""
     if hasattr(model, "get_params"):
@@ -95,7 +105,8 @@ class PlaceClassifier:
     ----------
     model:
         A preset name of :data:`placelab.models.MODEL_NAMES` (default ``"dbmm"``) or an unfitted
-        estimator with ``fit(X, y, runs=)`` / ``predict_proba(X, runs=)`` (a copy is fitted).
+        estimator with ``fit(X, y, runs=)`` / ``predict_proba(X, runs=)`` (a copy is fitted);
+        one without ``runs`` (any scikit-learn classifier) classifies each scan on its own.
     feature_config:
         How ranges are cleaned before the 50 features.
     params:
@@ -221,7 +232,10 @@ class PlaceClassifier:
         est, model_name = self._make_estimator()
         X = self._features(scans, features)
         segments = labelled_segments(scans.runs, keep)
-        est.fit(X[keep], names[keep], runs=segments[keep])
+        if _takes_runs(est.fit):
+            est.fit(X[keep], names[keep], runs=segments[keep])
+        else:
+            est.fit(X[keep], names[keep])
         cols = [str(c) for c in np.asarray(est.classes_).tolist()]
         if set(cols) != set(present):
             raise ClassifierError(
@@ -323,7 +337,8 @@ class PlaceClassifier:
         fn = getattr(self.estimator_, method, None)
         if fn is None:
             raise ClassifierError(f"{self.model_name} has no {method}()")
-        raw = np.asarray(fn(X, runs=runs) if method == "predict_proba" else fn(X))
+        with_runs = method == "predict_proba" and _takes_runs(fn)
+        raw = np.asarray(fn(X, runs=runs) if with_runs else fn(X))
         return self._columns(raw, classes)
 
     def _columns(self, raw: NDArray[Any], classes: Sequence[str] | None) -> NDArray[np.float64]:
