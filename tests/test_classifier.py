@@ -216,7 +216,7 @@ def test_unknown_format_version_is_named(train: ScanSet, tmp_path: Path) -> None
         PlaceClassifier.load(tmp_path / "missing.skops")
 
 
-def test_any_estimator_with_runs_keyword(train: ScanSet, test: ScanSet) -> None:
+def test_any_estimator_with_runs_keyword(train: ScanSet, test: ScanSet, tmp_path: Path) -> None:
     from sklearn.linear_model import LogisticRegression
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import StandardScaler
@@ -226,6 +226,9 @@ def test_any_estimator_with_runs_keyword(train: ScanSet, test: ScanSet) -> None:
     lr = make_pipeline(StandardScaler(), LogisticRegression(max_iter=2000))
     clf = PlaceClassifier(SubsetClassifier(lr, "B")).fit(train)
     assert clf.model_name == "SubsetClassifier"
+    back = PlaceClassifier.load(clf.save(tmp_path / "lr.skops"))
+    np.testing.assert_array_equal(back.predict_proba(test), clf.predict_proba(test))
+    assert isinstance(back.model, SubsetClassifier)  # refittable: the same kind of model
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert clf.predict_proba(test).shape == (len(test), len(clf.classes_))

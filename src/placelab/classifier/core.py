@@ -27,7 +27,7 @@ from placelab.classifier.errors import ClassifierError, ClassifierWarning
 from placelab.classifier.predictions import ScanPredictions
 from placelab.classifier.records import FitReport, ModelInfo, utc_now
 from placelab.features import FeatureConfig, FeatureExtractor, extract_features
-from placelab.models import align_proba, load_model, make_model, save_model
+from placelab.models import MODEL_NAMES, align_proba, load_model, make_model, save_model
 from placelab.scan import UNLABELED, BeamLayout, ScanSet
 
 #: Preset fitted when no model is named (``placelab train``'s default too).
@@ -411,7 +411,9 @@ class PlaceClassifier:
                     f"{path}: the model's classes {cols} differ from its metadata's class_names "
                     f"{list(info.class_names)}"
                 )
-        clf = cls(info.model_name or DEFAULT_MODEL)
+        # a preset stays a preset; another estimator is kept as its unfitted copy, so that
+        # fit() on the loaded object trains the same kind of model again
+        clf = cls(info.model_name if info.model_name in MODEL_NAMES else _fresh(est))
         clf._set_fitted(est, cols, info)
         return clf
 
