@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from placelab.cli.app import main
-from placelab.evaluation import aggregate_metrics, classification_metrics
+from placelab.evaluation import aggregate_metrics, classification_metrics, parse_experiment
 
 
 @pytest.fixture(scope="module")
@@ -26,11 +26,12 @@ def demo_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
     capture.setattr(_common.out, "file", buf)
     # The demo's whole code path, on two of the three buildings and with 3-fold DBMM
     # entropies, to keep the test fast (the full demo is timed by benchmarks/bench_demo.py).
-    small = demo.DEMO_TOML.replace(
-        "scale = 0.5\n", 'scale = 0.5\noptions = { buildings = ["synth-fr52", "synth-fr79"] }\n'
+    text = demo.SEED_TABLES.read_text()
+    small = text.replace(
+        "scale = 1.0\n", 'scale = 1.0\noptions = { buildings = ["synth-fr52", "synth-fr79"] }\n'
     ).replace('model = "dbmm"\n', 'model = "dbmm"\nparams = { cv = 3 }\n')
-    assert small != demo.DEMO_TOML
-    capture.setattr(demo, "DEMO_TOML", small)
+    assert small != text
+    capture.setattr(demo, "seed_tables", lambda: parse_experiment(small, source="small"))
     try:
         code = main(["demo", "--quick", "--scale", "0.1", "--seed", "1", "-o", str(out)])
     finally:
@@ -74,10 +75,10 @@ def test_demo_numbers_equal_metrics_of_saved_predictions(demo_run: tuple[Path, s
         y_true = np.array([names.index(r["true_label"]) if r["true_label"] else -1 for r in rows])
         y_pred = np.array([names.index(r["label"]) for r in rows])
         agg = aggregate_metrics([classification_metrics(y_true, y_pred, names)])
-        assert cell["metrics"]["f_bar"]["mean"] == pytest.approx(agg["f_bar"]["mean"])
+        assert cell["metrics"]["f_bar"]["mean"] == pytest.approx(agg.f_bar.mean)
         for c in names:
             got = cell["metrics"]["per_class"][c]["recall"]["mean"]
-            want = agg["per_class"][c]["recall"]["mean"]
+            want = agg.per_class[c].recall.mean
             assert (got is None and not np.isfinite(want)) or got == pytest.approx(want)
     # DBMM really is in Table IV, and the best SVM column is one of the three SVMs
     assert {c["method"] for c in table4["cells"]} >= {"svm-b", "svm-p", "svm-bp", "dbmm"}

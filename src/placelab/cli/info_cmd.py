@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import typer
 
+from placelab.cli._choices import CarmenLaser
 from placelab.cli._common import out
 from placelab.cli._inputs import (
     FormatOpt,
@@ -20,8 +21,7 @@ from placelab.cli._inputs import (
     TopicOpt,
     load_inputs,
 )
-from placelab.io.auto import detect_format
-from placelab.io.errors import InputError
+from placelab.io import InputError, detect_format
 
 #: meta keys printed as their own lines (when present), in this order.
 _META_LINES = (
@@ -42,7 +42,7 @@ def info(
     odom_topic: OdomTopicOpt = None,
     labels: LabelsOpt = None,
     layout: LayoutOpt = None,
-    laser: LaserOpt = "front",
+    laser: LaserOpt = CarmenLaser.front,
     range_max: RangeMaxOpt = None,
 ) -> None:
     """Describe an input: scans, beams, field of view, range limits, poses, duration, topics."""
@@ -92,10 +92,10 @@ def info(
             out.print(f"  labels {run}: {summary}", markup=False)
 
 
-def _print_topics(path: Path, fmt: str) -> None:
+def _print_topics(path: Path, fmt: str | None) -> None:
     """Every topic of the bag (of a COLD sequence: its bag), with type and message count."""
+    from placelab.io import list_topics
     from placelab.io.cold import find_cold_parts
-    from placelab.io.rosbag import list_topics
 
     if fmt == "cold":
         parts = find_cold_parts(path if path.is_dir() else path.parent)

@@ -8,7 +8,9 @@
 - :func:`run_demo`: the whole pipeline on the simulated fr-synthetic suite.
 """
 
-from placelab.evaluation.demo import run_demo
+from placelab.evaluation.apply import ClassifyResult, classify_scans
+from placelab.evaluation.data import building_name, group_buildings
+from placelab.evaluation.demo import DEMO_SCALE, demo_experiment, run_demo, summary_rows
 from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import (
     DataSpec,
@@ -20,6 +22,11 @@ from placelab.evaluation.experiment import (
     parse_experiment,
 )
 from placelab.evaluation.metrics import (
+    AggregateMetrics,
+    ClassMetrics,
+    ClassStats,
+    Metrics,
+    Stat,
     aggregate_metrics,
     calibration,
     classification_metrics,
@@ -31,18 +38,29 @@ from placelab.evaluation.report import write_report
 from placelab.evaluation.runner import Components, ExperimentResult, Prediction, run_experiment
 
 __all__ = [
+    "DEMO_SCALE",
+    "AggregateMetrics",
+    "ClassMetrics",
+    "ClassStats",
+    "ClassifyResult",
     "Components",
     "DataSpec",
     "EvaluationError",
     "Experiment",
     "ExperimentResult",
     "MethodSpec",
+    "Metrics",
     "Prediction",
+    "Stat",
     "TableSpec",
     "aggregate_metrics",
+    "building_name",
     "calibration",
     "classification_metrics",
+    "classify_scans",
     "confusion_matrix",
+    "demo_experiment",
+    "group_buildings",
     "list_experiments",
     "load_experiment",
     "metrics_from_confusion",
@@ -50,5 +68,6 @@ __all__ = [
     "pooled_calibration",
     "run_demo",
     "run_experiment",
+    "summary_rows",
     "write_report",
 ]

@@ -22,7 +22,8 @@ import math
 import platform
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,8 @@ from typing import Any
 import numpy as np
 
 from placelab import __version__
+from placelab.classifier import ScanPredictions
+from placelab.evaluation.metrics import CLASS_METRICS, AggregateMetrics, Stat
 from placelab.evaluation.plots import (
     plot_class_bars,
     plot_confusions,
@@ -99,50 +102,27 @@ def prediction_file(exp_name: str, p: Prediction) -> str:
 
 
 def write_predictions_csv(path: Path, p: Prediction) -> None:
-    """Per-scan predictions: ``scan_index, run, timestamp, x, y, theta, true_label, label,
-    p_<class>...`` (``true_label`` empty for unlabeled scans)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    names = p.class_names
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(
-            [
-                "scan_index",
-                "run",
-                "timestamp",
-                "x",
-                "y",
-                "theta",
-                "true_label",
-                "label",
-                *[f"p_{c}" for c in names],
-            ]
-        )
-        for i in range(len(p.y_pred)):
-            pose = p.poses[i] if p.poses is not None else (math.nan,) * 3
-            w.writerow(
-                [
-                    i,
-                    p.runs[i],
-                    _fmt_float(p.timestamps[i]),
-                    *(_fmt_float(v) for v in pose),
-                    names[p.y_true[i]] if p.y_true[i] >= 0 else "",
-                    names[p.y_pred[i]],
-                    *(f"{v:.6g}" for v in p.proba[i]),
-                ]
-            )
+    """Per-scan predictions in the one predictions schema of ``placelab classify``
+    (:data:`placelab.classifier.PREDICTION_COLUMNS`, then ``p_<class>...``)."""
+    names = np.asarray(p.class_names, dtype=str)
+    true = np.where(p.y_true >= 0, names[np.maximum(p.y_true, 0)], "")
+    ScanPredictions(
+        class_names=tuple(p.class_names), proba=np.asarray(p.proba, dtype=np.float64),
+        true_labels=true, runs=np.asarray(p.runs, dtype=str),
+        timestamps=np.asarray(p.timestamps, dtype=np.float64), poses=p.poses,
+    ).write_csv(path)  # fmt: skip
 
 
 def _fmt_float(v: float) -> str:
     return "" if not math.isfinite(float(v)) else f"{float(v):.6f}"
 
 
-def _cell(stat: dict[str, Any] | None, reps: int) -> str:
-    if stat is None or stat.get("mean") is None or not math.isfinite(stat["mean"]):
+def _cell(stat: Stat | None, reps: int) -> str:
+    if stat is None or not math.isfinite(stat.mean):
         return "-"
     if reps > 1:
-        return f"{stat['mean']:.1f} ± {stat['std']:.1f}"
-    return f"{stat['mean']:.1f}"
+        return f"{stat.mean:.1f} ± {stat.std:.1f}"
+    return f"{stat.mean:.1f}"
 
 
 def _table_columns(t: TableResult, labels: dict[str, str]) -> list[tuple[str, str, str]]:
@@ -174,11 +154,15 @@ def table_markdown(t: TableResult, labels: dict[str, str], reps: int) -> str:
             + " |"
         )
 
-    row("**F-bar**", lambda c: c["f_bar"])
+    def recall(c: AggregateMetrics, cname: str) -> Stat | None:
+        pc = c.per_class.get(cname)
+        return None if pc is None else pc.recall
+
+    row("**F-bar**", lambda c: c.f_bar)
     for cname in class_names:
-        row(f"Re {cname}", lambda c, cname=cname: c["per_class"].get(cname, {}).get("recall"))
-    row("accuracy", lambda c: c["accuracy"])
-    row("ECE", lambda c: c["ece"])
+        row(f"Re {cname}", lambda c, cname=cname: recall(c, cname))
+    row("accuracy", lambda c: c.accuracy)
+    row("ECE", lambda c: c.ece)
     out = "\n".join(lines)
     if t.best:
         chosen = ", ".join(f"{s}: {labels.get(m, m)}" for s, m in t.best.items())
@@ -206,8 +190,8 @@ def _figures(
             p = preds0.get((s, mm))
             if p is None or p.poses is None or not np.isfinite(p.poses[:, :2]).any():
                 continue
-            meta = res.test_meta.get(s, {})
-            walls = meta.get("walls")
+            info = res.test_meta.get(s)
+            bg = info.background if info is not None else None
             path = fig_dir / f"table-{tid}_map_{safe_name(s)}.png"
             plot_run_map(
                 path,
@@ -215,8 +199,8 @@ def _figures(
                 p.y_true,
                 p.y_pred,
                 p.class_names,
-                walls=walls if walls else None,
-                endpoints=None if walls else meta.get("endpoints"),
+                walls=None if bg is None else bg.walls,
+                endpoints=None if bg is None else bg.endpoints,
                 title=f"{exp.name}, table {t.spec.id}, {s}: test run",
                 pred_title=labels.get(mm, mm),
             )
@@ -230,7 +214,7 @@ def _figures(
     names = _class_union(t)
     if "confusion" in t.spec.figures and shown:
         cells = [
-            (f"{s}: {lab}", t.cells[(s, m)]["confusion"], t.cells[(s, m)]["class_names"])
+            (f"{s}: {lab}", t.cells[(s, m)].confusion.tolist(), list(t.cells[(s, m)].class_names))
             for s, m, lab in shown
         ]
         path = fig_dir / f"table-{tid}_confusion.png"
@@ -250,11 +234,11 @@ def _figures(
                     continue
                 c = t.cells[(s, m)]
                 vals = {
-                    cn: c["per_class"][cn]["f_measure"]["mean"] if cn in c["per_class"] else None
+                    cn: c.per_class[cn].f_measure.mean if cn in c.per_class else None
                     for cn in names
                 }
                 vals = {k: (None if not _finite(v) else v) for k, v in vals.items()}
-                vals["__mean__"] = c["f_bar"]["mean"]
+                vals["__mean__"] = c.f_bar.mean
                 by_m[lab] = vals
             groups.append((s, by_m))
         path = fig_dir / f"table-{tid}_per-class.png"
@@ -306,7 +290,7 @@ def _class_union(t: TableResult) -> list[str]:
     buildings can have different classes, e.g. only FR101 has a hall)."""
     names: list[str] = []
     for c in t.cells.values():
-        names += [n for n in c["class_names"] if n not in names]
+        names += [n for n in c.class_names if n not in names]
     return names
 
 
@@ -336,6 +320,8 @@ def _data_markdown(res: ExperimentResult) -> str:
         if not d:
             continue
         spec = res.experiment.train_data if part == "train_data" else res.experiment.data
+        if spec is None:
+            continue
         lines.append(
             f"- {label}: source `{spec.source}`"
             + (f", scale {spec.scale:g}" if spec.source in ("fr-synthetic", "fr-maps") else "")
@@ -352,6 +338,15 @@ def _data_markdown(res: ExperimentResult) -> str:
     return "\n".join(lines)
 
 
+@dataclass(frozen=True)
+class ReportContext:
+    """What every part of a report states about the run: time, versions, command."""
+
+    created: str
+    versions: dict[str, str]
+    command: tuple[str, ...] | None
+
+
 def write_report(
     results: ExperimentResult | Sequence[ExperimentResult],
     out_dir: str | Path,
@@ -361,103 +356,89 @@ def write_report(
 ) -> Path:
     """Write report.md, results.json, metrics.csv, predictions and figures to ``out_dir``.
 
-    Returns the path of report.md.
+    Each file has its own writer (:func:`write_predictions`, :func:`write_results_json`,
+    :func:`write_metrics_csv`, :func:`write_markdown`); they read the same results, so their
+    numbers agree. Returns the path of report.md.
     """
     res_list = [results] if isinstance(results, ExperimentResult) else list(results)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    created = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
-    vers = versions()
-    md = [
-        "# placelab evaluation report",
-        "",
-        f"Created {created} with placelab {vers['placelab']} (Python {vers['python']}, "
-        f"scikit-learn {vers['scikit-learn']}, numpy {vers['numpy']}). The exact configuration, "
-        f"seeds and versions are in `results.json` (and `config/`); per-scan predictions in "
-        f"`predictions/`. Cells are percent; with several repetitions, mean ± sample std.",
-        "",
-    ]
-    js: dict[str, Any] = {
-        "placelab_version": __version__,
-        "created": created,
-        "versions": vers,
-        "command": list(command) if command is not None else None,
-        "experiments": [],
+    ctx = ReportContext(
+        created=_dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        versions=versions(),
+        command=None if command is None else tuple(command),
+    )
+    for res in res_list:
+        _copy_config(res, out)
+    files = {id(res): write_predictions(res, out) for res in res_list}
+    write_results_json(res_list, out, ctx, files)
+    write_metrics_csv(res_list, out)
+    return write_markdown(res_list, out, ctx, figures=figures)
+
+
+def _copy_config(res: ExperimentResult, out: Path) -> None:
+    exp = res.experiment
+    if exp.source_path and Path(exp.source_path).is_file():
+        cfg = out / "config" / f"{safe_name(exp.name)}.toml"
+        cfg.parent.mkdir(parents=True, exist_ok=True)
+        cfg.write_text(Path(exp.source_path).read_text(encoding="utf-8"), encoding="utf-8")
+
+
+def write_predictions(res: ExperimentResult, out: Path) -> dict[tuple[str, str, int], str]:
+    """One predictions CSV per (split, method, repetition) under ``out``; returns the relative
+    file of each."""
+    files = {}
+    for key, p in res.predictions.items():
+        rel = prediction_file(res.experiment.name, p)
+        write_predictions_csv(out / rel, p)
+        files[key] = rel
+    return files
+
+
+def _prediction_entry(p: Prediction, rel: str) -> dict[str, Any]:
+    return {
+        "split": p.split,
+        "method": p.method,
+        "repetition": p.repetition,
+        "file": rel,
+        "class_names": p.class_names,
+        "metrics": None if p.metrics is None else p.metrics.to_dict(),
+        "calibration": dict(p.calibration),
+        "model_info": p.model_info,
+        "fit_seconds": p.fit_seconds,
+        "predict_seconds": p.predict_seconds,
     }
-    csv_rows: list[list[Any]] = []
+
+
+def _table_entry(res: ExperimentResult, t: TableResult) -> dict[str, Any]:
+    cells = [
+        {"split": s, "method": m, "label": res.labels.get(m, m), "metrics": c.to_dict()}
+        for (s, m), c in t.cells.items()
+    ]
+    return {
+        "id": t.spec.id,
+        "title": t.spec.title,
+        "protocol": t.spec.protocol,
+        "splits": t.splits,
+        "methods": t.methods,
+        "best": t.best,
+        "cells": cells,
+    }
+
+
+def write_results_json(
+    res_list: Sequence[ExperimentResult],
+    out: Path,
+    ctx: ReportContext,
+    files: Mapping[int, Mapping[tuple[str, str, int], str]],
+) -> Path:
+    """results.json: configuration, data summary, table cells and every prediction's metrics
+    (``files``: the prediction CSVs of :func:`write_predictions`, by ``id`` of the result)."""
+    experiments = []
     for res in res_list:
         exp = res.experiment
-        ename = safe_name(exp.name)
-        md += [f"## {exp.title}", ""]
-        if exp.description:
-            md += [exp.description.strip(), ""]
-        md += [
-            f"Experiment `{exp.name}`, seed {exp.seed}, {exp.repetitions} repetition(s) "
-            f"(seeds {exp.seed}..{exp.seed + exp.repetitions - 1}), ran in {res.seconds:.1f} s.",
-            "",
-            _data_markdown(res),
-            "",
-        ]
-        if exp.source_path and Path(exp.source_path).is_file():
-            cfg = out / "config" / f"{ename}.toml"
-            cfg.parent.mkdir(parents=True, exist_ok=True)
-            cfg.write_text(Path(exp.source_path).read_text(encoding="utf-8"), encoding="utf-8")
-        pred_entries = []
-        for p in res.predictions.values():
-            rel = prediction_file(exp.name, p)
-            write_predictions_csv(out / rel, p)
-            pred_entries.append(
-                {
-                    "split": p.split,
-                    "method": p.method,
-                    "repetition": p.repetition,
-                    "file": rel,
-                    "class_names": p.class_names,
-                    "metrics": p.metrics,
-                    "calibration": {k: v for k, v in p.calibration.items()},
-                    "model_info": p.model_info,
-                    "fit_seconds": p.fit_seconds,
-                    "predict_seconds": p.predict_seconds,
-                }
-            )
-        tables_js = []
-        for t in res.tables:
-            md += [
-                f"### Table {t.spec.id}: {t.spec.title}",
-                "",
-                f"Protocol: {_PROTOCOL_TEXT[t.spec.protocol]}.",
-                "",
-            ]
-            if t.spec.note:
-                md += [t.spec.note.strip(), ""]
-            if len(t.splits) == 1:
-                md += [f"Split: train -> test = `{t.splits[0]}`.", ""]
-            md += [table_markdown(t, res.labels, exp.repetitions), ""]
-            weights = _weights_markdown(res, t)
-            if weights:
-                md += [weights, ""]
-            if figures:
-                rel = Path("figures") / ename
-                for caption, path in _figures(res, t, out / rel, rel):
-                    md += [f"![{caption}]({path})", ""]
-            cells_js = []
-            for (s, m), c in t.cells.items():
-                cells_js.append(
-                    {"split": s, "method": m, "label": res.labels.get(m, m), "metrics": c}
-                )
-                csv_rows += _csv_rows(exp.name, t.spec.id, s, m, res.labels.get(m, m), c)
-            tables_js.append(
-                {
-                    "id": t.spec.id,
-                    "title": t.spec.title,
-                    "protocol": t.spec.protocol,
-                    "splits": t.splits,
-                    "methods": t.methods,
-                    "best": t.best,
-                    "cells": cells_js,
-                }
-            )
-        js["experiments"].append(
+        rels = files.get(id(res), {})
+        experiments.append(
             {
                 "name": exp.name,
                 "title": exp.title,
@@ -468,47 +449,116 @@ def write_report(
                 "config_raw": exp.raw,
                 "data": res.data_summary,
                 "labels": res.labels,
-                "tables": tables_js,
-                "predictions": pred_entries,
+                "tables": [_table_entry(res, t) for t in res.tables],
+                "predictions": [
+                    _prediction_entry(p, rels.get(k, prediction_file(exp.name, p)))
+                    for k, p in res.predictions.items()
+                ],
             }
         )
-    (out / "results.json").write_text(
-        json.dumps(_clean(js), indent=1, default=_json_default), encoding="utf-8"
-    )
-    with (out / "metrics.csv").open("w", newline="", encoding="utf-8") as fh:
+    js = {
+        "placelab_version": __version__,
+        "created": ctx.created,
+        "versions": ctx.versions,
+        "command": None if ctx.command is None else list(ctx.command),
+        "experiments": experiments,
+    }
+    path = out / "results.json"
+    path.write_text(json.dumps(_clean(js), indent=1, default=_json_default), encoding="utf-8")
+    return path
+
+
+#: Columns of metrics.csv.
+METRICS_CSV_COLUMNS = (
+    "experiment", "table", "split", "method", "label", "metric", "class", "mean", "std", "n",
+)  # fmt: skip
+
+
+def write_metrics_csv(res_list: Sequence[ExperimentResult], out: Path) -> Path:
+    """metrics.csv: one row per (experiment, table, split, method, metric, class)."""
+    path = out / "metrics.csv"
+    with path.open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow(
-            [
-                "experiment",
-                "table",
-                "split",
-                "method",
-                "label",
-                "metric",
-                "class",
-                "mean",
-                "std",
-                "n",
-            ]
-        )
-        w.writerows(csv_rows)
+        w.writerow(METRICS_CSV_COLUMNS)
+        for res in res_list:
+            for t in res.tables:
+                for (s, m), c in t.cells.items():
+                    label = res.labels.get(m, m)
+                    w.writerows(_csv_rows(res.experiment.name, t.spec.id, s, m, label, c))
+    return path
+
+
+def _header_markdown(ctx: ReportContext) -> list[str]:
+    vers = ctx.versions
+    return [
+        "# placelab evaluation report",
+        "",
+        f"Created {ctx.created} with placelab {vers['placelab']} (Python {vers['python']}, "
+        f"scikit-learn {vers['scikit-learn']}, numpy {vers['numpy']}). The exact configuration, "
+        f"seeds and versions are in `results.json` (and `config/`); per-scan predictions in "
+        f"`predictions/`. Cells are percent; with several repetitions, mean ± sample std.",
+        "",
+    ]
+
+
+def _experiment_markdown(res: ExperimentResult, out: Path, *, figures: bool) -> list[str]:
+    exp = res.experiment
+    md = [f"## {exp.title}", ""]
+    if exp.description:
+        md += [exp.description.strip(), ""]
+    md += [
+        f"Experiment `{exp.name}`, seed {exp.seed}, {exp.repetitions} repetition(s) "
+        f"(seeds {exp.seed}..{exp.seed + exp.repetitions - 1}), ran in {res.seconds:.1f} s.",
+        "",
+        _data_markdown(res),
+        "",
+    ]
+    for t in res.tables:
+        md += [
+            f"### Table {t.spec.id}: {t.spec.title}",
+            "",
+            f"Protocol: {_PROTOCOL_TEXT[t.spec.protocol]}.",
+            "",
+        ]
+        if t.spec.note:
+            md += [t.spec.note.strip(), ""]
+        if len(t.splits) == 1:
+            md += [f"Split: train -> test = `{t.splits[0]}`.", ""]
+        md += [table_markdown(t, res.labels, exp.repetitions), ""]
+        weights = _weights_markdown(res, t)
+        if weights:
+            md += [weights, ""]
+        if figures:
+            rel = Path("figures") / safe_name(exp.name)
+            for caption, fig in _figures(res, t, out / rel, rel):
+                md += [f"![{caption}]({fig})", ""]
+    return md
+
+
+def write_markdown(
+    res_list: Sequence[ExperimentResult], out: Path, ctx: ReportContext, *, figures: bool = True
+) -> Path:
+    """report.md (seed Tables III-V layout) and, with ``figures``, the figures it shows."""
+    md = _header_markdown(ctx)
+    for res in res_list:
+        md += _experiment_markdown(res, out, figures=figures)
     path = out / "report.md"
     path.write_text("\n".join(md).rstrip() + "\n", encoding="utf-8")
     return path
 
 
 def _csv_rows(
-    exp: str, table: str, split: str, method: str, label: str, c: dict[str, Any]
+    exp: str, table: str, split: str, method: str, label: str, c: AggregateMetrics
 ) -> list[list[Any]]:
     rows = []
     for key in ("f_bar", "accuracy", "ece"):
-        st = c[key]
-        rows.append(
-            [exp, table, split, method, label, key, "", st["mean"], st["std"], st.get("n", "")]
-        )
-    for cname, d in c["per_class"].items():
-        for key, st in d.items():
-            rows.append(
-                [exp, table, split, method, label, key, cname, st["mean"], st["std"], st["n"]]
-            )
+        st = c.stat(key)
+        if st is None:
+            continue
+        n = st.n if key != "ece" else ""  # as before: the ECE's count is not a metric count
+        rows.append([exp, table, split, method, label, key, "", st.mean, st.std, n])
+    for cname, d in c.per_class.items():
+        for key in CLASS_METRICS:
+            st = getattr(d, key)
+            rows.append([exp, table, split, method, label, key, cname, st.mean, st.std, st.n])
     return rows

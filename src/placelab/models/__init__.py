@@ -5,11 +5,17 @@ Every model is a scikit-learn classifier on a feature matrix ``X (M, F)`` with l
 ``fit(X, y, runs=None)``, ``predict_proba(X, runs=None)``, ``predict(X, runs=None)``.
 """
 
-from placelab.models.base import CalibratedSVC, SubsetClassifier, make_mlp, resolve_subset
+from placelab.models.base import (
+    CalibratedSVC,
+    SubsetClassifier,
+    align_proba,
+    make_mlp,
+    resolve_subset,
+)
 from placelab.models.dbmm import DBMMClassifier, HMMClassifier, MixtureModel, OnlineFilter
 from placelab.models.errors import ModelError
 from placelab.models.fusion import dynamic_posterior, entropy_weights, hmm_forward, mean_entropy
-from placelab.models.persistence import TRUSTED_TYPES, check_metadata, load_model, save_model
+from placelab.models.persistence import TRUSTED_TYPES, load_model, save_model
 from placelab.models.presets import MODEL_DESCRIPTIONS, MODEL_NAMES, make_model
 
 __all__ = [
@@ -23,7 +29,7 @@ __all__ = [
     "ModelError",
     "OnlineFilter",
     "SubsetClassifier",
-    "check_metadata",
+    "align_proba",
     "dynamic_posterior",
     "entropy_weights",
     "hmm_forward",
