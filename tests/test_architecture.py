@@ -47,7 +47,9 @@ LAYERS: dict[str, int] = {
     "models": 5,
     "classifier": 6,
     "evaluation": 7,
+    "mapping": 7,
     "cli": 8,
+    "ros": 8,
 }
 #: Packages whose allowed imports are narrower than "every lower layer".
 ONLY: dict[str, frozenset[str]] = {
@@ -86,21 +88,8 @@ KNOWN_VIOLATIONS: dict[tuple[str, str, str], str] = {
     ("placelab.sim.simulate", "placelab.io.maps", "via-init"): "sim -> io (maps)",
     ("placelab.sim.world", "placelab.io", "layer"): "sim -> io (world_to_cells)",
     ("placelab.sim.laser", "placelab.scan.errors", "via-init"): "ScanError is in scan's __init__",
-    # cli and evaluation are being rewritten around placelab.classifier (issue 9).
-    ("placelab.cli._inputs", "placelab.io.auto", "via-init"): "cli rewrite",
-    ("placelab.cli._inputs", "placelab.io.labels", "via-init"): "cli rewrite",
-    ("placelab.cli.classify_cmd", "placelab.cli.train_cmd", "command"): "expand_inputs",
-    ("placelab.cli.classify_cmd", "placelab.evaluation.plots", "via-init"): "cli rewrite",
-    ("placelab.cli.demo_cmd", "placelab.cli.evaluate_cmd", "command"): "RichProgress",
-    ("placelab.cli.demo_cmd", "placelab.evaluation.demo", "via-init"): "cli rewrite",
-    ("placelab.cli.evaluate_cmd", "placelab.evaluation.demo", "via-init"): "cli rewrite",
-    ("placelab.cli.info_cmd", "placelab.io.auto", "via-init"): "cli rewrite",
-    ("placelab.cli.info_cmd", "placelab.io.cold", "via-init"): "cli rewrite",
-    ("placelab.cli.info_cmd", "placelab.io.errors", "via-init"): "cli rewrite",
-    ("placelab.cli.info_cmd", "placelab.io.rosbag", "via-init"): "cli rewrite",
-    ("placelab.cli.simulate_cmd", "placelab.sim.plot", "via-init"): "cli rewrite",
-    ("placelab.evaluation.data", "placelab.io.auto", "via-init"): "evaluation rewrite",
-    ("placelab.evaluation.data", "placelab.io.labels", "via-init"): "evaluation rewrite",
+    # info lists COLD sequences through a helper io does not export yet.
+    ("placelab.cli.info_cmd", "placelab.io.cold", "via-init"): "find_cold_parts is not exported",
 }
 
 
