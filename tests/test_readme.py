@@ -1,8 +1,9 @@
 """The README's library examples run as written.
 
-Every fenced ``python`` block of README.md is executed verbatim in a fresh namespace (in a
-temporary working directory, so a block that writes files leaves nothing behind). A block that
-raises, or a README without any Python example, fails the test.
+Every fenced ``python`` block of README.md is executed verbatim, in order, in one namespace
+(a reader runs them one after the other, so a later block may use what an earlier one made),
+in a temporary working directory so that a block that writes files leaves nothing behind. A
+block that raises, or a README without any Python example, fails the test.
 """
 
 from __future__ import annotations
@@ -34,17 +35,16 @@ def test_block_extraction() -> None:
     assert python_blocks(text) == [(2, "x = 1\n"), (9, "y = 2\n")]
 
 
-@pytest.mark.parametrize(("line", "code"), BLOCKS, ids=[f"README.md:{n}" for n, _ in BLOCKS])
-def test_readme_example_runs(
-    line: int, code: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_readme_examples_run_in_order(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
     namespace: dict[str, object] = {"__name__": "__readme__"}
-    exec(compile(code, f"README.md:{line}", "exec"), namespace)
-    # The example ends with class posteriors: one row per test scan, each a distribution.
-    proba = namespace.get("proba")
-    if proba is not None:
-        proba = np.asarray(proba)
-        assert proba.ndim == 2 and proba.shape[0] > 0
-        assert np.all(np.isfinite(proba))
-        np.testing.assert_allclose(proba.sum(axis=1), 1.0, atol=1e-6)
+    for line, code in BLOCKS:
+        namespace.pop("proba", None)
+        exec(compile(code, f"README.md:{line}", "exec"), namespace)
+        # Each example ends with class posteriors: one row per test scan, each a distribution.
+        proba = namespace.get("proba")
+        assert proba is not None, f"README.md:{line}: the example computes no 'proba'"
+        p = np.asarray(proba)
+        assert p.ndim == 2 and p.shape[0] > 0
+        assert np.all(np.isfinite(p))
+        np.testing.assert_allclose(p.sum(axis=1), 1.0, atol=1e-6)
