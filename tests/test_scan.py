@@ -169,3 +169,64 @@ class TestScanSetSlicing:
         assert set(m.class_names) == {"hall", "room"}
         assert m.labels[4] == UNLABELED
         assert m.label_names[9] == "hall"
+
+
+class TestLayoutMatch:
+    """One comparison for every layout check: float32 sensor fields and 6-decimal text match."""
+
+    def test_float32_laserscan_angles_match_the_float64_layout(self) -> None:
+        lay = BeamLayout.from_fov(360.0, 720)
+        f32 = BeamLayout(
+            float(np.float32(lay.angle_min)), float(np.float32(lay.angle_increment)), 720
+        )
+        assert abs(f32.angle_min - lay.angle_min) > 1e-9  # the case the old 1e-9 check refused
+        assert f32.matches(lay) and lay.matches(f32)
+        assert f32.mismatch(lay) is None
+
+    def test_six_decimal_text_layout_matches(self) -> None:
+        # flirtlib fr079: start -1.570796 rad at 0.008727 rad (-90.00..89.51 deg)
+        text = BeamLayout(-1.570796, 0.008727, 360)
+        sick = BeamLayout.from_degrees(-90.0, 0.5, 360)
+        assert f"{math.degrees(text.angle_max):.2f}" == "89.51"
+        assert text.matches(sick)
+
+    @pytest.mark.parametrize(
+        ("other", "names"),
+        [
+            (BeamLayout.from_degrees(-89.0, 0.5, 360), "angle_min -89 deg received, expected -90"),
+            (BeamLayout.from_degrees(-90.0, 0.25, 360), "angle_increment 0.25 deg received"),
+            (BeamLayout.from_degrees(-90.0, 0.5, 361), "n_beams 361 received, expected 360"),
+        ],
+    )
+    def test_mismatch_names_the_value(self, other: BeamLayout, names: str) -> None:
+        sick = BeamLayout.from_degrees(-90.0, 0.5, 360)
+        assert not other.matches(sick)
+        why = other.mismatch(sick)
+        assert why is not None and names in why and "np." not in why
+
+    def test_concat_says_what_differs(self) -> None:
+        a = ScanSet(np.ones((1, 4)), _layout(4), range_max=5.0)
+        b = ScanSet(np.ones((1, 4)), BeamLayout(0.0, 0.1, 4), range_max=5.0)
+        with pytest.raises(ScanError, match="angle_min 0 deg received"):
+            ScanSet.concat([a, b])
+
+    @pytest.mark.parametrize(
+        "fields",
+        [
+            {"angle_min": "abc", "angle_increment": 0.1, "n_beams": 4},
+            {"angle_min": 0.0, "angle_increment": [1], "n_beams": 4},
+            {"angle_min": 0.0, "angle_increment": 0.1, "n_beams": "four"},
+            {"angle_min": 0.0, "angle_increment": 0.1, "n_beams": None},
+            {"angle_min": 0.0, "angle_increment": 0.1},
+        ],
+    )
+    def test_layout_from_bad_fields_is_a_scan_error(self, fields: dict[str, object]) -> None:
+        with pytest.raises(ScanError):
+            BeamLayout.from_dict(fields)
+
+    def test_messages_print_plain_numbers(self) -> None:
+        with pytest.raises(ScanError) as exc:
+            ScanSet(np.array([[np.float64(-1.5)]]), BeamLayout(0.0, 0.1, 1), range_max=5.0)
+        assert "-1.5 m" in str(exc.value) and "np.float64" not in str(exc.value)
+        with pytest.raises(ScanError, match="expected numbers"):
+            ScanSet(np.ones((1, 1)), BeamLayout(0.0, 0.1, 1), range_max="abc")  # type: ignore[arg-type]

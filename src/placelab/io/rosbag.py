@@ -291,7 +291,7 @@ def _read_scans(
             continue
         if ref is None:
             ref, ref_index, frame = limits, index, str(msg.header.frame_id)
-        elif not lay.matches(ref[0], atol=1e-6):
+        elif not lay.matches(ref[0]):
             log.bad(
                 index,
                 f"beam layout {lay.describe()}, but message {ref_index} has "

@@ -1,6 +1,15 @@
 """The scan data model: one columnar container for many laser scans of one beam layout."""
 
-from placelab.scan.container import UNLABELED, BeamLayout, ScanSet
+from placelab.scan.container import ANGLE_TOL, INCREMENT_TOL, UNLABELED, BeamLayout, ScanSet
 from placelab.scan.errors import ScanError
+from placelab.scan.text import fmt_number
 
-__all__ = ["UNLABELED", "BeamLayout", "ScanError", "ScanSet"]
+__all__ = [
+    "ANGLE_TOL",
+    "INCREMENT_TOL",
+    "UNLABELED",
+    "BeamLayout",
+    "ScanError",
+    "ScanSet",
+    "fmt_number",
+]

@@ -22,11 +22,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from placelab.scan.errors import ScanError
+from placelab.scan.text import fmt_number
 
 #: Label code of a scan whose class is not known.
 UNLABELED = -1
 
 _TWO_PI = 2.0 * math.pi
+#: Largest difference (rad) of the first beam angles of two layouts that match: float32
+#: sensor fields and 6-decimal text both stay well inside it (0.00057 deg).
+ANGLE_TOL = 1e-5
+#: Largest difference (rad) of the angular steps of two layouts that match (6-decimal text
+#: rounds a step by up to 5e-7 rad).
+INCREMENT_TOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -47,27 +54,43 @@ class BeamLayout:
     n_beams: int
 
     def __post_init__(self) -> None:
+        try:  # strings or objects from a tampered file must give a ScanError, not a TypeError
+            angle_min = float(self.angle_min)
+            angle_increment = float(self.angle_increment)
+        except (TypeError, ValueError):
+            raise ScanError(
+                f"beam layout: angle_min and angle_increment must be numbers (rad), got "
+                f"angle_min={fmt_number(self.angle_min)}, "
+                f"angle_increment={fmt_number(self.angle_increment)}"
+            ) from None
+        n_beams = self.n_beams
+        if isinstance(n_beams, bool) or not isinstance(n_beams, int | np.integer | float):
+            raise ScanError(
+                f"beam layout: n_beams must be a positive integer, got {fmt_number(n_beams)}"
+            )
+        object.__setattr__(self, "angle_min", angle_min)
+        object.__setattr__(self, "angle_increment", angle_increment)
         if not (math.isfinite(self.angle_min) and math.isfinite(self.angle_increment)):
             raise ScanError(
                 f"beam layout: angle_min and angle_increment must be finite, got "
-                f"angle_min={self.angle_min!r}, angle_increment={self.angle_increment!r}"
+                f"angle_min={fmt_number(self.angle_min)}, "
+                f"angle_increment={fmt_number(self.angle_increment)}"
             )
         if self.angle_increment <= 0.0:
             raise ScanError(
                 f"beam layout: angles must increase (angle_increment > 0), got "
-                f"angle_increment={self.angle_increment!r} rad"
+                f"angle_increment={fmt_number(self.angle_increment)} rad"
             )
-        if int(self.n_beams) != self.n_beams or self.n_beams < 1:
+        n_ok = math.isfinite(self.n_beams) and int(self.n_beams) == self.n_beams
+        if not n_ok or self.n_beams < 1:
             raise ScanError(
-                f"beam layout: n_beams must be a positive integer, got {self.n_beams!r}"
+                f"beam layout: n_beams must be a positive integer, got {fmt_number(self.n_beams)}"
             )
         if self.n_beams * self.angle_increment > _TWO_PI + 1e-6:
             raise ScanError(
                 f"beam layout: {self.n_beams} beams of "
                 f"{math.degrees(self.angle_increment):.4g} deg cover more than 360 deg"
             )
-        object.__setattr__(self, "angle_min", float(self.angle_min))
-        object.__setattr__(self, "angle_increment", float(self.angle_increment))
         object.__setattr__(self, "n_beams", int(self.n_beams))
 
     @classmethod
@@ -78,7 +101,9 @@ class BeamLayout:
         are cyclic and 180 beams over 180 degrees run from -90 to +89 degrees).
         """
         if not (0.0 < fov_deg <= 360.0):
-            raise ScanError(f"beam layout: fov must be in (0, 360] degrees, got {fov_deg!r}")
+            raise ScanError(
+                f"beam layout: fov must be in (0, 360] degrees, got {fmt_number(fov_deg)}"
+            )
         inc = math.radians(fov_deg) / n_beams
         start = -math.radians(fov_deg) / 2.0 if centered else 0.0
         return cls(start, inc, n_beams)
@@ -108,13 +133,52 @@ class BeamLayout:
         """True when the scan covers the full circle (last beam neighbours beam 0)."""
         return self.n_beams * self.angle_increment >= _TWO_PI - 1e-6
 
-    def matches(self, other: BeamLayout, *, atol: float = 1e-9) -> bool:
-        """True when ``other`` has the same beam count and the same angles (within ``atol`` rad)."""
-        return (
-            self.n_beams == other.n_beams
-            and abs(self.angle_min - other.angle_min) <= atol
-            and abs(self.angle_increment - other.angle_increment) <= atol
-        )
+    def mismatch(
+        self,
+        expected: BeamLayout,
+        *,
+        angle_tol: float = ANGLE_TOL,
+        increment_tol: float = INCREMENT_TOL,
+    ) -> str | None:
+        """What differs between this (received) layout and ``expected``, or None if they match.
+
+        Layouts match when they have the same beam count, their first beams lie within
+        ``angle_tol`` rad and their steps within ``increment_tol`` rad. The defaults fit the
+        precision the inputs store: ROS ``LaserScan`` angles are float32 (about 1e-7 rad off a
+        float64 layout at +-pi), CARMEN text writes radians with 6 decimals (up to 5e-7 rad off),
+        so the flirtlib fr079 log (-1.570796 at 0.008727 rad, -90.00..89.51 deg) matches the
+        SICK layout -90..89.5 deg at 0.5 deg. Beams that far apart are the same beams for the
+        features; any real difference in layout is larger by orders of magnitude.
+
+        Returns:
+            ``None``, or one sentence naming the value that differs, received vs expected
+            (degrees), e.g. ``"angle_min -89 deg received, expected -90 deg (tolerance
+            0.00057 deg)"``.
+        """
+        if self.n_beams != expected.n_beams:
+            return f"n_beams {self.n_beams} received, expected {expected.n_beams}"
+        for name, got, want, tol in (
+            ("angle_min", self.angle_min, expected.angle_min, angle_tol),
+            ("angle_increment", self.angle_increment, expected.angle_increment, increment_tol),
+        ):
+            if not abs(got - want) <= tol:
+                return (
+                    f"{name} {fmt_number(math.degrees(got), 8)} deg received, expected "
+                    f"{fmt_number(math.degrees(want), 8)} deg (tolerance "
+                    f"{fmt_number(math.degrees(tol), 2)} deg)"
+                )
+        return None
+
+    def matches(
+        self,
+        other: BeamLayout,
+        *,
+        angle_tol: float = ANGLE_TOL,
+        increment_tol: float = INCREMENT_TOL,
+    ) -> bool:
+        """True when ``other`` has the same beams within the stored precision (see
+        :meth:`mismatch`, which says what differs)."""
+        return self.mismatch(other, angle_tol=angle_tol, increment_tol=increment_tol) is None
 
     def to_dict(self) -> dict[str, float | int]:
         return {
@@ -125,10 +189,18 @@ class BeamLayout:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> BeamLayout:
+        if not isinstance(d, Mapping):
+            raise ScanError(
+                f"beam layout: expected an object with angle_min, angle_increment, n_beams; "
+                f"got {type(d).__name__}"
+            )
         try:
-            return cls(float(d["angle_min"]), float(d["angle_increment"]), int(d["n_beams"]))
+            return cls(d["angle_min"], d["angle_increment"], d["n_beams"])
         except KeyError as exc:
-            raise ScanError(f"beam layout: missing field {exc.args[0]!r} in {dict(d)!r}") from None
+            raise ScanError(
+                f"beam layout: missing field {str(exc.args[0])[:40]!r}; expected angle_min, "
+                "angle_increment (rad) and n_beams"
+            ) from None
 
     def describe(self) -> str:
         """Human-readable summary, e.g. ``360 beams, -90.0..89.5 deg, step 0.5 deg``."""
@@ -212,16 +284,25 @@ class ScanSet:
         if neg.any():
             i, j = np.argwhere(neg)[0]
             raise ScanError(
-                f"ranges: negative range {r[i, j]!r} m at scan {i}, beam {j} "
+                f"ranges: negative range {fmt_number(r[i, j])} m at scan {i}, beam {j} "
                 f"({int(neg.sum())} negative values); expected ranges >= 0 (NaN/inf mark invalid)"
             )
-        range_min = float(range_min)
-        range_max = float(range_max)
+        try:
+            range_min = float(range_min)
+            range_max = float(range_max)
+        except (TypeError, ValueError):
+            raise ScanError(
+                f"range limits: expected numbers (m), got range_min={fmt_number(range_min)}, "
+                f"range_max={fmt_number(range_max)}"
+            ) from None
         if not (math.isfinite(range_min) and range_min >= 0.0):
-            raise ScanError(f"range_min: expected a finite value >= 0, got {range_min!r}")
+            raise ScanError(
+                f"range_min: expected a finite value >= 0, got {fmt_number(range_min)}"
+            )
         if not (math.isfinite(range_max) and range_max > range_min):
             raise ScanError(
-                f"range_max: expected a finite value > range_min={range_min}, got {range_max!r}"
+                f"range_max: expected a finite value > range_min={fmt_number(range_min)}, "
+                f"got {fmt_number(range_max)}"
             )
 
         ts = (
@@ -425,10 +506,10 @@ class ScanSet:
             raise ScanError("concat: no scan sets given")
         first = sets[0]
         for k, s in enumerate(sets[1:], start=1):
-            if not s.layout.matches(first.layout):
+            if (why := s.layout.mismatch(first.layout)) is not None:
                 raise ScanError(
                     f"concat: scan set {k} has layout {s.layout.describe()}, expected "
-                    f"{first.layout.describe()} (resample one of them first)"
+                    f"{first.layout.describe()}: {why} (resample one of them first)"
                 )
             if (s.range_min, s.range_max) != (first.range_min, first.range_max):
                 raise ScanError(
