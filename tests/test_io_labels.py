@@ -193,3 +193,62 @@ def test_labels_from_cold_room_polygons(datasets_raw: Path) -> None:
     assert {"corridor", "doorway", "room"} <= set(out.class_names)
     with pytest.raises(InputError, match="need scan poses"):
         labels_from_polygons(_scans(poses=False), path)
+
+
+# ----------------------------------------------------------------- issue 12 regressions
+@pytest.mark.shared
+def test_index_labels_stay_put_after_a_skipped_record(datasets_raw: Path, tmp_path: Path) -> None:
+    """The Intel log with FLASER scan 100 corrupted, read with skip_bad: every kept scan keeps
+    the label of its own row (indices are records of the file as written)."""
+    import gzip
+
+    log = datasets_raw / "radish-carmen-corrected" / "intel-corrected.log.gz"
+    with gzip.open(log, "rt") as fh:
+        lines = fh.read().splitlines(keepends=True)
+    flaser = [i for i, ln in enumerate(lines) if ln.startswith("FLASER")]
+    lines[flaser[100]] = "FLASER 180 1.0 2.0 junk\n"
+    bad = tmp_path / "intel-bad.log"
+    bad.write_text("".join(lines))
+    csv_in = datasets_raw / "intel-place-labels" / "intel-labels.csv"
+    rows = list(csv.DictReader(csv_in.open()))
+    only_index = tmp_path / "index-only.csv"
+    only_index.write_text(
+        "scan_index,label\n" + "".join(f"{r['scan_index']},{r['label']}\n" for r in rows)
+    )
+    want = {int(r["scan_index"]): r["label"] for r in rows}
+    scans = apply_label_csv(read_carmen(bad, skip_bad=True), only_index)
+    assert len(scans) == 909 and scans.meta["n_skipped"] == 1
+    assert 100 not in scans.record_index.tolist()
+    got = scans.label_names
+    for pos, rec in enumerate(scans.record_index.tolist()):
+        expected = "" if want[rec] == "unknown" else want[rec]
+        assert got[pos] == expected, rec
+    assert scans.meta["label_rows_of_skipped_records"] == 1
+    # the full file (with its timestamps) agrees as well
+    full = apply_label_csv(read_carmen(bad, skip_bad=True), csv_in)
+    np.testing.assert_array_equal(full.label_names, got)
+
+
+def test_index_labels_count_through_concatenated_inputs() -> None:
+    a = _scans(4)
+    a = ScanSet(a.ranges[[0, 2, 3]], a.layout, range_max=10.0, timestamps=a.timestamps[[0, 2, 3]],
+                record_index=[0, 2, 3], n_records=5)  # fmt: skip
+    b = _scans(2)
+    both = ScanSet.concat([a, b])
+    np.testing.assert_array_equal(both.record_index, [0, 2, 3, 5, 6])
+    assert both.n_records == 7
+
+
+def test_label_csv_with_a_byte_order_mark(tmp_path: Path) -> None:
+    p = tmp_path / "bom.csv"
+    p.write_bytes("\ufeffscan_index,label\n0,room\n1,corridor\n".encode())
+    out = apply_label_csv(_scans(3), p)
+    assert out.label_names.tolist() == ["room", "corridor", ""]
+
+
+def test_label_errors_quote_briefly(tmp_path: Path) -> None:
+    p = tmp_path / "junk.csv"
+    p.write_text("scan_index,label\n" + "x" * 100_000 + ",room\n")
+    with pytest.raises(InputError) as exc:
+        apply_label_csv(_scans(3), p)
+    assert len(str(exc.value)) < 300

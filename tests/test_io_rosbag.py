@@ -267,3 +267,95 @@ def test_damaged_bag_bytes_raise_only_input_error(tmp_path: Path) -> None:
         except InputError:
             outcomes.add("error")
     assert "error" in outcomes  # some damage is caught, none escapes as another exception
+
+
+# ----------------------------------------------------------------- issue 12 regressions
+def write_scan_bag(path: Path, specs: list[dict]) -> Path:
+    """A ROS 1 bag with one LaserScan per spec on /scan, at t = 10 + 0.1 k s.
+
+    A spec may set ``n`` (beams), ``angle_min``, ``angle_increment``, ``range_min``,
+    ``range_max`` and ``ranges`` (default: 1 + k/100 + beam/1000 m); ``raw`` = bytes written
+    as the message instead (an undecodable message).
+    """
+    ts = get_typestore(Stores.ROS1_NOETIC)
+    with Writer1(path) as w:
+        c = w.add_connection("/scan", "sensor_msgs/msg/LaserScan", typestore=ts)
+        for k, spec in enumerate(specs):
+            t = 10.0 + 0.1 * k
+            if "raw" in spec:
+                w.write(c, round(t * 1e9), spec["raw"])
+                continue
+            n = spec.get("n", 90)
+            inc = spec.get("angle_increment", math.pi / 90)
+            a0 = spec.get("angle_min", -math.pi / 2)
+            ranges = spec.get("ranges", 1.0 + k / 100 + np.arange(n) / 1000)
+            msg = ts.types["sensor_msgs/msg/LaserScan"](
+                header=_header(ts, t, "laser", True),
+                angle_min=a0,
+                angle_max=a0 + (n - 1) * inc,
+                angle_increment=inc,
+                time_increment=0.0,
+                scan_time=0.1,
+                range_min=spec.get("range_min", 0.05),
+                range_max=spec.get("range_max", 30.0),
+                ranges=np.asarray(ranges, np.float32),
+                intensities=np.zeros(0, np.float32),
+            )
+            w.write(c, round(t * 1e9), ts.serialize_ros1(msg, c.msgtype))
+    return path
+
+
+def test_bag_layout_is_float32_and_matches_the_float64_layout(tmp_path: Path) -> None:
+    from placelab.scan import BeamLayout
+
+    spec = {"n": 720, "angle_min": -math.pi, "angle_increment": 2 * math.pi / 720}
+    p = write_scan_bag(tmp_path / "f32.bag", [spec] * 3)
+    scans = read_rosbag(p)
+    want = BeamLayout.from_fov(360.0, 720)
+    assert abs(scans.layout.angle_min - want.angle_min) > 1e-9  # float32 in the message
+    assert scans.layout.matches(want) and scans.layout.mismatch(want) is None
+
+
+def test_bag_keeps_the_majority_layout_when_the_first_message_is_odd(tmp_path: Path) -> None:
+    p = write_scan_bag(tmp_path / "odd-first.bag", [{"n": 91}] + [{}] * 19)
+    with pytest.raises(InputError, match="message 1: beam layout 90 beams"):
+        read_rosbag(p)
+    scans = read_rosbag(p, skip_bad=True)
+    assert len(scans) == 19 and scans.n_beams == 90
+    assert [d["index"] for d in scans.meta["skipped"]] == [0]
+    np.testing.assert_array_equal(scans.record_index, np.arange(1, 20))
+    np.testing.assert_allclose(scans.timestamps, 10.0 + 0.1 * np.arange(1, 20))
+
+
+def test_bag_range_limits_per_message(tmp_path: Path) -> None:
+    r = np.array([0.1, 0.5, 5.0, 12.0, 25.0])
+    specs = [
+        {"n": 5, "ranges": r, "range_min": 0.05, "range_max": 30.0},
+        {"n": 5, "ranges": r, "range_min": 0.2, "range_max": 10.0},  # a tighter sensor mode
+        {"n": 5, "ranges": r, "range_min": 0.05, "range_max": 30.0},
+    ]
+    scans = read_rosbag(write_scan_bag(tmp_path / "limits.bag", specs))
+    assert (scans.range_min, scans.range_max) == pytest.approx((0.05, 30.0))
+    np.testing.assert_allclose(scans.ranges[0], r.astype(np.float32))
+    np.testing.assert_allclose(scans.ranges[1, 1:3], r[1:3].astype(np.float32))
+    assert np.isneginf(scans.ranges[1, 0]) and np.isposinf(scans.ranges[1, 3:]).all()
+    got = np.array(sorted(map(tuple, scans.meta["range_limits"])))
+    np.testing.assert_allclose(got, [(0.05, 30.0, 2), (0.2, 10.0, 1)], rtol=1e-6)
+
+
+def test_bag_with_inverted_limits_in_message_0_skips_only_that_message(tmp_path: Path) -> None:
+    specs = [{"range_min": 5.0, "range_max": 1.0}] + [{}] * 4
+    p = write_scan_bag(tmp_path / "inverted.bag", specs)
+    with pytest.raises(InputError, match=r"message 0: range limits range_min=5 m, range_max=1 m"):
+        read_rosbag(p)
+    scans = read_rosbag(p, skip_bad=True)
+    assert len(scans) == 4 and scans.meta["n_skipped"] == 1
+    assert (scans.range_min, scans.range_max) == pytest.approx((0.05, 30.0))
+
+
+def test_bag_record_index_counts_skipped_messages(tmp_path: Path) -> None:
+    specs = [{}, {}, {"raw": b"\x00\x01"}, {}, {"n": 90, "ranges": -np.ones(90)}, {}]
+    scans = read_rosbag(write_scan_bag(tmp_path / "skips.bag", specs), skip_bad=True)
+    np.testing.assert_array_equal(scans.record_index, [0, 1, 3, 5])
+    assert scans.n_records == 6
+    assert [d["index"] for d in scans.meta["skipped"]] == [2, 4]

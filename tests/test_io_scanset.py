@@ -40,8 +40,9 @@ def test_missing_file(tmp_path: Path) -> None:
 def test_not_a_zip(tmp_path: Path) -> None:
     p = tmp_path / "bad.npz"
     p.write_text("hello")
-    with pytest.raises(InputError, match=r"bad\.npz"):
+    with pytest.raises(InputError, match=r"bad\.npz: not a placelab scan set") as exc:
         read_scanset(p)
+    assert "refusing" not in str(exc.value)  # a text file is not a scan set, nothing to refuse
 
 
 def test_foreign_npz(tmp_path: Path) -> None:
@@ -63,5 +64,73 @@ def test_pickled_member_is_refused(tmp_path: Path, small_scans: ScanSet) -> None
         labels=np.array([object()] * n, dtype=object),
         runs=small_scans.runs,
     )
-    with pytest.raises(InputError, match="refusing"):
+    with pytest.raises(InputError, match="member 'labels' holds Python objects"):
         read_scanset(p)
+
+
+# ----------------------------------------------------------------- issue 12 regressions
+def _tampered(tmp_path: Path, small_scans: ScanSet, **header_changes: object) -> Path:
+    import json
+    import zipfile
+
+    good = write_scanset(small_scans, tmp_path / "good.npz")
+    with np.load(good) as z:
+        arrays = {k: z[k] for k in z.files}
+    header = json.loads(str(arrays["meta"]))
+    for key, value in header_changes.items():
+        if key.startswith("layout."):
+            header["layout"][key.split(".", 1)[1]] = value
+        else:
+            header[key] = value
+    arrays["meta"] = np.array(json.dumps(header))
+    p = tmp_path / "tampered.npz"
+    np.savez(p, **arrays)
+    assert zipfile.is_zipfile(p)
+    return p
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"layout.angle_min": "abc"},
+        {"layout.n_beams": "abc"},
+        {"layout.angle_increment": None},
+        {"layout": "abc"},
+        {"range_max": "abc"},
+        {"range_min": [1]},
+        {"class_names": "abc"},
+        {"class_names": [1, 2]},
+        {"meta": [1]},
+        {"n_records": "many"},
+        {"n_records": 3},
+    ],
+)
+def test_tampered_header_is_an_input_error(
+    tmp_path: Path, small_scans: ScanSet, change: dict[str, object]
+) -> None:
+    p = _tampered(tmp_path, small_scans, **change)
+    with pytest.raises(InputError, match=r"tampered\.npz: "):
+        read_scanset(p)
+
+
+def test_record_index_round_trips(tmp_path: Path, small_scans: ScanSet) -> None:
+    sub = small_scans.select([1, 4, 7])
+    back = read_scanset(write_scanset(sub, tmp_path / "sub.npz"))
+    np.testing.assert_array_equal(back.record_index, [1, 4, 7])
+    assert back.n_records == 10
+
+
+def test_write_is_atomic(
+    tmp_path: Path, small_scans: ScanSet, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    p = write_scanset(small_scans, tmp_path / "s.npz")
+    before = p.read_bytes()
+
+    def boom(*args: object, **kw: object) -> None:
+        raise KeyboardInterrupt  # the run is killed while writing
+
+    monkeypatch.setattr(np, "savez_compressed", boom)
+    with pytest.raises(KeyboardInterrupt):
+        write_scanset(small_scans.select([0]), p)
+    assert p.read_bytes() == before  # the earlier file survives, no partial file
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["s.npz"]

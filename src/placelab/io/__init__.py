@@ -22,6 +22,7 @@ from placelab.io.maps import (
     read_occupancy_map,
     world_to_cells,
 )
+from placelab.io.output import atomic_write, check_output_path
 from placelab.io.rosbag import list_topics, read_rosbag
 from placelab.io.scanset import SCANSET_FORMAT_VERSION, read_scanset, write_scanset
 
@@ -37,6 +38,8 @@ __all__ = [
     "LabelMap",
     "OccupancyMap",
     "apply_label_csv",
+    "atomic_write",
+    "check_output_path",
     "detect_format",
     "label_map_from_polygons",
     "labels_from_map",

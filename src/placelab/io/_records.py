@@ -16,6 +16,18 @@ from placelab.io.errors import InputError
 _GZIP_MAGIC = b"\x1f\x8b"
 
 
+#: Longest piece of input an error message quotes (characters).
+QUOTE_LIMIT = 80
+
+
+def quote(value: object, limit: int = QUOTE_LIMIT) -> str:
+    """``repr``-like text of a piece of input, cut to ``limit`` characters (``...`` marks a cut)
+    so that junk input cannot make a megabyte-long error line."""
+    text = value if isinstance(value, str) else str(value)
+    text = repr(text) if isinstance(value, str) else text
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 class BadRecord(Exception):
     """One record (line or message) that cannot be used; ``reason`` says what was expected."""
 

@@ -414,6 +414,8 @@ def read_carmen(
             poses=poses,
             runs=np.full(len(group), run or _run_name(path)),
             meta=meta,
+            record_index=np.array([s.ordinal for s in group], dtype=np.int64),
+            n_records=counts[group[0].tag],
         )
     except ScanError as exc:
         raise InputError(f"cannot build scans: {exc}", path=path) from None

@@ -25,8 +25,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from placelab.io._records import quote
 from placelab.io.errors import InputError
-from placelab.scan import ScanSet
+from placelab.scan import ScanSet, fmt_number
 
 #: Label strings that mean "no label" (compared after strip + lower-case).
 UNLABELED_NAMES = frozenset({"", "unknown", "unlabeled", "unlabelled", "none", "un", "-", "?"})
@@ -84,7 +85,8 @@ def apply_label_csv(
     path = Path(path)
     if not path.is_file():
         raise InputError("no such label file", path=path)
-    text = path.read_text(encoding="utf-8", errors="replace")
+    # utf-8-sig: a byte-order mark written by spreadsheet programs must not hide the header
+    text = path.read_text(encoding="utf-8-sig", errors="replace")
     rows = [
         (k, row)
         for k, row in enumerate(_csv_rows(text), start=1)
@@ -99,6 +101,13 @@ def apply_label_csv(
     times = scans.timestamps
     out = np.full(m, "", dtype=object)
     seen = np.zeros(m, dtype=bool)
+    # scan indices are record indices of the input as written: a skipped record keeps its
+    # number, so the scans after it keep their own labels
+    rec = scans.record_index
+    rec_order = np.argsort(rec, kind="stable")
+    rec_sorted = rec[rec_order]
+    n_records = scans.n_records
+    rows_of_skipped = 0
     for line, row in body:
         if max(c for c in (idx_col, time_col, label_col) if c is not None) >= len(row):
             raise InputError(
@@ -114,36 +123,55 @@ def apply_label_csv(
                 k = int(cell)
             except ValueError:
                 raise InputError(
-                    f"scan index {cell!r}; expected a whole number", path=path, line=line
+                    f"scan index {quote(cell)}; expected a whole number", path=path, line=line
                 ) from None
-            if not 0 <= k < m:
+            if not 0 <= k < n_records:
                 raise InputError(
-                    f"scan index {k} is out of range; the input has {m} scans (0..{m - 1})",
+                    f"scan index {k} is out of range; the input has {n_records} scan records "
+                    f"(0..{n_records - 1})",
                     path=path,
                     line=line,
                 )
+            lo, hi = np.searchsorted(rec_sorted, [k, k + 1])
+            if lo == hi:  # the record was skipped (bad, or left out by --laser merge)
+                rows_of_skipped += 1
+                continue
+            positions = rec_order[lo:hi]
             if time_col is not None:
                 t = _float(row[time_col], "timestamp", path, line)
-                if not abs(times[k] - t) <= tolerance:
+                tk = times[positions[0]]
+                if not abs(tk - t) <= tolerance:
                     raise InputError(
-                        f"timestamp {t} s of scan {k} does not match the scan's {times[k]} s "
-                        f"(tolerance {tolerance} s); is this the label file of this input?",
+                        f"timestamp {fmt_number(t)} s of scan {k} does not match the scan's "
+                        f"{fmt_number(tk)} s (tolerance {fmt_number(tolerance)} s); is this the "
+                        "label file of this input?",
                         path=path,
                         line=line,
                     )
+            if seen[positions].any() and (out[positions] != label).any():
+                raise InputError(
+                    f"scan {k} labelled {quote(label)} here but "
+                    f"{quote(out[positions][seen[positions]][0])} on an earlier line",
+                    path=path,
+                    line=line,
+                )
+            out[positions] = label
+            seen[positions] = True
+            continue
         else:
             assert time_col is not None
             t = _float(row[time_col], "timestamp", path, line)
             k, dt = _nearest(times, t)
             if dt > tolerance:
                 raise InputError(
-                    f"no scan within {tolerance} s of timestamp {t} s (nearest is {dt:.3g} s away)",
+                    f"no scan within {fmt_number(tolerance)} s of timestamp {fmt_number(t)} s "
+                    f"(nearest is {fmt_number(dt, 3)} s away)",
                     path=path,
                     line=line,
                 )
         if seen[k] and out[k] != label:
             raise InputError(
-                f"scan {k} labelled {label!r} here but {out[k]!r} on an earlier line",
+                f"scan {k} labelled {quote(label)} here but {quote(out[k])} on an earlier line",
                 path=path,
                 line=line,
             )
@@ -151,6 +179,7 @@ def apply_label_csv(
         seen[k] = True
     labelled = scans.with_labels(out.astype(str), class_names=sorted({s for s in out if s}))
     labelled.meta["labels_source"] = str(path)
+    labelled.meta["label_rows_of_skipped_records"] = rows_of_skipped
     return labelled
 
 
@@ -169,10 +198,12 @@ def _float(cell: str, what: str, path: Path, line: int) -> float:
         v = float(cell)
     except ValueError:
         raise InputError(
-            f"{what} {cell.strip()!r}; expected a number", path=path, line=line
+            f"{what} {quote(cell.strip())}; expected a number", path=path, line=line
         ) from None
     if not math.isfinite(v):
-        raise InputError(f"{what} {cell.strip()!r}; expected a finite number", path=path, line=line)
+        raise InputError(
+            f"{what} {quote(cell.strip())}; expected a finite number", path=path, line=line
+        )
     return v
 
 
@@ -188,7 +219,8 @@ def _columns(
         time_col = next((names.index(n) for n in _TIME_COLS if n in names), None)
         if idx_col is None and time_col is None:
             raise InputError(
-                f"header {first}: no scan column; expected one of {list(_INDEX_COLS + _TIME_COLS)}",
+                f"header {quote(','.join(first))}: no scan column; expected one of "
+                f"{list(_INDEX_COLS + _TIME_COLS)}",
                 path=path,
                 line=rows[0][0],
             )

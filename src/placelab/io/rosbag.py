@@ -6,16 +6,19 @@ ROS 2 storage files ``.db3`` (SQLite) and ``.mcap``.
 * Scans: the ``sensor_msgs/LaserScan`` messages of ``topic`` (default: the only LaserScan topic;
   with none or several, the error lists the topics and their types). Scan time = the header
   stamp (the bag's receive time when the stamp is zero). Layout from ``angle_min`` /
-  ``angle_increment`` and the number of ranges (a negative increment is turned around);
-  range limits from the first message. REP 117 values go through unchanged: ``-inf`` (too
-  close), ``+inf`` (no return) and NaN (invalid) are invalid readings for the feature
-  extractor.
+  ``angle_increment`` and the number of ranges (a negative increment is turned around); the
+  layout most messages have is kept (others are bad messages). Range limits: each message's
+  own; the set's are the smallest ``range_min`` and largest ``range_max``, and readings of a
+  message outside its own limits become ``-inf`` / ``+inf``. REP 117 values go through
+  unchanged: ``-inf`` (too close), ``+inf`` (no return) and NaN (invalid) are invalid readings
+  for the feature extractor.
 * Poses ``(x, y, yaw)``: from a ``nav_msgs/Odometry`` topic (``odom_topic``, default: the only
   one), else from ``/tf`` (+ ``/tf_static``): the chain of transforms from the root frame down
   to ``tf_frame`` (default: the scans' ``frame_id``, else ``base_link`` / ``base_footprint``),
   projected to the plane. Both are interpolated linearly to the scan times; scans more than
   1 s from a pose, or outside the poses' time span, get NaN poses.
-* Bad messages (undecodable, a layout that changes, negative finite ranges) raise
+* Bad messages (undecodable, a layout other than the majority's, negative finite ranges,
+  range limits that are not ``0 <= range_min < range_max``) raise
   :class:`InputError` with their ``index`` (0-based position among the topic's messages), or
   with ``skip_bad`` are listed in ``meta["skipped"]``.
 """
@@ -25,14 +28,15 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from placelab.io._records import SkipLog, interpolate_poses
+from placelab.io._records import SkipLog, interpolate_poses, quote
 from placelab.io.errors import InputError
-from placelab.scan import BeamLayout, ScanError, ScanSet
+from placelab.scan import BeamLayout, ScanError, ScanSet, fmt_number
 
 LASERSCAN = "sensor_msgs/msg/LaserScan"
 ODOMETRY = "nav_msgs/msg/Odometry"
@@ -211,7 +215,8 @@ def read_rosbag(
                 f"bag has no {LASERSCAN} topic; its topics: {_describe(topics)}", path=path
             )
         odom = _choose(topics, ODOMETRY, odom_topic, "odom-topic", path)
-        ranges, times, header, frame = _read_scans(reader, scan_topic, log)
+        got = _read_scans(reader, scan_topic, log)
+        frame = got.frame if got is not None else ""
         if odom is not None:
             pt, pp = _read_odometry(reader, odom, path)
             pose_src = f"{odom} (nav_msgs/Odometry, interpolated)"
@@ -221,17 +226,15 @@ def read_rosbag(
             pose_src = f"/tf: {target} (interpolated)" if pt.size else "none"
         else:
             pt, pp, pose_src = np.empty(0), np.empty((0, 3)), "none"
-    if not ranges:
+    if got is None:
         raise InputError(
             f"topic {scan_topic!r} has no usable {LASERSCAN} messages "
             f"({log.to_meta()['n_skipped']} skipped)",
             path=path,
         )
-    times_a = np.array(times)
-    poses = interpolate_poses(pt, pp, times_a) if pt.size else None
+    poses = interpolate_poses(pt, pp, got.times) if pt.size else None
     if poses is not None and not np.isfinite(poses).any():
         pose_src += " - no pose overlaps the scan times"
-    lay, rmin, rmax = header
     meta: dict[str, Any] = {
         "source": str(path),
         "format": _kind(path, format),
@@ -239,70 +242,150 @@ def read_rosbag(
         "topics": [list(t) for t in topics],
         "frame_id": frame,
         "pose_source": pose_src,
+        "range_limits": got.limits,
         **log.to_meta(),
     }
     try:
         return ScanSet(
-            np.stack(ranges),
-            lay,
-            range_min=rmin,
-            range_max=rmax,
-            timestamps=times_a,
+            got.ranges,
+            got.layout,
+            range_min=got.range_min,
+            range_max=got.range_max,
+            timestamps=got.times,
             poses=poses,
-            runs=np.full(len(ranges), run or path.stem or "run-0"),
+            runs=np.full(len(got.times), run or path.stem or "run-0"),
             meta=meta,
+            record_index=got.record_index,
+            n_records=got.n_records,
         )
     except ScanError as exc:
         raise InputError(f"cannot build scans: {exc}", path=path) from None
 
 
-def _read_scans(
-    reader: Any, topic: str, log: SkipLog
-) -> tuple[list[np.ndarray], list[float], tuple[BeamLayout, float, float], str]:
-    ranges: list[np.ndarray] = []
-    times: list[float] = []
-    ref: tuple[BeamLayout, float, float] | None = None
-    ref_index = 0
-    frame = ""
+@dataclass
+class _BagScans:
+    """The usable scans of a topic, columns in message order."""
+
+    ranges: np.ndarray  # (M, N) m
+    times: np.ndarray  # (M,) s
+    record_index: np.ndarray  # (M,) message index among the topic's messages
+    n_records: int  # messages on the topic (kept and skipped)
+    layout: BeamLayout
+    range_min: float
+    range_max: float
+    frame: str
+    limits: list[list[float]]  # [range_min, range_max, number of scans] per distinct pair
+
+
+def _read_scans(reader: Any, topic: str, log: SkipLog) -> _BagScans | None:
+    """Decode and check every message; keep the majority beam layout (as the CARMEN reader does).
+
+    Each message's own ``range_min``/``range_max`` are honoured: where they differ from the
+    limits of the set (the smallest range_min, the largest range_max of the kept scans), the
+    message's readings below its range_min become ``-inf`` and those above its range_max
+    ``+inf`` (REP 117), so no reading changes meaning.
+    """
+    kept: list[tuple[int, np.ndarray, float, BeamLayout, float, float, str]] = []
+    n_records = 0
     for index, conn, t_ns, raw in _raw_messages(reader, {topic}, log.path):
+        n_records = index + 1
         try:
             msg = _decode(reader, conn, raw, index, log.path)
         except InputError as bad:
             log.bad(index, bad.reason)
             continue
-        with np.errstate(invalid="ignore"):  # damaged data may not be float32 at all
-            r = np.asarray(msg.ranges, dtype=np.float64)
-        inc = float(msg.angle_increment)
-        a0 = float(msg.angle_min)
+        try:
+            with np.errstate(invalid="ignore"):  # damaged data may not be float32 at all
+                r = np.asarray(msg.ranges, dtype=np.float64).ravel()
+            inc = float(msg.angle_increment)
+            a0 = float(msg.angle_min)
+            rmin, rmax = float(msg.range_min), float(msg.range_max)
+        except (TypeError, ValueError, AttributeError) as exc:
+            log.bad(index, f"unusable LaserScan fields ({type(exc).__name__}: {quote(exc)})")
+            continue
         if inc < 0:  # a scanner that turns clockwise: put the beams in increasing angle
             r = r[::-1]
             a0 = a0 + (r.shape[0] - 1) * inc
             inc = -inc
         try:
             lay = BeamLayout(a0, inc, r.shape[0])
-            limits = (lay, float(msg.range_min), float(msg.range_max))
         except ScanError as exc:
             log.bad(index, f"bad beam layout: {exc}")
+            continue
+        if not (math.isfinite(rmin) and math.isfinite(rmax) and 0.0 <= rmin < rmax):
+            log.bad(
+                index,
+                f"range limits range_min={fmt_number(rmin)} m, range_max={fmt_number(rmax)} m; "
+                "expected finite values with 0 <= range_min < range_max",
+            )
             continue
         neg = np.isfinite(r) & (r < 0)
         if neg.any():
             k = int(np.flatnonzero(neg)[0])
-            log.bad(index, f"negative range {r[k]!r} m at beam {k}; expected >= 0 or +-inf/NaN")
-            continue
-        if ref is None:
-            ref, ref_index, frame = limits, index, str(msg.header.frame_id)
-        elif not lay.matches(ref[0]):
             log.bad(
                 index,
-                f"beam layout {lay.describe()}, but message {ref_index} has "
-                f"{ref[0].describe()}; expected the same beams in every scan",
+                f"negative range {fmt_number(r[k])} m at beam {k}; expected >= 0 or +-inf/NaN",
             )
             continue
-        ranges.append(r)
-        times.append(_stamp(msg.header, t_ns))
-    if ref is None:
-        ref = (BeamLayout(0.0, 1.0, 1), 0.0, 1.0)
-    return ranges, times, ref, frame
+        frame = str(msg.header.frame_id)
+        kept.append((index, r, _stamp(msg.header, t_ns), lay, rmin, rmax, frame))
+    if not kept:
+        return None
+    # one layout: group the messages by layout (within the stored precision), keep the largest
+    groups: list[tuple[BeamLayout, list[int]]] = []
+    for k, item in enumerate(kept):
+        for lay, members in groups:
+            if item[3].matches(lay):
+                members.append(k)
+                break
+        else:
+            groups.append((item[3], [k]))
+    if len(groups) > 1:
+        first_lay = groups[0][0]
+        if not log.skip_bad:
+            odd = next(item for item in kept if not item[3].matches(first_lay))
+            log.bad(
+                odd[0],
+                f"beam layout {odd[3].describe()}, but message {kept[0][0]} has "
+                f"{first_lay.describe()} ({odd[3].mismatch(first_lay)}); expected the same "
+                "beams in every scan",
+            )
+        best_lay, best = max(groups, key=lambda g: len(g[1]))
+        ref = kept[best[0]]
+        keep = set(best)
+        for k, item in enumerate(kept):
+            if k not in keep:
+                log.bad(
+                    item[0],
+                    f"beam layout {item[3].describe()}; most messages ({len(best)}) have "
+                    f"{best_lay.describe()} like message {ref[0]} ({item[3].mismatch(best_lay)})",
+                )
+        log.items.sort(key=lambda d: d.get("index", 0))
+        kept = [kept[k] for k in sorted(keep)]
+    rmins = np.array([item[4] for item in kept])
+    rmaxs = np.array([item[5] for item in kept])
+    set_min, set_max = float(rmins.min()), float(rmaxs.max())
+    ranges = np.stack([item[1] for item in kept])
+    own = (rmins != set_min) | (rmaxs != set_max)
+    if own.any():
+        rows = np.flatnonzero(own)
+        sub = ranges[rows]
+        sub[sub < rmins[rows, None]] = -np.inf
+        sub[sub > rmaxs[rows, None]] = np.inf
+        ranges[rows] = sub
+    pairs, counts = np.unique(np.stack([rmins, rmaxs], axis=1), axis=0, return_counts=True)
+    order = np.argsort(-counts, kind="stable")[:10]
+    return _BagScans(
+        ranges=ranges,
+        times=np.array([item[2] for item in kept]),
+        record_index=np.array([item[0] for item in kept], dtype=np.int64),
+        n_records=n_records,
+        layout=kept[0][3],
+        range_min=set_min,
+        range_max=set_max,
+        frame=kept[0][6],
+        limits=[[float(pairs[i, 0]), float(pairs[i, 1]), int(counts[i])] for i in order],
+    )
 
 
 def _read_odometry(reader: Any, topic: str, path: Path) -> tuple[np.ndarray, np.ndarray]:

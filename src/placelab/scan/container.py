@@ -237,6 +237,11 @@ class ScanSet:
             when omitted. A string label that is not in ``class_names`` is an error.
         runs: ``(M,)`` run id per scan (strings). Default: every scan in run ``"run-0"``.
         meta: JSON-serialisable free-form metadata (source file, sensor, generator ...).
+        record_index: ``(M,)`` 0-based index of each scan's record in the input as written
+            (the k-th scan line or message, counting the ones a reader skipped), so a label
+            file's scan indices keep pointing at the right scans. Default: ``0..M-1``.
+        n_records: number of scan records in the input as written (kept and skipped),
+            ``> max(record_index)``. Default: ``max(record_index) + 1`` (``M`` by default).
         allow_empty: accept ``M = 0`` (used when slicing; user input must not be empty).
     """
 
@@ -245,10 +250,12 @@ class ScanSet:
         "_labels",
         "_poses",
         "_ranges",
+        "_record_index",
         "_runs",
         "_timestamps",
         "layout",
         "meta",
+        "n_records",
         "range_max",
         "range_min",
     )
@@ -266,6 +273,8 @@ class ScanSet:
         class_names: Sequence[str] | None = None,
         runs: ArrayLike | None = None,
         meta: Mapping[str, Any] | None = None,
+        record_index: ArrayLike | None = None,
+        n_records: int | None = None,
         allow_empty: bool = False,
     ) -> None:
         if not isinstance(layout, BeamLayout):
@@ -330,7 +339,11 @@ class ScanSet:
             if m and (np.char.str_len(run_arr) == 0).any():
                 raise ScanError("runs: empty run id; every scan needs a non-empty run id")
 
+        rec, n_rec = _record_index(record_index, n_records, m)
+
         self._ranges = r
+        self._record_index = rec
+        self.n_records = n_rec
         self.layout = layout
         self.range_min = range_min
         self.range_max = range_max
@@ -380,6 +393,13 @@ class ScanSet:
     def runs(self) -> NDArray[np.str_]:
         """``(M,)`` run id of every scan."""
         v = self._runs.view()
+        v.flags.writeable = False
+        return v
+
+    @property
+    def record_index(self) -> NDArray[np.int64]:
+        """``(M,)`` index of each scan's record in the input as written (see the class doc)."""
+        v = self._record_index.view()
         v.flags.writeable = False
         return v
 
@@ -499,7 +519,10 @@ class ScanSet:
         """Concatenate scan sets of one beam layout and range limits.
 
         Class names are the union in order of first appearance; labels are re-coded. Run ids are
-        kept as they are, so two sets that use the same run id end up in the same run.
+        kept as they are, so two sets that use the same run id end up in the same run. Record
+        indices count on through the inputs: set ``k``'s are offset by the ``n_records`` of the
+        sets before it (so index ``i`` of a label file means the ``i``-th record of the inputs
+        as written, taken in order).
         """
         sets = list(sets)
         if not sets:
@@ -531,6 +554,10 @@ class ScanSet:
             if any_pose
             else None
         )
+        offsets = np.cumsum([0] + [s.n_records for s in sets])
+        record_index = np.concatenate(
+            [s._record_index + off for s, off in zip(sets, offsets[:-1], strict=True)]
+        )
         meta = dict(first.meta)
         if len(sets) > 1:
             meta["parts"] = [s.meta for s in sets]
@@ -545,6 +572,8 @@ class ScanSet:
             class_names=names,
             runs=np.concatenate([s._runs for s in sets]),
             meta=meta,
+            record_index=record_index,
+            n_records=int(offsets[-1]),
             allow_empty=True,
         )
 
@@ -552,6 +581,8 @@ class ScanSet:
     def _replace(self, idx: np.ndarray) -> ScanSet:
         out = ScanSet.__new__(ScanSet)
         out._ranges = self._ranges[idx]
+        out._record_index = self._record_index[idx]
+        out.n_records = self.n_records
         out.layout = self.layout
         out.range_min = self.range_min
         out.range_max = self.range_max
@@ -575,12 +606,46 @@ class ScanSet:
             "class_names": self._class_names,
             "runs": self._runs,
             "meta": self.meta,
+            "record_index": self._record_index,
+            "n_records": self.n_records,
             "allow_empty": True,
         }
         kw.update(changes)
         ranges = kw.pop("ranges")
         layout = kw.pop("layout")
         return ScanSet(ranges, layout, **kw)
+
+
+def _record_index(
+    record_index: ArrayLike | None, n_records: int | None, m: int
+) -> tuple[np.ndarray, int]:
+    """Checked ``(record_index, n_records)``: whole numbers ``0 <= r < n_records``."""
+    if record_index is None:
+        rec = np.arange(m, dtype=np.int64)
+    else:
+        arr = np.asarray(record_index)
+        if arr.size and not np.issubdtype(arr.dtype, np.integer):
+            raise ScanError(
+                f"record_index: expected whole numbers (record positions), got {arr.dtype}"
+            )
+        rec = _as_1d("record_index", arr, m, np.int64)
+        if m and rec.min() < 0:
+            raise ScanError(
+                f"record_index: {fmt_number(rec.min())} is negative; expected indices >= 0"
+            )
+    top = int(rec.max()) + 1 if m else 0
+    if n_records is None:
+        return rec, top
+    try:
+        whole = not isinstance(n_records, bool) and int(n_records) == n_records
+    except (TypeError, ValueError, OverflowError):
+        whole = False
+    if not whole or n_records < top:
+        raise ScanError(
+            f"n_records: {fmt_number(n_records)}; expected a whole number >= {top} "
+            "(one more than the largest record index)"
+        )
+    return rec, int(n_records)
 
 
 def _encode_labels(
