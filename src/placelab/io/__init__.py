@@ -1,7 +1,13 @@
 """Readers and writers: files on disk -> :class:`~placelab.scan.ScanSet` and back."""
 
 from placelab.io.auto import FORMATS, detect_format, read_scans
-from placelab.io.carmen import DEFAULT_LAYOUTS, DEFAULT_RANGE_MAX, read_carmen
+from placelab.io.carmen import (
+    DEFAULT_LAYOUTS,
+    DEFAULT_RANGE_MAX,
+    MAX_LINE_BYTES,
+    iter_carmen_chunks,
+    read_carmen,
+)
 from placelab.io.cold import COLD_COARSE, COLD_PLACES, read_cold
 from placelab.io.errors import InputError
 from placelab.io.labels import (
@@ -32,6 +38,7 @@ __all__ = [
     "DEFAULT_LAYOUTS",
     "DEFAULT_RANGE_MAX",
     "FORMATS",
+    "MAX_LINE_BYTES",
     "SCANSET_FORMAT_VERSION",
     "UNLABELED_NAMES",
     "InputError",
@@ -41,6 +48,7 @@ __all__ = [
     "atomic_write",
     "check_output_path",
     "detect_format",
+    "iter_carmen_chunks",
     "label_map_from_polygons",
     "labels_from_map",
     "list_topics",

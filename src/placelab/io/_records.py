@@ -63,6 +63,18 @@ class SkipLog:
         return {"skipped": list(self.items), "n_skipped": len(self.items)}
 
 
+def binary_opener(path: Path) -> Any:
+    """``gzip.open`` or ``open`` for ``path`` (gzip told by its magic bytes), after checking
+    that the path is a file."""
+    if path.is_dir():
+        raise InputError("is a folder; expected a CARMEN log file (.log, .clf, .gz)", path=path)
+    if not path.is_file():
+        raise InputError("no such file", path=path)
+    with path.open("rb") as fh:
+        magic = fh.read(2)
+    return gzip.open if magic == _GZIP_MAGIC else open
+
+
 def open_text_lines(path: str | Path) -> Iterator[tuple[int, str]]:
     """``(line number, text)`` of a plain or gzipped text file (gzip told by its magic bytes).
 
@@ -70,13 +82,7 @@ def open_text_lines(path: str | Path) -> Iterator[tuple[int, str]]:
     corrupt or truncated gzip stream raises :class:`InputError` naming the last good line.
     """
     path = Path(path)
-    if path.is_dir():
-        raise InputError("is a folder; expected a CARMEN log file (.log, .clf, .gz)", path=path)
-    if not path.is_file():
-        raise InputError("no such file", path=path)
-    with path.open("rb") as fh:
-        magic = fh.read(2)
-    opener: Any = gzip.open if magic == _GZIP_MAGIC else open
+    opener = binary_opener(path)
     lineno = 0
     try:
         with (

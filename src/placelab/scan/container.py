@@ -515,14 +515,15 @@ class ScanSet:
         return self._rebuild(labels=new, class_names=None)
 
     @classmethod
-    def concat(cls, sets: Iterable[ScanSet]) -> ScanSet:
+    def concat(cls, sets: Iterable[ScanSet], *, same_input: bool = False) -> ScanSet:
         """Concatenate scan sets of one beam layout and range limits.
 
         Class names are the union in order of first appearance; labels are re-coded. Run ids are
         kept as they are, so two sets that use the same run id end up in the same run. Record
         indices count on through the inputs: set ``k``'s are offset by the ``n_records`` of the
         sets before it (so index ``i`` of a label file means the ``i``-th record of the inputs
-        as written, taken in order).
+        as written, taken in order). With ``same_input`` the sets are parts of one input (the
+        chunks of ``placelab.io.iter_carmen_chunks``): record indices are kept as they are.
         """
         sets = list(sets)
         if not sets:
@@ -554,7 +555,11 @@ class ScanSet:
             if any_pose
             else None
         )
-        offsets = np.cumsum([0] + [s.n_records for s in sets])
+        if same_input:
+            offsets = np.zeros(len(sets) + 1, dtype=np.int64)
+            offsets[-1] = max(s.n_records for s in sets)
+        else:
+            offsets = np.cumsum([0] + [s.n_records for s in sets])
         record_index = np.concatenate(
             [s._record_index + off for s, off in zip(sets, offsets[:-1], strict=True)]
         )
