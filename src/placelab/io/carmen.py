@@ -280,16 +280,16 @@ _MAX_PARAMS = 1000
 _LASER_TAGS = {TAGS.index(t): t for t in _SCAN_TAGS}
 
 
-def _read_blocks(path: Path, block_bytes: int = _BLOCK_BYTES) -> Iterator[tuple[int, bytes]]:
-    """``(number of the first line, bytes of whole lines)`` of a plain or gzipped file.
+def _read_blocks(path: Path, done: list[int], block_bytes: int = _BLOCK_BYTES) -> Iterator[bytes]:
+    """Blocks of whole lines of a plain or gzipped file (the last line may lack its newline).
 
-    Lines longer than :data:`MAX_LINE_BYTES` are replaced by an empty line (so line numbers
-    stay right) and reported through :class:`_LongLine` markers: the block that follows such
-    a line is preceded by ``(-line number, length as bytes)``. A corrupt gzip stream raises
-    :class:`InputError` naming the last good line.
+    ``done[0]`` is kept by the consumer: the number of lines it has seen (the reader uses it
+    for line numbers without counting newlines itself). A line longer than
+    :data:`MAX_LINE_BYTES` is not held: it comes as an empty line, announced by a block
+    ``b"\x00" + its length`` just before. A corrupt gzip stream raises :class:`InputError`
+    naming the last good line.
     """
     opener = binary_opener(path)
-    lineno = 1  # number of the next line to hand out
     carry = b""
     skipping = -1  # length so far of an over-long line being skipped, or -1
     try:
@@ -303,7 +303,7 @@ def _read_blocks(path: Path, block_bytes: int = _BLOCK_BYTES) -> Iterator[tuple[
                     if nl < 0:
                         skipping += len(piece)
                         continue
-                    yield -lineno, str(skipping + nl).encode()
+                    yield b"\x00" + str(skipping + nl).encode()
                     skipping = -1
                     piece = piece[nl:]  # its newline ends the empty stand-in line
                 data = carry + piece if carry else piece
@@ -311,23 +311,22 @@ def _read_blocks(path: Path, block_bytes: int = _BLOCK_BYTES) -> Iterator[tuple[
                 if cut < 0:
                     carry = data
                 else:
-                    block, carry = data[: cut + 1], data[cut + 1 :]
-                    yield lineno, block
-                    lineno += block.count(b"\n")
+                    carry = data[cut + 1 :]
+                    yield data[: cut + 1] if carry else data
                 if len(carry) > MAX_LINE_BYTES:
                     skipping, carry = len(carry), b""
     except (gzip.BadGzipFile, EOFError, zlib.error, OSError) as exc:
         raise InputError(
-            f"corrupt or truncated gzip stream after line {lineno - 1} ({quote(exc)}); expected "
+            f"corrupt or truncated gzip stream after line {done[0]} ({quote(exc)}); expected "
             "a complete gzip file",
             path=path,
-            line=lineno,
+            line=done[0] + 1,
         ) from None
     if skipping >= 0:
-        yield -lineno, str(skipping).encode()
-        yield lineno, b"\n"
+        yield b"\x00" + str(skipping).encode()
+        yield b"\n"
     elif carry:
-        yield lineno, carry
+        yield carry
 
 
 @dataclass
@@ -449,19 +448,20 @@ class _Parser:
     def blocks(self) -> Iterator[list[_Rows]]:
         """The scan rows of every block of the file, in order."""
         long_line: tuple[int, int] | None = None
-        for first, data in _read_blocks(self.path):
-            if first < 0:
-                long_line = (-first, int(data))
+        done = [0]  # lines seen so far
+        for data in _read_blocks(self.path, done):
+            if data[:1] == b"\x00":
+                long_line = (done[0] + 1, int(data[1:]))
                 continue
-            rows = self.feed(first, data, long_line)
+            rows = self.feed(done[0] + 1, data, long_line)
+            done[0] = self.n_lines
             long_line = None
             yield rows
 
     def feed(self, first_line: int, data: bytes, long_line: tuple[int, int] | None) -> list[_Rows]:
         ls, ll, t0, nt, tags, vals, st, slow = tokenize(data)
         n_l = ls.shape[0]
-        if n_l:
-            self.n_lines = first_line + n_l - 1
+        self.n_lines = first_line + n_l - 1
         bad: list[tuple[int, str]] = []
         if long_line is not None:
             bad.append((long_line[0], _too_long(long_line[1])))
@@ -601,13 +601,14 @@ class _Parser:
                 )
                 slow_parse = _parse_robotlaser
             slow_scans: list[_Scan] = []
-            for j in np.flatnonzero(~good | _negative_rows(fast_parts, rows)).tolist():
+            neg, kept = _negative_rows(fast_parts, rows)
+            for j in np.flatnonzero(~good | neg).tolist():
                 i = int(rows[j])
                 try:
                     slow_scans.append(slow_parse(text(i), first_line + i, int(ordinals[j])))
                 except BadRecord as exc:
                     bad.append((first_line + i, exc.reason))
-            out.extend(_by_key(fast_parts, slow_scans))
+            out.extend(_by_key(kept, slow_scans))
         bad.sort()
         for line, reason in bad:
             self.log.bad(line, reason)
@@ -683,28 +684,34 @@ def _too_long(n_bytes: int) -> str:
     )
 
 
-def _negative_rows(parts: list[tuple[np.ndarray, _Rows]], rows: np.ndarray) -> np.ndarray:
-    """Rows with a negative range: they go to the exact parser, which names the beam."""
+def _negative_rows(
+    parts: list[tuple[np.ndarray, _Rows]], rows: np.ndarray
+) -> tuple[np.ndarray, list[_Rows]]:
+    """Rows with a negative range (they go to the exact parser, which names the beam), and the
+    fast rows without them."""
     neg = np.zeros(rows.shape[0], dtype=bool)
+    kept = []
     for sel, r in parts:
-        hit = (r.ranges < 0).any(axis=1)
+        hit = r.ranges.min(axis=1) < 0  # fast values are finite
         if hit.any():
             neg[sel[hit]] = True
-    return neg
+            ok = np.flatnonzero(~hit)
+            if ok.size:
+                kept.append(r.take(ok))
+        else:
+            kept.append(r)
+    return neg, kept
 
 
-def _by_key(parts: list[tuple[np.ndarray, _Rows]], slow: list[_Scan]) -> list[_Rows]:
-    """Fast rows (minus those sent to the exact parser) and exactly parsed scans, merged per
-    key in file order; keys in order of their first line."""
+def _by_key(fast: list[_Rows], slow: list[_Scan]) -> list[_Rows]:
+    """Fast rows and exactly parsed scans, merged per key in file order; keys in order of
+    their first line."""
     groups: dict[tuple[Any, ...], list[_Rows]] = {}
-    for _sel, r in parts:
-        ok = np.flatnonzero(~(r.ranges < 0).any(axis=1))
-        if ok.size:
-            kept = r.take(ok) if ok.size != r.lines.size else r
-            groups.setdefault(r.first.key(), []).append(kept)
+    for r in fast:
+        groups.setdefault(r.first.key(), []).append(r)
     by_key: dict[tuple[Any, ...], list[_Scan]] = {}
-    for s in slow:
-        by_key.setdefault(s.key(), []).append(s)
+    for sc in slow:
+        by_key.setdefault(sc.key(), []).append(sc)
     for key, scans in by_key.items():
         groups.setdefault(key, []).append(_Rows.of(scans))
     out = []
@@ -1044,8 +1051,7 @@ def _few(counts: Counter[str], k: int = 5) -> str:
 def _side_ranges(side: _Side, rows: _Rows) -> tuple[_Rows, np.ndarray]:
     """The rows of one laser with their ranges flipped / max-range code applied."""
     ranges = np.ascontiguousarray(rows.ranges[:, ::-1]) if side.flipped else rows.ranges
-    if side.code is not None:
-        ranges = ranges.copy() if ranges is rows.ranges else ranges
+    if side.code is not None:  # in place: the rows' arrays are built for this scan set only
         np.copyto(ranges, np.inf, where=ranges >= side.code - 1e-9)
     return rows, ranges
 
