@@ -55,7 +55,8 @@ def _old_reader() -> Any:
     assert spec is not None
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # dataclasses look their module up
-    exec(compile(src, f"{OLD_REVISION}:carmen.py", "exec"), module.__dict__)  # noqa: S102
+    # the source is this repository's own earlier reader
+    exec(compile(src, f"{OLD_REVISION}:carmen.py", "exec"), module.__dict__)
     return module.read_carmen
 
 

@@ -280,14 +280,16 @@ _MAX_PARAMS = 1000
 _LASER_TAGS = {TAGS.index(t): t for t in _SCAN_TAGS}
 
 
-def _read_blocks(path: Path, done: list[int], block_bytes: int = _BLOCK_BYTES) -> Iterator[bytes]:
+def _read_blocks(
+    path: Path, done: list[int], block_bytes: int = _BLOCK_BYTES
+) -> Iterator[bytes | int]:
     """Blocks of whole lines of a plain or gzipped file (the last line may lack its newline).
 
     ``done[0]`` is kept by the consumer: the number of lines it has seen (the reader uses it
     for line numbers without counting newlines itself). A line longer than
-    :data:`MAX_LINE_BYTES` is not held: it comes as an empty line, announced by a block
-    ``b"\x00" + its length`` just before. A corrupt gzip stream raises :class:`InputError`
-    naming the last good line.
+    :data:`MAX_LINE_BYTES` is not held: it comes as an empty line, announced just before
+    by its length (an ``int`` instead of a block). A corrupt gzip stream raises
+    :class:`InputError` naming the last good line.
     """
     opener = binary_opener(path)
     carry = b""
@@ -303,7 +305,7 @@ def _read_blocks(path: Path, done: list[int], block_bytes: int = _BLOCK_BYTES) -
                     if nl < 0:
                         skipping += len(piece)
                         continue
-                    yield b"\x00" + str(skipping + nl).encode()
+                    yield skipping + nl
                     skipping = -1
                     piece = piece[nl:]  # its newline ends the empty stand-in line
                 data = carry + piece if carry else piece
@@ -323,7 +325,7 @@ def _read_blocks(path: Path, done: list[int], block_bytes: int = _BLOCK_BYTES) -
             line=done[0] + 1,
         ) from None
     if skipping >= 0:
-        yield b"\x00" + str(skipping).encode()
+        yield skipping
         yield b"\n"
     elif carry:
         yield carry
@@ -450,8 +452,8 @@ class _Parser:
         long_line: tuple[int, int] | None = None
         done = [0]  # lines seen so far
         for data in _read_blocks(self.path, done):
-            if data[:1] == b"\x00":
-                long_line = (done[0] + 1, int(data[1:]))
+            if isinstance(data, int):
+                long_line = (done[0] + 1, data)
                 continue
             rows = self.feed(done[0] + 1, data, long_line)
             done[0] = self.n_lines
