@@ -225,7 +225,7 @@ def test_carmen_huge_line_is_bounded(tmp_path: Path) -> None:
             fh.write(chunk)
         fh.write("\n" + _good(1))
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    scans = read_carmen(path, skip_bad=True)
+    scans = read_carmen(path, skip_bad=True, layout="-90:1")
     grown_mb = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024
     assert len(scans) == 2 and scans.meta["n_skipped"] == 1
     assert grown_mb < 100

@@ -46,7 +46,7 @@ _EXACT = np.uint64(2**53)  # mantissas up to this are exact doubles
 
 
 @nb.njit(cache=True, nogil=True)
-def _tokenize(buf, cls, pow10, tag_bytes, tag_offsets):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _tokenize(buf, cls, pow10, tag_bytes, tag_offsets, want):  # type: ignore[no-untyped-def]  # pragma: no cover
     n = buf.shape[0]
     cap = 1
     for i in range(n):
@@ -162,6 +162,18 @@ def _tokenize(buf, cls, pow10, tag_bytes, tag_offsets):  # type: ignore[no-untyp
                     if tag < 0:
                         tag = n_tags + 2  # OTHER
                 line_tag[nl] = tag
+                if want[tag] == 0:  # a line the caller does not need: skip its tokens
+                    vals[nt] = v
+                    status[nt] = st
+                    if st == 0:
+                        n_slow += 1
+                    nt += 1
+                    slow[nt] = n_slow
+                    k = 1
+                    i = end
+                    while i < n and buf[i] != 10:
+                        i += 1
+                    break
             vals[nt] = v
             status[nt] = st
             if st == 0:
@@ -188,8 +200,12 @@ def _tokenize(buf, cls, pow10, tag_bytes, tag_offsets):  # type: ignore[no-untyp
     )
 
 
+_ALL = np.ones(OTHER + 1, dtype=np.uint8)
+
+
 def tokenize(
     data: bytes,
+    want: np.ndarray | None = None,
 ) -> tuple[
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray
 ]:
@@ -201,7 +217,9 @@ def tokenize(
     its float64 value (NaN when status is 0) and status (0 / 1 / 2, see the module doc); and
     ``slow[k]`` = the number of status-0 tokens before token ``k`` (length tokens + 1), so
     whether tokens ``a..b-1`` are all numbers is ``slow[b] == slow[a]``. An empty ``data`` has
-    no lines.
+    no lines. ``want`` (uint8 per tag code, default all 1): lines whose tag code has 0 are
+    only located and tagged, their tokens after the tag are not read (``line_ntok`` 1).
     """
     buf = np.frombuffer(data, dtype=np.uint8)
-    return _tokenize(buf, _CLASS, _POW10, _TAG_BYTES, _TAG_OFFSETS)  # type: ignore[no-any-return]
+    mask = _ALL if want is None else want
+    return _tokenize(buf, _CLASS, _POW10, _TAG_BYTES, _TAG_OFFSETS, mask)  # type: ignore[no-any-return]

@@ -433,8 +433,15 @@ class _KeyStats:
 class _Parser:
     """Parses blocks of a CARMEN log: scan rows out, everything else gathered here."""
 
-    def __init__(self, path: Path, log: SkipLog, *, keep_odom: bool = True) -> None:
+    def __init__(
+        self, path: Path, log: SkipLog, *, keep_odom: bool = True, only: str | None = None
+    ) -> None:
         self.path = path
+        # only: parse the lines of this laser tag alone (the second pass of the chunked reader)
+        self.want: np.ndarray | None = None
+        if only is not None:
+            self.want = np.zeros(OTHER + 1, dtype=np.uint8)
+            self.want[TAGS.index(only)] = 1
         self.log = log
         self.keep_odom = keep_odom
         self.counts: Counter[str] = Counter()
@@ -461,7 +468,7 @@ class _Parser:
             yield rows
 
     def feed(self, first_line: int, data: bytes, long_line: tuple[int, int] | None) -> list[_Rows]:
-        ls, ll, t0, nt, tags, vals, st, slow = tokenize(data)
+        ls, ll, t0, nt, tags, vals, st, slow = tokenize(data, self.want)
         n_l = ls.shape[0]
         self.n_lines = first_line + n_l - 1
         bad: list[tuple[int, str]] = []
@@ -472,6 +479,8 @@ class _Parser:
             bad.append((first_line + i, _too_long(int(ll[i]))))
         tags = tags.copy()
         tags[too_long] = BLANK
+        if self.want is not None:  # lines of other tags were not tokenized: leave them
+            tags[self.want[tags] == 0] = BLANK
         n_tok = vals.shape[0]
 
         def fast(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -911,7 +920,9 @@ def iter_carmen_chunks(
             pass
         parser.odom_t, parser.odom_p = again.odom_t, again.odom_p
     side = plan.sides[0]
-    second = _Parser(path, SkipLog(path, skip_bad=True, where="line"), keep_odom=False)
+    second = _Parser(
+        path, SkipLog(path, skip_bad=True, where="line"), keep_odom=False, only=side.tag
+    )
     buffer: list[_Rows] = []
     n_buf = 0
     k = 0
