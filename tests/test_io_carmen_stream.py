@@ -150,3 +150,18 @@ def test_tokenizer_values_are_exactly_float(token: str) -> None:
         assert vals[1] == float(token) and np.signbit(vals[1]) == np.signbit(float(token))
     else:  # left to the exact parser
         assert np.isnan(vals[1])
+
+
+def test_arrays_grow_when_the_log_gets_denser(tmp_path: Path) -> None:
+    """The whole read preallocates from the first block's density; a log whose scans come
+    later than that (here after 4 MB of odometry) grows its arrays and loses nothing."""
+    p = tmp_path / "dense-later.log"
+    odom = "".join(f"ODOM {k * 1e-3:.3f} 0 0 0 0 0 {k * 1e-3:.3f} host 0\n" for k in range(90_000))
+    scans = "".join(_flaser([1.0 + 0.001 * k] * 180, 100.0 + k) for k in range(3000))
+    p.write_text(_flaser([5.0] * 180, 99.0) + odom + scans)
+    got = read_carmen(p)
+    assert len(got) == 3001
+    np.testing.assert_allclose(got.timestamps, [99.0] + [100.0 + k for k in range(3000)])
+    np.testing.assert_allclose(got.ranges[1:, 0], 1.0 + 0.001 * np.arange(3000))
+    joined = ScanSet.concat(list(iter_carmen_chunks(p, chunk=1000)), same_input=True)
+    np.testing.assert_array_equal(joined.ranges, got.ranges)

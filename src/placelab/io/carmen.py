@@ -387,6 +387,56 @@ class _Rows:
         )
 
 
+class _Growing:
+    """Rows of one (tag, key) copied into preallocated arrays (grown by half when full), so
+    reading a log does not hold its blocks and a joined copy at the same time."""
+
+    def __init__(self, rows: _Rows, capacity: int) -> None:
+        cap = max(capacity, rows.lines.shape[0])
+        self.first = rows.first
+        self.n = 0
+        self.cols: dict[str, np.ndarray] = {
+            "lines": np.empty(cap, np.int64),
+            "ordinals": np.empty(cap, np.int64),
+            "times": np.empty(cap),
+            "poses": np.empty((cap, 3)),
+            "ranges": np.empty((cap, rows.ranges.shape[1])),
+        }
+        if rows.max_range is not None:
+            self.cols["max_range"] = np.empty(cap)
+        self.add(rows)
+
+    def add(self, rows: _Rows) -> None:
+        k = rows.lines.shape[0]
+        cap = self.cols["lines"].shape[0]
+        if self.n + k > cap:
+            new = max(self.n + k, cap + cap // 2)
+            for name, a in self.cols.items():
+                grown = np.empty((new, *a.shape[1:]), a.dtype)
+                grown[: self.n] = a[: self.n]
+                self.cols[name] = grown
+        for name, a in self.cols.items():
+            a[self.n : self.n + k] = getattr(rows, name)
+        self.n += k
+
+    def rows(self) -> _Rows:
+        c = {name: a[: self.n] for name, a in self.cols.items()}
+        return _Rows(self.first, c["lines"], c["ordinals"], c["times"], c["poses"],
+                     c["ranges"], c.get("max_range"))  # fmt: skip
+
+
+def _text_size(path: Path) -> int:
+    """Bytes of text in the file: its size, or for gzip the size its trailer gives (modulo
+    4 GiB, and of the last member only: an estimate, used to preallocate)."""
+    size = path.stat().st_size
+    with path.open("rb") as fh:
+        if fh.read(2) != b"\x1f\x8b" or size < 18:
+            return size
+        fh.seek(-4, 2)
+        isize = int.from_bytes(fh.read(4), "little")
+    return max(isize, size)
+
+
 @dataclass
 class _KeyStats:
     """What the decisions need of all scans of one (tag, key), gathered block by block."""
@@ -452,6 +502,7 @@ class _Parser:
         self.vertex_ids: list[np.ndarray] = []
         self.vertex_poses: list[np.ndarray] = []
         self.n_lines = 0
+        self.bytes_done = 0  # bytes of text parsed so far
         self.seen: np.ndarray = np.zeros(len(TAGS), dtype=np.int64)  # lines per known tag
 
     def blocks(self) -> Iterator[list[_Rows]]:
@@ -463,6 +514,7 @@ class _Parser:
                 long_line = (done[0] + 1, data)
                 continue
             rows = self.feed(done[0] + 1, data, long_line)
+            self.bytes_done += len(data)
             done[0] = self.n_lines
             long_line = None
             yield rows
@@ -840,16 +892,24 @@ def read_carmen(
     opts = _check_options(path, laser, max_range_code)
     log = SkipLog(path, skip_bad=skip_bad, where="line")
     parser = _Parser(path, log)
-    rows: dict[tuple[str, tuple[Any, ...]], list[_Rows]] = {}
+    rows: dict[tuple[str, tuple[Any, ...]], _Growing] = {}
     stats: dict[tuple[str, tuple[Any, ...]], _KeyStats] = {}
+    text_bytes = -1
     for block in parser.blocks():
+        if text_bytes < 0:  # the file exists: it gave a block
+            text_bytes = _text_size(path)
         for r in block:
             k = (r.tag, r.first.key())
-            rows.setdefault(k, []).append(r)
+            if k in rows:
+                rows[k].add(r)
+            else:  # room for as many more as the rest of the file holds at this rate
+                expect = r.lines.shape[0] * max(text_bytes / max(parser.bytes_done, 1), 1.0)
+                rows[k] = _Growing(r, int(expect * 1.02) + 16)
             stats.setdefault(k, _KeyStats(r.first)).update(r, opts)
     plan = _plan(parser, stats, log, path, laser=laser, layout=layout, range_max=range_max,
                  max_range_code=max_range_code)  # fmt: skip
-    parts = [_side_ranges(side, _Rows.concat(rows[(side.tag, side.key)])) for side in plan.sides]
+    parts = [_side_ranges(side, rows.pop((side.tag, side.key)).rows()) for side in plan.sides]
+    rows.clear()
     if laser == "merge":
         group, lay, ranges = _merge(parts, plan, merge_tolerance, log, path)
     else:
