@@ -261,7 +261,7 @@ def labels_from_map(
     ok = np.isfinite(poses[:, :2]).all(axis=1)
     found = np.asarray(label_map.lookup(poses[ok, :2]))
     if found.size and np.issubdtype(found.dtype, np.integer):
-        lut = np.array([*label_map.class_names, ""], dtype=object)
+        lut = np.array([*getattr(label_map, "class_names", ()), ""], dtype=np.str_)
         found = lut[found]
     names = np.full(len(scans), "", dtype=object)
     names[ok] = [_clean("" if v is None else str(v), mapping) for v in found.tolist()]

@@ -157,9 +157,8 @@ def _read_image(path: Path, *, what: str, context: Path | None = None) -> NDArra
             if im.mode in ("I;16", "I;16B", "I"):
                 a = np.asarray(im, dtype=np.float64)
                 return np.clip(a / max(a.max(), 1.0) * 255.0, 0, 255).astype(np.uint8)
-            if im.mode != "L":
-                im = im.convert("L")
-            return np.array(im, dtype=np.uint8)
+            grey = im if im.mode == "L" else im.convert("L")
+            return np.array(grey, dtype=np.uint8)
     except (UnidentifiedImageError, OSError) as exc:
         raise InputError(
             f"{what}: cannot read {str(path)!r} as an image ({exc})", path=where

@@ -418,7 +418,7 @@ def _read_tf(
         target = next((f for f in _BASE_FRAMES if f in series), target)
     if target not in series:
         return np.empty(0), np.empty((0, 3)), target
-    chain = []
+    chain: list[tuple[str, list[float], list[tuple[float, float, float]]]] = []
     frame = target
     while frame in series and len(chain) < 32:
         chain.append(series[frame])
@@ -430,12 +430,12 @@ def _read_tf(
     pose = np.zeros((times.size, 3))
     for parent_link in reversed(chain):  # root first: pose = T_root..p1 * T_p1..p2 * ...
         t = np.array(parent_link[1])
-        xyt = np.array(parent_link[2])
+        link_xyt = np.array(parent_link[2])
         if not np.isfinite(t).any():
-            link = np.repeat(xyt[-1:], times.size, axis=0)
+            link = np.repeat(link_xyt[-1:], times.size, axis=0)
         else:
             ok = np.isfinite(t)
-            link = interpolate_poses(t[ok], xyt[ok], times, max_gap=math.inf)
+            link = interpolate_poses(t[ok], link_xyt[ok], times, max_gap=math.inf)
         c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
         pose = np.stack(
             [
