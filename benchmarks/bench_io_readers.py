@@ -144,7 +144,8 @@ def bench_real(raw: Path) -> None:
         return
     old = _old_reader()
     read_scans(logs[0])  # compile / load the tokenizer once
-    print(f"{'log':<36} {'scans':>6} {'beams':>5} {'MB':>6} {'old/s':>8} {'new/s':>8} {'x':>5}")
+    print(f"{'log':<36} {'scans':>6} {'beams':>5} {'MB':>6} {'old/s':>8} {'new/s':>8} {'x':>5} "
+          f"{'gzip%':>5}")  # fmt: skip
     tot_n, tot_old, tot_new = 0, 0.0, 0.0
     for log in logs:
         c0 = time.process_time()
@@ -154,9 +155,16 @@ def bench_real(raw: Path) -> None:
         c2 = time.process_time()
         n = len(scans)
         tot_n, tot_old, tot_new = tot_n + n, tot_old + c1 - c0, tot_new + c2 - c1
+        gz = ""
+        if log.suffix == ".gz":  # the share of the new reader's time spent decompressing
+            c3 = time.process_time()
+            with gzip.open(log, "rb") as fh:
+                while fh.read(4 << 20):
+                    pass
+            gz = f"{100 * (time.process_time() - c3) / (c2 - c1):.0f}"
         print(
             f"{log.name:<36} {n:>6} {scans.n_beams:>5} {log.stat().st_size / 1e6:>6.2f} "
-            f"{n / (c1 - c0):>8.0f} {n / (c2 - c1):>8.0f} {(c1 - c0) / (c2 - c1):>5.1f}"
+            f"{n / (c1 - c0):>8.0f} {n / (c2 - c1):>8.0f} {(c1 - c0) / (c2 - c1):>5.1f} {gz:>5}"
         )
     print(
         f"{'all (CPU s)':<36} {tot_n:>6} {'':>5} {'':>6} {tot_n / tot_old:>8.0f} "
