@@ -252,3 +252,27 @@ def test_label_errors_quote_briefly(tmp_path: Path) -> None:
     with pytest.raises(InputError) as exc:
         apply_label_csv(_scans(3), p)
     assert len(str(exc.value)) < 300
+
+
+@pytest.mark.shared
+@pytest.mark.parametrize("columns", ["scan_index,label", "timestamp,label", "all"])
+def test_labels_of_chunks_equal_labels_of_the_whole(
+    datasets_raw: Path, tmp_path: Path, columns: str
+) -> None:
+    """iter_carmen_chunks + apply_label_rows(part=True) label every scan as the whole read."""
+    from placelab.io import apply_label_rows, iter_carmen_chunks, read_label_rows
+
+    log = datasets_raw / "radish-carmen-corrected" / "intel-corrected.log.gz"
+    src = datasets_raw / "intel-place-labels" / "intel-labels.csv"
+    if columns == "all":
+        csv_path = src
+    else:
+        keep = columns.split(",")
+        rows = list(csv.DictReader(src.open()))
+        csv_path = tmp_path / "labels.csv"
+        body = "".join(",".join(r[c] for c in keep) + "\n" for r in rows)
+        csv_path.write_text(columns + "\n" + body)
+    whole = apply_label_csv(read_carmen(log), csv_path)
+    rows_ = read_label_rows(csv_path)
+    parts = [apply_label_rows(c, rows_, part=True) for c in iter_carmen_chunks(log, chunk=300)]
+    assert np.concatenate([p.label_names for p in parts]).tolist() == whole.label_names.tolist()

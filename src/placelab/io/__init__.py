@@ -12,8 +12,11 @@ from placelab.io.cold import COLD_COARSE, COLD_PLACES, read_cold
 from placelab.io.errors import InputError
 from placelab.io.labels import (
     UNLABELED_NAMES,
+    LabelRows,
     apply_label_csv,
+    apply_label_rows,
     labels_from_map,
+    read_label_rows,
     read_labelled_map,
     read_labels_for,
 )
@@ -43,8 +46,10 @@ __all__ = [
     "UNLABELED_NAMES",
     "InputError",
     "LabelMap",
+    "LabelRows",
     "OccupancyMap",
     "apply_label_csv",
+    "apply_label_rows",
     "atomic_write",
     "check_output_path",
     "detect_format",
@@ -57,6 +62,7 @@ __all__ = [
     "read_cold",
     "read_label_map",
     "read_label_polygons",
+    "read_label_rows",
     "read_label_values",
     "read_labelled_map",
     "read_labels_for",

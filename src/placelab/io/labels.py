@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -62,6 +63,77 @@ def _nearest(times: np.ndarray, t: float) -> tuple[int, float]:
     return k, float(d[k])
 
 
+@dataclass(frozen=True)
+class LabelRows:
+    """The rows of a label CSV, read and checked, not yet matched to scans.
+
+    Attributes:
+        source: the CSV's path.
+        lines: ``(R,)`` 1-based line of each row in the CSV.
+        labels: ``(R,)`` label of each row, cleaned (``""`` = unlabeled).
+        index: ``(R,)`` record index of each row's scan, or None (no index column).
+        times: ``(R,)`` timestamp of each row (s), or None (no timestamp column).
+    """
+
+    source: str
+    lines: np.ndarray
+    labels: tuple[str, ...]
+    index: np.ndarray | None
+    times: np.ndarray | None
+
+
+def read_label_rows(
+    path: str | Path, *, mapping: Mapping[str, str | None] | None = None
+) -> LabelRows:
+    """Read and check the rows of a label CSV (format in the module docstring).
+
+    Raises:
+        InputError: naming the line, for a row with too few columns, a non-numeric index or
+            timestamp, or an empty file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("no such label file", path=path)
+    # utf-8-sig: a byte-order mark written by spreadsheet programs must not hide the header
+    text = path.read_text(encoding="utf-8-sig", errors="replace")
+    rows = [
+        (k, row)
+        for k, row in enumerate(_csv_rows(text), start=1)
+        if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
+    ]
+    if not rows:
+        raise InputError(
+            "empty label file; expected rows of (scan index or timestamp, label)", path=path
+        )
+    idx_col, time_col, label_col, body = _columns(rows, path)
+    need = 1 + max(c for c in (idx_col, time_col, label_col) if c is not None)
+    lines, labels, index, times = [], [], [], []
+    for line, row in body:
+        if need > len(row):
+            raise InputError(
+                f"{len(row)} columns; expected at least {need}", path=path, line=line
+            )
+        lines.append(line)
+        labels.append(_clean(row[label_col], mapping))
+        if idx_col is not None:
+            cell = row[idx_col].strip()
+            try:
+                index.append(int(cell))
+            except ValueError:
+                raise InputError(
+                    f"scan index {quote(cell)}; expected a whole number", path=path, line=line
+                ) from None
+        if time_col is not None:
+            times.append(_float(row[time_col], "timestamp", path, line))
+    return LabelRows(
+        str(path),
+        np.array(lines, dtype=np.int64),
+        tuple(labels),
+        None if idx_col is None else np.array(index, dtype=object),
+        None if time_col is None else np.array(times, dtype=np.float64),
+    )
+
+
 def apply_label_csv(
     scans: ScanSet,
     path: str | Path,
@@ -82,21 +154,28 @@ def apply_label_csv(
             index, a timestamp no scan is near, two different labels for one scan, or an
             empty file.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("no such label file", path=path)
-    # utf-8-sig: a byte-order mark written by spreadsheet programs must not hide the header
-    text = path.read_text(encoding="utf-8-sig", errors="replace")
-    rows = [
-        (k, row)
-        for k, row in enumerate(_csv_rows(text), start=1)
-        if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
-    ]
-    if not rows:
-        raise InputError(
-            "empty label file; expected rows of (scan index or timestamp, label)", path=path
-        )
-    idx_col, time_col, label_col, body = _columns(rows, path)
+    rows = read_label_rows(path, mapping=mapping)
+    return apply_label_rows(scans, rows, tolerance=tolerance)
+
+
+def apply_label_rows(
+    scans: ScanSet, rows: LabelRows, *, tolerance: float = 0.05, part: bool = False
+) -> ScanSet:
+    """A copy of ``scans`` labelled from label rows (:func:`read_label_rows`).
+
+    Index rows name record indices of the input as written (``ScanSet.record_index``): rows
+    of records a reader skipped are left out and counted in
+    ``meta["label_rows_of_skipped_records"]``. With ``part`` the scans are one part of the
+    input the rows label (a chunk of ``iter_carmen_chunks``): rows whose record or time is
+    not in this part belong to another part and are left alone instead of being errors (an
+    index past the input's ``n_records`` still is one).
+
+    Raises:
+        InputError: naming the line, for an out-of-range index, a timestamp no scan is near
+            (not with ``part``), a timestamp that does not match its indexed scan, or two
+            different labels for one scan.
+    """
+    path = rows.source
     m = len(scans)
     times = scans.timestamps
     out = np.full(m, "", dtype=object)
@@ -108,23 +187,10 @@ def apply_label_csv(
     rec_sorted = rec[rec_order]
     n_records = scans.n_records
     rows_of_skipped = 0
-    for line, row in body:
-        if max(c for c in (idx_col, time_col, label_col) if c is not None) >= len(row):
-            raise InputError(
-                f"{len(row)} columns; expected at least "
-                f"{1 + max(c for c in (idx_col, time_col, label_col) if c is not None)}",
-                path=path,
-                line=line,
-            )
-        label = _clean(row[label_col], mapping)
-        if idx_col is not None:
-            cell = row[idx_col].strip()
-            try:
-                k = int(cell)
-            except ValueError:
-                raise InputError(
-                    f"scan index {quote(cell)}; expected a whole number", path=path, line=line
-                ) from None
+    for r, (line, label) in enumerate(zip(rows.lines.tolist(), rows.labels, strict=True)):
+        t = None if rows.times is None else float(rows.times[r])
+        if rows.index is not None:
+            k = int(rows.index[r])
             if not 0 <= k < n_records:
                 raise InputError(
                     f"scan index {k} is out of range; the input has {n_records} scan records "
@@ -134,11 +200,10 @@ def apply_label_csv(
                 )
             lo, hi = np.searchsorted(rec_sorted, [k, k + 1])
             if lo == hi:  # the record was skipped (bad, or left out by --laser merge)
-                rows_of_skipped += 1
+                rows_of_skipped += 0 if part else 1
                 continue
             positions = rec_order[lo:hi]
-            if time_col is not None:
-                t = _float(row[time_col], "timestamp", path, line)
+            if t is not None:
                 tk = times[positions[0]]
                 if not abs(tk - t) <= tolerance:
                     raise InputError(
@@ -148,37 +213,30 @@ def apply_label_csv(
                         path=path,
                         line=line,
                     )
-            if seen[positions].any() and (out[positions] != label).any():
-                raise InputError(
-                    f"scan {k} labelled {quote(label)} here but "
-                    f"{quote(out[positions][seen[positions]][0])} on an earlier line",
-                    path=path,
-                    line=line,
-                )
-            out[positions] = label
-            seen[positions] = True
-            continue
         else:
-            assert time_col is not None
-            t = _float(row[time_col], "timestamp", path, line)
+            assert t is not None
             k, dt = _nearest(times, t)
             if dt > tolerance:
+                if part:
+                    continue
                 raise InputError(
                     f"no scan within {fmt_number(tolerance)} s of timestamp {fmt_number(t)} s "
                     f"(nearest is {fmt_number(dt, 3)} s away)",
                     path=path,
                     line=line,
                 )
-        if seen[k] and out[k] != label:
+            positions = np.array([k])
+        if seen[positions].any() and (out[positions] != label).any():
             raise InputError(
-                f"scan {k} labelled {quote(label)} here but {quote(out[k])} on an earlier line",
+                f"scan {k} labelled {quote(label)} here but "
+                f"{quote(out[positions][seen[positions]][0])} on an earlier line",
                 path=path,
                 line=line,
             )
-        out[k] = label
-        seen[k] = True
+        out[positions] = label
+        seen[positions] = True
     labelled = scans.with_labels(out.astype(str), class_names=sorted({s for s in out if s}))
-    labelled.meta["labels_source"] = str(path)
+    labelled.meta["labels_source"] = path
     labelled.meta["label_rows_of_skipped_records"] = rows_of_skipped
     return labelled
 
