@@ -38,6 +38,12 @@ grid (front beams win where both cover an angle, uncovered angles are NaN = inva
 lasers' mounting offsets are ignored). Unpaired scans are left out and listed in
 ``meta["skipped"]``.
 
+The file is read in blocks of 4 MB by a compiled tokenizer (:mod:`placelab.io._tokenize`)
+that parses the numbers of many lines straight into arrays; only lines that fail a check go
+through the exact per-line parsers below (which write the error messages). Lines longer than
+:data:`MAX_LINE_BYTES` are bad records. :func:`iter_carmen_chunks` yields the same scans in
+chunks, in memory that does not grow with the log.
+
 Readings at or above range_max (81.91 m, the SICK max-range code, by default for the old format)
 are invalid readings for the feature extractor, not errors. Old-format logs use other "no
 return" codes too (81.83, 32.77, 51.1x, 50.0 m): with the default range_max the log's code is
@@ -678,7 +684,16 @@ class _Parser:
         return out
 
     @staticmethod
-    def _old_rows(tag, rows, ordinals, f, n, good, vals, first_line):  # type: ignore[no-untyped-def]
+    def _old_rows(
+        tag: str,
+        rows: np.ndarray,
+        ordinals: np.ndarray,
+        f: np.ndarray,
+        n: np.ndarray,
+        good: np.ndarray,
+        vals: np.ndarray,
+        first_line: int,
+    ) -> list[tuple[np.ndarray, _Rows]]:
         """FLASER/RLASER rows that passed the checks, per beam count (indices are valid)."""
         parts = []
         for nb in np.unique(n[good]).tolist():
@@ -694,7 +709,18 @@ class _Parser:
         return parts
 
     @staticmethod
-    def _robot_rows(tag, rows, ordinals, f, n, m, n_tail, good, vals, first_line):  # type: ignore[no-untyped-def]
+    def _robot_rows(
+        tag: str,
+        rows: np.ndarray,
+        ordinals: np.ndarray,
+        f: np.ndarray,
+        n: np.ndarray,
+        m: np.ndarray,
+        n_tail: int,
+        good: np.ndarray,
+        vals: np.ndarray,
+        first_line: int,
+    ) -> list[tuple[np.ndarray, _Rows]]:
         """ROBOTLASER/RAWLASER rows that passed the checks, per key (indices are valid)."""
         parts = []
         raw = n_tail == 3
@@ -1001,7 +1027,16 @@ def iter_carmen_chunks(
         yield _chunk(path, _Rows.concat(buffer), side, plan, parser, range_min, run, k)
 
 
-def _chunk(path, rows, side, plan, parser, range_min, run, k):  # type: ignore[no-untyped-def]
+def _chunk(
+    path: Path,
+    rows: _Rows,
+    side: _Side,
+    plan: _Plan,
+    parser: _Parser,
+    range_min: float | None,
+    run: str | None,
+    k: int,
+) -> ScanSet:
     group, ranges = _side_ranges(side, rows)
     s = _scanset(path, group, side.layout, ranges, plan, parser, range_min, run)
     s.meta["chunk"] = k
@@ -1129,7 +1164,16 @@ def _side_ranges(side: _Side, rows: _Rows) -> tuple[_Rows, np.ndarray]:
     return rows, ranges
 
 
-def _scanset(path, rows, lay, ranges, plan, parser, range_min, run):  # type: ignore[no-untyped-def]
+def _scanset(
+    path: Path,
+    rows: _Rows,
+    lay: BeamLayout,
+    ranges: np.ndarray,
+    plan: _Plan,
+    parser: _Parser,
+    range_min: float | None,
+    run: str | None,
+) -> ScanSet:
     if plan.pose_source == "VERTEX2":
         verts = parser.vertices()
         assert verts is not None
