@@ -165,3 +165,19 @@ def test_arrays_grow_when_the_log_gets_denser(tmp_path: Path) -> None:
     np.testing.assert_allclose(got.ranges[1:, 0], 1.0 + 0.001 * np.arange(3000))
     joined = ScanSet.concat(list(iter_carmen_chunks(p, chunk=1000)), same_input=True)
     np.testing.assert_array_equal(joined.ranges, got.ranges)
+
+
+def test_iter_scans_streams_carmen_and_slices_the_rest(tmp_path: Path) -> None:
+    from placelab.io import iter_scans, write_scanset
+
+    p = tmp_path / "x.log"
+    p.write_text("".join(_flaser([1.0 + k] * 180, float(k)) for k in range(25)))
+    chunks = list(iter_scans(p, chunk=10, skip_bad=True, topic="/ignored"))
+    assert [len(c) for c in chunks] == [10, 10, 5]
+    whole = read_carmen(p)
+    npz = write_scanset(whole, tmp_path / "x.npz")
+    parts = list(iter_scans(npz, chunk=10))
+    assert [c.meta["chunk"] for c in parts] == [0, 1, 2]
+    np.testing.assert_array_equal(ScanSet.concat(parts, same_input=True).ranges, whole.ranges)
+    with pytest.raises(TypeError, match="unknown option"):
+        next(iter_scans(p, bogus=1))

@@ -1,6 +1,6 @@
 """Readers and writers: files on disk -> :class:`~placelab.scan.ScanSet` and back."""
 
-from placelab.io.auto import FORMATS, detect_format, read_scans
+from placelab.io.auto import FORMATS, detect_format, iter_scans, read_scans
 from placelab.io.carmen import (
     DEFAULT_LAYOUTS,
     DEFAULT_RANGE_MAX,
@@ -54,6 +54,7 @@ __all__ = [
     "check_output_path",
     "detect_format",
     "iter_carmen_chunks",
+    "iter_scans",
     "label_map_from_polygons",
     "labels_from_map",
     "list_topics",

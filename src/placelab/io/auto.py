@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from placelab.io.errors import InputError
 from placelab.scan import ScanSet
@@ -82,6 +84,16 @@ READER_OPTIONS: dict[str, tuple[str, ...]] = {
 }
 
 
+def _reader_options(fmt: str, path: str | Path, options: dict[str, Any]) -> dict[str, Any]:
+    if fmt not in _READERS:
+        raise InputError(f"unknown format {fmt!r}; expected one of {list(FORMATS)}", path=path)
+    known = {k for opts in READER_OPTIONS.values() for k in opts}
+    if unknown := sorted(set(options) - known):
+        raise TypeError(f"read_scans(): unknown option(s) {unknown}; known: {sorted(known)}")
+    allowed = READER_OPTIONS[fmt]
+    return {k: v for k, v in options.items() if k in allowed and v is not None}
+
+
 def read_scans(path: str | Path, *, format: str | None = None, **options: Any) -> ScanSet:
     """Read ``path`` as ``format`` (auto-detected from the path when ``None``).
 
@@ -90,11 +102,30 @@ def read_scans(path: str | Path, *, format: str | None = None, **options: Any) -
     options for inputs of different formats; an option no reader takes is a ``TypeError``.
     """
     fmt = format or detect_format(path)
-    if fmt not in _READERS:
-        raise InputError(f"unknown format {fmt!r}; expected one of {list(FORMATS)}", path=path)
-    known = {k for opts in READER_OPTIONS.values() for k in opts}
-    if unknown := sorted(set(options) - known):
-        raise TypeError(f"read_scans(): unknown option(s) {unknown}; known: {sorted(known)}")
-    allowed = READER_OPTIONS[fmt]
-    kw = {k: v for k, v in options.items() if k in allowed and v is not None}
+    kw = _reader_options(fmt, path, options)
     return _reader(fmt)(path, **kw)
+
+
+def iter_scans(
+    path: str | Path, *, chunk: int = 10_000, format: str | None = None, **options: Any
+) -> Iterator[ScanSet]:
+    """The scans of ``path`` as scan sets of at most ``chunk`` scans, in order.
+
+    CARMEN logs are streamed (:func:`placelab.io.carmen.iter_carmen_chunks`: memory does not
+    grow with the log); other formats are read whole and sliced. Options as
+    :func:`read_scans`. ``ScanSet.concat(chunks, same_input=True)`` equals
+    ``read_scans(path, ...)``; label the chunks with
+    :func:`placelab.io.labels.apply_label_rows` (``part=True``).
+    """
+    fmt = format or detect_format(path)
+    kw = _reader_options(fmt, path, options)
+    if fmt == "carmen":
+        from placelab.io.carmen import iter_carmen_chunks
+
+        yield from iter_carmen_chunks(path, chunk=chunk, **kw)
+        return
+    whole = _reader(fmt)(path, **kw)
+    for k, lo in enumerate(range(0, len(whole), chunk)):
+        part = whole.select(np.arange(lo, min(lo + chunk, len(whole))))
+        part.meta["chunk"] = k
+        yield part
