@@ -1,15 +1,24 @@
 """Readers and writers: files on disk -> :class:`~placelab.scan.ScanSet` and back."""
 
-from placelab.io.auto import FORMATS, detect_format, read_scans
-from placelab.io.carmen import DEFAULT_LAYOUTS, DEFAULT_RANGE_MAX, read_carmen
+from placelab.io.auto import FORMATS, detect_format, iter_scans, read_scans
+from placelab.io.carmen import (
+    DEFAULT_LAYOUTS,
+    DEFAULT_RANGE_MAX,
+    MAX_LINE_BYTES,
+    iter_carmen_chunks,
+    read_carmen,
+)
 from placelab.io.cold import COLD_COARSE, COLD_PLACES, read_cold
 from placelab.io.errors import InputError
 from placelab.io.labels import (
     UNLABELED_NAMES,
     LabelFileKind,
+    LabelRows,
     apply_label_csv,
+    apply_label_rows,
     label_file_kind,
     labels_from_map,
+    read_label_rows,
     read_labelled_map,
     read_labels_for,
 )
@@ -24,6 +33,7 @@ from placelab.io.maps import (
     read_occupancy_map,
     world_to_cells,
 )
+from placelab.io.output import atomic_write, check_output_path
 from placelab.io.rosbag import list_topics, read_rosbag
 from placelab.io.scanset import SCANSET_FORMAT_VERSION, read_scanset, write_scanset
 
@@ -33,14 +43,21 @@ __all__ = [
     "DEFAULT_LAYOUTS",
     "DEFAULT_RANGE_MAX",
     "FORMATS",
+    "MAX_LINE_BYTES",
     "SCANSET_FORMAT_VERSION",
     "UNLABELED_NAMES",
     "InputError",
     "LabelFileKind",
     "LabelMap",
+    "LabelRows",
     "OccupancyMap",
     "apply_label_csv",
+    "apply_label_rows",
+    "atomic_write",
+    "check_output_path",
     "detect_format",
+    "iter_carmen_chunks",
+    "iter_scans",
     "label_file_kind",
     "label_map_from_polygons",
     "labels_from_map",
@@ -50,6 +67,7 @@ __all__ = [
     "read_cold",
     "read_label_map",
     "read_label_polygons",
+    "read_label_rows",
     "read_label_values",
     "read_labelled_map",
     "read_labels_for",

@@ -20,14 +20,16 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
+from placelab.io._records import quote
 from placelab.io.errors import InputError
-from placelab.scan import ScanSet
+from placelab.scan import ScanSet, fmt_number
 
 #: Label strings that mean "no label" (compared after strip + lower-case).
 UNLABELED_NAMES = frozenset({"", "unknown", "unlabeled", "unlabelled", "none", "un", "-", "?"})
@@ -62,6 +64,77 @@ def _nearest(times: np.ndarray, t: float) -> tuple[int, float]:
     return k, float(d[k])
 
 
+@dataclass(frozen=True)
+class LabelRows:
+    """The rows of a label CSV, read and checked, not yet matched to scans.
+
+    Attributes:
+        source: the CSV's path.
+        lines: ``(R,)`` 1-based line of each row in the CSV.
+        labels: ``(R,)`` label of each row, cleaned (``""`` = unlabeled).
+        index: ``(R,)`` record index of each row's scan, or None (no index column).
+        times: ``(R,)`` timestamp of each row (s), or None (no timestamp column).
+    """
+
+    source: str
+    lines: np.ndarray
+    labels: tuple[str, ...]
+    index: np.ndarray | None
+    times: np.ndarray | None
+
+
+def read_label_rows(
+    path: str | Path, *, mapping: Mapping[str, str | None] | None = None
+) -> LabelRows:
+    """Read and check the rows of a label CSV (format in the module docstring).
+
+    Raises:
+        InputError: naming the line, for a row with too few columns, a non-numeric index or
+            timestamp, or an empty file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError("no such label file", path=path)
+    # utf-8-sig: a byte-order mark written by spreadsheet programs must not hide the header
+    text = path.read_text(encoding="utf-8-sig", errors="replace")
+    rows = [
+        (k, row)
+        for k, row in enumerate(_csv_rows(text), start=1)
+        if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
+    ]
+    if not rows:
+        raise InputError(
+            "empty label file; expected rows of (scan index or timestamp, label)", path=path
+        )
+    idx_col, time_col, label_col, body = _columns(rows, path)
+    need = 1 + max(c for c in (idx_col, time_col, label_col) if c is not None)
+    lines, labels, index, times = [], [], [], []
+    for line, row in body:
+        if need > len(row):
+            raise InputError(
+                f"{len(row)} columns; expected at least {need}", path=path, line=line
+            )
+        lines.append(line)
+        labels.append(_clean(row[label_col], mapping))
+        if idx_col is not None:
+            cell = row[idx_col].strip()
+            try:
+                index.append(int(cell))
+            except ValueError:
+                raise InputError(
+                    f"scan index {quote(cell)}; expected a whole number", path=path, line=line
+                ) from None
+        if time_col is not None:
+            times.append(_float(row[time_col], "timestamp", path, line))
+    return LabelRows(
+        str(path),
+        np.array(lines, dtype=np.int64),
+        tuple(labels),
+        None if idx_col is None else np.array(index, dtype=object),
+        None if time_col is None else np.array(times, dtype=np.float64),
+    )
+
+
 def apply_label_csv(
     scans: ScanSet,
     path: str | Path,
@@ -82,76 +155,90 @@ def apply_label_csv(
             index, a timestamp no scan is near, two different labels for one scan, or an
             empty file.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("no such label file", path=path)
-    text = path.read_text(encoding="utf-8", errors="replace")
-    rows = [
-        (k, row)
-        for k, row in enumerate(_csv_rows(text), start=1)
-        if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
-    ]
-    if not rows:
-        raise InputError(
-            "empty label file; expected rows of (scan index or timestamp, label)", path=path
-        )
-    idx_col, time_col, label_col, body = _columns(rows, path)
+    rows = read_label_rows(path, mapping=mapping)
+    return apply_label_rows(scans, rows, tolerance=tolerance)
+
+
+def apply_label_rows(
+    scans: ScanSet, rows: LabelRows, *, tolerance: float = 0.05, part: bool = False
+) -> ScanSet:
+    """A copy of ``scans`` labelled from label rows (:func:`read_label_rows`).
+
+    Index rows name record indices of the input as written (``ScanSet.record_index``): rows
+    of records a reader skipped are left out and counted in
+    ``meta["label_rows_of_skipped_records"]``. With ``part`` the scans are one part of the
+    input the rows label (a chunk of ``iter_carmen_chunks``): rows whose record or time is
+    not in this part belong to another part and are left alone instead of being errors (an
+    index past the input's ``n_records`` still is one).
+
+    Raises:
+        InputError: naming the line, for an out-of-range index, a timestamp no scan is near
+            (not with ``part``), a timestamp that does not match its indexed scan, or two
+            different labels for one scan.
+    """
+    path = rows.source
     m = len(scans)
     times = scans.timestamps
     out = np.full(m, "", dtype=object)
     seen = np.zeros(m, dtype=bool)
-    for line, row in body:
-        if max(c for c in (idx_col, time_col, label_col) if c is not None) >= len(row):
-            raise InputError(
-                f"{len(row)} columns; expected at least "
-                f"{1 + max(c for c in (idx_col, time_col, label_col) if c is not None)}",
-                path=path,
-                line=line,
-            )
-        label = _clean(row[label_col], mapping)
-        if idx_col is not None:
-            cell = row[idx_col].strip()
-            try:
-                k = int(cell)
-            except ValueError:
+    # scan indices are record indices of the input as written: a skipped record keeps its
+    # number, so the scans after it keep their own labels
+    rec = scans.record_index
+    rec_order = np.argsort(rec, kind="stable")
+    rec_sorted = rec[rec_order]
+    n_records = scans.n_records
+    rows_of_skipped = 0
+    for r, (line, label) in enumerate(zip(rows.lines.tolist(), rows.labels, strict=True)):
+        t = None if rows.times is None else float(rows.times[r])
+        if rows.index is not None:
+            k = int(rows.index[r])
+            if not 0 <= k < n_records:
                 raise InputError(
-                    f"scan index {cell!r}; expected a whole number", path=path, line=line
-                ) from None
-            if not 0 <= k < m:
-                raise InputError(
-                    f"scan index {k} is out of range; the input has {m} scans (0..{m - 1})",
+                    f"scan index {k} is out of range; the input has {n_records} scan records "
+                    f"(0..{n_records - 1})",
                     path=path,
                     line=line,
                 )
-            if time_col is not None:
-                t = _float(row[time_col], "timestamp", path, line)
-                if not abs(times[k] - t) <= tolerance:
+            lo, hi = np.searchsorted(rec_sorted, [k, k + 1])
+            if lo == hi:  # the record was skipped (bad, or left out by --laser merge)
+                rows_of_skipped += 0 if part else 1
+                continue
+            positions = rec_order[lo:hi]
+            if t is not None:
+                tk = times[positions[0]]
+                if not abs(tk - t) <= tolerance:
                     raise InputError(
-                        f"timestamp {t} s of scan {k} does not match the scan's {times[k]} s "
-                        f"(tolerance {tolerance} s); is this the label file of this input?",
+                        f"timestamp {fmt_number(t)} s of scan {k} does not match the scan's "
+                        f"{fmt_number(tk)} s (tolerance {fmt_number(tolerance)} s); is this the "
+                        "label file of this input?",
                         path=path,
                         line=line,
                     )
         else:
-            assert time_col is not None
-            t = _float(row[time_col], "timestamp", path, line)
+            assert t is not None
             k, dt = _nearest(times, t)
             if dt > tolerance:
+                if part:
+                    continue
                 raise InputError(
-                    f"no scan within {tolerance} s of timestamp {t} s (nearest is {dt:.3g} s away)",
+                    f"no scan within {fmt_number(tolerance)} s of timestamp {fmt_number(t)} s "
+                    f"(nearest is {fmt_number(dt, 3)} s away)",
                     path=path,
                     line=line,
                 )
-        if seen[k] and out[k] != label:
+            positions = np.array([k])
+        if seen[positions].any() and (out[positions] != label).any():
             raise InputError(
-                f"scan {k} labelled {label!r} here but {out[k]!r} on an earlier line",
+                f"scan {k} labelled {quote(label)} here but "
+                f"{quote(out[positions][seen[positions]][0])} on an earlier line",
                 path=path,
                 line=line,
             )
-        out[k] = label
-        seen[k] = True
+        out[positions] = label
+        seen[positions] = True
     labelled = scans.with_labels(out.astype(str), class_names=sorted({s for s in out if s}))
-    labelled.meta["labels_source"] = str(path)
+    labelled.meta["labels_source"] = path
+    labelled.meta["label_rows_of_skipped_records"] = rows_of_skipped
     return labelled
 
 
@@ -170,10 +257,12 @@ def _float(cell: str, what: str, path: Path, line: int) -> float:
         v = float(cell)
     except ValueError:
         raise InputError(
-            f"{what} {cell.strip()!r}; expected a number", path=path, line=line
+            f"{what} {quote(cell.strip())}; expected a number", path=path, line=line
         ) from None
     if not math.isfinite(v):
-        raise InputError(f"{what} {cell.strip()!r}; expected a finite number", path=path, line=line)
+        raise InputError(
+            f"{what} {quote(cell.strip())}; expected a finite number", path=path, line=line
+        )
     return v
 
 
@@ -189,7 +278,8 @@ def _columns(
         time_col = next((names.index(n) for n in _TIME_COLS if n in names), None)
         if idx_col is None and time_col is None:
             raise InputError(
-                f"header {first}: no scan column; expected one of {list(_INDEX_COLS + _TIME_COLS)}",
+                f"header {quote(','.join(first))}: no scan column; expected one of "
+                f"{list(_INDEX_COLS + _TIME_COLS)}",
                 path=path,
                 line=rows[0][0],
             )
@@ -230,7 +320,7 @@ def labels_from_map(
     ok = np.isfinite(poses[:, :2]).all(axis=1)
     found = np.asarray(label_map.lookup(poses[ok, :2]))
     if found.size and np.issubdtype(found.dtype, np.integer):
-        lut = np.array([*label_map.class_names, ""], dtype=object)
+        lut = np.array([*getattr(label_map, "class_names", ()), ""], dtype=np.str_)
         found = lut[found]
     names = np.full(len(scans), "", dtype=object)
     names[ok] = [_clean("" if v is None else str(v), mapping) for v in found.tolist()]
