@@ -1,0 +1,108 @@
+"""The robot side without ROS: one ``sensor_msgs/LaserScan``-like message in, label out.
+
+:class:`ScanStream` holds what a node needs between messages (the online classifier, the last
+time stamp, the beam layout it checked) so that the ROS node itself is only subscriptions and
+publishers, and everything it decides can be tested without a ROS installation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from placelab.classifier import ClassifierError, PlaceClassifier
+from placelab.scan import BeamLayout
+
+
+@dataclass(frozen=True)
+class PlaceEstimate:
+    """The classification of one scan.
+
+    Attributes:
+        stamp: the scan's time stamp (s).
+        label: the most probable class name.
+        posterior: (K,) class probabilities in the order of ``class_names``.
+        class_names: the classifier's classes (K,).
+        reset: True when this scan started a new run (first scan, a time gap, time going
+            backwards as when a bag is replayed again, or an explicit reset).
+    """
+
+    stamp: float
+    label: str
+    posterior: NDArray[np.float64]
+    class_names: tuple[str, ...]
+    reset: bool
+
+
+class ScanStream:
+    """Classify a live stream of laser scans, one message at a time.
+
+    Args:
+        classifier: a fitted :class:`~placelab.classifier.PlaceClassifier`.
+        reset_gap: a pause longer than this (s) between two scans starts a new run, so the
+            temporal filter never bridges a gap in the data (as the batch path splits runs);
+            ``math.inf`` never resets on time.
+    """
+
+    def __init__(self, classifier: PlaceClassifier, *, reset_gap: float = 2.0) -> None:
+        if not reset_gap > 0:
+            raise ClassifierError(
+                f"reset_gap: expected a positive number of seconds, got {reset_gap}"
+            )
+        self.classifier = classifier
+        self.class_names = tuple(str(c) for c in classifier.classes_)
+        self.reset_gap = float(reset_gap)
+        self._online = classifier.online()
+        self._last_stamp: float | None = None
+        self._checked: tuple[float, float, int] | None = None
+        self.n_scans = 0
+        self.n_resets = 0
+
+    def reset(self) -> None:
+        """Start a new run with the next scan (e.g. the robot was carried elsewhere)."""
+        self._last_stamp = None
+
+    def check_layout(self, angle_min: float, angle_increment: float, n_beams: int) -> None:
+        """Raise :class:`ClassifierError` when scans of this layout cannot be classified by the
+        model (checked once per distinct layout, so the per-scan cost is a tuple compare)."""
+        key = (float(angle_min), float(angle_increment), int(n_beams))
+        if key == self._checked:
+            return
+        got = BeamLayout(n_beams=int(n_beams), angle_min=float(angle_min),
+                         angle_increment=float(angle_increment))  # fmt: skip
+        why = got.mismatch(self.classifier.layout)
+        if why is not None:
+            raise ClassifierError(
+                f"LaserScan layout {got.describe()} does not match the model's "
+                f"{self.classifier.layout.describe()}: {why}"
+            )
+        self._checked = key
+
+    def update(
+        self,
+        stamp: float,
+        ranges: ArrayLike,
+        *,
+        angle_min: float,
+        angle_increment: float,
+    ) -> PlaceEstimate:
+        """Classify one scan of raw ranges (N,) in metres taken at ``stamp`` (s)."""
+        r = np.asarray(ranges, dtype=np.float64)
+        if r.ndim != 1:
+            raise ClassifierError(f"ranges: expected one scan (N,), got shape {r.shape}")
+        self.check_layout(angle_min, angle_increment, r.shape[0])
+        if not math.isfinite(stamp):
+            raise ClassifierError(f"stamp: expected a finite time in seconds, got {stamp}")
+        last = self._last_stamp
+        reset = last is None or stamp < last or stamp - last > self.reset_gap
+        if reset:
+            self._online.reset()
+            self.n_resets += 1
+        post = self._online.update(r)
+        self._last_stamp = float(stamp)
+        self.n_scans += 1
+        k = int(np.argmax(post))
+        return PlaceEstimate(float(stamp), self.class_names[k], post, self.class_names, reset)
