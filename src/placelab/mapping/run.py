@@ -1,0 +1,55 @@
+"""One call from a classified run to the semantic-map files (what ``placelab map`` does)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from placelab.classifier import ScanPredictions
+from placelab.mapping.errors import MappingError
+from placelab.mapping.files import SemanticMapFiles, write_semantic_map
+from placelab.mapping.grid import MapMode, build_semantic_map
+from placelab.scan import ScanSet
+
+
+def map_run(
+    predictions: ScanPredictions,
+    out_dir: str | Path,
+    *,
+    scans: ScanSet | None = None,
+    resolution: float = 0.1,
+    radius: float = 0.5,
+    mode: MapMode = "trajectory",
+    view_range: float = 4.0,
+    title: str = "",
+) -> SemanticMapFiles:
+    """Build and write the semantic map of ``predictions`` (which need poses).
+
+    ``scans``: the classified scans themselves, needed for ``mode="view"`` (their ranges and
+    layout); their count must equal the predictions'.
+    """
+    if predictions.poses is None:
+        raise MappingError(
+            "the predictions have no poses (x, y, theta); a semantic map needs a log with "
+            "odometry or corrected poses"
+        )
+    ranges = layout = None
+    range_max = float("inf")
+    if mode == "view":
+        if scans is None:
+            raise MappingError(
+                "mode 'view' needs the scans (ranges), not only a predictions CSV; "
+                "give the log and the model"
+            )
+        if len(scans) != len(predictions):
+            raise MappingError(
+                f"{len(scans)} scans but {len(predictions)} predictions; expected the same"
+            )
+        ranges, layout, range_max = np.asarray(scans.ranges), scans.layout, scans.range_max
+    smap = build_semantic_map(
+        predictions.poses, predictions.proba, predictions.class_names,
+        resolution=resolution, radius=radius, mode=mode, ranges=ranges, layout=layout,
+        range_max=range_max, view_range=view_range,
+    )  # fmt: skip
+    return write_semantic_map(smap, out_dir, poses=predictions.poses, title=title)

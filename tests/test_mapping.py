@@ -1,0 +1,97 @@
+"""Semantic maps: accumulation onto a grid, and the files, on the real Intel log with poses."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from PIL import Image
+
+from placelab.io import apply_label_csv, read_scans
+from placelab.mapping import (
+    MappingError,
+    build_semantic_map,
+    label_values,
+    write_semantic_map,
+)
+from placelab.scan import BeamLayout
+
+
+def test_one_scan_votes_for_the_disc_around_its_pose() -> None:
+    smap = build_semantic_map([[0.0, 0.0, 0.0]], [[0.2, 0.8]], ["a", "b"],
+                              resolution=0.1, radius=0.3, margin=0.5)  # fmt: skip
+    voted = smap.weight > 0
+    # cells whose index offset lies within 3 cells of the pose cell: a disc of 29 cells
+    assert voted.sum() == 29
+    np.testing.assert_allclose(smap.belief[:, voted].T, [[0.2, 0.8]] * 29, rtol=1e-6)
+    assert smap.lookup([[0.0, 0.0], [5.0, 5.0]]).tolist() == [1, -1]
+
+
+def test_beliefs_are_the_weighted_mean_of_the_votes() -> None:
+    poses = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.05, 0.0, 0.0]]
+    proba = [[1.0, 0.0], [0.0, 1.0], [0.0, 1.0]]
+    smap = build_semantic_map(poses, proba, ["a", "b"], resolution=0.1, radius=0.0)
+    cell = smap.lookup([[0.0, 0.0]])
+    assert cell.tolist() == [1]
+    row, col = np.argwhere(smap.weight == smap.weight.max())[0]
+    np.testing.assert_allclose(smap.belief[:, row, col], [1 / 3, 2 / 3], rtol=1e-6)
+    np.testing.assert_allclose(smap.belief.sum(axis=0)[smap.weight > 0], 1.0, rtol=1e-6)
+
+
+def test_view_mode_votes_for_what_the_beams_cross_with_less_weight() -> None:
+    layout = BeamLayout(angle_min=0.0, angle_increment=0.1, n_beams=1)  # one beam along +x
+    smap = build_semantic_map([[0.0, 0.0, 0.0]], [[0.0, 1.0]], ["a", "b"], resolution=0.1,
+                              radius=0.0, mode="view", ranges=[[2.0]], layout=layout,
+                              view_weight=0.25)  # fmt: skip
+    _, col = np.nonzero(smap.weight > 0)
+    xs = smap.origin[0] + (col + 0.5) * smap.resolution
+    assert xs.min() == pytest.approx(0.05) and xs.max() == pytest.approx(1.95)
+    assert sorted(set(np.round(smap.weight[smap.weight > 0], 6).tolist())) == [0.25, 1.0]
+
+
+def test_bad_input_is_refused_saying_what_was_expected() -> None:
+    with pytest.raises(MappingError, match=r"poses: expected \(M, 3\)"):
+        build_semantic_map([[0.0, 0.0]], [[1.0]], ["a"])
+    with pytest.raises(MappingError, match="posteriors: expected shape"):
+        build_semantic_map([[0.0, 0.0, 0.0]], [[1.0, 0.0]], ["a"])
+    with pytest.raises(MappingError, match="no scan has a pose"):
+        build_semantic_map([[np.nan] * 3], [[1.0]], ["a"])
+    with pytest.raises(MappingError, match="needs the scans' ranges"):
+        build_semantic_map([[0.0, 0.0, 0.0]], [[1.0]], ["a"], mode="view")
+
+
+@pytest.mark.shared
+def test_the_labels_of_the_real_intel_log_come_back_from_its_map(
+    datasets_raw: Path, tmp_path: Path
+) -> None:
+    """Mapping the Intel log's true labels (as one-hot posteriors) and looking each pose up in
+    the map gives back the label of nearly every scan; the files read back as written."""
+    log = datasets_raw / "radish-carmen-corrected" / "intel-corrected.log.gz"
+    labels = datasets_raw / "intel-place-labels" / "intel-labels.csv"
+    scans = apply_label_csv(read_scans(log), labels)
+    keep = np.asarray(scans.labels) >= 0
+    scans = scans.select(np.flatnonzero(keep))
+    names = tuple(scans.class_names)
+    onehot = np.eye(len(names))[np.asarray(scans.labels)]
+    smap = build_semantic_map(scans.poses, onehot, names, resolution=0.1, radius=0.3,
+                              mode="view", ranges=scans.ranges, layout=scans.layout,
+                              range_max=scans.range_max)  # fmt: skip
+    back = smap.lookup(np.asarray(scans.poses)[:, :2])
+    agree = float((back == np.asarray(scans.labels)).mean())
+    assert agree > 0.9, agree  # neighbouring scans of other classes overlap near boundaries
+    files = write_semantic_map(smap, tmp_path / "out", poses=scans.poses, title="Intel")
+    doc = yaml.safe_load(files.yaml.read_text())
+    assert doc["resolution"] == pytest.approx(0.1) and doc["classes"] == list(names)
+    assert doc["origin"][:2] == pytest.approx(list(smap.origin))
+    grey = np.asarray(Image.open(files.labels))[::-1]
+    values = label_values(names)
+    decoded = np.full(grey.shape, -1)
+    for v, c in values.items():
+        decoded[grey == v] = names.index(c)
+    np.testing.assert_array_equal(decoded, smap.labels())
+    with np.load(files.layers) as z:
+        np.testing.assert_allclose(z["belief"], smap.belief)
+        assert z["class_names"].tolist() == list(names)
+    assert files.figure is not None and files.figure.stat().st_size > 10_000
