@@ -95,3 +95,28 @@ def test_the_labels_of_the_real_intel_log_come_back_from_its_map(
         np.testing.assert_allclose(z["belief"], smap.belief)
         assert z["class_names"].tolist() == list(names)
     assert files.figure is not None and files.figure.stat().st_size > 10_000
+
+
+@pytest.mark.shared
+def test_map_command_on_the_real_intel_log(datasets_raw: Path, tmp_path: Path) -> None:
+    """simulate -> train -> map through the real entry point, on the real Intel log."""
+    from placelab.cli.app import main
+
+    log = datasets_raw / "radish-carmen-corrected" / "intel-corrected.log.gz"
+    sim, model, out = tmp_path / "sim", tmp_path / "m.skops", tmp_path / "map"
+    assert main(["simulate", "--building", "fr52", "--laser", "intel", "--scale", "0.2",
+                 "-o", str(sim)]) == 0  # fmt: skip
+    assert main(["train", str(sim), "--model", "svm-b", "-o", str(model)]) == 0
+    assert main(["map", str(log), "--model", str(model), "-o", str(out), "--view"]) == 0
+    doc = yaml.safe_load((out / "semantic_map.yaml").read_text())
+    img = np.asarray(Image.open(out / doc["image"]))
+    assert img.ndim == 3 and img.shape[2] == 3
+    with np.load(out / "semantic_map_layers.npz") as z:
+        belief, weight = z["belief"], z["weight"]
+        assert z["class_names"].tolist() == doc["classes"]
+    assert belief.shape[1:] == weight.shape == img.shape[:2]
+    # the Intel lab is about 30 x 30 m: the voted area is of that order, not a speck
+    area = (weight > 0).sum() * doc["resolution"] ** 2
+    assert 200 < area < 2500, area
+    np.testing.assert_allclose(belief.sum(axis=0)[weight > 0], 1.0, atol=1e-5)
+    assert main(["map", str(log), "--model", str(model), "--resolution", "0"]) == 2

@@ -19,6 +19,7 @@ from placelab.cli import (
     evaluate_cmd,
     features_cmd,
     info_cmd,
+    map_cmd,
     simulate_cmd,
     train_cmd,
 )
@@ -56,6 +57,7 @@ app.command("demo")(demo_cmd.demo)
 app.command("evaluate")(evaluate_cmd.evaluate)
 app.command("train")(train_cmd.train)
 app.command("classify")(classify_cmd.classify)
+app.command("map")(map_cmd.map_)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -10,7 +10,7 @@ Sits above the classifier layer (it maps what a classifier said), beside ``evalu
 from placelab.mapping.errors import MappingError
 from placelab.mapping.files import SemanticMapFiles, label_values, write_semantic_map
 from placelab.mapping.grid import MapMode, SemanticMap, build_semantic_map
-from placelab.mapping.run import map_run
+from placelab.mapping.run import map_run, map_scans
 
 __all__ = [
     "MapMode",
@@ -20,5 +20,6 @@ __all__ = [
     "build_semantic_map",
     "label_values",
     "map_run",
+    "map_scans",
     "write_semantic_map",
 ]

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from placelab.classifier import ScanPredictions
+from placelab.classifier import PlaceClassifier, ScanPredictions
 from placelab.mapping.errors import MappingError
 from placelab.mapping.files import SemanticMapFiles, write_semantic_map
 from placelab.mapping.grid import MapMode, build_semantic_map
@@ -53,3 +53,28 @@ def map_run(
         range_max=range_max, view_range=view_range,
     )  # fmt: skip
     return write_semantic_map(smap, out_dir, poses=predictions.poses, title=title)
+
+
+def map_scans(
+    classifier: PlaceClassifier,
+    scans: ScanSet,
+    out_dir: str | Path,
+    *,
+    resolution: float = 0.1,
+    radius: float = 0.5,
+    mode: MapMode = "trajectory",
+    view_range: float = 4.0,
+    title: str = "",
+) -> SemanticMapFiles:
+    """Classify ``scans`` (which need poses) with ``classifier`` and write their semantic map
+    (see :func:`map_run`)."""
+    if not scans.has_poses:
+        raise MappingError(
+            "the scans have no poses (x, y, theta); a semantic map needs a log with odometry "
+            "or corrected poses"
+        )
+    preds = classifier.classify(scans)
+    return map_run(
+        preds, out_dir, scans=scans, resolution=resolution, radius=radius, mode=mode,
+        view_range=view_range, title=title or f"{classifier.model_name}: most probable class",
+    )  # fmt: skip

@@ -1,0 +1,71 @@
+"""``placelab map``: a semantic map (where each kind of place is) from a classified run."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from placelab.classifier import PlaceClassifier
+from placelab.cli._choices import CarmenLaser
+from placelab.cli._common import out
+from placelab.cli._inputs import (
+    FormatOpt,
+    LaserOpt,
+    LayoutOpt,
+    OdomTopicOpt,
+    RangeMaxOpt,
+    SkipBadOpt,
+    TopicOpt,
+    expand_inputs,
+    load_inputs,
+)
+from placelab.mapping import map_scans
+
+
+def map_(
+    inputs: list[Path] = typer.Argument(..., help="Logs or scan sets with poses."),
+    model: Path = typer.Option(..., "--model", "-m", help="Model file written by train."),
+    output: Path = typer.Option(
+        Path("semantic-map"), "-o", "--out", help="Folder to write the map files into."
+    ),
+    resolution: float = typer.Option(0.1, "--resolution", help="Cell side (m)."),
+    radius: float = typer.Option(
+        0.5, "--radius", help="Cells within this distance (m) of each pose get its vote."
+    ),
+    view: bool = typer.Option(
+        False, "--view", help="Also vote for the free cells each scan sees (up to --view-range)."
+    ),
+    view_range: float = typer.Option(4.0, "--view-range", help="With --view: how far (m)."),
+    format: FormatOpt = None,
+    skip_bad: SkipBadOpt = False,
+    topic: TopicOpt = None,
+    odom_topic: OdomTopicOpt = None,
+    layout: LayoutOpt = None,
+    laser: LaserOpt = CarmenLaser.front,
+    range_max: RangeMaxOpt = None,
+) -> None:
+    """Classify a run and accumulate the class beliefs onto a grid: ROS map_server YAML + PNG
+    coloured by class, a label image, per-class probability layers (.npz) and a figure.
+
+    Example: placelab map intel.log.gz --model model.skops -o intel-map/ --view
+    """
+    if resolution <= 0 or radius < 0 or view_range <= 0:
+        raise typer.BadParameter(
+            f"expected --resolution > 0, --radius >= 0 and --view-range > 0 (m), got "
+            f"{resolution}, {radius} and {view_range}"
+        )
+    clf = PlaceClassifier.load(model)
+    scans = load_inputs(
+        expand_inputs(list(inputs)), format=format, skip_bad=skip_bad, topic=topic,
+        odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
+    )  # fmt: skip
+    files = map_scans(
+        clf, scans, output, resolution=resolution, radius=radius,
+        mode="view" if view else "trajectory", view_range=view_range,
+    )  # fmt: skip
+    out.print(
+        f"{files.yaml}: semantic map of {len(scans)} scans ({', '.join(clf.classes_)}); "
+        f"layers {files.layers.name}, figure {files.figure.name if files.figure else '-'}",
+        markup=False,
+    )
