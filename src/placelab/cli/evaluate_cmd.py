@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Any
 
@@ -11,12 +12,15 @@ import typer
 from placelab.cli._common import RichProgress, out
 from placelab.cli._inputs import FormatOpt, LabelsOpt, RangeMaxOpt, SkipBadOpt, load_inputs
 from placelab.evaluation import (
+    SCHEDULER_ENV,
     Components,
+    dask_backend,
     demo_experiment,
     group_buildings,
     list_experiments,
     load_experiment,
     run_experiment,
+    scheduler_address,
     write_report,
 )
 from placelab.scan import ScanSet
@@ -54,6 +58,15 @@ def evaluate(
     repetitions: int | None = typer.Option(None, "--repetitions", help="Override repetitions."),
     figures: bool = typer.Option(True, "--figures/--no-figures", help="Draw the figures."),
     list_: bool = typer.Option(False, "--list", help="List the known experiments and exit."),
+    jobs: int = typer.Option(
+        1, "--jobs", "-j", help="Fits run in parallel on this many local cores (-1: all)."
+    ),
+    scheduler: str | None = typer.Option(
+        None,
+        "--scheduler",
+        help=f"Run the fits on the Dask cluster of this scheduler (tcp://host:8786; default "
+        f"${SCHEDULER_ENV}); needs placelab[dask]. Results equal a local run.",
+    ),
     format: FormatOpt = None,
     labels: LabelsOpt = None,
     skip_bad: SkipBadOpt = False,
@@ -91,10 +104,18 @@ def evaluate(
                 list(inputs), format=format, labels=labels, skip_bad=skip_bad, range_max=range_max
             ),
         )
+    if jobs == 0 or jobs < -1:
+        raise typer.BadParameter(
+            f"expected a positive number or -1, got {jobs}", param_hint="--jobs"
+        )
+    address = scheduler_address(scheduler)
     results = []
-    for exp in loaded:
-        with RichProgress(exp.name) as prog:
-            results.append(run_experiment(exp, components=components, progress=prog))
+    with dask_backend(address) if address else nullcontext(jobs) as n_jobs:
+        for exp in loaded:
+            with RichProgress(exp.name) as prog:
+                results.append(
+                    run_experiment(exp, components=components, progress=prog, n_jobs=n_jobs)
+                )
     report = write_report(results, output, figures=figures, command=["placelab", *sys.argv[1:]])
     for res in results:
         for t in res.tables:

@@ -9,6 +9,7 @@
 """
 
 from placelab.evaluation.apply import ClassifyResult, classify_scans
+from placelab.evaluation.cluster import SCHEDULER_ENV, dask_backend, scheduler_address
 from placelab.evaluation.data import building_name, group_buildings
 from placelab.evaluation.demo import DEMO_SCALE, demo_experiment, run_demo, summary_rows
 from placelab.evaluation.errors import EvaluationError
@@ -39,6 +40,7 @@ from placelab.evaluation.runner import Components, ExperimentResult, Prediction,
 
 __all__ = [
     "DEMO_SCALE",
+    "SCHEDULER_ENV",
     "AggregateMetrics",
     "ClassMetrics",
     "ClassStats",
@@ -59,6 +61,7 @@ __all__ = [
     "classification_metrics",
     "classify_scans",
     "confusion_matrix",
+    "dask_backend",
     "demo_experiment",
     "group_buildings",
     "list_experiments",
@@ -68,6 +71,7 @@ __all__ = [
     "pooled_calibration",
     "run_demo",
     "run_experiment",
+    "scheduler_address",
     "summary_rows",
     "write_report",
 ]

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
+from joblib import Parallel, delayed
 
 from placelab.classifier import ClassifierError, PlaceClassifier, proba_for
 from placelab.evaluation.data import is_fixed, layout_summary, load_data
@@ -239,13 +240,19 @@ def _align(train: ScanSet, test: ScanSet) -> tuple[list[str], np.ndarray]:
 
 
 def _count_units(exp: Experiment, data: Mapping[str, ScanSet]) -> int:
-    """Progress units: one per repetition for data and features, one per fit."""
+    """Progress units: one per repetition for data and features, one per fit and one per
+    (split, method) prediction."""
     nb = len(data)
-    fits = 0
+    units = 0
+    fits: set[tuple[str, int, str]] = set()
     for t in exp.tables:
         n_split = {"intra": nb, "cross": nb * (nb - 1), "transfer": nb}[t.protocol]
-        fits += n_split * len(set(t.methods) | set(t.best_of))
-    return exp.repetitions * (1 + fits)
+        keys = set(t.methods) | set(t.best_of)
+        units += n_split * len(keys)
+        # a split id is shared between tables of one protocol (Table IV reuses III's fits)
+        fits |= {(t.protocol, i, exp.methods[k].shares_fit_with or k) for i in range(n_split)
+                 for k in keys}  # fmt: skip
+    return exp.repetitions * (1 + units + len(fits))
 
 
 def component_key(method: str, component: str) -> str:
@@ -292,8 +299,13 @@ def run_experiment(
     *,
     components: Components | None = None,
     progress: Progress | None = None,
+    n_jobs: int = 1,
 ) -> ExperimentResult:
     """Run every table of ``exp`` for every repetition; returns predictions and aggregates.
+
+    ``n_jobs``: fits run in parallel through joblib (``1`` in this process, ``-1`` one per
+    core); inside ``joblib.parallel_config(backend="dask")`` (see :func:`dask_backend`) they
+    run on a Dask cluster. Every fit is seeded, so the results do not depend on where it ran.
 
     Repetition ``r`` uses seed ``exp.seed + r`` for the simulated data. Data that does not
     depend on the seed (files, real logs) is loaded once and the repetitions differ only by
@@ -331,7 +343,9 @@ def run_experiment(
             }
         feats = _FeatureCache(comp, exp.features)
         prog.step(f"rep {rep + 1}: data and features")
-        fitted: dict[tuple[str, str], _Fit] = {}
+        # plan every (split, method) of this repetition first, so that the fits, the slow
+        # part, can run in parallel (locally or on a Dask cluster); predictions follow in order
+        plan: list[tuple[Split, str]] = []
         for table in exp.tables:
             splits = _make_splits(exp, table, data, train_data, feats)
             if rep == 0:
@@ -343,16 +357,21 @@ def run_experiment(
                         train_building=split.train_building,
                         background=map_background(split.test, max_points=60_000),
                     )
-                names, y_te = _align(split.train, split.test)
                 # best_of methods must run even when the table does not list them
                 for key in dict.fromkeys([*table.methods, *table.best_of]):
-                    if (split.id, key, rep) in predictions:
-                        prog.step(f"{split.id}: {key} (shared)")
-                        continue
-                    m = exp.methods[key]
-                    fit = _fitted(comp, exp, m, split, seed, fitted)
-                    predictions.update(_predict(fit, m, split, rep, names, y_te))
-                    prog.step(f"{split.id}: {m.display}")
+                    plan.append((split, key))
+        fitted = _fit_all(comp, exp, plan, seed, n_jobs, prog)
+        done: set[tuple[str, str]] = set()
+        for split, key in plan:
+            if (split.id, key) in done:
+                prog.step(f"{split.id}: {key} (shared)")
+                continue
+            done.add((split.id, key))
+            m = exp.methods[key]
+            names, y_te = _align(split.train, split.test)
+            fit = fitted[(split.id, m.shares_fit_with or m.key)]
+            predictions.update(_predict(fit, m, split, rep, names, y_te))
+            prog.step(f"{split.id}: {m.display}")
     tables = [_aggregate(t, splits_of[t.id], predictions, exp) for t in exp.tables]
     labels = {k: m.display for k, m in exp.methods.items()}
     for p in predictions.values():
@@ -375,31 +394,49 @@ class _Fit:
     seconds: float
 
 
-def _fitted(
+def _fit_all(
     comp: Components,
     exp: Experiment,
-    m: MethodSpec,
+    plan: list[tuple[Split, str]],
+    seed: int,
+    n_jobs: int,
+    prog: Progress,
+) -> dict[tuple[str, str], _Fit]:
+    """Fit each classifier the plan needs once per (split, owner of the fit)."""
+    jobs: dict[tuple[str, str], Split] = {}
+    for split, key in plan:
+        jobs.setdefault((split.id, exp.methods[key].shares_fit_with or key), split)
+    fc = _feature_config(exp)
+    tasks = (
+        delayed(_fit_one)(comp.make_model, exp.methods[owner], fc, split, seed)
+        for (_, owner), split in jobs.items()
+    )
+    fitted: dict[tuple[str, str], _Fit] = {}
+    results = Parallel(n_jobs=n_jobs, return_as="generator")(tasks)
+    for job, fit in zip(jobs, results, strict=True):
+        fitted[job] = fit
+        prog.step(f"{job[0]}: fitted {exp.methods[job[1]].display}")
+    return fitted
+
+
+def _fit_one(
+    make_model: Callable[[str, Mapping[str, Any], int], Any],
+    spec: MethodSpec,
+    feature_config: FeatureConfig | None,
     split: Split,
     seed: int,
-    fitted: dict[tuple[str, str], _Fit],
 ) -> _Fit:
-    """The classifier of method ``m`` on ``split``, fitted once per (split, owner of the fit)."""
-    owner = m.shares_fit_with or m.key
-    hit = fitted.get((split.id, owner))
-    if hit is None:
-        spec = exp.methods[owner]
-        est = comp.make_model(spec.model, spec.params, seed)
-        if spec.predict_params:
-            est.set_params(**spec.predict_params)
-        clf = PlaceClassifier(est, feature_config=_feature_config(exp))
-        t = time.perf_counter()
-        try:
-            clf.fit(split.train, features=split.X_train)
-        except ClassifierError as exc:
-            raise EvaluationError(f"split {split.id}: {exc}") from exc
-        hit = _Fit(clf, time.perf_counter() - t)
-        fitted[(split.id, owner)] = hit
-    return hit
+    """The classifier of method ``spec`` fitted on the split's training scans."""
+    est = make_model(spec.model, spec.params, seed)
+    if spec.predict_params:
+        est.set_params(**spec.predict_params)
+    clf = PlaceClassifier(est, feature_config=feature_config)
+    t = time.perf_counter()
+    try:
+        clf.fit(split.train, features=split.X_train)
+    except ClassifierError as exc:
+        raise EvaluationError(f"split {split.id}: {exc}") from exc
+    return _Fit(clf, time.perf_counter() - t)
 
 
 def _feature_config(exp: Experiment) -> FeatureConfig | None:
