@@ -37,32 +37,34 @@ figures = []
 """
 
 
-def _cells(report: Path) -> dict[str, float]:
+def _cells(report: Path) -> dict[str, object]:
+    """Every table cell's metrics (wall times left out: they differ from run to run)."""
     doc = json.loads((report / "results.json").read_text())
-    out = {}
+    out: dict[str, object] = {}
     for exp in doc["experiments"]:
         for table in exp["tables"]:
             for cell in table["cells"]:
-                out[f"{table['id']}/{cell['split']}/{cell['method']}"] = cell["f_bar"]["mean"]
+                metrics = {k: v for k, v in cell["metrics"].items() if "seconds" not in k}
+                out[f"{table['id']}/{cell['split']}/{cell['method']}"] = metrics
     return out
 
 
 @pytest.fixture(scope="module")
-def tiny(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, float]]:
+def tiny(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, object]]:
     d = tmp_path_factory.mktemp("cluster")
     (d / "tiny.toml").write_text(TINY)
     assert main(["evaluate", str(d / "tiny.toml"), "-o", str(d / "local"), "--no-figures"]) == 0
     return d, _cells(d / "local")
 
 
-def test_parallel_local_fits_equal_the_serial_run(tiny: tuple[Path, dict[str, float]]) -> None:
+def test_parallel_local_fits_equal_the_serial_run(tiny: tuple[Path, dict[str, object]]) -> None:
     d, want = tiny
     args = ["evaluate", str(d / "tiny.toml"), "-o", str(d / "jobs"), "--no-figures", "-j", "2"]
     assert main(args) == 0
     assert _cells(d / "jobs") == want and len(want) >= 4
 
 
-def test_fits_on_a_dask_cluster_equal_the_local_run(tiny: tuple[Path, dict[str, float]]) -> None:
+def test_fits_on_a_dask_cluster_equal_the_local_run(tiny: tuple[Path, dict[str, object]]) -> None:
     distributed = pytest.importorskip("distributed")
     d, want = tiny
     with distributed.LocalCluster(
