@@ -74,8 +74,11 @@ def test_fits_on_a_dask_cluster_equal_the_local_run(tiny: tuple[Path, dict[str, 
                 "--scheduler", cluster.scheduler_address]  # fmt: skip
         assert main(args) == 0
         with distributed.Client(cluster.scheduler_address) as client:
-            # the fits really ran there: the workers hold task records
-            assert client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.task_prefixes)) > 0
+            # the fits really ran there: the scheduler keeps a record of their tasks
+            prefixes = client.run_on_scheduler(
+                lambda dask_scheduler: len(dask_scheduler.task_prefixes)
+            )
+        assert prefixes > 0
     assert _cells(d / "dask") == want
 
 
@@ -86,6 +89,8 @@ def test_scheduler_from_the_environment_and_unreachable_scheduler(
     assert scheduler_address(None) == "tcp://127.0.0.1:1"
     assert scheduler_address("tcp://h:8786") == "tcp://h:8786"
     pytest.importorskip("distributed")
-    with pytest.raises(EvaluationError, match="cannot reach a Dask scheduler"):
-        with dask_backend("tcp://127.0.0.1:1", timeout=1.0):
-            pass
+    with (
+        pytest.raises(EvaluationError, match="cannot reach a Dask scheduler"),
+        dask_backend("tcp://127.0.0.1:1", timeout=1.0),
+    ):
+        pass

@@ -46,7 +46,7 @@ _EXACT = np.uint64(2**53)  # mantissas up to this are exact doubles
 
 
 @nb.njit(cache=True, nogil=True)
-def _tokenize(buf, cls, pow10, tag_bytes, tag_offsets, want):  # type: ignore[no-untyped-def]  # pragma: no cover
+def _tokenize(buf, cls, pow10, tag_bytes, tag_offsets, want):  # pragma: no cover
     n = buf.shape[0]
     cap = 1
     for i in range(n):
@@ -222,4 +222,4 @@ def tokenize(
     """
     buf = np.frombuffer(data, dtype=np.uint8)
     mask = _ALL if want is None else want
-    return _tokenize(buf, _CLASS, _POW10, _TAG_BYTES, _TAG_OFFSETS, mask)  # type: ignore[no-any-return]
+    return _tokenize(buf, _CLASS, _POW10, _TAG_BYTES, _TAG_OFFSETS, mask)

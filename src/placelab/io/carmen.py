@@ -381,7 +381,7 @@ class _Rows:
     def concat(parts: list[_Rows]) -> _Rows:
         if len(parts) == 1:
             return parts[0]
-        mr = None if parts[0].max_range is None else np.concatenate([p.max_range for p in parts])  # type: ignore[misc]
+        mr = None if parts[0].max_range is None else np.concatenate([p.max_range for p in parts])
         return _Rows(
             parts[0].first,
             np.concatenate([p.lines for p in parts]),
@@ -544,7 +544,7 @@ class _Parser:
         def fast(a: np.ndarray, b: np.ndarray) -> np.ndarray:
             a = np.clip(a, 0, n_tok)
             b = np.clip(b, a, n_tok)
-            return (slow[b] - slow[a]) == 0  # type: ignore[no-any-return]
+            return (slow[b] - slow[a]) == 0
 
         def at(k: np.ndarray) -> np.ndarray:
             return vals[np.clip(k, 0, max(n_tok - 1, 0))] if n_tok else np.zeros(k.shape)

@@ -78,7 +78,7 @@ class OccupancyMap:
     @property
     def shape(self) -> tuple[int, int]:
         """``(H, W)`` cells."""
-        return self.occupied.shape  # type: ignore[return-value]
+        return self.occupied.shape
 
     @property
     def unknown(self) -> NDArray[np.bool_]:
@@ -128,7 +128,7 @@ class LabelMap:
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.codes.shape  # type: ignore[return-value]
+        return self.codes.shape
 
     def lookup_codes(self, xy: ArrayLike) -> NDArray[np.int64]:
         """Label codes ``(M,)`` at world points ``(M, 2)`` (m); -1 outside the map or unlabeled."""

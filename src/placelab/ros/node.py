@@ -51,7 +51,7 @@ def make_node(classifier: PlaceClassifier | None = None, *, name: str = "placela
     from sensor_msgs.msg import LaserScan
     from std_msgs.msg import Empty, Float32MultiArray, MultiArrayDimension, String
 
-    class PlaceNode(Node):  # type: ignore[misc]
+    class PlaceNode(Node):
         def __init__(self) -> None:
             super().__init__(name)
             model = self.declare_parameter("model", "").value
