@@ -210,7 +210,8 @@ def test_index_labels_stay_put_after_a_skipped_record(datasets_raw: Path, tmp_pa
     bad = tmp_path / "intel-bad.log"
     bad.write_text("".join(lines))
     csv_in = datasets_raw / "intel-place-labels" / "intel-labels.csv"
-    rows = list(csv.DictReader(csv_in.open()))
+    with csv_in.open() as fh:
+        rows = list(csv.DictReader(fh))
     only_index = tmp_path / "index-only.csv"
     only_index.write_text(
         "scan_index,label\n" + "".join(f"{r['scan_index']},{r['label']}\n" for r in rows)
