@@ -269,7 +269,8 @@ def test_labels_of_chunks_equal_labels_of_the_whole(
         csv_path = src
     else:
         keep = columns.split(",")
-        rows = list(csv.DictReader(src.open()))
+        with src.open() as fh:
+            rows = list(csv.DictReader(fh))
         csv_path = tmp_path / "labels.csv"
         body = "".join(",".join(r[c] for c in keep) + "\n" for r in rows)
         csv_path.write_text(columns + "\n" + body)
