@@ -6,7 +6,13 @@ from sklearn.linear_model import LogisticRegression
 from sklearn.naive_bayes import GaussianNB
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
-from placelab.models import CalibratedSVC, DBMMClassifier, HMMClassifier, SubsetClassifier
+from placelab.models import (
+    CalibratedSVC,
+    DBMMClassifier,
+    HMMClassifier,
+    LearnedDBMMClassifier,
+    SubsetClassifier,
+)
 
 
 def _bases():
@@ -21,14 +27,25 @@ ESTIMATORS = [
     DBMMClassifier(_bases(), time_slice=0, cv=3, random_state=0),
     DBMMClassifier(_bases(), time_slice=1, cv=3, random_state=0),
     HMMClassifier(_bases(), cv=3, random_state=0),
+    LearnedDBMMClassifier(_bases(), decision="argmax", cv=3, random_state=0),
+    LearnedDBMMClassifier(_bases(), transitions="none", cv=3, random_state=0),
 ]
 
 
 def expected_failed_checks(estimator) -> dict[str, str]:
     """Checks that contradict a temporal model by design (documented in docs/models.md)."""
-    temporal = isinstance(estimator, HMMClassifier) or (
-        isinstance(estimator, DBMMClassifier) and estimator.time_slice > 0
+    temporal = (
+        isinstance(estimator, HMMClassifier)
+        or (isinstance(estimator, DBMMClassifier) and estimator.time_slice > 0)
+        or (isinstance(estimator, LearnedDBMMClassifier) and estimator.transitions != "none")
     )
+    if isinstance(estimator, LearnedDBMMClassifier) and estimator.decision == "fbar":
+        # By specification (docs/models.md): predict_proba is the calibrated posterior and
+        # predict adds per-class F-bar offsets, so the two disagree on purpose near ties.
+        return {
+            "check_classifiers_train": "predict adds the F-bar decision offsets to the "
+            "posterior; predict_proba stays calibrated, so their arg-max differ near ties"
+        }
     if not temporal:
         return {}
     why = (

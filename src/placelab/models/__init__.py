@@ -9,8 +9,10 @@ from placelab.models.base import CalibratedSVC, SubsetClassifier, make_mlp, reso
 from placelab.models.dbmm import DBMMClassifier, HMMClassifier, MixtureModel, OnlineFilter
 from placelab.models.errors import ModelError
 from placelab.models.fusion import dynamic_posterior, entropy_weights, hmm_forward, mean_entropy
+from placelab.models.learned import LearnedDBMMClassifier, forward_backward
 from placelab.models.persistence import TRUSTED_TYPES, check_metadata, load_model, save_model
 from placelab.models.presets import MODEL_DESCRIPTIONS, MODEL_NAMES, make_model
+from placelab.models.scoring import RunScorer
 
 __all__ = [
     "MODEL_DESCRIPTIONS",
@@ -19,13 +21,16 @@ __all__ = [
     "CalibratedSVC",
     "DBMMClassifier",
     "HMMClassifier",
+    "LearnedDBMMClassifier",
     "MixtureModel",
     "ModelError",
     "OnlineFilter",
+    "RunScorer",
     "SubsetClassifier",
     "check_metadata",
     "dynamic_posterior",
     "entropy_weights",
+    "forward_backward",
     "hmm_forward",
     "load_model",
     "make_mlp",

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
+from sklearn.metrics import accuracy_score
 from sklearn.model_selection import GroupKFold, StratifiedKFold
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted
@@ -25,6 +26,7 @@ from placelab.models.fusion import (
     _hmm_step,
     check_filter_params,
     check_weights,
+    count_transitions,
     dynamic_posterior,
     entropy_weights,
     hmm_forward,
@@ -233,7 +235,18 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
     def predict(self, X: np.ndarray, runs: object = None) -> np.ndarray:
         """Arg-max class (M,) of :meth:`predict_proba`."""
         check_is_fitted(self)
-        return self.classes_[np.argmax(self.predict_proba(X, runs), axis=1)]
+        return self.classes_[self._decide(self.predict_proba(X, runs))]
+
+    def score(
+        self, X: np.ndarray, y: np.ndarray, sample_weight: object = None, runs: object = None
+    ) -> float:
+        """Accuracy of :meth:`predict` with the rows' ``runs`` (M,) (None: one run in row
+        order); with metadata routing a grid search passes each test fold's runs here."""
+        return float(accuracy_score(y, self.predict(X, runs), sample_weight=sample_weight))
+
+    def _decide(self, proba: np.ndarray) -> np.ndarray:
+        """Class indices of posteriors (..., K); the arg-max (the learned DBMM adds offsets)."""
+        return np.argmax(proba, axis=-1)
 
     def online(self) -> OnlineFilter:
         """A causal filter that takes one scan's features at a time (same numbers as batch)."""
@@ -356,7 +369,38 @@ class DBMMClassifier(MixtureModel):
         return out
 
 
-class HMMClassifier(MixtureModel):
+class ForwardFilterModel(MixtureModel):
+    """A mixture filtered by a forward recursion ``post_t ∝ e_t * (A^T post_{t-1})``,
+    ``post_0 ∝ e_0 * startprob_``: the common temporal part of :class:`HMMClassifier` and the
+    learned DBMM. Subclasses set ``transmat_``, ``startprob_`` and define ``_emission``."""
+
+    transmat_: np.ndarray
+    startprob_: np.ndarray
+
+    def _emission(self, mixture: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _filter(self, mixture: np.ndarray, codes: np.ndarray) -> np.ndarray:
+        return hmm_forward(self._emission(mixture), self.transmat_, self.startprob_, codes)
+
+    def _new_state(self) -> dict[str, Any]:
+        return {
+            "prev": np.zeros(len(self.classes_)),
+            "first": True,
+            "log_init": np.log(np.maximum(self.startprob_, 1e-12)),
+            "transmat": np.ascontiguousarray(self.transmat_, dtype=np.float64),
+        }
+
+    def _step(self, state: dict[str, Any], mixture_t: np.ndarray) -> np.ndarray:
+        out = np.empty(mixture_t.shape[0])
+        emit = np.ascontiguousarray(self._emission(mixture_t[None, :])[0])
+        _hmm_step(emit, state["log_init"], state["transmat"], state["prev"], state["first"], out)
+        state["prev"] = out
+        state["first"] = False
+        return out
+
+
+class HMMClassifier(ForwardFilterModel):
     """HMM-style forward filter on the static mixture (a baseline beyond the seed paper).
 
     The transition matrix ``transmat_[j, c] = P(c_t = c | c_{t-1} = j)`` is counted from
@@ -405,15 +449,7 @@ class HMMClassifier(MixtureModel):
             raise ModelError(f"transition_smoothing must be >= 0, got {self.transition_smoothing}")
         codes = self._fit_mixture(X, y, runs, X_val)
         y_enc = np.searchsorted(self.classes_, np.asarray(y).ravel())
-        k = len(self.classes_)
-        order = np.argsort(codes, kind="stable")
-        same_run = codes[order][1:] == codes[order][:-1]
-        prev, nxt = y_enc[order][:-1][same_run], y_enc[order][1:][same_run]
-        counts = np.full((k, k), smooth)
-        np.add.at(counts, (prev, nxt), 1.0)
-        totals = counts.sum(axis=1, keepdims=True)
-        # A class never followed by anything (and no smoothing): assume any next class.
-        self.transmat_ = np.where(totals > 0, counts / np.where(totals > 0, totals, 1), 1.0 / k)
+        self.transmat_ = count_transitions(y_enc, codes, len(self.classes_), smooth)
         self.startprob_ = self.class_prior_.copy()
         return self
 
@@ -422,24 +458,6 @@ class HMMClassifier(MixtureModel):
             return mixture / np.maximum(self.class_prior_, 1e-12)
         return mixture
 
-    def _filter(self, mixture: np.ndarray, codes: np.ndarray) -> np.ndarray:
-        return hmm_forward(self._emission(mixture), self.transmat_, self.startprob_, codes)
-
-    def _new_state(self) -> dict[str, Any]:
-        return {
-            "prev": np.zeros(len(self.classes_)),
-            "first": True,
-            "log_init": np.log(np.maximum(self.startprob_, 1e-12)),
-            "transmat": np.ascontiguousarray(self.transmat_, dtype=np.float64),
-        }
-
-    def _step(self, state: dict[str, Any], mixture_t: np.ndarray) -> np.ndarray:
-        out = np.empty(mixture_t.shape[0])
-        emit = np.ascontiguousarray(self._emission(mixture_t[None, :])[0])
-        _hmm_step(emit, state["log_init"], state["transmat"], state["prev"], state["first"], out)
-        state["prev"] = out
-        state["first"] = False
-        return out
 
 
 class OnlineFilter:
@@ -463,20 +481,52 @@ class OnlineFilter:
 
     def update(self, x: np.ndarray) -> np.ndarray:
         """Posterior (K,) after one more scan with features ``x`` (F,) or (1, F)."""
-        row = np.asarray(x, dtype=np.float64)
+        try:
+            row = np.asarray(x, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ModelError(f"update expects one scan's features as numbers: {exc}") from exc
         if row.ndim == 1:
             row = row[None, :]
         n_feat = self.model.n_features_in_
         if row.shape != (1, n_feat):
             raise ModelError(f"update expects one scan's {n_feat} features, got shape {row.shape}")
+        bad = np.flatnonzero(~np.isfinite(row[0]))
+        if bad.size:
+            raise ModelError(
+                f"update got non-finite features at columns {bad[:10].tolist()} (values "
+                f"{row[0, bad[:10]].tolist()}); the filter state is unchanged"
+            )
         return self.update_mixture(self.model.mixture_proba(row)[0])
 
     def update_mixture(self, mixture_t: np.ndarray) -> np.ndarray:
         """Posterior (K,) after one more scan whose static mixture is ``mixture_t`` (K,)."""
-        m = np.ascontiguousarray(mixture_t, dtype=np.float64)
-        if m.shape != (len(self.classes_),):
-            raise ModelError(f"mixture must have shape ({len(self.classes_)},), got {m.shape}")
+        m = check_mixture_row(mixture_t, len(self.classes_))
         post = self.model._step(self._state, m)
         self.n_steps += 1
         self.posterior = post
         return post
+
+    def predict(self) -> Any:
+        """Class of the latest posterior, by the model's decision rule (the learned DBMM's
+        F-bar offsets included; arg-max for the others)."""
+        if self.posterior is None:
+            raise ModelError("predict needs at least one update since the last reset")
+        return self.classes_[int(self.model._decide(self.posterior[None, :])[0])]
+
+
+def check_mixture_row(mixture_t: object, k: int) -> np.ndarray:
+    """One scan's mixture (K,) as contiguous float64, or a :class:`ModelError` naming what was
+    received: wrong shape, NaN/inf, negative entries or an all-zero row (which would poison
+    every later posterior of a filter)."""
+    try:
+        m = np.ascontiguousarray(mixture_t, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ModelError(f"mixture must be {k} numbers, got {mixture_t!r}") from exc
+    if m.shape != (k,):
+        raise ModelError(f"mixture must have shape ({k},), got {m.shape}")
+    if not np.all(np.isfinite(m)) or np.any(m < 0) or m.sum() <= 0:
+        raise ModelError(
+            f"mixture must be {k} finite probabilities >= 0, not all 0, got {m.tolist()}; "
+            f"the filter state is unchanged"
+        )
+    return m

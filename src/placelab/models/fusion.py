@@ -237,6 +237,22 @@ def hmm_forward(
     return out
 
 
+def count_transitions(
+    y_idx: np.ndarray, codes: np.ndarray, k: int, smoothing: float
+) -> np.ndarray:
+    """Row-stochastic transitions (K, K), ``A[j, c] = P(c_t = c | c_{t-1} = j)``, counted over
+    consecutive rows of the same run (``codes``, rows of a run in array order) plus
+    ``smoothing`` pseudo-counts per cell (a symmetric Dirichlet prior on each row)."""
+    order = np.argsort(codes, kind="stable")
+    same = codes[order][1:] == codes[order][:-1]
+    prev, nxt = y_idx[order][:-1][same], y_idx[order][1:][same]
+    counts = np.full((k, k), float(smoothing))
+    np.add.at(counts, (prev, nxt), 1.0)
+    totals = counts.sum(axis=1, keepdims=True)
+    # a class never followed by anything (and no smoothing): any next class
+    return np.where(totals > 0, counts / np.where(totals > 0, totals, 1.0), 1.0 / k)
+
+
 def check_filter_params(time_slice: object, alpha: object) -> tuple[int, float]:
     """Validate T (int >= 0) and alpha (in [0, 1))."""
     if isinstance(time_slice, bool) or not isinstance(time_slice, int | np.integer):

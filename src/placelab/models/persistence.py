@@ -27,6 +27,7 @@ TRUSTED_TYPES: tuple[str, ...] = (
     "placelab.models.base.SubsetClassifier",
     "placelab.models.dbmm.DBMMClassifier",
     "placelab.models.dbmm.HMMClassifier",
+    "placelab.models.learned.LearnedDBMMClassifier",
     "sklearn.calibration._CalibratedClassifier",
     "sklearn.calibration._SigmoidCalibration",
     "sklearn.frozen._frozen.FrozenEstimator",

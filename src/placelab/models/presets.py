@@ -9,6 +9,7 @@ from sklearn.base import BaseEstimator
 from placelab.models.base import CalibratedSVC, SubsetClassifier, make_mlp
 from placelab.models.dbmm import DBMMClassifier, HMMClassifier
 from placelab.models.errors import ModelError
+from placelab.models.learned import LearnedDBMMClassifier
 
 #: What each preset is (shown by ``placelab`` commands and docs/models.md).
 MODEL_DESCRIPTIONS: dict[str, str] = {
@@ -19,6 +20,10 @@ MODEL_DESCRIPTIONS: dict[str, str] = {
     "svm-bp": "single calibrated RBF-SVM on all 50 features (no temporal model)",
     "voting": "soft voting: SVM-B and SVM-P averaged with fixed weights 0.5/0.5 (T=0)",
     "hmm": "HMM forward filter (learned transitions) on the entropy-weighted SVM-B/SVM-P mixture",
+    "dbmm-learned": (
+        "learned DBMM (recommended): SVM-B + SVM-P + SVM-B+P, out-of-fold log-loss weights, "
+        "tempered forward filter with learned transitions, F-bar decision offsets"
+    ),
 }
 MODEL_NAMES: tuple[str, ...] = tuple(MODEL_DESCRIPTIONS)
 
@@ -57,6 +62,14 @@ def make_model(name: str, *, random_state: int | None = None, **params: Any) -> 
             weighting="fixed",
             weights=[0.5, 0.5],
             time_slice=0,
+            random_state=random_state,
+        )
+    elif name == "dbmm-learned":
+        model = LearnedDBMMClassifier(
+            [
+                *_laser_bases(random_state),
+                ("svm_bp", CalibratedSVC(random_state=random_state), "BP"),
+            ],
             random_state=random_state,
         )
     elif name == "hmm":

@@ -1,0 +1,465 @@
+"""The learned DBMM (``../shared/spec/dbmm.md``, "Beyond the seed"): DBMM's structure with every
+part learned out of fold from the training runs.
+
+Structure kept from DBMM: base classifiers on their own feature subsets, a weighted static
+mixture (eq. 1), a causal temporal term that never crosses runs, a posterior per scan. Learned
+instead of fixed by hand, all from the same out-of-fold predictions of the base classifiers
+(each base classifier is fitted k times on folds + once on all rows, as for DBMM's entropies):
+
+1. weights minimising the out-of-fold log loss of the mixture (softmax parametrisation);
+2. a forward filter ``post_t ∝ l_t^tau * (A^T post_{t-1})`` with the mixture as a scaled
+   likelihood ``l_t = m_t / prior``, transitions ``A`` counted from the training label
+   sequences with Dirichlet smoothing, and a tempering exponent ``tau`` in (0, 1] that minimises
+   the log loss of the filtered out-of-fold posteriors (consecutive scans are strongly
+   correlated, so the raw product of likelihoods is overconfident);
+3. per-class additive offsets on the log posterior, tuned on the filtered out-of-fold
+   posteriors to maximise the average F-measure, applied by ``predict`` only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from joblib import Parallel, delayed
+from numba import njit
+from scipy.optimize import minimize, minimize_scalar
+from sklearn.model_selection import GroupKFold
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted
+
+from placelab.models.base import check_data, resolve_subset
+from placelab.models.dbmm import EstimatorSpec, ForwardFilterModel, _fit_one, _fold_proba
+from placelab.models.errors import ModelError
+from placelab.models.fusion import (
+    PROB_FLOOR,
+    _check_mixture,
+    by_run,
+    check_weights,
+    count_transitions,
+    entropy_weights,
+    hmm_forward,
+    mean_entropy,
+    mix,
+    run_codes,
+)
+
+LEARNED_WEIGHTINGS = ("logloss", "entropy", "uniform", "fixed")
+TRANSITIONS = ("learned", "none")
+DECISIONS = ("fbar", "argmax")
+
+#: Offsets tried per class by the coordinate search of the F-bar decision (log units).
+OFFSET_GRID = np.linspace(-4.0, 4.0, 41)
+
+
+# ---- the parts, on plain arrays (tested without classifiers) ----------------------------------
+def logloss_weights(probas: Sequence[np.ndarray], y_idx: np.ndarray) -> np.ndarray:
+    """Simplex weights (n,) minimising ``mean_t -log sum_i w_i p_i(y_t | x_t)``.
+
+    ``probas``: n arrays (M, K) of out-of-fold probabilities, ``y_idx`` (M,) true class indices.
+    Softmax parametrisation (``w = softmax(theta)``, theta_0 fixed at 0), L-BFGS on the
+    analytic gradient; the log loss of a mixture is convex in ``w``, so the optimum is global.
+    """
+    n = len(probas)
+    if n == 1:
+        return np.ones(1)
+    # p_true[t, i] = p_i(y_t | x_t)
+    p_true = np.stack([p[np.arange(y_idx.size), y_idx] for p in probas], axis=1)
+
+    def loss(theta_free: np.ndarray) -> tuple[float, np.ndarray]:
+        theta = np.concatenate([[0.0], theta_free])
+        w = np.exp(theta - theta.max())
+        w /= w.sum()
+        q = np.maximum(p_true @ w, PROB_FLOOR)
+        value = float(-np.mean(np.log(q)))
+        # d/dw_i = -mean p_i / q; chain rule through the softmax
+        g_w = -np.mean(p_true / q[:, None], axis=0)
+        g_theta = w * (g_w - np.dot(w, g_w))
+        return value, g_theta[1:]
+
+    res = minimize(loss, np.zeros(n - 1), jac=True, method="L-BFGS-B")
+    theta = np.concatenate([[0.0], res.x])
+    w = np.exp(theta - theta.max())
+    return w / w.sum()
+
+
+def static_transitions(prior: np.ndarray) -> np.ndarray:
+    """The "no temporal term" transition matrix: every row is ``prior``, so ``A^T post = prior``
+    and the filter returns the mixture itself (``(m / prior) * prior``)."""
+    return np.tile(np.asarray(prior, dtype=np.float64), (prior.size, 1))
+
+
+def scaled_likelihood(mixture: np.ndarray, prior: np.ndarray, tau: float) -> np.ndarray:
+    """``(m / prior) ** tau`` (M, K): the mixture as a tempered scaled likelihood."""
+    return (mixture / np.maximum(prior, PROB_FLOOR)) ** tau
+
+
+def macro_f(y_idx: np.ndarray, pred: np.ndarray, k: int) -> float:
+    """Average F-measure (fraction, not percent) over the classes present in ``y_idx``."""
+    tp = np.bincount(y_idx[pred == y_idx], minlength=k).astype(np.float64)
+    n_true = np.bincount(y_idx, minlength=k).astype(np.float64)
+    n_pred = np.bincount(pred, minlength=k).astype(np.float64)
+    present = n_true > 0
+    denom = n_true + n_pred
+    f = np.where(denom > 0, 2.0 * tp / np.where(denom > 0, denom, 1.0), 0.0)
+    return float(f[present].mean())
+
+
+def fbar_offsets(
+    proba: np.ndarray, y_idx: np.ndarray, n_passes: int = 3, grid: np.ndarray = OFFSET_GRID
+) -> np.ndarray:
+    """Per-class additive offsets (K,) on ``log proba`` maximising the average F-measure of
+    ``argmax(log proba + offsets)`` against ``y_idx``: coordinate search over ``grid``, a few
+    passes, ties kept at the smaller ``|offset|`` (no change without a gain)."""
+    k = proba.shape[1]
+    logp = np.log(np.maximum(proba, 1e-300))
+    b = np.zeros(k)
+    best = macro_f(y_idx, np.argmax(logp, axis=1), k)
+    order = np.argsort(np.abs(grid), kind="stable")
+    for _ in range(n_passes):
+        changed = False
+        for c in range(k):
+            for v in grid[order]:
+                if v == b[c]:
+                    continue
+                trial = b.copy()
+                trial[c] = v
+                f = macro_f(y_idx, np.argmax(logp + trial, axis=1), k)
+                if f > best + 1e-12:
+                    best, b, changed = f, trial, True
+        if not changed:
+            break
+    return b
+
+
+@njit(cache=True)
+def _backward(emission, transmat, starts):  # pragma: no cover
+    """Normalised backward messages (M, K) of the forward-backward smoother, per run."""
+    m, k_cls = emission.shape
+    beta = np.empty((m, k_cls))
+    for t in range(m - 1, -1, -1):
+        last = t == m - 1 or starts[t + 1]
+        if last:
+            for c in range(k_cls):
+                beta[t, c] = 1.0
+            continue
+        total = 0.0
+        for j in range(k_cls):
+            acc = 0.0
+            for c in range(k_cls):
+                acc += transmat[j, c] * max(emission[t + 1, c], 1e-12) * beta[t + 1, c]
+            beta[t, j] = acc
+            total += acc
+        for j in range(k_cls):
+            beta[t, j] /= total
+    return beta
+
+
+def forward_backward(
+    emission: np.ndarray, transmat: np.ndarray, init: np.ndarray, runs: object = None
+) -> np.ndarray:
+    """Smoothed (non-causal) posteriors (M, K): ``P(c_t | all scans of the run)``, the forward
+    filter of :func:`hmm_forward` times the normalised backward messages, per run."""
+    forward = hmm_forward(emission, transmat, init, runs)
+    e = _check_mixture(emission)
+    codes = run_codes(runs, e.shape[0])
+    order, starts = by_run(codes)
+    beta = _backward(np.ascontiguousarray(e[order]), np.ascontiguousarray(transmat), starts)
+    out = np.empty_like(beta)
+    out[order] = beta
+    post = forward * out
+    return post / post.sum(axis=1, keepdims=True)
+
+
+def oof_groups(codes: np.ndarray, n_folds: int) -> np.ndarray:
+    """Groups (M,) for the out-of-fold split: the runs, or, with fewer runs than folds, each
+    run cut into contiguous blocks so that there are >= ``n_folds`` groups. Held-out data then
+    keep their time order (the filter runs over each held-out block as over a run), unlike a
+    shuffled split of one run."""
+    n_runs = int(codes.max()) + 1
+    if n_runs >= n_folds:
+        return codes.copy()
+    per_run = int(np.ceil(n_folds / n_runs))
+    groups = np.empty_like(codes)
+    for r in range(n_runs):
+        rows = np.flatnonzero(codes == r)
+        block = (np.arange(rows.size) * per_run) // max(rows.size, 1)
+        groups[rows] = r * per_run + block
+    return groups
+
+
+# ---- the estimator -----------------------------------------------------------------------------
+class LearnedDBMMClassifier(ForwardFilterModel):
+    """DBMM with learned weights, a learned transition-aware filter and an F-bar decision.
+
+    Parameters
+    ----------
+    estimators:
+        ``[(name, estimator, feature_subset), ...]`` as for :class:`DBMMClassifier` (the
+        base set; the preset uses SVM-B, SVM-P and SVM-B+P).
+    weighting:
+        ``"logloss"`` (default: weights minimising the out-of-fold log loss of the mixture),
+        ``"entropy"`` (DBMM's eq. 4/5 on the same out-of-fold probabilities), ``"uniform"``
+        or ``"fixed"`` (``weights``).
+    weights:
+        The n weights for ``"fixed"``.
+    transitions:
+        ``"learned"`` (default): forward filter ``post_t ∝ (m_t / prior)^tau * (A^T
+        post_{t-1})``, ``post_0 ∝ (m_0 / prior)^tau * prior``, with ``A`` counted from
+        consecutive training labels within runs; ``"none"``: no temporal term (the posterior
+        is the static mixture).
+    transition_smoothing:
+        Dirichlet pseudo-count added to every cell of the transition counts (>= 0).
+    tempering:
+        ``"learned"`` (default): exponent tau in [0.02, 1] minimising the log loss of the
+        filtered out-of-fold posteriors; a number in (0, 1] fixes tau (1: no tempering).
+        Unused with ``transitions="none"``.
+    decision:
+        ``"fbar"`` (default): ``predict`` takes ``argmax(log post + offsets_)`` with per-class
+        offsets tuned on the filtered out-of-fold posteriors for the average F-measure;
+        ``"argmax"``: plain arg-max. ``predict_proba`` never includes the offsets.
+    cv:
+        Out-of-fold folds (int >= 2) or a splitter (``split(X, y, groups=runs)``). With an int,
+        ``GroupKFold`` over the runs, or over contiguous blocks of the runs when there are fewer
+        runs than folds (one run is cut into ``cv`` blocks in time order).
+    random_state:
+        Accepted for the common interface (the folds are deterministic); base classifiers
+        carry their own seeds.
+    n_jobs:
+        joblib workers for the base fits and the folds.
+
+    Attributes
+    ----------
+    classes_, weights_ (n,), entropies_ (n,) mean out-of-fold entropies (nats), estimators_,
+    named_estimators_, feature_indices_, class_prior_ (K,), transmat_ (K, K), startprob_ (K,),
+    tau_ (float), offsets_ (K,) log-space decision offsets (zeros with ``decision="argmax"``),
+    oof_scores_ dict of out-of-fold figures (log loss of the mixture and of the filter, F-bar
+    of the filter with arg-max and with the offsets).
+    """
+
+    _own_params = (
+        "weighting", "weights", "transitions", "transition_smoothing", "tempering", "decision",
+        "cv", "random_state", "n_jobs",
+    )  # fmt: skip
+
+    def __init__(
+        self,
+        estimators: Sequence[EstimatorSpec],
+        *,
+        weighting: str = "logloss",
+        weights: Sequence[float] | None = None,
+        transitions: str = "learned",
+        transition_smoothing: float = 1.0,
+        tempering: str | float = "learned",
+        decision: str = "fbar",
+        cv: int | Any = 5,
+        random_state: int | None = None,
+        n_jobs: int | None = None,
+    ) -> None:
+        self.estimators = estimators
+        self.weighting = weighting
+        self.weights = weights
+        self.transitions = transitions
+        self.transition_smoothing = transition_smoothing
+        self.tempering = tempering
+        self.decision = decision
+        self.cv = cv
+        self.random_state = random_state
+        self.n_jobs = n_jobs
+
+    # ---- validation ------------------------------------------------------------------------
+    def _check_params(self) -> None:
+        if self.weighting not in LEARNED_WEIGHTINGS:
+            raise ModelError(
+                f"weighting must be one of {LEARNED_WEIGHTINGS}, got {self.weighting!r}"
+            )
+        if self.weighting != "fixed" and self.weights is not None:
+            raise ModelError(f'weights are only used with weighting="fixed", got {self.weights!r}')
+        if self.transitions not in TRANSITIONS:
+            raise ModelError(f"transitions must be one of {TRANSITIONS}, got {self.transitions!r}")
+        if self.decision not in DECISIONS:
+            raise ModelError(f"decision must be one of {DECISIONS}, got {self.decision!r}")
+        s = self.transition_smoothing
+        if isinstance(s, bool) or not isinstance(s, int | float) or not np.isfinite(s) or s < 0:
+            raise ModelError(f"transition_smoothing must be a number >= 0, got {s!r}")
+        t = self.tempering
+        if t != "learned" and (
+            isinstance(t, bool) or not isinstance(t, int | float) or not 0.0 < float(t) <= 1.0
+        ):
+            raise ModelError(f'tempering must be "learned" or a number in (0, 1], got {t!r}')
+
+    def _folds(self, X: np.ndarray, y: np.ndarray, codes: np.ndarray) -> tuple[list, np.ndarray]:
+        """Out-of-fold splits and the pseudo-run of every row for filtering held-out data."""
+        cv = self.cv
+        if hasattr(cv, "split"):
+            return list(cv.split(X, y, codes)), codes
+        if isinstance(cv, bool) or not isinstance(cv, int | np.integer) or cv < 2:
+            raise ModelError(f"cv must be an int >= 2 or a CV splitter, got {cv!r}")
+        groups = oof_groups(codes, int(cv))
+        n_groups = int(np.unique(groups).size)
+        if n_groups < 2:
+            raise ModelError(
+                f"out-of-fold learning needs at least 2 rows to split into folds, got "
+                f"{X.shape[0]} rows"
+            )
+        return list(GroupKFold(n_splits=int(min(cv, n_groups))).split(X, y, groups)), groups
+
+    # ---- fitting ---------------------------------------------------------------------------
+    def fit(self, X: np.ndarray, y: np.ndarray, runs: object = None) -> LearnedDBMMClassifier:
+        """Fit on X (M, F), labels y (M,) and the run of each row ``runs`` (M,) (None: one run
+        in row order). Each base classifier is fitted once per fold and once on all rows."""
+        self._check_params()
+        specs = self._check_estimators()
+        X, y = check_data(self, X, y)
+        check_classification_targets(y)
+        self.classes_ = np.unique(y)
+        k = len(self.classes_)
+        if k < 2:
+            raise ModelError(f"{type(self).__name__} needs >= 2 classes in y, got 1 class")
+        y_idx = np.searchsorted(self.classes_, y)
+        codes = run_codes(runs, X.shape[0])
+        idx = [resolve_subset(subset, X.shape[1]) for _, _, subset in specs]
+        splits, groups = self._folds(X, y, codes)
+        parallel = Parallel(n_jobs=self.n_jobs)
+        full = [
+            delayed(_fit_one)(est, X[:, ix], y) for (_, est, _), ix in zip(specs, idx, strict=True)
+        ]
+        folds = [
+            delayed(_fold_proba)(est, X[tr][:, ix], y[tr], X[te][:, ix], self.classes_)
+            for (_, est, _), ix in zip(specs, idx, strict=True)
+            for tr, te in splits
+        ]
+        results = parallel(full + folds)
+        n = len(specs)
+        fitted, fold_probas = results[:n], results[n:]
+        oof = []
+        for i in range(n):
+            p = np.zeros((X.shape[0], k))
+            for (_, te), q in zip(
+                splits, fold_probas[i * len(splits) : (i + 1) * len(splits)], strict=True
+            ):
+                p[te] = q
+            oof.append(p)
+        self.estimators_ = list(fitted)
+        self.names_ = [s[0] for s in specs]
+        self.named_estimators_ = dict(zip(self.names_, self.estimators_, strict=True))
+        self.feature_indices_ = dict(zip(self.names_, idx, strict=True))
+        counts = np.bincount(y_idx, minlength=k)
+        self.class_prior_ = counts / counts.sum()
+        self.startprob_ = self.class_prior_.copy()
+        self._learn(oof, y_idx, codes, splits, groups)
+        return self
+
+    def _learn(
+        self,
+        oof: list[np.ndarray],
+        y_idx: np.ndarray,
+        codes: np.ndarray,
+        splits: list,
+        groups: np.ndarray,
+    ) -> None:
+        """Weights, transitions, tempering and offsets from the out-of-fold probabilities."""
+        k = len(self.classes_)
+        n = len(oof)
+        self.entropies_ = np.array([mean_entropy(p) for p in oof])
+        if self.weighting == "logloss":
+            self.weights_ = logloss_weights(oof, y_idx)
+        elif self.weighting == "entropy":
+            self.weights_ = entropy_weights(self.entropies_)
+        elif self.weighting == "fixed":
+            self.weights_ = check_weights(self.weights, n)
+        else:
+            self.weights_ = np.full(n, 1.0 / n)
+        m_oof = mix(oof, self.weights_)
+        smooth = float(self.transition_smoothing)
+        if self.transitions == "learned":
+            self.transmat_ = count_transitions(y_idx, codes, k, smooth)
+        else:
+            self.transmat_ = static_transitions(self.class_prior_)
+        # Filtered out-of-fold posteriors for a given tau: each held-out block is filtered as
+        # a run, with transitions counted on the training part of its fold only.
+        fold_trans = []
+        for tr, _ in splits:
+            if self.transitions == "learned":
+                fold_trans.append(count_transitions(y_idx[tr], groups[tr], k, smooth))
+            else:
+                fold_trans.append(self.transmat_)
+
+        def filtered(tau: float) -> np.ndarray:
+            post = np.zeros_like(m_oof)
+            emit = scaled_likelihood(m_oof, self.class_prior_, tau)
+            for (_, te), trans in zip(splits, fold_trans, strict=True):
+                post[te] = hmm_forward(emit[te], trans, self.startprob_, groups[te])
+            return post
+
+        def nll(p: np.ndarray) -> float:
+            return float(-np.mean(np.log(np.maximum(p[np.arange(y_idx.size), y_idx], PROB_FLOOR))))
+
+        if self.transitions == "none":
+            self.tau_ = 1.0
+        elif self.tempering == "learned":
+            res = minimize_scalar(
+                lambda t: nll(filtered(float(t))), bounds=(0.02, 1.0), method="bounded",
+                options={"xatol": 1e-3},
+            )  # fmt: skip
+            self.tau_ = float(res.x)
+        else:
+            self.tau_ = float(self.tempering)
+        post = filtered(self.tau_)
+        if self.decision == "fbar":
+            self.offsets_ = fbar_offsets(post, y_idx)
+        else:
+            self.offsets_ = np.zeros(k)
+        logp = np.log(np.maximum(post, 1e-300))
+        self.oof_scores_ = {
+            "mixture_logloss": nll(m_oof),
+            "filter_logloss": nll(post),
+            "fbar_argmax": 100.0 * macro_f(y_idx, np.argmax(logp, axis=1), k),
+            "fbar_offsets": 100.0 * macro_f(y_idx, np.argmax(logp + self.offsets_, axis=1), k),
+        }
+
+    # ---- outputs ---------------------------------------------------------------------------
+    def _emission(self, mixture: np.ndarray) -> np.ndarray:
+        return scaled_likelihood(mixture, self.class_prior_, self.tau_)
+
+    def predict_proba(
+        self, X: np.ndarray, runs: object = None, *, smooth: bool = False
+    ) -> np.ndarray:
+        """Calibrated posterior (M, K) of every row, without the decision offsets; ``runs``
+        (M,) gives each row's run (None: one run in row order).
+
+        Default: the causal forward filter (row t depends only on rows <= t of its run; what
+        the online filter gives). ``smooth=True``: the NON-causal forward-backward smoother,
+        each row conditioned on its whole run, for offline labelling of recorded logs only.
+        """
+        m = self.mixture_proba(X)
+        codes = run_codes(runs, m.shape[0])
+        if smooth:
+            return forward_backward(self._emission(m), self.transmat_, self.startprob_, codes)
+        return self._filter(m, codes)
+
+    def smooth_proba(self, X: np.ndarray, runs: object = None) -> np.ndarray:
+        """Non-causal smoothed posterior (M, K): ``predict_proba(X, runs, smooth=True)``."""
+        return self.predict_proba(X, runs, smooth=True)
+
+    def _decide(self, proba: np.ndarray) -> np.ndarray:
+        logp = np.log(np.maximum(proba, 1e-300))
+        return np.argmax(logp + self.offsets_, axis=-1)
+
+    def predict(self, X: np.ndarray, runs: object = None, *, smooth: bool = False) -> np.ndarray:
+        """Class (M,) of each row: ``argmax(log predict_proba + offsets_)``; with
+        ``decision="argmax"`` the offsets are zero (plain arg-max)."""
+        check_is_fitted(self)
+        return self.classes_[self._decide(self.predict_proba(X, runs, smooth=smooth))]
+
+
+__all__ = [
+    "LearnedDBMMClassifier",
+    "count_transitions",
+    "fbar_offsets",
+    "forward_backward",
+    "logloss_weights",
+    "macro_f",
+    "oof_groups",
+]
