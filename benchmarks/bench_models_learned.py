@@ -16,7 +16,7 @@ Every choice (base set, parts) is made on the training runs' out-of-fold figures
 model reports (``oof_scores_``); test figures are printed, never used to choose.
 
 To keep the cost at one fit per training set, one learned DBMM with every candidate base
-classifier (SVM-B, SVM-P, SVM-B+P, gradient boosting on all 50) is fitted, and every variant
+classifier (SVM-B, SVM-P, SVM-B+P) is fitted, and every variant
 (base subsets, each learned part off) is re-learned from its out-of-fold predictions with the
 same code path as ``fit`` (``_learn``). The single SVMs are the fitted base classifiers (the
 same ``CalibratedSVC(random_state=0)`` on the same columns as the ``svm-*`` presets); ``dbmm``
@@ -34,7 +34,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from sklearn.ensemble import HistGradientBoostingClassifier
 
 from placelab.features import FeatureConfig, extract_features
 from placelab.models import HMMClassifier, LearnedDBMMClassifier, make_model
@@ -49,13 +48,10 @@ ALL_BASES = [
     ("svm_b", "B"),
     ("svm_p", "P"),
     ("svm_bp", "BP"),
-    ("hgb", None),
 ]
 BASE_SETS = {
     "B+P": ["svm_b", "svm_p"],
     "B+P+BP": ["svm_b", "svm_p", "svm_bp"],
-    "B+P+HGB": ["svm_b", "svm_p", "hgb"],
-    "B+P+BP+HGB": ["svm_b", "svm_p", "svm_bp", "hgb"],
 }
 ABLATIONS = {
     "full": {},
@@ -67,9 +63,7 @@ ABLATIONS = {
 }
 
 
-def _base_estimator(name: str):
-    if name == "hgb":
-        return HistGradientBoostingClassifier(random_state=0)
+def _base_estimator(name: str) -> CalibratedSVC:
     return CalibratedSVC(random_state=0)
 
 
@@ -187,7 +181,7 @@ def fit_all(X, y, runs):
 def evaluate(full, out, variants, X, y, runs) -> dict[str, tuple[float, float]]:
     res = {}
     base = full.base_proba(X)
-    for n in ("svm_b", "svm_p", "svm_bp", "hgb"):
+    for n in full.names_:
         res[n.replace("_", "-")] = score(y, full.classes_[np.argmax(base[n], axis=1)])
     for n, m in out.items():
         res[n] = score(y, m.predict(X, runs))
@@ -209,9 +203,8 @@ def report(tag: str, train, tests: dict) -> None:
     full, out, variants, chosen, times = fit_all(X, y, runs)
     print(f"\n=== {tag}: {int((y != '').sum())} training scans; fit s {times}; "
           f"({time.perf_counter() - t0:.0f} s incl. variants)")  # fmt: skip
-    for b in BASE_SETS:
-        v = variants[(b, "full")]
-        print(f"  oof {b:>11}: w={np.round(v.weights_, 3).tolist()} tau={v.tau_:.3f} "
+    for (b, a), v in variants.items():
+        print(f"  oof {b:>7} {a:<17}: w={np.round(v.weights_, 3).tolist()} tau={v.tau_:.3f} "
               f"offsets={np.round(v.offsets_, 2).tolist()} "
               f"{ {k: round(s, 3) for k, s in v.oof_scores_.items()} }")  # fmt: skip
     print(f"  chosen base set (out-of-fold F-bar): {chosen}")
