@@ -56,6 +56,11 @@ def main() -> None:
         action="store_true",
         help="time only the calibrated SVM on B (the unit of DBMM's fit cost)",
     )
+    ap.add_argument(
+        "--learned",
+        action="store_true",
+        help="also fit dbmm-learned on the same data and print its fit time against DBMM's",
+    )
     args = ap.parse_args()
     sizes = [n for n in args.sizes if args.max_n is None or n <= args.max_n]
     print(f"cores: {os.cpu_count()}, load average: {os.getloadavg()[0]:.1f}")
@@ -80,6 +85,15 @@ def main() -> None:
             continue
         model = make_model("dbmm", random_state=0, cv=args.cv)
         t_fit, _ = timed(model.fit, X, y, runs)
+        if args.learned:
+            learned = make_model("dbmm-learned", random_state=0, cv=args.cv)
+            t_learned, _ = timed(learned.fit, X, y, runs)
+            acc_l = float(np.mean(learned.predict(Xt, rt) == yt))
+            print(
+                f"{n:>8} dbmm-learned fit {t_learned:.1f} s = {t_learned / t_fit:.2f} x DBMM "
+                f"({t_fit:.1f} s), acc {acc_l:.3f}  load {os.getloadavg()[0]:.1f}",
+                flush=True,
+            )
         t_pred, post = timed(model.predict_proba, Xt, rt)
         acc_dbmm = float(np.mean(model.classes_[post.argmax(axis=1)] == yt))
         acc_svm = float(np.mean(svm.predict(Xt[:, :39]) == yt))

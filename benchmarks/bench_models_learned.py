@@ -59,6 +59,7 @@ ABLATIONS = {
     "weights=uniform": {"weighting": "uniform"},
     "transitions=none": {"transitions": "none"},
     "tempering=1": {"tempering": 1.0},
+    "tempering=logloss": {"tempering": "logloss"},
     "decision=argmax": {"decision": "argmax"},
 }
 

@@ -162,6 +162,15 @@ def test_switches_turn_each_part_off() -> None:
     assert fixed.tau_ == 0.5
 
 
+def test_tempering_criteria_optimise_what_they_say() -> None:
+    X, y, runs = markov_runs(n_runs=4, length=150, noise=2.5)
+    by_f = learned(tempering="fbar").fit(X, y, runs)
+    by_ll = learned(tempering="logloss").fit(X, y, runs)
+    assert by_f.tau_ in np.round(np.arange(0.1, 1.01, 0.1), 2)
+    assert by_ll.oof_scores_["filter_logloss"] <= by_f.oof_scores_["filter_logloss"] + 1e-4
+    assert by_f.oof_scores_["fbar_offsets"] >= by_ll.oof_scores_["fbar_offsets"] - 1e-9
+
+
 @pytest.mark.parametrize(
     "params, match",
     [

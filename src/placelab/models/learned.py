@@ -48,6 +48,10 @@ from placelab.models.fusion import (
 LEARNED_WEIGHTINGS = ("logloss", "entropy", "uniform", "fixed")
 TRANSITIONS = ("learned", "none")
 DECISIONS = ("fbar", "argmax")
+TEMPERINGS = ("fbar", "logloss")
+
+#: Exponents tried by ``tempering="fbar"``.
+TAU_GRID = np.round(np.arange(0.1, 1.01, 0.1), 2)
 
 #: Offsets tried per class by the coordinate search of the F-bar decision (log units).
 OFFSET_GRID = np.linspace(-4.0, 4.0, 41)
@@ -212,9 +216,11 @@ class LearnedDBMMClassifier(ForwardFilterModel):
     transition_smoothing:
         Dirichlet pseudo-count added to every cell of the transition counts (>= 0).
     tempering:
-        ``"learned"`` (default): exponent tau in [0.02, 1] minimising the log loss of the
-        filtered out-of-fold posteriors; a number in (0, 1] fixes tau (1: no tempering).
-        Unused with ``transitions="none"``.
+        How the likelihood exponent tau is learned from the filtered out-of-fold posteriors:
+        ``"fbar"`` (default): tau in {0.1, 0.2, ..., 1} with the best average F-measure after
+        the decision (offsets tuned for each tau); ``"logloss"``: tau in [0.02, 1] minimising
+        their log loss (best calibrated posteriors); a number in (0, 1] fixes tau (1: no
+        tempering). Unused with ``transitions="none"``.
     decision:
         ``"fbar"`` (default): ``predict`` takes ``argmax(log post + offsets_)`` with per-class
         offsets tuned on the filtered out-of-fold posteriors for the average F-measure;
@@ -251,7 +257,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         weights: Sequence[float] | None = None,
         transitions: str = "learned",
         transition_smoothing: float = 1.0,
-        tempering: str | float = "learned",
+        tempering: str | float = "fbar",
         decision: str = "fbar",
         cv: int | Any = 5,
         random_state: int | None = None,
@@ -284,10 +290,12 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         if isinstance(s, bool) or not isinstance(s, int | float) or not np.isfinite(s) or s < 0:
             raise ModelError(f"transition_smoothing must be a number >= 0, got {s!r}")
         t = self.tempering
-        if t != "learned" and (
+        if t not in TEMPERINGS and (
             isinstance(t, bool) or not isinstance(t, int | float) or not 0.0 < float(t) <= 1.0
         ):
-            raise ModelError(f'tempering must be "learned" or a number in (0, 1], got {t!r}')
+            raise ModelError(
+                f"tempering must be one of {TEMPERINGS} or a number in (0, 1], got {t!r}"
+            )
 
     def _folds(self, X: np.ndarray, y: np.ndarray, codes: np.ndarray) -> tuple[list, np.ndarray]:
         """Out-of-fold splits and the pseudo-run of every row for filtering held-out data."""
@@ -398,7 +406,17 @@ class LearnedDBMMClassifier(ForwardFilterModel):
 
         if self.transitions == "none":
             self.tau_ = 1.0
-        elif self.tempering == "learned":
+        elif self.tempering == "fbar":
+            # the exponent whose filtered out-of-fold posteriors, after their own offsets (or
+            # arg-max), give the best F-bar; ties keep the larger tau (less tempering)
+            best = -1.0
+            for tau in TAU_GRID[::-1]:
+                p = filtered(float(tau))
+                off = fbar_offsets(p, y_idx) if self.decision == "fbar" else np.zeros(k)
+                f = macro_f(y_idx, np.argmax(np.log(np.maximum(p, 1e-300)) + off, axis=1), k)
+                if f > best + 1e-12:
+                    best, self.tau_ = f, float(tau)
+        elif self.tempering == "logloss":
             res = minimize_scalar(
                 lambda t: nll(filtered(float(t))), bounds=(0.02, 1.0), method="bounded",
                 options={"xatol": 1e-3},
