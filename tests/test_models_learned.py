@@ -133,7 +133,7 @@ def test_fit_learns_every_part_and_outputs_are_consistent() -> None:
         pred, model.classes_[np.argmax(np.log(post) + model.offsets_, axis=1)]
     )
     assert set(model.oof_scores_) == {
-        "mixture_logloss", "filter_logloss", "fbar_argmax", "fbar_offsets",
+        "mixture_logloss", "filter_logloss", "fbar_argmax", "fbar_offsets", "rows_scored",
     }  # fmt: skip
     assert model.oof_scores_["fbar_offsets"] >= model.oof_scores_["fbar_argmax"]
     # the filter helps on sticky runs: out of fold and on new data
@@ -197,6 +197,17 @@ def test_out_of_fold_posteriors_come_from_filtered_held_out_blocks() -> None:
     b = learned().fit(X, y)
     assert a.tau_ == b.tau_ and np.array_equal(a.offsets_, b.offsets_)  # deterministic
     assert a.oof_scores_["filter_logloss"] < a.oof_scores_["mixture_logloss"]
+
+
+def test_rows_of_a_class_missing_from_their_training_fold_are_not_scored() -> None:
+    X, y, _ = markov_runs(n_runs=1, length=400)
+    y = y.copy()
+    y[:40] = 3  # class 3 only in the first block: its fold never saw it
+    X = X.copy()
+    X[:40] += 1.0
+    model = learned(cv=5).fit(X, y)
+    assert model.oof_scores_["rows_scored"] == 360
+    assert np.all(np.isfinite(model.offsets_)) and model.oof_scores_["mixture_logloss"] < 5
 
 
 def test_batch_equals_online_and_online_predict_uses_offsets() -> None:

@@ -370,9 +370,19 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         """Weights, transitions, tempering and offsets from the out-of-fold probabilities."""
         k = len(self.classes_)
         n = len(oof)
+        # Rows whose class is absent from the training part of their fold (a hall seen in one
+        # contiguous block only) cannot be predicted by any base classifier; they are filtered
+        # in sequence but left out of every objective, where they would only add a constant
+        # floor to the log loss and hide the offsets' effect on the learnable classes.
+        ok = np.ones(y_idx.size, dtype=bool)
+        for tr, te in splits:
+            ok[te] = np.isin(y_idx[te], np.unique(y_idx[tr]))
+        if not ok.any():
+            ok[:] = True
+        y_ok = y_idx[ok]
         self.entropies_ = np.array([mean_entropy(p) for p in oof])
         if self.weighting == "logloss":
-            self.weights_ = logloss_weights(oof, y_idx)
+            self.weights_ = logloss_weights([p[ok] for p in oof], y_ok)
         elif self.weighting == "entropy":
             self.weights_ = entropy_weights(self.entropies_)
         elif self.weighting == "fixed":
@@ -402,7 +412,8 @@ class LearnedDBMMClassifier(ForwardFilterModel):
             return post
 
         def nll(p: np.ndarray) -> float:
-            return float(-np.mean(np.log(np.maximum(p[np.arange(y_idx.size), y_idx], PROB_FLOOR))))
+            q = p[ok][np.arange(y_ok.size), y_ok]
+            return float(-np.mean(np.log(np.maximum(q, PROB_FLOOR))))
 
         if self.transitions == "none":
             self.tau_ = 1.0
@@ -411,9 +422,9 @@ class LearnedDBMMClassifier(ForwardFilterModel):
             # arg-max), give the best F-bar; ties keep the larger tau (less tempering)
             best = -1.0
             for tau in TAU_GRID[::-1]:
-                p = filtered(float(tau))
-                off = fbar_offsets(p, y_idx) if self.decision == "fbar" else np.zeros(k)
-                f = macro_f(y_idx, np.argmax(np.log(np.maximum(p, 1e-300)) + off, axis=1), k)
+                p = filtered(float(tau))[ok]
+                off = fbar_offsets(p, y_ok) if self.decision == "fbar" else np.zeros(k)
+                f = macro_f(y_ok, np.argmax(np.log(np.maximum(p, 1e-300)) + off, axis=1), k)
                 if f > best + 1e-12:
                     best, self.tau_ = f, float(tau)
         elif self.tempering == "logloss":
@@ -426,15 +437,16 @@ class LearnedDBMMClassifier(ForwardFilterModel):
             self.tau_ = float(self.tempering)
         post = filtered(self.tau_)
         if self.decision == "fbar":
-            self.offsets_ = fbar_offsets(post, y_idx)
+            self.offsets_ = fbar_offsets(post[ok], y_ok)
         else:
             self.offsets_ = np.zeros(k)
-        logp = np.log(np.maximum(post, 1e-300))
+        logp = np.log(np.maximum(post[ok], 1e-300))
         self.oof_scores_ = {
             "mixture_logloss": nll(m_oof),
             "filter_logloss": nll(post),
-            "fbar_argmax": 100.0 * macro_f(y_idx, np.argmax(logp, axis=1), k),
-            "fbar_offsets": 100.0 * macro_f(y_idx, np.argmax(logp + self.offsets_, axis=1), k),
+            "fbar_argmax": 100.0 * macro_f(y_ok, np.argmax(logp, axis=1), k),
+            "fbar_offsets": 100.0 * macro_f(y_ok, np.argmax(logp + self.offsets_, axis=1), k),
+            "rows_scored": float(ok.sum()),
         }
 
     # ---- outputs ---------------------------------------------------------------------------
