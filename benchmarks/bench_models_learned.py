@@ -156,7 +156,7 @@ def fit_all(X, y, runs):
     times = {}
     t = time.perf_counter()
     full = _Capture([(n, _base_estimator(n), sub) for n, sub in ALL_BASES]).fit(X, y, runs)
-    times["learned-4bases"] = time.perf_counter() - t
+    times["dbmm-learned"] = time.perf_counter() - t
     t = time.perf_counter()
     dbmm = make_model("dbmm", random_state=0).fit(X, y, runs)
     times["dbmm"] = time.perf_counter() - t

@@ -81,14 +81,22 @@ def test_macro_f_over_present_classes() -> None:
     assert macro_f(y, np.array([0, 0, 1, 2]), 3) == pytest.approx((1.0 + 2 / 3) / 2)
 
 
-def test_oof_groups_cut_single_runs_into_contiguous_blocks() -> None:
-    codes = np.zeros(10, dtype=np.int64)
-    np.testing.assert_array_equal(oof_groups(codes, 5), [0, 0, 1, 1, 2, 2, 3, 3, 4, 4])
-    two = np.repeat([0, 1], 6)
-    g = oof_groups(two, 5)  # 3 blocks per run
-    assert len(np.unique(g)) == 6 and np.all(np.diff(g) >= 0)
+def test_oof_groups_deal_contiguous_segments_to_the_folds() -> None:
+    codes = np.zeros(20, dtype=np.int64)
+    groups, folds = oof_groups(codes, 5, segments=2)  # 10 segments of 2 rows
+    np.testing.assert_array_equal(groups, np.repeat(np.arange(10), 2))
+    np.testing.assert_array_equal(folds, np.repeat(np.arange(10) % 5, 2))
+    groups, folds = oof_groups(codes, 5, segments=1)  # one contiguous block per fold
+    np.testing.assert_array_equal(folds, np.repeat(np.arange(5), 4))
+    two = np.repeat([0, 1], 10)
+    groups, folds = oof_groups(two, 5, segments=1)
+    assert len(np.unique(groups)) == 10 and set(folds) == set(range(5))
+    assert np.all(np.diff(groups) >= 0)  # segments are contiguous in each run
     many = np.repeat(np.arange(6), 3)
-    np.testing.assert_array_equal(oof_groups(many, 5), many)
+    groups, folds = oof_groups(many, 5)
+    np.testing.assert_array_equal(groups, many)
+    for r in range(6):  # a run is never split between folds
+        assert len(np.unique(folds[many == r])) == 1
 
 
 def test_forward_backward_equals_brute_force() -> None:
@@ -182,6 +190,7 @@ def test_tempering_criteria_optimise_what_they_say() -> None:
         ({"tempering": "auto"}, "tempering"),
         ({"transition_smoothing": -1}, "transition_smoothing"),
         ({"cv": 1}, "cv"),
+        ({"oof_segments": 0}, "oof_segments"),
     ],
 )
 def test_bad_parameters(params, match) -> None:
@@ -205,7 +214,7 @@ def test_rows_of_a_class_missing_from_their_training_fold_are_not_scored() -> No
     y[:40] = 3  # class 3 only in the first block: its fold never saw it
     X = X.copy()
     X[:40] += 1.0
-    model = learned(cv=5).fit(X, y)
+    model = learned(cv=5, oof_segments=1).fit(X, y)
     assert model.oof_scores_["rows_scored"] == 360
     assert np.all(np.isfinite(model.offsets_)) and model.oof_scores_["mixture_logloss"] < 5
 

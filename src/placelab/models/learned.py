@@ -176,21 +176,37 @@ def forward_backward(
     return post / post.sum(axis=1, keepdims=True)
 
 
-def oof_groups(codes: np.ndarray, n_folds: int) -> np.ndarray:
-    """Groups (M,) for the out-of-fold split: the runs, or, with fewer runs than folds, each
-    run cut into contiguous blocks so that there are >= ``n_folds`` groups. Held-out data then
-    keep their time order (the filter runs over each held-out block as over a run), unlike a
-    shuffled split of one run."""
+def oof_groups(
+    codes: np.ndarray, n_folds: int, segments: int = 8
+) -> tuple[np.ndarray, np.ndarray]:
+    """Groups and folds (both (M,)) of the out-of-fold split.
+
+    With >= ``n_folds`` runs the groups are the runs and the folds come from ``GroupKFold``.
+    With fewer runs, each run is cut into ``n_folds * segments`` contiguous segments (per run,
+    at least ``n_folds``), dealt to the folds in turn (segment i of a run to fold
+    ``i % n_folds``): held-out data keep their time order within a segment (the filter runs
+    over each held-out segment as over a run), unlike a shuffled split of one run, and each
+    fold's training part still covers the whole drive (with ``segments=1``: one contiguous
+    block per fold, the harder "unseen part of the building" estimate).
+    """
     n_runs = int(codes.max()) + 1
     if n_runs >= n_folds:
-        return codes.copy()
-    per_run = int(np.ceil(n_folds / n_runs))
+        groups = codes.copy()
+        folds = np.empty_like(codes)
+        dummy = np.zeros((codes.size, 1))
+        for f, (_, te) in enumerate(GroupKFold(n_splits=n_folds).split(dummy, groups=groups)):
+            folds[te] = f
+        return groups, folds
+    per_run = n_folds * max(int(segments), 1)
     groups = np.empty_like(codes)
+    folds = np.empty_like(codes)
     for r in range(n_runs):
         rows = np.flatnonzero(codes == r)
-        block = (np.arange(rows.size) * per_run) // max(rows.size, 1)
-        groups[rows] = r * per_run + block
-    return groups
+        n_seg = min(per_run, rows.size)
+        seg = (np.arange(rows.size) * n_seg) // max(rows.size, 1)
+        groups[rows] = r * per_run + seg
+        folds[rows] = (seg + r) % n_folds
+    return groups, folds
 
 
 # ---- the estimator -----------------------------------------------------------------------------
@@ -226,9 +242,13 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         offsets tuned on the filtered out-of-fold posteriors for the average F-measure;
         ``"argmax"``: plain arg-max. ``predict_proba`` never includes the offsets.
     cv:
-        Out-of-fold folds (int >= 2) or a splitter (``split(X, y, groups=runs)``). With an int,
-        ``GroupKFold`` over the runs, or over contiguous blocks of the runs when there are fewer
-        runs than folds (one run is cut into ``cv`` blocks in time order).
+        Out-of-fold folds (int >= 2) or a splitter (``split(X, y, groups=runs)``). With an int:
+        ``GroupKFold`` over the runs when there are >= ``cv`` runs, else contiguous segments
+        of the runs dealt to the folds in turn (:func:`oof_groups`).
+    oof_segments:
+        Segments per fold and run when there are fewer runs than folds (default 8: one run is
+        cut into 40 segments, segment i held out in fold i % 5); 1 gives one contiguous block
+        per fold.
     random_state:
         Accepted for the common interface (the folds are deterministic); base classifiers
         carry their own seeds.
@@ -246,7 +266,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
 
     _own_params = (
         "weighting", "weights", "transitions", "transition_smoothing", "tempering", "decision",
-        "cv", "random_state", "n_jobs",
+        "cv", "oof_segments", "random_state", "n_jobs",
     )  # fmt: skip
 
     def __init__(
@@ -260,6 +280,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         tempering: str | float = "fbar",
         decision: str = "fbar",
         cv: int | Any = 5,
+        oof_segments: int = 8,
         random_state: int | None = None,
         n_jobs: int | None = None,
     ) -> None:
@@ -271,6 +292,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         self.tempering = tempering
         self.decision = decision
         self.cv = cv
+        self.oof_segments = oof_segments
         self.random_state = random_state
         self.n_jobs = n_jobs
 
@@ -304,14 +326,16 @@ class LearnedDBMMClassifier(ForwardFilterModel):
             return list(cv.split(X, y, codes)), codes
         if isinstance(cv, bool) or not isinstance(cv, int | np.integer) or cv < 2:
             raise ModelError(f"cv must be an int >= 2 or a CV splitter, got {cv!r}")
-        groups = oof_groups(codes, int(cv))
-        n_groups = int(np.unique(groups).size)
-        if n_groups < 2:
-            raise ModelError(
-                f"out-of-fold learning needs at least 2 rows to split into folds, got "
-                f"{X.shape[0]} rows"
-            )
-        return list(GroupKFold(n_splits=int(min(cv, n_groups))).split(X, y, groups)), groups
+        n_rows = X.shape[0]
+        if n_rows < 2:
+            raise ModelError(f"out-of-fold learning needs at least 2 rows, got {n_rows}")
+        seg = self.oof_segments
+        if isinstance(seg, bool) or not isinstance(seg, int | np.integer) or seg < 1:
+            raise ModelError(f"oof_segments must be an int >= 1, got {seg!r}")
+        groups, folds = oof_groups(codes, int(min(cv, n_rows)), int(seg))
+        rows = np.arange(n_rows)
+        splits = [(rows[folds != f], rows[folds == f]) for f in np.unique(folds)]
+        return splits, groups
 
     # ---- fitting ---------------------------------------------------------------------------
     def fit(self, X: np.ndarray, y: np.ndarray, runs: object = None) -> LearnedDBMMClassifier:
