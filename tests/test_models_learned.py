@@ -242,6 +242,13 @@ def test_batch_equals_online_and_online_predict_uses_offsets() -> None:
     filt.reset()
     with pytest.raises(ModelError, match="at least one update"):
         filt.predict()
+    # callers holding the posteriors get predict's labels
+    np.testing.assert_array_equal(model.decide(batch), labels)
+    with pytest.raises(ModelError, match="shape"):
+        model.decide(batch[:, :2])
+    dbmm = DBMMClassifier(bases()).fit(X, y, runs)
+    p = dbmm.predict_proba(X, runs)
+    np.testing.assert_array_equal(dbmm.decide(p), dbmm.predict(X, runs))
 
 
 def test_smoother_is_opt_in_and_non_causal() -> None:

@@ -244,6 +244,18 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
         order); with metadata routing a grid search passes each test fold's runs here."""
         return float(accuracy_score(y, self.predict(X, runs), sample_weight=sample_weight))
 
+    def decide(self, proba: np.ndarray) -> np.ndarray:
+        """Class labels (M,) for posteriors (M, K) of :meth:`predict_proba`, by the model's
+        decision rule: the arg-max here, with the learned DBMM's F-bar offsets there, so that
+        a caller holding the posteriors gets what :meth:`predict` would return."""
+        check_is_fitted(self)
+        p = np.asarray(proba, dtype=np.float64)
+        if p.ndim != 2 or p.shape[1] != len(self.classes_):
+            raise ModelError(
+                f"decide expects posteriors of shape (M, {len(self.classes_)}), got {p.shape}"
+            )
+        return self.classes_[self._decide(p)]
+
     def _decide(self, proba: np.ndarray) -> np.ndarray:
         """Class indices of posteriors (..., K); the arg-max (the learned DBMM adds offsets)."""
         return np.argmax(proba, axis=-1)
