@@ -89,9 +89,10 @@ def test_oof_groups_deal_contiguous_segments_to_the_folds() -> None:
     groups, folds = oof_groups(codes, 5, segments=1)  # one contiguous block per fold
     np.testing.assert_array_equal(folds, np.repeat(np.arange(5), 4))
     two = np.repeat([0, 1], 10)
-    groups, folds = oof_groups(two, 5, segments=1)
-    assert len(np.unique(groups)) == 10 and set(folds) == set(range(5))
-    assert np.all(np.diff(groups) >= 0)  # segments are contiguous in each run
+    groups, folds = oof_groups(two, 5)  # 2 runs: 2 folds, one run each (as DBMM)
+    np.testing.assert_array_equal(groups, two)
+    fold_of_run = [np.unique(folds[two == r]).tolist() for r in (0, 1)]
+    assert sorted(fold_of_run) == [[0], [1]]
     many = np.repeat(np.arange(6), 3)
     groups, folds = oof_groups(many, 5)
     np.testing.assert_array_equal(groups, many)

@@ -181,31 +181,30 @@ def oof_groups(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Groups and folds (both (M,)) of the out-of-fold split.
 
-    With >= ``n_folds`` runs the groups are the runs and the folds come from ``GroupKFold``.
-    With fewer runs, each run is cut into ``n_folds * segments`` contiguous segments (per run,
-    at least ``n_folds``), dealt to the folds in turn (segment i of a run to fold
-    ``i % n_folds``): held-out data keep their time order within a segment (the filter runs
+    With >= 2 runs the groups are the runs and the folds ``GroupKFold(min(n_folds, n_runs))``
+    (as DBMM's out-of-fold entropies, so both fit the base classifiers as often). One run is
+    cut into ``n_folds * segments`` contiguous segments, dealt to the folds in turn (segment i
+    to fold ``i % n_folds``): held-out data keep their time order within a segment (the filter runs
     over each held-out segment as over a run), unlike a shuffled split of one run, and each
     fold's training part still covers the whole drive (with ``segments=1``: one contiguous
     block per fold, the harder "unseen part of the building" estimate).
     """
     n_runs = int(codes.max()) + 1
-    if n_runs >= n_folds:
+    if n_runs >= 2:
         groups = codes.copy()
         folds = np.empty_like(codes)
         dummy = np.zeros((codes.size, 1))
-        for f, (_, te) in enumerate(GroupKFold(n_splits=n_folds).split(dummy, groups=groups)):
+        splitter = GroupKFold(n_splits=min(n_folds, n_runs))
+        for f, (_, te) in enumerate(splitter.split(dummy, groups=groups)):
             folds[te] = f
         return groups, folds
     per_run = n_folds * max(int(segments), 1)
     groups = np.empty_like(codes)
     folds = np.empty_like(codes)
-    for r in range(n_runs):
-        rows = np.flatnonzero(codes == r)
-        n_seg = min(per_run, rows.size)
-        seg = (np.arange(rows.size) * n_seg) // max(rows.size, 1)
-        groups[rows] = r * per_run + seg
-        folds[rows] = (seg + r) % n_folds
+    n_seg = min(per_run, codes.size)
+    seg = (np.arange(codes.size) * n_seg) // max(codes.size, 1)
+    groups[:] = seg
+    folds[:] = seg % n_folds
     return groups, folds
 
 
@@ -243,12 +242,11 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         ``"argmax"``: plain arg-max. ``predict_proba`` never includes the offsets.
     cv:
         Out-of-fold folds (int >= 2) or a splitter (``split(X, y, groups=runs)``). With an int:
-        ``GroupKFold`` over the runs when there are >= ``cv`` runs, else contiguous segments
-        of the runs dealt to the folds in turn (:func:`oof_groups`).
+        ``GroupKFold(min(cv, n_runs))`` over the runs when fit gets >= 2 runs (as DBMM), else
+        contiguous segments of the one run dealt to ``cv`` folds in turn (:func:`oof_groups`).
     oof_segments:
-        Segments per fold and run when there are fewer runs than folds (default 8: one run is
-        cut into 40 segments, segment i held out in fold i % 5); 1 gives one contiguous block
-        per fold.
+        Segments per fold for a single run (default 8: the run is cut into 40 segments,
+        segment i held out in fold i % 5); 1 gives one contiguous block per fold.
     random_state:
         Accepted for the common interface (the folds are deterministic); base classifiers
         carry their own seeds.
