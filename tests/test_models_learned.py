@@ -349,3 +349,19 @@ def test_bad_online_input_raises_and_leaves_the_state_unchanged(kind: str) -> No
     np.testing.assert_array_equal(filt.posterior, expected[2])
     got = [filt.update_mixture(mix[i]) for i in (3, 4)]
     np.testing.assert_array_equal(got, expected[3:])
+
+
+def test_save_load_round_trip_keeps_every_learned_part(tmp_path) -> None:
+    from placelab.models import load_model, save_model
+
+    X, y, runs = markov_runs(n_runs=3, length=80)
+    model = learned().fit(X, y, runs)
+    path = save_model(model, tmp_path / "learned.skops", {"class_names": [0, 1, 2]})
+    loaded, meta = load_model(path)
+    assert isinstance(loaded, LearnedDBMMClassifier) and meta == {"class_names": [0, 1, 2]}
+    for attr in ("weights_", "transmat_", "offsets_", "class_prior_"):
+        np.testing.assert_array_equal(getattr(loaded, attr), getattr(model, attr))
+    assert loaded.tau_ == model.tau_
+    np.testing.assert_array_equal(loaded.predict_proba(X, runs), model.predict_proba(X, runs))
+    np.testing.assert_array_equal(loaded.predict(X, runs), model.predict(X, runs))
+    np.testing.assert_array_equal(loaded.smooth_proba(X, runs), model.smooth_proba(X, runs))
