@@ -50,6 +50,9 @@ def main() -> None:
     ap.add_argument("--max-n", type=int, default=None, help="skip sizes above this")
     ap.add_argument("--cv", type=int, default=5, help="DBMM out-of-fold folds (preset: 5)")
     ap.add_argument("--test-n", type=int, default=5000, help="rows for prediction throughput")
+    ap.add_argument(
+        "--run-length", type=int, default=2000, help="scans per training run (runs = n / this)"
+    )
     ap.add_argument("--online-n", type=int, default=500, help="scans for online latency")
     ap.add_argument(
         "--svm-only",
@@ -59,7 +62,7 @@ def main() -> None:
     ap.add_argument(
         "--learned",
         action="store_true",
-        help="also fit dbmm-learned on the same data and print its fit time against DBMM's",
+        help="also fit dbmm-learned on the same data and print its fit CPU time against DBMM's",
     )
     args = ap.parse_args()
     sizes = [n for n in args.sizes if args.max_n is None or n <= args.max_n]
@@ -71,7 +74,7 @@ def main() -> None:
     )
     print(header)
     for n in sizes:
-        X, y, runs = synthetic_features(n, seed=n)
+        X, y, runs = synthetic_features(n, seed=n, run_length=args.run_length)
         # One calibrated SVM on B alone: the unit of cost (DBMM = 2 SVMs x (1 + folds) fits).
         t_svm, svm = timed(CalibratedSVC(random_state=0).fit, X[:, :39], y)
         n_sv = int(svm.model_[-1].calibrated_classifiers_[0].estimator.n_support_.sum())
@@ -86,12 +89,22 @@ def main() -> None:
         model = make_model("dbmm", random_state=0, cv=args.cv)
         t_fit, _ = timed(model.fit, X, y, runs)
         if args.learned:
-            learned = make_model("dbmm-learned", random_state=0, cv=args.cv)
-            t_learned, _ = timed(learned.fit, X, y, runs)
+            # CPU seconds of this process (the fits run in-process, single-threaded SVMs) are
+            # what the two models cost, whatever else the shared machine runs; both models are
+            # fitted twice, alternating, and the smaller figure of each is kept.
+            cpu = {"dbmm": [], "dbmm-learned": []}
+            for _ in range(2):
+                for name in cpu:
+                    c0 = time.process_time()
+                    make_model(name, random_state=0, cv=args.cv).fit(X, y, runs)
+                    cpu[name].append(time.process_time() - c0)
+            c_d, c_l = min(cpu["dbmm"]), min(cpu["dbmm-learned"])
+            learned = make_model("dbmm-learned", random_state=0, cv=args.cv).fit(X, y, runs)
             acc_l = float(np.mean(learned.predict(Xt, rt) == yt))
             print(
-                f"{n:>8} dbmm-learned fit {t_learned:.1f} s = {t_learned / t_fit:.2f} x DBMM "
-                f"({t_fit:.1f} s), acc {acc_l:.3f}  load {os.getloadavg()[0]:.1f}",
+                f"{n:>8} CPU s: DBMM {c_d:.1f}, dbmm-learned {c_l:.1f} = {c_l / c_d:.2f} x "
+                f"(runs: {len(np.unique(runs))}); acc dbmm-learned {acc_l:.3f}  "
+                f"load {os.getloadavg()[0]:.1f}",
                 flush=True,
             )
         t_pred, post = timed(model.predict_proba, Xt, rt)
