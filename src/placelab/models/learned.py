@@ -124,14 +124,21 @@ def fbar_offsets(
     for _ in range(n_passes):
         changed = False
         for c in range(k):
+            # with the other offsets fixed, row t predicts c iff logp_c + v beats the best
+            # other class, so each candidate v costs one comparison instead of an arg-max
+            shifted = logp + b
+            shifted[:, c] = -np.inf
+            other = np.argmax(shifted, axis=1)
+            other_val = shifted[np.arange(other.size), other]
+            first = c < other  # np.argmax keeps the first of tied classes
             for v in grid[order]:
                 if v == b[c]:
                     continue
-                trial = b.copy()
-                trial[c] = v
-                f = macro_f(y_idx, np.argmax(logp + trial, axis=1), k)
+                val = logp[:, c] + v
+                pred = np.where((val > other_val) | ((val == other_val) & first), c, other)
+                f = macro_f(y_idx, pred, k)
                 if f > best + 1e-12:
-                    best, b, changed = f, trial, True
+                    best, b[c], changed = f, v, True
         if not changed:
             break
     return b
