@@ -52,6 +52,7 @@ ALL_BASES = [
 BASE_SETS = {
     "B+P": ["svm_b", "svm_p"],
     "B+P+BP": ["svm_b", "svm_p", "svm_bp"],
+    "P+BP": ["svm_p", "svm_bp"],
 }
 ABLATIONS = {
     "full": {},
