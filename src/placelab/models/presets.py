@@ -21,8 +21,8 @@ MODEL_DESCRIPTIONS: dict[str, str] = {
     "voting": "soft voting: SVM-B and SVM-P averaged with fixed weights 0.5/0.5 (T=0)",
     "hmm": "HMM forward filter (learned transitions) on the entropy-weighted SVM-B/SVM-P mixture",
     "dbmm-learned": (
-        "learned DBMM (recommended): SVM-B + SVM-P, out-of-fold log-loss weights, tempered "
-        "forward filter with learned transitions, F-bar decision offsets"
+        "learned DBMM (recommended): SVM-B + SVM-P + SVM-B+P, out-of-fold log-loss weights, "
+        "tempered forward filter with learned transitions, F-bar decision offsets"
     ),
 }
 MODEL_NAMES: tuple[str, ...] = tuple(MODEL_DESCRIPTIONS)
@@ -65,10 +65,15 @@ def make_model(name: str, *, random_state: int | None = None, **params: Any) -> 
             random_state=random_state,
         )
     elif name == "dbmm-learned":
-        # The seed's two base classifiers: a third SVM on all 50 features raised the
-        # out-of-fold F-bar by 0.4 points on average over 8 training sets (docs/models.md)
-        # and cost up to 2.7x DBMM's fit, beyond the 2x budget.
-        model = LearnedDBMMClassifier(_laser_bases(random_state), random_state=random_state)
+        # A third SVM on all 50 features: +0.4 out-of-fold F-bar points on average over 8
+        # training sets (better on 5, equal on 2), at 1.6x DBMM's fit CPU (docs/models.md).
+        model = LearnedDBMMClassifier(
+            [
+                *_laser_bases(random_state),
+                ("svm_bp", CalibratedSVC(random_state=random_state), "BP"),
+            ],
+            random_state=random_state,
+        )
     elif name == "hmm":
         model = HMMClassifier(_laser_bases(random_state), random_state=random_state)
     else:
