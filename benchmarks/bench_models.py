@@ -7,6 +7,9 @@ classes in runs of 2000 scans, class means + Gaussian noise tuned so that a sing
 ~80-90 % right (the overlap sets the number of support vectors, which drives SVM cost).
 
 Run: python benchmarks/bench_models.py [--sizes 5000 20000 60000] [--max-n N] [--cv K]
+     [--learned]  (dbmm-learned's fit CPU against DBMM's; run it with OMP_NUM_THREADS=1
+     OPENBLAS_NUM_THREADS=1, or idle BLAS threads spinning on a loaded machine inflate the
+     CPU figures)
 """
 
 from __future__ import annotations
