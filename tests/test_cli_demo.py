@@ -29,7 +29,9 @@ def demo_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
     text = demo.SEED_TABLES.read_text()
     small = text.replace(
         "scale = 1.0\n", 'scale = 1.0\noptions = { buildings = ["synth-fr52", "synth-fr79"] }\n'
-    ).replace('model = "dbmm"\n', 'model = "dbmm"\nparams = { cv = 3 }\n')
+    ).replace('model = "dbmm"\n', 'model = "dbmm"\nparams = { cv = 3 }\n').replace(
+        'model = "dbmm-learned"\n', 'model = "dbmm-learned"\nparams = { cv = 3 }\n'
+    )
     assert small != text
     capture.setattr(demo, "seed_tables", lambda: parse_experiment(small, source="small"))
     try:
@@ -53,10 +55,39 @@ def test_demo_writes_the_report(demo_run: tuple[Path, str]) -> None:
     exp = js["experiments"][0]
     assert exp["seed"] == 1
     assert exp["config"]["data"]["scale"] == pytest.approx(0.1 * 0.3)
-    # the summary on stdout: one row per intra and cross split, SVM vs DBMM
-    assert "best SVM" in stdout and "DBMM" in stdout
+    # the summary on stdout: one row per intra and cross split, SVM vs the DBMMs and HMM
+    assert "best SVM" in stdout and "DBMM" in stdout and "dbmm-learned" in stdout
     assert "synth-fr52->synth-fr79" in stdout
     assert "report:" in stdout
+
+
+def test_demo_writes_the_summary_csv(demo_run: tuple[Path, str]) -> None:
+    """summary.csv: protocol, split, method, fbar, doorway_recall; one row per split and
+    method of the stdout summary, numbers as in results.json."""
+    out, _ = demo_run
+    with (out / "summary.csv").open(newline="") as fh:
+        reader = csv.DictReader(fh)
+        assert reader.fieldnames == ["protocol", "split", "method", "fbar", "doorway_recall"]
+        rows = list(reader)
+    exp = json.loads((out / "results.json").read_text())["experiments"][0]
+    cells = {
+        (t["id"], c["split"], c["method"]): c["metrics"]
+        for t in exp["tables"] if t["id"] in ("IV", "V") for c in t["cells"]
+    }  # fmt: skip
+    splits = {(r["protocol"], r["split"]) for r in rows}
+    assert {p for p, _ in splits} == {"intra", "cross"}
+    assert len(splits) == 2 + 2  # two buildings: 2 intra splits, 2 cross pairs
+    for protocol, split in splits:
+        methods = [r["method"] for r in rows if r["split"] == split]
+        assert methods[0] in {"svm-b", "svm-p", "svm-bp"}  # the best single SVM first
+        assert methods[1:] == ["dbmm", "hmm", "dbmm-learned"]
+    for r in rows:
+        table = "IV" if r["protocol"] == "intra" else "V"
+        m = cells[(table, r["split"], r["method"])]
+        assert float(r["fbar"]) == pytest.approx(m["f_bar"]["mean"], abs=0.006)
+        assert float(r["doorway_recall"]) == pytest.approx(
+            m["per_class"]["doorway"]["recall"]["mean"], abs=0.006
+        )
 
 
 def test_demo_numbers_equal_metrics_of_saved_predictions(demo_run: tuple[Path, str]) -> None:

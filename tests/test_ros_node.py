@@ -133,4 +133,4 @@ def test_node_publishes_label_and_posterior(model: PlaceClassifier, test_run: Sc
     want = model.predict_proba(test_run.select(np.arange(n)))
     got = np.array([p.data for p in posts], dtype=float)
     np.testing.assert_allclose(got, want, atol=1e-5)  # float32 on the wire
-    assert labels == [names[k] for k in want.argmax(axis=1)]
+    assert labels == model.decide(want).tolist()

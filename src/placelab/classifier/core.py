@@ -31,7 +31,7 @@ from placelab.models import MODEL_NAMES, align_proba, load_model, make_model, sa
 from placelab.scan import UNLABELED, BeamLayout, ScanSet
 
 #: Preset fitted when no model is named (``placelab train``'s default too).
-DEFAULT_MODEL = "dbmm"
+DEFAULT_MODEL = "dbmm-learned"
 
 
 def labelled_segments(runs: ArrayLike, labelled: ArrayLike) -> NDArray[np.int64]:
@@ -355,9 +355,13 @@ class PlaceClassifier:
         """:meth:`predict_proba` with each scan's run, time, pose and own label: the record
         the predictions CSV is written from (:meth:`ScanPredictions.write_csv`)."""
         proba = self.predict_proba(scans, features=features, classes=classes)
+        names = tuple(self.classes_.tolist() if classes is None else classes)
+        lut = {c: k for k, c in enumerate(names)}
+        decided = self.decide(proba, classes=classes)
         return ScanPredictions(
-            class_names=tuple(self.classes_.tolist() if classes is None else classes),
+            class_names=names,
             proba=proba,
+            decisions=np.array([lut[str(c)] for c in decided], dtype=np.int64),
             true_labels=np.asarray(scans.label_names, dtype=str),
             runs=np.asarray(scans.runs, dtype=str),
             timestamps=np.asarray(scans.timestamps, dtype=np.float64),
@@ -365,8 +369,39 @@ class PlaceClassifier:
         )
 
     def predict(self, scans: ScanSet, *, features: ArrayLike | None = None) -> NDArray[np.str_]:
-        """Most probable class name (M,) of every scan."""
-        return self.classes_[np.argmax(self.predict_proba(scans, features=features), axis=1)]
+        """The class name (M,) of every scan by the model's decision rule (:meth:`decide`)."""
+        return self.decide(self.predict_proba(scans, features=features))
+
+    def decide(
+        self, proba: ArrayLike, *, classes: Sequence[str] | None = None
+    ) -> NDArray[np.str_]:
+        """Class names (M,) for posteriors (M, K) of :meth:`predict_proba` (columns in
+        ``classes_`` order, or in ``classes`` order when given): the estimator's own decision
+        rule where it has one (``decide``: the learned DBMM's per-class F-bar offsets), else
+        the most probable class. A class of ``classes`` the model does not know is never
+        chosen."""
+        self._fitted()
+        p = np.asarray(proba, dtype=np.float64)
+        if classes is not None:  # back to the model's own columns (the others are 0)
+            pos = {str(c): k for k, c in enumerate(classes)}
+            missing = [c for c in self.classes_.tolist() if c not in pos]
+            if missing or p.ndim != 2 or p.shape[1] != len(pos):
+                raise ClassifierError(
+                    f"posteriors over {list(classes)} (shape {p.shape}): expected every class "
+                    f"of the model {self.classes_.tolist()} among them"
+                )
+            p = p[:, [pos[c] for c in self.classes_.tolist()]]
+        if p.ndim != 2 or p.shape[1] != len(self.classes_):
+            raise ClassifierError(
+                f"posteriors: expected shape (M, {len(self.classes_)}), got {p.shape}"
+            )
+        rule = getattr(self.estimator_, "decide", None)
+        if rule is None:
+            return self.classes_[np.argmax(p, axis=1)]
+        # the estimator's columns are in its own class order: undo the sort of classes_
+        raw = np.empty_like(p)
+        raw[:, self._perm] = p
+        return np.asarray(rule(raw), dtype=str)
 
     def online(self) -> OnlineClassifier:
         """A filter that takes one scan's raw ranges at a time (same numbers as batch)."""

@@ -39,6 +39,9 @@ class ScanPredictions:
         runs: (M,) run id of every scan.
         timestamps: (M,) seconds, NaN where unknown.
         poses: (M, 3) ``x, y, theta`` (m, m, rad) or None.
+        decisions: (M,) the classifier's decisions as codes into ``class_names`` (its
+            decision rule, e.g. the learned DBMM's offsets), or None for the arg-max of
+            ``proba``.
     """
 
     class_names: tuple[str, ...]
@@ -47,6 +50,7 @@ class ScanPredictions:
     runs: NDArray[np.str_]
     timestamps: NDArray[np.float64]
     poses: NDArray[np.float64] | None = None
+    decisions: NDArray[np.int64] | None = None
 
     def __post_init__(self) -> None:
         m = self.proba.shape[0]
@@ -59,6 +63,8 @@ class ScanPredictions:
                 raise ClassifierError(
                     f"{name}: shape {np.shape(getattr(self, name))}, expected ({m},)"
                 )
+        if self.decisions is not None and np.shape(self.decisions) != (m,):
+            raise ClassifierError(f"decisions: shape {np.shape(self.decisions)}, expected ({m},)")
         if self.poses is not None and np.shape(self.poses) != (m, 3):
             raise ClassifierError(f"poses: shape {np.shape(self.poses)}, expected ({m}, 3)")
 
@@ -67,7 +73,10 @@ class ScanPredictions:
 
     @property
     def codes(self) -> NDArray[np.int64]:
-        """(M,) predicted class codes into ``class_names`` (arg-max of ``proba``)."""
+        """(M,) predicted class codes into ``class_names``: the classifier's decisions, else
+        the arg-max of ``proba``."""
+        if self.decisions is not None:
+            return np.asarray(self.decisions, dtype=np.int64)
         return np.argmax(self.proba, axis=1).astype(np.int64)
 
     @property

@@ -4,13 +4,19 @@ from __future__ import annotations
 
 import sys
 import time
+from itertools import groupby
 from pathlib import Path
 
 import typer
-from rich.table import Table
 
 from placelab.cli._common import RichProgress, err, out
-from placelab.evaluation import DEMO_SCALE, run_demo, summary_rows
+from placelab.evaluation import (
+    DEMO_SCALE,
+    SUMMARY_METHODS,
+    SummaryRow,
+    run_demo,
+    summary_rows,
+)
 
 
 def demo(
@@ -23,8 +29,9 @@ def demo(
     ),
     quick: bool = typer.Option(False, "--quick", help="A smaller, faster run (scale x 0.3)."),
 ) -> None:
-    """Simulate the fr-synthetic suite, train the SVM baselines and DBMM, run the seed's
-    Tables III-V and write a report (report.md, results.json, CSV, figures)."""
+    """Simulate the fr-synthetic suite, train the SVM baselines, the paper's DBMM, the HMM and
+    the learned DBMM, run the paper's Tables III-V and write a report (report.md,
+    results.json, summary.csv, CSVs, figures)."""
     t0 = time.perf_counter()
     err.print(
         f"placelab demo: simulating fr-synthetic (scale {scale:g}{', quick' if quick else ''}), "
@@ -40,19 +47,28 @@ def demo(
             progress=prog,
             command=["placelab", *sys.argv[1:]],
         )
-    table = Table(title="F-bar [%]: best single SVM vs DBMM (test data)")
-    table.add_column("protocol")
-    table.add_column("train -> test")
-    table.add_column("best SVM", justify="right")
-    table.add_column("DBMM", justify="right")
-    table.add_column("DBMM - SVM", justify="right")
-    for r in summary_rows(res):
-        table.add_row(
-            r.protocol,
-            r.split,
-            f"{r.svm_f_bar:.1f} ({r.svm_method})",
-            f"{r.dbmm_f_bar:.1f}",
-            f"{r.dbmm_f_bar - r.svm_f_bar:+.1f}",
+    rows = summary_rows(res)
+    # plain aligned lines (not a rich table): they fit an 80-column terminal and stay greppable
+    out.print(
+        "F-bar % (doorway recall %) on the test runs: the best single SVM, the paper's DBMM, "
+        "the HMM baseline and the learned DBMM (placelab's recommended model)",
+        markup=False,
+    )
+    head = f"{'train -> test':<24}{'best SVM':>17}" + "".join(f"{m:>13}" for m in SUMMARY_METHODS)
+    out.print(head, markup=False)
+    for (_, split), group in groupby(rows, key=lambda r: (r.protocol, r.split)):
+        cells = {("best" if r.best_svm else r.method): r for r in group}
+
+        def fmt(r: SummaryRow | None) -> str:
+            if r is None:
+                return "-"
+            door = "" if r.doorway_recall is None else f" ({r.doorway_recall:.0f})"
+            return f"{r.fbar:.1f}{door}"
+
+        best = cells.get("best")
+        best_txt = "-" if best is None else f"{best.method} {fmt(best)}"
+        line = f"{split:<24}{best_txt:>17}" + "".join(
+            f"{fmt(cells.get(m)):>13}" for m in SUMMARY_METHODS
         )
-    out.print(table)
+        out.print(line, markup=False)
     out.print(f"report: {report}  ({time.perf_counter() - t0:.0f} s)", markup=False)

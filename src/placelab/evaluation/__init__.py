@@ -11,7 +11,16 @@
 from placelab.evaluation.apply import ClassifyResult, classify_scans
 from placelab.evaluation.cluster import SCHEDULER_ENV, dask_backend, scheduler_address
 from placelab.evaluation.data import building_name, group_buildings
-from placelab.evaluation.demo import DEMO_SCALE, demo_experiment, run_demo, summary_rows
+from placelab.evaluation.demo import (
+    DEMO_SCALE,
+    SUMMARY_COLUMNS,
+    SUMMARY_METHODS,
+    SummaryRow,
+    demo_experiment,
+    run_demo,
+    summary_rows,
+    write_summary_csv,
+)
 from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import (
     DataSpec,
@@ -41,6 +50,8 @@ from placelab.evaluation.runner import Components, ExperimentResult, Prediction,
 __all__ = [
     "DEMO_SCALE",
     "SCHEDULER_ENV",
+    "SUMMARY_COLUMNS",
+    "SUMMARY_METHODS",
     "AggregateMetrics",
     "ClassMetrics",
     "ClassStats",
@@ -54,6 +65,7 @@ __all__ = [
     "Metrics",
     "Prediction",
     "Stat",
+    "SummaryRow",
     "TableSpec",
     "aggregate_metrics",
     "building_name",
@@ -74,4 +86,5 @@ __all__ = [
     "scheduler_address",
     "summary_rows",
     "write_report",
+    "write_summary_csv",
 ]

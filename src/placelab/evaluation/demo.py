@@ -6,6 +6,7 @@ smaller and once: a column added there shows up in the demo too.
 
 from __future__ import annotations
 
+import csv
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,37 +46,71 @@ def demo_experiment(
     return Experiment.from_dict(raw, source_path=None)
 
 
-@dataclass
-class SummaryRow:
-    """F-bar (percent) of the best single SVM and of DBMM on one split."""
+#: Methods of the demo's summary beside the best single SVM (preset names), in table order.
+SUMMARY_METHODS: tuple[str, ...] = ("dbmm", "hmm", "dbmm-learned")
+#: Columns of ``summary.csv`` (percent values).
+SUMMARY_COLUMNS: tuple[str, ...] = ("protocol", "split", "method", "fbar", "doorway_recall")
 
-    split: str
+
+@dataclass(frozen=True)
+class SummaryRow:
+    """One method on one split of the demo's summary (F-bar and doorway recall in percent).
+
+    ``method`` is the preset name (``svm-b``, ``dbmm``, ``dbmm-learned``, ...); ``best_svm``
+    marks the best single SVM of the split; ``doorway_recall`` is None without doorways.
+    """
+
     protocol: str
-    svm_method: str
-    svm_f_bar: float
-    dbmm_f_bar: float
+    split: str
+    method: str
+    label: str
+    fbar: float
+    doorway_recall: float | None
+    best_svm: bool = False
 
 
 def summary_rows(res: ExperimentResult) -> list[SummaryRow]:
-    """Best-SVM vs DBMM F-bar for every split of the tables that compare them (IV, V)."""
+    """The best single SVM, the paper's DBMM, the HMM and the learned DBMM on every split of
+    the tables that compare them (Tables IV and V)."""
     rows: list[SummaryRow] = []
+    methods = res.experiment.methods
     for t in res.tables:
         if "dbmm" not in t.spec.methods or not t.best:
             continue
         for s in t.splits:
             best = t.best.get(s)
-            if best is None or (s, "dbmm") not in t.cells:
+            if best is None:
                 continue
-            rows.append(
-                SummaryRow(
-                    split=s,
-                    protocol=t.spec.protocol,
-                    svm_method=res.labels.get(best, best),
-                    svm_f_bar=t.cells[(s, best)].f_bar.mean,
-                    dbmm_f_bar=t.cells[(s, "dbmm")].f_bar.mean,
+            keys = [best, *(m for m in SUMMARY_METHODS if m in t.spec.methods)]
+            for key in keys:
+                cell = t.cells.get((s, key))
+                if cell is None:
+                    continue
+                door = cell.per_class.get("doorway")
+                rows.append(
+                    SummaryRow(
+                        protocol=t.spec.protocol,
+                        split=s,
+                        method=methods[key].model if key in methods else key,
+                        label=res.labels.get(key, key),
+                        fbar=cell.f_bar.mean,
+                        doorway_recall=None if door is None else door.recall.mean,
+                        best_svm=key == best,
+                    )
                 )
-            )
     return rows
+
+
+def write_summary_csv(rows: Sequence[SummaryRow], path: str | Path) -> Path:
+    """``summary.csv``: one row per split and method (:data:`SUMMARY_COLUMNS`)."""
+    out = Path(path)
+    with out.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(SUMMARY_COLUMNS)
+        for r in rows:
+            door = "" if r.doorway_recall is None else f"{r.doorway_recall:.2f}"
+            w.writerow([r.protocol, r.split, r.method, f"{r.fbar:.2f}", door])
+    return out
 
 
 def run_demo(
@@ -88,9 +123,11 @@ def run_demo(
     components: Components | None = None,
     command: Sequence[str] | None = None,
 ) -> tuple[ExperimentResult, Path]:
-    """Simulate fr-synthetic, extract features, train the SVMs and DBMM, run Tables III-V and
-    write the report to ``out_dir``. Returns the results and the path of report.md."""
+    """Simulate fr-synthetic, extract features, train the SVMs, DBMMs and the HMM, run Tables
+    III-V and write the report to ``out_dir`` (with ``summary.csv``, see
+    :func:`summary_rows`). Returns the results and the path of report.md."""
     exp = demo_experiment(seed=seed, scale=scale, quick=quick)
     res = run_experiment(exp, components=components, progress=progress)
     path = write_report(res, out_dir, command=command)
+    write_summary_csv(summary_rows(res), Path(out_dir) / "summary.csv")
     return res, path

@@ -110,6 +110,7 @@ def write_predictions_csv(path: Path, p: Prediction) -> None:
         class_names=tuple(p.class_names), proba=np.asarray(p.proba, dtype=np.float64),
         true_labels=true, runs=np.asarray(p.runs, dtype=str),
         timestamps=np.asarray(p.timestamps, dtype=np.float64), poses=p.poses,
+        decisions=np.asarray(p.y_pred, dtype=np.int64),
     ).write_csv(path)  # fmt: skip
 
 

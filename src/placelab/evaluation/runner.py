@@ -271,8 +271,11 @@ def _record(
     fit_s: float,
     pred_s: float,
     component: str = "",
+    y_pred: np.ndarray | None = None,
 ) -> Prediction:
-    y_pred = proba.argmax(axis=1).astype(np.int64)
+    """``y_pred``: the method's decisions as codes into ``names`` (default: arg-max)."""
+    if y_pred is None:
+        y_pred = proba.argmax(axis=1).astype(np.int64)
     pred = Prediction(
         split=split.id,
         method=component_key(key, component) if component else key,
@@ -466,7 +469,10 @@ def _predict(
     t = time.perf_counter()
     proba = clf.proba_from_features(split.X_test, runs=runs, classes=names)
     pred_s = time.perf_counter() - t
-    rec = _record(split, m.key, rep, names, y_te, proba, fit.seconds, pred_s)
+    # the model's own decision rule (the learned DBMM's F-bar offsets), as classify applies it
+    lut = {c: k for k, c in enumerate(names)}
+    decided = np.array([lut[str(c)] for c in clf.decide(proba, classes=names)], dtype=np.int64)
+    rec = _record(split, m.key, rep, names, y_te, proba, fit.seconds, pred_s, y_pred=decided)
     rec.model_info = _model_info(clf.estimator_)
     out = {(split.id, m.key, rep): rec}
     est = clf.estimator_

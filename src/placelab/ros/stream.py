@@ -104,5 +104,5 @@ class ScanStream:
         post = self._online.update(r)
         self._last_stamp = float(stamp)
         self.n_scans += 1
-        k = int(np.argmax(post))
-        return PlaceEstimate(float(stamp), self.class_names[k], post, self.class_names, reset)
+        label = str(self.classifier.decide(post[None, :])[0])  # the model's decision rule
+        return PlaceEstimate(float(stamp), label, post, self.class_names, reset)
