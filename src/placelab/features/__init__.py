@@ -17,6 +17,13 @@ from placelab.features.extract import (
     compute_features_one,
     extract_features,
 )
+from placelab.features.lbp import (
+    LBPConfig,
+    depth_to_8bit,
+    lbp_codes,
+    lbp_feature_names,
+    lbp_features,
+)
 from placelab.features.names import (
     FEATURE_NAMES,
     GAP_THRESHOLDS,
@@ -36,8 +43,13 @@ __all__ = [
     "FeatureConfig",
     "FeatureError",
     "FeatureExtractor",
+    "LBPConfig",
     "compute_features",
     "compute_features_one",
+    "depth_to_8bit",
     "extract_features",
+    "lbp_codes",
+    "lbp_feature_names",
+    "lbp_features",
     "subset_indices",
 ]

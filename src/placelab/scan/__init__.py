@@ -2,5 +2,14 @@
 
 from placelab.scan.container import UNLABELED, BeamLayout, ScanSet
 from placelab.scan.errors import ScanError
+from placelab.scan.frames import LUMA_WEIGHTS, FrameSet, to_grey
 
-__all__ = ["UNLABELED", "BeamLayout", "ScanError", "ScanSet"]
+__all__ = [
+    "LUMA_WEIGHTS",
+    "UNLABELED",
+    "BeamLayout",
+    "FrameSet",
+    "ScanError",
+    "ScanSet",
+    "to_grey",
+]

@@ -1,0 +1,352 @@
+"""Columnar container for many RGB-D frames of one image size: the camera sibling of ScanSet.
+
+A :class:`FrameSet` holds ``M`` frames of ``H x W`` pixels as two arrays: the grey image
+``(M, H, W)`` uint8 (colour images are converted with :func:`to_grey`) and the depth image
+``(M, H, W)`` uint16 in millimetres, where 0 marks a pixel without a depth reading (the Kinect
+and ROS ``16UC1`` convention). The per-frame columns are those of
+:class:`~placelab.scan.ScanSet`: timestamp (s), robot pose ``(x, y, theta)`` when known, label
+code into :attr:`FrameSet.class_names` (:data:`~placelab.scan.UNLABELED` = -1 for none) and the
+run id. Selection (``select``, ``by_run``, ``by_label``, ``iter_runs``) and ``concat`` behave as
+they do for scans.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from placelab.scan.container import UNLABELED, _as_1d, _encode_labels
+from placelab.scan.errors import ScanError
+
+#: ITU-R BT.601 luma weights (R, G, B), the ones PIL's ``convert("L")`` uses.
+LUMA_WEIGHTS = (0.299, 0.587, 0.114)
+
+
+def to_grey(image: ArrayLike) -> NDArray[np.uint8]:
+    """An 8-bit grey image from grey ``(..., H, W)`` or colour ``(..., H, W, 3|4)`` pixels.
+
+    Colour is weighted with :data:`LUMA_WEIGHTS` (an alpha channel is dropped) and rounded;
+    16-bit input is scaled by 1/257 to 8 bits first; float input must lie in [0, 1].
+    """
+    a = np.asarray(image)
+    if a.dtype == np.uint16:
+        a = a.astype(np.float64) / 257.0
+    elif np.issubdtype(a.dtype, np.floating):
+        if a.size and (np.nanmin(a) < 0.0 or np.nanmax(a) > 1.0):
+            raise ScanError("to_grey: float images must lie in [0, 1]")
+        a = np.nan_to_num(a) * 255.0
+    elif a.dtype != np.uint8 and a.dtype != np.bool_:
+        raise ScanError(f"to_grey: expected uint8, uint16 or float pixels, got {a.dtype}")
+    if a.ndim >= 3 and a.shape[-1] in (3, 4):
+        a = np.tensordot(a[..., :3].astype(np.float64), np.asarray(LUMA_WEIGHTS), axes=1)
+    if a.dtype == np.uint8:
+        return a
+    return np.clip(np.rint(a), 0, 255).astype(np.uint8)
+
+
+class FrameSet:
+    """Many RGB-D frames of one image size, with per-frame metadata.
+
+    Args:
+        grey: ``(M, H, W)`` uint8 grey images.
+        depth: ``(M, H, W)`` depth in millimetres (uint16, or any integer / float array of
+            whole millimetres in 0..65535); 0 = no reading.
+        timestamps: ``(M,)`` seconds; NaN where unknown. Default: all NaN.
+        poses: ``(M, 3)`` robot poses ``(x, y, theta)`` (m, m, rad), NaN rows where unknown;
+            ``None`` when none is known.
+        labels: ``(M,)`` class per frame, as strings (``""``/``None`` = unlabelled) or as integer
+            codes into ``class_names`` (:data:`~placelab.scan.UNLABELED` = unlabelled).
+        class_names: the known classes in a fixed order (inferred, sorted, from string labels
+            when omitted).
+        runs: ``(M,)`` run id per frame (strings). Default: every frame in run ``"run-0"``.
+        meta: JSON-serialisable free-form metadata (source, camera, generator, skipped ...).
+        allow_empty: accept ``M = 0`` (for slicing; user input must not be empty).
+    """
+
+    __slots__ = (
+        "_class_names",
+        "_depth",
+        "_grey",
+        "_labels",
+        "_poses",
+        "_runs",
+        "_timestamps",
+        "meta",
+    )
+
+    def __init__(
+        self,
+        grey: ArrayLike,
+        depth: ArrayLike,
+        *,
+        timestamps: ArrayLike | None = None,
+        poses: ArrayLike | None = None,
+        labels: ArrayLike | None = None,
+        class_names: Sequence[str] | None = None,
+        runs: ArrayLike | None = None,
+        meta: Mapping[str, Any] | None = None,
+        allow_empty: bool = False,
+    ) -> None:
+        g = np.asarray(grey)
+        if g.ndim != 3:
+            raise ScanError(f"grey: expected a 3-D array (frames x H x W), got shape {g.shape}")
+        if g.dtype != np.uint8:
+            raise ScanError(f"grey: expected uint8 pixels, got {g.dtype} (see to_grey)")
+        d = _as_depth(depth)
+        if d.shape != g.shape:
+            raise ScanError(f"depth: shape {d.shape} differs from the grey images' {g.shape}")
+        m = g.shape[0]
+        if m == 0 and not allow_empty:
+            raise ScanError("grey: empty input (0 frames); expected at least one frame")
+        if m and (g.shape[1] < 3 or g.shape[2] < 3):
+            raise ScanError(f"grey: images of {g.shape[1]}x{g.shape[2]} pixels; expected >= 3x3")
+        ts = (
+            np.full(m, np.nan)
+            if timestamps is None
+            else _as_1d("timestamps", timestamps, m, np.float64)
+        )
+        if np.isinf(ts).any():
+            raise ScanError("timestamps: infinite value; expected finite seconds or NaN (unknown)")
+        p: np.ndarray | None = None
+        if poses is not None:
+            p = np.asarray(poses, dtype=np.float64)
+            if p.shape != (m, 3):
+                raise ScanError(f"poses: expected shape ({m}, 3) (x, y, theta), got {p.shape}")
+            if np.isinf(p).any():
+                raise ScanError("poses: infinite value; expected finite values or NaN (unknown)")
+        codes, names = _encode_labels(labels, class_names, m)
+        if runs is None:
+            run_arr = np.full(m, "run-0", dtype=np.str_)
+        else:
+            run_arr = _as_1d("runs", np.asarray(runs).astype(np.str_), m, np.str_)
+            if m and (np.char.str_len(run_arr) == 0).any():
+                raise ScanError("runs: empty run id; every frame needs a non-empty run id")
+        self._grey = g
+        self._depth = d
+        self._timestamps = ts
+        self._poses = p
+        self._labels = codes
+        self._class_names = names
+        self._runs = run_arr
+        self.meta: dict[str, Any] = dict(meta or {})
+
+    # ----------------------------------------------------------------- columns
+    @staticmethod
+    def _ro(a: np.ndarray) -> np.ndarray:
+        v = a.view()
+        v.flags.writeable = False
+        return v
+
+    @property
+    def grey(self) -> NDArray[np.uint8]:
+        """``(M, H, W)`` grey images (read-only view)."""
+        return self._ro(self._grey)
+
+    @property
+    def depth(self) -> NDArray[np.uint16]:
+        """``(M, H, W)`` depth in millimetres, 0 = no reading (read-only view)."""
+        return self._ro(self._depth)
+
+    @property
+    def timestamps(self) -> NDArray[np.float64]:
+        """``(M,)`` timestamps in seconds (NaN where unknown)."""
+        return self._ro(self._timestamps)
+
+    @property
+    def poses(self) -> NDArray[np.float64] | None:
+        """``(M, 3)`` poses ``(x, y, theta)`` or ``None`` when no pose is known."""
+        return None if self._poses is None else self._ro(self._poses)
+
+    @property
+    def labels(self) -> NDArray[np.int64]:
+        """``(M,)`` label codes into :attr:`class_names`; -1 = unlabelled."""
+        return self._ro(self._labels)
+
+    @property
+    def class_names(self) -> tuple[str, ...]:
+        return self._class_names
+
+    @property
+    def runs(self) -> NDArray[np.str_]:
+        """``(M,)`` run id of every frame."""
+        return self._ro(self._runs)
+
+    @property
+    def image_shape(self) -> tuple[int, int]:
+        """``(H, W)`` pixels."""
+        return int(self._grey.shape[1]), int(self._grey.shape[2])
+
+    @property
+    def is_labeled(self) -> bool:
+        """True when every frame has a label."""
+        return bool(len(self) and (self._labels != UNLABELED).all())
+
+    @property
+    def label_names(self) -> NDArray[np.str_]:
+        """``(M,)`` class name of every frame (``""`` for unlabelled frames)."""
+        lut = np.array([*self._class_names, ""], dtype=np.str_)
+        return lut[self._labels]
+
+    @property
+    def run_names(self) -> tuple[str, ...]:
+        """Run ids in order of first appearance."""
+        _, first = np.unique(self._runs, return_index=True)
+        return tuple(str(self._runs[i]) for i in np.sort(first))
+
+    def __len__(self) -> int:
+        return int(self._grey.shape[0])
+
+    def __repr__(self) -> str:
+        h, w = self.image_shape
+        return (
+            f"FrameSet({len(self)} frames, {w}x{h} px, runs={list(self.run_names)}, "
+            f"classes={list(self._class_names)})"
+        )
+
+    # ----------------------------------------------------------------- slicing
+    def select(self, index: ArrayLike) -> FrameSet:
+        """Frames picked by an integer index array or a boolean mask of length M (keeps order)."""
+        idx = np.asarray(index)
+        if idx.dtype == bool:
+            if idx.shape != (len(self),):
+                raise ScanError(
+                    f"select: boolean mask of shape {idx.shape}, expected ({len(self)},)"
+                )
+            idx = np.flatnonzero(idx)
+        elif idx.size and not np.issubdtype(idx.dtype, np.integer):
+            raise ScanError(f"select: expected integer indices or a boolean mask, got {idx.dtype}")
+        idx = idx.astype(np.intp).ravel()
+        if idx.size and (idx.min() < -len(self) or idx.max() >= len(self)):
+            raise ScanError(f"select: index out of range for {len(self)} frames")
+        return self._replace(idx)
+
+    def by_run(self, run: str) -> FrameSet:
+        """The frames of one run, in stored order."""
+        if run not in self.run_names:
+            raise ScanError(f"by_run: unknown run {run!r}; runs are {list(self.run_names)}")
+        return self._replace(np.flatnonzero(self._runs == run))
+
+    def by_label(self, name: str) -> FrameSet:
+        """The frames labelled ``name`` (possibly none)."""
+        return self._replace(np.flatnonzero(self._labels == self.class_code(name)))
+
+    def iter_runs(self) -> Iterator[tuple[str, FrameSet]]:
+        """``(run id, frames of that run)`` for every run, in order of first appearance."""
+        for run in self.run_names:
+            yield run, self._replace(np.flatnonzero(self._runs == run))
+
+    def class_code(self, name: str) -> int:
+        """Integer code of a class name (error for an unknown class)."""
+        try:
+            return self._class_names.index(name)
+        except ValueError:
+            raise ScanError(
+                f"unknown class {name!r}; known classes are {list(self._class_names)}"
+            ) from None
+
+    def class_counts(self) -> dict[str, dict[str, int]]:
+        """Frames per run and class: ``{run: {class: count}}`` (with ``"unlabeled"``)."""
+        out: dict[str, dict[str, int]] = {}
+        for run in self.run_names:
+            codes = self._labels[self._runs == run]
+            counts = {c: int((codes == k).sum()) for k, c in enumerate(self._class_names)}
+            n_unl = int((codes == UNLABELED).sum())
+            if n_unl:
+                counts["unlabeled"] = n_unl
+            out[run] = counts
+        return out
+
+    def with_labels(self, labels: ArrayLike, class_names: Sequence[str] | None = None) -> FrameSet:
+        """A copy with new labels (strings or codes, as in the constructor)."""
+        return FrameSet(
+            self._grey,
+            self._depth,
+            timestamps=self._timestamps,
+            poses=self._poses,
+            labels=labels,
+            class_names=class_names,
+            runs=self._runs,
+            meta=self.meta,
+            allow_empty=True,
+        )
+
+    @classmethod
+    def concat(cls, sets: Iterable[FrameSet]) -> FrameSet:
+        """Concatenate frame sets of one image size.
+
+        Class names are the union in order of first appearance (labels re-coded); run ids are
+        kept as they are; ``meta`` is the first set's plus ``"parts"`` (every set's meta).
+        """
+        sets = list(sets)
+        if not sets:
+            raise ScanError("concat: no frame sets given")
+        first = sets[0]
+        for k, s in enumerate(sets[1:], start=1):
+            if s.image_shape != first.image_shape:
+                raise ScanError(
+                    f"concat: frame set {k} has {s.image_shape[1]}x{s.image_shape[0]} px "
+                    f"images, expected {first.image_shape[1]}x{first.image_shape[0]}"
+                )
+        names: list[str] = []
+        for s in sets:
+            names.extend(c for c in s.class_names if c not in names)
+        labels = []
+        for s in sets:
+            lut = np.array([names.index(c) for c in s.class_names] + [UNLABELED], dtype=np.int64)
+            labels.append(lut[s._labels])
+        poses = (
+            np.concatenate(
+                [s._poses if s._poses is not None else np.full((len(s), 3), np.nan) for s in sets]
+            )
+            if any(s._poses is not None for s in sets)
+            else None
+        )
+        meta = dict(first.meta)
+        if len(sets) > 1:
+            meta["parts"] = [s.meta for s in sets]
+        return cls(
+            np.concatenate([s._grey for s in sets]),
+            np.concatenate([s._depth for s in sets]),
+            timestamps=np.concatenate([s._timestamps for s in sets]),
+            poses=poses,
+            labels=np.concatenate(labels),
+            class_names=names,
+            runs=np.concatenate([s._runs for s in sets]),
+            meta=meta,
+            allow_empty=True,
+        )
+
+    def _replace(self, idx: np.ndarray) -> FrameSet:
+        out = FrameSet.__new__(FrameSet)
+        out._grey = self._grey[idx]
+        out._depth = self._depth[idx]
+        out._timestamps = self._timestamps[idx]
+        out._poses = None if self._poses is None else self._poses[idx]
+        out._labels = self._labels[idx]
+        out._class_names = self._class_names
+        out._runs = self._runs[idx]
+        out.meta = dict(self.meta)
+        return out
+
+
+def _as_depth(depth: ArrayLike) -> NDArray[np.uint16]:
+    """Depth as uint16 millimetres; other integer or float input must hold whole mm in range."""
+    d = np.asarray(depth)
+    if d.dtype == np.uint16:
+        return d
+    if not (np.issubdtype(d.dtype, np.integer) or np.issubdtype(d.dtype, np.floating)):
+        raise ScanError(f"depth: expected millimetres as uint16, got {d.dtype}")
+    if d.size:
+        if np.issubdtype(d.dtype, np.floating) and not np.isfinite(d).all():
+            raise ScanError("depth: NaN or inf; expected millimetres with 0 for no reading")
+        lo, hi = float(d.min()), float(d.max())
+        if lo < 0 or hi > 65535:
+            raise ScanError(
+                f"depth: values {lo:g}..{hi:g}; expected millimetres in 0..65535 (0 = no reading)"
+            )
+        if np.issubdtype(d.dtype, np.floating) and not np.array_equal(d, np.rint(d)):
+            raise ScanError("depth: fractional millimetres; round (or convert metres) first")
+    return d.astype(np.uint16)
