@@ -13,6 +13,12 @@ Public API (see ``docs/simulator.md``):
 
 from placelab.sim.buildings import generate_building
 from placelab.sim.errors import SimError
+from placelab.sim.kinect import RGBD_CLASSES as RGBD_CLASSES
+from placelab.sim.kinect import KinectConfig as KinectConfig
+from placelab.sim.kinect import Scene3D as Scene3D
+from placelab.sim.kinect import generate_scene as generate_scene
+from placelab.sim.kinect import render_frames as render_frames
+from placelab.sim.kinect import simulate_rgbd as simulate_rgbd
 from placelab.sim.laser import LASER_PRESETS, LaserConfig, laser_preset
 from placelab.sim.mapworld import grid_world
 from placelab.sim.plot import plot_building
