@@ -22,6 +22,7 @@ from placelab.io.maps import (
     read_occupancy_map,
     world_to_cells,
 )
+from placelab.io.rgbd import image_from_msg, read_frame_folder, read_rgbd_bag
 from placelab.io.rosbag import list_topics, read_rosbag
 from placelab.io.scanset import SCANSET_FORMAT_VERSION, read_scanset, write_scanset
 
@@ -38,18 +39,21 @@ __all__ = [
     "OccupancyMap",
     "apply_label_csv",
     "detect_format",
+    "image_from_msg",
     "label_map_from_polygons",
     "labels_from_map",
     "list_topics",
     "parse_label_values",
     "read_carmen",
     "read_cold",
+    "read_frame_folder",
     "read_label_map",
     "read_label_polygons",
     "read_label_values",
     "read_labelled_map",
     "read_labels_for",
     "read_occupancy_map",
+    "read_rgbd_bag",
     "read_rosbag",
     "read_scans",
     "read_scanset",
