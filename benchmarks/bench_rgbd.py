@@ -1,0 +1,199 @@
+"""RGB-D: speed of the LBP features and of the Kinect-like renderer, and the Table VI analogue.
+
+Run: ``python benchmarks/bench_rgbd.py`` (speed) or ``python benchmarks/bench_rgbd.py
+--accuracy`` (the seed's Table VI on rendered data; a few minutes). ``--help`` for options.
+
+Speed (one core, CPU seconds of this process via ``time.process_time``, best of ``--repeat``,
+so that other processes on a busy machine count less; the load average is printed):
+
+- LBP features (grey + depth histograms, P=8, R=1, theta=2, whole image) in frames/s at
+  320 x 240 and 640 x 480, against scikit-image's ``local_binary_pattern`` on the same two
+  images plus a NumPy histogram (the straightforward implementation) in the same run;
+- the renderer in frames/s at both sizes, the noise-free cast alone and with the Kinect
+  sensor model.
+
+Accuracy (``--accuracy``): ``--buildings`` rendered buildings (default 3), two runs each of
+``--frames`` frames (default 120) at 320 x 240; LBP features for theta 2, 4 and 8; the ``dbmm-rgbd``
+preset (calibrated SVM + MLP, entropy weights, temporal term; out-of-fold weights with
+``--cv`` folds, default 2 against the preset's 5, for time) and its two members alone (the
+fitted base classifiers' probabilities, i.e. SVM and ANN without fusion) on (a)
+``--splits`` random frame-level 50/50 splits (the seed's protocol; test frames keep their run
+and time order, so the temporal term runs over the test frames of each run) and (b) leave one
+building out. Prints mean and standard deviation of the accuracy (%).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import argparse
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "src"))
+
+from placelab.features import LBPConfig, depth_to_8bit, lbp_features  # noqa: E402
+from placelab.features.lbp import bin_lut  # noqa: E402
+from placelab.models import make_model  # noqa: E402
+from placelab.scan import FrameSet  # noqa: E402
+from placelab.sim import (  # noqa: E402
+    KinectConfig,
+    drive,
+    generate_scene,
+    render_frames,
+    simulate_rgbd,
+)
+
+CFG = LBPConfig(theta=2)
+
+
+def best_cpu(fn: Callable[[], object], repeat: int) -> float:
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t0)
+    return best
+
+
+def skimage_features(grey: np.ndarray, depth: np.ndarray, theta: int = 2) -> np.ndarray:
+    """The baseline: scikit-image codes on both images, then NumPy histograms."""
+    from skimage.feature import local_binary_pattern
+
+    lut, n = bin_lut(8, theta)
+    out = np.empty((len(grey), 2 * n))
+    for i in range(len(grey)):
+        hists = []
+        for img, valid in ((grey[i], None), (depth_to_8bit(depth[i]), depth[i] > 0)):
+            codes = local_binary_pattern(img, 8, 1, method="default").astype(np.int64)
+            c = codes if valid is None else codes[valid]
+            h = np.bincount(lut[c.ravel()], minlength=n).astype(float)
+            hists.append(h / max(h.sum(), 1.0))
+        out[i] = np.concatenate(hists)
+    return out
+
+
+def speed(repeat: int, n_frames: int) -> None:
+    print(f"load average: {os.getloadavg()[0]:.2f} (2 cores)")
+    scene = generate_scene(0)
+    poses, _ = drive(scene.world, seed=[0, 0, 1])
+    poses = poses[:: max(len(poses) // n_frames, 1)][:n_frames]
+    for w, h in ((320, 240), (640, 480)):
+        cam = KinectConfig(width=w, height=h)
+        render_frames(scene, poses[:2], cam)  # compile / load the kernels
+        render_frames(scene, poses[:2], cam, noise=False)
+        t_cast = best_cpu(lambda cam=cam: render_frames(scene, poses, cam, noise=False), repeat)
+        t_all = best_cpu(lambda cam=cam: render_frames(scene, poses, cam), repeat)
+        grey, depth = render_frames(scene, poses, cam)
+        lbp_features((grey[:1], depth[:1]), CFG)
+        t_lbp = best_cpu(lambda g=grey, d=depth: lbp_features((g, d), CFG), repeat)
+        n_sk = max(len(grey) // 4, 2)
+        g_sk, d_sk = grey[:n_sk], depth[:n_sk]
+        t_sk = best_cpu(lambda g=g_sk, d=d_sk: skimage_features(g, d), 1)
+        ours = lbp_features((g_sk, d_sk), CFG)
+        same = np.allclose(ours, skimage_features(grey[:n_sk], depth[:n_sk]), atol=1e-12)
+        n = len(poses)
+        print(
+            f"{w}x{h}: render {n / t_all:7.1f} frames/s (cast only {n / t_cast:7.1f}); "
+            f"LBP grey+depth {n / t_lbp:7.1f} frames/s vs scikit-image {n_sk / t_sk:6.1f} "
+            f"frames/s (x{(n / t_lbp) / (n_sk / t_sk):.1f}; histograms equal: {same})"
+        )
+
+
+def _fit_eval(
+    X: np.ndarray,
+    y: np.ndarray,
+    runs: np.ndarray,
+    train: np.ndarray,
+    test: np.ndarray,
+    seed: int,
+    cv: int,
+) -> dict[str, float]:
+    model = make_model("dbmm-rgbd", random_state=seed, cv=cv)
+    model.fit(X[train], y[train], runs=runs[train])
+    yt = y[test]
+    out = {"dbmm": float((model.predict(X[test], runs=runs[test]) == yt).mean())}
+    classes = np.asarray(model.classes_)
+    for name, p in model.base_proba(X[test]).items():
+        out[name] = float((classes[np.argmax(p, axis=1)] == yt).mean())
+    out["mixture (T=0)"] = float((classes[np.argmax(model.mixture_proba(X[test]), 1)] == yt).mean())
+    return out
+
+
+def accuracy(n_buildings: int, frames: int, splits: int, seed: int, cv: int) -> None:
+    t0 = time.perf_counter()
+    data = simulate_rgbd(n_buildings, seed=seed, frames_per_run=frames, size=(320, 240))
+    fs = FrameSet.concat(data.values())
+    y = fs.labels
+    keep = y >= 0
+    building = np.array([r.split("/")[0] for r in fs.runs])
+    print(
+        f"{len(fs)} frames from {n_buildings} buildings ({time.perf_counter() - t0:.0f} s); "
+        f"classes: " + ", ".join(f"{c} {int((y == k).sum())}" for k, c in enumerate(fs.class_names))
+    )
+    # frames are stored run by run in time order, which the temporal term relies on
+    fs = fs.select(np.flatnonzero(keep))
+    y, runs, building = fs.labels, fs.runs, building[keep]
+    rows = []
+    for theta in (2, 4, 8):
+        t1 = time.perf_counter()
+        X = lbp_features(fs, LBPConfig(theta=theta))
+        rand: dict[str, list[float]] = {}
+        rng = np.random.default_rng(seed)
+        for s in range(splits):
+            perm = rng.permutation(len(y))
+            train = np.sort(perm[: len(y) // 2])
+            test = np.sort(perm[len(y) // 2 :])
+            for k, v in _fit_eval(X, y, runs, train, test, s, cv).items():
+                rand.setdefault(k, []).append(v)
+        lobo: dict[str, list[float]] = {}
+        for b in np.unique(building):
+            test = np.flatnonzero(building == b)
+            train = np.flatnonzero(building != b)
+            for k, v in _fit_eval(X, y, runs, train, test, 0, cv).items():
+                lobo.setdefault(k, []).append(v)
+        rows.append((theta, X.shape[1], rand, lobo))
+        print(f"theta={theta}: {X.shape[1]} features, {time.perf_counter() - t1:.0f} s")
+    names = list(rows[0][2])
+    for title, idx in (
+        (f"random 50/50 frame splits (x{splits})", 2),
+        ("leave one building out", 3),
+    ):
+        print(f"\n{title}: accuracy % mean +- std")
+        print("| theta | features | " + " | ".join(names) + " |")
+        print("|---|---|" + "---|" * len(names))
+        for row in rows:
+            cells = [
+                f"{100 * np.mean(row[idx][n]):.1f} +- {100 * np.std(row[idx][n]):.1f}"
+                for n in names
+            ]
+            print(f"| {row[0]} | {row[1]} | " + " | ".join(cells) + " |")
+    print(f"\ntotal {time.perf_counter() - t0:.0f} s")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--accuracy", action="store_true", help="run the Table VI analogue")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--frames-speed", type=int, default=60, help="frames per speed test")
+    ap.add_argument("--buildings", type=int, default=3)
+    ap.add_argument("--frames", type=int, default=120, help="frames per run (accuracy)")
+    ap.add_argument("--splits", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--cv", type=int, default=2, help="DBMM out-of-fold folds (preset: 5)")
+    a = ap.parse_args()
+    if a.accuracy:
+        accuracy(a.buildings, a.frames, a.splits, a.seed, a.cv)
+    else:
+        speed(a.repeat, a.frames_speed)
+
+
+if __name__ == "__main__":
+    main()
