@@ -13,13 +13,15 @@ so that other processes on a busy machine count less; the load average is printe
   sensor model.
 
 Accuracy (``--accuracy``): ``--buildings`` rendered buildings (default 3), two runs each of
-``--frames`` frames (default 120) at 320 x 240; LBP features for theta 2, 4 and 8; the ``dbmm-rgbd``
-preset (calibrated SVM + MLP, entropy weights, temporal term; out-of-fold weights with
+``--frames`` frames (default 120) at 320 x 240; LBP features for theta 2, 4 and 8; the
+``dbmm-rgbd`` preset (calibrated SVM + MLP, entropy weights, temporal term; out-of-fold weights with
 ``--cv`` folds, default 2 against the preset's 5, for time) and its two members alone (the
-fitted base classifiers' probabilities, i.e. SVM and ANN without fusion) on (a)
-``--splits`` random frame-level 50/50 splits (the seed's protocol; test frames keep their run
-and time order, so the temporal term runs over the test frames of each run) and (b) leave one
-building out. Prints mean and standard deviation of the accuracy (%).
+fitted base classifiers' probabilities, i.e. SVM and ANN without fusion) and the fused mixture
+without the temporal term, under ``--protocols`` (default ``random,lobo``): ``random``, the
+seed's ``--splits`` random frame-level 50/50 splits (test frames keep their run and time
+order, so the temporal term runs over the test frames of each run); ``runs``, train on run 0
+and test on run 1 of every building; ``lobo``, leave one building out. Prints mean and
+standard deviation of the accuracy (%).
 """
 
 from __future__ import annotations
@@ -127,7 +129,35 @@ def _fit_eval(
     return out
 
 
-def accuracy(n_buildings: int, frames: int, splits: int, seed: int, cv: int) -> None:
+PROTOCOLS = {
+    "random": "random 50/50 frame splits",
+    "runs": "train on run 0, test on run 1 of every building",
+    "lobo": "leave one building out",
+}
+
+
+def _splits(
+    protocol: str, n: int, runs: np.ndarray, building: np.ndarray, splits: int, seed: int
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(train, test) index pairs of a protocol; indices sorted, so runs stay in time order."""
+    if protocol == "random":
+        rng = np.random.default_rng(seed)
+        out = []
+        for _ in range(splits):
+            perm = rng.permutation(n)
+            out.append((np.sort(perm[: n // 2]), np.sort(perm[n // 2 :])))
+        return out
+    if protocol == "runs":
+        first = np.char.endswith(runs.astype(str), "/run-0")
+        return [(np.flatnonzero(first), np.flatnonzero(~first))]
+    return [
+        (np.flatnonzero(building != b), np.flatnonzero(building == b)) for b in np.unique(building)
+    ]
+
+
+def accuracy(
+    n_buildings: int, frames: int, splits: int, seed: int, cv: int, protocols: list[str]
+) -> None:
     t0 = time.perf_counter()
     data = simulate_rgbd(n_buildings, seed=seed, frames_per_run=frames, size=(320, 240))
     fs = FrameSet.concat(data.values())
@@ -145,36 +175,25 @@ def accuracy(n_buildings: int, frames: int, splits: int, seed: int, cv: int) -> 
     for theta in (2, 4, 8):
         t1 = time.perf_counter()
         X = lbp_features(fs, LBPConfig(theta=theta))
-        rand: dict[str, list[float]] = {}
-        rng = np.random.default_rng(seed)
-        for s in range(splits):
-            perm = rng.permutation(len(y))
-            train = np.sort(perm[: len(y) // 2])
-            test = np.sort(perm[len(y) // 2 :])
-            for k, v in _fit_eval(X, y, runs, train, test, s, cv).items():
-                rand.setdefault(k, []).append(v)
-        lobo: dict[str, list[float]] = {}
-        for b in np.unique(building):
-            test = np.flatnonzero(building == b)
-            train = np.flatnonzero(building != b)
-            for k, v in _fit_eval(X, y, runs, train, test, 0, cv).items():
-                lobo.setdefault(k, []).append(v)
-        rows.append((theta, X.shape[1], rand, lobo))
-        print(f"theta={theta}: {X.shape[1]} features, {time.perf_counter() - t1:.0f} s")
-    names = list(rows[0][2])
-    for title, idx in (
-        (f"random 50/50 frame splits (x{splits})", 2),
-        ("leave one building out", 3),
-    ):
-        print(f"\n{title}: accuracy % mean +- std")
+        res: dict[str, dict[str, list[float]]] = {}
+        for prot in protocols:
+            for s, (train, test) in enumerate(_splits(prot, len(y), runs, building, splits, seed)):
+                for k, v in _fit_eval(X, y, runs, train, test, s, cv).items():
+                    res.setdefault(prot, {}).setdefault(k, []).append(v)
+        rows.append((theta, X.shape[1], res))
+        print(f"theta={theta}: {X.shape[1]} features, {time.perf_counter() - t1:.0f} s", flush=True)
+    for prot in protocols:
+        names = list(rows[0][2][prot])
+        n = len(rows[0][2][prot][names[0]])
+        print(f"\n{PROTOCOLS[prot]} (x{n}): accuracy % mean +- std")
         print("| theta | features | " + " | ".join(names) + " |")
         print("|---|---|" + "---|" * len(names))
-        for row in rows:
+        for theta, n_feat, res in rows:
             cells = [
-                f"{100 * np.mean(row[idx][n]):.1f} +- {100 * np.std(row[idx][n]):.1f}"
-                for n in names
+                f"{100 * np.mean(res[prot][k]):.1f} +- {100 * np.std(res[prot][k]):.1f}"
+                for k in names
             ]
-            print(f"| {row[0]} | {row[1]} | " + " | ".join(cells) + " |")
+            print(f"| {theta} | {n_feat} | " + " | ".join(cells) + " |")
     print(f"\ntotal {time.perf_counter() - t0:.0f} s")
 
 
@@ -188,9 +207,18 @@ def main() -> None:
     ap.add_argument("--splits", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--cv", type=int, default=2, help="DBMM out-of-fold folds (preset: 5)")
+    ap.add_argument(
+        "--protocols",
+        default="random,lobo",
+        help=f"comma-separated, of {', '.join(PROTOCOLS)} (default: random,lobo)",
+    )
     a = ap.parse_args()
     if a.accuracy:
-        accuracy(a.buildings, a.frames, a.splits, a.seed, a.cv)
+        prots = [p.strip() for p in a.protocols.split(",") if p.strip()]
+        bad = [p for p in prots if p not in PROTOCOLS]
+        if bad:
+            ap.error(f"unknown protocols {bad}; expected some of {list(PROTOCOLS)}")
+        accuracy(a.buildings, a.frames, a.splits, a.seed, a.cv, prots)
     else:
         speed(a.repeat, a.frames_speed)
 

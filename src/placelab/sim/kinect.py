@@ -21,7 +21,7 @@ plus Gaussian sensor noise of ``grey_noise`` levels, in 8 bits.
 **Depth** (millimetres, 0 = no reading), after Khoshelham & Elberink (2012): the IR camera
 measures disparity ``D = f_ir b / Z`` (``f_ir`` = ``focal_ir`` px, baseline ``b`` m) with
 Gaussian noise of ``disparity_noise`` px, quantised to ``subpixel`` px (1/8 on the Kinect); so
-the depth step and the noise grow with ``Z^2`` (about 2 mm at 0.8 m, 4.5 cm at 4.5 m). No reading:
+the depth step and the noise grow with ``Z^2`` (step 2.9 mm at 1 m, 5.8 cm at 4.5 m). No reading:
 closer than ``min_range`` or farther than ``max_range`` m, on glass, with a per-material IR
 dropout probability (dark and shiny surfaces), at grazing incidence (``cos < grazing_cos``),
 in the projector's shadow beside near edges (a pixel whose projector column is hidden by a
