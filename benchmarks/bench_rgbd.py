@@ -33,7 +33,6 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import argparse
 import sys
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +40,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src"))
 
+from bench_features import best_cpu_seconds  # noqa: E402  (same folder)
 from placelab.features import LBPConfig, depth_to_8bit, lbp_features  # noqa: E402
 from placelab.features.lbp import bin_lut  # noqa: E402
 from placelab.models import make_model  # noqa: E402
@@ -54,15 +54,6 @@ from placelab.sim import (  # noqa: E402
 )
 
 CFG = LBPConfig(theta=2)
-
-
-def best_cpu(fn: Callable[[], object], repeat: int) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.process_time()
-        fn()
-        best = min(best, time.process_time() - t0)
-    return best
 
 
 def skimage_features(grey: np.ndarray, depth: np.ndarray, theta: int = 2) -> np.ndarray:
@@ -91,14 +82,16 @@ def speed(repeat: int, n_frames: int) -> None:
         cam = KinectConfig(width=w, height=h)
         render_frames(scene, poses[:2], cam)  # compile / load the kernels
         render_frames(scene, poses[:2], cam, noise=False)
-        t_cast = best_cpu(lambda cam=cam: render_frames(scene, poses, cam, noise=False), repeat)
-        t_all = best_cpu(lambda cam=cam: render_frames(scene, poses, cam), repeat)
+        t_cast = best_cpu_seconds(
+            lambda cam=cam: render_frames(scene, poses, cam, noise=False), repeat
+        )
+        t_all = best_cpu_seconds(lambda cam=cam: render_frames(scene, poses, cam), repeat)
         grey, depth = render_frames(scene, poses, cam)
         lbp_features((grey[:1], depth[:1]), CFG)
-        t_lbp = best_cpu(lambda g=grey, d=depth: lbp_features((g, d), CFG), repeat)
+        t_lbp = best_cpu_seconds(lambda g=grey, d=depth: lbp_features((g, d), CFG), repeat)
         n_sk = max(len(grey) // 4, 2)
         g_sk, d_sk = grey[:n_sk], depth[:n_sk]
-        t_sk = best_cpu(lambda g=g_sk, d=d_sk: skimage_features(g, d), 1)
+        t_sk = best_cpu_seconds(lambda g=g_sk, d=d_sk: skimage_features(g, d), 1)
         ours = lbp_features((g_sk, d_sk), CFG)
         same = np.allclose(ours, skimage_features(grey[:n_sk], depth[:n_sk]), atol=1e-12)
         n = len(poses)
