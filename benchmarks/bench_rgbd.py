@@ -21,7 +21,9 @@ without the temporal term, under ``--protocols`` (default ``random,lobo``): ``ra
 seed's ``--splits`` random frame-level 50/50 splits (test frames keep their run and time
 order, so the temporal term runs over the test frames of each run); ``runs``, train on run 0
 and test on run 1 of every building; ``lobo``, leave one building out. Prints mean and
-standard deviation of the accuracy (%).
+standard deviation of the accuracy (%). ``--models 1nn`` adds (or, alone, runs only) a
+1-nearest-neighbour classifier on standardised features, a measure of how much a split leaks
+(test frames with near-copies in the training set).
 """
 
 from __future__ import annotations
@@ -110,15 +112,28 @@ def _fit_eval(
     test: np.ndarray,
     seed: int,
     cv: int,
+    models: list[str],
 ) -> dict[str, float]:
-    model = make_model("dbmm-rgbd", random_state=seed, cv=cv)
-    model.fit(X[train], y[train], runs=runs[train])
     yt = y[test]
-    out = {"dbmm": float((model.predict(X[test], runs=runs[test]) == yt).mean())}
-    classes = np.asarray(model.classes_)
-    for name, p in model.base_proba(X[test]).items():
-        out[name] = float((classes[np.argmax(p, axis=1)] == yt).mean())
-    out["mixture (T=0)"] = float((classes[np.argmax(model.mixture_proba(X[test]), 1)] == yt).mean())
+    out: dict[str, float] = {}
+    if "dbmm" in models:
+        model = make_model("dbmm-rgbd", random_state=seed, cv=cv)
+        model.fit(X[train], y[train], runs=runs[train])
+        out["dbmm"] = float((model.predict(X[test], runs=runs[test]) == yt).mean())
+        classes = np.asarray(model.classes_)
+        for name, p in model.base_proba(X[test]).items():
+            out[name] = float((classes[np.argmax(p, axis=1)] == yt).mean())
+        mix = model.mixture_proba(X[test])
+        out["mixture (T=0)"] = float((classes[np.argmax(mix, 1)] == yt).mean())
+    if "1nn" in models:
+        # the nearest training frame's label: high when test frames have near-copies (their
+        # neighbours in time) in the training set, i.e. a measure of the split's leak
+        from sklearn.neighbors import KNeighborsClassifier
+        from sklearn.pipeline import make_pipeline
+        from sklearn.preprocessing import StandardScaler
+
+        knn = make_pipeline(StandardScaler(), KNeighborsClassifier(1)).fit(X[train], y[train])
+        out["1-nn"] = float((knn.predict(X[test]) == yt).mean())
     return out
 
 
@@ -149,7 +164,13 @@ def _splits(
 
 
 def accuracy(
-    n_buildings: int, frames: int, splits: int, seed: int, cv: int, protocols: list[str]
+    n_buildings: int,
+    frames: int,
+    splits: int,
+    seed: int,
+    cv: int,
+    protocols: list[str],
+    models: list[str],
 ) -> None:
     t0 = time.perf_counter()
     data = simulate_rgbd(n_buildings, seed=seed, frames_per_run=frames, size=(320, 240))
@@ -171,7 +192,7 @@ def accuracy(
         res: dict[str, dict[str, list[float]]] = {}
         for prot in protocols:
             for s, (train, test) in enumerate(_splits(prot, len(y), runs, building, splits, seed)):
-                for k, v in _fit_eval(X, y, runs, train, test, s, cv).items():
+                for k, v in _fit_eval(X, y, runs, train, test, s, cv, models).items():
                     res.setdefault(prot, {}).setdefault(k, []).append(v)
         rows.append((theta, X.shape[1], res))
         print(f"theta={theta}: {X.shape[1]} features, {time.perf_counter() - t1:.0f} s", flush=True)
@@ -205,13 +226,21 @@ def main() -> None:
         default="random,lobo",
         help=f"comma-separated, of {', '.join(PROTOCOLS)} (default: random,lobo)",
     )
+    ap.add_argument(
+        "--models",
+        default="dbmm",
+        help="comma-separated: dbmm (dbmm-rgbd and its members), 1nn (nearest training frame)",
+    )
     a = ap.parse_args()
     if a.accuracy:
         prots = [p.strip() for p in a.protocols.split(",") if p.strip()]
         bad = [p for p in prots if p not in PROTOCOLS]
         if bad:
             ap.error(f"unknown protocols {bad}; expected some of {list(PROTOCOLS)}")
-        accuracy(a.buildings, a.frames, a.splits, a.seed, a.cv, prots)
+        models = [m.strip() for m in a.models.split(",") if m.strip()]
+        if not models or any(m not in ("dbmm", "1nn") for m in models):
+            ap.error(f"--models: expected some of dbmm, 1nn, got {a.models!r}")
+        accuracy(a.buildings, a.frames, a.splits, a.seed, a.cv, prots, models)
     else:
         speed(a.repeat, a.frames_speed)
 
