@@ -185,3 +185,21 @@ def test_label_csv_applies_to_frames(tmp_path: Path) -> None:
     csv.write_text("index,label\n0,office\n1,office\n2,corridor\n3,unknown\n")
     out = apply_label_csv(fs, csv)  # type: ignore[arg-type]
     assert out.label_names.tolist() == ["office", "office", "corridor", ""]
+
+
+def test_write_frame_folder_round_trip(tmp_path: Path) -> None:
+    from placelab.io import write_frame_folder
+    from placelab.sim import simulate_rgbd
+
+    (fs,) = simulate_rgbd(1, seed=1, frames_per_run=5, size=(32, 24)).values()
+    fs = fs.with_labels(np.where(np.arange(len(fs)) == 0, -1, fs.labels), fs.class_names)
+    out = read_frame_folder(write_frame_folder(fs, tmp_path / "sim"))
+    np.testing.assert_array_equal(out.grey, fs.grey)
+    np.testing.assert_array_equal(out.depth, fs.depth)
+    assert out.label_names.tolist() == fs.label_names.tolist()
+    assert out.runs.tolist() == fs.runs.tolist()
+    np.testing.assert_allclose(out.timestamps, fs.timestamps)
+    np.testing.assert_allclose(out.poses, fs.poses)
+    assert out.meta["recorded"]["building"] == fs.meta["building"]
+    with pytest.raises(InputError, match="not an empty folder"):
+        write_frame_folder(fs, tmp_path / "sim")

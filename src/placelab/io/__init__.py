@@ -22,7 +22,7 @@ from placelab.io.maps import (
     read_occupancy_map,
     world_to_cells,
 )
-from placelab.io.rgbd import image_from_msg, read_frame_folder, read_rgbd_bag
+from placelab.io.rgbd import image_from_msg, read_frame_folder, read_rgbd_bag, write_frame_folder
 from placelab.io.rosbag import list_topics, read_rosbag
 from placelab.io.scanset import SCANSET_FORMAT_VERSION, read_scanset, write_scanset
 
@@ -58,5 +58,6 @@ __all__ = [
     "read_scans",
     "read_scanset",
     "world_to_cells",
+    "write_frame_folder",
     "write_scanset",
 ]

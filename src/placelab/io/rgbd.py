@@ -13,8 +13,10 @@ least the columns
   ``unknown``, empty, ... = unlabelled, as :data:`~placelab.io.UNLABELED_NAMES`);
 
 and optionally ``depth`` (the 16-bit depth PNG in millimetres, 0 = no reading; default: the
-frame's file name in the folder ``depth/`` beside the frame's folder) and ``timestamp`` (or
-``time``, ``stamp``; seconds). Every image must have the size of the first one.
+frame's file name in the folder ``depth/`` beside the frame's folder), ``timestamp`` (or
+``time``, ``stamp``; seconds) and ``x``, ``y``, ``theta`` (the robot pose; m, m, rad). Every
+image must have the size of the first one. A ``meta.json`` beside the CSV is kept as
+``meta["recorded"]``. :func:`write_frame_folder` writes this layout (simulated frames to disk).
 
 **ROS bags** (:func:`read_rgbd_bag`; ROS 1 ``.bag``, ROS 2 folders, ``.db3``, ``.mcap``, through
 ``rosbags``): ``sensor_msgs/Image`` messages of a colour topic (encodings ``mono8``, ``rgb8``,
@@ -34,6 +36,7 @@ CSV line (1-based) or the message index (0-based among the image topics' message
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 from typing import Any, Literal
@@ -99,6 +102,18 @@ def _column(names: list[str], options: tuple[str, ...]) -> int | None:
     return next((names.index(n) for n in options if n in names), None)
 
 
+def _pose(row: list[str], cols: list[int | None]) -> tuple[float, float, float]:
+    """``(x, y, theta)`` from a CSV row (empty cells: NaN, unknown)."""
+    cells = [row[c].strip() for c in cols if c is not None]
+    try:
+        x, y, th = (float(c) if c else math.nan for c in cells)
+    except ValueError:
+        raise _Bad(f"pose {cells}; expected numbers x, y (m), theta (rad)") from None
+    if any(math.isinf(v) for v in (x, y, th)):
+        raise _Bad(f"pose {cells}; expected finite numbers")
+    return x, y, th
+
+
 def _label(cell: str) -> str:
     s = cell.strip().lower()
     return "" if s in UNLABELED_NAMES else s
@@ -158,6 +173,9 @@ def read_frame_folder(
         )
     depth_col = _column(names, ("depth",))
     time_col = _column(names, _TIME_COLS)
+    pose_cols = [_column(names, (c,)) for c in ("x", "y", "theta")]
+    has_pose = all(c is not None for c in pose_cols)
+    poses: list[tuple[float, float, float]] = []
     log = SkipLog(csv_path, skip_bad=skip_bad, where="line")
     greys: list[np.ndarray] = []
     depths: list[np.ndarray] = []
@@ -165,7 +183,7 @@ def read_frame_folder(
     classes: list[str] = []
     times: list[float] = []
     shape: tuple[int, ...] | None = None
-    need = 1 + max(c for c in (*cols.values(), depth_col, time_col) if c is not None)
+    need = 1 + max(c for c in (*cols.values(), depth_col, time_col, *pose_cols) if c is not None)
     for line, row in rows[1:]:
         try:
             if len(row) < need:
@@ -187,6 +205,7 @@ def read_frame_folder(
                     raise _Bad(f"timestamp {row[time_col].strip()!r}; expected seconds") from None
                 if not math.isfinite(t):
                     raise _Bad(f"timestamp {row[time_col].strip()!r}; expected a finite number")
+            pose = _pose(row, pose_cols) if has_pose else (math.nan, math.nan, math.nan)
             g = _load_png(fpath, depth=False)
             d = _load_png(dpath, depth=True)
             if g.shape != d.shape:
@@ -208,6 +227,7 @@ def read_frame_folder(
         runs.append(run)
         classes.append(_label(row[cols["class"]]))  # type: ignore[index]
         times.append(t)
+        poses.append(pose)
     if not greys:
         raise InputError(f"no usable frames ({log.to_meta()['n_skipped']} skipped)", path=csv_path)
     meta = {
@@ -216,7 +236,62 @@ def read_frame_folder(
         "labels_source": str(csv_path),
         **log.to_meta(),
     }
-    return _frameset(greys, depths, times, runs, classes, meta, csv_path)
+    extra = folder / "meta.json"
+    if extra.is_file():
+        try:
+            meta["recorded"] = json.loads(extra.read_text(encoding="utf-8"))
+        except json.JSONDecodeError as exc:
+            raise InputError(f"not valid JSON ({exc})", path=extra) from None
+    return _frameset(
+        greys, depths, times, runs, classes, meta, csv_path, poses if has_pose else None
+    )
+
+
+def write_frame_folder(frames: FrameSet, folder: str | Path) -> Path:
+    """Write frames as a folder :func:`read_frame_folder` reads back (the same frames).
+
+    Layout: ``grey/<k>.png`` (8-bit), ``depth/<k>.png`` (16-bit mm), ``labels.csv`` with
+    columns ``frame, depth, sequence, class, timestamp, x, y, theta`` (empty class =
+    unlabelled, empty pose = unknown) and ``meta.json`` (the frames' ``meta``). The folder must
+    not exist or be empty.
+    """
+    from PIL import Image
+
+    folder = Path(folder)
+    if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
+        raise InputError("exists and is not an empty folder; expected a new folder", path=folder)
+    (folder / "grey").mkdir(parents=True, exist_ok=True)
+    (folder / "depth").mkdir(exist_ok=True)
+    width = max(len(str(len(frames) - 1)), 6)
+    poses = frames.poses
+    lines = ["frame,depth,sequence,class,timestamp,x,y,theta"]
+    for k in range(len(frames)):
+        name = f"{k:0{width}d}.png"
+        Image.fromarray(frames.grey[k]).save(folder / "grey" / name)
+        Image.fromarray(frames.depth[k]).save(folder / "depth" / name)
+        p = [
+            "" if poses is None or not np.isfinite(v) else repr(float(v))
+            for v in (poses[k] if poses is not None else (math.nan,) * 3)
+        ]
+        t = frames.timestamps[k]
+        run = str(frames.runs[k])
+        if any(c in run for c in ',;\t"\n'):
+            raise InputError(f"run id {run!r} contains a separator; expected a plain name")
+        lines.append(
+            f"grey/{name},depth/{name},{run},{frames.label_names[k]},"
+            f"{'' if not np.isfinite(t) else repr(float(t))},{','.join(p)}"
+        )
+    (folder / "labels.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    (folder / "meta.json").write_text(json.dumps(frames.meta, default=_jsonable), encoding="utf-8")
+    return folder
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    raise TypeError(f"not JSON-serialisable: {type(v).__name__}")
 
 
 def _frameset(
@@ -227,12 +302,14 @@ def _frameset(
     classes: list[str] | None,
     meta: dict[str, Any],
     path: Path,
+    poses: list[tuple[float, float, float]] | None = None,
 ) -> FrameSet:
     try:
         return FrameSet(
             np.stack(greys),
             np.stack(depths),
             timestamps=np.asarray(times, dtype=np.float64),
+            poses=None if poses is None else np.asarray(poses, dtype=np.float64),
             labels=None if classes is None else np.asarray(classes, dtype=object),
             class_names=None if classes is None else sorted({c for c in classes if c}),
             runs=np.asarray(runs),
