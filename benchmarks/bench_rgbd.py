@@ -171,6 +171,7 @@ def accuracy(
     cv: int,
     protocols: list[str],
     models: list[str],
+    thetas: tuple[int, ...] = (2, 4, 8),
 ) -> None:
     t0 = time.perf_counter()
     data = simulate_rgbd(n_buildings, seed=seed, frames_per_run=frames, size=(320, 240))
@@ -186,7 +187,7 @@ def accuracy(
     fs = fs.select(np.flatnonzero(keep))
     y, runs, building = fs.labels, fs.runs, building[keep]
     rows = []
-    for theta in (2, 4, 8):
+    for theta in thetas:
         t1 = time.perf_counter()
         X = lbp_features(fs, LBPConfig(theta=theta))
         res: dict[str, dict[str, list[float]]] = {}
@@ -231,6 +232,7 @@ def main() -> None:
         default="dbmm",
         help="comma-separated: dbmm (dbmm-rgbd and its members), 1nn (nearest training frame)",
     )
+    ap.add_argument("--thetas", default="2,4,8", help="comma-separated uniformity thresholds")
     a = ap.parse_args()
     if a.accuracy:
         prots = [p.strip() for p in a.protocols.split(",") if p.strip()]
@@ -240,7 +242,8 @@ def main() -> None:
         models = [m.strip() for m in a.models.split(",") if m.strip()]
         if not models or any(m not in ("dbmm", "1nn") for m in models):
             ap.error(f"--models: expected some of dbmm, 1nn, got {a.models!r}")
-        accuracy(a.buildings, a.frames, a.splits, a.seed, a.cv, prots, models)
+        thetas = tuple(int(t) for t in a.thetas.split(","))
+        accuracy(a.buildings, a.frames, a.splits, a.seed, a.cv, prots, models, thetas)
     else:
         speed(a.repeat, a.frames_speed)
 
