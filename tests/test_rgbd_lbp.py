@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 from skimage.feature import local_binary_pattern
 
 from placelab.features import (
@@ -103,3 +106,14 @@ def test_frameset_input_and_errors() -> None:
         LBPConfig.from_dict({"P": 8, "bogus": 1})
     cfg = LBPConfig(theta=4, grid=(2, 2))
     assert LBPConfig.from_dict(cfg.to_dict()) == cfg
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    img=arrays(np.uint8, st.tuples(st.integers(3, 12), st.integers(3, 12))),
+    P=st.sampled_from([4, 8, 12]),
+    R=st.sampled_from([1.0, 1.5, 2.0, 3.0]),
+)
+def test_codes_equal_scikit_image_property(img: np.ndarray, P: int, R: float) -> None:
+    ref = local_binary_pattern(img, P, R, method="default").astype(np.int64)
+    np.testing.assert_array_equal(lbp_codes(img, P, R), ref)
