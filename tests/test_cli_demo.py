@@ -77,7 +77,7 @@ def test_demo_writes_the_summary_csv(demo_run: tuple[Path, str]) -> None:
     splits = {(r["protocol"], r["split"]) for r in rows}
     assert {p for p, _ in splits} == {"intra", "cross"}
     assert len(splits) == 2 + 2  # two buildings: 2 intra splits, 2 cross pairs
-    for protocol, split in splits:
+    for _, split in splits:
         methods = [r["method"] for r in rows if r["split"] == split]
         assert methods[0] in {"svm-b", "svm-p", "svm-bp"}  # the best single SVM first
         assert methods[1:] == ["dbmm", "hmm", "dbmm-learned"]

@@ -34,6 +34,7 @@ from placelab.io.maps import (
     world_to_cells,
 )
 from placelab.io.output import atomic_write, check_output_path
+from placelab.io.rgbd import image_from_msg, read_frame_folder, read_rgbd_bag, write_frame_folder
 from placelab.io.rosbag import list_topics, read_rosbag
 from placelab.io.scanset import SCANSET_FORMAT_VERSION, read_scanset, write_scanset
 
@@ -56,6 +57,7 @@ __all__ = [
     "atomic_write",
     "check_output_path",
     "detect_format",
+    "image_from_msg",
     "iter_carmen_chunks",
     "iter_scans",
     "label_file_kind",
@@ -65,6 +67,7 @@ __all__ = [
     "parse_label_values",
     "read_carmen",
     "read_cold",
+    "read_frame_folder",
     "read_label_map",
     "read_label_polygons",
     "read_label_rows",
@@ -72,9 +75,11 @@ __all__ = [
     "read_labelled_map",
     "read_labels_for",
     "read_occupancy_map",
+    "read_rgbd_bag",
     "read_rosbag",
     "read_scans",
     "read_scanset",
     "world_to_cells",
+    "write_frame_folder",
     "write_scanset",
 ]
