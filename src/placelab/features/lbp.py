@@ -169,7 +169,7 @@ def depth_to_8bit(
 
 
 @nb.njit(cache=True, nogil=True)
-def _depth8(d, lo, hi, out):  # pragma: no cover - numba
+def _depth8(d, lo, hi, out):  # type: ignore[no-untyped-def]  # pragma: no cover - numba
     """The depth -> 1..255 mapping of :func:`depth_to_8bit` on flat arrays (float64 out)."""
     k = 254.0 / (hi - lo)
     for i in range(d.shape[0]):
@@ -189,7 +189,7 @@ def _offsets(P: int, R: float) -> tuple[NDArray[np.float64], NDArray[np.float64]
 
 
 @nb.njit(cache=True, nogil=True)
-def _lbp_image(img, rp, cp, pad, codes_out):  # pragma: no cover - numba
+def _lbp_image(img, rp, cp, pad, codes_out):  # type: ignore[no-untyped-def]  # pragma: no cover - numba
     """LBP codes of one padded float64 image (``pad`` zero pixels on each side)."""
     h = img.shape[0] - 2 * pad
     w = img.shape[1] - 2 * pad
@@ -237,7 +237,7 @@ def _lbp_image(img, rp, cp, pad, codes_out):  # pragma: no cover - numba
 
 
 @nb.njit(cache=True, nogil=True)
-def _histograms(
+def _histograms(  # type: ignore[no-untyped-def]
     codes, lut, n_bins, row_cell, col_cell, gc, valid, use_valid, out
 ):  # pragma: no cover
     """Normalised per-cell histograms of a code image into ``out`` (cells x bins, flat)."""
