@@ -263,3 +263,61 @@ def test_segments_never_span_a_gap(rows: list[tuple[str, bool]]) -> None:
             pos = np.flatnonzero(seg[idx] == code)
             assert (np.diff(pos) == 1).all()
     assert len(set(seg[keep].tolist())) == len(set(seg.tolist()) - {-1})
+
+
+def test_out_of_fold_validation_over_runs_matches_an_independent_computation(
+    building: ScanSet, tmp_path: Path
+) -> None:
+    """fit(validate=True) with two runs: GroupKFold over runs, each fold fitted afresh; the
+    stored record equals scikit-learn's numbers on folds built here by hand, and survives a
+    save/load round trip."""
+    from sklearn.metrics import confusion_matrix, precision_recall_fscore_support
+    from sklearn.naive_bayes import GaussianNB
+
+    from placelab.classifier import Validation
+    from placelab.evaluation import metrics_from_confusion
+
+    clf = PlaceClassifier(GaussianNB()).fit(building, validate=True)
+    v = clf.metadata.validation
+    assert isinstance(v, Validation)
+    assert v.protocol.startswith("GroupKFold over runs, 2 folds")
+    X = extract_features(building)
+    y = np.asarray(building.label_names)
+    runs = np.asarray(building.runs)
+    keep = y != ""
+    pred = np.empty(len(y), dtype=object)
+    for r in building.run_names:  # 2 runs -> 2 folds, each run held out once
+        tr, te = keep & (runs != r), keep & (runs == r)
+        pred[te] = GaussianNB().fit(X[tr], y[tr]).predict(X[te])
+    classes = list(clf.classes_)
+    cm = confusion_matrix(y[keep], pred[keep].astype(str), labels=classes)
+    assert [list(r) for r in v.confusion] == cm.tolist()
+    p, r, f, s = precision_recall_fscore_support(
+        y[keep], pred[keep].astype(str), labels=classes, zero_division=0
+    )
+    for k, c in enumerate(classes):
+        assert v.per_class[c].precision == pytest.approx(100 * p[k])
+        assert v.per_class[c].recall == pytest.approx(100 * r[k])
+        assert v.per_class[c].support == s[k]
+    # the same conventions as placelab.evaluation
+    m = metrics_from_confusion(cm, classes)
+    assert v.f_bar == pytest.approx(m.f_bar) and v.accuracy == pytest.approx(m.accuracy)
+    assert v.n == int(keep.sum())
+    path = clf.save(tmp_path / "v.skops")
+    assert PlaceClassifier.load(path).metadata.validation == v
+
+
+def test_validation_of_one_run_uses_three_blocks_and_old_files_have_none(
+    train: ScanSet,
+) -> None:
+    from placelab.classifier import validation_folds
+
+    folds, protocol = validation_folds(train.runs, train.labels >= 0)
+    assert "3 contiguous blocks" in protocol
+    lab = folds[folds >= 0]
+    assert sorted(set(lab.tolist())) == [0, 1, 2] and np.all(np.diff(lab) >= 0)  # contiguous
+    clf = PlaceClassifier("svm-b", random_state=0).fit(train)
+    assert clf.metadata.validation is None  # not asked
+    d = clf.metadata.to_dict()
+    d.pop("validation")  # as a file written before validation existed
+    assert ModelInfo.from_dict(d).validation is None

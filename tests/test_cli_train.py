@@ -114,3 +114,22 @@ def test_train_reports_unlabelled_scans_it_leaves_out(
     assert main(["train", str(tmp_path / "part.npz"), "--model", "svm-b", "-o", str(out)]) == 0
     err = " ".join(capsys.readouterr().err.split())
     assert f"7 of {len(s)} input scans are unlabelled and left out of training" in err
+
+
+def test_train_prints_and_stores_an_out_of_fold_score(
+    sim_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from placelab.classifier import PlaceClassifier
+
+    out = tmp_path / "v.skops"
+    capsys.readouterr()
+    assert main(["train", str(sim_dir), "--model", "svm-b", "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "out-of-fold score (GroupKFold over runs, 2 folds (2 runs))" in text
+    v = PlaceClassifier.load(out).metadata.validation
+    assert v is not None and v.n == sum(len(read_scanset(p)) for p in sim_dir.glob("*.npz"))
+    assert f"{v.f_bar:.1f}" in text.split("F-bar")[1].splitlines()[0]
+    out2 = tmp_path / "nv.skops"
+    assert main(["train", str(sim_dir), "--model", "svm-b", "--no-validate", "-o", str(out2)]) == 0
+    assert "out-of-fold" not in capsys.readouterr().out
+    assert PlaceClassifier.load(out2).metadata.validation is None

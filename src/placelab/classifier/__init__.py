@@ -15,16 +15,25 @@ from placelab.classifier.core import (
     OnlineClassifier,
     PlaceClassifier,
     labelled_segments,
+    out_of_fold,
     proba_for,
+    validation_folds,
 )
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
 from placelab.classifier.predictions import PREDICTION_COLUMNS, ScanPredictions
-from placelab.classifier.records import CLASSIFIER_FORMAT, FitReport, ModelInfo
+from placelab.classifier.records import (
+    CLASSIFIER_FORMAT,
+    ClassScore,
+    FitReport,
+    ModelInfo,
+    Validation,
+)
 
 __all__ = [
     "CLASSIFIER_FORMAT",
     "DEFAULT_MODEL",
     "PREDICTION_COLUMNS",
+    "ClassScore",
     "ClassifierError",
     "ClassifierWarning",
     "FitReport",
@@ -32,6 +41,9 @@ __all__ = [
     "OnlineClassifier",
     "PlaceClassifier",
     "ScanPredictions",
+    "Validation",
     "labelled_segments",
+    "out_of_fold",
     "proba_for",
+    "validation_folds",
 ]

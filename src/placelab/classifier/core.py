@@ -15,6 +15,7 @@ import math
 import time
 import warnings
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -25,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from placelab import __version__
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
 from placelab.classifier.predictions import ScanPredictions
-from placelab.classifier.records import FitReport, ModelInfo, utc_now
+from placelab.classifier.records import FitReport, ModelInfo, Validation, utc_now
 from placelab.features import FeatureConfig, FeatureExtractor, extract_features
 from placelab.models import MODEL_NAMES, align_proba, load_model, make_model, save_model
 from placelab.scan import UNLABELED, BeamLayout, ScanSet
@@ -78,6 +79,75 @@ def proba_for(
     out = np.empty_like(full)
     out[:, order] = full
     return out
+
+
+def validation_folds(runs: ArrayLike, labelled: ArrayLike) -> tuple[NDArray[np.int64], str]:
+    """Fold of every labelled scan (-1 for unlabelled ones) and the protocol in words.
+
+    With two or more runs the folds group whole runs (scikit-learn's ``GroupKFold`` with
+    ``min(3, n_runs)`` folds), so a scan is never scored by a model that saw its run. With one
+    run its labelled scans are cut into 3 contiguous blocks (in stored order), each a fold.
+    """
+    from sklearn.model_selection import GroupKFold
+
+    r = np.asarray(runs).astype(str)
+    keep = np.asarray(labelled, dtype=bool)
+    folds = np.full(r.shape[0], -1, dtype=np.int64)
+    idx = np.flatnonzero(keep)
+    names = list(dict.fromkeys(r[idx].tolist()))
+    if len(names) >= 2:
+        k = min(3, len(names))
+        for f, (_, test) in enumerate(GroupKFold(n_splits=k).split(idx, groups=r[idx])):
+            folds[idx[test]] = f
+        return folds, f"GroupKFold over runs, {k} folds ({len(names)} runs)"
+    if idx.size < 3:
+        raise ClassifierError(f"{idx.size} labelled scan(s): too few for 3 validation folds")
+    for f, block in enumerate(np.array_split(idx, 3)):
+        folds[block] = f
+    return folds, "one run: 3 contiguous blocks of its scans, each held out in turn"
+
+
+def out_of_fold(
+    make_estimator: Any,
+    X: NDArray[np.float64],
+    names: NDArray[np.str_],
+    runs: NDArray[Any],
+    labelled: NDArray[np.bool_],
+) -> Validation:
+    """Out-of-fold score of the labelled scans: for each fold of :func:`validation_folds`, a
+    fresh estimator (``make_estimator() -> (estimator, name)``) is fitted on the other folds
+    and predicts this one; each side's runs are split where scans are missing
+    (:func:`labelled_segments`), so no transition joins scans that were not neighbours."""
+    folds, protocol = validation_folds(runs, labelled)
+    classes = sorted(set(names[labelled].tolist()))
+    pred = np.empty(names.shape[0], dtype=object)
+    for f in range(int(folds.max()) + 1):
+        train, test = (folds >= 0) & (folds != f), folds == f
+        if len(set(names[train].tolist())) < 2:
+            raise ClassifierError(
+                f"validation fold {f + 1} ({protocol}): the other folds hold fewer than two "
+                f"classes; give more runs"
+            )
+        est, model_name = make_estimator()
+        seg_train = labelled_segments(runs, train)[train]
+        seg_test = labelled_segments(runs, test)[test]
+        try:
+            if _takes_runs(est.fit):
+                est.fit(X[train], names[train], runs=seg_train)
+            else:
+                est.fit(X[train], names[train])
+            fn = est.predict_proba
+            raw = fn(X[test], runs=seg_test) if _takes_runs(fn) else fn(X[test])
+        except ValueError as exc:
+            raise ClassifierError(
+                f"validation fold {f + 1} ({protocol}): {model_name} failed: {exc}"
+            ) from exc
+        p = proba_for(raw, np.asarray(est.classes_).astype(str), classes)
+        pred[test] = np.asarray(classes)[np.argmax(p, axis=1)]
+    sel = folds >= 0
+    return Validation.from_predictions(
+        protocol, names[sel].tolist(), pred[sel].astype(str).tolist(), classes
+    )
 
 
 def _takes_runs(fn: Any) -> bool:
@@ -206,13 +276,16 @@ class PlaceClassifier:
         *,
         features: ArrayLike | None = None,
         inputs: Sequence[str | PathLike[str]] = (),
+        validate: bool = False,
     ) -> PlaceClassifier:
         """Fit on the labelled scans of ``scans``; unlabelled ones are left out and counted in
         :attr:`fit_report_`.
 
         ``features`` (M, F): the scans' feature matrix when the caller has it already (it must
         come from this classifier's ``feature_config``); ``inputs``: the files the scans came
-        from, recorded in :attr:`metadata`.
+        from, recorded in :attr:`metadata`. ``validate``: also compute an out-of-fold score
+        (:func:`out_of_fold`; costs one more fit per fold, 2-3 in all) and store it as
+        ``metadata.validation``.
         """
         _check_scans(scans)
         t0 = time.perf_counter()
@@ -255,6 +328,13 @@ class PlaceClassifier:
             class_counts=scans.class_counts(),
             inputs=tuple(str(p) for p in inputs),
         )
+        note = ""
+        if validate:
+            try:
+                v = out_of_fold(self._make_estimator, X, names, np.asarray(scans.runs), keep)
+                info = replace(info, validation=v)
+            except ClassifierError as exc:  # the model itself is fine: say why there is no score
+                note = f"out-of-fold score not computed: {exc}"
         self._set_fitted(est, cols, info)
         counts = {c: int((names[keep] == c).sum()) for c in self.classes_.tolist()}
         self.fit_report_ = FitReport(
@@ -265,6 +345,7 @@ class PlaceClassifier:
             n_segments=int(segments.max()) + 1,
             class_counts=counts,
             seconds=time.perf_counter() - t0,
+            validation_note=note,
         )
         return self
 
@@ -428,8 +509,6 @@ class PlaceClassifier:
 
 
 def _replace_classes(info: ModelInfo, names: Sequence[str]) -> ModelInfo:
-    from dataclasses import replace
-
     return replace(info, class_names=tuple(names))
 
 

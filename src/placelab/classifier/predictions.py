@@ -2,7 +2,9 @@
 
 Columns: ``scan_index, run, timestamp, x, y, theta, true_label, label, p_<class>...``, one row
 per scan in input order; ``timestamp``/pose cells are empty where unknown, ``true_label`` is
-empty for unlabelled scans.
+empty for unlabelled scans. When the scans came from several input files a ``source`` column
+(the input file of each scan) follows ``run``. :meth:`ScanPredictions.write_csv` writes the
+schema and :meth:`ScanPredictions.read_csv` reads it back (the one home of the format).
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ class ScanPredictions:
         runs: (M,) run id of every scan.
         timestamps: (M,) seconds, NaN where unknown.
         poses: (M, 3) ``x, y, theta`` (m, m, rad) or None.
+        sources: (M,) input file of every scan, or None (one input; no ``source`` column).
     """
 
     class_names: tuple[str, ...]
@@ -47,6 +50,7 @@ class ScanPredictions:
     runs: NDArray[np.str_]
     timestamps: NDArray[np.float64]
     poses: NDArray[np.float64] | None = None
+    sources: NDArray[np.str_] | None = None
 
     def __post_init__(self) -> None:
         m = self.proba.shape[0]
@@ -61,6 +65,8 @@ class ScanPredictions:
                 )
         if self.poses is not None and np.shape(self.poses) != (m, 3):
             raise ClassifierError(f"poses: shape {np.shape(self.poses)}, expected ({m}, 3)")
+        if self.sources is not None and np.shape(self.sources) != (m,):
+            raise ClassifierError(f"sources: shape {np.shape(self.sources)}, expected ({m},)")
 
     def __len__(self) -> int:
         return int(self.proba.shape[0])
@@ -88,6 +94,13 @@ class ScanPredictions:
         pairs = sorted(zip(names.tolist(), n.tolist(), strict=True), key=lambda t: order[t[0]])
         return {str(c): int(k) for c, k in pairs}
 
+    def columns(self) -> list[str]:
+        """Header of the CSV this record writes."""
+        lead = list(PREDICTION_COLUMNS)
+        if self.sources is not None:
+            lead.insert(lead.index("run") + 1, "source")
+        return [*lead, *[f"p_{c}" for c in self.class_names]]
+
     def write_csv(self, path: str | PathLike[str]) -> Path:
         """Write the predictions CSV (schema in the module docstring); returns the path."""
         out = Path(path)
@@ -96,12 +109,97 @@ class ScanPredictions:
         nan3 = (math.nan,) * 3
         with out.open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
-            w.writerow([*PREDICTION_COLUMNS, *[f"p_{c}" for c in self.class_names]])
+            w.writerow(self.columns())
             for i in range(len(self)):
                 pose = self.poses[i] if self.poses is not None else nan3
+                src = [] if self.sources is None else [self.sources[i]]
                 w.writerow([
-                    i, self.runs[i], _fmt(self.timestamps[i]), *(_fmt(v) for v in pose),
+                    i, self.runs[i], *src, _fmt(self.timestamps[i]), *(_fmt(v) for v in pose),
                     self.true_labels[i], labels[i], *(f"{v:.6g}" for v in self.proba[i]),
                 ])  # fmt: skip
         return out
 
+    @classmethod
+    def read_csv(cls, path: str | PathLike[str]) -> ScanPredictions:
+        """Read a predictions CSV written by :meth:`write_csv` (``placelab classify``).
+
+        The ``label`` column is checked against the arg-max of the ``p_<class>`` columns, so a
+        file edited by hand cannot be scored as something it is not. Raises
+        :class:`ClassifierError` naming the file, line and column of a problem.
+        """
+        src = Path(path)
+        try:
+            fh = src.open(newline="", encoding="utf-8")
+        except OSError as exc:
+            raise ClassifierError(f"{src}: cannot read the predictions CSV: {exc}") from exc
+        with fh:
+            reader = csv.reader(fh)
+            header = next(reader, None)
+            if header is None:
+                raise ClassifierError(f"{src}: empty file; expected a predictions CSV")
+            header = [h.strip() for h in header]
+            missing = [c for c in PREDICTION_COLUMNS if c not in header]
+            pcols = [k for k, h in enumerate(header) if h.startswith("p_")]
+            if missing or not pcols:
+                what = f"lacks the column(s) {', '.join(missing) or 'p_<class>'}"
+                raise ClassifierError(
+                    f"{src}: {what}; expected a predictions CSV of placelab classify "
+                    f"({', '.join(PREDICTION_COLUMNS)}, p_<class>...)"
+                )
+            col = {h: k for k, h in enumerate(header)}
+            class_names = tuple(header[k][2:] for k in pcols)
+            rows = list(reader)
+        if not rows:
+            raise ClassifierError(f"{src}: no rows; expected one row per scan")
+
+        def num(cell: str, line: int, name: str) -> float:
+            if not cell.strip():
+                return math.nan
+            try:
+                return float(cell)
+            except ValueError:
+                raise ClassifierError(
+                    f"{src}, line {line}: column {name}: {cell!r} is not a number"
+                ) from None
+
+        m = len(rows)
+        proba = np.empty((m, len(pcols)))
+        times = np.empty(m)
+        poses = np.empty((m, 3))
+        for i, row in enumerate(rows):
+            line = i + 2
+            if len(row) != len(header):
+                raise ClassifierError(
+                    f"{src}, line {line}: {len(row)} cells, expected {len(header)} (the header's)"
+                )
+            proba[i] = [num(row[k], line, header[k]) for k in pcols]
+            times[i] = num(row[col["timestamp"]], line, "timestamp")
+            poses[i] = [num(row[col[c]], line, c) for c in ("x", "y", "theta")]
+        if not np.isfinite(proba).all():
+            i = int(np.flatnonzero(~np.isfinite(proba).all(axis=1))[0])
+            raise ClassifierError(f"{src}, line {i + 2}: empty or non-finite probability")
+        preds = cls(
+            class_names=class_names,
+            proba=proba,
+            true_labels=np.array([r[col["true_label"]].strip() for r in rows], dtype=str),
+            runs=np.array([r[col["run"]] for r in rows], dtype=str),
+            timestamps=times,
+            poses=None if np.isnan(poses).all() else poses,
+            sources=(
+                np.array([r[col["source"]] for r in rows], dtype=str) if "source" in col else None
+            ),
+        )
+        written = np.array([r[col["label"]].strip() for r in rows], dtype=str)
+        lut = {c: k for k, c in enumerate(class_names)}
+        codes = np.array([lut.get(str(c), -1) for c in written])
+        # the probabilities are rounded to 6 digits, so a tie may break either way: accept a
+        # label whose probability is within rounding of the largest
+        p_label = np.where(codes >= 0, proba[np.arange(m), np.maximum(codes, 0)], -1.0)
+        bad = np.flatnonzero(p_label < proba.max(axis=1) - 1e-5)
+        if bad.size:
+            i = int(bad[0])
+            raise ClassifierError(
+                f"{src}, line {i + 2}: label {written[i]!r} is not the most probable class "
+                f"{preds.labels[i]!r} of the p_ columns ({bad.size} such row(s))"
+            )
+        return preds

@@ -4,9 +4,11 @@
 from __future__ import annotations
 
 import datetime as _dt
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
 
 from placelab.classifier.errors import ClassifierError
 from placelab.features import FeatureConfig
@@ -27,6 +29,108 @@ def utc_now() -> str:
 
 
 @dataclass(frozen=True)
+class ClassScore:
+    """One class's out-of-fold scores (percent) and its number of scans."""
+
+    precision: float
+    recall: float
+    f_measure: float
+    support: int
+
+
+@dataclass(frozen=True)
+class Validation:
+    """An out-of-fold score of a model, computed at training time and stored in its file.
+
+    Every labelled training scan is predicted by a copy of the estimator fitted without the
+    fold it belongs to (folds group whole runs, so a scan is never scored by a model that saw
+    its neighbours), then scored as in :mod:`placelab.evaluation.metrics`.
+
+    Attributes:
+        protocol: how the folds were formed, e.g. ``"GroupKFold over runs, 2 folds"``.
+        n: scans scored.
+        class_names: the classes (rows/columns of ``confusion``).
+        per_class: ``{class: ClassScore}`` (percent).
+        f_bar: mean F-measure over the classes (percent).
+        accuracy: percent.
+        confusion: (K, K) counts as nested lists, rows true class, columns predicted.
+    """
+
+    protocol: str
+    n: int
+    class_names: tuple[str, ...]
+    per_class: Mapping[str, ClassScore]
+    f_bar: float
+    accuracy: float
+    confusion: tuple[tuple[int, ...], ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "protocol": self.protocol,
+            "n": self.n,
+            "class_names": list(self.class_names),
+            "per_class": {
+                c: {
+                    "precision": v.precision,
+                    "recall": v.recall,
+                    "f_measure": v.f_measure,
+                    "support": v.support,
+                }
+                for c, v in self.per_class.items()
+            },
+            "f_bar": self.f_bar,
+            "accuracy": self.accuracy,
+            "confusion": [list(r) for r in self.confusion],
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Validation:
+        return cls(
+            protocol=str(d["protocol"]),
+            n=int(d["n"]),
+            class_names=tuple(str(c) for c in d["class_names"]),
+            per_class={
+                str(c): ClassScore(
+                    float(v["precision"]), float(v["recall"]), float(v["f_measure"]),
+                    int(v["support"]),
+                )
+                for c, v in d["per_class"].items()
+            },
+            f_bar=float(d["f_bar"]),
+            accuracy=float(d["accuracy"]),
+            confusion=tuple(tuple(int(x) for x in r) for r in d["confusion"]),
+        )
+
+    @classmethod
+    def from_predictions(
+        cls, protocol: str, y_true: Sequence[str], y_pred: Sequence[str], classes: Sequence[str]
+    ) -> Validation:
+        """Score out-of-fold predictions (class names) over ``classes`` (scikit-learn's
+        ``precision_recall_fscore_support``; every class has support, as each is a training
+        class, so F-bar is the macro average -- the convention of placelab.evaluation)."""
+        from sklearn.metrics import confusion_matrix, precision_recall_fscore_support
+
+        labels = list(classes)
+        p, r, f, s = precision_recall_fscore_support(
+            y_true, y_pred, labels=labels, zero_division=0
+        )
+        cm = confusion_matrix(y_true, y_pred, labels=labels)
+        present = s > 0
+        return cls(
+            protocol=protocol,
+            n=len(y_true),
+            class_names=tuple(labels),
+            per_class={
+                c: ClassScore(100 * float(p[k]), 100 * float(r[k]), 100 * float(f[k]), int(s[k]))
+                for k, c in enumerate(labels)
+            },
+            f_bar=100 * float(f[present].mean()) if present.any() else float("nan"),
+            accuracy=100 * float(np.trace(cm)) / max(int(cm.sum()), 1),
+            confusion=tuple(tuple(int(x) for x in row) for row in cm),
+        )
+
+
+@dataclass(frozen=True)
 class ModelInfo:
     """Everything needed to apply a fitted estimator to new scans correctly, and what a reader
     of a model file wants to know about it.
@@ -44,6 +148,8 @@ class ModelInfo:
         created: UTC time of the fit, ``YYYY-MM-DDTHH:MM:SSZ``.
         inputs: the files the training scans came from (as given), if known.
         format_version: metadata version (:data:`CLASSIFIER_FORMAT` when written now).
+        validation: the out-of-fold score computed by ``fit(..., validate=True)``; None when
+            not computed (and in files written before it existed).
     """
 
     model_name: str
@@ -59,6 +165,7 @@ class ModelInfo:
     class_counts: Mapping[str, Mapping[str, int]] = field(default_factory=dict)
     inputs: tuple[str, ...] = ()
     format_version: int = CLASSIFIER_FORMAT
+    validation: Validation | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON-like dict stored in a model file (keys as ``placelab train`` always wrote
@@ -77,6 +184,7 @@ class ModelInfo:
             "class_names": list(self.class_names),
             "class_counts": {r: dict(c) for r, c in self.class_counts.items()},
             "inputs": list(self.inputs),
+            "validation": None if self.validation is None else self.validation.to_dict(),
         }
 
     @classmethod
@@ -113,10 +221,14 @@ class ModelInfo:
                 class_counts=dict(d.get("class_counts") or {}),
                 inputs=tuple(str(p) for p in d.get("inputs") or ()),
                 format_version=int(version),
+                validation=(
+                    Validation.from_dict(d["validation"]) if d.get("validation") else None
+                ),
             )
         except ClassifierError:
             raise
-        except (ValueError, TypeError) as exc:  # the scan/features layers' errors are ValueErrors
+        # the scan/features layers' errors are ValueErrors; KeyError: a stored record lacks a key
+        except (ValueError, TypeError, KeyError) as exc:
             raise ClassifierError(f"{source}: bad model metadata: {exc}") from exc
 
 
@@ -133,7 +245,9 @@ class FitReport:
             unlabelled scans were left out, so no transition joins scans that were not
             neighbours).
         class_counts: ``{class: labelled scans}`` of the fitted scans.
-        seconds: wall time of feature extraction and fit (s).
+        seconds: wall time of feature extraction and fit, with the validation when asked (s).
+        validation_note: why ``fit(..., validate=True)`` stored no out-of-fold score (e.g. a
+            fold without two classes to fit on); empty when it did or was not asked.
     """
 
     n_scans: int
@@ -143,3 +257,4 @@ class FitReport:
     n_segments: int
     class_counts: Mapping[str, int]
     seconds: float
+    validation_note: str = ""

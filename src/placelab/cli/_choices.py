@@ -43,5 +43,12 @@ class UnknownLabels(StrEnum):
     unlabeled = "unlabeled"
 
 
+class ScoreBy(StrEnum):
+    """What one ``placelab score`` covers: a whole predictions file or each of its runs."""
+
+    file = "file"
+    run = "run"
+
+
 #: ``placelab train --model`` default (one constant, so switching the default is one line).
 DEFAULT_TRAIN_MODEL: str = DEFAULT_MODEL

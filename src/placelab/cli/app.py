@@ -19,6 +19,7 @@ from placelab.cli import (
     evaluate_cmd,
     features_cmd,
     info_cmd,
+    score_cmd,
     simulate_cmd,
     train_cmd,
 )
@@ -51,11 +52,12 @@ def _root(
 
 app.command("info")(info_cmd.info)
 app.command("features")(features_cmd.features)
-app.command("simulate")(simulate_cmd.simulate)
+app.command("simulate", epilog=simulate_cmd.EPILOG)(simulate_cmd.simulate)
 app.command("demo")(demo_cmd.demo)
 app.command("evaluate")(evaluate_cmd.evaluate)
 app.command("train")(train_cmd.train)
 app.command("classify")(classify_cmd.classify)
+app.command("score", epilog=score_cmd.EPILOG)(score_cmd.score)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,6 +22,7 @@ from placelab.io import (
 )
 from placelab.scan import ScanSet
 from placelab.sim import (
+    LASER_PRESETS,
     STYLES,
     SUITES,
     LaserConfig,
@@ -133,6 +134,39 @@ def _tables(sets: dict[str, ScanSet]) -> list[Table]:
     return tables
 
 
+#: The real sensor or log each simulator preset matches (shown by ``simulate --help`` and
+#: ``info LOG``; beams, field of view and range come from the presets themselves).
+SENSOR_MATCHES: dict[str, str] = {
+    "default": "a generic 360 deg scanner (no particular real log)",
+    "freiburg-front": "front SICK LMS of the Freiburg CARMEN logs (fr079, fr101 in "
+    "radish-carmen-corrected)",
+    "intel": "the Intel Research Lab (Seattle) CARMEN log (intel-corrected.log.gz)",
+    "sick-180": "a SICK LMS 2xx in 1 deg mode with both end beams (181 readings)",
+    "full-720": "a 360 deg scanner at 0.5 deg (e.g. two SICKs merged, --laser merge)",
+}
+
+
+def sensor_lines() -> list[str]:
+    """One line per simulator preset: name, beams, field of view, max range, match."""
+    lines = []
+    for name, cfg in LASER_PRESETS.items():
+        lay = cfg.layout
+        fov = math.degrees(lay.angle_increment * lay.n_beams)
+        lines.append(
+            f"{name}: {lay.n_beams} beams from {math.degrees(lay.angle_min):g} deg, step "
+            f"{math.degrees(lay.angle_increment):g} deg ({fov:g} deg), max range "
+            f"{cfg.max_range:g} m; {SENSOR_MATCHES.get(name, '')}"
+        )
+    return lines
+
+
+EPILOG = (
+    "Presets of --sensor: "
+    + "  |  ".join(sensor_lines())
+    + ".  Example: placelab simulate --building fr52 --sensor intel --scale 0.3 -o sim/"
+)
+
+
 def simulate(
     output: Path = typer.Option(..., "--out", "-o", help="Output folder (one .npz per building)."),
     suite: str | None = typer.Option(
@@ -164,8 +198,19 @@ def simulate(
     seed: int = typer.Option(0, "--seed", help="Random seed (floor plans, routes, noise)."),
     scale: float = typer.Option(1.0, "--scale", help="Run length factor (10: FR-sized runs)."),
     size: float = typer.Option(1.0, "--size", help="Floor plan size factor (--building only)."),
-    runs: int = typer.Option(2, "--runs", help="Runs per building (run 0 train, run 1 test)."),
-    laser: LaserPreset = typer.Option(LaserPreset("default"), "--laser", help="Laser preset."),
+    runs: int = typer.Option(
+        2,
+        "--runs",
+        help="Runs per building. placelab train uses every run of its inputs (and validates "
+        "by holding out whole runs); the experiments of evaluate train on run 0 and test on "
+        "run 1.",
+    ),
+    sensor: LaserPreset = typer.Option(
+        LaserPreset("default"), "--sensor", help="Simulated laser preset (listed below)."
+    ),
+    laser_alias: LaserPreset | None = typer.Option(
+        None, "--laser", hidden=True, help="Deprecated name of --sensor."
+    ),
     angle_min: float | None = typer.Option(None, "--angle-min", help="Angle of beam 0 (deg)."),
     increment: float | None = typer.Option(None, "--increment", help="Beam step (deg)."),
     beams: int | None = typer.Option(None, "--beams", help="Beams per scan."),
@@ -190,7 +235,17 @@ def simulate(
         raise typer.BadParameter(
             f"--size {size:g} goes with --building (suites and maps have fixed sizes)"
         )
-    las = _laser(laser.value, angle_min, increment, beams, fov, max_range, noise, people, p_invalid)
+    if laser_alias is not None:
+        # kept because published commands use it; --laser elsewhere is the CARMEN laser
+        err.print(
+            f"note: simulate --laser is now --sensor (--sensor {laser_alias.value}); --laser "
+            f"names the CARMEN front/rear laser in the other commands",
+            markup=False,
+        )
+        sensor = laser_alias
+    las = _laser(
+        sensor.value, angle_min, increment, beams, fov, max_range, noise, people, p_invalid
+    )
     t0 = time.perf_counter()
     if map_path is not None:
         if labels is None or values is None:

@@ -23,6 +23,7 @@ from placelab.cli._inputs import (
     expand_inputs,
     load_inputs,
 )
+from placelab.evaluation import format_score, validation_report
 from placelab.features import FeatureConfig
 
 
@@ -60,6 +61,13 @@ def train(
         InvalidPolicy("range_max"), "--invalid-policy", help="What replaces invalid readings."
     ),
     seed: int = typer.Option(0, "--seed", help="Seed of the model's internal folds."),
+    validate: bool = typer.Option(
+        True,
+        "--validate/--no-validate",
+        help="Score the model out of fold at the end and store the score in the model: folds "
+        "hold out whole runs (3 contiguous blocks for a single run). Costs 2-3 more fits "
+        "(about 3x the training time); --no-validate skips it.",
+    ),
     format: FormatOpt = None,
     labels: LabelsOpt = None,
     skip_bad: SkipBadOpt = False,
@@ -70,7 +78,10 @@ def train(
     range_max: RangeMaxOpt = None,
 ) -> None:
     """Train a model on labelled scans; stores the feature config, beam layout, range limits,
-    class names and placelab version with it."""
+    class names, placelab version and (unless --no-validate) an out-of-fold score with it.
+
+    Every run of every input is used for training (a simulate folder's run 0 and run 1 alike);
+    the score printed at the end comes from models fitted without the run (fold) scored."""
     paths = expand_inputs(list(inputs))
     scans = load_inputs(
         paths, format=format, labels=labels, skip_bad=skip_bad, topic=topic,
@@ -86,7 +97,7 @@ def train(
         f"fitting {model.value} on {len(scans)} scans ({scans.layout.describe()}) ...",
         markup=False,
     )
-    clf.fit(scans, inputs=paths)
+    clf.fit(scans, inputs=paths, validate=validate)
     rep = clf.fit_report_
     if rep.n_unlabelled:  # say so: a scan that does not take part must never vanish silently
         err.print(
@@ -100,3 +111,9 @@ def train(
         f"classes {dict(rep.class_counts)}, {rep.seconds:.1f} s",
         markup=False,
     )
+    v = clf.metadata.validation
+    if rep.validation_note:
+        err.print(f"warning: {rep.validation_note}", markup=False)
+    if v is not None:
+        out.print(f"out-of-fold score ({v.protocol}):", markup=False)
+        out.print(format_score(validation_report(v)), markup=False, highlight=False)

@@ -6,6 +6,7 @@
 - :func:`run_experiment`: fit every method on every split of every table (components injectable).
 - :func:`write_report`: report.md (seed Tables III-V layout), results.json, CSVs, figures.
 - :func:`run_demo`: the whole pipeline on the simulated fr-synthetic suite.
+- :func:`score_predictions`: predictions CSVs against true labels (``placelab score``).
 """
 
 from placelab.evaluation.apply import ClassifyResult, classify_scans
@@ -36,6 +37,14 @@ from placelab.evaluation.metrics import (
 )
 from placelab.evaluation.report import write_report
 from placelab.evaluation.runner import Components, ExperimentResult, Prediction, run_experiment
+from placelab.evaluation.score import (
+    ScoreEntry,
+    ScoreReport,
+    format_score,
+    plot_score,
+    score_predictions,
+    validation_report,
+)
 
 __all__ = [
     "DEMO_SCALE",
@@ -51,6 +60,8 @@ __all__ = [
     "MethodSpec",
     "Metrics",
     "Prediction",
+    "ScoreEntry",
+    "ScoreReport",
     "Stat",
     "TableSpec",
     "aggregate_metrics",
@@ -60,14 +71,18 @@ __all__ = [
     "classify_scans",
     "confusion_matrix",
     "demo_experiment",
+    "format_score",
     "group_buildings",
     "list_experiments",
     "load_experiment",
     "metrics_from_confusion",
     "parse_experiment",
+    "plot_score",
     "pooled_calibration",
     "run_demo",
     "run_experiment",
+    "score_predictions",
     "summary_rows",
+    "validation_report",
     "write_report",
 ]

@@ -1,0 +1,158 @@
+"""``placelab score`` through the real entry point: numbers checked against scikit-learn on a
+predictions CSV read independently of placelab."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+from sklearn.metrics import accuracy_score, confusion_matrix, precision_recall_fscore_support
+
+from placelab.cli.app import main
+from placelab.io import write_scanset
+
+
+def _read(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _check_against_sklearn(entry: dict, y_true: list[str], y_pred: list[str]) -> None:
+    """``entry`` (score --json) agrees with scikit-learn on the labelled scans."""
+    classes = entry["class_names"]
+    p, r, f, s = precision_recall_fscore_support(
+        y_true, y_pred, labels=classes, zero_division=0
+    )
+    for k, c in enumerate(classes):
+        pc = entry["per_class"][c]
+        assert pc["support"] == s[k]
+        if s[k]:
+            assert pc["precision"] == pytest.approx(100 * p[k])
+            assert pc["recall"] == pytest.approx(100 * r[k])
+            assert pc["f_measure"] == pytest.approx(100 * f[k])
+    present = [c for k, c in enumerate(classes) if s[k]]
+    _, _, f_macro, _ = precision_recall_fscore_support(
+        y_true, y_pred, labels=present, average="macro", zero_division=0
+    )
+    assert entry["f_bar"] == pytest.approx(100 * f_macro)
+    assert entry["accuracy"] == pytest.approx(100 * accuracy_score(y_true, y_pred))
+    assert entry["confusion"] == confusion_matrix(y_true, y_pred, labels=classes).tolist()
+
+
+@pytest.fixture(scope="module")
+def predicted(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, Path]:
+    """Two models' predictions (with true_label) on a labelled simulated test run."""
+    from placelab.sim import simulate_building
+
+    d = tmp_path_factory.mktemp("score")
+    s = simulate_building("compact", seed=3, n_runs=2, scale=0.05, name="c")
+    write_scanset(s.by_run(s.run_names[0]), d / "train.npz")
+    write_scanset(s.by_run(s.run_names[1]), d / "test.npz")
+    preds = []
+    for name in ("svm-b", "svm-p"):
+        model = d / f"{name}.skops"
+        assert main(["train", str(d / "train.npz"), "-m", name, "--no-validate",
+                     "-o", str(model)]) == 0  # fmt: skip
+        pred = d / f"{name}.csv"
+        assert main(["classify", str(d / "test.npz"), "-m", str(model), "-o", str(pred)]) == 0
+        preds.append(pred)
+    return d, preds[0], preds[1]
+
+
+def test_score_uses_the_true_label_column_and_matches_sklearn(
+    predicted: tuple[Path, Path, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    _, a, b = predicted
+    capsys.readouterr()
+    assert main(["score", str(a), str(b), "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert [e["source"] for e in rep["entries"]] == [str(a), str(b)]
+    for path, entry in zip((a, b), rep["entries"], strict=True):
+        rows = [r for r in _read(path) if r["true_label"]]
+        assert entry["n"] == len(rows) and entry["n_excluded"] == 0
+        _check_against_sklearn(entry, [r["true_label"] for r in rows], [r["label"] for r in rows])
+    # the table: one column block per file, every class a row
+    assert main(["score", str(a), str(b)]) == 0
+    text = capsys.readouterr().out
+    assert "[1]" in text and "[2]" in text and "F-bar" in text and "accuracy" in text
+    head = next(line for line in text.splitlines() if line.startswith("class"))
+    assert head.count("precision") == 2
+
+
+def test_score_counts_unlabelled_scans_and_scores_by_run(
+    predicted: tuple[Path, Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _, a, _ = predicted
+    rows = _read(a)
+    # a label file by scan_index: the first five scans unknown, one without a row
+    labels = tmp_path / "labels.csv"
+    with labels.open("w") as fh:
+        fh.write("scan_index,label\n")
+        for i, r in enumerate(rows):
+            if i == 5:
+                continue
+            fh.write(f"{i},{'unknown' if i < 5 else r['true_label']}\n")
+    capsys.readouterr()
+    assert main(["score", str(a), "--labels", str(labels), "--json", "--by", "run"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    (entry,) = rep["entries"]  # one run in the file
+    assert entry["run"] == rows[0]["run"]
+    assert entry["n_excluded"] == 6 and entry["n"] == len(rows) - 6
+    kept = rows[6:]
+    _check_against_sklearn(entry, [r["true_label"] for r in kept], [r["label"] for r in kept])
+    assert main(["score", str(a), "--labels", str(labels)]) == 0
+    assert "6 without a true label left out" in capsys.readouterr().out
+
+
+def test_score_plot_and_bad_inputs(
+    predicted: tuple[Path, Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _, a, b = predicted
+    png = tmp_path / "figs" / "conf.png"
+    assert main(["score", str(a), str(b), "--plot", str(png)]) == 0
+    assert png.stat().st_size > 1000
+    bad = tmp_path / "bad.csv"
+    bad.write_text("scan_index,label\n0,room\n")
+    capsys.readouterr()
+    assert main(["score", str(bad)]) == 2
+    assert "lacks the column(s)" in capsys.readouterr().err
+    # a file whose label column disagrees with its probabilities is refused, naming the line
+    text = a.read_text().splitlines()
+    cells = text[1].split(",")
+    cols = text[0].split(",")
+    li = cols.index("label")
+    other = next(c[2:] for c in cols if c.startswith("p_") and c[2:] != cells[li])
+    cells[li] = other
+    edited = tmp_path / "edited.csv"
+    edited.write_text("\n".join([text[0], ",".join(cells), *text[2:]]) + "\n")
+    assert main(["score", str(edited)]) == 2
+    assert "line 2" in capsys.readouterr().err
+
+
+@pytest.mark.shared
+def test_score_the_real_intel_log(
+    datasets_raw: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """simulate -> train -> classify the real Intel log -> score against its labels."""
+    log = datasets_raw / "radish-carmen-corrected" / "intel-corrected.log.gz"
+    label_csv = datasets_raw / "intel-place-labels" / "intel-labels.csv"
+    sim, model, pred = tmp_path / "sim", tmp_path / "m.skops", tmp_path / "pred.csv"
+    assert main(["simulate", "--building", "fr52", "--sensor", "intel", "--scale", "0.15",
+                 "-o", str(sim)]) == 0  # fmt: skip
+    assert main(["train", str(sim), "-m", "svm-bp", "--range-cap", "10", "--no-validate",
+                 "-o", str(model)]) == 0  # fmt: skip
+    assert main(["classify", str(log), "-m", str(model), "-o", str(pred)]) == 0
+    capsys.readouterr()
+    assert main(["score", str(pred), "--labels", str(label_csv), "--json"]) == 0
+    (entry,) = json.loads(capsys.readouterr().out)["entries"]
+    # the labels read independently: scan_index -> label; 'unknown' rows are left out
+    truth = {int(r["scan_index"]): r["label"] for r in _read(label_csv)}
+    rows = _read(pred)
+    assert len(rows) == 910
+    keep = [r for r in rows if truth.get(int(r["scan_index"]), "unknown") != "unknown"]
+    assert entry["n_excluded"] == len(rows) - len(keep) == 2
+    _check_against_sklearn(
+        entry, [truth[int(r["scan_index"])] for r in keep], [r["label"] for r in keep]
+    )
