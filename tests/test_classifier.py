@@ -298,6 +298,7 @@ def test_out_of_fold_validation_over_runs_matches_an_independent_computation(
     for k, c in enumerate(classes):
         assert v.per_class[c].precision == pytest.approx(100 * p[k])
         assert v.per_class[c].recall == pytest.approx(100 * r[k])
+        assert v.per_class[c].f_measure == pytest.approx(100 * f[k])
         assert v.per_class[c].support == s[k]
     # the same conventions as placelab.evaluation
     m = metrics_from_confusion(cm, classes)

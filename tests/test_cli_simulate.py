@@ -132,3 +132,44 @@ def test_map_with_polygons_and_origin(tmp_path: Path) -> None:
     assert set(s.class_names) == {"room", "hall"}
     assert (s.poses[:, 0] > 10).all() and (s.poses[:, 1] > 20).all()
     assert (s.label_names[s.poses[:, 0] < 12.9] == "room").all()
+
+
+def test_simulate_maps_and_chooses_classes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from placelab.io import read_scanset
+
+    base = ["simulate", "--building", "compact", "--scale", "0.05", "--seed", "1"]
+    assert main([*base, "-o", str(tmp_path / "a")]) == 0
+    (a,) = [read_scanset(p) for p in (tmp_path / "a").glob("*.npz")]
+    n_door = int((a.label_names == "doorway").sum())
+    assert main([*base, "--map-class", "doorway=corridor", "--classes", "corridor",
+                 "-o", str(tmp_path / "b")]) == 0  # fmt: skip
+    (b,) = [read_scanset(p) for p in (tmp_path / "b").glob("*.npz")]
+    assert b.class_names == ("corridor",)
+    assert int((b.label_names == "corridor").sum()) == int(
+        (a.label_names == "corridor").sum()
+    ) + n_door
+    n_room = int((a.label_names == "room").sum())
+    assert f"{n_room} labelled scan(s) of other classes are unlabelled" in capsys.readouterr().err
+    np.testing.assert_array_equal(a.ranges, b.ranges)  # the same scans, none dropped
+
+
+def test_simulate_laser_is_a_deprecated_alias_of_sensor(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from placelab.io import read_scanset
+
+    base = ["simulate", "--building", "compact", "--scale", "0.03"]
+    assert main([*base, "--laser", "intel", "-o", str(tmp_path / "a")]) == 0
+    assert "simulate --laser is now --sensor" in capsys.readouterr().err
+    assert main([*base, "--sensor", "intel", "-o", str(tmp_path / "b")]) == 0
+    (a,) = [read_scanset(p) for p in (tmp_path / "a").glob("*.npz")]
+    (b,) = [read_scanset(p) for p in (tmp_path / "b").glob("*.npz")]
+    assert a.layout == b.layout and a.layout.n_beams == 180
+    np.testing.assert_array_equal(a.ranges, b.ranges)
+    assert main(["simulate", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    for name in ("default", "freiburg-front", "intel", "sick-180", "full-720"):
+        assert f"{name}:" in text
+    assert "intel-corrected.log.gz" in text and "--laser" not in text.split("Presets")[0]

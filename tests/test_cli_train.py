@@ -133,3 +133,35 @@ def test_train_prints_and_stores_an_out_of_fold_score(
     assert main(["train", str(sim_dir), "--model", "svm-b", "--no-validate", "-o", str(out2)]) == 0
     assert "out-of-fold" not in capsys.readouterr().out
     assert PlaceClassifier.load(out2).metadata.validation is None
+
+
+def test_train_chooses_and_merges_classes(
+    sim_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from placelab.classifier import PlaceClassifier
+
+    scans = [read_scanset(p) for p in sorted(sim_dir.glob("*.npz"))]
+    n_door = sum(int((s.label_names == "doorway").sum()) for s in scans)
+    n_room = sum(int((s.label_names == "room").sum()) for s in scans)
+    assert n_door > 0
+    out = tmp_path / "cr.skops"
+    capsys.readouterr()
+    assert main(["train", str(sim_dir), "-m", "svm-b", "--no-validate",
+                 "--classes", "corridor,room", "-o", str(out)]) == 0  # fmt: skip
+    assert f"{n_door} labelled scan(s) of other classes are unlabelled" in capsys.readouterr().err
+    clf = PlaceClassifier.load(out)
+    assert clf.classes_.tolist() == ["corridor", "room"]
+    merged = tmp_path / "m.skops"
+    assert main(["train", str(sim_dir), "-m", "svm-b", "--no-validate",
+                 "--map-class", "doorway=room", "-o", str(merged)]) == 0  # fmt: skip
+    clf = PlaceClassifier.load(merged)
+    assert clf.classes_.tolist() == ["corridor", "room"]
+    assert main(["train", str(sim_dir), "-m", "svm-b", "--classes", "hall,room",
+                 "-o", str(tmp_path / "x.skops")]) == 2  # fmt: skip
+    msg = " ".join(capsys.readouterr().err.replace("│", " ").split())
+    assert "'hall' is not a class" not in msg  # the message names it once, without quotes
+    assert "hall: not a class of the input" in msg and "doorway" in msg
+    assert not (tmp_path / "x.skops").exists()
+    # the merged model saw every room and doorway scan as room
+    counts = PlaceClassifier.load(merged).metadata.class_counts
+    assert sum(c.get("room", 0) for c in counts.values()) == n_room + n_door

@@ -82,6 +82,60 @@ RangeMaxOpt = Annotated[
     typer.Option("--range-max", help="Largest valid range in metres (default: from the input)."),
 ]
 
+ClassesOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--classes",
+        help="Keep only these classes, comma separated (e.g. corridor,room,doorway); scans of "
+        "other classes become unlabelled (counted). Applied after --map-class.",
+    ),
+]
+MapClassOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--map-class",
+        help="Rename or merge a class, OLD=NEW (repeatable), e.g. --map-class hall=room.",
+    ),
+]
+
+
+def choose_classes(
+    scans: ScanSet, classes: str | None, map_class: Sequence[str] | None
+) -> tuple[ScanSet, int]:
+    """``--map-class OLD=NEW`` merges, then ``--classes A,B`` keeps (others unlabelled), both
+    through :meth:`ScanSet.map_classes`. Returns the scans and how many labelled scans became
+    unlabelled. A class named that the input does not have is a usage error listing those it
+    has."""
+    have = list(scans.class_names)
+    mapping: dict[str, str | None] = {}
+    for item in map_class or []:
+        old, sep, new = (p.strip().lower() for p in item.partition("="))
+        if not sep or not old or not new:
+            raise typer.BadParameter(
+                f"{item!r}: expected OLD=NEW, e.g. hall=room", param_hint="--map-class"
+            )
+        if old not in have:
+            raise typer.BadParameter(
+                f"{old!r} is not a class of the input; its classes are {', '.join(have)}",
+                param_hint="--map-class",
+            )
+        mapping[old] = new
+    if mapping:
+        scans = scans.map_classes(mapping)
+    before = int((scans.labels >= 0).sum())
+    if classes is not None:
+        keep = [c.strip().lower() for c in classes.split(",") if c.strip()]
+        unknown = [c for c in keep if c not in scans.class_names]
+        if not keep or unknown:
+            raise typer.BadParameter(
+                f"{', '.join(unknown) or repr(classes)}: not a class of the input (after "
+                f"--map-class); its classes are {', '.join(scans.class_names)}",
+                param_hint="--classes",
+            )
+        scans = scans.map_classes({c: None for c in scans.class_names if c not in keep})
+    return scans, before - int((scans.labels >= 0).sum())
+
+
 #: How many skipped records are listed on stderr per input (all are in meta["skipped"]).
 _SHOW_SKIPPED = 10
 

@@ -13,6 +13,7 @@ from rich.table import Table
 
 from placelab.cli._choices import LaserPreset, UnknownLabels
 from placelab.cli._common import err, out
+from placelab.cli._inputs import ClassesOpt, MapClassOpt, choose_classes
 from placelab.io import (
     LabelFileKind,
     label_file_kind,
@@ -223,6 +224,8 @@ def simulate(
     p_invalid: float | None = typer.Option(
         None, "--p-invalid", help="Probability of a random invalid return per beam."
     ),
+    classes: ClassesOpt = None,
+    map_class: MapClassOpt = None,
     plot: bool = typer.Option(False, "--plot", help="Also write a PNG per building."),
 ) -> None:
     """Simulate labelled laser scans: a suite, one building, or runs through a labelled map."""
@@ -273,6 +276,15 @@ def simulate(
             suite or "fr-synthetic", scale=scale, seed=seed, n_runs=runs, laser=las
         )
     elapsed = time.perf_counter() - t0
+    if classes is not None or map_class:
+        for name in list(sets):
+            sets[name], n_dropped = choose_classes(sets[name], classes, map_class)
+            if n_dropped:
+                err.print(
+                    f"{name}: --classes: {n_dropped} labelled scan(s) of other classes are "
+                    f"unlabelled now",
+                    markup=False,
+                )
     output.mkdir(parents=True, exist_ok=True)
     for name, s in sets.items():
         path = write_scanset(s, output / f"{name.replace('/', '_')}.npz")

@@ -12,14 +12,17 @@ from placelab.classifier import PlaceClassifier
 from placelab.cli._choices import DEFAULT_TRAIN_MODEL, CarmenLaser, InvalidPolicy, ModelPreset
 from placelab.cli._common import err, out
 from placelab.cli._inputs import (
+    ClassesOpt,
     FormatOpt,
     LabelsOpt,
     LaserOpt,
     LayoutOpt,
+    MapClassOpt,
     OdomTopicOpt,
     RangeMaxOpt,
     SkipBadOpt,
     TopicOpt,
+    choose_classes,
     expand_inputs,
     load_inputs,
 )
@@ -68,6 +71,8 @@ def train(
         "hold out whole runs (3 contiguous blocks for a single run). Costs 2-3 more fits "
         "(about 3x the training time); --no-validate skips it.",
     ),
+    classes: ClassesOpt = None,
+    map_class: MapClassOpt = None,
     format: FormatOpt = None,
     labels: LabelsOpt = None,
     skip_bad: SkipBadOpt = False,
@@ -87,6 +92,12 @@ def train(
         paths, format=format, labels=labels, skip_bad=skip_bad, topic=topic,
         odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
     )  # fmt: skip
+    scans, n_dropped = choose_classes(scans, classes, map_class)
+    if n_dropped:
+        err.print(
+            f"--classes: {n_dropped} labelled scan(s) of other classes are unlabelled now",
+            markup=False,
+        )
     clf = PlaceClassifier(
         model.value,
         feature_config=FeatureConfig(invalid_policy=invalid_policy.value, range_cap=range_cap),
