@@ -165,3 +165,28 @@ def test_train_chooses_and_merges_classes(
     # the merged model saw every room and doorway scan as room
     counts = PlaceClassifier.load(merged).metadata.class_counts
     assert sum(c.get("room", 0) for c in counts.values()) == n_room + n_door
+
+
+def test_outputs_are_checked_before_the_work(
+    sim_dir: Path, model_path: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A missing parent folder is created; a folder or a path under a file fails at once,
+    naming the path, before any fitting, classifying or simulating."""
+    nested = tmp_path / "missing_dir" / "deeper" / "m.skops"
+    args = ["train", str(sim_dir / "b1-run0.npz"), "-m", "svm-b", "--no-validate"]
+    assert main([*args, "-o", str(nested)]) == 0 and nested.is_file()
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("x")
+    for bad, what in ((tmp_path, "is a folder"), (a_file / "m.skops", "is a file")):
+        capsys.readouterr()
+        assert main([*args, "-o", str(bad)]) == 2
+        err = " ".join(capsys.readouterr().err.replace("│", " ").split())
+        assert what in err and "--out" in err and "fitting" not in err
+    capsys.readouterr()
+    png = a_file / "map.png"
+    assert main(["classify", str(sim_dir / "b1-run1.npz"), "-m", str(model_path),
+                 "-o", str(tmp_path / "p.csv"), "--plot", str(png)]) == 2  # fmt: skip
+    assert "--plot" in capsys.readouterr().err and not (tmp_path / "p.csv").exists()
+    assert main(["simulate", "--building", "compact", "-o", str(a_file)]) == 2
+    err = " ".join(capsys.readouterr().err.replace("│", " ").split())
+    assert "is a file; expected a folder" in err

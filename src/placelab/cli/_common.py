@@ -46,11 +46,16 @@ class RichProgress:
             self._bar.update(self._task, advance=1, description=description)
 
 
-def _check_output(path: Path, option: str, *, create_parent: bool = True) -> Path:
-    """Check an output file path before the work that fills it: it must not be a folder nor
-    lie under a file; its missing parent folders are created. Fails at once with a usage
-    error naming ``option`` and the path (the one place the commands check their outputs)."""
-    if path.is_dir():
+def _check_output(path: Path, option: str, *, folder: bool = False) -> Path:
+    """Check an output path before the work that fills it, and create its missing folders.
+
+    A file output (``folder=False``) must not be an existing folder; a folder output must not
+    be an existing file; neither may lie under a file. Fails at once with a usage error naming
+    ``option`` and the path. The one place the commands check their outputs.
+    """
+    if folder and path.exists() and not path.is_dir():
+        raise typer.BadParameter(f"{path} is a file; expected a folder", param_hint=option)
+    if not folder and path.is_dir():
         raise typer.BadParameter(f"{path} is a folder; expected a file name", param_hint=option)
     for parent in path.parents:
         if parent.exists():
@@ -60,11 +65,10 @@ def _check_output(path: Path, option: str, *, create_parent: bool = True) -> Pat
                     param_hint=option,
                 )
             break
-    if create_parent:
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise typer.BadParameter(
-                f"{path}: cannot create its folder {path.parent}: {exc}", param_hint=option
-            ) from None
+    try:
+        (path if folder else path.parent).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise typer.BadParameter(
+            f"{path}: cannot create the folder: {exc}", param_hint=option
+        ) from None
     return path

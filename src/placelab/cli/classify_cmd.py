@@ -8,7 +8,7 @@ import typer
 
 from placelab.classifier import PlaceClassifier
 from placelab.cli._choices import CarmenLaser
-from placelab.cli._common import err, out
+from placelab.cli._common import _check_output, err, out
 from placelab.cli._inputs import (
     FormatOpt,
     LabelsOpt,
@@ -45,6 +45,9 @@ def classify(
     """Classify every input scan: CSV with scan_index, run, timestamp, x, y, theta,
     true_label, label and one probability column per class (p_<class>), in input order.
     Labelled inputs also get their scores."""
+    _check_output(output, "--out")
+    if plot is not None:
+        _check_output(plot, "--plot")
     clf = PlaceClassifier.load(model)
     scans = load_inputs(
         expand_inputs(list(inputs)), format=format, labels=labels, skip_bad=skip_bad,

@@ -9,7 +9,7 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
-from placelab.cli._common import RichProgress, err, out
+from placelab.cli._common import RichProgress, _check_output, err, out
 from placelab.evaluation import DEMO_SCALE, run_demo, summary_rows
 
 
@@ -25,6 +25,7 @@ def demo(
 ) -> None:
     """Simulate the fr-synthetic suite, train the SVM baselines and DBMM, run the seed's
     Tables III-V and write a report (report.md, results.json, CSV, figures)."""
+    _check_output(output, "--out", folder=True)
     t0 = time.perf_counter()
     err.print(
         f"placelab demo: simulating fr-synthetic (scale {scale:g}{', quick' if quick else ''}), "

@@ -8,7 +8,7 @@ from typing import Any
 
 import typer
 
-from placelab.cli._common import RichProgress, out
+from placelab.cli._common import RichProgress, _check_output, out
 from placelab.cli._inputs import FormatOpt, LabelsOpt, RangeMaxOpt, SkipBadOpt, load_inputs
 from placelab.evaluation import (
     Components,
@@ -67,6 +67,7 @@ def evaluate(
         for name, path in known.items():
             out.print(f"{name}  {path}", markup=False)
         return
+    _check_output(output, "--out", folder=True)
     names = experiments or ["demo"]
     loaded = []
     for name in names:

@@ -14,7 +14,7 @@ import typer
 
 from placelab import __version__
 from placelab.cli._choices import CarmenLaser, InvalidPolicy
-from placelab.cli._common import err, out
+from placelab.cli._common import _check_output, err, out
 from placelab.cli._inputs import (
     FormatOpt,
     LabelsOpt,
@@ -104,6 +104,7 @@ def features(
     """Compute the 50 B & P place features of every scan and write them, one row per scan."""
     # check the options before reading what may be a large log
     table_kind(output)
+    _check_output(output, "--out")
     config = FeatureConfig(invalid_policy=invalid_policy.value, range_cap=range_cap)
     columns = subset_indices(subset)
     scans = load_inputs(

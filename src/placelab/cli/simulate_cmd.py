@@ -12,7 +12,7 @@ import yaml
 from rich.table import Table
 
 from placelab.cli._choices import LaserPreset, UnknownLabels
-from placelab.cli._common import err, out
+from placelab.cli._common import _check_output, err, out
 from placelab.cli._inputs import ClassesOpt, MapClassOpt, choose_classes
 from placelab.io import (
     LabelFileKind,
@@ -229,6 +229,7 @@ def simulate(
     plot: bool = typer.Option(False, "--plot", help="Also write a PNG per building."),
 ) -> None:
     """Simulate labelled laser scans: a suite, one building, or runs through a labelled map."""
+    _check_output(output, "--out", folder=True)
     chosen = [x is not None for x in (suite, building, map_path)]
     if sum(chosen) > 1:
         raise typer.BadParameter("give one of --suite, --building or --map")

@@ -10,7 +10,7 @@ import typer
 
 from placelab.classifier import PlaceClassifier
 from placelab.cli._choices import DEFAULT_TRAIN_MODEL, CarmenLaser, InvalidPolicy, ModelPreset
-from placelab.cli._common import err, out
+from placelab.cli._common import _check_output, err, out
 from placelab.cli._inputs import (
     ClassesOpt,
     FormatOpt,
@@ -87,6 +87,7 @@ def train(
 
     Every run of every input is used for training (a simulate folder's run 0 and run 1 alike);
     the score printed at the end comes from models fitted without the run (fold) scored."""
+    _check_output(output, "--out")
     paths = expand_inputs(list(inputs))
     scans = load_inputs(
         paths, format=format, labels=labels, skip_bad=skip_bad, topic=topic,
