@@ -99,3 +99,47 @@ def test_load_inputs_concatenates_and_reports(
     assert "b.log.gz: skipped 1 record(s): line 2" in err
     assert main(["info", str(tmp_path / "unknown.xyz")]) == 2
     assert "cannot tell the format" in _flat(capsys.readouterr().err)
+
+
+def test_info_on_a_model_and_a_folder_of_scan_sets(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from placelab.classifier import PlaceClassifier
+
+    sim = tmp_path / "sim"
+    assert main(["simulate", "--building", "compact", "--scale", "0.05", "--sensor", "intel",
+                 "-o", str(sim)]) == 0  # fmt: skip
+    capsys.readouterr()
+    assert main(["info", str(sim)]) == 0
+    text = _flat(capsys.readouterr().out)
+    (npz,) = sim.glob("*.npz")
+    assert "1 scan-set file(s)" in text and npz.name in text
+    assert "layout: 180 beams, -90.00..89.00 deg, step 1 deg (1 file(s))" in text
+    model = tmp_path / "m.skops"
+    assert main(["train", str(sim), "-m", "svm-b", "--range-cap", "10", "-o", str(model)]) == 0
+    capsys.readouterr()
+    assert main(["info", str(model)]) == 0
+    text = _flat(capsys.readouterr().out)
+    m = PlaceClassifier.load(model).metadata
+    assert m.validation is not None
+    assert f"classes: {', '.join(m.class_names)}" in text
+    assert "beams: 180 beams, -90.00..89.00 deg" in text and "range cap 10 m" in text
+    assert f"out-of-fold F-bar {m.validation.f_bar:.1f} %" in text
+    assert f"placelab: {m.placelab_version}" in text
+    n = sum(v for c in m.class_counts.values() for k, v in c.items() if k != "unlabeled")
+    assert f"trained on: {n} labelled scans" in text
+
+
+@pytest.mark.shared
+def test_info_log_names_the_matching_simulator_sensor(
+    datasets_raw: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    logs = datasets_raw / "radish-carmen-corrected"
+    cases = (
+        ("intel", "--sensor intel "),
+        ("freiburg-079", "--sensor freiburg-front "),
+        ("csail", "--angle-min -90 --increment 0.5 --beams 361 --max-range"),
+    )
+    for name, sensor in cases:
+        assert main(["info", str(logs / f"{name}-corrected.log.gz")]) == 0
+        assert f"placelab simulate {sensor}" in _flat(capsys.readouterr().out)

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from placelab.cli._choices import CarmenLaser
+from placelab.classifier import PlaceClassifier
+from placelab.cli._choices import CarmenLaser, matching_sensor
 from placelab.cli._common import out
 from placelab.cli._inputs import (
     FormatOpt,
@@ -19,9 +20,10 @@ from placelab.cli._inputs import (
     RangeMaxOpt,
     SkipBadOpt,
     TopicOpt,
+    expand_inputs,
     load_inputs,
 )
-from placelab.io import InputError, detect_format
+from placelab.io import InputError, detect_format, read_scanset
 
 #: meta keys printed as their own lines (when present), in this order.
 _META_LINES = (
@@ -35,7 +37,11 @@ _META_LINES = (
 
 
 def info(
-    input: Path = typer.Argument(..., help="Input: scan-set .npz, CARMEN log, ROS bag, COLD."),
+    input: Path = typer.Argument(
+        ...,
+        help="Input: scan-set .npz, a folder of them (what train reads), CARMEN log, ROS bag, "
+        "COLD, or a model file (.skops) written by train.",
+    ),
     format: FormatOpt = None,
     skip_bad: SkipBadOpt = False,
     topic: TopicOpt = None,
@@ -45,7 +51,15 @@ def info(
     laser: LaserOpt = CarmenLaser.front,
     range_max: RangeMaxOpt = None,
 ) -> None:
-    """Describe an input: scans, beams, field of view, range limits, poses, duration, topics."""
+    """Describe an input: scans, beams, field of view, range limits, poses, duration, topics,
+    and the simulate options of a matching sensor; a folder of scan sets: what train would read;
+    a model file: classes, layout, feature settings, training size, score, version."""
+    if input.suffix.lower() == ".skops":
+        _info_model(input)
+        return
+    if input.is_dir() and any(input.glob("*.npz")):
+        _info_folder(input)
+        return
     fmt = format or detect_format(input)
     out.print(f"[bold]{input}[/bold]")
     if fmt in ("ros1", "ros2", "cold"):
@@ -90,6 +104,76 @@ def info(
         for run, counts in scans.class_counts().items():
             summary = ", ".join(f"{c} {n}" for c, n in counts.items())
             out.print(f"  labels {run}: {summary}", markup=False)
+    sensor = matching_sensor(scans.layout, scans.range_max)
+    preset = sensor.split()[1] if sensor.startswith("--sensor") else None
+    note = f" (the {preset} preset)" if preset else " (no preset has this layout)"
+    out.print(
+        f"  simulate:   placelab simulate {sensor} --building fr52 -o sim/{note}", markup=False
+    )
+
+
+def _info_model(path: Path) -> None:
+    """A model file: what it classifies, what input it expects, how it was trained and scored."""
+    clf = PlaceClassifier.load(path)
+    m = clf.metadata
+    totals: dict[str, int] = {}
+    for counts in m.class_counts.values():
+        for c, n in counts.items():
+            totals[c] = totals.get(c, 0) + int(n)
+    n_unl = totals.pop("unlabeled", 0)
+    out.print(f"[bold]{path}[/bold]")
+    out.print(f"  model:      {m.model_name}  params {dict(m.params)}  seed {m.random_state}",
+              markup=False)  # fmt: skip
+    out.print(f"  classes:    {', '.join(m.class_names)}", markup=False)
+    out.print(f"  beams:      {m.layout.describe()}", markup=False)
+    out.print(f"  range:      {m.range_min:g} .. {m.range_max:g} m", markup=False)
+    out.print(f"  features:   {m.feature_config.describe()}", markup=False)
+    size = f"{sum(totals.values())} labelled scans in {len(m.class_counts)} run(s)"
+    out.print(f"  trained on: {size}" + (f" (+{n_unl} unlabelled)" if n_unl else ""),
+              markup=False)  # fmt: skip
+    out.print(f"  counts:     {', '.join(f'{c} {n}' for c, n in totals.items())}", markup=False)
+    if m.inputs:
+        out.print(f"  inputs:     {', '.join(m.inputs)}", markup=False)
+    v = m.validation
+    if v is None:
+        out.print("  score:      none stored (trained with --no-validate or by an older placelab)")
+    else:
+        per = ", ".join(f"{c} {s.f_measure:.1f}" for c, s in v.per_class.items())
+        out.print(
+            f"  score:      out-of-fold F-bar {v.f_bar:.1f} %, accuracy {v.accuracy:.1f} % "
+            f"on {v.n} scans ({v.protocol}); F-measure {per}",
+            markup=False,
+        )
+    out.print(f"  placelab:   {m.placelab_version} (format {m.format_version}), {m.created}",
+              markup=False)  # fmt: skip
+
+
+def _info_folder(folder: Path) -> None:
+    """A folder of scan sets: the files train would read, their scans, classes and layouts."""
+    paths = expand_inputs([folder])
+    out.print(f"[bold]{folder}[/bold]: {len(paths)} scan-set file(s), as train reads them")
+    layouts: dict[str, int] = {}
+    classes: dict[str, int] = {}
+    n = 0
+    for p in paths:
+        s = read_scanset(p)
+        n += len(s)
+        layouts[s.layout.describe()] = layouts.get(s.layout.describe(), 0) + 1
+        counts: dict[str, int] = {}
+        for per_run in s.class_counts().values():
+            for c, k in per_run.items():
+                counts[c] = counts.get(c, 0) + k
+        for c, k in counts.items():
+            classes[c] = classes.get(c, 0) + k
+        summary = ", ".join(f"{c} {k}" for c, k in counts.items())
+        out.print(f"  {p.name}: {len(s)} scans, {len(s.run_names)} run(s); {summary}",
+                  markup=False)  # fmt: skip
+    out.print(f"  scans:      {n}")
+    out.print(f"  classes:    {', '.join(f'{c} {k}' for c, k in classes.items())}", markup=False)
+    for lay, k in layouts.items():
+        out.print(f"  layout:     {lay} ({k} file(s))", markup=False)
+    if len(layouts) > 1:
+        out.print("  note:       several beam layouts: train needs one (it will refuse these)")
 
 
 def _print_topics(path: Path, fmt: str | None) -> None:

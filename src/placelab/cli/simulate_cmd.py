@@ -11,7 +11,7 @@ import typer
 import yaml
 from rich.table import Table
 
-from placelab.cli._choices import LaserPreset, UnknownLabels
+from placelab.cli._choices import LaserPreset, UnknownLabels, sensor_lines
 from placelab.cli._common import _check_output, err, out
 from placelab.cli._inputs import ClassesOpt, MapClassOpt, choose_classes
 from placelab.io import (
@@ -23,7 +23,6 @@ from placelab.io import (
 )
 from placelab.scan import ScanSet
 from placelab.sim import (
-    LASER_PRESETS,
     STYLES,
     SUITES,
     LaserConfig,
@@ -133,32 +132,6 @@ def _tables(sets: dict[str, ScanSet]) -> list[Table]:
         t.add_row("[bold]all[/bold]", *(str(sum(counts[run].values())) for run in counts))
         tables.append(t)
     return tables
-
-
-#: The real sensor or log each simulator preset matches (shown by ``simulate --help`` and
-#: ``info LOG``; beams, field of view and range come from the presets themselves).
-SENSOR_MATCHES: dict[str, str] = {
-    "default": "a generic 360 deg scanner (no particular real log)",
-    "freiburg-front": "front SICK LMS of the Freiburg CARMEN logs (fr079, fr101 in "
-    "radish-carmen-corrected)",
-    "intel": "the Intel Research Lab (Seattle) CARMEN log (intel-corrected.log.gz)",
-    "sick-180": "a SICK LMS 2xx in 1 deg mode with both end beams (181 readings)",
-    "full-720": "a 360 deg scanner at 0.5 deg (e.g. two SICKs merged, --laser merge)",
-}
-
-
-def sensor_lines() -> list[str]:
-    """One line per simulator preset: name, beams, field of view, max range, match."""
-    lines = []
-    for name, cfg in LASER_PRESETS.items():
-        lay = cfg.layout
-        fov = math.degrees(lay.angle_increment * lay.n_beams)
-        lines.append(
-            f"{name}: {lay.n_beams} beams from {math.degrees(lay.angle_min):g} deg, step "
-            f"{math.degrees(lay.angle_increment):g} deg ({fov:g} deg), max range "
-            f"{cfg.max_range:g} m; {SENSOR_MATCHES.get(name, '')}"
-        )
-    return lines
 
 
 EPILOG = (
