@@ -64,3 +64,47 @@ def test_runs_are_filtered_separately(trained: tuple[Path, ScanSet], tmp_path: P
     n = len(test)
     assert np.allclose(p[:n], p[n:], atol=1e-6)
     assert read_scanset(tmp_path / "twice.npz").run_names == (str(test.runs[0]), "copy")
+
+
+def test_several_inputs_keep_runs_apart_with_a_source_column_and_a_map_per_run(
+    trained: tuple[Path, ScanSet], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The same run id in two input files stays two runs: the CSV names each scan's input,
+    the temporal model restarts in the second file, and --plot draws one titled map per run."""
+    import placelab.evaluation.plots as plots
+
+    model, test = trained
+    write_scanset(test, tmp_path / "first.npz")
+    write_scanset(test, tmp_path / "second.npz")
+    titles: list[str] = []
+    real = plots.plot_run_map
+
+    def spy(path: Path, *args: object, **kw: object) -> Path:
+        titles.append(str(kw["title"]))
+        return real(path, *args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(plots, "plot_run_map", spy)
+    out, png = tmp_path / "p.csv", tmp_path / "map.png"
+    assert main(["classify", str(tmp_path / "first.npz"), str(tmp_path / "second.npz"),
+                 "-m", str(model), "-o", str(out), "--plot", str(png)]) == 0  # fmt: skip
+    with out.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    n = len(test)
+    assert [r["source"] for r in rows] == [str(tmp_path / "first.npz")] * n + [
+        str(tmp_path / "second.npz")
+    ] * n
+    runs = [r["run"] for r in rows]
+    assert len(set(runs[:n])) == 1 and len(set(runs[n:])) == 1 and runs[0] != runs[n]
+    p = np.array([[float(r[c]) for c in r if c.startswith("p_")] for r in rows])
+    assert np.allclose(p[:n], p[n:], atol=1e-6)  # filtered separately, so the same numbers
+    maps = sorted(tmp_path.glob("map-*.png"))
+    assert len(maps) == 2 and not png.exists()
+    assert len(titles) == 2
+    assert all(f"hmm ({model.name}) on " in t for t in titles)
+    assert "first.npz" in titles[0] and "second.npz" in titles[1]
+    # the CSV with its source column reads back for scoring, one entry per run
+    from placelab.classifier import ScanPredictions
+
+    back = ScanPredictions.read_csv(out)
+    assert back.sources is not None and back.sources.tolist() == [r["source"] for r in rows]
+    assert main(["score", str(out), "--by", "run"]) == 0

@@ -25,7 +25,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Any
 
+import numpy as np
 import typer
+from numpy.typing import NDArray
 
 from placelab.cli._choices import CarmenLaser
 from placelab.cli._common import err
@@ -158,8 +160,30 @@ def load_inputs(
     Reader options apply to the inputs whose format takes them. Records left out (bad ones
     with ``skip_bad``, unpaired front/rear scans) are counted on stderr with their first
     positions unless ``quiet``. ``labels`` (CSV or labelled map) is applied to the
-    concatenated scans: scan indices count through all inputs in the order given.
+    concatenated scans: scan indices count through all inputs in the order given. Inputs keep
+    their runs apart: a run id that an earlier input has already is renamed
+    ``<file stem>/<run>``, so no sequence joins scans of two files.
     """
+    return load_inputs_with_sources(
+        paths, format=format, skip_bad=skip_bad, topic=topic, odom_topic=odom_topic,
+        labels=labels, layout=layout, laser=laser, range_max=range_max, quiet=quiet,
+    )[0]  # fmt: skip
+
+
+def load_inputs_with_sources(
+    paths: Sequence[Path],
+    *,
+    format: str | None = None,
+    skip_bad: bool = False,
+    topic: str | None = None,
+    odom_topic: str | None = None,
+    labels: Path | None = None,
+    layout: str | None = None,
+    laser: str | CarmenLaser | None = None,
+    range_max: float | None = None,
+    quiet: bool = False,
+) -> tuple[ScanSet, NDArray[np.str_]]:
+    """:func:`load_inputs`, also returning the input file of every scan, (M,) strings."""
     if not paths:
         raise typer.BadParameter("no input given; expected at least one file or bag")
     options: dict[str, Any] = {
@@ -171,15 +195,24 @@ def load_inputs(
         "range_max": range_max,
     }
     sets = []
+    seen: set[str] = set()
     for p in paths:
         scans = read_scans(p, format=format, **options)
         if not quiet:
             report_skipped(p, scans)
+        runs = np.asarray(scans.runs).astype(str)
+        clash = {r for r in runs.tolist() if r in seen}
+        if clash:  # the same run id in two inputs: keep them two runs
+            scans = scans.with_runs(
+                np.array([f"{Path(p).stem}/{r}" if r in clash else r for r in runs.tolist()])
+            )
+        seen.update(np.asarray(scans.runs).astype(str).tolist())
         sets.append(scans)
+    sources = np.concatenate([np.full(len(s), str(p)) for s, p in zip(sets, paths, strict=True)])
     scans = sets[0] if len(sets) == 1 else ScanSet.concat(sets)
     if labels is not None:
         scans = read_labels_for(scans, labels)
-    return scans
+    return scans, sources.astype(np.str_)
 
 
 def expand_inputs(paths: Sequence[Path]) -> list[Path]:

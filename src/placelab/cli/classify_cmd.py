@@ -19,7 +19,7 @@ from placelab.cli._inputs import (
     SkipBadOpt,
     TopicOpt,
     expand_inputs,
-    load_inputs,
+    load_inputs_with_sources,
 )
 from placelab.evaluation import classify_scans
 
@@ -31,7 +31,10 @@ def classify(
         Path("predictions.csv"), "-o", "--out", help="Predictions CSV to write."
     ),
     plot: Path | None = typer.Option(
-        None, "--plot", help="Also draw the run map coloured by predicted class (PNG)."
+        None,
+        "--plot",
+        help="Also draw the map of each run coloured by predicted class (PNG; several runs: "
+        "one file per run, NAME-<run>.png).",
     ),
     format: FormatOpt = None,
     labels: LabelsOpt = None,
@@ -49,7 +52,7 @@ def classify(
     if plot is not None:
         _check_output(plot, "--plot")
     clf = PlaceClassifier.load(model)
-    scans = load_inputs(
+    scans, sources = load_inputs_with_sources(
         expand_inputs(list(inputs)), format=format, labels=labels, skip_bad=skip_bad,
         topic=topic, odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
     )  # fmt: skip
@@ -57,7 +60,10 @@ def classify(
         raise typer.BadParameter(
             f"{plot}: the input has no poses, so there is no map to draw", param_hint="--plot"
         )
-    res = classify_scans(clf, scans, output, plot=plot)
+    res = classify_scans(
+        clf, scans, output, plot=plot, sources=sources.tolist(),
+        model_name=f"{clf.model_name} ({model.name})",
+    )  # fmt: skip
     for note in res.notes:
         err.print(f"warning: {note}", markup=False)
     out.print(f"{output}: {len(scans)} scans, predicted {res.predictions.counts()}", markup=False)
@@ -68,5 +74,5 @@ def classify(
             f"F-bar {m.f_bar:.1f} %",
             markup=False,
         )
-    if res.plot is not None:
-        out.print(f"map: {res.plot}", markup=False)
+    for png in res.plots:
+        out.print(f"map: {png}", markup=False)

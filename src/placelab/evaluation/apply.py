@@ -4,12 +4,16 @@ predictions CSV, scores against the input's own labels, and optionally the run m
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
+
+import numpy as np
 
 from placelab.classifier import ClassifierWarning, PlaceClassifier, ScanPredictions
 from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.metrics import Metrics, classification_metrics
+from placelab.evaluation.report import safe_name
 from placelab.scan import ScanSet
 
 
@@ -22,44 +26,74 @@ class ClassifyResult:
         csv: the predictions CSV.
         metrics: :func:`classification_metrics` against the input's labels (scans whose class
             the model knows), or None when the input has none.
-        plot: the map PNG, if one was asked for.
+        plots: the map PNGs (one per run), if asked for.
         notes: warnings about the input (e.g. another maximum range than in training).
     """
 
     predictions: ScanPredictions
     csv: Path
     metrics: Metrics | None
-    plot: Path | None
+    plots: tuple[Path, ...]
     notes: tuple[str, ...]
 
 
+def run_map_paths(plot: Path, runs: Sequence[str]) -> list[Path]:
+    """One PNG per run: ``plot`` itself for a single run, else ``<stem>-<run><suffix>``."""
+    if len(runs) == 1:
+        return [plot]
+    return [plot.with_name(f"{plot.stem}-{safe_name(r)}{plot.suffix or '.png'}") for r in runs]
+
+
 def classify_scans(
-    classifier: PlaceClassifier, scans: ScanSet, out: Path, *, plot: Path | None = None
+    classifier: PlaceClassifier,
+    scans: ScanSet,
+    out: Path,
+    *,
+    plot: Path | None = None,
+    sources: Sequence[str] | None = None,
+    model_name: str = "",
 ) -> ClassifyResult:
     """Classify every scan of ``scans`` with ``classifier``; predictions CSV to ``out``
-    (:data:`placelab.classifier.PREDICTION_COLUMNS` schema), the run map coloured by the
-    predicted class to ``plot`` (needs poses)."""
+    (:data:`placelab.classifier.PREDICTION_COLUMNS` schema; a ``source`` column when
+    ``sources``, the input file of each scan, names more than one file), the map of each run
+    coloured by the predicted class to ``plot`` (one file per run, see :func:`run_map_paths`;
+    needs poses), titled with ``model_name`` (default: the model's preset) and the input."""
     if plot is not None and not scans.has_poses:
         raise EvaluationError(f"--plot {plot}: the input has no poses, so there is no map to draw")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ClassifierWarning)
         preds = classifier.classify(scans)
     notes = tuple(str(w.message) for w in caught if issubclass(w.category, ClassifierWarning))
+    src = None if sources is None else np.asarray(list(sources), dtype=np.str_)
+    if src is not None and src.shape != (len(scans),):
+        raise EvaluationError(f"sources: {src.shape[0]} names for {len(scans)} scans")
+    if src is not None and len(set(src.tolist())) > 1:
+        preds = replace(preds, sources=src)
     preds.write_csv(out)
     y_true = preds.true_codes()
     metrics = None
     if (y_true >= 0).any():
         metrics = classification_metrics(y_true, preds.codes, preds.class_names)
+    plots: list[Path] = []
     if plot is not None:
         from placelab.evaluation.plots import plot_run_map
         from placelab.viz import map_background
 
-        bg = map_background(scans)
-        assert scans.poses is not None  # checked above
-        has_labels = bool((scans.label_names != "").any())
-        plot_run_map(
-            plot, scans.poses, y_true if has_labels else None, preds.codes,
-            list(preds.class_names), walls=bg.walls, endpoints=bg.endpoints,
-            title=f"{len(scans)} scans", pred_title="predicted",
-        )  # fmt: skip
-    return ClassifyResult(preds, Path(out), metrics, plot, notes)
+        runs = list(scans.run_names)
+        name = model_name or classifier.model_name
+        for run, png in zip(runs, run_map_paths(plot, runs), strict=True):
+            part = scans.by_run(run)
+            sel = np.asarray(scans.runs) == run
+            bg = map_background(part)
+            assert part.poses is not None  # checked above
+            has_labels = bool((part.label_names != "").any())
+            names = [] if src is None else [Path(s).name for s in src[sel].tolist()]
+            where = ", ".join(dict.fromkeys(names))
+            title = f"{name} on {where or 'the input'}, run {run} ({len(part)} scans)"
+            plot_run_map(
+                png, part.poses, y_true[sel] if has_labels else None, preds.codes[sel],
+                list(preds.class_names), walls=bg.walls, endpoints=bg.endpoints,
+                title=title, pred_title="predicted",
+            )  # fmt: skip
+            plots.append(png)
+    return ClassifyResult(preds, Path(out), metrics, tuple(plots), notes)
