@@ -9,6 +9,26 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+
+def _hide_flag_type() -> None:
+    """Boolean flags show no ``<bool>`` type in ``--help``: a flag takes no value, and
+    ``--plot true`` (which the type suggests) fails. typer 0.2x prints a type for every
+    option, flags included; this hides it for flags only (--help itself is one too)."""
+    from typer.core import TyperOption
+
+    show = TyperOption.display_type_rich
+    if getattr(show, "_placelab_flags", False):
+        return
+
+    def display_type_rich(self: TyperOption, ctx: Any) -> str | None:
+        return None if self.is_flag else show(self, ctx)
+
+    display_type_rich._placelab_flags = True  # type: ignore[attr-defined]
+    TyperOption.display_type_rich = display_type_rich  # type: ignore[method-assign]
+
+
+_hide_flag_type()
+
 #: Tables and results go to stdout, so they can be piped.
 out = Console(highlight=False, soft_wrap=True)
 #: Progress bars, warnings and errors go to stderr.

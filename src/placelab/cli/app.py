@@ -50,13 +50,13 @@ def _root(
     """placelab: what kind of place is the robot in?"""
 
 
-app.command("info")(info_cmd.info)
-app.command("features")(features_cmd.features)
+app.command("info", epilog=info_cmd.EPILOG)(info_cmd.info)
+app.command("features", epilog=features_cmd.EPILOG)(features_cmd.features)
 app.command("simulate", epilog=simulate_cmd.EPILOG)(simulate_cmd.simulate)
-app.command("demo")(demo_cmd.demo)
-app.command("evaluate")(evaluate_cmd.evaluate)
-app.command("train")(train_cmd.train)
-app.command("classify")(classify_cmd.classify)
+app.command("demo", epilog=demo_cmd.EPILOG)(demo_cmd.demo)
+app.command("evaluate", epilog=evaluate_cmd.EPILOG)(evaluate_cmd.evaluate)
+app.command("train", epilog=train_cmd.EPILOG)(train_cmd.train)
+app.command("classify", epilog=classify_cmd.EPILOG)(classify_cmd.classify)
 app.command("score", epilog=score_cmd.EPILOG)(score_cmd.score)
 
 

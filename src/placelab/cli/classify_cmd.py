@@ -23,6 +23,13 @@ from placelab.cli._inputs import (
 )
 from placelab.evaluation import classify_scans
 
+#: ``--help`` example.
+EPILOG = (
+    "Example: placelab classify "
+    "../shared/datasets-raw/radish-carmen-corrected/intel-corrected.log.gz -m model.skops"
+    " -o pred.csv --plot map.png"
+)
+
 
 def classify(
     inputs: list[Path] = typer.Argument(..., help="Scan-set files, folders of them, or logs."),
@@ -44,10 +51,18 @@ def classify(
     layout: LayoutOpt = None,
     laser: LaserOpt = CarmenLaser.front,
     range_max: RangeMaxOpt = None,
+    range_cap: float | None = typer.Option(None, "--range-cap", hidden=True),
 ) -> None:
     """Classify every input scan: CSV with scan_index, run, timestamp, x, y, theta,
     true_label, label and one probability column per class (p_<class>), in input order.
     Labelled inputs also get their scores."""
+    if range_cap is not None:  # a train option: say where it lives instead of "no such option"
+        raise typer.BadParameter(
+            "classify takes no range cap: the cap is a training setting stored in the model "
+            "(train --range-cap) and applied to every input automatically (placelab info "
+            "MODEL shows it). --range-max is something else: the input's largest valid range.",
+            param_hint="--range-cap",
+        )
     _check_output(output, "--out")
     if plot is not None:
         _check_output(plot, "--plot")

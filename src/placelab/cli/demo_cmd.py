@@ -12,6 +12,9 @@ from rich.table import Table
 from placelab.cli._common import RichProgress, _check_output, err, out
 from placelab.evaluation import DEMO_SCALE, run_demo, summary_rows
 
+#: ``--help`` example.
+EPILOG = "Example: placelab demo --quick -o placelab-report"
+
 
 def demo(
     output: Path = typer.Option(Path("placelab-report"), "-o", "--out", help="Report folder."),

@@ -21,6 +21,12 @@ from placelab.evaluation import (
 )
 from placelab.scan import ScanSet
 
+#: ``--help`` example.
+EPILOG = (
+    "Example: placelab evaluate --list   |   placelab evaluate seed-tables --scale 0.3 -o"
+    " report/   |   placelab evaluate intel-real --data ../shared/datasets-raw"
+)
+
 
 def _input_loader(paths: list[Path], **options: Any) -> Any:
     """A data loader for the runner: every input file is one building (its meta or stem)."""
@@ -63,9 +69,15 @@ def evaluate(
     metrics.csv, per-scan predictions and figures to the report folder."""
     known = list_experiments()
     if list_:
-        out.print("demo  (built in)  seed Tables III-V on the simulated fr-synthetic suite")
+        out.print(
+            "demo  (built in; placelab demo)\n    Premebida et al. (IROS 2015) Tables III-V on "
+            "the simulated fr-synthetic suite, smaller and once",
+            markup=False,
+        )
         for name, path in known.items():
-            out.print(f"{name}  {path}", markup=False)
+            exp = load_experiment(name)
+            desc = " ".join(exp.description.split())
+            out.print(f"{name}  ({path.name})\n    {exp.title}\n    {desc}", markup=False)
         return
     _check_output(output, "--out", folder=True)
     names = experiments or ["demo"]

@@ -39,6 +39,10 @@ from placelab.scan import ScanSet
 TABLE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 
 
+#: ``--help`` example.
+EPILOG = "Example: placelab features sim/ -o features.parquet --range-cap 10"
+
+
 def feature_table(scans: ScanSet, x: np.ndarray, columns: np.ndarray) -> pa.Table:
     """One row per scan: scan_index, run, timestamp (s, null if unknown), label (when the
     scans carry class names; null if unlabeled), then the chosen feature columns."""

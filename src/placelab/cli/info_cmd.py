@@ -36,6 +36,14 @@ _META_LINES = (
 )
 
 
+#: ``--help`` example.
+EPILOG = (
+    "Example: placelab info "
+    "../shared/datasets-raw/radish-carmen-corrected/intel-corrected.log.gz   |   placelab"
+    " info model.skops   |   placelab info sim/"
+)
+
+
 def info(
     input: Path = typer.Argument(
         ...,

@@ -38,6 +38,12 @@ def _values(spec: str, *, polygons: bool) -> dict[Any, str | None]:
 
     For labelled polygons (``polygons``) the keys are polygon labels (``CR=corridor,...``).
     """
+    if "=" not in spec and ":" in spec and not Path(spec).is_file():
+        raise typer.BadParameter(
+            f"{spec!r} is neither a file nor VALUE=CLASS pairs; write the pairs with '=', "
+            f"e.g. {spec.replace(':', '=')} (comma separated: 77=room,115=corridor)",
+            param_hint="--values",
+        )
     if "=" in spec and not Path(spec).is_file():
         pairs = {}
         for part in spec.split(","):
@@ -160,7 +166,8 @@ def simulate(
     values: str | None = typer.Option(
         None,
         "--values",
-        help="Label value -> class: YAML/JSON file or inline 77=room,115=corridor,179=doorway.",
+        help="Label value -> class: a YAML/JSON file, or inline VALUE=CLASS pairs separated "
+        "by commas: 77=room,115=corridor,179=doorway.",
     ),
     resolution: float | None = typer.Option(None, "--resolution", help="Map m/pixel (image maps)."),
     origin: str | None = typer.Option(
@@ -170,8 +177,19 @@ def simulate(
         UnknownLabels.error, "--unknown-labels", help="What label values not in --values become."
     ),
     seed: int = typer.Option(0, "--seed", help="Random seed (floor plans, routes, noise)."),
-    scale: float = typer.Option(1.0, "--scale", help="Run length factor (10: FR-sized runs)."),
-    size: float = typer.Option(1.0, "--size", help="Floor plan size factor (--building only)."),
+    scale: float = typer.Option(
+        1.0,
+        "--scale",
+        help="Run length factor: the number of tours through the building per run (1: one "
+        "tour, about 11,800 scans for the fr-synthetic suite's 2 runs of 3 buildings; 10: "
+        "~118,000, FR-sized runs; 0.3: a partial tour).",
+    ),
+    size: float = typer.Option(
+        1.0,
+        "--size",
+        help="Floor plan size factor, 0.5 to 4 (--building only): multiplies the corridor "
+        "lengths (1: compact/fr52 ~25 x 22 m, long/fr79 ~60 x 16 m, hall/fr101 ~40 x 25 m).",
+    ),
     runs: int = typer.Option(
         2,
         "--runs",
@@ -203,6 +221,24 @@ def simulate(
 ) -> None:
     """Simulate labelled laser scans: a suite, one building, or runs through a labelled map."""
     _check_output(output, "--out", folder=True)
+    # the library's own checks name its parameters (n_runs, scale=, resolution=): check here
+    # first so that the message names the option
+    if runs < 1:
+        raise typer.BadParameter(f"expected at least 1 run, got {runs}", param_hint="--runs")
+    if not (math.isfinite(scale) and scale > 0):
+        raise typer.BadParameter(f"expected a factor > 0, got {scale:g}", param_hint="--scale")
+    if not 0.5 <= size <= 4.0:
+        raise typer.BadParameter(f"expected 0.5 to 4, got {size:g}", param_hint="--size")
+    if (
+        map_path is not None
+        and map_path.suffix.lower() not in (".yaml", ".yml")
+        and resolution is None
+    ):
+        raise typer.BadParameter(
+            f"{map_path} is an image without a ROS map YAML; give its metres per pixel, e.g. "
+            f"--resolution 0.05",
+            param_hint="--resolution",
+        )
     chosen = [x is not None for x in (suite, building, map_path)]
     if sum(chosen) > 1:
         raise typer.BadParameter("give one of --suite, --building or --map")

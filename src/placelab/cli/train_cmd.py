@@ -29,6 +29,12 @@ from placelab.cli._inputs import (
 from placelab.evaluation import format_score, validation_report
 from placelab.features import FeatureConfig
 
+#: ``--help`` example.
+EPILOG = (
+    "Example: placelab train sim/ --model dbmm --range-cap 10 --classes "
+    "corridor,room,doorway -o model.skops"
+)
+
 
 def parse_params(items: list[str] | None) -> dict[str, Any]:
     """``--param key=value`` pairs; values are JSON when they parse (numbers, true, lists)."""
