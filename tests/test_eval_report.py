@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -164,8 +165,8 @@ def test_layout_mismatch_between_train_and_test_is_an_error() -> None:
         run_experiment(parse_experiment(text), components=comp)
 
 
-def test_buildings_with_different_classes(tmp_path: Path) -> None:
-    """Only one building has a 'hall': rows, figures and the cross split still work."""
+def _hall_in_b_only(figures: bool) -> Any:
+    """The fake experiment where only building b has a 'hall'."""
     from placelab.evaluation import Components
     from test_eval_fakes import fake_building
 
@@ -177,10 +178,17 @@ def test_buildings_with_different_classes(tmp_path: Path) -> None:
 
     comp = fake_components()
     comp = Components(load, comp.extract_features, comp.make_model)
-    text = FAKE_TOML.replace("repetitions = 2", "repetitions = 1").replace(
-        'figures = ["maps", "confusion", "bars", "reliability"]', "figures = []"
-    )
-    res = run_experiment(parse_experiment(text), components=comp)
+    text = FAKE_TOML.replace("repetitions = 2", "repetitions = 1")
+    if not figures:
+        text = text.replace(
+            'figures = ["maps", "confusion", "bars", "reliability"]', "figures = []"
+        )
+    return run_experiment(parse_experiment(text), components=comp)
+
+
+def test_buildings_with_different_classes(tmp_path: Path) -> None:
+    """Only one building has a 'hall': rows, figures and the cross split still work."""
+    res = _hall_in_b_only(figures=False)
     write_report(res, tmp_path)
     md = (tmp_path / "report.md").read_text()
     assert "| Re hall |" in md
@@ -201,3 +209,54 @@ def test_show_best_of_false_keeps_only_the_best_column(tmp_path: Path) -> None:
     header = table_markdown(t4, res.labels, 2).splitlines()[0]
     assert "best single SVM*" in header and "<br>LR |" not in header
     assert ("a", "lr") in t4.cells  # still measured
+
+
+def test_report_defines_its_terms_and_names_the_paper(report: Path) -> None:
+    md = (report / "report.md").read_text()
+    first_table = md.index("| |")
+    for term in ("**F-bar** =", "**Re** *class* =", "**ECE** ="):
+        assert md.index(term) < first_table  # defined before the first table uses it
+    assert "Premebida et al., IROS 2015" in md
+    assert "the seed" not in md.lower().replace("seed ", "seed_")  # "seed 3" (the RNG) is fine
+
+
+def test_paper_names_replace_the_seed() -> None:
+    from placelab.evaluation.report import paper_names
+
+    assert paper_names("Seed Tables III-V") == "Premebida et al. (IROS 2015), Tables III-V"
+    assert paper_names("as the seed's Table IV") == "as Premebida et al. (IROS 2015)'s Table IV"
+    assert paper_names("Beyond the seed: x") == "Beyond Premebida et al. (IROS 2015): x"
+
+
+def test_wide_tables_are_split_per_split(monkeypatch: pytest.MonkeyPatch) -> None:
+    from placelab.evaluation import report as rep
+
+    text = FAKE_TOML.replace("repetitions = 2", "repetitions = 1")
+    res = run_experiment(parse_experiment(text), components=fake_components())
+    cross = next(t for t in res.tables if t.spec.id == "V")
+    one = rep.table_markdown(cross, res.labels, 1)
+    n_cols = one.splitlines()[0].count("|") - 2
+    assert one.count("|---|") == 1
+    monkeypatch.setattr(rep, "MAX_TABLE_COLUMNS", n_cols - 1)
+    split = rep.table_markdown(cross, res.labels, 1)
+    assert split.count("|---|") == len(cross.splits) > 1
+    for s in cross.splits:
+        assert f"train -> test = `{s}`:" in split
+    for line in split.splitlines():
+        if line.startswith("| |"):
+            assert line.count("|") - 2 <= n_cols - 1 and "<br>" not in line
+
+
+def test_cross_cells_with_classes_the_training_never_had_are_flagged(tmp_path: Path) -> None:
+    from placelab.evaluation.report import unseen_test_classes
+
+    res = _hall_in_b_only(figures=False)
+    unseen = unseen_test_classes(list(res.predictions.values()))
+    assert unseen.get("a->b") == ["hall"]  # a has no hall; b's own model (b->a, intra b) has
+    assert "b->a" not in unseen and "b" not in unseen
+    write_report(res, tmp_path)
+    md = (tmp_path / "report.md").read_text()
+    header = next(line for line in md.splitlines() if line.startswith("| |") and "a->b" in line)
+    cells = header.split(" | ")
+    assert all(("†" in c) == c.startswith("a->b") for c in cells[1:])
+    assert "† the test data has classes the training data never had (a->b: hall)" in md

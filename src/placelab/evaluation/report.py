@@ -2,7 +2,8 @@
 
 Layout of ``DIR`` (one or more experiments)::
 
-    report.md                       tables laid out like the seed's Tables III-V, figure links
+    report.md                       tables laid out like Tables III-V of Premebida et al.
+                                    (IROS 2015), figure links
     results.json                    everything machine-readable: config, seed, versions, metrics
     metrics.csv                     one row per (experiment, table, split, method, metric, class)
     config/<experiment>.toml        the experiment file as given (when it came from a file)
@@ -141,29 +142,111 @@ def _table_columns(t: TableResult, labels: dict[str, str]) -> list[tuple[str, st
     return cols
 
 
-def table_markdown(t: TableResult, labels: dict[str, str], reps: int) -> str:
-    """One seed-style table: rows F-bar, per-class recall, accuracy, ECE; columns split/method."""
-    cols = _table_columns(t, labels)
+#: Widest table written as one: wider ones are split, one table per split (train -> test pair)
+#: or, for one split with many methods, per group of methods.
+MAX_TABLE_COLUMNS = 12
+
+#: What the rows of a table mean, printed once before the first table of a report.
+DEFINITIONS = (
+    "Rows: **F-bar** = the average F-measure over the classes present in the test data "
+    "(F = 2PR/(P+R) of each class's precision P and recall R), the summary score of Premebida "
+    "et al., IROS 2015; **Re** *class* = recall of that class (the share of its test scans "
+    "classified as it); **accuracy** = share of test scans classified correctly; **ECE** = "
+    "expected calibration error of the top-class posterior (10 equal-width confidence bins; "
+    "0 = the posteriors are as confident as they are right). All in percent."
+)
+
+
+def paper_names(text: str) -> str:
+    """Experiment texts say "the seed" for the paper placelab implements; a reader of a report
+    needs its name."""
+    paper = "Premebida et al. (IROS 2015)"
+    for old, new in (
+        ("the seed's", f"{paper}'s"),
+        ("The seed's", f"{paper}'s"),
+        ("Beyond the seed", f"Beyond {paper}"),
+        ("the seed", paper),
+        ("Seed Tables", f"{paper}, Tables"),
+        ("seed Tables", f"{paper}, Tables"),
+    ):
+        text = text.replace(old, new)
+    return text
+
+
+def unseen_test_classes(predictions: Sequence[Prediction]) -> dict[str, list[str]]:
+    """``{split: [classes]}``: test classes (with test scans) that the split's model was not
+    trained on. The runner spreads a model's columns over the split's class list with 0 for
+    classes it does not know (``proba_for``), so a class whose posterior is exactly 0 on every
+    test scan is one the training data never had."""
+    out: dict[str, set[str]] = {}
+    for p in predictions:
+        proba = np.asarray(p.proba)
+        y = np.asarray(p.y_true)
+        for k, c in enumerate(p.class_names):
+            if (y == k).any() and not proba[:, k].any():
+                out.setdefault(p.split, set()).add(c)
+    return {s: sorted(cs) for s, cs in out.items()}
+
+
+def _column_groups(
+    cols: list[tuple[str, str, str]], splits: Sequence[str]
+) -> list[tuple[str, list[tuple[str, str, str]]]]:
+    """Columns in tables of at most :data:`MAX_TABLE_COLUMNS`: one per split when there are
+    several, else chunks of methods; ``(heading, columns)`` (no heading: one table)."""
+    if len(cols) <= MAX_TABLE_COLUMNS:
+        return [("", cols)]
+    if len(splits) > 1:
+        groups = []
+        for split in splits:
+            mine = [(s, m, h.split("<br>")[-1]) for s, m, h in cols if s == split]
+            if mine:
+                groups.append((f"train -> test = `{split}`", mine))
+        return groups
+    n = MAX_TABLE_COLUMNS
+    chunks = [cols[i : i + n] for i in range(0, len(cols), n)]
+    return [(f"methods {k + 1} of {len(chunks)}", c) for k, c in enumerate(chunks)]
+
+
+def table_markdown(
+    t: TableResult,
+    labels: dict[str, str],
+    reps: int,
+    unseen: Mapping[str, Sequence[str]] | None = None,
+) -> str:
+    """One table in the paper's layout: rows F-bar, per-class recall, accuracy, ECE; columns
+    split/method. Wider than :data:`MAX_TABLE_COLUMNS` columns it becomes several tables (one
+    per split, or per group of methods). ``unseen`` (``{split: classes}``, see
+    :func:`unseen_test_classes`) marks with a dagger the columns whose test data has classes
+    the training data never had."""
+    unseen = unseen or {}
     class_names = _class_union(t)
-    lines = ["| | " + " | ".join(h for _, _, h in cols) + " |", "|---|" + "---:|" * len(cols)]
+    parts = []
+    for heading, cols in _column_groups(_table_columns(t, labels), t.splits):
+        heads = [h + (" †" if unseen.get(s) else "") for s, _, h in cols]
+        lines = ["| | " + " | ".join(heads) + " |", "|---|" + "---:|" * len(cols)]
 
-    def row(name: str, get: Any) -> None:
-        lines.append(
-            f"| {name} | "
-            + " | ".join(_cell(get(t.cells[(s, m)]), reps) for s, m, _ in cols)
-            + " |"
+        def row(name: str, get: Any, cols: list[tuple[str, str, str]] = cols) -> str:
+            cells = " | ".join(_cell(get(t.cells[(s, m)]), reps) for s, m, _ in cols)
+            return f"| {name} | {cells} |"
+
+        def recall(c: AggregateMetrics, cname: str) -> Stat | None:
+            pc = c.per_class.get(cname)
+            return None if pc is None else pc.recall
+
+        lines.append(row("**F-bar**", lambda c: c.f_bar))
+        for cname in class_names:
+            lines.append(row(f"Re {cname}", lambda c, cname=cname: recall(c, cname)))
+        lines.append(row("accuracy", lambda c: c.accuracy))
+        lines.append(row("ECE", lambda c: c.ece))
+        parts.append((f"{heading}:\n\n" if heading else "") + "\n".join(lines))
+    out = "\n\n".join(parts)
+    flagged = {s: cs for s, cs in unseen.items() if cs and s in t.splits}
+    if flagged:
+        which = "; ".join(f"{s}: {', '.join(cs)}" for s, cs in flagged.items())
+        out += (
+            f"\n\n† the test data has classes the training data never had ({which}): the model "
+            f"cannot name them, so their scans count as errors (recall 0, in F-bar and accuracy)."
         )
-
-    def recall(c: AggregateMetrics, cname: str) -> Stat | None:
-        pc = c.per_class.get(cname)
-        return None if pc is None else pc.recall
-
-    row("**F-bar**", lambda c: c.f_bar)
-    for cname in class_names:
-        row(f"Re {cname}", lambda c, cname=cname: recall(c, cname))
-    row("accuracy", lambda c: c.accuracy)
-    row("ECE", lambda c: c.ece)
-    out = "\n".join(lines)
     if t.best:
         chosen = ", ".join(f"{s}: {labels.get(m, m)}" for s, m in t.best.items())
         among = [labels.get(m, m) for m in t.spec.best_of]
@@ -498,14 +581,16 @@ def _header_markdown(ctx: ReportContext) -> list[str]:
         f"seeds and versions are in `results.json` (and `config/`); per-scan predictions in "
         f"`predictions/`. Cells are percent; with several repetitions, mean ± sample std.",
         "",
+        DEFINITIONS,
+        "",
     ]
 
 
 def _experiment_markdown(res: ExperimentResult, out: Path, *, figures: bool) -> list[str]:
     exp = res.experiment
-    md = [f"## {exp.title}", ""]
+    md = [f"## {paper_names(exp.title)}", ""]
     if exp.description:
-        md += [exp.description.strip(), ""]
+        md += [paper_names(exp.description.strip()), ""]
     md += [
         f"Experiment `{exp.name}`, seed {exp.seed}, {exp.repetitions} repetition(s) "
         f"(seeds {exp.seed}..{exp.seed + exp.repetitions - 1}), ran in {res.seconds:.1f} s.",
@@ -513,18 +598,19 @@ def _experiment_markdown(res: ExperimentResult, out: Path, *, figures: bool) -> 
         _data_markdown(res),
         "",
     ]
+    unseen = unseen_test_classes(list(res.predictions.values()))
     for t in res.tables:
         md += [
-            f"### Table {t.spec.id}: {t.spec.title}",
+            f"### Table {t.spec.id}: {paper_names(t.spec.title)}",
             "",
             f"Protocol: {_PROTOCOL_TEXT[t.spec.protocol]}.",
             "",
         ]
         if t.spec.note:
-            md += [t.spec.note.strip(), ""]
+            md += [paper_names(t.spec.note.strip()), ""]
         if len(t.splits) == 1:
             md += [f"Split: train -> test = `{t.splits[0]}`.", ""]
-        md += [table_markdown(t, res.labels, exp.repetitions), ""]
+        md += [table_markdown(t, res.labels, exp.repetitions, unseen), ""]
         weights = _weights_markdown(res, t)
         if weights:
             md += [weights, ""]
@@ -538,7 +624,8 @@ def _experiment_markdown(res: ExperimentResult, out: Path, *, figures: bool) -> 
 def write_markdown(
     res_list: Sequence[ExperimentResult], out: Path, ctx: ReportContext, *, figures: bool = True
 ) -> Path:
-    """report.md (seed Tables III-V layout) and, with ``figures``, the figures it shows."""
+    """report.md (the paper's Tables III-V layout) and, with ``figures``, the figures it
+    shows."""
     md = _header_markdown(ctx)
     for res in res_list:
         md += _experiment_markdown(res, out, figures=figures)
