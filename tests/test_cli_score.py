@@ -12,6 +12,7 @@ from sklearn.metrics import accuracy_score, confusion_matrix, precision_recall_f
 
 from placelab.cli.app import main
 from placelab.io import write_scanset
+from test_cli_help import _consoles_follow_capsys  # noqa: F401  (autouse)
 
 
 def _read(path: Path) -> list[dict[str, str]]:

@@ -11,6 +11,7 @@ import pytest
 from placelab.cli.app import main
 from placelab.io import read_scanset, write_scanset
 from placelab.models import load_model
+from test_cli_help import _consoles_follow_capsys  # noqa: F401  (autouse)
 
 
 @pytest.fixture(scope="module")
