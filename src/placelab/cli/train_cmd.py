@@ -74,8 +74,9 @@ def train(
         True,
         "--validate/--no-validate",
         help="Score the model out of fold at the end and store the score in the model: folds "
-        "hold out whole runs (3 contiguous blocks for a single run). Costs 2-3 more fits "
-        "(about 3x the training time); --no-validate skips it.",
+        "hold out whole runs (3 contiguous blocks for a single run). Costs one more fit per "
+        "fold, 2-3 in all (dbmm on 1158 scans: 2.8 s without, 8.0 s with); --no-validate "
+        "skips it.",
     ),
     classes: ClassesOpt = None,
     map_class: MapClassOpt = None,
