@@ -2,10 +2,32 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
+import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+
+def _hide_flag_type() -> None:
+    """Boolean flags show no ``<bool>`` type in ``--help``: a flag takes no value, and
+    ``--plot true`` (which the type suggests) fails. typer 0.2x prints a type for every
+    option, flags included; this hides it for flags only (--help itself is one too)."""
+    from typer.core import TyperOption
+
+    show = TyperOption.display_type_rich
+    if getattr(show, "_placelab_flags", False):
+        return
+
+    def display_type_rich(self: TyperOption, ctx: Any) -> str | None:
+        return None if self.is_flag else show(self, ctx)
+
+    display_type_rich._placelab_flags = True  # type: ignore[attr-defined]
+    TyperOption.display_type_rich = display_type_rich  # type: ignore[method-assign]
+
+
+_hide_flag_type()
 
 #: Tables and results go to stdout, so they can be piped.
 out = Console(highlight=False, soft_wrap=True)
@@ -42,3 +64,31 @@ class RichProgress:
     def step(self, description: str) -> None:
         if self._task is not None:
             self._bar.update(self._task, advance=1, description=description)
+
+
+def _check_output(path: Path, option: str, *, folder: bool = False) -> Path:
+    """Check an output path before the work that fills it, and create its missing folders.
+
+    A file output (``folder=False``) must not be an existing folder; a folder output must not
+    be an existing file; neither may lie under a file. Fails at once with a usage error naming
+    ``option`` and the path. The one place the commands check their outputs.
+    """
+    if folder and path.exists() and not path.is_dir():
+        raise typer.BadParameter(f"{path} is a file; expected a folder", param_hint=option)
+    if not folder and path.is_dir():
+        raise typer.BadParameter(f"{path} is a folder; expected a file name", param_hint=option)
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise typer.BadParameter(
+                    f"{path}: {parent} is a file, so nothing can be written under it",
+                    param_hint=option,
+                )
+            break
+    try:
+        (path if folder else path.parent).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise typer.BadParameter(
+            f"{path}: cannot create the folder: {exc}", param_hint=option
+        ) from None
+    return path

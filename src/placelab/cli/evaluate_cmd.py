@@ -9,7 +9,7 @@ from typing import Any
 
 import typer
 
-from placelab.cli._common import RichProgress, out
+from placelab.cli._common import RichProgress, _check_output, out
 from placelab.cli._inputs import FormatOpt, LabelsOpt, RangeMaxOpt, SkipBadOpt, load_inputs
 from placelab.evaluation import (
     SCHEDULER_ENV,
@@ -24,6 +24,12 @@ from placelab.evaluation import (
     write_report,
 )
 from placelab.scan import ScanSet
+
+#: ``--help`` example.
+EPILOG = (
+    "Example: placelab evaluate --list   |   placelab evaluate seed-tables --scale 0.3 -o"
+    " report/   |   placelab evaluate intel-real --data ../shared/datasets-raw"
+)
 
 
 def _input_loader(paths: list[Path], **options: Any) -> Any:
@@ -76,10 +82,17 @@ def evaluate(
     metrics.csv, per-scan predictions and figures to the report folder."""
     known = list_experiments()
     if list_:
-        out.print("demo  (built in)  seed Tables III-V on the simulated fr-synthetic suite")
+        out.print(
+            "demo  (built in; placelab demo)\n    Premebida et al. (IROS 2015) Tables III-V on "
+            "the simulated fr-synthetic suite, smaller and once",
+            markup=False,
+        )
         for name, path in known.items():
-            out.print(f"{name}  {path}", markup=False)
+            exp = load_experiment(name)
+            desc = " ".join(exp.description.split())
+            out.print(f"{name}  ({path.name})\n    {exp.title}\n    {desc}", markup=False)
         return
+    _check_output(output, "--out", folder=True)
     names = experiments or ["demo"]
     loaded = []
     for name in names:

@@ -14,7 +14,7 @@ import typer
 
 from placelab import __version__
 from placelab.cli._choices import CarmenLaser, InvalidPolicy
-from placelab.cli._common import err, out
+from placelab.cli._common import _check_output, err, out
 from placelab.cli._inputs import (
     FormatOpt,
     LabelsOpt,
@@ -37,6 +37,10 @@ from placelab.scan import ScanSet
 
 #: Output formats by file suffix.
 TABLE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
+
+
+#: ``--help`` example.
+EPILOG = "Example: placelab features sim/ -o features.parquet --range-cap 10"
 
 
 def feature_table(scans: ScanSet, x: np.ndarray, columns: np.ndarray) -> pa.Table:
@@ -104,6 +108,7 @@ def features(
     """Compute the 50 B & P place features of every scan and write them, one row per scan."""
     # check the options before reading what may be a large log
     table_kind(output)
+    _check_output(output, "--out")
     config = FeatureConfig(invalid_policy=invalid_policy.value, range_cap=range_cap)
     columns = subset_indices(subset)
     scans = load_inputs(

@@ -11,8 +11,9 @@ import typer
 import yaml
 from rich.table import Table
 
-from placelab.cli._choices import LaserPreset, UnknownLabels
-from placelab.cli._common import err, out
+from placelab.cli._choices import LaserPreset, UnknownLabels, sensor_lines
+from placelab.cli._common import _check_output, err, out
+from placelab.cli._inputs import ClassesOpt, MapClassOpt, choose_classes
 from placelab.io import (
     LabelFileKind,
     label_file_kind,
@@ -37,6 +38,12 @@ def _values(spec: str, *, polygons: bool) -> dict[Any, str | None]:
 
     For labelled polygons (``polygons``) the keys are polygon labels (``CR=corridor,...``).
     """
+    if "=" not in spec and ":" in spec and not Path(spec).is_file():
+        raise typer.BadParameter(
+            f"{spec!r} is neither a file nor VALUE=CLASS pairs; write the pairs with '=', "
+            f"e.g. {spec.replace(':', '=')} (comma separated: 77=room,115=corridor)",
+            param_hint="--values",
+        )
     if "=" in spec and not Path(spec).is_file():
         pairs = {}
         for part in spec.split(","):
@@ -133,6 +140,13 @@ def _tables(sets: dict[str, ScanSet]) -> list[Table]:
     return tables
 
 
+EPILOG = (
+    "Presets of --sensor: "
+    + "  |  ".join(sensor_lines())
+    + ".  Example: placelab simulate --building fr52 --sensor intel --scale 0.3 -o sim/"
+)
+
+
 def simulate(
     output: Path = typer.Option(..., "--out", "-o", help="Output folder (one .npz per building)."),
     suite: str | None = typer.Option(
@@ -152,7 +166,8 @@ def simulate(
     values: str | None = typer.Option(
         None,
         "--values",
-        help="Label value -> class: YAML/JSON file or inline 77=room,115=corridor,179=doorway.",
+        help="Label value -> class: a YAML/JSON file, or inline VALUE=CLASS pairs separated "
+        "by commas: 77=room,115=corridor,179=doorway.",
     ),
     resolution: float | None = typer.Option(None, "--resolution", help="Map m/pixel (image maps)."),
     origin: str | None = typer.Option(
@@ -162,10 +177,32 @@ def simulate(
         UnknownLabels.error, "--unknown-labels", help="What label values not in --values become."
     ),
     seed: int = typer.Option(0, "--seed", help="Random seed (floor plans, routes, noise)."),
-    scale: float = typer.Option(1.0, "--scale", help="Run length factor (10: FR-sized runs)."),
-    size: float = typer.Option(1.0, "--size", help="Floor plan size factor (--building only)."),
-    runs: int = typer.Option(2, "--runs", help="Runs per building (run 0 train, run 1 test)."),
-    laser: LaserPreset = typer.Option(LaserPreset("default"), "--laser", help="Laser preset."),
+    scale: float = typer.Option(
+        1.0,
+        "--scale",
+        help="Run length factor: the number of tours through the building per run (1: one "
+        "tour, about 11,800 scans for the fr-synthetic suite's 2 runs of 3 buildings; 10: "
+        "~118,000, FR-sized runs; 0.3: a partial tour).",
+    ),
+    size: float = typer.Option(
+        1.0,
+        "--size",
+        help="Floor plan size factor, 0.5 to 4 (--building only): multiplies the corridor "
+        "lengths (1: compact/fr52 ~25 x 22 m, long/fr79 ~60 x 16 m, hall/fr101 ~40 x 25 m).",
+    ),
+    runs: int = typer.Option(
+        2,
+        "--runs",
+        help="Runs per building. placelab train uses every run of its inputs (and validates "
+        "by holding out whole runs); the experiments of evaluate train on run 0 and test on "
+        "run 1.",
+    ),
+    sensor: LaserPreset = typer.Option(
+        LaserPreset("default"), "--sensor", help="Simulated laser preset (listed below)."
+    ),
+    laser_alias: LaserPreset | None = typer.Option(
+        None, "--laser", hidden=True, help="Deprecated name of --sensor."
+    ),
     angle_min: float | None = typer.Option(None, "--angle-min", help="Angle of beam 0 (deg)."),
     increment: float | None = typer.Option(None, "--increment", help="Beam step (deg)."),
     beams: int | None = typer.Option(None, "--beams", help="Beams per scan."),
@@ -178,9 +215,30 @@ def simulate(
     p_invalid: float | None = typer.Option(
         None, "--p-invalid", help="Probability of a random invalid return per beam."
     ),
+    classes: ClassesOpt = None,
+    map_class: MapClassOpt = None,
     plot: bool = typer.Option(False, "--plot", help="Also write a PNG per building."),
 ) -> None:
     """Simulate labelled laser scans: a suite, one building, or runs through a labelled map."""
+    _check_output(output, "--out", folder=True)
+    # the library's own checks name its parameters (n_runs, scale=, resolution=): check here
+    # first so that the message names the option
+    if runs < 1:
+        raise typer.BadParameter(f"expected at least 1 run, got {runs}", param_hint="--runs")
+    if not (math.isfinite(scale) and scale > 0):
+        raise typer.BadParameter(f"expected a factor > 0, got {scale:g}", param_hint="--scale")
+    if not 0.5 <= size <= 4.0:
+        raise typer.BadParameter(f"expected 0.5 to 4, got {size:g}", param_hint="--size")
+    if (
+        map_path is not None
+        and map_path.suffix.lower() not in (".yaml", ".yml")
+        and resolution is None
+    ):
+        raise typer.BadParameter(
+            f"{map_path} is an image without a ROS map YAML; give its metres per pixel, e.g. "
+            f"--resolution 0.05",
+            param_hint="--resolution",
+        )
     chosen = [x is not None for x in (suite, building, map_path)]
     if sum(chosen) > 1:
         raise typer.BadParameter("give one of --suite, --building or --map")
@@ -190,7 +248,17 @@ def simulate(
         raise typer.BadParameter(
             f"--size {size:g} goes with --building (suites and maps have fixed sizes)"
         )
-    las = _laser(laser.value, angle_min, increment, beams, fov, max_range, noise, people, p_invalid)
+    if laser_alias is not None:
+        # kept because published commands use it; --laser elsewhere is the CARMEN laser
+        err.print(
+            f"note: simulate --laser is now --sensor (--sensor {laser_alias.value}); --laser "
+            f"names the CARMEN front/rear laser in the other commands",
+            markup=False,
+        )
+        sensor = laser_alias
+    las = _laser(
+        sensor.value, angle_min, increment, beams, fov, max_range, noise, people, p_invalid
+    )
     t0 = time.perf_counter()
     if map_path is not None:
         if labels is None or values is None:
@@ -218,6 +286,15 @@ def simulate(
             suite or "fr-synthetic", scale=scale, seed=seed, n_runs=runs, laser=las
         )
     elapsed = time.perf_counter() - t0
+    if classes is not None or map_class:
+        for name in list(sets):
+            sets[name], n_dropped = choose_classes(sets[name], classes, map_class)
+            if n_dropped:
+                err.print(
+                    f"{name}: --classes: {n_dropped} labelled scan(s) of other classes are "
+                    f"unlabelled now",
+                    markup=False,
+                )
     output.mkdir(parents=True, exist_ok=True)
     for name, s in sets.items():
         path = write_scanset(s, output / f"{name.replace('/', '_')}.npz")

@@ -10,20 +10,30 @@ import typer
 
 from placelab.classifier import PlaceClassifier
 from placelab.cli._choices import DEFAULT_TRAIN_MODEL, CarmenLaser, InvalidPolicy, ModelPreset
-from placelab.cli._common import err, out
+from placelab.cli._common import _check_output, err, out
 from placelab.cli._inputs import (
+    ClassesOpt,
     FormatOpt,
     LabelsOpt,
     LaserOpt,
     LayoutOpt,
+    MapClassOpt,
     OdomTopicOpt,
     RangeMaxOpt,
     SkipBadOpt,
     TopicOpt,
+    choose_classes,
     expand_inputs,
     load_inputs,
 )
+from placelab.evaluation import format_score, validation_report
 from placelab.features import FeatureConfig
+
+#: ``--help`` example.
+EPILOG = (
+    "Example: placelab train sim/ --model dbmm --range-cap 10 --classes "
+    "corridor,room,doorway -o model.skops"
+)
 
 
 def parse_params(items: list[str] | None) -> dict[str, Any]:
@@ -60,6 +70,16 @@ def train(
         InvalidPolicy("range_max"), "--invalid-policy", help="What replaces invalid readings."
     ),
     seed: int = typer.Option(0, "--seed", help="Seed of the model's internal folds."),
+    validate: bool = typer.Option(
+        True,
+        "--validate/--no-validate",
+        help="Score the model out of fold at the end and store the score in the model: folds "
+        "hold out whole runs (3 contiguous blocks for a single run). Costs one more fit per "
+        "fold, 2-3 in all (dbmm on 1158 scans: 2.8 s without, 8.0 s with); --no-validate "
+        "skips it.",
+    ),
+    classes: ClassesOpt = None,
+    map_class: MapClassOpt = None,
     format: FormatOpt = None,
     labels: LabelsOpt = None,
     skip_bad: SkipBadOpt = False,
@@ -70,12 +90,22 @@ def train(
     range_max: RangeMaxOpt = None,
 ) -> None:
     """Train a model on labelled scans; stores the feature config, beam layout, range limits,
-    class names and placelab version with it."""
+    class names, placelab version and (unless --no-validate) an out-of-fold score with it.
+
+    Every run of every input is used for training (a simulate folder's run 0 and run 1 alike);
+    the score printed at the end comes from models fitted without the run (fold) scored."""
+    _check_output(output, "--out")
     paths = expand_inputs(list(inputs))
     scans = load_inputs(
         paths, format=format, labels=labels, skip_bad=skip_bad, topic=topic,
         odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
     )  # fmt: skip
+    scans, n_dropped = choose_classes(scans, classes, map_class)
+    if n_dropped:
+        err.print(
+            f"--classes: {n_dropped} labelled scan(s) of other classes are unlabelled now",
+            markup=False,
+        )
     clf = PlaceClassifier(
         model.value,
         feature_config=FeatureConfig(invalid_policy=invalid_policy.value, range_cap=range_cap),
@@ -86,7 +116,7 @@ def train(
         f"fitting {model.value} on {len(scans)} scans ({scans.layout.describe()}) ...",
         markup=False,
     )
-    clf.fit(scans, inputs=paths)
+    clf.fit(scans, inputs=paths, validate=validate)
     rep = clf.fit_report_
     if rep.n_unlabelled:  # say so: a scan that does not take part must never vanish silently
         err.print(
@@ -100,3 +130,9 @@ def train(
         f"classes {dict(rep.class_counts)}, {rep.seconds:.1f} s",
         markup=False,
     )
+    v = clf.metadata.validation
+    if rep.validation_note:
+        err.print(f"warning: {rep.validation_note}", markup=False)
+    if v is not None:
+        out.print(f"out-of-fold score ({v.protocol}):", markup=False)
+        out.print(format_score(validation_report(v)), markup=False, highlight=False)
