@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from placelab.classifier.errors import ClassifierError
+from placelab.io import atomic_write, check_output_path
 
 #: Leading columns of a predictions CSV (then one ``p_<class>`` column per class).
 PREDICTION_COLUMNS: tuple[str, ...] = (
@@ -111,12 +112,13 @@ class ScanPredictions:
         return [*lead, *[f"p_{c}" for c in self.class_names]]
 
     def write_csv(self, path: str | PathLike[str]) -> Path:
-        """Write the predictions CSV (schema in the module docstring); returns the path."""
-        out = Path(path)
-        out.parent.mkdir(parents=True, exist_ok=True)
+        """Write the predictions CSV (schema in the module docstring) atomically: a run killed
+        while writing leaves the earlier file, never a complete-looking part; returns the
+        path."""
+        out = check_output_path(path)
         labels = self.labels
         nan3 = (math.nan,) * 3
-        with out.open("w", newline="", encoding="utf-8") as fh:
+        with atomic_write(out, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(self.columns())
             for i in range(len(self)):

@@ -9,6 +9,8 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from placelab.io import InputError, check_output_path
+
 
 def _hide_flag_type() -> None:
     """Boolean flags show no ``<bool>`` type in ``--help``: a flag takes no value, and
@@ -67,28 +69,12 @@ class RichProgress:
 
 
 def _check_output(path: Path, option: str, *, folder: bool = False) -> Path:
-    """Check an output path before the work that fills it, and create its missing folders.
-
-    A file output (``folder=False``) must not be an existing folder; a folder output must not
-    be an existing file; neither may lie under a file. Fails at once with a usage error naming
-    ``option`` and the path. The one place the commands check their outputs.
-    """
-    if folder and path.exists() and not path.is_dir():
-        raise typer.BadParameter(f"{path} is a file; expected a folder", param_hint=option)
-    if not folder and path.is_dir():
-        raise typer.BadParameter(f"{path} is a folder; expected a file name", param_hint=option)
-    for parent in path.parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise typer.BadParameter(
-                    f"{path}: {parent} is a file, so nothing can be written under it",
-                    param_hint=option,
-                )
-            break
+    """Check an output path before the work that fills it, and create its missing folders
+    (:func:`placelab.io.check_output_path`); a problem is a usage error naming ``option``.
+    The one place the commands check their outputs."""
     try:
-        (path if folder else path.parent).mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise typer.BadParameter(
-            f"{path}: cannot create the folder: {exc}", param_hint=option
-        ) from None
-    return path
+        return check_output_path(path, folder=folder)
+    except InputError as exc:
+        raise typer.BadParameter(str(exc), param_hint=option) from None
+
+

@@ -33,6 +33,7 @@ from placelab.features import (
     extract_features,
     subset_indices,
 )
+from placelab.io import atomic_write, check_output_path
 from placelab.scan import ScanSet
 
 #: Output formats by file suffix.
@@ -76,12 +77,13 @@ def write_table(table: pa.Table, path: Path, metadata: dict) -> None:
     """CSV or Parquet by the suffix of ``path``; Parquet keeps ``metadata`` (JSON, key
     ``placelab``) in its schema."""
     kind = table_kind(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if kind == "csv":
-        pa_csv.write_csv(table, path)
-    else:
-        schema_meta = {b"placelab": json.dumps(metadata).encode()}
-        pq.write_table(table.replace_schema_metadata(schema_meta), path)
+    # atomically: a killed run leaves the earlier file, not a header without rows
+    with atomic_write(check_output_path(path), "wb") as fh:
+        if kind == "csv":
+            pa_csv.write_csv(table, fh)
+        else:
+            schema_meta = {b"placelab": json.dumps(metadata).encode()}
+            pq.write_table(table.replace_schema_metadata(schema_meta), fh)
 
 
 def features(

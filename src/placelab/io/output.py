@@ -19,20 +19,28 @@ from typing import IO, Any
 from placelab.io.errors import InputError
 
 
-def check_output_path(path: str | Path, *, create_parent: bool = True) -> Path:
-    """Check that ``path`` can be written as a file; returns it as a :class:`Path`.
+def check_output_path(
+    path: str | Path, *, create_parent: bool = True, folder: bool = False
+) -> Path:
+    """Check that ``path`` can be written as a file (or, with ``folder``, filled as a folder);
+    returns it as a :class:`Path`.
 
     Args:
-        path: the output file.
-        create_parent: create missing parent folders (as the writers do).
+        path: the output file (or folder).
+        create_parent: create missing parent folders (as the writers do); with ``folder``, the
+            folder itself.
+        folder: the output is a folder (a report, a semantic map), not a file.
 
     Raises:
-        InputError: naming the path, when it is a folder, or a file lies where a parent
-            folder should be (``some.log/x.csv``), or the parent cannot be created.
+        InputError: naming the path, when it is a folder but a file is expected (or a file but
+            a folder is expected), or a file lies where a parent folder should be
+            (``some.log/x.csv``), or the folder cannot be created.
     """
     path = Path(path)
-    if path.is_dir():
+    if not folder and path.is_dir():
         raise InputError("output path is a folder; expected a file name", path=path)
+    if folder and path.exists() and not path.is_dir():
+        raise InputError("output path is a file; expected a folder", path=path)
     for parent in path.parents:
         if parent.exists():
             if not parent.is_dir():
@@ -41,11 +49,12 @@ def check_output_path(path: str | Path, *, create_parent: bool = True) -> Path:
                 )
             break
     if create_parent:
+        target = path if folder else path.parent
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
+            target.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise InputError(
-                f"cannot create the output folder {path.parent} ({exc.strerror or exc})",
+                f"cannot create the output folder {target} ({exc.strerror or exc})",
                 path=path,
             ) from None
     return path
