@@ -115,7 +115,7 @@ class ScanPredictions:
         """Write the predictions CSV (schema in the module docstring) atomically: a run killed
         while writing leaves the earlier file, never a complete-looking part; returns the
         path."""
-        out = check_output_path(path)
+        out = check_output_path(Path(path))
         labels = self.labels
         nan3 = (math.nan,) * 3
         with atomic_write(out, "w", newline="", encoding="utf-8") as fh:
