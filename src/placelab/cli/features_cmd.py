@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
@@ -25,6 +26,7 @@ from placelab.cli._inputs import (
     SkipBadOpt,
     TopicOpt,
     load_inputs,
+    report_skipped,
 )
 from placelab.features import (
     FEATURE_NAMES,
@@ -33,7 +35,7 @@ from placelab.features import (
     extract_features,
     subset_indices,
 )
-from placelab.io import atomic_write, check_output_path
+from placelab.io import atomic_write, check_output_path, detect_format, iter_scans
 from placelab.scan import ScanSet
 
 #: Output formats by file suffix.
@@ -44,12 +46,15 @@ TABLE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 EPILOG = "Example: placelab features sim/ -o features.parquet --range-cap 10"
 
 
-def feature_table(scans: ScanSet, x: np.ndarray, columns: np.ndarray) -> pa.Table:
-    """One row per scan: scan_index, run, timestamp (s, null if unknown), label (when the
-    scans carry class names; null if unlabeled), then the chosen feature columns."""
+def feature_table(
+    scans: ScanSet, x: np.ndarray, columns: np.ndarray, *, start: int = 0
+) -> pa.Table:
+    """One row per scan: scan_index (from ``start``), run, timestamp (s, null if unknown),
+    label (when the scans carry class names; null if unlabeled), then the chosen feature
+    columns."""
     ts = np.asarray(scans.timestamps, dtype=np.float64)
     data: dict[str, pa.Array] = {
-        "scan_index": pa.array(np.arange(len(scans), dtype=np.int64)),
+        "scan_index": pa.array(np.arange(start, start + len(scans), dtype=np.int64)),
         "run": pa.array(np.asarray(scans.runs).astype(str)),
         "timestamp": pa.array(ts, mask=np.isnan(ts)),
     }
@@ -113,14 +118,31 @@ def features(
     _check_output(output, "--out")
     config = FeatureConfig(invalid_policy=invalid_policy.value, range_cap=range_cap)
     columns = subset_indices(subset)
-    scans = load_inputs(
-        inputs, format=format, labels=labels, skip_bad=skip_bad, topic=topic,
-        odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
-    )  # fmt: skip
-    t0 = time.perf_counter()
-    x = extract_features(scans, config)
-    seconds = time.perf_counter() - t0
-    metadata = {
+    options: dict[str, Any] = dict(skip_bad=skip_bad, topic=topic, odom_topic=odom_topic,
+                                   layout=layout, laser=laser, range_max=range_max)  # fmt: skip
+    if len(inputs) == 1 and labels is None and (format or detect_format(inputs[0])) == "carmen":
+        # one CARMEN log: streamed chunk by chunk, so memory does not grow with the log
+        n, seconds, first = _stream_features(inputs[0], output, config, columns, subset, options)
+    else:
+        scans = load_inputs(inputs, format=format, labels=labels, **options)
+        t0 = time.perf_counter()
+        x = extract_features(scans, config)
+        seconds = time.perf_counter() - t0
+        write_table(feature_table(scans, x, columns), output,
+                    _metadata(scans, config, subset, inputs))  # fmt: skip
+        n, first = len(scans), scans
+    err.print(
+        f"features of {n} scans ({first.layout.describe()}; {config.describe()}) "
+        f"in {seconds:.2f} s",
+        markup=False,
+    )
+    out.print(f"{output}: {n} rows, {len(columns)} features", markup=False)
+
+
+def _metadata(
+    scans: ScanSet, config: FeatureConfig, subset: str, inputs: list[Path]
+) -> dict[str, Any]:
+    return {
         "placelab_version": __version__,
         "feature_config": config.to_dict(),
         "subset": subset,
@@ -130,10 +152,47 @@ def features(
         "class_names": list(scans.class_names),
         "inputs": [str(p) for p in inputs],
     }
-    write_table(feature_table(scans, x, columns), output, metadata)
-    err.print(
-        f"features of {len(scans)} scans ({scans.layout.describe()}; {config.describe()}) "
-        f"in {seconds:.2f} s",
-        markup=False,
-    )
-    out.print(f"{output}: {len(scans)} rows, {len(columns)} features", markup=False)
+
+
+#: Scans per chunk of a streamed log (about 30 MB of ranges at 361 beams).
+STREAM_CHUNK = 10_000
+
+
+def _stream_features(
+    path: Path,
+    output: Path,
+    config: FeatureConfig,
+    columns: np.ndarray,
+    subset: str,
+    options: dict[str, Any],
+) -> tuple[int, float, ScanSet]:
+    """Features of one CARMEN log read chunk by chunk, written as they come (atomically):
+    ``(scans, feature seconds, first chunk)``."""
+    kind = table_kind(output)
+    chunks = iter_scans(path, chunk=STREAM_CHUNK, format="carmen", **options)
+    n, seconds = 0, 0.0
+    first: ScanSet | None = None
+    with atomic_write(check_output_path(output), "wb") as fh:
+        writer: Any = None
+        for chunk in chunks:
+            if first is None:
+                first = chunk
+                report_skipped(path, chunk)  # each chunk carries the whole log's skip list
+            t0 = time.perf_counter()
+            x = extract_features(chunk, config)
+            seconds += time.perf_counter() - t0
+            table = feature_table(chunk, x, columns, start=n)
+            if writer is None:
+                if kind == "csv":
+                    writer = pa_csv.CSVWriter(fh, table.schema)
+                else:
+                    meta = {b"placelab": json.dumps(_metadata(chunk, config, subset, [path]))}
+                    writer = pq.ParquetWriter(fh, table.schema.with_metadata(meta))
+            writer.write_table(table)
+            n += len(chunk)
+        if writer is not None:
+            writer.close()
+    if first is None:
+        raise typer.BadParameter(f"{path}: no scans", param_hint="INPUTS")
+    return n, seconds, first
+
