@@ -119,13 +119,13 @@ def test_score_plot_and_bad_inputs(
     capsys.readouterr()
     assert main(["score", str(bad)]) == 2
     assert "lacks the column(s)" in capsys.readouterr().err
-    # a file whose label column disagrees with its probabilities is refused, naming the line
+    # a file whose label is none of its probability columns' classes is refused, naming the
+    # line (a label that is not the arg-max is fine: the learned DBMM decides with offsets)
     text = a.read_text().splitlines()
     cells = text[1].split(",")
     cols = text[0].split(",")
     li = cols.index("label")
-    other = next(c[2:] for c in cols if c.startswith("p_") and c[2:] != cells[li])
-    cells[li] = other
+    cells[li] = "kitchen"
     edited = tmp_path / "edited.csv"
     edited.write_text("\n".join([text[0], ",".join(cells), *text[2:]]) + "\n")
     assert main(["score", str(edited)]) == 2
