@@ -18,6 +18,7 @@ from placelab.cli import (
     demo_cmd,
     evaluate_cmd,
     features_cmd,
+    gap_cmd,
     info_cmd,
     simulate_cmd,
     train_cmd,
@@ -56,6 +57,7 @@ app.command("demo")(demo_cmd.demo)
 app.command("evaluate")(evaluate_cmd.evaluate)
 app.command("train")(train_cmd.train)
 app.command("classify")(classify_cmd.classify)
+app.command("gap")(gap_cmd.gap)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -19,6 +19,7 @@ from placelab.evaluation.experiment import (
     load_experiment,
     parse_experiment,
 )
+from placelab.evaluation.gap import DomainGap, domain_gap, plot_gap, scan_domain_gaps  # noqa: F401
 from placelab.evaluation.metrics import (
     aggregate_metrics,
     calibration,

@@ -1,0 +1,110 @@
+"""Sim-to-real domain gap of the default simulated suite against every real log in ../shared.
+
+Run: ``python benchmarks/bench_gap.py [--data ../shared/datasets-raw] [--scale 1]
+[--realism default|none|no-<part>] [--caps none,10] [--json out.json]``.
+
+For each real log of ``radish-carmen-corrected`` and ``flirtlib-robotlaser1-logs`` the
+``fr-synthetic`` suite (seed 0) is simulated in that log's beam layout and maximum range, and
+:func:`placelab.evaluation.gap.scan_domain_gaps` scores simulated against real scans. Prints
+one row per log and range cap: scans, beam layout, domain AUC (0.5 = indistinguishable) and the
+three features with the largest standardised mean difference ``d = (real - sim) / s``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+from placelab.evaluation.gap import scan_domain_gaps
+from placelab.features import FeatureConfig
+from placelab.io.auto import read_scans
+from placelab.scan import ScanSet
+from placelab.sim import LaserConfig, simulate_suite
+
+try:  # the realism switch exists from the domain-randomised simulator on
+    from placelab.sim import Realism
+except ImportError:  # pragma: no cover - the baseline commit
+    Realism = None  # type: ignore[assignment,misc]
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def real_logs(data: Path) -> list[Path]:
+    """Every real laser log of the shared material (CARMEN and ROBOTLASER1 text logs)."""
+    logs = sorted((data / "radish-carmen-corrected").glob("*.log.gz"))
+    logs += sorted((data / "flirtlib-robotlaser1-logs").glob("*.log"))
+    return logs
+
+
+def realism_of(spec: str) -> Any:
+    """``default``, ``none``, or ``no-<part>`` (default with one part switched off)."""
+    if Realism is None:
+        if spec != "default":
+            raise SystemExit("this commit's simulator has no realism switch")
+        return None
+    if spec == "default":
+        return Realism()
+    if spec == "none":
+        return Realism.none()
+    if spec.startswith("no-"):
+        return Realism().without(spec[3:])
+    raise SystemExit(f"--realism: expected default, none or no-<part>, got {spec!r}")
+
+
+def simulated_like(real: ScanSet, scale: float, realism: Any) -> ScanSet:
+    """The fr-synthetic suite in ``real``'s beam layout and maximum range, one scan set."""
+    lay = real.layout
+    laser = LaserConfig(
+        angle_min=lay.angle_min,
+        angle_increment=lay.angle_increment,
+        n_beams=lay.n_beams,
+        max_range=real.range_max,
+    )
+    kw = {} if realism is None else {"realism": realism}
+    suite = simulate_suite("fr-synthetic", seed=0, scale=scale, laser=laser, **kw)
+    return ScanSet.concat(list(suite.values()))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", type=Path, default=REPO.parent / "shared" / "datasets-raw")
+    ap.add_argument("--scale", type=float, default=1.0)
+    ap.add_argument("--realism", default="default")
+    ap.add_argument("--caps", default="none,10", help="comma-separated range caps (m)")
+    ap.add_argument("--only", default="", help="substring filter on the log names")
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args()
+    caps = [None if c == "none" else float(c) for c in args.caps.split(",")]
+    realism = realism_of(args.realism)
+    cache: dict[tuple[Any, ...], ScanSet] = {}
+    rows: list[dict[str, Any]] = []
+    t0 = time.perf_counter()
+    print(f"realism: {args.realism}; suite fr-synthetic seed 0 scale {args.scale}")
+    print("| real log | scans | beams | cap | AUC | top features (d = real - sim, pooled sd) |")
+    print("|---|---:|---:|---:|---:|---|")
+    for log in real_logs(args.data):
+        if args.only and args.only not in log.name:
+            continue
+        real = read_scans(log)
+        lay = real.layout
+        key = (lay.n_beams, round(lay.angle_min, 5), round(lay.angle_increment, 6), real.range_max)
+        if key not in cache:
+            cache[key] = simulated_like(real, args.scale, realism)
+        sim = cache[key]
+        for cap in caps:
+            cfg = FeatureConfig(range_cap=cap)
+            g = scan_domain_gaps(sim, {log.name: real}, config=cfg)[log.name]
+            top = ", ".join(f"{f.name} {f.d:+.2f}" for f in g.top(3))
+            cap_s = "-" if cap is None else f"{cap:g}"
+            print(f"| {log.name} | {len(real)} | {lay.n_beams} | {cap_s} | {g.auc:.3f} | {top} |")
+            rows.append({"log": log.name, "cap": cap, "n_real": len(real), **g.to_dict()})
+    print(f"({time.perf_counter() - t0:.0f} s)")
+    if args.json is not None:
+        args.json.write_text(json.dumps(rows, indent=1))
+
+
+if __name__ == "__main__":
+    main()

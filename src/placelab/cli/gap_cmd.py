@@ -1,0 +1,77 @@
+"""``placelab gap``: how far simulated scans are from real logs (no labels needed)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+
+from placelab.cli._common import out
+from placelab.cli._inputs import (
+    FormatOpt,
+    LaserOpt,
+    LayoutOpt,
+    RangeMaxOpt,
+    SkipBadOpt,
+    load_inputs,
+)
+from placelab.cli.train_cmd import expand_inputs
+from placelab.evaluation import plot_gap, scan_domain_gaps
+from placelab.features import FeatureConfig
+
+
+def gap(
+    sim: Path = typer.Argument(..., help="Simulated scans: a scan-set file or a folder of them."),
+    real: list[Path] = typer.Argument(..., help="Real logs (each one is scored on its own)."),
+    output: Path | None = typer.Option(None, "-o", "--out", help="Write the gaps as JSON."),
+    plot: Path | None = typer.Option(
+        None,
+        "--plot",
+        help="Bar chart of the most different features (PNG; with several real logs one "
+        "file per log, named <plot>-<log>.png).",
+    ),
+    range_cap: float | None = typer.Option(
+        None, "--range-cap", help="Cap ranges at this many metres before the features."
+    ),
+    invalid_policy: str = typer.Option(
+        "range_max", "--invalid-policy", help="What replaces invalid readings: range_max, zero."
+    ),
+    top: int = typer.Option(5, "--top", help="Features listed per real log on stdout."),
+    cv: int = typer.Option(5, "--cv", help="Folds of the sim-vs-real classifier."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the folds and the subsample."),
+    format: FormatOpt = None,
+    skip_bad: SkipBadOpt = False,
+    layout: LayoutOpt = None,
+    laser: LaserOpt = "front",
+    range_max: RangeMaxOpt = None,
+) -> None:
+    """Domain gap of simulated scans against each real log: the cross-validated AUC of a
+    classifier telling them apart (0.5 = indistinguishable) and the features that differ most
+    (standardised mean difference d = (real - sim) / pooled std)."""
+    sim_scans = load_inputs(expand_inputs([sim]))
+    reals = {
+        str(p): load_inputs([p], format=format, skip_bad=skip_bad, layout=layout, laser=laser,
+                            range_max=range_max)
+        for p in real
+    }  # fmt: skip
+    config = FeatureConfig(invalid_policy=invalid_policy, range_cap=range_cap)
+    gaps = scan_domain_gaps(sim_scans, reals, config=config, cv=cv, random_state=seed)
+    for name, g in gaps.items():
+        feats = ", ".join(f"{f.name} {f.d:+.2f}" for f in g.top(top))
+        out.print(f"{name}: AUC {g.auc:.3f} ({g.n_sim} sim, {g.n_real} real); {feats}",
+                  markup=False)  # fmt: skip
+    if output is not None:
+        output.parent.mkdir(parents=True, exist_ok=True)
+        output.write_text(json.dumps({k: g.to_dict() for k, g in gaps.items()}, indent=1))
+    if plot is not None:
+        for name, g in gaps.items():
+            png = plot if len(gaps) == 1 else plot.with_name(f"{plot.stem}-{_stem(name)}.png")
+            plot_gap(g, png, title=f"{Path(name).name}: domain AUC {g.auc:.3f}")
+
+
+def _stem(path: str) -> str:
+    name = Path(path).name
+    for ext in (".gz", ".log", ".npz"):
+        name = name.removesuffix(ext)
+    return name
