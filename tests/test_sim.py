@@ -11,6 +11,7 @@ import shapely
 from placelab.sim import (
     LASER_PRESETS,
     LaserConfig,
+    Realism,
     SimError,
     drive,
     generate_building,
@@ -23,6 +24,11 @@ from placelab.sim.buildings import DOORWAY_DEPTH
 @pytest.fixture(scope="module")
 def suite():
     return simulate_suite("fr-synthetic", seed=0)
+
+
+@pytest.fixture(scope="module")
+def clean_suite():
+    return simulate_suite("fr-synthetic", seed=0, realism=Realism.none())
 
 
 @pytest.fixture(scope="module")
@@ -52,8 +58,9 @@ def test_suite_contract(suite) -> None:
     assert list(suite["synth-fr101"].class_names) == ["corridor", "room", "doorway", "hall"]
 
 
-def test_scan_spacing_speed_and_heading(suite) -> None:
-    for s in suite.values():
+def test_scan_spacing_speed_and_heading(clean_suite) -> None:
+    # the planner's own motion (the realism part "motion" adds turns and pauses on top)
+    for s in clean_suite.values():
         for _, run in s.iter_runs():
             p, t = run.poses, run.timestamps
             step = np.hypot(*np.diff(p[:, :2], axis=0).T)
@@ -169,10 +176,11 @@ def test_laser_presets_and_noise() -> None:
     half = LaserConfig.from_fov(180, 180)
     assert math.degrees(half.layout.angle_max) == pytest.approx(89.0)
     las = LaserConfig(noise_std=0.0, noise_rel=0.0, p_invalid=0.0, max_range=10.0)
-    s = simulate_building("compact", seed=1, n_runs=1, laser=las)
+    clean = Realism.none()  # the laser's own noise model (realism "noise" replaces it)
+    s = simulate_building("compact", seed=1, n_runs=1, laser=las, realism=clean)
     assert s.ranges.max() <= 10.0 and s.range_max == 10.0
     las2 = las.with_(p_invalid=0.1, invalid_value="nan", noise_std=0.02)
-    s2 = simulate_building("compact", seed=1, n_runs=1, laser=las2)
+    s2 = simulate_building("compact", seed=1, n_runs=1, laser=las2, realism=clean)
     frac = np.isnan(s2.ranges).mean()
     assert 0.08 < frac < 0.12
     ok = ~np.isnan(s2.ranges) & (s.ranges < 9.0)
@@ -182,8 +190,9 @@ def test_laser_presets_and_noise() -> None:
 
 def test_people_shorten_some_beams() -> None:
     base = LaserConfig(noise_std=0.0, noise_rel=0.0, p_invalid=0.0)
-    a = simulate_building("compact", seed=1, n_runs=1, laser=base)
-    b = simulate_building("compact", seed=1, n_runs=1, laser=base.with_(n_people=3))
+    clean = Realism.none()
+    a = simulate_building("compact", seed=1, n_runs=1, laser=base, realism=clean)
+    b = simulate_building("compact", seed=1, n_runs=1, laser=base.with_(n_people=3), realism=clean)
     assert np.array_equal(a.poses, b.poses)
     shorter = b.ranges < a.ranges - 1e-9
     assert shorter.any() and not (b.ranges > a.ranges + 1e-9).any()

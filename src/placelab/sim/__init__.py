@@ -7,6 +7,8 @@ Public API (see ``docs/simulator.md``):
 * :func:`simulate_building` - one procedural building of a style;
 * :func:`simulate_map` - runs through a real occupancy map with a label image;
 * :class:`LaserConfig`, :data:`LASER_PRESETS` - the sensor model;
+* :class:`Realism` - domain randomisation (clutter, people, doors, glass, sensor effects,
+  robot motion), on by default, each part switchable;
 * :func:`generate_building`, :func:`scan_world`, :func:`drive` - the steps, for custom use;
 * :func:`plot_building` - a PNG of a building with its runs coloured by class.
 """
@@ -16,6 +18,8 @@ from placelab.sim.errors import SimError
 from placelab.sim.laser import LASER_PRESETS, LaserConfig, laser_preset
 from placelab.sim.mapworld import grid_world
 from placelab.sim.plot import plot_building
+from placelab.sim.realism import PARTS as REALISM_PARTS
+from placelab.sim.realism import Realism
 from placelab.sim.rooms import COLD_KINDS, FR_KINDS, STYLES, BuildingStyle, RoomKind, get_style
 from placelab.sim.simulate import (
     SUITES,
@@ -31,6 +35,7 @@ __all__ = [
     "COLD_KINDS",
     "FR_KINDS",
     "LASER_PRESETS",
+    "REALISM_PARTS",
     "STYLES",
     "SUITES",
     "BuildingStyle",
@@ -38,6 +43,7 @@ __all__ = [
     "GridWorld",
     "LaserConfig",
     "PolygonWorld",
+    "Realism",
     "RoomKind",
     "SimError",
     "World",

@@ -31,6 +31,8 @@ from placelab.sim.world import NavGrid, Place, PolygonWorld, Region, make_navgri
 WALL = 0.15  #: wall thickness (m)
 DOOR_LEAF_P = 0.85  #: probability that a door's open leaf stands in the room
 WINDOW_P = 0.25  #: probability that a long outer wall has a window (transparent to the laser)
+REAL_WINDOW_P = 0.5  #: the same with the realism part ``glass`` (real offices have many)
+REAL_LEAF_DEG = 85.0  #: door leaves up to this far from perpendicular (realism ``doors``)
 DOORWAY_DEPTH = 0.5  #: doorway region reaches this far from the opening on either side (m)
 ROBOT_RADIUS = 0.25  #: the planner keeps this clearance from obstacles (m)
 NAV_RES = 0.1  #: planning grid resolution (m)
@@ -235,7 +237,13 @@ def _place_rooms(
         )
 
 
-def _add_door(plan: _Plan, room: _Room, style: BuildingStyle, rng: np.random.Generator) -> None:
+def _add_door(
+    plan: _Plan,
+    room: _Room,
+    style: BuildingStyle,
+    rng: np.random.Generator,
+    max_leaf_deg: float = 25.0,
+) -> None:
     sp, s = room.spine, room.side
     e = sp.width / 2 + WALL
     inner = room.u1 - room.u0
@@ -259,7 +267,7 @@ def _add_door(plan: _Plan, room: _Room, style: BuildingStyle, rng: np.random.Gen
         # perpendicular to the wall and never into the opening
         side = 1.0 if rng.random() < 0.5 else -1.0
         hinge = np.array(sp.pt(c + side * wd / 2, s * (e + 0.02)))
-        phi = math.radians(_u(rng, (0.0, 25.0)))
+        phi = math.radians(_u(rng, (0.0, max_leaf_deg)))
         into = s * sp.n * math.cos(phi) + side * sp.d * math.sin(phi)
         mid = hinge + into * (wd / 2) + side * sp.d * 0.03
         leaf = _rect(
@@ -462,7 +470,9 @@ def _segments_of(geom) -> list[tuple[float, float, float, float]]:  # type: igno
 
 
 def _windows(
-    outline: list[tuple[float, float, float, float]], rng: np.random.Generator
+    outline: list[tuple[float, float, float, float]],
+    rng: np.random.Generator,
+    p_window: float = WINDOW_P,
 ) -> tuple[list[tuple[float, float, float, float]], int]:
     """The building outline as the laser sees it: some long outer walls get a window (glass
     the beams pass through, so they read max range as in real logs), 1-2.5 m wide."""
@@ -470,7 +480,7 @@ def _windows(
     n = 0
     for x0, y0, x1, y1 in outline:
         length = math.hypot(x1 - x0, y1 - y0)
-        if length < 3.0 or rng.random() >= WINDOW_P:
+        if length < 3.0 or rng.random() >= p_window:
             out.append((x0, y0, x1, y1))
             continue
         w = _u(rng, (1.0, min(2.5, length - 1.5)))
@@ -490,7 +500,13 @@ def _circle_outline(c: tuple[float, float, float], n: int = 10) -> list[list[flo
 
 
 def generate_building(
-    style: str | BuildingStyle, *, seed: int = 0, size: float = 1.0, name: str | None = None
+    style: str | BuildingStyle,
+    *,
+    seed: int = 0,
+    size: float = 1.0,
+    name: str | None = None,
+    doors: bool = True,
+    glass: bool = True,
 ) -> PolygonWorld:
     """Generate a building of ``style``, deterministically from ``seed``.
 
@@ -499,6 +515,9 @@ def generate_building(
         seed: random seed of the floor plan.
         size: scale of the corridor lengths (1 = the default, FR-like proportions).
         name: building name recorded in ``meta``.
+        doors: door leaves at any angle up to flat against the wall (``REAL_LEAF_DEG``);
+            False: within 25 deg of perpendicular (the clean simulator).
+        glass: windows in ``REAL_WINDOW_P`` of the long outer walls; False: ``WINDOW_P``.
     """
     st = get_style(style) if isinstance(style, str) else style
     if not (0.5 <= size <= 4.0):
@@ -521,7 +540,7 @@ def generate_building(
             if attempt == _LAYOUT_ATTEMPTS - 1:
                 raise
     for room in plan.rooms:
-        _add_door(plan, room, st, rng)
+        _add_door(plan, room, st, rng, REAL_LEAF_DEG if doors else 25.0)
     _add_internal_doors(plan, st, rng)
     _furnish(plan, rng)
     _corridor_clutter(plan, rng)
@@ -538,7 +557,7 @@ def generate_building(
     free_space = interior.difference(solid).difference(blocks)
     outline = _segments_of(shapely.Polygon(interior.exterior))
     inner_rings = _segments_of(interior)[len(outline) :]
-    outline_cast, n_windows = _windows(outline, rng)
+    outline_cast, n_windows = _windows(outline, rng, REAL_WINDOW_P if glass else WINDOW_P)
     walls_all = np.array(outline + inner_rings + _segments_of(solid), dtype=np.float64)
     segments = np.array(outline_cast + inner_rings + _segments_of(solid), dtype=np.float64).reshape(
         -1, 4

@@ -20,6 +20,15 @@ from placelab.scan import ScanSet
 from placelab.sim.buildings import CANONICAL_ORDER, generate_building
 from placelab.sim.errors import SimError
 from placelab.sim.laser import LaserConfig, laser_preset
+from placelab.sim.raycast import build_index, cast_world
+from placelab.sim.realism import (
+    Realism,
+    as_realism,
+    clutter,
+    robot_motion,
+    sensor_model,
+    walking_legs,
+)
 from placelab.sim.rooms import get_style
 from placelab.sim.trajectory import DriveConfig, drive
 from placelab.sim.world import World
@@ -88,6 +97,7 @@ def scan_world(
     scale: float = 1.0,
     drive_config: DriveConfig | None = None,
     meta: Mapping[str, Any] | None = None,
+    realism: Realism | None = None,
 ) -> ScanSet:
     """Drive ``n_runs`` runs through ``world`` and scan along them.
 
@@ -98,21 +108,38 @@ def scan_world(
         n_runs: number of runs (>= 1).
         laser: a :class:`LaserConfig`, a preset name, or None (the 360-degree default).
         scale: run length factor (number of place visits).
+        realism: domain randomisation (None: :class:`Realism` with every part on;
+            ``Realism.none()``: the clean simulator).
     """
     if int(n_runs) != n_runs or n_runs < 1:
         raise SimError(f"n_runs must be a positive integer, got {n_runs!r}")
     if not (math.isfinite(scale) and scale > 0):
         raise SimError(f"scale must be > 0, got {scale!r}")
     las = _laser(laser)
+    real = as_realism(realism)
     angles = las.layout.angles
     ranges, poses, times, runs, codes = [], [], [], [], []
     t0 = 0.0
     for k in range(int(n_runs)):
         p, t = drive(world, seed=[int(seed), k, 1], scale=scale, config=drive_config)
         rng = np.random.default_rng([int(seed), k, 2])
+        # the domain randomisation draws from its own stream, so Realism.none() keeps the
+        # clean simulator's numbers bit for bit
+        rrng = np.random.default_rng([int(seed), k, 3])
+        if real.motion:
+            p, t = robot_motion(p, world, real, rrng)
         dyn = _people(p, world, las, rng)
+        if real.people:
+            legs = walking_legs(p, world, real, rrng)
+            if legs is not None:
+                dyn = legs if dyn is None else np.concatenate([dyn, legs], axis=1)
         exact = world.cast(p, angles, max_range=las.max_range, dynamic=dyn)
-        ranges.append(las.apply_noise(exact, rng))
+        if real.clutter:
+            segs, circ = clutter(p, world, real, rrng)
+            if len(segs) or len(circ):
+                idx = build_index(segs, circ, cell=0.5, allow_empty=True)
+                exact = np.minimum(exact, cast_world(idx, p, angles, max_range=las.max_range))
+        ranges.append(sensor_model(exact, las, real, rng))
         poses.append(p)
         times.append(t + t0)
         t0 += float(t[-1]) + 60.0  # a minute between runs
@@ -138,6 +165,7 @@ def scan_world(
             "laser": las.to_dict(),
             "scale": float(scale),
             "n_runs": int(n_runs),
+            "realism": real.to_dict(),
         }
     )
     return ScanSet(
@@ -163,6 +191,7 @@ def simulate_building(
     scale: float = 1.0,
     size: float = 1.0,
     name: str | None = None,
+    realism: Realism | None = None,
 ) -> ScanSet:
     """Scans of ``n_runs`` runs through a procedural building.
 
@@ -175,9 +204,13 @@ def simulate_building(
         scale: run length factor (1: ~1-3k scans per run).
         size: floor plan size factor (corridor lengths).
         name: building name (default ``"<style>-<seed>"``).
+        realism: domain randomisation (None: every part on; see :class:`Realism`).
     """
     st = get_style(style)
-    world = generate_building(st, seed=seed, size=size, name=name)
+    real = as_realism(realism)
+    world = generate_building(
+        st, seed=seed, size=size, name=name, doors=real.doors, glass=real.glass
+    )
     bname = name or f"{st.name}-{seed}"
     return scan_world(
         world,
@@ -187,6 +220,7 @@ def simulate_building(
         laser=laser,
         scale=scale,
         meta={"style": st.name},
+        realism=real,
     )
 
 
@@ -197,8 +231,12 @@ def simulate_suite(
     seed: int = 0,
     n_runs: int = 2,
     laser: LaserConfig | str | None = None,
+    realism: Realism | None = None,
 ) -> dict[str, ScanSet]:
-    """The buildings of a named suite (see :data:`SUITES`): building name -> its scans."""
+    """The buildings of a named suite (see :data:`SUITES`): building name -> its scans.
+
+    ``realism``: domain randomisation of every building (None: every part on).
+    """
     if name not in SUITES:
         raise SimError(f"unknown suite {name!r}; expected one of {sorted(SUITES)}")
     out: dict[str, ScanSet] = {}
@@ -210,6 +248,7 @@ def simulate_suite(
             laser=laser,
             scale=scale,
             name=bname,
+            realism=realism,
         )
         out[bname].meta["suite"] = name
     return out
