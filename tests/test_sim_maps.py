@@ -8,11 +8,28 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from placelab.io import InputError
-from placelab.sim import LaserConfig, SimError, simulate_map
+from placelab.io import (
+    InputError,
+    label_map_from_polygons,
+    read_label_map,
+    read_label_polygons,
+    read_occupancy_map,
+)
+from placelab.sim import LabelGrid, LaserConfig, OccupancyGrid, Realism, SimError, simulate_map
 
 FR = {77: "room", 115: "corridor", 179: "doorway"}
 IPA = "ipa-freiburg-labeled-maps/training_maps/voronoi_random_field_training"
+
+
+def _sim(map_path, label_path, values, *, resolution=None, origin=None, unknown="error", **kw):
+    """The caller's side: read the map and its labels with placelab.io, then simulate."""
+    occ = read_occupancy_map(map_path, resolution=resolution, origin=origin)
+    if Path(label_path).suffix in (".json", ".yaml"):
+        regions = read_label_polygons(label_path)
+        lab = label_map_from_polygons(regions, values, like=occ, source=str(label_path))
+    else:
+        lab = read_label_map(label_path, values, like=occ, unknown=unknown)
+    return simulate_map(occ, lab, **kw)
 
 
 def _toy_map(tmp_path: Path) -> tuple[Path, Path]:
@@ -43,7 +60,7 @@ def _toy_map(tmp_path: Path) -> tuple[Path, Path]:
 def test_toy_map_scans(tmp_path: Path) -> None:
     yaml_path, lab = _toy_map(tmp_path)
     las = LaserConfig(noise_std=0.0, noise_rel=0.0, p_invalid=0.0)
-    s = simulate_map(yaml_path, lab, FR, seed=1, laser=las)
+    s = _sim(yaml_path, lab, FR, seed=1, laser=las, realism=Realism.none())
     assert s.run_names == ("map/run-0", "map/run-1")
     assert set(s.class_names) == {"room", "corridor", "doorway"}
     x, y = s.poses[:, 0], s.poses[:, 1]
@@ -64,28 +81,28 @@ def test_toy_map_scans(tmp_path: Path) -> None:
 
 def test_same_seed_same_map_scans(tmp_path: Path) -> None:
     yaml_path, lab = _toy_map(tmp_path)
-    a = simulate_map(yaml_path, lab, FR, seed=4, n_runs=1)
-    b = simulate_map(yaml_path, lab, FR, seed=4, n_runs=1)
+    a = _sim(yaml_path, lab, FR, seed=4, n_runs=1)
+    b = _sim(yaml_path, lab, FR, seed=4, n_runs=1)
     assert np.array_equal(a.ranges, b.ranges) and np.array_equal(a.labels, b.labels)
 
 
 def test_map_errors(tmp_path: Path) -> None:
     yaml_path, lab = _toy_map(tmp_path)
     with pytest.raises(InputError, match=r"lab\.png.*pixel values not in the value mapping"):
-        simulate_map(yaml_path, lab, {77: "room"})
+        _sim(yaml_path, lab, {77: "room"})
     Image.fromarray(np.zeros((10, 10), dtype=np.uint8)).save(tmp_path / "small.png")
     with pytest.raises(InputError, match=r"small\.png.*10 x 10 pixels, expected 120 x 60"):
-        simulate_map(yaml_path, tmp_path / "small.png", FR)
+        _sim(yaml_path, tmp_path / "small.png", FR)
     Image.fromarray(np.zeros((60, 120), dtype=np.uint8)).save(tmp_path / "nolabel.png")
     with pytest.raises(SimError, match="no labelled free area"):
-        simulate_map(yaml_path, tmp_path / "nolabel.png", FR)
+        _sim(yaml_path, tmp_path / "nolabel.png", FR)
 
 
 @pytest.mark.shared
 @pytest.mark.parametrize("building", ["Fr52", "Fr101"])
 def test_real_freiburg_maps_give_all_three_classes(datasets_raw: Path, building: str) -> None:
     base = datasets_raw / IPA
-    s = simulate_map(
+    s = _sim(
         base / f"original_maps/{building}_original.png",
         base / f"training_maps/training_{building}.png",
         FR,
@@ -111,7 +128,7 @@ def test_map_with_labelled_polygons(tmp_path: Path) -> None:
         "  - {label: R, polygon: [[2, 3.1], [14, 3.1], [14, 5], [2, 5]]}\n"
         "  - {label: C, polygon: [[2, -1], [14, -1], [14, 3.0], [2, 3.0]]}\n"
     )
-    s = simulate_map(yaml_path, tmp_path / "poly.yaml", {"R": "room", "C": "corridor"}, seed=2)
+    s = _sim(yaml_path, tmp_path / "poly.yaml", {"R": "room", "C": "corridor"}, seed=2)
     assert set(s.class_names) == {"room", "corridor"}
     up = s.poses[:, 1] > 3.1
     assert (s.label_names[up] == "room").all() and (
@@ -126,7 +143,7 @@ def test_real_cold_polygons(datasets_raw: Path) -> None:
     codes = {"CR": "corridor", "2PO": "two_person_office", "BA": "bathroom", "DW": "doorway",
              "PT": "printer_area", "ST": "stairs"}  # fmt: skip
     # map.yaml names map.pgm, which the snapshot lacks: read map.png with the YAML's geometry
-    s = simulate_map(d / "map.png", d / "labels.json", codes, resolution=0.02, origin=(-50, -50, 0))
+    s = _sim(d / "map.png", d / "labels.json", codes, resolution=0.02, origin=(-50, -50, 0))
     assert {"corridor", "doorway"} <= set(s.class_names) and len(s.class_names) >= 4
 
 
@@ -134,6 +151,54 @@ def test_io_labels_from_map_agrees_with_simulated_labels(tmp_path: Path) -> None
     from placelab.io import labels_from_map, read_label_map, read_occupancy_map
 
     yaml_path, lab = _toy_map(tmp_path)
-    s = simulate_map(yaml_path, lab, FR, seed=3, n_runs=1)
+    s = _sim(yaml_path, lab, FR, seed=3, n_runs=1)
     lm = read_label_map(lab, FR, like=read_occupancy_map(yaml_path))
     assert (labels_from_map(s, lm).label_names == s.label_names).all()
+
+
+def test_map_from_arrays_and_the_grids_must_agree(tmp_path: Path) -> None:
+    yaml_path, lab = _toy_map(tmp_path)
+    occ = read_occupancy_map(yaml_path)
+    labels = read_label_map(lab, FR, like=occ)
+    grid = OccupancyGrid(occ.occupied, occ.resolution, occ.origin, free=occ.free, source="toy")
+    lgrid = LabelGrid(labels.codes, labels.class_names, labels.resolution, labels.origin)
+    a = simulate_map(grid, lgrid, seed=5, n_runs=1)
+    b = simulate_map(occ, labels, seed=5, n_runs=1, name="toy")
+    assert a.meta["building"] == "toy" and np.array_equal(a.ranges, b.ranges)
+    shifted = LabelGrid(labels.codes, labels.class_names, labels.resolution, (0.0, 0.0))
+    with pytest.raises(SimError, match="not on the same grid"):
+        simulate_map(grid, shifted)
+    with pytest.raises(SimError, match="codes must lie in"):
+        LabelGrid(np.full((2, 2), 5), ("room",), 0.1)
+
+
+def test_realism_in_a_map_adds_clutter_and_quantises(tmp_path: Path) -> None:
+    yaml_path, lab = _toy_map(tmp_path)
+    las = LaserConfig(noise_std=0.0, noise_rel=0.0, p_invalid=0.0)
+    clean = _sim(yaml_path, lab, FR, seed=1, n_runs=1, laser=las, realism=Realism.none())
+    only_clutter = Realism.none().__class__(clutter=True, **{
+        k: False for k in ("motion", "people", "doors", "glass", "mixed_pixels", "noise",
+                           "dropouts", "quantise")})  # fmt: skip
+    cl = _sim(yaml_path, lab, FR, seed=1, n_runs=1, laser=las, realism=only_clutter)
+    assert np.array_equal(clean.poses, cl.poses)  # clutter never moves the robot
+    assert (cl.ranges < clean.ranges - 1e-9).any() and not (cl.ranges > clean.ranges + 1e-9).any()
+    q = _sim(yaml_path, lab, FR, seed=1, n_runs=1, laser=las, realism=Realism.none().__class__(
+        **{**Realism.none().to_dict(), "quantise": True}))  # fmt: skip
+    fin = q.ranges < q.range_max
+    np.testing.assert_allclose(q.ranges[fin] * 100, np.round(q.ranges[fin] * 100), atol=1e-6)
+
+
+def test_the_simulator_imports_no_file_reader() -> None:
+    import os
+    import subprocess
+    import sys
+
+    import placelab
+
+    src = str(Path(placelab.__file__).resolve().parents[1])  # this checkout's src/
+    env = {**os.environ, "PYTHONPATH": src}
+    code = "import sys, placelab.sim; print(any(m.startswith('placelab.io') for m in sys.modules))"
+    res = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    )
+    assert res.stdout.strip() == "False"

@@ -12,7 +12,15 @@ import yaml
 from rich.table import Table
 
 from placelab.cli._common import err, out
-from placelab.io import parse_label_values, read_label_values, write_scanset
+from placelab.io import (
+    label_map_from_polygons,
+    parse_label_values,
+    read_label_map,
+    read_label_polygons,
+    read_label_values,
+    read_occupancy_map,
+    write_scanset,
+)
 from placelab.scan import ScanSet
 from placelab.sim import (
     LASER_PRESETS,
@@ -188,18 +196,16 @@ def simulate(
             raise SimError("--map needs --labels (label image) and --values (value -> class)")
         if unknown_labels not in ("error", "unlabeled"):
             raise SimError(f"--unknown-labels: expected error or unlabeled, got {unknown_labels!r}")
-        s = simulate_map(
-            map_path,
-            labels,
-            _values(values, polygons=labels.suffix.lower() in (".json", ".yaml", ".yml")),
-            seed=seed,
-            n_runs=runs,
-            laser=las,
-            scale=scale,
-            resolution=resolution,
-            origin=_origin(origin),
-            unknown=unknown_labels,
-        )
+        polygons = labels.suffix.lower() in (".json", ".yaml", ".yml")
+        vals = _values(values, polygons=polygons)
+        occ = read_occupancy_map(map_path, resolution=resolution, origin=_origin(origin))
+        if polygons:  # labelled polygons (COLD labels.json) rasterised on the map's grid
+            classes = {str(k): v for k, v in vals.items()}
+            regions = read_label_polygons(labels)
+            lab = label_map_from_polygons(regions, classes, like=occ, source=str(labels))
+        else:
+            lab = read_label_map(labels, vals, like=occ, unknown=unknown_labels)
+        s = simulate_map(occ, lab, seed=seed, n_runs=runs, laser=las, scale=scale)
         sets = {str(s.meta["building"]): s}
     elif building is not None:
         s = simulate_building(building, seed=seed, n_runs=runs, laser=las, scale=scale, size=size)

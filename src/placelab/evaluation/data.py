@@ -101,6 +101,7 @@ def load_scansets(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
 
 def load_fr_maps(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     """Scans ray-cast from the human-labelled Freiburg FR52 and FR101 maps (two runs each)."""
+    from placelab.io import read_label_map, read_occupancy_map
     from placelab.sim import simulate_map
 
     root = _root(spec)
@@ -113,18 +114,17 @@ def load_fr_maps(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
                 f"data.options.buildings: {b!r}; expected some of {list(FR_MAPS)}"
             )
         occ, lab = (_need(root, rel, "fr-maps") for rel in FR_MAPS[b])
+        grid = read_occupancy_map(occ, resolution=FR_MAP_RESOLUTION)
+        # a few stray pixel values (anti-aliasing) in the FR101 label image
+        labels = read_label_map(lab, FR_MAP_VALUES, like=grid, unknown="unlabeled")
         out[b] = simulate_map(
-            occ,
-            lab,
-            FR_MAP_VALUES,
+            grid,
+            labels,
             seed=seed * 1000 + k,
             n_runs=2,
             scale=spec.scale,
             laser=spec.laser,
-            resolution=FR_MAP_RESOLUTION,
             name=b,
-            # a few stray pixel values (anti-aliasing) in the FR101 label image
-            unknown="unlabeled",
             **opts,
         )
     return out

@@ -5,7 +5,8 @@ Public API (see ``docs/simulator.md``):
 * :func:`simulate_suite` - the named benchmark suites (``fr-synthetic``: three FR-like
   buildings; ``cold-synthetic``: two COLD-like nine-class buildings), building -> ScanSet;
 * :func:`simulate_building` - one procedural building of a style;
-* :func:`simulate_map` - runs through a real occupancy map with a label image;
+* :func:`simulate_map` - runs through a real occupancy map with a label grid (records read
+  by the caller with :mod:`placelab.io`, or :class:`OccupancyGrid` / :class:`LabelGrid`);
 * :class:`LaserConfig`, :data:`LASER_PRESETS` - the sensor model;
 * :class:`Realism` - domain randomisation (clutter, people, doors, glass, sensor effects,
   robot motion), on by default, each part switchable;
@@ -16,7 +17,13 @@ Public API (see ``docs/simulator.md``):
 from placelab.sim.buildings import generate_building
 from placelab.sim.errors import SimError
 from placelab.sim.laser import LASER_PRESETS, LaserConfig, laser_preset
-from placelab.sim.mapworld import grid_world
+from placelab.sim.mapworld import (
+    LabelGrid,
+    LabelGridLike,
+    OccupancyGrid,
+    OccupancyGridLike,
+    grid_world,
+)
 from placelab.sim.plot import plot_building
 from placelab.sim.realism import PARTS as REALISM_PARTS
 from placelab.sim.realism import Realism
@@ -41,7 +48,11 @@ __all__ = [
     "BuildingStyle",
     "DriveConfig",
     "GridWorld",
+    "LabelGrid",
+    "LabelGridLike",
     "LaserConfig",
+    "OccupancyGrid",
+    "OccupancyGridLike",
     "PolygonWorld",
     "Realism",
     "RoomKind",

@@ -1,14 +1,115 @@
-"""Worlds from real occupancy maps with label images (see :mod:`placelab.io.maps`)."""
+"""Worlds from real occupancy maps with label grids.
+
+The simulator reads no files: a caller reads the map and its labels (``placelab.io.maps``:
+``read_occupancy_map``, ``read_label_map``, ``label_map_from_polygons``) and passes the
+records. Anything with the attributes of :class:`OccupancyGridLike` / :class:`LabelGridLike`
+works, e.g. io's ``OccupancyMap`` / ``LabelMap`` or the :class:`OccupancyGrid` /
+:class:`LabelGrid` records here, made from arrays.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Protocol
+
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
-from placelab.io.maps import LabelMap, OccupancyMap
 from placelab.sim.errors import SimError
-from placelab.sim.world import GridWorld, Place, make_navgrid
+from placelab.sim.world import GridWorld, Place, make_navgrid, world_to_cells
+
+
+class OccupancyGridLike(Protocol):
+    """An occupancy grid: ``occupied`` and ``free`` ``(H, W)`` bool, row 0 at the bottom
+    (neither = unknown), ``resolution`` (m/cell), ``origin`` world ``(x, y, yaw)`` of the
+    lower-left corner, ``source`` (where it came from, for messages and ``meta``)."""
+
+    @property
+    def occupied(self) -> NDArray[np.bool_]: ...
+    @property
+    def free(self) -> NDArray[np.bool_]: ...
+    @property
+    def resolution(self) -> float: ...
+    @property
+    def origin(self) -> tuple[float, float, float]: ...
+    @property
+    def source(self) -> str: ...
+
+
+class LabelGridLike(Protocol):
+    """Labels on an occupancy grid: ``codes`` ``(H, W)`` int into ``class_names`` (-1 = none),
+    with the grid's ``resolution``, ``origin`` and a ``source``."""
+
+    @property
+    def codes(self) -> NDArray[np.int64]: ...
+    @property
+    def class_names(self) -> tuple[str, ...]: ...
+    @property
+    def resolution(self) -> float: ...
+    @property
+    def origin(self) -> tuple[float, float, float]: ...
+    @property
+    def source(self) -> str: ...
+
+
+@dataclass(frozen=True)
+class OccupancyGrid:
+    """An occupancy grid from arrays (see :class:`OccupancyGridLike`); ``free`` defaults to
+    every cell that is not occupied (no unknown cells)."""
+
+    occupied: NDArray[np.bool_]
+    resolution: float
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    free: NDArray[np.bool_] | None = None  # type: ignore[assignment]
+    source: str = "array"
+
+    def __post_init__(self) -> None:
+        occ = np.asarray(self.occupied, dtype=bool)
+        if occ.ndim != 2:
+            raise SimError(f"occupancy grid: expected a 2-D array, got shape {occ.shape}")
+        free = ~occ if self.free is None else np.asarray(self.free, dtype=bool)
+        if free.shape != occ.shape:
+            raise SimError(f"occupancy grid: free {free.shape} and occupied {occ.shape} differ")
+        if not (np.isfinite(self.resolution) and self.resolution > 0):
+            raise SimError(f"occupancy grid: resolution must be > 0 m, got {self.resolution!r}")
+        object.__setattr__(self, "occupied", occ)
+        object.__setattr__(self, "free", free & ~occ)
+        object.__setattr__(self, "origin", _origin3(self.origin))
+
+
+@dataclass(frozen=True)
+class LabelGrid:
+    """Labels from arrays (see :class:`LabelGridLike`)."""
+
+    codes: NDArray[np.int64]
+    class_names: tuple[str, ...]
+    resolution: float
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    source: str = "array"
+
+    def __post_init__(self) -> None:
+        codes = np.asarray(self.codes, dtype=np.int64)
+        if codes.ndim != 2:
+            raise SimError(f"label grid: expected a 2-D array, got shape {codes.shape}")
+        names = tuple(str(c) for c in self.class_names)
+        if codes.size and (codes.min() < -1 or codes.max() >= len(names)):
+            raise SimError(
+                f"label grid: codes must lie in -1..{len(names) - 1} (one per class name), got "
+                f"{int(codes.min())}..{int(codes.max())}"
+            )
+        object.__setattr__(self, "codes", codes)
+        object.__setattr__(self, "class_names", names)
+        object.__setattr__(self, "origin", _origin3(self.origin))
+
+
+def _origin3(origin: ArrayLike) -> tuple[float, float, float]:
+    o = [float(v) for v in np.asarray(origin, dtype=np.float64).ravel()]
+    if len(o) == 2:
+        o.append(0.0)
+    if len(o) != 3:
+        raise SimError(f"origin: expected (x, y) or (x, y, yaw), got {origin!r}")
+    return (o[0], o[1], o[2])
 
 NAV_RES = 0.1  #: planning grid resolution (m); coarser maps are planned at their own
 MIN_ROOM_M2 = 1.0  #: labelled components smaller than this are not visited
@@ -39,7 +140,7 @@ def _boundary_segments(occ: NDArray[np.bool_], res: float, x0: float, y0: float)
 
 
 def grid_world(
-    occ: OccupancyMap, labels: LabelMap, *, unknown_is_occupied: bool = True
+    occ: OccupancyGridLike, labels: LabelGridLike, *, unknown_is_occupied: bool = True
 ) -> GridWorld:
     """A :class:`GridWorld` from an occupancy map and its label map.
 
@@ -47,9 +148,20 @@ def grid_world(
     mapped building in practice. Places: each connected component of one label is a place;
     components larger than ``AREA_M2`` (corridors, halls) are open areas.
     """
-    if labels.shape != occ.shape:
-        raise SimError(f"label map {labels.shape} and occupancy map {occ.shape} differ in size")
-    blocked = occ.occupied | (occ.unknown if unknown_is_occupied else np.zeros_like(occ.occupied))
+    occupied = np.asarray(occ.occupied, dtype=bool)
+    codes = np.asarray(labels.codes, dtype=np.int64)
+    if codes.shape != occupied.shape:
+        raise SimError(f"label map {codes.shape} and occupancy map {occupied.shape} differ in size")
+    if not np.isclose(labels.resolution, occ.resolution) or not np.allclose(
+        labels.origin[:2], occ.origin[:2]
+    ):
+        raise SimError(
+            f"label map ({labels.resolution:g} m/cell, origin {tuple(labels.origin[:2])}) and "
+            f"occupancy map ({occ.resolution:g} m/cell, origin {tuple(occ.origin[:2])}) are "
+            f"not on the same grid"
+        )
+    unknown = ~(occupied | np.asarray(occ.free, dtype=bool))
+    blocked = occupied | (unknown if unknown_is_occupied else np.zeros_like(occupied))
     res = occ.resolution
     f = max(round(NAV_RES / res), 1)
     h, w = blocked.shape
@@ -61,7 +173,10 @@ def grid_world(
     if not nav.free.any():
         raise SimError(f"map {occ.source!r}: no free cell at {res * f:.3g} m resolution")
     # labels on the planning grid: the label of each coarse cell's centre fine cell
-    centre = labels.lookup_codes(nav.centre_of(np.argwhere(np.ones((hh, ww), dtype=bool))))
+    row, col, inside = world_to_cells(
+        nav.centre_of(np.argwhere(np.ones((hh, ww), dtype=bool))), occ.origin, res, codes.shape
+    )
+    centre = np.where(inside, codes[row, col], -1)
     nav_labels = centre.reshape(hh, ww)
     places: list[Place] = []
     cell_m2 = (res * f) ** 2
@@ -86,7 +201,7 @@ def grid_world(
         raise SimError(f"map {occ.source!r}: no labelled free area to drive to")
     world = GridWorld(
         occupied=np.ascontiguousarray(blocked),
-        labels=labels.codes,
+        labels=codes,
         class_names=labels.class_names,
         resolution=res,
         origin=(occ.origin[0], occ.origin[1]),

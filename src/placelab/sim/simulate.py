@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,6 +20,7 @@ from placelab.scan import ScanSet
 from placelab.sim.buildings import CANONICAL_ORDER, generate_building
 from placelab.sim.errors import SimError
 from placelab.sim.laser import LaserConfig, laser_preset
+from placelab.sim.mapworld import LabelGridLike, OccupancyGridLike, grid_world
 from placelab.sim.raycast import build_index, cast_world
 from placelab.sim.realism import (
     Realism,
@@ -254,55 +255,39 @@ def simulate_suite(
     return out
 
 
-_POLYGON_SUFFIXES = (".json", ".yaml", ".yml")
-
-
 def simulate_map(
-    map_path: str | Path,
-    label_image: str | Path,
-    values: Mapping[Any, str | None],
+    occupancy: OccupancyGridLike,
+    labels: LabelGridLike,
     *,
     seed: int = 0,
     n_runs: int = 2,
     laser: LaserConfig | str | None = None,
     scale: float = 1.0,
-    resolution: float | None = None,
-    origin: tuple[float, float, float] | None = None,
     name: str | None = None,
-    unknown: Literal["error", "unlabeled"] = "error",
+    realism: Realism | None = None,
 ) -> ScanSet:
-    """Scans of runs through a real occupancy map with a label image or labelled polygons.
+    """Scans of runs through a real occupancy map with a label grid of the same cells.
+
+    The simulator reads no files; read them with :mod:`placelab.io` and pass the records::
+
+        from placelab.io import read_label_map, read_occupancy_map
+        occ = read_occupancy_map("Fr52_original.png", resolution=0.05)
+        lab = read_label_map("training_Fr52.png", {77: "room", 115: "corridor",
+                             179: "doorway"}, like=occ)
+        scans = simulate_map(occ, lab, laser="freiburg-front")
 
     Args:
-        map_path: ROS map_server YAML, or an occupancy image (then ``resolution`` is needed and
-            ``origin`` defaults to (0, 0, 0)).
-        label_image: image of the same size as the map (pixel value -> class via ``values``),
-            or a JSON/YAML file of labelled polygons in world coordinates (see
-            :func:`placelab.io.read_label_polygons`; ``values`` then maps polygon labels, e.g.
-            COLD codes ``CR``, ``1PO``, to classes).
-        values: pixel value (or polygon label) -> class name (None: no label).
-        resolution: m/pixel when ``map_path`` is an image (0.05 for the ipa Freiburg maps).
-        origin: world ``(x, y, yaw)`` of the map's lower-left pixel, overriding the YAML's.
-        unknown: label pixel values missing from ``values``: ``"error"`` or ``"unlabeled"``.
+        occupancy: the occupancy grid (io's ``OccupancyMap``, or :class:`OccupancyGrid` from
+            arrays); unknown cells block beams and the robot.
+        labels: per-cell classes on the same grid (io's ``LabelMap``, e.g. from a label image
+            or rasterised labelled polygons, or :class:`LabelGrid`).
+        name: building name (default: the stem of ``occupancy.source``).
+        realism: domain randomisation (None: every part on; the parts that change a floor
+            plan, ``doors`` and ``glass``, do nothing in a given map).
     """
-    from placelab.io.maps import (
-        label_map_from_polygons,
-        read_label_map,
-        read_label_polygons,
-        read_occupancy_map,
-    )
-    from placelab.sim.mapworld import grid_world
-
-    occ = read_occupancy_map(map_path, resolution=resolution, origin=origin)
-    if Path(label_image).suffix.lower() in _POLYGON_SUFFIXES:
-        classes = {str(k): v for k, v in values.items()}
-        labels = label_map_from_polygons(
-            read_label_polygons(label_image), classes, like=occ, source=str(label_image)
-        )
-    else:
-        labels = read_label_map(label_image, values, like=occ, unknown=unknown)
-    world = grid_world(occ, labels)
-    bname = name or Path(map_path).stem
+    world = grid_world(occupancy, labels)
+    src = str(occupancy.source or "map")
+    bname = name or Path(src).stem
     return scan_world(
         world,
         name=bname,
@@ -310,5 +295,6 @@ def simulate_map(
         n_runs=n_runs,
         laser=laser,
         scale=scale,
-        meta={"style": "map", "map": str(map_path), "label_image": str(label_image)},
+        meta={"style": "map", "map": src, "label_image": str(labels.source)},
+        realism=realism,
     )
