@@ -176,16 +176,14 @@ def test_realism_in_a_map_adds_clutter_and_quantises(tmp_path: Path) -> None:
     yaml_path, lab = _toy_map(tmp_path)
     las = LaserConfig(noise_std=0.0, noise_rel=0.0, p_invalid=0.0)
     clean = _sim(yaml_path, lab, FR, seed=1, n_runs=1, laser=las, realism=Realism.none())
-    only_clutter = Realism.none().__class__(clutter=True, **{
-        k: False for k in ("motion", "people", "doors", "glass", "mixed_pixels", "noise",
-                           "dropouts", "quantise")})  # fmt: skip
-    cl = _sim(yaml_path, lab, FR, seed=1, n_runs=1, laser=las, realism=only_clutter)
+    cl = _sim(yaml_path, lab, FR, seed=1, n_runs=1, laser=las, realism=Realism().only("clutter"))
     assert np.array_equal(clean.poses, cl.poses)  # clutter never moves the robot
     assert (cl.ranges < clean.ranges - 1e-9).any() and not (cl.ranges > clean.ranges + 1e-9).any()
-    q = _sim(yaml_path, lab, FR, seed=1, n_runs=1, laser=las, realism=Realism.none().__class__(
-        **{**Realism.none().to_dict(), "quantise": True}))  # fmt: skip
+    cm = Realism(quanta=(0.01,), quanta_p=(1.0,)).only("quantise")
+    q = _sim(yaml_path, lab, FR, seed=1, n_runs=1, laser=las, realism=cm)
     fin = q.ranges < q.range_max
     np.testing.assert_allclose(q.ranges[fin] * 100, np.round(q.ranges[fin] * 100), atol=1e-6)
+    assert np.abs(q.ranges - clean.ranges)[fin].max() <= 0.005 + 1e-9
 
 
 def test_the_simulator_imports_no_file_reader() -> None:

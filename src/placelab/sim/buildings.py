@@ -31,6 +31,12 @@ from placelab.sim.world import NavGrid, Place, PolygonWorld, Region, make_navgri
 WALL = 0.15  #: wall thickness (m)
 DOOR_LEAF_P = 0.85  #: probability that a door's open leaf stands in the room
 WINDOW_P = 0.25  #: probability that a long outer wall has a window (transparent to the laser)
+#: realism ``geometry``: door widths (m) and corridor widths (m) measured on the human-labelled
+#: ipa maps of FR52, FR101 and the Intel lab (benchmarks/measure_maps.py): doorway components
+#: 1.07 / 1.22 / 1.70 m (p10 / median / p90), corridors 1.2-3.4 m (p10-p90 without FR101's
+#: hall-like wide areas)
+FITTED_DOOR_WIDTH = (1.0, 1.5)
+FITTED_CORRIDOR_WIDTH = (1.3, 3.2)
 REAL_WINDOW_P = 0.5  #: the same with the realism part ``glass`` (real offices have many)
 REAL_LEAF_DEG = 85.0  #: door leaves up to this far from perpendicular (realism ``doors``)
 DOORWAY_DEPTH = 0.5  #: doorway region reaches this far from the opening on either side (m)
@@ -243,6 +249,7 @@ def _add_door(
     style: BuildingStyle,
     rng: np.random.Generator,
     max_leaf_deg: float = 25.0,
+    door_width: tuple[float, float] | None = None,
 ) -> None:
     sp, s = room.spine, room.side
     e = sp.width / 2 + WALL
@@ -251,7 +258,7 @@ def _add_door(
         wd = max(inner - 0.6, min(1.5, inner - 0.2))
         c = 0.5 * (room.u0 + room.u1)
     else:
-        wd = min(_u(rng, room.kind.door), inner - 0.6)
+        wd = min(_u(rng, door_width or room.kind.door), inner - 0.6)
         c = _u(rng, (room.u0 + 0.3 + wd / 2, room.u1 - 0.3 - wd / 2))
     room.door_u, room.door_w = c, wd
     v_in, v_out = s * (sp.width / 2 - 0.01), s * (e + 0.01)
@@ -507,6 +514,7 @@ def generate_building(
     name: str | None = None,
     doors: bool = True,
     glass: bool = True,
+    geometry: bool = True,
 ) -> PolygonWorld:
     """Generate a building of ``style``, deterministically from ``seed``.
 
@@ -518,6 +526,9 @@ def generate_building(
         doors: door leaves at any angle up to flat against the wall (``REAL_LEAF_DEG``);
             False: within 25 deg of perpendicular (the clean simulator).
         glass: windows in ``REAL_WINDOW_P`` of the long outer walls; False: ``WINDOW_P``.
+        geometry: corridor widths from ``FITTED_CORRIDOR_WIDTH`` (except the hall style's
+            wide main corridor) and door widths from ``FITTED_DOOR_WIDTH``, measured on the
+            real labelled maps; False: the style's own ranges.
     """
     st = get_style(style) if isinstance(style, str) else style
     if not (0.5 <= size <= 4.0):
@@ -528,6 +539,14 @@ def generate_building(
         # same random stream, so the result stays a function of the seed)
         plan = _Plan()
         plan.spines, extra = _layout(st.layout, rng, size)
+        if geometry:
+            main = plan.spines[0]
+            if st.layout != "hall":  # the hall style's main corridor is wide on purpose
+                w_old, main.width = main.width, _u(rng, FITTED_CORRIDOR_WIDTH)
+                for sp in plan.spines[1:]:  # branches start at the main corridor's edge
+                    sp.origin = sp.origin + sp.d * (main.width - w_old) / 2
+            for sp in plan.spines[1:]:
+                sp.width = _u(rng, FITTED_CORRIDOR_WIDTH)
         taken: list[Polygon] = [sp.polygon() for sp in plan.spines]
         if "hall" in extra:
             _add_hall(plan, plan.spines[0], extra["hall"], rng, st.hall_kind)
@@ -540,7 +559,14 @@ def generate_building(
             if attempt == _LAYOUT_ATTEMPTS - 1:
                 raise
     for room in plan.rooms:
-        _add_door(plan, room, st, rng, REAL_LEAF_DEG if doors else 25.0)
+        _add_door(
+            plan,
+            room,
+            st,
+            rng,
+            REAL_LEAF_DEG if doors else 25.0,
+            FITTED_DOOR_WIDTH if geometry else None,
+        )
     _add_internal_doors(plan, st, rng)
     _furnish(plan, rng)
     _corridor_clutter(plan, rng)

@@ -8,6 +8,9 @@
 
 Parts, in the order they act on a run:
 
+* ``geometry`` (procedural buildings): corridor and door widths drawn from the ranges
+  measured on the real labelled maps (``benchmarks/measure_maps.py``) instead of the
+  hand-set ones;
 * ``motion``: turns on the spot (a quarter to a full turn at 0.6 rad/s) and pauses (1-4 s,
   the pose jittering by a few mm) where the robot enters a new place and now and then on the
   way, as a driven robot does;
@@ -22,14 +25,17 @@ Parts, in the order they act on a run:
 * ``glass`` (procedural buildings): windows in half of the long outer walls instead of a quarter;
 * ``mixed_pixels``: at a depth edge (neighbouring exact ranges more than ``edge_jump`` apart)
   the far beam returns, with probability ``p_mixed``, a range between the two surfaces;
-* ``noise``: a SICK-like range noise ``sigma = sigma0 + sigma_rel * r`` (5 mm + 0.1 %; the
-  LMS 2xx data sheets give 5 mm statistical error at short range) in place of the laser's own
-  Gaussian, and spurious short returns (dust, reflections);
+* ``noise``: range noise ``sigma = s0 + sigma_rel * r`` with ``s0`` drawn per run from
+  ``sigma0`` (4-12 mm + 0.2 %, fitted to the real logs) in place of the laser's own Gaussian,
+  and spurious short returns (dust, reflections);
 * ``dropouts``: no return (max range) from far surfaces (probability rising from 0 at
-  ``far_start`` to ``p_far`` at ``far_end`` m) and at grazing incidence (beyond
-  ``grazing_deg`` from the surface normal, probability ``p_grazing``);
-* ``quantise``: ranges rounded to ``quantum`` m (real CARMEN logs store centimetres, so
-  neighbouring readings are often equal; simulated ones otherwise never are).
+  ``far_start`` to ``p_far`` at ``far_end`` m), at grazing incidence (beyond
+  ``grazing_deg`` from the surface normal, probability ``p_grazing``) and in patches of a few
+  neighbouring beams (dark or shiny things, glass), in place of the laser's isolated invalid
+  returns;
+* ``quantise``: ranges rounded to a resolution drawn per run from ``quanta`` (real logs store
+  1 mm, 1 cm or 5 cm steps, so neighbouring readings are often equal; simulated ones
+  otherwise never are).
 """
 
 from __future__ import annotations
@@ -49,6 +55,7 @@ from placelab.sim.world import PolygonWorld, World
 
 #: The switchable parts, in the order they act (see the module docstring).
 PARTS = (
+    "geometry",
     "motion",
     "people",
     "clutter",
@@ -68,20 +75,31 @@ class Realism:
     Attributes (switches): one bool per name in :data:`PARTS`.
 
     Attributes (parameters):
-        quantum: range resolution of ``quantise`` (m).
+        quanta, quanta_p: range resolutions of ``quantise`` (m) and their probabilities; each
+            run draws one. Default 1 cm: of the 16 real logs of ../shared ten store
+            centimetres, five 5 cm steps (aces, acapulco, edmonton, fhw, infinite-corridor)
+            and one millimetres (orebro); a mixture scores worse against each single log
+            (docs/simulator.md), so pass e.g. ``quanta=(0.05,)`` for a 5 cm logger.
         clutter_per_m2: clutter objects per m^2 of free floor (before rejection near the path).
         p_closed_door: probability that a door no pose of the run comes near is closed.
         people_per_100m2: mean walking persons per 100 m^2 of free floor (Poisson per run).
         turns_per_place: probability of a turn on the spot where the robot enters a place.
         pauses_per_100m: pauses per 100 m of path.
         edge_jump, p_mixed: depth edge size (m) and mixed-pixel probability at an edge.
-        sigma0, sigma_rel: range noise, constant (m) and relative part.
+        sigma0, sigma_rel: range noise: constant part (m), drawn per run from the range
+            ``sigma0``, and relative part. Fitted to the second differences of neighbouring
+            readings on smooth surfaces of the real logs (see docs/simulator.md).
         p_spurious: probability of a spurious short return per beam.
         far_start, far_end, p_far: far-range dropout ramp (m, m, probability at ``far_end``).
         grazing_deg, p_grazing: incidence angle (deg from the normal) beyond which a beam may
             get no return, and that probability.
+        patches_per_scan, patch_beams: no-return patches (dark or shiny surfaces, glass) per
+            scan (Poisson) and their mean length in beams (geometric); they replace the
+            laser's isolated random invalid returns (``p_invalid``). Real logs have 0.9-2.1
+            runs of max-range readings per scan, 3.4-4.5 beams long (intel, fr079, csail).
     """
 
+    geometry: bool = True
     motion: bool = True
     people: bool = True
     clutter: bool = True
@@ -91,22 +109,25 @@ class Realism:
     noise: bool = True
     dropouts: bool = True
     quantise: bool = True
-    quantum: float = 0.01
-    clutter_per_m2: float = 0.12
+    quanta: tuple[float, ...] = (0.01,)
+    quanta_p: tuple[float, ...] = (1.0,)
+    clutter_per_m2: float = 0.2
     p_closed_door: float = 0.3
     people_per_100m2: float = 0.4
     turns_per_place: float = 0.3
     pauses_per_100m: float = 4.0
     edge_jump: float = 0.3
     p_mixed: float = 0.3
-    sigma0: float = 0.005
-    sigma_rel: float = 0.001
+    sigma0: tuple[float, float] = (0.004, 0.012)
+    sigma_rel: float = 0.002
     p_spurious: float = 0.002
     far_start: float = 20.0
     far_end: float = 50.0
     p_far: float = 0.5
     grazing_deg: float = 80.0
-    p_grazing: float = 0.3
+    p_grazing: float = 0.1
+    patches_per_scan: float = 0.5
+    patch_beams: float = 4.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -114,17 +135,32 @@ class Realism:
             if f.name in PARTS:
                 if not isinstance(v, bool):
                     raise SimError(f"realism.{f.name}: expected True or False, got {v!r}")
-            elif not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
-                raise SimError(f"realism.{f.name}: expected a finite number >= 0, got {v!r}")
+                continue
+            vals = v if isinstance(v, tuple) else (v,)
+            if not vals or not all(
+                isinstance(x, int | float) and math.isfinite(x) and x >= 0 for x in vals
+            ):
+                raise SimError(f"realism.{f.name}: expected finite numbers >= 0, got {v!r}")
+        if (
+            len(self.quanta) != len(self.quanta_p)
+            or min(self.quanta) <= 0
+            or not math.isclose(sum(self.quanta_p), 1.0)
+        ):
+            raise SimError(
+                f"realism: expected quanta > 0 with one probability each summing to 1, got "
+                f"quanta={self.quanta!r}, quanta_p={self.quanta_p!r}"
+            )
+        if len(self.sigma0) != 2 or self.sigma0[0] > self.sigma0[1]:
+            raise SimError(f"realism.sigma0: expected a range (lo, hi), got {self.sigma0!r}")
         probs = ("p_closed_door", "turns_per_place", "p_mixed", "p_spurious", "p_far", "p_grazing")
         for name in probs:
             if getattr(self, name) > 1:
                 v = getattr(self, name)
                 raise SimError(f"realism.{name}: expected a probability, got {v!r}")
-        if self.quantum <= 0 or self.far_end <= self.far_start:
+        if self.far_end <= self.far_start:
             raise SimError(
-                f"realism: expected quantum > 0 and far_end > far_start, got quantum="
-                f"{self.quantum!r}, far_start={self.far_start!r}, far_end={self.far_end!r}"
+                f"realism: expected far_end > far_start, got far_start={self.far_start!r}, "
+                f"far_end={self.far_end!r}"
             )
 
     @classmethod
@@ -404,12 +440,20 @@ def _sensor(
             graze = np.nan_to_num(cos_t, nan=0.0) > math.sin(math.radians(cfg.grazing_deg))
             graze &= np.isfinite(r) & (tn < 1.0)  # a surface, not a depth edge
             drop |= graze & (rng.random(r.shape) < cfg.p_grazing)
+        m, nb = r.shape
+        n_patch = rng.poisson(cfg.patches_per_scan, size=m)
+        rows = np.repeat(np.arange(m), n_patch)
+        starts = rng.integers(0, nb, size=len(rows))
+        lengths = rng.geometric(1.0 / max(cfg.patch_beams, 1.0), size=len(rows))
+        for i, a, n in zip(rows.tolist(), starts.tolist(), lengths.tolist(), strict=True):
+            drop[i, a : a + n] = True
         r[drop] = np.inf
+        laser = laser.with_(p_invalid=0.0)
     if cfg.noise:
         # a SICK LMS's statistical error (~5 mm at short range, growing with the range)
         # replaces the laser's Gaussian noise; plus spurious short returns
         fin = np.isfinite(r)
-        sigma = cfg.sigma0 + cfg.sigma_rel * np.where(fin, r, 0.0)
+        sigma = rng.uniform(*cfg.sigma0) + cfg.sigma_rel * np.where(fin, r, 0.0)
         r = np.where(fin, r + rng.standard_normal(r.shape) * sigma, r)
         spur = fin & (rng.random(r.shape) < cfg.p_spurious)
         r = np.where(spur, rng.uniform(0.05, 1.0, r.shape) * np.where(fin, r, 0.0), r)
@@ -417,5 +461,6 @@ def _sensor(
     r = laser.apply_noise(r, rng)
     if cfg.quantise:
         fin = np.isfinite(r) & (r < laser.max_range)
-        r = np.where(fin, np.round(r / cfg.quantum) * cfg.quantum, r)
+        q = float(rng.choice(np.asarray(cfg.quanta), p=np.asarray(cfg.quanta_p)))
+        r = np.where(fin, np.round(r / q) * q, r)
     return r

@@ -210,7 +210,13 @@ def simulate_building(
     st = get_style(style)
     real = as_realism(realism)
     world = generate_building(
-        st, seed=seed, size=size, name=name, doors=real.doors, glass=real.glass
+        st,
+        seed=seed,
+        size=size,
+        name=name,
+        doors=real.doors,
+        glass=real.glass,
+        geometry=real.geometry,
     )
     bname = name or f"{st.name}-{seed}"
     return scan_world(
