@@ -167,19 +167,22 @@ class Realism:
     def none(cls) -> Realism:
         """Every part off: the clean simulator (walls, the floor plan's furniture, the laser's
         Gaussian noise)."""
-        return cls(**dict.fromkeys(PARTS, False))
+        off: dict[str, Any] = dict.fromkeys(PARTS, False)
+        return cls(**off)
 
     def without(self, *parts: str) -> Realism:
         """A copy with the named parts (of :data:`PARTS`) switched off."""
         bad = [p for p in parts if p not in PARTS]
         if bad:
             raise SimError(f"realism: unknown part(s) {bad}; expected some of {list(PARTS)}")
-        return replace(self, **dict.fromkeys(parts, False))
+        off: dict[str, Any] = dict.fromkeys(parts, False)
+        return replace(self, **off)
 
     def only(self, *parts: str) -> Realism:
         """A copy with only the named parts switched on."""
         self.without(*parts)  # validates the names
-        return replace(self, **{**dict.fromkeys(PARTS, False), **dict.fromkeys(parts, True)})
+        switches: dict[str, Any] = {**dict.fromkeys(PARTS, False), **dict.fromkeys(parts, True)}
+        return replace(self, **switches)
 
     @property
     def enabled(self) -> tuple[str, ...]:
