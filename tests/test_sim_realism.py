@@ -1,0 +1,91 @@
+"""Domain randomisation (placelab.sim.Realism): switches, each part's effect, determinism."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from placelab.sim import REALISM_PARTS, LaserConfig, Realism, SimError, simulate_building
+from placelab.sim.realism import sensor_model
+
+EXACT = LaserConfig(noise_std=0.0, noise_rel=0.0, p_invalid=0.0)
+
+
+def test_switches() -> None:
+    r = Realism()
+    assert r.enabled == REALISM_PARTS
+    assert Realism.none().enabled == ()
+    assert Realism().without("people", "clutter").enabled == tuple(
+        p for p in REALISM_PARTS if p not in ("people", "clutter")
+    )
+    assert Realism().only("quantise").enabled == ("quantise",)
+    assert Realism(p_mixed=0.7).only("mixed_pixels").p_mixed == 0.7
+    with pytest.raises(SimError, match="unknown part"):
+        Realism().without("sparkles")
+    with pytest.raises(SimError, match="expected a probability"):
+        Realism(p_mixed=1.5)
+    with pytest.raises(SimError, match="quanta"):
+        Realism(quanta=(0.01, 0.05), quanta_p=(1.0,))
+    with pytest.raises(SimError, match="True or False"):
+        Realism(people=1)  # type: ignore[arg-type]
+
+
+def test_default_is_deterministic_and_recorded() -> None:
+    a = simulate_building("compact", seed=2, n_runs=1, scale=0.3)
+    b = simulate_building("compact", seed=2, n_runs=1, scale=0.3)
+    assert np.array_equal(a.ranges, b.ranges, equal_nan=True) and np.array_equal(a.poses, b.poses)
+    assert a.meta["realism"] == Realism().to_dict()
+    fin = a.ranges < a.range_max
+    np.testing.assert_allclose(a.ranges[fin] * 100, np.round(a.ranges[fin] * 100), atol=1e-6)
+    # neighbouring readings are often equal, as in real centimetre logs (15-30 % there)
+    assert np.mean(np.diff(a.ranges, axis=1) == 0) > 0.08
+
+
+def test_clutter_and_people_only_shorten_beams_and_never_move_the_robot() -> None:
+    clean = simulate_building("compact", seed=1, n_runs=1, laser=EXACT, realism=Realism.none())
+    for part in ("clutter", "people"):
+        s = simulate_building(
+            "compact", seed=1, n_runs=1, laser=EXACT, realism=Realism().only(part)
+        )
+        assert np.array_equal(s.poses, clean.poses)
+        shorter = s.ranges < clean.ranges - 1e-9
+        assert shorter.mean() > 0.001, part
+        assert not (s.ranges > clean.ranges + 1e-9).any(), part
+
+
+def test_motion_turns_on_the_spot_and_pauses() -> None:
+    clean = simulate_building("long", seed=4, n_runs=1, realism=Realism.none())
+    s = simulate_building("long", seed=4, n_runs=1, realism=Realism().only("motion"))
+    assert len(s) > len(clean)
+    p = s.poses
+    step = np.hypot(*np.diff(p[:, :2], axis=0).T)
+    dth = np.abs(np.angle(np.exp(1j * np.diff(p[:, 2]))))
+    on_spot = (step < 0.02) & (dth > 0.1)
+    assert on_spot.sum() > 20  # turning in place
+    assert (np.diff(s.timestamps) > 0).all()
+    assert dth.max() < math.radians(60)  # turns are driven, not jumps (as the planner)
+
+
+def test_sensor_model_parts() -> None:
+    rng = np.random.default_rng(0)
+    las = LaserConfig.from_fov(180, 180, max_range=81.91, noise_std=0.0, noise_rel=0.0,
+                               p_invalid=0.0)  # fmt: skip
+    exact = np.full((400, 180), 2.0)
+    exact[:, 90:] = 6.0  # one depth edge between beams 89 and 90
+    mixed = sensor_model(exact, las, Realism(p_mixed=1.0).only("mixed_pixels"), rng)
+    assert ((mixed[:, 90] > 2.0) & (mixed[:, 90] < 6.0)).all()
+    assert (mixed[:, :90] == 2.0).all()
+    drop = sensor_model(exact, las, Realism(p_grazing=0.0).only("dropouts"), rng)
+    m = drop >= las.max_range
+    assert 0.005 < m.mean() < 0.05
+    # no-return readings come in patches of neighbouring beams, as in the real logs
+    starts = (np.diff(m.astype(np.int8), axis=1) == 1).sum()
+    assert m.sum() / max(starts, 1) > 2.0
+    noisy = sensor_model(exact, las, Realism().only("noise"), rng)
+    res = (noisy - exact)[np.abs(noisy - exact) < 0.2]  # without the spurious returns
+    assert 0.004 < res.std() < 0.03
+    q = sensor_model(exact + 0.0037, las, Realism(quanta=(0.05,), quanta_p=(1.0,)).only("quantise"),
+                     rng)  # fmt: skip
+    np.testing.assert_allclose(q, np.round((exact + 0.0037) / 0.05) * 0.05)
