@@ -74,17 +74,19 @@ def main() -> None:
     ap.add_argument("--scale", type=float, default=1.0)
     ap.add_argument("--realism", default="default")
     ap.add_argument("--caps", default="none,10", help="comma-separated range caps (m)")
+    ap.add_argument("--invalid", default="range_max", help="comma-separated invalid policies")
     ap.add_argument("--only", default="", help="substring filter on the log names")
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args()
     caps = [None if c == "none" else float(c) for c in args.caps.split(",")]
+    policies = args.invalid.split(",")
     realism = realism_of(args.realism)
     cache: dict[tuple[Any, ...], ScanSet] = {}
     rows: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     print(f"realism: {args.realism}; suite fr-synthetic seed 0 scale {args.scale}")
-    print("| real log | scans | beams | cap | AUC | top features (d = real - sim, pooled sd) |")
-    print("|---|---:|---:|---:|---:|---|")
+    print("| real log | scans | beams | cap | invalid | AUC | top features (d = real - sim) |")
+    print("|---|---:|---:|---:|---|---:|---|")
     for log in real_logs(args.data):
         if args.only and args.only not in log.name:
             continue
@@ -95,12 +97,22 @@ def main() -> None:
             cache[key] = simulated_like(real, args.scale, realism)
         sim = cache[key]
         for cap in caps:
-            cfg = FeatureConfig(range_cap=cap)
-            g = scan_domain_gaps(sim, {log.name: real}, config=cfg)[log.name]
-            top = ", ".join(f"{f.name} {f.d:+.2f}" for f in g.top(3))
-            cap_s = "-" if cap is None else f"{cap:g}"
-            print(f"| {log.name} | {len(real)} | {lay.n_beams} | {cap_s} | {g.auc:.3f} | {top} |")
-            rows.append({"log": log.name, "cap": cap, "n_real": len(real), **g.to_dict()})
+            for pol in policies:
+                cfg = FeatureConfig(invalid_policy=pol, range_cap=cap)
+                g = scan_domain_gaps(sim, {log.name: real}, config=cfg)[log.name]
+                top = ", ".join(f"{f.name} {f.d:+.2f}" for f in g.top(3))
+                cap_s = "-" if cap is None else f"{cap:g}"
+                print(f"| {log.name} | {len(real)} | {lay.n_beams} | {cap_s} | {pol} | "
+                      f"{g.auc:.3f} | {top} |", flush=True)  # fmt: skip
+                rows.append({"log": log.name, "cap": cap, "invalid": pol, "n_real": len(real),
+                             **g.to_dict()})  # fmt: skip
+    if len(rows) > 1:
+        print("\nmean AUC over the logs per range handling:")
+        for cap in caps:
+            for pol in policies:
+                v = [r["auc"] for r in rows if r["cap"] == cap and r["invalid"] == pol]
+                print(f"  cap {cap if cap is not None else '-'} invalid {pol}: "
+                      f"{sum(v) / len(v):.3f} (worst {max(v):.3f})")
     print(f"({time.perf_counter() - t0:.0f} s)")
     if args.json is not None:
         args.json.write_text(json.dumps(rows, indent=1))

@@ -14,6 +14,9 @@ Parts, in the order they act on a run:
 * ``motion``: turns on the spot (a quarter to a full turn at 0.6 rad/s) and pauses (1-4 s,
   the pose jittering by a few mm) where the robot enters a new place and now and then on the
   way, as a driven robot does;
+* ``keyframes``: runs logged as most real logs are: of the 16 in ../shared, 11 keep a scan
+  about every 1 m or 20-30 degrees of turn (the Radish "corrected" logs; Intel 0.67 m), the
+  others every 0.1-0.4 m; per run either every scan or such keyframes;
 * ``people``: persons walking the robot's route ahead of or behind it, each seen as two legs
   (circles of 5-7 cm radius, 10-30 cm apart, swinging with the stride);
 * ``clutter``: per run, office things the floor plan does not have, placed where the robot's
@@ -57,6 +60,7 @@ from placelab.sim.world import PolygonWorld, World
 PARTS = (
     "geometry",
     "motion",
+    "keyframes",
     "people",
     "clutter",
     "doors",
@@ -84,6 +88,10 @@ class Realism:
         p_closed_door: probability that a door no pose of the run comes near is closed.
         people_per_100m2: mean walking persons per 100 m^2 of free floor (Poisson per run).
         turns_per_place: probability of a turn on the spot where the robot enters a place.
+        keyframe_p_all, keyframe_dist, keyframe_turn_deg: ``keyframes``: with probability
+            ``keyframe_p_all`` a run keeps every scan, else a scan is kept once the robot has
+            moved a distance drawn per run from ``keyframe_dist`` (m) or turned
+            ``keyframe_turn_deg`` since the last kept one.
         pauses_per_100m: pauses per 100 m of path.
         edge_jump, p_mixed: depth edge size (m) and mixed-pixel probability at an edge.
         sigma0, sigma_rel: range noise: constant part (m), drawn per run from the range
@@ -101,6 +109,7 @@ class Realism:
 
     geometry: bool = True
     motion: bool = True
+    keyframes: bool = True
     people: bool = True
     clutter: bool = True
     doors: bool = True
@@ -115,6 +124,9 @@ class Realism:
     p_closed_door: float = 0.3
     people_per_100m2: float = 0.4
     turns_per_place: float = 0.3
+    keyframe_p_all: float = 0.3
+    keyframe_dist: tuple[float, float] = (0.3, 1.0)
+    keyframe_turn_deg: float = 25.0
     pauses_per_100m: float = 4.0
     edge_jump: float = 0.3
     p_mixed: float = 0.3
@@ -150,9 +162,12 @@ class Realism:
                 f"realism: expected quanta > 0 with one probability each summing to 1, got "
                 f"quanta={self.quanta!r}, quanta_p={self.quanta_p!r}"
             )
-        if len(self.sigma0) != 2 or self.sigma0[0] > self.sigma0[1]:
-            raise SimError(f"realism.sigma0: expected a range (lo, hi), got {self.sigma0!r}")
-        probs = ("p_closed_door", "turns_per_place", "p_mixed", "p_spurious", "p_far", "p_grazing")
+        for name in ("sigma0", "keyframe_dist"):
+            lo_hi = getattr(self, name)
+            if len(lo_hi) != 2 or lo_hi[0] > lo_hi[1]:
+                raise SimError(f"realism.{name}: expected a range (lo, hi), got {lo_hi!r}")
+        probs: tuple[str, ...] = ("p_closed_door", "turns_per_place", "keyframe_p_all")
+        probs += ("p_mixed", "p_spurious", "p_far", "p_grazing")
         for name in probs:
             if getattr(self, name) > 1:
                 v = getattr(self, name)
@@ -256,6 +271,25 @@ def robot_motion(
     out[bad, :2] = ref[bad, :2]
     out[:, 2] = (out[:, 2] + math.pi) % (2 * math.pi) - math.pi
     return out, np.arange(len(out), dtype=np.float64) * _SCAN_PERIOD
+
+
+def keyframes(
+    poses: NDArray[np.float64], cfg: Realism, rng: np.random.Generator
+) -> NDArray[np.int64]:
+    """Indices of the scans a run keeps (see ``keyframes`` in the module docstring)."""
+    if rng.random() < cfg.keyframe_p_all:
+        return np.arange(len(poses))
+    dist = rng.uniform(*cfg.keyframe_dist)
+    turn = math.radians(cfg.keyframe_turn_deg)
+    keep = [0]
+    travelled = 0.0
+    for i in range(1, len(poses)):
+        travelled += float(np.hypot(*(poses[i, :2] - poses[i - 1, :2])))
+        dth = abs(math.remainder(float(poses[i, 2] - poses[keep[-1], 2]), 2 * math.pi))
+        if travelled >= dist or dth >= turn:
+            keep.append(i)
+            travelled = 0.0
+    return np.asarray(keep, dtype=np.int64)
 
 
 # ----------------------------------------------------------------------------- people

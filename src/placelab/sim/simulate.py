@@ -26,6 +26,7 @@ from placelab.sim.realism import (
     Realism,
     as_realism,
     clutter,
+    keyframes,
     robot_motion,
     sensor_model,
     walking_legs,
@@ -129,6 +130,9 @@ def scan_world(
         rrng = np.random.default_rng([int(seed), k, 3])
         if real.motion:
             p, t = robot_motion(p, world, real, rrng)
+        if real.keyframes:
+            keep = keyframes(p, real, rrng)
+            p, t = p[keep], t[keep]
         dyn = _people(p, world, las, rng)
         if real.people:
             legs = walking_legs(p, world, real, rrng)
