@@ -7,7 +7,8 @@ Run: ``python benchmarks/bench_sim.py [--scans 4000] [--skip-suite]``. Prints:
   threads, against the naive caster (every beam against every wall, vectorised NumPy) in the
   same run;
 * scans/s of the occupancy-grid caster on the same building rasterised at 0.05 m;
-* the time to generate the whole ``fr-synthetic`` suite and its size per building.
+* the time to generate the whole ``fr-synthetic`` suite, clean (``Realism.none()``) and
+  domain-randomised (the default), and the default suite's size per building.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import time
 import numba
 import numpy as np
 
-from placelab.sim import LaserConfig, drive, generate_building, simulate_suite
+from placelab.sim import LaserConfig, Realism, drive, generate_building, simulate_suite
 from placelab.sim.raycast import build_index, cast_grid, cast_naive, cast_world
 from placelab.sim.world import rasterise_free
 
@@ -89,14 +90,17 @@ def main() -> None:
     )
 
     if not args.skip_suite:
-        t = time.perf_counter()
-        suite = simulate_suite("fr-synthetic", seed=0)
-        dt = time.perf_counter() - t
-        total = sum(len(s) for s in suite.values())
-        print(
-            f"fr-synthetic suite: {total} scans in {dt:.1f} s "
-            f"({numba.config.NUMBA_NUM_THREADS} threads)"
-        )
+        # the clean simulator and the default (domain-randomised) one, in the same run;
+        # keyframed runs keep fewer scans, so the rate per simulated pose is printed too
+        for label, realism in (("Realism.none()", Realism.none()), ("Realism()", Realism())):
+            t = time.perf_counter()
+            suite = simulate_suite("fr-synthetic", seed=0, realism=realism)
+            dt = time.perf_counter() - t
+            total = sum(len(s) for s in suite.values())
+            print(
+                f"fr-synthetic suite, {label}: {total} scans in {dt:.1f} s "
+                f"({total / dt:.0f} scans/s, {numba.config.NUMBA_NUM_THREADS} threads)"
+            )
         for name, s in suite.items():
             for run, counts in s.class_counts().items():
                 n = sum(counts.values())
