@@ -14,10 +14,10 @@ EXACT = LaserConfig(noise_std=0.0, noise_rel=0.0, p_invalid=0.0)
 
 
 def test_switches() -> None:
-    r = Realism()
-    assert r.enabled == REALISM_PARTS
+    assert Realism.all().enabled == REALISM_PARTS
+    assert Realism().enabled == tuple(p for p in REALISM_PARTS if p != "keyframes")
     assert Realism.none().enabled == ()
-    assert Realism().without("people", "clutter").enabled == tuple(
+    assert Realism.all().without("people", "clutter").enabled == tuple(
         p for p in REALISM_PARTS if p not in ("people", "clutter")
     )
     assert Realism().only("quantise").enabled == ("quantise",)
@@ -89,3 +89,18 @@ def test_sensor_model_parts() -> None:
     q = sensor_model(exact + 0.0037, las, Realism(quanta=(0.05,), quanta_p=(1.0,)).only("quantise"),
                      rng)  # fmt: skip
     np.testing.assert_allclose(q, np.round((exact + 0.0037) / 0.05) * 0.05)
+
+
+def test_keyframes_keep_a_scan_per_distance_or_turn() -> None:
+    every = simulate_building("long", seed=4, n_runs=1, realism=Realism.none())
+    # seed 4's run draws keyframes (not "every scan"): far fewer scans, spaced 0.3-1 m
+    kf = Realism(keyframe_p_all=0.0).only("keyframes")
+    s = simulate_building("long", seed=4, n_runs=1, realism=kf)
+    assert len(s) < 0.6 * len(every)
+    step = np.hypot(*np.diff(s.poses[:, :2], axis=0).T)
+    dth = np.abs(np.angle(np.exp(1j * np.diff(s.poses[:, 2]))))
+    assert np.median(step) > 0.25
+    assert ((step >= 0.28) | (dth >= math.radians(24))).mean() > 0.95
+    # the kept scans are scans of the full run (same poses, same order)
+    idx = [int(np.flatnonzero((every.poses == p).all(axis=1))[0]) for p in s.poses[:50]]
+    assert idx == sorted(idx)

@@ -9,7 +9,7 @@ Public API (see ``docs/simulator.md``):
   by the caller with :mod:`placelab.io`, or :class:`OccupancyGrid` / :class:`LabelGrid`);
 * :class:`LaserConfig`, :data:`LASER_PRESETS` - the sensor model;
 * :class:`Realism` - domain randomisation (clutter, people, doors, glass, sensor effects,
-  robot motion), on by default, each part switchable;
+  robot motion), on by default (but keyframes), each part switchable;
 * :func:`generate_building`, :func:`scan_world`, :func:`drive` - the steps, for custom use;
 * :func:`plot_building` - a PNG of a building with its runs coloured by class.
 """

@@ -1,8 +1,9 @@
 """Domain randomisation: what makes simulated scans look like a real robot's.
 
 :class:`Realism` is a set of switches (one per part, for ablations) and their parameters.
-``Realism()`` (every part on) is the default of :func:`~placelab.sim.simulate_suite`,
-:func:`~placelab.sim.simulate_building` and :func:`~placelab.sim.simulate_map`;
+``Realism()`` (every part on but ``keyframes``) is the default of
+:func:`~placelab.sim.simulate_suite`, :func:`~placelab.sim.simulate_building` and
+:func:`~placelab.sim.simulate_map`; ``Realism.all()`` switches on every part;
 ``Realism.none()`` gives the clean simulator of before, bit for bit; ``Realism().without("people",
 "clutter")`` switches parts off.
 
@@ -14,9 +15,11 @@ Parts, in the order they act on a run:
 * ``motion``: turns on the spot (a quarter to a full turn at 0.6 rad/s) and pauses (1-4 s,
   the pose jittering by a few mm) where the robot enters a new place and now and then on the
   way, as a driven robot does;
-* ``keyframes``: runs logged as most real logs are: of the 16 in ../shared, 11 keep a scan
-  about every 1 m or 20-30 degrees of turn (the Radish "corrected" logs; Intel 0.67 m), the
-  others every 0.1-0.4 m; per run either every scan or such keyframes;
+* ``keyframes`` (off by default): runs logged as most real logs are: of the 16 in ../shared,
+  11 keep a scan about every 1 m or 20-30 degrees of turn (the Radish "corrected" logs; Intel
+  0.67 m), the others every 0.1-0.4 m; per run either every scan or such keyframes. Measured
+  off by default: it halves the training scans, left the domain score unchanged (Intel 0.952
+  without vs 0.959 with, FR79 0.990 both) and cost 3.4 F-bar points on the Intel labels;
 * ``people``: persons walking the robot's route ahead of or behind it, each seen as two legs
   (circles of 5-7 cm radius, 10-30 cm apart, swinging with the stride);
 * ``clutter``: per run, office things the floor plan does not have, placed where the robot's
@@ -109,7 +112,7 @@ class Realism:
 
     geometry: bool = True
     motion: bool = True
-    keyframes: bool = True
+    keyframes: bool = False
     people: bool = True
     clutter: bool = True
     doors: bool = True
@@ -177,6 +180,12 @@ class Realism:
                 f"realism: expected far_end > far_start, got far_start={self.far_start!r}, "
                 f"far_end={self.far_end!r}"
             )
+
+    @classmethod
+    def all(cls) -> Realism:
+        """Every part on (the default has ``keyframes`` off)."""
+        on: dict[str, Any] = dict.fromkeys(PARTS, True)
+        return cls(**on)
 
     @classmethod
     def none(cls) -> Realism:
