@@ -104,7 +104,7 @@ def main() -> None:
                 cap_s = "-" if cap is None else f"{cap:g}"
                 print(f"| {log.name} | {len(real)} | {lay.n_beams} | {cap_s} | {pol} | "
                       f"{g.auc:.3f} | {top} |", flush=True)  # fmt: skip
-                rows.append({"log": log.name, "cap": cap, "invalid": pol, "n_real": len(real),
+                rows.append({"log": log.name, "cap": cap, "invalid": pol, "scans": len(real),
                              **g.to_dict()})  # fmt: skip
     if len(rows) > 1:
         print("\nmean AUC over the logs per range handling:")
