@@ -11,8 +11,9 @@ doorway; 0.05 m/pixel as the ipa code assumes) and prints, per map and pooled:
 * doors: the longer side of the minimum-area rectangle of each doorway component (the opening
   width; the shorter side is how deep the labeller drew it).
 
-The simulator's realism part ``geometry`` draws corridor widths, room widths/depths and door
-widths from these measurements (see ``placelab.sim.rooms.FITTED``).
+The simulator's realism part ``geometry`` draws corridor and door widths from these
+measurements (``FITTED_CORRIDOR_WIDTH``, ``FITTED_DOOR_WIDTH`` in ``placelab.sim.buildings``);
+the procedural room sizes already span the measured ones (docs/simulator.md).
 """
 
 from __future__ import annotations
