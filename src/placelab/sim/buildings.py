@@ -416,7 +416,7 @@ def _try_piece(
     best = max(parts, key=lambda g: g.area) if parts else None
     if best is None or best.area < 0.45 * nav0.area or best.distance(Point(door_pt)) > 0.6:
         return False
-    room.furniture.append(foot)
+    room.furniture.append(foot)  # type: ignore[arg-type]  # a union of polygons
     plan.solid.extend(solid)
     plan.blocks.extend(block)
     plan.legs.extend(legs)
@@ -581,7 +581,7 @@ def generate_building(
     solid = shapely.unary_union(plan.solid) if plan.solid else Polygon()
     blocks = shapely.unary_union(plan.blocks) if plan.blocks else Polygon()
     free_space = interior.difference(solid).difference(blocks)
-    outline = _segments_of(shapely.Polygon(interior.exterior))
+    outline = _segments_of(shapely.Polygon(interior.exterior))  # type: ignore[attr-defined]
     inner_rings = _segments_of(interior)[len(outline) :]
     outline_cast, n_windows = _windows(outline, rng, REAL_WINDOW_P if glass else WINDOW_P)
     walls_all = np.array(outline + inner_rings + _segments_of(solid), dtype=np.float64)

@@ -168,7 +168,7 @@ def grid_world(
     hh, ww = -(-h // f), -(-w // f)
     padded = np.ones((hh * f, ww * f), dtype=bool)
     padded[:h, :w] = blocked
-    nav_blocked = padded.reshape(hh, f, ww, f).any(axis=(1, 3))
+    nav_blocked = np.asarray(padded.reshape(hh, f, ww, f).any(axis=(1, 3)), dtype=bool)
     nav = make_navgrid(~nav_blocked, (occ.origin[0], occ.origin[1]), res * f)
     if not nav.free.any():
         raise SimError(f"map {occ.source!r}: no free cell at {res * f:.3g} m resolution")
