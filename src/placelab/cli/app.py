@@ -18,6 +18,7 @@ from placelab.cli import (
     demo_cmd,
     evaluate_cmd,
     features_cmd,
+    gap_cmd,
     info_cmd,
     map_cmd,
     score_cmd,
@@ -60,6 +61,7 @@ app.command("train", epilog=train_cmd.EPILOG)(train_cmd.train)
 app.command("classify", epilog=classify_cmd.EPILOG)(classify_cmd.classify)
 app.command("score", epilog=score_cmd.EPILOG)(score_cmd.score)
 app.command("map", epilog=map_cmd.EPILOG)(map_cmd.map_)
+app.command("gap", epilog=gap_cmd.EPILOG)(gap_cmd.gap)
 
 
 def main(argv: list[str] | None = None) -> int:

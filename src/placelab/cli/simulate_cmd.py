@@ -17,8 +17,12 @@ from placelab.cli._inputs import ClassesOpt, MapClassOpt, choose_classes
 from placelab.io import (
     LabelFileKind,
     label_file_kind,
+    label_map_from_polygons,
     parse_label_values,
+    read_label_map,
+    read_label_polygons,
     read_label_values,
+    read_occupancy_map,
     write_scanset,
 )
 from placelab.scan import ScanSet
@@ -265,18 +269,20 @@ def simulate(
             raise typer.BadParameter(
                 "--map needs --labels (label image) and --values (value -> class)"
             )
-        s = simulate_map(
-            map_path,
-            labels,
-            _values(values, polygons=label_file_kind(labels) is LabelFileKind.POLYGONS),
-            seed=seed,
-            n_runs=runs,
-            laser=las,
-            scale=scale,
-            resolution=resolution,
-            origin=_origin(origin),
-            unknown="error" if unknown_labels is UnknownLabels.error else "unlabeled",
-        )
+        polygons = label_file_kind(labels) is LabelFileKind.POLYGONS
+        vals = _values(values, polygons=polygons)
+        occ = read_occupancy_map(map_path, resolution=resolution, origin=_origin(origin))
+        if polygons:  # labelled polygons (COLD labels.json) rasterised on the map's grid
+            regions = read_label_polygons(labels)
+            lab = label_map_from_polygons(
+                regions, {str(k): v for k, v in vals.items()}, like=occ, source=str(labels)
+            )
+        else:
+            lab = read_label_map(
+                labels, vals, like=occ,
+                unknown="error" if unknown_labels is UnknownLabels.error else "unlabeled",
+            )  # fmt: skip
+        s = simulate_map(occ, lab, seed=seed, n_runs=runs, laser=las, scale=scale)
         sets = {str(s.meta["building"]): s}
     elif building is not None:
         s = simulate_building(building, seed=seed, n_runs=runs, laser=las, scale=scale, size=size)

@@ -5,8 +5,11 @@ Public API (see ``docs/simulator.md``):
 * :func:`simulate_suite` - the named benchmark suites (``fr-synthetic``: three FR-like
   buildings; ``cold-synthetic``: two COLD-like nine-class buildings), building -> ScanSet;
 * :func:`simulate_building` - one procedural building of a style;
-* :func:`simulate_map` - runs through a real occupancy map with a label image;
+* :func:`simulate_map` - runs through a real occupancy map with a label grid (records read
+  by the caller with :mod:`placelab.io`, or :class:`OccupancyGrid` / :class:`LabelGrid`);
 * :class:`LaserConfig`, :data:`LASER_PRESETS` - the sensor model;
+* :class:`Realism` - domain randomisation (clutter, people, doors, glass, sensor effects,
+  robot motion), on by default (but keyframes), each part switchable;
 * :func:`generate_building`, :func:`scan_world`, :func:`drive` - the steps, for custom use;
 * :func:`plot_building` - a PNG of a building with its runs coloured by class.
 """
@@ -20,8 +23,16 @@ from placelab.sim.kinect import generate_scene as generate_scene
 from placelab.sim.kinect import render_frames as render_frames
 from placelab.sim.kinect import simulate_rgbd as simulate_rgbd
 from placelab.sim.laser import LASER_PRESETS, LaserConfig, laser_preset
-from placelab.sim.mapworld import grid_world
+from placelab.sim.mapworld import (
+    LabelGrid,
+    LabelGridLike,
+    OccupancyGrid,
+    OccupancyGridLike,
+    grid_world,
+)
 from placelab.sim.plot import plot_building
+from placelab.sim.realism import PARTS as REALISM_PARTS
+from placelab.sim.realism import Realism
 from placelab.sim.rooms import COLD_KINDS, FR_KINDS, STYLES, BuildingStyle, RoomKind, get_style
 from placelab.sim.simulate import (
     SUITES,
@@ -37,13 +48,19 @@ __all__ = [
     "COLD_KINDS",
     "FR_KINDS",
     "LASER_PRESETS",
+    "REALISM_PARTS",
     "STYLES",
     "SUITES",
     "BuildingStyle",
     "DriveConfig",
     "GridWorld",
+    "LabelGrid",
+    "LabelGridLike",
     "LaserConfig",
+    "OccupancyGrid",
+    "OccupancyGridLike",
     "PolygonWorld",
+    "Realism",
     "RoomKind",
     "SimError",
     "World",

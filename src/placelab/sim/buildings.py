@@ -31,6 +31,14 @@ from placelab.sim.world import NavGrid, Place, PolygonWorld, Region, make_navgri
 WALL = 0.15  #: wall thickness (m)
 DOOR_LEAF_P = 0.85  #: probability that a door's open leaf stands in the room
 WINDOW_P = 0.25  #: probability that a long outer wall has a window (transparent to the laser)
+#: realism ``geometry``: door widths (m) and corridor widths (m) measured on the human-labelled
+#: ipa maps of FR52, FR101 and the Intel lab (benchmarks/measure_maps.py): doorway components
+#: 1.07 / 1.22 / 1.70 m (p10 / median / p90), corridors 1.2-3.4 m (p10-p90 without FR101's
+#: hall-like wide areas)
+FITTED_DOOR_WIDTH = (1.0, 1.5)
+FITTED_CORRIDOR_WIDTH = (1.3, 3.2)
+REAL_WINDOW_P = 0.5  #: the same with the realism part ``glass`` (real offices have many)
+REAL_LEAF_DEG = 85.0  #: door leaves up to this far from perpendicular (realism ``doors``)
 DOORWAY_DEPTH = 0.5  #: doorway region reaches this far from the opening on either side (m)
 ROBOT_RADIUS = 0.25  #: the planner keeps this clearance from obstacles (m)
 NAV_RES = 0.1  #: planning grid resolution (m)
@@ -235,7 +243,14 @@ def _place_rooms(
         )
 
 
-def _add_door(plan: _Plan, room: _Room, style: BuildingStyle, rng: np.random.Generator) -> None:
+def _add_door(
+    plan: _Plan,
+    room: _Room,
+    style: BuildingStyle,
+    rng: np.random.Generator,
+    max_leaf_deg: float = 25.0,
+    door_width: tuple[float, float] | None = None,
+) -> None:
     sp, s = room.spine, room.side
     e = sp.width / 2 + WALL
     inner = room.u1 - room.u0
@@ -243,7 +258,7 @@ def _add_door(plan: _Plan, room: _Room, style: BuildingStyle, rng: np.random.Gen
         wd = max(inner - 0.6, min(1.5, inner - 0.2))
         c = 0.5 * (room.u0 + room.u1)
     else:
-        wd = min(_u(rng, room.kind.door), inner - 0.6)
+        wd = min(_u(rng, door_width or room.kind.door), inner - 0.6)
         c = _u(rng, (room.u0 + 0.3 + wd / 2, room.u1 - 0.3 - wd / 2))
     room.door_u, room.door_w = c, wd
     v_in, v_out = s * (sp.width / 2 - 0.01), s * (e + 0.01)
@@ -259,7 +274,7 @@ def _add_door(plan: _Plan, room: _Room, style: BuildingStyle, rng: np.random.Gen
         # perpendicular to the wall and never into the opening
         side = 1.0 if rng.random() < 0.5 else -1.0
         hinge = np.array(sp.pt(c + side * wd / 2, s * (e + 0.02)))
-        phi = math.radians(_u(rng, (0.0, 25.0)))
+        phi = math.radians(_u(rng, (0.0, max_leaf_deg)))
         into = s * sp.n * math.cos(phi) + side * sp.d * math.sin(phi)
         mid = hinge + into * (wd / 2) + side * sp.d * 0.03
         leaf = _rect(
@@ -401,7 +416,7 @@ def _try_piece(
     best = max(parts, key=lambda g: g.area) if parts else None
     if best is None or best.area < 0.45 * nav0.area or best.distance(Point(door_pt)) > 0.6:
         return False
-    room.furniture.append(foot)
+    room.furniture.append(foot)  # type: ignore[arg-type]  # a union of polygons
     plan.solid.extend(solid)
     plan.blocks.extend(block)
     plan.legs.extend(legs)
@@ -447,7 +462,7 @@ def _corridor_clutter(plan: _Plan, rng: np.random.Generator) -> None:
 
 
 # ----------------------------------------------------------------------------- assembly
-def _segments_of(geom) -> list[tuple[float, float, float, float]]:  # type: ignore[no-untyped-def]
+def _segments_of(geom) -> list[tuple[float, float, float, float]]:
     out: list[tuple[float, float, float, float]] = []
     polys = list(getattr(geom, "geoms", [geom]))
     for p in polys:
@@ -462,7 +477,9 @@ def _segments_of(geom) -> list[tuple[float, float, float, float]]:  # type: igno
 
 
 def _windows(
-    outline: list[tuple[float, float, float, float]], rng: np.random.Generator
+    outline: list[tuple[float, float, float, float]],
+    rng: np.random.Generator,
+    p_window: float = WINDOW_P,
 ) -> tuple[list[tuple[float, float, float, float]], int]:
     """The building outline as the laser sees it: some long outer walls get a window (glass
     the beams pass through, so they read max range as in real logs), 1-2.5 m wide."""
@@ -470,7 +487,7 @@ def _windows(
     n = 0
     for x0, y0, x1, y1 in outline:
         length = math.hypot(x1 - x0, y1 - y0)
-        if length < 3.0 or rng.random() >= WINDOW_P:
+        if length < 3.0 or rng.random() >= p_window:
             out.append((x0, y0, x1, y1))
             continue
         w = _u(rng, (1.0, min(2.5, length - 1.5)))
@@ -490,7 +507,14 @@ def _circle_outline(c: tuple[float, float, float], n: int = 10) -> list[list[flo
 
 
 def generate_building(
-    style: str | BuildingStyle, *, seed: int = 0, size: float = 1.0, name: str | None = None
+    style: str | BuildingStyle,
+    *,
+    seed: int = 0,
+    size: float = 1.0,
+    name: str | None = None,
+    doors: bool = True,
+    glass: bool = True,
+    geometry: bool = True,
 ) -> PolygonWorld:
     """Generate a building of ``style``, deterministically from ``seed``.
 
@@ -499,6 +523,12 @@ def generate_building(
         seed: random seed of the floor plan.
         size: scale of the corridor lengths (1 = the default, FR-like proportions).
         name: building name recorded in ``meta``.
+        doors: door leaves at any angle up to flat against the wall (``REAL_LEAF_DEG``);
+            False: within 25 deg of perpendicular (the clean simulator).
+        glass: windows in ``REAL_WINDOW_P`` of the long outer walls; False: ``WINDOW_P``.
+        geometry: corridor widths from ``FITTED_CORRIDOR_WIDTH`` (except the hall style's
+            wide main corridor) and door widths from ``FITTED_DOOR_WIDTH``, measured on the
+            real labelled maps; False: the style's own ranges.
     """
     st = get_style(style) if isinstance(style, str) else style
     if not (0.5 <= size <= 4.0):
@@ -509,6 +539,14 @@ def generate_building(
         # same random stream, so the result stays a function of the seed)
         plan = _Plan()
         plan.spines, extra = _layout(st.layout, rng, size)
+        if geometry:
+            main = plan.spines[0]
+            if st.layout != "hall":  # the hall style's main corridor is wide on purpose
+                w_old, main.width = main.width, _u(rng, FITTED_CORRIDOR_WIDTH)
+                for sp in plan.spines[1:]:  # branches start at the main corridor's edge
+                    sp.origin = sp.origin + sp.d * (main.width - w_old) / 2
+            for sp in plan.spines[1:]:
+                sp.width = _u(rng, FITTED_CORRIDOR_WIDTH)
         taken: list[Polygon] = [sp.polygon() for sp in plan.spines]
         if "hall" in extra:
             _add_hall(plan, plan.spines[0], extra["hall"], rng, st.hall_kind)
@@ -521,7 +559,14 @@ def generate_building(
             if attempt == _LAYOUT_ATTEMPTS - 1:
                 raise
     for room in plan.rooms:
-        _add_door(plan, room, st, rng)
+        _add_door(
+            plan,
+            room,
+            st,
+            rng,
+            REAL_LEAF_DEG if doors else 25.0,
+            FITTED_DOOR_WIDTH if geometry else None,
+        )
     _add_internal_doors(plan, st, rng)
     _furnish(plan, rng)
     _corridor_clutter(plan, rng)
@@ -536,9 +581,9 @@ def generate_building(
     solid = shapely.unary_union(plan.solid) if plan.solid else Polygon()
     blocks = shapely.unary_union(plan.blocks) if plan.blocks else Polygon()
     free_space = interior.difference(solid).difference(blocks)
-    outline = _segments_of(shapely.Polygon(interior.exterior))
+    outline = _segments_of(shapely.Polygon(interior.exterior))  # type: ignore[attr-defined]
     inner_rings = _segments_of(interior)[len(outline) :]
-    outline_cast, n_windows = _windows(outline, rng)
+    outline_cast, n_windows = _windows(outline, rng, REAL_WINDOW_P if glass else WINDOW_P)
     walls_all = np.array(outline + inner_rings + _segments_of(solid), dtype=np.float64)
     segments = np.array(outline_cast + inner_rings + _segments_of(solid), dtype=np.float64).reshape(
         -1, 4

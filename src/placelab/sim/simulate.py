@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,6 +20,17 @@ from placelab.scan import ScanSet
 from placelab.sim.buildings import CANONICAL_ORDER, generate_building
 from placelab.sim.errors import SimError
 from placelab.sim.laser import LaserConfig, laser_preset
+from placelab.sim.mapworld import LabelGridLike, OccupancyGridLike, grid_world
+from placelab.sim.raycast import build_index, cast_world
+from placelab.sim.realism import (
+    Realism,
+    as_realism,
+    clutter,
+    keyframes,
+    robot_motion,
+    sensor_model,
+    walking_legs,
+)
 from placelab.sim.rooms import get_style
 from placelab.sim.trajectory import DriveConfig, drive
 from placelab.sim.world import World
@@ -88,6 +99,7 @@ def scan_world(
     scale: float = 1.0,
     drive_config: DriveConfig | None = None,
     meta: Mapping[str, Any] | None = None,
+    realism: Realism | None = None,
 ) -> ScanSet:
     """Drive ``n_runs`` runs through ``world`` and scan along them.
 
@@ -98,21 +110,41 @@ def scan_world(
         n_runs: number of runs (>= 1).
         laser: a :class:`LaserConfig`, a preset name, or None (the 360-degree default).
         scale: run length factor (number of place visits).
+        realism: domain randomisation (None: :class:`Realism` with every part on;
+            ``Realism.none()``: the clean simulator).
     """
     if int(n_runs) != n_runs or n_runs < 1:
         raise SimError(f"n_runs must be a positive integer, got {n_runs!r}")
     if not (math.isfinite(scale) and scale > 0):
         raise SimError(f"scale must be > 0, got {scale!r}")
     las = _laser(laser)
+    real = as_realism(realism)
     angles = las.layout.angles
     ranges, poses, times, runs, codes = [], [], [], [], []
     t0 = 0.0
     for k in range(int(n_runs)):
         p, t = drive(world, seed=[int(seed), k, 1], scale=scale, config=drive_config)
         rng = np.random.default_rng([int(seed), k, 2])
+        # the domain randomisation draws from its own stream, so Realism.none() keeps the
+        # clean simulator's numbers bit for bit
+        rrng = np.random.default_rng([int(seed), k, 3])
+        if real.motion:
+            p, t = robot_motion(p, world, real, rrng)
+        if real.keyframes:
+            keep = keyframes(p, real, rrng)
+            p, t = p[keep], t[keep]
         dyn = _people(p, world, las, rng)
+        if real.people:
+            legs = walking_legs(p, world, real, rrng)
+            if legs is not None:
+                dyn = legs if dyn is None else np.concatenate([dyn, legs], axis=1)
         exact = world.cast(p, angles, max_range=las.max_range, dynamic=dyn)
-        ranges.append(las.apply_noise(exact, rng))
+        if real.clutter:
+            segs, circ = clutter(p, world, real, rrng)
+            if len(segs) or len(circ):
+                idx = build_index(segs, circ, cell=0.5, allow_empty=True)
+                exact = np.minimum(exact, cast_world(idx, p, angles, max_range=las.max_range))
+        ranges.append(sensor_model(exact, las, real, rng))
         poses.append(p)
         times.append(t + t0)
         t0 += float(t[-1]) + 60.0  # a minute between runs
@@ -138,6 +170,7 @@ def scan_world(
             "laser": las.to_dict(),
             "scale": float(scale),
             "n_runs": int(n_runs),
+            "realism": real.to_dict(),
         }
     )
     return ScanSet(
@@ -163,6 +196,7 @@ def simulate_building(
     scale: float = 1.0,
     size: float = 1.0,
     name: str | None = None,
+    realism: Realism | None = None,
 ) -> ScanSet:
     """Scans of ``n_runs`` runs through a procedural building.
 
@@ -175,9 +209,19 @@ def simulate_building(
         scale: run length factor (1: ~1-3k scans per run).
         size: floor plan size factor (corridor lengths).
         name: building name (default ``"<style>-<seed>"``).
+        realism: domain randomisation (None: every part on; see :class:`Realism`).
     """
     st = get_style(style)
-    world = generate_building(st, seed=seed, size=size, name=name)
+    real = as_realism(realism)
+    world = generate_building(
+        st,
+        seed=seed,
+        size=size,
+        name=name,
+        doors=real.doors,
+        glass=real.glass,
+        geometry=real.geometry,
+    )
     bname = name or f"{st.name}-{seed}"
     return scan_world(
         world,
@@ -187,6 +231,7 @@ def simulate_building(
         laser=laser,
         scale=scale,
         meta={"style": st.name},
+        realism=real,
     )
 
 
@@ -197,8 +242,12 @@ def simulate_suite(
     seed: int = 0,
     n_runs: int = 2,
     laser: LaserConfig | str | None = None,
+    realism: Realism | None = None,
 ) -> dict[str, ScanSet]:
-    """The buildings of a named suite (see :data:`SUITES`): building name -> its scans."""
+    """The buildings of a named suite (see :data:`SUITES`): building name -> its scans.
+
+    ``realism``: domain randomisation of every building (None: every part on).
+    """
     if name not in SUITES:
         raise SimError(f"unknown suite {name!r}; expected one of {sorted(SUITES)}")
     out: dict[str, ScanSet] = {}
@@ -210,60 +259,45 @@ def simulate_suite(
             laser=laser,
             scale=scale,
             name=bname,
+            realism=realism,
         )
         out[bname].meta["suite"] = name
     return out
 
 
-_POLYGON_SUFFIXES = (".json", ".yaml", ".yml")
-
-
 def simulate_map(
-    map_path: str | Path,
-    label_image: str | Path,
-    values: Mapping[Any, str | None],
+    occupancy: OccupancyGridLike,
+    labels: LabelGridLike,
     *,
     seed: int = 0,
     n_runs: int = 2,
     laser: LaserConfig | str | None = None,
     scale: float = 1.0,
-    resolution: float | None = None,
-    origin: tuple[float, float, float] | None = None,
     name: str | None = None,
-    unknown: Literal["error", "unlabeled"] = "error",
+    realism: Realism | None = None,
 ) -> ScanSet:
-    """Scans of runs through a real occupancy map with a label image or labelled polygons.
+    """Scans of runs through a real occupancy map with a label grid of the same cells.
+
+    The simulator reads no files; read them with :mod:`placelab.io` and pass the records::
+
+        from placelab.io import read_label_map, read_occupancy_map
+        occ = read_occupancy_map("Fr52_original.png", resolution=0.05)
+        lab = read_label_map("training_Fr52.png", {77: "room", 115: "corridor",
+                             179: "doorway"}, like=occ)
+        scans = simulate_map(occ, lab, laser="freiburg-front")
 
     Args:
-        map_path: ROS map_server YAML, or an occupancy image (then ``resolution`` is needed and
-            ``origin`` defaults to (0, 0, 0)).
-        label_image: image of the same size as the map (pixel value -> class via ``values``),
-            or a JSON/YAML file of labelled polygons in world coordinates (see
-            :func:`placelab.io.read_label_polygons`; ``values`` then maps polygon labels, e.g.
-            COLD codes ``CR``, ``1PO``, to classes).
-        values: pixel value (or polygon label) -> class name (None: no label).
-        resolution: m/pixel when ``map_path`` is an image (0.05 for the ipa Freiburg maps).
-        origin: world ``(x, y, yaw)`` of the map's lower-left pixel, overriding the YAML's.
-        unknown: label pixel values missing from ``values``: ``"error"`` or ``"unlabeled"``.
+        occupancy: the occupancy grid (io's ``OccupancyMap``, or :class:`OccupancyGrid` from
+            arrays); unknown cells block beams and the robot.
+        labels: per-cell classes on the same grid (io's ``LabelMap``, e.g. from a label image
+            or rasterised labelled polygons, or :class:`LabelGrid`).
+        name: building name (default: the stem of ``occupancy.source``).
+        realism: domain randomisation (None: every part on; the parts that change a floor
+            plan, ``doors`` and ``glass``, do nothing in a given map).
     """
-    from placelab.io.maps import (
-        label_map_from_polygons,
-        read_label_map,
-        read_label_polygons,
-        read_occupancy_map,
-    )
-    from placelab.sim.mapworld import grid_world
-
-    occ = read_occupancy_map(map_path, resolution=resolution, origin=origin)
-    if Path(label_image).suffix.lower() in _POLYGON_SUFFIXES:
-        classes = {str(k): v for k, v in values.items()}
-        labels = label_map_from_polygons(
-            read_label_polygons(label_image), classes, like=occ, source=str(label_image)
-        )
-    else:
-        labels = read_label_map(label_image, values, like=occ, unknown=unknown)
-    world = grid_world(occ, labels)
-    bname = name or Path(map_path).stem
+    world = grid_world(occupancy, labels)
+    src = str(occupancy.source or "map")
+    bname = name or Path(src).stem
     return scan_world(
         world,
         name=bname,
@@ -271,5 +305,6 @@ def simulate_map(
         n_runs=n_runs,
         laser=laser,
         scale=scale,
-        meta={"style": "map", "map": str(map_path), "label_image": str(label_image)},
+        meta={"style": "map", "map": src, "label_image": str(labels.source)},
+        realism=realism,
     )
