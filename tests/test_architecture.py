@@ -81,13 +81,6 @@ class Violation(NamedTuple):
 
 #: Known violations, each removed by open work on issue 9. (importing module, target, rule).
 KNOWN_VIOLATIONS: dict[tuple[str, str, str], str] = {
-    # sim reads map files through io; issue 9 moves the file reading to the callers.
-    ("placelab.sim.mapworld", "placelab.io.maps", "layer"): "sim -> io (maps)",
-    ("placelab.sim.mapworld", "placelab.io.maps", "via-init"): "sim -> io (maps)",
-    ("placelab.sim.simulate", "placelab.io.maps", "layer"): "sim -> io (maps)",
-    ("placelab.sim.simulate", "placelab.io.maps", "via-init"): "sim -> io (maps)",
-    ("placelab.sim.world", "placelab.io", "layer"): "sim -> io (world_to_cells)",
-    ("placelab.sim.laser", "placelab.scan.errors", "via-init"): "ScanError is in scan's __init__",
     # info lists COLD sequences through a helper io does not export yet.
     ("placelab.cli.info_cmd", "placelab.io.cold", "via-init"): "find_cold_parts is not exported",
 }

@@ -20,8 +20,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from placelab.scan import BeamLayout
-from placelab.scan.errors import ScanError
+from placelab.scan import BeamLayout, ScanError
 from placelab.sim.errors import SimError
 
 
