@@ -142,8 +142,11 @@ def out_of_fold(
             raise ClassifierError(
                 f"validation fold {f + 1} ({protocol}): {model_name} failed: {exc}"
             ) from exc
-        p = proba_for(raw, np.asarray(est.classes_).astype(str), classes)
-        pred[test] = np.asarray(classes)[np.argmax(p, axis=1)]
+        if hasattr(est, "decide"):  # the model's own rule (the learned DBMM's offsets)
+            pred[test] = np.asarray(est.decide(np.asarray(raw))).astype(str)
+        else:
+            p = proba_for(raw, np.asarray(est.classes_).astype(str), classes)
+            pred[test] = np.asarray(classes)[np.argmax(p, axis=1)]
     sel = folds >= 0
     return Validation.from_predictions(
         protocol, names[sel].tolist(), pred[sel].astype(str).tolist(), classes
