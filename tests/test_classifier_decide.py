@@ -53,3 +53,24 @@ def test_the_csv_keeps_the_decisions(
     path = preds.write_csv(tmp_path / "p.csv")
     back = ScanPredictions.read_csv(path)
     assert back.labels.tolist() == preds.labels.tolist()
+
+
+def test_validation_of_the_learned_dbmm_reuses_its_own_out_of_fold_decisions(
+    building: ScanSet, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """No refit per fold: the learned DBMM decided every training scan out of fold already."""
+    from placelab.classifier import core
+
+    def no_refit(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the model was refitted per fold")
+
+    monkeypatch.setattr(core, "out_of_fold", no_refit)
+    train = building.by_run(building.run_names[0])
+    clf = PlaceClassifier("dbmm-learned", params={"cv": 2}, random_state=0)
+    clf.fit(train, validate=True)
+    v = clf.metadata.validation
+    assert v is not None and "out-of-fold" in v.protocol and "optimistic" in v.protocol
+    est = clf.estimator_
+    scored = np.asarray(est.oof_scored_)
+    assert v.n == int(scored.sum())
+    assert v.f_bar == pytest.approx(est.oof_scores_["fbar_offsets"], abs=1e-6)

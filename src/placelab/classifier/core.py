@@ -107,6 +107,21 @@ def validation_folds(runs: ArrayLike, labelled: ArrayLike) -> tuple[NDArray[np.i
     return folds, "one run: 3 contiguous blocks of its scans, each held out in turn"
 
 
+def _own_out_of_fold(est: Any, y: NDArray[np.str_]) -> Validation | None:
+    """The validation score from the out-of-fold decisions an estimator made while fitting
+    (the learned DBMM's ``oof_decisions_`` over its own folds), or None when it has none."""
+    dec = getattr(est, "oof_decisions_", None)
+    if dec is None or len(dec) != len(y):
+        return None
+    scored = np.asarray(getattr(est, "oof_scored_", np.ones(len(y), dtype=bool)), dtype=bool)
+    classes = [str(c) for c in np.asarray(est.classes_).tolist()]
+    pred = np.asarray(classes, dtype=str)[np.asarray(dec)]
+    return Validation.from_predictions(
+        str(getattr(est, "oof_protocol_", "the model's own out-of-fold splits")),
+        y[scored].astype(str).tolist(), pred[scored].tolist(), classes,
+    )  # fmt: skip
+
+
 def out_of_fold(
     make_estimator: Any,
     X: NDArray[np.float64],
@@ -334,7 +349,9 @@ class PlaceClassifier:
         note = ""
         if validate:
             try:
-                v = out_of_fold(self._make_estimator, X, names, np.asarray(scans.runs), keep)
+                v = _own_out_of_fold(est, names[keep])
+                if v is None:  # refit per fold (the estimator has no out-of-fold decisions)
+                    v = out_of_fold(self._make_estimator, X, names, np.asarray(scans.runs), keep)
                 info = replace(info, validation=v)
             except ClassifierError as exc:  # the model itself is fine: say why there is no score
                 note = f"out-of-fold score not computed: {exc}"

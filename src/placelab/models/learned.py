@@ -469,6 +469,18 @@ class LearnedDBMMClassifier(ForwardFilterModel):
             self.offsets_ = fbar_offsets(post[ok], y_ok)
         else:
             self.offsets_ = np.zeros(k)
+        # What the model decides for each training row out of fold: a validation score for
+        # free (PlaceClassifier.fit uses it instead of refitting the whole model per fold)
+        self.oof_decisions_ = np.argmax(
+            np.log(np.maximum(post, 1e-300)) + self.offsets_, axis=1
+        ).astype(np.int64)
+        self.oof_scored_ = ok
+        self.oof_protocol_ = (
+            f"the model's own {len(splits)} out-of-fold splits "
+            f"({'by run' if len(np.unique(codes)) >= 2 else 'segments of the one run'}); "
+            f"weights, transitions and offsets are fitted on these same predictions, so the "
+            f"score is slightly optimistic"
+        )
         logp = np.log(np.maximum(post[ok], 1e-300))
         self.oof_scores_ = {
             "mixture_logloss": nll(m_oof),
