@@ -107,6 +107,24 @@ def validation_folds(runs: ArrayLike, labelled: ArrayLike) -> tuple[NDArray[np.i
     return folds, "one run: 3 contiguous blocks of its scans, each held out in turn"
 
 
+def _fit_estimator(
+    est: Any,
+    X: NDArray[np.float64],
+    y: NDArray[np.str_],
+    segments: NDArray[Any],
+    runs: NDArray[Any],
+) -> None:
+    """Fit with the runs cut at unlabelled gaps (``segments``: no transition bridges one);
+    an estimator that builds out-of-fold splits over drives (``drives``) keeps each input run
+    together there."""
+    if not _takes_runs(est.fit):
+        est.fit(X, y)
+    elif "drives" in inspect.signature(est.fit).parameters:
+        est.fit(X, y, runs=segments, drives=runs)
+    else:
+        est.fit(X, y, runs=segments)
+
+
 def _own_out_of_fold(est: Any, y: NDArray[np.str_]) -> Validation | None:
     """The validation score from the out-of-fold decisions an estimator made while fitting
     (the learned DBMM's ``oof_decisions_`` over its own folds), or None when it has none."""
@@ -147,10 +165,7 @@ def out_of_fold(
         seg_train = labelled_segments(runs, train)[train]
         seg_test = labelled_segments(runs, test)[test]
         try:
-            if _takes_runs(est.fit):
-                est.fit(X[train], names[train], runs=seg_train)
-            else:
-                est.fit(X[train], names[train])
+            _fit_estimator(est, X[train], names[train], seg_train, np.asarray(runs)[train])
             fn = est.predict_proba
             raw = fn(X[test], runs=seg_test) if _takes_runs(fn) else fn(X[test])
         except ValueError as exc:
@@ -323,10 +338,7 @@ class PlaceClassifier:
         est, model_name = self._make_estimator()
         X = self._features(scans, features)
         segments = labelled_segments(scans.runs, keep)
-        if _takes_runs(est.fit):
-            est.fit(X[keep], names[keep], runs=segments[keep])
-        else:
-            est.fit(X[keep], names[keep])
+        _fit_estimator(est, X[keep], names[keep], segments[keep], np.asarray(scans.runs)[keep])
         cols = [str(c) for c in np.asarray(est.classes_).tolist()]
         if set(cols) != set(present):
             raise ClassifierError(

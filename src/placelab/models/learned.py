@@ -343,9 +343,17 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         return splits, groups
 
     # ---- fitting ---------------------------------------------------------------------------
-    def fit(self, X: np.ndarray, y: np.ndarray, runs: object = None) -> LearnedDBMMClassifier:
+    def fit(
+        self, X: np.ndarray, y: np.ndarray, runs: object = None, drives: object = None
+    ) -> LearnedDBMMClassifier:
         """Fit on X (M, F), labels y (M,) and the run of each row ``runs`` (M,) (None: one run
-        in row order). Each base classifier is fitted once per fold and once on all rows."""
+        in row order). Each base classifier is fitted once per fold and once on all rows.
+
+        ``drives`` (M,): what the out-of-fold split keeps together, when it is not the runs:
+        a drive cut into runs at unlabelled stretches (``PlaceClassifier`` cuts at them, so
+        that no transition bridges a gap) is still one drive, and holding out whole pieces
+        of it (a room visited once) would leave classes out of a fold's training part. The
+        filter over held-out rows still restarts at every run."""
         self._check_params()
         specs = self._check_estimators()
         X, y = check_data(self, X, y)
@@ -357,7 +365,12 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         y_idx = np.searchsorted(self.classes_, y)
         codes = run_codes(runs, X.shape[0])
         idx = [resolve_subset(subset, X.shape[1]) for _, _, subset in specs]
-        splits, groups = self._folds(X, y, codes)
+        if drives is None:
+            splits, pseudo = self._folds(X, y, codes)
+        else:
+            splits, pseudo = self._folds(X, y, run_codes(drives, X.shape[0]))
+            # held-out rows are filtered as runs: restart at fold pieces and at runs alike
+            pseudo = pseudo * (int(codes.max()) + 1) + codes
         parallel = Parallel(n_jobs=self.n_jobs)
         full = [
             delayed(_fit_one)(est, X[:, ix], y) for (_, est, _), ix in zip(specs, idx, strict=True)
@@ -385,7 +398,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         counts = np.bincount(y_idx, minlength=k)
         self.class_prior_ = counts / counts.sum()
         self.startprob_ = self.class_prior_.copy()
-        self._learn(oof, y_idx, codes, splits, groups)
+        self._learn(oof, y_idx, codes, splits, pseudo)
         return self
 
     def _learn(
