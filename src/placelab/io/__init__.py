@@ -8,7 +8,21 @@ from placelab.io.carmen import (
     iter_carmen_chunks,
     read_carmen,
 )
-from placelab.io.cold import COLD_COARSE, COLD_PLACES, read_cold
+from placelab.io.cold import (
+    COLD_COARSE,
+    COLD_NINE,
+    COLD_PLACES,
+    NINE_CLASS_TITLES,
+    NINE_CLASSES,
+    SAARBRUECKEN_FAMILIES,
+    ColdNodes,
+    ColdSequence,
+    ColdSequenceInfo,
+    describe_cold_folder,
+    parse_sequence_name,
+    read_cold,
+    read_cold_nodes,
+)
 from placelab.io.errors import InputError
 from placelab.io.labels import (
     UNLABELED_NAMES,
@@ -39,13 +53,20 @@ from placelab.io.scanset import SCANSET_FORMAT_VERSION, read_scanset, write_scan
 
 __all__ = [
     "COLD_COARSE",
+    "COLD_NINE",
     "COLD_PLACES",
     "DEFAULT_LAYOUTS",
     "DEFAULT_RANGE_MAX",
     "FORMATS",
     "MAX_LINE_BYTES",
+    "NINE_CLASSES",
+    "NINE_CLASS_TITLES",
+    "SAARBRUECKEN_FAMILIES",
     "SCANSET_FORMAT_VERSION",
     "UNLABELED_NAMES",
+    "ColdNodes",
+    "ColdSequence",
+    "ColdSequenceInfo",
     "InputError",
     "LabelFileKind",
     "LabelMap",
@@ -55,6 +76,7 @@ __all__ = [
     "apply_label_rows",
     "atomic_write",
     "check_output_path",
+    "describe_cold_folder",
     "detect_format",
     "iter_carmen_chunks",
     "iter_scans",
@@ -63,8 +85,10 @@ __all__ = [
     "labels_from_map",
     "list_topics",
     "parse_label_values",
+    "parse_sequence_name",
     "read_carmen",
     "read_cold",
+    "read_cold_nodes",
     "read_label_map",
     "read_label_polygons",
     "read_label_rows",

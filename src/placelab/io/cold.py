@@ -15,15 +15,27 @@ Place-label files (one label per line, ``#`` lines are comments), told apart lin
 
 A code may also be a room id ``<floor>-<CODE>-<n>`` (as in ``rooms.dat``/``labels.json``).
 Codes become class names through :data:`COLD_COARSE` (``classes="coarse"``, default: the
-corridor/room/doorway classes of the simulated suites) or :data:`COLD_PLACES`
-(``classes="fine"``: one class per COLD category). ``UN`` (unknown) and ``OC`` (occluded)
-are unlabeled. An unknown code is a bad line.
+corridor/room/doorway classes of the simulated suites), :data:`COLD_PLACES`
+(``classes="fine"``: one class per COLD category) or :data:`COLD_NINE` (``classes="nine"``:
+the nine COLD-Saarbruecken classes of the DBMM paper, the names of the simulator's ``cold``
+style; doorways, stairs and every other code are unlabeled and counted in
+``meta["label_codes"]``). ``UN`` (unknown) and ``OC`` (occluded) are always unlabeled. An
+unknown code is a bad line.
+
+The layout COLD ships (coldb.org, COLD-Meta): one folder per sequence, named
+``<family>_<condition><k>`` (Saarbruecken ``seq1_cloudy1`` ... ``seq4_sunny3``; Freiburg and
+Stockholm ``floor4_cloudy_a1``), holding ``data.bag`` (the sequence as a ROS bag) and the
+annotations; the COLD-Meta annotations by timestamp are ``labels.dat`` (``timestamp room-id``
+or ``id timestamp room-id`` lines are read). :func:`parse_sequence_name` decodes a folder name
+(condition, run number, and for Saarbruecken the building portion and path), and
+:func:`describe_cold_folder` lists the sequences of a folder from their label files only.
 """
 
 from __future__ import annotations
 
 import re
 from collections import Counter
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -44,7 +56,7 @@ COLD_PLACES: dict[str, str | None] = {
     "PRO": "professor_office",
     "LO": "large_office",
     "TR": "terminal_room",
-    "RL": "robot_lab",
+    "RL": "robotics_lab",
     "LAB": "lab",
     "CF": "conference_room",
     "MR": "meeting_room",
@@ -78,7 +90,212 @@ COLD_COARSE: dict[str, str | None] = {
     for code, name in COLD_PLACES.items()
 }
 
-_LABEL_NAMES = ("nodes.dat", "places.lst", "labels.txt", "place_labels.txt", "labels.csv")
+#: COLD codes -> the nine classes of COLD-Saarbruecken (``classes="nine"``), in the order of
+#: :data:`NINE_CLASSES`; PT and PA are both the printer area; every other code is unlabeled.
+COLD_NINE: dict[str, str | None] = {
+    code: None for code in COLD_PLACES
+} | {
+    "CR": "corridor",
+    "TR": "terminal_room",
+    "RL": "robotics_lab",
+    "1PO": "one_person_office",
+    "2PO": "two_person_office",
+    "CF": "conference_room",
+    "PT": "printer_area",
+    "PA": "printer_area",
+    "KT": "kitchen",
+    "BA": "bathroom",
+}
+#: The nine classes, in the order of the DBMM paper's COLD figures.
+NINE_CLASSES: tuple[str, ...] = (
+    "corridor",
+    "terminal_room",
+    "robotics_lab",
+    "one_person_office",
+    "two_person_office",
+    "conference_room",
+    "printer_area",
+    "kitchen",
+    "bathroom",
+)
+#: Display names of the nine classes (as the paper writes them).
+NINE_CLASS_TITLES: dict[str, str] = dict(
+    zip(
+        NINE_CLASSES,
+        (
+            "Corridor",
+            "Terminal room",
+            "Robotic lab",
+            "1-person office",
+            "2-persons office",
+            "Conference room",
+            "Printer area",
+            "Kitchen",
+            "Bath room",
+        ),
+        strict=True,
+    )
+)
+_TABLES: dict[str, dict[str, str | None]] = {
+    "coarse": COLD_COARSE,
+    "fine": COLD_PLACES,
+    "nine": COLD_NINE,
+}
+#: COLD-Saarbruecken sequence families: ``seqN`` -> (building portion, path). Portion A has
+#: no Sunny sequences (COLD technical report, Ullah et al. 2007).
+SAARBRUECKEN_FAMILIES: dict[str, tuple[str, str]] = {
+    "seq1": ("A", "standard"),
+    "seq2": ("A", "extended"),
+    "seq3": ("B", "standard"),
+    "seq4": ("B", "extended"),
+}
+CONDITIONS = ("cloudy", "night", "sunny")
+_SEQ_NAME = re.compile(r"^(?P<family>[A-Za-z0-9]+)_(?P<cond>cloudy|night|sunny)_?(?P<rest>.*)$")
+
+
+@dataclass(frozen=True)
+class ColdSequence:
+    """What a COLD sequence name says: ``seq1_cloudy1`` = family ``seq1``, condition
+    ``cloudy``, run 1; for Saarbruecken families also ``portion`` (A/B) and ``path``
+    (standard/extended); ``None`` where the name does not tell."""
+
+    name: str
+    family: str
+    condition: str
+    index: int | None
+    portion: str | None = None
+    path: str | None = None
+
+
+def parse_sequence_name(name: str) -> ColdSequence | None:
+    """Decode a COLD sequence folder name; None when it is not one (see the module doc)."""
+    m = _SEQ_NAME.match(name)
+    if m is None:
+        return None
+    family, rest = m.group("family"), m.group("rest")
+    digits = re.search(r"(\d+)$", rest)
+    portion, path = SAARBRUECKEN_FAMILIES.get(family, (None, None))
+    if portion is None and re.match(r"^[ab]", rest):  # Freiburg/Stockholm: <floor>_<cond>_<a|b>N
+        path = {"a": "standard", "b": "extended"}[rest[0]]
+    return ColdSequence(
+        name,
+        family,
+        m.group("cond"),
+        int(digits.group(1)) if digits else None,
+        portion,
+        path,
+    )
+
+
+@dataclass(frozen=True)
+class ColdNodes:
+    """A GraphSPN ``nodes.dat``: ``K`` nodes in time order.
+
+    Attributes:
+        ids: ``(K,)`` node ids; xy: ``(K, 2)`` node pose (m, map frame); codes: ``(K,)`` COLD
+        place codes; times: ``(K,)`` Unix time (s) of the node's virtual scan.
+    """
+
+    ids: np.ndarray
+    xy: np.ndarray
+    codes: list[str]
+    times: np.ndarray
+    source: str = ""
+
+
+def read_cold_nodes(path: str | Path) -> ColdNodes:
+    """The nodes of a GraphSPN ``nodes.dat`` sorted by time (the order the robot saw them)."""
+    rows: list[tuple[int, float, float, str, float]] = []
+    for lineno, text in open_text_lines(path):
+        parts = text.split()
+        if not parts or parts[0].startswith("#"):
+            continue
+        if len(parts) < 10:
+            raise InputError(
+                f"{len(parts)} fields; expected at least 10 (id placeholder x y c4 c5 "
+                "anchor_x anchor_y CODE timestamp ...)",
+                path=path,
+                line=lineno,
+            )
+        try:
+            rows.append(
+                (int(parts[0]), float(parts[2]), float(parts[3]), _code(parts[8]), float(parts[9]))
+            )
+        except ValueError as exc:
+            raise InputError(f"bad number: {exc}", path=path, line=lineno) from None
+    if not rows:
+        raise InputError("no nodes", path=path)
+    rows.sort(key=lambda r: r[4])
+    return ColdNodes(
+        ids=np.array([r[0] for r in rows], dtype=np.int64),
+        xy=np.array([(r[1], r[2]) for r in rows], dtype=np.float64),
+        codes=[r[3] for r in rows],
+        times=np.array([r[4] for r in rows], dtype=np.float64),
+        source=str(path),
+    )
+
+
+@dataclass
+class ColdSequenceInfo:
+    """One sequence of a COLD folder: its name decoded, its label file, whether a bag is
+    there, and its labels per code and per class (of ``classes``)."""
+
+    sequence: ColdSequence
+    label_file: Path
+    bag: Path | None
+    n_labels: int
+    codes: dict[str, int] = field(default_factory=dict)
+    classes: dict[str, int] = field(default_factory=dict)
+    unlabeled: int = 0
+
+
+def _label_file(folder: Path) -> Path | None:
+    labels = [folder / n for n in _LABEL_NAMES if (folder / n).is_file()]
+    labels += sorted(p for p in folder.glob("*.lst") if p not in labels)
+    return labels[0] if labels else None
+
+
+def describe_cold_folder(
+    folder: str | Path, *, classes: Literal["coarse", "fine", "nine"] = "nine"
+) -> list[ColdSequenceInfo]:
+    """The COLD sequences under ``folder`` (itself, or its sub-folders named as COLD names
+    them), each with a place-label file; empty when there is none. Reads label files only."""
+    folder = Path(folder)
+    cands = [folder] if parse_sequence_name(folder.name) else []
+    if not cands and folder.is_dir():
+        cands = sorted(p for p in folder.iterdir() if p.is_dir() and parse_sequence_name(p.name))
+    table = _TABLES[classes]
+    out: list[ColdSequenceInfo] = []
+    for d in cands:
+        seq = parse_sequence_name(d.name)
+        lab = _label_file(d)
+        if seq is None or lab is None:
+            continue
+        parts = find_cold_parts(d)
+        _t, names, meta = read_cold_labels(lab, classes=classes)
+        counts = Counter(n for n in names if n)
+        info = ColdSequenceInfo(
+            seq, lab, None if parts is None else parts[0], len(names), meta["codes"],
+            {c: counts[c] for c in sorted(counts, key=_class_order(table))},
+            sum(1 for n in names if not n),
+        )  # fmt: skip
+        out.append(info)
+    return out
+
+
+def _class_order(table: dict[str, str | None]) -> Any:
+    order = list(dict.fromkeys(v for v in table.values() if v))
+    return lambda c: order.index(c) if c in order else len(order)
+
+
+_LABEL_NAMES = (
+    "nodes.dat",
+    "labels.dat",
+    "places.lst",
+    "labels.txt",
+    "place_labels.txt",
+    "labels.csv",
+)
 _ROOM_ID = re.compile(r"^\d+-([A-Za-z0-9]+)-\d+$")
 _T_IN_NAME = re.compile(r"t(\d+(?:\.\d+)?)")
 
@@ -105,7 +322,7 @@ def _code(raw: str) -> str:
 def read_cold_labels(
     path: str | Path,
     *,
-    classes: Literal["coarse", "fine"] = "coarse",
+    classes: Literal["coarse", "fine", "nine"] = "coarse",
     skip_bad: bool = False,
 ) -> tuple[np.ndarray, list[str], dict[str, Any]]:
     """Timestamps (s) and class names ("" = unlabeled) of a COLD place-label file.
@@ -113,9 +330,9 @@ def read_cold_labels(
     Returns ``(times (K,), names (K,), meta)`` with ``meta`` holding ``codes`` (count per
     code), ``skipped`` and ``n_skipped``.
     """
-    if classes not in ("coarse", "fine"):
-        raise InputError(f"classes={classes!r}; expected 'coarse' or 'fine'", path=path)
-    table = COLD_COARSE if classes == "coarse" else COLD_PLACES
+    if classes not in _TABLES:
+        raise InputError(f"classes={classes!r}; expected one of {list(_TABLES)}", path=path)
+    table = _TABLES[classes]
     log = SkipLog(path, skip_bad=skip_bad, where="line")
     times: list[float] = []
     names: list[str] = []
@@ -161,9 +378,12 @@ def _parse_label_line(parts: list[str]) -> tuple[float, str]:
                     f"{raw_t[:40]!r} is neither a timestamp nor a COLD file name with t<unix time>"
                 ) from None
             raw_t = m.group(1)
+    elif len(parts) == 3 and parts[0].isdigit():  # COLD-Meta labels.dat: id timestamp room
+        raw_t, raw_code = parts[1], parts[2]
     else:
         raise BadRecord(
-            f"{len(parts)} fields; expected 2 (timestamp CODE) or at least 10 (nodes.dat)"
+            f"{len(parts)} fields; expected 2 (timestamp CODE), 3 (id timestamp CODE) or at "
+            "least 10 (nodes.dat)"
         )
     try:
         t = float(raw_t)
@@ -180,7 +400,7 @@ def read_cold(
     label_file: str | Path | None = None,
     topic: str | None = None,
     odom_topic: str | None = None,
-    classes: Literal["coarse", "fine"] = "coarse",
+    classes: Literal["coarse", "fine", "nine"] = "coarse",
     tolerance: float = 2.0,
     skip_bad: bool = False,
     run: str | None = None,
@@ -192,7 +412,8 @@ def read_cold(
             the bag).
         label_file: the place-label file.
         topic, odom_topic: as in :func:`~placelab.io.rosbag.read_rosbag`.
-        classes: ``"coarse"`` (corridor/room/doorway) or ``"fine"`` (one class per code).
+        classes: ``"coarse"`` (corridor/room/doorway), ``"fine"`` (one class per code) or
+            ``"nine"`` (the nine COLD-Saarbruecken classes).
         tolerance: largest time difference (s) between a scan and its label.
         skip_bad: skip bad bag messages and bad label lines instead of raising.
         run: run id (default: the sequence folder's or bag's name).
