@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from placelab.evaluation.cold import load_cold
 from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import DataSpec
 from placelab.scan import ScanSet
@@ -175,6 +176,7 @@ def load_data(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
         "scansets": load_scansets,
         "fr-maps": load_fr_maps,
         "intel-real": load_intel_real,
+        "cold": load_cold,
     }
     data = loaders[spec.source](spec, seed)
     if not data:

@@ -40,9 +40,9 @@ from typing import Any
 
 from placelab.evaluation.errors import EvaluationError
 
-DATA_SOURCES = ("fr-synthetic", "scansets", "fr-maps", "intel-real")
-PROTOCOLS = ("intra", "cross", "transfer")
-FIGURES = ("maps", "confusion", "bars", "reliability")
+DATA_SOURCES = ("fr-synthetic", "scansets", "fr-maps", "intel-real", "cold")
+PROTOCOLS = ("intra", "cross", "transfer", "cold-conditions", "cold-paths")
+FIGURES = ("maps", "confusion", "bars", "reliability", "cold-conditions", "cold-paths")
 
 
 def _check_keys(where: str, d: Mapping[str, Any], allowed: set[str]) -> None:
@@ -411,9 +411,10 @@ class Experiment:
             if scale is not None and sec.get("source", "fr-synthetic") in (
                 "fr-synthetic",
                 "fr-maps",
+                "cold",
             ):
                 sec["scale"] = float(scale) * float(sec.get("scale", 1.0))
-            if data_root is not None and sec.get("source") in ("fr-maps", "intel-real"):
+            if data_root is not None and sec.get("source") in ("fr-maps", "intel-real", "cold"):
                 sec["root"] = str(data_root)
         if paths:
             raw["data"] = {"source": "scansets", "paths": [str(p) for p in paths]}

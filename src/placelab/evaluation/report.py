@@ -32,6 +32,8 @@ import numpy as np
 
 from placelab import __version__
 from placelab.classifier import ScanPredictions
+from placelab.evaluation import cold_protocol
+from placelab.evaluation.cold_figures import cold_figures, cold_markdown
 from placelab.evaluation.metrics import CLASS_METRICS, AggregateMetrics, Stat
 from placelab.evaluation.plots import (
     plot_class_bars,
@@ -48,6 +50,7 @@ _PROTOCOL_TEXT = {
     "building B (column A->B)",
     "transfer": "transfer: train on every scan of the training data, test on every scan of the "
     "evaluation data",
+    **cold_protocol.PROTOCOL_TEXT,
 }
 
 
@@ -264,6 +267,7 @@ def _figures(
             title=f"Table {t.spec.id}: reliability of the posteriors (all splits pooled)",
         )
         out.append(("Reliability diagram", str(rel / path.name)))
+    out += cold_figures(res, t, fig_dir, rel)
     return out
 
 
@@ -423,6 +427,11 @@ def _table_entry(res: ExperimentResult, t: TableResult) -> dict[str, Any]:
         "methods": t.methods,
         "best": t.best,
         "cells": cells,
+        **(
+            {"cold": cold_protocol.cold_tables(res, t)}
+            if t.spec.protocol in cold_protocol.COLD_PROTOCOLS
+            else {}
+        ),
     }
 
 
@@ -528,6 +537,8 @@ def _experiment_markdown(res: ExperimentResult, out: Path, *, figures: bool) -> 
         weights = _weights_markdown(res, t)
         if weights:
             md += [weights, ""]
+        if t.spec.protocol in cold_protocol.COLD_PROTOCOLS:
+            md += [cold_markdown(res, t), ""]
         if figures:
             rel = Path("figures") / safe_name(exp.name)
             for caption, fig in _figures(res, t, out / rel, rel):

@@ -18,6 +18,7 @@ import numpy as np
 from joblib import Parallel, delayed
 
 from placelab.classifier import ClassifierError, PlaceClassifier, proba_for
+from placelab.evaluation import cold_protocol
 from placelab.evaluation.data import is_fixed, layout_summary, load_data
 from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import DataSpec, Experiment, MethodSpec, TableSpec
@@ -192,6 +193,13 @@ def _make_splits(
     def run_idx(s: ScanSet, sub: ScanSet) -> np.ndarray:
         return np.isin(s.runs, np.unique(sub.runs))
 
+    if table.protocol in cold_protocol.COLD_PROTOCOLS:
+        return [
+            Split(i, a, b, tr, te, feats(data[a])[run_idx(data[a], tr)],
+                  feats(data[b])[run_idx(data[b], te)])
+            for i, a, b, tr, te in cold_protocol.cold_split_parts(table.protocol, data)
+        ]  # fmt: skip
+
     if table.protocol in ("intra", "cross"):
         parts = {b: _split_runs(exp, b, s) for b, s in data.items()}
         pairs = (
@@ -246,7 +254,11 @@ def _count_units(exp: Experiment, data: Mapping[str, ScanSet]) -> int:
     units = 0
     fits: set[tuple[str, int, str]] = set()
     for t in exp.tables:
-        n_split = {"intra": nb, "cross": nb * (nb - 1), "transfer": nb}[t.protocol]
+        n_split = (
+            len(cold_protocol.cold_split_parts(t.protocol, data))
+            if t.protocol in cold_protocol.COLD_PROTOCOLS
+            else {"intra": nb, "cross": nb * (nb - 1), "transfer": nb}[t.protocol]
+        )
         keys = set(t.methods) | set(t.best_of)
         units += n_split * len(keys)
         # a split id is shared between tables of one protocol (Table IV reuses III's fits)
@@ -312,6 +324,7 @@ def run_experiment(
     the models' seeds, if any.
     """
     comp = components or Components()
+    exp = cold_protocol.available(exp)
     prog = progress or _NoProgress()
     t0 = time.perf_counter()
     predictions: dict[tuple[str, str, int], Prediction] = {}
