@@ -45,7 +45,11 @@ def info(
     laser: LaserOpt = CarmenLaser.front,
     range_max: RangeMaxOpt = None,
 ) -> None:
-    """Describe an input: scans, beams, field of view, range limits, poses, duration, topics."""
+    """Describe an input: scans, beams, field of view, range limits, poses, duration, topics.
+
+    A folder of COLD sequences (``seq1_cloudy1/`` ...) lists its sequences instead."""
+    if format is None and input.is_dir() and _print_cold_folder(input):
+        return
     fmt = format or detect_format(input)
     out.print(f"[bold]{input}[/bold]")
     if fmt in ("ros1", "ros2", "cold"):
@@ -107,3 +111,26 @@ def _print_topics(path: Path, fmt: str | None) -> None:
     out.print("  topics:")
     for name, msgtype, count in topics:
         out.print(f"    {name}  {msgtype}  ({count} messages)", markup=False)
+
+
+def _print_cold_folder(path: Path) -> bool:
+    """List the COLD sequences of a folder (name, condition, path, portion, class counts);
+    False when it holds none or is itself one sequence with its bag (read as scans)."""
+    from placelab.io import describe_cold_folder
+
+    infos = describe_cold_folder(path)
+    if not infos or (len(infos) == 1 and infos[0].sequence.name == path.name and infos[0].bag):
+        return False
+    out.print(f"[bold]{path}[/bold]")
+    out.print(f"  COLD sequences: {len(infos)} (classes: the nine COLD-Saarbruecken classes)")
+    for i in infos:
+        s = i.sequence
+        where = " ".join(x for x in (s.path, f"portion {s.portion}" if s.portion else None) if x)
+        bag = i.bag.name if i.bag else "no bag"
+        counts = ", ".join(f"{c} {n}" for c, n in i.classes.items())
+        out.print(
+            f"  {s.name}: {s.condition}, {where or 'path/portion unknown'}, {bag}, "
+            f"{i.n_labels} labels ({i.label_file.name}): {counts}; unlabeled {i.unlabeled}",
+            markup=False,
+        )
+    return True

@@ -150,7 +150,7 @@ SAARBRUECKEN_FAMILIES: dict[str, tuple[str, str]] = {
     "seq4": ("B", "extended"),
 }
 CONDITIONS = ("cloudy", "night", "sunny")
-_SEQ_NAME = re.compile(r"^(?P<family>[A-Za-z0-9]+)_(?P<cond>cloudy|night|sunny)_?(?P<rest>.*)$")
+_SEQ_NAME = re.compile(r"^(?P<family>.+?)_(?P<cond>cloudy|night|sunny)_?(?P<rest>.*)$")
 
 
 @dataclass(frozen=True)
@@ -174,9 +174,8 @@ def parse_sequence_name(name: str) -> ColdSequence | None:
         return None
     family, rest = m.group("family"), m.group("rest")
     digits = re.search(r"(\d+)$", rest)
+    # only Saarbruecken's families are decoded; other buildings' names do not say the path
     portion, path = SAARBRUECKEN_FAMILIES.get(family, (None, None))
-    if portion is None and re.match(r"^[ab]", rest):  # Freiburg/Stockholm: <floor>_<cond>_<a|b>N
-        path = {"a": "standard", "b": "extended"}[rest[0]]
     return ColdSequence(
         name,
         family,
