@@ -157,7 +157,7 @@ def _cold_tree(root: Path) -> Path:
                 _nodes_line(0, 1.0, 2.0, "KT", 202.0),
                 _nodes_line(1, 0.0, 0.0, "CR", 200.0),
                 _nodes_line(2, 0.5, 1.0, "1PO", 201.0),
-            ]  # fmt: skip
+            ]
         )
         + "\n"
     )
