@@ -99,16 +99,16 @@ def _load_family(root: Path, family: str) -> _Family:
 
     from placelab.io import (
         COLD_NINE,
+        OccupancyMap,
         label_map_from_polygons,
         read_label_polygons,
         read_occupancy_map,
     )
-    from placelab.io.maps import OccupancyMap
 
     gt = root / GROUNDTRUTH / family
-    for f in ("map.yaml", "map.png", "labels.json"):
-        if not (gt / f).is_file():
-            raise EvaluationError(f"data source 'cold': expected the file {gt / f}, absent")
+    for name in ("map.yaml", "map.png", "labels.json"):
+        if not (gt / name).is_file():
+            raise EvaluationError(f"data source 'cold': expected the file {gt / name}, absent")
     doc = yaml.safe_load((gt / "map.yaml").read_text(encoding="utf-8"))
     # map.yaml names map.pgm, which the snapshot lacks; map.png is the same map
     occ = read_occupancy_map(
@@ -124,7 +124,7 @@ def _load_family(root: Path, family: str) -> _Family:
     hh, ww = -(-h // f), -(-w // f)
     pad = np.ones((hh * f, ww * f), dtype=bool)
     pad[:h, :w] = ~occ.free
-    blocked = pad.reshape(hh, f, ww, f).any(axis=(1, 3))
+    blocked: NDArray[np.bool_] = np.asarray(pad.reshape(hh, f, ww, f).any(axis=(1, 3)))
     res = occ.resolution * f
     # crop to the mapped building (+1 m): most of the 100 m x 100 m canvas is unknown
     rows, cols = np.nonzero(~blocked)
@@ -192,7 +192,7 @@ def _condition_grid(
     hh, ww = -(-h // f), -(-w // f)
     pp = np.zeros((hh * f, ww * f), dtype=bool)
     pp[:h, :w] = path
-    coarse = pp.reshape(hh, f, ww, f).any(axis=(1, 3))
+    coarse = np.asarray(pp.reshape(hh, f, ww, f).any(axis=(1, 3)))
     dist_c = ndimage.distance_transform_edt(~coarse) * GRID_RES * f
     dist = np.repeat(np.repeat(dist_c, f, axis=0), f, axis=1)[:h, :w]
     closed = 0
@@ -361,7 +361,7 @@ def build_cold(
                 "node_label_agreement": agree,
             }
             present = [c for c in NINE_CLASSES if c in set(names.tolist())]
-            s = ScanSet(
+            part = ScanSet(
                 ranges,
                 las.layout,
                 range_min=las.range_min,
@@ -372,7 +372,7 @@ def build_cold(
                 class_names=present,
                 runs=np.full(len(poses), seq.name),
             )
-            parts.append(s)
+            parts.append(part)
         if not parts:
             raise EvaluationError(f"data source 'cold': no sequences of {family} under {topo}")
         merged = _concat_nine(parts)
@@ -396,7 +396,7 @@ def build_cold(
 
 
 def _occupancy(blocked: NDArray[np.bool_], fam: _Family) -> Any:
-    from placelab.io.maps import OccupancyMap
+    from placelab.io import OccupancyMap
 
     return OccupancyMap(
         occupied=blocked, free=~blocked, resolution=GRID_RES, origin=(*fam.origin, 0.0)
@@ -404,7 +404,7 @@ def _occupancy(blocked: NDArray[np.bool_], fam: _Family) -> Any:
 
 
 def _labels(fam: _Family, occ: Any) -> Any:
-    from placelab.io.maps import LabelMap
+    from placelab.io import LabelMap
 
     return LabelMap(fam.label_codes, fam.label_names, GRID_RES, occ.origin)
 

@@ -125,7 +125,7 @@ def available(exp: Experiment) -> Experiment:
                     m for m in t.figure_methods if m in keep or m == "best"))  # fmt: skip
                 changed = True
         tables.append(t)
-    return replace(exp, tables=tables) if changed else exp
+    return replace(exp, tables=tuple(tables)) if changed else exp
 
 
 @dataclass(frozen=True)
@@ -191,8 +191,8 @@ def conditions_table(res: ExperimentResult, t: TableResult) -> list[dict[str, An
                 p = _pred(res, t, split, m, rep)
                 if p is None:
                     continue
-                for run, v in _hit_rates(p).items():
-                    per.setdefault(_condition(run), []).append(v)
+                for run, rate in _hit_rates(p).items():
+                    per.setdefault(_condition(run), []).append(rate)
             for cond, v in per.items():
                 rows.append(
                     {
