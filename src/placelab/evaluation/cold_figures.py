@@ -125,7 +125,9 @@ def _fig_conditions(rows: list[dict[str, Any]], png: Path) -> None:
     for ax, fam in zip(axes[0], fams, strict=True):
         fr = [r for r in rows if r["family"] == fam]
         trains = list(dict.fromkeys(r["train"] for r in fr))
-        conds = list(dict.fromkeys(r["test_condition"] for r in fr))
+        # the same condition order (and slot) in every panel
+        conds = [c for c in _COND_COLOURS if any(r["test_condition"] == c for r in rows)]
+        conds += sorted({r["test_condition"] for r in rows} - set(conds))
         others = list(dict.fromkeys(r["method"] for r in fr if r["method"] not in ("dbmm", "best")))
         width = 0.8 / len(conds)
         for gi, train in enumerate(trains):
@@ -147,6 +149,7 @@ def _fig_conditions(rows: list[dict[str, Any]], png: Path) -> None:
                 b = get.get("best")
                 if b and b["mean"] is not None:
                     ax.bar(xm, b["mean"], w_main * 0.35, color="white", edgecolor="k", lw=0.6,
+                           yerr=b["std"], capsize=1.5, error_kw={"ecolor": "0.4"},
                            label="best SVM" if gi == 0 and ci == 0 else None)  # fmt: skip
                 for k, m in enumerate(others):
                     o = get.get(m)
