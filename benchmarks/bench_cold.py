@@ -30,12 +30,12 @@ def main() -> None:
     ap.add_argument("--scale", type=float, default=None)
     args = ap.parse_args()
     sys.path.insert(0, str(REPO / "src"))
-    from placelab.evaluation.cold import build_cold
+    from placelab.evaluation.cold import DEFAULT_SPACING, build_cold
     from placelab.evaluation.data import default_data_root
 
     root = Path(args.data) if args.data else default_data_root()
     t0 = time.perf_counter()
-    data = build_cold(root, spacing=0.3 / (args.scale or 1.0))
+    data = build_cold(root, spacing=DEFAULT_SPACING / (args.scale or 1.0))
     t_build = time.perf_counter() - t0
     n = sum(len(s) for s in data.values())
     print(f"baseline: build_cold (32 sequences, {n} scans): {t_build:.1f} s")

@@ -40,6 +40,10 @@ GROUNDTRUTH = f"{ANNOTATIONS}/cold-groundtruth/Saarbrucken/groundtruth"
 #: Cell side (m) of the casting grid: the 0.02 m SLAM maps pooled 2 x 2 (a cell is blocked
 #: when any of its pixels is occupied or unknown, so 1-pixel walls stay closed to beams).
 GRID_RES = 0.04
+#: Distance between scans along a path (m). COLD's laser ran at 10 Hz at ~0.3 m/s (a scan
+#: every ~0.03 m); every 0.15 m keeps one in five, enough for 2-3 times the scans per room
+#: of the node graph and an evaluation of all 32 sequences in ~2 minutes on 2 cores.
+DEFAULT_SPACING = 0.15
 
 
 @dataclass(frozen=True)
@@ -261,7 +265,7 @@ def _people(
 def build_cold(
     root: str | Path,
     *,
-    spacing: float = 0.3,
+    spacing: float = DEFAULT_SPACING,
     seed: int = 0,
     laser: str | None = None,
     families: tuple[str, ...] = ("seq1", "seq2", "seq3", "seq4"),
@@ -272,8 +276,7 @@ def build_cold(
 
     Args:
         root: the ``datasets-raw`` folder (holding ``cold-graphspn-annotations/``).
-        spacing: distance between scans along the path (m); COLD's laser ran at 10 Hz at
-            ~0.3 m/s, i.e. every ~0.03 m -- 0.3 m keeps every tenth.
+        spacing: distance between scans along the path (m), see :data:`DEFAULT_SPACING`.
         seed: seed of the people, doors and furniture (and the laser noise).
         laser: a :data:`placelab.sim.LASER_PRESETS` name (default ``sick-180``).
         families: which families (``seq1`` A-standard, ``seq2`` A-extended, ``seq3``
@@ -478,7 +481,7 @@ def load_cold(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
             f"data.options: {sorted(unknown)} not options of source 'cold'; expected "
             "spacing, families, max_sequences"
         )
-    spacing = float(opts.get("spacing", 0.3)) / max(spec.scale, 1e-6)
+    spacing = float(opts.get("spacing", DEFAULT_SPACING)) / max(spec.scale, 1e-6)
     fams = tuple(opts.get("families", ("seq1", "seq2", "seq3", "seq4")))
     ms = opts.get("max_sequences")
     return build_cold(
