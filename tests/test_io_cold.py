@@ -188,7 +188,9 @@ def test_cold_layout_reads_nine_classes(tmp_path: Path, capsys: pytest.CaptureFi
     assert "corridor 1, one_person_office 1, kitchen 1" in got
     # one sequence folder with its bag is still read as scans
     assert main(["info", str(root / "seq1_cloudy1")]) == 0
-    assert "scans:      5" in capsys.readouterr().out
+    got = capsys.readouterr().out
+    assert "scans:      5" in got
+    assert "sequence:   seq1_cloudy1 (cloudy, standard, portion A)" in got
 
 
 @pytest.mark.shared

@@ -80,6 +80,8 @@ def info(
     for key, title in _META_LINES:
         if isinstance(meta.get(key), str | int | float):
             out.print(f"  {title + ':':<11} {meta[key]}", markup=False)
+    if fmt == "cold":
+        _print_cold_sequence(input)
     if isinstance(meta.get("counts"), dict) and meta["counts"]:
         summary = ", ".join(f"{k} {v}" for k, v in meta["counts"].items())
         out.print(f"  records:    {summary}", markup=False)
@@ -134,3 +136,15 @@ def _print_cold_folder(path: Path) -> bool:
             markup=False,
         )
     return True
+
+
+def _print_cold_sequence(path: Path) -> None:
+    """Condition, path and portion of one COLD sequence, from its folder's name."""
+    from placelab.io import parse_sequence_name
+
+    seq = parse_sequence_name((path if path.is_dir() else path.parent).name)
+    if seq is not None:
+        where = ", ".join(
+            x for x in (seq.path, f"portion {seq.portion}" if seq.portion else None) if x
+        )
+        out.print(f"  sequence:   {seq.name} ({seq.condition}{', ' + where if where else ''})")
