@@ -215,3 +215,24 @@ def test_nine_classes_with_a_class_missing_from_training() -> None:
     hmm = make_model("hmm", random_state=0).fit(X[train], y[train], runs=runs[train])
     t = np.asarray(hmm.transmat_)
     assert t.shape == (k - 1, k - 1) and np.allclose(t.sum(axis=1), 1.0)
+
+
+@pytest.mark.slow
+@pytest.mark.shared
+def test_evaluate_cold_through_the_cli(datasets_raw: Path, tmp_path: Path) -> None:
+    """`placelab evaluate cold` on the real annotations (smaller: a scan every 0.6 m)."""
+    from placelab.cli.app import main
+
+    out = tmp_path / "rep"
+    code = main(
+        ["evaluate", "cold", "-o", str(out), "--data", str(datasets_raw), "--scale", "0.25"]
+    )
+    assert code == 0
+    for f in ("report.md", "results.json", "figures/cold/table-F3_cold-conditions.png",
+              "figures/cold/table-F4_cold-paths.png"):  # fmt: skip
+        assert (out / f).is_file(), f
+    js = json.loads((out / "results.json").read_text())
+    f3 = js["experiments"][0]["tables"][0]
+    assert len(f3["splits"]) == 10  # 2 + 2 + 3 + 3 training conditions
+    assert {r["tag"] for r in f3["cold"]} == {"StdA", "ExtA", "StdB", "ExtB"}
+    assert js["experiments"][0]["config"]["data"]["options"] == {"spacing": 0.15}
