@@ -210,7 +210,8 @@ def test_index_labels_stay_put_after_a_skipped_record(datasets_raw: Path, tmp_pa
     bad = tmp_path / "intel-bad.log"
     bad.write_text("".join(lines))
     csv_in = datasets_raw / "intel-place-labels" / "intel-labels.csv"
-    rows = list(csv.DictReader(csv_in.open()))
+    with csv_in.open() as fh:
+        rows = list(csv.DictReader(fh))
     only_index = tmp_path / "index-only.csv"
     only_index.write_text(
         "scan_index,label\n" + "".join(f"{r['scan_index']},{r['label']}\n" for r in rows)
@@ -268,7 +269,8 @@ def test_labels_of_chunks_equal_labels_of_the_whole(
         csv_path = src
     else:
         keep = columns.split(",")
-        rows = list(csv.DictReader(src.open()))
+        with src.open() as fh:
+            rows = list(csv.DictReader(fh))
         csv_path = tmp_path / "labels.csv"
         body = "".join(",".join(r[c] for c in keep) + "\n" for r in rows)
         csv_path.write_text(columns + "\n" + body)

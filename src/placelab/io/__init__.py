@@ -48,6 +48,7 @@ from placelab.io.maps import (
     world_to_cells,
 )
 from placelab.io.output import atomic_write, check_output_path
+from placelab.io.rgbd import image_from_msg, read_frame_folder, read_rgbd_bag, write_frame_folder
 from placelab.io.rosbag import list_topics, read_rosbag
 from placelab.io.scanset import SCANSET_FORMAT_VERSION, read_scanset, write_scanset
 
@@ -78,6 +79,7 @@ __all__ = [
     "check_output_path",
     "describe_cold_folder",
     "detect_format",
+    "image_from_msg",
     "iter_carmen_chunks",
     "iter_scans",
     "label_file_kind",
@@ -89,6 +91,7 @@ __all__ = [
     "read_carmen",
     "read_cold",
     "read_cold_nodes",
+    "read_frame_folder",
     "read_label_map",
     "read_label_polygons",
     "read_label_rows",
@@ -96,9 +99,11 @@ __all__ = [
     "read_labelled_map",
     "read_labels_for",
     "read_occupancy_map",
+    "read_rgbd_bag",
     "read_rosbag",
     "read_scans",
     "read_scanset",
     "world_to_cells",
+    "write_frame_folder",
     "write_scanset",
 ]

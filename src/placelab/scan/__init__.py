@@ -2,14 +2,18 @@
 
 from placelab.scan.container import ANGLE_TOL, INCREMENT_TOL, UNLABELED, BeamLayout, ScanSet
 from placelab.scan.errors import ScanError
+from placelab.scan.frames import LUMA_WEIGHTS, FrameSet, to_grey
 from placelab.scan.text import fmt_number
 
 __all__ = [
     "ANGLE_TOL",
     "INCREMENT_TOL",
+    "LUMA_WEIGHTS",
     "UNLABELED",
     "BeamLayout",
+    "FrameSet",
     "ScanError",
     "ScanSet",
     "fmt_number",
+    "to_grey",
 ]
