@@ -125,9 +125,9 @@ def _fig_conditions(rows: list[dict[str, Any]], png: Path) -> None:
     for ax, fam in zip(axes[0], fams, strict=True):
         fr = [r for r in rows if r["family"] == fam]
         trains = list(dict.fromkeys(r["train"] for r in fr))
-        # the same condition order (and slot) in every panel
-        conds = [c for c in _COND_COLOURS if any(r["test_condition"] == c for r in rows)]
-        conds += sorted({r["test_condition"] for r in rows} - set(conds))
+        # the same condition order in every panel (colours tell the condition)
+        conds = [c for c in _COND_COLOURS if any(r["test_condition"] == c for r in fr)]
+        conds += sorted({r["test_condition"] for r in fr} - set(conds))
         others = list(dict.fromkeys(r["method"] for r in fr if r["method"] not in ("dbmm", "best")))
         width = 0.8 / len(conds)
         for gi, train in enumerate(trains):
