@@ -11,6 +11,7 @@ import pytest
 from placelab.cli.app import main
 from placelab.io import read_scanset, write_scanset
 from placelab.models import load_model
+from test_cli_help import _consoles_follow_capsys  # noqa: F401  (autouse)
 
 
 @pytest.fixture(scope="module")
@@ -114,3 +115,79 @@ def test_train_reports_unlabelled_scans_it_leaves_out(
     assert main(["train", str(tmp_path / "part.npz"), "--model", "svm-b", "-o", str(out)]) == 0
     err = " ".join(capsys.readouterr().err.split())
     assert f"7 of {len(s)} input scans are unlabelled and left out of training" in err
+
+
+def test_train_prints_and_stores_an_out_of_fold_score(
+    sim_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from placelab.classifier import PlaceClassifier
+
+    out = tmp_path / "v.skops"
+    capsys.readouterr()
+    assert main(["train", str(sim_dir), "--model", "svm-b", "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "out-of-fold score (GroupKFold over runs, 2 folds (2 runs))" in text
+    v = PlaceClassifier.load(out).metadata.validation
+    assert v is not None and v.n == sum(len(read_scanset(p)) for p in sim_dir.glob("*.npz"))
+    assert f"{v.f_bar:.1f}" in text.split("F-bar")[1].splitlines()[0]
+    out2 = tmp_path / "nv.skops"
+    assert main(["train", str(sim_dir), "--model", "svm-b", "--no-validate", "-o", str(out2)]) == 0
+    assert "out-of-fold" not in capsys.readouterr().out
+    assert PlaceClassifier.load(out2).metadata.validation is None
+
+
+def test_train_chooses_and_merges_classes(
+    sim_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from placelab.classifier import PlaceClassifier
+
+    scans = [read_scanset(p) for p in sorted(sim_dir.glob("*.npz"))]
+    n_door = sum(int((s.label_names == "doorway").sum()) for s in scans)
+    n_room = sum(int((s.label_names == "room").sum()) for s in scans)
+    assert n_door > 0
+    out = tmp_path / "cr.skops"
+    capsys.readouterr()
+    assert main(["train", str(sim_dir), "-m", "svm-b", "--no-validate",
+                 "--classes", "corridor,room", "-o", str(out)]) == 0  # fmt: skip
+    assert f"{n_door} labelled scan(s) of other classes are unlabelled" in capsys.readouterr().err
+    clf = PlaceClassifier.load(out)
+    assert clf.classes_.tolist() == ["corridor", "room"]
+    merged = tmp_path / "m.skops"
+    assert main(["train", str(sim_dir), "-m", "svm-b", "--no-validate",
+                 "--map-class", "doorway=room", "-o", str(merged)]) == 0  # fmt: skip
+    clf = PlaceClassifier.load(merged)
+    assert clf.classes_.tolist() == ["corridor", "room"]
+    assert main(["train", str(sim_dir), "-m", "svm-b", "--classes", "hall,room",
+                 "-o", str(tmp_path / "x.skops")]) == 2  # fmt: skip
+    msg = " ".join(capsys.readouterr().err.replace("│", " ").split())
+    assert "'hall' is not a class" not in msg  # the message names it once, without quotes
+    assert "hall: not a class of the input" in msg and "doorway" in msg
+    assert not (tmp_path / "x.skops").exists()
+    # the merged model saw every room and doorway scan as room
+    counts = PlaceClassifier.load(merged).metadata.class_counts
+    assert sum(c.get("room", 0) for c in counts.values()) == n_room + n_door
+
+
+def test_outputs_are_checked_before_the_work(
+    sim_dir: Path, model_path: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A missing parent folder is created; a folder or a path under a file fails at once,
+    naming the path, before any fitting, classifying or simulating."""
+    nested = tmp_path / "missing_dir" / "deeper" / "m.skops"
+    args = ["train", str(sim_dir / "b1-run0.npz"), "-m", "svm-b", "--no-validate"]
+    assert main([*args, "-o", str(nested)]) == 0 and nested.is_file()
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("x")
+    for bad, what in ((tmp_path, "is a folder"), (a_file / "m.skops", "is a file")):
+        capsys.readouterr()
+        assert main([*args, "-o", str(bad)]) == 2
+        err = " ".join(capsys.readouterr().err.replace("│", " ").split())
+        assert what in err and "--out" in err and "fitting" not in err
+    capsys.readouterr()
+    png = a_file / "map.png"
+    assert main(["classify", str(sim_dir / "b1-run1.npz"), "-m", str(model_path),
+                 "-o", str(tmp_path / "p.csv"), "--plot", str(png)]) == 2  # fmt: skip
+    assert "--plot" in capsys.readouterr().err and not (tmp_path / "p.csv").exists()
+    assert main(["simulate", "--building", "compact", "-o", str(a_file)]) == 2
+    err = " ".join(capsys.readouterr().err.replace("│", " ").split())
+    assert "is a file; expected a folder" in err

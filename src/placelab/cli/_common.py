@@ -2,10 +2,34 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
+import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from placelab.io import InputError, check_output_path
+
+
+def _hide_flag_type() -> None:
+    """Boolean flags show no ``<bool>`` type in ``--help``: a flag takes no value, and
+    ``--plot true`` (which the type suggests) fails. typer 0.2x prints a type for every
+    option, flags included; this hides it for flags only (--help itself is one too)."""
+    from typer.core import TyperOption
+
+    show = TyperOption.display_type_rich
+    if getattr(show, "_placelab_flags", False):
+        return
+
+    def display_type_rich(self: TyperOption, ctx: Any) -> str | None:
+        return None if self.is_flag else show(self, ctx)
+
+    display_type_rich._placelab_flags = True  # type: ignore[attr-defined]
+    TyperOption.display_type_rich = display_type_rich  # type: ignore[method-assign]
+
+
+_hide_flag_type()
 
 #: Tables and results go to stdout, so they can be piped.
 out = Console(highlight=False, soft_wrap=True)
@@ -42,3 +66,15 @@ class RichProgress:
     def step(self, description: str) -> None:
         if self._task is not None:
             self._bar.update(self._task, advance=1, description=description)
+
+
+def _check_output(path: Path, option: str, *, folder: bool = False) -> Path:
+    """Check an output path before the work that fills it, and create its missing folders
+    (:func:`placelab.io.check_output_path`); a problem is a usage error naming ``option``.
+    The one place the commands check their outputs."""
+    try:
+        return check_output_path(path, folder=folder)
+    except InputError as exc:
+        raise typer.BadParameter(str(exc), param_hint=option) from None
+
+

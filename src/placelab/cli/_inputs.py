@@ -25,7 +25,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Any
 
+import numpy as np
 import typer
+from numpy.typing import NDArray
 
 from placelab.cli._choices import CarmenLaser
 from placelab.cli._common import err
@@ -82,6 +84,60 @@ RangeMaxOpt = Annotated[
     typer.Option("--range-max", help="Largest valid range in metres (default: from the input)."),
 ]
 
+ClassesOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--classes",
+        help="Keep only these classes, comma separated (e.g. corridor,room,doorway); scans of "
+        "other classes become unlabelled (counted). Applied after --map-class.",
+    ),
+]
+MapClassOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--map-class",
+        help="Rename or merge a class, OLD=NEW (repeatable), e.g. --map-class hall=room.",
+    ),
+]
+
+
+def choose_classes(
+    scans: ScanSet, classes: str | None, map_class: Sequence[str] | None
+) -> tuple[ScanSet, int]:
+    """``--map-class OLD=NEW`` merges, then ``--classes A,B`` keeps (others unlabelled), both
+    through :meth:`ScanSet.map_classes`. Returns the scans and how many labelled scans became
+    unlabelled. A class named that the input does not have is a usage error listing those it
+    has."""
+    have = list(scans.class_names)
+    mapping: dict[str, str | None] = {}
+    for item in map_class or []:
+        old, sep, new = (p.strip().lower() for p in item.partition("="))
+        if not sep or not old or not new:
+            raise typer.BadParameter(
+                f"{item!r}: expected OLD=NEW, e.g. hall=room", param_hint="--map-class"
+            )
+        if old not in have:
+            raise typer.BadParameter(
+                f"{old!r} is not a class of the input; its classes are {', '.join(have)}",
+                param_hint="--map-class",
+            )
+        mapping[old] = new
+    if mapping:
+        scans = scans.map_classes(mapping)
+    before = int((scans.labels >= 0).sum())
+    if classes is not None:
+        keep = [c.strip().lower() for c in classes.split(",") if c.strip()]
+        unknown = [c for c in keep if c not in scans.class_names]
+        if not keep or unknown:
+            raise typer.BadParameter(
+                f"{', '.join(unknown) or repr(classes)}: not a class of the input (after "
+                f"--map-class); its classes are {', '.join(scans.class_names)}",
+                param_hint="--classes",
+            )
+        scans = scans.map_classes({c: None for c in scans.class_names if c not in keep})
+    return scans, before - int((scans.labels >= 0).sum())
+
+
 #: How many skipped records are listed on stderr per input (all are in meta["skipped"]).
 _SHOW_SKIPPED = 10
 
@@ -104,8 +160,30 @@ def load_inputs(
     Reader options apply to the inputs whose format takes them. Records left out (bad ones
     with ``skip_bad``, unpaired front/rear scans) are counted on stderr with their first
     positions unless ``quiet``. ``labels`` (CSV or labelled map) is applied to the
-    concatenated scans: scan indices count through all inputs in the order given.
+    concatenated scans: scan indices count through all inputs in the order given. Inputs keep
+    their runs apart: a run id that an earlier input has already is renamed
+    ``<file stem>/<run>``, so no sequence joins scans of two files.
     """
+    return load_inputs_with_sources(
+        paths, format=format, skip_bad=skip_bad, topic=topic, odom_topic=odom_topic,
+        labels=labels, layout=layout, laser=laser, range_max=range_max, quiet=quiet,
+    )[0]  # fmt: skip
+
+
+def load_inputs_with_sources(
+    paths: Sequence[Path],
+    *,
+    format: str | None = None,
+    skip_bad: bool = False,
+    topic: str | None = None,
+    odom_topic: str | None = None,
+    labels: Path | None = None,
+    layout: str | None = None,
+    laser: str | CarmenLaser | None = None,
+    range_max: float | None = None,
+    quiet: bool = False,
+) -> tuple[ScanSet, NDArray[np.str_]]:
+    """:func:`load_inputs`, also returning the input file of every scan, (M,) strings."""
     if not paths:
         raise typer.BadParameter("no input given; expected at least one file or bag")
     options: dict[str, Any] = {
@@ -117,15 +195,24 @@ def load_inputs(
         "range_max": range_max,
     }
     sets = []
+    seen: set[str] = set()
     for p in paths:
         scans = read_scans(p, format=format, **options)
         if not quiet:
             report_skipped(p, scans)
+        runs = np.asarray(scans.runs).astype(str)
+        clash = {r for r in runs.tolist() if r in seen}
+        if clash:  # the same run id in two inputs: keep them two runs
+            scans = scans.with_runs(
+                np.array([f"{Path(p).stem}/{r}" if r in clash else r for r in runs.tolist()])
+            )
+        seen.update(np.asarray(scans.runs).astype(str).tolist())
         sets.append(scans)
+    sources = np.concatenate([np.full(len(s), str(p)) for s, p in zip(sets, paths, strict=True)])
     scans = sets[0] if len(sets) == 1 else ScanSet.concat(sets)
     if labels is not None:
         scans = read_labels_for(scans, labels)
-    return scans
+    return scans, sources.astype(np.str_)
 
 
 def expand_inputs(paths: Sequence[Path]) -> list[Path]:

@@ -8,7 +8,7 @@ import typer
 
 from placelab.classifier import PlaceClassifier
 from placelab.cli._choices import CarmenLaser
-from placelab.cli._common import err, out
+from placelab.cli._common import _check_output, err, out
 from placelab.cli._inputs import (
     FormatOpt,
     LabelsOpt,
@@ -19,9 +19,16 @@ from placelab.cli._inputs import (
     SkipBadOpt,
     TopicOpt,
     expand_inputs,
-    load_inputs,
+    load_inputs_with_sources,
 )
 from placelab.evaluation import classify_scans
+
+#: ``--help`` example.
+EPILOG = (
+    "Example: placelab classify "
+    "../shared/datasets-raw/radish-carmen-corrected/intel-corrected.log.gz -m model.skops"
+    " -o pred.csv --plot map.png"
+)
 
 
 def classify(
@@ -31,7 +38,10 @@ def classify(
         Path("predictions.csv"), "-o", "--out", help="Predictions CSV to write."
     ),
     plot: Path | None = typer.Option(
-        None, "--plot", help="Also draw the run map coloured by predicted class (PNG)."
+        None,
+        "--plot",
+        help="Also draw the map of each run coloured by predicted class (PNG; several runs: "
+        "one file per run, NAME-<run>.png).",
     ),
     format: FormatOpt = None,
     labels: LabelsOpt = None,
@@ -41,12 +51,23 @@ def classify(
     layout: LayoutOpt = None,
     laser: LaserOpt = CarmenLaser.front,
     range_max: RangeMaxOpt = None,
+    range_cap: float | None = typer.Option(None, "--range-cap", hidden=True),
 ) -> None:
     """Classify every input scan: CSV with scan_index, run, timestamp, x, y, theta,
     true_label, label and one probability column per class (p_<class>), in input order.
     Labelled inputs also get their scores."""
+    if range_cap is not None:  # a train option: say where it lives instead of "no such option"
+        raise typer.BadParameter(
+            "classify takes no range cap: the cap is a training setting stored in the model "
+            "(train --range-cap) and applied to every input automatically (placelab info "
+            "MODEL shows it). --range-max is something else: the input's largest valid range.",
+            param_hint="--range-cap",
+        )
+    _check_output(output, "--out")
+    if plot is not None:
+        _check_output(plot, "--plot")
     clf = PlaceClassifier.load(model)
-    scans = load_inputs(
+    scans, sources = load_inputs_with_sources(
         expand_inputs(list(inputs)), format=format, labels=labels, skip_bad=skip_bad,
         topic=topic, odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
     )  # fmt: skip
@@ -54,7 +75,10 @@ def classify(
         raise typer.BadParameter(
             f"{plot}: the input has no poses, so there is no map to draw", param_hint="--plot"
         )
-    res = classify_scans(clf, scans, output, plot=plot)
+    res = classify_scans(
+        clf, scans, output, plot=plot, sources=sources.tolist(),
+        model_name=f"{clf.model_name} ({model.name})",
+    )  # fmt: skip
     for note in res.notes:
         err.print(f"warning: {note}", markup=False)
     out.print(f"{output}: {len(scans)} scans, predicted {res.predictions.counts()}", markup=False)
@@ -65,5 +89,5 @@ def classify(
             f"F-bar {m.f_bar:.1f} %",
             markup=False,
         )
-    if res.plot is not None:
-        out.print(f"map: {res.plot}", markup=False)
+    for png in res.plots:
+        out.print(f"map: {png}", markup=False)

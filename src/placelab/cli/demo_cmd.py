@@ -9,7 +9,7 @@ from pathlib import Path
 
 import typer
 
-from placelab.cli._common import RichProgress, err, out
+from placelab.cli._common import RichProgress, _check_output, err, out
 from placelab.evaluation import (
     DEMO_SCALE,
     SUMMARY_METHODS,
@@ -17,6 +17,9 @@ from placelab.evaluation import (
     run_demo,
     summary_rows,
 )
+
+#: ``--help`` example.
+EPILOG = "Example: placelab demo --quick -o placelab-report"
 
 
 def demo(
@@ -32,6 +35,7 @@ def demo(
     """Simulate the fr-synthetic suite, train the SVM baselines, the paper's DBMM, the HMM and
     the learned DBMM, run the paper's Tables III-V and write a report (report.md,
     results.json, summary.csv, CSVs, figures)."""
+    _check_output(output, "--out", folder=True)
     t0 = time.perf_counter()
     err.print(
         f"placelab demo: simulating fr-synthetic (scale {scale:g}{', quick' if quick else ''}), "

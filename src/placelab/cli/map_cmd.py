@@ -22,6 +22,12 @@ from placelab.cli._inputs import (
 )
 from placelab.mapping import map_scans
 
+#: ``--help`` example.
+EPILOG = (
+    "Example: placelab map ../shared/datasets-raw/radish-carmen-corrected/intel-corrected.log.gz"
+    " -m model.skops -o intel-map/ --view"
+)
+
 
 def map_(
     inputs: list[Path] = typer.Argument(..., help="Logs or scan sets with poses."),
@@ -46,10 +52,7 @@ def map_(
     range_max: RangeMaxOpt = None,
 ) -> None:
     """Classify a run and accumulate the class beliefs onto a grid: ROS map_server YAML + PNG
-    coloured by class, a label image, per-class probability layers (.npz) and a figure.
-
-    Example: placelab map intel.log.gz --model model.skops -o intel-map/ --view
-    """
+    coloured by class, a label image, per-class probability layers (.npz) and a figure."""
     if resolution <= 0 or radius < 0 or view_range <= 0:
         raise typer.BadParameter(
             f"expected --resolution > 0, --radius >= 0 and --view-range > 0 (m), got "

@@ -199,6 +199,18 @@ class FrameSet:
     def __len__(self) -> int:
         return int(self._grey.shape[0])
 
+    @property
+    def record_index(self) -> NDArray[np.int64]:
+        """(M,) the index a label file's ``scan_index`` refers to (as ``ScanSet.record_index``):
+        the frame's position. Frame folders and bags label frames by name or time stamp, so a
+        FrameSet keeps no record numbers of its own and counts the frames it has."""
+        return np.arange(len(self), dtype=np.int64)
+
+    @property
+    def n_records(self) -> int:
+        """Records of the input (= frames)."""
+        return len(self)
+
     def __repr__(self) -> str:
         h, w = self.image_shape
         return (
