@@ -61,12 +61,15 @@ def info(
 ) -> None:
     """Describe an input: scans, beams, field of view, range limits, poses, duration, topics,
     and the simulate options of a matching sensor; a folder of scan sets: what train would read;
-    a model file: classes, layout, feature settings, training size, score, version."""
+    a model file: classes, layout, feature settings, training size, score, version; a folder of
+    COLD sequences (``seq1_cloudy1/`` ...): its sequences."""
     if input.suffix.lower() == ".skops":
         _info_model(input)
         return
     if input.is_dir() and any(input.glob("*.npz")):
         _info_folder(input)
+        return
+    if format is None and input.is_dir() and _print_cold_folder(input):
         return
     fmt = format or detect_format(input)
     out.print(f"[bold]{input}[/bold]")
@@ -98,6 +101,8 @@ def info(
     for key, title in _META_LINES:
         if isinstance(meta.get(key), str | int | float):
             out.print(f"  {title + ':':<11} {meta[key]}", markup=False)
+    if fmt == "cold":
+        _print_cold_sequence(input)
     if isinstance(meta.get("counts"), dict) and meta["counts"]:
         summary = ", ".join(f"{k} {v}" for k, v in meta["counts"].items())
         out.print(f"  records:    {summary}", markup=False)
@@ -199,3 +204,38 @@ def _print_topics(path: Path, fmt: str | None) -> None:
     out.print("  topics:")
     for name, msgtype, count in topics:
         out.print(f"    {name}  {msgtype}  ({count} messages)", markup=False)
+
+
+def _print_cold_folder(path: Path) -> bool:
+    """List the COLD sequences of a folder (name, condition, path, portion, class counts);
+    False when it holds none or is itself one sequence with its bag (read as scans)."""
+    from placelab.io import describe_cold_folder
+
+    infos = describe_cold_folder(path)
+    if not infos or (len(infos) == 1 and infos[0].sequence.name == path.name and infos[0].bag):
+        return False
+    out.print(f"[bold]{path}[/bold]")
+    out.print(f"  COLD sequences: {len(infos)} (classes: the nine COLD-Saarbruecken classes)")
+    for i in infos:
+        s = i.sequence
+        where = " ".join(x for x in (s.path, f"portion {s.portion}" if s.portion else None) if x)
+        bag = i.bag.name if i.bag else "no bag"
+        counts = ", ".join(f"{c} {n}" for c, n in i.classes.items())
+        out.print(
+            f"  {s.name}: {s.condition}, {where or 'path/portion unknown'}, {bag}, "
+            f"{i.n_labels} labels ({i.label_file.name}): {counts}; unlabeled {i.unlabeled}",
+            markup=False,
+        )
+    return True
+
+
+def _print_cold_sequence(path: Path) -> None:
+    """Condition, path and portion of one COLD sequence, from its folder's name."""
+    from placelab.io import parse_sequence_name
+
+    seq = parse_sequence_name((path if path.is_dir() else path.parent).name)
+    if seq is not None:
+        where = ", ".join(
+            x for x in (seq.path, f"portion {seq.portion}" if seq.portion else None) if x
+        )
+        out.print(f"  sequence:   {seq.name} ({seq.condition}{', ' + where if where else ''})")
