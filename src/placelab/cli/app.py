@@ -20,6 +20,7 @@ from placelab.cli import (
     features_cmd,
     info_cmd,
     map_cmd,
+    rgbd_cmd,
     simulate_cmd,
     train_cmd,
 )
@@ -58,6 +59,7 @@ app.command("evaluate")(evaluate_cmd.evaluate)
 app.command("train")(train_cmd.train)
 app.command("classify")(classify_cmd.classify)
 app.command("map")(map_cmd.map_)
+app.add_typer(rgbd_cmd.app, name="rgbd")
 
 
 def main(argv: list[str] | None = None) -> int:

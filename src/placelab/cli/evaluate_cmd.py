@@ -11,11 +11,14 @@ import typer
 
 from placelab.cli._common import RichProgress, out
 from placelab.cli._inputs import FormatOpt, LabelsOpt, RangeMaxOpt, SkipBadOpt, load_inputs
+from placelab.cli._rgbd import evaluate_rgbd
 from placelab.evaluation import (
+    RGBD_KIND,
     SCHEDULER_ENV,
     Components,
     dask_backend,
     demo_experiment,
+    experiment_kind,
     group_buildings,
     list_experiments,
     load_experiment,
@@ -81,6 +84,10 @@ def evaluate(
             out.print(f"{name}  {path}", markup=False)
         return
     names = experiments or ["demo"]
+    if any(experiment_kind(n) == RGBD_KIND for n in names):  # kind = "rgbd": frames, not scans
+        evaluate_rgbd(names, output, seed=seed, scale=scale, repetitions=repetitions,
+                      figures=figures, jobs=jobs)  # fmt: skip
+        return
     loaded = []
     for name in names:
         exp = (

@@ -5,6 +5,8 @@
 - :func:`load_experiment` / :func:`parse_experiment`: an experiment file of ``experiments/``.
 - :func:`run_experiment`: fit every method on every split of every table (components injectable).
 - :func:`write_report`: report.md (seed Tables III-V layout), results.json, CSVs, figures.
+- :func:`run_rgbd_experiment` / :func:`write_rgbd_report`: the RGB-D experiment (``kind =
+  "rgbd"``, the seed's Table VI analogue) on frame sets.
 - :func:`run_demo`: the whole pipeline on the simulated fr-synthetic suite.
 """
 
@@ -45,10 +47,27 @@ from placelab.evaluation.metrics import (
     pooled_calibration,
 )
 from placelab.evaluation.report import write_report
+from placelab.evaluation.rgbd import (
+    RGBD_COLUMNS,
+    RGBD_KIND,
+    RGBD_PROTOCOLS,
+    FrameSplit,
+    RGBDExperiment,
+    RGBDResult,
+    experiment_kind,
+    frame_splits,
+    load_rgbd_experiment,
+    plot_rgbd_examples,
+    run_rgbd_experiment,
+    write_rgbd_report,
+)
 from placelab.evaluation.runner import Components, ExperimentResult, Prediction, run_experiment
 
 __all__ = [
     "DEMO_SCALE",
+    "RGBD_COLUMNS",
+    "RGBD_KIND",
+    "RGBD_PROTOCOLS",
     "SCHEDULER_ENV",
     "SUMMARY_COLUMNS",
     "SUMMARY_METHODS",
@@ -61,9 +80,12 @@ __all__ = [
     "EvaluationError",
     "Experiment",
     "ExperimentResult",
+    "FrameSplit",
     "MethodSpec",
     "Metrics",
     "Prediction",
+    "RGBDExperiment",
+    "RGBDResult",
     "Stat",
     "SummaryRow",
     "TableSpec",
@@ -75,16 +97,22 @@ __all__ = [
     "confusion_matrix",
     "dask_backend",
     "demo_experiment",
+    "experiment_kind",
+    "frame_splits",
     "group_buildings",
     "list_experiments",
     "load_experiment",
+    "load_rgbd_experiment",
     "metrics_from_confusion",
     "parse_experiment",
+    "plot_rgbd_examples",
     "pooled_calibration",
     "run_demo",
     "run_experiment",
+    "run_rgbd_experiment",
     "scheduler_address",
     "summary_rows",
     "write_report",
+    "write_rgbd_report",
     "write_summary_csv",
 ]

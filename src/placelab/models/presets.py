@@ -24,6 +24,10 @@ MODEL_DESCRIPTIONS: dict[str, str] = {
         "learned DBMM (recommended): SVM-B + SVM-P + SVM-B+P, out-of-fold log-loss weights, "
         "tempered forward filter with learned transitions, F-bar decision offsets"
     ),
+    "dbmm-learned-rgbd": (
+        "learned RGB-D DBMM (recommended for frames): calibrated RBF-SVM + MLP as dbmm-rgbd, "
+        "out-of-fold log-loss weights, tempered forward filter, F-bar decision offsets"
+    ),
 }
 MODEL_NAMES: tuple[str, ...] = tuple(MODEL_DESCRIPTIONS)
 
@@ -32,6 +36,13 @@ def _laser_bases(random_state: int | None) -> list[tuple[str, BaseEstimator, str
     return [
         ("svm_b", CalibratedSVC(random_state=random_state), "B"),
         ("svm_p", CalibratedSVC(random_state=random_state), "P"),
+    ]
+
+
+def _rgbd_bases(random_state: int | None) -> list[tuple[str, BaseEstimator, None]]:
+    return [
+        ("svm", CalibratedSVC(random_state=random_state), None),
+        ("mlp", make_mlp(random_state=random_state), None),
     ]
 
 
@@ -46,13 +57,10 @@ def make_model(name: str, *, random_state: int | None = None, **params: Any) -> 
     if name == "dbmm":
         model: BaseEstimator = DBMMClassifier(_laser_bases(random_state), random_state=random_state)
     elif name == "dbmm-rgbd":
-        model = DBMMClassifier(
-            [
-                ("svm", CalibratedSVC(random_state=random_state), None),
-                ("mlp", make_mlp(random_state=random_state), None),
-            ],
-            random_state=random_state,
-        )
+        model = DBMMClassifier(_rgbd_bases(random_state), random_state=random_state)
+    elif name == "dbmm-learned-rgbd":
+        # the same members as dbmm-rgbd, so the two differ only in how they are combined
+        model = LearnedDBMMClassifier(_rgbd_bases(random_state), random_state=random_state)
     elif name in ("svm-b", "svm-p", "svm-bp"):
         subset = name.split("-")[1].upper()
         model = SubsetClassifier(CalibratedSVC(random_state=random_state), subset)

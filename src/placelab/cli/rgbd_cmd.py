@@ -1,0 +1,86 @@
+"""``placelab rgbd simulate|features|train|classify``: the RGB-D (Kinect frame) commands.
+
+One sub-command group rather than ``--rgbd`` flags on the laser commands: frames and scans have
+different inputs (a frame folder or an Image bag vs. a scan log), options (image size, theta vs.
+beam layout, range limits) and models, so a group keeps each command's options meaningful and
+``placelab rgbd --help`` lists everything RGB-D in one place. ``placelab evaluate rgbd`` runs the
+experiment (dispatched on the TOML's ``kind = "rgbd"``, :func:`evaluate_rgbd`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import typer
+
+from placelab.cli._common import out
+from placelab.cli._rgbd import load_frames, write_table
+from placelab.scan import FrameSet
+
+app = typer.Typer(
+    name="rgbd",
+    help="RGB-D place classification from Kinect-like frames (grey + depth images).",
+    no_args_is_help=True,
+)
+
+
+SkipBad = typer.Option(False, "--skip-bad", help="Skip (and count) bad frames instead of failing.")
+
+
+@app.command("simulate")
+def simulate(
+    output: Path = typer.Option(..., "-o", "--out", help="Folder to write the frames to."),
+    buildings: int = typer.Option(3, "--buildings", min=1, help="Number of buildings."),
+    frames_per_run: int = typer.Option(120, "--frames", min=1, help="Frames per run."),
+    runs: int = typer.Option(2, "--runs", min=1, help="Runs (drives) per building."),
+    width: int = typer.Option(320, "--width", min=8, help="Image width (pixels)."),
+    height: int = typer.Option(240, "--height", min=8, help="Image height (pixels)."),
+    seed: int = typer.Option(0, "--seed", help="Random seed (same seed, same frames)."),
+) -> None:
+    """Render Kinect-like frames of simulated buildings into a frame folder (grey/, depth/,
+    labels.csv): all buildings in one folder, run ids '<building>/run-<k>'."""
+    from placelab.io import write_frame_folder
+    from placelab.sim import simulate_rgbd
+
+    data = simulate_rgbd(
+        buildings, seed=seed, n_runs=runs, frames_per_run=frames_per_run, size=(width, height)
+    )
+    frames = FrameSet.concat(data.values())
+    write_frame_folder(frames, output)
+    codes = np.asarray(frames.labels)
+    counts = ", ".join(f"{c} {int((codes == k).sum())}" for k, c in enumerate(frames.class_names))
+    out.print(f"{len(frames)} frames of {buildings} buildings -> {output} ({counts})", markup=False)
+
+
+@app.command("features")
+def features(
+    source: Path = typer.Argument(..., help="Frame folder or ROS bag with Image topics."),
+    output: Path = typer.Option(..., "-o", "--out", help="Feature table (.csv or .parquet)."),
+    theta: int = typer.Option(2, "--theta", min=0, help="LBP uniformity threshold."),
+    P: int = typer.Option(8, "--neighbours", min=1, max=16, help="LBP neighbours P."),
+    R: float = typer.Option(1.0, "--radius", help="LBP radius R (pixels)."),
+    skip_bad: bool = SkipBad,
+) -> None:
+    """The LBP histograms (grey + depth) of every frame as a table: frame_index, run,
+    timestamp, label, then one column per bin named as lbp_feature_names."""
+    import pyarrow as pa
+
+    from placelab.features import LBPConfig, lbp_feature_names, lbp_features
+
+    frames = load_frames(source, skip_bad=skip_bad)
+    config = LBPConfig(P=P, R=R, theta=theta)
+    x = lbp_features(frames, config)
+    ts = np.asarray(frames.timestamps, dtype=np.float64)
+    cols: dict[str, pa.Array] = {
+        "frame_index": pa.array(np.arange(len(frames), dtype=np.int64)),
+        "run": pa.array(np.asarray(frames.runs).astype(str)),
+        "timestamp": pa.array(ts, mask=np.isnan(ts)),
+    }
+    if frames.class_names:
+        names = np.asarray(frames.label_names).astype(str)
+        cols["label"] = pa.array(names, mask=names == "")
+    for k, name in enumerate(lbp_feature_names(config)):
+        cols[name] = pa.array(x[:, k])
+    write_table(pa.table(cols), output, {"lbp": config.to_dict(), "source": str(source)})
+    out.print(f"{len(frames)} frames x {x.shape[1]} features -> {output}", markup=False)
