@@ -8,6 +8,8 @@ Sits between :mod:`placelab.models` (estimators on feature matrices) and
     proba = clf.predict_proba(test_scans)      # (M, K), columns clf.classes_ (names)
     clf.save("model.skops"); clf = PlaceClassifier.load("model.skops")
     live = clf.online(); live.reset(); p = live.update(ranges)   # one scan (N,) -> (K,)
+
+:class:`FrameClassifier` is the same for RGB-D frames (LBP features, ``FrameSet``).
 """
 
 from placelab.classifier.core import (
@@ -18,16 +20,26 @@ from placelab.classifier.core import (
     proba_for,
 )
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
+from placelab.classifier.frames import (
+    DEFAULT_FRAME_MODEL,
+    FRAME_MODEL_KIND,
+    FrameClassifier,
+    FrameModelInfo,
+)
 from placelab.classifier.predictions import PREDICTION_COLUMNS, ScanPredictions
 from placelab.classifier.records import CLASSIFIER_FORMAT, FitReport, ModelInfo
 
 __all__ = [
     "CLASSIFIER_FORMAT",
+    "DEFAULT_FRAME_MODEL",
     "DEFAULT_MODEL",
+    "FRAME_MODEL_KIND",
     "PREDICTION_COLUMNS",
     "ClassifierError",
     "ClassifierWarning",
     "FitReport",
+    "FrameClassifier",
+    "FrameModelInfo",
     "ModelInfo",
     "OnlineClassifier",
     "PlaceClassifier",

@@ -14,8 +14,10 @@ from pathlib import Path
 import numpy as np
 import typer
 
+from placelab.classifier import DEFAULT_FRAME_MODEL, FrameClassifier
 from placelab.cli._common import out
 from placelab.cli._rgbd import load_frames, write_table
+from placelab.features import LBPConfig
 from placelab.scan import FrameSet
 
 app = typer.Typer(
@@ -84,3 +86,49 @@ def features(
         cols[name] = pa.array(x[:, k])
     write_table(pa.table(cols), output, {"lbp": config.to_dict(), "source": str(source)})
     out.print(f"{len(frames)} frames x {x.shape[1]} features -> {output}", markup=False)
+
+
+@app.command("train")
+def train(
+    source: Path = typer.Argument(..., help="Labelled frame folder or ROS bag."),
+    output: Path = typer.Option(..., "-o", "--out", help="Model file to write (.skops)."),
+    model: str = typer.Option(
+        DEFAULT_FRAME_MODEL, "--model", "-m", help="Models preset (dbmm-learned-rgbd, dbmm-rgbd)."
+    ),
+    theta: int = typer.Option(2, "--theta", min=0, help="LBP uniformity threshold."),
+    seed: int = typer.Option(0, "--seed", help="Random seed of the model."),
+    skip_bad: bool = SkipBad,
+) -> None:
+    """Fit an RGB-D place classifier on the labelled frames and save it."""
+    frames = load_frames(source, skip_bad=skip_bad)
+    clf = FrameClassifier(model, lbp=LBPConfig(theta=theta), random_state=seed).fit(frames)
+    path = clf.save(output)
+    counts = ", ".join(f"{c} {n}" for c, n in clf.metadata.class_counts.items())
+    out.print(
+        f"{model}: {len(frames) - clf.n_unlabelled_} labelled frames ({counts}; "
+        f"{clf.n_unlabelled_} unlabelled left out), {clf.fit_seconds_:.1f} s -> {path}",
+        markup=False,
+    )
+
+
+@app.command("classify")
+def classify(
+    source: Path = typer.Argument(..., help="Frame folder or ROS bag."),
+    model: Path = typer.Option(..., "--model", "-m", help="Model file of 'placelab rgbd train'."),
+    output: Path = typer.Option(
+        Path("predictions.csv"), "-o", "--out", help="Predictions CSV (as placelab classify)."
+    ),
+    skip_bad: bool = SkipBad,
+) -> None:
+    """Classify every frame: a predictions CSV with one row per frame (frame index as
+    scan_index), the decided label and the posterior of every class."""
+    clf = FrameClassifier.load(model)
+    frames = load_frames(source, skip_bad=skip_bad)
+    pred = clf.classify(frames)
+    pred.write_csv(output)
+    counts = ", ".join(f"{c} {n}" for c, n in pred.counts().items())
+    true = pred.true_codes()
+    acc = ""
+    if (true >= 0).any():
+        acc = f"; accuracy {100 * float((pred.codes == true)[true >= 0].mean()):.1f} %"
+    out.print(f"{len(pred)} frames ({counts}{acc}) -> {output}", markup=False)

@@ -1,0 +1,59 @@
+"""The RGB-D commands through the real entry point: simulate, features, train, classify."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import pytest
+
+from placelab.cli.app import main
+from placelab.features import LBPConfig, lbp_feature_names
+from placelab.io import read_frame_folder
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("rgbd") / "frames"
+    code = main(["rgbd", "simulate", "-o", str(out), "--buildings", "2", "--frames", "20",
+                 "--width", "64", "--height", "48", "--seed", "1"])  # fmt: skip
+    assert code == 0
+    return out
+
+
+def test_simulate_writes_a_frame_folder(folder: Path) -> None:
+    fs = read_frame_folder(folder)
+    assert len(fs) == 2 * 2 * 20
+    assert fs.image_shape == (48, 64)
+    assert {r.split("/")[0] for r in fs.run_names} == {"rgbd-1-0", "rgbd-1-1"}
+
+
+def test_features_table_has_the_lbp_names(folder: Path, tmp_path: Path) -> None:
+    out = tmp_path / "x.csv"
+    assert main(["rgbd", "features", str(folder), "-o", str(out), "--theta", "4"]) == 0
+    with out.open(encoding="utf-8") as fh:
+        rows = list(csv.reader(fh))
+    names = lbp_feature_names(LBPConfig(theta=4))
+    assert rows[0] == ["frame_index", "run", "timestamp", "label", *names]
+    assert len(rows) == 1 + 80
+    assert abs(sum(float(v) for v in rows[1][4 : 4 + len(names) // 2]) - 1.0) < 1e-6
+    assert main(["rgbd", "features", str(folder), "-o", str(tmp_path / "x.txt")]) == 2
+
+
+def test_train_then_classify(
+    folder: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    model = tmp_path / "m.skops"
+    assert main(["rgbd", "train", str(folder), "-o", str(model), "--model", "dbmm-rgbd",
+                 "--theta", "2"]) == 0  # fmt: skip
+    assert "dbmm-rgbd: 80 labelled frames" in capsys.readouterr().out
+    pred = tmp_path / "p.csv"
+    assert main(["rgbd", "classify", str(folder), "--model", str(model), "-o", str(pred)]) == 0
+    assert "accuracy" in capsys.readouterr().out
+    with pred.open(encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 80
+    assert set(rows[0]) >= {"scan_index", "run", "true_label", "label", "p_corridor"}
+    # a missing model file and an unknown preset are errors (exit 2), not tracebacks
+    assert main(["rgbd", "classify", str(folder), "--model", str(tmp_path / "none.skops")]) == 2
+    assert main(["rgbd", "train", str(folder), "-o", str(model), "--model", "nope"]) == 2
