@@ -504,12 +504,14 @@ def plot_rgbd_examples(frames: FrameSet, path: Path, *, P: int = 8, R: float = 1
     fig, axes = plt.subplots(n, 4, figsize=(10, 2.0 * n + 0.4), squeeze=False)
     label_names = frames.label_names if frames.is_labeled else [""] * n
     titles = ("grey", "depth (m; black = no reading)", f"LBP grey (P={P}, R={R})", "LBP depth")
+    depth_cmap = plt.get_cmap("viridis").copy()
+    depth_cmap.set_bad("black")  # no reading (0 mm)
     for i in range(n):
         g = frames.grey[i]
         d = frames.depth[i]
         panels = (
             (g, "gray", 0, 255),
-            (d / 1000.0, "viridis", 0, 5),
+            (np.ma.masked_equal(d, 0) / 1000.0, depth_cmap, 0, 5),
             (lbp_codes(g, P, R), "gray", 0, 2**P - 1),
             (lbp_codes(depth_to_8bit(d), P, R), "gray", 0, 2**P - 1),
         )
