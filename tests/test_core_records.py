@@ -9,7 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from placelab.evaluation import group_buildings, list_experiments, load_experiment
+from placelab.evaluation import (
+    experiment_kind,
+    group_buildings,
+    list_experiments,
+    load_experiment,
+)
 from placelab.evaluation.experiment import TableSpec
 from placelab.io import LabelFileKind, label_file_kind
 from placelab.scan import BeamLayout, ScanSet
@@ -54,7 +59,11 @@ def test_map_background_walls_else_endpoints() -> None:
     assert bg.endpoints.shape == (5 * 8, 2)  # every beam of every scan hit something
 
 
-@pytest.mark.parametrize("name", sorted(list_experiments()))
+# kind = "rgbd" experiments have no laser tables (tests/test_rgbd_eval.py loads them)
+LASER_EXPERIMENTS = sorted(n for n in list_experiments() if experiment_kind(n) == "laser")
+
+
+@pytest.mark.parametrize("name", LASER_EXPERIMENTS)
 def test_table_specs_round_trip_every_field(name: str) -> None:
     exp = load_experiment(name)
     for t in exp.tables:

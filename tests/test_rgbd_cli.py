@@ -12,6 +12,16 @@ from placelab.features import LBPConfig, lbp_feature_names
 from placelab.io import read_frame_folder
 
 
+@pytest.fixture(autouse=True)
+def _consoles_follow_capsys(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The CLI consoles write to the current (captured) sys.stdout/stderr, even when an
+    earlier test left a file bound to them (rich keeps ``_file`` once it is set)."""
+    from placelab.cli import _common
+
+    monkeypatch.setattr(_common.out, "_file", None)
+    monkeypatch.setattr(_common.err, "_file", None)
+
+
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("rgbd") / "frames"

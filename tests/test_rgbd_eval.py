@@ -40,6 +40,16 @@ params = { cv = 2 }
 """
 
 
+@pytest.fixture(autouse=True)
+def _consoles_follow_capsys(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The CLI consoles write to the current (captured) sys.stdout/stderr, even when an
+    earlier test left a file bound to them (rich keeps ``_file`` once it is set)."""
+    from placelab.cli import _common
+
+    monkeypatch.setattr(_common.out, "_file", None)
+    monkeypatch.setattr(_common.err, "_file", None)
+
+
 @pytest.fixture(scope="module")
 def frames() -> FrameSet:
     data = simulate_rgbd(2, seed=0, frames_per_run=16, size=(64, 48))
@@ -127,5 +137,6 @@ def test_evaluate_rgbd_through_the_cli(tmp_path: Path, capsys: pytest.CaptureFix
              ("random", 8, "dbmm"))  # fmt: skip
     m = c["metrics"]["accuracy"]
     assert f"{m['mean']:.1f} ± {m['std']:.1f}" in md
-    # an RGB-D experiment runs alone
+    # an RGB-D experiment runs alone, and options it cannot honour are refused
     assert main(["evaluate", str(toml), "seed-tables", "-o", str(out)]) == 2
+    assert main(["evaluate", str(toml), "-o", str(out), "--input", str(toml)]) == 2

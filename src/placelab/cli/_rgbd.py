@@ -57,8 +57,11 @@ def evaluate_rgbd(
     repetitions: int | None,
     figures: bool,
     jobs: int,
+    unsupported: dict[str, Any] | None = None,
 ) -> None:
-    """``placelab evaluate`` for ``kind = "rgbd"`` experiments (one per call)."""
+    """``placelab evaluate`` for ``kind = "rgbd"`` experiments (one per call); the options in
+    ``unsupported`` (name -> value) must be unset: the RGB-D experiment simulates its frames
+    and runs its fits through joblib."""
     from placelab.evaluation import (
         RGBD_KIND,
         experiment_kind,
@@ -71,6 +74,13 @@ def evaluate_rgbd(
         raise typer.BadParameter(
             f"got {names}: an RGB-D experiment (kind = 'rgbd') runs alone; run it separately",
             param_hint="EXPERIMENTS",
+        )
+    given = [k for k, v in (unsupported or {}).items() if v]
+    if given:
+        raise typer.BadParameter(
+            f"{', '.join(given)} not supported for the RGB-D experiment {names[0]!r} (it "
+            f"simulates its frames; use -j for parallel fits)",
+            param_hint=given[0],
         )
     if jobs == 0 or jobs < -1:
         raise typer.BadParameter(

@@ -86,7 +86,8 @@ def evaluate(
     names = experiments or ["demo"]
     if any(experiment_kind(n) == RGBD_KIND for n in names):  # kind = "rgbd": frames, not scans
         evaluate_rgbd(names, output, seed=seed, scale=scale, repetitions=repetitions,
-                      figures=figures, jobs=jobs)  # fmt: skip
+                      figures=figures, jobs=jobs, unsupported={"--input": inputs,
+                      "--scheduler": scheduler, "--data": data})  # fmt: skip
         return
     loaded = []
     for name in names:

@@ -504,8 +504,7 @@ def plot_rgbd_examples(frames: FrameSet, path: Path, *, P: int = 8, R: float = 1
     fig, axes = plt.subplots(n, 4, figsize=(10, 2.0 * n + 0.4), squeeze=False)
     label_names = frames.label_names if frames.is_labeled else [""] * n
     titles = ("grey", "depth (m; black = no reading)", f"LBP grey (P={P}, R={R})", "LBP depth")
-    depth_cmap = plt.get_cmap("viridis").copy()
-    depth_cmap.set_bad("black")  # no reading (0 mm)
+    depth_cmap = plt.get_cmap("viridis").with_extremes(bad="black")  # no reading (0 mm)
     for i in range(n):
         g = frames.grey[i]
         d = frames.depth[i]
