@@ -11,11 +11,14 @@ import typer
 
 from placelab.cli._common import RichProgress, _check_output, out
 from placelab.cli._inputs import FormatOpt, LabelsOpt, RangeMaxOpt, SkipBadOpt, load_inputs
+from placelab.cli._rgbd import evaluate_rgbd
 from placelab.evaluation import (
+    RGBD_KIND,
     SCHEDULER_ENV,
     Components,
     dask_backend,
     demo_experiment,
+    experiment_kind,
     group_buildings,
     list_experiments,
     load_experiment,
@@ -94,6 +97,11 @@ def evaluate(
         return
     _check_output(output, "--out", folder=True)
     names = experiments or ["demo"]
+    if any(experiment_kind(n) == RGBD_KIND for n in names):  # kind = "rgbd": frames, not scans
+        evaluate_rgbd(names, output, seed=seed, scale=scale, repetitions=repetitions,
+                      figures=figures, jobs=jobs, unsupported={"--input": inputs,
+                      "--scheduler": scheduler, "--data": data})  # fmt: skip
+        return
     loaded = []
     for name in names:
         exp = (

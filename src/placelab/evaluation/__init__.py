@@ -5,6 +5,8 @@
 - :func:`load_experiment` / :func:`parse_experiment`: an experiment file of ``experiments/``.
 - :func:`run_experiment`: fit every method on every split of every table (components injectable).
 - :func:`write_report`: report.md (seed Tables III-V layout), results.json, CSVs, figures.
+- :func:`run_rgbd_experiment` / :func:`write_rgbd_report`: the RGB-D experiment (``kind =
+  "rgbd"``, the seed's Table VI analogue) on frame sets.
 - :func:`run_demo`: the whole pipeline on the simulated fr-synthetic suite.
 - :func:`score_predictions`: predictions CSVs against true labels (``placelab score``).
 """
@@ -47,6 +49,20 @@ from placelab.evaluation.metrics import (
     pooled_calibration,
 )
 from placelab.evaluation.report import write_report
+from placelab.evaluation.rgbd import (
+    RGBD_COLUMNS,
+    RGBD_KIND,
+    RGBD_PROTOCOLS,
+    FrameSplit,
+    RGBDExperiment,
+    RGBDResult,
+    experiment_kind,
+    frame_splits,
+    load_rgbd_experiment,
+    plot_rgbd_examples,
+    run_rgbd_experiment,
+    write_rgbd_report,
+)
 from placelab.evaluation.runner import Components, ExperimentResult, Prediction, run_experiment
 from placelab.evaluation.score import (
     ScoreEntry,
@@ -59,6 +75,9 @@ from placelab.evaluation.score import (
 
 __all__ = [
     "DEMO_SCALE",
+    "RGBD_COLUMNS",
+    "RGBD_KIND",
+    "RGBD_PROTOCOLS",
     "SCHEDULER_ENV",
     "SUMMARY_COLUMNS",
     "SUMMARY_METHODS",
@@ -71,9 +90,12 @@ __all__ = [
     "EvaluationError",
     "Experiment",
     "ExperimentResult",
+    "FrameSplit",
     "MethodSpec",
     "Metrics",
     "Prediction",
+    "RGBDExperiment",
+    "RGBDResult",
     "ScoreEntry",
     "ScoreReport",
     "Stat",
@@ -87,20 +109,26 @@ __all__ = [
     "confusion_matrix",
     "dask_backend",
     "demo_experiment",
+    "experiment_kind",
     "format_score",
+    "frame_splits",
     "group_buildings",
     "list_experiments",
     "load_experiment",
+    "load_rgbd_experiment",
     "metrics_from_confusion",
     "parse_experiment",
+    "plot_rgbd_examples",
     "plot_score",
     "pooled_calibration",
     "run_demo",
     "run_experiment",
+    "run_rgbd_experiment",
     "scheduler_address",
     "score_predictions",
     "summary_rows",
     "validation_report",
     "write_report",
+    "write_rgbd_report",
     "write_summary_csv",
 ]
