@@ -27,6 +27,7 @@ from placelab import __version__
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
 from placelab.classifier.predictions import ScanPredictions
 from placelab.classifier.records import FitReport, ModelInfo, Validation, utc_now
+from placelab.exceptions import PlacelabError
 from placelab.features import FeatureConfig, FeatureExtractor, extract_features
 from placelab.models import MODEL_NAMES, align_proba, load_model, make_model, save_model
 from placelab.scan import UNLABELED, BeamLayout, ScanSet
@@ -538,8 +539,16 @@ class PlaceClassifier:
             est, meta = load_model(path)
         except ValueError as exc:
             raise ClassifierError(str(exc)) from exc
-        info = ModelInfo.from_dict(meta, source=str(path))
-        raw = np.asarray(est.classes_)
+        try:
+            info = ModelInfo.from_dict(meta, source=str(path))
+        except PlacelabError as exc:  # a tampered field (a layout of strings, ...)
+            raise ClassifierError(f"{path}: bad model metadata: {exc}") from exc
+        raw = np.asarray(getattr(est, "classes_", None))
+        if raw.ndim != 1 or raw.size < 2:
+            raise ClassifierError(
+                f"{path}: the estimator has no fitted classes (classes_ = {raw.tolist()!r}); "
+                f"expected a fitted model with at least two"
+            )
         if info.format_version == 1:
             # format 1: classes_ are codes into class_names (every class of the training input,
             # also those without scans); keep the fitted ones and store them sorted
@@ -563,7 +572,31 @@ class PlaceClassifier:
         # fit() on the loaded object trains the same kind of model again
         clf = cls(info.model_name if info.model_name in MODEL_NAMES else _fresh(est))
         clf._set_fitted(est, cols, info)
+        clf._smoke_test(path)
         return clf
+
+    def _smoke_test(self, path: str | PathLike[str]) -> None:
+        """Classify one blank feature row: a file whose trusted types were filled with a
+        broken state (tampered, or from another version) fails here with a clear error rather
+        than with a traceback in the middle of a user's run."""
+        n = getattr(self.estimator_, "n_features_in_", None)
+        if not isinstance(n, int | np.integer) or n < 1:
+            raise ClassifierError(
+                f"{path}: the estimator does not say how many features it takes "
+                f"(n_features_in_ = {n!r}); expected a fitted model"
+            )
+        try:
+            p = self.proba_from_features(np.zeros((1, int(n))))
+        except Exception as exc:  # any failure here means the file is unusable
+            raise ClassifierError(
+                f"{path}: the model cannot classify ({type(exc).__name__}: {exc}); the file is "
+                f"damaged or was not written by placelab train"
+            ) from exc
+        if p.shape != (1, len(self.classes_)) or not np.isfinite(p).all():
+            raise ClassifierError(
+                f"{path}: the model's posteriors have shape {p.shape} or are not finite; "
+                f"expected (1, {len(self.classes_)}) finite values"
+            )
 
     def __repr__(self) -> str:
         info = getattr(self, "metadata", None)

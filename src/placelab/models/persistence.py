@@ -7,6 +7,7 @@ refuses the file unless every type is skops' default-safe set or :data:`TRUSTED_
 
 from __future__ import annotations
 
+import zipfile
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -65,6 +66,28 @@ def save_model(model: BaseEstimator, path: str | PathLike[str], metadata: dict[s
     return out
 
 
+#: Largest ``schema.json`` a model file may hold (bytes, uncompressed): a real one is tens of
+#: kilobytes; skops parses it whole into memory before anything can be checked.
+MAX_SCHEMA_BYTES = 64 * 2**20
+
+
+def _check_zip(src: Path) -> None:
+    """Refuse a model file whose schema would be parsed whole into memory at an absurd size
+    (a 300 MB ``schema.json`` was loaded), before skops reads it."""
+    try:
+        with zipfile.ZipFile(src) as zf:
+            info = zf.getinfo("schema.json")
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise ModelError(f"{src}: not a readable skops model file ({exc})") from exc
+    except KeyError:
+        raise ModelError(f"{src}: not a skops model file (no schema.json inside)") from None
+    if info.file_size > MAX_SCHEMA_BYTES:
+        raise ModelError(
+            f"{src}: its schema.json has {info.file_size} bytes, more than the "
+            f"{MAX_SCHEMA_BYTES} a placelab model can have; refusing to parse it"
+        )
+
+
 def load_model(path: str | PathLike[str]) -> tuple[BaseEstimator, dict[str, Any]]:
     """Read a model file written by :func:`save_model`; returns ``(model, metadata)``.
 
@@ -74,6 +97,7 @@ def load_model(path: str | PathLike[str]) -> tuple[BaseEstimator, dict[str, Any]
     src = Path(path)
     if not src.is_file():
         raise ModelError(f"model file not found: {src}")
+    _check_zip(src)
     try:
         untrusted = sio.get_untrusted_types(file=src)
     except Exception as exc:
