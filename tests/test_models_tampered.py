@@ -87,7 +87,7 @@ def test_an_oversized_schema_is_not_parsed(
     from placelab.models import persistence
 
     monkeypatch.setattr(persistence, "MAX_SCHEMA_BYTES", 100)
-    with pytest.raises(ClassifierError, match="schema.json has"):
+    with pytest.raises(ClassifierError, match=r"schema\.json has"):
         PlaceClassifier.load(model_file)
 
 
