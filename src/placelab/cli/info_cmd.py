@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
@@ -22,8 +23,10 @@ from placelab.cli._inputs import (
     TopicOpt,
     expand_inputs,
     load_inputs,
+    report_skipped,
 )
-from placelab.io import InputError, detect_format, read_scanset
+from placelab.io import InputError, detect_format, iter_scans, read_scanset
+from placelab.scan import ScanSet
 
 #: meta keys printed as their own lines (when present), in this order.
 _META_LINES = (
@@ -75,29 +78,44 @@ def info(
     out.print(f"[bold]{input}[/bold]")
     if fmt in ("ros1", "ros2", "cold"):
         _print_topics(input, fmt)
-    scans = load_inputs(
-        [input],
-        format=fmt,
-        skip_bad=skip_bad,
-        topic=topic,
-        odom_topic=odom_topic,
-        labels=labels,
-        layout=layout,
-        laser=laser,
-        range_max=range_max,
-    )
-    ts = scans.timestamps
-    finite = ts[np.isfinite(ts)]
-    duration = f"{finite.max() - finite.min():.1f} s" if finite.size > 1 else "unknown"
+    if fmt == "carmen" and labels is None:
+        # streamed chunk by chunk: memory does not grow with the log
+        chunks: Iterable[ScanSet] = iter_scans(
+            input, format=fmt, skip_bad=skip_bad, layout=layout, laser=laser,
+            range_max=range_max,
+        )  # fmt: skip
+    else:
+        chunks = [
+            load_inputs([input], format=fmt, skip_bad=skip_bad, topic=topic,
+                        odom_topic=odom_topic, labels=labels, layout=layout, laser=laser,
+                        range_max=range_max)
+        ]  # fmt: skip
+    n, n_pose, t_lo, t_hi = 0, 0, math.inf, -math.inf
+    runs: dict[str, None] = {}
+    first: ScanSet | None = None
+    for part in chunks:
+        first = first or part
+        n += len(part)
+        if part.poses is not None:
+            n_pose += int(np.isfinite(part.poses).all(axis=1).sum())
+        ts = part.timestamps[np.isfinite(part.timestamps)]
+        if ts.size:
+            t_lo, t_hi = min(t_lo, float(ts.min())), max(t_hi, float(ts.max()))
+        runs.update(dict.fromkeys(part.run_names))
+    if first is None:
+        raise typer.BadParameter(f"{input}: no scans", param_hint="INPUT")
+    if fmt == "carmen" and labels is None:
+        report_skipped(input, first)  # load_inputs says it for the other inputs
+    scans = first  # layout, range limits and meta are the whole log's in every chunk
+    duration = f"{t_hi - t_lo:.1f} s" if t_hi > t_lo else "unknown"
     meta = scans.meta
-    out.print(f"  scans:      {len(scans)}")
+    out.print(f"  scans:      {n}")
     out.print(f"  beams:      {scans.layout.describe()}")
     out.print(f"  fov:        {math.degrees(scans.layout.fov):.1f} deg")
     out.print(f"  range:      {scans.range_min:g} .. {scans.range_max:g} m")
-    n_pose = 0 if scans.poses is None else int(np.isfinite(scans.poses).all(axis=1).sum())
-    out.print(f"  poses:      {'yes' if scans.has_poses else 'no'} ({n_pose} of {len(scans)})")
+    out.print(f"  poses:      {'yes' if n_pose else 'no'} ({n_pose} of {n})")
     out.print(f"  duration:   {duration}")
-    out.print(f"  runs:       {', '.join(scans.run_names)}", markup=False)
+    out.print(f"  runs:       {', '.join(runs)}", markup=False)
     for key, title in _META_LINES:
         if isinstance(meta.get(key), str | int | float):
             out.print(f"  {title + ':':<11} {meta[key]}", markup=False)
