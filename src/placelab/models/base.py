@@ -26,6 +26,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from placelab.models.errors import ModelError
+from placelab.models.runtime import CalibratedSVCRuntime, compile_calibrated_svc
 
 #: A feature subset: a name of placelab.features ("B", "P", "BP"), column indices, or None (all).
 FeatureSubset = str | Sequence[int] | np.ndarray | None
@@ -180,10 +181,34 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
         return self
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
-        """Calibrated class probabilities (M, K), columns in ``classes_`` order."""
+        """Calibrated class probabilities (M, K), columns in ``classes_`` order.
+
+        Evaluated by the compact runtime form (:meth:`runtime`; the same numbers to ~1e-12,
+        several times faster) when the model is an RBF SVM with sigmoid calibration, else by
+        scikit-learn."""
         check_is_fitted(self)
         X = check_data(self, X, reset=False)
-        return self.model_.predict_proba(X)
+        rt = self.runtime()
+        if rt is None:
+            return self.model_.predict_proba(X)
+        return rt.predict_proba(X)
+
+    def runtime(self) -> CalibratedSVCRuntime | None:
+        """The fitted model as plain arrays (:mod:`placelab.models.runtime`), built at the first
+        call after each fit or load and never saved; None when a part is not compiled
+        (isotonic calibration, a non-RBF kernel)."""
+        check_is_fitted(self)
+        cached = self.__dict__.get("_runtime_cache")
+        if cached is None or cached[0] is not self.model_:
+            cached = (self.model_, compile_calibrated_svc(self))
+            self.__dict__["_runtime_cache"] = cached
+        return cached[1]
+
+    def __getstate__(self) -> dict:
+        # the runtime form is derived from model_: never pickled or written to a model file
+        state = super().__getstate__()
+        state.pop("_runtime_cache", None)
+        return state
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Arg-max class of :meth:`predict_proba` (M,)."""

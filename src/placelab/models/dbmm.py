@@ -34,6 +34,7 @@ from placelab.models.fusion import (
     mix,
     run_codes,
 )
+from placelab.models.runtime import compile_mixture
 
 #: One base classifier: (name, estimator, feature subset); a 2-tuple means all columns.
 EstimatorSpec = tuple[str, Any, FeatureSubset] | tuple[str, Any]
@@ -483,6 +484,9 @@ class OnlineFilter:
     def __init__(self, model: MixtureModel) -> None:
         self.model = model
         self.classes_ = model.classes_
+        # the base classifiers as plain arrays (placelab.models.runtime): the numbers of
+        # mixture_proba without scikit-learn's per-call validation, rebuilt for every filter
+        self._mixture = compile_mixture(model).mixture
         self.reset()
 
     def reset(self) -> None:
@@ -508,7 +512,7 @@ class OnlineFilter:
                 f"update got non-finite features at columns {bad[:10].tolist()} (values "
                 f"{row[0, bad[:10]].tolist()}); the filter state is unchanged"
             )
-        return self.update_mixture(self.model.mixture_proba(row)[0])
+        return self.update_mixture(self._mixture(row)[0])
 
     def update_mixture(self, mixture_t: np.ndarray) -> np.ndarray:
         """Posterior (K,) after one more scan whose static mixture is ``mixture_t`` (K,)."""
