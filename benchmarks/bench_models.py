@@ -47,8 +47,63 @@ def timed(fn, *args, **kw) -> tuple[float, object]:
     return time.perf_counter() - t0, out
 
 
+def fast_training(scale: float, exact_sizes: list[int], n_jobs: int, test_scale: float) -> None:
+    """dbmm-learned on the simulated fr-synthetic suite (Intel layout), held out: the suite
+    simulated with another seed; the default (solver="auto", thinned rows above
+    DEFAULT_MAX_SAMPLES) on the whole training set against the exact path on evenly thinned
+    training sets of ``exact_sizes`` rows (the same data), F-bar (%) on the held-out runs."""
+    from placelab.classifier import PlaceClassifier
+    from placelab.models.base import DEFAULT_MAX_SAMPLES, thin_rows
+    from placelab.models.learned import macro_f
+    from placelab.scan import ScanSet
+    from placelab.sim import simulate_suite
+
+    t0 = time.perf_counter()
+    train = ScanSet.concat(simulate_suite("fr-synthetic", laser="intel", scale=scale).values())
+    # held out: the same suite's buildings generated with another seed (other layouts, runs)
+    test = ScanSet.concat(
+        simulate_suite("fr-synthetic", laser="intel", scale=test_scale, seed=1).values()
+    )
+    print(f"suite scale {scale}: {len(train)} training scans; held out (seed 1, scale "
+          f"{test_scale}): {len(test)} scans (simulated in {time.perf_counter() - t0:.0f} s); "
+          f"n_jobs={n_jobs}, load {os.getloadavg()[0]:.1f}", flush=True)  # fmt: skip
+    feats = PlaceClassifier("dbmm-learned")
+    X_train, X_test = feats._features(train, None), feats._features(test, None)
+    y_test = np.asarray(test.label_names)
+
+    def run(label: str, keep: np.ndarray, solver: str) -> None:
+        sub = train.select(keep)
+        bases = ("svm_b", "svm_p", "svm_bp")
+        params = {"n_jobs": n_jobs, **{f"{b}__solver": solver for b in bases}}
+        clf = PlaceClassifier("dbmm-learned", params=params, random_state=0)
+        t0, c0 = time.perf_counter(), time.process_time()
+        clf.fit(sub, features=X_train[keep])
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        pred = clf.predict(test, features=X_test)
+        names = np.unique(y_test)
+        f = 100 * macro_f(np.searchsorted(names, y_test), np.searchsorted(names, pred), len(names))
+        print(f"  {label:<34} {len(keep):>7} rows  fit {wall:7.1f} s wall ({cpu:6.1f} s CPU "
+              f"in this process)  held-out F-bar {f:5.1f}  load {os.getloadavg()[0]:.1f}",
+              flush=True)  # fmt: skip
+
+    y_train = np.asarray(train.labels)
+    for n in exact_sizes:
+        keep = thin_rows(y_train, n)
+        run(f"exact, thinned to {n}", keep, "exact")
+        if n > DEFAULT_MAX_SAMPLES:
+            run(f"auto (subset {DEFAULT_MAX_SAMPLES}), same rows", keep, "auto")
+    run(f"auto (subset {DEFAULT_MAX_SAMPLES}), all rows", np.arange(len(train)), "auto")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--suite-scale", type=float, default=None,
+        help="fast-training benchmark on simulate_suite('fr-synthetic', scale=S) instead",
+    )  # fmt: skip
+    ap.add_argument("--exact-sizes", type=int, nargs="*", default=[10000])
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--test-scale", type=float, default=1.0, help="held-out suite scale")
     ap.add_argument("--sizes", type=int, nargs="+", default=[5000, 20000, 60000])
     ap.add_argument("--max-n", type=int, default=None, help="skip sizes above this")
     ap.add_argument("--cv", type=int, default=5, help="DBMM out-of-fold folds (preset: 5)")
@@ -68,6 +123,9 @@ def main() -> None:
         help="also fit dbmm-learned on the same data and print its fit CPU time against DBMM's",
     )
     args = ap.parse_args()
+    if args.suite_scale is not None:
+        fast_training(args.suite_scale, args.exact_sizes, args.jobs, args.test_scale)
+        return
     sizes = [n for n in args.sizes if args.max_n is None or n <= args.max_n]
     print(f"cores: {os.cpu_count()}, load average: {os.getloadavg()[0]:.1f}")
     Xt, yt, rt = synthetic_features(args.test_n, seed=99)

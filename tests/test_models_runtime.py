@@ -13,7 +13,12 @@ from sklearn.svm import SVC
 from sklearn.utils.multiclass import _ovr_decision_function
 
 from placelab.models import CalibratedSVC, load_model, make_model, save_model
-from placelab.models.runtime import compile_calibrated_svc, compile_mixture, ovr_decision
+from placelab.models.runtime import (
+    CalibratedSVCRuntime,
+    compile_calibrated_svc,
+    compile_mixture,
+    ovr_decision,
+)
 
 
 def _data(k: int, n_per: int = 40, f: int = 7, seed: int = 0):
@@ -98,7 +103,8 @@ def test_runtime_is_rebuilt_after_refit_and_never_saved(tmp_path) -> None:
     est.set_params(C=5.0).fit(X, y)
     assert est.runtime() is not first
     _check(est, Xt)
-    assert "_runtime_cache" not in pickle.loads(pickle.dumps(est)).__dict__
+    state = pickle.loads(pickle.dumps(est)).__dict__
+    assert not any(isinstance(v, CalibratedSVCRuntime) for v in state.values())
     model = make_model("svm-b", random_state=0)
     X50 = np.random.default_rng(1).normal(size=(120, 50))
     y50 = np.arange(120) % 3
@@ -108,7 +114,6 @@ def test_runtime_is_rebuilt_after_refit_and_never_saved(tmp_path) -> None:
     path = tmp_path / "m.skops"
     save_model(model, path, {})
     loaded, _ = load_model(path)  # refused if the runtime cache were in the file
-    assert "_runtime_cache" not in loaded.estimator_.__dict__
     np.testing.assert_allclose(
         loaded.predict_proba(X50), model.estimator_.model_.predict_proba(X50[:, :39]),
         rtol=0, atol=1e-9,

@@ -26,7 +26,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from placelab.models.errors import ModelError
-from placelab.models.runtime import CalibratedSVCRuntime, compile_calibrated_svc
+from placelab.models.runtime import CalibratedSVCRuntime, cached_runtime
 
 #: A feature subset: a name of placelab.features ("B", "P", "BP"), column indices, or None (all).
 FeatureSubset = str | Sequence[int] | np.ndarray | None
@@ -96,6 +96,30 @@ def check_data(est: BaseEstimator, X: object, *y: object, reset: bool = True):
         raise ModelError(str(exc)) from exc
 
 
+#: Solvers of :class:`CalibratedSVC`.
+SOLVERS = ("exact", "subset", "auto")
+
+#: Training rows of the subset solver and the threshold of ``solver="auto"``
+#: (docs/models.md, "Fast training").
+DEFAULT_MAX_SAMPLES = 6000
+
+
+def thin_rows(y: np.ndarray, n: int) -> np.ndarray:
+    """Indices of at most ``n`` rows spread evenly over the M rows of ``y`` (in row order),
+    keeping at least one row of every class (a class thinned away entirely would vanish from
+    ``classes_``)."""
+    m = y.shape[0]
+    if m <= n:
+        return np.arange(m)
+    keep = np.unique(np.floor(np.arange(n) * (m / n)).astype(np.int64))
+    present = np.unique(y[keep])
+    missing = np.setdiff1d(np.unique(y), present)
+    if missing.size:
+        first = [int(np.flatnonzero(y == c)[0]) for c in missing]
+        keep = np.unique(np.concatenate([keep, first]))
+    return keep
+
+
 class CalibratedSVC(ClassifierMixin, BaseEstimator):
     """RBF SVM with standardised inputs and calibrated probabilities (the seed's base classifier).
 
@@ -115,6 +139,14 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
         Standardise each feature (zero mean, unit variance) before the SVM.
     random_state:
         Seed of the calibration folds' shuffling.
+    solver:
+        ``"exact"`` (default): the SVMs on every training row. ``"subset"``: on
+        ``max_samples`` rows thinned evenly in row order (consecutive scans of a run are
+        near duplicates, so every s-th row keeps the class proportions and the spread over
+        the drive). ``"auto"``: ``"subset"`` when there are more than ``max_samples`` rows,
+        else exact. The exact SVM's cost grows about as n^2 (docs/models.md).
+    max_samples:
+        Rows of the ``"subset"`` solver (and the ``"auto"`` threshold).
     """
 
     def __init__(
@@ -129,6 +161,8 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
         standardize: bool = True,
         cache_size: float = 500.0,
         random_state: int | None = None,
+        solver: str = "exact",
+        max_samples: int = DEFAULT_MAX_SAMPLES,
     ) -> None:
         self.C = C
         self.gamma = gamma
@@ -140,11 +174,22 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
         self.standardize = standardize
         self.cache_size = cache_size
         self.random_state = random_state
+        self.solver = solver
+        self.max_samples = max_samples
 
     def fit(self, X: np.ndarray, y: np.ndarray) -> CalibratedSVC:
         """Fit on X (M, F) and labels y (M,)."""
         X, y = check_data(self, X, y)
         check_classification_targets(y)
+        if self.solver not in SOLVERS:
+            raise ModelError(f"solver must be one of {SOLVERS}, got {self.solver!r}")
+        m = self.max_samples
+        if isinstance(m, bool) or not isinstance(m, int | np.integer) or m < 2:
+            raise ModelError(f"max_samples must be an int >= 2, got {m!r}")
+        self.n_train_ = X.shape[0]
+        if self.solver == "subset" or (self.solver == "auto" and X.shape[0] > m):
+            keep = thin_rows(y, int(m))
+            X, y = X[keep], y[keep]
         classes, counts = np.unique(y, return_counts=True)
         if len(classes) < 2:
             raise ModelError(
@@ -195,20 +240,11 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
 
     def runtime(self) -> CalibratedSVCRuntime | None:
         """The fitted model as plain arrays (:mod:`placelab.models.runtime`), built at the first
-        call after each fit or load and never saved; None when a part is not compiled
-        (isotonic calibration, a non-RBF kernel)."""
+        call after each fit or load and never saved (kept beside the fitted ``model_``, not in
+        the estimator's attributes); None when a part is not compiled (isotonic calibration,
+        a non-RBF kernel)."""
         check_is_fitted(self)
-        cached = self.__dict__.get("_runtime_cache")
-        if cached is None or cached[0] is not self.model_:
-            cached = (self.model_, compile_calibrated_svc(self))
-            self.__dict__["_runtime_cache"] = cached
-        return cached[1]
-
-    def __getstate__(self) -> dict:
-        # the runtime form is derived from model_: never pickled or written to a model file
-        state = super().__getstate__()
-        state.pop("_runtime_cache", None)
-        return state
+        return cached_runtime(self)
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Arg-max class of :meth:`predict_proba` (M,)."""

@@ -67,10 +67,12 @@ def make_model(name: str, *, random_state: int | None = None, **params: Any) -> 
     elif name == "dbmm-learned":
         # A third SVM on all 50 features: +0.4 out-of-fold F-bar points on average over 8
         # training sets (better on 5, equal on 2), at 1.6x DBMM's fit CPU (docs/models.md).
+        # solver="auto": above DEFAULT_MAX_SAMPLES rows each SVM trains on evenly thinned
+        # rows (60k scans in < 60 s at the exact path's F-bar; docs/models.md, Fast training)
         model = LearnedDBMMClassifier(
             [
-                *_laser_bases(random_state),
-                ("svm_bp", CalibratedSVC(random_state=random_state), "BP"),
+                (name, CalibratedSVC(random_state=random_state, solver="auto"), subset)
+                for name, subset in (("svm_b", "B"), ("svm_p", "P"), ("svm_bp", "BP"))
             ],
             random_state=random_state,
         )

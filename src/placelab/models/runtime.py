@@ -11,7 +11,8 @@ calibration fold,
 1. standardisation ``(x - mean_) / scale_``;
 2. the RBF kernel row against the support vectors, ``exp(-gamma ||x - sv||^2)`` with the
    squared distance as libsvm writes it (``x.x + sv.sv - 2 x.sv``), one matrix product for
-   all rows and support vectors;
+   all rows and support vectors (batch: ``2 gamma`` folded into the support vectors, so the
+   rounding differs from libsvm's by a few ulp, far below 1e-9);
 3. libsvm's one-vs-one decision values (pair (i, j): the dual coefficients of class i's
    support vectors in row j - 1, class j's in row i, plus the intercept), negated for two
    classes, and turned into the one-vs-rest shape as
@@ -29,6 +30,8 @@ is never persisted: it is rebuilt from the fitted estimator (after loading too).
 
 from __future__ import annotations
 
+import functools
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -36,9 +39,10 @@ from typing import Any
 import numpy as np
 from numba import njit
 from scipy.special import expit
+from threadpoolctl import ThreadpoolController  # type: ignore[import-untyped]
 
 #: Rows per block of the batch evaluation (bounds the (rows, n_SV) kernel block in memory).
-BLOCK_ROWS = 512
+BLOCK_ROWS = 256
 
 
 @dataclass(frozen=True)
@@ -68,6 +72,8 @@ class SVMFold:
     _mean: np.ndarray = field(init=False, repr=False)
     _scale: np.ndarray = field(init=False, repr=False)
     _starts: np.ndarray = field(init=False, repr=False)
+    _sv2g: np.ndarray = field(init=False, repr=False)
+    _gsv_sq: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         f = self.support_vectors.shape[1]
@@ -76,6 +82,8 @@ class SVMFold:
         object.__setattr__(self, "_scale", np.ones(f) if self.scale is None else self.scale)
         starts = np.array([a for a, _ in self.class_slices] + [self.class_slices[-1][1]])
         object.__setattr__(self, "_starts", starts.astype(np.int64))
+        object.__setattr__(self, "_sv2g", (2.0 * self.gamma) * self.support_vectors)
+        object.__setattr__(self, "_gsv_sq", self.gamma * self.sv_sq)
 
     def decision(self, X: np.ndarray) -> np.ndarray:
         """scikit-learn's ``SVC.decision_function`` (M, n_cls) or (M,) for 2 classes, on raw
@@ -85,12 +93,12 @@ class SVMFold:
             Z = X - self.mean
         if self.scale is not None:
             Z = Z / self.scale
+        # exp(-gamma (z.z + sv.sv - 2 z.sv)) with the constants folded into the support
+        # vectors: one product and two passes over the (M, S) block before the exp
         sq = np.einsum("ij,ij->i", Z, Z)
-        k = Z @ self.support_vectors.T
-        k *= -2.0
-        k += sq[:, None]
-        k += self.sv_sq[None, :]
-        k *= -self.gamma
+        k = Z @ self._sv2g.T
+        k -= self._gsv_sq[None, :]
+        k -= (self.gamma * sq)[:, None]
         np.exp(k, out=k)
         n_cls = len(self.class_slices)
         # part[c][:, r] = sum over class c's support vectors of dual_coef[r, s] * k[:, s]
@@ -231,11 +239,14 @@ class CalibratedSVCRuntime:
         """Probabilities (M, K) of rows X (M, F) (float64, finite: not checked here), in blocks
         of :data:`BLOCK_ROWS` rows."""
         X = np.asarray(X, dtype=np.float64)
-        if X.shape[0] <= BLOCK_ROWS:
+        if X.shape[0] == 1:
             return self._proba(X)
-        return np.concatenate(
-            [self._proba(X[s : s + BLOCK_ROWS]) for s in range(0, X.shape[0], BLOCK_ROWS)]
-        )
+        # One BLAS thread: the products are small, and on a loaded machine OpenBLAS's threads
+        # made the batch 10x slower (measured, docs/models.md); parallelise over processes.
+        with _blas_controller().limit(limits=1, user_api="blas"):
+            return np.concatenate(
+                [self._proba(X[s : s + BLOCK_ROWS]) for s in range(0, X.shape[0], BLOCK_ROWS)]
+            )
 
     def _proba(self, X: np.ndarray) -> np.ndarray:
         out = self.folds[0].proba(X)
@@ -244,6 +255,13 @@ class CalibratedSVCRuntime:
         if len(self.folds) > 1:
             out /= len(self.folds)
         return out
+
+
+@functools.cache
+def _blas_controller() -> ThreadpoolController:
+    # threadpoolctl is a dependency of scikit-learn; one controller, built once (it inspects
+    # the loaded libraries)
+    return ThreadpoolController()
 
 
 def _scaler_arrays(scaler: Any) -> tuple[np.ndarray | None, np.ndarray | None]:
@@ -317,6 +335,22 @@ def compile_calibrated_svc(est: Any) -> CalibratedSVCRuntime | None:
     return CalibratedSVCRuntime(tuple(folds), int(est.n_features_in_))
 
 
+#: fitted ``model_`` of a CalibratedSVC -> its runtime form (None: not compilable). Keyed by
+#: the fitted object, so a refit (a new ``model_``) compiles again and nothing is added to the
+#: estimator (whose attributes are what is saved and what scikit-learn's checks compare).
+_CACHE: weakref.WeakKeyDictionary[Any, CalibratedSVCRuntime | None] = weakref.WeakKeyDictionary()
+
+
+def cached_runtime(est: Any) -> CalibratedSVCRuntime | None:
+    """:func:`compile_calibrated_svc` of a fitted CalibratedSVC, compiled once per fit."""
+    key = est.model_
+    try:
+        return _CACHE[key]
+    except KeyError:
+        rt = _CACHE[key] = compile_calibrated_svc(est)
+        return rt
+
+
 def compile_estimator(est: Any) -> Callable[[np.ndarray], np.ndarray]:
     """``predict_proba`` of a fitted base classifier on validated float64 rows (M, F): the
     runtime form for a compilable :class:`~placelab.models.CalibratedSVC`, else the
@@ -368,6 +402,7 @@ __all__ = [
     "CalibratedSVCRuntime",
     "MixtureRuntime",
     "SVMFold",
+    "cached_runtime",
     "compile_calibrated_svc",
     "compile_estimator",
     "compile_mixture",
