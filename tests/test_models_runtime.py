@@ -132,3 +132,39 @@ def test_mixture_runtime_equals_mixture_proba() -> None:
     filt = model.online()
     online = np.vstack([filt.update(x) for x in X])
     np.testing.assert_allclose(online, model.predict_proba(X), rtol=0, atol=1e-12)
+
+
+# ---- the subset solver (fast training) ---------------------------------------------------------
+def test_thin_rows_spreads_evenly_and_keeps_every_class() -> None:
+    from placelab.models.base import thin_rows
+
+    y = np.zeros(1000, dtype=int)
+    y[501] = 1  # a class of one row that an even stride would miss
+    keep = thin_rows(y, 100)
+    assert 100 <= keep.size <= 101 and 501 in keep
+    assert np.all(np.diff(keep) > 0) and keep[0] == 0 and keep[-1] >= 980
+    np.testing.assert_array_equal(thin_rows(y, 5000), np.arange(1000))
+
+
+def test_auto_solver_subsets_above_max_samples_only() -> None:
+    X, y, Xt = _data(3, n_per=100)
+    exact = CalibratedSVC(random_state=0).fit(X, y)
+    auto_small = CalibratedSVC(random_state=0, solver="auto", max_samples=1000).fit(X, y)
+    np.testing.assert_array_equal(exact.predict_proba(Xt), auto_small.predict_proba(Xt))
+    auto = CalibratedSVC(random_state=0, solver="auto", max_samples=90).fit(X, y)
+    svc = auto.model_[-1].calibrated_classifiers_[0].estimator
+    assert auto.n_train_ == 300 and svc.support_vectors_.shape[0] <= 90
+    assert auto.runtime() is not None  # the same model form: compiled as the exact one
+    _check(auto, Xt)
+    with pytest.raises(ValueError, match="solver must be one of"):
+        CalibratedSVC(solver="fast").fit(X, y)
+    with pytest.raises(ValueError, match="max_samples"):
+        CalibratedSVC(max_samples=1).fit(X, y)
+
+
+def test_presets_solver() -> None:
+    """The recommended model trains its SVMs with solver="auto"; the paper's dbmm stays exact."""
+    learned = make_model("dbmm-learned")
+    assert all(learned.get_params()[f"{b}__solver"] == "auto" for b in ("svm_b", "svm_p", "svm_bp"))
+    dbmm = make_model("dbmm")
+    assert dbmm.get_params()["svm_b__solver"] == dbmm.get_params()["svm_p__solver"] == "exact"
