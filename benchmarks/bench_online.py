@@ -11,9 +11,9 @@ Lab log (../shared/datasets-raw/radish-carmen-corrected/intel-corrected.log.gz).
   filter with the mixture computed through scikit-learn (input validation of the model and of
   each base classifier, then ``Pipeline.predict_proba``), as before the runtime form.
 - batch: classification of the log repeated ``--repeat`` times (each copy a run), features
-  included, in scans/s: one process (BLAS may use both cores) and ``--jobs`` processes over
-  chunks of runs (joblib, one BLAS thread each); the scikit-learn path on one process for
-  comparison.
+  included, in scans/s: one process and ``--jobs`` processes over chunks of runs (joblib,
+  a warm pool); the runtime form uses one BLAS thread per process; the scikit-learn path
+  on one process for comparison.
 
 Run: python benchmarks/bench_online.py [--scale 0.3] [--repeat 20] [--jobs 2]
 """
@@ -115,10 +115,13 @@ def main() -> None:
         ScanSet.concat([log.with_runs(np.full(len(log), f"c{j}_{i}")) for i in range(per_job)])
         for j in range(args.jobs)
     ]
-    t0 = time.perf_counter()
-    n = sum(Parallel(n_jobs=args.jobs)(delayed(_chunk)(clf, p) for p in parts))
-    print(f"  {args.jobs} processes (pool start and model transfer included): "
-          f"{n / (time.perf_counter() - t0):,.0f} scans/s")  # fmt: skip
+    with Parallel(n_jobs=args.jobs) as parallel:
+        # warm-up: start the workers and import placelab there (not part of the throughput)
+        parallel(delayed(_chunk)(clf, log) for _ in range(args.jobs))
+        t0 = time.perf_counter()
+        n = sum(parallel(delayed(_chunk)(clf, p) for p in parts))
+        print(f"  {args.jobs} processes (warm pool; model transfer included): "
+              f"{n / (time.perf_counter() - t0):,.0f} scans/s")  # fmt: skip
     t0 = time.perf_counter()
     Xb = clf._features(big, None)
     t_feat = time.perf_counter() - t0
