@@ -8,7 +8,12 @@ from pathlib import Path
 import pytest
 
 from placelab.cli.app import app, main
-from placelab.evaluation import list_experiments, load_experiment
+from placelab.evaluation import (
+    experiment_kind,
+    list_experiments,
+    load_experiment,
+    load_rgbd_experiment,
+)
 
 COMMANDS = sorted(c.name for c in app.registered_commands if c.name)
 
@@ -52,7 +57,8 @@ def test_evaluate_list_describes_every_shipped_experiment(
     text = _flat(capsys.readouterr().out)
     assert "demo (built in" in text
     for name in list_experiments():
-        exp = load_experiment(name)
+        rgbd = experiment_kind(name) == "rgbd"
+        exp = load_rgbd_experiment(name) if rgbd else load_experiment(name)
         assert f"{name} ({name}.toml)" in text and exp.title in text
         assert " ".join(exp.description.split())[:60] in text
 

@@ -22,6 +22,7 @@ from placelab.evaluation import (
     group_buildings,
     list_experiments,
     load_experiment,
+    load_rgbd_experiment,
     run_experiment,
     scheduler_address,
     write_report,
@@ -91,7 +92,11 @@ def evaluate(
             markup=False,
         )
         for name, path in known.items():
-            exp = load_experiment(name)
+            exp: Any = (
+                load_rgbd_experiment(name)
+                if experiment_kind(name) == RGBD_KIND
+                else load_experiment(name)
+            )
             desc = " ".join(exp.description.split())
             out.print(f"{name}  ({path.name})\n    {exp.title}\n    {desc}", markup=False)
         return
