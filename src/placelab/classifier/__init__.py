@@ -14,6 +14,7 @@ Sits between :mod:`placelab.models` (estimators on feature matrices) and
 
 from placelab.classifier.core import (
     DEFAULT_MODEL,
+    DEFAULT_RANGE_CAP,
     OnlineClassifier,
     PlaceClassifier,
     labelled_segments,
@@ -41,6 +42,7 @@ __all__ = [
     "CLASSIFIER_FORMAT",
     "DEFAULT_FRAME_MODEL",
     "DEFAULT_MODEL",
+    "DEFAULT_RANGE_CAP",
     "FRAME_MODEL_KIND",
     "PREDICTION_COLUMNS",
     "ClassScore",

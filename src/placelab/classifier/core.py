@@ -34,6 +34,12 @@ from placelab.scan import UNLABELED, BeamLayout, ScanSet
 
 #: Preset fitted when no model is named (``placelab train``'s default too).
 DEFAULT_MODEL = "dbmm-learned"
+#: Range cap (m) ``placelab train`` stores in a model unless told otherwise: of no cap, 5, 10
+#: and 20 m, 5 m gives the smallest sim-to-real domain gap (cross-validated AUC of a
+#: classifier telling the default simulated suite from real scans) on 15 of the 16 real logs
+#: in ../shared, measured without their labels (docs/simulator.md); the Intel labels agree
+#: (docs/results.md). Real logs have rare far readings the simulator's walls do not.
+DEFAULT_RANGE_CAP = 5.0
 
 
 def labelled_segments(runs: ArrayLike, labelled: ArrayLike) -> NDArray[np.int64]:
@@ -60,9 +66,7 @@ def labelled_segments(runs: ArrayLike, labelled: ArrayLike) -> NDArray[np.int64]
     return out
 
 
-def proba_for(
-    proba: ArrayLike, classes: ArrayLike, target: Sequence[str]
-) -> NDArray[np.float64]:
+def proba_for(proba: ArrayLike, classes: ArrayLike, target: Sequence[str]) -> NDArray[np.float64]:
     """Columns of ``proba`` (M, k) over ``classes`` rearranged into (M, K) over ``target`` (any
     order, a superset of ``classes``); target classes the model does not know get 0."""
     cls = np.asarray(classes).astype(str)
@@ -486,9 +490,7 @@ class PlaceClassifier:
         """The class name (M,) of every scan by the model's decision rule (:meth:`decide`)."""
         return self.decide(self.predict_proba(scans, features=features))
 
-    def decide(
-        self, proba: ArrayLike, *, classes: Sequence[str] | None = None
-    ) -> NDArray[np.str_]:
+    def decide(self, proba: ArrayLike, *, classes: Sequence[str] | None = None) -> NDArray[np.str_]:
         """Class names (M,) for posteriors (M, K) of :meth:`predict_proba` (columns in
         ``classes_`` order, or in ``classes`` order when given): the estimator's own decision
         rule where it has one (``decide``: the learned DBMM's per-class F-bar offsets), else
@@ -552,8 +554,10 @@ class PlaceClassifier:
         if info.format_version == 1:
             # format 1: classes_ are codes into class_names (every class of the training input,
             # also those without scans); keep the fitted ones and store them sorted
-            if not np.issubdtype(raw.dtype, np.integer) or raw.min() < 0 or raw.max() >= len(
-                info.class_names
+            if (
+                not np.issubdtype(raw.dtype, np.integer)
+                or raw.min() < 0
+                or raw.max() >= len(info.class_names)
             ):
                 raise ClassifierError(
                     f"{path}: classifier format 1 expects integer classes into class_names "

@@ -8,7 +8,7 @@ from typing import Any
 
 import typer
 
-from placelab.classifier import PlaceClassifier
+from placelab.classifier import DEFAULT_RANGE_CAP, PlaceClassifier
 from placelab.cli._choices import DEFAULT_TRAIN_MODEL, CarmenLaser, InvalidPolicy, ModelPreset
 from placelab.cli._common import _check_output, err, out
 from placelab.cli._inputs import (
@@ -63,8 +63,12 @@ def train(
     param: list[str] = typer.Option(
         None, "--param", help="Model parameter key=value (repeatable), e.g. time_slice=2."
     ),
-    range_cap: float | None = typer.Option(
-        None, "--range-cap", help="Cap ranges at this many metres before the features."
+    range_cap: float = typer.Option(
+        DEFAULT_RANGE_CAP,
+        "--range-cap",
+        help="Cap ranges at this many metres before the features (stored in the model, applied "
+        "by classify); the default is the cap with the smallest sim-to-real gap on the real "
+        "logs placelab was measured on; 0 = no cap.",
     ),
     invalid_policy: InvalidPolicy = typer.Option(
         InvalidPolicy("range_max"), "--invalid-policy", help="What replaces invalid readings."
@@ -108,7 +112,9 @@ def train(
         )
     clf = PlaceClassifier(
         model.value,
-        feature_config=FeatureConfig(invalid_policy=invalid_policy.value, range_cap=range_cap),
+        feature_config=FeatureConfig(
+            invalid_policy=invalid_policy.value, range_cap=range_cap if range_cap > 0 else None
+        ),
         params=parse_params(param),
         random_state=seed,
     )
