@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -9,7 +10,7 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from placelab.io import InputError, check_output_path
+from placelab.io import InputError, atomic_write, check_output_path
 
 
 def _hide_flag_type() -> None:
@@ -78,3 +79,35 @@ def _check_output(path: Path, option: str, *, folder: bool = False) -> Path:
         raise typer.BadParameter(str(exc), param_hint=option) from None
 
 
+
+
+#: Output table formats by file suffix (``placelab features``, ``placelab rgbd features``).
+TABLE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
+
+
+def table_kind(path: Path) -> str:
+    """``"csv"`` or ``"parquet"`` from the suffix of ``path``; a usage error otherwise."""
+    kind = TABLE_SUFFIXES.get(path.suffix.lower())
+    if kind is None:
+        raise typer.BadParameter(
+            f"{path}: cannot tell the output format from the suffix {path.suffix!r}; expected "
+            f"one of {sorted(TABLE_SUFFIXES)}",
+            param_hint="--out",
+        )
+    return kind
+
+
+def write_table(table: Any, path: Path, metadata: dict[str, Any]) -> None:
+    """A pyarrow table as CSV or Parquet by the suffix of ``path``, written atomically (a
+    killed run leaves the earlier file, not a header without rows); Parquet keeps
+    ``metadata`` (JSON, key ``placelab``) in its schema."""
+    import pyarrow.csv as pa_csv
+    import pyarrow.parquet as pq
+
+    kind = table_kind(path)
+    with atomic_write(check_output_path(path), "wb") as fh:
+        if kind == "csv":
+            pa_csv.write_csv(table, fh)
+        else:
+            schema_meta = {b"placelab": json.dumps(metadata).encode()}
+            pq.write_table(table.replace_schema_metadata(schema_meta), fh)

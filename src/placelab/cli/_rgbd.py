@@ -1,10 +1,9 @@
-"""Shared code of the RGB-D commands: frame loading, table writing and ``placelab evaluate``'s
+"""Shared code of the RGB-D commands: frame loading and ``placelab evaluate``'s
 dispatch to the RGB-D experiment (private to the CLI, so that command modules need not import
 each other)."""
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -14,9 +13,6 @@ import typer
 from placelab.cli._common import RichProgress, err, out
 from placelab.scan import FrameSet
 
-#: Output formats by file suffix (as ``placelab features``).
-TABLE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
-
 
 def load_frames(path: Path, *, skip_bad: bool = False) -> FrameSet:
     """A frame folder (labels.csv + PNGs) or a ROS bag of Image topics -> FrameSet."""
@@ -25,27 +21,6 @@ def load_frames(path: Path, *, skip_bad: bool = False) -> FrameSet:
     if path.is_dir() and not (path / "metadata.yaml").exists():
         return read_frame_folder(path, skip_bad=skip_bad)
     return read_rgbd_bag(path, skip_bad=skip_bad)
-
-
-def write_table(table: Any, path: Path, metadata: dict[str, Any]) -> None:
-    """A pyarrow table as CSV or Parquet by the suffix of ``path`` (Parquet keeps ``metadata``
-    as JSON under the schema key ``placelab``)."""
-    import pyarrow.csv as pa_csv
-    import pyarrow.parquet as pq
-
-    kind = TABLE_SUFFIXES.get(path.suffix.lower())
-    if kind is None:
-        raise typer.BadParameter(
-            f"{path}: cannot tell the output format from the suffix {path.suffix!r}; expected "
-            f"one of {sorted(TABLE_SUFFIXES)}",
-            param_hint="--out",
-        )
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if kind == "csv":
-        pa_csv.write_csv(table, path)
-    else:
-        meta = {b"placelab": json.dumps(metadata).encode()}
-        pq.write_table(table.replace_schema_metadata(meta), path)
 
 
 def evaluate_rgbd(

@@ -15,7 +15,7 @@ import typer
 
 from placelab import __version__
 from placelab.cli._choices import CarmenLaser, InvalidPolicy
-from placelab.cli._common import _check_output, err, out
+from placelab.cli._common import _check_output, err, out, table_kind, write_table
 from placelab.cli._inputs import (
     FormatOpt,
     LabelsOpt,
@@ -37,10 +37,6 @@ from placelab.features import (
 )
 from placelab.io import atomic_write, check_output_path, detect_format, iter_scans
 from placelab.scan import ScanSet
-
-#: Output formats by file suffix.
-TABLE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
-
 
 #: ``--help`` example.
 EPILOG = "Example: placelab features sim/ -o features.parquet --range-cap 10"
@@ -64,31 +60,6 @@ def feature_table(
     for k in columns:
         data[FEATURE_NAMES[k]] = pa.array(x[:, k])
     return pa.table(data)
-
-
-def table_kind(path: Path) -> str:
-    """``"csv"`` or ``"parquet"`` from the suffix of ``path``."""
-    kind = TABLE_SUFFIXES.get(path.suffix.lower())
-    if kind is None:
-        raise typer.BadParameter(
-            f"{path}: cannot tell the output format from the suffix {path.suffix!r}; expected "
-            f"one of {sorted(TABLE_SUFFIXES)}",
-            param_hint="--out",
-        )
-    return kind
-
-
-def write_table(table: pa.Table, path: Path, metadata: dict) -> None:
-    """CSV or Parquet by the suffix of ``path``; Parquet keeps ``metadata`` (JSON, key
-    ``placelab``) in its schema."""
-    kind = table_kind(path)
-    # atomically: a killed run leaves the earlier file, not a header without rows
-    with atomic_write(check_output_path(path), "wb") as fh:
-        if kind == "csv":
-            pa_csv.write_csv(table, fh)
-        else:
-            schema_meta = {b"placelab": json.dumps(metadata).encode()}
-            pq.write_table(table.replace_schema_metadata(schema_meta), fh)
 
 
 def features(

@@ -15,8 +15,8 @@ import numpy as np
 import typer
 
 from placelab.classifier import DEFAULT_FRAME_MODEL, FrameClassifier
-from placelab.cli._common import out
-from placelab.cli._rgbd import load_frames, write_table
+from placelab.cli._common import out, write_table
+from placelab.cli._rgbd import load_frames
 from placelab.features import LBPConfig
 from placelab.scan import FrameSet
 
