@@ -42,6 +42,23 @@ DEFAULT_MODEL = "dbmm-learned"
 DEFAULT_RANGE_CAP = 5.0
 
 
+def decide_by_estimator(
+    estimator: Any, proba: NDArray[np.float64], classes: NDArray[np.str_], perm: NDArray[Any]
+) -> NDArray[np.str_]:
+    """Class names (M,) for posteriors (M, K) in the sorted ``classes`` order: the estimator's
+    own decision rule where it has one (``decide``: the learned DBMM's F-bar offsets), else
+    the most probable class. ``perm`` sorts the estimator's columns into ``classes``."""
+    if proba.ndim != 2 or proba.shape[1] != len(classes):
+        raise ClassifierError(f"posteriors: expected shape (M, {len(classes)}), got {proba.shape}")
+    rule = getattr(estimator, "decide", None)
+    if rule is None:
+        return classes[np.argmax(proba, axis=1)]
+    # the estimator's columns are in its own class order: undo the sort of classes
+    raw = np.empty_like(proba)
+    raw[:, perm] = proba
+    return np.asarray(rule(raw), dtype=str)
+
+
 def labelled_segments(runs: ArrayLike, labelled: ArrayLike) -> NDArray[np.int64]:
     """Run codes (M,) of the labelled stretches of each run; -1 for unlabelled rows.
 
@@ -507,17 +524,7 @@ class PlaceClassifier:
                     f"of the model {self.classes_.tolist()} among them"
                 )
             p = p[:, [pos[c] for c in self.classes_.tolist()]]
-        if p.ndim != 2 or p.shape[1] != len(self.classes_):
-            raise ClassifierError(
-                f"posteriors: expected shape (M, {len(self.classes_)}), got {p.shape}"
-            )
-        rule = getattr(self.estimator_, "decide", None)
-        if rule is None:
-            return self.classes_[np.argmax(p, axis=1)]
-        # the estimator's columns are in its own class order: undo the sort of classes_
-        raw = np.empty_like(p)
-        raw[:, self._perm] = p
-        return np.asarray(rule(raw), dtype=str)
+        return decide_by_estimator(self.estimator_, p, self.classes_, self._perm)
 
     def online(self) -> OnlineClassifier:
         """A filter that takes one scan's raw ranges at a time (same numbers as batch)."""

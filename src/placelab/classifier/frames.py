@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from placelab import __version__
-from placelab.classifier.core import labelled_segments
+from placelab.classifier.core import decide_by_estimator, labelled_segments
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
 from placelab.classifier.predictions import ScanPredictions
 from placelab.classifier.records import utc_now
@@ -224,16 +224,7 @@ class FrameClassifier:
         decision rule where it has one (the learned DBMM's F-bar offsets), else the arg-max."""
         self._fitted()
         p = np.asarray(proba, dtype=np.float64)
-        if p.ndim != 2 or p.shape[1] != len(self.classes_):
-            raise ClassifierError(
-                f"posteriors: expected shape (M, {len(self.classes_)}), got {p.shape}"
-            )
-        rule = getattr(self.estimator_, "decide", None)
-        if rule is None:
-            return self.classes_[np.argmax(p, axis=1)]
-        raw = np.empty_like(p)
-        raw[:, self._perm] = p
-        return np.asarray(rule(raw), dtype=str)
+        return decide_by_estimator(self.estimator_, p, self.classes_, self._perm)
 
     def predict(self, frames: FrameSet, *, features: ArrayLike | None = None) -> NDArray[np.str_]:
         """The class name (M,) of every frame by the model's decision rule."""
