@@ -81,8 +81,6 @@ class Violation(NamedTuple):
 
 #: Known violations, each removed by open work on issue 9. (importing module, target, rule).
 KNOWN_VIOLATIONS: dict[tuple[str, str, str], str] = {
-    # info lists COLD sequences through a helper io does not export yet.
-    ("placelab.cli.info_cmd", "placelab.io.cold", "via-init"): "find_cold_parts is not exported",
 }
 
 

@@ -209,8 +209,7 @@ def _info_folder(folder: Path) -> None:
 
 def _print_topics(path: Path, fmt: str | None) -> None:
     """Every topic of the bag (of a COLD sequence: its bag), with type and message count."""
-    from placelab.io import list_topics
-    from placelab.io.cold import find_cold_parts
+    from placelab.io import find_cold_parts, list_topics
 
     if fmt == "cold":
         parts = find_cold_parts(path if path.is_dir() else path.parent)
