@@ -159,10 +159,16 @@ def test_online_equals_batch(name: str, building: ScanSet, train: ScanSet) -> No
     # two runs, the second interleaved with nothing: reset between them
     batch = clf.predict_proba(building)
     live = clf.online()
+    steps = building.steps()  # batch filters with the metres between the poses: feed them too
     for run in building.run_names:
         live.reset()
         idx = np.flatnonzero(building.runs == run)[:120]
-        got = np.array([live.update(r) for r in building.ranges[idx]])
+        got = np.array(
+            [
+                live.update(r, None if np.isnan(d) else float(d))
+                for r, d in zip(building.ranges[idx], steps[idx], strict=True)
+            ]
+        )
         np.testing.assert_allclose(got, batch[idx], rtol=0, atol=1e-12)
     assert live.classes_.tolist() == clf.classes_.tolist()
 

@@ -37,7 +37,7 @@ def test_predict_is_the_estimators_decision_with_offsets(
     test = building.by_run(building.run_names[1])
     est = learned.estimator_
     X = extract_features(test, learned.feature_config)
-    want = np.asarray(est.predict(X, runs=np.asarray(test.runs)))
+    want = np.asarray(est.predict(X, runs=np.asarray(test.runs), steps=test.steps()))
     assert learned.predict(test).tolist() == want.tolist()
     assert np.any(np.asarray(est.offsets_) != 0)  # the rule is more than the arg-max here
     # classify keeps the same decisions, in a superset class order too

@@ -189,3 +189,42 @@ def test_eq3_with_t1_is_a_forward_filter_with_smoothed_identity_transitions(alph
         dynamic_posterior(m, runs, time_slice=1, alpha=alpha),
         rtol=1e-10,
     )
+
+
+# ---- transitions per metre ------------------------------------------------------------------
+def test_generator_reproduces_the_counted_matrix_at_the_training_step() -> None:
+    from placelab.models.fusion import step_transmats, transition_generator
+
+    a = np.array([[0.95, 0.04, 0.01], [0.10, 0.85, 0.05], [0.02, 0.03, 0.95]])
+    g = transition_generator(a, 0.15)
+    assert g is not None
+    mats = step_transmats(g, np.array([0.15, 0.30, 0.0, np.nan]), a)
+    np.testing.assert_allclose(mats[0], a, atol=1e-9)  # one training step: the counted matrix
+    np.testing.assert_allclose(mats[1], a @ a, atol=1e-9)  # twice the distance: two steps
+    np.testing.assert_allclose(mats[2], np.eye(3), atol=1e-12)  # standing still: no change
+    np.testing.assert_array_equal(mats[3], a)  # unknown step: the per-scan matrix
+    assert transition_generator(a, 0.0) is None
+    assert transition_generator(a, float("nan")) is None
+
+
+def test_mean_step_ignores_run_starts_and_unknown_steps() -> None:
+    from placelab.models.fusion import mean_step
+
+    codes = np.array([0, 0, 0, 1, 1])
+    steps = np.array([9.0, 0.2, 0.4, 7.0, np.nan])
+    assert mean_step(steps, codes) == pytest.approx(0.3)
+    assert np.isnan(mean_step(np.full(5, np.nan), codes))
+    with pytest.raises(ModelError, match=">= 0"):
+        mean_step(np.array([0.0, -1.0, 0.1, 0.0, 0.1]), codes)
+
+
+def test_hmm_forward_with_one_matrix_per_row_equals_the_shared_matrix() -> None:
+    rng = np.random.default_rng(3)
+    e = rng.dirichlet(np.ones(3), size=20)
+    a = np.array([[0.9, 0.05, 0.05], [0.1, 0.8, 0.1], [0.2, 0.2, 0.6]])
+    runs = np.repeat([0, 1], 10)
+    shared = hmm_forward(e, a, np.full(3, 1 / 3), runs)
+    stacked = hmm_forward(e, np.repeat(a[None], 20, axis=0), np.full(3, 1 / 3), runs)
+    np.testing.assert_allclose(stacked, shared, atol=1e-14)
+    with pytest.raises(ModelError, match="transmat must be"):
+        hmm_forward(e, np.ones((5, 3, 3)), np.full(3, 1 / 3), runs)

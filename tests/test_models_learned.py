@@ -49,6 +49,7 @@ def test_logloss_weights_prefer_the_informative_classifier() -> None:
     noise = rng.dirichlet([1, 1, 1], size=500)
     w = logloss_weights([noise, good], y)
     assert w.sum() == pytest.approx(1.0) and w[1] > 0.9
+
     # the optimum: no simplex grid point has a lower log loss
     def nll(a: float) -> float:
         q = (1 - a) * noise[np.arange(500), y] + a * good[np.arange(500), y]
@@ -367,3 +368,28 @@ def test_save_load_round_trip_keeps_every_learned_part(tmp_path) -> None:
     np.testing.assert_array_equal(loaded.predict_proba(X, runs), model.predict_proba(X, runs))
     np.testing.assert_array_equal(loaded.predict(X, runs), model.predict(X, runs))
     np.testing.assert_array_equal(loaded.smooth_proba(X, runs), model.smooth_proba(X, runs))
+
+
+def test_transitions_per_metre_follow_the_log_spacing() -> None:
+    """Fitted with the metres between rows, the filter at the training spacing is the per-scan
+    filter, and a log with 5x the spacing is filtered with the 5-step matrix."""
+    X, y, runs = markov_runs(n_runs=4, length=150)
+    steps = np.full(y.shape[0], 0.1)
+    model = learned(random_state=0).fit(X, y, runs, steps=steps)
+    assert model.step_length_ == pytest.approx(0.1)
+    per_scan = model.predict_proba(X, runs)
+    np.testing.assert_allclose(model.predict_proba(X, runs, steps=steps), per_scan, atol=1e-9)
+    five = np.linalg.matrix_power(model.transmat_, 5)
+    np.testing.assert_allclose(model.transition_matrices(np.array([0.5]))[0], five, atol=1e-9)
+    sparse = model.predict_proba(X, runs, steps=np.full(y.shape[0], 0.5))
+    assert not np.allclose(sparse, per_scan)
+    filt = model.online()
+    got = [filt.update(x, 0.5) for x in X[runs == runs[0]][:20]]
+    np.testing.assert_allclose(got, sparse[runs == runs[0]][:20], atol=1e-12)
+    with pytest.raises(ModelError, match="step must be"):
+        filt.update(X[0], -1.0)
+    plain = learned(random_state=0).fit(X, y, runs)  # no steps: per scan, steps ignored
+    assert plain.step_length_ is None
+    np.testing.assert_array_equal(
+        plain.predict_proba(X, runs, steps=steps), plain.predict_proba(X, runs)
+    )

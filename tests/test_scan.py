@@ -230,3 +230,19 @@ class TestLayoutMatch:
         assert "-1.5 m" in str(exc.value) and "np.float64" not in str(exc.value)
         with pytest.raises(ScanError, match="expected numbers"):
             ScanSet(np.ones((1, 1)), BeamLayout(0.0, 0.1, 1), range_max="abc")  # type: ignore[arg-type]
+
+
+def test_steps_are_metres_between_poses_of_a_run() -> None:
+    ranges = np.ones((5, 4))
+    poses = np.array([[0, 0, 0], [3, 4, 0], [3, 4, 1], [0, 0, 0], [0, 0, 0]], dtype=float)
+    s = ScanSet(
+        ranges,
+        BeamLayout.from_fov(180, 4),
+        range_max=10.0,
+        poses=poses,
+        runs=np.array(["a", "a", "a", "b", "b"]),
+    )
+    steps = s.steps()
+    assert np.isnan(steps[0]) and steps[1] == 5.0 and steps[2] == 0.0  # a turn on the spot
+    assert np.isnan(steps[3:]).all()  # a run that never moves has no odometry
+    assert np.isnan(ScanSet(ranges, BeamLayout.from_fov(180, 4), range_max=10.0).steps()).all()

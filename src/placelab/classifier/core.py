@@ -135,16 +135,22 @@ def _fit_estimator(
     y: NDArray[np.str_],
     segments: NDArray[Any],
     runs: NDArray[Any],
+    steps: NDArray[np.float64] | None = None,
 ) -> None:
     """Fit with the runs cut at unlabelled gaps (``segments``: no transition bridges one);
     an estimator that builds out-of-fold splits over drives (``drives``) keeps each input run
-    together there."""
+    together there; one with ``steps`` gets the metres driven into each row (transitions per
+    metre instead of per scan)."""
     if not _takes_runs(est.fit):
         est.fit(X, y)
-    elif "drives" in inspect.signature(est.fit).parameters:
-        est.fit(X, y, runs=segments, drives=runs)
-    else:
-        est.fit(X, y, runs=segments)
+        return
+    extra: dict[str, Any] = {}
+    params = inspect.signature(est.fit).parameters
+    if "drives" in params:
+        extra["drives"] = runs
+    if steps is not None and "steps" in params:
+        extra["steps"] = steps
+    est.fit(X, y, runs=segments, **extra)
 
 
 def _own_out_of_fold(est: Any, y: NDArray[np.str_]) -> Validation | None:
@@ -205,13 +211,18 @@ def out_of_fold(
     )
 
 
+def _takes(fn: Any, name: str) -> bool:
+    """Whether a callable has a parameter ``name``."""
+    try:
+        return name in inspect.signature(fn).parameters
+    except (TypeError, ValueError):  # builtins without a signature
+        return False
+
+
 def _takes_runs(fn: Any) -> bool:
     """Whether an estimator method has a ``runs`` keyword (placelab's models do; a plain
     scikit-learn classifier has none and sees each scan on its own)."""
-    try:
-        return "runs" in inspect.signature(fn).parameters
-    except (TypeError, ValueError):  # builtins without a signature
-        return False
+    return _takes(fn, "runs")
 
 
 def _fresh(model: Any) -> Any:
@@ -360,7 +371,11 @@ class PlaceClassifier:
         est, model_name = self._make_estimator()
         X = self._features(scans, features)
         segments = labelled_segments(scans.runs, keep)
-        _fit_estimator(est, X[keep], names[keep], segments[keep], np.asarray(scans.runs)[keep])
+        steps = scans.steps()
+        _fit_estimator(
+            est, X[keep], names[keep], segments[keep], np.asarray(scans.runs)[keep],
+            steps[keep] if np.isfinite(steps).any() else None,
+        )  # fmt: skip
         cols = [str(c) for c in np.asarray(est.classes_).tolist()]
         if set(cols) != set(present):
             raise ClassifierError(
@@ -453,7 +468,13 @@ class PlaceClassifier:
         for note in self.check_input(scans):
             warnings.warn(note, ClassifierWarning, stacklevel=2)
         X = self._features(scans, features)
-        return self.proba_from_features(X, runs=np.asarray(scans.runs), classes=classes)
+        steps = scans.steps()
+        return self.proba_from_features(
+            X,
+            runs=np.asarray(scans.runs),
+            classes=classes,
+            steps=steps if np.isfinite(steps).any() else None,
+        )
 
     def proba_from_features(
         self,
@@ -462,18 +483,24 @@ class PlaceClassifier:
         runs: ArrayLike | None = None,
         classes: Sequence[str] | None = None,
         method: str = "predict_proba",
+        steps: ArrayLike | None = None,
     ) -> NDArray[np.float64]:
         """Like :meth:`predict_proba` on a feature matrix (M, F) the caller checked itself.
 
         ``method`` names another estimator output with the same columns (the DBMM's
         ``mixture_proba``; ``base_proba`` returns a dict and is not accepted here).
+        ``steps`` (M,): metres driven into each row (:meth:`ScanSet.steps`), for estimators
+        whose transitions follow the distance (ignored by the others).
         """
         self._fitted()
         fn = getattr(self.estimator_, method, None)
         if fn is None:
             raise ClassifierError(f"{self.model_name} has no {method}()")
         with_runs = method == "predict_proba" and _takes_runs(fn)
-        raw = np.asarray(fn(X, runs=runs) if with_runs else fn(X))
+        kwargs: dict[str, Any] = {"runs": runs} if with_runs else {}
+        if with_runs and steps is not None and _takes(fn, "steps"):
+            kwargs["steps"] = np.asarray(steps, dtype=np.float64)
+        raw = np.asarray(fn(X, **kwargs))
         return self._columns(raw, classes)
 
     def _columns(self, raw: NDArray[Any], classes: Sequence[str] | None) -> NDArray[np.float64]:
@@ -655,11 +682,15 @@ class OnlineClassifier:
             self._filter.reset()
         self.n_steps = 0
 
-    def update(self, ranges: ArrayLike) -> NDArray[np.float64]:
-        """Posterior (K,) after one more scan of raw ranges (N,) in metres."""
+    def update(self, ranges: ArrayLike, step: float | None = None) -> NDArray[np.float64]:
+        """Posterior (K,) after one more scan of raw ranges (N,) in metres; ``step``: metres
+        driven since the previous scan (odometry), for models whose transitions follow the
+        distance (None: as if the robot moved the training scans' mean step). Batch
+        :meth:`predict_proba` uses the poses of the scans, so feed the same steps to get its
+        numbers."""
         x = self._extractor(ranges)
         if self._filter is not None:
-            raw = np.asarray(self._filter.update(x))[None, :]
+            raw = np.asarray(self._filter.update(x, step))[None, :]
         else:
             raw = np.asarray(self._clf.estimator_.predict_proba(np.asarray(x)[None, :]))
         self.n_steps += 1

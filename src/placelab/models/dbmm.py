@@ -31,8 +31,11 @@ from placelab.models.fusion import (
     entropy_weights,
     hmm_forward,
     mean_entropy,
+    mean_step,
     mix,
     run_codes,
+    step_transmats,
+    transition_generator,
 )
 from placelab.models.runtime import compile_mixture
 
@@ -273,7 +276,9 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
     def _new_state(self) -> dict[str, Any]:
         raise NotImplementedError
 
-    def _step(self, state: dict[str, Any], mixture_t: np.ndarray) -> np.ndarray:
+    def _step(
+        self, state: dict[str, Any], mixture_t: np.ndarray, step: float | None = None
+    ) -> np.ndarray:
         raise NotImplementedError
 
 
@@ -372,7 +377,10 @@ class DBMMClassifier(MixtureModel):
             "log_prior": np.log(np.maximum(self.prior_, 1e-12)),
         }
 
-    def _step(self, state: dict[str, Any], mixture_t: np.ndarray) -> np.ndarray:
+    def _step(
+        self, state: dict[str, Any], mixture_t: np.ndarray, step: float | None = None
+    ) -> np.ndarray:
+        # DBMM's temporal term counts scans, not metres: ``step`` is not used (spec eq. 3)
         out = np.empty(mixture_t.shape[0])
         state["pos"] = _dbmm_step(
             mixture_t, state["log_prior"], state["hist"], state["n_hist"], state["T"],
@@ -389,12 +397,53 @@ class ForwardFilterModel(MixtureModel):
 
     transmat_: np.ndarray
     startprob_: np.ndarray
+    #: Mean metres between the training scans the transitions were counted on (None: fitted
+    #: without ``steps``, or on a model saved before they existed).
+    step_length_: float | None = None
+    #: Generator (K, K) per metre of ``transmat_`` (:func:`transition_generator`), or None.
+    generator_: np.ndarray | None = None
 
     def _emission(self, mixture: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
-    def _filter(self, mixture: np.ndarray, codes: np.ndarray) -> np.ndarray:
-        return hmm_forward(self._emission(mixture), self.transmat_, self.startprob_, codes)
+    def _fit_steps(self, steps: object, codes: np.ndarray) -> None:
+        """Set ``step_length_`` and ``generator_`` from the training rows' ``steps`` (M,)
+        (metres driven since the previous row of the run; NaN unknown) after ``transmat_``."""
+        self.step_length_, self.generator_ = None, None
+        if steps is None:
+            return
+        unit = mean_step(np.asarray(steps, dtype=np.float64), codes)
+        g = transition_generator(self.transmat_, unit)
+        if g is not None:
+            self.step_length_, self.generator_ = unit, g
+
+    def transition_matrices(self, steps: object = None) -> np.ndarray:
+        """Transition matrix (K, K) per scan, or with ``steps`` (M,) (metres driven into each
+        row; NaN unknown) one matrix per row (M, K, K), ``expm(generator_ * step)``, when the
+        model was fitted with steps (else the per-scan matrix for every row)."""
+        check_is_fitted(self)
+        if steps is None or self.generator_ is None:
+            return self.transmat_
+        d = np.asarray(steps, dtype=np.float64)
+        if d.ndim != 1:
+            raise ModelError(f"steps must be one number per row (M,), got shape {d.shape}")
+        if np.any(d < 0):
+            raise ModelError("steps must be >= 0 metres (or NaN for unknown)")
+        return step_transmats(self.generator_, d, self.transmat_)
+
+    def predict_proba(
+        self, X: np.ndarray, runs: object = None, *, steps: object = None
+    ) -> np.ndarray:
+        """Filtered posterior (M, K) of every row; ``runs`` (M,) as in
+        :meth:`MixtureModel.predict_proba`; ``steps`` (M,): metres driven into each row (the
+        transitions then follow the distance, not the scan count: see
+        :meth:`transition_matrices`)."""
+        m = self.mixture_proba(X)
+        return self._filter(m, run_codes(runs, m.shape[0]), steps)
+
+    def _filter(self, mixture: np.ndarray, codes: np.ndarray, steps: object = None) -> np.ndarray:
+        trans = self.transition_matrices(steps)
+        return hmm_forward(self._emission(mixture), trans, self.startprob_, codes)
 
     def _new_state(self) -> dict[str, Any]:
         return {
@@ -404,10 +453,15 @@ class ForwardFilterModel(MixtureModel):
             "transmat": np.ascontiguousarray(self.transmat_, dtype=np.float64),
         }
 
-    def _step(self, state: dict[str, Any], mixture_t: np.ndarray) -> np.ndarray:
+    def _step(
+        self, state: dict[str, Any], mixture_t: np.ndarray, step: float | None = None
+    ) -> np.ndarray:
         out = np.empty(mixture_t.shape[0])
         emit = np.ascontiguousarray(self._emission(mixture_t[None, :])[0])
-        _hmm_step(emit, state["log_init"], state["transmat"], state["prev"], state["first"], out)
+        trans = state["transmat"]
+        if step is not None and self.generator_ is not None:
+            trans = self.transition_matrices(np.array([float(step)]))[0]
+        _hmm_step(emit, state["log_init"], trans, state["prev"], state["first"], out)
         state["prev"] = out
         state["first"] = False
         return out
@@ -451,10 +505,18 @@ class HMMClassifier(ForwardFilterModel):
         self.n_jobs = n_jobs
 
     def fit(
-        self, X: np.ndarray, y: np.ndarray, runs: object = None, *, X_val: np.ndarray | None = None
+        self,
+        X: np.ndarray,
+        y: np.ndarray,
+        runs: object = None,
+        *,
+        X_val: np.ndarray | None = None,
+        steps: object = None,
     ) -> HMMClassifier:
         """Fit base classifiers, weights and the transition matrix (see :class:`DBMMClassifier`
-        for the arguments). Transitions are counted between consecutive rows of the same run."""
+        for the arguments). Transitions are counted between consecutive rows of the same run;
+        ``steps`` (M,): metres driven into each row, which makes them per metre
+        (:meth:`ForwardFilterModel.transition_matrices`)."""
         if self.emission not in ("scaled", "mixture"):
             raise ModelError(f'emission must be "scaled" or "mixture", got {self.emission!r}')
         smooth = float(self.transition_smoothing)
@@ -464,6 +526,7 @@ class HMMClassifier(ForwardFilterModel):
         y_enc = np.searchsorted(self.classes_, np.asarray(y).ravel())
         self.transmat_ = count_transitions(y_enc, codes, len(self.classes_), smooth)
         self.startprob_ = self.class_prior_.copy()
+        self._fit_steps(steps, codes)
         return self
 
     def _emission(self, mixture: np.ndarray) -> np.ndarray:
@@ -495,8 +558,10 @@ class OnlineFilter:
         self.n_steps = 0
         self.posterior: np.ndarray | None = None
 
-    def update(self, x: np.ndarray) -> np.ndarray:
-        """Posterior (K,) after one more scan with features ``x`` (F,) or (1, F)."""
+    def update(self, x: np.ndarray, step: float | None = None) -> np.ndarray:
+        """Posterior (K,) after one more scan with features ``x`` (F,) or (1, F); ``step``:
+        metres driven since the previous scan (from odometry), for models whose transitions
+        follow the distance (None: the training scans' mean step)."""
         try:
             row = np.asarray(x, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -512,12 +577,14 @@ class OnlineFilter:
                 f"update got non-finite features at columns {bad[:10].tolist()} (values "
                 f"{row[0, bad[:10]].tolist()}); the filter state is unchanged"
             )
-        return self.update_mixture(self._mixture(row)[0])
+        return self.update_mixture(self._mixture(row)[0], step)
 
-    def update_mixture(self, mixture_t: np.ndarray) -> np.ndarray:
+    def update_mixture(self, mixture_t: np.ndarray, step: float | None = None) -> np.ndarray:
         """Posterior (K,) after one more scan whose static mixture is ``mixture_t`` (K,)."""
         m = check_mixture_row(mixture_t, len(self.classes_))
-        post = self.model._step(self._state, m)
+        if step is not None and not (np.isfinite(step) and step >= 0):
+            raise ModelError(f"step must be a distance >= 0 in metres, got {step!r}")
+        post = self.model._step(self._state, m, step)
         self.n_steps += 1
         self.posterior = post
         return post

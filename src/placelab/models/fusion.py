@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from scipy.linalg import expm, logm
 
 from placelab.models.errors import ModelError
 
@@ -146,14 +147,56 @@ def _hmm_step(emit_t, log_init, transmat, prev, first, out):  # pragma: no cover
 
 
 @njit(cache=True)
-def _hmm_batch(emission, log_init, transmat, starts):  # pragma: no cover
+def _hmm_batch(emission, log_init, transmats, starts):  # pragma: no cover
+    """Forward filter over rows grouped by run; ``transmats[t]`` (K, K) is the matrix into
+    row t (a broadcast view when every row has the same)."""
     m, k_cls = emission.shape
     out = np.empty((m, k_cls))
     for t in range(m):
         first = starts[t] or t == 0
         prev = out[t - 1] if t > 0 else out[0]
-        _hmm_step(emission[t], log_init, transmat, prev, first, out[t])
+        _hmm_step(emission[t], log_init, transmats[t], prev, first, out[t])
     return out
+
+
+def transition_generator(transmat: np.ndarray, step_length: float) -> np.ndarray | None:
+    """Generator ``G`` (K, K) per metre of a per-scan transition matrix ``A`` (K, K) counted at
+    a mean of ``step_length`` metres between scans: ``expm(G * d)`` is the transition over
+    ``d`` metres, ``expm(G * step_length) = A``. None when ``A`` has no real logarithm (or
+    ``step_length`` is not > 0): the caller then keeps the per-scan matrix.
+
+    Transitions are a property of the building and of the distance driven, not of how often
+    the laser is logged: a model counted on scans 0.15 m apart applied per scan to a log with
+    one scan per 0.67 m (the Intel log) is far too sticky."""
+    if not (np.isfinite(step_length) and step_length > 0):
+        return None
+    a = np.asarray(transmat, dtype=np.float64)
+    with np.errstate(all="ignore"):
+        try:
+            log_a = np.asarray(logm(a))
+        except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - singular matrices
+            return None
+    g = log_a
+    if not np.all(np.isfinite(g)) or np.abs(np.imag(g)).max() > 1e-9:
+        return None
+    return np.real(g) / float(step_length)
+
+
+def step_transmats(generator: np.ndarray, steps: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    """Transition matrices (M, K, K), ``expm(G * steps[t])`` for the metres ``steps`` (M,)
+    driven into each row; rows whose step is NaN get ``fallback`` (K, K) (the per-scan
+    matrix). Entries are clipped at 0 and rows renormalised (the logarithm of a counted
+    matrix need not be an exact generator)."""
+    d = np.asarray(steps, dtype=np.float64)
+    g = np.asarray(generator, dtype=np.float64)
+    known = np.isfinite(d)
+    out = np.empty((d.shape[0], *g.shape))
+    out[~known] = fallback
+    if known.any():
+        mats = expm(g[None, :, :] * np.maximum(d[known], 0.0)[:, None, None])
+        mats = np.maximum(mats, 0.0)
+        out[known] = mats / mats.sum(axis=2, keepdims=True)
+    return np.ascontiguousarray(out)
 
 
 def run_codes(runs: object, n_rows: int) -> np.ndarray:
@@ -222,19 +265,57 @@ def hmm_forward(
 ) -> np.ndarray:
     """Causal HMM forward filter: ``post_t ∝ e_t * (A^T post_{t-1})``, ``post_0 ∝ e_0 * init``,
     restarted at every run. ``emission`` (M, K) are (scaled) likelihoods, ``transmat`` (K, K) has
-    rows ``A[j, c] = P(c_t = c | c_{t-1} = j)``, ``init`` (K,) the initial distribution."""
+    rows ``A[j, c] = P(c_t = c | c_{t-1} = j)`` (or (M, K, K): row t's own matrix, into row t,
+    as :func:`step_transmats` gives), ``init`` (K,) the initial distribution."""
     e = _check_mixture(emission)
     k_cls = e.shape[1]
-    trans = np.ascontiguousarray(transmat, dtype=np.float64)
-    if trans.shape != (k_cls, k_cls) or not np.all(np.isfinite(trans)) or np.any(trans < 0):
-        raise ModelError(f"transmat must be ({k_cls}, {k_cls}) and >= 0, got {trans.shape}")
+    trans = check_transmat(transmat, e.shape[0], k_cls)
     log_init = _log_prior(init, k_cls)
     codes = run_codes(runs, e.shape[0])
     order, starts = by_run(codes)
-    post = _hmm_batch(np.ascontiguousarray(e[order]), log_init, trans, starts)
+    post = _hmm_batch(np.ascontiguousarray(e[order]), log_init, per_row(trans, order), starts)
     out = np.empty_like(post)
     out[order] = post
     return out
+
+
+def per_row(trans: np.ndarray, order: np.ndarray) -> np.ndarray:
+    """Transition matrices (M, K, K) in row ``order``: ``trans`` (M, K, K) reordered, or
+    ``trans`` (K, K) as a broadcast view (no copy)."""
+    if trans.ndim == 3:
+        return np.ascontiguousarray(trans[order])
+    return np.broadcast_to(trans, (order.shape[0], *trans.shape))
+
+
+def mean_step(steps: np.ndarray, codes: np.ndarray) -> float:
+    """Mean metres (float) between consecutive rows of the same run (``codes``, rows of a run
+    in array order), over the rows whose step is known; NaN if there is none. The unit of a
+    per-scan transition matrix counted over these rows."""
+    d = np.asarray(steps, dtype=np.float64)
+    if d.shape != codes.shape:
+        raise ModelError(f"steps must have shape {codes.shape} like the rows of X, got {d.shape}")
+    order = np.argsort(codes, kind="stable")
+    same = codes[order][1:] == codes[order][:-1]
+    inner = d[order][1:][same]
+    inner = inner[np.isfinite(inner)]
+    if inner.size == 0 or np.any(inner < 0):
+        if np.any(inner < 0):
+            raise ModelError("steps must be >= 0 metres (or NaN for unknown)")
+        return float("nan")
+    return float(inner.mean())
+
+
+def check_transmat(transmat: np.ndarray, n_rows: int, k_cls: int) -> np.ndarray:
+    """A transition matrix (K, K) or one per row (M, K, K), contiguous float64, >= 0."""
+    trans = np.ascontiguousarray(transmat, dtype=np.float64)
+    if trans.shape not in ((k_cls, k_cls), (n_rows, k_cls, k_cls)):
+        raise ModelError(
+            f"transmat must be ({k_cls}, {k_cls}) or ({n_rows}, {k_cls}, {k_cls}), got "
+            f"{trans.shape}"
+        )
+    if not np.all(np.isfinite(trans)) or np.any(trans < 0):
+        raise ModelError("transmat must be finite and >= 0")
+    return trans
 
 
 def count_transitions(

@@ -36,13 +36,17 @@ from placelab.models.fusion import (
     PROB_FLOOR,
     _check_mixture,
     by_run,
+    check_transmat,
     check_weights,
     count_transitions,
     entropy_weights,
     hmm_forward,
     mean_entropy,
     mix,
+    per_row,
     run_codes,
+    step_transmats,
+    transition_generator,
 )
 
 LEARNED_WEIGHTINGS = ("logloss", "entropy", "uniform", "fixed")
@@ -145,8 +149,9 @@ def fbar_offsets(
 
 
 @njit(cache=True)
-def _backward(emission, transmat, starts):  # pragma: no cover
-    """Normalised backward messages (M, K) of the forward-backward smoother, per run."""
+def _backward(emission, transmats, starts):  # pragma: no cover
+    """Normalised backward messages (M, K) of the forward-backward smoother, per run;
+    ``transmats[t]`` (K, K) is the matrix from row t-1 into row t."""
     m, k_cls = emission.shape
     beta = np.empty((m, k_cls))
     for t in range(m - 1, -1, -1):
@@ -159,7 +164,7 @@ def _backward(emission, transmat, starts):  # pragma: no cover
         for j in range(k_cls):
             acc = 0.0
             for c in range(k_cls):
-                acc += transmat[j, c] * max(emission[t + 1, c], 1e-12) * beta[t + 1, c]
+                acc += transmats[t + 1, j, c] * max(emission[t + 1, c], 1e-12) * beta[t + 1, c]
             beta[t, j] = acc
             total += acc
         for j in range(k_cls):
@@ -171,12 +176,14 @@ def forward_backward(
     emission: np.ndarray, transmat: np.ndarray, init: np.ndarray, runs: object = None
 ) -> np.ndarray:
     """Smoothed (non-causal) posteriors (M, K): ``P(c_t | all scans of the run)``, the forward
-    filter of :func:`hmm_forward` times the normalised backward messages, per run."""
+    filter of :func:`hmm_forward` times the normalised backward messages, per run.
+    ``transmat`` (K, K), or (M, K, K) with row t's matrix into row t."""
     forward = hmm_forward(emission, transmat, init, runs)
     e = _check_mixture(emission)
     codes = run_codes(runs, e.shape[0])
     order, starts = by_run(codes)
-    beta = _backward(np.ascontiguousarray(e[order]), np.ascontiguousarray(transmat), starts)
+    trans = check_transmat(transmat, e.shape[0], e.shape[1])
+    beta = _backward(np.ascontiguousarray(e[order]), per_row(trans, order), starts)
     out = np.empty_like(beta)
     out[order] = beta
     post = forward * out
@@ -344,7 +351,12 @@ class LearnedDBMMClassifier(ForwardFilterModel):
 
     # ---- fitting ---------------------------------------------------------------------------
     def fit(
-        self, X: np.ndarray, y: np.ndarray, runs: object = None, drives: object = None
+        self,
+        X: np.ndarray,
+        y: np.ndarray,
+        runs: object = None,
+        drives: object = None,
+        steps: object = None,
     ) -> LearnedDBMMClassifier:
         """Fit on X (M, F), labels y (M,) and the run of each row ``runs`` (M,) (None: one run
         in row order). Each base classifier is fitted once per fold and once on all rows.
@@ -353,7 +365,13 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         a drive cut into runs at unlabelled stretches (``PlaceClassifier`` cuts at them, so
         that no transition bridges a gap) is still one drive, and holding out whole pieces
         of it (a room visited once) would leave classes out of a fold's training part. The
-        filter over held-out rows still restarts at every run."""
+        filter over held-out rows still restarts at every run.
+
+        ``steps`` (M,): metres driven into each row since the previous row of its run (NaN:
+        unknown). With them the transitions are per metre (:meth:`transition_matrices`): a log with
+        another scan spacing than the training runs (most real logs keep a scan every 0.5-1 m)
+        is filtered with the transitions of its own spacing; the out-of-fold tempering and
+        offsets are tuned with the same per-row transitions."""
         self._check_params()
         specs = self._check_estimators()
         X, y = check_data(self, X, y)
@@ -398,7 +416,12 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         counts = np.bincount(y_idx, minlength=k)
         self.class_prior_ = counts / counts.sum()
         self.startprob_ = self.class_prior_.copy()
-        self._learn(oof, y_idx, codes, splits, pseudo)
+        step_arr = None if steps is None else np.asarray(steps, dtype=np.float64)
+        if step_arr is not None and step_arr.shape != (X.shape[0],):
+            raise ModelError(
+                f"steps must have shape ({X.shape[0]},) like the rows of X, got {step_arr.shape}"
+            )
+        self._learn(oof, y_idx, codes, splits, pseudo, step_arr)
         return self
 
     def _learn(
@@ -408,6 +431,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         codes: np.ndarray,
         splits: list,
         groups: np.ndarray,
+        steps: np.ndarray | None = None,
     ) -> None:
         """Weights, transitions, tempering and offsets from the out-of-fold probabilities."""
         k = len(self.classes_)
@@ -437,14 +461,18 @@ class LearnedDBMMClassifier(ForwardFilterModel):
             self.transmat_ = count_transitions(y_idx, codes, k, smooth)
         else:
             self.transmat_ = static_transitions(self.class_prior_)
+        self._fit_steps(steps if self.transitions == "learned" else None, codes)
         # Filtered out-of-fold posteriors for a given tau: each held-out block is filtered as
-        # a run, with transitions counted on the training part of its fold only.
-        fold_trans = []
-        for tr, _ in splits:
-            if self.transitions == "learned":
-                fold_trans.append(count_transitions(y_idx[tr], groups[tr], k, smooth))
-            else:
+        # a run, with transitions counted on the training part of its fold only (per metre
+        # like the final model's when it has steps).
+        fold_trans: list[np.ndarray] = []
+        for tr, te in splits:
+            if self.transitions != "learned":
                 fold_trans.append(self.transmat_)
+                continue
+            a = count_transitions(y_idx[tr], groups[tr], k, smooth)
+            g = None if self.step_length_ is None else transition_generator(a, self.step_length_)
+            fold_trans.append(a if g is None or steps is None else step_transmats(g, steps[te], a))
 
         def filtered(tau: float) -> np.ndarray:
             post = np.zeros_like(m_oof)
@@ -508,7 +536,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         return scaled_likelihood(mixture, self.class_prior_, self.tau_)
 
     def predict_proba(
-        self, X: np.ndarray, runs: object = None, *, smooth: bool = False
+        self, X: np.ndarray, runs: object = None, *, smooth: bool = False, steps: object = None
     ) -> np.ndarray:
         """Calibrated posterior (M, K) of every row, without the decision offsets; ``runs``
         (M,) gives each row's run (None: one run in row order).
@@ -516,26 +544,31 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         Default: the causal forward filter (row t depends only on rows <= t of its run; what
         the online filter gives). ``smooth=True``: the NON-causal forward-backward smoother,
         each row conditioned on its whole run, for offline labelling of recorded logs only.
+        ``steps`` (M,): metres driven into each row (see :meth:`fit`).
         """
         m = self.mixture_proba(X)
         codes = run_codes(runs, m.shape[0])
         if smooth:
-            return forward_backward(self._emission(m), self.transmat_, self.startprob_, codes)
-        return self._filter(m, codes)
+            trans = self.transition_matrices(steps)
+            return forward_backward(self._emission(m), trans, self.startprob_, codes)
+        return self._filter(m, codes, steps)
 
-    def smooth_proba(self, X: np.ndarray, runs: object = None) -> np.ndarray:
+    def smooth_proba(self, X: np.ndarray, runs: object = None, steps: object = None) -> np.ndarray:
         """Non-causal smoothed posterior (M, K): ``predict_proba(X, runs, smooth=True)``."""
-        return self.predict_proba(X, runs, smooth=True)
+        return self.predict_proba(X, runs, smooth=True, steps=steps)
 
     def _decide(self, proba: np.ndarray) -> np.ndarray:
         logp = np.log(np.maximum(proba, 1e-300))
         return np.argmax(logp + self.offsets_, axis=-1)
 
-    def predict(self, X: np.ndarray, runs: object = None, *, smooth: bool = False) -> np.ndarray:
+    def predict(
+        self, X: np.ndarray, runs: object = None, *, smooth: bool = False, steps: object = None
+    ) -> np.ndarray:
         """Class (M,) of each row: ``argmax(log predict_proba + offsets_)``; with
         ``decision="argmax"`` the offsets are zero (plain arg-max)."""
         check_is_fitted(self)
-        return self.classes_[self._decide(self.predict_proba(X, runs, smooth=smooth))]
+        p = self.predict_proba(X, runs, smooth=smooth, steps=steps)
+        return self.classes_[self._decide(p)]
 
 
 __all__ = [

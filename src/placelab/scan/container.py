@@ -411,6 +411,23 @@ class ScanSet:
     def has_poses(self) -> bool:
         return self._poses is not None and bool(np.isfinite(self._poses).all(axis=1).any())
 
+    def steps(self) -> NDArray[np.float64]:
+        """``(M,)`` metres driven into each scan since the previous scan of its run (the
+        Euclidean distance of consecutive ``x, y``), in stored order. NaN where it is not known:
+        no poses, a pose that is not finite, the first scan of a run, and every scan of a run
+        that never moves (a log whose poses are all zero has no odometry, not a parked robot).
+        """
+        out = np.full(len(self), np.nan)
+        if self._poses is None or not len(self):
+            return out
+        for run in self.run_names:
+            idx = np.flatnonzero(self._runs == run)
+            xy = self._poses[idx, :2]
+            d = np.hypot(*np.diff(xy, axis=0).T) if idx.size > 1 else np.empty(0)
+            if d.size and np.nanmax(np.where(np.isfinite(d), d, 0.0)) > 0:
+                out[idx[1:]] = d
+        return out
+
     @property
     def is_labeled(self) -> bool:
         """True when every scan has a label."""
