@@ -1,6 +1,7 @@
 """The README's default path on the real Intel lab log, scored against its hand labels.
 
 Usage: python benchmarks/bench_intel_default.py [--model PRESET] [--range-cap M] [--own-map]
+       [--smooth] [--adapt]
 
 Runs, through placelab's own entry point and in a temporary folder:
 ``simulate --sensor intel`` (or, with ``--own-map``, ``simulate --map`` of the labelled Intel
@@ -48,7 +49,10 @@ def main() -> None:
     ap.add_argument("--model", default=None, help="train --model (default: train's default)")
     ap.add_argument("--range-cap", default=None, help="train --range-cap (default: train's)")
     ap.add_argument("--own-map", action="store_true", help="simulate the labelled Intel map")
+    ap.add_argument("--smooth", action="store_true", help="classify --smooth")
+    ap.add_argument("--adapt", action="store_true", help="classify --adapt")
     args = ap.parse_args()
+    extra = ["--smooth"] * args.smooth + ["--adapt"] * args.adapt
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
         if args.own_map:
@@ -67,11 +71,12 @@ def main() -> None:
         run(*train)
         t_train = time.perf_counter() - t0
         t0 = time.perf_counter()
-        run("classify", str(LOG), "-m", str(d / "m.skops"), "-o", str(d / "pred.csv"))
+        run("classify", str(LOG), "-m", str(d / "m.skops"), "-o", str(d / "pred.csv"), *extra)
         t_classify = time.perf_counter() - t0
         report = json.loads(run("score", str(d / "pred.csv"), "--labels", str(LABELS), "--json"))
     print(f"path: {'own map' if args.own_map else 'README default'}; train options: "
-          f"{' '.join(train[5:]) or '(defaults)'}")  # fmt: skip
+          f"{' '.join(train[5:]) or '(defaults)'}; classify options: "
+          f"{' '.join(extra) or '(none)'}")  # fmt: skip
     print(f"train {t_train:.1f} s, classify {t_classify:.1f} s")
     print(summary(report))
 

@@ -32,6 +32,7 @@ from placelab.classifier.frames import (
 from placelab.classifier.predictions import PREDICTION_COLUMNS, ScanPredictions
 from placelab.classifier.records import (
     CLASSIFIER_FORMAT,
+    AdaptReport,
     ClassScore,
     FitReport,
     ModelInfo,
@@ -45,6 +46,7 @@ __all__ = [
     "DEFAULT_RANGE_CAP",
     "FRAME_MODEL_KIND",
     "PREDICTION_COLUMNS",
+    "AdaptReport",
     "ClassScore",
     "ClassifierError",
     "ClassifierWarning",

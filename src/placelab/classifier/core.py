@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from placelab import __version__
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
 from placelab.classifier.predictions import ScanPredictions
-from placelab.classifier.records import FitReport, ModelInfo, Validation, utc_now
+from placelab.classifier.records import AdaptReport, FitReport, ModelInfo, Validation, utc_now
 from placelab.exceptions import PlacelabError
 from placelab.features import FeatureConfig, FeatureExtractor, extract_features
 from placelab.models import MODEL_NAMES, align_proba, load_model, make_model, save_model
@@ -261,7 +261,11 @@ class PlaceClassifier:
         Layout, range limits, feature configuration, preset, version, ...
     fit_report_ : FitReport
         What the fit did (only after :meth:`fit`).
+    adapt_report_ : AdaptReport
+        How the pseudo-labels were chosen (only on a classifier returned by :meth:`adapt`).
     """
+
+    adapt_report_: AdaptReport
 
     def __init__(
         self,
@@ -460,11 +464,15 @@ class PlaceClassifier:
         *,
         features: ArrayLike | None = None,
         classes: Sequence[str] | None = None,
+        smooth: bool = False,
     ) -> NDArray[np.float64]:
         """Posterior (M, K) of every scan, columns in ``classes_`` order (or in the order of
         ``classes``, a superset of ``classes_``, unknown classes 0). Each run of ``scans`` is
-        filtered on its own, in stored order. Warns (:class:`ClassifierWarning`) for input
-        that :meth:`check_input` has notes about."""
+        filtered on its own, in stored order, with the metres between its poses where it has
+        them (:meth:`ScanSet.steps`). ``smooth=True``: each scan conditioned on its whole run
+        (forward-backward; offline labelling of recorded logs, not what a robot has online),
+        for estimators that have a smoother (the learned DBMM). Warns
+        (:class:`ClassifierWarning`) for input that :meth:`check_input` has notes about."""
         for note in self.check_input(scans):
             warnings.warn(note, ClassifierWarning, stacklevel=2)
         X = self._features(scans, features)
@@ -474,6 +482,7 @@ class PlaceClassifier:
             runs=np.asarray(scans.runs),
             classes=classes,
             steps=steps if np.isfinite(steps).any() else None,
+            smooth=smooth,
         )
 
     def proba_from_features(
@@ -484,13 +493,15 @@ class PlaceClassifier:
         classes: Sequence[str] | None = None,
         method: str = "predict_proba",
         steps: ArrayLike | None = None,
+        smooth: bool = False,
     ) -> NDArray[np.float64]:
         """Like :meth:`predict_proba` on a feature matrix (M, F) the caller checked itself.
 
         ``method`` names another estimator output with the same columns (the DBMM's
         ``mixture_proba``; ``base_proba`` returns a dict and is not accepted here).
         ``steps`` (M,): metres driven into each row (:meth:`ScanSet.steps`), for estimators
-        whose transitions follow the distance (ignored by the others).
+        whose transitions follow the distance (ignored by the others). ``smooth``: see
+        :meth:`predict_proba`.
         """
         self._fitted()
         fn = getattr(self.estimator_, method, None)
@@ -500,6 +511,13 @@ class PlaceClassifier:
         kwargs: dict[str, Any] = {"runs": runs} if with_runs else {}
         if with_runs and steps is not None and _takes(fn, "steps"):
             kwargs["steps"] = np.asarray(steps, dtype=np.float64)
+        if smooth:
+            if not (with_runs and _takes(fn, "smooth")):
+                raise ClassifierError(
+                    f"{self.model_name} has no smoother (smooth=True / --smooth); it needs a "
+                    f"model with a forward-backward pass, such as dbmm-learned"
+                )
+            kwargs["smooth"] = True
         raw = np.asarray(fn(X, **kwargs))
         return self._columns(raw, classes)
 
@@ -513,10 +531,11 @@ class PlaceClassifier:
         *,
         features: ArrayLike | None = None,
         classes: Sequence[str] | None = None,
+        smooth: bool = False,
     ) -> ScanPredictions:
         """:meth:`predict_proba` with each scan's run, time, pose and own label: the record
         the predictions CSV is written from (:meth:`ScanPredictions.write_csv`)."""
-        proba = self.predict_proba(scans, features=features, classes=classes)
+        proba = self.predict_proba(scans, features=features, classes=classes, smooth=smooth)
         names = tuple(self.classes_.tolist() if classes is None else classes)
         lut = {c: k for k, c in enumerate(names)}
         decided = self.decide(proba, classes=classes)
@@ -552,6 +571,81 @@ class PlaceClassifier:
                 )
             p = p[:, [pos[c] for c in self.classes_.tolist()]]
         return decide_by_estimator(self.estimator_, p, self.classes_, self._perm)
+
+    def adapt(
+        self,
+        scans: ScanSet,
+        *,
+        features: ArrayLike | None = None,
+        confidence: float = 0.5,
+        min_scans: int = 10,
+    ) -> PlaceClassifier:
+        """A classifier adapted to the unlabelled ``scans`` of one robot and building:
+        self-training on this model's temporally smoothed confident predictions. Never reads
+        the scans' own labels.
+
+        1. Posteriors of every scan, smoothed over its whole run (``smooth=True`` where the
+           estimator has a smoother, else the causal filter), with the metres between poses.
+        2. Pseudo-labels: the most probable class of every scan whose largest smoothed
+           posterior is at least ``confidence``; a class with fewer than
+           ``min_scans`` such scans is left out (the adapted model cannot learn it).
+        3. A new classifier of the same preset, parameters, seed and feature configuration,
+           fitted on the target scans and their pseudo-labels only: its base classifiers see
+           the features of this laser in this building, its transitions are counted at this
+           log's spacing. A learned DBMM decides by arg-max there (``decision="argmax"``
+           unless ``params`` says otherwise): F-bar offsets tuned on pseudo-labels would
+           amplify their errors in rare classes.
+
+        Returns the fitted classifier, with :attr:`adapt_report_` (:class:`AdaptReport`);
+        ``self`` is unchanged. Raises :class:`ClassifierError` when fewer than two classes
+        keep ``min_scans`` confident scans.
+        """
+        self._fitted()
+        _check_scans(scans)
+        if isinstance(confidence, bool) or not 0.0 <= float(confidence) < 1.0:
+            raise ClassifierError(f"confidence: expected a number in [0, 1), got {confidence!r}")
+        if isinstance(min_scans, bool) or not isinstance(min_scans, int) or min_scans < 1:
+            raise ClassifierError(f"min_scans: expected an integer >= 1, got {min_scans!r}")
+        t0 = time.perf_counter()
+        X = self._features(scans, features)
+        can_smooth = _takes(getattr(self.estimator_, "predict_proba", None), "smooth")
+        proba = self.predict_proba(scans, features=X, smooth=can_smooth)
+        # the most probable class, not decide(): decision offsets are tuned for F-bar on the
+        # causal posteriors of labelled runs, not for the sharper smoothed ones
+        decided = self.classes_[np.argmax(proba, axis=1)].astype(str)
+        sure = proba.max(axis=1) >= confidence
+        counts = {c: int(((decided == c) & sure).sum()) for c in self.classes_.tolist()}
+        kept = sorted(c for c, n in counts.items() if n >= min_scans)
+        if len(kept) < 2:
+            raise ClassifierError(
+                f"adapt: {int(sure.sum())} of {len(scans)} scans have a smoothed posterior >= "
+                f"{confidence:g}, by class {counts}; at least two classes need {min_scans} "
+                f"such scans (lower confidence or min_scans)"
+            )
+        use = sure & np.isin(decided, kept)
+        codes = np.where(use, np.searchsorted(np.asarray(kept), decided), UNLABELED)
+        target = scans.with_labels(codes.astype(np.int64), kept)
+        params = dict(self.params)
+        if isinstance(self.model, str) and self.model.startswith("dbmm-learned"):
+            # F-bar offsets tuned on pseudo-labels would amplify their errors in the rare
+            # classes: the adapted model decides by the most probable class
+            params.setdefault("decision", "argmax")
+        adapted = PlaceClassifier(
+            self.model, feature_config=self.feature_config, params=params,
+            random_state=self.random_state,
+        )  # fmt: skip
+        adapted.fit(target, features=X, inputs=self._fitted().inputs)
+        adapted.adapt_report_ = AdaptReport(
+            n_scans=len(scans),
+            n_pseudo=int(use.sum()),
+            n_low_confidence=int((~sure).sum()),
+            n_rare_class=int((sure & ~use).sum()),
+            class_counts={c: counts[c] for c in kept},
+            dropped_classes=tuple(c for c in self.classes_.tolist() if c not in kept),
+            source_classes=tuple(self.classes_.tolist()),
+            seconds=time.perf_counter() - t0,
+        )
+        return adapted
 
     def online(self) -> OnlineClassifier:
         """A filter that takes one scan's raw ranges at a time (same numbers as batch)."""

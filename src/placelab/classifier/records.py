@@ -258,3 +258,30 @@ class FitReport:
     class_counts: Mapping[str, int]
     seconds: float
     validation_note: str = ""
+
+
+@dataclass(frozen=True)
+class AdaptReport:
+    """What :meth:`PlaceClassifier.adapt` did with the unlabelled target scans.
+
+    Attributes:
+        n_scans: target scans given.
+        n_pseudo: scans whose pseudo-label the adapted model was fitted on.
+        n_low_confidence: scans left out because their smoothed posterior's largest value was
+            below ``confidence`` (never silently: counted here).
+        n_rare_class: scans left out because their pseudo-label's class had fewer than
+            ``min_scans`` confident scans (the adapted model does not know that class).
+        class_counts: ``{class: pseudo-labelled scans}`` the adapted model was fitted on.
+        dropped_classes: classes of the source model the adapted model does not have.
+        source_classes: the classes of the source model.
+        seconds: wall time of the pseudo-labelling and the fit (s).
+    """
+
+    n_scans: int
+    n_pseudo: int
+    n_low_confidence: int
+    n_rare_class: int
+    class_counts: Mapping[str, int]
+    dropped_classes: tuple[str, ...]
+    source_classes: tuple[str, ...]
+    seconds: float

@@ -52,6 +52,26 @@ def classify(
     laser: LaserOpt = CarmenLaser.front,
     range_max: RangeMaxOpt = None,
     range_cap: float | None = typer.Option(None, "--range-cap", hidden=True),
+    smooth: bool = typer.Option(
+        False,
+        "--smooth",
+        help="Condition each scan on its whole run (forward-backward), for recorded logs; "
+        "the default is causal, what a robot has online. Needs dbmm-learned.",
+    ),
+    adapt: bool = typer.Option(
+        False,
+        "--adapt",
+        help="Adapt the model to the input first: self-training on its own unlabelled scans "
+        "(pseudo-labels from smoothed confident posteriors; the input's labels are never "
+        "read). Measured on the real Intel log it loses F-bar (docs/results.md).",
+    ),
+    adapt_confidence: float = typer.Option(
+        0.5,
+        "--adapt-confidence",
+        min=0.0,
+        max=0.999,
+        help="With --adapt: smallest smoothed posterior a pseudo-label needs.",
+    ),
 ) -> None:
     """Classify every input scan: CSV with scan_index, run, timestamp, x, y, theta,
     true_label, label and one probability column per class (p_<class>), in input order.
@@ -77,10 +97,22 @@ def classify(
         )
     res = classify_scans(
         clf, scans, output, plot=plot, sources=sources.tolist(),
-        model_name=f"{clf.model_name} ({model.name})",
+        model_name=f"{clf.model_name} ({model.name})", smooth=smooth, adapt=adapt,
+        adapt_confidence=adapt_confidence,
     )  # fmt: skip
     for note in res.notes:
         err.print(f"warning: {note}", markup=False)
+    if res.adapt is not None:
+        a = res.adapt
+        dropped = f"; classes without pseudo-labels: {', '.join(a.dropped_classes)}" * bool(
+            a.dropped_classes
+        )
+        err.print(
+            f"adapted to the input in {a.seconds:.1f} s: {a.n_pseudo} of {a.n_scans} scans "
+            f"pseudo-labelled {dict(a.class_counts)}, {a.n_low_confidence} below "
+            f"--adapt-confidence, {a.n_rare_class} in a class too rare to learn{dropped}",
+            markup=False,
+        )
     out.print(f"{output}: {len(scans)} scans, predicted {res.predictions.counts()}", markup=False)
     if res.metrics is not None:
         m = res.metrics

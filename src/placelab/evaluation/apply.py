@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from placelab.classifier import ClassifierWarning, PlaceClassifier, ScanPredictions
+from placelab.classifier import AdaptReport, ClassifierWarning, PlaceClassifier, ScanPredictions
 from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.metrics import Metrics, classification_metrics
 from placelab.evaluation.report import safe_name
@@ -28,6 +28,7 @@ class ClassifyResult:
             the model knows), or None when the input has none.
         plots: the map PNGs (one per run), if asked for.
         notes: warnings about the input (e.g. another maximum range than in training).
+        adapt: how the model was adapted to the input (``adapt=True``), else None.
     """
 
     predictions: ScanPredictions
@@ -35,6 +36,7 @@ class ClassifyResult:
     metrics: Metrics | None
     plots: tuple[Path, ...]
     notes: tuple[str, ...]
+    adapt: AdaptReport | None = None
 
 
 def run_map_paths(plot: Path, runs: Sequence[str]) -> list[Path]:
@@ -52,17 +54,27 @@ def classify_scans(
     plot: Path | None = None,
     sources: Sequence[str] | None = None,
     model_name: str = "",
+    smooth: bool = False,
+    adapt: bool = False,
+    adapt_confidence: float = 0.5,
 ) -> ClassifyResult:
     """Classify every scan of ``scans`` with ``classifier``; predictions CSV to ``out``
     (:data:`placelab.classifier.PREDICTION_COLUMNS` schema; a ``source`` column when
     ``sources``, the input file of each scan, names more than one file), the map of each run
     coloured by the predicted class to ``plot`` (one file per run, see :func:`run_map_paths`;
-    needs poses), titled with ``model_name`` (default: the model's preset) and the input."""
+    needs poses), titled with ``model_name`` (default: the model's preset) and the input.
+    ``smooth``: posteriors conditioned on the whole run (:meth:`PlaceClassifier.predict_proba`);
+    ``adapt``: classify with :meth:`PlaceClassifier.adapt` to the input first (self-training on
+    its unlabelled scans with ``adapt_confidence``; the input's labels are never read)."""
     if plot is not None and not scans.has_poses:
         raise EvaluationError(f"--plot {plot}: the input has no poses, so there is no map to draw")
+    report = None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ClassifierWarning)
-        preds = classifier.classify(scans)
+        if adapt:
+            classifier = classifier.adapt(scans, confidence=adapt_confidence)
+            report = classifier.adapt_report_
+        preds = classifier.classify(scans, smooth=smooth)
     notes = tuple(str(w.message) for w in caught if issubclass(w.category, ClassifierWarning))
     src = None if sources is None else np.asarray(list(sources), dtype=np.str_)
     if src is not None and src.shape != (len(scans),):
@@ -96,4 +108,4 @@ def classify_scans(
                 title=title, pred_title="predicted",
             )  # fmt: skip
             plots.append(png)
-    return ClassifyResult(preds, Path(out), metrics, tuple(plots), notes)
+    return ClassifyResult(preds, Path(out), metrics, tuple(plots), notes, report)

@@ -1,0 +1,96 @@
+"""Offline use of a recorded log: smoothing over whole runs and self-training adaptation to the
+unlabelled target log (``PlaceClassifier.adapt``, ``classify --smooth / --adapt``)."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from placelab.classifier import ClassifierError, PlaceClassifier
+from placelab.cli.app import main
+from placelab.io import write_scanset
+from placelab.scan import UNLABELED, ScanSet
+
+
+@pytest.fixture(scope="module")
+def data() -> tuple[ScanSet, ScanSet]:
+    from placelab.sim import simulate_building
+
+    s = simulate_building("compact", seed=11, n_runs=2, scale=0.05, name="c")
+    return s.by_run(s.run_names[0]), s.by_run(s.run_names[1])
+
+
+@pytest.fixture(scope="module")
+def learned(data: tuple[ScanSet, ScanSet]) -> PlaceClassifier:
+    return PlaceClassifier("dbmm-learned", params={"cv": 3}, random_state=0).fit(data[0])
+
+
+def test_adapt_never_reads_the_target_labels(
+    learned: PlaceClassifier, data: tuple[ScanSet, ScanSet]
+) -> None:
+    target = data[1]
+    rng = np.random.default_rng(0)
+    names = target.class_names
+    scrambled = target.with_labels(rng.integers(0, len(names), len(target)), names)
+    bare = target.with_labels(np.full(len(target), UNLABELED), names)
+    a = learned.adapt(scrambled, confidence=0.3)
+    b = learned.adapt(bare, confidence=0.3)
+    np.testing.assert_array_equal(a.predict_proba(target), b.predict_proba(target))
+    rep = a.adapt_report_
+    assert rep.n_pseudo + rep.n_low_confidence + rep.n_rare_class == len(target)
+    assert sum(rep.class_counts.values()) == rep.n_pseudo
+    assert set(a.classes_.tolist()) == set(rep.class_counts)
+    assert rep.source_classes == tuple(learned.classes_.tolist())
+    assert set(rep.dropped_classes) == set(learned.classes_.tolist()) - set(rep.class_counts)
+    assert a.estimator_.decision == "argmax"  # no F-bar offsets tuned on pseudo-labels
+    assert learned.estimator_.decision == "fbar"  # the source model is unchanged
+
+
+def test_adapt_rejects_bad_settings(learned: PlaceClassifier, data: tuple[ScanSet, ScanSet]) -> None:
+    with pytest.raises(ClassifierError, match="confidence"):
+        learned.adapt(data[1], confidence=1.5)
+    with pytest.raises(ClassifierError, match="min_scans"):
+        learned.adapt(data[1], min_scans=0)
+    with pytest.raises(ClassifierError, match="at least two classes"):
+        learned.adapt(data[1], min_scans=10**6)
+
+
+def test_smoothing_is_offline_and_needs_a_smoother(
+    learned: PlaceClassifier, data: tuple[ScanSet, ScanSet]
+) -> None:
+    target = data[1]
+    causal = learned.predict_proba(target)
+    smooth = learned.predict_proba(target, smooth=True)
+    np.testing.assert_allclose(smooth.sum(axis=1), 1.0)
+    # the last scan of a run has no future: smoothing leaves it as the filter had it
+    np.testing.assert_allclose(smooth[-1], causal[-1], atol=1e-9)
+    assert not np.allclose(smooth, causal)
+    hmm = PlaceClassifier("hmm", params={"cv": 3}, random_state=0).fit(data[0])
+    with pytest.raises(ClassifierError, match="no smoother"):
+        hmm.predict_proba(target, smooth=True)
+
+
+def test_classify_adapt_and_smooth_through_the_cli(
+    learned: PlaceClassifier, data: tuple[ScanSet, ScanSet], tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:  # fmt: skip
+    model = learned.save(tmp_path / "m.skops")
+    write_scanset(data[1], tmp_path / "t.npz")
+    out = tmp_path / "p.csv"
+    code = main(["classify", str(tmp_path / "t.npz"), "-m", str(model), "-o", str(out),
+                 "--adapt", "--adapt-confidence", "0.3", "--smooth"])  # fmt: skip
+    assert code == 0
+    captured = capsys.readouterr()
+    assert "adapted to the input" in captured.err and "pseudo-labelled" in captured.err
+    with out.open(newline="") as fh:
+        assert len(list(csv.DictReader(fh))) == len(data[1])
+    hmm = PlaceClassifier("hmm", params={"cv": 3}, random_state=0).fit(data[0])
+    hmm_path = hmm.save(tmp_path / "h.skops")
+    out2 = tmp_path / "q.csv"
+    code = main(["classify", str(tmp_path / "t.npz"), "-m", str(hmm_path), "-o", str(out2),
+                 "--smooth"])  # fmt: skip
+    assert code != 0 and not out2.exists()
+    assert "no smoother" in capsys.readouterr().err
