@@ -49,6 +49,22 @@ def test_stream_equals_the_batch_posterior(model: PlaceClassifier, test_run: Sca
     assert stream.n_scans == len(test_run) and stream.n_resets == 1
 
 
+def test_stream_with_odometry_steps_equals_the_batch_posterior_of_a_learned_model(
+    building: ScanSet, test_run: ScanSet
+) -> None:
+    clf = PlaceClassifier("hmm", params={"cv": 2}, random_state=0)
+    clf.fit(building.by_run(building.run_names[0]))
+    assert clf.estimator_.step_length_ is not None  # transitions per metre from the poses
+    stream = ScanStream(clf, reset_gap=1e9)
+    lay, steps = test_run.layout, test_run.steps()
+    got = np.array([
+        stream.update(float(t), r, angle_min=lay.angle_min, angle_increment=lay.angle_increment,
+                      step=None if np.isnan(d) else float(d)).posterior
+        for t, r, d in zip(range(len(test_run)), np.asarray(test_run.ranges), steps, strict=True)
+    ])  # fmt: skip
+    np.testing.assert_allclose(got, clf.predict_proba(test_run), atol=1e-9)
+
+
 def test_a_time_gap_or_time_going_back_starts_a_new_run(
     model: PlaceClassifier, test_run: ScanSet
 ) -> None:

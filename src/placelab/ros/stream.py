@@ -88,8 +88,12 @@ class ScanStream:
         *,
         angle_min: float,
         angle_increment: float,
+        step: float | None = None,
     ) -> PlaceEstimate:
-        """Classify one scan of raw ranges (N,) in metres taken at ``stamp`` (s)."""
+        """Classify one scan of raw ranges (N,) in metres taken at ``stamp`` (s); ``step``:
+        metres driven since the previous scan (odometry), so that a model whose transitions
+        follow the distance (dbmm-learned, hmm) filters at the laser's real rate (None: as
+        if the robot had moved the training scans' mean step)."""
         r = np.asarray(ranges, dtype=np.float64)
         if r.ndim != 1:
             raise ClassifierError(f"ranges: expected one scan (N,), got shape {r.shape}")
@@ -101,7 +105,7 @@ class ScanStream:
         if reset:
             self._online.reset()
             self.n_resets += 1
-        post = self._online.update(r)
+        post = self._online.update(r, None if reset else step)
         self._last_stamp = float(stamp)
         self.n_scans += 1
         label = str(self.classifier.decide(post[None, :])[0])  # the model's decision rule
