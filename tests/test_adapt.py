@@ -49,7 +49,9 @@ def test_adapt_never_reads_the_target_labels(
     assert learned.estimator_.decision == "fbar"  # the source model is unchanged
 
 
-def test_adapt_rejects_bad_settings(learned: PlaceClassifier, data: tuple[ScanSet, ScanSet]) -> None:
+def test_adapt_rejects_bad_settings(
+    learned: PlaceClassifier, data: tuple[ScanSet, ScanSet]
+) -> None:
     with pytest.raises(ClassifierError, match="confidence"):
         learned.adapt(data[1], confidence=1.5)
     with pytest.raises(ClassifierError, match="min_scans"):
