@@ -211,6 +211,13 @@ def out_of_fold(
     )
 
 
+def known_steps(scans: ScanSet) -> NDArray[np.float64] | None:
+    """Metres driven into each scan (M,) (:meth:`ScanSet.steps`), or None when no step is
+    known (no poses): what the estimators' ``steps`` take."""
+    steps = scans.steps()
+    return steps if np.isfinite(steps).any() else None
+
+
 def _takes(fn: Any, name: str) -> bool:
     """Whether a callable has a parameter ``name``."""
     try:
@@ -375,10 +382,10 @@ class PlaceClassifier:
         est, model_name = self._make_estimator()
         X = self._features(scans, features)
         segments = labelled_segments(scans.runs, keep)
-        steps = scans.steps()
+        steps = known_steps(scans)
         _fit_estimator(
             est, X[keep], names[keep], segments[keep], np.asarray(scans.runs)[keep],
-            steps[keep] if np.isfinite(steps).any() else None,
+            None if steps is None else steps[keep],
         )  # fmt: skip
         cols = [str(c) for c in np.asarray(est.classes_).tolist()]
         if set(cols) != set(present):
@@ -476,14 +483,10 @@ class PlaceClassifier:
         for note in self.check_input(scans):
             warnings.warn(note, ClassifierWarning, stacklevel=2)
         X = self._features(scans, features)
-        steps = scans.steps()
         return self.proba_from_features(
-            X,
-            runs=np.asarray(scans.runs),
-            classes=classes,
-            steps=steps if np.isfinite(steps).any() else None,
+            X, runs=np.asarray(scans.runs), classes=classes, steps=known_steps(scans),
             smooth=smooth,
-        )
+        )  # fmt: skip
 
     def proba_from_features(
         self,

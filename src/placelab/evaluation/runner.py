@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 from joblib import Parallel, delayed
 
-from placelab.classifier import ClassifierError, PlaceClassifier, proba_for
+from placelab.classifier import ClassifierError, PlaceClassifier, known_steps, proba_for
 from placelab.evaluation import cold_protocol
 from placelab.evaluation.data import is_fixed, layout_summary, load_data
 from placelab.evaluation.errors import EvaluationError
@@ -480,7 +480,9 @@ def _predict(
         clf.estimator_.set_params(**m.predict_params)
     runs = np.asarray(split.test.runs)
     t = time.perf_counter()
-    proba = clf.proba_from_features(split.X_test, runs=runs, classes=names)
+    proba = clf.proba_from_features(
+        split.X_test, runs=runs, classes=names, steps=known_steps(split.test)
+    )
     pred_s = time.perf_counter() - t
     # the model's own decision rule (the learned DBMM's F-bar offsets), as classify applies it
     lut = {c: k for k, c in enumerate(names)}
