@@ -246,3 +246,13 @@ def test_steps_are_metres_between_poses_of_a_run() -> None:
     assert np.isnan(steps[0]) and steps[1] == 5.0 and steps[2] == 0.0  # a turn on the spot
     assert np.isnan(steps[3:]).all()  # a run that never moves has no odometry
     assert np.isnan(ScanSet(ranges, BeamLayout.from_fov(180, 4), range_max=10.0).steps()).all()
+
+
+def test_world_to_cells_rows_count_up_from_the_origin() -> None:
+    from placelab.scan import world_to_cells
+
+    rows, cols, inside = world_to_cells(
+        [[0.05, 0.05], [0.25, 0.15], [-0.1, 0.0], [np.nan, 0.0]], (0.0, 0.0), 0.1, (2, 3)
+    )
+    assert rows.tolist() == [0, 1, 0, 0] and cols.tolist() == [0, 2, 0, 0]
+    assert inside.tolist() == [True, True, False, False]

@@ -46,7 +46,6 @@ from placelab.io.maps import (
     read_label_polygons,
     read_label_values,
     read_occupancy_map,
-    world_to_cells,
 )
 from placelab.io.output import atomic_write, check_output_path
 from placelab.io.rgbd import image_from_msg, read_frame_folder, read_rgbd_bag, write_frame_folder
@@ -105,7 +104,6 @@ __all__ = [
     "read_rosbag",
     "read_scans",
     "read_scanset",
-    "world_to_cells",
     "write_frame_folder",
     "write_scanset",
 ]

@@ -21,9 +21,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from placelab.io import world_to_cells
 from placelab.mapping.errors import MappingError
-from placelab.scan import BeamLayout
+from placelab.scan import BeamLayout, world_to_cells
 
 MapMode = Literal["trajectory", "view"]
 

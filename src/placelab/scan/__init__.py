@@ -3,6 +3,7 @@
 from placelab.scan.container import ANGLE_TOL, INCREMENT_TOL, UNLABELED, BeamLayout, ScanSet
 from placelab.scan.errors import ScanError
 from placelab.scan.frames import LUMA_WEIGHTS, FrameSet, to_grey
+from placelab.scan.grid import world_to_cells
 from placelab.scan.text import fmt_number
 
 __all__ = [
@@ -16,4 +17,5 @@ __all__ = [
     "ScanSet",
     "fmt_number",
     "to_grey",
+    "world_to_cells",
 ]

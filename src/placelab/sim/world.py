@@ -19,30 +19,9 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
-from placelab.scan import UNLABELED
+from placelab.scan import UNLABELED, world_to_cells
 from placelab.sim.errors import SimError
 from placelab.sim.raycast import SegmentIndex, build_index, cast_grid, cast_world
-
-
-def world_to_cells(
-    xy: ArrayLike, origin: tuple[float, ...], res: float, shape: tuple[int, int]
-) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
-    """Cells ``(rows, cols, inside)`` of world points ``xy (M, 2)`` (m) in a grid of ``shape``
-    ``(H, W)``, row 0 at ``origin[1]``, ``res``-metre cells; rows/cols are 0 outside.
-
-    The same cell convention as the map readers of :mod:`placelab.io` (which the simulator
-    does not import: it sits beside io, on ``scan`` only).
-    """
-    p = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-    col = np.floor((p[:, 0] - origin[0]) / res)
-    row = np.floor((p[:, 1] - origin[1]) / res)
-    h, w = shape
-    inside = np.isfinite(col) & np.isfinite(row) & (row >= 0) & (row < h) & (col >= 0) & (col < w)
-    return (
-        np.where(inside, row, 0).astype(np.int64),
-        np.where(inside, col, 0).astype(np.int64),
-        inside,
-    )
 
 
 @dataclass
