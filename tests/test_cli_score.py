@@ -94,7 +94,7 @@ def test_score_counts_unlabelled_scans_and_scores_by_run(
         for i, r in enumerate(rows):
             if i == 5:
                 continue
-            fh.write(f"{i},{'unknown' if i < 5 else r['true_label']}\n")
+            fh.write(f"{r['scan_index']},{'unknown' if i < 5 else r['true_label']}\n")
     capsys.readouterr()
     assert main(["score", str(a), "--labels", str(labels), "--json", "--by", "run"]) == 0
     rep = json.loads(capsys.readouterr().out)
@@ -157,3 +157,57 @@ def test_score_the_real_intel_log(
     _check_against_sklearn(
         entry, [truth[int(r["scan_index"])] for r in keep], [r["label"] for r in keep]
     )
+
+
+def test_classify_summary_scores_like_score(
+    predicted: tuple[Path, Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``classify --labels``' summary line uses score's rule: scans without a label are left
+    out and counted, scans of a class the model does not know are scored as errors (before,
+    classify dropped them silently and printed a better score than ``score`` did)."""
+    d, _, _ = predicted
+    model = tmp_path / "no-door.skops"
+    assert main(["train", str(d / "train.npz"), "-m", "svm-b", "--classes", "corridor,room",
+                 "--no-validate", "-o", str(model)]) == 0  # fmt: skip
+    pred = tmp_path / "pred.csv"
+    # a label file by scan_index (the test run's record indices in the simulated set it was
+    # cut from: not 0..M-1): the first three scans 'unknown', the rest as simulated
+    rows0 = _read(predicted[1])
+    assert rows0[0]["scan_index"] != "0"
+    truth = [r["true_label"] for r in rows0]
+    assert "doorway" in truth
+    labels = tmp_path / "labels.csv"
+    labels.write_text(
+        "scan_index,label\n"
+        + "".join(
+            f"{r['scan_index']},{'unknown' if i < 3 else r['true_label']}\n"
+            for i, r in enumerate(rows0)
+        )
+    )
+    capsys.readouterr()
+    assert main(["classify", str(d / "test.npz"), "-m", str(model), "-o", str(pred),
+                 "--labels", str(labels)]) == 0  # fmt: skip
+    summary = capsys.readouterr().out
+    assert main(["score", str(pred), "--json"]) == 0
+    (entry,) = json.loads(capsys.readouterr().out)["entries"]
+    n_door = truth[3:].count("doorway")
+    assert entry["n_excluded"] == 3 and entry["n"] == len(truth) - 3
+    assert entry["unseen_classes"] == ["doorway"] and entry["n_unseen"] == n_door
+    # the doorway scans count as errors: independently, accuracy over every labelled scan
+    rows = _read(pred)[3:]
+    _check_against_sklearn(entry, [r["true_label"] for r in rows], [r["label"] for r in rows])
+    line = next(x for x in summary.splitlines() if x.startswith("against the input's labels"))
+    flat = " ".join(line.split())
+    assert f"accuracy {entry['accuracy']:.1f} %, F-bar {entry['f_bar']:.1f} %" in flat
+    assert f"{len(truth)} scans, {len(truth) - 3} scored, 3 without a true label left out" in flat
+    assert f"{n_door} of class doorway unknown to the model (scored as errors)" in flat
+    # score's own table says the same, and the label file finds the same scans through the
+    # predictions' scan_index as classify found them
+    assert main(["score", str(pred)]) == 0
+    table = " ".join(capsys.readouterr().out.split())
+    assert f"{n_door} of class doorway unknown to the model (scored as errors)" in table
+    assert main(["score", str(pred), "--labels", str(labels), "--json"]) == 0
+    (again,) = json.loads(capsys.readouterr().out)["entries"]
+    assert {k: again[k] for k in ("n", "n_excluded", "n_unseen", "f_bar", "confusion")} == {
+        k: entry[k] for k in ("n", "n_excluded", "n_unseen", "f_bar", "confusion")
+    }

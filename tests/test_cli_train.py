@@ -76,7 +76,8 @@ def test_classify_writes_one_row_per_scan(model_path: Path, sim_dir: Path, tmp_p
         *[f"p_{c}" for c in names],
     ]  # fmt: skip
     assert [r["true_label"] for r in rows] == test.label_names.tolist()
-    assert [int(r["scan_index"]) for r in rows] == list(range(len(test)))
+    # scan_index is the record index in the input as written (what label CSVs index)
+    assert [int(r["scan_index"]) for r in rows] == test.record_index.tolist()
     assert np.allclose([float(r["timestamp"]) for r in rows], test.timestamps, atol=1e-6)
     proba = np.array([[float(r[f"p_{c}"]) for c in names] for r in rows])
     assert np.allclose(proba.sum(axis=1), 1.0, atol=1e-4)

@@ -1,7 +1,9 @@
 """Per-scan predictions and their CSV: one schema for ``placelab classify`` and for reports.
 
 Columns: ``scan_index, run, timestamp, x, y, theta, true_label, label, p_<class>...``, one row
-per scan in input order; ``timestamp``/pose cells are empty where unknown, ``true_label`` is
+per scan in input order; ``scan_index`` is the scan's record index in the input as written
+(what a label CSV's ``scan_index`` names: ``0..M-1`` unless records were skipped or the input
+is a part of a larger set), ``timestamp``/pose cells are empty where unknown, ``true_label`` is
 empty for unlabelled scans. When the scans came from several input files a ``source`` column
 (the input file of each scan) follows ``run``. :meth:`ScanPredictions.write_csv` writes the
 schema and :meth:`ScanPredictions.read_csv` reads it back (the one home of the format).
@@ -46,6 +48,10 @@ class ScanPredictions:
             decision rule, e.g. the learned DBMM's offsets), or None for the arg-max of
             ``proba``.
         sources: (M,) input file of every scan, or None (one input; no ``source`` column).
+        scan_indices: (M,) each scan's record index in the input as written
+            (``ScanSet.record_index``: what a label CSV's ``scan_index`` names, so that labels
+            by index find the same scans in ``classify --labels`` and ``score --labels`` even
+            when records were skipped), or None for ``0..M-1``. The ``scan_index`` column.
     """
 
     class_names: tuple[str, ...]
@@ -56,6 +62,7 @@ class ScanPredictions:
     poses: NDArray[np.float64] | None = None
     decisions: NDArray[np.int64] | None = None
     sources: NDArray[np.str_] | None = None
+    scan_indices: NDArray[np.int64] | None = None
 
     def __post_init__(self) -> None:
         m = self.proba.shape[0]
@@ -74,6 +81,17 @@ class ScanPredictions:
             raise ClassifierError(f"poses: shape {np.shape(self.poses)}, expected ({m}, 3)")
         if self.sources is not None and np.shape(self.sources) != (m,):
             raise ClassifierError(f"sources: shape {np.shape(self.sources)}, expected ({m},)")
+        if self.scan_indices is not None and np.shape(self.scan_indices) != (m,):
+            raise ClassifierError(
+                f"scan_indices: shape {np.shape(self.scan_indices)}, expected ({m},)"
+            )
+
+    @property
+    def indices(self) -> NDArray[np.int64]:
+        """(M,) the ``scan_index`` column: :attr:`scan_indices`, else ``0..M-1``."""
+        if self.scan_indices is not None:
+            return np.asarray(self.scan_indices, dtype=np.int64)
+        return np.arange(len(self), dtype=np.int64)
 
     def __len__(self) -> int:
         return int(self.proba.shape[0])
@@ -117,6 +135,7 @@ class ScanPredictions:
         path."""
         out = check_output_path(Path(path))
         labels = self.labels
+        index = self.indices
         nan3 = (math.nan,) * 3
         with atomic_write(out, "w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
@@ -125,7 +144,8 @@ class ScanPredictions:
                 pose = self.poses[i] if self.poses is not None else nan3
                 src = [] if self.sources is None else [self.sources[i]]
                 w.writerow([
-                    i, self.runs[i], *src, _fmt(self.timestamps[i]), *(_fmt(v) for v in pose),
+                    index[i], self.runs[i], *src, _fmt(self.timestamps[i]),
+                    *(_fmt(v) for v in pose),
                     self.true_labels[i], labels[i], *(f"{v:.6g}" for v in self.proba[i]),
                 ])  # fmt: skip
         return out
@@ -177,6 +197,7 @@ class ScanPredictions:
         proba = np.empty((m, len(pcols)))
         times = np.empty(m)
         poses = np.empty((m, 3))
+        index = np.empty(m, dtype=np.int64)
         for i, row in enumerate(rows):
             line = i + 2
             if len(row) != len(header):
@@ -186,6 +207,12 @@ class ScanPredictions:
             proba[i] = [num(row[k], line, header[k]) for k in pcols]
             times[i] = num(row[col["timestamp"]], line, "timestamp")
             poses[i] = [num(row[col[c]], line, c) for c in ("x", "y", "theta")]
+            cell = row[col["scan_index"]].strip()
+            if not cell.isdigit():
+                raise ClassifierError(
+                    f"{src}, line {line}: column scan_index: {cell!r} is not a whole number >= 0"
+                )
+            index[i] = int(cell)
         if not np.isfinite(proba).all():
             i = int(np.flatnonzero(~np.isfinite(proba).all(axis=1))[0])
             raise ClassifierError(f"{src}, line {i + 2}: empty or non-finite probability")
@@ -199,6 +226,7 @@ class ScanPredictions:
             sources=(
                 np.array([r[col["source"]] for r in rows], dtype=str) if "source" in col else None
             ),
+            scan_indices=None if np.array_equal(index, np.arange(m)) else index,
         )
         written = np.array([r[col["label"]].strip() for r in rows], dtype=str)
         lut = {c: k for k, c in enumerate(class_names)}

@@ -82,11 +82,11 @@ def classify(
     for note in res.notes:
         err.print(f"warning: {note}", markup=False)
     out.print(f"{output}: {len(scans)} scans, predicted {res.predictions.counts()}", markup=False)
-    if res.metrics is not None:
-        m = res.metrics
+    if res.score is not None:  # the rule and wording of placelab score
+        m = res.score.metrics
         out.print(
-            f"against the input's labels ({m.n} scans): accuracy {m.accuracy:.1f} %, "
-            f"F-bar {m.f_bar:.1f} %",
+            f"against the input's labels: accuracy {m.accuracy:.1f} %, F-bar {m.f_bar:.1f} % "
+            f"({res.score.accounting()})",
             markup=False,
         )
     for png in res.plots:

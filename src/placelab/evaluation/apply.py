@@ -12,8 +12,9 @@ import numpy as np
 
 from placelab.classifier import ClassifierWarning, PlaceClassifier, ScanPredictions
 from placelab.evaluation.errors import EvaluationError
-from placelab.evaluation.metrics import Metrics, classification_metrics
+from placelab.evaluation.metrics import Metrics
 from placelab.evaluation.report import safe_name
+from placelab.evaluation.score import ScoreEntry, score_scan_predictions
 from placelab.scan import ScanSet
 
 
@@ -24,17 +25,24 @@ class ClassifyResult:
     Attributes:
         predictions: per-scan posteriors and labels (written to ``csv``).
         csv: the predictions CSV.
-        metrics: :func:`classification_metrics` against the input's labels (scans whose class
-            the model knows), or None when the input has none.
+        score: the predictions scored against the input's labels by the rule of ``placelab
+            score`` (:func:`placelab.evaluation.score.score_scan_predictions`: scans without a
+            label left out and counted, classes the model does not know scored as errors), or
+            None when the input has no label.
         plots: the map PNGs (one per run), if asked for.
         notes: warnings about the input (e.g. another maximum range than in training).
     """
 
     predictions: ScanPredictions
     csv: Path
-    metrics: Metrics | None
+    score: ScoreEntry | None
     plots: tuple[Path, ...]
     notes: tuple[str, ...]
+
+    @property
+    def metrics(self) -> Metrics | None:
+        """The score's metrics (percent), or None without labels."""
+        return None if self.score is None else self.score.metrics
 
 
 def run_map_paths(plot: Path, runs: Sequence[str]) -> list[Path]:
@@ -69,11 +77,14 @@ def classify_scans(
         raise EvaluationError(f"sources: {src.shape[0]} names for {len(scans)} scans")
     if src is not None and len(set(src.tolist())) > 1:
         preds = replace(preds, sources=src)
+    rec = np.asarray(scans.record_index, dtype=np.int64)
+    if not np.array_equal(rec, np.arange(len(scans))):  # label CSVs index records, not rows
+        preds = replace(preds, scan_indices=rec)
     preds.write_csv(out)
     y_true = preds.true_codes()
-    metrics = None
-    if (y_true >= 0).any():
-        metrics = classification_metrics(y_true, preds.codes, preds.class_names)
+    score = None
+    if (preds.true_labels != "").any():
+        (score,) = score_scan_predictions([(str(out), preds, None)], labels="the input's").entries
     plots: list[Path] = []
     if plot is not None:
         from placelab.evaluation.plots import plot_run_map
@@ -96,4 +107,4 @@ def classify_scans(
                 title=title, pred_title="predicted",
             )  # fmt: skip
             plots.append(png)
-    return ClassifyResult(preds, Path(out), metrics, tuple(plots), notes)
+    return ClassifyResult(preds, Path(out), score, tuple(plots), notes)

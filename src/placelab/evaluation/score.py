@@ -38,6 +38,7 @@ class ScoreEntry:
         n_scans: scans in the file (or run).
         n_excluded: scans without a true label, left out of ``metrics``.
         unseen_classes: true classes the model has no column for (always wrong).
+        n_unseen: scans of ``unseen_classes``: scored (as errors), not left out.
     """
 
     source: str
@@ -47,11 +48,28 @@ class ScoreEntry:
     n_scans: int
     n_excluded: int
     unseen_classes: tuple[str, ...]
+    n_unseen: int = 0
 
     @property
     def name(self) -> str:
         """``file`` or ``file [run]``."""
         return self.source if self.run is None else f"{self.source} [{self.run}]"
+
+    def accounting(self) -> str:
+        """Which scans were scored and which left out, and why: ``"910 scans, 908 scored, 2
+        without a true label left out; 9 of class hall unknown to the model (scored as
+        errors)"`` (the note under ``score``'s table and ``classify --labels``' summary)."""
+        note = (
+            f"{self.n_scans} scans, {self.metrics.n} scored, {self.n_excluded} without a true "
+            f"label left out"
+        )
+        if self.unseen_classes:
+            plural = "es" if len(self.unseen_classes) > 1 else ""
+            note += (
+                f"; {self.n_unseen} of class{plural} {', '.join(self.unseen_classes)} unknown "
+                f"to the model (scored as errors)"
+            )
+        return note
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -61,6 +79,7 @@ class ScoreEntry:
             "n_scans": self.n_scans,
             "n_excluded": self.n_excluded,
             "unseen_classes": list(self.unseen_classes),
+            "n_unseen": self.n_unseen,
             **self.metrics.to_dict(),
         }
 
@@ -101,6 +120,7 @@ def _label_carrier(preds: ScanPredictions) -> ScanSet:
     return ScanSet(
         np.ones((len(preds), 1)), BeamLayout(0.0, 1.0, 1), range_max=2.0,
         timestamps=preds.timestamps, poses=preds.poses, runs=preds.runs,
+        record_index=preds.indices,
     )  # fmt: skip
 
 
@@ -143,6 +163,37 @@ def score_predictions(
                 f"--labels FILE (or classify with --labels)"
             )
         loaded.append((str(p), preds, truth))
+    where = str(labels) if labels is not None else "true_label column"
+    return score_scan_predictions(loaded, labels=where, by_run=by_run)
+
+
+def score_scan_predictions(
+    items: Sequence[tuple[str, ScanPredictions, NDArray[np.str_] | None]],
+    *,
+    labels: str = "true_label column",
+    by_run: bool = False,
+) -> ScoreReport:
+    """The one scoring rule of ``placelab score`` and of ``classify --labels``' summary.
+
+    Scans without a true label (``""``) are left out and counted (``n_excluded``); scans whose
+    true class the model does not know are kept and scored as errors (the model cannot get
+    them right), counted in ``n_unseen`` and their classes named.
+
+    Args:
+        items: ``(source, predictions, truth)`` per predictions set; ``truth`` (M,) true class
+            names (``""`` = no label), None for the predictions' own ``true_labels``.
+        labels: where the true labels came from (shown in the report).
+        by_run: one entry per run of each set instead of one per set.
+    """
+    loaded = [
+        (src, preds, np.asarray(preds.true_labels if t is None else t, dtype=np.str_))
+        for src, preds, t in items
+    ]
+    for src, preds, truth in loaded:
+        if truth.shape != (len(preds),):
+            raise EvaluationError(
+                f"{src}: {truth.shape[0]} true labels for {len(preds)} predictions"
+            )
     classes: list[str] = []
     for _, preds, _ in loaded:
         classes.extend(c for c in preds.class_names if c not in classes)
@@ -153,13 +204,14 @@ def score_predictions(
     for src, preds, truth in loaded:
         y_true = np.array([lut.get(str(c), -1) if c else -1 for c in truth], dtype=np.int64)
         y_pred = np.array([lut[str(c)] for c in preds.labels], dtype=np.int64)
+        known = set(preds.class_names)
+        unseen_mask = np.array([bool(c) and str(c) not in known for c in truth], dtype=bool)
         groups: list[tuple[str | None, NDArray[np.bool_]]] = [(None, np.ones(len(preds), bool))]
         if by_run:
             groups = [(str(r), preds.runs == r) for r in dict.fromkeys(preds.runs.tolist())]
         for run, sel in groups:
             t = y_true[sel]
-            known = set(preds.class_names)
-            unseen = sorted({str(c) for c in truth[sel] if c and c not in known})
+            unseen = sorted({str(c) for c in truth[sel & unseen_mask]})
             entries.append(
                 ScoreEntry(
                     source=src,
@@ -169,10 +221,10 @@ def score_predictions(
                     n_scans=int(sel.sum()),
                     n_excluded=int((t < 0).sum()),
                     unseen_classes=tuple(unseen),
+                    n_unseen=int((sel & unseen_mask).sum()),
                 )
             )
-    where = str(labels) if labels is not None else "true_label column"
-    return ScoreReport(labels=where, class_names=tuple(classes), entries=tuple(entries))
+    return ScoreReport(labels=labels, class_names=tuple(classes), entries=tuple(entries))
 
 
 def _num(v: float | None, width: int) -> str:
@@ -224,15 +276,7 @@ def format_score(report: ScoreReport) -> str:
     lines.append(f"true labels: {report.labels}")
     for k, e in enumerate(blocks):
         tag = f"[{k + 1}] " if len(blocks) > 1 else ""
-        note = (
-            f"{tag}{e.name}: {e.n_scans} scans, {e.metrics.n} scored, {e.n_excluded} without a "
-            f"true label left out"
-        )
-        if e.unseen_classes:
-            note += (
-                f"; true class(es) {', '.join(e.unseen_classes)} unknown to the model "
-                f"(scored as errors)"
-            )
+        note = f"{tag}{e.name}: {e.accounting()}"
         lines.append(note)
     for k, e in enumerate(blocks):
         tag = f"[{k + 1}] " if len(blocks) > 1 else ""
