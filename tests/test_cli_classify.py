@@ -102,6 +102,17 @@ def test_several_inputs_keep_runs_apart_with_a_source_column_and_a_map_per_run(
     assert len(titles) == 2
     assert all(f"hmm ({model.name}) on " in t for t in titles)
     assert "first.npz" in titles[0] and "second.npz" in titles[1]
+    # what the PNGs show (their stored record): that title, truth next to the predictions,
+    # one legend below the panels naming only classes that occur
+    recs = [plots.read_figure_record(m) for m in maps]
+    assert sorted(r["suptitle"] for r in recs) == sorted(" ".join(t.split()) for t in titles)
+    for rec in recs:
+        assert [p["title"].split(" (")[0] for p in rec["panels"]] == ["ground truth", "predicted"]
+        (leg,) = rec["legends"]
+        assert leg["overlaps_panels"] == [] and leg["fontsize"] >= plots.LEGEND_FONTSIZE
+        assert set(leg["entries"]) <= set(test.label_names.tolist()) | {
+            r["label"] for r in rows
+        }
     # the CSV with its source column reads back for scoring, one entry per run
     from placelab.classifier import ScanPredictions
 

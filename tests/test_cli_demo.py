@@ -61,6 +61,22 @@ def test_demo_writes_the_report(demo_run: tuple[Path, str]) -> None:
     assert "report:" in stdout
 
 
+def test_demo_report_names_only_what_it_wrote(demo_run: tuple[Path, str]) -> None:
+    """The demo's experiment comes from no file, so there is no config/ and report.md does
+    not mention one; every file it links or names exists; every figure is legible."""
+    from placelab.evaluation.plots import LEGEND_FONTSIZE, read_figure_record
+    from test_report_figures import _named
+
+    out, _ = demo_run
+    md = (out / "report.md").read_text()
+    assert not (out / "config").exists() and "config/" not in md
+    for name in _named(md):
+        assert (out / name).exists(), name
+    for png in (out / "figures" / "demo").glob("*.png"):
+        for leg in read_figure_record(png)["legends"]:
+            assert leg["overlaps_panels"] == [] and leg["fontsize"] >= LEGEND_FONTSIZE, png
+
+
 def test_demo_writes_the_summary_csv(demo_run: tuple[Path, str]) -> None:
     """summary.csv: protocol, split, method, fbar, doorway_recall; one row per split and
     method of the stdout summary, numbers as in results.json."""

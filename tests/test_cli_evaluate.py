@@ -116,3 +116,25 @@ def test_evaluate_on_given_scan_set_files(tmp_path: Path) -> None:
     assert exp["tables"][0]["splits"] == ["house-a", "house-b"]
     assert exp["tables"][1]["splits"] == ["house-a->house-b", "house-b->house-a"]
     assert not (out / "figures").exists()
+
+
+def test_no_figures_report_names_no_figures(tmp_path: Path) -> None:
+    """--no-figures: no figures/ folder, and report.md neither links nor names one."""
+    from test_report_figures import _named
+
+    small = TINY.split("[methods.dbmm]")[0] + """
+[[tables]]
+id = "IV"
+title = "intra"
+protocol = "intra"
+methods = ["svm-b"]
+figures = ["maps", "confusion", "bars", "reliability"]
+"""
+    (tmp_path / "small.toml").write_text(small)
+    out = tmp_path / "out"
+    assert main(["evaluate", str(tmp_path / "small.toml"), "-o", str(out), "--no-figures"]) == 0
+    md = (out / "report.md").read_text()
+    assert not (out / "figures").exists() and "figures/" not in md and "![" not in md
+    assert "`config/`" in md  # the experiment file was copied, so it is named
+    for name in _named(md):
+        assert (out / name).exists(), name

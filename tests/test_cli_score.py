@@ -114,6 +114,14 @@ def test_score_plot_and_bad_inputs(
     png = tmp_path / "figs" / "conf.png"
     assert main(["score", str(a), str(b), "--plot", str(png)]) == 0
     assert png.stat().st_size > 1000
+    from placelab.evaluation.plots import read_figure_record
+
+    rec = read_figure_record(png)
+    assert [p["title"].split(" ")[0] for p in rec["panels"]] == ["[1]", "[2]"]
+    for path, panel in zip((a, b), rec["panels"], strict=True):
+        rows = _read(path)  # a class neither true nor predicted in a file gets no row there
+        seen = {r["true_label"] for r in rows if r["true_label"]} | {r["label"] for r in rows}
+        assert set(panel["yticks"]) == seen and panel["xticks"] == panel["yticks"]
     bad = tmp_path / "bad.csv"
     bad.write_text("scan_index,label\n0,room\n")
     capsys.readouterr()

@@ -165,7 +165,7 @@ def test_layout_mismatch_between_train_and_test_is_an_error() -> None:
         run_experiment(parse_experiment(text), components=comp)
 
 
-def _hall_in_b_only(figures: bool) -> Any:
+def _hall_in_b_only(figures: bool, repetitions: int = 1) -> Any:
     """The fake experiment where only building b has a 'hall'."""
     from placelab.evaluation import Components
     from test_eval_fakes import fake_building
@@ -178,7 +178,7 @@ def _hall_in_b_only(figures: bool) -> Any:
 
     comp = fake_components()
     comp = Components(load, comp.extract_features, comp.make_model)
-    text = FAKE_TOML.replace("repetitions = 2", "repetitions = 1")
+    text = FAKE_TOML.replace("repetitions = 2", f"repetitions = {repetitions}")
     if not figures:
         text = text.replace(
             'figures = ["maps", "confusion", "bars", "reliability"]', "figures = []"

@@ -14,6 +14,7 @@ from placelab.evaluation.cold_protocol import (
     conditions_table,
     paths_table,
 )
+from placelab.evaluation.plots import _layout, _plt, _save, _suptitle, legend_below
 
 if TYPE_CHECKING:
     from placelab.evaluation.runner import ExperimentResult, TableResult
@@ -100,26 +101,34 @@ def cold_figures(
 ) -> list[tuple[str, str]]:
     """Draw a COLD table's figures (``cold-conditions``, ``cold-paths``) into ``fig_dir``."""
     out: list[tuple[str, str]] = []
+    reps = res.experiment.repetitions
+    pooled = "the test sequences" + (f" and {reps} repetitions" if reps > 1 else "")
     if "cold-conditions" in t.spec.figures and t.spec.protocol == "cold-conditions":
         name = f"table-{t.spec.id}_cold-conditions.png"
-        _fig_conditions(conditions_table(res, t), fig_dir / name)
+        title = (
+            f"Table {t.spec.id} (Fig. 3 analogue): hit rate per test condition, grouped by the "
+            f"training sequence; bar = mean over {pooled} of that condition, whisker = std "
+            f"(the training sequence excluded)"
+        )
+        _fig_conditions(conditions_table(res, t), fig_dir / name, title=title)
         out.append(("hit rate per test condition, grouped by training condition", str(rel / name)))
     if "cold-paths" in t.spec.figures and t.spec.protocol == "cold-paths":
         name = f"table-{t.spec.id}_cold-paths.png"
-        _fig_paths(paths_table(res, t), fig_dir / name)
+        title = (
+            f"Table {t.spec.id} (Fig. 4 analogue): per-class hit rate between the Standard and "
+            f"the Extended path; bar = mean over {pooled}, whisker = std; classes absent from "
+            f"a panel's test sequences have no bars"
+        )
+        _fig_paths(paths_table(res, t), fig_dir / name, title=title)
         out.append(("per-class hit rate, Standard <-> Extended path", str(rel / name)))
     return out
 
 
-def _fig_conditions(rows: list[dict[str, Any]], png: Path) -> None:
+def _fig_conditions(rows: list[dict[str, Any]], png: Path, *, title: str = "") -> None:
     """Fig. 3 analogue: a panel per path/portion; groups = training condition, bars = test
     condition; DBMM wide, best SVM narrow inside it, other methods (the recommended model)
     hatched beside."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _plt()
     fams = list(dict.fromkeys(r["family"] for r in rows))
     fig, axes = plt.subplots(1, len(fams), figsize=(4.2 * len(fams), 3.8), squeeze=False)
     for ax, fam in zip(axes[0], fams, strict=True):
@@ -164,35 +173,27 @@ def _fig_conditions(rows: list[dict[str, Any]], png: Path) -> None:
         ax.set_title(FAMILY_TAGS.get(fam, fam))
         ax.grid(axis="y", alpha=0.3)
     axes[0][0].set_ylabel("hit rate (%)")
-    handles, labels = [], []
-    for ax in axes[0]:
-        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
-            if lab not in labels:
-                handles.append(h)
-                labels.append(lab)
-    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 6), fontsize=8)
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
-    png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    _suptitle(fig, title)
+    _layout(fig)
+    legend_below(fig, list(axes[0]), max_cols=4)
+    _save(fig, png, dpi=110)
 
 
-def _fig_paths(rows: list[dict[str, Any]], png: Path) -> None:
+def _fig_paths(rows: list[dict[str, Any]], png: Path, *, title: str = "") -> None:
     """Fig. 4 analogue: a panel per split (Std->Ext, Ext->Std per portion), bars = methods
     per class."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _plt()
     splits = list(dict.fromkeys(r["split"] for r in rows))
     methods = list(dict.fromkeys(r["method"] for r in rows))
-    classes = list(FIG4_CLASSES)
     fig, axes = plt.subplots(1, len(splits), figsize=(3.8 * len(splits), 3.6), squeeze=False)
     colours = ["#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3"]
     width = 0.8 / max(len(methods), 1)
     for ax, split in zip(axes[0], splits, strict=True):
         sr = [r for r in rows if r["split"] == split]
+        classes = [  # a class without test scans in this panel gets no slot
+            c for c in FIG4_CLASSES
+            if any(r["class"] == c and r["hit_rate"]["mean"] is not None for r in sr)
+        ]  # fmt: skip
         for k, m in enumerate(methods):
             vals = []
             errs = []
@@ -207,12 +208,11 @@ def _fig_paths(rows: list[dict[str, Any]], png: Path) -> None:
         ax.set_title(f"{r0['train_family']} -> {r0['test_family']}", fontsize=10)
         ax.set_xticks(range(len(classes)))
         ax.set_xticklabels(classes, rotation=20, fontsize=8)
+        ax.set_xlim(-0.6, max(len(classes), 2) - 0.4)  # one class: bars keep their width
         ax.set_ylim(0, 100)
         ax.grid(axis="y", alpha=0.3)
     axes[0][0].set_ylabel("hit rate (%)")
-    h, lab = axes[0][0].get_legend_handles_labels()
-    fig.legend(h, lab, loc="lower center", ncol=len(lab), fontsize=8)
-    fig.tight_layout(rect=(0, 0.08, 1, 1))
-    png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
+    _suptitle(fig, title)
+    _layout(fig)
+    legend_below(fig, list(axes[0]), max_cols=5)
+    _save(fig, png, dpi=110)

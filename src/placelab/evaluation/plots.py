@@ -1,15 +1,28 @@
 """Figures of a report (matplotlib, Agg): run maps, confusion matrices, per-class bars,
 reliability diagrams. Every function writes one PNG and returns its path.
+
+Conventions every figure keeps (so that a reader can read it):
+
+- a class absent from a panel's test data gets no slot (no empty bar group, no all-zero row
+  and column of a confusion matrix);
+- legends sit outside the axes (below the panels), one per figure, never over the data;
+- the title says what a figure pools (splits, repetitions, test sequences).
+
+Every PNG records what was drawn (per panel: title, tick labels, legend entries, bars; per
+legend: entries, font size, panels it overlaps) as JSON in a PNG text chunk
+(:data:`FIGURE_RECORD_KEY`); :func:`read_figure_record` reads it back. Tests check the
+figures through it, not through pixels.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from placelab.viz import draw_run, use_agg
 
@@ -21,17 +34,134 @@ def _plt() -> Any:
     return plt
 
 
+def wrap_title(text: str, width_in: float, fontsize: float = 10.0) -> str:
+    """``text`` broken into lines that fit ``width_in`` inches at ``fontsize`` points (a
+    character is ~0.55 em wide), so long titles that say what is pooled stay readable."""
+    import textwrap
+
+    chars = max(20, int(72.0 * width_in / (0.55 * fontsize)))
+    return "\n".join(textwrap.wrap(text, chars)) or text
+
+
+def _suptitle(fig: Any, title: str, fontsize: float = 10.0) -> None:
+    if title:
+        fig.suptitle(wrap_title(title, fig.get_figwidth(), fontsize), fontsize=fontsize)
+
+
 def _layout(fig: Any) -> None:
-    """tight_layout that leaves ~0.45 inch at the top for the suptitle (any figure height)."""
-    top = 1.0 - 0.45 / fig.get_figheight()
-    fig.tight_layout(rect=(0.0, 0.0, 1.0, top))
+    """tight_layout (it keeps room for the suptitle's lines itself)."""
+    fig.tight_layout()
 
 
-def _save(fig: Any, path: Path) -> Path:
+#: PNG text key of the JSON record of what a figure drew (:func:`describe_figure`).
+FIGURE_RECORD_KEY = "placelab-figure"
+
+#: Smallest legend font size (points) a figure uses.
+LEGEND_FONTSIZE = 8
+
+
+def _texts(labels: Sequence[Any]) -> list[str]:
+    return [t.get_text() for t in labels if t.get_text()]
+
+
+def describe_figure(fig: Any) -> dict[str, Any]:
+    """What ``fig`` shows, read back from its artists after drawing: the suptitle; per visible
+    panel its title, x/y tick labels, legend entries and number of bars (height != 0); per
+    legend (a panel's or the figure's) its entries, font size and the panels whose plotting
+    area it overlaps (by index into ``panels``; empty = outside every axes)."""
+    from matplotlib.patches import Rectangle
+
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    axes = [ax for ax in fig.axes if ax.axison]
+    panels = []
+    for ax in axes:
+        bars = [
+            p for p in ax.patches
+            if isinstance(p, Rectangle) and np.isfinite(p.get_height()) and p.get_height() != 0
+        ]  # fmt: skip
+        leg = ax.get_legend()
+        panels.append({
+            "title": " ".join(ax.get_title().split()),
+            "xticks": _texts(ax.get_xticklabels()),
+            "yticks": _texts(ax.get_yticklabels()),
+            "legend": [] if leg is None else _texts(leg.get_texts()),
+            "n_bars": len(bars),
+        })  # fmt: skip
+    legends = [ax.get_legend() for ax in axes if ax.get_legend() is not None] + list(fig.legends)
+    records = []
+    for leg in legends:
+        box = leg.get_window_extent(renderer)
+        over = []
+        for k, ax in enumerate(axes):
+            a = ax.get_window_extent(renderer)
+            w = min(box.x1, a.x1) - max(box.x0, a.x0)
+            h = min(box.y1, a.y1) - max(box.y0, a.y0)
+            if w > 1 and h > 1:  # more than a pixel's touch
+                over.append(k)
+        sizes = [t.get_fontsize() for t in leg.get_texts()]
+        records.append({
+            "entries": _texts(leg.get_texts()),
+            "fontsize": float(min(sizes)) if sizes else 0.0,
+            "overlaps_panels": over,
+        })  # fmt: skip
+    return {"suptitle": " ".join(fig.get_suptitle().split()), "panels": panels,
+            "legends": records}  # fmt: skip
+
+
+def read_figure_record(path: str | Path) -> dict[str, Any]:
+    """The :func:`describe_figure` record a figure of this module stored in its PNG."""
+    from PIL import Image
+
+    with Image.open(path) as im:
+        text = getattr(im, "text", {}).get(FIGURE_RECORD_KEY)
+    if text is None:
+        from placelab.evaluation.errors import EvaluationError
+
+        raise EvaluationError(f"{path}: no {FIGURE_RECORD_KEY} record; not a placelab figure")
+    rec: dict[str, Any] = json.loads(text)
+    return rec
+
+
+def _save(fig: Any, path: Path, *, dpi: int = 90) -> Path:
+    """Write ``fig`` (tight bounding box, so legends below the panels are kept) with its
+    :func:`describe_figure` record; close it."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90, bbox_inches="tight")
+    record = json.dumps(describe_figure(fig), ensure_ascii=True)
+    fig.savefig(path, dpi=dpi, bbox_inches="tight", metadata={FIGURE_RECORD_KEY: record})
     _plt().close(fig)
     return path
+
+
+def legend_below(
+    fig: Any, axes: Sequence[Any], *, max_cols: int = 4, markerscale: float = 1.0
+) -> None:
+    """One legend for the whole figure, centred below the panels (outside every axes): the
+    entries of all ``axes`` in order of first appearance, at most ``max_cols`` per row."""
+    handles: list[Any] = []
+    labels: list[str] = []
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab and not lab.startswith("_") and lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    if not handles:
+        return
+    fig.legend(
+        handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.0),
+        ncol=max(1, min(max_cols, len(labels))), fontsize=LEGEND_FONTSIZE, frameon=False,
+        markerscale=markerscale,
+    )  # fmt: skip
+
+
+def present_classes(
+    counts: ArrayLike, class_names: Sequence[str]
+) -> tuple[list[str], NDArray[np.int64]]:
+    """The classes of a (K, K) confusion matrix that occur as a true or a predicted class,
+    and the matrix restricted to them (a class absent from both gets no row and column)."""
+    c = np.asarray(counts, dtype=np.int64)
+    keep = np.flatnonzero((c.sum(axis=0) > 0) | (c.sum(axis=1) > 0))
+    return [class_names[int(k)] for k in keep], c[np.ix_(keep, keep)]
 
 
 def plot_run_map(
@@ -81,10 +211,10 @@ def plot_run_map(
     height = float(np.clip(6.0 * aspect + 1.2, 3.0, 9.0))
     fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels), height), squeeze=False)
     axes = axes[0]
-    for k, (ax, (lab_codes, ttl)) in enumerate(zip(axes, panels, strict=True)):
+    for ax, (lab_codes, ttl) in zip(axes, panels, strict=True):
         draw_run(
             ax, p[ok], lab_codes, class_names, walls=walls, endpoints=endpoints, title=ttl,
-            marker_size=7.0, legend=k == 0,
+            marker_size=7.0, legend=False,
         )  # fmt: skip
     # Same view on both panels (shared axes are not allowed with equal aspect).
     xs = np.array([ax.get_xlim() for ax in axes])
@@ -93,9 +223,9 @@ def plot_run_map(
         ax.set_aspect("equal", adjustable="box")
         ax.set_xlim(xs[:, 0].min(), xs[:, 1].max())
         ax.set_ylim(ys[:, 0].min(), ys[:, 1].max())
-    if title:
-        fig.suptitle(title)
+    _suptitle(fig, title, 11.0)
     _layout(fig)
+    legend_below(fig, axes, max_cols=6, markerscale=3.0)
     return _save(fig, path)
 
 
@@ -108,19 +238,21 @@ def plot_confusions(
 ) -> Path:
     """A grid of confusion matrices, each ``(label, counts (K, K), K class names)``; colour =
     row-normalised percent, text = percent and count. Rows are the true classes, columns the
-    predicted ones.
+    predicted ones. A class that is neither a true nor a predicted class of a cell gets no row
+    and column there (:func:`present_classes`).
     """
     plt = _plt()
-    n = len(cells)
+    shown = [(lab, *present_classes(c, list(names))) for lab, c, names in cells]
+    n = len(shown)
     ncols = ncols or min(n, 4)
     nrows = int(np.ceil(n / ncols))
-    size = 1.0 + 0.75 * max(len(c[2]) for c in cells)
+    size = 1.0 + 0.75 * max(1, *(len(c[1]) for c in shown))
     fig, axes = plt.subplots(
         nrows, ncols, figsize=(size * ncols + 0.5, size * nrows + 0.6), squeeze=False
     )
     for ax in axes.ravel()[n:]:
         ax.axis("off")
-    for ax, (label, counts, class_names) in zip(axes.ravel(), cells, strict=False):
+    for ax, (label, class_names, counts) in zip(axes.ravel(), shown, strict=False):
         k = len(class_names)
         c = np.asarray(counts, dtype=np.float64)
         rows = c.sum(axis=1, keepdims=True)
@@ -142,8 +274,7 @@ def plot_confusions(
         ax.set_xlabel("predicted", fontsize=7)
         ax.set_ylabel("true", fontsize=7)
         ax.set_title(label, fontsize=8)
-    if title:
-        fig.suptitle(title, fontsize=10)
+    _suptitle(fig, title)
     _layout(fig)
     return _save(fig, path)
 
@@ -156,10 +287,16 @@ def plot_class_bars(
     metric: str = "recall",
     title: str = "",
 ) -> Path:
-    """Per-class bars of ``metric`` (percent), one panel per split.
+    """Per-class bars of ``metric`` (percent), one panel per split, then a ``mean`` group
+    (the ``"__mean__"`` value, e.g. F-bar).
+
+    A class whose value is None for every method of a panel (absent from that split's test
+    data) gets no slot in that panel. One legend (the methods, same colour in every panel)
+    below the panels.
 
     Args:
         groups: ``(split label, {method label: {class: value or None}})`` per panel.
+        class_names: the order of the classes.
     """
     plt = _plt()
     n = len(groups)
@@ -169,32 +306,31 @@ def plot_class_bars(
     for ax in axes.ravel()[n:]:
         ax.axis("off")
     cmap = plt.get_cmap("tab10")
+    colour: dict[str, Any] = {}
+    for _, by_method in groups:
+        for m in by_method:
+            colour.setdefault(m, cmap(len(colour) % 10))
     for ax, (label, by_method) in zip(axes.ravel(), groups, strict=False):
         methods = list(by_method)
+        shown = [c for c in class_names if any(by_method[m].get(c) is not None for m in methods)]
         width = 0.8 / max(1, len(methods))
-        x = np.arange(len(class_names) + 1)  # last group: F-bar / mean
+        x = np.arange(len(shown) + 1)  # last group: F-bar / mean
         for i, m in enumerate(methods):
-            vals = [by_method[m].get(c) for c in class_names]
+            vals = [by_method[m].get(c) for c in shown]
             vals.append(by_method[m].get("__mean__"))
             v = np.array([np.nan if a is None else a for a in vals], dtype=np.float64)
             ax.bar(
-                x + (i - (len(methods) - 1) / 2) * width,
-                np.nan_to_num(v),
-                width,
-                label=m,
-                color=cmap(i % 10),
-            )
-        ax.set_xticks(x, [*class_names, "mean"], fontsize=8)
+                x + (i - (len(methods) - 1) / 2) * width, np.nan_to_num(v), width, label=m,
+                color=colour[m],
+            )  # fmt: skip
+        ax.set_xticks(x, [*shown, "mean"], fontsize=8, rotation=20 if len(shown) > 5 else 0)
         ax.set_ylim(0, 105)
         ax.set_ylabel(f"{metric} [%]")
         ax.set_title(label, fontsize=9)
         ax.grid(axis="y", alpha=0.3)
-        ax.legend(
-            fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=min(4, len(methods))
-        )
-    if title:
-        fig.suptitle(title, fontsize=10)
+    _suptitle(fig, title)
     _layout(fig)
+    legend_below(fig, list(axes.ravel()[:n]), max_cols=4)
     return _save(fig, path)
 
 
@@ -234,12 +370,12 @@ def plot_reliability(
     ax.set_xlim(0, 1)
     ax.set_ylim(0, 1)
     ax.set_ylabel("accuracy")
-    ax.legend(fontsize=7, loc="upper left")
     ax.grid(alpha=0.3)
     axh.set_xlabel("confidence (top-class posterior)")
     axh.set_ylabel("share of scans")
     axh.grid(alpha=0.3)
     if title:
-        ax.set_title(title, fontsize=10)
+        ax.set_title(wrap_title(title, fig.get_figwidth()), fontsize=10)
     fig.tight_layout()
+    legend_below(fig, [ax], max_cols=2)
     return _save(fig, path)

@@ -172,6 +172,7 @@ def paper_names(text: str) -> str:
         ("the seed", paper),
         ("Seed Tables", f"{paper}, Tables"),
         ("seed Tables", f"{paper}, Tables"),
+        ("seed Table ", f"{paper}, Table "),
     ):
         text = text.replace(old, new)
     return text
@@ -288,12 +289,14 @@ def _figures(
                 p.class_names,
                 walls=None if bg is None else bg.walls,
                 endpoints=None if bg is None else bg.endpoints,
-                title=f"{exp.name}, table {t.spec.id}, {s}: test run",
+                title=f"{exp.name}, table {t.spec.id}, {s}: the test scans, repetition 0 "
+                f"(seed {exp.seed})",
                 pred_title=labels.get(mm, mm),
             )
             out.append(
                 (
-                    f"Test run of {s}: ground truth (left), {labels.get(mm, mm)} (right)",
+                    f"Test scans of {s} (repetition 0): ground truth (left), "
+                    f"{labels.get(mm, mm)} (right)",
                     str(rel / path.name),
                 )
             )
@@ -307,8 +310,8 @@ def _figures(
         path = fig_dir / f"table-{tid}_confusion.png"
         plot_confusions(
             path, cells,
-            title=f"Table {t.spec.id}: confusion matrices (rows true, columns predicted; "
-            f"summed over repetitions)",
+            title=f"Table {t.spec.id}: confusion matrices, one per split and method (rows true, "
+            f"columns predicted; counts summed over {_reps(exp.repetitions)})",
             ncols=max(1, len(shown) // len(t.splits)),
         )  # fmt: skip
         out.append(("Confusion matrices", str(rel / path.name)))
@@ -331,13 +334,16 @@ def _figures(
         path = fig_dir / f"table-{tid}_per-class.png"
         plot_class_bars(
             path, groups, names, metric="F-measure",
-            title=f"Table {t.spec.id}: per-class F-measure (mean = F-bar)",
+            title=f"Table {t.spec.id}: per-class F-measure, one panel per split (mean over "
+            f"{_reps(exp.repetitions)}; 'mean' = F-bar; classes absent from a split's test "
+            f"data have no bars)",
         )  # fmt: skip
         out.append(("Per-class F-measure", str(rel / path.name)))
     if "reliability" in t.spec.figures:
         from placelab.evaluation.metrics import pooled_calibration
 
         curves = []
+        pooled = sorted({s for (s, mk, _r) in res.predictions if s in t.splits})
         for m in t.methods:
             ps = [p for (s, mk, _r), p in res.predictions.items() if mk == m and s in t.splits]
             if not ps:
@@ -348,11 +354,25 @@ def _figures(
         plot_reliability(
             path,
             curves,
-            title=f"Table {t.spec.id}: reliability of the posteriors (all splits pooled)",
+            title=f"Table {t.spec.id}: reliability of the posteriors, test scans pooled over "
+            f"{_split_list(pooled)} and {_reps(exp.repetitions)}",
         )
         out.append(("Reliability diagram", str(rel / path.name)))
     out += cold_figures(res, t, fig_dir, rel)
     return out
+
+
+def _reps(n: int) -> str:
+    return "1 repetition" if n == 1 else f"{n} repetitions"
+
+
+def _split_list(splits: Sequence[str], most: int = 4) -> str:
+    """``split a``, ``splits a, b, c`` or ``7 splits (a, b, ...)``: what a figure pools."""
+    if len(splits) == 1:
+        return f"split {splits[0]}"
+    if len(splits) <= most:
+        return "splits " + ", ".join(splits)
+    return f"{len(splits)} splits ({', '.join(splits[:2])}, ...)"
 
 
 def _weights_markdown(res: ExperimentResult, t: TableResult) -> str:
@@ -456,20 +476,25 @@ def write_report(
         versions=versions(),
         command=None if command is None else tuple(command),
     )
-    for res in res_list:
-        _copy_config(res, out)
+    copied = [_copy_config(res, out) for res in res_list]
     files = {id(res): write_predictions(res, out) for res in res_list}
     write_results_json(res_list, out, ctx, files)
     write_metrics_csv(res_list, out)
-    return write_markdown(res_list, out, ctx, figures=figures)
+    written = {"results.json", "metrics.csv"}
+    written |= {"config/"} if any(copied) else set()
+    written |= {"predictions/"} if any(files.values()) else set()
+    return write_markdown(res_list, out, ctx, figures=figures, written=frozenset(written))
 
 
-def _copy_config(res: ExperimentResult, out: Path) -> None:
+def _copy_config(res: ExperimentResult, out: Path) -> bool:
+    """Copy the experiment file to ``config/`` (when it came from a file); whether it did."""
     exp = res.experiment
     if exp.source_path and Path(exp.source_path).is_file():
         cfg = out / "config" / f"{safe_name(exp.name)}.toml"
         cfg.parent.mkdir(parents=True, exist_ok=True)
         cfg.write_text(Path(exp.source_path).read_text(encoding="utf-8"), encoding="utf-8")
+        return True
+    return False
 
 
 def write_predictions(res: ExperimentResult, out: Path) -> dict[tuple[str, str, int], str]:
@@ -581,15 +606,25 @@ def write_metrics_csv(res_list: Sequence[ExperimentResult], out: Path) -> Path:
     return path
 
 
-def _header_markdown(ctx: ReportContext) -> list[str]:
+def _header_markdown(ctx: ReportContext, written: frozenset[str]) -> list[str]:
+    """The report's opening; it names only the files and folders of ``written`` (what this
+    run wrote), never one it did not."""
     vers = ctx.versions
+    where = []
+    if "results.json" in written:
+        cfg = " (and the experiment file in `config/`)" if "config/" in written else ""
+        where.append(f"The exact configuration, seeds and versions are in `results.json`{cfg}")
+    if "metrics.csv" in written:
+        where.append("every number of the tables in `metrics.csv`")
+    if "predictions/" in written:
+        where.append("per-scan predictions in `predictions/`")
+    files = ("; ".join(where) + ". ") if where else ""
     return [
         "# placelab evaluation report",
         "",
         f"Created {ctx.created} with placelab {vers['placelab']} (Python {vers['python']}, "
-        f"scikit-learn {vers['scikit-learn']}, numpy {vers['numpy']}). The exact configuration, "
-        f"seeds and versions are in `results.json` (and `config/`); per-scan predictions in "
-        f"`predictions/`. Cells are percent; with several repetitions, mean ± sample std.",
+        f"scikit-learn {vers['scikit-learn']}, numpy {vers['numpy']}). {files}Cells are "
+        f"percent; with several repetitions, mean ± sample std.",
         "",
         DEFINITIONS,
         "",
@@ -634,11 +669,17 @@ def _experiment_markdown(res: ExperimentResult, out: Path, *, figures: bool) -> 
 
 
 def write_markdown(
-    res_list: Sequence[ExperimentResult], out: Path, ctx: ReportContext, *, figures: bool = True
+    res_list: Sequence[ExperimentResult],
+    out: Path,
+    ctx: ReportContext,
+    *,
+    figures: bool = True,
+    written: frozenset[str] = frozenset(),
 ) -> Path:
     """report.md (the paper's Tables III-V layout) and, with ``figures``, the figures it
-    shows."""
-    md = _header_markdown(ctx)
+    shows. ``written``: the other files and folders this run wrote (``results.json``,
+    ``metrics.csv``, ``config/``, ``predictions/``), the only ones report.md names."""
+    md = _header_markdown(ctx, written)
     for res in res_list:
         md += _experiment_markdown(res, out, figures=figures)
     path = out / "report.md"

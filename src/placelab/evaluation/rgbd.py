@@ -57,7 +57,7 @@ from placelab.evaluation.metrics import (
     aggregate_metrics,
     classification_metrics,
 )
-from placelab.evaluation.report import _cell, _clean, _json_default, versions
+from placelab.evaluation.report import _cell, _clean, _json_default, paper_names, versions
 
 if TYPE_CHECKING:
     from placelab.evaluation.runner import Progress
@@ -491,12 +491,10 @@ def _examples(fs: FrameSet) -> FrameSet:
 def plot_rgbd_examples(frames: FrameSet, path: Path, *, P: int = 8, R: float = 1.0) -> Path:
     """A figure of frames with their LBP images: one row per frame (grey, depth in m, LBP codes
     of the grey image, LBP codes of the depth image as the features see it)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    from placelab.evaluation.plots import _plt, _save, _suptitle
     from placelab.features import depth_to_8bit, lbp_codes
+
+    plt = _plt()
 
     n = len(frames)
     if n == 0:
@@ -522,11 +520,9 @@ def plot_rgbd_examples(frames: FrameSet, path: Path, *, P: int = 8, R: float = 1
             if i == 0:
                 ax.set_title(titles[j], fontsize=8)
         axes[i, 0].set_ylabel(str(label_names[i]), fontsize=9)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    _suptitle(fig, f"one example frame per class ({n} classes; row label = the frame's class)")
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.45 / fig.get_figheight()))
+    return _save(fig, path)
 
 
 def rgbd_tables_markdown(res: RGBDResult, metric: str = "accuracy") -> str:
@@ -568,7 +564,7 @@ def write_rgbd_report(
         "",
         f"Command: `{' '.join(command)}`" if command else "",
         "",
-        "## RGB-D: seed Table VI analogue",
+        "## RGB-D: Table VI analogue of Premebida et al. (IROS 2015)",
         "",
         exp.description,
         "",
@@ -582,7 +578,7 @@ def write_rgbd_report(
         f"learned DBMM = `{exp.recommended_model}` (its own decision rule). Parameters set on "
         f"both: {exp.model_params or 'none'}.",
         "",
-        f"The seed's Table VI (its own Kinect data, random splits): DBMM {PAPER_DBMM}.",
+        f"The paper's Table VI (its own Kinect data, random splits): DBMM {PAPER_DBMM}.",
         "",
         "**Read the random split with care**: it splits at frame level, so each test frame's "
         "neighbours in time (near-copies) are in the training set. The split by run and leave "
@@ -601,7 +597,7 @@ def write_rgbd_report(
         md += ["Example frames (one per class) with their LBP code images:", "",
                f"![examples]({fig_rel})", ""]  # fmt: skip
     report = out / "report.md"
-    report.write_text("\n".join(md), encoding="utf-8")
+    report.write_text(paper_names("\n".join(md)), encoding="utf-8")
     results = {
         "kind": RGBD_KIND,
         "experiment": exp.to_dict(),
