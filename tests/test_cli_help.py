@@ -15,7 +15,10 @@ from placelab.evaluation import (
     load_rgbd_experiment,
 )
 
-COMMANDS = sorted(c.name for c in app.registered_commands if c.name)
+COMMANDS = sorted(c.name for c in app.registered_commands if c.name) + sorted(
+    f"{g.name} {c.name}" for g in app.registered_groups if g.typer_instance
+    for c in g.typer_instance.registered_commands if c.name
+)  # fmt: skip
 
 
 @pytest.fixture(autouse=True)
@@ -32,7 +35,7 @@ def _flat(text: str) -> str:
 
 def _help(cmd: str, capsys: pytest.CaptureFixture[str]) -> str:
     capsys.readouterr()
-    assert main([cmd, "--help"]) == 0
+    assert main([*cmd.split(), "--help"]) == 0
     return capsys.readouterr().out
 
 
@@ -47,6 +50,7 @@ def test_every_command_has_an_example_and_no_bool_metavar(
 
 def test_the_command_list_is_complete() -> None:
     assert {"classify", "info", "score", "simulate", "train"} <= set(COMMANDS)
+    assert {"rgbd simulate", "rgbd train", "rgbd classify"} <= set(COMMANDS)
 
 
 def test_evaluate_list_describes_every_shipped_experiment(

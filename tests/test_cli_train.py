@@ -193,3 +193,31 @@ def test_outputs_are_checked_before_the_work(
     assert main(["simulate", "--building", "compact", "-o", str(a_file)]) == 2
     err = " ".join(capsys.readouterr().err.replace("│", " ").split())
     assert "is a file; expected a folder" in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "option"),
+    [
+        (["map", "{sim}", "-m", "{missing}", "-o", "{under_file}"], "--out"),
+        (["gap", "{missing}", "{missing}", "-o", "{under_file}"], "--out"),
+        (["gap", "{missing}", "{missing}", "--plot", "{under_file}"], "--plot"),
+        (["rgbd", "simulate", "-o", "{a_file}"], "--out"),
+        (["rgbd", "features", "{missing}", "-o", "{under_file}"], "--out"),
+        (["rgbd", "train", "{missing}", "-o", "{under_file}"], "--out"),
+        (["rgbd", "classify", "{missing}", "-m", "{missing}", "-o", "{under_file}"], "--out"),
+    ],
+)
+def test_every_writing_command_checks_its_output_first(
+    argv: list[str], option: str, sim_dir: Path, tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """The output is checked before anything is read: the inputs here do not even exist, and
+    the error is about the output option."""
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("x")
+    names = {"sim": str(sim_dir), "missing": str(tmp_path / "missing.npz"),
+             "under_file": str(a_file / "out"), "a_file": str(a_file)}  # fmt: skip
+    capsys.readouterr()
+    assert main([a.format(**names) for a in argv]) == 2
+    err = " ".join(capsys.readouterr().err.replace("│", " ").split())
+    assert option in err and "missing.npz" not in err, err

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import pytest
@@ -59,9 +60,14 @@ def test_train_then_classify(
     assert "dbmm-rgbd: 80 labelled frames" in capsys.readouterr().out
     pred = tmp_path / "p.csv"
     assert main(["rgbd", "classify", str(folder), "--model", str(model), "-o", str(pred)]) == 0
-    assert "accuracy" in capsys.readouterr().out
+    summary = " ".join(capsys.readouterr().out.split())
     with pred.open(encoding="utf-8") as fh:
         rows = list(csv.DictReader(fh))
+    # the summary scores by placelab score's rule and says what it counted
+    assert main(["score", str(pred), "--json"]) == 0
+    (entry,) = json.loads(capsys.readouterr().out)["entries"]
+    assert f"accuracy {entry['accuracy']:.1f} %" in summary
+    assert f"80 scans, {entry['n']} scored, {entry['n_excluded']} without a true label" in summary
     assert len(rows) == 80
     assert set(rows[0]) >= {"scan_index", "run", "true_label", "label", "p_corridor"}
     # a missing model file and an unknown preset are errors (exit 2), not tracebacks

@@ -55,7 +55,7 @@ def classify(
 ) -> None:
     """Classify every input scan: CSV with scan_index, run, timestamp, x, y, theta,
     true_label, label and one probability column per class (p_<class>), in input order.
-    Labelled inputs also get their scores."""
+    Labelled inputs also get their scores, by the rule of placelab score."""
     if range_cap is not None:  # a train option: say where it lives instead of "no such option"
         raise typer.BadParameter(
             "classify takes no range cap: the cap is a training setting stored in the model "

@@ -82,8 +82,9 @@ def evaluate(
     skip_bad: SkipBadOpt = False,
     range_max: RangeMaxOpt = None,
 ) -> None:
-    """Run experiments (the seed's Tables III-V and more) and write report.md, results.json,
-    metrics.csv, per-scan predictions and figures to the report folder."""
+    """Run experiments (Tables III-V of Premebida et al., IROS 2015, and more) and write
+    report.md, results.json, metrics.csv, per-scan predictions and figures to the report
+    folder."""
     known = list_experiments()
     if list_:
         out.print(

@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 
 from placelab.cli._choices import CarmenLaser, InvalidPolicy
-from placelab.cli._common import out
+from placelab.cli._common import _check_output, out
 from placelab.cli._inputs import (
     FormatOpt,
     LaserOpt,
@@ -57,6 +57,10 @@ def gap(
     """Domain gap of simulated scans against each real log: the cross-validated AUC of a
     classifier telling them apart (0.5 = indistinguishable) and the features that differ most
     (standardised mean difference d = (real - sim) / pooled std)."""
+    if output is not None:  # outputs checked before the work, not after it
+        _check_output(output, "--out")
+    if plot is not None:
+        _check_output(plot, "--plot")
     sim_scans = load_inputs(expand_inputs([sim]))
     reals = {
         str(p): load_inputs([p], format=format, skip_bad=skip_bad, layout=layout, laser=laser,
@@ -70,7 +74,6 @@ def gap(
         out.print(f"{name}: AUC {g.auc:.3f} ({g.n_sim} sim, {g.n_real} real); {feats}",
                   markup=False)  # fmt: skip
     if output is not None:
-        output.parent.mkdir(parents=True, exist_ok=True)
         output.write_text(json.dumps({k: g.to_dict() for k, g in gaps.items()}, indent=1))
     if plot is not None:
         for name, g in gaps.items():

@@ -65,7 +65,7 @@ def info(
     """Describe an input: scans, beams, field of view, range limits, poses, duration, topics,
     and the simulate options of a matching sensor; a folder of scan sets: what train would read;
     a model file: classes, layout, feature settings, training size, score, version; a folder of
-    COLD sequences (``seq1_cloudy1/`` ...): its sequences."""
+    COLD sequences (seq1_cloudy1/ ...): its sequences."""
     if input.suffix.lower() == ".skops":
         _info_model(input)
         return

@@ -8,7 +8,7 @@ import typer
 
 from placelab.classifier import PlaceClassifier
 from placelab.cli._choices import CarmenLaser
-from placelab.cli._common import out
+from placelab.cli._common import _check_output, out
 from placelab.cli._inputs import (
     FormatOpt,
     LaserOpt,
@@ -58,6 +58,7 @@ def map_(
             f"expected --resolution > 0, --radius >= 0 and --view-range > 0 (m), got "
             f"{resolution}, {radius} and {view_range}"
         )
+    _check_output(output, "--out", folder=True)  # before the work, not after it
     clf = PlaceClassifier.load(model)
     scans = load_inputs(
         expand_inputs(list(inputs)), format=format, skip_bad=skip_bad, topic=topic,

@@ -15,7 +15,7 @@ import numpy as np
 import typer
 
 from placelab.classifier import DEFAULT_FRAME_MODEL, FrameClassifier
-from placelab.cli._common import out, write_table
+from placelab.cli._common import _check_output, out, write_table
 from placelab.cli._rgbd import load_frames
 from placelab.features import LBPConfig
 from placelab.scan import FrameSet
@@ -30,7 +30,17 @@ app = typer.Typer(
 SkipBad = typer.Option(False, "--skip-bad", help="Skip (and count) bad frames instead of failing.")
 
 
-@app.command("simulate")
+#: ``--help`` examples, one per sub-command.
+EPILOGS = {
+    "simulate": "Example: placelab rgbd simulate --buildings 3 --frames 120 -o frames/",
+    "features": "Example: placelab rgbd features frames/ -o lbp.parquet --theta 2",
+    "train": "Example: placelab rgbd train frames/ -o rgbd.skops",
+    "classify": "Example: placelab rgbd classify frames/ -m rgbd.skops -o pred.csv   |   then: "
+    "placelab score pred.csv",
+}
+
+
+@app.command("simulate", epilog=EPILOGS["simulate"])
 def simulate(
     output: Path = typer.Option(..., "-o", "--out", help="Folder to write the frames to."),
     buildings: int = typer.Option(3, "--buildings", min=1, help="Number of buildings."),
@@ -45,6 +55,7 @@ def simulate(
     from placelab.io import write_frame_folder
     from placelab.sim import simulate_rgbd
 
+    _check_output(output, "--out", folder=True)
     data = simulate_rgbd(
         buildings, seed=seed, n_runs=runs, frames_per_run=frames_per_run, size=(width, height)
     )
@@ -55,7 +66,7 @@ def simulate(
     out.print(f"{len(frames)} frames of {buildings} buildings -> {output} ({counts})", markup=False)
 
 
-@app.command("features")
+@app.command("features", epilog=EPILOGS["features"])
 def features(
     source: Path = typer.Argument(..., help="Frame folder or ROS bag with Image topics."),
     output: Path = typer.Option(..., "-o", "--out", help="Feature table (.csv or .parquet)."),
@@ -70,6 +81,7 @@ def features(
 
     from placelab.features import LBPConfig, lbp_feature_names, lbp_features
 
+    _check_output(output, "--out")
     frames = load_frames(source, skip_bad=skip_bad)
     config = LBPConfig(P=P, R=R, theta=theta)
     x = lbp_features(frames, config)
@@ -88,7 +100,7 @@ def features(
     out.print(f"{len(frames)} frames x {x.shape[1]} features -> {output}", markup=False)
 
 
-@app.command("train")
+@app.command("train", epilog=EPILOGS["train"])
 def train(
     source: Path = typer.Argument(..., help="Labelled frame folder or ROS bag."),
     output: Path = typer.Option(..., "-o", "--out", help="Model file to write (.skops)."),
@@ -100,6 +112,7 @@ def train(
     skip_bad: bool = SkipBad,
 ) -> None:
     """Fit an RGB-D place classifier on the labelled frames and save it."""
+    _check_output(output, "--out")
     frames = load_frames(source, skip_bad=skip_bad)
     clf = FrameClassifier(model, lbp=LBPConfig(theta=theta), random_state=seed).fit(frames)
     path = clf.save(output)
@@ -111,7 +124,7 @@ def train(
     )
 
 
-@app.command("classify")
+@app.command("classify", epilog=EPILOGS["classify"])
 def classify(
     source: Path = typer.Argument(..., help="Frame folder or ROS bag."),
     model: Path = typer.Option(..., "--model", "-m", help="Model file of 'placelab rgbd train'."),
@@ -122,13 +135,16 @@ def classify(
 ) -> None:
     """Classify every frame: a predictions CSV with one row per frame (frame index as
     scan_index), the decided label and the posterior of every class."""
+    from placelab.evaluation import score_scan_predictions
+
+    _check_output(output, "--out")
     clf = FrameClassifier.load(model)
     frames = load_frames(source, skip_bad=skip_bad)
     pred = clf.classify(frames)
     pred.write_csv(output)
     counts = ", ".join(f"{c} {n}" for c, n in pred.counts().items())
-    true = pred.true_codes()
     acc = ""
-    if (true >= 0).any():
-        acc = f"; accuracy {100 * float((pred.codes == true)[true >= 0].mean()):.1f} %"
+    if (pred.true_labels != "").any():  # the rule of placelab score (and of classify)
+        (entry,) = score_scan_predictions([(str(output), pred, None)]).entries
+        acc = f"; accuracy {entry.metrics.accuracy:.1f} % ({entry.accounting()})"
     out.print(f"{len(pred)} frames ({counts}{acc}) -> {output}", markup=False)

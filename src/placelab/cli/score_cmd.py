@@ -39,7 +39,8 @@ def score(
     """Score predictions against true labels: per-class precision, recall, F-measure and
     support, F-bar (mean F-measure over the classes present), accuracy and the confusion
     matrix, in percent. Scans without a true label (unknown, unlabelled, no row) are left out
-    and counted."""
+    and counted; scans of a class the model does not know count as errors and are named
+    (classify --labels scores by the same rule)."""
     if plot is not None:
         _check_output(plot, "--plot")
     report = score_predictions(predictions, labels=labels, by_run=by is ScoreBy.run)

@@ -8,7 +8,8 @@
 - :func:`run_rgbd_experiment` / :func:`write_rgbd_report`: the RGB-D experiment (``kind =
   "rgbd"``, the seed's Table VI analogue) on frame sets.
 - :func:`run_demo`: the whole pipeline on the simulated fr-synthetic suite.
-- :func:`score_predictions`: predictions CSVs against true labels (``placelab score``).
+- :func:`score_predictions`: predictions CSVs against true labels (``placelab score``);
+  :func:`score_scan_predictions`, the same rule on predictions in memory (``classify``).
 """
 
 from placelab.evaluation.apply import ClassifyResult, classify_scans
@@ -70,6 +71,7 @@ from placelab.evaluation.score import (
     format_score,
     plot_score,
     score_predictions,
+    score_scan_predictions,
     validation_report,
 )
 
@@ -126,6 +128,7 @@ __all__ = [
     "run_rgbd_experiment",
     "scheduler_address",
     "score_predictions",
+    "score_scan_predictions",
     "summary_rows",
     "validation_report",
     "write_report",
