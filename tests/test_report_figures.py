@@ -112,10 +112,24 @@ def test_report_figure_titles_say_what_they_pool(hall_report: Path) -> None:
     assert "pooled over splits a, b and 2 repetitions" in title
     conf = read_figure_record(figs / "table-V_confusion.png")["suptitle"]
     assert "summed over 2 repetitions" in conf and "one per split and method" in conf
-    bars = read_figure_record(figs / "table-IV_per-class.png")["suptitle"]
+    bars_rec = read_figure_record(figs / "table-IV_per-class.png")
+    bars = bars_rec["suptitle"]
     assert "mean over 2 repetitions" in bars and "one panel per split" in bars
     maps = read_figure_record(figs / "table-IV_map_a.png")["suptitle"]
     assert "repetition 0" in maps
+
+
+def test_the_best_of_column_is_one_legend_entry(tmp_path: Path) -> None:
+    """The best-of column (a different SVM per split) keeps one name and colour in every
+    panel; each panel's title names the method it was on that split."""
+    best = 'best_of = ["lr", "lr-weak"]'
+    text = FAKE_TOML.replace(best, best + '\nfigure_methods = ["best", "sweep"]')
+    assert text != FAKE_TOML
+    write_report(run_experiment(parse_experiment(text), components=fake_components()), tmp_path)
+    rec = read_figure_record(tmp_path / "figures" / "fake" / "table-IV_per-class.png")
+    (leg,) = rec["legends"]
+    assert [e for e in leg["entries"] if e.startswith("best")] == ["best single SVM"]
+    assert all("(best single SVM: " in p["title"] for p in rec["panels"])
 
 
 def _named(md: str) -> set[str]:

@@ -166,8 +166,13 @@ def paper_names(text: str) -> str:
     needs its name."""
     paper = "Premebida et al. (IROS 2015)"
     for old, new in (
+        ("The seed paper's", f"{paper}'s"),
+        ("the seed paper's", f"{paper}'s"),
+        ("The seed paper", paper),
+        ("the seed paper", paper),
         ("the seed's", f"{paper}'s"),
         ("The seed's", f"{paper}'s"),
+        ("The seed", paper),
         ("Beyond the seed", f"Beyond {paper}"),
         ("the seed", paper),
         ("Seed Tables", f"{paper}, Tables"),
@@ -311,7 +316,7 @@ def _figures(
         plot_confusions(
             path, cells,
             title=f"Table {t.spec.id}: confusion matrices, one per split and method (rows true, "
-            f"columns predicted; counts summed over {_reps(exp.repetitions)})",
+            f"columns predicted; {_summed_over(exp.repetitions)})",
             ncols=max(1, len(shown) // len(t.splits)),
         )  # fmt: skip
         out.append(("Confusion matrices", str(rel / path.name)))
@@ -319,9 +324,15 @@ def _figures(
         groups = []
         for s in t.splits:
             by_m = {}
+            panel = s
             for s2, m, lab in shown:
                 if s2 != s:
                     continue
+                if m == t.best.get(s) and lab.startswith(t.spec.best_label):
+                    # one name (and colour) for the best-of column in every panel; which
+                    # method it was on this split goes into the panel title
+                    lab = t.spec.best_label
+                    panel = f"{s} ({lab}: {labels.get(m, m)})"
                 c = t.cells[(s, m)]
                 vals = {
                     cn: c.per_class[cn].f_measure.mean if cn in c.per_class else None
@@ -330,13 +341,13 @@ def _figures(
                 vals = {k: (None if not _finite(v) else v) for k, v in vals.items()}
                 vals["__mean__"] = c.f_bar.mean
                 by_m[lab] = vals
-            groups.append((s, by_m))
+            groups.append((panel, by_m))
         path = fig_dir / f"table-{tid}_per-class.png"
         plot_class_bars(
             path, groups, names, metric="F-measure",
-            title=f"Table {t.spec.id}: per-class F-measure, one panel per split (mean over "
-            f"{_reps(exp.repetitions)}; 'mean' = F-bar; classes absent from a split's test "
-            f"data have no bars)",
+            title=f"Table {t.spec.id}: per-class F-measure, one panel per split "
+            f"({_mean_over(exp.repetitions)}; 'mean' = F-bar; classes absent from a split's "
+            f"test data have no bars)",
         )  # fmt: skip
         out.append(("Per-class F-measure", str(rel / path.name)))
     if "reliability" in t.spec.figures:
@@ -355,15 +366,20 @@ def _figures(
             path,
             curves,
             title=f"Table {t.spec.id}: reliability of the posteriors, test scans pooled over "
-            f"{_split_list(pooled)} and {_reps(exp.repetitions)}",
+            f"{_split_list(pooled)}"
+            + (f" and {exp.repetitions} repetitions" if exp.repetitions > 1 else ""),
         )
         out.append(("Reliability diagram", str(rel / path.name)))
     out += cold_figures(res, t, fig_dir, rel)
     return out
 
 
-def _reps(n: int) -> str:
-    return "1 repetition" if n == 1 else f"{n} repetitions"
+def _mean_over(n: int) -> str:
+    return "one repetition" if n == 1 else f"mean over {n} repetitions"
+
+
+def _summed_over(n: int) -> str:
+    return "counts of one repetition" if n == 1 else f"counts summed over {n} repetitions"
 
 
 def _split_list(splits: Sequence[str], most: int = 4) -> str:
