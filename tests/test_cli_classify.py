@@ -119,3 +119,38 @@ def test_several_inputs_keep_runs_apart_with_a_source_column_and_a_map_per_run(
     back = ScanPredictions.read_csv(out)
     assert back.sources is not None and back.sources.tolist() == [r["source"] for r in rows]
     assert main(["score", str(out), "--by", "run"]) == 0
+
+
+@pytest.mark.shared
+def test_a_layout_mismatch_names_the_value_and_the_option_that_fixes_it(
+    datasets_raw: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """On the real Intel log: angles read wrong (here forced with --layout) are refused with
+    the differing value and the --layout that matches the model; that --layout works. Another
+    beam count names the simulate options of the input's layout instead."""
+    from test_cli_help import _flat
+
+    log = str(datasets_raw / "radish-carmen-corrected" / "intel-corrected.log.gz")
+    sim, model = tmp_path / "sim", tmp_path / "m.skops"
+    assert main(["simulate", "--building", "compact", "--sensor", "intel", "--scale", "0.05",
+                 "-o", str(sim)]) == 0  # fmt: skip
+    assert main(["train", str(sim), "-m", "svm-b", "--no-validate", "-o", str(model)]) == 0
+    out = tmp_path / "p.csv"
+    capsys.readouterr()
+    assert main(["classify", log, "-m", str(model), "-o", str(out), "--layout", "-89:1"]) == 2
+    msg = _flat(capsys.readouterr().err)
+    assert "angle_min -89 deg received, expected -90 deg" in msg
+    assert "--layout -90:1" in msg and "any CARMEN log" in msg and not out.exists()
+    assert main(["classify", log, "-m", str(model), "-o", str(out), "--layout", "-90:1"]) == 0
+    assert out.is_file()
+    # a model of another beam count: no --layout can help; the simulate options can
+    other = tmp_path / "m360.skops"
+    assert main(["simulate", "--building", "compact", "--scale", "0.05", "-o",
+                 str(tmp_path / "s360")]) == 0  # fmt: skip
+    assert main(["train", str(tmp_path / "s360"), "-m", "svm-b", "--no-validate",
+                 "-o", str(other)]) == 0  # fmt: skip
+    capsys.readouterr()
+    assert main(["classify", log, "-m", str(other), "-o", str(tmp_path / "q.csv")]) == 2
+    msg = _flat(capsys.readouterr().err)
+    assert "n_beams 180 received, expected 360" in msg and "--layout" not in msg
+    assert "placelab simulate --sensor intel -o sim/" in msg

@@ -29,10 +29,10 @@ import numpy as np
 import typer
 from numpy.typing import NDArray
 
-from placelab.cli._choices import CarmenLaser
+from placelab.cli._choices import CarmenLaser, matching_sensor
 from placelab.cli._common import err
 from placelab.io import read_labels_for, read_scans
-from placelab.scan import ScanSet
+from placelab.scan import BeamLayout, ScanSet
 
 FormatOpt = Annotated[
     str | None,
@@ -71,8 +71,9 @@ LayoutOpt = Annotated[
     str | None,
     typer.Option(
         "--layout",
-        help="CARMEN old-format beam angles 'START:STEP' in degrees, e.g. '-90:0.5' "
-        "(default: PARAM lines, else by beam count).",
+        help="Beam angles 'START:STEP' in degrees, e.g. '-90:0.5', for any CARMEN log: "
+        "old-format FLASER/RLASER lines (which store none) and ROBOTLASER lines alike "
+        "(default: the lines' own angles, else PARAM lines, else by beam count).",
     ),
 ]
 LaserOpt = Annotated[
@@ -241,3 +242,34 @@ def report_skipped(path: Path, scans: ScanSet) -> None:
         highlight=False,
         soft_wrap=True,
     )
+
+
+def check_model_layout(model_layout: BeamLayout, scans: ScanSet, *, model: Path) -> None:
+    """The model's beam layout against the input's, before classifying: a mismatch is a usage
+    error naming the value that differs (received vs expected) and the options that fix it:
+    ``--layout`` when the input's angles were read wrong (any CARMEN log), else a model
+    trained in the input's layout (the ``simulate`` options that reproduce it)."""
+    why = scans.layout.mismatch(model_layout)
+    if why is None:
+        return
+    fixes = []
+    if scans.layout.n_beams == model_layout.n_beams:
+        start = f"{np.degrees(model_layout.angle_min):.6g}"
+        step = f"{np.degrees(model_layout.angle_increment):.6g}"
+        fixes.append(
+            f"if the input's beam angles were read wrong, give them with --layout START:STEP "
+            f"(degrees, any CARMEN log; the model's layout is --layout {start}:{step})"
+        )
+    sim = matching_sensor(scans.layout, scans.range_max)
+    fixes.append(
+        f"{'else ' if fixes else ''}train a model in the input's layout: placelab simulate "
+        f"{sim} -o sim/, then placelab train sim/ (placelab info INPUT prints this too)"
+    )
+    raise typer.BadParameter(
+        f"{model} was trained on {model_layout.describe()}, the input has "
+        f"{scans.layout.describe()}: {why}. The features depend on the beam layout; "
+        + "; ".join(fixes)
+        + ".",
+        param_hint="--model",
+    )
+

@@ -18,6 +18,7 @@ from placelab.cli._inputs import (
     RangeMaxOpt,
     SkipBadOpt,
     TopicOpt,
+    check_model_layout,
     expand_inputs,
     load_inputs_with_sources,
 )
@@ -71,6 +72,7 @@ def classify(
         expand_inputs(list(inputs)), format=format, labels=labels, skip_bad=skip_bad,
         topic=topic, odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
     )  # fmt: skip
+    check_model_layout(clf.metadata.layout, scans, model=model)
     if plot is not None and not scans.has_poses:
         raise typer.BadParameter(
             f"{plot}: the input has no poses, so there is no map to draw", param_hint="--plot"

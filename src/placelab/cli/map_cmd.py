@@ -17,6 +17,7 @@ from placelab.cli._inputs import (
     RangeMaxOpt,
     SkipBadOpt,
     TopicOpt,
+    check_model_layout,
     expand_inputs,
     load_inputs,
 )
@@ -64,6 +65,7 @@ def map_(
         expand_inputs(list(inputs)), format=format, skip_bad=skip_bad, topic=topic,
         odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
     )  # fmt: skip
+    check_model_layout(clf.metadata.layout, scans, model=model)
     files = map_scans(
         clf, scans, output, resolution=resolution, radius=radius,
         mode="view" if view else "trajectory", view_range=view_range,
