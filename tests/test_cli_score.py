@@ -193,8 +193,9 @@ def test_classify_summary_scores_like_score(
         )
     )
     capsys.readouterr()
+    png = tmp_path / "map.png"
     assert main(["classify", str(d / "test.npz"), "-m", str(model), "-o", str(pred),
-                 "--labels", str(labels)]) == 0  # fmt: skip
+                 "--labels", str(labels), "--plot", str(png)]) == 0  # fmt: skip
     summary = capsys.readouterr().out
     assert main(["score", str(pred), "--json"]) == 0
     (entry,) = json.loads(capsys.readouterr().out)["entries"]
@@ -209,6 +210,17 @@ def test_classify_summary_scores_like_score(
     assert f"accuracy {entry['accuracy']:.1f} %, F-bar {entry['f_bar']:.1f} %" in flat
     assert f"{len(truth)} scans, {len(truth) - 3} scored, 3 without a true label left out" in flat
     assert f"{n_door} of class doorway unknown to the model (scored as errors)" in flat
+    # the map draws the doorways in their own colour (not as unlabelled) and its accuracy is
+    # the score's
+    from placelab.evaluation.plots import read_figure_record
+
+    rec = read_figure_record(png)
+    assert "doorway" in rec["legends"][0]["entries"]
+    assert f"(accuracy {entry['accuracy']:.1f} %)" in rec["panels"][1]["title"]
+    # the features table indexes scans as the predictions do (the input's record indices)
+    feats = tmp_path / "f.csv"
+    assert main(["features", str(d / "test.npz"), "-o", str(feats)]) == 0
+    assert [r["scan_index"] for r in _read(feats)] == [r["scan_index"] for r in _read(pred)]
     # score's own table says the same, and the label file finds the same scans through the
     # predictions' scan_index as classify found them
     assert main(["score", str(pred)]) == 0

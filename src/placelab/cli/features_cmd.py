@@ -42,15 +42,14 @@ from placelab.scan import ScanSet
 EPILOG = "Example: placelab features sim/ -o features.parquet --range-cap 10"
 
 
-def feature_table(
-    scans: ScanSet, x: np.ndarray, columns: np.ndarray, *, start: int = 0
-) -> pa.Table:
-    """One row per scan: scan_index (from ``start``), run, timestamp (s, null if unknown),
-    label (when the scans carry class names; null if unlabeled), then the chosen feature
-    columns."""
+def feature_table(scans: ScanSet, x: np.ndarray, columns: np.ndarray) -> pa.Table:
+    """One row per scan: scan_index (the scan's record index in the input as written, as in
+    a predictions CSV and what a label CSV's scan_index names), run, timestamp (s, null if
+    unknown), label (when the scans carry class names; null if unlabeled), then the chosen
+    feature columns."""
     ts = np.asarray(scans.timestamps, dtype=np.float64)
     data: dict[str, pa.Array] = {
-        "scan_index": pa.array(np.arange(start, start + len(scans), dtype=np.int64)),
+        "scan_index": pa.array(np.asarray(scans.record_index, dtype=np.int64)),
         "run": pa.array(np.asarray(scans.runs).astype(str)),
         "timestamp": pa.array(ts, mask=np.isnan(ts)),
     }
@@ -152,7 +151,7 @@ def _stream_features(
             t0 = time.perf_counter()
             x = extract_features(chunk, config)
             seconds += time.perf_counter() - t0
-            table = feature_table(chunk, x, columns, start=n)
+            table = feature_table(chunk, x, columns)  # chunks keep the log's record indices
             if writer is None:
                 if kind == "csv":
                     writer = pa_csv.CSVWriter(fh, table.schema)

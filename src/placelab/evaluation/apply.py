@@ -81,7 +81,6 @@ def classify_scans(
     if not np.array_equal(rec, np.arange(len(scans))):  # label CSVs index records, not rows
         preds = replace(preds, scan_indices=rec)
     preds.write_csv(out)
-    y_true = preds.true_codes()
     score = None
     if (preds.true_labels != "").any():
         (score,) = score_scan_predictions([(str(out), preds, None)], labels="the input's").entries
@@ -90,6 +89,13 @@ def classify_scans(
         from placelab.evaluation.plots import plot_run_map
         from placelab.viz import map_background
 
+        # true classes the model does not know keep their own colour (not "unlabeled") and
+        # count as errors in the map's accuracy, as in the score
+        truth = np.asarray(preds.true_labels, dtype=str)
+        drawn = list(preds.class_names)
+        drawn += sorted({c for c in truth.tolist() if c and c not in drawn})
+        lut = {c: k for k, c in enumerate(drawn)}
+        y_true = np.array([lut.get(c, -1) if c else -1 for c in truth.tolist()], dtype=np.int64)
         runs = list(scans.run_names)
         name = model_name or classifier.model_name
         for run, png in zip(runs, run_map_paths(plot, runs), strict=True):
@@ -103,7 +109,7 @@ def classify_scans(
             title = f"{name} on {where or 'the input'}, run {run} ({len(part)} scans)"
             plot_run_map(
                 png, part.poses, y_true[sel] if has_labels else None, preds.codes[sel],
-                list(preds.class_names), walls=bg.walls, endpoints=bg.endpoints,
+                drawn, walls=bg.walls, endpoints=bg.endpoints,
                 title=title, pred_title="predicted",
             )  # fmt: skip
             plots.append(png)
