@@ -154,3 +154,46 @@ def test_a_layout_mismatch_names_the_value_and_the_option_that_fixes_it(
     msg = _flat(capsys.readouterr().err)
     assert "n_beams 180 received, expected 360" in msg and "--layout" not in msg
     assert "placelab simulate --sensor intel -o sim/" in msg
+
+
+def test_skip_bad_keeps_label_rows_on_their_scans_in_classify_and_score(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A CARMEN log with a broken line, read with --skip-bad: a label CSV by scan_index (the
+    k-th laser record) labels the same scans in classify --labels and in score --labels,
+    because the predictions' scan_index is the record index (the broken one is missing)."""
+    import json
+
+    from placelab.sim import simulate_building
+
+    s = simulate_building("compact", seed=2, n_runs=1, scale=0.05, laser="intel", name="c")
+    write_scanset(s, tmp_path / "train.npz")
+    model = tmp_path / "m.skops"
+    assert main(["train", str(tmp_path / "train.npz"), "-m", "svm-b", "--no-validate",
+                 "-o", str(model)]) == 0  # fmt: skip
+    n, bad = 60, 10
+    log, labels = tmp_path / "run.log", tmp_path / "labels.csv"
+    with log.open("w") as fh, labels.open("w") as lab:
+        lab.write("scan_index,label\n")
+        for k in range(n):
+            r = np.nan_to_num(np.asarray(s.ranges[k]), posinf=81.91)
+            x, y, th = s.poses[k]
+            if k == bad:
+                fh.write("FLASER 180 1 2 3\n")  # truncated: skipped, still record 10
+            else:
+                fh.write(f"FLASER 180 {' '.join(f'{v:.3f}' for v in r)} {x} {y} {th} {x} {y} "
+                         f"{th} {k * 0.2:.2f} host {k * 0.2:.2f}\n")  # fmt: skip
+            lab.write(f"{k},{s.label_names[k]}\n")
+    pred = tmp_path / "p.csv"
+    capsys.readouterr()
+    assert main(["classify", str(log), "-m", str(model), "-o", str(pred), "--skip-bad",
+                 "--labels", str(labels)]) == 0  # fmt: skip
+    summary = " ".join(capsys.readouterr().out.split())
+    with pred.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [int(r["scan_index"]) for r in rows] == [k for k in range(n) if k != bad]
+    assert [r["true_label"] for r in rows] == [s.label_names[k] for k in range(n) if k != bad]
+    assert main(["score", str(pred), "--labels", str(labels), "--json"]) == 0
+    (entry,) = json.loads(capsys.readouterr().out)["entries"]
+    assert entry["n"] == n - 1 and entry["n_excluded"] == 0
+    assert f"accuracy {entry['accuracy']:.1f} %, F-bar {entry['f_bar']:.1f} %" in summary
