@@ -4,8 +4,11 @@ The true labels come from a label file in any format :func:`placelab.io.read_lab
 reads (CSV by ``scan_index`` or ``timestamp``, a labelled map or labelled polygons looked up at
 each pose), or from the predictions' own ``true_label`` column (``classify --labels`` writes
 it). Scans without a true label are left out of the metrics and counted. Scans whose true class
-the model does not know are kept (they count as errors: the model cannot get them right) and
-their classes are named in :attr:`ScoreEntry.unseen_classes`.
+the model does not know are kept (they count as errors: the model cannot get them right),
+counted in :attr:`ScoreEntry.n_unseen` and their classes named in
+:attr:`ScoreEntry.unseen_classes`. :func:`score_scan_predictions` is the one home of this rule:
+``placelab score`` (from CSVs), ``classify --labels`` and ``rgbd classify`` (in memory) all
+score through it, so their numbers and their accounting agree.
 """
 
 from __future__ import annotations
