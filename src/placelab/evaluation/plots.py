@@ -71,7 +71,7 @@ def describe_figure(fig: Any) -> dict[str, Any]:
     area it overlaps (by index into ``panels``; empty = outside every axes)."""
     from matplotlib.patches import Rectangle
 
-    fig.canvas.draw()
+    fig.draw_without_rendering()  # lays out every artist (legends, ticks) without pixels
     renderer = fig.canvas.get_renderer()
     axes = [ax for ax in fig.axes if ax.axison]
     panels = []
