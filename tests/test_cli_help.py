@@ -127,4 +127,8 @@ def test_classify_range_cap_explains_that_the_cap_is_in_the_model(
 def test_a_near_miss_option_suggests_the_real_one(capsys: pytest.CaptureFixture[str]) -> None:
     capsys.readouterr()
     assert main(["train", "x", "-o", "m.skops", "--range-capp", "3"]) == 2
-    assert "(Possible options: --range-cap, --range-max)" in _flat(capsys.readouterr().err)
+    msg = _flat(capsys.readouterr().err)
+    # click's wording differs between versions: "(Possible options: --range-cap, ...)" or
+    # "(Did you mean one of: '--range-cap', ...?)"
+    assert "Possible options" in msg or "Did you mean" in msg
+    assert "--range-cap" in msg and "--range-max" in msg

@@ -19,9 +19,9 @@ def _hide_flag_type() -> None:
     option, flags included; this hides it for flags only (--help itself is one too)."""
     from typer.core import TyperOption
 
-    show = TyperOption.display_type_rich
-    if getattr(show, "_placelab_flags", False):
-        return
+    show = getattr(TyperOption, "display_type_rich", None)
+    if show is None or getattr(show, "_placelab_flags", False):
+        return  # typer 0.16 (the floor) has no such hook: it prints no type for flags
 
     def display_type_rich(self: TyperOption, ctx: Any) -> str | None:
         return None if self.is_flag else show(self, ctx)
