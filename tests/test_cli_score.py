@@ -118,6 +118,7 @@ def test_score_plot_and_bad_inputs(
 
     rec = read_figure_record(png)
     assert [p["title"].split(" ")[0] for p in rec["panels"]] == ["[1]", "[2]"]
+    assert "one per file, over all its scans with a true label" in rec["suptitle"]
     for path, panel in zip((a, b), rec["panels"], strict=True):
         rows = _read(path)  # a class neither true nor predicted in a file gets no row there
         seen = {r["true_label"] for r in rows if r["true_label"]} | {r["label"] for r in rows}

@@ -308,9 +308,10 @@ def plot_score(report: ScoreReport, path: str | PathLike[str]) -> Path:
          np.asarray(e.metrics.confusion).tolist(), list(report.class_names))
         for k, e in enumerate(report.entries)
     ]  # fmt: skip
+    per = "run of each file" if any(e.run is not None for e in report.entries) else "file"
     return plot_confusions(
-        Path(path), cells, title=f"confusion (rows true, columns predicted); labels: "
-        f"{Path(report.labels).name}",
+        Path(path), cells, title=f"confusion matrices (rows true, columns predicted), one per "
+        f"{per}, over all its scans with a true label; labels: {Path(report.labels).name}",
     )  # fmt: skip
 
 
