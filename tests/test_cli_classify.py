@@ -102,9 +102,98 @@ def test_several_inputs_keep_runs_apart_with_a_source_column_and_a_map_per_run(
     assert len(titles) == 2
     assert all(f"hmm ({model.name}) on " in t for t in titles)
     assert "first.npz" in titles[0] and "second.npz" in titles[1]
+    # what the PNGs show (their stored record): that title, truth next to the predictions,
+    # one legend below the panels naming only classes that occur
+    recs = [plots.read_figure_record(m) for m in maps]
+    assert sorted(r["suptitle"] for r in recs) == sorted(" ".join(t.split()) for t in titles)
+    for rec in recs:
+        assert [p["title"].split(" (")[0] for p in rec["panels"]] == ["ground truth", "predicted"]
+        (leg,) = rec["legends"]
+        assert leg["overlaps_panels"] == [] and leg["fontsize"] >= plots.LEGEND_FONTSIZE
+        assert set(leg["entries"]) <= set(test.label_names.tolist()) | {
+            r["label"] for r in rows
+        }
     # the CSV with its source column reads back for scoring, one entry per run
     from placelab.classifier import ScanPredictions
 
     back = ScanPredictions.read_csv(out)
     assert back.sources is not None and back.sources.tolist() == [r["source"] for r in rows]
     assert main(["score", str(out), "--by", "run"]) == 0
+
+
+@pytest.mark.shared
+def test_a_layout_mismatch_names_the_value_and_the_option_that_fixes_it(
+    datasets_raw: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """On the real Intel log: angles read wrong (here forced with --layout) are refused with
+    the differing value and the --layout that matches the model; that --layout works. Another
+    beam count names the simulate options of the input's layout instead."""
+    from test_cli_help import _flat
+
+    log = str(datasets_raw / "radish-carmen-corrected" / "intel-corrected.log.gz")
+    sim, model = tmp_path / "sim", tmp_path / "m.skops"
+    assert main(["simulate", "--building", "compact", "--sensor", "intel", "--scale", "0.05",
+                 "-o", str(sim)]) == 0  # fmt: skip
+    assert main(["train", str(sim), "-m", "svm-b", "--no-validate", "-o", str(model)]) == 0
+    out = tmp_path / "p.csv"
+    capsys.readouterr()
+    assert main(["classify", log, "-m", str(model), "-o", str(out), "--layout", "-89:1"]) == 2
+    msg = _flat(capsys.readouterr().err)
+    assert "angle_min -89 deg received, expected -90 deg" in msg
+    assert "--layout -90:1" in msg and "any CARMEN log" in msg and not out.exists()
+    assert main(["classify", log, "-m", str(model), "-o", str(out), "--layout", "-90:1"]) == 0
+    assert out.is_file()
+    # a model of another beam count: no --layout can help; the simulate options can
+    other = tmp_path / "m360.skops"
+    assert main(["simulate", "--building", "compact", "--scale", "0.05", "-o",
+                 str(tmp_path / "s360")]) == 0  # fmt: skip
+    assert main(["train", str(tmp_path / "s360"), "-m", "svm-b", "--no-validate",
+                 "-o", str(other)]) == 0  # fmt: skip
+    capsys.readouterr()
+    assert main(["classify", log, "-m", str(other), "-o", str(tmp_path / "q.csv")]) == 2
+    msg = _flat(capsys.readouterr().err)
+    assert "n_beams 180 received, expected 360" in msg and "--layout" not in msg
+    assert "placelab simulate --sensor intel -o sim/" in msg
+
+
+def test_skip_bad_keeps_label_rows_on_their_scans_in_classify_and_score(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A CARMEN log with a broken line, read with --skip-bad: a label CSV by scan_index (the
+    k-th laser record) labels the same scans in classify --labels and in score --labels,
+    because the predictions' scan_index is the record index (the broken one is missing)."""
+    import json
+
+    from placelab.sim import simulate_building
+
+    s = simulate_building("compact", seed=2, n_runs=1, scale=0.05, laser="intel", name="c")
+    write_scanset(s, tmp_path / "train.npz")
+    model = tmp_path / "m.skops"
+    assert main(["train", str(tmp_path / "train.npz"), "-m", "svm-b", "--no-validate",
+                 "-o", str(model)]) == 0  # fmt: skip
+    n, bad = 60, 10
+    log, labels = tmp_path / "run.log", tmp_path / "labels.csv"
+    with log.open("w") as fh, labels.open("w") as lab:
+        lab.write("scan_index,label\n")
+        for k in range(n):
+            r = np.nan_to_num(np.asarray(s.ranges[k]), posinf=81.91)
+            x, y, th = s.poses[k]
+            if k == bad:
+                fh.write("FLASER 180 1 2 3\n")  # truncated: skipped, still record 10
+            else:
+                fh.write(f"FLASER 180 {' '.join(f'{v:.3f}' for v in r)} {x} {y} {th} {x} {y} "
+                         f"{th} {k * 0.2:.2f} host {k * 0.2:.2f}\n")  # fmt: skip
+            lab.write(f"{k},{s.label_names[k]}\n")
+    pred = tmp_path / "p.csv"
+    capsys.readouterr()
+    assert main(["classify", str(log), "-m", str(model), "-o", str(pred), "--skip-bad",
+                 "--labels", str(labels)]) == 0  # fmt: skip
+    summary = " ".join(capsys.readouterr().out.split())
+    with pred.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [int(r["scan_index"]) for r in rows] == [k for k in range(n) if k != bad]
+    assert [r["true_label"] for r in rows] == [s.label_names[k] for k in range(n) if k != bad]
+    assert main(["score", str(pred), "--labels", str(labels), "--json"]) == 0
+    (entry,) = json.loads(capsys.readouterr().out)["entries"]
+    assert entry["n"] == n - 1 and entry["n_excluded"] == 0
+    assert f"accuracy {entry['accuracy']:.1f} %, F-bar {entry['f_bar']:.1f} %" in summary

@@ -94,7 +94,7 @@ def test_score_counts_unlabelled_scans_and_scores_by_run(
         for i, r in enumerate(rows):
             if i == 5:
                 continue
-            fh.write(f"{i},{'unknown' if i < 5 else r['true_label']}\n")
+            fh.write(f"{r['scan_index']},{'unknown' if i < 5 else r['true_label']}\n")
     capsys.readouterr()
     assert main(["score", str(a), "--labels", str(labels), "--json", "--by", "run"]) == 0
     rep = json.loads(capsys.readouterr().out)
@@ -114,6 +114,15 @@ def test_score_plot_and_bad_inputs(
     png = tmp_path / "figs" / "conf.png"
     assert main(["score", str(a), str(b), "--plot", str(png)]) == 0
     assert png.stat().st_size > 1000
+    from placelab.evaluation.plots import read_figure_record
+
+    rec = read_figure_record(png)
+    assert [p["title"].split(" ")[0] for p in rec["panels"]] == ["[1]", "[2]"]
+    assert "one per file, over all its scans with a true label" in rec["suptitle"]
+    for path, panel in zip((a, b), rec["panels"], strict=True):
+        rows = _read(path)  # a class neither true nor predicted in a file gets no row there
+        seen = {r["true_label"] for r in rows if r["true_label"]} | {r["label"] for r in rows}
+        assert set(panel["yticks"]) == seen and panel["xticks"] == panel["yticks"]
     bad = tmp_path / "bad.csv"
     bad.write_text("scan_index,label\n0,room\n")
     capsys.readouterr()
@@ -157,3 +166,69 @@ def test_score_the_real_intel_log(
     _check_against_sklearn(
         entry, [truth[int(r["scan_index"])] for r in keep], [r["label"] for r in keep]
     )
+
+
+def test_classify_summary_scores_like_score(
+    predicted: tuple[Path, Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``classify --labels``' summary line uses score's rule: scans without a label are left
+    out and counted, scans of a class the model does not know are scored as errors (before,
+    classify dropped them silently and printed a better score than ``score`` did)."""
+    d, _, _ = predicted
+    model = tmp_path / "no-door.skops"
+    assert main(["train", str(d / "train.npz"), "-m", "svm-b", "--classes", "corridor,room",
+                 "--no-validate", "-o", str(model)]) == 0  # fmt: skip
+    pred = tmp_path / "pred.csv"
+    # a label file by scan_index (the test run's record indices in the simulated set it was
+    # cut from: not 0..M-1): the first three scans 'unknown', the rest as simulated
+    rows0 = _read(predicted[1])
+    assert rows0[0]["scan_index"] != "0"
+    truth = [r["true_label"] for r in rows0]
+    assert "doorway" in truth
+    labels = tmp_path / "labels.csv"
+    labels.write_text(
+        "scan_index,label\n"
+        + "".join(
+            f"{r['scan_index']},{'unknown' if i < 3 else r['true_label']}\n"
+            for i, r in enumerate(rows0)
+        )
+    )
+    capsys.readouterr()
+    png = tmp_path / "map.png"
+    assert main(["classify", str(d / "test.npz"), "-m", str(model), "-o", str(pred),
+                 "--labels", str(labels), "--plot", str(png)]) == 0  # fmt: skip
+    summary = capsys.readouterr().out
+    assert main(["score", str(pred), "--json"]) == 0
+    (entry,) = json.loads(capsys.readouterr().out)["entries"]
+    n_door = truth[3:].count("doorway")
+    assert entry["n_excluded"] == 3 and entry["n"] == len(truth) - 3
+    assert entry["unseen_classes"] == ["doorway"] and entry["n_unseen"] == n_door
+    # the doorway scans count as errors: independently, accuracy over every labelled scan
+    rows = _read(pred)[3:]
+    _check_against_sklearn(entry, [r["true_label"] for r in rows], [r["label"] for r in rows])
+    line = next(x for x in summary.splitlines() if x.startswith("against the input's labels"))
+    flat = " ".join(line.split())
+    assert f"accuracy {entry['accuracy']:.1f} %, F-bar {entry['f_bar']:.1f} %" in flat
+    assert f"{len(truth)} scans, {len(truth) - 3} scored, 3 without a true label left out" in flat
+    assert f"{n_door} of class doorway unknown to the model (scored as errors)" in flat
+    # the map draws the doorways in their own colour (not as unlabelled) and its accuracy is
+    # the score's
+    from placelab.evaluation.plots import read_figure_record
+
+    rec = read_figure_record(png)
+    assert "doorway" in rec["legends"][0]["entries"]
+    assert f"(accuracy {entry['accuracy']:.1f} %)" in rec["panels"][1]["title"]
+    # the features table indexes scans as the predictions do (the input's record indices)
+    feats = tmp_path / "f.csv"
+    assert main(["features", str(d / "test.npz"), "-o", str(feats)]) == 0
+    assert [r["scan_index"] for r in _read(feats)] == [r["scan_index"] for r in _read(pred)]
+    # score's own table says the same, and the label file finds the same scans through the
+    # predictions' scan_index as classify found them
+    assert main(["score", str(pred)]) == 0
+    table = " ".join(capsys.readouterr().out.split())
+    assert f"{n_door} of class doorway unknown to the model (scored as errors)" in table
+    assert main(["score", str(pred), "--labels", str(labels), "--json"]) == 0
+    (again,) = json.loads(capsys.readouterr().out)["entries"]
+    assert {k: again[k] for k in ("n", "n_excluded", "n_unseen", "f_bar", "confusion")} == {
+        k: entry[k] for k in ("n", "n_excluded", "n_unseen", "f_bar", "confusion")
+    }

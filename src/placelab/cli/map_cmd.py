@@ -8,7 +8,7 @@ import typer
 
 from placelab.classifier import PlaceClassifier
 from placelab.cli._choices import CarmenLaser
-from placelab.cli._common import out
+from placelab.cli._common import _check_output, out
 from placelab.cli._inputs import (
     FormatOpt,
     LaserOpt,
@@ -17,6 +17,7 @@ from placelab.cli._inputs import (
     RangeMaxOpt,
     SkipBadOpt,
     TopicOpt,
+    check_model_layout,
     expand_inputs,
     load_inputs,
 )
@@ -58,11 +59,13 @@ def map_(
             f"expected --resolution > 0, --radius >= 0 and --view-range > 0 (m), got "
             f"{resolution}, {radius} and {view_range}"
         )
+    _check_output(output, "--out", folder=True)  # before the work, not after it
     clf = PlaceClassifier.load(model)
     scans = load_inputs(
         expand_inputs(list(inputs)), format=format, skip_bad=skip_bad, topic=topic,
         odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
     )  # fmt: skip
+    check_model_layout(clf.metadata.layout, scans, model=model)
     files = map_scans(
         clf, scans, output, resolution=resolution, radius=radius,
         mode="view" if view else "trajectory", view_range=view_range,
