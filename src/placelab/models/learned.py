@@ -57,8 +57,12 @@ TEMPERINGS = ("fbar", "logloss")
 #: Exponents tried by ``tempering="fbar"``.
 TAU_GRID = np.round(np.arange(0.1, 1.01, 0.1), 2)
 
-#: Offsets tried per class by the coordinate search of the F-bar decision (log units).
-OFFSET_GRID = np.linspace(-4.0, 4.0, 41)
+#: Offsets tried per class by the coordinate search of the F-bar decision (log units). At most
+#: a factor e on a class's odds: the offsets correct the calibration of the filtered posteriors
+#: for the F-bar objective; larger ones (up to -3.4 with the earlier -4..4 grid on a two-run
+#: simulated building) override the classifiers, do well on held-out simulated runs only and
+#: cost up to 19 F-bar points on the real Intel log (docs/results.md).
+OFFSET_GRID = np.linspace(-1.0, 1.0, 11)
 
 
 # ---- the parts, on plain arrays (tested without classifiers) ----------------------------------
@@ -146,6 +150,37 @@ def fbar_offsets(
         if not changed:
             break
     return b
+
+
+def shrink_offsets(
+    proba: np.ndarray, y_idx: np.ndarray, offsets: np.ndarray, tolerance: float = 0.01,
+    step: float = float(OFFSET_GRID[1] - OFFSET_GRID[0]),
+) -> np.ndarray:
+    """The offsets (K,) moved towards 0 in ``step`` (log units) as long as the average
+    F-measure of ``argmax(log proba + offsets)`` stays within ``tolerance`` (a fraction: 0.01
+    = one F-bar point) of that of ``offsets``: the smallest offsets that do about as well.
+
+    The F-bar surface of a few training runs is flat and noisy near its maximum, and offsets
+    found there can be large (-3.4 on a two-run simulated building): fine on held-out
+    simulated runs, harmful on real scans, whose posteriors differ. Among offsets within a
+    point of the best, the smallest are the ones least specific to the training runs (the
+    one-standard-error idea of model selection)."""
+    k = proba.shape[1]
+    logp = np.log(np.maximum(proba, 1e-300))
+    b = np.asarray(offsets, dtype=np.float64).copy()
+    floor = macro_f(y_idx, np.argmax(logp + b, axis=1), k) - float(tolerance)
+    changed = True
+    while changed:
+        changed = False
+        for c in np.argsort(-np.abs(b), kind="stable"):  # the largest offset first
+            if abs(b[c]) < step / 2:
+                b[c] = 0.0
+                continue
+            trial = b.copy()
+            trial[c] -= np.sign(b[c]) * min(step, abs(b[c]))
+            if macro_f(y_idx, np.argmax(logp + trial, axis=1), k) >= floor - 1e-12:
+                b, changed = trial, True
+    return np.round(b, 10)
 
 
 @njit(cache=True)
@@ -507,7 +542,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
             self.tau_ = float(self.tempering)
         post = filtered(self.tau_)
         if self.decision == "fbar":
-            self.offsets_ = fbar_offsets(post[ok], y_ok)
+            self.offsets_ = shrink_offsets(post[ok], y_ok, fbar_offsets(post[ok], y_ok))
         else:
             self.offsets_ = np.zeros(k)
         # What the model decides for each training row out of fold: a validation score for
@@ -579,4 +614,5 @@ __all__ = [
     "logloss_weights",
     "macro_f",
     "oof_groups",
+    "shrink_offsets",
 ]
