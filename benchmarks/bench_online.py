@@ -11,11 +11,15 @@ Lab log (../shared/datasets-raw/radish-carmen-corrected/intel-corrected.log.gz).
   filter with the mixture computed through scikit-learn (input validation of the model and of
   each base classifier, then ``Pipeline.predict_proba``), as before the runtime form.
 - batch: classification of the log repeated ``--repeat`` times (each copy a run), features
-  included, in scans/s: one process and ``--jobs`` processes over chunks of runs (joblib,
-  a warm pool); the runtime form uses one BLAS thread per process; the scikit-learn path
-  on one process for comparison.
+  included, in scans/s (``PlaceClassifier.predict_proba``): on one thread and on ``--jobs``
+  threads (``n_jobs``), against the batch evaluation of the previous commit (blocks of 256
+  rows, the exponent in three passes, one product per class; ``previous_mixture`` below) in
+  the same run, and ``--jobs`` processes over chunks of runs (joblib, a warm pool). Each
+  figure is the best of ``--trials`` interleaved trials (the machine is shared). The
+  mixture of the three SVMs alone is also given for scikit-learn, the previous evaluation
+  and the current one.
 
-Run: python benchmarks/bench_online.py [--scale 0.3] [--repeat 20] [--jobs 2]
+Run: python benchmarks/bench_online.py [--scale 0.3] [--repeat 20] [--jobs 2] [--trials 5]
 """
 
 from __future__ import annotations
@@ -27,11 +31,15 @@ from pathlib import Path
 
 import numpy as np
 from joblib import Parallel, delayed
+from scipy.special import expit
+from threadpoolctl import threadpool_limits
 
 from placelab.classifier import PlaceClassifier
 from placelab.io import read_scans
+from placelab.models import batch_jobs
 from placelab.models.base import align_proba, check_data
 from placelab.models.fusion import mix, run_codes
+from placelab.models.runtime import ovr_decision
 from placelab.scan import ScanSet
 from placelab.sim import simulate_suite
 
@@ -49,6 +57,53 @@ def sklearn_mixture(model, X: np.ndarray) -> np.ndarray:
     return mix(probas, model.weights_)
 
 
+def previous_fold_proba(f, X: np.ndarray) -> np.ndarray:
+    """One calibrated SVM fold (a ``placelab.models.runtime.SVMFold``) evaluated as the batch
+    path of the previous commit did: standardise, one product, two subtraction passes and
+    ``exp`` over the (rows, n_SV) block, one product per class, the pairs in Python, then
+    the calibrators and the normalisation in NumPy."""
+    Z = (X - f._mean) / f._scale
+    k = Z @ ((2.0 * f.gamma) * f.support_vectors).T
+    k -= (f.gamma * f.sv_sq)[None, :]
+    k -= (f.gamma * np.einsum("ij,ij->i", Z, Z))[:, None]
+    np.exp(k, out=k)
+    n_cls = len(f.class_slices)
+    part = [k[:, a:b] @ f.dual_coef[:, a:b].T for a, b in f.class_slices]
+    dec = np.empty((X.shape[0], n_cls * (n_cls - 1) // 2))
+    p = 0
+    for i in range(n_cls):
+        for j in range(i + 1, n_cls):
+            dec[:, p] = part[i][:, j - 1] + part[j][:, i] + f.intercept[p]
+            p += 1
+    pred = -dec[:, :1] if n_cls == 2 else ovr_decision(dec, n_cls)
+    out = np.zeros((X.shape[0], f.n_classes))
+    for c in range(min(pred.shape[1], f.calib_a.size, f.pos.size)):
+        col = int(f.pos[c]) + (1 if f.n_classes == 2 else 0)
+        out[:, col] = expit(-(f.calib_a[c] * pred[:, c] + f.calib_b[c]))
+    if f.n_classes == 2:
+        out[:, 0] = 1.0 - out[:, 1]
+    else:
+        den = out.sum(axis=1)[:, None]
+        out = np.divide(out, den, out=np.full_like(out, 1.0 / f.n_classes), where=den != 0)
+    out[(out > 1.0) & (out <= 1.0 + 1e-5)] = 1.0
+    return out
+
+
+def previous_mixture(model, X: np.ndarray) -> np.ndarray:
+    """The static mixture by the previous commit's batch evaluation (blocks of 256 rows, one
+    BLAS thread), for the baseline figure."""
+    probas = []
+    with threadpool_limits(1, user_api="blas"):
+        for name, est in zip(model.names_, model.estimators_, strict=True):
+            Xs = X[:, model.feature_indices_[name]]
+            (fold,) = est.runtime().folds
+            p = np.concatenate(
+                [previous_fold_proba(fold, Xs[s : s + 256]) for s in range(0, len(Xs), 256)]
+            )
+            probas.append(align_proba(p, est.classes_, model.classes_))
+    return mix(probas, model.weights_)
+
+
 def median_update_ms(clf: PlaceClassifier, ranges: np.ndarray, old: bool) -> float:
     online = clf.online()
     if old:
@@ -62,10 +117,16 @@ def median_update_ms(clf: PlaceClassifier, ranges: np.ndarray, old: bool) -> flo
     return float(np.median(times) * 1e3)
 
 
-def classify_rate(clf: PlaceClassifier, scans: ScanSet) -> float:
-    t0 = time.perf_counter()
-    clf.predict_proba(scans)
-    return len(scans) / (time.perf_counter() - t0)
+def best_rates(fns: dict, n: int, trials: int) -> dict[str, float]:
+    """Scans/s of each callable (n scans per call): the best of ``trials`` interleaved
+    trials, so that load from other jobs hits every variant alike."""
+    best = dict.fromkeys(fns, 0.0)
+    for _ in range(trials):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            best[name] = max(best[name], n / (time.perf_counter() - t0))
+    return best
 
 
 def _chunk(clf: PlaceClassifier, scans: ScanSet) -> int:
@@ -77,7 +138,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scale", type=float, default=0.3, help="simulated training suite scale")
     ap.add_argument("--repeat", type=int, default=20, help="copies of the log for batch")
-    ap.add_argument("--jobs", type=int, default=2, help="processes for the batch figure")
+    ap.add_argument("--jobs", type=int, default=2, help="threads / processes for the batch")
+    ap.add_argument("--trials", type=int, default=5, help="interleaved trials per batch figure")
     ap.add_argument("--log", type=Path, default=LOG)
     args = ap.parse_args()
     print(f"cores: {os.cpu_count()}, load average: {os.getloadavg()[0]:.1f}")
@@ -107,9 +169,34 @@ def main() -> None:
         print(f"online update, {label}: median {median_update_ms(clf, ranges, old):.3f} ms/scan")
 
     big = ScanSet.concat([log.with_runs(np.full(len(log), f"copy{i}")) for i in range(args.repeat)])
-    classify_rate(clf, log)
-    print(f"batch classification (features included) of {len(big)} scans:")
-    print(f"  1 process: {classify_rate(clf, big):,.0f} scans/s")
+    Xb = clf._features(big, None)
+    codes = run_codes(np.asarray(big.runs), len(big))
+    prev = est._filter(previous_mixture(est, Xb), codes)[:, clf._perm]
+    now = clf.predict_proba(big)
+    threads = clf.predict_proba(big, n_jobs=args.jobs)
+    print(f"batch of {len(big)} scans: max |current - previous| {np.abs(now - prev).max():.1e}, "
+          f"max |{args.jobs} threads - 1| {np.abs(threads - now).max():.1e}")  # fmt: skip
+
+    def previous() -> None:  # the whole batch path with the previous SVM evaluation
+        X = clf._features(big, None)
+        est._filter(previous_mixture(est, X), run_codes(np.asarray(big.runs), len(big)))
+
+    rates = best_rates(
+        {
+            "previous evaluation, 1 thread": previous,
+            "current, 1 thread": lambda: clf.predict_proba(big),
+            f"current, n_jobs={args.jobs} threads": lambda: clf.predict_proba(
+                big, n_jobs=args.jobs
+            ),
+        },
+        len(big),
+        args.trials,
+    )
+    print(f"batch classification (PlaceClassifier.predict_proba, features included), best of "
+          f"{args.trials}, load {os.getloadavg()[0]:.1f}:")  # fmt: skip
+    base = rates["previous evaluation, 1 thread"]
+    for name, r in rates.items():
+        print(f"  {name:<34} {r:>9,.0f} scans/s  ({r / base:.2f} x previous)")
     per_job = args.repeat // args.jobs
     parts = [
         ScanSet.concat([log.with_runs(np.full(len(log), f"c{j}_{i}")) for i in range(per_job)])
@@ -120,19 +207,25 @@ def main() -> None:
         parallel(delayed(_chunk)(clf, log) for _ in range(args.jobs))
         t0 = time.perf_counter()
         n = sum(parallel(delayed(_chunk)(clf, p) for p in parts))
-        print(f"  {args.jobs} processes (warm pool; model transfer included): "
+        print(f"  {args.jobs} processes (joblib, warm pool; model transfer included): "
               f"{n / (time.perf_counter() - t0):,.0f} scans/s")  # fmt: skip
-    t0 = time.perf_counter()
-    Xb = clf._features(big, None)
-    t_feat = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    sklearn_mixture(est, Xb)
-    t_old = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    est.mixture_proba(Xb)
-    t_new = time.perf_counter() - t0
-    print(f"  features alone: {len(big) / t_feat:,.0f} scans/s; mixture of the 3 SVMs, 1 "
-          f"process: scikit-learn {len(big) / t_old:,.0f}, runtime {len(big) / t_new:,.0f} scans/s")
+    parts_rates = best_rates(
+        {
+            "features alone": lambda: clf._features(big, None),
+            "mixture, scikit-learn": lambda: sklearn_mixture(est, Xb),
+            "mixture, previous evaluation": lambda: previous_mixture(est, Xb),
+            "mixture, current, 1 thread": lambda: est.mixture_proba(Xb),
+            f"mixture, current, {args.jobs} threads": lambda: _jobs_mixture(est, Xb, args.jobs),
+        },
+        len(big),
+        max(1, args.trials // 2),
+    )
+    print("  " + "; ".join(f"{k}: {v:,.0f} scans/s" for k, v in parts_rates.items()))
+
+
+def _jobs_mixture(est, X: np.ndarray, n_jobs: int) -> np.ndarray:
+    with batch_jobs(n_jobs):
+        return est.mixture_proba(X)
 
 
 if __name__ == "__main__":

@@ -29,7 +29,14 @@ from placelab.classifier.predictions import ScanPredictions
 from placelab.classifier.records import FitReport, ModelInfo, Validation, utc_now
 from placelab.exceptions import PlacelabError
 from placelab.features import FeatureConfig, FeatureExtractor, extract_features
-from placelab.models import MODEL_NAMES, align_proba, load_model, make_model, save_model
+from placelab.models import (
+    MODEL_NAMES,
+    align_proba,
+    batch_jobs,
+    load_model,
+    make_model,
+    save_model,
+)
 from placelab.scan import UNLABELED, BeamLayout, ScanSet
 
 #: Preset fitted when no model is named (``placelab train``'s default too).
@@ -445,15 +452,19 @@ class PlaceClassifier:
         *,
         features: ArrayLike | None = None,
         classes: Sequence[str] | None = None,
+        n_jobs: int | None = None,
     ) -> NDArray[np.float64]:
         """Posterior (M, K) of every scan, columns in ``classes_`` order (or in the order of
         ``classes``, a superset of ``classes_``, unknown classes 0). Each run of ``scans`` is
         filtered on its own, in stored order. Warns (:class:`ClassifierWarning`) for input
-        that :meth:`check_input` has notes about."""
+        that :meth:`check_input` has notes about. ``n_jobs``: threads of the base classifiers'
+        batch evaluation (joblib's convention, None = 1; the numbers do not depend on it)."""
         for note in self.check_input(scans):
             warnings.warn(note, ClassifierWarning, stacklevel=2)
         X = self._features(scans, features)
-        return self.proba_from_features(X, runs=np.asarray(scans.runs), classes=classes)
+        return self.proba_from_features(
+            X, runs=np.asarray(scans.runs), classes=classes, n_jobs=n_jobs
+        )
 
     def proba_from_features(
         self,
@@ -462,6 +473,7 @@ class PlaceClassifier:
         runs: ArrayLike | None = None,
         classes: Sequence[str] | None = None,
         method: str = "predict_proba",
+        n_jobs: int | None = None,
     ) -> NDArray[np.float64]:
         """Like :meth:`predict_proba` on a feature matrix (M, F) the caller checked itself.
 
@@ -473,7 +485,12 @@ class PlaceClassifier:
         if fn is None:
             raise ClassifierError(f"{self.model_name} has no {method}()")
         with_runs = method == "predict_proba" and _takes_runs(fn)
-        raw = np.asarray(fn(X, runs=runs) if with_runs else fn(X))
+        try:
+            jobs = batch_jobs(n_jobs)
+        except ValueError as exc:  # the models package's error class
+            raise ClassifierError(str(exc)) from exc
+        with jobs:
+            raw = np.asarray(fn(X, runs=runs) if with_runs else fn(X))
         return self._columns(raw, classes)
 
     def _columns(self, raw: NDArray[Any], classes: Sequence[str] | None) -> NDArray[np.float64]:
@@ -486,10 +503,11 @@ class PlaceClassifier:
         *,
         features: ArrayLike | None = None,
         classes: Sequence[str] | None = None,
+        n_jobs: int | None = None,
     ) -> ScanPredictions:
         """:meth:`predict_proba` with each scan's run, time, pose and own label: the record
         the predictions CSV is written from (:meth:`ScanPredictions.write_csv`)."""
-        proba = self.predict_proba(scans, features=features, classes=classes)
+        proba = self.predict_proba(scans, features=features, classes=classes, n_jobs=n_jobs)
         names = tuple(self.classes_.tolist() if classes is None else classes)
         lut = {c: k for k, c in enumerate(names)}
         decided = self.decide(proba, classes=classes)

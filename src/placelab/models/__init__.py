@@ -18,6 +18,7 @@ from placelab.models.fusion import dynamic_posterior, entropy_weights, hmm_forwa
 from placelab.models.learned import LearnedDBMMClassifier, forward_backward
 from placelab.models.persistence import TRUSTED_TYPES, load_model, save_model
 from placelab.models.presets import MODEL_DESCRIPTIONS, MODEL_NAMES, make_model
+from placelab.models.runtime import batch_jobs
 from placelab.models.scoring import RunScorer
 
 __all__ = [
@@ -34,6 +35,7 @@ __all__ = [
     "RunScorer",
     "SubsetClassifier",
     "align_proba",
+    "batch_jobs",
     "dynamic_posterior",
     "entropy_weights",
     "forward_backward",

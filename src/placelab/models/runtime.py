@@ -10,19 +10,24 @@ calibration fold,
 
 1. standardisation ``(x - mean_) / scale_``;
 2. the RBF kernel row against the support vectors, ``exp(-gamma ||x - sv||^2)`` with the
-   squared distance as libsvm writes it (``x.x + sv.sv - 2 x.sv``), one matrix product for
-   all rows and support vectors (batch: ``2 gamma`` folded into the support vectors, so the
-   rounding differs from libsvm's by a few ulp, far below 1e-9);
+   squared distance as libsvm writes it (``x.x + sv.sv - 2 x.sv``); in a batch the whole
+   exponent is one matrix product, rows ``[z, 1, z.z]`` against ``[2 gamma sv, -gamma sv.sv,
+   -gamma]`` (so the rounding differs from libsvm's by a few ulp, far below 1e-9), then one
+   in-place ``exp``;
 3. libsvm's one-vs-one decision values (pair (i, j): the dual coefficients of class i's
-   support vectors in row j - 1, class j's in row i, plus the intercept), negated for two
-   classes, and turned into the one-vs-rest shape as
+   support vectors in row j - 1, class j's in row i, plus the intercept; in a batch one
+   product with an (n_SV, n_pairs) coefficient matrix), negated for two classes, and turned
+   into the one-vs-rest shape as
    ``sklearn.utils.multiclass._ovr_decision_function`` does (votes plus the confidences
    squashed into (-1/3, 1/3));
 4. the sigmoid calibrators ``expit(-(a d + b))`` per class, then the normalisation of
    ``CalibratedClassifierCV`` (binary: ``p_0 = 1 - p_1``; otherwise divided by the row sum,
    uniform for an all-zero row; values within 1e-5 above 1 set to 1);
 
-and averages the folds (``ensemble=True``). Only the RBF kernel and sigmoid calibration are
+and averages the folds (``ensemble=True``). A batch is evaluated in blocks of rows whose
+kernel block fits a core's cache (:data:`BLOCK_BYTES`), with one BLAS thread, optionally on
+several threads (:func:`batch_jobs`: NumPy's products and ``exp`` release the GIL, the numba
+steps too). Only the RBF kernel and sigmoid calibration are
 compiled; anything else (isotonic calibration, other kernels, other estimators) is evaluated
 by scikit-learn (:func:`compile_estimator` falls back to ``predict_proba``). The runtime form
 is never persisted: it is rebuilt from the fitted estimator (after loading too).
@@ -30,19 +35,64 @@ is never persisted: it is rebuilt from the fitted estimator (after loading too).
 
 from __future__ import annotations
 
+import contextvars
 import functools
+import itertools
+import os
 import weakref
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numba import njit
-from scipy.special import expit
 from threadpoolctl import ThreadpoolController  # type: ignore[import-untyped]
 
-#: Rows per block of the batch evaluation (bounds the (rows, n_SV) kernel block in memory).
-BLOCK_ROWS = 256
+from placelab.models.errors import ModelError
+
+#: Bytes of the (rows, n_SV) kernel block of the batch evaluation: the exponent is written,
+#: exponentiated in place and read again, so the block should stay in a core's L2 cache
+#: (measured on the recommended model, docs/models.md).
+BLOCK_BYTES = 1 << 20
+
+#: Rows below which a batch is not split over threads (thread start-up would dominate).
+MIN_ROWS_PER_JOB = 512
+
+_JOBS: contextvars.ContextVar[int | None] = contextvars.ContextVar(
+    "placelab_batch_jobs", default=None
+)
+
+
+def resolve_jobs(n_jobs: int | None) -> int:
+    """Threads for ``n_jobs`` as joblib counts them: None -> 1, -1 -> every core, -2 -> all
+    but one, a positive int as given; :class:`ModelError` for anything else."""
+    if n_jobs is None:
+        return 1
+    if isinstance(n_jobs, bool) or not isinstance(n_jobs, int | np.integer) or n_jobs == 0:
+        raise ModelError(f"n_jobs must be a non-zero int or None, got {n_jobs!r}")
+    n = int(n_jobs)
+    return max(1, (os.cpu_count() or 1) + 1 + n) if n < 0 else n
+
+
+class batch_jobs:  # lower case: used like a function, ``with batch_jobs(2): ...``
+    """Context manager: within it, the batch evaluation of compiled SVMs
+    (``CalibratedSVC.predict_proba`` and every model built on it) splits its rows over
+    ``n_jobs`` threads (joblib's convention: None = 1, -1 = every core). The numbers do not
+    depend on it (beyond the last ulp). A bad ``n_jobs`` raises :class:`ModelError` at once."""
+
+    def __init__(self, n_jobs: int | None) -> None:
+        resolve_jobs(n_jobs)
+        self.n_jobs = n_jobs
+        self._token: contextvars.Token[int | None] | None = None
+
+    def __enter__(self) -> None:
+        self._token = _JOBS.set(self.n_jobs)
+
+    def __exit__(self, *exc: object) -> None:
+        if self._token is not None:
+            _JOBS.reset(self._token)
+            self._token = None
 
 
 @dataclass(frozen=True)
@@ -71,47 +121,82 @@ class SVMFold:
     n_classes: int
     _mean: np.ndarray = field(init=False, repr=False)
     _scale: np.ndarray = field(init=False, repr=False)
-    _starts: np.ndarray = field(init=False, repr=False)
-    _sv2g: np.ndarray = field(init=False, repr=False)
-    _gsv_sq: np.ndarray = field(init=False, repr=False)
+    _sv_aug: np.ndarray = field(init=False, repr=False)
+    _pair_coef: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         f = self.support_vectors.shape[1]
         # the one-row kernel takes plain arrays: no standardisation is mean 0, scale 1 (exact)
         object.__setattr__(self, "_mean", np.zeros(f) if self.mean is None else self.mean)
         object.__setattr__(self, "_scale", np.ones(f) if self.scale is None else self.scale)
-        starts = np.array([a for a, _ in self.class_slices] + [self.class_slices[-1][1]])
-        object.__setattr__(self, "_starts", starts.astype(np.int64))
-        object.__setattr__(self, "_sv2g", (2.0 * self.gamma) * self.support_vectors)
-        object.__setattr__(self, "_gsv_sq", self.gamma * self.sv_sq)
+        # the whole exponent -gamma (z.z + sv.sv - 2 z.sv) as one product: [z, 1, z.z] (F + 2)
+        # against [2 gamma sv, -gamma sv.sv, -gamma]
+        s_n = self.support_vectors.shape[0]
+        aug = np.empty((s_n, f + 2))
+        aug[:, :f] = (2.0 * self.gamma) * self.support_vectors
+        aug[:, f] = -self.gamma * self.sv_sq
+        aug[:, f + 1] = -self.gamma
+        object.__setattr__(self, "_sv_aug", aug)
+        object.__setattr__(self, "_pair_coef", pair_coefficients(self.dual_coef, self.class_slices))
+
+    @property
+    def block_rows(self) -> int:
+        """Rows per block of the batch evaluation (kernel block of about :data:`BLOCK_BYTES`)."""
+        return max(16, BLOCK_BYTES // (8 * max(self.support_vectors.shape[0], 1)))
+
+    def ovo(self, X: np.ndarray) -> np.ndarray:
+        """libsvm's one-vs-one decision values (M, n_pairs), intercepts included, on raw
+        (unstandardised) rows X (M, F)."""
+        z, k = self._buffers(min(X.shape[0], self.block_rows))
+        out = np.empty((X.shape[0], self.intercept.size))
+        for s in range(0, X.shape[0], self.block_rows):
+            e = min(s + self.block_rows, X.shape[0])
+            out[s:e] = self._ovo_block(X[s:e], z, k) + self.intercept
+        return out
 
     def decision(self, X: np.ndarray) -> np.ndarray:
         """scikit-learn's ``SVC.decision_function`` (M, n_cls) or (M,) for 2 classes, on raw
         (unstandardised) rows X (M, F)."""
-        Z = X
-        if self.mean is not None:
-            Z = X - self.mean
-        if self.scale is not None:
-            Z = Z / self.scale
-        # exp(-gamma (z.z + sv.sv - 2 z.sv)) with the constants folded into the support
-        # vectors: one product and two passes over the (M, S) block before the exp
-        sq = np.einsum("ij,ij->i", Z, Z)
-        k = Z @ self._sv2g.T
-        k -= self._gsv_sq[None, :]
-        k -= (self.gamma * sq)[:, None]
-        np.exp(k, out=k)
+        dec = self.ovo(X)
         n_cls = len(self.class_slices)
-        # part[c][:, r] = sum over class c's support vectors of dual_coef[r, s] * k[:, s]
-        part = [k[:, a:b] @ self.dual_coef[:, a:b].T for a, b in self.class_slices]
-        dec = np.empty((X.shape[0], n_cls * (n_cls - 1) // 2))
-        p = 0
-        for i in range(n_cls):
-            for j in range(i + 1, n_cls):
-                dec[:, p] = part[i][:, j - 1] + part[j][:, i] + self.intercept[p]
-                p += 1
         if n_cls == 2:
             return -dec[:, 0]
         return ovr_decision(dec, n_cls)
+
+    def _buffers(self, rows: int) -> tuple[np.ndarray, np.ndarray]:
+        # per call (hence per thread): the augmented rows and the kernel block
+        return np.empty((rows, self._sv_aug.shape[1])), np.empty((rows, self._sv_aug.shape[0]))
+
+    def _ovo_block(self, X: np.ndarray, zbuf: np.ndarray, kbuf: np.ndarray) -> np.ndarray:
+        """One-vs-one decision values (m, n_pairs) without the intercepts of a block of m
+        rows, in the given buffers (zbuf (>= m, F + 2), kbuf (>= m, S))."""
+        m, f = X.shape
+        z = zbuf[:m]
+        np.subtract(X, self._mean, out=z[:, :f])
+        np.divide(z[:, :f], self._scale, out=z[:, :f])
+        z[:, f] = 1.0
+        np.einsum("ij,ij->i", z[:, :f], z[:, :f], out=z[:, f + 1])
+        k = kbuf[:m]
+        np.matmul(z, self._sv_aug.T, out=k)
+        np.exp(k, out=k)
+        return k @ self._pair_coef
+
+    def proba_into(self, X: np.ndarray, out: np.ndarray, add: bool = False) -> None:
+        """``_CalibratedClassifier.predict_proba`` of this fold on raw rows X (M, F) written
+        (``add``: added) into ``out`` (M, K), block by block."""
+        rows = self.block_rows
+        z, k = self._buffers(min(X.shape[0], rows))
+        tmp = np.empty((min(X.shape[0], rows), self.n_classes))
+        for s in range(0, X.shape[0], rows):
+            e = min(s + rows, X.shape[0])
+            dec = self._ovo_block(X[s:e], z, k)
+            dst = tmp[: e - s] if add else out[s:e]
+            _ovo_proba(
+                dec, self.intercept, len(self.class_slices), self.calib_a, self.calib_b,
+                self.pos, dst,
+            )  # fmt: skip
+            if add:
+                out[s:e] += dst
 
     def proba(self, X: np.ndarray) -> np.ndarray:
         """``_CalibratedClassifier.predict_proba`` (M, K) of this fold on raw rows X (M, F)."""
@@ -120,35 +205,41 @@ class SVMFold:
             out = np.empty((1, self.n_classes))
             _fold_row(
                 np.ascontiguousarray(X[0]), self._mean, self._scale, self.support_vectors,
-                self.sv_sq, self.dual_coef, self.intercept, self.gamma, self._starts,
-                self.calib_a, self.calib_b, self.pos, out[0],
+                self.sv_sq, self._pair_coef, self.intercept, self.gamma,
+                len(self.class_slices), self.calib_a, self.calib_b, self.pos, out[0],
             )  # fmt: skip
             return out
-        pred = self.decision(X)
-        if pred.ndim == 1:
-            pred = pred[:, None]
-        out = np.zeros((X.shape[0], self.n_classes))
-        n_cal = min(pred.shape[1], self.calib_a.size, self.pos.size)
-        for c in range(n_cal):
-            col = int(self.pos[c]) + (1 if self.n_classes == 2 else 0)
-            out[:, col] = expit(-(self.calib_a[c] * pred[:, c] + self.calib_b[c]))
-        if self.n_classes == 2:
-            out[:, 0] = 1.0 - out[:, 1]
-        else:
-            den = out.sum(axis=1)[:, None]
-            out = np.divide(
-                out, den, out=np.full_like(out, 1.0 / self.n_classes), where=den != 0
-            )
-        out[(out > 1.0) & (out <= 1.0 + 1e-5)] = 1.0
+        out = np.empty((X.shape[0], self.n_classes))
+        self.proba_into(X, out)
         return out
 
 
-@njit(cache=True)
+def pair_coefficients(
+    dual_coef: np.ndarray, class_slices: tuple[tuple[int, int], ...]
+) -> np.ndarray:
+    """libsvm's dual coefficients (n_cls - 1, S) as an (S, n_pairs) matrix whose column p is
+    pair p = (i, j) (i < j, in libsvm's order): class i's support vectors weighted by their
+    coefficients in row j - 1, class j's by theirs in row i, every other support vector 0, so
+    that the kernel rows times it are the pairs' decision values (without intercepts)."""
+    n_cls = len(class_slices)
+    out = np.zeros((dual_coef.shape[1], n_cls * (n_cls - 1) // 2))
+    p = 0
+    for i in range(n_cls):
+        for j in range(i + 1, n_cls):
+            a, b = class_slices[i]
+            out[a:b, p] = dual_coef[j - 1, a:b]
+            a, b = class_slices[j]
+            out[a:b, p] = dual_coef[i, a:b]
+            p += 1
+    return out
+
+
+@njit(cache=True, nogil=True)
 def _fold_row(
-    x, mean, scale, sv, sv_sq, dual, intercept, gamma, starts, a, b, pos, out
+    x, mean, scale, sv, sv_sq, pair_coef, intercept, gamma, n_cls, a, b, pos, out
 ):  # pragma: no cover
-    """:meth:`SVMFold.proba` of one raw row ``x`` (F,) into ``out`` (K,), the same steps in
-    the same order as the NumPy path (tested equal to scikit-learn)."""
+    """:meth:`SVMFold.proba` of one raw row ``x`` (F,) into ``out`` (K,): standardisation,
+    the kernel row as libsvm computes it, then the steps of :func:`_ovo_proba`."""
     f = x.size
     z = np.empty(f)
     for i in range(f):
@@ -157,30 +248,39 @@ def _fold_row(
     for i in range(f):
         sq += z[i] * z[i]
     k = np.dot(sv, z)
-    n_sv = k.size
-    for s in range(n_sv):
+    for s in range(k.size):
         k[s] = np.exp(((-2.0 * k[s] + sq) + sv_sq[s]) * -gamma)
-    n_cls = starts.size - 1
-    part = np.zeros((n_cls, dual.shape[0]))  # part[c, r]: class c's SVs, coefficient row r
-    for c in range(n_cls):
-        for r in range(dual.shape[0]):
-            acc = 0.0
-            for s in range(starts[c], starts[c + 1]):
-                acc += dual[r, s] * k[s]
-            part[c, r] = acc
+    dec = np.dot(k, pair_coef)
+    _row_proba(dec, intercept, n_cls, a, b, pos, out)
+
+
+@njit(cache=True, nogil=True)
+def _ovo_proba(dec, intercept, n_cls, a, b, pos, out):  # pragma: no cover
+    """Calibrated probabilities ``out`` (m, K) of one-vs-one decision values ``dec`` (m,
+    n_pairs) without the intercepts, row by row (:func:`_row_proba`)."""
+    for r in range(dec.shape[0]):
+        _row_proba(dec[r], intercept, n_cls, a, b, pos, out[r])
+
+
+@njit(cache=True, nogil=True)
+def _row_proba(dec, intercept, n_cls, a, b, pos, out):  # pragma: no cover
+    """One row: decision values ``dec + intercept`` (n_pairs,) -> scikit-learn's
+    ``decision_function`` (negated for two classes, else :func:`ovr_decision`'s votes plus
+    squashed confidences) -> the sigmoid calibrators ``expit(-(a d + b))`` in the columns
+    ``pos`` -> ``CalibratedClassifierCV``'s normalisation, into ``out`` (K,)."""
     n_out = out.size
     for c in range(n_out):
         out[c] = 0.0
     if n_cls == 2:
         pred = np.empty(1)
-        pred[0] = -(part[0, 0] + part[1, 0] + intercept[0])
+        pred[0] = -(dec[0] + intercept[0])
     else:
         votes = np.zeros(n_cls)
         conf = np.zeros(n_cls)
         p = 0
         for i in range(n_cls):
             for j in range(i + 1, n_cls):
-                d = part[i, j - 1] + part[j, i] + intercept[p]
+                d = dec[p] + intercept[p]
                 conf[i] += d
                 conf[j] -= d
                 if d < 0:
@@ -235,18 +335,38 @@ class CalibratedSVCRuntime:
     folds: tuple[SVMFold, ...]
     n_features: int
 
-    def predict_proba(self, X: np.ndarray) -> np.ndarray:
-        """Probabilities (M, K) of rows X (M, F) (float64, finite: not checked here), in blocks
-        of :data:`BLOCK_ROWS` rows."""
+    def predict_proba(self, X: np.ndarray, n_jobs: int | None = None) -> np.ndarray:
+        """Probabilities (M, K) of rows X (M, F) (float64, finite: not checked here), in
+        blocks of rows, on ``n_jobs`` threads (None: the :func:`batch_jobs` setting, else 1).
+        """
         X = np.asarray(X, dtype=np.float64)
         if X.shape[0] == 1:
             return self._proba(X)
+        jobs = resolve_jobs(_JOBS.get() if n_jobs is None else n_jobs)
+        jobs = max(1, min(jobs, X.shape[0] // MIN_ROWS_PER_JOB))
+        out = np.empty((X.shape[0], self.folds[0].n_classes))
         # One BLAS thread: the products are small, and on a loaded machine OpenBLAS's threads
-        # made the batch 10x slower (measured, docs/models.md); parallelise over processes.
+        # made the batch 10x slower (measured, docs/models.md); threads of our own split rows.
         with _blas_controller().limit(limits=1, user_api="blas"):
-            return np.concatenate(
-                [self._proba(X[s : s + BLOCK_ROWS]) for s in range(0, X.shape[0], BLOCK_ROWS)]
-            )
+            if jobs == 1:
+                self._fill(X, out)
+            else:
+                edges = np.linspace(0, X.shape[0], jobs + 1).astype(np.int64)
+                with ThreadPoolExecutor(jobs) as pool:
+                    done = [
+                        pool.submit(self._fill, X[a:b], out[a:b])
+                        for a, b in itertools.pairwise(edges)
+                    ]
+                    for d in done:
+                        d.result()
+        return out
+
+    def _fill(self, X: np.ndarray, out: np.ndarray) -> None:
+        # the folds' mean in the order scikit-learn sums them (f0 + f1 + ..., then / n)
+        for i, f in enumerate(self.folds):
+            f.proba_into(X, out, add=i > 0)
+        if len(self.folds) > 1:
+            out /= len(self.folds)
 
     def _proba(self, X: np.ndarray) -> np.ndarray:
         out = self.folds[0].proba(X)
@@ -398,13 +518,16 @@ def compile_mixture(model: Any) -> MixtureRuntime:
 
 
 __all__ = [
-    "BLOCK_ROWS",
+    "BLOCK_BYTES",
     "CalibratedSVCRuntime",
     "MixtureRuntime",
     "SVMFold",
+    "batch_jobs",
     "cached_runtime",
     "compile_calibrated_svc",
     "compile_estimator",
     "compile_mixture",
     "ovr_decision",
+    "pair_coefficients",
+    "resolve_jobs",
 ]
