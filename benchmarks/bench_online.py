@@ -117,15 +117,19 @@ def median_update_ms(clf: PlaceClassifier, ranges: np.ndarray, old: bool) -> flo
     return float(np.median(times) * 1e3)
 
 
-def best_rates(fns: dict, n: int, trials: int) -> dict[str, float]:
-    """Scans/s of each callable (n scans per call): the best of ``trials`` interleaved
-    trials, so that load from other jobs hits every variant alike."""
-    best = dict.fromkeys(fns, 0.0)
+def best_rates(fns: dict, n: int, trials: int) -> dict[str, tuple[float, float]]:
+    """Scans/s (wall clock) and CPU microseconds per scan (all threads of this process) of
+    each callable (n scans per call): the best of ``trials`` interleaved trials, so that load
+    from other jobs hits every variant alike. On a shared machine the CPU time is the steadier
+    figure: ``cores * 1e6 / cpu_us`` is what the cores would give if they were free."""
+    best = {k: (0.0, float("inf")) for k in fns}
     for _ in range(trials):
         for name, fn in fns.items():
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             fn()
-            best[name] = max(best[name], n / (time.perf_counter() - t0))
+            rate = n / (time.perf_counter() - t0)
+            cpu = 1e6 * (time.process_time() - c0) / n
+            best[name] = (max(best[name][0], rate), min(best[name][1], cpu))
     return best
 
 
@@ -194,9 +198,10 @@ def main() -> None:
     )
     print(f"batch classification (PlaceClassifier.predict_proba, features included), best of "
           f"{args.trials}, load {os.getloadavg()[0]:.1f}:")  # fmt: skip
-    base = rates["previous evaluation, 1 thread"]
-    for name, r in rates.items():
-        print(f"  {name:<34} {r:>9,.0f} scans/s  ({r / base:.2f} x previous)")
+    base = rates["previous evaluation, 1 thread"][0]
+    for name, (r, cpu) in rates.items():
+        print(f"  {name:<34} {r:>9,.0f} scans/s  ({r / base:.2f} x previous)  CPU {cpu:5.1f} "
+              f"us/scan")  # fmt: skip
     per_job = args.repeat // args.jobs
     parts = [
         ScanSet.concat([log.with_runs(np.full(len(log), f"c{j}_{i}")) for i in range(per_job)])
@@ -220,7 +225,8 @@ def main() -> None:
         len(big),
         max(1, args.trials // 2),
     )
-    print("  " + "; ".join(f"{k}: {v:,.0f} scans/s" for k, v in parts_rates.items()))
+    for name, (r, cpu) in parts_rates.items():
+        print(f"  {name:<34} {r:>9,.0f} scans/s  CPU {cpu:5.1f} us/scan")
 
 
 def _jobs_mixture(est, X: np.ndarray, n_jobs: int) -> np.ndarray:

@@ -23,6 +23,7 @@ from placelab.models import (
     make_model,
 )
 from placelab.models.learned import (
+    OFFSET_GRID,
     fbar_offsets,
     logloss_weights,
     macro_f,
@@ -49,6 +50,7 @@ def test_logloss_weights_prefer_the_informative_classifier() -> None:
     noise = rng.dirichlet([1, 1, 1], size=500)
     w = logloss_weights([noise, good], y)
     assert w.sum() == pytest.approx(1.0) and w[1] > 0.9
+
     # the optimum: no simplex grid point has a lower log loss
     def nll(a: float) -> float:
         q = (1 - a) * noise[np.arange(500), y] + a * good[np.arange(500), y]
@@ -74,6 +76,51 @@ def test_fbar_offsets_find_a_rare_class() -> None:
     assert before < 0.7 and after == pytest.approx(1.0)
     # nothing to gain: offsets stay 0
     np.testing.assert_array_equal(fbar_offsets(np.eye(3)[y] * 0.9 + 0.1 / 3, y), 0.0)
+
+
+def _fbar_offsets_reference(proba, y_idx, n_passes=3, grid=OFFSET_GRID):
+    """The coordinate search written out with macro_f on every candidate's prediction."""
+    k = proba.shape[1]
+    logp = np.log(np.maximum(proba, 1e-300))
+    b = np.zeros(k)
+    best = macro_f(y_idx, np.argmax(logp, axis=1), k)
+    order = np.argsort(np.abs(grid), kind="stable")
+    for _ in range(n_passes):
+        changed = False
+        for c in range(k):
+            shifted = logp + b
+            shifted[:, c] = -np.inf
+            other = np.argmax(shifted, axis=1)
+            other_val = shifted[np.arange(other.size), other]
+            for v in grid[order]:
+                if v == b[c]:
+                    continue
+                val = logp[:, c] + v
+                tie = (val == other_val) & (c < other)
+                f = macro_f(y_idx, np.where((val > other_val) | tie, c, other), k)
+                if f > best + 1e-12:
+                    best, b[c], changed = f, v, True
+        if not changed:
+            break
+    return b
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_fbar_offsets_equal_the_plain_search(seed: int) -> None:
+    """The compiled candidate scores give the offsets of the plain search, ties included
+    (probabilities on a coarse grid, so that many rows tie after an offset)."""
+    rng = np.random.default_rng(seed)
+    k = 2 + seed % 4
+    y = rng.integers(0, k, size=400)
+    y[:k] = np.arange(k)
+    p = (
+        rng.dirichlet(np.full(k, 0.7), size=400)
+        + 0.6 * np.eye(k)[y] * (rng.random(400) < 0.5)[:, None]
+    )
+    if seed % 2:
+        p = np.round(p * 5) / 5 + 1e-3  # log-ratios on a grid: exact ties with the offsets
+    p /= p.sum(axis=1, keepdims=True)
+    np.testing.assert_array_equal(fbar_offsets(p, y), _fbar_offsets_reference(p, y))
 
 
 def test_macro_f_over_present_classes() -> None:

@@ -131,17 +131,53 @@ def fbar_offsets(
             other = np.argmax(shifted, axis=1)
             other_val = shifted[np.arange(other.size), other]
             first = c < other  # np.argmax keeps the first of tied classes
-            for v in grid[order]:
+            cand = grid[order]
+            # F-bar of every candidate in one compiled pass each (what macro_f gives for
+            # the prediction below; a candidate's score does not depend on b[c])
+            scores = _offset_scores(
+                np.ascontiguousarray(logp[:, c]), other_val, other, first, y_idx, c, cand, k
+            )
+            for v, f in zip(cand, scores, strict=True):
                 if v == b[c]:
                     continue
-                val = logp[:, c] + v
-                pred = np.where((val > other_val) | ((val == other_val) & first), c, other)
-                f = macro_f(y_idx, pred, k)
                 if f > best + 1e-12:
                     best, b[c], changed = f, v, True
         if not changed:
             break
     return b
+
+
+@njit(cache=True)
+def _offset_scores(logp_c, other_val, other, first, y_idx, c, cand, k):  # pragma: no cover
+    """For each candidate offset v of ``cand``: the average F-measure (:func:`macro_f`) of
+    predicting class c where ``logp_c + v`` beats the best other class ``other_val`` (ties
+    to the first class in index order, as ``np.argmax``), else ``other``."""
+    m = logp_c.size
+    n_true = np.zeros(k)
+    for t in range(m):
+        n_true[y_idx[t]] += 1.0
+    out = np.empty(cand.size)
+    tp = np.empty(k)
+    n_pred = np.empty(k)
+    for g in range(cand.size):
+        tp[:] = 0.0
+        n_pred[:] = 0.0
+        v = cand[g]
+        for t in range(m):
+            val = logp_c[t] + v
+            p = c if (val > other_val[t] or (val == other_val[t] and first[t])) else other[t]
+            n_pred[p] += 1.0
+            if p == y_idx[t]:
+                tp[p] += 1.0
+        total = 0.0
+        n_present = 0
+        for j in range(k):
+            if n_true[j] > 0:
+                denom = n_true[j] + n_pred[j]
+                total += 2.0 * tp[j] / denom
+                n_present += 1
+        out[g] = total / n_present
+    return out
 
 
 @njit(cache=True)
