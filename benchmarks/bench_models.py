@@ -7,6 +7,7 @@ classes in runs of 2000 scans, class means + Gaussian noise tuned so that a sing
 ~80-90 % right (the overlap sets the number of support vectors, which drives SVM cost).
 
 Run: python benchmarks/bench_models.py [--sizes 5000 20000 60000] [--max-n N] [--cv K]
+     [--suite-scale 5 --exact-sizes 10000 --jobs 2 --test-seeds 1 2 3]  (fast training)
      [--learned]  (dbmm-learned's fit CPU against DBMM's; run it with OMP_NUM_THREADS=1
      OPENBLAS_NUM_THREADS=1, or idle BLAS threads spinning on a loaded machine inflate the
      CPU figures)
@@ -47,11 +48,14 @@ def timed(fn, *args, **kw) -> tuple[float, object]:
     return time.perf_counter() - t0, out
 
 
-def fast_training(scale: float, exact_sizes: list[int], n_jobs: int, test_scale: float) -> None:
+def fast_training(
+    scale: float, exact_sizes: list[int], n_jobs: int, test_scale: float, test_seeds: list[int]
+) -> None:
     """dbmm-learned on the simulated fr-synthetic suite (Intel layout), held out: the suite
-    simulated with another seed; the default (solver="auto", thinned rows above
-    DEFAULT_MAX_SAMPLES) on the whole training set against the exact path on evenly thinned
-    training sets of ``exact_sizes`` rows (the same data), F-bar (%) on the held-out runs."""
+    simulated with other seeds (``test_seeds``, each its own held-out set); the default
+    (solver="auto", thinned rows above DEFAULT_MAX_SAMPLES) on the whole training set against
+    the exact path on evenly thinned training sets of ``exact_sizes`` rows (the same data),
+    F-bar (%) on each held-out set and their mean."""
     from placelab.classifier import PlaceClassifier
     from placelab.models.base import DEFAULT_MAX_SAMPLES, thin_rows
     from placelab.models.learned import macro_f
@@ -60,16 +64,20 @@ def fast_training(scale: float, exact_sizes: list[int], n_jobs: int, test_scale:
 
     t0 = time.perf_counter()
     train = ScanSet.concat(simulate_suite("fr-synthetic", laser="intel", scale=scale).values())
-    # held out: the same suite's buildings generated with another seed (other layouts, runs)
-    test = ScanSet.concat(
-        simulate_suite("fr-synthetic", laser="intel", scale=test_scale, seed=1).values()
-    )
-    print(f"suite scale {scale}: {len(train)} training scans; held out (seed 1, scale "
-          f"{test_scale}): {len(test)} scans (simulated in {time.perf_counter() - t0:.0f} s); "
-          f"n_jobs={n_jobs}, load {os.getloadavg()[0]:.1f}", flush=True)  # fmt: skip
+    # held out: the same suite's buildings generated with other seeds (other layouts, runs)
+    tests = [
+        ScanSet.concat(
+            simulate_suite("fr-synthetic", laser="intel", scale=test_scale, seed=s).values()
+        )
+        for s in test_seeds
+    ]
+    print(f"suite scale {scale}: {len(train)} training scans; held out (seeds {test_seeds}, "
+          f"scale {test_scale}): {[len(t) for t in tests]} scans (simulated in "
+          f"{time.perf_counter() - t0:.0f} s); n_jobs={n_jobs}, load {os.getloadavg()[0]:.1f}",
+          flush=True)  # fmt: skip
     feats = PlaceClassifier("dbmm-learned")
-    X_train, X_test = feats._features(train, None), feats._features(test, None)
-    y_test = np.asarray(test.label_names)
+    X_train = feats._features(train, None)
+    X_tests = [feats._features(t, None) for t in tests]
 
     def run(label: str, keep: np.ndarray, solver: str) -> None:
         sub = train.select(keep)
@@ -79,12 +87,17 @@ def fast_training(scale: float, exact_sizes: list[int], n_jobs: int, test_scale:
         t0, c0 = time.perf_counter(), time.process_time()
         clf.fit(sub, features=X_train[keep])
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        pred = clf.predict(test, features=X_test)
-        names = np.unique(y_test)
-        f = 100 * macro_f(np.searchsorted(names, y_test), np.searchsorted(names, pred), len(names))
+        fs = []
+        for test, X_test in zip(tests, X_tests, strict=True):
+            y_test = np.asarray(test.label_names)
+            pred = clf.predict(test, features=X_test)
+            names = np.unique(y_test)
+            idx = np.searchsorted(names, y_test), np.searchsorted(names, pred)
+            fs.append(100 * macro_f(*idx, len(names)))
+        each = " ".join(f"{f:5.1f}" for f in fs)
         print(f"  {label:<34} {len(keep):>7} rows  fit {wall:7.1f} s wall ({cpu:6.1f} s CPU "
-              f"in this process)  held-out F-bar {f:5.1f}  load {os.getloadavg()[0]:.1f}",
-              flush=True)  # fmt: skip
+              f"in this process)  held-out F-bar {each}  mean {np.mean(fs):5.1f}  load "
+              f"{os.getloadavg()[0]:.1f}", flush=True)  # fmt: skip
 
     y_train = np.asarray(train.labels)
     for n in exact_sizes:
@@ -104,6 +117,7 @@ def main() -> None:
     ap.add_argument("--exact-sizes", type=int, nargs="*", default=[10000])
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--test-scale", type=float, default=1.0, help="held-out suite scale")
+    ap.add_argument("--test-seeds", type=int, nargs="+", default=[1], help="held-out seeds")
     ap.add_argument("--sizes", type=int, nargs="+", default=[5000, 20000, 60000])
     ap.add_argument("--max-n", type=int, default=None, help="skip sizes above this")
     ap.add_argument("--cv", type=int, default=5, help="DBMM out-of-fold folds (preset: 5)")
@@ -124,7 +138,9 @@ def main() -> None:
     )
     args = ap.parse_args()
     if args.suite_scale is not None:
-        fast_training(args.suite_scale, args.exact_sizes, args.jobs, args.test_scale)
+        fast_training(
+            args.suite_scale, args.exact_sizes, args.jobs, args.test_scale, args.test_seeds
+        )
         return
     sizes = [n for n in args.sizes if args.max_n is None or n <= args.max_n]
     print(f"cores: {os.cpu_count()}, load average: {os.getloadavg()[0]:.1f}")

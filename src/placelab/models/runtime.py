@@ -201,12 +201,21 @@ class SVMFold:
     def proba(self, X: np.ndarray) -> np.ndarray:
         """``_CalibratedClassifier.predict_proba`` (M, K) of this fold on raw rows X (M, F)."""
         if X.shape[0] == 1:
-            # one row (online): one compiled call instead of ~50 small NumPy operations
+            # one row (online): the kernel row as one matrix-vector product and NumPy's
+            # vectorised exp (faster than a compiled scalar loop, measured), then one
+            # compiled call for the pairs and the calibration
+            f = X.shape[1]
+            z = np.empty(f + 2)
+            np.subtract(X[0], self._mean, out=z[:f])
+            np.divide(z[:f], self._scale, out=z[:f])
+            z[f] = 1.0
+            z[f + 1] = z[:f] @ z[:f]
+            k = self._sv_aug @ z
+            np.exp(k, out=k)
             out = np.empty((1, self.n_classes))
-            _fold_row(
-                np.ascontiguousarray(X[0]), self._mean, self._scale, self.support_vectors,
-                self.sv_sq, self._pair_coef, self.intercept, self.gamma,
-                len(self.class_slices), self.calib_a, self.calib_b, self.pos, out[0],
+            _row_proba(
+                k @ self._pair_coef, self.intercept, len(self.class_slices), self.calib_a,
+                self.calib_b, self.pos, out[0],
             )  # fmt: skip
             return out
         out = np.empty((X.shape[0], self.n_classes))
@@ -232,26 +241,6 @@ def pair_coefficients(
             out[a:b, p] = dual_coef[i, a:b]
             p += 1
     return out
-
-
-@njit(cache=True, nogil=True)
-def _fold_row(
-    x, mean, scale, sv, sv_sq, pair_coef, intercept, gamma, n_cls, a, b, pos, out
-):  # pragma: no cover
-    """:meth:`SVMFold.proba` of one raw row ``x`` (F,) into ``out`` (K,): standardisation,
-    the kernel row as libsvm computes it, then the steps of :func:`_ovo_proba`."""
-    f = x.size
-    z = np.empty(f)
-    for i in range(f):
-        z[i] = (x[i] - mean[i]) / scale[i]
-    sq = 0.0
-    for i in range(f):
-        sq += z[i] * z[i]
-    k = np.dot(sv, z)
-    for s in range(k.size):
-        k[s] = np.exp(((-2.0 * k[s] + sq) + sv_sq[s]) * -gamma)
-    dec = np.dot(k, pair_coef)
-    _row_proba(dec, intercept, n_cls, a, b, pos, out)
 
 
 @njit(cache=True, nogil=True)
