@@ -49,13 +49,20 @@ def timed(fn, *args, **kw) -> tuple[float, object]:
 
 
 def fast_training(
-    scale: float, exact_sizes: list[int], n_jobs: int, test_scale: float, test_seeds: list[int]
+    scale: float,
+    exact_sizes: list[int],
+    n_jobs: int,
+    test_scale: float,
+    test_seeds: list[int],
+    svm_params: dict[str, int | str] | None = None,
+    run_exact: bool = True,
 ) -> None:
     """dbmm-learned on the simulated fr-synthetic suite (Intel layout), held out: the suite
     simulated with other seeds (``test_seeds``, each its own held-out set); the default
     (solver="auto", thinned rows above DEFAULT_MAX_SAMPLES) on the whole training set against
     the exact path on evenly thinned training sets of ``exact_sizes`` rows (the same data),
-    F-bar (%) on each held-out set and their mean."""
+    F-bar (%) on each held-out set and their mean. ``svm_params`` (e.g. ``{"max_samples":
+    5000}``) are set on the three SVMs of the subset runs."""
     from placelab.classifier import PlaceClassifier
     from placelab.models.base import DEFAULT_MAX_SAMPLES, thin_rows
     from placelab.models.learned import macro_f
@@ -83,6 +90,8 @@ def fast_training(
         sub = train.select(keep)
         bases = ("svm_b", "svm_p", "svm_bp")
         params = {"n_jobs": n_jobs, **{f"{b}__solver": solver for b in bases}}
+        if solver != "exact":
+            params |= {f"{b}__{k}": v for b in bases for k, v in (svm_params or {}).items()}
         clf = PlaceClassifier("dbmm-learned", params=params, random_state=0)
         t0, c0 = time.perf_counter(), time.process_time()
         clf.fit(sub, features=X_train[keep])
@@ -100,12 +109,15 @@ def fast_training(
               f"{os.getloadavg()[0]:.1f}", flush=True)  # fmt: skip
 
     y_train = np.asarray(train.labels)
+    m = int((svm_params or {}).get("max_samples", DEFAULT_MAX_SAMPLES))
+    extra = "".join(f", {k}={v}" for k, v in (svm_params or {}).items() if k != "max_samples")
     for n in exact_sizes:
         keep = thin_rows(y_train, n)
-        run(f"exact, thinned to {n}", keep, "exact")
-        if n > DEFAULT_MAX_SAMPLES:
-            run(f"auto (subset {DEFAULT_MAX_SAMPLES}), same rows", keep, "auto")
-    run(f"auto (subset {DEFAULT_MAX_SAMPLES}), all rows", np.arange(len(train)), "auto")
+        if run_exact:
+            run(f"exact, thinned to {n}", keep, "exact")
+        if n > m:
+            run(f"auto (subset {m}{extra}), same rows", keep, "auto")
+    run(f"auto (subset {m}{extra}), all rows", np.arange(len(train)), "auto")
 
 
 def main() -> None:
@@ -118,6 +130,13 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--test-scale", type=float, default=1.0, help="held-out suite scale")
     ap.add_argument("--test-seeds", type=int, nargs="+", default=[1], help="held-out seeds")
+    ap.add_argument(
+        "--no-exact", action="store_true", help="skip the exact fits (subset runs only)"
+    )
+    ap.add_argument(
+        "--svm", nargs="*", default=[], metavar="NAME=INT",
+        help="CalibratedSVC parameters of the subset runs, e.g. max_samples=5000 subset_c=scaled",
+    )  # fmt: skip
     ap.add_argument("--sizes", type=int, nargs="+", default=[5000, 20000, 60000])
     ap.add_argument("--max-n", type=int, default=None, help="skip sizes above this")
     ap.add_argument("--cv", type=int, default=5, help="DBMM out-of-fold folds (preset: 5)")
@@ -138,9 +157,11 @@ def main() -> None:
     )
     args = ap.parse_args()
     if args.suite_scale is not None:
+        svm = {k: int(v) if v.isdigit() else v for k, v in (a.split("=", 1) for a in args.svm)}
         fast_training(
-            args.suite_scale, args.exact_sizes, args.jobs, args.test_scale, args.test_seeds
-        )
+            args.suite_scale, args.exact_sizes, args.jobs, args.test_scale, args.test_seeds, svm,
+            not args.no_exact,
+        )  # fmt: skip
         return
     sizes = [n for n in args.sizes if args.max_n is None or n <= args.max_n]
     print(f"cores: {os.cpu_count()}, load average: {os.getloadavg()[0]:.1f}")

@@ -162,9 +162,28 @@ def test_auto_solver_subsets_above_max_samples_only() -> None:
         CalibratedSVC(max_samples=1).fit(X, y)
 
 
+def test_subset_c_scales_c_by_the_thinning_factor() -> None:
+    X, y, Xt = _data(3, n_per=100)
+    scaled = CalibratedSVC(random_state=0, solver="subset", max_samples=100).fit(X, y)
+    svc = scaled.model_[-1].calibrated_classifiers_[0].estimator
+    # ensemble=False: the calibrated SVM is the one fitted on all kept rows
+    assert svc.shape_fit_[0] == 100 and svc.C == 3.0  # 300 rows / 100 kept
+    _check(scaled, Xt)
+    same = CalibratedSVC(random_state=0, solver="subset", max_samples=100, subset_c="same")
+    same.fit(X, y)
+    assert same.model_[-1].calibrated_classifiers_[0].estimator.C == 1.0
+    # nothing thinned: C as given
+    full = CalibratedSVC(random_state=0, solver="auto", max_samples=1000)
+    assert full.fit(X, y).model_[-1].calibrated_classifiers_[0].estimator.C == 1.0
+    with pytest.raises(ValueError, match="subset_c must be one of"):
+        CalibratedSVC(subset_c="double").fit(X, y)
+
+
 def test_presets_solver() -> None:
     """The recommended model trains its SVMs with solver="auto"; the paper's dbmm stays exact."""
     learned = make_model("dbmm-learned")
-    assert all(learned.get_params()[f"{b}__solver"] == "auto" for b in ("svm_b", "svm_p", "svm_bp"))
+    params = learned.get_params()
+    assert all(params[f"{b}__solver"] == "auto" for b in ("svm_b", "svm_p", "svm_bp"))
+    assert all(params[f"{b}__subset_c"] == "scaled" for b in ("svm_b", "svm_p", "svm_bp"))
     dbmm = make_model("dbmm")
     assert dbmm.get_params()["svm_b__solver"] == dbmm.get_params()["svm_p__solver"] == "exact"

@@ -99,9 +99,12 @@ def check_data(est: BaseEstimator, X: object, *y: object, reset: bool = True):
 #: Solvers of :class:`CalibratedSVC`.
 SOLVERS = ("exact", "subset", "auto")
 
+#: How the subset solver sets the SVM's C (:class:`CalibratedSVC`, ``subset_c``).
+SUBSET_C = ("same", "scaled")
+
 #: Training rows of the subset solver and the threshold of ``solver="auto"``
 #: (docs/models.md, "Fast training").
-DEFAULT_MAX_SAMPLES = 6000
+DEFAULT_MAX_SAMPLES = 5000
 
 
 def thin_rows(y: np.ndarray, n: int) -> np.ndarray:
@@ -147,6 +150,12 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
         else exact. The exact SVM's cost grows about as n^2 (docs/models.md).
     max_samples:
         Rows of the ``"subset"`` solver (and the ``"auto"`` threshold).
+    subset_c:
+        ``"scaled"`` (default): the subset's SVM uses ``C`` times the thinning factor
+        (training rows / kept rows), so that each kept row carries the hinge loss of the rows
+        it stands for and the balance of loss and margin is that of the SVM on all rows
+        (consecutive scans are near duplicates; measured better than ``"same"``,
+        docs/models.md). ``"same"``: ``C`` as given. Unused when no row is thinned away.
     """
 
     def __init__(
@@ -163,6 +172,7 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
         random_state: int | None = None,
         solver: str = "exact",
         max_samples: int = DEFAULT_MAX_SAMPLES,
+        subset_c: str = "scaled",
     ) -> None:
         self.C = C
         self.gamma = gamma
@@ -176,6 +186,7 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
         self.random_state = random_state
         self.solver = solver
         self.max_samples = max_samples
+        self.subset_c = subset_c
 
     def fit(self, X: np.ndarray, y: np.ndarray) -> CalibratedSVC:
         """Fit on X (M, F) and labels y (M,)."""
@@ -186,16 +197,21 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
         m = self.max_samples
         if isinstance(m, bool) or not isinstance(m, int | np.integer) or m < 2:
             raise ModelError(f"max_samples must be an int >= 2, got {m!r}")
+        if self.subset_c not in SUBSET_C:
+            raise ModelError(f"subset_c must be one of {SUBSET_C}, got {self.subset_c!r}")
         self.n_train_ = X.shape[0]
+        c_value = float(self.C)
         if self.solver == "subset" or (self.solver == "auto" and X.shape[0] > m):
             keep = thin_rows(y, int(m))
+            if self.subset_c == "scaled":
+                c_value *= X.shape[0] / keep.size
             X, y = X[keep], y[keep]
         classes, counts = np.unique(y, return_counts=True)
         if len(classes) < 2:
             raise ModelError(
                 f"CalibratedSVC needs at least 2 classes in y, got {len(classes)} class"
             )
-        svc = SVC(C=self.C, kernel=self.kernel, gamma=self.gamma, cache_size=self.cache_size)
+        svc = SVC(C=c_value, kernel=self.kernel, gamma=self.gamma, cache_size=self.cache_size)
         # class_weight as sample weights, so that the calibration honours it too (SVC's own
         # class_weight would shift the SVM only, and Platt scaling on unweighted labels undoes
         # the shift).

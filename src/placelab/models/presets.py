@@ -76,7 +76,8 @@ def make_model(name: str, *, random_state: int | None = None, **params: Any) -> 
         # A third SVM on all 50 features: +0.4 out-of-fold F-bar points on average over 8
         # training sets (better on 5, equal on 2), at 1.6x DBMM's fit CPU (docs/models.md).
         # solver="auto": above DEFAULT_MAX_SAMPLES rows each SVM trains on evenly thinned
-        # rows (60k scans in < 60 s at the exact path's F-bar; docs/models.md, Fast training)
+        # rows with C scaled by the thinning factor (70k scans in < 60 s, within 1 F-bar
+        # point of the exact path on the same rows; docs/models.md, Fast training)
         model = LearnedDBMMClassifier(
             [
                 (name, CalibratedSVC(random_state=random_state, solver="auto"), subset)
