@@ -29,7 +29,14 @@ from placelab.classifier.predictions import ScanPredictions
 from placelab.classifier.records import AdaptReport, FitReport, ModelInfo, Validation, utc_now
 from placelab.exceptions import PlacelabError
 from placelab.features import FeatureConfig, FeatureExtractor, extract_features
-from placelab.models import MODEL_NAMES, align_proba, load_model, make_model, save_model
+from placelab.models import (
+    MODEL_NAMES,
+    align_proba,
+    batch_jobs,
+    load_model,
+    make_model,
+    save_model,
+)
 from placelab.scan import UNLABELED, BeamLayout, ScanSet
 
 #: Preset fitted when no model is named (``placelab train``'s default too).
@@ -472,20 +479,23 @@ class PlaceClassifier:
         features: ArrayLike | None = None,
         classes: Sequence[str] | None = None,
         smooth: bool = False,
+        n_jobs: int | None = None,
     ) -> NDArray[np.float64]:
         """Posterior (M, K) of every scan, columns in ``classes_`` order (or in the order of
         ``classes``, a superset of ``classes_``, unknown classes 0). Each run of ``scans`` is
         filtered on its own, in stored order, with the metres between its poses where it has
         them (:meth:`ScanSet.steps`). ``smooth=True``: each scan conditioned on its whole run
         (forward-backward; offline labelling of recorded logs, not what a robot has online),
-        for estimators that have a smoother (the learned DBMM). Warns
-        (:class:`ClassifierWarning`) for input that :meth:`check_input` has notes about."""
+        for estimators that have a smoother (the learned DBMM). ``n_jobs``: threads of the
+        base classifiers' batch evaluation (joblib's convention, None = 1; the numbers do not
+        depend on it). Warns (:class:`ClassifierWarning`) for input that :meth:`check_input`
+        has notes about."""
         for note in self.check_input(scans):
             warnings.warn(note, ClassifierWarning, stacklevel=2)
         X = self._features(scans, features)
         return self.proba_from_features(
             X, runs=np.asarray(scans.runs), classes=classes, steps=known_steps(scans),
-            smooth=smooth,
+            smooth=smooth, n_jobs=n_jobs,
         )  # fmt: skip
 
     def proba_from_features(
@@ -497,6 +507,7 @@ class PlaceClassifier:
         method: str = "predict_proba",
         steps: ArrayLike | None = None,
         smooth: bool = False,
+        n_jobs: int | None = None,
     ) -> NDArray[np.float64]:
         """Like :meth:`predict_proba` on a feature matrix (M, F) the caller checked itself.
 
@@ -521,7 +532,12 @@ class PlaceClassifier:
                     f"model with a forward-backward pass, such as dbmm-learned"
                 )
             kwargs["smooth"] = True
-        raw = np.asarray(fn(X, **kwargs))
+        try:
+            jobs = batch_jobs(n_jobs)
+        except ValueError as exc:  # the models package's error class
+            raise ClassifierError(str(exc)) from exc
+        with jobs:
+            raw = np.asarray(fn(X, **kwargs))
         return self._columns(raw, classes)
 
     def _columns(self, raw: NDArray[Any], classes: Sequence[str] | None) -> NDArray[np.float64]:
@@ -535,10 +551,13 @@ class PlaceClassifier:
         features: ArrayLike | None = None,
         classes: Sequence[str] | None = None,
         smooth: bool = False,
+        n_jobs: int | None = None,
     ) -> ScanPredictions:
         """:meth:`predict_proba` with each scan's run, time, pose and own label: the record
         the predictions CSV is written from (:meth:`ScanPredictions.write_csv`)."""
-        proba = self.predict_proba(scans, features=features, classes=classes, smooth=smooth)
+        proba = self.predict_proba(
+            scans, features=features, classes=classes, smooth=smooth, n_jobs=n_jobs
+        )
         names = tuple(self.classes_.tolist() if classes is None else classes)
         lut = {c: k for k, c in enumerate(names)}
         decided = self.decide(proba, classes=classes)
