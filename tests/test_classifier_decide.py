@@ -23,7 +23,8 @@ def building() -> ScanSet:
 
 @pytest.fixture(scope="module")
 def learned(building: ScanSet) -> PlaceClassifier:
-    clf = PlaceClassifier("dbmm-learned", params={"cv": 2}, random_state=0)
+    # the F-bar offsets are an option of the preset (its default decides by arg-max)
+    clf = PlaceClassifier("dbmm-learned", params={"cv": 2, "decision": "fbar"}, random_state=0)
     return clf.fit(building.by_run(building.run_names[0]))
 
 

@@ -614,9 +614,7 @@ class PlaceClassifier:
         3. A new classifier of the same preset, parameters, seed and feature configuration,
            fitted on the target scans and their pseudo-labels only: its base classifiers see
            the features of this laser in this building, its transitions are counted at this
-           log's spacing. A learned DBMM decides by arg-max there (``decision="argmax"``
-           unless ``params`` says otherwise): F-bar offsets tuned on pseudo-labels would
-           amplify their errors in rare classes.
+           log's spacing.
 
         Returns the fitted classifier, with :attr:`adapt_report_` (:class:`AdaptReport`);
         ``self`` is unchanged. Raises :class:`ClassifierError` when fewer than two classes
@@ -647,13 +645,8 @@ class PlaceClassifier:
         use = sure & np.isin(decided, kept)
         codes = np.where(use, np.searchsorted(np.asarray(kept), decided), UNLABELED)
         target = scans.with_labels(codes.astype(np.int64), kept)
-        params = dict(self.params)
-        if isinstance(self.model, str) and self.model.startswith("dbmm-learned"):
-            # F-bar offsets tuned on pseudo-labels would amplify their errors in the rare
-            # classes: the adapted model decides by the most probable class
-            params.setdefault("decision", "argmax")
         adapted = PlaceClassifier(
-            self.model, feature_config=self.feature_config, params=params,
+            self.model, feature_config=self.feature_config, params=self.params,
             random_state=self.random_state,
         )  # fmt: skip
         adapted.fit(target, features=X, inputs=self._fitted().inputs)
