@@ -1,7 +1,7 @@
 """The README's default path on the real Intel lab log, scored against its hand labels.
 
 Usage: python benchmarks/bench_intel_default.py [--model PRESET] [--range-cap M] [--own-map]
-       [--smooth] [--adapt]
+       [--param K=V] [--smooth] [--adapt]
 
 Runs, through placelab's own entry point and in a temporary folder:
 ``simulate --sensor intel`` (or, with ``--own-map``, ``simulate --map`` of the labelled Intel
@@ -49,6 +49,7 @@ def main() -> None:
     ap.add_argument("--model", default=None, help="train --model (default: train's default)")
     ap.add_argument("--range-cap", default=None, help="train --range-cap (default: train's)")
     ap.add_argument("--own-map", action="store_true", help="simulate the labelled Intel map")
+    ap.add_argument("--param", action="append", default=[], help="train --param K=V (repeatable)")
     ap.add_argument("--smooth", action="store_true", help="classify --smooth")
     ap.add_argument("--adapt", action="store_true", help="classify --adapt")
     args = ap.parse_args()
@@ -67,6 +68,8 @@ def main() -> None:
             train += ["--model", args.model]
         if args.range_cap is not None:
             train += ["--range-cap", args.range_cap]
+        for kv in args.param:
+            train += ["--param", kv]
         t0 = time.perf_counter()
         run(*train)
         t_train = time.perf_counter() - t0

@@ -590,8 +590,8 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         self.oof_protocol_ = (
             f"the model's own {len(splits)} out-of-fold splits "
             f"({'by run' if len(np.unique(codes)) >= 2 else 'segments of the one run'}); "
-            f"weights, transitions and offsets are fitted on these same predictions, so the "
-            f"score is slightly optimistic"
+            f"weights, transitions, tempering{' and offsets' * (self.decision == 'fbar')} are "
+            f"fitted on these same predictions, so the score is slightly optimistic"
         )
         logp = np.log(np.maximum(post[ok], 1e-300))
         self.oof_scores_ = {

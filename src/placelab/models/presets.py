@@ -22,7 +22,7 @@ MODEL_DESCRIPTIONS: dict[str, str] = {
     "hmm": "HMM forward filter (learned transitions) on the entropy-weighted SVM-B/SVM-P mixture",
     "dbmm-learned": (
         "learned DBMM (recommended): SVM-B + SVM-P + SVM-B+P, out-of-fold log-loss weights, "
-        "tempered forward filter with transitions per metre, arg-max decision"
+        "tempered forward filter with transitions per metre, F-bar decision offsets"
     ),
     "dbmm-learned-rgbd": (
         "learned RGB-D DBMM (recommended for frames): calibrated RBF-SVM + MLP as dbmm-rgbd, "
@@ -83,9 +83,6 @@ def make_model(name: str, *, random_state: int | None = None, **params: Any) -> 
                 (name, CalibratedSVC(random_state=random_state, solver="auto"), subset)
                 for name, subset in (("svm_b", "B"), ("svm_p", "P"), ("svm_bp", "BP"))
             ],
-            # arg-max, not the F-bar offsets: offsets tuned out of fold on simulated runs gain
-            # in simulation and lose on real scans (docs/results.md, session 3)
-            decision="argmax",
             random_state=random_state,
         )
     elif name == "hmm":
