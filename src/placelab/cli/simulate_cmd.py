@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -27,9 +28,12 @@ from placelab.io import (
 )
 from placelab.scan import ScanSet
 from placelab.sim import (
+    REALISM_PARTS,
     STYLES,
     SUITES,
     LaserConfig,
+    Realism,
+    SimError,
     laser_preset,
     simulate_building,
     simulate_map,
@@ -127,6 +131,37 @@ def _laser(
     return las.with_(**changes) if changes else las
 
 
+#: ``--realism``: the domain randomisation to start from.
+REALISM_BASES: dict[str, Callable[[], Realism]] = {
+    "default": Realism,
+    "none": Realism.none,
+    "all": Realism.all,
+}
+
+
+def _realism(base: str, without: str | None) -> Realism:
+    """``--realism`` and ``--without``: the :class:`~placelab.sim.Realism` to simulate with."""
+    if base not in REALISM_BASES:
+        raise typer.BadParameter(
+            f"{base!r}; expected one of {', '.join(REALISM_BASES)}", param_hint="--realism"
+        )
+    if without is None:
+        return REALISM_BASES[base]()
+    if base == "none":
+        raise typer.BadParameter(
+            "--realism none has every part off already", param_hint="--without"
+        )
+    parts = [p.strip() for p in without.split(",") if p.strip()]
+    try:
+        return REALISM_BASES[base]().without(*parts)
+    except SimError:
+        raise typer.BadParameter(
+            f"{without!r}; expected part names separated by commas, some of "
+            f"{', '.join(REALISM_PARTS)}",
+            param_hint="--without",
+        ) from None
+
+
 def _tables(sets: dict[str, ScanSet]) -> list[Table]:
     """One table per building: a row per class, a column per run (narrow enough for 80
     columns even with the nine COLD classes)."""
@@ -148,6 +183,7 @@ EPILOG = (
     "Presets of --sensor: "
     + "  |  ".join(sensor_lines())
     + ".  Example: placelab simulate --building fr52 --sensor intel --scale 0.3 -o sim/"
+    + ".  Ablation: placelab simulate --sensor intel --without people,clutter -o sim/"
 )
 
 
@@ -219,6 +255,18 @@ def simulate(
     p_invalid: float | None = typer.Option(
         None, "--p-invalid", help="Probability of a random invalid return per beam."
     ),
+    realism: str = typer.Option(
+        "default",
+        "--realism",
+        help="Domain randomisation: default (every part but keyframes), none (the clean "
+        "simulator) or all.",
+    ),
+    without: str | None = typer.Option(
+        None,
+        "--without",
+        help=f"Realism parts to switch off, comma separated: {', '.join(REALISM_PARTS)}; "
+        "e.g. --without people,clutter.",
+    ),
     classes: ClassesOpt = None,
     map_class: MapClassOpt = None,
     plot: bool = typer.Option(False, "--plot", help="Also write a PNG per building."),
@@ -263,6 +311,7 @@ def simulate(
     las = _laser(
         sensor.value, angle_min, increment, beams, fov, max_range, noise, people, p_invalid
     )
+    real = _realism(realism, without)
     t0 = time.perf_counter()
     if map_path is not None:
         if labels is None or values is None:
@@ -282,14 +331,21 @@ def simulate(
                 labels, vals, like=occ,
                 unknown="error" if unknown_labels is UnknownLabels.error else "unlabeled",
             )  # fmt: skip
-        s = simulate_map(occ, lab, seed=seed, n_runs=runs, laser=las, scale=scale)
+        s = simulate_map(occ, lab, seed=seed, n_runs=runs, laser=las, scale=scale, realism=real)
         sets = {str(s.meta["building"]): s}
     elif building is not None:
-        s = simulate_building(building, seed=seed, n_runs=runs, laser=las, scale=scale, size=size)
+        s = simulate_building(
+            building, seed=seed, n_runs=runs, laser=las, scale=scale, size=size, realism=real
+        )
         sets = {str(s.meta["building"]): s}
     else:
         sets = simulate_suite(
-            suite or "fr-synthetic", scale=scale, seed=seed, n_runs=runs, laser=las
+            suite or "fr-synthetic",
+            scale=scale,
+            seed=seed,
+            n_runs=runs,
+            laser=las,
+            realism=real,
         )
     elapsed = time.perf_counter() - t0
     if classes is not None or map_class:
