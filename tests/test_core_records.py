@@ -70,8 +70,9 @@ def test_table_specs_round_trip_every_field(name: str) -> None:
         d = json.loads(json.dumps(t.to_dict()))
         assert set(d) | {"map_method"} == set(TableSpec.__dataclass_fields__)
         back = TableSpec.from_dict(
-            d, "t", exp.methods, default_id="1", has_train_data=exp.train_data is not None
-        )
+            d, "t", exp.methods, default_id="1", has_train_data=exp.train_data is not None,
+            variants=exp.variants,
+        )  # fmt: skip
         assert back == t
 
 

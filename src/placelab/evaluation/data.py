@@ -10,7 +10,7 @@ import math
 import os
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -19,19 +19,32 @@ from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import DataSpec
 from placelab.scan import ScanSet
 
+if TYPE_CHECKING:
+    from placelab.sim import Realism
+
 #: Files of the real material, relative to ``datasets-raw``.
 _VRF = "ipa-freiburg-labeled-maps/training_maps/voronoi_random_field_training"
-#: building -> (occupancy image, label image) of the labelled Freiburg maps (0.05 m/pixel).
+#: building -> (occupancy image, label image) of the labelled maps (source ``fr-maps``):
+#: Freiburg FR52 and FR101 (the default) and the Intel Research Lab (the map of the real
+#: Intel log, for the own-map path of ``sim2real``).
 FR_MAPS = {
     "fr52": (f"{_VRF}/original_maps/Fr52_original.png", f"{_VRF}/training_maps/training_Fr52.png"),
     "fr101": (
         f"{_VRF}/original_maps/Fr101_original.png",
         f"{_VRF}/training_maps/training_Fr101.png",
     ),
+    "intel": (
+        f"{_VRF}/original_maps/lab_intel_original.png",
+        f"{_VRF}/training_maps/training_intel.png",
+    ),
 }
+#: The maps ``fr-maps`` simulates unless ``options.buildings`` names others.
+FR_MAPS_DEFAULT = ("fr52", "fr101")
 #: Pixel values of the label images (SOURCE.md): 77 room, 115 hallway, 179 doorway.
 FR_MAP_VALUES: dict[int, str | None] = {0: None, 77: "room", 115: "corridor", 179: "doorway"}
 FR_MAP_RESOLUTION = 0.05
+#: Maps of another resolution than :data:`FR_MAP_RESOLUTION` (m/pixel, SOURCE.md).
+FR_MAP_RESOLUTIONS = {"intel": 0.0438}
 INTEL_LOG = "radish-carmen-corrected/intel-corrected.log.gz"
 INTEL_LABELS = "intel-place-labels/intel-labels.csv"
 
@@ -74,11 +87,24 @@ def _need(root: Path, rel: str, source: str) -> Path:
     return p
 
 
+def _realism(spec: DataSpec) -> Realism | None:
+    return None if spec.realism is None else spec.realism.build()
+
+
 def load_fr_synthetic(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     """The simulator's suite (two runs per building)."""
     from placelab.sim import simulate_suite
 
-    return dict(simulate_suite(spec.suite, scale=spec.scale, seed=seed, n_runs=2, laser=spec.laser))
+    return dict(
+        simulate_suite(
+            spec.suite,
+            scale=spec.scale,
+            seed=seed,
+            n_runs=2,
+            laser=spec.laser,
+            realism=_realism(spec),
+        )
+    )
 
 
 def building_name(scans: ScanSet, fallback: str) -> str:
@@ -114,13 +140,14 @@ def load_scansets(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
 
 
 def load_fr_maps(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
-    """Scans ray-cast from the human-labelled Freiburg FR52 and FR101 maps (two runs each)."""
+    """Scans ray-cast from human-labelled maps (two runs each): by default Freiburg FR52 and
+    FR101, ``options.buildings`` picks among :data:`FR_MAPS` (``intel`` too)."""
     from placelab.io import read_label_map, read_occupancy_map
     from placelab.sim import simulate_map
 
     root = _root(spec)
     opts = {k: v for k, v in spec.options.items() if k not in GENERIC_OPTIONS}
-    buildings = spec.options.get("buildings", list(FR_MAPS))
+    buildings = spec.options.get("buildings", list(FR_MAPS_DEFAULT))
     out: dict[str, ScanSet] = {}
     for k, b in enumerate(buildings):
         if b not in FR_MAPS:
@@ -128,7 +155,7 @@ def load_fr_maps(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
                 f"data.options.buildings: {b!r}; expected some of {list(FR_MAPS)}"
             )
         occ, lab = (_need(root, rel, "fr-maps") for rel in FR_MAPS[b])
-        grid = read_occupancy_map(occ, resolution=FR_MAP_RESOLUTION)
+        grid = read_occupancy_map(occ, resolution=FR_MAP_RESOLUTIONS.get(b, FR_MAP_RESOLUTION))
         # a few stray pixel values (anti-aliasing) in the FR101 label image
         labels = read_label_map(lab, FR_MAP_VALUES, like=grid, unknown="unlabeled")
         out[b] = simulate_map(
@@ -139,6 +166,7 @@ def load_fr_maps(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
             scale=spec.scale,
             laser=spec.laser,
             name=b,
+            realism=_realism(spec),
             **opts,
         )
     return out

@@ -24,6 +24,15 @@ more tables (each a protocol over the data and a list of methods)::
     protocol = "intra"          # intra | cross | transfer
     methods = ["svm-b", "svm-p", "svm-bp"]
 
+An ablation names ``[[variants]]`` of its training data (realism parts switched off, another
+range cap, another training source, adaptation to the test log); a transfer table with
+``variants = [...]`` runs once per variant, with one row per variant in the report::
+
+    [[variants]]
+    id = "no-people"
+    realism = { without = ["people"] }   # or "none" / "all" / "default"
+    range_cap = "none"                   # metres, "default" (what placelab train stores), "none"
+
 The full schema is in ``docs/evaluation.md``; :func:`Experiment.from_dict` checks every field
 and names the offending one.
 """
@@ -34,15 +43,24 @@ import copy
 import itertools
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from placelab.evaluation.errors import EvaluationError
 
+if TYPE_CHECKING:
+    from placelab.sim import Realism
+
 DATA_SOURCES = ("fr-synthetic", "scansets", "fr-maps", "intel-real", "cold")
 PROTOCOLS = ("intra", "cross", "transfer", "cold-conditions", "cold-paths")
-FIGURES = ("maps", "confusion", "bars", "reliability", "cold-conditions", "cold-paths")
+#: Sources whose scans the simulator makes (``realism`` applies to them).
+SIMULATED_SOURCES = ("fr-synthetic", "fr-maps")
+#: ``realism = "..."``: the domain randomisation a simulated source starts from.
+REALISM_BASES = ("default", "none", "all")
+FIGURES = (
+    "maps", "confusion", "bars", "reliability", "cold-conditions", "cold-paths", "ablation",
+)  # fmt: skip
 
 
 def _check_keys(where: str, d: Mapping[str, Any], allowed: set[str]) -> None:
@@ -70,6 +88,82 @@ def _get(
 
 
 @dataclass(frozen=True)
+class RealismSpec:
+    """The simulator's domain randomisation for a simulated data source.
+
+    In the TOML either a base name, ``realism = "none"``, or a table
+    ``realism = { base = "default", without = ["people", "clutter"] }``.
+
+    Attributes:
+        base: ``default`` (``placelab.sim.Realism()``), ``none`` (the clean simulator) or
+            ``all`` (every part on).
+        without: parts (names of ``placelab.sim.REALISM_PARTS``) switched off from the base.
+    """
+
+    base: str = "default"
+    without: tuple[str, ...] = ()
+
+    @classmethod
+    def from_value(cls, value: Any, where: str) -> RealismSpec:
+        from placelab.sim import REALISM_PARTS
+
+        if isinstance(value, str):
+            value = {"base": value}
+        if not isinstance(value, Mapping):
+            raise EvaluationError(
+                f"{where}: expected one of {list(REALISM_BASES)} or a table "
+                f"{{ base = ..., without = [...] }}, got {value!r}"
+            )
+        _check_keys(where, value, {"base", "without"})
+        base = _get(where, value, "base", str, "default")
+        if base not in REALISM_BASES:
+            raise EvaluationError(f"{where}.base: {base!r}; expected one of {list(REALISM_BASES)}")
+        without = _get(where, value, "without", list, [])
+        bad = [p for p in without if p not in REALISM_PARTS]
+        if bad:
+            raise EvaluationError(
+                f"{where}.without: unknown part(s) {bad}; expected some of {list(REALISM_PARTS)}"
+            )
+        if without and base == "none":
+            raise EvaluationError(f"{where}.without: base 'none' has every part off already")
+        return cls(base=base, without=tuple(str(p) for p in without))
+
+    def build(self) -> Realism:
+        """The :class:`placelab.sim.Realism` to simulate with."""
+        from placelab.sim import Realism
+
+        base = {"default": Realism, "none": Realism.none, "all": Realism.all}[self.base]()
+        return base.without(*self.without)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"base": self.base, "without": list(self.without)}
+
+
+def resolve_range_cap(value: Any, where: str) -> float | None:
+    """A ``range_cap`` of an experiment file in metres: a number > 0, ``"default"`` (what
+    ``placelab train`` stores, :data:`placelab.classifier.DEFAULT_RANGE_CAP`) or ``"none"``
+    (no cap; TOML has no null)."""
+    if value == "default":
+        from placelab.classifier import DEFAULT_RANGE_CAP
+
+        return float(DEFAULT_RANGE_CAP)
+    if value == "none":
+        return None
+    if isinstance(value, int | float) and not isinstance(value, bool) and value > 0:
+        return float(value)
+    raise EvaluationError(f"{where}: expected metres > 0, 'default' or 'none', got {value!r}")
+
+
+def _features_section(d: Mapping[str, Any], where: str = "features") -> dict[str, Any]:
+    """``[features]`` with a ``range_cap`` given as ``"default"``/``"none"`` resolved (a
+    missing key or ``None`` = no cap, as ``FeatureConfig``)."""
+    out = dict(d)
+    if isinstance(out.get("range_cap"), str):
+        out["range_cap"] = resolve_range_cap(out["range_cap"], f"{where}.range_cap")
+    return out
+
+
+@dataclass(frozen=True)
 class DataSpec:
     """Where the scans of an experiment come from.
 
@@ -85,6 +179,8 @@ class DataSpec:
         root: folder of the real data (``fr-maps``/``intel-real``); ``None`` = the default
             ``../shared/datasets-raw`` next to the working directory or the source tree.
         options: further source-specific options (e.g. buildings, poses per map).
+        realism: the simulator's domain randomisation (simulated sources only); ``None`` =
+            the simulator's default.
     """
 
     source: str = "fr-synthetic"
@@ -94,10 +190,12 @@ class DataSpec:
     paths: tuple[str, ...] = ()
     root: str | None = None
     options: dict[str, Any] = field(default_factory=dict)
+    realism: RealismSpec | None = None
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], where: str = "data") -> DataSpec:
-        _check_keys(where, d, {"source", "suite", "scale", "laser", "paths", "root", "options"})
+        keys = {"source", "suite", "scale", "laser", "paths", "root", "options", "realism"}
+        _check_keys(where, d, keys)
         source = _get(where, d, "source", str, "fr-synthetic")
         if source not in DATA_SOURCES:
             raise EvaluationError(
@@ -109,6 +207,14 @@ class DataSpec:
         paths = _get(where, d, "paths", list, [])
         if source == "scansets" and not paths:
             raise EvaluationError(f"{where}.paths: source 'scansets' needs at least one file")
+        realism = None
+        if "realism" in d:
+            if source not in SIMULATED_SOURCES:
+                raise EvaluationError(
+                    f"{where}.realism: source {source!r} is not simulated; realism applies to "
+                    f"{list(SIMULATED_SOURCES)}"
+                )
+            realism = RealismSpec.from_value(d["realism"], f"{where}.realism")
         return cls(
             source=source,
             suite=_get(where, d, "suite", str, "fr-synthetic"),
@@ -117,10 +223,13 @@ class DataSpec:
             paths=tuple(str(p) for p in paths),
             root=_get(where, d, "root", str, None),
             options=dict(_get(where, d, "options", dict, {})),
+            realism=realism,
         )
 
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"source": self.source, "suite": self.suite, "scale": self.scale}
+        if self.realism is not None:
+            d["realism"] = self.realism.to_dict()
         if self.laser is not None:
             d["laser"] = self.laser
         if self.paths:
@@ -212,6 +321,97 @@ def _expand_methods(d: Mapping[str, Any]) -> dict[str, MethodSpec]:
 
 
 @dataclass(frozen=True)
+class VariantSpec:
+    """One row of an ablation: a change of the training data, the features or the fit.
+
+    A transfer table that lists variants runs once per variant (its splits are named
+    ``<variant id>:<train source>-><test building>``).
+
+    Attributes:
+        id: short id (``[A-Za-z0-9_.-]``), used in split ids and file names.
+        label: row name in the report (default: the id).
+        train_data: the variant's training data, resolved: the experiment's ``[train_data]``
+            with the variant's ``realism`` (which replaces the section's own), or the
+            variant's own ``train_data`` table (e.g. scans simulated from a labelled map).
+        features: the feature configuration, resolved: ``[features]`` with the variant's
+            ``range_cap`` (metres, ``"default"`` or ``"none"``).
+        adapt: adapt each fitted classifier to the (unlabelled) test scans before
+            classifying them (``PlaceClassifier.adapt``).
+    """
+
+    id: str
+    label: str
+    train_data: DataSpec
+    features: dict[str, Any]
+    adapt: bool = False
+
+    @property
+    def display(self) -> str:
+        return self.label or self.id
+
+    @classmethod
+    def from_dict(
+        cls,
+        v: Any,
+        where: str,
+        *,
+        train_data: DataSpec | None,
+        features: Mapping[str, Any],
+    ) -> VariantSpec:
+        if not isinstance(v, Mapping):
+            raise EvaluationError(f"{where}: expected a table, got {v!r}")
+        _check_keys(where, v, {"id", "label", "realism", "range_cap", "train_data", "adapt"})
+        vid = _get(where, v, "id", str)
+        if not vid or not all(ch.isalnum() or ch in "_.-" for ch in vid):
+            raise EvaluationError(f"{where}.id: expected letters, digits, '_.-', got {vid!r}")
+        if "train_data" in v:
+            train = DataSpec.from_dict(_get(where, v, "train_data", dict), f"{where}.train_data")
+        elif train_data is not None:
+            train = train_data
+        else:
+            raise EvaluationError(
+                f"{where}: a variant needs training data: a [train_data] section or its own "
+                f"train_data table"
+            )
+        if "realism" in v:
+            if train.source not in SIMULATED_SOURCES:
+                raise EvaluationError(
+                    f"{where}.realism: the training source {train.source!r} is not simulated; "
+                    f"realism applies to {list(SIMULATED_SOURCES)}"
+                )
+            train = replace(train, realism=RealismSpec.from_value(v["realism"], f"{where}.realism"))
+        feats = dict(features)
+        if "range_cap" in v:
+            feats["range_cap"] = resolve_range_cap(v["range_cap"], f"{where}.range_cap")
+        adapt = _get(where, v, "adapt", bool, False)
+        if adapt:
+            from placelab.classifier import PlaceClassifier
+
+            if not callable(getattr(PlaceClassifier, "adapt", None)):
+                raise EvaluationError(
+                    f"{where}.adapt: this placelab's PlaceClassifier has no adapt(); "
+                    f"expected a version with adaptation to the test scans"
+                )
+        return cls(
+            id=vid,
+            label=_get(where, v, "label", str, ""),
+            train_data=train,
+            features=feats,
+            adapt=adapt,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form of the resolved variant (what ran)."""
+        return {
+            "id": self.id,
+            "label": self.display,
+            "train_data": self.train_data.to_dict(),
+            "features": dict(self.features),
+            "adapt": self.adapt,
+        }
+
+
+@dataclass(frozen=True)
 class TableSpec:
     """One table of the report: a protocol over the data and the methods it compares.
 
@@ -227,6 +427,11 @@ class TableSpec:
             highest test F-bar (an oracle choice that favours the baseline).
         figures: which figures to draw (``maps``, ``confusion``, ``bars``, ``reliability``).
         map_method: the method whose predictions the map figure shows (default: last method).
+        variants: ids of ``[[variants]]`` (transfer tables): the table runs once per variant
+            and the report shows one row per variant (an ablation table).
+        domain_score: also compute, per split, the domain score (cross-validated AUC of a
+            classifier telling the training scans from the test scans by their features,
+            :func:`placelab.evaluation.domain_gap`) and show it beside F-bar (transfer tables).
     """
 
     id: str
@@ -244,6 +449,8 @@ class TableSpec:
     #: False: the best_of methods appear only through the "best" column (e.g. Table IV, whose
     #: single SVMs Table III already shows); they are still in results.json and metrics.csv
     show_best_of: bool = True
+    variants: tuple[str, ...] = ()
+    domain_score: bool = False
 
     @classmethod
     def from_dict(
@@ -254,6 +461,7 @@ class TableSpec:
         *,
         default_id: str,
         has_train_data: bool,
+        variants: Mapping[str, VariantSpec] | None = None,
     ) -> TableSpec:
         """A table of an experiment file (its keys are this class's field names)."""
         if not isinstance(t, Mapping):
@@ -264,7 +472,23 @@ class TableSpec:
             raise EvaluationError(
                 f"{where}.protocol: {protocol!r}; expected one of {list(PROTOCOLS)}"
             )
-        if protocol == "transfer" and not has_train_data:
+        known = variants or {}
+        var = [str(x) for x in _get(where, t, "variants", list, [])]
+        for x in var:
+            if x not in known:
+                raise EvaluationError(
+                    f"{where}.variants: unknown variant {x!r}; the experiment defines "
+                    f"{list(known) or 'none ([[variants]])'}"
+                )
+        if len(set(var)) != len(var):
+            raise EvaluationError(f"{where}.variants: duplicate ids {var}")
+        domain = _get(where, t, "domain_score", bool, False)
+        if (var or domain) and protocol != "transfer":
+            what = "variants" if var else "domain_score"
+            raise EvaluationError(
+                f"{where}.{what}: goes with protocol 'transfer', got {protocol!r}"
+            )
+        if protocol == "transfer" and not has_train_data and not var:
             raise EvaluationError(f"{where}.protocol: 'transfer' needs a [train_data] section")
         keys = [
             k for m in _get(where, t, "methods", list) for k in _resolve_method(where, methods, m)
@@ -295,6 +519,8 @@ class TableSpec:
             note=_get(where, t, "note", str, cls.note),
             figure_methods=tuple(_figure_methods(where, t, keys)),
             show_best_of=_get(where, t, "show_best_of", bool, cls.show_best_of),
+            variants=tuple(var),
+            domain_score=domain,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -324,6 +550,8 @@ class Experiment:
     tables: tuple[TableSpec, ...]
     train_run: int = 0
     test_run: int = 1
+    #: ``[[variants]]`` by id (ablation rows of the tables that list them)
+    variants: dict[str, VariantSpec] = field(default_factory=dict)
     raw: dict[str, Any] = field(default_factory=dict, compare=False)
     source_path: str | None = field(default=None, compare=False)
 
@@ -342,6 +570,7 @@ class Experiment:
             "tables",
             "train_run",
             "test_run",
+            "variants",
         }
         _check_keys("experiment", d, top)
         name = _get("experiment", d, "name", str)
@@ -352,7 +581,15 @@ class Experiment:
         data = DataSpec.from_dict(_get("experiment", d, "data", dict, {}), "data")
         td = d.get("train_data")
         train_data = None if td is None else DataSpec.from_dict(td, "train_data")
-        features = dict(_get("experiment", d, "features", dict, {}))
+        features = _features_section(_get("experiment", d, "features", dict, {}))
+        variants: dict[str, VariantSpec] = {}
+        for i, v in enumerate(_get("experiment", d, "variants", list, [])):
+            spec = VariantSpec.from_dict(
+                v, f"variants[{i}]", train_data=train_data, features=features
+            )
+            if spec.id in variants:
+                raise EvaluationError(f"variants[{i}].id: duplicate id {spec.id!r}")
+            variants[spec.id] = spec
         methods = _expand_methods(_get("experiment", d, "methods", dict))
         if not methods:
             raise EvaluationError("experiment.methods: no methods defined")
@@ -362,7 +599,7 @@ class Experiment:
         tables = [
             TableSpec.from_dict(
                 t, f"tables[{i}]", methods, default_id=str(i + 1),
-                has_train_data=train_data is not None,
+                has_train_data=train_data is not None, variants=variants,
             )
             for i, t in enumerate(raw_tables)
         ]  # fmt: skip
@@ -382,6 +619,7 @@ class Experiment:
             tables=tuple(tables),
             train_run=_get("experiment", d, "train_run", int, 0),
             test_run=_get("experiment", d, "test_run", int, 1),
+            variants=variants,
             raw=copy.deepcopy(dict(d)),
             source_path=source_path,
         )
@@ -404,10 +642,16 @@ class Experiment:
             raw["seed"] = int(seed)
         if repetitions is not None:
             raw["repetitions"] = int(repetitions)
-        for section in ("data", "train_data"):
-            if section not in raw and section == "train_data":
-                continue
-            sec = raw.setdefault(section, {})
+        sections = [raw.setdefault("data", {})]
+        if "train_data" in raw:
+            sections.append(raw["train_data"])
+        # a variant's own training data (e.g. a labelled map) scales with the rest
+        sections += [
+            v["train_data"]
+            for v in raw.get("variants", [])
+            if isinstance(v, dict) and isinstance(v.get("train_data"), dict)
+        ]
+        for sec in sections:
             if scale is not None and sec.get("source", "fr-synthetic") in (
                 "fr-synthetic",
                 "fr-maps",
@@ -435,6 +679,7 @@ class Experiment:
             "features": dict(self.features),
             "methods": {k: m.to_dict() for k, m in self.methods.items()},
             "tables": [t.to_dict() for t in self.tables],
+            "variants": [v.to_dict() for v in self.variants.values()],
             "source_path": self.source_path,
         }
 

@@ -34,6 +34,12 @@ import numpy as np
 from placelab import __version__
 from placelab.classifier import ScanPredictions
 from placelab.evaluation import cold_protocol
+from placelab.evaluation.ablation import (
+    ablation_figure,
+    ablation_markdown,
+    ablation_rows,
+    domain_rows,
+)
 from placelab.evaluation.cold_figures import cold_figures, cold_markdown
 from placelab.evaluation.metrics import CLASS_METRICS, AggregateMetrics, Stat
 from placelab.evaluation.plots import (
@@ -352,6 +358,7 @@ def _figures(
         )
         out.append(("Reliability diagram", str(rel / path.name)))
     out += cold_figures(res, t, fig_dir, rel)
+    out += ablation_figure(res, t, fig_dir, rel)
     return out
 
 
@@ -516,6 +523,8 @@ def _table_entry(res: ExperimentResult, t: TableResult) -> dict[str, Any]:
             if t.spec.protocol in cold_protocol.COLD_PROTOCOLS
             else {}
         ),
+        **({"domain": {s: v.to_dict() for s, v in domain_rows(t)}} if t.domain else {}),
+        **({"ablation": [r.to_dict() for r in ablation_rows(res, t)]} if t.spec.variants else {}),
     }
 
 
@@ -578,6 +587,10 @@ def write_metrics_csv(res_list: Sequence[ExperimentResult], out: Path) -> Path:
                 for (s, m), c in t.cells.items():
                     label = res.labels.get(m, m)
                     w.writerows(_csv_rows(res.experiment.name, t.spec.id, s, m, label, c))
+                # the domain score belongs to a split, not to a method
+                for s, st in domain_rows(t):
+                    w.writerow([res.experiment.name, t.spec.id, s, "", "", "domain_auc", "",
+                                st.mean, st.std, st.n])  # fmt: skip
     return path
 
 
@@ -620,8 +633,14 @@ def _experiment_markdown(res: ExperimentResult, out: Path, *, figures: bool) -> 
             md += [paper_names(t.spec.note.strip()), ""]
         if len(t.splits) == 1:
             md += [f"Split: train -> test = `{t.splits[0]}`.", ""]
-        md += [table_markdown(t, res.labels, exp.repetitions, unseen), ""]
-        weights = _weights_markdown(res, t)
+        if t.spec.variants:  # an ablation: a row per variant
+            md += [ablation_markdown(res, t), ""]
+        else:
+            md += [table_markdown(t, res.labels, exp.repetitions, unseen), ""]
+            if t.domain:
+                scores = ", ".join(f"`{s}` {v.mean:.3f}" for s, v in domain_rows(t))
+                md += [f"Domain score (AUC, 0.5 = no gap): {scores}.", ""]
+        weights = "" if t.spec.variants else _weights_markdown(res, t)  # results.json has them
         if weights:
             md += [weights, ""]
         if t.spec.protocol in cold_protocol.COLD_PROTOCOLS:

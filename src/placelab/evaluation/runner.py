@@ -9,6 +9,7 @@ reuses Table III's SVMs).
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
@@ -86,6 +87,12 @@ class Split:
     test: ScanSet
     X_train: np.ndarray
     X_test: np.ndarray
+    #: the feature configuration of ``X_train``/``X_test`` (None: the experiment's)
+    features: Mapping[str, Any] | None = None
+    #: the ablation variant the split belongs to (``""``: none)
+    variant: str = ""
+    #: adapt the fitted classifier to the test scans before classifying them
+    adapt: bool = False
 
 
 @dataclass
@@ -127,6 +134,10 @@ class TableResult:
     methods: list[str]
     cells: dict[tuple[str, str], AggregateMetrics]
     best: dict[str, str] = field(default_factory=dict)  # split -> chosen method (best_of)
+    #: split -> domain score (AUC, 0.5 = no gap) over repetitions (``domain_score`` tables)
+    domain: dict[str, Stat] = field(default_factory=dict)
+    #: split -> the variant it belongs to (tables with ``variants``)
+    variant_of: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -181,14 +192,67 @@ class _FeatureCache:
         return hit[1]
 
 
-def _make_splits(
-    exp: Experiment,
-    table: TableSpec,
-    data: dict[str, ScanSet],
-    train_data: dict[str, ScanSet] | None,
-    feats: _FeatureCache,
+class _RepData:
+    """One repetition's data: the evaluation data, each distinct training data (a variant's
+    or the experiment's) loaded once, and a feature cache per feature configuration."""
+
+    def __init__(
+        self,
+        comp: Components,
+        exp: Experiment,
+        get: Callable[[DataSpec, str], dict[str, ScanSet]],
+    ) -> None:
+        self.comp = comp
+        self.exp = exp
+        self._get = get
+        self._train: dict[str, dict[str, ScanSet]] = {}
+        self._feats: dict[str, _FeatureCache] = {}
+        self.data = get(exp.data, "data")
+        self.train_data = None if exp.train_data is None else self.train_for(exp.train_data)
+
+    def train_for(self, spec: DataSpec) -> dict[str, ScanSet]:
+        key = json.dumps(spec.to_dict(), sort_keys=True, default=str)
+        if key not in self._train:
+            self._train[key] = self._get(spec, f"train:{key}")
+        return self._train[key]
+
+    def feats(self, config: Mapping[str, Any] | None = None) -> _FeatureCache:
+        cfg = self.exp.features if config is None else config
+        key = json.dumps(dict(cfg), sort_keys=True, default=str)
+        if key not in self._feats:
+            self._feats[key] = _FeatureCache(self.comp, cfg)
+        return self._feats[key]
+
+
+def _transfer_splits(
+    tag: str, train_data: dict[str, ScanSet], data: dict[str, ScanSet], feats: _FeatureCache
 ) -> list[Split]:
+    """Train on every building of ``train_data``, test on each building of ``data``."""
+    src = list(train_data)
+    train_sets = [train_data[b] for b in src]
+    train = train_sets[0] if len(train_sets) == 1 else ScanSet.concat(train_sets)
+    x_train = np.concatenate([feats(s) for s in train_sets])
+    name = "+".join(src)
+    return [Split(f"{tag}->{b}", name, b, train, s, x_train, feats(s)) for b, s in data.items()]
+
+
+def _variant_splits(exp: Experiment, table: TableSpec, rd: _RepData) -> list[Split]:
+    """The transfer splits of every variant of ``table`` (``<variant>:<source>-><test>``)."""
     out: list[Split] = []
+    for vid in table.variants:
+        v = exp.variants[vid]
+        feats = rd.feats(v.features)
+        tag = f"{v.id}:{v.train_data.source}"
+        for split in _transfer_splits(tag, rd.train_for(v.train_data), rd.data, feats):
+            out.append(replace(split, features=v.features, variant=v.id, adapt=v.adapt))
+    return out
+
+
+def _make_splits(exp: Experiment, table: TableSpec, rd: _RepData) -> list[Split]:
+    out: list[Split] = []
+    if table.variants:
+        return _variant_splits(exp, table, rd)
+    data, train_data, feats = rd.data, rd.train_data, rd.feats()
 
     def run_idx(s: ScanSet, sub: ScanSet) -> np.ndarray:
         return np.isin(s.runs, np.unique(sub.runs))
@@ -227,17 +291,9 @@ def _make_splits(
                 )
             )
         return out
-    assert train_data is not None
-    src = list(train_data)
-    train_sets = [train_data[b] for b in src]
-    train = train_sets[0] if len(train_sets) == 1 else ScanSet.concat(train_sets)
-    x_train = np.concatenate([feats(s) for s in train_sets])
-    name = "+".join(src)
+    assert train_data is not None and exp.train_data is not None
     # short column names: the training source ("fr-synthetic") rather than every building
-    tag = exp.train_data.source if exp.train_data is not None else name
-    for b, s in data.items():
-        out.append(Split(f"{tag}->{b}", name, b, train, s, x_train, feats(s)))
-    return out
+    return _transfer_splits(exp.train_data.source, train_data, data, feats)
 
 
 def _align(train: ScanSet, test: ScanSet) -> tuple[list[str], np.ndarray]:
@@ -252,17 +308,19 @@ def _count_units(exp: Experiment, data: Mapping[str, ScanSet]) -> int:
     (split, method) prediction."""
     nb = len(data)
     units = 0
-    fits: set[tuple[str, int, str]] = set()
+    fits: set[tuple[str, str, int, str]] = set()
     for t in exp.tables:
         n_split = (
             len(cold_protocol.cold_split_parts(t.protocol, data))
             if t.protocol in cold_protocol.COLD_PROTOCOLS
             else {"intra": nb, "cross": nb * (nb - 1), "transfer": nb}[t.protocol]
-        )
+        ) * max(len(t.variants), 1)
         keys = set(t.methods) | set(t.best_of)
-        units += n_split * len(keys)
-        # a split id is shared between tables of one protocol (Table IV reuses III's fits)
-        fits |= {(t.protocol, i, exp.methods[k].shares_fit_with or k) for i in range(n_split)
+        units += n_split * (len(keys) + int(t.domain_score))
+        # a split id is shared between tables of one protocol (Table IV reuses III's fits);
+        # a variant's splits are its own
+        fits |= {(t.protocol, v, i, exp.methods[k].shares_fit_with or k)
+                 for v in (t.variants or ("",)) for i in range(nb if t.variants else n_split)
                  for k in keys}  # fmt: skip
     return exp.repetitions * (1 + units + len(fits))
 
@@ -335,6 +393,8 @@ def run_experiment(
     data_summary: dict[str, Any] = {}
     test_meta: dict[str, SplitInfo] = {}
     cached: dict[str, dict[str, ScanSet]] = {}
+    domain: dict[tuple[str, int], float] = {}
+    variant_of: dict[str, str] = {}
     started = False
     for rep in range(exp.repetitions):
         seed = exp.seed + rep
@@ -346,8 +406,8 @@ def run_experiment(
             cached[tag] = d
             return d
 
-        data = get(exp.data, "data")
-        train_data = get(exp.train_data, "train") if exp.train_data is not None else None
+        rd = _RepData(comp, exp, get)
+        data, train_data = rd.data, rd.train_data
         if not started:
             prog.start(_count_units(exp, data))
             started = True
@@ -357,15 +417,26 @@ def run_experiment(
                 if train_data is None
                 else {b: layout_summary(s) for b, s in train_data.items()},
             }
-        feats = _FeatureCache(comp, exp.features)
         prog.step(f"rep {rep + 1}: data and features")
         # plan every (split, method) of this repetition first, so that the fits, the slow
         # part, can run in parallel (locally or on a Dask cluster); predictions follow in order
         plan: list[tuple[Split, str]] = []
         for table in exp.tables:
-            splits = _make_splits(exp, table, data, train_data, feats)
+            splits = _make_splits(exp, table, rd)
             if rep == 0:
                 splits_of[table.id] = [s.id for s in splits]
+                variant_of.update({s.id: s.variant for s in splits if s.variant})
+                for v in table.variants:
+                    if v not in data_summary.setdefault("variants", {}):
+                        spec = exp.variants[v].train_data
+                        data_summary["variants"][v] = {
+                            b: layout_summary(s) for b, s in rd.train_for(spec).items()
+                        }
+            if table.domain_score:
+                for split in splits:
+                    if (split.id, rep) not in domain:
+                        domain[(split.id, rep)] = _domain_score(split, seed)
+                    prog.step(f"{split.id}: domain score")
             for split in splits:
                 if split.id not in test_meta:
                     test_meta[split.id] = SplitInfo(
@@ -389,6 +460,12 @@ def run_experiment(
             predictions.update(_predict(fit, m, split, rep, names, y_te))
             prog.step(f"{split.id}: {m.display}")
     tables = [_aggregate(t, splits_of[t.id], predictions, exp) for t in exp.tables]
+    for t in tables:
+        t.variant_of = {k: v for k, v in variant_of.items() if k in t.splits}
+        if t.spec.domain_score:
+            t.domain = {
+                s: _mean([domain[(s, r)] for r in range(exp.repetitions)]) for s in t.splits
+            }
     labels = {k: m.display for k, m in exp.methods.items()}
     for p in predictions.values():
         if p.method not in labels:  # DBMM components
@@ -402,6 +479,21 @@ def run_experiment(
         seconds=time.perf_counter() - t0,
         test_meta=test_meta,
     )
+
+
+def _domain_score(split: Split, seed: int) -> float:
+    """The domain score of a split: cross-validated AUC of a classifier telling its training
+    scans from its test scans by their features (0.5 = no gap; no label is used)."""
+    from placelab.evaluation.gap import domain_gap
+    from placelab.features import FEATURE_NAMES
+
+    n = split.X_train.shape[1]
+    # an injected feature extractor's columns have no names of their own
+    names = list(FEATURE_NAMES) if n == len(FEATURE_NAMES) else [f"feature {j}" for j in range(n)]
+    try:
+        return domain_gap(split.X_train, split.X_test, feature_names=names, random_state=seed).auc
+    except EvaluationError as exc:
+        raise EvaluationError(f"split {split.id}: domain score: {exc}") from exc
 
 
 @dataclass
@@ -422,11 +514,13 @@ def _fit_all(
     jobs: dict[tuple[str, str], Split] = {}
     for split, key in plan:
         jobs.setdefault((split.id, exp.methods[key].shares_fit_with or key), split)
-    fc = _feature_config(exp)
     tasks = (
-        delayed(_fit_one)(comp.make_model, exp.methods[owner], fc, split, seed)
+        delayed(_fit_one)(
+            comp.make_model, exp.methods[owner], _feature_config(split.features or exp.features),
+            split, seed,
+        )
         for (_, owner), split in jobs.items()
-    )
+    )  # fmt: skip
     fitted: dict[tuple[str, str], _Fit] = {}
     results = Parallel(n_jobs=n_jobs, return_as="generator")(tasks)
     for job, fit in zip(jobs, results, strict=True):
@@ -455,11 +549,11 @@ def _fit_one(
     return _Fit(clf, time.perf_counter() - t)
 
 
-def _feature_config(exp: Experiment) -> FeatureConfig | None:
+def _feature_config(features: Mapping[str, Any]) -> FeatureConfig | None:
     from placelab.features import FeatureConfig
 
     try:
-        return FeatureConfig.from_dict(dict(exp.features)) if exp.features else None
+        return FeatureConfig.from_dict(dict(features)) if features else None
     except ValueError:  # a fake extractor's own options: not the real features' config
         return None
 
