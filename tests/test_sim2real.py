@@ -273,3 +273,24 @@ def test_the_shipped_experiment_tiny_on_the_real_intel_log(
     auc = {r.variant: r.domain_auc.mean for r in ablation_rows(res, s1) if r.domain_auc}
     assert auc["clean"] > auc["default"]
     assert "own map (default realism)" in report.read_text()
+
+
+def test_the_own_map_rows_cast_what_simulate_map_writes(
+    datasets_raw: Path, tmp_path: Path
+) -> None:
+    """``fr-maps`` with ``buildings = ["intel"]`` is the README's own-map command."""
+    from placelab.cli.app import main
+    from placelab.evaluation.data import load_fr_maps
+    from placelab.io import read_scanset
+
+    maps = datasets_raw / "ipa-freiburg-labeled-maps/training_maps/voronoi_random_field_training"
+    assert main(["simulate", "--map", str(maps / "original_maps/lab_intel_original.png"),
+                 "--labels", str(maps / "training_maps/training_intel.png"),
+                 "--values", "77=room,115=corridor,179=doorway", "--resolution", "0.0438",
+                 "--sensor", "intel", "--scale", "0.05", "-o", str(tmp_path)]) == 0  # fmt: skip
+    cli = read_scanset(tmp_path / "lab_intel_original.npz")
+    spec = DataSpec(source="fr-maps", laser="intel", scale=0.05, root=str(datasets_raw),
+                    options={"buildings": ["intel"]})  # fmt: skip
+    lib = load_fr_maps(spec, 0)["intel"]
+    np.testing.assert_array_equal(lib.ranges, cli.ranges)
+    np.testing.assert_array_equal(lib.label_names, cli.label_names)
