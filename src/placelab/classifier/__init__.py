@@ -17,6 +17,7 @@ from placelab.classifier.core import (
     DEFAULT_RANGE_CAP,
     OnlineClassifier,
     PlaceClassifier,
+    known_steps,
     labelled_segments,
     out_of_fold,
     proba_for,
@@ -32,6 +33,7 @@ from placelab.classifier.frames import (
 from placelab.classifier.predictions import PREDICTION_COLUMNS, ScanPredictions
 from placelab.classifier.records import (
     CLASSIFIER_FORMAT,
+    AdaptReport,
     ClassScore,
     FitReport,
     ModelInfo,
@@ -45,6 +47,7 @@ __all__ = [
     "DEFAULT_RANGE_CAP",
     "FRAME_MODEL_KIND",
     "PREDICTION_COLUMNS",
+    "AdaptReport",
     "ClassScore",
     "ClassifierError",
     "ClassifierWarning",
@@ -56,6 +59,7 @@ __all__ = [
     "PlaceClassifier",
     "ScanPredictions",
     "Validation",
+    "known_steps",
     "labelled_segments",
     "out_of_fold",
     "proba_for",
