@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from placelab.classifier import DEFAULT_RANGE_CAP
+from placelab.classifier import DEFAULT_RANGE_CAP, PlaceClassifier
 from placelab.evaluation import (
     DataSpec,
     EvaluationError,
@@ -43,13 +43,14 @@ def _base(**extra: Any) -> dict[str, Any]:
             {"id": "no-people", "realism": {"without": ["people"]}},
             {"id": "no-cap", "range_cap": "none"},
             {"id": "clean", "realism": "none", "label": "clean simulator"},
+            {"id": "adapt", "adapt": True},
         ],
         "tables": [
             {
                 "id": "A",
                 "protocol": "transfer",
                 "methods": ["m"],
-                "variants": ["default", "no-people", "no-cap", "clean"],
+                "variants": ["default", "no-people", "no-cap", "clean", "adapt"],
                 "domain_score": True,
                 "figures": ["ablation"],
             }
@@ -62,8 +63,10 @@ def _base(**extra: Any) -> dict[str, Any]:
 # ----------------------------------------------------------------------------- schema
 def test_variants_resolve_their_training_data_and_features() -> None:
     exp = Experiment.from_dict(_base())
-    assert list(exp.variants) == ["default", "no-people", "no-cap", "clean"]
-    default, nop, nocap, clean = exp.variants.values()
+    assert list(exp.variants) == ["default", "no-people", "no-cap", "clean", "adapt"]
+    default, nop, nocap, clean, adapt = exp.variants.values()
+    assert adapt.adapt and not default.adapt
+    assert adapt.train_data == default.train_data and adapt.features == default.features
     assert exp.features["range_cap"] == DEFAULT_RANGE_CAP
     assert default.train_data == exp.train_data and default.train_data.realism is None
     assert default.features == {"range_cap": DEFAULT_RANGE_CAP}
@@ -74,7 +77,7 @@ def test_variants_resolve_their_training_data_and_features() -> None:
     assert clean.train_data.realism is not None
     assert clean.train_data.realism.build() == Realism.none()
     assert clean.display == "clean simulator" and nop.display == "no-people"
-    assert exp.tables[0].variants == ("default", "no-people", "no-cap", "clean")
+    assert exp.tables[0].variants == ("default", "no-people", "no-cap", "clean", "adapt")
     # what ran goes into results.json, and a table's JSON form parses again
     js = exp.to_dict()
     assert js["variants"][1]["train_data"]["realism"] == {"base": "default", "without": ["people"]}
@@ -120,6 +123,7 @@ def test_scale_and_data_overrides_reach_a_variants_own_training_data() -> None:
         (lambda d: d["data"].update(realism="none"), "data.realism: source 'intel-real'"),
         (lambda d: d["features"].update(range_cap="big"), "features.range_cap"),
         (lambda d: d.pop("train_data"), "a variant needs training data"),
+        (lambda d: d["variants"][4].update(adapt="yes"), "variants[4].adapt: expected bool"),
     ],
 )
 def test_bad_variants_are_errors_naming_the_field(change: Any, needle: str) -> None:
@@ -152,9 +156,12 @@ def test_the_shipped_experiment_is_the_ablation_of_the_default_path() -> None:
     rows = [exp.variants[v] for v in s1.variants]
     assert any(v.features["range_cap"] is None and v.train_data == exp.train_data for v in rows)
     assert any(v.train_data.realism == RealismSpec("none") for v in rows)
+    (adapt,) = [v for v in rows if v.adapt]
+    assert adapt.train_data == first.train_data and adapt.features == first.features
     own = exp.variants[s2.variants[0]]
     assert own.train_data.source == "fr-maps" and own.train_data.options["buildings"] == ["intel"]
     assert own.train_data.laser == "intel" and own.train_data.realism is None
+    assert [exp.variants[v].adapt for v in s2.variants] == [False, False, False, True]
 
 
 # ----------------------------------------------------------------------------- runner
@@ -179,10 +186,26 @@ class _Recorder:
         return x
 
 
-def test_a_tiny_ablation_end_to_end(tmp_path: Path) -> None:
+def test_a_tiny_ablation_end_to_end(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     rec = _Recorder()
     comp = fake_components()
     comp.load_data, comp.extract_features = rec.load, rec.features
+    fits: list[int] = []
+    make = comp.make_model
+
+    def counting(name: str, params: Mapping[str, Any], seed: int) -> Any:
+        fits.append(seed)
+        return make(name, params, seed)
+
+    comp.make_model = counting
+    adapted: list[int] = []
+    real_adapt = PlaceClassifier.adapt
+
+    def spy(self: PlaceClassifier, scans: ScanSet, **kw: Any) -> PlaceClassifier:
+        adapted.append(len(scans))
+        return real_adapt(self, scans, **kw)
+
+    monkeypatch.setattr(PlaceClassifier, "adapt", spy)
     exp = Experiment.from_dict(_base(repetitions=2))
     res = run_experiment(exp, components=comp)
     # each distinct training data is loaded once per repetition, the test log once
@@ -190,6 +213,10 @@ def test_a_tiny_ablation_end_to_end(tmp_path: Path) -> None:
     assert len(train_loads) == 2 * 3  # default (shared by no-cap), no-people, clean
     assert len([s for s in rec.loads if s.source == "intel-real"]) == 1
     assert {c["range_cap"] for c in rec.configs} == {DEFAULT_RANGE_CAP, None}
+    # one fit per distinct (training data, features) and repetition: "adapt" shares
+    # the default's; the adaptation ran once per repetition, on the 40 test scans
+    assert len(fits) == 2 * 4
+    assert adapted == [40, 40]
     (t,) = res.tables
     assert t.splits == [f"{v}:fr-synthetic->intel" for v in t.spec.variants]
     assert t.variant_of == {s: s.split(":")[0] for s in t.splits}
@@ -252,7 +279,7 @@ def test_the_shipped_experiment_tiny_on_the_real_intel_log(
     raw = copy.deepcopy(load_experiment("sim2real").raw)
     raw["train_data"]["options"] = {"buildings": ["synth-fr52"]}
     raw["methods"] = {"dbmm": raw["methods"]["dbmm"]}
-    keep = ["default", "no-clutter", "no-range-cap", "clean"]
+    keep = ["default", "no-clutter", "no-range-cap", "clean", "adapt"]
     raw["tables"] = [
         {**raw["tables"][0], "methods": ["dbmm"], "variants": keep},
         {**raw["tables"][1], "methods": ["dbmm"], "variants": ["own-map"]},

@@ -336,7 +336,9 @@ class VariantSpec:
         features: the feature configuration, resolved: ``[features]`` with the variant's
             ``range_cap`` (metres, ``"default"`` or ``"none"``).
         adapt: adapt each fitted classifier to the (unlabelled) test scans before
-            classifying them (``PlaceClassifier.adapt``).
+            classifying them (:meth:`placelab.PlaceClassifier.adapt` with its defaults, as
+            ``placelab classify --adapt``); a variant that differs from another only by
+            ``adapt`` shares its fit.
     """
 
     id: str
@@ -384,14 +386,6 @@ class VariantSpec:
         if "range_cap" in v:
             feats["range_cap"] = resolve_range_cap(v["range_cap"], f"{where}.range_cap")
         adapt = _get(where, v, "adapt", bool, False)
-        if adapt:
-            from placelab.classifier import PlaceClassifier
-
-            if not callable(getattr(PlaceClassifier, "adapt", None)):
-                raise EvaluationError(
-                    f"{where}.adapt: this placelab's PlaceClassifier has no adapt(); "
-                    f"expected a version with adaptation to the test scans"
-                )
         return cls(
             id=vid,
             label=_get(where, v, "label", str, ""),

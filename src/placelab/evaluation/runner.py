@@ -22,7 +22,13 @@ from placelab.classifier import ClassifierError, PlaceClassifier, known_steps, p
 from placelab.evaluation import cold_protocol
 from placelab.evaluation.data import is_fixed, layout_summary, load_data
 from placelab.evaluation.errors import EvaluationError
-from placelab.evaluation.experiment import DataSpec, Experiment, MethodSpec, TableSpec
+from placelab.evaluation.experiment import (
+    DataSpec,
+    Experiment,
+    MethodSpec,
+    TableSpec,
+    VariantSpec,
+)
 from placelab.evaluation.metrics import (
     AggregateMetrics,
     Metrics,
@@ -93,6 +99,13 @@ class Split:
     variant: str = ""
     #: adapt the fitted classifier to the test scans before classifying them
     adapt: bool = False
+    #: splits with the same ``fit_id`` share their fits (``""``: the split's own ``id``):
+    #: variants that differ only by adaptation train the same classifier
+    fit_id: str = ""
+
+    @property
+    def fit_key(self) -> str:
+        return self.fit_id or self.id
 
 
 @dataclass
@@ -236,6 +249,11 @@ def _transfer_splits(
     return [Split(f"{tag}->{b}", name, b, train, s, x_train, feats(s)) for b, s in data.items()]
 
 
+def _variant_fit_id(v: VariantSpec, test: str) -> str:
+    """What a variant's fit depends on: its training data and features (not ``adapt``)."""
+    return json.dumps([v.train_data.to_dict(), v.features, test], sort_keys=True, default=str)
+
+
 def _variant_splits(exp: Experiment, table: TableSpec, rd: _RepData) -> list[Split]:
     """The transfer splits of every variant of ``table`` (``<variant>:<source>-><test>``)."""
     out: list[Split] = []
@@ -244,7 +262,15 @@ def _variant_splits(exp: Experiment, table: TableSpec, rd: _RepData) -> list[Spl
         feats = rd.feats(v.features)
         tag = f"{v.id}:{v.train_data.source}"
         for split in _transfer_splits(tag, rd.train_for(v.train_data), rd.data, feats):
-            out.append(replace(split, features=v.features, variant=v.id, adapt=v.adapt))
+            out.append(
+                replace(
+                    split,
+                    features=v.features,
+                    variant=v.id,
+                    adapt=v.adapt,
+                    fit_id=_variant_fit_id(v, split.test_building),
+                )
+            )
     return out
 
 
@@ -308,7 +334,7 @@ def _count_units(exp: Experiment, data: Mapping[str, ScanSet]) -> int:
     (split, method) prediction."""
     nb = len(data)
     units = 0
-    fits: set[tuple[str, str, int, str]] = set()
+    fits: set[tuple[str, str, str]] = set()
     for t in exp.tables:
         n_split = (
             len(cold_protocol.cold_split_parts(t.protocol, data))
@@ -318,9 +344,13 @@ def _count_units(exp: Experiment, data: Mapping[str, ScanSet]) -> int:
         keys = set(t.methods) | set(t.best_of)
         units += n_split * (len(keys) + int(t.domain_score))
         # a split id is shared between tables of one protocol (Table IV reuses III's fits);
-        # a variant's splits are its own
-        fits |= {(t.protocol, v, i, exp.methods[k].shares_fit_with or k)
-                 for v in (t.variants or ("",)) for i in range(nb if t.variants else n_split)
+        # variants share a fit where only their adaptation differs
+        parts = (
+            [_variant_fit_id(exp.variants[v], b) for v in t.variants for b in data]
+            if t.variants
+            else [str(i) for i in range(n_split)]
+        )
+        fits |= {(t.protocol, i, exp.methods[k].shares_fit_with or k) for i in parts
                  for k in keys}  # fmt: skip
     return exp.repetitions * (1 + units + len(fits))
 
@@ -456,7 +486,7 @@ def run_experiment(
             done.add((split.id, key))
             m = exp.methods[key]
             names, y_te = _align(split.train, split.test)
-            fit = fitted[(split.id, m.shares_fit_with or m.key)]
+            fit = fitted[(split.fit_key, m.shares_fit_with or m.key)]
             predictions.update(_predict(fit, m, split, rep, names, y_te))
             prog.step(f"{split.id}: {m.display}")
     tables = [_aggregate(t, splits_of[t.id], predictions, exp) for t in exp.tables]
@@ -513,7 +543,7 @@ def _fit_all(
     """Fit each classifier the plan needs once per (split, owner of the fit)."""
     jobs: dict[tuple[str, str], Split] = {}
     for split, key in plan:
-        jobs.setdefault((split.id, exp.methods[key].shares_fit_with or key), split)
+        jobs.setdefault((split.fit_key, exp.methods[key].shares_fit_with or key), split)
     tasks = (
         delayed(_fit_one)(
             comp.make_model, exp.methods[owner], _feature_config(split.features or exp.features),
@@ -522,10 +552,11 @@ def _fit_all(
         for (_, owner), split in jobs.items()
     )  # fmt: skip
     fitted: dict[tuple[str, str], _Fit] = {}
+    split_of = dict(jobs)
     results = Parallel(n_jobs=n_jobs, return_as="generator")(tasks)
     for job, fit in zip(jobs, results, strict=True):
         fitted[job] = fit
-        prog.step(f"{job[0]}: fitted {exp.methods[job[1]].display}")
+        prog.step(f"{split_of[job].id}: fitted {exp.methods[job[1]].display}")
     return fitted
 
 
@@ -537,10 +568,18 @@ def _fit_one(
     seed: int,
 ) -> _Fit:
     """The classifier of method ``spec`` fitted on the split's training scans."""
-    est = make_model(spec.model, spec.params, seed)
-    if spec.predict_params:
-        est.set_params(**spec.predict_params)
-    clf = PlaceClassifier(est, feature_config=feature_config)
+    if make_model is _default_make_model:
+        # the preset by its name, as `placelab train` makes it, so that adapt() refits that
+        # preset as it does for a model file (a learned DBMM then decides by arg-max)
+        params = {**spec.params, **spec.predict_params}
+        clf = PlaceClassifier(
+            spec.model, params=params, random_state=seed, feature_config=feature_config
+        )
+    else:
+        est = make_model(spec.model, spec.params, seed)
+        if spec.predict_params:
+            est.set_params(**spec.predict_params)
+        clf = PlaceClassifier(est, feature_config=feature_config)
     t = time.perf_counter()
     try:
         clf.fit(split.train, features=split.X_train)
@@ -574,6 +613,16 @@ def _predict(
         clf.estimator_.set_params(**m.predict_params)
     runs = np.asarray(split.test.runs)
     t = time.perf_counter()
+    if split.adapt:
+        # self-training on the test scans' own smoothed confident predictions, as
+        # `classify --adapt` does; the test labels are never read (the fit is shared with the
+        # variant without adaptation and stays unchanged)
+        try:
+            clf = clf.adapt(split.test, features=split.X_test)
+        except ClassifierError as exc:
+            raise EvaluationError(f"split {split.id}: {exc}") from exc
+        if m.predict_params:
+            clf.estimator_.set_params(**m.predict_params)
     proba = clf.proba_from_features(
         split.X_test, runs=runs, classes=names, steps=known_steps(split.test)
     )
