@@ -271,6 +271,7 @@ def test_a_domain_score_beside_an_ordinary_transfer_table(tmp_path: Path) -> Non
 
 # ----------------------------------------------------------------------------- real data
 @pytest.mark.slow
+@pytest.mark.shared
 def test_the_shipped_experiment_tiny_on_the_real_intel_log(
     datasets_raw: Path, tmp_path: Path
 ) -> None:
@@ -302,6 +303,7 @@ def test_the_shipped_experiment_tiny_on_the_real_intel_log(
     assert "own map (default realism)" in report.read_text()
 
 
+@pytest.mark.shared
 def test_the_own_map_rows_cast_what_simulate_map_writes(
     datasets_raw: Path, tmp_path: Path
 ) -> None:

@@ -464,8 +464,10 @@ def run_experiment(
                         }
             if table.domain_score:
                 for split in splits:
-                    if (split.id, rep) not in domain:
-                        domain[(split.id, rep)] = _domain_score(split, seed)
+                    # splits of one fit have the same scans (variants differing by adapt)
+                    if (split.fit_key, rep) not in domain:
+                        domain[(split.fit_key, rep)] = _domain_score(split, seed)
+                    domain[(split.id, rep)] = domain[(split.fit_key, rep)]
                     prog.step(f"{split.id}: domain score")
             for split in splits:
                 if split.id not in test_meta:
