@@ -76,7 +76,8 @@ def test_classify_writes_one_row_per_scan(model_path: Path, sim_dir: Path, tmp_p
         *[f"p_{c}" for c in names],
     ]  # fmt: skip
     assert [r["true_label"] for r in rows] == test.label_names.tolist()
-    assert [int(r["scan_index"]) for r in rows] == list(range(len(test)))
+    # scan_index is the record index in the input as written (what label CSVs index)
+    assert [int(r["scan_index"]) for r in rows] == test.record_index.tolist()
     assert np.allclose([float(r["timestamp"]) for r in rows], test.timestamps, atol=1e-6)
     proba = np.array([[float(r[f"p_{c}"]) for c in names] for r in rows])
     assert np.allclose(proba.sum(axis=1), 1.0, atol=1e-4)
@@ -192,3 +193,31 @@ def test_outputs_are_checked_before_the_work(
     assert main(["simulate", "--building", "compact", "-o", str(a_file)]) == 2
     err = " ".join(capsys.readouterr().err.replace("│", " ").split())
     assert "is a file; expected a folder" in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "option"),
+    [
+        (["map", "{sim}", "-m", "{missing}", "-o", "{under_file}"], "--out"),
+        (["gap", "{missing}", "{missing}", "-o", "{under_file}"], "--out"),
+        (["gap", "{missing}", "{missing}", "--plot", "{under_file}"], "--plot"),
+        (["rgbd", "simulate", "-o", "{a_file}"], "--out"),
+        (["rgbd", "features", "{missing}", "-o", "{under_file}"], "--out"),
+        (["rgbd", "train", "{missing}", "-o", "{under_file}"], "--out"),
+        (["rgbd", "classify", "{missing}", "-m", "{missing}", "-o", "{under_file}"], "--out"),
+    ],
+)
+def test_every_writing_command_checks_its_output_first(
+    argv: list[str], option: str, sim_dir: Path, tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """The output is checked before anything is read: the inputs here do not even exist, and
+    the error is about the output option."""
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("x")
+    names = {"sim": str(sim_dir), "missing": str(tmp_path / "missing.npz"),
+             "under_file": str(a_file / "out"), "a_file": str(a_file)}  # fmt: skip
+    capsys.readouterr()
+    assert main([a.format(**names) for a in argv]) == 2
+    err = " ".join(capsys.readouterr().err.replace("│", " ").split())
+    assert option in err and "missing.npz" not in err, err

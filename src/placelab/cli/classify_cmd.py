@@ -18,6 +18,7 @@ from placelab.cli._inputs import (
     RangeMaxOpt,
     SkipBadOpt,
     TopicOpt,
+    check_model_layout,
     expand_inputs,
     load_inputs_with_sources,
 )
@@ -75,7 +76,7 @@ def classify(
 ) -> None:
     """Classify every input scan: CSV with scan_index, run, timestamp, x, y, theta,
     true_label, label and one probability column per class (p_<class>), in input order.
-    Labelled inputs also get their scores."""
+    Labelled inputs also get their scores, by the rule of placelab score."""
     if range_cap is not None:  # a train option: say where it lives instead of "no such option"
         raise typer.BadParameter(
             "classify takes no range cap: the cap is a training setting stored in the model "
@@ -91,6 +92,7 @@ def classify(
         expand_inputs(list(inputs)), format=format, labels=labels, skip_bad=skip_bad,
         topic=topic, odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
     )  # fmt: skip
+    check_model_layout(clf.metadata.layout, scans, model=model)
     if plot is not None and not scans.has_poses:
         raise typer.BadParameter(
             f"{plot}: the input has no poses, so there is no map to draw", param_hint="--plot"
@@ -114,11 +116,11 @@ def classify(
             markup=False,
         )
     out.print(f"{output}: {len(scans)} scans, predicted {res.predictions.counts()}", markup=False)
-    if res.metrics is not None:
-        m = res.metrics
+    if res.score is not None:  # the rule and wording of placelab score
+        m = res.score.metrics
         out.print(
-            f"against the input's labels ({m.n} scans): accuracy {m.accuracy:.1f} %, "
-            f"F-bar {m.f_bar:.1f} %",
+            f"against the input's labels: accuracy {m.accuracy:.1f} %, F-bar {m.f_bar:.1f} % "
+            f"({res.score.accounting()})",
             markup=False,
         )
     for png in res.plots:

@@ -57,8 +57,12 @@ TEMPERINGS = ("fbar", "logloss")
 #: Exponents tried by ``tempering="fbar"``.
 TAU_GRID = np.round(np.arange(0.1, 1.01, 0.1), 2)
 
-#: Offsets tried per class by the coordinate search of the F-bar decision (log units).
-OFFSET_GRID = np.linspace(-4.0, 4.0, 41)
+#: Offsets tried per class by the coordinate search of the F-bar decision (log units). At most
+#: a factor e on a class's odds: the offsets correct the calibration of the filtered posteriors
+#: for the F-bar objective; larger ones (up to -3.4 with the earlier -4..4 grid on a two-run
+#: simulated building) override the classifiers, do well on held-out simulated runs only and
+#: cost up to 19 F-bar points on the real Intel log (docs/results.md).
+OFFSET_GRID = np.linspace(-1.0, 1.0, 11)
 
 
 # ---- the parts, on plain arrays (tested without classifiers) ----------------------------------
@@ -135,17 +139,84 @@ def fbar_offsets(
             other = np.argmax(shifted, axis=1)
             other_val = shifted[np.arange(other.size), other]
             first = c < other  # np.argmax keeps the first of tied classes
-            for v in grid[order]:
+            cand = grid[order]
+            # F-bar of every candidate in one compiled pass each (what macro_f gives for
+            # the prediction below; a candidate's score does not depend on b[c])
+            scores = _offset_scores(
+                np.ascontiguousarray(logp[:, c]), other_val, other, first, y_idx, c, cand, k
+            )
+            for v, f in zip(cand, scores, strict=True):
                 if v == b[c]:
                     continue
-                val = logp[:, c] + v
-                pred = np.where((val > other_val) | ((val == other_val) & first), c, other)
-                f = macro_f(y_idx, pred, k)
                 if f > best + 1e-12:
                     best, b[c], changed = f, v, True
         if not changed:
             break
     return b
+
+
+def shrink_offsets(
+    proba: np.ndarray, y_idx: np.ndarray, offsets: np.ndarray, tolerance: float = 0.01,
+    step: float = float(OFFSET_GRID[1] - OFFSET_GRID[0]),
+) -> np.ndarray:
+    """The offsets (K,) moved towards 0 in ``step`` (log units) as long as the average
+    F-measure of ``argmax(log proba + offsets)`` stays within ``tolerance`` (a fraction: 0.01
+    = one F-bar point) of that of ``offsets``: the smallest offsets that do about as well.
+
+    The F-bar surface of a few training runs is flat and noisy near its maximum, and offsets
+    found there can be large (-3.4 on a two-run simulated building): fine on held-out
+    simulated runs, harmful on real scans, whose posteriors differ. Among offsets within a
+    point of the best, the smallest are the ones least specific to the training runs (the
+    one-standard-error idea of model selection)."""
+    k = proba.shape[1]
+    logp = np.log(np.maximum(proba, 1e-300))
+    b = np.asarray(offsets, dtype=np.float64).copy()
+    floor = macro_f(y_idx, np.argmax(logp + b, axis=1), k) - float(tolerance)
+    changed = True
+    while changed:
+        changed = False
+        for c in np.argsort(-np.abs(b), kind="stable"):  # the largest offset first
+            if abs(b[c]) < step / 2:
+                b[c] = 0.0
+                continue
+            trial = b.copy()
+            trial[c] -= np.sign(b[c]) * min(step, abs(b[c]))
+            if macro_f(y_idx, np.argmax(logp + trial, axis=1), k) >= floor - 1e-12:
+                b, changed = trial, True
+    return np.round(b, 10)
+
+
+@njit(cache=True)
+def _offset_scores(logp_c, other_val, other, first, y_idx, c, cand, k):  # pragma: no cover
+    """For each candidate offset v of ``cand``: the average F-measure (:func:`macro_f`) of
+    predicting class c where ``logp_c + v`` beats the best other class ``other_val`` (ties
+    to the first class in index order, as ``np.argmax``), else ``other``."""
+    m = logp_c.size
+    n_true = np.zeros(k)
+    for t in range(m):
+        n_true[y_idx[t]] += 1.0
+    out = np.empty(cand.size)
+    tp = np.empty(k)
+    n_pred = np.empty(k)
+    for g in range(cand.size):
+        tp[:] = 0.0
+        n_pred[:] = 0.0
+        v = cand[g]
+        for t in range(m):
+            val = logp_c[t] + v
+            p = c if (val > other_val[t] or (val == other_val[t] and first[t])) else other[t]
+            n_pred[p] += 1.0
+            if p == y_idx[t]:
+                tp[p] += 1.0
+        total = 0.0
+        n_present = 0
+        for j in range(k):
+            if n_true[j] > 0:
+                denom = n_true[j] + n_pred[j]
+                total += 2.0 * tp[j] / denom
+                n_present += 1
+        out[g] = total / n_present
+    return out
 
 
 @njit(cache=True)
@@ -507,7 +578,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
             self.tau_ = float(self.tempering)
         post = filtered(self.tau_)
         if self.decision == "fbar":
-            self.offsets_ = fbar_offsets(post[ok], y_ok)
+            self.offsets_ = shrink_offsets(post[ok], y_ok, fbar_offsets(post[ok], y_ok))
         else:
             self.offsets_ = np.zeros(k)
         # What the model decides for each training row out of fold: a validation score for
@@ -579,4 +650,5 @@ __all__ = [
     "logloss_weights",
     "macro_f",
     "oof_groups",
+    "shrink_offsets",
 ]
