@@ -572,7 +572,7 @@ def _fit_one(
     """The classifier of method ``spec`` fitted on the split's training scans."""
     if make_model is _default_make_model:
         # the preset by its name, as `placelab train` makes it, so that adapt() refits that
-        # preset as it does for a model file (a learned DBMM then decides by arg-max)
+        # preset with its parameters, as it does for a model file
         params = {**spec.params, **spec.predict_params}
         clf = PlaceClassifier(
             spec.model, params=params, random_state=seed, feature_config=feature_config
