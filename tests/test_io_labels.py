@@ -95,6 +95,15 @@ def test_csv_empty_or_missing(tmp_path: Path) -> None:
         apply_label_csv(_scans(), tmp_path / "nope.csv")
 
 
+def test_a_predictions_csv_is_refused_as_labels(tmp_path: Path) -> None:
+    """Its label column is what the model predicted: as ground truth it would score 100 %."""
+    pred = tmp_path / "pred.csv"
+    pred.write_text("scan_index,run,true_label,label,p_corridor,p_room\n0,r,,room,0.2,0.8\n")
+    with pytest.raises(InputError, match="predictions CSV") as err:
+        apply_label_csv(_scans(), pred)
+    assert "pred.csv" in str(err.value) and "placelab score" in str(err.value)
+
+
 def _label_map_files(tmp_path: Path) -> Path:
     # a 6 x 2 m strip at 0.5 m/pixel: x < 2 room (77), 2..4 doorway (179), > 4 corridor (115)
     img = np.zeros((4, 12), dtype=np.uint8)

@@ -456,7 +456,7 @@ class PlaceClassifier:
             raise ClassifierError(
                 f"the model was trained on scans with {info.layout.describe()}, but the input "
                 f"has {scans.layout.describe()}; the features depend on the beam layout, so "
-                f"train a model on scans of this layout (e.g. simulate with a matching --laser "
+                f"train a model on scans of this layout (e.g. simulate with a matching --sensor "
                 f"preset)"
             )
         notes = []

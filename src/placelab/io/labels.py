@@ -106,6 +106,17 @@ def read_label_rows(
         raise InputError(
             "empty label file; expected rows of (scan index or timestamp, label)", path=path
         )
+    header = [c.strip().lower() for c in rows[0][1]]
+    if "true_label" in header and any(c.startswith("p_") for c in header):
+        # a predictions CSV: its "label" column is what a model predicted, and reading it as
+        # ground truth would score the model against itself (100 %)
+        raise InputError(
+            "this is a predictions CSV (columns true_label and p_<class>, as placelab classify "
+            "writes): its label column holds a model's predictions, not true labels; expected "
+            "a label file (scan index or timestamp, label); to score predictions use "
+            "placelab score PRED.csv --labels LABELS",
+            path=path,
+        )
     idx_col, time_col, label_col, body = _columns(rows, path)
     need = 1 + max(c for c in (idx_col, time_col, label_col) if c is not None)
     lines, labels, index, times = [], [], [], []
