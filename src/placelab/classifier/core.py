@@ -218,11 +218,40 @@ def out_of_fold(
     )
 
 
-def known_steps(scans: ScanSet) -> NDArray[np.float64] | None:
-    """Metres driven into each scan (M,) (:meth:`ScanSet.steps`), or None when no step is
-    known (no poses): what the estimators' ``steps`` take."""
+def known_steps(scans: ScanSet, speed: float | None = None) -> NDArray[np.float64] | None:
+    """Metres driven into each scan (M,), what the estimators' ``steps`` take: from the poses
+    (:meth:`ScanSet.steps`); for an input without poses, with a ``speed`` (m/s, the training
+    runs' :attr:`ModelInfo.speed`), the seconds since the previous scan of the run times that
+    speed; None when neither is known."""
     steps = scans.steps()
-    return steps if np.isfinite(steps).any() else None
+    if np.isfinite(steps).any():
+        return steps
+    if speed is None or not (math.isfinite(speed) and speed > 0):
+        return None
+    return seconds_between(scans) * float(speed)
+
+
+def seconds_between(scans: ScanSet) -> NDArray[np.float64]:
+    """Seconds (M,) since the previous scan of the same run, in stored order; NaN at a run's
+    first scan and where time does not go forward."""
+    t = np.asarray(scans.timestamps, dtype=np.float64)
+    runs = np.asarray(scans.runs)
+    out = np.full(t.shape[0], np.nan)
+    for run in scans.run_names:
+        idx = np.flatnonzero(runs == run)
+        if idx.size > 1:
+            dt = np.diff(t[idx])
+            out[idx[1:]] = np.where(np.isfinite(dt) & (dt > 0), dt, np.nan)
+    return out
+
+
+def mean_speed(scans: ScanSet) -> float | None:
+    """Mean speed (m/s) over the consecutive scans of each run with a known step and time."""
+    steps, dt = scans.steps(), seconds_between(scans)
+    ok = np.isfinite(steps) & np.isfinite(dt)
+    if not ok.any() or dt[ok].sum() <= 0 or steps[ok].sum() <= 0:
+        return None
+    return float(steps[ok].sum() / dt[ok].sum())
 
 
 def _takes(fn: Any, name: str) -> bool:
@@ -412,6 +441,7 @@ class PlaceClassifier:
             created=utc_now(),
             class_counts=scans.class_counts(),
             inputs=tuple(str(p) for p in inputs),
+            speed=mean_speed(scans),
         )
         note = ""
         if validate:
@@ -494,8 +524,8 @@ class PlaceClassifier:
             warnings.warn(note, ClassifierWarning, stacklevel=2)
         X = self._features(scans, features)
         return self.proba_from_features(
-            X, runs=np.asarray(scans.runs), classes=classes, steps=known_steps(scans),
-            smooth=smooth, n_jobs=n_jobs,
+            X, runs=np.asarray(scans.runs), classes=classes,
+            steps=known_steps(scans, self._fitted().speed), smooth=smooth, n_jobs=n_jobs,
         )  # fmt: skip
 
     def proba_from_features(

@@ -150,6 +150,10 @@ class ModelInfo:
         format_version: metadata version (:data:`CLASSIFIER_FORMAT` when written now).
         validation: the out-of-fold score computed by ``fit(..., validate=True)``; None when
             not computed (and in files written before it existed).
+        speed: mean speed of the training runs (m/s: metres between poses over seconds
+            between timestamps); turns the time between two scans into metres driven where an
+            input has timestamps but no poses (a bag without odometry, the ROS node). None:
+            not known (no poses or times in training, or a file written before it existed).
     """
 
     model_name: str
@@ -166,6 +170,7 @@ class ModelInfo:
     inputs: tuple[str, ...] = ()
     format_version: int = CLASSIFIER_FORMAT
     validation: Validation | None = None
+    speed: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON-like dict stored in a model file (keys as ``placelab train`` always wrote
@@ -185,6 +190,7 @@ class ModelInfo:
             "class_counts": {r: dict(c) for r, c in self.class_counts.items()},
             "inputs": list(self.inputs),
             "validation": None if self.validation is None else self.validation.to_dict(),
+            "speed": self.speed,
         }
 
     @classmethod
@@ -224,6 +230,7 @@ class ModelInfo:
                 validation=(
                     Validation.from_dict(d["validation"]) if d.get("validation") else None
                 ),
+                speed=None if d.get("speed") is None else float(d["speed"]),
             )
         except ClassifierError:
             raise

@@ -626,7 +626,7 @@ def _predict(
         if m.predict_params:
             clf.estimator_.set_params(**m.predict_params)
     proba = clf.proba_from_features(
-        split.X_test, runs=runs, classes=names, steps=known_steps(split.test)
+        split.X_test, runs=runs, classes=names, steps=known_steps(split.test, clf.metadata.speed)
     )
     pred_s = time.perf_counter() - t
     # the model's own decision rule (the learned DBMM's F-bar offsets), as classify applies it

@@ -92,8 +92,10 @@ class ScanStream:
     ) -> PlaceEstimate:
         """Classify one scan of raw ranges (N,) in metres taken at ``stamp`` (s); ``step``:
         metres driven since the previous scan (odometry), so that a model whose transitions
-        follow the distance (dbmm-learned, hmm) filters at the laser's real rate (None: as
-        if the robot had moved the training scans' mean step)."""
+        follow the distance (dbmm-learned, hmm) filters at the laser's real rate (None: the
+        seconds since the previous scan times the training runs' mean speed,
+        :attr:`ModelInfo.speed`, or, for a model without one, the training scans' mean
+        step)."""
         r = np.asarray(ranges, dtype=np.float64)
         if r.ndim != 1:
             raise ClassifierError(f"ranges: expected one scan (N,), got shape {r.shape}")
@@ -105,6 +107,9 @@ class ScanStream:
         if reset:
             self._online.reset()
             self.n_resets += 1
+        speed = self.classifier.metadata.speed
+        if step is None and not reset and last is not None and speed is not None:
+            step = (stamp - last) * speed  # no odometry: time x the training speed
         post = self._online.update(r, None if reset else step)
         self._last_stamp = float(stamp)
         self.n_scans += 1
