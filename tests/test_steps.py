@@ -38,6 +38,16 @@ def _without_poses(s: ScanSet, slower: float = 1.0) -> ScanSet:
     )  # fmt: skip
 
 
+def _streamed(clf: PlaceClassifier, scans: ScanSet) -> np.ndarray:
+    """Posteriors (M, K) of ``scans`` fed one by one to a ScanStream, by their stamps only."""
+    stream, lay = ScanStream(clf, reset_gap=1e9), scans.layout
+    return np.array([
+        stream.update(float(t), r, angle_min=lay.angle_min,
+                      angle_increment=lay.angle_increment).posterior
+        for t, r in zip(np.asarray(scans.timestamps), np.asarray(scans.ranges), strict=True)
+    ])  # fmt: skip
+
+
 def test_the_training_speed_is_stored_and_read_back(
     hmm: PlaceClassifier, data: tuple[ScanSet, ScanSet], tmp_path: Path
 ) -> None:
@@ -76,23 +86,12 @@ def test_the_stream_without_odometry_uses_time_and_speed(
     hmm: PlaceClassifier, data: tuple[ScanSet, ScanSet]
 ) -> None:
     bare = _without_poses(data[1], slower=5.0)  # a slower logger: 5 training steps per scan
-    stream = ScanStream(hmm, reset_gap=1e9)
-    lay = bare.layout
-    got = np.array([
-        stream.update(float(t), r, angle_min=lay.angle_min,
-                      angle_increment=lay.angle_increment).posterior
-        for t, r in zip(np.asarray(bare.timestamps), np.asarray(bare.ranges), strict=True)
-    ])  # fmt: skip
+    got = _streamed(hmm, bare)
     np.testing.assert_allclose(got, hmm.predict_proba(bare), atol=1e-9)
     # a model without a stored speed (a file from before) filters at the training rate: one
     # training step per scan, as batch does for an input without poses
     old = copy.copy(hmm)
     old.metadata = replace(hmm.metadata, speed=None)
-    stream = ScanStream(old, reset_gap=1e9)
-    per_scan = np.array([
-        stream.update(float(t), r, angle_min=lay.angle_min,
-                      angle_increment=lay.angle_increment).posterior
-        for t, r in zip(np.asarray(bare.timestamps), np.asarray(bare.ranges), strict=True)
-    ])  # fmt: skip
+    per_scan = _streamed(old, bare)
     np.testing.assert_allclose(per_scan, old.predict_proba(bare), atol=1e-9)
     assert not np.allclose(per_scan, got)
