@@ -120,3 +120,19 @@ def test_map_command_on_the_real_intel_log(datasets_raw: Path, tmp_path: Path) -
     assert 200 < area < 2500, area
     np.testing.assert_allclose(belief.sum(axis=0)[weight > 0], 1.0, atol=1e-5)
     assert main(["map", str(log), "--model", str(model), "--resolution", "0"]) == 2
+
+
+def test_the_figure_legend_is_below_the_map_not_over_it() -> None:
+    from placelab.mapping.files import _draw
+    from placelab.viz import class_colours
+
+    poses = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
+    smap = build_semantic_map(poses, [[0.9, 0.1], [0.2, 0.8]], ["a", "b"], resolution=0.1)
+    rgb = np.zeros((*smap.shape, 3), dtype=np.uint8)
+    fig = _draw(smap, rgb, class_colours(["a", "b"]), poses, "t")
+    assert all(ax.get_legend() is None for ax in fig.axes)
+    (legend,) = fig.legends
+    assert [t.get_text() for t in legend.get_texts()] == ["a", "b", "trajectory"]
+    fig.canvas.draw()
+    box, axbox = legend.get_window_extent(), fig.axes[0].get_window_extent()
+    assert box.y1 <= axbox.y0  # entirely below the map

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -109,8 +110,24 @@ def _figure(
     poses: ArrayLike | None,
     title: str,
 ) -> None:
+    import matplotlib.pyplot as plt
+
+    fig = _draw(smap, rgb, colours, poses, title)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+
+def _draw(
+    smap: SemanticMap,
+    rgb: NDArray[np.uint8],
+    colours: dict[str, str],
+    poses: ArrayLike | None,
+    title: str,
+) -> Any:
+    """The semantic-map figure (a matplotlib Figure), legend below the map."""
     use_agg()
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     h, w = smap.shape
@@ -120,12 +137,17 @@ def _figure(
     if poses is not None:
         p = np.asarray(poses, dtype=np.float64)
         ax.plot(p[:, 0], p[:, 1], "-", color="k", lw=0.6, alpha=0.6, label="trajectory")
-    handles = [Patch(color=colours[c], label=c) for c in smap.class_names]
-    ax.legend(handles=handles, loc="upper right", fontsize=8, framealpha=0.8)
+    handles: list[Any] = [Patch(color=colours[c], label=c) for c in smap.class_names]
+    if poses is not None:
+        handles.append(Line2D([], [], color="k", lw=0.6, alpha=0.6, label="trajectory"))
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal")
     ax.set_title(title or "semantic map: most probable class per cell")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    # below the map, not over it: a legend inside the axes hides cells of the map
+    fig.legend(
+        handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.0),
+        ncol=max(1, min(5, len(handles))), fontsize=8, frameon=False,
+    )  # fmt: skip
+    return fig
