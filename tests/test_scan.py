@@ -245,6 +245,11 @@ def test_steps_are_metres_between_poses_of_a_run() -> None:
     steps = s.steps()
     assert np.isnan(steps[0]) and steps[1] == 5.0 and steps[2] == 0.0  # a turn on the spot
     assert np.isnan(steps[3:]).all()  # a run that never moves has no odometry
+    dt = ScanSet(
+        ranges, BeamLayout.from_fov(180, 4), range_max=10.0,
+        timestamps=[0.0, 0.5, 0.5, 2.0, 3.0], runs=np.array(["a", "a", "a", "b", "b"]),
+    ).intervals()  # fmt: skip
+    assert np.isnan(dt[[0, 2, 3]]).all() and dt[1] == 0.5 and dt[4] == 1.0  # no time, new run
     assert np.isnan(ScanSet(ranges, BeamLayout.from_fov(180, 4), range_max=10.0).steps()).all()
 
 

@@ -228,26 +228,12 @@ def known_steps(scans: ScanSet, speed: float | None = None) -> NDArray[np.float6
         return steps
     if speed is None or not (math.isfinite(speed) and speed > 0):
         return None
-    return seconds_between(scans) * float(speed)
-
-
-def seconds_between(scans: ScanSet) -> NDArray[np.float64]:
-    """Seconds (M,) since the previous scan of the same run, in stored order; NaN at a run's
-    first scan and where time does not go forward."""
-    t = np.asarray(scans.timestamps, dtype=np.float64)
-    runs = np.asarray(scans.runs)
-    out = np.full(t.shape[0], np.nan)
-    for run in scans.run_names:
-        idx = np.flatnonzero(runs == run)
-        if idx.size > 1:
-            dt = np.diff(t[idx])
-            out[idx[1:]] = np.where(np.isfinite(dt) & (dt > 0), dt, np.nan)
-    return out
+    return scans.intervals() * float(speed)
 
 
 def mean_speed(scans: ScanSet) -> float | None:
     """Mean speed (m/s) over the consecutive scans of each run with a known step and time."""
-    steps, dt = scans.steps(), seconds_between(scans)
+    steps, dt = scans.steps(), scans.intervals()
     ok = np.isfinite(steps) & np.isfinite(dt)
     if not ok.any() or dt[ok].sum() <= 0 or steps[ok].sum() <= 0:
         return None

@@ -417,15 +417,29 @@ class ScanSet:
         no poses, a pose that is not finite, the first scan of a run, and every scan of a run
         that never moves (a log whose poses are all zero has no odometry, not a parked robot).
         """
-        out = np.full(len(self), np.nan)
-        if self._poses is None or not len(self):
-            return out
+        if self._poses is None:
+            return np.full(len(self), np.nan)
+        d = self._per_run_diff(self._poses[:, :2])
+        d = np.hypot(d[:, 0], d[:, 1])
+        for run in self.run_names:  # a run that never moves: unknown, not standing still
+            idx = self._runs == run
+            if not np.nan_to_num(d[idx], nan=0.0).any():
+                d[idx] = np.nan
+        return d
+
+    def intervals(self) -> NDArray[np.float64]:
+        """``(M,)`` seconds since the previous scan of the same run, in stored order; NaN at a
+        run's first scan and where time does not go forward."""
+        dt = self._per_run_diff(self._timestamps[:, None])[:, 0]
+        return np.where(dt > 0, dt, np.nan)
+
+    def _per_run_diff(self, values: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``values[t] - values[t-1]`` (M, D) within each run (rows in stored order), NaN at
+        each run's first row."""
+        out = np.full(values.shape, np.nan)
         for run in self.run_names:
             idx = np.flatnonzero(self._runs == run)
-            xy = self._poses[idx, :2]
-            d = np.hypot(*np.diff(xy, axis=0).T) if idx.size > 1 else np.empty(0)
-            if d.size and np.nanmax(np.where(np.isfinite(d), d, 0.0)) > 0:
-                out[idx[1:]] = d
+            out[idx[1:]] = np.diff(values[idx], axis=0)
         return out
 
     @property
