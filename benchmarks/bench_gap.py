@@ -1,7 +1,8 @@
 """Sim-to-real domain gap of the default simulated suite against every real log in ../shared.
 
 Run: ``python benchmarks/bench_gap.py [--data ../shared/datasets-raw] [--scale 1]
-[--realism default|none|no-<part>] [--caps none,10] [--json out.json]``.
+[--realism default|none|no-<part>] [--set NAME=VALUE ...] [--caps none,10] [--json out.json]``
+(``--set clutter_per_m2=0.4``: a realism parameter other than its default).
 
 For each real log of ``radish-carmen-corrected`` and ``flirtlib-robotlaser1-logs`` the
 ``fr-synthetic`` suite (seed 0) is simulated in that log's beam layout and maximum range, and
@@ -13,6 +14,7 @@ three features with the largest standardised mean difference ``d = (real - sim) 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -54,6 +56,17 @@ def realism_of(spec: str) -> Any:
     raise SystemExit(f"--realism: expected default, none or no-<part>, got {spec!r}")
 
 
+def _parameter(kv: str) -> tuple[str, float]:
+    """``NAME=VALUE`` of ``--set``: a Realism field and a number."""
+    name, sep, value = kv.partition("=")
+    if not sep:
+        raise SystemExit(f"--set: expected NAME=VALUE, got {kv!r}")
+    try:
+        return name.strip(), float(value)
+    except ValueError:
+        raise SystemExit(f"--set {kv}: expected a number after '='") from None
+
+
 def simulated_like(real: ScanSet, scale: float, realism: Any) -> ScanSet:
     """The fr-synthetic suite in ``real``'s beam layout and maximum range, one scan set."""
     lay = real.layout
@@ -73,6 +86,8 @@ def main() -> None:
     ap.add_argument("--data", type=Path, default=REPO.parent / "shared" / "datasets-raw")
     ap.add_argument("--scale", type=float, default=1.0)
     ap.add_argument("--realism", default="default")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="a numeric Realism parameter, e.g. clutter_per_m2=0.4 (repeatable)")
     ap.add_argument("--caps", default="none,10", help="comma-separated range caps (m)")
     ap.add_argument("--invalid", default="range_max", help="comma-separated invalid policies")
     ap.add_argument("--only", default="", help="substring filter on the log names")
@@ -81,10 +96,13 @@ def main() -> None:
     caps = [None if c == "none" else float(c) for c in args.caps.split(",")]
     policies = args.invalid.split(",")
     realism = realism_of(args.realism)
+    if args.set:
+        realism = dataclasses.replace(realism, **dict(_parameter(kv) for kv in args.set))
     cache: dict[tuple[Any, ...], ScanSet] = {}
     rows: list[dict[str, Any]] = []
     t0 = time.perf_counter()
-    print(f"realism: {args.realism}; suite fr-synthetic seed 0 scale {args.scale}")
+    print(f"realism: {args.realism} {' '.join(args.set)}; suite fr-synthetic seed 0 scale "
+          f"{args.scale}")  # fmt: skip
     print("| real log | scans | beams | cap | invalid | AUC | top features (d = real - sim) |")
     print("|---|---:|---:|---:|---|---:|---|")
     for log in real_logs(args.data):
