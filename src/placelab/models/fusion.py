@@ -173,10 +173,9 @@ def transition_generator(transmat: np.ndarray, step_length: float) -> np.ndarray
     a = np.asarray(transmat, dtype=np.float64)
     with np.errstate(all="ignore"):
         try:
-            log_a = np.asarray(logm(a))
+            g = np.asarray(logm(a))
         except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - singular matrices
             return None
-    g = log_a
     if not np.all(np.isfinite(g)) or np.abs(np.imag(g)).max() > 1e-9:
         return None
     return np.real(g) / float(step_length)
@@ -298,11 +297,9 @@ def mean_step(steps: np.ndarray, codes: np.ndarray) -> float:
     same = codes[order][1:] == codes[order][:-1]
     inner = d[order][1:][same]
     inner = inner[np.isfinite(inner)]
-    if inner.size == 0 or np.any(inner < 0):
-        if np.any(inner < 0):
-            raise ModelError("steps must be >= 0 metres (or NaN for unknown)")
-        return float("nan")
-    return float(inner.mean())
+    if np.any(inner < 0):
+        raise ModelError("steps must be >= 0 metres (or NaN for unknown)")
+    return float(inner.mean()) if inner.size else float("nan")
 
 
 def check_transmat(transmat: np.ndarray, n_rows: int, k_cls: int) -> np.ndarray:
