@@ -9,7 +9,7 @@ from rosbags.rosbag2 import StoragePlugin
 
 from placelab.cli._inputs import load_inputs
 from placelab.cli.app import main
-from placelab.io import write_scanset
+from placelab.io import ReaderOptions, write_scanset
 from test_io_rosbag import write_ros1, write_ros2
 
 
@@ -93,7 +93,7 @@ def test_load_inputs_concatenates_and_reports(
 
     with gzip.open(b, "wt") as fh:
         fh.write(_flaser(180, 5.0) + "FLASER x\n")
-    scans = load_inputs([a, b], skip_bad=True)
+    scans = load_inputs([a, b], ReaderOptions(skip_bad=True))
     assert len(scans) == 2 and scans.run_names == ("a", "b")
     err = _flat(capsys.readouterr().err)
     assert "b.log.gz: skipped 1 record(s): line 2" in err

@@ -1,29 +1,27 @@
 """Loading the inputs of a command: one or more files of any supported format -> one ScanSet.
 
-Every command that reads scans (``info``, ``features``, ``train``, ``classify``, ``evaluate``)
-goes through :func:`load_inputs`, so they all accept the same formats and options. A command
-declares the options with the ``*Opt`` aliases below and passes them on::
+Every command that reads scans goes through :func:`load_inputs`, so they all accept the same
+formats and options. A command declares one parameter ``reader: ReaderOptions`` and decorates
+itself with :func:`reader_options`, which puts the reader options (``--format``,
+``--skip-bad``, ``--topic``, ``--odom-topic``, ``--labels``, ``--layout``, ``--laser``,
+``--range-max``) on its command line in that parameter's place and builds the record::
 
-    from placelab.cli._inputs import (FormatOpt, LabelsOpt, LaserOpt, LayoutOpt, OdomTopicOpt,
-                                      RangeMaxOpt, SkipBadOpt, TopicOpt, load_inputs)
+    @reader_options()
+    def features(inputs: list[Path] = typer.Argument(...),
+                 reader: ReaderOptions = ReaderOptions()) -> None:
+        scans = load_inputs(inputs, reader)
 
-    def features(inputs: list[Path] = typer.Argument(...), format: FormatOpt = None,
-                 skip_bad: SkipBadOpt = False, topic: TopicOpt = None,
-                 odom_topic: OdomTopicOpt = None, labels: LabelsOpt = None,
-                 layout: LayoutOpt = None, laser: LaserOpt = CarmenLaser.front,
-                 range_max: RangeMaxOpt = None) -> None:
-        scans = load_inputs(inputs, format=format, skip_bad=skip_bad, topic=topic,
-                            odom_topic=odom_topic, labels=labels, layout=layout, laser=laser,
-                            range_max=range_max)
-
-Any subset of the options works (the others keep their defaults).
+``reader_options(leave_out=("labels",))`` leaves options out (``only=`` keeps a subset).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import dataclasses
+import functools
+import inspect
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, TypeVar
 
 import numpy as np
 import typer
@@ -31,7 +29,7 @@ from numpy.typing import NDArray
 
 from placelab.cli._choices import CarmenLaser, matching_sensor
 from placelab.cli._common import err
-from placelab.io import read_labels_for, read_scans
+from placelab.io import ReaderOptions, read_labels_for, read_scans
 from placelab.scan import BeamLayout, ScanSet
 
 FormatOpt = Annotated[
@@ -84,6 +82,68 @@ RangeMaxOpt = Annotated[
     float | None,
     typer.Option("--range-max", help="Largest valid range in metres (default: from the input)."),
 ]
+
+#: The reader options of a command line: parameter name -> (annotation, default), in the order
+#: ``--help`` lists them.
+READER_PARAMETERS: dict[str, tuple[Any, Any]] = {
+    "format": (FormatOpt, None),
+    "labels": (LabelsOpt, None),
+    "skip_bad": (SkipBadOpt, False),
+    "topic": (TopicOpt, None),
+    "odom_topic": (OdomTopicOpt, None),
+    "layout": (LayoutOpt, None),
+    "laser": (LaserOpt, CarmenLaser.front),
+    "range_max": (RangeMaxOpt, None),
+}
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def reader_options(
+    *, only: Sequence[str] | None = None, leave_out: Sequence[str] = ()
+) -> Callable[[_F], _F]:
+    """Decorator of a command: its parameter ``reader`` (a :class:`ReaderOptions`) becomes the
+    reader options on the command line, in that parameter's place, and the command receives
+    the record built from them.
+
+    Parameters
+    ----------
+    only : sequence of str or None
+        The options to offer (names of :data:`READER_PARAMETERS`); ``None``: all.
+    leave_out : sequence of str
+        Options not to offer (the record keeps their defaults).
+    """
+    names = [n for n in READER_PARAMETERS if (only is None or n in only) and n not in leave_out]
+    unknown = sorted(set(only or ()).union(leave_out) - set(READER_PARAMETERS))
+    if unknown:
+        raise ValueError(f"unknown reader option(s) {unknown}; known: {list(READER_PARAMETERS)}")
+
+    def decorate(func: _F) -> _F:
+        sig = inspect.signature(func)
+        params = list(sig.parameters.values())
+        at = [p.name for p in params].index("reader")
+        kind = params[at].kind
+        added = [
+            inspect.Parameter(n, kind, default=READER_PARAMETERS[n][1],
+                              annotation=READER_PARAMETERS[n][0])
+            for n in names
+        ]  # fmt: skip
+
+        @functools.wraps(func)
+        def command(*args: Any, **kwargs: Any) -> Any:
+            given = {n: kwargs.pop(n) for n in names if n in kwargs}
+            return func(*args, reader=ReaderOptions(**given), **kwargs)
+
+        # typer reads the parameters from the signature and the annotations
+        command.__signature__ = sig.replace(  # type: ignore[attr-defined]
+            parameters=params[:at] + added + params[at + 1 :]
+        )
+        hints = {k: v for k, v in func.__annotations__.items() if k != "reader"}
+        command.__annotations__ = hints | {p.name: p.annotation for p in added}
+        return command  # type: ignore[return-value]
+
+    return decorate
+
 
 ClassesOpt = Annotated[
     str | None,
@@ -154,61 +214,32 @@ _SHOW_SKIPPED = 10
 
 
 def load_inputs(
-    paths: Sequence[Path],
-    *,
-    format: str | None = None,
-    skip_bad: bool = False,
-    topic: str | None = None,
-    odom_topic: str | None = None,
-    labels: Path | None = None,
-    layout: str | None = None,
-    laser: str | CarmenLaser | None = None,
-    range_max: float | None = None,
-    quiet: bool = False,
+    paths: Sequence[Path], reader: ReaderOptions | None = None, *, quiet: bool = False
 ) -> ScanSet:
     """Read every path and concatenate them (they must share one beam layout).
 
     Reader options apply to the inputs whose format takes them. Records left out (bad ones
     with ``skip_bad``, unpaired front/rear scans) are counted on stderr with their first
-    positions unless ``quiet``. ``labels`` (CSV or labelled map) is applied to the
+    positions unless ``quiet``. ``reader.labels`` (CSV or labelled map) is applied to the
     concatenated scans: scan indices count through all inputs in the order given. Inputs keep
     their runs apart: a run id that an earlier input has already is renamed
     ``<file stem>/<run>``, so no sequence joins scans of two files.
     """
-    return load_inputs_with_sources(
-        paths, format=format, skip_bad=skip_bad, topic=topic, odom_topic=odom_topic,
-        labels=labels, layout=layout, laser=laser, range_max=range_max, quiet=quiet,
-    )[0]  # fmt: skip
+    return load_inputs_with_sources(paths, reader, quiet=quiet)[0]
 
 
 def load_inputs_with_sources(
-    paths: Sequence[Path],
-    *,
-    format: str | None = None,
-    skip_bad: bool = False,
-    topic: str | None = None,
-    odom_topic: str | None = None,
-    labels: Path | None = None,
-    layout: str | None = None,
-    laser: str | CarmenLaser | None = None,
-    range_max: float | None = None,
-    quiet: bool = False,
+    paths: Sequence[Path], reader: ReaderOptions | None = None, *, quiet: bool = False
 ) -> tuple[ScanSet, NDArray[np.str_]]:
     """:func:`load_inputs`, also returning the input file of every scan, (M,) strings."""
     if not paths:
         raise typer.BadParameter("no input given; expected at least one file or bag")
-    options: dict[str, Any] = {
-        "skip_bad": skip_bad,
-        "topic": topic,
-        "odom_topic": odom_topic,
-        "layout": layout,
-        "laser": None if laser is None else str(laser),
-        "range_max": range_max,
-    }
+    reader = reader or ReaderOptions()
+    each = dataclasses.replace(reader, labels=None)  # labels count through all inputs
     sets = []
     seen: set[str] = set()
     for p in paths:
-        scans = read_scans(p, format=format, **options)
+        scans = read_scans(p, each)
         if not quiet:
             report_skipped(p, scans)
         runs = np.asarray(scans.runs).astype(str)
@@ -221,8 +252,8 @@ def load_inputs_with_sources(
         sets.append(scans)
     sources = np.concatenate([np.full(len(s), str(p)) for s, p in zip(sets, paths, strict=True)])
     scans = sets[0] if len(sets) == 1 else ScanSet.concat(sets)
-    if labels is not None:
-        scans = read_labels_for(scans, labels)
+    if reader.labels is not None:
+        scans = read_labels_for(scans, reader.labels)
     return scans, sources.astype(np.str_)
 
 

@@ -6,22 +6,12 @@ from pathlib import Path
 
 import typer
 
-from placelab.cli._choices import AlignMethod, CarmenLaser
+from placelab.cli._choices import AlignMethod
 from placelab.cli._common import _check_output, err, out
-from placelab.cli._inputs import (
-    FormatOpt,
-    LabelsOpt,
-    LaserOpt,
-    LayoutOpt,
-    OdomTopicOpt,
-    RangeMaxOpt,
-    SkipBadOpt,
-    TopicOpt,
-    expand_inputs,
-    load_inputs_with_sources,
-)
+from placelab.cli._inputs import expand_inputs, load_inputs_with_sources, reader_options
 from placelab.cli._models import KeepClassesOpt, ModelOpt, ResampleOpt, model_for_input
 from placelab.evaluation import classify_scans
+from placelab.io import ReaderOptions
 
 #: ``--help`` example.
 EPILOG = (
@@ -31,6 +21,7 @@ EPILOG = (
 )
 
 
+@reader_options()
 def classify(
     inputs: list[Path] = typer.Argument(..., help="Scan-set files, folders of them, or logs."),
     model: ModelOpt = None,
@@ -43,14 +34,7 @@ def classify(
         help="Also draw the map of each run coloured by predicted class (PNG; several runs: "
         "one file per run, NAME-<run>.png).",
     ),
-    format: FormatOpt = None,
-    labels: LabelsOpt = None,
-    skip_bad: SkipBadOpt = False,
-    topic: TopicOpt = None,
-    odom_topic: OdomTopicOpt = None,
-    layout: LayoutOpt = None,
-    laser: LaserOpt = CarmenLaser.front,
-    range_max: RangeMaxOpt = None,
+    reader: ReaderOptions = ReaderOptions(),
     range_cap: float | None = typer.Option(None, "--range-cap", hidden=True),
     resample: ResampleOpt = False,
     classes: KeepClassesOpt = None,
@@ -105,10 +89,7 @@ def classify(
     _check_output(output, "--out")
     if plot is not None:
         _check_output(plot, "--plot")
-    scans, sources = load_inputs_with_sources(
-        expand_inputs(list(inputs)), format=format, labels=labels, skip_bad=skip_bad,
-        topic=topic, odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
-    )  # fmt: skip
+    scans, sources = load_inputs_with_sources(expand_inputs(list(inputs)), reader)
     clf, scans, model_name = model_for_input(model, scans, resample=resample, classes=classes)
     if plot is not None and not scans.has_poses:
         raise typer.BadParameter(

@@ -10,7 +10,7 @@ from typing import Any
 import typer
 
 from placelab.cli._common import RichProgress, _check_output, out
-from placelab.cli._inputs import FormatOpt, LabelsOpt, RangeMaxOpt, SkipBadOpt, load_inputs
+from placelab.cli._inputs import load_inputs, reader_options
 from placelab.cli._rgbd import evaluate_rgbd
 from placelab.evaluation import (
     RGBD_KIND,
@@ -27,6 +27,7 @@ from placelab.evaluation import (
     scheduler_address,
     write_report,
 )
+from placelab.io import ReaderOptions
 from placelab.scan import ScanSet
 
 #: ``--help`` example.
@@ -36,9 +37,9 @@ EPILOG = (
 )
 
 
-def _input_loader(paths: list[Path], **options: Any) -> Any:
+def _input_loader(paths: list[Path], reader: ReaderOptions) -> Any:
     """A data loader for the runner: every input file is one building (its meta or stem)."""
-    data = group_buildings((load_inputs([p], **options), p.stem) for p in paths)
+    data = group_buildings((load_inputs([p], reader), p.stem) for p in paths)
 
     def load(spec: Any, seed: int) -> dict[str, ScanSet]:
         return data
@@ -46,6 +47,7 @@ def _input_loader(paths: list[Path], **options: Any) -> Any:
     return load
 
 
+@reader_options(only=("format", "labels", "skip_bad", "range_max"))
 def evaluate(
     experiments: list[str] = typer.Argument(
         None, help="Experiment TOML files or names (see --list); default: demo."
@@ -83,10 +85,7 @@ def evaluate(
         help=f"Run the fits on the Dask cluster of this scheduler (tcp://host:8786; default "
         f"${SCHEDULER_ENV}); needs placelab[dask]. Results equal a local run.",
     ),
-    format: FormatOpt = None,
-    labels: LabelsOpt = None,
-    skip_bad: SkipBadOpt = False,
-    range_max: RangeMaxOpt = None,
+    reader: ReaderOptions = ReaderOptions(),
 ) -> None:
     """Run experiments (Tables III-V of Premebida et al., IROS 2015, and more) and write
     report.md, results.json, metrics.csv, per-scan predictions and figures to the report
@@ -134,9 +133,7 @@ def evaluate(
     if inputs:
         components.load_data = _wrap_inputs(
             components.load_data,
-            _input_loader(
-                list(inputs), format=format, labels=labels, skip_bad=skip_bad, range_max=range_max
-            ),
+            _input_loader(list(inputs), reader),
         )
     if jobs == 0 or jobs < -1:
         raise typer.BadParameter(

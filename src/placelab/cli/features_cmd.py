@@ -14,20 +14,9 @@ import pyarrow.parquet as pq
 import typer
 
 from placelab._version import __version__
-from placelab.cli._choices import CarmenLaser, InvalidPolicy
+from placelab.cli._choices import InvalidPolicy
 from placelab.cli._common import _check_output, err, out, table_kind, write_table
-from placelab.cli._inputs import (
-    FormatOpt,
-    LabelsOpt,
-    LaserOpt,
-    LayoutOpt,
-    OdomTopicOpt,
-    RangeMaxOpt,
-    SkipBadOpt,
-    TopicOpt,
-    load_inputs,
-    report_skipped,
-)
+from placelab.cli._inputs import load_inputs, reader_options, report_skipped
 from placelab.features import (
     FEATURE_NAMES,
     SUBSETS,
@@ -35,7 +24,7 @@ from placelab.features import (
     extract_features,
     subset_indices,
 )
-from placelab.io import atomic_write, check_output_path, detect_format, iter_scans
+from placelab.io import ReaderOptions, atomic_write, check_output_path, detect_format, iter_scans
 from placelab.scan import ScanSet
 
 #: ``--help`` example.
@@ -61,6 +50,7 @@ def feature_table(scans: ScanSet, x: np.ndarray, columns: np.ndarray) -> pa.Tabl
     return pa.table(data)
 
 
+@reader_options()
 def features(
     inputs: list[Path] = typer.Argument(..., help="Scan-set files or robot logs."),
     output: Path = typer.Option(..., "-o", "--out", help="Table to write: .csv or .parquet."),
@@ -73,14 +63,7 @@ def features(
     subset: str = typer.Option(
         "BP", "--subset", help=f"Feature columns: {', '.join(SUBSETS)} (B 39, P 11, BP all 50)."
     ),
-    format: FormatOpt = None,
-    labels: LabelsOpt = None,
-    skip_bad: SkipBadOpt = False,
-    topic: TopicOpt = None,
-    odom_topic: OdomTopicOpt = None,
-    layout: LayoutOpt = None,
-    laser: LaserOpt = CarmenLaser.front,
-    range_max: RangeMaxOpt = None,
+    reader: ReaderOptions = ReaderOptions(),
 ) -> None:
     """Compute the 50 B & P place features of every scan and write them, one row per scan."""
     # check the options before reading what may be a large log
@@ -88,13 +71,12 @@ def features(
     _check_output(output, "--out")
     config = FeatureConfig(invalid_policy=invalid_policy.value, range_cap=range_cap)
     columns = subset_indices(subset)
-    options: dict[str, Any] = dict(skip_bad=skip_bad, topic=topic, odom_topic=odom_topic,
-                                   layout=layout, laser=laser, range_max=range_max)  # fmt: skip
-    if len(inputs) == 1 and labels is None and (format or detect_format(inputs[0])) == "carmen":
+    one = len(inputs) == 1 and reader.labels is None
+    if one and (reader.format or detect_format(inputs[0])) == "carmen":
         # one CARMEN log: streamed chunk by chunk, so memory does not grow with the log
-        n, seconds, first = _stream_features(inputs[0], output, config, columns, subset, options)
+        n, seconds, first = _stream_features(inputs[0], output, config, columns, subset, reader)
     else:
-        scans = load_inputs(inputs, format=format, labels=labels, **options)
+        scans = load_inputs(inputs, reader)
         t0 = time.perf_counter()
         x = extract_features(scans, config)
         seconds = time.perf_counter() - t0
@@ -134,12 +116,12 @@ def _stream_features(
     config: FeatureConfig,
     columns: np.ndarray,
     subset: str,
-    options: dict[str, Any],
+    reader: ReaderOptions,
 ) -> tuple[int, float, ScanSet]:
     """Features of one CARMEN log read chunk by chunk, written as they come (atomically):
     ``(scans, feature seconds, first chunk)``."""
     kind = table_kind(output)
-    chunks = iter_scans(path, chunk=STREAM_CHUNK, format="carmen", **options)
+    chunks = iter_scans(path, reader, chunk=STREAM_CHUNK, format="carmen")
     n, seconds = 0, 0.0
     first: ScanSet | None = None
     with atomic_write(check_output_path(output), "wb") as fh:

@@ -7,19 +7,12 @@ from pathlib import Path
 
 import typer
 
-from placelab.cli._choices import CarmenLaser, InvalidPolicy
+from placelab.cli._choices import InvalidPolicy
 from placelab.cli._common import _check_output, out
-from placelab.cli._inputs import (
-    FormatOpt,
-    LaserOpt,
-    LayoutOpt,
-    RangeMaxOpt,
-    SkipBadOpt,
-    expand_inputs,
-    load_inputs,
-)
+from placelab.cli._inputs import expand_inputs, load_inputs, reader_options
 from placelab.evaluation import plot_gap, scan_domain_gaps
 from placelab.features import FeatureConfig
+from placelab.io import ReaderOptions
 
 #: ``--help`` example.
 EPILOG = (
@@ -29,6 +22,7 @@ EPILOG = (
 )
 
 
+@reader_options(only=("format", "skip_bad", "layout", "laser", "range_max"))
 def gap(
     sim: Path = typer.Argument(..., help="Simulated scans: a scan-set file or a folder of them."),
     real: list[Path] = typer.Argument(..., help="Real logs (each one is scored on its own)."),
@@ -48,11 +42,7 @@ def gap(
     top: int = typer.Option(5, "--top", help="Features listed per real log on stdout."),
     cv: int = typer.Option(5, "--cv", help="Folds of the sim-vs-real classifier."),
     seed: int = typer.Option(0, "--seed", help="Seed of the folds and the subsample."),
-    format: FormatOpt = None,
-    skip_bad: SkipBadOpt = False,
-    layout: LayoutOpt = None,
-    laser: LaserOpt = CarmenLaser.front,
-    range_max: RangeMaxOpt = None,
+    reader: ReaderOptions = ReaderOptions(),
 ) -> None:
     """Domain gap of simulated scans against each real log: the cross-validated AUC of a
     classifier telling them apart (0.5 = indistinguishable) and the features that differ most
@@ -62,11 +52,7 @@ def gap(
     if plot is not None:
         _check_output(plot, "--plot")
     sim_scans = load_inputs(expand_inputs([sim]))
-    reals = {
-        str(p): load_inputs([p], format=format, skip_bad=skip_bad, layout=layout, laser=laser,
-                            range_max=range_max)
-        for p in real
-    }  # fmt: skip
+    reals = {str(p): load_inputs([p], reader) for p in real}
     config = FeatureConfig(invalid_policy=invalid_policy.value, range_cap=range_cap)
     gaps = scan_domain_gaps(sim_scans, reals, config=config, cv=cv, random_state=seed)
     for name, g in gaps.items():

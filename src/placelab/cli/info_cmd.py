@@ -4,28 +4,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import typer
 
 from placelab.classifier import PlaceClassifier
-from placelab.cli._choices import CarmenLaser, matching_sensor
+from placelab.cli._choices import matching_sensor
 from placelab.cli._common import out
-from placelab.cli._inputs import (
-    FormatOpt,
-    LabelsOpt,
-    LaserOpt,
-    LayoutOpt,
-    OdomTopicOpt,
-    RangeMaxOpt,
-    SkipBadOpt,
-    TopicOpt,
-    expand_inputs,
-    load_inputs,
-    report_skipped,
-)
-from placelab.io import InputError, detect_format, iter_scans, read_scanset
+from placelab.cli._inputs import expand_inputs, load_inputs, reader_options, report_skipped
+from placelab.io import InputError, ReaderOptions, detect_format, iter_scans, read_scanset
 from placelab.scan import ScanSet
 
 #: meta keys printed as their own lines (when present), in this order.
@@ -47,20 +36,14 @@ EPILOG = (
 )
 
 
+@reader_options()
 def info(
     input: Path = typer.Argument(
         ...,
         help="Input: scan-set .npz, a folder of them (what train reads), CARMEN log, ROS bag, "
         "COLD, or a model file (.skops) written by train.",
     ),
-    format: FormatOpt = None,
-    skip_bad: SkipBadOpt = False,
-    topic: TopicOpt = None,
-    odom_topic: OdomTopicOpt = None,
-    labels: LabelsOpt = None,
-    layout: LayoutOpt = None,
-    laser: LaserOpt = CarmenLaser.front,
-    range_max: RangeMaxOpt = None,
+    reader: ReaderOptions = ReaderOptions(),
 ) -> None:
     """Describe an input: scans, beams, field of view, range limits, poses, duration, topics,
     and the simulate options of a matching sensor; a folder of scan sets: what train would read;
@@ -72,24 +55,17 @@ def info(
     if input.is_dir() and any(input.glob("*.npz")):
         _info_folder(input)
         return
-    if format is None and input.is_dir() and _print_cold_folder(input):
+    if reader.format is None and input.is_dir() and _print_cold_folder(input):
         return
-    fmt = format or detect_format(input)
+    fmt = reader.format or detect_format(input)
     out.print(f"[bold]{input}[/bold]")
     if fmt in ("ros1", "ros2", "cold"):
         _print_topics(input, fmt)
-    if fmt == "carmen" and labels is None:
+    if fmt == "carmen" and reader.labels is None:
         # streamed chunk by chunk: memory does not grow with the log
-        chunks: Iterable[ScanSet] = iter_scans(
-            input, format=fmt, skip_bad=skip_bad, layout=layout, laser=laser,
-            range_max=range_max,
-        )  # fmt: skip
+        chunks: Iterable[ScanSet] = iter_scans(input, reader, format=fmt)
     else:
-        chunks = [
-            load_inputs([input], format=fmt, skip_bad=skip_bad, topic=topic,
-                        odom_topic=odom_topic, labels=labels, layout=layout, laser=laser,
-                        range_max=range_max)
-        ]  # fmt: skip
+        chunks = [load_inputs([input], replace(reader, format=fmt))]
     n, n_pose, t_lo, t_hi = 0, 0, math.inf, -math.inf
     runs: dict[str, None] = {}
     first: ScanSet | None = None
@@ -106,7 +82,7 @@ def info(
         runs.update(dict.fromkeys(part.run_names))
     if first is None:
         raise typer.BadParameter(f"{input}: no scans", param_hint="INPUT")
-    if fmt == "carmen" and labels is None:
+    if fmt == "carmen" and reader.labels is None:
         report_skipped(input, first)  # load_inputs says it for the other inputs
     scans = first  # layout, range limits and meta are the whole log's in every chunk
     duration = f"{t_hi - t_lo:.1f} s" if t_hi > t_lo else "unknown"

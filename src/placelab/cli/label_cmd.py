@@ -7,20 +7,11 @@ from pathlib import Path
 
 import typer
 
-from placelab.cli._choices import CarmenLaser
 from placelab.cli._common import _check_output, label_values_option, out
-from placelab.cli._inputs import (
-    FormatOpt,
-    LaserOpt,
-    LayoutOpt,
-    OdomTopicOpt,
-    RangeMaxOpt,
-    SkipBadOpt,
-    TopicOpt,
-    load_inputs,
-)
+from placelab.cli._inputs import load_inputs, reader_options
 from placelab.io import (
     LabelFileKind,
+    ReaderOptions,
     label_file_kind,
     label_map_from_polygons,
     read_label_map,
@@ -38,6 +29,7 @@ EPILOG = (
 )
 
 
+@reader_options(leave_out=("labels",))
 def label(
     log: Path = typer.Argument(..., help="A log with poses."),
     map_path: Path = typer.Option(
@@ -76,13 +68,7 @@ def label(
     scale_range: str = typer.Option(
         "0.85:1.2", "--scale-range", help="With --register: map metres per log metre, LO:HI."
     ),
-    format: FormatOpt = None,
-    skip_bad: SkipBadOpt = False,
-    topic: TopicOpt = None,
-    odom_topic: OdomTopicOpt = None,
-    layout: LayoutOpt = None,
-    laser: LaserOpt = CarmenLaser.front,
-    range_max: RangeMaxOpt = None,
+    reader: ReaderOptions = ReaderOptions(),
 ) -> None:
     """Label every scan by the place at its pose in a labelled map (unknown where no
     labelled cell is within --radius, or two classes are equally near); writes
@@ -108,10 +94,7 @@ def label(
             raise typer.BadParameter("a label image needs --values (e.g. 77=room,...)")
         vals = label_values_option(values, polygons=False)
         lab_map = read_label_map(labels, vals, like=occ, unknown="unlabeled")
-    scans = load_inputs(
-        [log], format=format, skip_bad=skip_bad, topic=topic, odom_topic=odom_topic,
-        layout=layout, laser=laser, range_max=range_max,
-    )  # fmt: skip
+    scans = load_inputs([log], reader)
     options = {"scale_range": scales, "min_inlier_fraction": min_inliers} if register else {}
     done = label_log(scans, lab_map, occupancy=occ, register=register, radius=radius, **options)
     write_label_csv(done.scans, output)

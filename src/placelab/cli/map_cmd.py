@@ -6,20 +6,11 @@ from pathlib import Path
 
 import typer
 
-from placelab.cli._choices import AlignMethod, CarmenLaser
+from placelab.cli._choices import AlignMethod
 from placelab.cli._common import _check_output, out
-from placelab.cli._inputs import (
-    FormatOpt,
-    LaserOpt,
-    LayoutOpt,
-    OdomTopicOpt,
-    RangeMaxOpt,
-    SkipBadOpt,
-    TopicOpt,
-    expand_inputs,
-    load_inputs,
-)
+from placelab.cli._inputs import expand_inputs, load_inputs, reader_options
 from placelab.cli._models import KeepClassesOpt, ModelOpt, ResampleOpt, model_for_input
+from placelab.io import ReaderOptions
 from placelab.mapping import map_scans
 
 #: ``--help`` example.
@@ -29,6 +20,7 @@ EPILOG = (
 )
 
 
+@reader_options(leave_out=("labels",))
 def map_(
     inputs: list[Path] = typer.Argument(..., help="Logs or scan sets with poses."),
     model: ModelOpt = None,
@@ -59,13 +51,7 @@ def map_(
         help="Label-free alignment of the input's features onto the model's training "
         "statistics (see classify --align).",
     ),
-    format: FormatOpt = None,
-    skip_bad: SkipBadOpt = False,
-    topic: TopicOpt = None,
-    odom_topic: OdomTopicOpt = None,
-    layout: LayoutOpt = None,
-    laser: LaserOpt = CarmenLaser.front,
-    range_max: RangeMaxOpt = None,
+    reader: ReaderOptions = ReaderOptions(),
     resample: ResampleOpt = False,
     classes: KeepClassesOpt = None,
 ) -> None:
@@ -77,10 +63,7 @@ def map_(
             f"{resolution}, {radius} and {view_range}"
         )
     _check_output(output, "--out", folder=True)  # before the work, not after it
-    scans = load_inputs(
-        expand_inputs(list(inputs)), format=format, skip_bad=skip_bad, topic=topic,
-        odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
-    )  # fmt: skip
+    scans = load_inputs(expand_inputs(list(inputs)), reader)
     clf, scans, _ = model_for_input(model, scans, resample=resample, classes=classes)
     files = map_scans(
         clf, scans, output, resolution=resolution, radius=radius,

@@ -6,17 +6,9 @@ from pathlib import Path
 
 import typer
 
-from placelab.cli._choices import CarmenLaser
 from placelab.cli._common import _check_output, out
-from placelab.cli._inputs import (
-    FormatOpt,
-    LaserOpt,
-    LayoutOpt,
-    OdomTopicOpt,
-    RangeMaxOpt,
-    SkipBadOpt,
-    TopicOpt,
-)
+from placelab.cli._inputs import reader_options
+from placelab.io import ReaderOptions
 from placelab.mapping import OccupancyParams, mapbuild
 
 #: ``--help`` example.
@@ -26,6 +18,7 @@ EPILOG = (
 )
 
 
+@reader_options(leave_out=("labels",))
 def mapbuild_(
     log: Path = typer.Argument(
         ...,
@@ -42,13 +35,7 @@ def mapbuild_(
     ),
     name: str = typer.Option("map", "--name", help="Stem of the map files."),
     plot: Path | None = typer.Option(None, "--plot", help="Also write a figure (map + path)."),
-    format: FormatOpt = None,
-    skip_bad: SkipBadOpt = False,
-    topic: TopicOpt = None,
-    odom_topic: OdomTopicOpt = None,
-    layout: LayoutOpt = None,
-    laser: LaserOpt = CarmenLaser.front,
-    range_max: RangeMaxOpt = None,
+    reader: ReaderOptions = ReaderOptions(),
 ) -> None:
     """Ray-cast log-odds occupancy mapping: free along each beam, occupied at its end;
     no-return readings free up to --free-cap. Writes a ROS map_server map (the files
@@ -58,9 +45,8 @@ def mapbuild_(
         _check_output(plot, "--plot")
     params = OccupancyParams(resolution=resolution, max_range=max_range, free_cap=free_cap)
     built = mapbuild(
-        log, output, params=params, name=name, figure=plot, format=format, skip_bad=skip_bad,
-        topic=topic, odom_topic=odom_topic, layout=layout, laser=laser.value,
-        range_max=range_max,
+        log, output, params=params, name=name, figure=plot, format=reader.format,
+        **reader.reader_kwargs(),
     )  # fmt: skip
     g = built.grid
     occ = g.to_map()

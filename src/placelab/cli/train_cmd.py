@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -15,25 +16,19 @@ from placelab.classifier import (
     default_feature_config,
     fit_with_real,
 )
-from placelab.cli._choices import DEFAULT_TRAIN_MODEL, CarmenLaser, InvalidPolicy, ModelPreset
+from placelab.cli._choices import DEFAULT_TRAIN_MODEL, InvalidPolicy, ModelPreset
 from placelab.cli._common import _check_output, err, out
 from placelab.cli._inputs import (
     ClassesOpt,
-    FormatOpt,
-    LabelsOpt,
-    LaserOpt,
-    LayoutOpt,
     MapClassOpt,
-    OdomTopicOpt,
-    RangeMaxOpt,
-    SkipBadOpt,
-    TopicOpt,
     choose_classes,
     choose_classes_of,
     expand_inputs,
     load_inputs,
+    reader_options,
 )
 from placelab.evaluation import format_score, validation_report
+from placelab.io import ReaderOptions
 
 #: ``--help`` example.
 EPILOG = (
@@ -58,6 +53,7 @@ def parse_params(items: list[str] | None) -> dict[str, Any]:
     return params
 
 
+@reader_options()
 def train(
     inputs: list[Path] = typer.Argument(
         ..., help="Labelled scan-set files, folders of them (placelab simulate), or robot logs."
@@ -90,14 +86,7 @@ def train(
     ),
     classes: ClassesOpt = None,
     map_class: MapClassOpt = None,
-    format: FormatOpt = None,
-    labels: LabelsOpt = None,
-    skip_bad: SkipBadOpt = False,
-    topic: TopicOpt = None,
-    odom_topic: OdomTopicOpt = None,
-    layout: LayoutOpt = None,
-    laser: LaserOpt = CarmenLaser.front,
-    range_max: RangeMaxOpt = None,
+    reader: ReaderOptions = ReaderOptions(),
     real: Path | None = typer.Option(
         None,
         "--real",
@@ -143,18 +132,12 @@ def train(
             f"{real_weight:g}: expected a weight > 0", param_hint="--real-weight"
         )
     paths = expand_inputs(list(inputs))
-    scans = load_inputs(
-        paths, format=format, labels=labels, skip_bad=skip_bad, topic=topic,
-        odom_topic=odom_topic, layout=layout, laser=laser, range_max=range_max,
-    )  # fmt: skip
+    scans = load_inputs(paths, reader)
     real_scans = None
     if real is None:
         scans, n_dropped = choose_classes(scans, classes, map_class)
     else:
-        real_scans = load_inputs(
-            [real], labels=real_labels, skip_bad=skip_bad, topic=topic, odom_topic=odom_topic,
-            layout=layout, laser=laser, range_max=range_max,
-        )  # fmt: skip
+        real_scans = load_inputs([real], replace(reader, format=None, labels=real_labels))
         (scans, real_scans), n_dropped = choose_classes_of([scans, real_scans], classes, map_class)
     if n_dropped:
         err.print(

@@ -49,6 +49,7 @@ from placelab.io.maps import (
     read_occupancy_map,
     write_occupancy_map,
 )
+from placelab.io.options import ReaderOptions
 from placelab.io.output import atomic_write, check_output_path
 from placelab.io.rgbd import image_from_msg, read_frame_folder, read_rgbd_bag, write_frame_folder
 from placelab.io.rosbag import list_topics, read_rosbag
@@ -75,6 +76,7 @@ __all__ = [
     "LabelMap",
     "LabelRows",
     "OccupancyMap",
+    "ReaderOptions",
     "apply_label_csv",
     "apply_label_rows",
     "atomic_write",

@@ -10,6 +10,8 @@ from typing import Any
 import numpy as np
 
 from placelab.io.errors import InputError
+from placelab.io.labels import read_labels_for
+from placelab.io.options import ReaderOptions
 from placelab.scan import ScanSet
 
 #: Input formats by name (``--format``).
@@ -94,31 +96,88 @@ def _reader_options(fmt: str, path: str | Path, options: dict[str, Any]) -> dict
     return {k: v for k, v in options.items() if k in allowed and v is not None}
 
 
-def read_scans(path: str | Path, *, format: str | None = None, **options: Any) -> ScanSet:
+def _resolve(
+    path: str | Path,
+    options: ReaderOptions | None,
+    format: str | None,
+    extra: dict[str, Any],
+) -> tuple[str, dict[str, Any]]:
+    """The format of ``path`` and the keyword arguments of its reader."""
+    if options is not None:
+        format = format or options.format
+        extra = options.reader_kwargs() | extra
+    fmt = format or detect_format(path)
+    return fmt, _reader_options(fmt, path, extra)
+
+
+def read_scans(
+    path: str | Path,
+    options: ReaderOptions | None = None,
+    *,
+    format: str | None = None,
+    **extra: Any,
+) -> ScanSet:
     """Read ``path`` as ``format`` (auto-detected from the path when ``None``).
 
-    ``options`` go to the format's reader (see :data:`READER_OPTIONS`); options that reader
-    does not take, or whose value is ``None``, are dropped, so callers may pass one set of
-    options for inputs of different formats; an option no reader takes is a ``TypeError``.
+    Parameters
+    ----------
+    path : str or Path
+        The input file or bag folder.
+    options : ReaderOptions or None
+        The reader options; its ``labels`` are applied to the scans read.
+    format : str or None
+        Overrides ``options.format``; ``None``: from the record, else from the path.
+    **extra
+        Further reader options (see :data:`READER_OPTIONS`), over those of ``options``.
+        Options the format's reader does not take, or whose value is ``None``, are dropped,
+        so callers may pass one set of options for inputs of different formats.
+
+    Returns
+    -------
+    ScanSet
+        The scans of ``path``.
+
+    Raises
+    ------
+    TypeError
+        An option that no reader takes.
+    InputError
+        An unknown format, or what the reader raises.
     """
-    fmt = format or detect_format(path)
-    kw = _reader_options(fmt, path, options)
-    return _reader(fmt)(path, **kw)
+    fmt, kw = _resolve(path, options, format, extra)
+    scans = _reader(fmt)(path, **kw)
+    if options is not None and options.labels is not None:
+        scans = read_labels_for(scans, options.labels)
+    return scans
 
 
 def iter_scans(
-    path: str | Path, *, chunk: int = 10_000, format: str | None = None, **options: Any
+    path: str | Path,
+    options: ReaderOptions | None = None,
+    *,
+    chunk: int = 10_000,
+    format: str | None = None,
+    **extra: Any,
 ) -> Iterator[ScanSet]:
     """The scans of ``path`` as scan sets of at most ``chunk`` scans, in order.
 
     CARMEN logs are streamed (:func:`placelab.io.carmen.iter_carmen_chunks`: memory does not
     grow with the log); other formats are read whole and sliced. Options as
-    :func:`read_scans`. ``ScanSet.concat(chunks, same_input=True)`` equals
-    ``read_scans(path, ...)``; label the chunks with
+    :func:`read_scans`, except that a chunk is not labelled: label the chunks with
     :func:`placelab.io.labels.apply_label_rows` (``part=True``).
+    ``ScanSet.concat(chunks, same_input=True)`` equals ``read_scans(path, ...)``.
+
+    Raises
+    ------
+    ValueError
+        ``options.labels`` is set.
     """
-    fmt = format or detect_format(path)
-    kw = _reader_options(fmt, path, options)
+    if options is not None and options.labels is not None:
+        raise ValueError(
+            f"iter_scans(): labels={str(options.labels)!r}; expected None (label the chunks "
+            "with apply_label_rows(part=True), or read the whole input with read_scans)"
+        )
+    fmt, kw = _resolve(path, options, format, extra)
     if fmt == "carmen":
         from placelab.io.carmen import iter_carmen_chunks
 
