@@ -14,7 +14,7 @@ are not legal: no sensor measures them, so they point to a broken reader.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -22,20 +22,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from placelab.scan.errors import ScanError
 from placelab.scan.layout import BeamLayout
+from placelab.scan.records import RecordColumns, _as_1d
 from placelab.scan.resample import resample_ranges
 from placelab.scan.text import fmt_number
 
-#: Label code of a scan whose class is not known.
-UNLABELED = -1
 
-def _as_1d(name: str, values: ArrayLike, m: int, dtype: Any) -> np.ndarray:
-    arr = np.asarray(values, dtype=dtype)
-    if arr.ndim != 1 or arr.shape[0] != m:
-        raise ScanError(f"{name}: expected shape ({m},) (one value per scan), got {arr.shape}")
-    return arr
-
-
-class ScanSet:
+class ScanSet(RecordColumns):
     """Many laser scans of one beam layout, with per-scan metadata.
 
     Args:
@@ -61,20 +53,8 @@ class ScanSet:
         allow_empty: accept ``M = 0`` (used when slicing; user input must not be empty).
     """
 
-    __slots__ = (
-        "_class_names",
-        "_labels",
-        "_poses",
-        "_ranges",
-        "_record_index",
-        "_runs",
-        "_timestamps",
-        "layout",
-        "meta",
-        "n_records",
-        "range_max",
-        "range_min",
-    )
+    __slots__ = ("_ranges", "_record_index", "layout", "n_records", "range_max", "range_min")
+    NOUN = "scan"
 
     def __init__(
         self,
@@ -130,31 +110,8 @@ class ScanSet:
                 f"got {fmt_number(range_max)}"
             )
 
-        ts = (
-            np.full(m, np.nan)
-            if timestamps is None
-            else _as_1d("timestamps", timestamps, m, np.float64)
-        )
-        if np.isinf(ts).any():
-            raise ScanError("timestamps: infinite value; expected finite seconds or NaN (unknown)")
-
-        p: np.ndarray | None = None
-        if poses is not None:
-            p = np.asarray(poses, dtype=np.float64)
-            if p.shape != (m, 3):
-                raise ScanError(f"poses: expected shape ({m}, 3) (x, y, theta), got {p.shape}")
-            if np.isinf(p).any():
-                raise ScanError("poses: infinite value; expected finite values or NaN (unknown)")
-
-        codes, names = _encode_labels(labels, class_names, m)
-
-        if runs is None:
-            run_arr = np.full(m, "run-0", dtype=np.str_)
-        else:
-            run_arr = _as_1d("runs", np.asarray(runs).astype(np.str_), m, np.str_)
-            if m and (np.char.str_len(run_arr) == 0).any():
-                raise ScanError("runs: empty run id; every scan needs a non-empty run id")
-
+        self._set_columns(m, timestamps=timestamps, poses=poses, labels=labels,
+                          class_names=class_names, runs=runs, meta=meta)  # fmt: skip
         rec, n_rec = _record_index(record_index, n_records, m)
 
         self._ranges = r
@@ -163,61 +120,17 @@ class ScanSet:
         self.layout = layout
         self.range_min = range_min
         self.range_max = range_max
-        self._timestamps = ts
-        self._poses = p
-        self._labels = codes
-        self._class_names = names
-        self._runs = run_arr
-        self.meta: dict[str, Any] = dict(meta or {})
 
     # ----------------------------------------------------------------- columns
     @property
     def ranges(self) -> NDArray[np.float64]:
         """``(M, N)`` ranges in metres (read-only view)."""
-        v = self._ranges.view()
-        v.flags.writeable = False
-        return v
-
-    @property
-    def timestamps(self) -> NDArray[np.float64]:
-        """``(M,)`` timestamps in seconds (NaN where unknown)."""
-        v = self._timestamps.view()
-        v.flags.writeable = False
-        return v
-
-    @property
-    def poses(self) -> NDArray[np.float64] | None:
-        """``(M, 3)`` poses ``(x, y, theta)`` or ``None`` when no pose is known."""
-        if self._poses is None:
-            return None
-        v = self._poses.view()
-        v.flags.writeable = False
-        return v
-
-    @property
-    def labels(self) -> NDArray[np.int64]:
-        """``(M,)`` integer label codes into :attr:`class_names`; :data:`UNLABELED` = unknown."""
-        v = self._labels.view()
-        v.flags.writeable = False
-        return v
-
-    @property
-    def class_names(self) -> tuple[str, ...]:
-        return self._class_names
-
-    @property
-    def runs(self) -> NDArray[np.str_]:
-        """``(M,)`` run id of every scan."""
-        v = self._runs.view()
-        v.flags.writeable = False
-        return v
+        return self._ro(self._ranges)
 
     @property
     def record_index(self) -> NDArray[np.int64]:
         """``(M,)`` index of each scan's record in the input as written (see the class doc)."""
-        v = self._record_index.view()
-        v.flags.writeable = False
-        return v
+        return self._ro(self._record_index)
 
     @property
     def n_beams(self) -> int:
@@ -258,84 +171,11 @@ class ScanSet:
             out[idx[1:]] = np.diff(values[idx], axis=0)
         return out
 
-    @property
-    def is_labeled(self) -> bool:
-        """True when every scan has a label."""
-        return bool(len(self) and (self._labels != UNLABELED).all())
-
-    @property
-    def label_names(self) -> NDArray[np.str_]:
-        """``(M,)`` class name of every scan (``""`` for unlabeled scans)."""
-        lut = np.array([*self._class_names, ""], dtype=np.str_)
-        return lut[self._labels]  # UNLABELED = -1 indexes the trailing ""
-
-    @property
-    def run_names(self) -> tuple[str, ...]:
-        """Run ids in order of first appearance."""
-        _, first = np.unique(self._runs, return_index=True)
-        return tuple(str(self._runs[i]) for i in np.sort(first))
-
-    def __len__(self) -> int:
-        return self._ranges.shape[0]
-
     def __repr__(self) -> str:
         return (
             f"ScanSet({len(self)} scans, {self.layout.describe()}, range {self.range_min}.."
             f"{self.range_max} m, runs={list(self.run_names)}, classes={list(self._class_names)})"
         )
-
-    # ----------------------------------------------------------------- slicing
-    def select(self, index: ArrayLike) -> ScanSet:
-        """Scans picked by an integer index array or a boolean mask of length M (keeps order)."""
-        idx = np.asarray(index)
-        if idx.dtype == bool:
-            if idx.shape != (len(self),):
-                raise ScanError(
-                    f"select: boolean mask of shape {idx.shape}, expected ({len(self)},)"
-                )
-            idx = np.flatnonzero(idx)
-        elif idx.size and not np.issubdtype(idx.dtype, np.integer):
-            raise ScanError(f"select: expected integer indices or a boolean mask, got {idx.dtype}")
-        idx = idx.astype(np.intp).ravel()
-        if idx.size and (idx.min() < -len(self) or idx.max() >= len(self)):
-            raise ScanError(f"select: index out of range for {len(self)} scans")
-        return self._replace(idx)
-
-    def by_run(self, run: str) -> ScanSet:
-        """The scans of one run, in stored order."""
-        if run not in self.run_names:
-            raise ScanError(f"by_run: unknown run {run!r}; runs are {list(self.run_names)}")
-        return self._replace(np.flatnonzero(self._runs == run))
-
-    def by_label(self, name: str) -> ScanSet:
-        """The scans labelled ``name`` (possibly none)."""
-        return self._replace(np.flatnonzero(self._labels == self.class_code(name)))
-
-    def iter_runs(self) -> Iterator[tuple[str, ScanSet]]:
-        """``(run id, scans of that run)`` for every run, in order of first appearance."""
-        for run in self.run_names:
-            yield run, self._replace(np.flatnonzero(self._runs == run))
-
-    def class_code(self, name: str) -> int:
-        """Integer code of a class name (error for an unknown class)."""
-        try:
-            return self._class_names.index(name)
-        except ValueError:
-            raise ScanError(
-                f"unknown class {name!r}; known classes are {list(self._class_names)}"
-            ) from None
-
-    def class_counts(self) -> dict[str, dict[str, int]]:
-        """Number of scans per run and class: ``{run: {class: count}}`` (with ``"unlabeled"``)."""
-        out: dict[str, dict[str, int]] = {}
-        for run in self.run_names:
-            codes = self._labels[self._runs == run]
-            counts = {c: int((codes == k).sum()) for k, c in enumerate(self._class_names)}
-            n_unl = int((codes == UNLABELED).sum())
-            if n_unl:
-                counts["unlabeled"] = n_unl
-            out[run] = counts
-        return out
 
     # ----------------------------------------------------------------- derived sets
     def with_labels(self, labels: ArrayLike, class_names: Sequence[str] | None = None) -> ScanSet:
@@ -404,21 +244,6 @@ class ScanSet:
                     f"concat: scan set {k} has range limits {s.range_min}..{s.range_max} m, "
                     f"expected {first.range_min}..{first.range_max} m"
                 )
-        names: list[str] = []
-        for s in sets:
-            names.extend(c for c in s.class_names if c not in names)
-        labels = []
-        for s in sets:
-            lut = np.array([names.index(c) for c in s.class_names] + [UNLABELED], dtype=np.int64)
-            labels.append(lut[s._labels])
-        any_pose = any(s._poses is not None for s in sets)
-        poses = (
-            np.concatenate(
-                [s._poses if s._poses is not None else np.full((len(s), 3), np.nan) for s in sets]
-            )
-            if any_pose
-            else None
-        )
         if same_input:
             offsets = np.zeros(len(sets) + 1, dtype=np.int64)
             offsets[-1] = max(s.n_records for s in sets)
@@ -427,20 +252,12 @@ class ScanSet:
         record_index = np.concatenate(
             [s._record_index + off for s, off in zip(sets, offsets[:-1], strict=True)]
         )
-        meta = dict(first.meta)
-        if len(sets) > 1:
-            meta["parts"] = [s.meta for s in sets]
         return cls(
             np.concatenate([s._ranges for s in sets]),
             first.layout,
             range_min=first.range_min,
             range_max=first.range_max,
-            timestamps=np.concatenate([s._timestamps for s in sets]),
-            poses=poses,
-            labels=np.concatenate(labels),
-            class_names=names,
-            runs=np.concatenate([s._runs for s in sets]),
-            meta=meta,
+            **cls._concat_columns(sets),
             record_index=record_index,
             n_records=int(offsets[-1]),
             allow_empty=True,
@@ -455,12 +272,7 @@ class ScanSet:
         out.layout = self.layout
         out.range_min = self.range_min
         out.range_max = self.range_max
-        out._timestamps = self._timestamps[idx]
-        out._poses = None if self._poses is None else self._poses[idx]
-        out._labels = self._labels[idx]
-        out._class_names = self._class_names
-        out._runs = self._runs[idx]
-        out.meta = dict(self.meta)
+        self._copy_columns(out, idx)
         return out
 
     def _rebuild(self, **changes: Any) -> ScanSet:
@@ -515,48 +327,3 @@ def _record_index(
             "(one more than the largest record index)"
         )
     return rec, int(n_records)
-
-
-def _encode_labels(
-    labels: ArrayLike | None, class_names: Sequence[str] | None, m: int
-) -> tuple[np.ndarray, tuple[str, ...]]:
-    """Turn string labels or integer codes into ``(codes, class_names)``."""
-    names: tuple[str, ...] | None = None
-    if class_names is not None:
-        names = tuple(str(c) for c in class_names)
-        if len(set(names)) != len(names):
-            raise ScanError(f"class_names: duplicate names in {list(names)}")
-        if any(not c for c in names):
-            raise ScanError("class_names: empty class name; expected non-empty strings")
-    if labels is None:
-        return np.full(m, UNLABELED, dtype=np.int64), names or ()
-    arr = np.asarray(labels)
-    if arr.ndim != 1 or arr.shape[0] != m:
-        raise ScanError(f"labels: expected shape ({m},) (one label per scan), got {arr.shape}")
-    if m and np.issubdtype(arr.dtype, np.integer):
-        if names is None:
-            raise ScanError("labels: integer label codes need class_names")
-        codes = arr.astype(np.int64)
-        bad = (codes < UNLABELED) | (codes >= len(names))
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise ScanError(
-                f"labels: code {codes[i]} at scan {i} is not a known class; expected -1 "
-                f"(unlabeled) or 0..{len(names) - 1} for {list(names)}"
-            )
-        return codes, names
-    strs = ["" if v is None or (isinstance(v, float) and math.isnan(v)) else str(v) for v in arr]
-    if names is None:
-        names = tuple(sorted({s for s in strs if s}))
-    lut = {c: k for k, c in enumerate(names)}
-    codes = np.empty(m, dtype=np.int64)
-    for i, s in enumerate(strs):
-        if not s:
-            codes[i] = UNLABELED
-        elif s in lut:
-            codes[i] = lut[s]
-        else:
-            raise ScanError(
-                f"labels: {s!r} at scan {i} is not a known class; expected one of {list(names)}"
-            )
-    return codes, names

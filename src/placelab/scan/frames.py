@@ -12,14 +12,14 @@ they do for scans.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from placelab.scan.container import UNLABELED, _as_1d, _encode_labels
 from placelab.scan.errors import ScanError
+from placelab.scan.records import RecordColumns
 
 #: ITU-R BT.601 luma weights (R, G, B), the ones PIL's ``convert("L")`` uses.
 LUMA_WEIGHTS = (0.299, 0.587, 0.114)
@@ -47,7 +47,7 @@ def to_grey(image: ArrayLike) -> NDArray[np.uint8]:
     return np.clip(np.rint(a), 0, 255).astype(np.uint8)
 
 
-class FrameSet:
+class FrameSet(RecordColumns):
     """Many RGB-D frames of one image size, with per-frame metadata.
 
     Args:
@@ -66,16 +66,8 @@ class FrameSet:
         allow_empty: accept ``M = 0`` (for slicing; user input must not be empty).
     """
 
-    __slots__ = (
-        "_class_names",
-        "_depth",
-        "_grey",
-        "_labels",
-        "_poses",
-        "_runs",
-        "_timestamps",
-        "meta",
-    )
+    __slots__ = ("_depth", "_grey")
+    NOUN = "frame"
 
     def __init__(
         self,
@@ -103,43 +95,12 @@ class FrameSet:
             raise ScanError("grey: empty input (0 frames); expected at least one frame")
         if m and (g.shape[1] < 3 or g.shape[2] < 3):
             raise ScanError(f"grey: images of {g.shape[1]}x{g.shape[2]} pixels; expected >= 3x3")
-        ts = (
-            np.full(m, np.nan)
-            if timestamps is None
-            else _as_1d("timestamps", timestamps, m, np.float64)
-        )
-        if np.isinf(ts).any():
-            raise ScanError("timestamps: infinite value; expected finite seconds or NaN (unknown)")
-        p: np.ndarray | None = None
-        if poses is not None:
-            p = np.asarray(poses, dtype=np.float64)
-            if p.shape != (m, 3):
-                raise ScanError(f"poses: expected shape ({m}, 3) (x, y, theta), got {p.shape}")
-            if np.isinf(p).any():
-                raise ScanError("poses: infinite value; expected finite values or NaN (unknown)")
-        codes, names = _encode_labels(labels, class_names, m)
-        if runs is None:
-            run_arr = np.full(m, "run-0", dtype=np.str_)
-        else:
-            run_arr = _as_1d("runs", np.asarray(runs).astype(np.str_), m, np.str_)
-            if m and (np.char.str_len(run_arr) == 0).any():
-                raise ScanError("runs: empty run id; every frame needs a non-empty run id")
+        self._set_columns(m, timestamps=timestamps, poses=poses, labels=labels,
+                          class_names=class_names, runs=runs, meta=meta)  # fmt: skip
         self._grey = g
         self._depth = d
-        self._timestamps = ts
-        self._poses = p
-        self._labels = codes
-        self._class_names = names
-        self._runs = run_arr
-        self.meta: dict[str, Any] = dict(meta or {})
 
     # ----------------------------------------------------------------- columns
-    @staticmethod
-    def _ro(a: np.ndarray) -> np.ndarray:
-        v = a.view()
-        v.flags.writeable = False
-        return v
-
     @property
     def grey(self) -> NDArray[np.uint8]:
         """``(M, H, W)`` grey images (read-only view)."""
@@ -151,53 +112,9 @@ class FrameSet:
         return self._ro(self._depth)
 
     @property
-    def timestamps(self) -> NDArray[np.float64]:
-        """``(M,)`` timestamps in seconds (NaN where unknown)."""
-        return self._ro(self._timestamps)
-
-    @property
-    def poses(self) -> NDArray[np.float64] | None:
-        """``(M, 3)`` poses ``(x, y, theta)`` or ``None`` when no pose is known."""
-        return None if self._poses is None else self._ro(self._poses)
-
-    @property
-    def labels(self) -> NDArray[np.int64]:
-        """``(M,)`` label codes into :attr:`class_names`; -1 = unlabelled."""
-        return self._ro(self._labels)
-
-    @property
-    def class_names(self) -> tuple[str, ...]:
-        return self._class_names
-
-    @property
-    def runs(self) -> NDArray[np.str_]:
-        """``(M,)`` run id of every frame."""
-        return self._ro(self._runs)
-
-    @property
     def image_shape(self) -> tuple[int, int]:
         """``(H, W)`` pixels."""
         return int(self._grey.shape[1]), int(self._grey.shape[2])
-
-    @property
-    def is_labeled(self) -> bool:
-        """True when every frame has a label."""
-        return bool(len(self) and (self._labels != UNLABELED).all())
-
-    @property
-    def label_names(self) -> NDArray[np.str_]:
-        """``(M,)`` class name of every frame (``""`` for unlabelled frames)."""
-        lut = np.array([*self._class_names, ""], dtype=np.str_)
-        return lut[self._labels]
-
-    @property
-    def run_names(self) -> tuple[str, ...]:
-        """Run ids in order of first appearance."""
-        _, first = np.unique(self._runs, return_index=True)
-        return tuple(str(self._runs[i]) for i in np.sort(first))
-
-    def __len__(self) -> int:
-        return int(self._grey.shape[0])
 
     @property
     def record_index(self) -> NDArray[np.int64]:
@@ -217,59 +134,6 @@ class FrameSet:
             f"FrameSet({len(self)} frames, {w}x{h} px, runs={list(self.run_names)}, "
             f"classes={list(self._class_names)})"
         )
-
-    # ----------------------------------------------------------------- slicing
-    def select(self, index: ArrayLike) -> FrameSet:
-        """Frames picked by an integer index array or a boolean mask of length M (keeps order)."""
-        idx = np.asarray(index)
-        if idx.dtype == bool:
-            if idx.shape != (len(self),):
-                raise ScanError(
-                    f"select: boolean mask of shape {idx.shape}, expected ({len(self)},)"
-                )
-            idx = np.flatnonzero(idx)
-        elif idx.size and not np.issubdtype(idx.dtype, np.integer):
-            raise ScanError(f"select: expected integer indices or a boolean mask, got {idx.dtype}")
-        idx = idx.astype(np.intp).ravel()
-        if idx.size and (idx.min() < -len(self) or idx.max() >= len(self)):
-            raise ScanError(f"select: index out of range for {len(self)} frames")
-        return self._replace(idx)
-
-    def by_run(self, run: str) -> FrameSet:
-        """The frames of one run, in stored order."""
-        if run not in self.run_names:
-            raise ScanError(f"by_run: unknown run {run!r}; runs are {list(self.run_names)}")
-        return self._replace(np.flatnonzero(self._runs == run))
-
-    def by_label(self, name: str) -> FrameSet:
-        """The frames labelled ``name`` (possibly none)."""
-        return self._replace(np.flatnonzero(self._labels == self.class_code(name)))
-
-    def iter_runs(self) -> Iterator[tuple[str, FrameSet]]:
-        """``(run id, frames of that run)`` for every run, in order of first appearance."""
-        for run in self.run_names:
-            yield run, self._replace(np.flatnonzero(self._runs == run))
-
-    def class_code(self, name: str) -> int:
-        """Integer code of a class name (error for an unknown class)."""
-        try:
-            return self._class_names.index(name)
-        except ValueError:
-            raise ScanError(
-                f"unknown class {name!r}; known classes are {list(self._class_names)}"
-            ) from None
-
-    def class_counts(self) -> dict[str, dict[str, int]]:
-        """Frames per run and class: ``{run: {class: count}}`` (with ``"unlabeled"``)."""
-        out: dict[str, dict[str, int]] = {}
-        for run in self.run_names:
-            codes = self._labels[self._runs == run]
-            counts = {c: int((codes == k).sum()) for k, c in enumerate(self._class_names)}
-            n_unl = int((codes == UNLABELED).sum())
-            if n_unl:
-                counts["unlabeled"] = n_unl
-            out[run] = counts
-        return out
 
     def with_labels(self, labels: ArrayLike, class_names: Sequence[str] | None = None) -> FrameSet:
         """A copy with new labels (strings or codes, as in the constructor)."""
@@ -302,32 +166,10 @@ class FrameSet:
                     f"concat: frame set {k} has {s.image_shape[1]}x{s.image_shape[0]} px "
                     f"images, expected {first.image_shape[1]}x{first.image_shape[0]}"
                 )
-        names: list[str] = []
-        for s in sets:
-            names.extend(c for c in s.class_names if c not in names)
-        labels = []
-        for s in sets:
-            lut = np.array([names.index(c) for c in s.class_names] + [UNLABELED], dtype=np.int64)
-            labels.append(lut[s._labels])
-        poses = (
-            np.concatenate(
-                [s._poses if s._poses is not None else np.full((len(s), 3), np.nan) for s in sets]
-            )
-            if any(s._poses is not None for s in sets)
-            else None
-        )
-        meta = dict(first.meta)
-        if len(sets) > 1:
-            meta["parts"] = [s.meta for s in sets]
         return cls(
             np.concatenate([s._grey for s in sets]),
             np.concatenate([s._depth for s in sets]),
-            timestamps=np.concatenate([s._timestamps for s in sets]),
-            poses=poses,
-            labels=np.concatenate(labels),
-            class_names=names,
-            runs=np.concatenate([s._runs for s in sets]),
-            meta=meta,
+            **cls._concat_columns(sets),
             allow_empty=True,
         )
 
@@ -335,12 +177,7 @@ class FrameSet:
         out = FrameSet.__new__(FrameSet)
         out._grey = self._grey[idx]
         out._depth = self._depth[idx]
-        out._timestamps = self._timestamps[idx]
-        out._poses = None if self._poses is None else self._poses[idx]
-        out._labels = self._labels[idx]
-        out._class_names = self._class_names
-        out._runs = self._runs[idx]
-        out.meta = dict(self.meta)
+        self._copy_columns(out, idx)
         return out
 
 
