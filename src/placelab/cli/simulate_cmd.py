@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from pathlib import Path
 
 import typer
@@ -24,16 +23,16 @@ from placelab.io import (
 )
 from placelab.scan import ScanSet
 from placelab.sim import (
+    REALISM_BASES,
     REALISM_PARTS,
     STYLES,
     SUITES,
-    LaserConfig,
-    Realism,
+    LabelGridLike,
+    OccupancyGridLike,
     SimError,
-    laser_preset,
-    simulate_building,
-    simulate_map,
-    simulate_suite,
+    laser_from,
+    realism_from,
+    simulate_scans,
 )
 
 
@@ -49,79 +48,31 @@ def _origin(spec: str | None) -> tuple[float, float, float] | None:
     return (parts[0], parts[1], parts[2] if len(parts) == 3 else 0.0)
 
 
-def _laser(
-    preset: str,
-    angle_min: float | None,
-    increment: float | None,
-    beams: int | None,
-    fov: float | None,
-    max_range: float | None,
-    noise: float | None,
-    people: int | None,
-    p_invalid: float | None,
-) -> LaserConfig:
-    las = laser_preset(preset)
-    changes: dict[str, float | int] = {}
-    if fov is not None:
-        if angle_min is not None or increment is not None:
-            raise typer.BadParameter("--fov cannot be combined with --angle-min/--increment")
-        n = beams if beams is not None else las.n_beams
-        las = LaserConfig.from_fov(
-            fov,
-            n,
-            **{
-                k: v
-                for k, v in las.to_dict().items()
-                if k not in ("angle_min", "angle_increment", "n_beams")
-            },
+def _map_records(
+    map_path: Path,
+    labels: Path | None,
+    values: str | None,
+    resolution: float | None,
+    origin: str | None,
+    unknown_labels: UnknownLabels,
+) -> tuple[OccupancyGridLike, LabelGridLike]:
+    """``--map``, ``--labels`` and ``--values`` read into the simulator's two grid records."""
+    if labels is None or values is None:
+        raise typer.BadParameter("--map needs --labels (label image) and --values (value -> class)")
+    polygons = label_file_kind(labels) is LabelFileKind.POLYGONS
+    vals = label_values_option(values, polygons=polygons)
+    occ = read_occupancy_map(map_path, resolution=resolution, origin=_origin(origin))
+    if polygons:  # labelled polygons (COLD labels.json) rasterised on the map's grid
+        regions = read_label_polygons(labels)
+        lab = label_map_from_polygons(
+            regions, {str(k): v for k, v in vals.items()}, like=occ, source=str(labels)
         )
     else:
-        if angle_min is not None:
-            changes["angle_min"] = math.radians(angle_min)
-        if increment is not None:
-            changes["angle_increment"] = math.radians(increment)
-        if beams is not None:
-            changes["n_beams"] = beams
-    if max_range is not None:
-        changes["max_range"] = max_range
-    if noise is not None:
-        changes["noise_std"] = noise
-    if people is not None:
-        changes["n_people"] = people
-    if p_invalid is not None:
-        changes["p_invalid"] = p_invalid
-    return las.with_(**changes) if changes else las
-
-
-#: ``--realism``: the domain randomisation to start from.
-REALISM_BASES: dict[str, Callable[[], Realism]] = {
-    "default": Realism,
-    "none": Realism.none,
-    "all": Realism.all,
-}
-
-
-def _realism(base: str, without: str | None) -> Realism:
-    """``--realism`` and ``--without``: the :class:`~placelab.sim.Realism` to simulate with."""
-    if base not in REALISM_BASES:
-        raise typer.BadParameter(
-            f"{base!r}; expected one of {', '.join(REALISM_BASES)}", param_hint="--realism"
-        )
-    if without is None:
-        return REALISM_BASES[base]()
-    if base == "none":
-        raise typer.BadParameter(
-            "--realism none has every part off already", param_hint="--without"
-        )
-    parts = [p.strip() for p in without.split(",") if p.strip()]
-    try:
-        return REALISM_BASES[base]().without(*parts)
-    except SimError:
-        raise typer.BadParameter(
-            f"{without!r}; expected part names separated by commas, some of "
-            f"{', '.join(REALISM_PARTS)}",
-            param_hint="--without",
-        ) from None
+        lab = read_label_map(
+            labels, vals, like=occ,
+            unknown="error" if unknown_labels is UnknownLabels.error else "unlabeled",
+        )  # fmt: skip
+    return occ, lab
 
 
 def _tables(sets: dict[str, ScanSet]) -> list[Table]:
@@ -220,8 +171,8 @@ def simulate(
     realism: str = typer.Option(
         "default",
         "--realism",
-        help="Domain randomisation: default (every part but keyframes), none (the clean "
-        "simulator) or all.",
+        help=f"Domain randomisation: {', '.join(REALISM_BASES)} (default: every part but "
+        "keyframes; none: the clean simulator).",
     ),
     without: str | None = typer.Option(
         None,
@@ -270,45 +221,30 @@ def simulate(
             markup=False,
         )
         sensor = laser_alias
-    las = _laser(
-        sensor.value, angle_min, increment, beams, fov, max_range, noise, people, p_invalid
-    )
-    real = _realism(realism, without)
+    if fov is not None and (angle_min is not None or increment is not None):
+        raise typer.BadParameter("--fov cannot be combined with --angle-min/--increment")
+    las = laser_from(
+        sensor.value, angle_min=angle_min, increment=increment, n_beams=beams, fov=fov,
+        max_range=max_range, noise_std=noise, n_people=people, p_invalid=p_invalid,
+    )  # fmt: skip
+    if realism not in REALISM_BASES:
+        raise typer.BadParameter(
+            f"{realism!r}; expected one of {', '.join(REALISM_BASES)}", param_hint="--realism"
+        )
+    parts = [p.strip() for p in (without or "").split(",") if p.strip()]
+    try:
+        real = realism_from(realism, parts)
+    except SimError as exc:  # the message names the valid parts
+        raise typer.BadParameter(str(exc), param_hint="--without") from None
     t0 = time.perf_counter()
+    occ: OccupancyGridLike | None = None
+    lab: LabelGridLike | None = None
     if map_path is not None:
-        if labels is None or values is None:
-            raise typer.BadParameter(
-                "--map needs --labels (label image) and --values (value -> class)"
-            )
-        polygons = label_file_kind(labels) is LabelFileKind.POLYGONS
-        vals = label_values_option(values, polygons=polygons)
-        occ = read_occupancy_map(map_path, resolution=resolution, origin=_origin(origin))
-        if polygons:  # labelled polygons (COLD labels.json) rasterised on the map's grid
-            regions = read_label_polygons(labels)
-            lab = label_map_from_polygons(
-                regions, {str(k): v for k, v in vals.items()}, like=occ, source=str(labels)
-            )
-        else:
-            lab = read_label_map(
-                labels, vals, like=occ,
-                unknown="error" if unknown_labels is UnknownLabels.error else "unlabeled",
-            )  # fmt: skip
-        s = simulate_map(occ, lab, seed=seed, n_runs=runs, laser=las, scale=scale, realism=real)
-        sets = {str(s.meta["building"]): s}
-    elif building is not None:
-        s = simulate_building(
-            building, seed=seed, n_runs=runs, laser=las, scale=scale, size=size, realism=real
-        )
-        sets = {str(s.meta["building"]): s}
-    else:
-        sets = simulate_suite(
-            suite or "fr-synthetic",
-            scale=scale,
-            seed=seed,
-            n_runs=runs,
-            laser=las,
-            realism=real,
-        )
+        occ, lab = _map_records(map_path, labels, values, resolution, origin, unknown_labels)
+    sets = simulate_scans(
+        suite=suite, building=building, occupancy=occ, labels=lab, seed=seed, n_runs=runs,
+        laser=las, scale=scale, size=size, realism=real,
+    )  # fmt: skip
     elapsed = time.perf_counter() - t0
     if classes is not None or map_class:
         for name in list(sets):

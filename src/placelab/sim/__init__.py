@@ -7,6 +7,8 @@ Public API (see ``docs/simulator.md``):
 * :func:`simulate_building` - one procedural building of a style;
 * :func:`simulate_map` - runs through a real occupancy map with a label grid (records read
   by the caller with :mod:`placelab.io`, or :class:`OccupancyGrid` / :class:`LabelGrid`);
+* :func:`simulate_scans` - one entry for the three above (what ``placelab simulate`` calls),
+  with :func:`laser_from` / :func:`realism_from` building the sensor and the randomisation;
 * :class:`LaserConfig`, :data:`LASER_PRESETS` - the sensor model;
 * :class:`Realism` - domain randomisation (clutter, people, doors, glass, sensor effects,
   robot motion), on by default (but keyframes), each part switchable;
@@ -35,10 +37,14 @@ from placelab.sim.realism import PARTS as REALISM_PARTS
 from placelab.sim.realism import Realism
 from placelab.sim.rooms import COLD_KINDS, FR_KINDS, STYLES, BuildingStyle, RoomKind, get_style
 from placelab.sim.simulate import (
+    REALISM_BASES,
     SUITES,
+    laser_from,
+    realism_from,
     scan_world,
     simulate_building,
     simulate_map,
+    simulate_scans,
     simulate_suite,
 )
 from placelab.sim.trajectory import DriveConfig, drive
@@ -48,6 +54,7 @@ __all__ = [
     "COLD_KINDS",
     "FR_KINDS",
     "LASER_PRESETS",
+    "REALISM_BASES",
     "REALISM_PARTS",
     "STYLES",
     "SUITES",
@@ -68,10 +75,13 @@ __all__ = [
     "generate_building",
     "get_style",
     "grid_world",
+    "laser_from",
     "laser_preset",
     "plot_building",
+    "realism_from",
     "scan_world",
     "simulate_building",
     "simulate_map",
+    "simulate_scans",
     "simulate_suite",
 ]

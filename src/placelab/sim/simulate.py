@@ -4,12 +4,15 @@
 and ``simulate_suite`` (named sets of buildings, e.g. ``fr-synthetic``) all return the same scan
 container as the file readers, with a label, pose and timestamp per scan and one run id
 ``"<building>/run-<k>"`` per run (run 0 = training run, run 1 = test run).
+:func:`simulate_scans` is the one entry for all three (what ``placelab simulate`` calls), with
+:func:`laser_from` and :func:`realism_from` building the sensor and the domain randomisation
+from plain options.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -308,3 +311,169 @@ def simulate_map(
         meta={"style": "map", "map": src, "label_image": str(labels.source)},
         realism=realism,
     )
+
+
+#: Where the domain randomisation of a simulation starts, by name.
+REALISM_BASES: dict[str, Callable[[], Realism]] = {
+    "default": Realism,
+    "none": Realism.none,
+    "all": Realism.all,
+}
+
+
+def realism_from(base: str = "default", without: Sequence[str] = ()) -> Realism:
+    """The :class:`Realism` of a base (:data:`REALISM_BASES`) with some parts switched off.
+
+    Parameters
+    ----------
+    base : str
+        ``"default"`` (every part but keyframes), ``"none"`` (the clean simulator) or ``"all"``.
+    without : sequence of str
+        Parts of :data:`placelab.sim.realism.PARTS` to switch off.
+
+    Raises
+    ------
+    SimError
+        An unknown base or part, or parts to switch off from ``"none"``.
+    """
+    if base not in REALISM_BASES:
+        raise SimError(f"realism {base!r}; expected one of {', '.join(REALISM_BASES)}")
+    if not without:
+        return REALISM_BASES[base]()
+    if base == "none":
+        raise SimError(
+            f"realism 'none' has every part off already; expected no parts to switch off, got "
+            f"{list(without)}"
+        )
+    return REALISM_BASES[base]().without(*without)
+
+
+def laser_from(
+    preset: str = "default",
+    *,
+    angle_min: float | None = None,
+    increment: float | None = None,
+    n_beams: int | None = None,
+    fov: float | None = None,
+    max_range: float | None = None,
+    noise_std: float | None = None,
+    n_people: int | None = None,
+    p_invalid: float | None = None,
+) -> LaserConfig:
+    """A laser preset (:func:`laser_preset`) with some settings changed; ``None`` keeps the
+    preset's.
+
+    Parameters
+    ----------
+    preset : str
+        Name of a preset of :data:`placelab.sim.LASER_PRESETS`.
+    angle_min, increment : float or None
+        Angle of beam 0 and the beam step (degrees).
+    n_beams : int or None
+        Beams per scan.
+    fov : float or None
+        Field of view (degrees): beams spread evenly from ``-fov / 2``; not with
+        ``angle_min`` / ``increment``.
+    max_range : float or None
+        Largest range (m).
+    noise_std : float or None
+        Range noise, constant part (m).
+    n_people : int or None
+        Moving people.
+    p_invalid : float or None
+        Probability of a random invalid return per beam.
+
+    Raises
+    ------
+    SimError
+        ``fov`` with ``angle_min`` or ``increment``, an unknown preset, or settings the laser
+        refuses.
+    """
+    las = laser_preset(preset)
+    changes: dict[str, float | int] = {}
+    if fov is not None:
+        if angle_min is not None or increment is not None:
+            raise SimError("laser: fov cannot be combined with angle_min/increment")
+        keep = {
+            k: v
+            for k, v in las.to_dict().items()
+            if k not in ("angle_min", "angle_increment", "n_beams")
+        }
+        las = LaserConfig.from_fov(fov, las.n_beams if n_beams is None else n_beams, **keep)
+    else:
+        if angle_min is not None:
+            changes["angle_min"] = math.radians(angle_min)
+        if increment is not None:
+            changes["angle_increment"] = math.radians(increment)
+        if n_beams is not None:
+            changes["n_beams"] = n_beams
+    for name, value in (("max_range", max_range), ("noise_std", noise_std),
+                        ("n_people", n_people), ("p_invalid", p_invalid)):  # fmt: skip
+        if value is not None:
+            changes[name] = value
+    return las.with_(**changes) if changes else las
+
+
+def simulate_scans(
+    *,
+    suite: str | None = None,
+    building: str | None = None,
+    occupancy: OccupancyGridLike | None = None,
+    labels: LabelGridLike | None = None,
+    seed: int = 0,
+    n_runs: int = 2,
+    laser: LaserConfig | str | None = None,
+    scale: float = 1.0,
+    size: float = 1.0,
+    realism: Realism | None = None,
+) -> dict[str, ScanSet]:
+    """Simulated scans of a suite, one procedural building or a labelled map, by building.
+
+    Give at most one of ``suite``, ``building`` and ``occupancy`` (none: the ``fr-synthetic``
+    suite).
+
+    Parameters
+    ----------
+    suite : str or None
+        A named suite of :data:`SUITES` (:func:`simulate_suite`).
+    building : str or None
+        A style or alias of :func:`simulate_building`.
+    occupancy, labels : grid records or None
+        A map and its label grid on the same cells (:func:`simulate_map`); both or neither.
+    seed, n_runs, laser, scale, realism
+        As in :func:`simulate_building`.
+    size : float
+        Floor plan size factor; ``building`` only (suites and maps have fixed sizes).
+
+    Returns
+    -------
+    dict of str to ScanSet
+        Building name (``meta["building"]``) -> its scans, in the suite's order.
+
+    Raises
+    ------
+    SimError
+        More than one source, ``labels`` without ``occupancy`` (or the reverse), ``size`` other
+        than 1 without ``building``, or what the simulator refuses.
+    """
+    if sum(x is not None for x in (suite, building, occupancy)) > 1:
+        raise SimError("give one of suite, building or occupancy (a map)")
+    if (occupancy is None) != (labels is None):
+        raise SimError("a map needs both occupancy and labels (a label grid of its cells)")
+    if size != 1.0 and building is None:
+        raise SimError(f"size={size:g} goes with building (suites and maps have fixed sizes)")
+    if occupancy is not None and labels is not None:
+        s = simulate_map(
+            occupancy, labels, seed=seed, n_runs=n_runs, laser=laser, scale=scale, realism=realism
+        )
+    elif building is not None:
+        s = simulate_building(
+            building, seed=seed, n_runs=n_runs, laser=laser, scale=scale, size=size,
+            realism=realism,
+        )  # fmt: skip
+    else:
+        return simulate_suite(
+            suite or "fr-synthetic", scale=scale, seed=seed, n_runs=n_runs, laser=laser,
+            realism=realism,
+        )  # fmt: skip
+    return {str(s.meta["building"]): s}
