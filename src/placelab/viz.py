@@ -110,10 +110,8 @@ class MapBackground:
 def scan_walls(scans: ScanSet) -> NDArray[np.float64] | None:
     """The wall segments ``(K, 4)`` (x0, y0, x1, y1 in m) a scan set carries (``meta["walls"]``
     of simulated sets), or None."""
-    walls = scans.meta.get("walls")
-    if walls is None or len(walls) == 0:
-        return None
-    return np.asarray(walls, dtype=np.float64).reshape(-1, 4)
+    walls = scans.info.wall_array()
+    return walls if len(walls) else None
 
 
 def map_background(scans: ScanSet, *, max_points: int = 80_000) -> MapBackground:

@@ -269,13 +269,10 @@ def expand_inputs(paths: Sequence[Path]) -> list[Path]:
 
 def report_skipped(path: Path, scans: ScanSet) -> None:
     """One stderr line per input with left-out records: how many and where (first few)."""
-    skipped = scans.meta.get("skipped") or []
+    skipped = scans.info.skipped
     if not skipped:
         return
-    where = []
-    for item in skipped[:_SHOW_SKIPPED]:
-        pos = f"line {item['line']}" if "line" in item else f"message {item.get('index')}"
-        where.append(f"{pos} ({item['reason']})")
+    where = [f"{item.where} ({item.reason})" for item in skipped[:_SHOW_SKIPPED]]
     more = f"; and {len(skipped) - _SHOW_SKIPPED} more" if len(skipped) > _SHOW_SKIPPED else ""
     err.print(
         f"{path}: skipped {len(skipped)} record(s): " + "; ".join(where) + more,

@@ -112,7 +112,7 @@ def load_fr_synthetic(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
 def building_name(scans: ScanSet, fallback: str) -> str:
     """The building a scan set belongs to: its ``meta["building"]`` (simulated sets, loaders
     that know it), else ``fallback`` (e.g. the file stem)."""
-    return str(scans.meta.get("building") or fallback)
+    return scans.info.building or fallback
 
 
 def group_buildings(items: Iterable[tuple[ScanSet, str]]) -> dict[str, ScanSet]:

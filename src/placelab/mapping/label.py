@@ -109,7 +109,7 @@ def label_scans(
     """
     if scans.poses is None or not scans.has_poses:
         raise MappingError(
-            f"{scans.meta.get('source', 'the input')}: labels by pose need scan poses, but the "
+            f"{scans.info.source or 'the input'}: labels by pose need scan poses, but the "
             "input has none"
         )
     found = label_poses(label_map, scans.poses[:, :2], radius=radius, transform=transform)

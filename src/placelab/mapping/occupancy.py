@@ -182,7 +182,7 @@ def build_occupancy(
             continue
         if scans.poses is None or not scans.has_poses:
             raise MappingError(
-                f"{scans.meta.get('source', 'the input')}: the scans have no poses; an "
+                f"{scans.info.source or 'the input'}: the scans have no poses; an "
                 "occupancy map needs poses (a corrected CARMEN log, ROBOTLASER1 + VERTEX2, a "
                 "bag with odometry or tf)"
             )

@@ -137,7 +137,7 @@ def scan_endpoints(
     """
     if scans.poses is None or not scans.has_poses:
         raise MappingError(
-            f"{scans.meta.get('source', 'the input')}: the scans have no poses; registration "
+            f"{scans.info.source or 'the input'}: the scans have no poses; registration "
             "needs scans with poses (a corrected CARMEN log, ROBOTLASER1 + VERTEX2, a bag "
             "with odometry)"
         )
@@ -148,7 +148,7 @@ def scan_endpoints(
                              max_points=max_points, seed=seed)  # fmt: skip
     if not len(pts):
         raise MappingError(
-            f"{scans.meta.get('source', 'the input')}: no valid reading within {max_range} m "
+            f"{scans.info.source or 'the input'}: no valid reading within {max_range} m "
             "to register"
         )
     return pts

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from placelab.scan.errors import ScanError
+from placelab.scan.info import SetInfo
 
 #: Label code of a record whose class is not known.
 UNLABELED = -1
@@ -137,6 +138,12 @@ class RecordColumns:
     def runs(self) -> NDArray[np.str_]:
         """``(M,)`` run id of every record, read-only."""
         return self._ro(self._runs)
+
+    @property
+    def info(self) -> SetInfo:
+        """The entries of :attr:`meta` other layers read (source, building, walls, skipped
+        records), typed and checked: :class:`~placelab.scan.SetInfo`."""
+        return SetInfo.from_meta(self.meta)
 
     @property
     def is_labeled(self) -> bool:

@@ -25,7 +25,7 @@ def plot_building(
     import matplotlib.pyplot as plt
 
     names = runs or list(scans.run_names)
-    walls = np.asarray(scans.meta.get("walls", []), dtype=np.float64).reshape(-1, 4)
+    walls = scans.info.wall_array()
     p = scans.poses
     span = np.ptp(walls[:, [0, 2]]) if len(walls) else np.ptp(p[:, 0])
     height = np.ptp(walls[:, [1, 3]]) if len(walls) else np.ptp(p[:, 1])
