@@ -71,7 +71,8 @@ def test_simulate_help_says_what_scale_and_size_do_in_numbers(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     text = _flat(_help("simulate", capsys))
-    assert "tours through the building" in text and "11,800 scans" in text
+    # no scan counts: they are measured and change with the simulator
+    assert "tours through the building" in text and "0.3: a partial tour" in text
     assert "0.5 to 4" in text and "~25 x 22 m" in text
     assert "VALUE=CLASS" in text
     assert "train uses every run" in text  # not "run 0 train, run 1 test"

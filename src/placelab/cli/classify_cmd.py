@@ -15,8 +15,7 @@ from placelab.io import ReaderOptions
 
 #: ``--help`` example.
 EPILOG = (
-    "Example: placelab classify "
-    "../shared/datasets-raw/radish-carmen-corrected/intel-corrected.log.gz -o pred.csv"
+    "Example: placelab classify intel-corrected.log.gz -o pred.csv"
     " --classes corridor,room,doorway --plot map.png (no --model: a ready model, placelab models)"
 )
 

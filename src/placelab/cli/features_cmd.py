@@ -106,7 +106,7 @@ def _metadata(
     }
 
 
-#: Scans per chunk of a streamed log (about 30 MB of ranges at 361 beams).
+#: Scans per chunk of a streamed log: memory grows with the chunk, not with the log.
 STREAM_CHUNK = 10_000
 
 

@@ -30,9 +30,8 @@ _META_LINES = (
 
 #: ``--help`` example.
 EPILOG = (
-    "Example: placelab info "
-    "../shared/datasets-raw/radish-carmen-corrected/intel-corrected.log.gz   |   placelab"
-    " info model.skops   |   placelab info sim/"
+    "Example: placelab info intel-corrected.log.gz   |   placelab info model.skops   |   "
+    "placelab info sim/"
 )
 
 

@@ -23,9 +23,9 @@ from placelab.mapping import label_log
 
 #: ``--help`` example.
 EPILOG = (
-    "Example: placelab label ../shared/datasets-raw/radish-carmen-corrected/"
-    "freiburg-101-corrected.log.gz --map Fr101_original.png --resolution 0.05 --labels "
-    "training_Fr101.png --values 77=room,115=corridor,179=doorway -o fr101.csv --register"
+    "Example: placelab label freiburg-101-corrected.log.gz --map Fr101_original.png "
+    "--resolution 0.05 --labels training_Fr101.png --values 77=room,115=corridor,179=doorway "
+    "-o fr101.csv --register"
 )
 
 

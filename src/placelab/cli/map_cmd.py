@@ -15,8 +15,7 @@ from placelab.mapping import map_scans
 
 #: ``--help`` example.
 EPILOG = (
-    "Example: placelab map ../shared/datasets-raw/radish-carmen-corrected/intel-corrected.log.gz"
-    " -m model.skops -o intel-map/ --view"
+    "Example: placelab map intel-corrected.log.gz -m model.skops -o intel-map/ --view"
 )
 
 

@@ -13,8 +13,7 @@ from placelab.mapping import OccupancyParams, mapbuild
 
 #: ``--help`` example.
 EPILOG = (
-    "Example: placelab mapbuild ../shared/datasets-raw/radish-carmen-corrected/"
-    "csail-corrected.log.gz -o csail-map/ --plot csail-map.png"
+    "Example: placelab mapbuild csail-corrected.log.gz -o csail-map/ --plot csail-map.png"
 )
 
 

@@ -11,8 +11,8 @@ from placelab.cli._common import _check_output, err, out
 from placelab.evaluation import format_score, plot_score, score_predictions
 
 EPILOG = (
-    "Example: placelab score pred.csv --labels ../shared/datasets-raw/intel-place-labels/"
-    "intel-labels.csv   |   two models side by side: placelab score svm.csv dbmm.csv --labels "
+    "Example: placelab score pred.csv --labels intel-labels.csv   |   two models side by "
+    "side: placelab score svm.csv dbmm.csv --labels "
     "labels.csv --plot confusion.png"
 )
 

@@ -134,8 +134,7 @@ def simulate(
         1.0,
         "--scale",
         help="Run length factor: the number of tours through the building per run (1: one "
-        "tour, about 11,800 scans for the fr-synthetic suite's 2 runs of 3 buildings; 10: "
-        "~118,000, FR-sized runs; 0.3: a partial tour).",
+        "tour; 10: ten tours, FR-sized runs; 0.3: a partial tour).",
     ),
     size: float = typer.Option(
         1.0,

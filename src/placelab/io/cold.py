@@ -190,8 +190,10 @@ def parse_sequence_name(name: str) -> ColdSequence | None:
 class ColdNodes:
     """A GraphSPN ``nodes.dat``: ``K`` nodes in time order.
 
-    Attributes:
-        ids: ``(K,)`` node ids; xy: ``(K, 2)`` node pose (m, map frame); codes: ``(K,)`` COLD
+    Attributes
+    ----------
+    ids : np.ndarray
+        ``(K,)`` node ids; xy: ``(K, 2)`` node pose (m, map frame); codes: ``(K,)`` COLD
         place codes; times: ``(K,)`` Unix time (s) of the node's virtual scan.
     """
 
@@ -406,16 +408,24 @@ def read_cold(
 ) -> ScanSet:
     """Read a COLD sequence (see the module docstring) into a labelled scan set.
 
-    Args:
-        path: the sequence folder, or its bag (then ``label_file`` is needed, or found beside
-            the bag).
-        label_file: the place-label file.
-        topic, odom_topic: as in :func:`~placelab.io.rosbag.read_rosbag`.
-        classes: ``"coarse"`` (corridor/room/doorway), ``"fine"`` (one class per code) or
-            ``"nine"`` (the nine COLD-Saarbruecken classes).
-        tolerance: largest time difference (s) between a scan and its label.
-        skip_bad: skip bad bag messages and bad label lines instead of raising.
-        run: run id (default: the sequence folder's or bag's name).
+    Parameters
+    ----------
+    path : str or Path
+        The sequence folder, or its bag (then ``label_file`` is needed, or found beside
+        the bag).
+    label_file : str or Path or None
+        The place-label file.
+    topic, odom_topic
+        As in :func:`~placelab.io.rosbag.read_rosbag`.
+    classes : {'coarse', 'fine', 'nine'}
+        ``"coarse"`` (corridor/room/doorway), ``"fine"`` (one class per code) or
+        ``"nine"`` (the nine COLD-Saarbruecken classes).
+    tolerance : float
+        Largest time difference (s) between a scan and its label.
+    skip_bad : bool
+        Skip bad bag messages and bad label lines instead of raising.
+    run : str or None
+        Run id (default: the sequence folder's or bag's name).
     """
     path = Path(path)
     bag = path

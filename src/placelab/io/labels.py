@@ -71,12 +71,18 @@ def _nearest(times: np.ndarray, t: float) -> tuple[int, float]:
 class LabelRows:
     """The rows of a label CSV, read and checked, not yet matched to scans.
 
-    Attributes:
-        source: the CSV's path.
-        lines: ``(R,)`` 1-based line of each row in the CSV.
-        labels: ``(R,)`` label of each row, cleaned (``""`` = unlabeled).
-        index: ``(R,)`` record index of each row's scan, or None (no index column).
-        times: ``(R,)`` timestamp of each row (s), or None (no timestamp column).
+    Attributes
+    ----------
+    source : str
+        The CSV's path.
+    lines : np.ndarray
+        ``(R,)`` 1-based line of each row in the CSV.
+    labels : tuple[str, ...]
+        ``(R,)`` label of each row, cleaned (``""`` = unlabeled).
+    index : np.ndarray or None
+        ``(R,)`` record index of each row's scan, or None (no index column).
+    times : np.ndarray or None
+        ``(R,)`` timestamp of each row (s), or None (no timestamp column).
     """
 
     source: str
@@ -91,9 +97,11 @@ def read_label_rows(
 ) -> LabelRows:
     """Read and check the rows of a label CSV (format in the module docstring).
 
-    Raises:
-        InputError: naming the line, for a row with too few columns, a non-numeric index or
-            timestamp, or an empty file.
+    Raises
+    ------
+    InputError
+        Naming the line, for a row with too few columns, a non-numeric index or
+        timestamp, or an empty file.
     """
     path = Path(path)
     if not path.is_file():
@@ -158,16 +166,23 @@ def apply_label_csv(
 ) -> ScanSet:
     """A copy of ``scans`` labelled from the CSV at ``path`` (format in the module docstring).
 
-    Args:
-        scans: the scans, in the order they were read.
-        path: the CSV.
-        tolerance: largest difference (s) between a row's timestamp and its scan's.
-        mapping: optional renaming of labels (after lower-casing), ``None`` = unlabeled.
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans, in the order they were read.
+    path : str or Path
+        The CSV.
+    tolerance : float
+        Largest difference (s) between a row's timestamp and its scan's.
+    mapping : Mapping[str, str or None] or None
+        Optional renaming of labels (after lower-casing), ``None`` = unlabeled.
 
-    Raises:
-        InputError: naming the line, for a row without a label, a non-numeric or out-of-range
-            index, a timestamp no scan is near, two different labels for one scan, or an
-            empty file.
+    Raises
+    ------
+    InputError
+        Naming the line, for a row without a label, a non-numeric or out-of-range
+        index, a timestamp no scan is near, two different labels for one scan, or an
+        empty file.
     """
     rows = read_label_rows(path, mapping=mapping)
     return apply_label_rows(scans, rows, tolerance=tolerance)
@@ -185,10 +200,12 @@ def apply_label_rows(
     not in this part belong to another part and are left alone instead of being errors (an
     index past the input's ``n_records`` still is one).
 
-    Raises:
-        InputError: naming the line, for an out-of-range index, a timestamp no scan is near
-            (not with ``part``), a timestamp that does not match its indexed scan, or two
-            different labels for one scan.
+    Raises
+    ------
+    InputError
+        Naming the line, for an out-of-range index, a timestamp no scan is near
+        (not with ``part``), a timestamp that does not match its indexed scan, or two
+        different labels for one scan.
     """
     path = rows.source
     m = len(scans)
@@ -351,8 +368,10 @@ def labels_from_map(
     names (``""``/``None`` = none) or integer codes into ``label_map.class_names`` (-1 = none).
     Scans without a pose, or whose pose falls outside the labelled area, are unlabeled.
 
-    Raises:
-        InputError: the scans have no poses.
+    Raises
+    ------
+    InputError
+        The scans have no poses.
     """
     if scans.poses is None or not scans.has_poses:
         raise InputError(

@@ -45,12 +45,18 @@ _IMAGE_SUFFIXES = (".pgm", ".png", ".bmp", ".tif", ".tiff", ".jpg", ".jpeg", ".p
 class OccupancyMap:
     """An occupancy grid.
 
-    Attributes:
-        occupied: ``(H, W)`` bool, row 0 at the bottom.
-        free: ``(H, W)`` bool (neither occupied nor free = unknown).
-        resolution: cell side (m).
-        origin: world ``(x, y, yaw)`` of the lower-left corner of cell (0, 0) (m, m, rad).
-        source: the file read (YAML or image).
+    Attributes
+    ----------
+    occupied : NDArray[np.bool_]
+        ``(H, W)`` bool, row 0 at the bottom.
+    free : NDArray[np.bool_]
+        ``(H, W)`` bool (neither occupied nor free = unknown).
+    resolution : float
+        Cell side (m).
+    origin : tuple[float, float, float]
+        World ``(x, y, yaw)`` of the lower-left corner of cell (0, 0) (m, m, rad).
+    source : str
+        The file read (YAML or image).
     """
 
     occupied: NDArray[np.bool_]
@@ -98,11 +104,16 @@ class OccupancyMap:
 class LabelMap:
     """Per-cell class labels on an occupancy map's grid.
 
-    Attributes:
-        codes: ``(H, W)`` int64 codes into ``class_names``; -1 = no label.
-        class_names: the classes, in the order of the value mapping.
-        resolution, origin: as the map's.
-        source: the label image read.
+    Attributes
+    ----------
+    codes : NDArray[np.int64]
+        ``(H, W)`` int64 codes into ``class_names``; -1 = no label.
+    class_names : tuple[str, ...]
+        The classes, in the order of the value mapping.
+    resolution, origin
+        As the map's.
+    source : str
+        The label image read.
     """
 
     codes: NDArray[np.int64]
@@ -172,15 +183,22 @@ def read_occupancy_map(
 ) -> OccupancyMap:
     """Read a ROS map_server map: a YAML file, or an image with the geometry given here.
 
-    Args:
-        path: ``.yaml``/``.yml`` map description, or the image itself.
-        resolution: m/pixel; required for a bare image, overrides the YAML when given.
-        origin: ``(x, y, yaw)`` of the lower-left pixel (default ``(0, 0, 0)`` for an image).
-        negate, occupied_thresh, free_thresh: as in map_server (defaults 0, 0.65, 0.196).
+    Parameters
+    ----------
+    path : str or Path
+        ``.yaml``/``.yml`` map description, or the image itself.
+    resolution : float or None
+        M/pixel; required for a bare image, overrides the YAML when given.
+    origin : tuple[float, float, float] or None
+        ``(x, y, yaw)`` of the lower-left pixel (default ``(0, 0, 0)`` for an image).
+    negate, occupied_thresh, free_thresh
+        As in map_server (defaults 0, 0.65, 0.196).
 
-    Raises:
-        InputError: the YAML is malformed or misses a field, the image is missing or
-            unreadable, the numbers are out of range (the message names the file and field).
+    Raises
+    ------
+    InputError
+        The YAML is malformed or misses a field, the image is missing or
+        unreadable, the numbers are out of range (the message names the file and field).
     """
     path = Path(path)
     if not path.is_file():
@@ -334,19 +352,28 @@ def read_label_map(
 ) -> LabelMap:
     """Read a label image: pixel value -> class name through ``values``.
 
-    Args:
-        image_path: greyscale image (PNG/PGM), same size as the map.
-        values: ``{pixel value: class name}``; a value mapped to None has no label.
-        like: the occupancy map the labels belong to (size, resolution and origin are taken
-            from it, and the sizes must agree).
-        resolution, origin: geometry when ``like`` is not given (resolution required then).
-        unlabeled: pixel values that mean "no label" (walls, outside) unless ``values`` names
-            them.
-        unknown: what to do with other pixel values: ``"error"`` (default) or ``"unlabeled"``.
+    Parameters
+    ----------
+    image_path : str or Path
+        Greyscale image (PNG/PGM), same size as the map.
+    values : Mapping[int, str or None]
+        ``{pixel value: class name}``; a value mapped to None has no label.
+    like : OccupancyMap or None
+        The occupancy map the labels belong to (size, resolution and origin are taken
+        from it, and the sizes must agree).
+    resolution, origin
+        Geometry when ``like`` is not given (resolution required then).
+    unlabeled : tuple[int, ...]
+        Pixel values that mean "no label" (walls, outside) unless ``values`` names
+        them.
+    unknown : {'error', 'unlabeled'}
+        What to do with other pixel values: ``"error"`` (default) or ``"unlabeled"``.
 
-    Raises:
-        InputError: missing/unreadable image, a size different from the map's, or a pixel value
-            that is neither in ``values`` nor in ``unlabeled`` (with ``unknown="error"``).
+    Raises
+    ------
+    InputError
+        Missing/unreadable image, a size different from the map's, or a pixel value
+        that is neither in ``values`` nor in ``unlabeled`` (with ``unknown="error"``).
     """
     image_path = Path(image_path)
     if not values:
@@ -477,11 +504,15 @@ def label_map_from_polygons(
 ) -> LabelMap:
     """Rasterise labelled polygons onto a map's grid (a cell takes the label of its centre).
 
-    Args:
-        regions: ``[(label, (K, 2) vertices in m), ...]`` (e.g. from :func:`read_label_polygons`).
-        classes: polygon label -> class name (None: no label); a label missing from it is an
-            error naming the missing labels.
-        like: the occupancy map whose grid the labels go on.
+    Parameters
+    ----------
+    regions : Sequence[tuple[str, ArrayLike]]
+        ``[(label, (K, 2) vertices in m), ...]`` (e.g. from :func:`read_label_polygons`).
+    classes : Mapping[str, str or None]
+        Polygon label -> class name (None: no label); a label missing from it is an
+        error naming the missing labels.
+    like : OccupancyMap
+        The occupancy map whose grid the labels go on.
 
     Where polygons overlap, the smaller one wins (doorways and alcoves drawn over rooms).
     """

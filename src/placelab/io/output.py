@@ -25,16 +25,22 @@ def check_output_path(
     """Check that ``path`` can be written as a file (or, with ``folder``, filled as a folder);
     returns it as a :class:`Path`.
 
-    Args:
-        path: the output file (or folder).
-        create_parent: create missing parent folders (as the writers do); with ``folder``, the
-            folder itself.
-        folder: the output is a folder (a report, a semantic map), not a file.
+    Parameters
+    ----------
+    path : str or Path
+        The output file (or folder).
+    create_parent : bool
+        Create missing parent folders (as the writers do); with ``folder``, the
+        folder itself.
+    folder : bool
+        The output is a folder (a report, a semantic map), not a file.
 
-    Raises:
-        InputError: naming the path, when it is a folder but a file is expected (or a file but
-            a folder is expected), or a file lies where a parent folder should be
-            (``some.log/x.csv``), or the folder cannot be created.
+    Raises
+    ------
+    InputError
+        Naming the path, when it is a folder but a file is expected (or a file but
+        a folder is expected), or a file lies where a parent folder should be
+        (``some.log/x.csv``), or the folder cannot be created.
     """
     path = Path(path)
     if not folder and path.is_dir():
@@ -69,8 +75,10 @@ def atomic_write(path: str | Path, mode: str = "w", **open_kw: Any) -> Iterator[
     temporary file is removed (a killed process may leave a ``.<name>.*.tmp`` file behind, never
     a partial ``path``). The new file gets the permissions a plain ``open`` would give it.
 
-    Raises:
-        InputError: the path cannot be written (see :func:`check_output_path`).
+    Raises
+    ------
+    InputError
+        The path cannot be written (see :func:`check_output_path`).
     """
     if mode not in ("w", "wb"):
         raise ValueError(f"atomic_write: mode {mode!r}; expected 'w' or 'wb'")

@@ -127,14 +127,20 @@ def read_frame_folder(
 ) -> FrameSet:
     """Read a folder of grey/colour and depth PNGs listed in a labels CSV (module docstring).
 
-    Args:
-        folder: the folder.
-        labels: the CSV (default ``<folder>/labels.csv``; a relative path is taken from the
-            folder).
-        skip_bad: leave out frames whose row or images are bad (listed in ``meta["skipped"]``)
-            instead of raising.
+    Parameters
+    ----------
+    folder : str or Path
+        The folder.
+    labels : str or Path or None
+        The CSV (default ``<folder>/labels.csv``; a relative path is taken from the
+        folder).
+    skip_bad : bool
+        Leave out frames whose row or images are bad (listed in ``meta["skipped"]``)
+        instead of raising.
 
-    Returns:
+    Returns
+    -------
+    FrameSet
         The frames in CSV order; ``meta`` has ``source``, ``format`` (``"frames"``),
         ``labels_source``, ``skipped``, ``n_skipped``.
     """
@@ -389,15 +395,24 @@ def read_rgbd_bag(
 ) -> FrameSet:
     """Read paired colour and depth ``sensor_msgs/Image`` messages of a bag (module docstring).
 
-    Args:
-        path: ``.bag``, ROS 2 bag folder, ``.db3`` or ``.mcap``.
-        colour_topic, depth_topic: the Image topics (default: told apart by encoding).
-        max_dt: largest time difference (s) between a depth image and its colour image.
-        skip_bad: leave out bad messages (listed in ``meta["skipped"]``) instead of raising.
-        run: run id (default: the bag's name without suffix).
-        format: ``"ros1"`` / ``"ros2"`` (default: by suffix).
+    Parameters
+    ----------
+    path : str or Path
+        ``.bag``, ROS 2 bag folder, ``.db3`` or ``.mcap``.
+    colour_topic, depth_topic
+        The Image topics (default: told apart by encoding).
+    max_dt : float
+        Largest time difference (s) between a depth image and its colour image.
+    skip_bad : bool
+        Leave out bad messages (listed in ``meta["skipped"]``) instead of raising.
+    run : str or None
+        Run id (default: the bag's name without suffix).
+    format : str or None
+        ``"ros1"`` / ``"ros2"`` (default: by suffix).
 
-    Returns:
+    Returns
+    -------
+    FrameSet
         One frame per paired depth image, in time order, unlabelled; timestamps are the depth
         images'. ``meta``: ``source``, ``format``, ``colour_topic``, ``depth_topic``,
         ``topics``, ``skipped``, ``n_skipped``.

@@ -192,16 +192,26 @@ def read_rosbag(
 ) -> ScanSet:
     """Read the LaserScan messages of a ROS 1 / ROS 2 / MCAP bag (see the module docstring).
 
-    Args:
-        path: ``.bag``, ROS 2 bag folder, ``.db3`` or ``.mcap``.
-        topic: LaserScan topic (default: the only one).
-        odom_topic: Odometry topic for poses (default: the only one; else ``/tf``).
-        tf_frame: frame whose pose is taken from ``/tf`` (default: the scans' frame).
-        skip_bad: skip bad messages (listed in ``meta["skipped"]``) instead of raising.
-        run: run id (default: the bag's name without suffix).
-        format: ``"ros1"`` / ``"ros2"`` (default: by suffix).
+    Parameters
+    ----------
+    path : str or Path
+        ``.bag``, ROS 2 bag folder, ``.db3`` or ``.mcap``.
+    topic : str or None
+        LaserScan topic (default: the only one).
+    odom_topic : str or None
+        Odometry topic for poses (default: the only one; else ``/tf``).
+    tf_frame : str or None
+        Frame whose pose is taken from ``/tf`` (default: the scans' frame).
+    skip_bad : bool
+        Skip bad messages (listed in ``meta["skipped"]``) instead of raising.
+    run : str or None
+        Run id (default: the bag's name without suffix).
+    format : str or None
+        ``"ros1"`` / ``"ros2"`` (default: by suffix).
 
-    Returns:
+    Returns
+    -------
+    ScanSet
         ``M`` scans in message order; ``meta`` has ``source``, ``format``, ``topic``,
         ``topics`` (name, type, count), ``pose_source``, ``frame_id``, ``skipped``.
     """

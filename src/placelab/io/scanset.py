@@ -78,11 +78,13 @@ def write_scanset(scans: ScanSet, path: str | Path) -> Path:
 def read_scanset(path: str | Path) -> ScanSet:
     """Read a scan-set file written by :func:`write_scanset`.
 
-    Raises:
-        InputError: naming the file, for a missing file, a file that is not a ``.npz``
-            archive or not a placelab scan set, a member holding Python objects (never
-            unpickled), and any content that does not fit the format (wrong types, shapes,
-            values).
+    Raises
+    ------
+    InputError
+        Naming the file, for a missing file, a file that is not a ``.npz``
+        archive or not a placelab scan set, a member holding Python objects (never
+        unpickled), and any content that does not fit the format (wrong types, shapes,
+        values).
     """
     path = Path(path)
     if not path.is_file():

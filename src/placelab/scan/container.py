@@ -30,27 +30,41 @@ from placelab.scan.text import fmt_number
 class ScanSet(RecordColumns):
     """Many laser scans of one beam layout, with per-scan metadata.
 
-    Args:
-        ranges: ``(M, N)`` ranges in metres; ``N`` must equal ``layout.n_beams``. NaN and
-            +/-inf are allowed (invalid readings); finite negative values are not.
-        layout: the beam layout shared by all scans.
-        range_min: smallest valid range of the sensor (m); readings ``<= range_min`` are invalid.
-        range_max: largest valid range of the sensor (m); readings ``>= range_max`` are invalid.
-        timestamps: ``(M,)`` seconds; NaN where unknown. Default: all NaN.
-        poses: ``(M, 3)`` robot poses ``(x, y, theta)`` in m, m, rad, NaN rows where unknown;
-            ``None`` when no pose is known at all.
-        labels: ``(M,)`` class per scan, either as strings (``""`` or ``None`` = unlabeled) or
-            as integer codes into ``class_names`` (:data:`UNLABELED` = unlabeled).
-        class_names: the known classes, in a fixed order. Inferred (sorted) from string labels
-            when omitted. A string label that is not in ``class_names`` is an error.
-        runs: ``(M,)`` run id per scan (strings). Default: every scan in run ``"run-0"``.
-        meta: JSON-serialisable free-form metadata (source file, sensor, generator ...).
-        record_index: ``(M,)`` 0-based index of each scan's record in the input as written
-            (the k-th scan line or message, counting the ones a reader skipped), so a label
-            file's scan indices keep pointing at the right scans. Default: ``0..M-1``.
-        n_records: number of scan records in the input as written (kept and skipped),
-            ``> max(record_index)``. Default: ``max(record_index) + 1`` (``M`` by default).
-        allow_empty: accept ``M = 0`` (used when slicing; user input must not be empty).
+    Parameters
+    ----------
+    ranges : ArrayLike
+        ``(M, N)`` ranges in metres; ``N`` must equal ``layout.n_beams``. NaN and
+        +/-inf are allowed (invalid readings); finite negative values are not.
+    layout : BeamLayout
+        The beam layout shared by all scans.
+    range_min : float
+        Smallest valid range of the sensor (m); readings ``<= range_min`` are invalid.
+    range_max : float
+        Largest valid range of the sensor (m); readings ``>= range_max`` are invalid.
+    timestamps : ArrayLike or None
+        ``(M,)`` seconds; NaN where unknown. Default: all NaN.
+    poses : ArrayLike or None
+        ``(M, 3)`` robot poses ``(x, y, theta)`` in m, m, rad, NaN rows where unknown;
+        ``None`` when no pose is known at all.
+    labels : ArrayLike or None
+        ``(M,)`` class per scan, either as strings (``""`` or ``None`` = unlabeled) or
+        as integer codes into ``class_names`` (:data:`UNLABELED` = unlabeled).
+    class_names : Sequence[str] or None
+        The known classes, in a fixed order. Inferred (sorted) from string labels
+        when omitted. A string label that is not in ``class_names`` is an error.
+    runs : ArrayLike or None
+        ``(M,)`` run id per scan (strings). Default: every scan in run ``"run-0"``.
+    meta : Mapping[str, Any] or None
+        JSON-serialisable free-form metadata (source file, sensor, generator ...).
+    record_index : ArrayLike or None
+        ``(M,)`` 0-based index of each scan's record in the input as written
+        (the k-th scan line or message, counting the ones a reader skipped), so a label
+        file's scan indices keep pointing at the right scans. Default: ``0..M-1``.
+    n_records : int or None
+        Number of scan records in the input as written (kept and skipped),
+        ``> max(record_index)``. Default: ``max(record_index) + 1`` (``M`` by default).
+    allow_empty : bool
+        Accept ``M = 0`` (used when slicing; user input must not be empty).
     """
 
     __slots__ = ("_ranges", "_record_index", "layout", "n_records", "range_max", "range_min")

@@ -50,20 +50,30 @@ def to_grey(image: ArrayLike) -> NDArray[np.uint8]:
 class FrameSet(RecordColumns):
     """Many RGB-D frames of one image size, with per-frame metadata.
 
-    Args:
-        grey: ``(M, H, W)`` uint8 grey images.
-        depth: ``(M, H, W)`` depth in millimetres (uint16, or any integer / float array of
-            whole millimetres in 0..65535); 0 = no reading.
-        timestamps: ``(M,)`` seconds; NaN where unknown. Default: all NaN.
-        poses: ``(M, 3)`` robot poses ``(x, y, theta)`` (m, m, rad), NaN rows where unknown;
-            ``None`` when none is known.
-        labels: ``(M,)`` class per frame, as strings (``""``/``None`` = unlabelled) or as integer
-            codes into ``class_names`` (:data:`~placelab.scan.UNLABELED` = unlabelled).
-        class_names: the known classes in a fixed order (inferred, sorted, from string labels
-            when omitted).
-        runs: ``(M,)`` run id per frame (strings). Default: every frame in run ``"run-0"``.
-        meta: JSON-serialisable free-form metadata (source, camera, generator, skipped ...).
-        allow_empty: accept ``M = 0`` (for slicing; user input must not be empty).
+    Parameters
+    ----------
+    grey : ArrayLike
+        ``(M, H, W)`` uint8 grey images.
+    depth : ArrayLike
+        ``(M, H, W)`` depth in millimetres (uint16, or any integer / float array of
+        whole millimetres in 0..65535); 0 = no reading.
+    timestamps : ArrayLike or None
+        ``(M,)`` seconds; NaN where unknown. Default: all NaN.
+    poses : ArrayLike or None
+        ``(M, 3)`` robot poses ``(x, y, theta)`` (m, m, rad), NaN rows where unknown;
+        ``None`` when none is known.
+    labels : ArrayLike or None
+        ``(M,)`` class per frame, as strings (``""``/``None`` = unlabelled) or as integer
+        codes into ``class_names`` (:data:`~placelab.scan.UNLABELED` = unlabelled).
+    class_names : Sequence[str] or None
+        The known classes in a fixed order (inferred, sorted, from string labels
+        when omitted).
+    runs : ArrayLike or None
+        ``(M,)`` run id per frame (strings). Default: every frame in run ``"run-0"``.
+    meta : Mapping[str, Any] or None
+        JSON-serialisable free-form metadata (source, camera, generator, skipped ...).
+    allow_empty : bool
+        Accept ``M = 0`` (for slicing; user input must not be empty).
     """
 
     __slots__ = ("_depth", "_grey")

@@ -34,10 +34,14 @@ class BeamLayout:
     Beam ``i`` points at ``angle_min + i * angle_increment`` radians, counter-clockwise,
     0 = robot forward.
 
-    Attributes:
-        angle_min: angle of beam 0 (rad).
-        angle_increment: angle between consecutive beams (rad, > 0).
-        n_beams: number of beams per scan (>= 1).
+    Attributes
+    ----------
+    angle_min : float
+        Angle of beam 0 (rad).
+    angle_increment : float
+        Angle between consecutive beams (rad, > 0).
+    n_beams : int
+        Number of beams per scan (>= 1).
     """
 
     angle_min: float
@@ -141,7 +145,9 @@ class BeamLayout:
         SICK layout -90..89.5 deg at 0.5 deg. Beams that far apart are the same beams for the
         features; any real difference in layout is larger by orders of magnitude.
 
-        Returns:
+        Returns
+        -------
+        str or None
             ``None``, or one sentence naming the value that differs, received vs expected
             (degrees), e.g. ``"angle_min -89 deg received, expected -90 deg (tolerance
             0.00057 deg)"``.

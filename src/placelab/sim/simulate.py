@@ -209,7 +209,7 @@ def simulate_building(
         seed: seed of the floor plan, the routes and the noise.
         n_runs: runs (run 0 = training, run 1 = test).
         laser: laser config or preset name (default: 360 beams, 1 deg, 30 m).
-        scale: run length factor (1: ~1-3k scans per run).
+        scale: run length factor (1: one tour through the building per run).
         size: floor plan size factor (corridor lengths).
         name: building name (default ``"<style>-<seed>"``).
         realism: domain randomisation (None: every part on; see :class:`Realism`).

@@ -38,23 +38,35 @@ def read_carmen(
 ) -> ScanSet:
     """Read a CARMEN log (plain or gzip) into a scan set.
 
-    Args:
-        path: the log (``.log``, ``.clf``, ``.gz``; gzip is told by its magic bytes).
-        layout: beam angles of old-format lines, ``"START:STEP"`` degrees (overrides PARAM
-            lines and the defaults; also overrides the layout of ROBOTLASER lines).
-        laser: ``"front"`` (FLASER / ROBOTLASER1), ``"rear"`` (RLASER / ROBOTLASER2) or
-            ``"merge"`` (front + rear at the same time -> one 360-degree scan).
-        skip_bad: skip bad lines (listed in ``meta["skipped"]``) instead of raising.
-        range_min: smallest valid range (m), default 0.
-        range_max: largest valid range (m); default the ROBOTLASER ``max_range`` field, or
-            :data:`DEFAULT_RANGE_MAX` for old-format lines.
-        merge_tolerance: largest time difference (s) of a front/rear pair for ``"merge"``.
-        max_range_code: readings at or above this value (m) are "no return" codes and become
-            ``+inf``; ``"auto"`` (default) finds the code of old-format lines with the default
-            range_max (see :func:`find_max_range_code`); ``None`` or ``"off"`` keeps them.
-        run: run id of every scan (default: the file name without ``.gz``/``.log``/``.clf``).
+    Parameters
+    ----------
+    path : str or Path
+        The log (``.log``, ``.clf``, ``.gz``; gzip is told by its magic bytes).
+    layout : str or BeamLayout or tuple[float, float] or None
+        Beam angles of old-format lines, ``"START:STEP"`` degrees (overrides PARAM
+        lines and the defaults; also overrides the layout of ROBOTLASER lines).
+    laser : Laser
+        ``"front"`` (FLASER / ROBOTLASER1), ``"rear"`` (RLASER / ROBOTLASER2) or
+        ``"merge"`` (front + rear at the same time -> one 360-degree scan).
+    skip_bad : bool
+        Skip bad lines (listed in ``meta["skipped"]``) instead of raising.
+    range_min : float or None
+        Smallest valid range (m), default 0.
+    range_max : float or None
+        Largest valid range (m); default the ROBOTLASER ``max_range`` field, or
+        :data:`DEFAULT_RANGE_MAX` for old-format lines.
+    merge_tolerance : float
+        Largest time difference (s) of a front/rear pair for ``"merge"``.
+    max_range_code : float or str or None
+        Readings at or above this value (m) are "no return" codes and become
+        ``+inf``; ``"auto"`` (default) finds the code of old-format lines with the default
+        range_max (see :func:`find_max_range_code`); ``None`` or ``"off"`` keeps them.
+    run : str or None
+        Run id of every scan (default: the file name without ``.gz``/``.log``/``.clf``).
 
-    Returns:
+    Returns
+    -------
+    ScanSet
         ``M`` scans in log order; ``timestamps`` from the lines' timestamp field (s), poses
         (m, m, rad) from the lines, VERTEX2 or ODOM, ``record_index`` = the k-th line of the
         scan's message type (counting bad lines), ``meta`` with ``source``, ``format``,
@@ -65,9 +77,11 @@ def read_carmen(
     (lines over :data:`MAX_LINE_BYTES` are bad records). :func:`iter_carmen_chunks` reads a
     log of any length in bounded memory.
 
-    Raises:
-        InputError: a bad line (file, line number, what was expected) unless ``skip_bad``; an
-            empty file; a log without scans of the chosen laser; a corrupt gzip stream.
+    Raises
+    ------
+    InputError
+        A bad line (file, line number, what was expected) unless ``skip_bad``; an
+        empty file; a log without scans of the chosen laser; a corrupt gzip stream.
     """
     path = Path(path)
     opts = _check_options(path, laser, max_range_code)
@@ -134,8 +148,10 @@ def iter_carmen_chunks(
     lines (32 bytes each), and ODOM lines (32 bytes each) only while no scan line carries a
     pose. ``laser="merge"`` is not streamed: it reads the whole log and slices it.
 
-    Raises:
-        InputError: as :func:`read_carmen`, before the first chunk is handed out.
+    Raises
+    ------
+    InputError
+        As :func:`read_carmen`, before the first chunk is handed out.
     """
     if not (isinstance(chunk, int) and chunk >= 1):
         raise InputError(f"chunk={chunk!r}; expected a whole number of scans >= 1", path=path)
