@@ -80,7 +80,7 @@ class RecordColumns:
                 raise ScanError("poses: infinite value; expected finite values or NaN (unknown)")
         codes, names = _encode_labels(labels, class_names, m)
         if runs is None:
-            run_arr = np.full(m, "run-0", dtype=np.str_)
+            run_arr = np.full(m, "run-0")  # (dtype=np.str_ would keep only its first letter)
         else:
             run_arr = _as_1d("runs", np.asarray(runs).astype(np.str_), m, np.str_)
             if m and (np.char.str_len(run_arr) == 0).any():
