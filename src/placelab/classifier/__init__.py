@@ -28,12 +28,9 @@ from placelab.classifier.core import (
     StampedPosterior,
     default_feature_config,
     known_steps,
-    labelled_segments,
-    out_of_fold,
-    proba_for,
-    validation_folds,
 )
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
+from placelab.classifier.estimators import proba_for
 from placelab.classifier.frames import (
     DEFAULT_FRAME_MODEL,
     FRAME_MODEL_KIND,
@@ -66,6 +63,7 @@ from placelab.classifier.records import (
     Validation,
 )
 from placelab.classifier.subset import RestrictedClassifier, restrict_classes
+from placelab.classifier.validation import labelled_segments, out_of_fold, validation_folds
 
 __all__ = [
     "ALIGN_METHODS",

@@ -10,7 +10,6 @@ to class order) exist once.
 from __future__ import annotations
 
 import copy
-import inspect
 import math
 import time
 import warnings
@@ -32,8 +31,10 @@ from placelab.classifier.align import (
     check_align,
 )
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
+from placelab.classifier.estimators import decide_by_estimator, fit_estimator, proba_for
 from placelab.classifier.predictions import ScanPredictions
-from placelab.classifier.records import AdaptReport, FitReport, ModelInfo, Validation, utc_now
+from placelab.classifier.records import AdaptReport, FitReport, ModelInfo, utc_now
+from placelab.classifier.validation import labelled_segments, out_of_fold, own_out_of_fold
 from placelab.exceptions import PlacelabError
 from placelab.features import (
     N_FEATURES,
@@ -47,8 +48,8 @@ from placelab.models import (
     MODEL_NAMES,
     FixedLagBuffer,
     ModelError,
-    align_proba,
     batch_jobs,
+    capabilities_of,
     check_sample_weight,
     load_model,
     make_model,
@@ -79,190 +80,6 @@ def default_feature_config(
     return FeatureConfig(invalid_policy=invalid_policy, range_cap=range_cap, cues=cues)
 
 
-def decide_by_estimator(
-    estimator: Any, proba: NDArray[np.float64], classes: NDArray[np.str_], perm: NDArray[Any]
-) -> NDArray[np.str_]:
-    """Class names (M,) for posteriors (M, K) in the sorted ``classes`` order: the estimator's
-    own decision rule where it has one (``decide``: the learned DBMM's F-bar offsets), else
-    the most probable class. ``perm`` sorts the estimator's columns into ``classes``."""
-    if proba.ndim != 2 or proba.shape[1] != len(classes):
-        raise ClassifierError(f"posteriors: expected shape (M, {len(classes)}), got {proba.shape}")
-    rule = getattr(estimator, "decide", None)
-    if rule is None:
-        return classes[np.argmax(proba, axis=1)]
-    # the estimator's columns are in its own class order: undo the sort of classes
-    raw = np.empty_like(proba)
-    raw[:, perm] = proba
-    return np.asarray(rule(raw), dtype=str)
-
-
-def labelled_segments(runs: ArrayLike, labelled: ArrayLike) -> NDArray[np.int64]:
-    """Run codes (M,) of the labelled stretches of each run; -1 for unlabelled rows.
-
-    Leaving unlabelled scans out of a temporal fit must not join the scans on either side of
-    the gap into one sequence: each contiguous labelled stretch of a run (in stored order)
-    gets its own code. Runs may be interleaved in the input.
-    """
-    r = np.asarray(runs)
-    keep = np.asarray(labelled, dtype=bool)
-    if r.shape != keep.shape or r.ndim != 1:
-        raise ClassifierError(f"runs {r.shape} and labelled mask {keep.shape} must be (M,) alike")
-    out = np.full(r.shape[0], -1, dtype=np.int64)
-    next_code = 0
-    for run in dict.fromkeys(r.tolist()):
-        idx = np.flatnonzero(r == run)
-        k = keep[idx]
-        # a new segment starts at every labelled row whose predecessor in the run is unlabelled
-        start = k & np.concatenate([[True], ~k[:-1]])
-        seg = np.cumsum(start) - 1 + next_code
-        out[idx[k]] = seg[k]
-        next_code += int(start.sum())
-    return out
-
-
-def proba_for(proba: ArrayLike, classes: ArrayLike, target: Sequence[str]) -> NDArray[np.float64]:
-    """Columns of ``proba`` (M, k) over ``classes`` rearranged into (M, K) over ``target`` (any
-    order, a superset of ``classes``); target classes the model does not know get 0."""
-    cls = np.asarray(classes).astype(str)
-    tgt = np.asarray(list(target), dtype=str)
-    order = np.argsort(tgt, kind="stable")
-    sorted_tgt = tgt[order]
-    if len(np.unique(sorted_tgt)) != len(sorted_tgt):
-        raise ClassifierError(f"class list {tgt.tolist()} has repeated names")
-    try:
-        full = align_proba(np.asarray(proba), cls, sorted_tgt)
-    except ValueError as exc:
-        raise ClassifierError(
-            f"the model's classes {cls.tolist()} are not all in {tgt.tolist()}"
-        ) from exc
-    out = np.empty_like(full)
-    out[:, order] = full
-    return out
-
-
-def validation_folds(runs: ArrayLike, labelled: ArrayLike) -> tuple[NDArray[np.int64], str]:
-    """Fold of every labelled scan (-1 for unlabelled ones) and the protocol in words.
-
-    With two or more runs the folds group whole runs (scikit-learn's ``GroupKFold`` with
-    ``min(3, n_runs)`` folds), so a scan is never scored by a model that saw its run. With one
-    run its labelled scans are cut into 3 contiguous blocks (in stored order), each a fold.
-    """
-    from sklearn.model_selection import GroupKFold
-
-    r = np.asarray(runs).astype(str)
-    keep = np.asarray(labelled, dtype=bool)
-    folds = np.full(r.shape[0], -1, dtype=np.int64)
-    idx = np.flatnonzero(keep)
-    names = list(dict.fromkeys(r[idx].tolist()))
-    if len(names) >= 2:
-        k = min(3, len(names))
-        for f, (_, test) in enumerate(GroupKFold(n_splits=k).split(idx, groups=r[idx])):
-            folds[idx[test]] = f
-        return folds, f"GroupKFold over runs, {k} folds ({len(names)} runs)"
-    if idx.size < 3:
-        raise ClassifierError(f"{idx.size} labelled scan(s): too few for 3 validation folds")
-    for f, block in enumerate(np.array_split(idx, 3)):
-        folds[block] = f
-    return folds, "one run: 3 contiguous blocks of its scans, each held out in turn"
-
-
-def _fit_estimator(
-    est: Any,
-    X: NDArray[np.float64],
-    y: NDArray[np.str_],
-    segments: NDArray[Any],
-    runs: NDArray[Any],
-    steps: NDArray[np.float64] | None = None,
-    sample_weight: NDArray[np.float64] | None = None,
-) -> None:
-    """Fit with the runs cut at unlabelled gaps (``segments``: no transition bridges one);
-    an estimator that builds out-of-fold splits over drives (``drives``) keeps each input run
-    together there; one with ``steps`` gets the metres driven into each row (transitions per
-    metre instead of per scan); ``sample_weight`` (rows,) is passed as scikit-learn's
-    ``sample_weight`` (an estimator without one is an error, never a silent unweighted fit)."""
-    extra: dict[str, Any] = {}
-    if sample_weight is not None:
-        if not _takes(est.fit, "sample_weight"):
-            raise ClassifierError(
-                f"{type(est).__name__} cannot take sample weights (its fit has no "
-                f"sample_weight); train it without weights, or use a model that takes them "
-                f"(dbmm-learned, dbmm, hmm, svm-b/p/bp, voting)"
-            )
-        extra["sample_weight"] = sample_weight
-    if not _takes_runs(est.fit):
-        est.fit(X, y, **extra)
-        return
-    params = inspect.signature(est.fit).parameters
-    if "drives" in params:
-        extra["drives"] = runs
-    if steps is not None and "steps" in params:
-        extra["steps"] = steps
-    est.fit(X, y, runs=segments, **extra)
-
-
-def _own_out_of_fold(est: Any, y: NDArray[np.str_]) -> Validation | None:
-    """The validation score from the out-of-fold decisions an estimator made while fitting
-    (the learned DBMM's ``oof_decisions_`` over its own folds), or None when it has none."""
-    dec = getattr(est, "oof_decisions_", None)
-    if dec is None or len(dec) != len(y):
-        return None
-    scored = np.asarray(getattr(est, "oof_scored_", np.ones(len(y), dtype=bool)), dtype=bool)
-    classes = [str(c) for c in np.asarray(est.classes_).tolist()]
-    pred = np.asarray(classes, dtype=str)[np.asarray(dec)]
-    return Validation.from_predictions(
-        str(getattr(est, "oof_protocol_", "the model's own out-of-fold splits")),
-        y[scored].astype(str).tolist(), pred[scored].tolist(), classes,
-    )  # fmt: skip
-
-
-def out_of_fold(
-    make_estimator: Any,
-    X: NDArray[np.float64],
-    names: NDArray[np.str_],
-    runs: NDArray[Any],
-    labelled: NDArray[np.bool_],
-    sample_weight: NDArray[np.float64] | None = None,
-) -> Validation:
-    """Out-of-fold score of the labelled scans: for each fold of :func:`validation_folds`, a
-    fresh estimator (``make_estimator() -> (estimator, name)``) is fitted on the other folds
-    (with their ``sample_weight`` (M,) when given) and predicts this one; each side's runs are
-    split where scans are missing (:func:`labelled_segments`), so no transition joins scans
-    that were not neighbours. The score counts every scan once."""
-    folds, protocol = validation_folds(runs, labelled)
-    classes = sorted(set(names[labelled].tolist()))
-    pred = np.empty(names.shape[0], dtype=object)
-    for f in range(int(folds.max()) + 1):
-        train, test = (folds >= 0) & (folds != f), folds == f
-        if len(set(names[train].tolist())) < 2:
-            raise ClassifierError(
-                f"validation fold {f + 1} ({protocol}): the other folds hold fewer than two "
-                f"classes; give more runs"
-            )
-        est, model_name = make_estimator()
-        seg_train = labelled_segments(runs, train)[train]
-        seg_test = labelled_segments(runs, test)[test]
-        try:
-            _fit_estimator(
-                est, X[train], names[train], seg_train, np.asarray(runs)[train],
-                sample_weight=None if sample_weight is None else sample_weight[train],
-            )  # fmt: skip
-            fn = est.predict_proba
-            raw = fn(X[test], runs=seg_test) if _takes_runs(fn) else fn(X[test])
-        except ValueError as exc:
-            raise ClassifierError(
-                f"validation fold {f + 1} ({protocol}): {model_name} failed: {exc}"
-            ) from exc
-        if hasattr(est, "decide"):  # the model's own rule (the learned DBMM's offsets)
-            pred[test] = np.asarray(est.decide(np.asarray(raw))).astype(str)
-        else:
-            p = proba_for(raw, np.asarray(est.classes_).astype(str), classes)
-            pred[test] = np.asarray(classes)[np.argmax(p, axis=1)]
-    sel = folds >= 0
-    return Validation.from_predictions(
-        protocol, names[sel].tolist(), pred[sel].astype(str).tolist(), classes
-    )
-
-
 def known_steps(scans: ScanSet, speed: float | None = None) -> NDArray[np.float64] | None:
     """Metres driven into each scan (M,), what the estimators' ``steps`` take: from the poses
     (:meth:`ScanSet.steps`); for an input without poses, with a ``speed`` (m/s, the training
@@ -283,20 +100,6 @@ def mean_speed(scans: ScanSet) -> float | None:
     if not ok.any() or dt[ok].sum() <= 0 or steps[ok].sum() <= 0:
         return None
     return float(steps[ok].sum() / dt[ok].sum())
-
-
-def _takes(fn: Any, name: str) -> bool:
-    """Whether a callable has a parameter ``name``."""
-    try:
-        return name in inspect.signature(fn).parameters
-    except (TypeError, ValueError):  # builtins without a signature
-        return False
-
-
-def _takes_runs(fn: Any) -> bool:
-    """Whether an estimator method has a ``runs`` keyword (placelab's models do; a plain
-    scikit-learn classifier has none and sees each scan on its own)."""
-    return _takes(fn, "runs")
 
 
 def _fresh(model: Any) -> Any:
@@ -467,7 +270,7 @@ class PlaceClassifier:
         segments = labelled_segments(scans.runs, keep)
         steps = known_steps(scans)
         try:
-            _fit_estimator(
+            fit_estimator(
                 est, X[keep], names[keep], segments[keep], np.asarray(scans.runs)[keep],
                 None if steps is None else steps[keep],
                 None if weights is None else weights[keep],
@@ -500,7 +303,7 @@ class PlaceClassifier:
         note = ""
         if validate:
             try:
-                v = _own_out_of_fold(est, names[keep])
+                v = own_out_of_fold(est, names[keep])
                 if v is None:  # refit per fold (the estimator has no out-of-fold decisions)
                     v = out_of_fold(
                         self._make_estimator, X, names, np.asarray(scans.runs), keep, weights
@@ -579,8 +382,9 @@ class PlaceClassifier:
         those of the same run with poses; None when the input has poses or the model does not
         filter over distance. The CLI prints it once per command."""
         info = self._fitted()
-        fn = getattr(self.estimator_, "predict_proba", None)
-        if not _takes(fn, "steps") or len(scans) < 2 or np.isfinite(scans.steps()).any():
+        if not capabilities_of(self.estimator_).steps or len(scans) < 2:
+            return None
+        if np.isfinite(scans.steps()).any():
             return None
         speed = info.speed
         how = (
@@ -656,13 +460,14 @@ class PlaceClassifier:
         fn = getattr(self.estimator_, method, None)
         if fn is None:
             raise ClassifierError(f"{self.model_name} has no {method}()")
-        with_runs = method == "predict_proba" and _takes_runs(fn)
+        can = capabilities_of(self.estimator_)
+        with_runs = method == "predict_proba" and can.runs
         kwargs: dict[str, Any] = {"runs": runs} if with_runs else {}
-        if with_runs and steps is not None and _takes(fn, "steps"):
+        if with_runs and steps is not None and can.steps:
             kwargs["steps"] = np.asarray(steps, dtype=np.float64)
         if smooth:
-            if not (with_runs and _takes(fn, "smooth")):
-                if method == "predict_proba" and hasattr(self.estimator_, "lagged_proba"):
+            if not (with_runs and can.smooth):
+                if method == "predict_proba" and can.lag:
                     # a forward filter without its own smoother (the HMM): the whole run is
                     # the longest lag
                     return self._lagged(
@@ -710,8 +515,7 @@ class PlaceClassifier:
                 f"lag_m={lag_m!r} goes with the posteriors of predict_proba alone, not with "
                 f"smooth=True (the whole run: lag_m=inf) or method={method!r}"
             )
-        fn = getattr(self.estimator_, "lagged_proba", None)
-        if fn is None:
+        if not capabilities_of(self.estimator_).lag:
             if lag == 0.0:  # conditioned on nothing later: the model's own posteriors
                 return self.proba_from_features(
                     X, runs=runs, classes=classes, steps=steps, n_jobs=n_jobs
@@ -723,7 +527,7 @@ class PlaceClassifier:
         try:
             with batch_jobs(n_jobs):
                 raw = np.asarray(
-                    fn(
+                    self.estimator_.lagged_proba(
                         np.asarray(X), runs=runs, lag_m=lag,
                         steps=None if steps is None else np.asarray(steps, dtype=np.float64),
                     )
@@ -823,7 +627,7 @@ class PlaceClassifier:
             raise ClassifierError(f"min_scans: expected an integer >= 1, got {min_scans!r}")
         t0 = time.perf_counter()
         X = self._features(scans, features)
-        can_smooth = _takes(getattr(self.estimator_, "predict_proba", None), "smooth")
+        can_smooth = capabilities_of(self.estimator_).smooth
         proba = self.predict_proba(scans, features=X, smooth=can_smooth)
         # the most probable class, not decide(): decision offsets are tuned for F-bar on the
         # causal posteriors of labelled runs, not for the sharper smoothed ones
@@ -1076,11 +880,12 @@ class OnlineClassifier:
             info.feature_config,
         )
         est = classifier.estimator_
-        self._filter = est.online() if hasattr(est, "online") else None
+        can = capabilities_of(est)
+        self._filter = est.online() if can.online else None
         self.lag_m = None if lag_m is None else check_lag_m(lag_m)
         self._buffer: FixedLagBuffer | None = None
         if self.lag_m is not None and self.lag_m > 0:
-            if not hasattr(est, "lagged_proba") or self._filter is None:
+            if not can.lag or self._filter is None:
                 raise ClassifierError(
                     f"{classifier.model_name} has no transitions to smooth with (lag_m="
                     f"{lag_m!r}); a fixed lag needs a model with a forward filter, such as "

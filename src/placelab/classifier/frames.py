@@ -22,10 +22,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from placelab._version import __version__
-from placelab.classifier.core import decide_by_estimator, labelled_segments
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
+from placelab.classifier.estimators import decide_by_estimator
 from placelab.classifier.predictions import ScanPredictions
 from placelab.classifier.records import utc_now
+from placelab.classifier.validation import labelled_segments
 from placelab.features import LBPConfig, lbp_feature_names, lbp_features
 from placelab.models import load_model, make_model, save_model
 from placelab.scan import UNLABELED, FrameSet

@@ -27,8 +27,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from placelab.classifier.core import PlaceClassifier, decide_by_estimator, proba_for
+from placelab.classifier.core import PlaceClassifier
 from placelab.classifier.errors import ClassifierError
+from placelab.classifier.estimators import decide_by_estimator, proba_for
+from placelab.models import capabilities_of
 
 
 def _renormalise(p: NDArray[np.float64], keep: NDArray[np.bool_]) -> NDArray[np.float64]:
@@ -96,7 +98,7 @@ def _masked_estimator(estimator: Any, keep_est: NDArray[np.bool_]) -> Any:
 
     # predict_proba (filter and smoother) reads self.mixture_proba: the copy's own attribute
     est.mixture_proba = mixture_proba
-    if hasattr(estimator, "online"):
+    if capabilities_of(estimator).online:
 
         def online() -> _MaskedOnline:
             return _MaskedOnline(estimator, full_mixture, keep_est)

@@ -13,6 +13,12 @@ from placelab.models.base import (
     make_mlp,
     resolve_subset,
 )
+from placelab.models.capabilities import (
+    Capabilities,
+    DeclaresCapabilities,
+    OutOfFold,
+    capabilities_of,
+)
 from placelab.models.dbmm import DBMMClassifier, HMMClassifier, MixtureModel, OnlineFilter
 from placelab.models.errors import ModelError
 from placelab.models.fusion import (
@@ -37,17 +43,21 @@ __all__ = [
     "TRUSTED_TYPES",
     "BoostedTreesClassifier",
     "CalibratedSVC",
+    "Capabilities",
     "DBMMClassifier",
+    "DeclaresCapabilities",
     "FixedLagBuffer",
     "HMMClassifier",
     "LearnedDBMMClassifier",
     "MixtureModel",
     "ModelError",
     "OnlineFilter",
+    "OutOfFold",
     "RunScorer",
     "SubsetClassifier",
     "align_proba",
     "batch_jobs",
+    "capabilities_of",
     "check_sample_weight",
     "dynamic_posterior",
     "entropy_weights",

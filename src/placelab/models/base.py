@@ -9,7 +9,6 @@ single-classifier baseline (``svm-b``, ``svm-p``, ``svm-bp``).
 
 from __future__ import annotations
 
-import inspect
 import warnings
 from collections.abc import Sequence
 
@@ -22,10 +21,12 @@ from sklearn.neural_network import MLPClassifier
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
+from sklearn.utils._param_validation import InvalidParameterError
 from sklearn.utils.class_weight import compute_sample_weight
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from placelab.models.capabilities import Capabilities, capabilities_of
 from placelab.models.errors import ModelError
 from placelab.models.runtime import CalibratedSVCRuntime, cached_runtime
 
@@ -183,12 +184,19 @@ def check_sample_weight(sample_weight: object, n_rows: int) -> np.ndarray | None
 
 
 def takes_sample_weight(est: object) -> bool:
-    """Whether ``est.fit`` has a ``sample_weight`` parameter (a Pipeline has none of its
-    own: its steps take ``<step>__sample_weight``, which a member cannot know)."""
+    """Whether ``est.fit`` takes ``sample_weight`` (a Pipeline has none of its own: its steps
+    take ``<step>__sample_weight``, which a member cannot know)."""
+    return capabilities_of(est).sample_weight
+
+
+def validate_params(est: BaseEstimator) -> None:
+    """Check ``est``'s parameters against its declared ``_parameter_constraints`` (as
+    scikit-learn's estimators do at the top of ``fit``); a :class:`ModelError` names the
+    parameter, what it must be and what it got."""
     try:
-        return "sample_weight" in inspect.signature(est.fit).parameters  # type: ignore[attr-defined]
-    except (AttributeError, TypeError, ValueError):
-        return False
+        est._validate_params()
+    except InvalidParameterError as exc:
+        raise ModelError(str(exc)) from exc
 
 
 def fit_weighted(
@@ -408,6 +416,10 @@ class SubsetClassifier(ClassifierMixin, BaseEstimator):
     def __init__(self, estimator: BaseEstimator, feature_subset: FeatureSubset = None) -> None:
         self.estimator = estimator
         self.feature_subset = feature_subset
+
+    def placelab_capabilities(self) -> Capabilities:
+        """``runs`` (accepted, ignored) and the wrapped estimator's ``sample_weight``."""
+        return Capabilities(runs=True, sample_weight=takes_sample_weight(self.estimator))
 
     def fit(
         self,

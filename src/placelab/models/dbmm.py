@@ -9,13 +9,16 @@ smoothed previous posteriors, or an HMM forward filter with a learned transition
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from dataclasses import dataclass, replace
+from numbers import Integral, Real
+from typing import Any, ClassVar
 
 import numpy as np
 from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.metrics import accuracy_score
 from sklearn.model_selection import GroupKFold, StratifiedKFold
+from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted
 
@@ -26,7 +29,9 @@ from placelab.models.base import (
     check_sample_weight,
     fit_weighted,
     resolve_subset,
+    validate_params,
 )
+from placelab.models.capabilities import Capabilities
 from placelab.models.errors import ModelError
 from placelab.models.fusion import (
     _dbmm_step,
@@ -53,6 +58,24 @@ EstimatorSpec = tuple[str, Any, FeatureSubset] | tuple[str, Any]
 
 WEIGHTINGS = ("entropy", "uniform", "fixed")
 PRIORS = ("uniform", "empirical")
+
+
+@dataclass(frozen=True)
+class _Training:
+    """Checked training data of one fit, passed between the fit hooks of
+    :class:`MixtureModel` and its subclasses.
+
+    ``X`` (M, F), ``y`` (M,), ``y_idx`` (M,) indices into ``classes_``, ``codes`` (M,) run
+    codes, ``sample_weight`` (M,) or None, ``specs`` the checked (name, estimator, subset)
+    members and ``columns`` the feature columns of each member."""
+
+    X: np.ndarray
+    y: np.ndarray
+    y_idx: np.ndarray
+    codes: np.ndarray
+    sample_weight: np.ndarray | None
+    specs: list[tuple[str, Any, FeatureSubset]]
+    columns: list[np.ndarray]
 
 
 def _fit_one(
@@ -86,6 +109,10 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
 
     # Names that cannot be used for base classifiers (they are constructor parameters).
     _own_params: tuple[str, ...] = ()
+
+    def placelab_capabilities(self) -> Capabilities:
+        """Runs, sample weights, an online filter and a decision rule (:meth:`decide`)."""
+        return Capabilities(runs=True, sample_weight=True, online=True, decision_rule=True)
 
     # ---- parameters (nested keys like ``svm_b__C`` for grid searches) ----------------------
     def get_params(self, deep: bool = True) -> dict[str, Any]:
@@ -170,6 +197,59 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
         folds = StratifiedKFold(n_splits=n_splits, shuffle=True, random_state=self.random_state)
         return list(folds.split(X, y))
 
+    def _prepare(
+        self, X: np.ndarray, y: np.ndarray, runs: object, sample_weight: object
+    ) -> _Training:
+        """Checked training data (the first hook of every fit): sets ``classes_``."""
+        specs = self._check_estimators()
+        X, y = check_data(self, X, y)
+        check_classification_targets(y)
+        self.classes_ = np.unique(y)
+        if len(self.classes_) < 2:
+            raise ModelError(f"{type(self).__name__} needs >= 2 classes in y, got 1 class")
+        return _Training(
+            X=X,
+            y=y,
+            y_idx=np.searchsorted(self.classes_, y),
+            codes=run_codes(runs, X.shape[0]),
+            sample_weight=check_sample_weight(sample_weight, X.shape[0]),
+            specs=specs,
+            columns=[resolve_subset(subset, X.shape[1]) for _, _, subset in specs],
+        )
+
+    def _fit_members(self, data: _Training, splits: list | None) -> list[np.ndarray]:
+        """Fit every base classifier on all rows (stored in ``estimators_``) and, with
+        ``splits``, once per fold: returns each one's out-of-fold probabilities (M, K),
+        columns in ``classes_`` order (none without splits). ``sample_weight`` goes to every
+        one of these fits."""
+        X, y, sw, k = data.X, data.y, data.sample_weight, len(self.classes_)
+        members = list(zip(data.specs, data.columns, strict=True))
+        jobs = [delayed(_fit_one)(est, X[:, ix], y, sw, name) for (name, est, _), ix in members]
+        for (name, est, _), ix in members:
+            jobs += [
+                delayed(_fold_proba)(
+                    est, X[tr][:, ix], y[tr], X[te][:, ix], self.classes_,
+                    None if sw is None else sw[tr], name,
+                )
+                for tr, te in splits or []
+            ]  # fmt: skip
+        results = Parallel(n_jobs=self.n_jobs)(jobs)
+        n = len(members)
+        self.estimators_ = list(results[:n])
+        self.names_ = [spec[0] for spec in data.specs]
+        self.named_estimators_ = dict(zip(self.names_, self.estimators_, strict=True))
+        self.feature_indices_ = dict(zip(self.names_, data.columns, strict=True))
+        oof: list[np.ndarray] = []
+        if splits is None:
+            return oof
+        for i in range(n):
+            p = np.zeros((X.shape[0], k))
+            first = n + i * len(splits)
+            for (_, te), q in zip(splits, results[first : first + len(splits)], strict=True):
+                p[te] = q
+            oof.append(p)
+        return oof
+
     def _fit_mixture(
         self,
         X: np.ndarray,
@@ -178,71 +258,36 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
         X_val: np.ndarray | None,
         sample_weight: object = None,
     ) -> np.ndarray:
-        """Fit base classifiers and weights; returns the run codes of the rows.
+        """Fit base classifiers and weights (DBMM's and the HMM's); returns the run codes.
 
         ``sample_weight`` (M,) goes to the base classifiers (their fits on all rows and on
         the folds) only: the entropies of eq. 4, the class prior and the transitions are
         those of the rows as the spec defines them."""
-        if self.weighting not in WEIGHTINGS:
-            raise ModelError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
-        specs = self._check_estimators()
-        X, y = check_data(self, X, y)
-        check_classification_targets(y)
-        self.classes_ = np.unique(y)
-        if len(self.classes_) < 2:
-            raise ModelError(f"{type(self).__name__} needs >= 2 classes in y, got 1 class")
-        codes = run_codes(runs, X.shape[0])
-        sw = check_sample_weight(sample_weight, X.shape[0])
-        idx = [resolve_subset(subset, X.shape[1]) for _, _, subset in specs]
-        n = len(specs)
+        data = self._prepare(X, y, runs, sample_weight)
+        n = len(data.specs)
         if self.weighting == "fixed":
             weights = check_weights(self.weights, n)
         elif self.weights is not None:
             raise ModelError(f'weights are only used with weighting="fixed", got {self.weights!r}')
-        parallel = Parallel(n_jobs=self.n_jobs)
-        fitted = parallel(
-            delayed(_fit_one)(est, X[:, ix], y, sw, name)
-            for (name, est, _), ix in zip(specs, idx, strict=True)
-        )
+        by_entropy = self.weighting == "entropy" and n > 1
+        splits = self._splits(data.X, data.y, data.codes) if by_entropy and X_val is None else None
+        probas = self._fit_members(data, splits)
         self.entropies_: np.ndarray | None = None
-        if self.weighting == "entropy" and n > 1:
-            if X_val is not None:
+        if by_entropy:
+            if splits is None:  # X_val given: the entropies are measured there
                 X_val = check_data(self, X_val, reset=False)
                 probas = [
                     align_proba(f.predict_proba(X_val[:, ix]), f.classes_, self.classes_)
-                    for f, ix in zip(fitted, idx, strict=True)
+                    for f, ix in zip(self.estimators_, data.columns, strict=True)
                 ]
-            else:
-                splits = self._splits(X, y, codes)
-                jobs = [
-                    delayed(_fold_proba)(
-                        est, X[tr][:, ix], y[tr], X[te][:, ix], self.classes_,
-                        None if sw is None else sw[tr], name,
-                    )
-                    for (name, est, _), ix in zip(specs, idx, strict=True)
-                    for tr, te in splits
-                ]
-                results = parallel(jobs)
-                probas = []
-                for i in range(n):
-                    oof = np.zeros((X.shape[0], len(self.classes_)))
-                    for (_, te), p in zip(
-                        splits, results[i * len(splits) : (i + 1) * len(splits)], strict=True
-                    ):
-                        oof[te] = p
-                    probas.append(oof)
             self.entropies_ = np.array([mean_entropy(p) for p in probas])
             weights = entropy_weights(self.entropies_)
         elif self.weighting != "fixed":
             weights = np.full(n, 1.0 / n)
         self.weights_ = weights
-        self.estimators_ = list(fitted)
-        self.names_ = [s[0] for s in specs]
-        self.named_estimators_ = dict(zip(self.names_, self.estimators_, strict=True))
-        self.feature_indices_ = dict(zip(self.names_, idx, strict=True))
-        counts = np.bincount(np.searchsorted(self.classes_, y), minlength=len(self.classes_))
+        counts = np.bincount(data.y_idx, minlength=len(self.classes_))
         self.class_prior_ = counts / counts.sum()
-        return codes
+        return data.codes
 
     # ---- outputs -----------------------------------------------------------------------------
     def base_proba(self, X: np.ndarray) -> dict[str, np.ndarray]:
@@ -350,6 +395,17 @@ class DBMMClassifier(MixtureModel):
     _own_params = (
         "weighting", "weights", "time_slice", "alpha", "prior", "cv", "random_state", "n_jobs",
     )
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
+        "estimators": [list, tuple],
+        "weighting": [StrOptions(set(WEIGHTINGS))],
+        "weights": ["array-like", None],
+        "time_slice": [Interval(Integral, 0, None, closed="left")],
+        "alpha": [Interval(Real, 0, 1, closed="left")],
+        "prior": [StrOptions(set(PRIORS))],
+        "cv": ["cv_object"],
+        "random_state": ["random_state"],
+        "n_jobs": [Integral, None],
+    }
 
     def __init__(
         self,
@@ -393,9 +449,7 @@ class DBMMClassifier(MixtureModel):
         ``X_val`` (V, F), if given, replaces the out-of-fold predictions as the data on which
         the entropies of eq. 4 are measured (the base classifiers are then fitted once).
         """
-        check_filter_params(self.time_slice, self.alpha)
-        if self.prior not in PRIORS:
-            raise ModelError(f"prior must be one of {PRIORS}, got {self.prior!r}")
+        validate_params(self)
         self._fit_mixture(X, y, runs, X_val, sample_weight)
         k = len(self.classes_)
         self.prior_ = self.class_prior_.copy() if self.prior == "empirical" else np.full(k, 1 / k)
@@ -443,6 +497,10 @@ class ForwardFilterModel(MixtureModel):
     step_length_: float | None = None
     #: Generator (K, K) per metre of ``transmat_`` (:func:`transition_generator`), or None.
     generator_: np.ndarray | None = None
+
+    def placelab_capabilities(self) -> Capabilities:
+        """Those of :class:`MixtureModel`, plus metres per row and fixed-lag posteriors."""
+        return replace(super().placelab_capabilities(), steps=True, lag=True)
 
     def _emission(self, mixture: np.ndarray) -> np.ndarray:
         raise NotImplementedError
@@ -540,6 +598,16 @@ class HMMClassifier(ForwardFilterModel):
     _own_params = (
         "weighting", "weights", "transition_smoothing", "emission", "cv", "random_state", "n_jobs",
     )
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
+        "estimators": [list, tuple],
+        "weighting": [StrOptions(set(WEIGHTINGS))],
+        "weights": ["array-like", None],
+        "transition_smoothing": [Interval(Real, 0, None, closed="left")],
+        "emission": [StrOptions({"scaled", "mixture"})],
+        "cv": ["cv_object"],
+        "random_state": ["random_state"],
+        "n_jobs": [Integral, None],
+    }
 
     def __init__(
         self,
@@ -578,10 +646,9 @@ class HMMClassifier(ForwardFilterModel):
         (:meth:`ForwardFilterModel.transition_matrices`). ``sample_weight`` (M,), > 0:
         passed to the base classifiers only, as in :class:`DBMMClassifier` (the baseline's
         entropies, prior and transitions stay unweighted)."""
-        if self.emission not in ("scaled", "mixture"):
-            raise ModelError(f'emission must be "scaled" or "mixture", got {self.emission!r}')
+        validate_params(self)
         smooth = float(self.transition_smoothing)
-        if not np.isfinite(smooth) or smooth < 0:
+        if not np.isfinite(smooth):
             raise ModelError(f"transition_smoothing must be >= 0, got {self.transition_smoothing}")
         codes = self._fit_mixture(X, y, runs, X_val, sample_weight)
         y_enc = np.searchsorted(self.classes_, np.asarray(y).ravel())
@@ -594,7 +661,6 @@ class HMMClassifier(ForwardFilterModel):
         if self.emission == "scaled":
             return mixture / np.maximum(self.class_prior_, 1e-12)
         return mixture
-
 
 
 class OnlineFilter:

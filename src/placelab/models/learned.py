@@ -19,18 +19,20 @@ instead of fixed by hand, all from the same out-of-fold predictions of the base 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from dataclasses import replace
+from numbers import Integral, Real
+from typing import Any, ClassVar
 
 import numpy as np
-from joblib import Parallel, delayed
 from numba import njit
 from scipy.optimize import minimize, minimize_scalar
 from sklearn.model_selection import GroupKFold
-from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted
 
-from placelab.models.base import check_data, check_sample_weight, resolve_subset
-from placelab.models.dbmm import EstimatorSpec, ForwardFilterModel, _fit_one, _fold_proba
+from placelab.models.base import validate_params
+from placelab.models.capabilities import Capabilities, OutOfFold
+from placelab.models.dbmm import EstimatorSpec, ForwardFilterModel
 from placelab.models.errors import ModelError
 from placelab.models.fusion import (
     PROB_FLOOR,
@@ -424,26 +426,32 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         self.n_jobs = n_jobs
 
     # ---- validation ------------------------------------------------------------------------
+    _parameter_constraints: ClassVar[dict[str, list[Any]]] = {
+        "estimators": [list, tuple],
+        "weighting": [StrOptions(set(LEARNED_WEIGHTINGS))],
+        "weights": ["array-like", None],
+        "transitions": [StrOptions(set(TRANSITIONS))],
+        "transition_smoothing": [Interval(Real, 0, None, closed="left")],
+        "tempering": [StrOptions(set(TEMPERINGS)), Interval(Real, 0, 1, closed="right")],
+        "decision": [StrOptions(set(DECISIONS))],
+        "cv": ["cv_object"],
+        "oof_segments": [Interval(Integral, 1, None, closed="left")],
+        "random_state": ["random_state"],
+        "n_jobs": [Integral, None],
+    }
+
+    def placelab_capabilities(self) -> Capabilities:
+        """Those of the forward filter, plus drives, the smoother and out-of-fold decisions."""
+        return replace(super().placelab_capabilities(), drives=True, smooth=True, out_of_fold=True)
+
     def _check_params(self) -> None:
-        if self.weighting not in LEARNED_WEIGHTINGS:
-            raise ModelError(
-                f"weighting must be one of {LEARNED_WEIGHTINGS}, got {self.weighting!r}"
-            )
+        validate_params(self)
         if self.weighting != "fixed" and self.weights is not None:
             raise ModelError(f'weights are only used with weighting="fixed", got {self.weights!r}')
-        if self.transitions not in TRANSITIONS:
-            raise ModelError(f"transitions must be one of {TRANSITIONS}, got {self.transitions!r}")
-        if self.decision not in DECISIONS:
-            raise ModelError(f"decision must be one of {DECISIONS}, got {self.decision!r}")
-        s = self.transition_smoothing
-        if isinstance(s, bool) or not isinstance(s, int | float) or not np.isfinite(s) or s < 0:
-            raise ModelError(f"transition_smoothing must be a number >= 0, got {s!r}")
-        t = self.tempering
-        if t not in TEMPERINGS and (
-            isinstance(t, bool) or not isinstance(t, int | float) or not 0.0 < float(t) <= 1.0
-        ):
+        if not np.isfinite(float(self.transition_smoothing)):
             raise ModelError(
-                f"tempering must be one of {TEMPERINGS} or a number in (0, 1], got {t!r}"
+                f"transition_smoothing must be a finite number >= 0, got "
+                f"{self.transition_smoothing!r}"
             )
 
     def _folds(self, X: np.ndarray, y: np.ndarray, codes: np.ndarray) -> tuple[list, np.ndarray]:
@@ -498,52 +506,16 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         weights), the mean entropies of ``weighting="entropy"`` (DBMM's own definition) and
         the mean metres between scans of the per-metre transitions."""
         self._check_params()
-        specs = self._check_estimators()
-        X, y = check_data(self, X, y)
-        check_classification_targets(y)
-        self.classes_ = np.unique(y)
-        k = len(self.classes_)
-        if k < 2:
-            raise ModelError(f"{type(self).__name__} needs >= 2 classes in y, got 1 class")
-        y_idx = np.searchsorted(self.classes_, y)
-        codes = run_codes(runs, X.shape[0])
-        sw = check_sample_weight(sample_weight, X.shape[0])
-        idx = [resolve_subset(subset, X.shape[1]) for _, _, subset in specs]
+        data = self._prepare(X, y, runs, sample_weight)
+        X, codes, sw = data.X, data.codes, data.sample_weight
         if drives is None:
-            splits, pseudo = self._folds(X, y, codes)
+            splits, pseudo = self._folds(X, data.y, codes)
         else:
-            splits, pseudo = self._folds(X, y, run_codes(drives, X.shape[0]))
+            splits, pseudo = self._folds(X, data.y, run_codes(drives, X.shape[0]))
             # held-out rows are filtered as runs: restart at fold pieces and at runs alike
             pseudo = pseudo * (int(codes.max()) + 1) + codes
-        parallel = Parallel(n_jobs=self.n_jobs)
-        full = [
-            delayed(_fit_one)(est, X[:, ix], y, sw, name)
-            for (name, est, _), ix in zip(specs, idx, strict=True)
-        ]
-        folds = [
-            delayed(_fold_proba)(
-                est, X[tr][:, ix], y[tr], X[te][:, ix], self.classes_,
-                None if sw is None else sw[tr], name,
-            )
-            for (name, est, _), ix in zip(specs, idx, strict=True)
-            for tr, te in splits
-        ]
-        results = parallel(full + folds)
-        n = len(specs)
-        fitted, fold_probas = results[:n], results[n:]
-        oof = []
-        for i in range(n):
-            p = np.zeros((X.shape[0], k))
-            for (_, te), q in zip(
-                splits, fold_probas[i * len(splits) : (i + 1) * len(splits)], strict=True
-            ):
-                p[te] = q
-            oof.append(p)
-        self.estimators_ = list(fitted)
-        self.names_ = [s[0] for s in specs]
-        self.named_estimators_ = dict(zip(self.names_, self.estimators_, strict=True))
-        self.feature_indices_ = dict(zip(self.names_, idx, strict=True))
-        counts = np.bincount(y_idx, sw, minlength=k).astype(np.float64)
+        oof = self._fit_members(data, splits)
+        counts = np.bincount(data.y_idx, sw, minlength=len(self.classes_)).astype(np.float64)
         self.class_prior_ = counts / counts.sum()
         self.startprob_ = self.class_prior_.copy()
         step_arr = None if steps is None else np.asarray(steps, dtype=np.float64)
@@ -551,7 +523,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
             raise ModelError(
                 f"steps must have shape ({X.shape[0]},) like the rows of X, got {step_arr.shape}"
             )
-        self._learn(oof, y_idx, codes, splits, pseudo, step_arr, sw)
+        self._learn(oof, data.y_idx, codes, splits, pseudo, step_arr, sw)
         return self
 
     def _learn(
@@ -636,7 +608,9 @@ class LearnedDBMMClassifier(ForwardFilterModel):
                     best, self.tau_ = f, float(tau)
         elif self.tempering == "logloss":
             res = minimize_scalar(
-                lambda t: nll(filtered(float(t))), bounds=(0.02, 1.0), method="bounded",
+                lambda t: nll(filtered(float(t))),
+                bounds=(0.02, 1.0),
+                method="bounded",
                 options={"xatol": 1e-3},
             )
             self.tau_ = float(res.x)
@@ -645,7 +619,9 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         post = filtered(self.tau_)
         if self.decision == "fbar":
             self.offsets_ = shrink_offsets(
-                post[ok], y_ok, fbar_offsets(post[ok], y_ok, sample_weight=w_ok),
+                post[ok],
+                y_ok,
+                fbar_offsets(post[ok], y_ok, sample_weight=w_ok),
                 sample_weight=w_ok,
             )
         else:
@@ -656,21 +632,30 @@ class LearnedDBMMClassifier(ForwardFilterModel):
             np.log(np.maximum(post, 1e-300)) + self.offsets_, axis=1
         ).astype(np.int64)
         self.oof_scored_ = ok
-        self.oof_protocol_ = (
-            f"the model's own {len(splits)} out-of-fold splits "
-            f"({'by run' if len(np.unique(codes)) >= 2 else 'segments of the one run'}); "
-            f"weights, transitions, tempering{' and offsets' * (self.decision == 'fbar')} are "
-            f"fitted on these same predictions, so the score is slightly optimistic"
-        )
+        self.oof_splits_ = len(splits)
+        self.oof_by_run_ = bool(len(np.unique(codes)) >= 2)
         logp = np.log(np.maximum(post[ok], 1e-300))
         self.oof_scores_ = {
             "mixture_logloss": nll(m_oof),
             "filter_logloss": nll(post),
             "fbar_argmax": 100.0 * macro_f(y_ok, np.argmax(logp, axis=1), k, w_ok),
-            "fbar_offsets": 100.0
-            * macro_f(y_ok, np.argmax(logp + self.offsets_, axis=1), k, w_ok),
+            "fbar_offsets": 100.0 * macro_f(y_ok, np.argmax(logp + self.offsets_, axis=1), k, w_ok),
             "rows_scored": float(ok.sum()),
         }
+
+    def out_of_fold(self) -> OutOfFold:
+        """The decisions the fit made for its training rows out of fold, and how (what it
+        fitted on them: the weights, transitions, tempering and, with ``decision="fbar"``,
+        the offsets)."""
+        check_is_fitted(self, "oof_decisions_")
+        fitted = ["weights", "transitions", "tempering"] + ["offsets"] * (self.decision == "fbar")
+        return OutOfFold(
+            decisions=np.asarray(self.oof_decisions_, dtype=np.int64),
+            scored=np.asarray(self.oof_scored_, dtype=bool),
+            n_splits=int(self.oof_splits_),
+            by_run=bool(self.oof_by_run_),
+            fitted_on=tuple(fitted),
+        )
 
     # ---- outputs ---------------------------------------------------------------------------
     def _emission(self, mixture: np.ndarray) -> np.ndarray:
