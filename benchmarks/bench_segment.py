@@ -1,6 +1,6 @@
 """Zero-label map segmentation scored against the labelled ipa maps.
 
-Usage: python benchmarks/bench_segment.py [--param NAME=VALUE ...] [--plots DIR]
+Usage: python benchmarks/bench_segment.py [--param NAME=VALUE ...] [--plots DIR] [--map NAME ...]
 
 For each labelled map of ``../shared/datasets-raw/ipa-freiburg-labeled-maps``
 (``voronoi_random_field_training``: the unlabelled ``original_maps/*_original.png`` and the
@@ -66,12 +66,21 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--param", action="append", default=[], help="SegmentParams NAME=VALUE")
     ap.add_argument("--plots", type=Path, default=None, help="write label images + figures")
+    ap.add_argument(
+        "--map",
+        action="append",
+        choices=sorted(MAPS),
+        default=None,
+        help="only these maps (e.g. the tuning maps, leaving Intel unlooked-at)",
+    )
     args = ap.parse_args()
     params = SegmentParams(**{k: float(v) for k, v in (s.split("=", 1) for s in args.param)})
     print(f"parameters: {params.to_dict()}")
     values = {v: c for c, v in IPA_VALUES.items()}
     rows = []
     for name, (orig, lab, res, gt, role) in MAPS.items():
+        if args.map is not None and name not in args.map:
+            continue
         image = IPA / f"test_maps/{gt}_furnitures.png" if orig == "furniture" else VRF / orig
         occ = read_occupancy_map(image, resolution=res)
         truth = read_label_map(

@@ -147,9 +147,10 @@ class RegionInfo:
     area : float
         m^2.
     width : float
-        Mean width ``4 * mean clearance`` (m).
+        Mean width ``4 * mean clearance`` (m), over its cells in places at least
+        ``door_width_max`` wide where it has any.
     elongation : float
-        ``area / width**2``.
+        ``area / width**2`` over those cells (what the room/corridor decision reads).
     """
 
     region: int
@@ -304,13 +305,15 @@ def segment_map(occ: OccupancyMap, params: SegmentParams | None = None) -> Segme
     codes = np.full(free.shape, -1, dtype=np.int64)
     info: list[RegionInfo] = []
     if n_reg:
-        corridor = _region_stats(reg, n_reg, clear, cell_area)[2] >= p.corridor_elongation
+        body = _body(clear, res, p)
+        corridor = _region_stats(reg, n_reg, clear, cell_area, body)[2] >= p.corridor_elongation
         # rooms that open onto a corridor through a gap wider than a door: carved out
         reg, n_reg, carved = _rooms_off_corridors(reg, n_reg, corridor, clear, res, p)
         is_corr = np.zeros(n_reg + 1, dtype=bool)
         is_corr[1 : len(corridor) + 1] = corridor
         is_corr[carved] = False
-        areas, widths, elongs = _region_stats(reg, n_reg, clear, cell_area)
+        areas = _region_stats(reg, n_reg, clear, cell_area)[0]
+        _, widths, elongs = _region_stats(reg, n_reg, clear, cell_area, body)
         lut = np.where(is_corr, _CORRIDOR, _ROOM).astype(np.int64)
         lut[0] = -1
         for i in range(n_reg):
@@ -351,14 +354,36 @@ def segment_map(occ: OccupancyMap, params: SegmentParams | None = None) -> Segme
     )
 
 
+def _body(clear: NDArray[np.float64], res: float, p: SegmentParams) -> NDArray[np.bool_]:
+    """The cells of places at least ``door_width_max`` wide (covered by a disk of that
+    diameter inside the free space): a region's shape is measured over these, so that thin
+    fans of rays and slivers hanging off it in a map built from scans do not make it look
+    long and narrow."""
+    r = p.door_width_max / 2.0
+    centres = clear > r
+    return (_edt(~centres, res) <= r) if centres.any() else np.zeros(clear.shape, dtype=bool)
+
+
 def _region_stats(
-    reg: NDArray[np.int64], n_reg: int, clear: NDArray[np.float64], cell_area: float
+    reg: NDArray[np.int64],
+    n_reg: int,
+    clear: NDArray[np.float64],
+    cell_area: float,
+    body: NDArray[np.bool_] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Area (m^2), mean width ``4 * mean clearance`` (m) and elongation ``area / width**2``
-    of regions 1..n_reg."""
+    of regions 1..n_reg; with ``body``, measured over a region's body cells where it has
+    any (a region narrower than a door everywhere is measured over all its cells)."""
     idx = np.arange(1, n_reg + 1)
-    areas = np.asarray(ndimage.sum_labels(np.ones_like(clear), reg, index=idx)) * cell_area
+    ones = np.ones_like(clear)
+    areas = np.asarray(ndimage.sum_labels(ones, reg, index=idx)) * cell_area
     widths = 4.0 * np.asarray(ndimage.mean(clear, reg, index=idx), dtype=np.float64)
+    if body is not None:
+        b_cells = np.asarray(ndimage.sum_labels(body.astype(np.float64), reg, index=idx))
+        b_clear = np.asarray(ndimage.sum_labels(np.where(body, clear, 0.0), reg, index=idx))
+        has = b_cells > 0
+        areas = np.where(has, b_cells * cell_area, areas)
+        widths = np.where(has, 4.0 * b_clear / np.maximum(b_cells, 1.0), widths)
     elongs = areas / np.maximum(widths * widths, cell_area)
     return areas, widths, elongs
 
@@ -380,9 +405,7 @@ def _rooms_off_corridors(
     """
     # a corridor's width is measured where it is at least door-wide: thin fans of rays and
     # slivers that hang off it in a map built from scans would pull a plain mean down
-    r = p.door_width_max / 2.0
-    centres = clear > r
-    body = (_edt(~centres, res) <= r) if centres.any() else np.zeros(reg.shape, dtype=bool)
+    body = _body(clear, res, p)
     idx = np.arange(1, n_reg + 1)
     body_clear = ndimage.sum_labels(np.where(body, clear, 0.0), reg, index=idx)
     body_cells = ndimage.sum_labels(body.astype(np.float64), reg, index=idx)
@@ -435,16 +458,29 @@ def _clean(
         big = np.zeros(n + 1, dtype=bool)
         big[1:] = areas >= p.min_region_area
         kept = big[lab]
-    blobs, nb = ndimage.label(~kept, structure=_EIGHT)
+    # obstacle pieces less than free_width_min apart are one obstacle: no robot passes
+    # between them, and a wall seen only in dots (glass, rays through it) is a long obstacle,
+    # not a heap of specks (the middle cell of a gap of n free cells lies (n + 1) / 2 cells
+    # from either side: gaps up to free_width_min - res link)
+    obstacle = ~kept
+    linked = _edt(~obstacle, res) < p.free_width_min / 2.0
+    groups, ng = ndimage.label(linked, structure=_EIGHT)
     space = kept.copy()
-    if nb:
-        areas = ndimage.sum_labels(np.ones(blobs.shape), blobs, index=np.arange(1, nb + 1)) * cell
-        small = np.zeros(nb + 1, dtype=bool)
-        small[1:] = areas < p.clutter_area
-        edge = np.unique(np.concatenate([blobs[0], blobs[-1], blobs[:, 0], blobs[:, -1]]))
+    if ng:
+        idx = np.arange(1, ng + 1)
+        areas = ndimage.sum_labels(obstacle.astype(np.float64), groups, index=idx) * cell
+        # the group's extent: the diagonal of its bounding box, over the obstacle cells only
+        boxes = ndimage.find_objects(np.where(obstacle, groups, 0), max_label=ng)
+        extent = np.array(
+            [np.inf if b is None else np.hypot(b[0].stop - b[0].start, b[1].stop - b[1].start)
+             * res for b in boxes]
+        )  # fmt: skip
+        small = np.zeros(ng + 1, dtype=bool)
+        small[1:] = (areas < p.clutter_area) & (extent <= np.sqrt(2.0 * p.clutter_area))
+        edge = np.unique(np.concatenate([groups[0], groups[-1], groups[:, 0], groups[:, -1]]))
         small[edge] = False
         small[0] = False
-        space |= small[blobs]
+        space |= obstacle & small[groups]
     return kept, space
 
 
