@@ -117,7 +117,13 @@ def score_lookup(lookup: Path, truth: Path) -> dict[str, object]:
 
 
 def one_set(
-    rs: RealSet, d: Path, out: dict[str, object], *, scale: float | None, sim: bool
+    rs: RealSet,
+    d: Path,
+    out: dict[str, object],
+    *,
+    scale: float | None,
+    sim: bool,
+    fused: bool = False,
 ) -> None:
     """Both paths on one log; results go into ``out`` as they come (a failing step keeps
     what was measured before it)."""
@@ -153,6 +159,42 @@ def one_set(
         "n": e["n"],
         "left_out": e["n_excluded"],
     }
+    if fused:
+        t0 = time.perf_counter()
+        fused_path(log, d, map_yaml)
+        out["fused_s"] = time.perf_counter() - t0
+        scored = score_lookup(d / "fused.csv", rs.labels)
+        scored["weights"] = json.loads((d / "fused.json").read_text())["weights"]
+        out["fused"] = scored
+
+
+def fused_path(log: str, d: Path, map_yaml: Path) -> None:
+    """(c) the fused model: the simulated scans of (b) with a training lookup from the
+    segmented map with whole regions relabelled (``flip_regions``), the learned DBMM's
+    members plus the map-lookup member fitted on them, then applied to the log with its
+    plain lookup; writes ``fused.csv`` and the learned weights to ``fused.json``."""
+    from placelab.io import read_label_map, read_occupancy_map, read_scans, write_label_csv
+    from placelab.mapping import (
+        DEFAULT_REGION_ERROR,
+        LookupFusedClassifier,
+        flip_regions,
+        label_poses,
+    )
+    from placelab.scan import ScanSet
+
+    occ = read_occupancy_map(map_yaml)
+    values = {int(v): c for v, c in (kv.split("=") for kv in VALUES.split(","))}
+    seg = read_label_map(d / "seg/labels.png", values, like=occ, unknown="unlabeled")
+    sets = [read_scans(p) for p in sorted((d / "sim").glob("*.npz"))]
+    sim = sets[0] if len(sets) == 1 else ScanSet.concat(sets)
+    assert sim.poses is not None
+    train_lookup = label_poses(flip_regions(seg, DEFAULT_REGION_ERROR, seed=0), sim.poses[:, :2])
+    model = LookupFusedClassifier(random_state=0).fit(sim, train_lookup)
+    real = read_scans(log)
+    assert real.poses is not None
+    pred = model.predict(real, label_poses(seg, real.poses[:, :2]))
+    write_label_csv(real.with_labels(pred, class_names=sorted(set(pred.tolist()))), d / "fused.csv")
+    (d / "fused.json").write_text(json.dumps({"weights": model.weights_.weights}))
 
 
 def _row(name: str, path: str, s: dict[str, object], classes: list[str]) -> str:
@@ -168,6 +210,7 @@ def main() -> None:
     ap.add_argument("--keep", type=Path, default=None, help="keep the files in this folder")
     ap.add_argument("--scale", type=float, default=None, help="simulate --scale (default 1)")
     ap.add_argument("--skip-sim", action="store_true", help="the map lookup (a) only")
+    ap.add_argument("--fused", action="store_true", help="also the fused model (c)")
     args = ap.parse_args()
     sets = available_sets(args.set)
     if not sets:
@@ -180,12 +223,15 @@ def main() -> None:
             print(f"{rs.name}: {rs.log.name} ...", file=sys.stderr, flush=True)
             results[rs.name] = {}
             try:
-                one_set(rs, d, results[rs.name], scale=args.scale, sim=not args.skip_sim)
+                one_set(
+                    rs, d, results[rs.name], scale=args.scale, sim=not args.skip_sim,
+                    fused=args.fused,
+                )  # fmt: skip
             except StepFailed as exc:  # reported in the table, the other logs still run
                 results[rs.name]["failed"] = str(exc)
     classes = ["corridor", "room", "doorway"]
     for r in results.values():
-        for key in ("lookup", "sim"):
+        for key in ("lookup", "sim", "fused"):
             s = r.get(key)
             if isinstance(s, dict):
                 classes += [c for c in s["recall"] if c not in classes]
@@ -193,7 +239,7 @@ def main() -> None:
     head = " ".join(f"{c:>9}" for c in classes)
     print(f"{'log':14} {'path':10} | {'F-bar':>6} {'acc':>6} | {head} | {'scored':>6}")
     for name, r in results.items():
-        for key, path in (("lookup", "map lookup"), ("sim", "simulated")):
+        for key, path in (("lookup", "map lookup"), ("sim", "simulated"), ("fused", "fused")):
             s = r.get(key)
             if isinstance(s, dict):
                 print(_row(name, path, s, classes))
@@ -206,6 +252,10 @@ def main() -> None:
         lk = r["lookup"]
         assert isinstance(lk, dict)
         steps = ", ".join(f"{k[:-2]} {v:.0f} s" for k, v in r.items() if k.endswith("_s"))
+        fz = r.get("fused")
+        if isinstance(fz, dict):
+            w = ", ".join(f"{k} {v:.2f}" for k, v in fz["weights"].items())
+            steps += f"; fused member weights: {w}"
         print(f"{name}: segmentation {r['segment']}; lookup left {lk['unlabelled']} scans "
               f"unlabelled, {lk['left_out']} without a true label left out; {steps}")  # fmt: skip
 

@@ -40,6 +40,7 @@ from placelab.classifier.frames import (
     FrameClassifier,
     FrameModelInfo,
 )
+from placelab.classifier.lookup import MapLookupClassifier, lookup_one_hot
 from placelab.classifier.mixed import (
     DEFAULT_REAL_SHARE,
     RealMix,
@@ -85,6 +86,7 @@ __all__ = [
     "FitReport",
     "FrameClassifier",
     "FrameModelInfo",
+    "MapLookupClassifier",
     "ModelInfo",
     "OnlineClassifier",
     "OnlineStep",
@@ -105,6 +107,7 @@ __all__ = [
     "known_steps",
     "labelled_segments",
     "load_ready_model",
+    "lookup_one_hot",
     "out_of_fold",
     "proba_for",
     "ready_model_for",

@@ -21,6 +21,12 @@ by the nearest labelled cell at its pose (what ``placelab label`` calls).
 from placelab.mapping.build import MapBuild, mapbuild, plot_occupancy
 from placelab.mapping.errors import MappingError
 from placelab.mapping.files import SemanticMapFiles, label_values, write_semantic_map
+from placelab.mapping.fused import (
+    DEFAULT_REGION_ERROR,
+    FusedWeights,
+    LookupFusedClassifier,
+    flip_regions,
+)
 from placelab.mapping.grid import MapMode, SemanticMap, build_semantic_map
 from placelab.mapping.label import LabelledLog, PoseLabels, label_log, label_poses, label_scans
 from placelab.mapping.live import SemanticMapAccumulator
@@ -53,11 +59,14 @@ from placelab.mapping.segment import (
 )
 
 __all__ = [
+    "DEFAULT_REGION_ERROR",
     "IPA_VALUES",
     "SEGMENT_CLASSES",
     "ClassScore",
     "Doorway",
+    "FusedWeights",
     "LabelledLog",
+    "LookupFusedClassifier",
     "MapBuild",
     "MapMode",
     "MappingError",
@@ -75,6 +84,7 @@ __all__ = [
     "Similarity2D",
     "build_occupancy",
     "build_semantic_map",
+    "flip_regions",
     "label_log",
     "label_poses",
     "label_scans",

@@ -1,0 +1,170 @@
+"""A fused model: the learned DBMM with the segmented map's class at the scan's pose as one
+more base classifier (``docs/mapping.md``, "Fused with the map lookup").
+
+Where the robot's poses are known in a map (a log registered to, or built into, its own map),
+the segmentation's class at each pose (:func:`placelab.mapping.label_poses`) is evidence of its
+own. :class:`LookupFusedClassifier` gives it to the learned DBMM as a member,
+:class:`placelab.classifier.MapLookupClassifier` on the one-hot lookup columns appended to the
+scan features; its weight, like the others', is learned out of fold.
+
+Training without labels: on scans simulated in the segmented map (``simulate --map``), the
+lookup equals the simulated labels by construction and would earn all the weight. The
+training lookup therefore comes from the same segmentation with whole regions relabelled at
+random (:func:`flip_regions`, a rate of ``region_error``): the segmentation of a built map errs
+by region (a room called corridor), not by scan. At prediction, the lookup is the plain
+segmentation's class at each real pose.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from placelab.classifier import (
+    MapLookupClassifier,
+    PlaceClassifier,
+    default_feature_config,
+    lookup_one_hot,
+)
+from placelab.features import extract_features
+from placelab.io import LabelMap
+from placelab.mapping.errors import MappingError
+from placelab.mapping.label import PoseLabels
+from placelab.models import make_model
+from placelab.scan import ScanSet
+
+#: Share of regions relabelled in the training lookup by default: about the share of scans
+#: the lookup from a log's own built and segmented map gets wrong on the development logs
+#: (fr101, csail, mit-cscail: 25-30 %; docs/mapping.md). Intel is not among them.
+DEFAULT_REGION_ERROR = 0.3
+
+_FOUR = ndimage.generate_binary_structure(2, 1)
+
+
+def flip_regions(label_map: LabelMap, error: float, *, seed: int = 0) -> LabelMap:
+    """``label_map`` with each region (4-connected cells of one class) relabelled, with
+    probability ``error``, to another of its classes drawn uniformly.
+
+    Parameters
+    ----------
+    label_map : LabelMap
+        A segmentation's labelled map (codes ``(H, W)``, -1 = none).
+    error : float
+        Probability in [0, 1) that a region's class is replaced.
+    seed : int
+        Seed of the draws.
+
+    Returns
+    -------
+    LabelMap
+        The same grid; cells without a label keep none.
+    """
+    if not (isinstance(error, int | float) and 0.0 <= float(error) < 1.0):
+        raise MappingError(f"region error {error!r}: expected a probability in [0, 1)")
+    rng = np.random.default_rng(seed)
+    codes = np.asarray(label_map.codes, dtype=np.int64)
+    out = codes.copy()
+    k = len(label_map.class_names)
+    for c in range(k):
+        regions, n = ndimage.label(codes == c, structure=_FOUR)
+        if not n or k < 2:
+            continue
+        flip = rng.random(n) < error
+        others = np.array([o for o in range(k) if o != c])
+        new = others[rng.integers(0, len(others), size=n)]
+        lut = np.full(n + 1, c, dtype=np.int64)
+        lut[1:] = np.where(flip, new, c)
+        sel = regions > 0
+        out[sel] = lut[regions[sel]]
+    return replace(label_map, codes=out)
+
+
+@dataclass(frozen=True)
+class FusedWeights:
+    """The learned mixture weights of a fused model's members (sum 1), the map lookup's
+    under ``"map"``."""
+
+    weights: dict[str, float]
+
+    @property
+    def lookup(self) -> float:
+        """The map lookup member's weight."""
+        return self.weights["map"]
+
+
+class LookupFusedClassifier:
+    """The learned DBMM (``dbmm-learned``'s members) plus a map-lookup member.
+
+    Parameters
+    ----------
+    lookup_classes : sequence of str
+        The classes a lookup can give (the segmentation's: room, corridor, doorway).
+    random_state : int, optional
+        Seed of the members and folds.
+    params : dict, optional
+        Parameters of the learned DBMM (``set_params``), e.g. ``{"map__smoothing": 2.0}``.
+
+    Attributes (after :meth:`fit`)
+    ------------------------------
+    classes_ : ndarray of str, shape (K,)
+    classifier_ : PlaceClassifier
+        The fitted classifier on ``[scan features | one-hot lookup]``.
+    weights_ : FusedWeights
+    """
+
+    def __init__(
+        self,
+        lookup_classes: Sequence[str] = ("room", "corridor", "doorway"),
+        *,
+        random_state: int | None = None,
+        params: dict[str, Any] | None = None,
+    ) -> None:
+        self.lookup_classes = tuple(lookup_classes)
+        self.random_state = random_state
+        self.params = dict(params or {})
+        self.feature_config = default_feature_config("dbmm-learned")
+
+    def _matrix(self, scans: ScanSet, lookup: PoseLabels) -> NDArray[np.float64]:
+        names = np.asarray(lookup.names, dtype=str)
+        if names.shape != (len(scans),):
+            raise MappingError(
+                f"map lookup has {names.shape[0]} poses, the scans {len(scans)}; expected one "
+                "lookup per scan"
+            )
+        base = extract_features(scans, self.feature_config)
+        return np.concatenate([base, lookup_one_hot(names, self.lookup_classes)], axis=1)
+
+    def fit(self, scans: ScanSet, lookup: PoseLabels) -> LookupFusedClassifier:
+        """Fit on the labelled scans of ``scans`` with their lookups (one per scan)."""
+        X = self._matrix(scans, lookup)
+        n_base = X.shape[1] - len(self.lookup_classes)
+        model = make_model("dbmm-learned", random_state=self.random_state)
+        members = [
+            *model.estimators,
+            ("map", MapLookupClassifier(self.lookup_classes), list(range(n_base, X.shape[1]))),
+        ]
+        model.set_params(estimators=members, **self.params)
+        clf = PlaceClassifier(
+            model, feature_config=self.feature_config, random_state=self.random_state
+        )
+        clf.fit(scans, features=X)
+        est = clf.estimator_
+        self.classifier_ = clf
+        self.classes_ = clf.classes_
+        self.weights_ = FusedWeights(
+            {str(n): float(w) for n, w in zip(est.names_, est.weights_, strict=True)}
+        )
+        return self
+
+    def predict_proba(self, scans: ScanSet, lookup: PoseLabels) -> NDArray[np.float64]:
+        """Filtered posteriors ``(M, K)`` (columns :attr:`classes_`), each run on its own."""
+        return self.classifier_.predict_proba(scans, features=self._matrix(scans, lookup))
+
+    def predict(self, scans: ScanSet, lookup: PoseLabels) -> NDArray[np.str_]:
+        """Class names ``(M,)`` by the learned DBMM's decision rule."""
+        return self.classifier_.decide(self.predict_proba(scans, lookup))
