@@ -1,7 +1,7 @@
 """The zero-label own-building path on every labelled real log, through placelab's entry point.
 
 Usage: python benchmarks/bench_zero_label.py [--set NAME ...] [--keep DIR] [--scale S]
-       [--skip-sim]
+       [--skip-sim] [--fused] [--src DIR] [--json-out FILE] [--before FILE] [--record FILE]
 
 For each labelled real log of ``benchmarks/real_sets.py`` (all that are on disk, or the
 ``--set`` ones), in a temporary folder (``--keep DIR`` keeps the files):
@@ -16,7 +16,16 @@ For each labelled real log of ``benchmarks/real_sets.py`` (all that are on disk,
    seg/labels.png --values 77=room,115=corridor,179=doorway --sensor SENSOR -o sim/`` (the
    sensor options that ``placelab info LOG`` suggests for the log's beam layout),
    ``placelab train sim/ -o model.skops``, ``placelab classify LOG -m model.skops -o
-   pred.csv`` and ``placelab score pred.csv --labels LABELS --json``.
+   pred.csv`` and ``placelab score pred.csv --labels LABELS --json``;
+   (c) with ``--fused``, **the fused model** (:class:`placelab.mapping.LookupFusedClassifier`):
+   dbmm-learned's members plus the map lookup as a member, fitted on the simulated scans of
+   (b) with a training lookup from the segmented map whose regions are relabelled at a rate of
+   ``DEFAULT_REGION_ERROR`` (the lookup would be perfect on them otherwise), and applied to
+   the log with its plain lookup of (a).
+
+``--src DIR`` runs another checkout's placelab (``/work/main/src``-like: a before figure),
+``--json-out`` keeps the results, ``--record FILE`` writes them as a result table with the
+lookup F-bar of ``--before FILE`` (a ``--json-out``) beside this run's.
 
 Prints per log and path F-bar, accuracy and per-class recall (percent), the scans scored and
 the seconds each step took. The lookup is scored like ``placelab score`` scores predictions:
@@ -38,11 +47,14 @@ import tempfile
 import time
 from contextlib import redirect_stdout
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "src"))
+# --src DIR: run another checkout's placelab (a before figure), read before the imports
+_SRC = sys.argv[sys.argv.index("--src") + 1] if "--src" in sys.argv[:-1] else str(REPO / "src")
+sys.path.insert(0, _SRC)
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from placelab.cli.app import main as placelab  # noqa: E402
@@ -160,8 +172,13 @@ def one_set(
         "left_out": e["n_excluded"],
     }
     if fused:
+        from placelab.exceptions import PlacelabError
+
         t0 = time.perf_counter()
-        fused_path(log, d, map_yaml)
+        try:
+            fused_path(log, d, map_yaml)
+        except PlacelabError as exc:  # reported in the table like a failed command
+            raise StepFailed(f"fused: {exc}") from exc
         out["fused_s"] = time.perf_counter() - t0
         scored = score_lookup(d / "fused.csv", rs.labels)
         scored["weights"] = json.loads((d / "fused.json").read_text())["weights"]
@@ -211,6 +228,15 @@ def main() -> None:
     ap.add_argument("--scale", type=float, default=None, help="simulate --scale (default 1)")
     ap.add_argument("--skip-sim", action="store_true", help="the map lookup (a) only")
     ap.add_argument("--fused", action="store_true", help="also the fused model (c)")
+    ap.add_argument("--src", type=Path, default=None, help="placelab source tree to run")
+    ap.add_argument("--json-out", type=Path, default=None, help="write the results as JSON")
+    ap.add_argument(
+        "--before",
+        type=Path,
+        default=None,
+        help="a --json-out of an earlier run: its lookup F-bar beside this one's",
+    )
+    ap.add_argument("--record", type=Path, default=None, help="write a result table (JSON)")
     args = ap.parse_args()
     sets = available_sets(args.set)
     if not sets:
@@ -258,6 +284,68 @@ def main() -> None:
             steps += f"; fused member weights: {w}"
         print(f"{name}: segmentation {r['segment']}; lookup left {lk['unlabelled']} scans "
               f"unlabelled, {lk['left_out']} without a true label left out; {steps}")  # fmt: skip
+    if args.json_out is not None:
+        args.json_out.write_text(json.dumps(results, indent=1))
+    if args.record is not None:
+        before = json.loads(args.before.read_text()) if args.before else {}
+        write_record(args.record, results, before, " ".join(sys.argv[1:]))
+        print(f"wrote {args.record}")
+
+
+def write_record(
+    path: Path, results: dict[str, dict[str, object]], before: dict[str, Any], argv: str
+) -> None:
+    """The results as a ``placelab results`` table: per log the three paths' F-bar (the
+    lookup's earlier figure from ``--before`` in brackets), their recall per class, and the
+    lookup member's learned weight."""
+    import os
+    import subprocess
+
+    from placelab.evaluation import ResultRow, ResultTable, write_result_tables
+
+    def fbar(r: dict[str, object], key: str) -> str:
+        s = r.get(key)
+        return f"{s['f_bar']:.1f}" if isinstance(s, dict) else "-"
+
+    def recall(r: dict[str, object], key: str) -> str:
+        s = r.get(key)
+        if not isinstance(s, dict):
+            return "-"
+        rec = s["recall"]
+        return " / ".join(f"{rec[c]:.1f}" if c in rec else "-"
+                          for c in ("corridor", "room", "doorway"))  # fmt: skip
+
+    rows = []
+    for name, r in results.items():
+        old = before.get(name, {})
+        lk = fbar(r, "lookup") + (f" ({fbar(old, 'lookup')})" if old else "")
+        fz = r.get("fused")
+        weight = f"{fz['weights']['map']:.2f}" if isinstance(fz, dict) else "-"
+        rows.append(ResultRow(name, (
+            lk, recall(r, "lookup"), fbar(r, "sim"), recall(r, "sim"), fbar(r, "fused"),
+            recall(r, "fused"), weight,
+        )))  # fmt: skip
+    commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+                            capture_output=True, text=True).stdout.strip()  # fmt: skip
+    write_result_tables(path, [ResultTable(
+        id="zero-label",
+        title="Real logs, no label drawn: the log's own built and segmented map",
+        command=f"python benchmarks/bench_zero_label.py {argv}",
+        measured=f"{time.strftime('%Y-%m-%d')}, branch commit {commit}, "
+        f"load {os.getloadavg()[0]:.0f}",
+        columns=("log", "lookup F-bar (before)", "lookup recall corridor / room / doorway",
+                 "simulated F-bar", "simulated recall corridor / room / doorway",
+                 "fused F-bar", "fused recall corridor / room / doorway",
+                 "fused: lookup weight"),
+        rows=tuple(rows),
+        notes="Lookup: `mapbuild` -> `segment` -> `label` (each scan takes the segmented "
+        "map's class at its pose; in brackets the same on main before this round's "
+        "segmentation changes). Simulated: the same map -> `simulate --map` -> `train` -> "
+        "`classify`. Fused: dbmm-learned's members plus the lookup as a member "
+        "(placelab.mapping.LookupFusedClassifier), trained on the same simulated scans with "
+        "a lookup whose regions are relabelled at a rate of 0.3, applied with the plain "
+        "lookup. intel and intel-lab are Intel-building labels: validation only.",
+    )])  # fmt: skip
 
 
 if __name__ == "__main__":

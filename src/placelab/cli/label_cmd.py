@@ -28,13 +28,14 @@ from placelab.io import (
     read_occupancy_map,
     write_label_csv,
 )
-from placelab.mapping import label_log
+from placelab.mapping import label_log, plot_labelled_trajectory
 
 #: ``--help`` example.
 EPILOG = (
     "Example: placelab label ../shared/datasets-raw/radish-carmen-corrected/"
     "freiburg-101-corrected.log.gz --map Fr101_original.png --resolution 0.05 --labels "
-    "training_Fr101.png --values 77=room,115=corridor,179=doorway -o fr101.csv --register"
+    "training_Fr101.png --values 77=room,115=corridor,179=doorway -o fr101.csv --register "
+    "--plot fr101-labels.png"
 )
 
 
@@ -53,6 +54,12 @@ def label(
         "for polygons optional (their labels are the classes).",
     ),
     output: Path = typer.Option(..., "-o", "--out", help="Label CSV to write."),
+    plot: Path | None = typer.Option(
+        None,
+        "--plot",
+        help="Also write a figure: the trajectory coloured by the labels, "
+        "over the map and its labels.",
+    ),
     register: bool = typer.Option(
         False,
         "--register",
@@ -94,6 +101,8 @@ def label(
         raise typer.BadParameter(f"{scale_range!r}: expected LO:HI, e.g. 0.85:1.2",
                                  param_hint="--scale-range") from None  # fmt: skip
     _check_output(output, "--out")
+    if plot is not None:
+        _check_output(plot, "--plot")
     occ = read_occupancy_map(map_path, resolution=resolution)
     if label_file_kind(labels) is LabelFileKind.POLYGONS:
         regions = read_label_polygons(labels)
@@ -115,6 +124,13 @@ def label(
     options = {"scale_range": scales, "min_inlier_fraction": min_inliers} if register else {}
     done = label_log(scans, lab_map, occupancy=occ, register=register, radius=radius, **options)
     write_label_csv(done.scans, output)
+    if plot is not None:
+        plot_labelled_trajectory(
+            done.scans, plot, occupancy=occ, label_map=lab_map,
+            transform=None if done.registration is None else done.registration.transform,
+            title=f"{log.name}: scans labelled by pose in {labels.name}",
+        )  # fmt: skip
+        out.print(f"figure {plot}", markup=False)
     if done.registration is not None:
         out.print(f"registration: {done.registration.describe()}", markup=False)
     counts = Counter(str(n) or "unknown" for n in done.scans.label_names)

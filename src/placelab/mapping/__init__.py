@@ -28,7 +28,14 @@ from placelab.mapping.fused import (
     flip_regions,
 )
 from placelab.mapping.grid import MapMode, SemanticMap, build_semantic_map
-from placelab.mapping.label import LabelledLog, PoseLabels, label_log, label_poses, label_scans
+from placelab.mapping.label import (
+    LabelledLog,
+    PoseLabels,
+    label_log,
+    label_poses,
+    label_scans,
+    plot_labelled_trajectory,
+)
 from placelab.mapping.live import SemanticMapAccumulator
 from placelab.mapping.occupancy import OccupancyGrid, OccupancyParams, build_occupancy
 from placelab.mapping.register import (
@@ -93,6 +100,7 @@ __all__ = [
     "map_scans",
     "mapbuild",
     "pixel_scores",
+    "plot_labelled_trajectory",
     "plot_occupancy",
     "plot_segmentation",
     "register_points",

@@ -11,6 +11,7 @@ pose on a wall pixel) takes the class beside it; a pose with no labelled cell wi
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -161,3 +162,81 @@ def label_log(
         scans, label_map, radius=radius, transform=None if reg is None else reg.transform
     )
     return LabelledLog(scans=labelled, found=found, registration=reg)
+
+
+def plot_labelled_trajectory(
+    scans: ScanSet,
+    path: str | Path,
+    *,
+    occupancy: OccupancyMap | None = None,
+    label_map: LabelMap | None = None,
+    transform: Similarity2D | None = None,
+    title: str = "",
+) -> Path:
+    """A PNG of the scans' trajectory, each pose a dot coloured by its label (the classes'
+    colours of every placelab figure; unknown grey), over the map (walls black, unknown grey)
+    and, faintly, the labelled map's classes.
+
+    Args:
+        scans: labelled scans with poses (``label_scans`` / ``label_log`` output).
+        path: the PNG to write.
+        occupancy: the map drawn underneath (its frame: the labelled map's).
+        label_map: the labelled map, drawn faintly under the poses.
+        transform: log frame -> map frame (a registration's); None = the same frame.
+        title: the figure's title.
+
+    Raises:
+        MappingError: the scans have no poses.
+    """
+    from placelab.io import atomic_write
+    from placelab.viz import class_colours, use_agg
+
+    if scans.poses is None or not scans.has_poses:
+        raise MappingError("a trajectory figure needs scan poses, but the input has none")
+    use_agg()
+    import matplotlib.pyplot as plt
+
+    xy = (transform or Similarity2D()).apply(scans.poses[:, :2])
+    names = np.asarray(scans.label_names).astype(str)
+    classes = sorted({n for n in names.tolist() if n})
+    grid = occupancy if occupancy is not None else label_map
+    colours = class_colours(
+        tuple(sorted(set(classes) | set(label_map.class_names if label_map else ())))
+    )
+    fig, ax = plt.subplots(figsize=(8, 8))
+    if grid is not None:
+        h, w = grid.shape
+        rgb = np.full((h, w, 3), 1.0)
+        if label_map is not None and label_map.shape == grid.shape:
+            for k, c in enumerate(label_map.class_names):
+                hexc = colours[c].lstrip("#")
+                col = np.array([int(hexc[i : i + 2], 16) / 255 for i in (0, 2, 4)])
+                rgb[label_map.codes == k] = 0.72 + 0.28 * col  # faint: the poses are on top
+        if occupancy is not None:
+            rgb[occupancy.unknown] = 0.8
+            rgb[occupancy.occupied] = 0.0
+        x0, y0 = grid.origin[0], grid.origin[1]
+        extent = (x0, x0 + w * grid.resolution, y0, y0 + h * grid.resolution)
+        ax.imshow(rgb, origin="lower", extent=extent, interpolation="nearest")
+    ax.plot(xy[:, 0], xy[:, 1], "-", color="0.5", lw=0.4, zorder=1)
+    for c in [*classes, ""]:
+        sel = names == c
+        if sel.any():
+            ax.scatter(xy[sel, 0], xy[sel, 1], s=5, zorder=2, color=colours[c] if c else "0.45",
+                       label=f"{c or 'unknown'} ({int(sel.sum())})")  # fmt: skip
+    pad = 2.0
+    ax.set_xlim(float(np.nanmin(xy[:, 0])) - pad, float(np.nanmax(xy[:, 0])) + pad)
+    ax.set_ylim(float(np.nanmin(xy[:, 1])) - pad, float(np.nanmax(xy[:, 1])) + pad)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    ax.set_title(title or f"{len(scans)} scans labelled by pose", fontsize=9)
+    fig.tight_layout()
+    # below the map, not over it
+    fig.legend(loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=len(classes) + 1,
+               fontsize=8, frameon=False)  # fmt: skip
+    out = Path(path)
+    with atomic_write(out, "wb") as fh:
+        fig.savefig(fh, dpi=110, bbox_inches="tight", format=out.suffix[1:] or "png")
+    plt.close(fig)
+    return out
