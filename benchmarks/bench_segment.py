@@ -28,6 +28,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -73,6 +74,13 @@ def main() -> None:
         default=None,
         help="only these maps (e.g. the tuning maps, leaving Intel unlooked-at)",
     )
+    ap.add_argument("--record", type=Path, default=None, help="write a result table (JSON)")
+    ap.add_argument(
+        "--before",
+        type=Path,
+        default=None,
+        help="an earlier --record: its figures in brackets beside this run's",
+    )
     args = ap.parse_args()
     params = SegmentParams(**{k: float(v) for k, v in (s.split("=", 1) for s in args.param)})
     print(f"parameters: {params.to_dict()}")
@@ -117,6 +125,55 @@ def main() -> None:
         f = {c: 100 * sc.per_class[c].f_measure for c in ("room", "corridor", "doorway")}
         print(f"{name:8} {role:9} | {f['room']:6.1f} {f['corridor']:6.1f} {f['doorway']:6.1f} | "
               f"{100 * sc.room_recall:6.1f} {100 * sc.room_precision:6.1f}")  # fmt: skip
+    if args.record is not None:
+        write_record(args.record, rows, args.before)
+        print(f"wrote {args.record}")
+
+
+#: Row keys of the record (no "+" in a figure key).
+_KEYS = {"FR52+f": "FR52-furniture", "FR101+f": "FR101-furniture"}
+
+
+def write_record(path: Path, rows: list[tuple[str, str, Any]], before: Path | None) -> None:
+    """The summary as a ``placelab results`` table; with ``before`` (an earlier record), each
+    figure is followed by the earlier one in brackets where it differs."""
+    import json
+    import subprocess
+
+    from placelab.evaluation import ResultRow, ResultTable, write_result_tables
+
+    old: dict[str, list[str]] = {}
+    if before is not None:
+        for t in json.loads(before.read_text())["tables"]:
+            old.update({r["key"]: r["cells"] for r in t["rows"]})
+    out = []
+    for name, role, sc in rows:
+        key = _KEYS.get(name, name)
+        cells = [f"{100 * sc.per_class[c].f_measure:.1f}" for c in ("room", "corridor", "doorway")]
+        cells += [f"{100 * sc.room_recall:.1f}", f"{100 * sc.room_precision:.1f}"]
+        prev = old.get(key, [])[1:]
+        cells = [c if len(prev) <= i or prev[i] == c else f"{c} ({prev[i]})"
+                 for i, c in enumerate(cells)]  # fmt: skip
+        out.append(ResultRow(key, (role, *cells)))
+    commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+                            capture_output=True, text=True).stdout.strip()  # fmt: skip
+    write_result_tables(path, [ResultTable(
+        id="segmentation",
+        title="Map segmentation against the labelled ipa maps (pixel F-measure, "
+        "room-segmentation overlap)",
+        command="python benchmarks/bench_segment.py"
+        + (f" --before {before}" if before else "") + f" --record {path}",
+        measured=f"{time.strftime('%Y-%m-%d')}, branch commit {commit}",
+        columns=("map", "role", "room F", "corridor F", "doorway F", "room-seg. recall",
+                 "room-seg. precision"),
+        rows=tuple(out),
+        notes="Parameters chosen on FR52 and FR101 and on maps built from the development "
+        "logs (fr101, csail, mit-cscail); Intel is held out (its label map is where the Intel "
+        "and intel-lab scan labels came from). In brackets: the earlier record where a figure "
+        "changed. Targets (85 per class, doorway 70) met on the tuning maps, "
+        "missed on Intel: many of its rooms open onto the corridor ring through gaps wider "
+        "than a door.",
+    )])  # fmt: skip
 
 
 if __name__ == "__main__":
