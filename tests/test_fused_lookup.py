@@ -103,3 +103,16 @@ def test_the_fused_model_learns_a_weight_for_the_lookup() -> None:
     assert set(pred.tolist()) <= set(model.classes_.tolist())
     with pytest.raises(MappingError, match="one lookup per scan"):
         model.predict(scans.select(np.arange(3)), record)
+
+
+def test_a_flipped_region_takes_a_class_in_proportion_to_its_area() -> None:
+    """A room is called corridor far more often than a doorway band: the doorway class holds
+    a small share of the map, and a class with no cell is never drawn."""
+    lm = _stripes()
+    codes = lm.codes.copy()
+    codes[0, :2] = 2  # two doorway cells
+    lm = LabelMap(codes=codes, class_names=CLASSES, resolution=0.1, origin=(0.0, 0.0, 0.0))
+    to_door = [np.mean(flip_regions(lm, 0.5, seed=s).codes[lm.codes == 0] == 2) for s in range(30)]
+    assert np.mean(to_door) < 0.02
+    two = _stripes()  # no doorway cell: room <-> corridor only
+    assert not (flip_regions(two, 0.9, seed=3).codes == 2).any()

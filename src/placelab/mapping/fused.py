@@ -10,8 +10,9 @@ scan features; its weight, like the others', is learned out of fold.
 Training without labels: on scans simulated in the segmented map (``simulate --map``), the
 lookup equals the simulated labels by construction and would earn all the weight. The
 training lookup therefore comes from the same segmentation with whole regions relabelled at
-random (:func:`flip_regions`, a rate of ``region_error``): the segmentation of a built map errs
-by region (a room called corridor), not by scan. At prediction, the lookup is the plain
+random (:func:`flip_regions`, a rate of :data:`DEFAULT_REGION_ERROR`, the new class drawn in
+proportion to the classes' areas): the segmentation of a built map errs by region (a room
+called corridor, a door missed), not by scan. At prediction, the lookup is the plain
 segmentation's class at each real pose.
 """
 
@@ -48,7 +49,7 @@ _FOUR = ndimage.generate_binary_structure(2, 1)
 
 def flip_regions(label_map: LabelMap, error: float, *, seed: int = 0) -> LabelMap:
     """``label_map`` with each region (4-connected cells of one class) relabelled, with
-    probability ``error``, to another of its classes drawn uniformly.
+    probability ``error``, to another of its classes drawn in proportion to their areas.
 
     Parameters
     ----------
@@ -70,13 +71,16 @@ def flip_regions(label_map: LabelMap, error: float, *, seed: int = 0) -> LabelMa
     codes = np.asarray(label_map.codes, dtype=np.int64)
     out = codes.copy()
     k = len(label_map.class_names)
+    area = np.bincount(codes[codes >= 0], minlength=k).astype(np.float64)
     for c in range(k):
         regions, n = ndimage.label(codes == c, structure=_FOUR)
-        if not n or k < 2:
+        others = np.array([o for o in range(k) if o != c and area[o] > 0])
+        if not n or not len(others):
             continue
         flip = rng.random(n) < error
-        others = np.array([o for o in range(k) if o != c])
-        new = others[rng.integers(0, len(others), size=n)]
+        # the new class in proportion to the other classes' areas: a segmentation calls a
+        # room corridor, or misses a door, but never calls a whole room a doorway band
+        new = rng.choice(others, size=n, p=area[others] / area[others].sum())
         lut = np.full(n + 1, c, dtype=np.int64)
         lut[1:] = np.where(flip, new, c)
         sel = regions > 0
