@@ -237,11 +237,19 @@ def main() -> None:
         help="a --json-out of an earlier run: its lookup F-bar beside this one's",
     )
     ap.add_argument("--record", type=Path, default=None, help="write a result table (JSON)")
+    ap.add_argument(
+        "--results",
+        type=Path,
+        default=None,
+        help="a --json-out of an earlier run: print and record it, run nothing",
+    )
     args = ap.parse_args()
-    sets = available_sets(args.set)
-    if not sets:
+    sets = [] if args.results else available_sets(args.set)
+    if not sets and not args.results:
         raise SystemExit("no labelled real log on disk (see benchmarks/real_sets.py)")
-    results: dict[str, dict[str, object]] = {}
+    results: dict[str, dict[str, object]] = (
+        json.loads(args.results.read_text()) if args.results else {}
+    )
     for rs in sets:
         with tempfile.TemporaryDirectory() as tmp:
             d = args.keep / rs.name if args.keep else Path(tmp)
@@ -296,8 +304,8 @@ def write_record(
     path: Path, results: dict[str, dict[str, object]], before: dict[str, Any], argv: str
 ) -> None:
     """The results as a ``placelab results`` table: per log the three paths' F-bar (the
-    lookup's earlier figure from ``--before`` in brackets), their recall per class, and the
-    lookup member's learned weight."""
+    lookup's and the simulated path's from ``--before`` beside them), their recall per class,
+    and the lookup member's learned weight."""
     import os
     import subprocess
 
@@ -318,12 +326,12 @@ def write_record(
     rows = []
     for name, r in results.items():
         old = before.get(name, {})
-        lk = fbar(r, "lookup") + (f" ({fbar(old, 'lookup')})" if old else "")
         fz = r.get("fused")
         weight = f"{fz['weights']['map']:.2f}" if isinstance(fz, dict) else "-"
         rows.append(ResultRow(name, (
-            lk, recall(r, "lookup"), fbar(r, "sim"), recall(r, "sim"), fbar(r, "fused"),
-            recall(r, "fused"), weight,
+            fbar(r, "lookup"), fbar(old, "lookup") if old else "-", recall(r, "lookup"),
+            fbar(r, "sim"), fbar(old, "sim") if old else "-", recall(r, "sim"),
+            fbar(r, "fused"), recall(r, "fused"), weight,
         )))  # fmt: skip
     commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip()  # fmt: skip
@@ -333,14 +341,15 @@ def write_record(
         command=f"python benchmarks/bench_zero_label.py {argv}",
         measured=f"{time.strftime('%Y-%m-%d')}, branch commit {commit}, "
         f"load {os.getloadavg()[0]:.0f}",
-        columns=("log", "lookup F-bar (before)", "lookup recall corridor / room / doorway",
-                 "simulated F-bar", "simulated recall corridor / room / doorway",
+        columns=("log", "lookup F-bar", "lookup F-bar before",
+                 "lookup recall corridor / room / doorway", "simulated F-bar",
+                 "simulated F-bar before", "simulated recall corridor / room / doorway",
                  "fused F-bar", "fused recall corridor / room / doorway",
                  "fused: lookup weight"),
         rows=tuple(rows),
         notes="Lookup: `mapbuild` -> `segment` -> `label` (each scan takes the segmented "
-        "map's class at its pose; in brackets the same on main before this round's "
-        "segmentation changes). Simulated: the same map -> `simulate --map` -> `train` -> "
+        "map's class at its pose). Before: the same on main at 2c8b476, before this round's "
+        "segmentation changes (`--src`). Simulated: the same map -> `simulate --map` -> `train` -> "
         "`classify`. Fused: dbmm-learned's members plus the lookup as a member "
         "(placelab.mapping.LookupFusedClassifier), trained on the same simulated scans with "
         "a lookup whose regions are relabelled at a rate of 0.3, applied with the plain "
