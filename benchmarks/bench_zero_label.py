@@ -353,7 +353,10 @@ def write_record(
         "`classify`. Fused: dbmm-learned's members plus the lookup as a member "
         "(placelab.mapping.LookupFusedClassifier), trained on the same simulated scans with "
         "a lookup whose regions are relabelled at a rate of 0.3, applied with the plain "
-        "lookup. intel and intel-lab are Intel-building labels: validation only.",
+        "lookup. fr101: `simulate --map` refuses its segmented map (no route through its labelled "
+        "free space), so no simulated or fused figure. intel and intel-lab are "
+        "Intel-building labels: validation only. The record is re-made from the run's "
+        "--json-out with --results; the before figures from --src /work/main/src runs.",
     )])  # fmt: skip
 
 

@@ -41,7 +41,7 @@ from placelab.scan import ScanSet
 
 #: Share of regions relabelled in the training lookup by default: about the share of scans
 #: the lookup from a log's own built and segmented map gets wrong on the development logs
-#: (fr101, csail, mit-cscail: 25-30 %; docs/mapping.md). Intel is not among them.
+#: (fr101 39 %, csail 25 %, mit-cscail 29 %; docs/mapping.md). Intel is not among them.
 DEFAULT_REGION_ERROR = 0.3
 
 _FOUR = ndimage.generate_binary_structure(2, 1)
