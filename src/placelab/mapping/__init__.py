@@ -15,7 +15,12 @@ Occupancy maps and labels by pose: :func:`build_occupancy` ray-casts a log with 
 log-odds :class:`OccupancyGrid` (streamed); :func:`mapbuild` writes it as map_server files (what
 ``placelab mapbuild`` calls). :func:`register_scans` fits the similarity transform that lays a
 log onto a map (:class:`Registration`); :func:`label_scans` / :func:`label_log` label each scan
-by the nearest labelled cell at its pose (what ``placelab label`` calls).
+by the nearest labelled cell at its pose (what ``placelab label`` calls), and
+:func:`plot_labelled_trajectory` draws them (``label --plot``).
+
+Fused with the lookup: :class:`LookupFusedClassifier` is the learned DBMM with the segmented
+map's class at each pose as one more member (:class:`placelab.classifier.MapLookupClassifier`),
+trained on simulated scans with a lookup whose regions :func:`flip_regions` relabelled.
 """
 
 from placelab.mapping.build import MapBuild, mapbuild, plot_occupancy
