@@ -1,7 +1,7 @@
 """The zero-label own-building path on every labelled real log, through placelab's entry point.
 
 Usage: python benchmarks/bench_zero_label.py [--set NAME ...] [--keep DIR] [--scale S]
-       [--skip-sim]
+       [--skip-sim] [--fused] [--src DIR] [--json-out FILE] [--before FILE] [--record FILE]
 
 For each labelled real log of ``benchmarks/real_sets.py`` (all that are on disk, or the
 ``--set`` ones), in a temporary folder (``--keep DIR`` keeps the files):
@@ -16,7 +16,16 @@ For each labelled real log of ``benchmarks/real_sets.py`` (all that are on disk,
    seg/labels.png --values 77=room,115=corridor,179=doorway --sensor SENSOR -o sim/`` (the
    sensor options that ``placelab info LOG`` suggests for the log's beam layout),
    ``placelab train sim/ -o model.skops``, ``placelab classify LOG -m model.skops -o
-   pred.csv`` and ``placelab score pred.csv --labels LABELS --json``.
+   pred.csv`` and ``placelab score pred.csv --labels LABELS --json``;
+   (c) with ``--fused``, **the fused model** (:class:`placelab.mapping.LookupFusedClassifier`):
+   dbmm-learned's members plus the map lookup as a member, fitted on the simulated scans of
+   (b) with a training lookup from the segmented map whose regions are relabelled at a rate of
+   ``DEFAULT_REGION_ERROR`` (the lookup would be perfect on them otherwise), and applied to
+   the log with its plain lookup of (a).
+
+``--src DIR`` runs another checkout's placelab (``/work/main/src``-like: a before figure),
+``--json-out`` keeps the results, ``--record FILE`` writes them as a result table with the
+lookup F-bar of ``--before FILE`` (a ``--json-out``) beside this run's.
 
 Prints per log and path F-bar, accuracy and per-class recall (percent), the scans scored and
 the seconds each step took. The lookup is scored like ``placelab score`` scores predictions:
@@ -38,11 +47,14 @@ import tempfile
 import time
 from contextlib import redirect_stdout
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "src"))
+# --src DIR: run another checkout's placelab (a before figure), read before the imports
+_SRC = sys.argv[sys.argv.index("--src") + 1] if "--src" in sys.argv[:-1] else str(REPO / "src")
+sys.path.insert(0, _SRC)
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from placelab.cli.app import main as placelab  # noqa: E402
@@ -117,7 +129,13 @@ def score_lookup(lookup: Path, truth: Path) -> dict[str, object]:
 
 
 def one_set(
-    rs: RealSet, d: Path, out: dict[str, object], *, scale: float | None, sim: bool
+    rs: RealSet,
+    d: Path,
+    out: dict[str, object],
+    *,
+    scale: float | None,
+    sim: bool,
+    fused: bool = False,
 ) -> None:
     """Both paths on one log; results go into ``out`` as they come (a failing step keeps
     what was measured before it)."""
@@ -153,6 +171,47 @@ def one_set(
         "n": e["n"],
         "left_out": e["n_excluded"],
     }
+    if fused:
+        from placelab.exceptions import PlacelabError
+
+        t0 = time.perf_counter()
+        try:
+            fused_path(log, d, map_yaml)
+        except PlacelabError as exc:  # reported in the table like a failed command
+            raise StepFailed(f"fused: {exc}") from exc
+        out["fused_s"] = time.perf_counter() - t0
+        scored = score_lookup(d / "fused.csv", rs.labels)
+        scored["weights"] = json.loads((d / "fused.json").read_text())["weights"]
+        out["fused"] = scored
+
+
+def fused_path(log: str, d: Path, map_yaml: Path) -> None:
+    """(c) the fused model: the simulated scans of (b) with a training lookup from the
+    segmented map with whole regions relabelled (``flip_regions``), the learned DBMM's
+    members plus the map-lookup member fitted on them, then applied to the log with its
+    plain lookup; writes ``fused.csv`` and the learned weights to ``fused.json``."""
+    from placelab.io import read_label_map, read_occupancy_map, read_scans, write_label_csv
+    from placelab.mapping import (
+        DEFAULT_REGION_ERROR,
+        LookupFusedClassifier,
+        flip_regions,
+        label_poses,
+    )
+    from placelab.scan import ScanSet
+
+    occ = read_occupancy_map(map_yaml)
+    values = {int(v): c for v, c in (kv.split("=") for kv in VALUES.split(","))}
+    seg = read_label_map(d / "seg/labels.png", values, like=occ, unknown="unlabeled")
+    sets = [read_scans(p) for p in sorted((d / "sim").glob("*.npz"))]
+    sim = sets[0] if len(sets) == 1 else ScanSet.concat(sets)
+    assert sim.poses is not None
+    train_lookup = label_poses(flip_regions(seg, DEFAULT_REGION_ERROR, seed=0), sim.poses[:, :2])
+    model = LookupFusedClassifier(random_state=0).fit(sim, train_lookup)
+    real = read_scans(log)
+    assert real.poses is not None
+    pred = model.predict(real, label_poses(seg, real.poses[:, :2]))
+    write_label_csv(real.with_labels(pred, class_names=sorted(set(pred.tolist()))), d / "fused.csv")
+    (d / "fused.json").write_text(json.dumps({"weights": model.weights_.weights}))
 
 
 def _row(name: str, path: str, s: dict[str, object], classes: list[str]) -> str:
@@ -168,11 +227,29 @@ def main() -> None:
     ap.add_argument("--keep", type=Path, default=None, help="keep the files in this folder")
     ap.add_argument("--scale", type=float, default=None, help="simulate --scale (default 1)")
     ap.add_argument("--skip-sim", action="store_true", help="the map lookup (a) only")
+    ap.add_argument("--fused", action="store_true", help="also the fused model (c)")
+    ap.add_argument("--src", type=Path, default=None, help="placelab source tree to run")
+    ap.add_argument("--json-out", type=Path, default=None, help="write the results as JSON")
+    ap.add_argument(
+        "--before",
+        type=Path,
+        default=None,
+        help="a --json-out of an earlier run: its lookup F-bar beside this one's",
+    )
+    ap.add_argument("--record", type=Path, default=None, help="write a result table (JSON)")
+    ap.add_argument(
+        "--results",
+        type=Path,
+        default=None,
+        help="a --json-out of an earlier run: print and record it, run nothing",
+    )
     args = ap.parse_args()
-    sets = available_sets(args.set)
-    if not sets:
+    sets = [] if args.results else available_sets(args.set)
+    if not sets and not args.results:
         raise SystemExit("no labelled real log on disk (see benchmarks/real_sets.py)")
-    results: dict[str, dict[str, object]] = {}
+    results: dict[str, dict[str, object]] = (
+        json.loads(args.results.read_text()) if args.results else {}
+    )
     for rs in sets:
         with tempfile.TemporaryDirectory() as tmp:
             d = args.keep / rs.name if args.keep else Path(tmp)
@@ -180,12 +257,15 @@ def main() -> None:
             print(f"{rs.name}: {rs.log.name} ...", file=sys.stderr, flush=True)
             results[rs.name] = {}
             try:
-                one_set(rs, d, results[rs.name], scale=args.scale, sim=not args.skip_sim)
+                one_set(
+                    rs, d, results[rs.name], scale=args.scale, sim=not args.skip_sim,
+                    fused=args.fused,
+                )  # fmt: skip
             except StepFailed as exc:  # reported in the table, the other logs still run
                 results[rs.name]["failed"] = str(exc)
     classes = ["corridor", "room", "doorway"]
     for r in results.values():
-        for key in ("lookup", "sim"):
+        for key in ("lookup", "sim", "fused"):
             s = r.get(key)
             if isinstance(s, dict):
                 classes += [c for c in s["recall"] if c not in classes]
@@ -193,7 +273,7 @@ def main() -> None:
     head = " ".join(f"{c:>9}" for c in classes)
     print(f"{'log':14} {'path':10} | {'F-bar':>6} {'acc':>6} | {head} | {'scored':>6}")
     for name, r in results.items():
-        for key, path in (("lookup", "map lookup"), ("sim", "simulated")):
+        for key, path in (("lookup", "map lookup"), ("sim", "simulated"), ("fused", "fused")):
             s = r.get(key)
             if isinstance(s, dict):
                 print(_row(name, path, s, classes))
@@ -206,8 +286,78 @@ def main() -> None:
         lk = r["lookup"]
         assert isinstance(lk, dict)
         steps = ", ".join(f"{k[:-2]} {v:.0f} s" for k, v in r.items() if k.endswith("_s"))
+        fz = r.get("fused")
+        if isinstance(fz, dict):
+            w = ", ".join(f"{k} {v:.2f}" for k, v in fz["weights"].items())
+            steps += f"; fused member weights: {w}"
         print(f"{name}: segmentation {r['segment']}; lookup left {lk['unlabelled']} scans "
               f"unlabelled, {lk['left_out']} without a true label left out; {steps}")  # fmt: skip
+    if args.json_out is not None:
+        args.json_out.write_text(json.dumps(results, indent=1))
+    if args.record is not None:
+        before = json.loads(args.before.read_text()) if args.before else {}
+        write_record(args.record, results, before, " ".join(sys.argv[1:]))
+        print(f"wrote {args.record}")
+
+
+def write_record(
+    path: Path, results: dict[str, dict[str, object]], before: dict[str, Any], argv: str
+) -> None:
+    """The results as a ``placelab results`` table: per log the three paths' F-bar (the
+    lookup's and the simulated path's from ``--before`` beside them), their recall per class,
+    and the lookup member's learned weight."""
+    import os
+    import subprocess
+
+    from placelab.evaluation import ResultRow, ResultTable, write_result_tables
+
+    def fbar(r: dict[str, object], key: str) -> str:
+        s = r.get(key)
+        return f"{s['f_bar']:.1f}" if isinstance(s, dict) else "-"
+
+    def recall(r: dict[str, object], key: str) -> str:
+        s = r.get(key)
+        if not isinstance(s, dict):
+            return "-"
+        rec = s["recall"]
+        return " / ".join(f"{rec[c]:.1f}" if c in rec else "-"
+                          for c in ("corridor", "room", "doorway"))  # fmt: skip
+
+    rows = []
+    for name, r in results.items():
+        old = before.get(name, {})
+        fz = r.get("fused")
+        weight = f"{fz['weights']['map']:.2f}" if isinstance(fz, dict) else "-"
+        rows.append(ResultRow(name, (
+            fbar(r, "lookup"), fbar(old, "lookup") if old else "-", recall(r, "lookup"),
+            fbar(r, "sim"), fbar(old, "sim") if old else "-", recall(r, "sim"),
+            fbar(r, "fused"), recall(r, "fused"), weight,
+        )))  # fmt: skip
+    commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+                            capture_output=True, text=True).stdout.strip()  # fmt: skip
+    write_result_tables(path, [ResultTable(
+        id="zero-label",
+        title="Real logs, no label drawn: the log's own built and segmented map",
+        command=f"python benchmarks/bench_zero_label.py {argv}",
+        measured=f"{time.strftime('%Y-%m-%d')}, branch commit {commit}, "
+        f"load {os.getloadavg()[0]:.0f}",
+        columns=("log", "lookup F-bar", "lookup F-bar before",
+                 "lookup recall corridor / room / doorway", "simulated F-bar",
+                 "simulated F-bar before", "simulated recall corridor / room / doorway",
+                 "fused F-bar", "fused recall corridor / room / doorway",
+                 "fused: lookup weight"),
+        rows=tuple(rows),
+        notes="Lookup: `mapbuild` -> `segment` -> `label` (each scan takes the segmented "
+        "map's class at its pose). Before: the same on main at 2c8b476, before this round's "
+        "segmentation changes (`--src`). Simulated: the same map -> `simulate --map` -> `train` -> "
+        "`classify`. Fused: dbmm-learned's members plus the lookup as a member "
+        "(placelab.mapping.LookupFusedClassifier), trained on the same simulated scans with "
+        "a lookup whose regions are relabelled at a rate of 0.3, applied with the plain "
+        "lookup. fr101: `simulate --map` refuses its segmented map (no route through its labelled "
+        "free space), so no simulated or fused figure. intel and intel-lab are "
+        "Intel-building labels: validation only. The record is re-made from the run's "
+        "--json-out with --results; the before figures from --src /work/main/src runs.",
+    )])  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -15,14 +15,32 @@ Occupancy maps and labels by pose: :func:`build_occupancy` ray-casts a log with 
 log-odds :class:`OccupancyGrid` (streamed); :func:`mapbuild` writes it as map_server files (what
 ``placelab mapbuild`` calls). :func:`register_scans` fits the similarity transform that lays a
 log onto a map (:class:`Registration`); :func:`label_scans` / :func:`label_log` label each scan
-by the nearest labelled cell at its pose (what ``placelab label`` calls).
+by the nearest labelled cell at its pose (what ``placelab label`` calls), and
+:func:`plot_labelled_trajectory` draws them (``label --plot``).
+
+Fused with the lookup: :class:`LookupFusedClassifier` is the learned DBMM with the segmented
+map's class at each pose as one more member (:class:`placelab.classifier.MapLookupClassifier`),
+trained on simulated scans with a lookup whose regions :func:`flip_regions` relabelled.
 """
 
 from placelab.mapping.build import MapBuild, mapbuild, plot_occupancy
 from placelab.mapping.errors import MappingError
 from placelab.mapping.files import SemanticMapFiles, label_values, write_semantic_map
+from placelab.mapping.fused import (
+    DEFAULT_REGION_ERROR,
+    FusedWeights,
+    LookupFusedClassifier,
+    flip_regions,
+)
 from placelab.mapping.grid import MapMode, SemanticMap, build_semantic_map
-from placelab.mapping.label import LabelledLog, PoseLabels, label_log, label_poses, label_scans
+from placelab.mapping.label import (
+    LabelledLog,
+    PoseLabels,
+    label_log,
+    label_poses,
+    label_scans,
+    plot_labelled_trajectory,
+)
 from placelab.mapping.live import SemanticMapAccumulator
 from placelab.mapping.occupancy import OccupancyGrid, OccupancyParams, build_occupancy
 from placelab.mapping.register import (
@@ -53,11 +71,14 @@ from placelab.mapping.segment import (
 )
 
 __all__ = [
+    "DEFAULT_REGION_ERROR",
     "IPA_VALUES",
     "SEGMENT_CLASSES",
     "ClassScore",
     "Doorway",
+    "FusedWeights",
     "LabelledLog",
+    "LookupFusedClassifier",
     "MapBuild",
     "MapMode",
     "MappingError",
@@ -75,6 +96,7 @@ __all__ = [
     "Similarity2D",
     "build_occupancy",
     "build_semantic_map",
+    "flip_regions",
     "label_log",
     "label_poses",
     "label_scans",
@@ -83,6 +105,7 @@ __all__ = [
     "map_scans",
     "mapbuild",
     "pixel_scores",
+    "plot_labelled_trajectory",
     "plot_occupancy",
     "plot_segmentation",
     "register_points",
