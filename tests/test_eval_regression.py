@@ -1,0 +1,221 @@
+"""Every result table of a small run is unchanged by a refactor of the evaluation package.
+
+The expected files under ``tests/data/eval-regression/`` were written by the code before the
+protocols became plug-ins (commit 2c8b476, ``python tests/test_eval_regression.py``): the
+seed-table protocols (intra, cross), a transfer table with ablation variants and the domain
+score, the two COLD protocols and the RGB-D experiment, on the tiny fakes of
+``test_eval_fakes`` / ``test_cold_protocol`` (and the real LBP features and RGB-D models at a
+tiny size). What a run cannot repeat (times, dates, versions, paths) is left out of the
+comparison; numbers are compared to 9 significant digits.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from placelab.evaluation import (
+    Components,
+    load_rgbd_experiment,
+    parse_experiment,
+    run_experiment,
+    run_rgbd_experiment,
+    write_report,
+    write_rgbd_report,
+)
+from test_cold_protocol import SEQS, fake_family
+from test_eval_fakes import FakeModel, fake_features, fake_load
+
+EXPECTED = Path(__file__).parent / "data" / "eval-regression"
+
+LASER = """
+name = "regression"
+title = "every protocol of the laser runner on fakes"
+seed = 3
+repetitions = 2
+[train_data]
+source = "fr-synthetic"
+[data]
+source = "fr-synthetic"
+[methods.a]
+model = "a"
+label = "model A"
+[methods.b]
+model = "b"
+params = { C = 0.2 }
+[methods.c]
+model = "c"
+sweep = { C = [0.5, 2.0] }
+[[variants]]
+id = "plain"
+[[variants]]
+id = "capped"
+range_cap = 5.0
+[[variants]]
+id = "aligned"
+align = "standardise"
+[[tables]]
+id = "III"
+title = "intra"
+protocol = "intra"
+methods = ["a", "b", "c"]
+best_of = ["a", "b"]
+[[tables]]
+id = "V"
+title = "cross"
+protocol = "cross"
+methods = ["a", "b"]
+[[tables]]
+id = "T"
+title = "transfer"
+protocol = "transfer"
+methods = ["a"]
+domain_score = true
+[[tables]]
+id = "S"
+title = "ablation"
+protocol = "transfer"
+methods = ["a", "b"]
+variants = ["plain", "capped", "aligned"]
+tests = ["b"]
+domain_score = true
+"""
+
+COLD = """
+name = "cold-regression"
+title = "the COLD protocols on fakes"
+[data]
+source = "cold"
+[methods.a]
+model = "a"
+[methods.b]
+model = "b"
+[methods.dbmm]
+model = "dbmm"
+[[tables]]
+id = "F3"
+title = "conditions"
+protocol = "cold-conditions"
+methods = ["dbmm"]
+best_of = ["a", "b"]
+[[tables]]
+id = "F4"
+title = "paths"
+protocol = "cold-paths"
+methods = ["dbmm"]
+best_of = ["a", "b"]
+"""
+
+RGBD = """
+kind = "rgbd"
+name = "rgbd-regression"
+repetitions = 2
+protocols = ["random", "runs", "lobo"]
+[data]
+buildings = 2
+frames_per_run = 24
+size = [64, 48]
+[features]
+thetas = [2, 8]
+[models]
+params = { cv = 2 }
+"""
+
+#: Keys whose values a rerun cannot repeat.
+VOLATILE = {
+    "created", "versions", "command", "seconds", "fit_seconds", "predict_seconds",
+    "source_path", "placelab_version",
+}  # fmt: skip
+
+
+def _model(name: str, params: Any, seed: int) -> FakeModel:
+    return FakeModel(C={"a": 1.0, "b": 0.3, "dbmm": 3.0}.get(name, 1.0) * params.get("C", 1.0))
+
+
+def _cold_load(spec: Any, seed: int) -> dict[str, Any]:
+    return {fam: fake_family(fam, seed + k) for k, fam in enumerate(SEQS)}
+
+
+def run_all(out: Path) -> dict[str, Path]:
+    """Run the three experiments; returns ``{name: results.json}``."""
+    laser = Components(load_data=fake_load, extract_features=fake_features, make_model=_model)
+    cold = Components(load_data=_cold_load, extract_features=fake_features, make_model=_model)
+    paths = {}
+    for name, text, comp in (("laser", LASER, laser), ("cold", COLD, cold)):
+        res = run_experiment(parse_experiment(text), components=comp)
+        write_report(res, out / name, figures=False)
+        paths[name] = out / name / "results.json"
+    rgbd_toml = out / "rgbd.toml"
+    rgbd_toml.parent.mkdir(parents=True, exist_ok=True)
+    rgbd_toml.write_text(RGBD, encoding="utf-8")
+    res_rgbd = run_rgbd_experiment(load_rgbd_experiment(rgbd_toml))
+    write_rgbd_report(res_rgbd, out / "rgbd", figures=False)
+    paths["rgbd"] = out / "rgbd" / "results.json"
+    return paths
+
+
+def normalised(o: Any) -> Any:
+    """``o`` without the volatile keys, floats to 9 significant digits."""
+    if isinstance(o, dict):
+        return {k: normalised(v) for k, v in o.items() if k not in VOLATILE}
+    if isinstance(o, list):
+        return [normalised(v) for v in o]
+    if isinstance(o, float):
+        return float(f"{o:.9g}")
+    return o
+
+
+def _diff(a: Any, b: Any, where: str = "") -> str | None:
+    """Where ``a`` and ``b`` first differ (None: equal)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        if list(a) != list(b):
+            return f"{where}: keys {list(a)} != {list(b)}"
+        for k in a:
+            d = _diff(a[k], b[k], f"{where}.{k}")
+            if d:
+                return d
+        return None
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return f"{where}: {len(a)} items != {len(b)}"
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            d = _diff(x, y, f"{where}[{i}]")
+            if d:
+                return d
+        return None
+    return None if a == b else f"{where}: {a!r} != {b!r}"
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    return run_all(tmp_path_factory.mktemp("regression"))
+
+
+@pytest.mark.parametrize("name", ["laser", "cold", "rgbd"])
+def test_results_equal_the_pre_refactor_run(results: dict[str, Path], name: str) -> None:
+    got = normalised(json.loads(results[name].read_text()))
+    want = json.loads((EXPECTED / f"{name}.json").read_text())
+    assert _diff(got, want) is None, _diff(got, want)
+
+
+def test_the_comparison_sees_a_changed_cell() -> None:
+    want = json.loads((EXPECTED / "laser.json").read_text())
+    changed = json.loads(json.dumps(want))
+    cell = changed["experiments"][0]["tables"][0]["cells"][0]["metrics"]
+    cell["f_bar"]["mean"] = float(np.nextafter(cell["f_bar"]["mean"], 200.0)) + 1e-6
+    assert _diff(changed, want) is not None
+
+
+if __name__ == "__main__":  # write the expected files (only with the code they pin)
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, path in run_all(Path(tmp)).items():
+            js = normalised(json.loads(path.read_text()))
+            (EXPECTED / f"{name}.json").write_text(json.dumps(js, indent=0, sort_keys=False))
+    sys.exit(0)
