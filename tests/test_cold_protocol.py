@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from placelab.evaluation import Components, parse_experiment, run_experiment, write_report
-from placelab.evaluation.cold_protocol import cold_split_parts, conditions_table, paths_table
 from placelab.evaluation.data import load_data
+from placelab.evaluation.protocols.cold import cold_split_parts, conditions_table, paths_table
 from placelab.io import NINE_CLASSES
 from placelab.scan import BeamLayout, ScanSet
 from test_eval_fakes import FakeModel, fake_features
@@ -113,36 +113,33 @@ def test_cold_tables_are_the_per_sequence_hit_rates(tmp_path: Path) -> None:
         ),
     )
     f3, f4 = res.tables
-    # the recommended model is shown when this installation has it
-    from placelab.models import MODEL_NAMES
-
-    assert ("rec" in f3.spec.methods) == ("dbmm-learned" in MODEL_NAMES)
+    assert "rec" in f3.spec.methods  # the recommended model beside DBMM
     rows = conditions_table(res, f3)
     row = next(
-        r for r in rows if r["train"] == "seq1_cloudy1" and r["test_condition"] == "night"
-        and r["method"] == "dbmm"
+        r for r in rows if r.train == "seq1_cloudy1" and r.test_condition == "night"
+        and r.method == "dbmm"
     )  # fmt: skip
     p = res.predictions[("seq1_cloudy1->seq1", "dbmm", 0)]
     want = [
         100.0 * np.mean(p.y_pred[p.runs == r] == p.y_true[p.runs == r])
         for r in ("seq1_night1", "seq1_night2")
     ]
-    assert row["hit_rate"]["n"] == 2
-    assert row["hit_rate"]["mean"] == pytest.approx(np.mean(want))
-    assert row["hit_rate"]["std"] == pytest.approx(np.std(want, ddof=1))
-    assert {r["method"] for r in rows} >= {"dbmm", "best"}
+    assert row.hit_rate.n == 2
+    assert row.hit_rate.mean == pytest.approx(np.mean(want))
+    assert row.hit_rate.std == pytest.approx(np.std(want, ddof=1))
+    assert {r.method for r in rows} >= {"dbmm", "best"}
     # Fig. 4: classes absent from the test path are empty, present ones are exact-class hits
     rows4 = paths_table(res, f4)
-    toilet = next(r for r in rows4 if r["split"] == "seq2_cloudy1->seq1" and r["class"] == "toilet")
-    assert toilet["hit_rate"]["n"] == 0 and toilet["hit_rate"]["mean"] is None
+    toilet = next(r for r in rows4 if r.split == "seq2_cloudy1->seq1" and r.class_name == "toilet")
+    assert toilet.hit_rate.n == 0 and toilet.hit_rate.mean is None
     office = next(
-        r for r in rows4 if r["split"] == "seq1_cloudy1->seq2" and r["class"] == "person office"
-        and r["method"] == "dbmm"
+        r for r in rows4 if r.split == "seq1_cloudy1->seq2" and r.class_name == "person office"
+        and r.method == "dbmm"
     )  # fmt: skip
     p4 = res.predictions[("seq1_cloudy1->seq2", "dbmm", 0)]
     # seq1 trains on two_person_office only: seq2's one-person office is never hit
     assert "one_person_office" not in CLASSES["seq1"]
-    assert office["hit_rate"]["mean"] == 0.0 and office["hit_rate"]["n"] == len(SEQS["seq2"])
+    assert office.hit_rate.mean == 0.0 and office.hit_rate.n == len(SEQS["seq2"])
     assert p4.proba.shape[1] == len(p4.class_names)
     out = tmp_path / "rep"
     write_report(res, out)
@@ -234,5 +231,5 @@ def test_evaluate_cold_through_the_cli(datasets_raw: Path, tmp_path: Path) -> No
     js = json.loads((out / "results.json").read_text())
     f3 = js["experiments"][0]["tables"][0]
     assert len(f3["splits"]) == 10  # 2 + 2 + 3 + 3 training conditions
-    assert {r["tag"] for r in f3["cold"]} == {"StdA", "ExtA", "StdB", "ExtB"}
+    assert {r.tag for r in f3["cold"]} == {"StdA", "ExtA", "StdB", "ExtB"}
     assert js["experiments"][0]["config"]["data"]["options"] == {"spacing": 0.15}

@@ -181,14 +181,14 @@ def test_cold_figures_pool_in_the_title_and_skip_absent_classes(tmp_path: Path) 
     write_report(res, out)
     figs = out / "figures" / "cold-test"
     f4 = read_figure_record(figs / "table-F4_cold-paths.png")
-    from placelab.evaluation.cold_protocol import paths_table
+    from placelab.evaluation.protocols.cold import paths_table
 
     rows = paths_table(res, res.tables[1])
-    for panel, split in zip(f4["panels"], dict.fromkeys(r["split"] for r in rows), strict=True):
+    for panel, split in zip(f4["panels"], dict.fromkeys(r.split for r in rows), strict=True):
         present = [
-            c for c in dict.fromkeys(r["class"] for r in rows if r["split"] == split)
-            if c != "overall" and any(r["hit_rate"]["mean"] is not None for r in rows
-                                      if r["split"] == split and r["class"] == c)
+            c for c in dict.fromkeys(r.class_name for r in rows if r.split == split)
+            if c != "overall" and any(r.hit_rate.mean is not None for r in rows
+                                      if r.split == split and r.class_name == c)
         ]  # fmt: skip
         assert panel["xticks"] == present
     assert "toilet" not in f4["panels"][1]["xticks"]  # seq2 -> seq1: seq1 has no toilet

@@ -170,7 +170,7 @@ def test_the_shipped_s3_covers_every_listed_log_with_the_switches() -> None:
 
 
 def test_a_preset_that_matches_the_log_keeps_its_name() -> None:
-    from placelab.evaluation.runner import matched_train_specs
+    from placelab.evaluation.protocols import matched_train_specs
     from placelab.sim import laser_preset
 
     lay = laser_preset("intel").layout

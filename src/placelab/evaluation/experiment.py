@@ -21,7 +21,7 @@ more tables (each a protocol over the data and a list of methods)::
 
     [[tables]]
     id = "III"
-    protocol = "intra"          # intra | cross | transfer
+    protocol = "intra"          # a registered protocol: intra | cross | transfer | cold-*
     methods = ["svm-b", "svm-p", "svm-bp"]
 
 An ablation names ``[[variants]]`` of its training data (realism parts switched off, another
@@ -49,6 +49,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from placelab.evaluation.errors import EvaluationError
+from placelab.evaluation.registry import PROTOCOLS, protocol_rules
 
 if TYPE_CHECKING:
     from placelab.sim import Realism
@@ -72,14 +73,13 @@ def default_data_root() -> Path:
 
 
 DATA_SOURCES = ("fr-synthetic", "scansets", "fr-maps", "intel-real", "real-logs", "cold")
-PROTOCOLS = ("intra", "cross", "transfer", "cold-conditions", "cold-paths")
 #: Sources whose scans the simulator makes (``realism`` applies to them).
 SIMULATED_SOURCES = ("fr-synthetic", "fr-maps")
 #: ``realism = "..."``: the domain randomisation a simulated source starts from.
 REALISM_BASES = ("default", "none", "all")
-FIGURES = (
-    "maps", "confusion", "bars", "reliability", "cold-conditions", "cold-paths", "ablation",
-)  # fmt: skip
+#: Figures of every protocol (``ablation``: tables with variants); a protocol may draw more
+#: of its own (:attr:`placelab.evaluation.registry.ProtocolRules.figures`).
+COMMON_FIGURES = ("maps", "confusion", "bars", "reliability", "ablation")
 
 
 def _check_keys(where: str, d: Mapping[str, Any], allowed: set[str]) -> None:
@@ -459,14 +459,13 @@ class TableSpec:
     Attributes:
         id: short id (e.g. ``"III"``), used in file names.
         title: heading in report.md.
-        protocol: ``intra`` (per building: train on run ``train_run``, test on run
-            ``test_run``), ``cross`` (every ordered pair of buildings A != B: train on A's
-            training run, test on B's test run) or ``transfer`` (train on every building of
-            ``train_data``, test on every scan of every building of ``data``).
+        protocol: the name of a registered protocol (:mod:`placelab.evaluation.protocols`:
+            ``intra``, ``cross``, ``transfer``, ``cold-conditions``, ``cold-paths``), which
+            gives the table's splits.
         methods: method keys (after sweep expansion, a swept key stands for all its variants).
         best_of: optional method keys; adds a column "best of" per split, the one with the
             highest test F-bar (an oracle choice that favours the baseline).
-        figures: which figures to draw (``maps``, ``confusion``, ``bars``, ``reliability``).
+        figures: which figures to draw (:data:`COMMON_FIGURES` and the protocol's own).
         map_method: the method whose predictions the map figure shows (default: last method).
         variants: ids of ``[[variants]]`` (transfer tables): the table runs once per variant
             and the report shows one row per variant (an ablation table).
@@ -512,10 +511,7 @@ class TableSpec:
             raise EvaluationError(f"{where}: expected a table, got {t!r}")
         _check_keys(where, t, {f.name for f in fields(cls)})
         protocol = _get(where, t, "protocol", str)
-        if protocol not in PROTOCOLS:
-            raise EvaluationError(
-                f"{where}.protocol: {protocol!r}; expected one of {list(PROTOCOLS)}"
-            )
+        rules = protocol_rules(protocol, f"{where}.protocol")
         known = variants or {}
         var = [str(x) for x in _get(where, t, "variants", list, [])]
         for x in var:
@@ -527,13 +523,14 @@ class TableSpec:
         if len(set(var)) != len(var):
             raise EvaluationError(f"{where}.variants: duplicate ids {var}")
         domain = _get(where, t, "domain_score", bool, False)
-        if (var or domain) and protocol != "transfer":
+        if (var or domain) and not rules.takes_variants:
             what = "variants" if var else "domain_score"
+            takers = " or ".join(repr(n) for n, r in PROTOCOLS.items() if r.takes_variants)
+            raise EvaluationError(f"{where}.{what}: goes with protocol {takers}, got {protocol!r}")
+        if rules.needs_train_data and not has_train_data and not var:
             raise EvaluationError(
-                f"{where}.{what}: goes with protocol 'transfer', got {protocol!r}"
+                f"{where}.protocol: {protocol!r} needs a [train_data] section"
             )
-        if protocol == "transfer" and not has_train_data and not var:
-            raise EvaluationError(f"{where}.protocol: 'transfer' needs a [train_data] section")
         keys = [
             k for m in _get(where, t, "methods", list) for k in _resolve_method(where, methods, m)
         ]
@@ -543,9 +540,12 @@ class TableSpec:
             for k in _resolve_method(where, methods, m)
         ]
         figs = [str(f) for f in _get(where, t, "figures", list, list(cls.figures))]
+        allowed = [*COMMON_FIGURES, *rules.figures]
         for f in figs:
-            if f not in FIGURES:
-                raise EvaluationError(f"{where}.figures: {f!r}; expected some of {list(FIGURES)}")
+            if f not in allowed:
+                raise EvaluationError(
+                    f"{where}.figures: {f!r}; protocol {protocol!r} draws some of {allowed}"
+                )
         mm = _get(where, t, "map_method", str, None)
         if mm is not None and mm not in keys:
             raise EvaluationError(

@@ -32,14 +32,12 @@ import numpy as np
 
 from placelab._version import __version__
 from placelab.classifier import ScanPredictions
-from placelab.evaluation import cold_protocol
 from placelab.evaluation.ablation import (
     ablation_figure,
     ablation_markdown,
     ablation_rows,
     domain_rows,
 )
-from placelab.evaluation.cold_figures import cold_figures, cold_markdown
 from placelab.evaluation.metrics import CLASS_METRICS, AggregateMetrics, Stat
 from placelab.evaluation.plots import (
     plot_class_bars,
@@ -47,17 +45,8 @@ from placelab.evaluation.plots import (
     plot_reliability,
     plot_run_map,
 )
+from placelab.evaluation.protocols import protocol_for
 from placelab.evaluation.results import ExperimentResult, Prediction, TableResult, safe_name
-
-_PROTOCOL_TEXT = {
-    "intra": "intra-building: train on one run of the building, test on another run of the same "
-    "building",
-    "cross": "cross-building: train on the training run of building A, test on the test run of "
-    "building B (column A->B)",
-    "transfer": "transfer: train on every scan of the training data, test on every scan of the "
-    "evaluation data",
-    **cold_protocol.PROTOCOL_TEXT,
-}
 
 
 def versions() -> dict[str, str]:
@@ -369,7 +358,7 @@ def _figures(
             + (f" and {exp.repetitions} repetitions" if exp.repetitions > 1 else ""),
         )
         out.append(("Reliability diagram", str(rel / path.name)))
-    out += cold_figures(res, t, fig_dir, rel)
+    out += protocol_for(t.spec.protocol).draw(res, t, fig_dir, rel)
     out += ablation_figure(res, t, fig_dir, rel)
     return out
 
@@ -552,11 +541,7 @@ def _table_entry(res: ExperimentResult, t: TableResult) -> dict[str, Any]:
         "methods": t.methods,
         "best": t.best,
         "cells": cells,
-        **(
-            {"cold": cold_protocol.cold_tables(res, t)}
-            if t.spec.protocol in cold_protocol.COLD_PROTOCOLS
-            else {}
-        ),
+        **protocol_for(t.spec.protocol).tables_json(res, t),
         **({"domain": {s: v.to_dict() for s, v in domain_rows(t)}} if t.domain else {}),
         **({"ablation": [r.to_dict() for r in ablation_rows(res, t)]} if t.spec.variants else {}),
     }
@@ -670,7 +655,7 @@ def _experiment_markdown(res: ExperimentResult, out: Path, *, figures: bool) -> 
         md += [
             f"### Table {t.spec.id}: {paper_names(t.spec.title)}",
             "",
-            f"Protocol: {_PROTOCOL_TEXT[t.spec.protocol]}.",
+            f"Protocol: {protocol_for(t.spec.protocol).text}.",
             "",
         ]
         if t.spec.note:
@@ -687,8 +672,9 @@ def _experiment_markdown(res: ExperimentResult, out: Path, *, figures: bool) -> 
         weights = "" if t.spec.variants else _weights_markdown(res, t)  # results.json has them
         if weights:
             md += [weights, ""]
-        if t.spec.protocol in cold_protocol.COLD_PROTOCOLS:
-            md += [cold_markdown(res, t), ""]
+        section = protocol_for(t.spec.protocol).markdown(res, t)
+        if section:
+            md += [section, ""]
         if figures:
             rel = Path("figures") / safe_name(exp.name)
             for caption, fig in _figures(res, t, out / rel, rel):

@@ -24,6 +24,10 @@ def safe_name(s: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.=-]+", "-", s).strip("-")
 
 
+def component_key(method: str, component: str) -> str:
+    """The method key of a part of ``method`` (``dbmm:base-svm_b``): built here only; the
+    parts stay in :attr:`Prediction.base_method` / :attr:`Prediction.component`."""
+    return f"{method}:{component}"
 
 @dataclass
 class Prediction:

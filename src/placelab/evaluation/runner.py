@@ -1,15 +1,15 @@
 """Running an experiment: data -> features -> fit every method on every split -> predictions.
 
-The runner knows the protocols (which scans train, which test) and nothing about particular
-models: it calls the injected :class:`Components` (by default the real simulator/readers,
-feature extractor and ``placelab.models.make_model``), so tests can run it on tiny fakes.
-A fit is shared between tables that ask for the same method on the same split (Table IV
-reuses Table III's SVMs).
+The runner asks each table's protocol (:mod:`placelab.evaluation.protocols`, by the table's
+``protocol`` name) for its splits and knows nothing about particular protocols or models: it
+calls the injected :class:`Components` (by default the real simulator/readers, feature
+extractor and ``placelab.models.make_model``), so tests can run it on tiny fakes. A fit is
+shared between tables that ask for the same method on the same split (Table IV reuses Table
+III's SVMs).
 """
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
@@ -19,16 +19,9 @@ import numpy as np
 from joblib import Parallel, delayed
 
 from placelab.classifier import ClassifierError, PlaceClassifier, known_steps, proba_for
-from placelab.evaluation import cold_protocol
 from placelab.evaluation.data import is_fixed, layout_summary, load_data
 from placelab.evaluation.errors import EvaluationError
-from placelab.evaluation.experiment import (
-    DataSpec,
-    Experiment,
-    MethodSpec,
-    TableSpec,
-    VariantSpec,
-)
+from placelab.evaluation.experiment import DataSpec, Experiment, MethodSpec, TableSpec
 from placelab.evaluation.metrics import (
     AggregateMetrics,
     Stat,
@@ -36,7 +29,14 @@ from placelab.evaluation.metrics import (
     calibration,
     classification_metrics,
 )
-from placelab.evaluation.results import ExperimentResult, Prediction, SplitInfo, TableResult
+from placelab.evaluation.protocols import Split, SplitData, protocol_for, variant_train_data
+from placelab.evaluation.results import (
+    ExperimentResult,
+    Prediction,
+    SplitInfo,
+    TableResult,
+    component_key,
+)
 from placelab.scan import UNLABELED, ScanSet
 from placelab.viz import map_background
 
@@ -82,229 +82,6 @@ class Components:
     make_model: Callable[[str, Mapping[str, Any], int], Any] = _default_make_model
 
 
-@dataclass
-class Split:
-    """One train/test split of a protocol (``id`` e.g. ``fr52`` or ``fr52->fr101``)."""
-
-    id: str
-    train_building: str
-    test_building: str
-    train: ScanSet
-    test: ScanSet
-    X_train: np.ndarray
-    X_test: np.ndarray
-    #: the feature configuration of ``X_train``/``X_test`` (None: the experiment's)
-    features: Mapping[str, Any] | None = None
-    #: the ablation variant the split belongs to (``""``: none)
-    variant: str = ""
-    #: adapt the fitted classifier to the test scans before classifying them
-    adapt: bool = False
-    #: fixed lag (m) of the test posteriors (None: causal); label-free alignment of X_test
-    lag: float | None = None
-    align: str = "none"
-    #: splits with the same ``fit_id`` share their fits (``""``: the split's own ``id``):
-    #: variants that differ only by adaptation train the same classifier
-    fit_id: str = ""
-
-    @property
-    def fit_key(self) -> str:
-        return self.fit_id or self.id
-
-
-def _split_runs(exp: Experiment, building: str, s: ScanSet) -> tuple[ScanSet, ScanSet]:
-    runs = s.run_names
-    need = max(exp.train_run, exp.test_run) + 1
-    if len(runs) < need:
-        raise EvaluationError(
-            f"building {building!r} has runs {list(runs)}; the intra-building protocol needs "
-            f"run {exp.train_run} for training and run {exp.test_run} for testing"
-        )
-    return s.by_run(runs[exp.train_run]), s.by_run(runs[exp.test_run])
-
-
-class _FeatureCache:
-    def __init__(self, comp: Components, config: Mapping[str, Any]) -> None:
-        self.comp = comp
-        self.config = config
-        self._cache: dict[int, tuple[ScanSet, np.ndarray]] = {}
-
-    def __call__(self, s: ScanSet) -> np.ndarray:
-        hit = self._cache.get(id(s))
-        if hit is None:
-            x = np.asarray(self.comp.extract_features(s, self.config), dtype=np.float64)
-            if x.ndim != 2 or x.shape[0] != len(s):
-                raise EvaluationError(
-                    f"feature extractor returned shape {x.shape} for {len(s)} scans"
-                )
-            hit = (s, x)  # keep s alive so its id stays unique
-            self._cache[id(s)] = hit
-        return hit[1]
-
-
-class _RepData:
-    """One repetition's data: the evaluation data, each distinct training data (a variant's
-    or the experiment's) loaded once, and a feature cache per feature configuration."""
-
-    def __init__(
-        self,
-        comp: Components,
-        exp: Experiment,
-        get: Callable[[DataSpec, str], dict[str, ScanSet]],
-    ) -> None:
-        self.comp = comp
-        self.exp = exp
-        self._get = get
-        self._train: dict[str, dict[str, ScanSet]] = {}
-        self._feats: dict[str, _FeatureCache] = {}
-        self.data = get(exp.data, "data")
-        self.train_data = None if exp.train_data is None else self.train_for(exp.train_data)
-
-    def train_for(self, spec: DataSpec) -> dict[str, ScanSet]:
-        key = json.dumps(spec.to_dict(), sort_keys=True, default=str)
-        if key not in self._train:
-            self._train[key] = self._get(spec, f"train:{key}")
-        return self._train[key]
-
-    def feats(self, config: Mapping[str, Any] | None = None) -> _FeatureCache:
-        cfg = self.exp.features if config is None else config
-        key = json.dumps(dict(cfg), sort_keys=True, default=str)
-        if key not in self._feats:
-            self._feats[key] = _FeatureCache(self.comp, cfg)
-        return self._feats[key]
-
-
-def _transfer_splits(
-    tag: str, train_data: dict[str, ScanSet], data: dict[str, ScanSet], feats: _FeatureCache
-) -> list[Split]:
-    """Train on every building of ``train_data``, test on each building of ``data``."""
-    src = list(train_data)
-    train_sets = [train_data[b] for b in src]
-    train = train_sets[0] if len(train_sets) == 1 else ScanSet.concat(train_sets)
-    x_train = np.concatenate([feats(s) for s in train_sets])
-    name = "+".join(src)
-    return [Split(f"{tag}->{b}", name, b, train, s, x_train, feats(s)) for b, s in data.items()]
-
-
-def _variant_fit_id(v: VariantSpec, test: str) -> str:
-    """What a variant's fit depends on: its training data and features (not ``adapt``)."""
-    return json.dumps([v.train_data.to_dict(), v.features, test], sort_keys=True, default=str)
-
-
-def _variant_splits(exp: Experiment, table: TableSpec, rd: _RepData) -> list[Split]:
-    """The transfer splits of every variant of ``table`` (``<variant>:<source>-><test>``)."""
-    out: list[Split] = []
-    for vid in table.variants:
-        v = exp.variants[vid]
-        feats = rd.feats(v.features)
-        tag = f"{v.id}:{v.train_data.source}"
-        missing = [b for b in table.tests if b not in rd.data]
-        if missing:
-            raise EvaluationError(
-                f"table {table.id}: tests {missing} are not buildings of the data {list(rd.data)}"
-            )
-        data = {b: s for b, s in rd.data.items() if not table.tests or b in table.tests}
-        for test, spec in matched_train_specs(v.train_data, data).items():
-            for split in _transfer_splits(tag, rd.train_for(spec), {test: rd.data[test]}, feats):
-                out.append(
-                    replace(
-                        split,
-                        features=v.features,
-                        variant=v.id,
-                        adapt=v.adapt,
-                        lag=v.lag,
-                        align=v.align,
-                        fit_id=_variant_fit_id(v, split.test_building),
-                    )
-                )
-    return out
-
-
-#: ``train_data.laser = "match"``: simulate the training scans in each test log's own beam
-#: layout (its ``meta["sensor"]``, set by the ``real-logs`` source), so one variant covers
-#: real logs of different lasers.
-MATCH_LASER = "match"
-
-
-def matched_train_specs(spec: DataSpec, data: Mapping[str, ScanSet]) -> dict[str, DataSpec]:
-    """The training data of each test building: ``spec`` itself, or with ``laser =
-    "match"`` the building's own laser preset (an error when a building names none)."""
-    if spec.laser != MATCH_LASER:
-        return {b: spec for b in data}
-    out = {}
-    for b, s in data.items():
-        sensor = s.meta.get("sensor")
-        if not sensor:
-            raise EvaluationError(
-                f'train_data.laser = "match": test building {b!r} names no sensor (the '
-                f"real-logs source sets one per log entry)"
-            )
-        out[b] = replace(spec, laser=_layout_laser(str(sensor), s))
-    return out
-
-
-def _layout_laser(preset: str, scans: ScanSet) -> str:
-    """``preset``, or ``preset@angle_min,increment,n_beams`` (radians) with the log's own beam
-    layout when the preset's differs (361 beams over 180 deg where the preset has 360)."""
-    from placelab.sim import laser_preset
-
-    try:
-        base = laser_preset(preset)
-    except ValueError as exc:
-        raise EvaluationError(f"real log sensor {preset!r}: {exc}") from exc
-    lay = scans.layout
-    if base.layout.matches(lay):
-        return preset
-    return f"{preset}@{lay.angle_min!r},{lay.angle_increment!r},{lay.n_beams}"
-
-
-def _make_splits(exp: Experiment, table: TableSpec, rd: _RepData) -> list[Split]:
-    out: list[Split] = []
-    if table.variants:
-        return _variant_splits(exp, table, rd)
-    data, train_data, feats = rd.data, rd.train_data, rd.feats()
-
-    def run_idx(s: ScanSet, sub: ScanSet) -> np.ndarray:
-        return np.isin(s.runs, np.unique(sub.runs))
-
-    if table.protocol in cold_protocol.COLD_PROTOCOLS:
-        return [
-            Split(i, a, b, tr, te, feats(data[a])[run_idx(data[a], tr)],
-                  feats(data[b])[run_idx(data[b], te)])
-            for i, a, b, tr, te in cold_protocol.cold_split_parts(table.protocol, data)
-        ]  # fmt: skip
-
-    if table.protocol in ("intra", "cross"):
-        parts = {b: _split_runs(exp, b, s) for b, s in data.items()}
-        pairs = (
-            [(b, b) for b in data]
-            if table.protocol == "intra"
-            else [(a, b) for a in data for b in data if a != b]
-        )
-        if not pairs:
-            raise EvaluationError(
-                f"table {table.id}: the cross-building protocol needs at least two buildings, "
-                f"got {list(data)}"
-            )
-        for a, b in pairs:
-            tr, te = parts[a][0], parts[b][1]
-            xa, xb = feats(data[a]), feats(data[b])
-            out.append(
-                Split(
-                    id=a if a == b else f"{a}->{b}",
-                    train_building=a,
-                    test_building=b,
-                    train=tr,
-                    test=te,
-                    X_train=xa[run_idx(data[a], tr)],
-                    X_test=xb[run_idx(data[b], te)],
-                )
-            )
-        return out
-    assert train_data is not None and exp.train_data is not None
-    # short column names: the training source ("fr-synthetic") rather than every building
-    return _transfer_splits(exp.train_data.source, train_data, data, feats)
-
-
 def _align(train: ScanSet, test: ScanSet) -> tuple[list[str], np.ndarray]:
     """Common class list (training classes first) and the test labels re-coded into it."""
     names = list(train.class_names) + [c for c in test.class_names if c not in train.class_names]
@@ -312,41 +89,16 @@ def _align(train: ScanSet, test: ScanSet) -> tuple[list[str], np.ndarray]:
     return names, lut_te[np.asarray(test.labels)]
 
 
-def _count_units(exp: Experiment, data: Mapping[str, ScanSet]) -> int:
-    """Progress units: one per repetition for data and features, one per fit and one per
-    (split, method) prediction."""
-    nb = len(data)
+def _count_units(exp: Experiment, planned: list[tuple[TableSpec, list[Split]]]) -> int:
+    """Progress units: one per repetition for data and features, one per domain score, one
+    per fit and one per (split, method) prediction (the splits of the first repetition)."""
     units = 0
-    fits: set[tuple[str, str, str]] = set()
-    for t in exp.tables:
-        n_split = (
-            len(cold_protocol.cold_split_parts(t.protocol, data))
-            if t.protocol in cold_protocol.COLD_PROTOCOLS
-            else {"intra": nb, "cross": nb * (nb - 1), "transfer": len(t.tests) or nb}[t.protocol]
-        ) * max(len(t.variants), 1)
+    fits: set[tuple[str, str]] = set()
+    for t, splits in planned:
         keys = set(t.methods) | set(t.best_of)
-        units += n_split * (len(keys) + int(t.domain_score))
-        # a split id is shared between tables of one protocol (Table IV reuses III's fits);
-        # variants share a fit where only their adaptation differs
-        parts = (
-            [
-                _variant_fit_id(exp.variants[v], b)
-                for v in t.variants
-                for b in data
-                if not t.tests or b in t.tests
-            ]
-            if t.variants
-            else [str(i) for i in range(n_split)]
-        )
-        fits |= {(t.protocol, i, exp.methods[k].shares_fit_with or k) for i in parts
-                 for k in keys}  # fmt: skip
+        units += len(splits) * (len(keys) + int(t.domain_score))
+        fits |= {(s.fit_key, exp.methods[k].shares_fit_with or k) for s in splits for k in keys}
     return exp.repetitions * (1 + units + len(fits))
-
-
-def component_key(method: str, component: str) -> str:
-    """The method key of a part of ``method`` (``dbmm:base-svm_b``): built here only; the
-    parts stay in :attr:`Prediction.base_method` / :attr:`Prediction.component`."""
-    return f"{method}:{component}"
 
 
 def _record(
@@ -403,7 +155,6 @@ def run_experiment(
     the models' seeds, if any.
     """
     comp = components or Components()
-    exp = cold_protocol.available(exp)
     prog = progress or _NoProgress()
     t0 = time.perf_counter()
     predictions: dict[tuple[str, str, int], Prediction] = {}
@@ -424,10 +175,11 @@ def run_experiment(
             cached[tag] = d
             return d
 
-        rd = _RepData(comp, exp, get)
+        rd = SplitData(exp, get, comp.extract_features)
         data, train_data = rd.data, rd.train_data
+        planned = [(t, protocol_for(t.protocol).splits(t, rd)) for t in exp.tables]
         if not started:
-            prog.start(_count_units(exp, data))
+            prog.start(_count_units(exp, planned))
             started = True
             data_summary = {
                 "data": {b: layout_summary(s) for b, s in data.items()},
@@ -439,22 +191,16 @@ def run_experiment(
         # plan every (split, method) of this repetition first, so that the fits, the slow
         # part, can run in parallel (locally or on a Dask cluster); predictions follow in order
         plan: list[tuple[Split, str]] = []
-        for table in exp.tables:
-            splits = _make_splits(exp, table, rd)
+        for table, splits in planned:
             if rep == 0:
                 splits_of[table.id] = [s.id for s in splits]
                 variant_of.update({s.id: s.variant for s in splits if s.variant})
                 for v in table.variants:
                     if v not in data_summary.setdefault("variants", {}):
-                        tests = {b: d for b, d in rd.data.items()
-                                 if not table.tests or b in table.tests}  # fmt: skip
-                        specs = matched_train_specs(exp.variants[v].train_data, tests)
                         data_summary["variants"][v] = {
                             b: layout_summary(s)
-                            for spec in {json.dumps(sp.to_dict(), sort_keys=True): sp
-                                         for sp in specs.values()}.values()
-                            for b, s in rd.train_for(spec).items()
-                        }  # fmt: skip
+                            for b, s in variant_train_data(table, rd, v).items()
+                        }
             if table.domain_score:
                 for split in splits:
                     # splits of one fit have the same scans (variants differing by adapt)
