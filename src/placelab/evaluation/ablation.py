@@ -183,14 +183,14 @@ def ablation_figure(
 ) -> list[tuple[str, str]]:
     """``figures = ["ablation"]``: per test building, F-bar of each method per variant (bars)
     and, for ``domain_score`` tables, the domain AUC beside it."""
-    from placelab.evaluation.plots import _layout, _plt, _save
+    from placelab.evaluation.plots import fit_layout, get_pyplot, save_figure
     from placelab.evaluation.results import safe_name
 
     if ABLATION_FIGURE not in t.spec.figures:
         return []
     rows = ablation_rows(res, t)
     out: list[tuple[str, str]] = []
-    plt = _plt()
+    plt = get_pyplot()
     for test in dict.fromkeys(r.test for r in rows):
         mine = [r for r in rows if r.test == test]
         variants = list(dict.fromkeys(r.variant for r in mine))
@@ -227,8 +227,9 @@ def ablation_figure(
             ax2.set_xlabel("domain AUC (0.5 = no gap)")
             ax2.grid(axis="x", alpha=0.3)
         fig.suptitle(f"Table {t.spec.id}: ablation, test {test}", fontsize=10)
-        _layout(fig)
-        path = _save(fig, fig_dir / f"table-{safe_name(t.spec.id)}_ablation_{safe_name(test)}.png")
+        fit_layout(fig)
+        name = f"table-{safe_name(t.spec.id)}_ablation_{safe_name(test)}.png"
+        path = save_figure(fig, fig_dir / name)
         out.append((f"Ablation on {test}: F-bar per variant", str(rel / path.name)))
     return out
 

@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 from placelab.viz import draw_run, use_agg
 
 
-def _plt() -> Any:
+def get_pyplot() -> Any:
     use_agg()
     import matplotlib.pyplot as plt
 
@@ -43,12 +43,12 @@ def wrap_title(text: str, width_in: float, fontsize: float = 10.0) -> str:
     return "\n".join(textwrap.wrap(text, chars)) or text
 
 
-def _suptitle(fig: Any, title: str, fontsize: float = 10.0) -> None:
+def set_suptitle(fig: Any, title: str, fontsize: float = 10.0) -> None:
     if title:
         fig.suptitle(wrap_title(title, fig.get_figwidth(), fontsize), fontsize=fontsize)
 
 
-def _layout(fig: Any) -> None:
+def fit_layout(fig: Any) -> None:
     """tight_layout (it keeps room for the suptitle's lines itself)."""
     fig.tight_layout()
 
@@ -127,13 +127,13 @@ def read_figure_record(path: str | Path) -> dict[str, Any]:
     return rec
 
 
-def _save(fig: Any, path: Path, *, dpi: int = 90) -> Path:
+def save_figure(fig: Any, path: Path, *, dpi: int = 90) -> Path:
     """Write ``fig`` (tight bounding box, so legends below the panels are kept) with its
     :func:`describe_figure` record; close it."""
     path.parent.mkdir(parents=True, exist_ok=True)
     record = json.dumps(describe_figure(fig), ensure_ascii=True)
     fig.savefig(path, dpi=dpi, bbox_inches="tight", metadata={FIGURE_RECORD_KEY: record})
-    _plt().close(fig)
+    get_pyplot().close(fig)
     return path
 
 
@@ -189,7 +189,7 @@ def plot_run_map(
         y_pred: ``(M,)`` predicted class codes.
         walls: ``(K, 4)`` wall segments (m), or ``endpoints`` ``(P, 2)`` scan end points.
     """
-    plt = _plt()
+    plt = get_pyplot()
     p = np.asarray(poses, dtype=np.float64)
     ok = np.isfinite(p[:, :2]).all(axis=1)
     yp = np.asarray(y_pred)[ok]
@@ -229,10 +229,10 @@ def plot_run_map(
         ax.set_aspect("equal", adjustable="box")
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
-    _suptitle(fig, title, 11.0)
-    _layout(fig)
+    set_suptitle(fig, title, 11.0)
+    fit_layout(fig)
     legend_below(fig, axes, max_cols=6, markerscale=3.0)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def map_extent(
@@ -274,7 +274,7 @@ def plot_confusions(
     predicted ones. A class that is neither a true nor a predicted class of a cell gets no row
     and column there (:func:`present_classes`).
     """
-    plt = _plt()
+    plt = get_pyplot()
     shown = [(lab, *present_classes(c, list(names))) for lab, c, names in cells]
     n = len(shown)
     ncols = ncols or min(n, 4)
@@ -307,9 +307,9 @@ def plot_confusions(
         ax.set_xlabel("predicted", fontsize=7)
         ax.set_ylabel("true", fontsize=7)
         ax.set_title(label, fontsize=8)
-    _suptitle(fig, title)
-    _layout(fig)
-    return _save(fig, path)
+    set_suptitle(fig, title)
+    fit_layout(fig)
+    return save_figure(fig, path)
 
 
 def plot_class_bars(
@@ -331,7 +331,7 @@ def plot_class_bars(
         groups: ``(split label, {method label: {class: value or None}})`` per panel.
         class_names: the order of the classes.
     """
-    plt = _plt()
+    plt = get_pyplot()
     n = len(groups)
     ncols = min(n, 3)
     nrows = int(np.ceil(n / ncols))
@@ -361,10 +361,10 @@ def plot_class_bars(
         ax.set_ylabel(f"{metric} [%]")
         ax.set_title(label, fontsize=9)
         ax.grid(axis="y", alpha=0.3)
-    _suptitle(fig, title)
-    _layout(fig)
+    set_suptitle(fig, title)
+    fit_layout(fig)
     legend_below(fig, list(axes.ravel()[:n]), max_cols=4)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_reliability(
@@ -383,7 +383,7 @@ def plot_reliability(
         curves: ``(method label, calibration dict of metrics.calibration)``.
         ncols: panels per row (default: up to 3).
     """
-    plt = _plt()
+    plt = get_pyplot()
     n = max(1, len(curves))
     ncols = ncols or min(n, 4)
     nrows = int(np.ceil(n / ncols))
@@ -428,6 +428,6 @@ def plot_reliability(
         axh.set_ylabel("share of scans" if k % ncols == 0 else "", fontsize=8)
         axh.tick_params(labelsize=7)
         axh.grid(alpha=0.3)
-    _suptitle(fig, title)
+    set_suptitle(fig, title)
     legend_below(fig, [] if first is None else [first], max_cols=3)
-    return _save(fig, path)
+    return save_figure(fig, path)

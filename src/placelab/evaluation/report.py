@@ -64,7 +64,7 @@ def versions() -> dict[str, str]:
     return out
 
 
-def _json_default(o: Any) -> Any:
+def json_default(o: Any) -> Any:
     if isinstance(o, np.integer):
         return int(o)
     if isinstance(o, np.floating):
@@ -74,12 +74,12 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
 
 
-def _clean(o: Any) -> Any:
+def json_safe(o: Any) -> Any:
     """NaN -> None recursively (JSON has no NaN)."""
     if isinstance(o, dict):
-        return {k: _clean(v) for k, v in o.items()}
+        return {k: json_safe(v) for k, v in o.items()}
     if isinstance(o, list | tuple):
-        return [_clean(v) for v in o]
+        return [json_safe(v) for v in o]
     if isinstance(o, float) and not math.isfinite(o):
         return None
     return o
@@ -110,7 +110,7 @@ def _fmt_float(v: float) -> str:
     return "" if not math.isfinite(float(v)) else f"{float(v):.6f}"
 
 
-def _cell(stat: Stat | None, reps: int) -> str:
+def format_cell(stat: Stat | None, reps: int) -> str:
     if stat is None or not math.isfinite(stat.mean):
         return "-"
     if reps > 1:
@@ -224,7 +224,7 @@ def table_markdown(
         lines = ["| | " + " | ".join(heads) + " |", "|---|" + "---:|" * len(cols)]
 
         def row(name: str, get: Any, cols: list[tuple[str, str, str]] = cols) -> str:
-            cells = " | ".join(_cell(get(t.cells[(s, m)]), reps) for s, m, _ in cols)
+            cells = " | ".join(format_cell(get(t.cells[(s, m)]), reps) for s, m, _ in cols)
             return f"| {name} | {cells} |"
 
         def recall(c: AggregateMetrics, cname: str) -> Stat | None:
@@ -585,7 +585,7 @@ def write_results_json(
         "experiments": experiments,
     }
     path = out / "results.json"
-    path.write_text(json.dumps(_clean(js), indent=1, default=_json_default), encoding="utf-8")
+    path.write_text(json.dumps(json_safe(js), indent=1, default=json_default), encoding="utf-8")
     return path
 
 

@@ -57,7 +57,7 @@ from placelab.evaluation.metrics import (
     aggregate_metrics,
     classification_metrics,
 )
-from placelab.evaluation.report import _cell, _clean, _json_default, paper_names, versions
+from placelab.evaluation.report import format_cell, json_default, json_safe, paper_names, versions
 
 if TYPE_CHECKING:
     from placelab.evaluation.runner import Progress
@@ -491,10 +491,10 @@ def _examples(fs: FrameSet) -> FrameSet:
 def plot_rgbd_examples(frames: FrameSet, path: Path, *, P: int = 8, R: float = 1.0) -> Path:
     """A figure of frames with their LBP images: one row per frame (grey, depth in m, LBP codes
     of the grey image, LBP codes of the depth image as the features see it)."""
-    from placelab.evaluation.plots import _plt, _save, _suptitle
+    from placelab.evaluation.plots import get_pyplot, save_figure, set_suptitle
     from placelab.features import depth_to_8bit, lbp_codes
 
-    plt = _plt()
+    plt = get_pyplot()
 
     n = len(frames)
     if n == 0:
@@ -520,9 +520,9 @@ def plot_rgbd_examples(frames: FrameSet, path: Path, *, P: int = 8, R: float = 1
             if i == 0:
                 ax.set_title(titles[j], fontsize=8)
         axes[i, 0].set_ylabel(str(label_names[i]), fontsize=9)
-    _suptitle(fig, f"one example frame per class ({n} classes; row label = the frame's class)")
+    set_suptitle(fig, f"one example frame per class ({n} classes; row label = the frame's class)")
     fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.45 / fig.get_figheight()))
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def rgbd_tables_markdown(res: RGBDResult, metric: str = "accuracy") -> str:
@@ -539,7 +539,7 @@ def rgbd_tables_markdown(res: RGBDResult, metric: str = "accuracy") -> str:
                   "", "| theta | features | " + " | ".join(heads) + " |",
                   "|---|---|" + "---|" * len(cols)]  # fmt: skip
         for t in exp.thetas:
-            cells = [_cell(res.cell(p, t, c).metrics.stat(metric), reps) for c in cols]
+            cells = [format_cell(res.cell(p, t, c).metrics.stat(metric), reps) for c in cols]
             lines.append(f"| {t} | {res.n_features[t]} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)
@@ -617,6 +617,6 @@ def write_rgbd_report(
         ],
     }  # fmt: skip
     (out / "results.json").write_text(
-        json.dumps(_clean(results), indent=1, default=_json_default), encoding="utf-8"
+        json.dumps(json_safe(results), indent=1, default=json_default), encoding="utf-8"
     )
     return report

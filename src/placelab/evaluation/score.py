@@ -112,9 +112,9 @@ class ScoreReport:
 
     def to_json(self) -> str:
         """:meth:`to_dict` as JSON text (NaN -> null)."""
-        from placelab.evaluation.report import _clean, _json_default
+        from placelab.evaluation.report import json_default, json_safe
 
-        return json.dumps(_clean(self.to_dict()), indent=2, default=_json_default)
+        return json.dumps(json_safe(self.to_dict()), indent=2, default=json_default)
 
 
 def _label_carrier(preds: ScanPredictions) -> ScanSet:

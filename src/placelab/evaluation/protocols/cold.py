@@ -27,7 +27,13 @@ import numpy as np
 
 from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import TableSpec
-from placelab.evaluation.plots import _layout, _plt, _save, _suptitle, legend_below
+from placelab.evaluation.plots import (
+    fit_layout,
+    get_pyplot,
+    legend_below,
+    save_figure,
+    set_suptitle,
+)
 from placelab.evaluation.protocols.base import (
     ScanProtocol,
     Split,
@@ -428,7 +434,7 @@ def _fig_conditions(rows: list[ConditionRow], png: Path, *, title: str = "") -> 
     """Fig. 3 analogue: a panel per path/portion; groups = training condition, bars = test
     condition; DBMM wide, best SVM narrow inside it, other methods (the recommended model)
     hatched beside."""
-    plt = _plt()
+    plt = get_pyplot()
     fams = list(dict.fromkeys(r.family for r in rows))
     fig, axes = plt.subplots(1, len(fams), figsize=(4.2 * len(fams), 3.8), squeeze=False)
     for ax, fam in zip(axes[0], fams, strict=True):
@@ -473,16 +479,16 @@ def _fig_conditions(rows: list[ConditionRow], png: Path, *, title: str = "") -> 
         ax.set_title(FAMILY_TAGS.get(fam, fam))
         ax.grid(axis="y", alpha=0.3)
     axes[0][0].set_ylabel("hit rate (%)")
-    _suptitle(fig, title)
-    _layout(fig)
+    set_suptitle(fig, title)
+    fit_layout(fig)
     legend_below(fig, list(axes[0]), max_cols=4)
-    _save(fig, png, dpi=110)
+    save_figure(fig, png, dpi=110)
 
 
 def _fig_paths(rows: list[PathRow], png: Path, *, title: str = "") -> None:
     """Fig. 4 analogue: a panel per split (Std->Ext, Ext->Std per portion), bars = methods
     per class."""
-    plt = _plt()
+    plt = get_pyplot()
     splits = list(dict.fromkeys(r.split for r in rows))
     methods = list(dict.fromkeys(r.method for r in rows))
     fig, axes = plt.subplots(1, len(splits), figsize=(3.8 * len(splits), 3.6), squeeze=False)
@@ -512,7 +518,7 @@ def _fig_paths(rows: list[PathRow], png: Path, *, title: str = "") -> None:
         ax.set_ylim(0, 100)
         ax.grid(axis="y", alpha=0.3)
     axes[0][0].set_ylabel("hit rate (%)")
-    _suptitle(fig, title)
-    _layout(fig)
+    set_suptitle(fig, title)
+    fit_layout(fig)
     legend_below(fig, list(axes[0]), max_cols=5)
-    _save(fig, png, dpi=110)
+    save_figure(fig, png, dpi=110)
