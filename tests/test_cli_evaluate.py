@@ -138,3 +138,18 @@ figures = ["maps", "confusion", "bars", "reliability"]
     assert "`config/`" in md  # the experiment file was copied, so it is named
     for name in _named(md):
         assert (out / name).exists(), name
+
+
+def test_evaluate_logs_file_replaces_the_real_logs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--logs FILE`` reaches the real-logs source: its log, absent here, is the one named."""
+    (tmp_path / "raw").mkdir()
+    logs = tmp_path / "logs.toml"
+    logs.write_text('[[logs]]\nname = "x"\nlog = "x-only.log"\nlabels = "x.csv"\nsensor = "intel"\n')
+    args = ["evaluate", "sim2real", "--data", str(tmp_path / "raw"), "-o", str(tmp_path / "o")]
+    assert main([*args, "--logs", str(logs)]) == 2
+    assert "x-only.log" in capsys.readouterr().err
+    logs.write_text('[[logs]]\nname = "x"\n')
+    assert main([*args, "--logs", str(logs)]) == 2
+    assert "expected name, log, sensor" in capsys.readouterr().err

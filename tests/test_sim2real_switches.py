@@ -12,11 +12,13 @@ import numpy as np
 import pytest
 from sklearn.linear_model import LogisticRegression
 
+from placelab.classifier import DEFAULT_RANGE_CAP
 from placelab.evaluation import (
     DataSpec,
     EvaluationError,
     Experiment,
     load_experiment,
+    read_real_logs_file,
     run_experiment,
 )
 from placelab.evaluation.ablation import ablation_rows
@@ -26,6 +28,7 @@ from placelab.scan import ScanSet
 from test_eval_fakes import fake_building, fake_features
 
 MATCH = {"source": "fr-synthetic", "laser": "match"}
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
 class _Recorder:
@@ -163,10 +166,61 @@ def test_the_shipped_s3_covers_every_listed_log_with_the_switches() -> None:
     assert all(v.train_data.laser == "match" for v in rows)
     assert {v.lag for v in rows} >= {None, 1.0, 2.0, 4.0, 8.0, float("inf")}
     assert {v.align for v in rows} == {"none", "standardise", "coral"}
+    assert {v.features["range_cap"] for v in rows} == {DEFAULT_RANGE_CAP, None, 10.0}
+    assert {exp.methods[m].model for m in s3.methods} == {"dbmm-learned", "dbmm", "hmm"}
     # the switches differ from the first row by the switch alone
     first = rows[0]
     assert first.lag is None and first.align == "none"
-    assert all(v.train_data == first.train_data and v.features == first.features for v in rows)
+    assert all(v.train_data == first.train_data for v in rows)
+    for v in rows:
+        changed = [v.lag != first.lag or v.align != first.align,
+                   v.features != first.features]  # fmt: skip
+        assert changed.count(True) == 1 or v is first, v.id
+        if v.features != first.features:
+            assert {k for k in v.features if v.features[k] != first.features[k]} == {"range_cap"}
+
+
+def _bench_real_sets(monkeypatch: pytest.MonkeyPatch) -> Any:
+    import sys
+
+    monkeypatch.syspath_prepend(str(BENCH))
+    sys.modules.pop("real_sets", None)
+    import real_sets
+
+    return real_sets
+
+
+def test_the_benchmarks_logs_file_lists_the_real_sets(monkeypatch: pytest.MonkeyPatch) -> None:
+    """benchmarks/real-logs.toml (``evaluate --logs``) is benchmarks/real_sets.py's list."""
+    real_sets = _bench_real_sets(monkeypatch)
+    entries = read_real_logs_file(BENCH / "real-logs.toml")
+    assert [e["name"] for e in entries] == list(real_sets.REAL_SETS)
+    for e in entries:
+        s = real_sets.REAL_SETS[e["name"]]
+        assert real_sets.RAW / e["log"] == s.log and e["sensor"] == s.sensor
+        labels = (
+            real_sets.RAW / e["labels"] if "labels" in e else real_sets.LABELS_DIR / e["own_labels"]
+        )
+        assert labels == s.labels
+
+
+def test_a_logs_file_replaces_the_experiments_logs(tmp_path: Path) -> None:
+    f = tmp_path / "logs.toml"
+    f.write_text('[[logs]]\nname = "x"\nlog = "x.log"\nown_labels = "x.csv"\nsensor = "intel"\n')
+    exp = load_experiment("sim2real").with_overrides(logs=read_real_logs_file(f))
+    assert exp.data.options["logs"] == [
+        {"name": "x", "log": "x.log", "own_labels": "x.csv", "sensor": "intel"}
+    ]
+    assert exp.variants["real-default"].train_data.laser == "match"  # the rest unchanged
+    f.write_text('[[logs]]\nname = "x"\nlog = "x.log"\nsensor = "intel"\n')
+    with pytest.raises(EvaluationError, match=r"logs\[0\]: .*one of labels / own_labels"):
+        read_real_logs_file(f)
+    f.write_text('[[logs]]\nname = "x"\nlog = "a"\nlabels = "b"\nsensor = "s"\n' * 2)
+    with pytest.raises(EvaluationError, match="duplicate log names"):
+        read_real_logs_file(f)
+    f.write_text('log = "a"\n')
+    with pytest.raises(EvaluationError, match="unknown field"):
+        read_real_logs_file(f)
 
 
 def test_a_preset_that_matches_the_log_keeps_its_name() -> None:

@@ -23,6 +23,7 @@ from placelab.evaluation import (
     list_experiments,
     load_experiment,
     load_rgbd_experiment,
+    read_real_logs_file,
     run_experiment,
     scheduler_address,
     write_report,
@@ -59,6 +60,13 @@ def evaluate(
         "--real-labels",
         help="Folder of placelab's own label CSVs for real logs (benchmarks/real-labels of "
         "the source tree, its default), for experiments over labelled real logs (sim2real).",
+    ),
+    logs: Path | None = typer.Option(
+        None,
+        "--logs",
+        help="A TOML file of [[logs]] entries (name, log, labels or own_labels, sensor): the "
+        "labelled real logs of experiments over real logs (sim2real), instead of their own "
+        "list; paths as in the experiment (log and labels under --data).",
     ),
     inputs: list[Path] = typer.Option(
         None,
@@ -112,8 +120,9 @@ def evaluate(
     if any(experiment_kind(n) == RGBD_KIND for n in names):  # kind = "rgbd": frames, not scans
         evaluate_rgbd(names, output, seed=seed, scale=scale, repetitions=repetitions,
                       figures=figures, jobs=jobs, unsupported={"--input": inputs,
-                      "--scheduler": scheduler, "--data": data})  # fmt: skip
+                      "--scheduler": scheduler, "--data": data, "--logs": logs})  # fmt: skip
         return
+    real_logs = None if logs is None else read_real_logs_file(logs)
     loaded = []
     for name in names:
         exp = (
@@ -128,6 +137,7 @@ def evaluate(
             data_root=None if data is None else str(data),
             paths=[str(p) for p in inputs] if inputs else None,
             labels_root=None if real_labels is None else str(real_labels),
+            logs=None if logs is None else real_logs,
         )
         loaded.append(exp)
     components = Components()

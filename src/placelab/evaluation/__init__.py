@@ -38,6 +38,7 @@ from placelab.evaluation.experiment import (
     list_experiments,
     load_experiment,
     parse_experiment,
+    read_real_logs_file,
 )
 from placelab.evaluation.gap import DomainGap, domain_gap, plot_gap, scan_domain_gaps  # noqa: F401
 from placelab.evaluation.metrics import (
@@ -145,6 +146,7 @@ __all__ = [
     "plot_score",
     "pooled_calibration",
     "quoted_figures",
+    "read_real_logs_file",
     "read_result_tables",
     "render_results_page",
     "run_demo",

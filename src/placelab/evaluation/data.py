@@ -15,7 +15,12 @@ import numpy as np
 
 from placelab.evaluation.cold import load_cold
 from placelab.evaluation.errors import EvaluationError
-from placelab.evaluation.experiment import GENERIC_OPTIONS, DataSpec, default_data_root
+from placelab.evaluation.experiment import (
+    GENERIC_OPTIONS,
+    DataSpec,
+    check_real_log_entry,
+    default_data_root,
+)
 from placelab.scan import ScanSet
 
 if TYPE_CHECKING:
@@ -199,10 +204,6 @@ def load_intel_real(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     return {"intel": s}
 
 
-#: Keys of one ``options.logs`` entry of the ``real-logs`` source.
-REAL_LOG_KEYS = {"name", "log", "labels", "own_labels", "sensor", "format"}
-
-
 def default_labels_root() -> Path:
     """Where ``own_labels`` of a ``real-logs`` entry are looked up unless
     ``options.labels_root`` (``evaluate --real-labels DIR``) says: placelab's own label CSVs,
@@ -234,15 +235,7 @@ def load_real_logs(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     out: dict[str, ScanSet] = {}
     for i, entry in enumerate(logs):
         where = f"data.options.logs[{i}]"
-        if not isinstance(entry, dict):
-            raise EvaluationError(f"{where}: expected a table, got {entry!r}")
-        unknown = set(entry) - REAL_LOG_KEYS
-        need = {"name", "log", "sensor"} - set(entry)
-        if unknown or need or ("labels" in entry) == ("own_labels" in entry):
-            raise EvaluationError(
-                f"{where}: keys {sorted(entry)}; expected name, log, sensor, one of labels / "
-                f"own_labels, and optionally format"
-            )
+        entry = check_real_log_entry(entry, where)
         name = str(entry["name"])
         log = _need(root, str(entry["log"]), "real-logs")
         if "labels" in entry:

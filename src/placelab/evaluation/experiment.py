@@ -173,6 +173,46 @@ def resolve_range_cap(value: Any, where: str) -> float | None:
     raise EvaluationError(f"{where}: expected metres > 0, 'default' or 'none', got {value!r}")
 
 
+#: Keys of one entry of a ``real-logs`` source's ``options.logs`` (or of a logs file).
+REAL_LOG_KEYS = frozenset({"name", "log", "labels", "own_labels", "sensor", "format"})
+
+
+def check_real_log_entry(entry: Any, where: str) -> dict[str, Any]:
+    """A labelled real log entry ``{name, log, labels | own_labels, sensor, format?}``
+    (an error naming ``where`` otherwise)."""
+    if not isinstance(entry, Mapping):
+        raise EvaluationError(f"{where}: expected a table, got {entry!r}")
+    unknown = set(entry) - REAL_LOG_KEYS
+    need = {"name", "log", "sensor"} - set(entry)
+    if unknown or need or ("labels" in entry) == ("own_labels" in entry):
+        raise EvaluationError(
+            f"{where}: keys {sorted(entry)}; expected name, log, sensor, one of labels / "
+            f"own_labels, and optionally format"
+        )
+    return dict(entry)
+
+
+def read_real_logs_file(path: str | Path) -> list[dict[str, Any]]:
+    """The ``[[logs]]`` entries of a TOML file listing labelled real logs (``placelab
+    evaluate --logs FILE``): the keys of :func:`check_real_log_entry`; ``log`` and ``labels``
+    are relative to the real data folder (``--data``), ``own_labels`` to the folder of
+    placelab's own label CSVs (``--real-labels``)."""
+    p = Path(path)
+    try:
+        d = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise EvaluationError(f"{p}: cannot read the list of real logs: {exc}") from None
+    _check_keys(str(p), d, {"logs"})
+    logs = d.get("logs")
+    if not isinstance(logs, list) or not logs:
+        raise EvaluationError(f"{p}: expected [[logs]] entries, got {logs!r}")
+    entries = [check_real_log_entry(e, f"{p}: logs[{i}]") for i, e in enumerate(logs)]
+    names = [e["name"] for e in entries]
+    if len(set(names)) != len(names):
+        raise EvaluationError(f"{p}: duplicate log names {names}")
+    return entries
+
+
 def _features_section(d: Mapping[str, Any], where: str = "features") -> dict[str, Any]:
     """``[features]`` with a ``range_cap`` given as ``"default"``/``"none"`` resolved (a
     missing key or ``None`` = no cap, as ``FeatureConfig``)."""
@@ -678,12 +718,14 @@ class Experiment:
         data_root: str | None = None,
         paths: list[str] | None = None,
         labels_root: str | None = None,
+        logs: list[dict[str, Any]] | None = None,
     ) -> Experiment:
         """A copy with command-line overrides applied to the raw configuration (re-validated).
 
         ``paths`` replaces the evaluation data by scan-set files (source ``scansets``);
         ``labels_root``: the folder of placelab's own label CSVs (``real-logs`` entries with
-        ``own_labels``).
+        ``own_labels``); ``logs``: the labelled real logs of every ``real-logs`` section
+        instead of its own list (:func:`read_real_logs_file`).
         """
         raw = copy.deepcopy(self.raw)
         if seed is not None:
@@ -711,6 +753,8 @@ class Experiment:
                 sec["root"] = str(data_root)
             if labels_root is not None and sec.get("source") == "real-logs":
                 sec.setdefault("options", {})["labels_root"] = str(labels_root)
+            if logs is not None and sec.get("source") == "real-logs":
+                sec.setdefault("options", {})["logs"] = copy.deepcopy(logs)
         if paths:
             raw["data"] = {"source": "scansets", "paths": [str(p) for p in paths]}
         return Experiment.from_dict(raw, source_path=self.source_path)
