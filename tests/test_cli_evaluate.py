@@ -146,7 +146,8 @@ def test_evaluate_logs_file_replaces_the_real_logs(
     """``--logs FILE`` reaches the real-logs source: its log, absent here, is the one named."""
     (tmp_path / "raw").mkdir()
     logs = tmp_path / "logs.toml"
-    logs.write_text('[[logs]]\nname = "x"\nlog = "x-only.log"\nlabels = "x.csv"\nsensor = "intel"\n')
+    entry = 'name = "x"\nlog = "x-only.log"\nlabels = "x.csv"\nsensor = "intel"\n'
+    logs.write_text("[[logs]]\n" + entry)
     args = ["evaluate", "sim2real", "--data", str(tmp_path / "raw"), "-o", str(tmp_path / "o")]
     assert main([*args, "--logs", str(logs)]) == 2
     assert "x-only.log" in capsys.readouterr().err

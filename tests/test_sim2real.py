@@ -91,6 +91,19 @@ def test_realism_on_a_data_section_reaches_the_simulator() -> None:
     assert DataSpec.from_dict(spec.to_dict()) == spec
 
 
+def test_every_data_source_has_a_loader_and_declared_rules() -> None:
+    from placelab.evaluation.data import LOADERS
+    from placelab.evaluation.experiment import DATA_SOURCES, SIMULATED_SOURCES
+
+    assert list(LOADERS) == list(DATA_SOURCES)
+    assert SIMULATED_SOURCES == ("fr-synthetic", "fr-maps")
+    d = {"name": "x", "data": {"source": "intel-real"}, "train_data": {"source": "cold"},
+         "methods": {"a": {"model": "a"}}, "tables": [{"protocol": "intra", "methods": ["a"]}]}
+    exp = Experiment.from_dict(d).with_overrides(scale=0.5, data_root="/d")
+    assert exp.data.root == "/d" and exp.data.scale == 1.0  # real, not scalable
+    assert exp.train_data is not None and exp.train_data.scale == 0.5
+
+
 def test_scale_and_data_overrides_reach_a_variants_own_training_data() -> None:
     d = _base()
     d["variants"].append(

@@ -7,7 +7,7 @@ training and test runs from them by position (``run_names[0]`` = training run, `
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -16,6 +16,7 @@ import numpy as np
 from placelab.evaluation.cold import load_cold
 from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import (
+    DATA_SOURCES,
     GENERIC_OPTIONS,
     DataSpec,
     check_real_log_entry,
@@ -264,17 +265,20 @@ def load_real_logs(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     return out
 
 
+#: The loader of each data source (:data:`placelab.evaluation.experiment.DATA_SOURCES`).
+LOADERS: dict[str, Callable[[DataSpec, int], dict[str, ScanSet]]] = {
+    "fr-synthetic": load_fr_synthetic,
+    "scansets": load_scansets,
+    "fr-maps": load_fr_maps,
+    "intel-real": load_intel_real,
+    "real-logs": load_real_logs,
+    "cold": load_cold,
+}
+
+
 def load_data(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     """``{building: ScanSet}`` for a data section (the default data loader of the runner)."""
-    loaders = {
-        "fr-synthetic": load_fr_synthetic,
-        "scansets": load_scansets,
-        "fr-maps": load_fr_maps,
-        "intel-real": load_intel_real,
-        "real-logs": load_real_logs,
-        "cold": load_cold,
-    }
-    data = loaders[spec.source](spec, seed)
+    data = LOADERS[spec.source](spec, seed)
     if not data:
         raise EvaluationError(f"data source {spec.source!r} gave no scans")
     keep = spec.options.get("buildings")
@@ -304,7 +308,7 @@ def _remap(s: ScanSet, mapping: dict[str, str | None]) -> ScanSet:
 
 def is_fixed(spec: DataSpec) -> bool:
     """True when the data does not depend on the seed (real logs, files)."""
-    return spec.source in ("scansets", "intel-real", "real-logs")
+    return DATA_SOURCES[spec.source].fixed
 
 
 def layout_summary(s: ScanSet) -> dict[str, Any]:

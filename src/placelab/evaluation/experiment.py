@@ -72,9 +72,34 @@ def default_data_root() -> Path:
     return Path.cwd().parent / "shared" / "datasets-raw"
 
 
-DATA_SOURCES = ("fr-synthetic", "scansets", "fr-maps", "intel-real", "real-logs", "cold")
+@dataclass(frozen=True)
+class SourceRules:
+    """What the schema and the command-line overrides know of a data source (its loader is
+    in :mod:`placelab.evaluation.data`, under the same name)."""
+
+    #: the simulator makes its scans: ``realism`` applies, the report shows the scale
+    simulated: bool = False
+    #: ``--scale`` multiplies its size
+    scalable: bool = False
+    #: it reads the real data folder (``--data`` sets its ``root``)
+    real_data: bool = False
+    #: its scans do not depend on the seed (loaded once for every repetition)
+    fixed: bool = False
+    #: a list of labelled real logs (``--real-labels``, ``--logs``)
+    labelled_logs: bool = False
+
+
+#: The data sources by name.
+DATA_SOURCES: dict[str, SourceRules] = {
+    "fr-synthetic": SourceRules(simulated=True, scalable=True),
+    "scansets": SourceRules(fixed=True),
+    "fr-maps": SourceRules(simulated=True, scalable=True, real_data=True),
+    "intel-real": SourceRules(real_data=True, fixed=True),
+    "real-logs": SourceRules(real_data=True, fixed=True, labelled_logs=True),
+    "cold": SourceRules(scalable=True, real_data=True),
+}
 #: Sources whose scans the simulator makes (``realism`` applies to them).
-SIMULATED_SOURCES = ("fr-synthetic", "fr-maps")
+SIMULATED_SOURCES = tuple(n for n, r in DATA_SOURCES.items() if r.simulated)
 #: ``realism = "..."``: the domain randomisation a simulated source starts from.
 REALISM_BASES = ("default", "none", "all")
 #: Figures of every protocol (``ablation``: tables with variants); a protocol may draw more
@@ -742,18 +767,16 @@ class Experiment:
             if isinstance(v, dict) and isinstance(v.get("train_data"), dict)
         ]
         for sec in sections:
-            if scale is not None and sec.get("source", "fr-synthetic") in (
-                "fr-synthetic",
-                "fr-maps",
-                "cold",
-            ):
+            rules = DATA_SOURCES.get(sec.get("source", "fr-synthetic"))
+            if rules is None:  # from_dict names the unknown source
+                continue
+            if scale is not None and rules.scalable:
                 sec["scale"] = float(scale) * float(sec.get("scale", 1.0))
-            real = ("fr-maps", "intel-real", "real-logs", "cold")
-            if data_root is not None and sec.get("source") in real:
+            if data_root is not None and rules.real_data:
                 sec["root"] = str(data_root)
-            if labels_root is not None and sec.get("source") == "real-logs":
+            if labels_root is not None and rules.labelled_logs:
                 sec.setdefault("options", {})["labels_root"] = str(labels_root)
-            if logs is not None and sec.get("source") == "real-logs":
+            if logs is not None and rules.labelled_logs:
                 sec.setdefault("options", {})["logs"] = copy.deepcopy(logs)
         if paths:
             raw["data"] = {"source": "scansets", "paths": [str(p) for p in paths]}

@@ -38,6 +38,7 @@ from placelab.evaluation.ablation import (
     ablation_rows,
     domain_rows,
 )
+from placelab.evaluation.experiment import DATA_SOURCES
 from placelab.evaluation.metrics import CLASS_METRICS, AggregateMetrics, Stat
 from placelab.evaluation.plots import (
     plot_class_bars,
@@ -437,7 +438,7 @@ def _data_markdown(res: ExperimentResult) -> str:
             continue
         lines.append(
             f"- {label}: source `{spec.source}`"
-            + (f", scale {spec.scale:g}" if spec.source in ("fr-synthetic", "fr-maps") else "")
+            + (f", scale {spec.scale:g}" if DATA_SOURCES[spec.source].simulated else "")
         )
         for b, info in d.items():
             counts = "; ".join(
