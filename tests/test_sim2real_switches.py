@@ -167,7 +167,8 @@ def test_the_shipped_s3_covers_every_listed_log_with_the_switches() -> None:
     assert {v.lag for v in rows} >= {None, 1.0, 2.0, 4.0, 8.0, float("inf")}
     assert {v.align for v in rows} == {"none", "standardise", "coral"}
     assert {v.features["range_cap"] for v in rows} == {DEFAULT_RANGE_CAP, None, 10.0}
-    assert {exp.methods[m].model for m in s3.methods} == {"dbmm-learned", "dbmm", "hmm"}
+    # lag rows need a forward filter: the paper's DBMM has none
+    assert {exp.methods[m].model for m in s3.methods} == {"dbmm-learned", "hmm"}
     # the switches differ from the first row by the switch alone
     first = rows[0]
     assert first.lag is None and first.align == "none"
