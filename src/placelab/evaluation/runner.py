@@ -177,7 +177,20 @@ def run_experiment(
 
         rd = SplitData(exp, get, comp.extract_features)
         data, train_data = rd.data, rd.train_data
-        planned = [(t, protocol_for(t.protocol).splits(t, rd)) for t in exp.tables]
+        # each table's splits, then its domain scores, table by table (the order of the
+        # computations before the protocols were plug-ins: the pinned results depend on it
+        # at the last digits)
+        planned: list[tuple[TableSpec, list[Split]]] = []
+        scored: list[str] = []
+        for tspec in exp.tables:
+            planned.append((tspec, protocol_for(tspec.protocol).splits(tspec, rd)))
+            if tspec.domain_score:
+                for split in planned[-1][1]:
+                    # splits of one fit have the same scans (variants differing by adapt)
+                    if (split.fit_key, rep) not in domain:
+                        domain[(split.fit_key, rep)] = _domain_score(split, seed)
+                    domain[(split.id, rep)] = domain[(split.fit_key, rep)]
+                    scored.append(f"{split.id}: domain score")
         if not started:
             prog.start(_count_units(exp, planned))
             started = True
@@ -188,6 +201,8 @@ def run_experiment(
                 else {b: layout_summary(s) for b, s in train_data.items()},
             }
         prog.step(f"rep {rep + 1}: data and features")
+        for step in scored:
+            prog.step(step)
         # plan every (split, method) of this repetition first, so that the fits, the slow
         # part, can run in parallel (locally or on a Dask cluster); predictions follow in order
         plan: list[tuple[Split, str]] = []
@@ -201,13 +216,6 @@ def run_experiment(
                             b: layout_summary(s)
                             for b, s in variant_train_data(table, rd, v).items()
                         }
-            if table.domain_score:
-                for split in splits:
-                    # splits of one fit have the same scans (variants differing by adapt)
-                    if (split.fit_key, rep) not in domain:
-                        domain[(split.fit_key, rep)] = _domain_score(split, seed)
-                    domain[(split.id, rep)] = domain[(split.fit_key, rep)]
-                    prog.step(f"{split.id}: domain score")
             for split in splits:
                 if split.id not in test_meta:
                     test_meta[split.id] = SplitInfo(
