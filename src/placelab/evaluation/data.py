@@ -7,7 +7,7 @@ training and test runs from them by position (``run_names[0]`` = training run, `
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -15,7 +15,13 @@ import numpy as np
 
 from placelab.evaluation.cold import load_cold
 from placelab.evaluation.errors import EvaluationError
-from placelab.evaluation.experiment import GENERIC_OPTIONS, DataSpec, default_data_root
+from placelab.evaluation.experiment import (
+    DATA_SOURCES,
+    GENERIC_OPTIONS,
+    DataSpec,
+    check_real_log_entry,
+    default_data_root,
+)
 from placelab.scan import ScanSet
 
 if TYPE_CHECKING:
@@ -199,10 +205,6 @@ def load_intel_real(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     return {"intel": s}
 
 
-#: Keys of one ``options.logs`` entry of the ``real-logs`` source.
-REAL_LOG_KEYS = {"name", "log", "labels", "own_labels", "sensor", "format"}
-
-
 def default_labels_root() -> Path:
     """Where ``own_labels`` of a ``real-logs`` entry are looked up unless
     ``options.labels_root`` (``evaluate --real-labels DIR``) says: placelab's own label CSVs,
@@ -234,15 +236,7 @@ def load_real_logs(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     out: dict[str, ScanSet] = {}
     for i, entry in enumerate(logs):
         where = f"data.options.logs[{i}]"
-        if not isinstance(entry, dict):
-            raise EvaluationError(f"{where}: expected a table, got {entry!r}")
-        unknown = set(entry) - REAL_LOG_KEYS
-        need = {"name", "log", "sensor"} - set(entry)
-        if unknown or need or ("labels" in entry) == ("own_labels" in entry):
-            raise EvaluationError(
-                f"{where}: keys {sorted(entry)}; expected name, log, sensor, one of labels / "
-                f"own_labels, and optionally format"
-            )
+        entry = check_real_log_entry(entry, where)
         name = str(entry["name"])
         log = _need(root, str(entry["log"]), "real-logs")
         if "labels" in entry:
@@ -271,17 +265,20 @@ def load_real_logs(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     return out
 
 
+#: The loader of each data source (:data:`placelab.evaluation.experiment.DATA_SOURCES`).
+LOADERS: dict[str, Callable[[DataSpec, int], dict[str, ScanSet]]] = {
+    "fr-synthetic": load_fr_synthetic,
+    "scansets": load_scansets,
+    "fr-maps": load_fr_maps,
+    "intel-real": load_intel_real,
+    "real-logs": load_real_logs,
+    "cold": load_cold,
+}
+
+
 def load_data(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     """``{building: ScanSet}`` for a data section (the default data loader of the runner)."""
-    loaders = {
-        "fr-synthetic": load_fr_synthetic,
-        "scansets": load_scansets,
-        "fr-maps": load_fr_maps,
-        "intel-real": load_intel_real,
-        "real-logs": load_real_logs,
-        "cold": load_cold,
-    }
-    data = loaders[spec.source](spec, seed)
+    data = LOADERS[spec.source](spec, seed)
     if not data:
         raise EvaluationError(f"data source {spec.source!r} gave no scans")
     keep = spec.options.get("buildings")
@@ -311,7 +308,7 @@ def _remap(s: ScanSet, mapping: dict[str, str | None]) -> ScanSet:
 
 def is_fixed(spec: DataSpec) -> bool:
     """True when the data does not depend on the seed (real logs, files)."""
-    return spec.source in ("scansets", "intel-real", "real-logs")
+    return DATA_SOURCES[spec.source].fixed
 
 
 def layout_summary(s: ScanSet) -> dict[str, Any]:

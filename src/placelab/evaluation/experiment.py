@@ -21,7 +21,7 @@ more tables (each a protocol over the data and a list of methods)::
 
     [[tables]]
     id = "III"
-    protocol = "intra"          # intra | cross | transfer
+    protocol = "intra"          # a registered protocol: intra | cross | transfer | cold-*
     methods = ["svm-b", "svm-p", "svm-bp"]
 
 An ablation names ``[[variants]]`` of its training data (realism parts switched off, another
@@ -49,6 +49,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from placelab.evaluation.errors import EvaluationError
+from placelab.evaluation.registry import PROTOCOLS, protocol_rules
 
 if TYPE_CHECKING:
     from placelab.sim import Realism
@@ -71,15 +72,39 @@ def default_data_root() -> Path:
     return Path.cwd().parent / "shared" / "datasets-raw"
 
 
-DATA_SOURCES = ("fr-synthetic", "scansets", "fr-maps", "intel-real", "real-logs", "cold")
-PROTOCOLS = ("intra", "cross", "transfer", "cold-conditions", "cold-paths")
+@dataclass(frozen=True)
+class SourceRules:
+    """What the schema and the command-line overrides know of a data source (its loader is
+    in :mod:`placelab.evaluation.data`, under the same name)."""
+
+    #: the simulator makes its scans: ``realism`` applies, the report shows the scale
+    simulated: bool = False
+    #: ``--scale`` multiplies its size
+    scalable: bool = False
+    #: it reads the real data folder (``--data`` sets its ``root``)
+    real_data: bool = False
+    #: its scans do not depend on the seed (loaded once for every repetition)
+    fixed: bool = False
+    #: a list of labelled real logs (``--real-labels``, ``--logs``)
+    labelled_logs: bool = False
+
+
+#: The data sources by name.
+DATA_SOURCES: dict[str, SourceRules] = {
+    "fr-synthetic": SourceRules(simulated=True, scalable=True),
+    "scansets": SourceRules(fixed=True),
+    "fr-maps": SourceRules(simulated=True, scalable=True, real_data=True),
+    "intel-real": SourceRules(real_data=True, fixed=True),
+    "real-logs": SourceRules(real_data=True, fixed=True, labelled_logs=True),
+    "cold": SourceRules(scalable=True, real_data=True),
+}
 #: Sources whose scans the simulator makes (``realism`` applies to them).
-SIMULATED_SOURCES = ("fr-synthetic", "fr-maps")
+SIMULATED_SOURCES = tuple(n for n, r in DATA_SOURCES.items() if r.simulated)
 #: ``realism = "..."``: the domain randomisation a simulated source starts from.
 REALISM_BASES = ("default", "none", "all")
-FIGURES = (
-    "maps", "confusion", "bars", "reliability", "cold-conditions", "cold-paths", "ablation",
-)  # fmt: skip
+#: Figures of every protocol (``ablation``: tables with variants); a protocol may draw more
+#: of its own (:attr:`placelab.evaluation.registry.ProtocolRules.figures`).
+COMMON_FIGURES = ("maps", "confusion", "bars", "reliability", "ablation")
 
 
 def _check_keys(where: str, d: Mapping[str, Any], allowed: set[str]) -> None:
@@ -171,6 +196,46 @@ def resolve_range_cap(value: Any, where: str) -> float | None:
     if isinstance(value, int | float) and not isinstance(value, bool) and value > 0:
         return float(value)
     raise EvaluationError(f"{where}: expected metres > 0, 'default' or 'none', got {value!r}")
+
+
+#: Keys of one entry of a ``real-logs`` source's ``options.logs`` (or of a logs file).
+REAL_LOG_KEYS = frozenset({"name", "log", "labels", "own_labels", "sensor", "format"})
+
+
+def check_real_log_entry(entry: Any, where: str) -> dict[str, Any]:
+    """A labelled real log entry ``{name, log, labels | own_labels, sensor, format?}``
+    (an error naming ``where`` otherwise)."""
+    if not isinstance(entry, Mapping):
+        raise EvaluationError(f"{where}: expected a table, got {entry!r}")
+    unknown = set(entry) - REAL_LOG_KEYS
+    need = {"name", "log", "sensor"} - set(entry)
+    if unknown or need or ("labels" in entry) == ("own_labels" in entry):
+        raise EvaluationError(
+            f"{where}: keys {sorted(entry)}; expected name, log, sensor, one of labels / "
+            f"own_labels, and optionally format"
+        )
+    return dict(entry)
+
+
+def read_real_logs_file(path: str | Path) -> list[dict[str, Any]]:
+    """The ``[[logs]]`` entries of a TOML file listing labelled real logs (``placelab
+    evaluate --logs FILE``): the keys of :func:`check_real_log_entry`; ``log`` and ``labels``
+    are relative to the real data folder (``--data``), ``own_labels`` to the folder of
+    placelab's own label CSVs (``--real-labels``)."""
+    p = Path(path)
+    try:
+        d = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise EvaluationError(f"{p}: cannot read the list of real logs: {exc}") from None
+    _check_keys(str(p), d, {"logs"})
+    logs = d.get("logs")
+    if not isinstance(logs, list) or not logs:
+        raise EvaluationError(f"{p}: expected [[logs]] entries, got {logs!r}")
+    entries = [check_real_log_entry(e, f"{p}: logs[{i}]") for i, e in enumerate(logs)]
+    names = [e["name"] for e in entries]
+    if len(set(names)) != len(names):
+        raise EvaluationError(f"{p}: duplicate log names {names}")
+    return entries
 
 
 def _features_section(d: Mapping[str, Any], where: str = "features") -> dict[str, Any]:
@@ -459,14 +524,13 @@ class TableSpec:
     Attributes:
         id: short id (e.g. ``"III"``), used in file names.
         title: heading in report.md.
-        protocol: ``intra`` (per building: train on run ``train_run``, test on run
-            ``test_run``), ``cross`` (every ordered pair of buildings A != B: train on A's
-            training run, test on B's test run) or ``transfer`` (train on every building of
-            ``train_data``, test on every scan of every building of ``data``).
+        protocol: the name of a registered protocol (:mod:`placelab.evaluation.protocols`:
+            ``intra``, ``cross``, ``transfer``, ``cold-conditions``, ``cold-paths``), which
+            gives the table's splits.
         methods: method keys (after sweep expansion, a swept key stands for all its variants).
         best_of: optional method keys; adds a column "best of" per split, the one with the
             highest test F-bar (an oracle choice that favours the baseline).
-        figures: which figures to draw (``maps``, ``confusion``, ``bars``, ``reliability``).
+        figures: which figures to draw (:data:`COMMON_FIGURES` and the protocol's own).
         map_method: the method whose predictions the map figure shows (default: last method).
         variants: ids of ``[[variants]]`` (transfer tables): the table runs once per variant
             and the report shows one row per variant (an ablation table).
@@ -512,10 +576,7 @@ class TableSpec:
             raise EvaluationError(f"{where}: expected a table, got {t!r}")
         _check_keys(where, t, {f.name for f in fields(cls)})
         protocol = _get(where, t, "protocol", str)
-        if protocol not in PROTOCOLS:
-            raise EvaluationError(
-                f"{where}.protocol: {protocol!r}; expected one of {list(PROTOCOLS)}"
-            )
+        rules = protocol_rules(protocol, f"{where}.protocol")
         known = variants or {}
         var = [str(x) for x in _get(where, t, "variants", list, [])]
         for x in var:
@@ -527,13 +588,14 @@ class TableSpec:
         if len(set(var)) != len(var):
             raise EvaluationError(f"{where}.variants: duplicate ids {var}")
         domain = _get(where, t, "domain_score", bool, False)
-        if (var or domain) and protocol != "transfer":
+        if (var or domain) and not rules.takes_variants:
             what = "variants" if var else "domain_score"
+            takers = " or ".join(repr(n) for n, r in PROTOCOLS.items() if r.takes_variants)
+            raise EvaluationError(f"{where}.{what}: goes with protocol {takers}, got {protocol!r}")
+        if rules.needs_train_data and not has_train_data and not var:
             raise EvaluationError(
-                f"{where}.{what}: goes with protocol 'transfer', got {protocol!r}"
+                f"{where}.protocol: {protocol!r} needs a [train_data] section"
             )
-        if protocol == "transfer" and not has_train_data and not var:
-            raise EvaluationError(f"{where}.protocol: 'transfer' needs a [train_data] section")
         keys = [
             k for m in _get(where, t, "methods", list) for k in _resolve_method(where, methods, m)
         ]
@@ -543,9 +605,12 @@ class TableSpec:
             for k in _resolve_method(where, methods, m)
         ]
         figs = [str(f) for f in _get(where, t, "figures", list, list(cls.figures))]
+        allowed = [*COMMON_FIGURES, *rules.figures]
         for f in figs:
-            if f not in FIGURES:
-                raise EvaluationError(f"{where}.figures: {f!r}; expected some of {list(FIGURES)}")
+            if f not in allowed:
+                raise EvaluationError(
+                    f"{where}.figures: {f!r}; protocol {protocol!r} draws some of {allowed}"
+                )
         mm = _get(where, t, "map_method", str, None)
         if mm is not None and mm not in keys:
             raise EvaluationError(
@@ -678,12 +743,14 @@ class Experiment:
         data_root: str | None = None,
         paths: list[str] | None = None,
         labels_root: str | None = None,
+        logs: list[dict[str, Any]] | None = None,
     ) -> Experiment:
         """A copy with command-line overrides applied to the raw configuration (re-validated).
 
         ``paths`` replaces the evaluation data by scan-set files (source ``scansets``);
         ``labels_root``: the folder of placelab's own label CSVs (``real-logs`` entries with
-        ``own_labels``).
+        ``own_labels``); ``logs``: the labelled real logs of every ``real-logs`` section
+        instead of its own list (:func:`read_real_logs_file`).
         """
         raw = copy.deepcopy(self.raw)
         if seed is not None:
@@ -700,17 +767,17 @@ class Experiment:
             if isinstance(v, dict) and isinstance(v.get("train_data"), dict)
         ]
         for sec in sections:
-            if scale is not None and sec.get("source", "fr-synthetic") in (
-                "fr-synthetic",
-                "fr-maps",
-                "cold",
-            ):
+            rules = DATA_SOURCES.get(sec.get("source", "fr-synthetic"))
+            if rules is None:  # from_dict names the unknown source
+                continue
+            if scale is not None and rules.scalable:
                 sec["scale"] = float(scale) * float(sec.get("scale", 1.0))
-            real = ("fr-maps", "intel-real", "real-logs", "cold")
-            if data_root is not None and sec.get("source") in real:
+            if data_root is not None and rules.real_data:
                 sec["root"] = str(data_root)
-            if labels_root is not None and sec.get("source") == "real-logs":
+            if labels_root is not None and rules.labelled_logs:
                 sec.setdefault("options", {})["labels_root"] = str(labels_root)
+            if logs is not None and rules.labelled_logs:
+                sec.setdefault("options", {})["logs"] = copy.deepcopy(logs)
         if paths:
             raw["data"] = {"source": "scansets", "paths": [str(p) for p in paths]}
         return Experiment.from_dict(raw, source_path=self.source_path)

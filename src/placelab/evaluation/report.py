@@ -32,14 +32,13 @@ import numpy as np
 
 from placelab._version import __version__
 from placelab.classifier import ScanPredictions
-from placelab.evaluation import cold_protocol
 from placelab.evaluation.ablation import (
     ablation_figure,
     ablation_markdown,
     ablation_rows,
     domain_rows,
 )
-from placelab.evaluation.cold_figures import cold_figures, cold_markdown
+from placelab.evaluation.experiment import DATA_SOURCES
 from placelab.evaluation.metrics import CLASS_METRICS, AggregateMetrics, Stat
 from placelab.evaluation.plots import (
     plot_class_bars,
@@ -47,17 +46,8 @@ from placelab.evaluation.plots import (
     plot_reliability,
     plot_run_map,
 )
+from placelab.evaluation.protocols import protocol_for
 from placelab.evaluation.results import ExperimentResult, Prediction, TableResult, safe_name
-
-_PROTOCOL_TEXT = {
-    "intra": "intra-building: train on one run of the building, test on another run of the same "
-    "building",
-    "cross": "cross-building: train on the training run of building A, test on the test run of "
-    "building B (column A->B)",
-    "transfer": "transfer: train on every scan of the training data, test on every scan of the "
-    "evaluation data",
-    **cold_protocol.PROTOCOL_TEXT,
-}
 
 
 def versions() -> dict[str, str]:
@@ -75,7 +65,7 @@ def versions() -> dict[str, str]:
     return out
 
 
-def _json_default(o: Any) -> Any:
+def json_default(o: Any) -> Any:
     if isinstance(o, np.integer):
         return int(o)
     if isinstance(o, np.floating):
@@ -85,12 +75,12 @@ def _json_default(o: Any) -> Any:
     raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
 
 
-def _clean(o: Any) -> Any:
+def json_safe(o: Any) -> Any:
     """NaN -> None recursively (JSON has no NaN)."""
     if isinstance(o, dict):
-        return {k: _clean(v) for k, v in o.items()}
+        return {k: json_safe(v) for k, v in o.items()}
     if isinstance(o, list | tuple):
-        return [_clean(v) for v in o]
+        return [json_safe(v) for v in o]
     if isinstance(o, float) and not math.isfinite(o):
         return None
     return o
@@ -121,7 +111,7 @@ def _fmt_float(v: float) -> str:
     return "" if not math.isfinite(float(v)) else f"{float(v):.6f}"
 
 
-def _cell(stat: Stat | None, reps: int) -> str:
+def format_cell(stat: Stat | None, reps: int) -> str:
     if stat is None or not math.isfinite(stat.mean):
         return "-"
     if reps > 1:
@@ -235,7 +225,7 @@ def table_markdown(
         lines = ["| | " + " | ".join(heads) + " |", "|---|" + "---:|" * len(cols)]
 
         def row(name: str, get: Any, cols: list[tuple[str, str, str]] = cols) -> str:
-            cells = " | ".join(_cell(get(t.cells[(s, m)]), reps) for s, m, _ in cols)
+            cells = " | ".join(format_cell(get(t.cells[(s, m)]), reps) for s, m, _ in cols)
             return f"| {name} | {cells} |"
 
         def recall(c: AggregateMetrics, cname: str) -> Stat | None:
@@ -369,7 +359,7 @@ def _figures(
             + (f" and {exp.repetitions} repetitions" if exp.repetitions > 1 else ""),
         )
         out.append(("Reliability diagram", str(rel / path.name)))
-    out += cold_figures(res, t, fig_dir, rel)
+    out += protocol_for(t.spec.protocol).draw(res, t, fig_dir, rel)
     out += ablation_figure(res, t, fig_dir, rel)
     return out
 
@@ -448,7 +438,7 @@ def _data_markdown(res: ExperimentResult) -> str:
             continue
         lines.append(
             f"- {label}: source `{spec.source}`"
-            + (f", scale {spec.scale:g}" if spec.source in ("fr-synthetic", "fr-maps") else "")
+            + (f", scale {spec.scale:g}" if DATA_SOURCES[spec.source].simulated else "")
         )
         for b, info in d.items():
             counts = "; ".join(
@@ -552,11 +542,7 @@ def _table_entry(res: ExperimentResult, t: TableResult) -> dict[str, Any]:
         "methods": t.methods,
         "best": t.best,
         "cells": cells,
-        **(
-            {"cold": cold_protocol.cold_tables(res, t)}
-            if t.spec.protocol in cold_protocol.COLD_PROTOCOLS
-            else {}
-        ),
+        **protocol_for(t.spec.protocol).tables_json(res, t),
         **({"domain": {s: v.to_dict() for s, v in domain_rows(t)}} if t.domain else {}),
         **({"ablation": [r.to_dict() for r in ablation_rows(res, t)]} if t.spec.variants else {}),
     }
@@ -600,7 +586,7 @@ def write_results_json(
         "experiments": experiments,
     }
     path = out / "results.json"
-    path.write_text(json.dumps(_clean(js), indent=1, default=_json_default), encoding="utf-8")
+    path.write_text(json.dumps(json_safe(js), indent=1, default=json_default), encoding="utf-8")
     return path
 
 
@@ -670,7 +656,7 @@ def _experiment_markdown(res: ExperimentResult, out: Path, *, figures: bool) -> 
         md += [
             f"### Table {t.spec.id}: {paper_names(t.spec.title)}",
             "",
-            f"Protocol: {_PROTOCOL_TEXT[t.spec.protocol]}.",
+            f"Protocol: {protocol_for(t.spec.protocol).text}.",
             "",
         ]
         if t.spec.note:
@@ -687,8 +673,9 @@ def _experiment_markdown(res: ExperimentResult, out: Path, *, figures: bool) -> 
         weights = "" if t.spec.variants else _weights_markdown(res, t)  # results.json has them
         if weights:
             md += [weights, ""]
-        if t.spec.protocol in cold_protocol.COLD_PROTOCOLS:
-            md += [cold_markdown(res, t), ""]
+        section = protocol_for(t.spec.protocol).markdown(res, t)
+        if section:
+            md += [section, ""]
         if figures:
             rel = Path("figures") / safe_name(exp.name)
             for caption, fig in _figures(res, t, out / rel, rel):
