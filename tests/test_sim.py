@@ -49,7 +49,9 @@ def test_suite_contract(suite) -> None:
         assert set(s.class_names) >= {"corridor", "room", "doorway"}
         for _run, counts in s.class_counts().items():
             n = sum(counts.values())
-            assert 300 <= n <= 4000  # keyframed runs (realism "keyframes") are shorter
+            # keyframed runs (realism "keyframes") are shorter; deep door jambs (realism "doors")
+            # lengthen the routes a little
+            assert 300 <= n <= 4500
             # rooms dominate, doorways a few percent (seed Table I)
             assert counts["room"] / n > 0.3
             assert 0.02 < counts["doorway"] / n < 0.15

@@ -35,7 +35,14 @@ WINDOW_P = 0.25  #: probability that a long outer wall has a window (transparent
 #: ipa maps of FR52, FR101 and the Intel lab (benchmarks/measure_maps.py): doorway components
 #: 1.07 / 1.22 / 1.70 m (p10 / median / p90), corridors 1.2-3.4 m (p10-p90 without FR101's
 #: hall-like wide areas)
-FITTED_DOOR_WIDTH = (1.0, 1.5)
+FITTED_DOOR_WIDTH = (0.9, 1.3)
+#: realism ``doors``: depth (m) of a door's jambs along the passage, wall included: door
+#: frames, reveals of thick walls, cupboards beside the door. Measured on the development
+#: logs' labelled doorway scans (``benchmarks/bench_doorway.py --measure``): the side walls at
+#: the narrowest point of a pass run 0.26 m (median; p75 0.62) along the heading on the
+#: flirtlib Intel log and 0.22 m (p75 0.46) on the MIT CSAIL one, against the bare 0.15 m wall
+#: (``WALL``) of the simulated doors before.
+REAL_JAMB_DEPTH = (0.15, 0.55)
 FITTED_CORRIDOR_WIDTH = (1.3, 3.2)
 REAL_WINDOW_P = 0.5  #: the same with the realism part ``glass`` (real offices have many)
 REAL_LEAF_DEG = 85.0  #: door leaves up to this far from perpendicular (realism ``doors``)
@@ -250,6 +257,7 @@ def _add_door(
     rng: np.random.Generator,
     max_leaf_deg: float = 25.0,
     door_width: tuple[float, float] | None = None,
+    jamb_rng: np.random.Generator | None = None,
 ) -> None:
     sp, s = room.spine, room.side
     e = sp.width / 2 + WALL
@@ -269,11 +277,27 @@ def _add_door(
     if style.doorway_label and not room.kind.open_front:
         a, b = s * (sp.width / 2 - DOORWAY_DEPTH), s * (e + DOORWAY_DEPTH)
         plan.doorways.append(sp.quad(c - wd / 2, c + wd / 2, min(a, b), max(a, b)))
+    extra = 0.0  # how far the jambs reach into the room beyond the wall (m)
+    if jamb_rng is not None and not room.kind.open_front:
+        # deep jambs: a block on each side of the opening, from the wall's room face into
+        # the room (the frame and reveal of a real door); a stream of its own, so the rest
+        # of the plan draws what it drew before
+        extra = _u(jamb_rng, REAL_JAMB_DEPTH) - WALL
+        if extra > 0.01:
+            for side in (-1.0, 1.0):
+                edge, width = c + side * wd / 2, _u(jamb_rng, (0.1, 0.3))
+                u0, u1 = sorted((edge, edge + side * width))
+                v0, v1 = sorted((s * e, s * (e + extra)))
+                jamb = sp.quad(u0, u1, v0, v1)
+                plan.solid.append(jamb)
+                room.furniture.append(jamb)
+        else:
+            extra = 0.0
     if not room.kind.open_front and rng.random() < DOOR_LEAF_P:
-        # the open door leaf: hinged at one edge of the opening, swung into the room, about
-        # perpendicular to the wall and never into the opening
+        # the open door leaf: hinged at one edge of the opening (at the jamb's room end),
+        # swung into the room, about perpendicular to the wall and never into the opening
         side = 1.0 if rng.random() < 0.5 else -1.0
-        hinge = np.array(sp.pt(c + side * wd / 2, s * (e + 0.02)))
+        hinge = np.array(sp.pt(c + side * wd / 2, s * (e + extra + 0.02)))
         phi = math.radians(_u(rng, (0.0, max_leaf_deg)))
         into = s * sp.n * math.cos(phi) + side * sp.d * math.sin(phi)
         mid = hinge + into * (wd / 2) + side * sp.d * 0.03
@@ -523,8 +547,9 @@ def generate_building(
         seed: random seed of the floor plan.
         size: scale of the corridor lengths (1 = the default, FR-like proportions).
         name: building name recorded in ``meta``.
-        doors: door leaves at any angle up to flat against the wall (``REAL_LEAF_DEG``);
-            False: within 25 deg of perpendicular (the clean simulator).
+        doors: door leaves at any angle up to flat against the wall (``REAL_LEAF_DEG``) and
+            jambs ``REAL_JAMB_DEPTH`` deep along the passage; False: leaves within 25 deg of
+            perpendicular and bare ``WALL``-thick jambs (the clean simulator).
         glass: windows in ``REAL_WINDOW_P`` of the long outer walls; False: ``WINDOW_P``.
         geometry: corridor widths from ``FITTED_CORRIDOR_WIDTH`` (except the hall style's
             wide main corridor) and door widths from ``FITTED_DOOR_WIDTH``, measured on the
@@ -558,6 +583,7 @@ def generate_building(
         except SimError:
             if attempt == _LAYOUT_ATTEMPTS - 1:
                 raise
+    jamb_rng = np.random.default_rng([int(seed), 7919, 25]) if doors else None
     for room in plan.rooms:
         _add_door(
             plan,
@@ -566,6 +592,7 @@ def generate_building(
             rng,
             REAL_LEAF_DEG if doors else 25.0,
             FITTED_DOOR_WIDTH if geometry else None,
+            jamb_rng,
         )
     _add_internal_doors(plan, st, rng)
     _furnish(plan, rng)
