@@ -111,9 +111,9 @@ def measure(sets: list[RealSet], scale: float | None) -> None:
     def show(name: str, widths: list[float], depths: list[float]) -> None:
         w = np.percentile(widths, [10, 25, 50, 75, 90]) if widths else []
         d = np.percentile(depths, [25, 50, 75]) if depths else []
-        print(f"{name:16s} {len(widths):4d} passes, narrowest width p10/25/50/75/90 "
-              f"{' / '.join(f'{v:.2f}' for v in w)} m; jamb depth p25/50/75 "
-              f"{' / '.join(f'{v:.2f}' for v in d)} m ({len(depths)} sides)", flush=True)  # fmt: skip
+        ws, ds = " / ".join(f"{v:.2f}" for v in w), " / ".join(f"{v:.2f}" for v in d)
+        print(f"{name:16s} {len(widths):4d} passes, narrowest width p10/25/50/75/90 {ws} m; "
+              f"jamb depth p25/50/75 {ds} m ({len(depths)} sides)", flush=True)  # fmt: skip
 
     for s in sets:
         if s.name not in DOORWAY_DEV_SETS:
@@ -141,7 +141,8 @@ def default_path(sets: list[RealSet], out: dict) -> None:
                 except SystemExit as e:  # a layout the preset cannot take: said, not dropped
                     print(f"{s.name:10s} default  not classified: {str(e).splitlines()[0]}")
                     continue
-                rep = json.loads(run("score", str(d / "p.csv"), "--labels", str(s.labels), "--json"))
+                score = run("score", str(d / "p.csv"), "--labels", str(s.labels), "--json")
+                rep = json.loads(score)
                 out.setdefault(s.name, {})["default"] = rep["entries"][0]
                 print(f"{s.name:10s} default  {_line(rep['entries'][0])}", flush=True)
 

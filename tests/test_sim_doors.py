@@ -26,4 +26,3 @@ def test_jambs_add_solid_beside_the_openings(seed: int) -> None:
     assert n_on == n_off > 5  # the same doors: the jambs draw from a stream of their own
     # two blocks of 0.1-0.3 m x up to 0.4 m per door on average add several hundredths of m^2
     assert solid_on > solid_off + 0.03
-
