@@ -5,6 +5,7 @@ Usage: python benchmarks/bench_doorway.py --measure [--set NAME ...] [--scale F]
        python benchmarks/bench_doorway.py --json OUT [--src DIR] [--path default|halves ...]
                                           [--set NAME ...]
        python benchmarks/bench_doorway.py --record FILE --before B.json --after A.json
+                                          [--after H.json ...]
 
 ``--measure`` prints two lengths of every door pass (a run of consecutive scans labelled
 doorway) of the development logs that have doorways (intel-lab, mit-cscail, csail; never the
@@ -202,23 +203,50 @@ def _cells(entry: dict | list | None) -> tuple[str, str]:
     return f"{f:.1f}", " / ".join(rec)
 
 
-def record(path: Path, before: Path, after: Path) -> None:
+def _merged(files: list[Path]) -> tuple[dict, str]:
+    """The metrics of several ``--json`` files (one per path, say) and their 'measured'."""
+    metrics: dict = {}
+    when = []
+    for f in files:
+        js = json.loads(f.read_text())
+        when.append(js["measured"])
+        for name, paths in js["metrics"].items():
+            metrics.setdefault(name, {}).update(paths)
+    return metrics, "; ".join(when)
+
+
+def record(path: Path, before: list[Path], after: list[Path]) -> None:
+    """The result table of before / after ``--json`` files. A path the before files lack
+    (the halves, which read no simulated scan) shows the after figures in both columns, and
+    the notes say so."""
     from placelab.evaluation import ResultRow, ResultTable, write_result_tables
 
-    b, a = json.loads(before.read_text()), json.loads(after.read_text())
-    rows = []
-    for name in a["metrics"]:
+    b, b_when = _merged(before)
+    a, a_when = _merged(after)
+    rows, shared = [], set()
+    for name in a:
         for p in ("default", "halves"):
-            if p not in a["metrics"][name] and p not in b["metrics"].get(name, {}):
+            if p not in a[name]:
                 continue
-            cells = (*_cells(b["metrics"].get(name, {}).get(p)), *_cells(a["metrics"][name].get(p)))
-            rows.append(ResultRow(f"{name}:{p}", cells))
+            old = b.get(name, {}).get(p)
+            if old is None:
+                old = a[name][p]
+                shared.add(p)
+            rows.append(ResultRow(f"{name}:{p}", (*_cells(old), *_cells(a[name][p]))))
+    same = (
+        f" Rows of {', '.join(sorted(shared))}: measured once, before = after by construction "
+        "(that path trains on the log's own labelled scans and reads no simulated scan, and "
+        "the change is the simulator's)."
+        if shared
+        else ""
+    )
     write_result_tables(path, [ResultTable(
         id="doorway",
         title="Doorways: the simulator's doors with real jambs and widths, per log",
-        command="python benchmarks/bench_doorway.py --json B.json --src <before>/src; "
-        "--json A.json; --record docs/results/12-doorway.json --before B.json --after A.json",
-        measured=f"before: {b['measured']}; after: {a['measured']}",
+        command="python benchmarks/bench_doorway.py --json B.json --path default --src "
+        "<start commit>/src; --json A.json --path default; --json H.json --path halves; "
+        "--record docs/results/12-doorway.json --before B.json --after A.json --after H.json",
+        measured=f"before: {b_when}; after: {a_when}",
         columns=("log:path", "before F-bar", "before recall corridor / doorway / room",
                  "F-bar", "recall corridor / doorway / room"),
         rows=tuple(rows),
@@ -226,7 +254,7 @@ def record(path: Path, before: Path, after: Path) -> None:
         "`score`, one seed. Halves: dbmm-learned trained on one time half of the log's labelled "
         "scans, scored on the other, mean of both ways (it reads no simulated scan). `intel` is "
         "validation only: no choice looked at it. fr101 has no doorway labels, aces is corridor "
-        "only; the CSAIL logs (361 beams) cannot take their preset's default path.",
+        "only." + same,
     )])  # fmt: skip
     print(f"wrote {path}")
 
@@ -240,8 +268,10 @@ def main() -> None:
     ap.add_argument("--path", action="append", default=[], choices=["default", "halves"])
     ap.add_argument("--src", type=Path, default=REPO / "src", help="placelab source to measure")
     ap.add_argument("--record", type=Path, default=None, help="write the result table")
-    ap.add_argument("--before", type=Path, default=None, help="--json file of the before run")
-    ap.add_argument("--after", type=Path, default=None, help="--json file of the after run")
+    ap.add_argument("--before", type=Path, action="append", default=[],
+                    help="--json file of the before run (repeatable)")  # fmt: skip
+    ap.add_argument("--after", type=Path, action="append", default=[],
+                    help="--json file of the after run (repeatable)")  # fmt: skip
     args = ap.parse_args()
     sys.path.insert(0, str(args.src.resolve()))
     sets = available_sets(args.set or None)
@@ -261,7 +291,7 @@ def main() -> None:
         args.json.write_text(json.dumps({"measured": when, "metrics": out}, indent=1))
         print(f"wrote {args.json}")
     if args.record is not None:
-        if args.before is None or args.after is None:
+        if not args.before or not args.after:
             raise SystemExit("--record needs --before and --after")
         record(args.record, args.before, args.after)
 
