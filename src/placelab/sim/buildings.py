@@ -31,10 +31,12 @@ from placelab.sim.world import NavGrid, Place, PolygonWorld, Region, make_navgri
 WALL = 0.15  #: wall thickness (m)
 DOOR_LEAF_P = 0.85  #: probability that a door's open leaf stands in the room
 WINDOW_P = 0.25  #: probability that a long outer wall has a window (transparent to the laser)
-#: realism ``geometry``: door widths (m) and corridor widths (m) measured on the human-labelled
-#: ipa maps of FR52, FR101 and the Intel lab (benchmarks/measure_maps.py): doorway components
-#: 1.07 / 1.22 / 1.70 m (p10 / median / p90), corridors 1.2-3.4 m (p10-p90 without FR101's
-#: hall-like wide areas)
+#: realism ``geometry``: door openings (m) and corridor widths (m). Corridors measured on the
+#: human-labelled ipa maps of FR52, FR101 and the Intel lab (benchmarks/measure_maps.py):
+#: 1.2-3.4 m (p10-p90 without FR101's hall-like wide areas). Doors by the laser on the
+#: development logs' door passes (``benchmarks/bench_doorway.py --measure``): the narrowest
+#: passage 0.89 / 0.97 / 1.09 m (p25 / median / p75) on the flirtlib Intel log, 0.82 m on MIT
+#: CSAIL; the labelled doorway components (1.07 / 1.22 / 1.70 m) are wider than the opening.
 FITTED_DOOR_WIDTH = (0.9, 1.3)
 #: realism ``doors``: depth (m) of a door's jambs along the passage, wall included: door
 #: frames, reveals of thick walls, cupboards beside the door. Measured on the development

@@ -9,9 +9,9 @@
 
 Parts, in the order they act on a run:
 
-* ``geometry`` (procedural buildings): corridor and door widths drawn from the ranges
-  measured on the real labelled maps (``benchmarks/measure_maps.py``) instead of the
-  hand-set ones;
+* ``geometry`` (procedural buildings): corridor widths measured on the real labelled maps
+  (``benchmarks/measure_maps.py``) and door openings measured on real door passes
+  (``benchmarks/bench_doorway.py --measure``) instead of the hand-set ones;
 * ``motion``: turns on the spot (a quarter to a full turn at 0.6 rad/s) and pauses (1-4 s,
   the pose jittering by a few mm) where the robot enters a new place and now and then on the
   way, as a driven robot does;
@@ -27,7 +27,8 @@ Parts, in the order they act on a run:
   and plants (circles); in open space tables and desks (four legs), chairs (a five-leg star
   base), stools; in procedural buildings doors the run does not pass may be closed;
 * ``doors`` (procedural buildings): door leaves at any angle from perpendicular to flat
-  against the wall instead of near perpendicular;
+  against the wall instead of near perpendicular, and door jambs as deep as real ones
+  (0.15-0.55 m along the passage) instead of the bare wall;
 * ``glass`` (procedural buildings): windows in half of the long outer walls instead of a quarter;
 * ``mixed_pixels``: at a depth edge (neighbouring exact ranges more than ``edge_jump`` apart)
   the far beam returns, with probability ``p_mixed``, a range between the two surfaces;
