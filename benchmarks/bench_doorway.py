@@ -2,6 +2,7 @@
 per-class recall of the README default path (and the time halves) before and after.
 
 Usage: python benchmarks/bench_doorway.py --measure [--set NAME ...] [--scale F]
+       python benchmarks/bench_doorway.py --probe [--set NAME ...]
        python benchmarks/bench_doorway.py --json OUT [--src DIR] [--path default|halves ...]
                                           [--set NAME ...]
        python benchmarks/bench_doorway.py --record FILE --before B.json --after A.json
@@ -16,6 +17,11 @@ validation log ``intel``) and of a fresh ``simulate --sensor intel`` of the sour
 * the jamb depth: at doorway scans whose passage is narrow (``C1 < 1.3 m``), how far each side
   wall runs along the heading, contiguous (gaps < 0.15 m) in a 0.2 m band around the side's
   clearance, starting within 0.5 m of the robot (m).
+
+``--probe`` trains scikit-learn's gradient boosting (the trees member's settings) on a fresh
+``simulate --sensor intel`` with candidate inputs (the 50 features and the cues; + the jamb
+depth of both sides; + the width at the robot 0.5 m and 1 m of travel back and its minimum over
+the last metre, causal) and scores it per scan on the intel-preset development logs.
 
 ``--json OUT`` measures the README default path (``bench_real.py``'s: ``simulate --sensor``,
 ``train``, ``classify``, ``score``; one simulation and one model per sensor preset) and the
@@ -125,6 +131,88 @@ def measure(sets: list[RealSet], scale: float | None) -> None:
         args = ["simulate", "--sensor", "intel", "-o", tmp]
         run(*args, *(["--scale", str(scale)] if scale else []))
         show("simulated intel", *door_lengths(load_inputs(expand_inputs([Path(tmp)]), quiet=True)))
+
+
+def _travelled(width, steps):  # type: ignore[no-untyped-def]
+    """Causal travelled-distance columns of the width at the robot (M,): its value 0.5 m and
+    1 m of travel back in the run, and its minimum over the last metre (M, 3)."""
+    import numpy as np
+
+    out = np.empty((len(width), 3))
+    cum = np.cumsum(np.nan_to_num(steps, nan=0.0))
+    start = 0
+    for t in range(len(width)):
+        if np.isnan(steps[t]):  # a run's first scan
+            start = t
+        for k, dist in enumerate((0.5, 1.0)):
+            j = t
+            while j > start and cum[t] - cum[j] < dist:
+                j -= 1
+            out[t, k] = width[j]
+        j = t
+        while j > start and cum[t] - cum[j - 1] <= 1.0:
+            j -= 1
+        out[t, 2] = width[j : t + 1].min()
+    return out
+
+
+def probe(sets: list[RealSet]) -> None:
+    """Per-scan probes of candidate doorway inputs: scikit-learn's gradient boosting with the
+    trees member's settings, trained on ``simulate --sensor intel`` (no hall), scored per scan
+    (no temporal model) on the development logs of the intel preset."""
+    import numpy as np
+    from sklearn.ensemble import HistGradientBoostingClassifier
+
+    from bench_real import run
+    from placelab.cli._inputs import expand_inputs, load_inputs
+    from placelab.features import FeatureConfig, extract_features
+    from placelab.io import read_labels_for, read_scans
+
+    cfg = FeatureConfig(range_cap=5.0, cues=True)
+
+    def inputs(scans):  # type: ignore[no-untyped-def]
+        x = extract_features(scans, cfg)
+        angles = np.asarray(scans.layout.angles)
+        jamb = np.full((len(scans), 2), 5.0)
+        for i in range(len(scans)):
+            r = np.asarray(scans.ranges[i], dtype=float)
+            ok = (r > scans.range_min) & (r < scans.range_max) & (r < 5.0)
+            px, py = r[ok] * np.cos(angles[ok]), r[ok] * np.sin(angles[ok])
+            d = [_jamb_depth(px[side], np.abs(py[side])) for side in (py > 0, py < 0)]
+            d = [5.0 if v is None else v for v in d]
+            jamb[i] = min(d), max(d)
+        back = _travelled(x[:, 50], scans.steps())
+        return {"50 + cues": x, "+ jamb depth": np.hstack([x, jamb]),
+                "+ travelled width": np.hstack([x, back])}  # fmt: skip
+
+    with tempfile.TemporaryDirectory() as tmp:
+        run("simulate", "--sensor", "intel", "-o", tmp)
+        sim = load_inputs(expand_inputs([Path(tmp)]), quiet=True)
+    y_sim = np.asarray(sim.label_names)
+    keep = y_sim != "hall"
+    train = {k: v[keep] for k, v in inputs(sim).items()}
+    tests = []
+    for s in sets:
+        if s.sensor != "intel" or s.name == "intel":  # the validation log is not probed
+            continue
+        sc = read_labels_for(read_scans(s.log), s.labels)
+        y = np.asarray(sc.label_names)
+        m = np.isin(y, CLASSES)
+        tests.append((s.name, {k: v[m] for k, v in inputs(sc).items()}, y[m]))
+    from sklearn.metrics import f1_score, recall_score
+
+    for name, x in train.items():
+        clf = HistGradientBoostingClassifier(
+            max_iter=150, max_leaf_nodes=15, min_samples_leaf=40, l2_regularization=1.0,
+            early_stopping=False, random_state=0,
+        ).fit(x, y_sim[keep])  # fmt: skip
+        for log, xt, yt in tests:
+            p = clf.predict(xt[name])
+            labs = [c for c in CLASSES if (yt == c).any()]
+            f = 100 * f1_score(yt, p, labels=labs, average="macro")
+            rec = recall_score(yt, p, labels=labs, average=None)
+            rs = " / ".join(f"{c} {100 * v:.0f}" for c, v in zip(labs, rec, strict=True))
+            print(f"probe {name:18s} {log:10s} macro-F1 {f:5.1f}  recall {rs}", flush=True)
 
 
 def default_path(sets: list[RealSet], out: dict) -> None:
@@ -264,6 +352,7 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], help="a set of real_sets.py (repeatable)")
     ap.add_argument("--measure", action="store_true", help="door widths and jamb depths")
     ap.add_argument("--scale", type=float, default=None, help="simulate --scale of --measure")
+    ap.add_argument("--probe", action="store_true", help="per-scan probes of doorway inputs")
     ap.add_argument("--json", type=Path, default=None, help="measure the paths, write metrics")
     ap.add_argument("--path", action="append", default=[], choices=["default", "halves"])
     ap.add_argument("--src", type=Path, default=REPO / "src", help="placelab source to measure")
@@ -277,6 +366,8 @@ def main() -> None:
     sets = available_sets(args.set or None)
     if args.measure:
         measure(sets, args.scale)
+    if args.probe:
+        probe(sets)
     if args.json is not None:
         out: dict = {}
         paths = args.path or ["default", "halves"]
