@@ -37,14 +37,17 @@ from placelab.classifier.records import AdaptReport, FitReport, ModelInfo, Valid
 from placelab.exceptions import PlacelabError
 from placelab.features import (
     N_FEATURES,
+    N_PROFILE,
     FeatureConfig,
     FeatureExtractor,
     compute_cues,
+    compute_profile,
     extract_features,
 )
 from placelab.models import (
     CUE_PRESETS,
     MODEL_NAMES,
+    PROFILE_PRESETS,
     FixedLagBuffer,
     ModelError,
     align_proba,
@@ -74,9 +77,13 @@ def default_feature_config(
 ) -> FeatureConfig:
     """The feature configuration a model is trained with unless told otherwise, the same for
     :class:`PlaceClassifier` and ``placelab train``: the :data:`DEFAULT_RANGE_CAP`, and the
-    clearance cues for the presets whose members read them (:data:`CUE_PRESETS`)."""
+    clearance cues for the presets whose members read them (:data:`CUE_PRESETS`), the range
+    profile for those that read it (:data:`PROFILE_PRESETS`)."""
     cues = isinstance(model, str) and model in CUE_PRESETS
-    return FeatureConfig(invalid_policy=invalid_policy, range_cap=range_cap, cues=cues)
+    profile = isinstance(model, str) and model in PROFILE_PRESETS
+    return FeatureConfig(
+        invalid_policy=invalid_policy, range_cap=range_cap, cues=cues, profile=profile
+    )
 
 
 def decide_by_estimator(
@@ -322,7 +329,8 @@ class PlaceClassifier:
         :func:`default_feature_config` (the :data:`DEFAULT_RANGE_CAP` of ``placelab train``,
         so both give the same model from the same scans). A preset whose members read the
         clearance cues (:data:`~placelab.models.CUE_PRESETS`) always gets them
-        (``cues=True``), whatever the given configuration says.
+        (``cues=True``), whatever the given configuration says; one whose members read the
+        range profile (:data:`~placelab.models.PROFILE_PRESETS`) the profile too.
     params:
         Parameters of the preset (``{"time_slice": 2, "svm_b__C": 10}``); with an estimator
         they are applied by ``set_params`` to the copy.
@@ -358,6 +366,8 @@ class PlaceClassifier:
             feature_config = default_feature_config(model)
         elif isinstance(model, str) and model in CUE_PRESETS and not feature_config.cues:
             feature_config = replace(feature_config, cues=True)
+        if isinstance(model, str) and model in PROFILE_PRESETS and not feature_config.profile:
+            feature_config = replace(feature_config, profile=True)
         self.feature_config = feature_config
         self.params = dict(params or {})
         self.random_state = random_state
@@ -527,7 +537,8 @@ class PlaceClassifier:
     ) -> NDArray[np.float64]:
         """The feature matrix (M, F) this classifier's estimator takes for ``scans``: extracted
         with :attr:`feature_config`, or ``features`` (M, F) as given, the 50 features alone
-        completed with the clearance cues when the configuration has them."""
+        completed with the clearance cues (and the range profile) when the configuration has
+        them."""
         _check_scans(scans)
         return self._features(scans, features)
 
@@ -544,6 +555,11 @@ class PlaceClassifier:
             # runner's cache): the cues come from the scans, as the extractor appends them
             cues = compute_cues(scans.ranges, scans.layout.angles, scans.range_min, scans.range_max)
             X = np.concatenate([X, cues], axis=1)
+        if self.feature_config.profile and X.shape[1] == self.feature_config.n_columns - N_PROFILE:
+            profile = compute_profile(
+                scans.ranges, scans.layout.angles, scans.range_min, scans.range_max
+            )
+            X = np.concatenate([X, profile], axis=1)
         return X
 
     # ---------------------------------------------------------------- apply

@@ -8,6 +8,7 @@ of the beam end points. Typical use::
     fx = FeatureExtractor(layout, 0.02, 30.0)        # online: one scan at a time
     x = fx(ranges)                                   # (50,)
     FeatureConfig(cues=True)                         # + the clearance cues (CUE_NAMES)
+    FeatureConfig(cues=True, profile=True)           # + the range profile (PROFILE_NAMES)
 """
 
 from placelab.features.clearance import CUE_HORIZON, CUE_NAMES, N_CUES, compute_cues
@@ -34,6 +35,13 @@ from placelab.features.names import (
     SUBSETS,
     subset_indices,
 )
+from placelab.features.profile import (
+    N_PROFILE,
+    PROFILE_BINS,
+    PROFILE_HORIZON,
+    PROFILE_NAMES,
+    compute_profile,
+)
 
 __all__ = [
     "CUE_HORIZON",
@@ -43,6 +51,10 @@ __all__ = [
     "INVALID_POLICIES",
     "N_CUES",
     "N_FEATURES",
+    "N_PROFILE",
+    "PROFILE_BINS",
+    "PROFILE_HORIZON",
+    "PROFILE_NAMES",
     "REL_GAP_THRESHOLDS",
     "SUBSETS",
     "FeatureConfig",
@@ -52,6 +64,7 @@ __all__ = [
     "compute_cues",
     "compute_features",
     "compute_features_one",
+    "compute_profile",
     "depth_to_8bit",
     "extract_features",
     "lbp_codes",

@@ -26,11 +26,15 @@ class FeatureConfig:
         cues: also compute the clearance cues of :mod:`placelab.features.clearance` (columns
             :data:`~placelab.features.CUE_NAMES` after the 50 features); they ignore the
             invalid policy and the range cap (a beam without a return is no end point).
+        profile: also compute the polar range profile of :mod:`placelab.features.profile`
+            (columns :data:`~placelab.features.PROFILE_NAMES` after the cues, so it needs
+            ``cues``; the scan encoder's input); it ignores the policy and the cap too.
     """
 
     invalid_policy: str = "range_max"
     range_cap: float | None = None
     cues: bool = False
+    profile: bool = False
 
     def __post_init__(self) -> None:
         if self.invalid_policy not in INVALID_POLICIES:
@@ -50,19 +54,27 @@ class FeatureConfig:
             object.__setattr__(self, "range_cap", cap)
         if not isinstance(self.cues, bool):
             raise FeatureError(f"cues: got {self.cues!r}, expected True or False")
+        if not isinstance(self.profile, bool):
+            raise FeatureError(f"profile: got {self.profile!r}, expected True or False")
+        if self.profile and not self.cues:
+            # the profile's columns follow the cues' (fixed subset indices "R")
+            raise FeatureError("profile=True needs cues=True (its columns follow the cues)")
 
     @property
     def n_columns(self) -> int:
-        """Columns of the feature matrix: 50, plus the cues when ``cues``."""
+        """Columns of the feature matrix: 50, plus the cues when ``cues``, plus the profile
+        when ``profile``."""
         from placelab.features.clearance import N_CUES
         from placelab.features.names import N_FEATURES
+        from placelab.features.profile import N_PROFILE
 
-        return N_FEATURES + (N_CUES if self.cues else 0)
+        return N_FEATURES + (N_CUES if self.cues else 0) + (N_PROFILE if self.profile else 0)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form, stored with every model and feature file."""
         return {
-            "invalid_policy": self.invalid_policy, "range_cap": self.range_cap, "cues": self.cues
+            "invalid_policy": self.invalid_policy, "range_cap": self.range_cap, "cues": self.cues,
+            "profile": self.profile,
         }
 
     @classmethod
@@ -72,18 +84,19 @@ class FeatureConfig:
             return cls()
         if not isinstance(d, Mapping):
             raise FeatureError(f"feature config: expected a mapping, got {type(d).__name__}")
-        unknown = set(d) - {"invalid_policy", "range_cap", "cues"}
+        unknown = set(d) - {"invalid_policy", "range_cap", "cues", "profile"}
         if unknown:
             raise FeatureError(
                 f"feature config: unknown keys {sorted(unknown)}; expected 'invalid_policy', "
-                f"'range_cap' and 'cues'"
+                f"'range_cap', 'cues' and 'profile'"
             )
         return cls(
             invalid_policy=d.get("invalid_policy", "range_max"), range_cap=d.get("range_cap"),
-            cues=d.get("cues", False),
+            cues=d.get("cues", False), profile=d.get("profile", False),
         )  # fmt: skip
 
     def describe(self) -> str:
         cap = "none" if self.range_cap is None else f"{self.range_cap:g} m"
         cues = ", clearance cues" if self.cues else ""
-        return f"invalid readings -> {self.invalid_policy}, range cap {cap}{cues}"
+        profile = ", range profile" if self.profile else ""
+        return f"invalid readings -> {self.invalid_policy}, range cap {cap}{cues}{profile}"

@@ -19,6 +19,7 @@ from placelab.features.clearance import N_CUES, cue_kernel
 from placelab.features.config import FeatureConfig
 from placelab.features.errors import FeatureError
 from placelab.features.names import N_FEATURES
+from placelab.features.profile import N_PROFILE, profile_kernel, sector_of_beams
 from placelab.scan import BeamLayout, ScanSet
 
 #: Largest accepted range_max (m).
@@ -86,6 +87,7 @@ class FeatureExtractor:
         "_par",
         "_scan_ro",
         "_scan_w",
+        "_sector",
         "_shape1",
         "_sinb",
         "_work",
@@ -118,7 +120,12 @@ class FeatureExtractor:
         self._sinb = sinb
         self._cyclic = bool(layout.is_cyclic)
         self._shape1 = (layout.n_beams,)
-        self._n_out = N_FEATURES + (N_CUES if config.cues else 0)
+        self._n_out = config.n_columns
+        self._sector = (
+            sector_of_beams(layout.angle_min, layout.angle_increment, layout.n_beams)
+            if config.profile
+            else None
+        )
         spread = 1.0 if layout.angle_increment >= 1e-6 else 0.0
         self._par = np.array([self.range_min, self.range_max, repl, cap, spread])
         # scratch of the single-scan path (so one scan costs no allocation; not thread-safe)
@@ -139,7 +146,8 @@ class FeatureExtractor:
 
     def __call__(self, ranges: ArrayLike) -> NDArray[np.float64]:
         """The 50 features of one scan ``ranges (N,)`` (m) as a ``(50,)`` float64 array
-        (``(50 + N_CUES,)`` with ``config.cues``, the cues last)."""
+        (``(50 + N_CUES,)`` with ``config.cues``, the cues last; then the ``N_PROFILE``
+        profile columns with ``config.profile``)."""
         # an ndarray of the right shape is copied into the scan buffer as it is (any float
         # dtype, any strides); anything else is validated first
         if not (type(ranges) is np.ndarray and ranges.shape == self._shape1):
@@ -149,14 +157,19 @@ class FeatureExtractor:
         _kernels.batch_features(
             self._scan_ro, self._cosb, self._sinb, self._cyclic, self._par, self._work, out
         )
-        return out[0] if self._n_out == N_FEATURES else self._with_cues(self._scan_ro, out)[0]
+        return out[0] if self._n_out == N_FEATURES else self._with_extras(self._scan_ro, out)[0]
 
-    def _with_cues(self, r: np.ndarray, feats: np.ndarray) -> np.ndarray:
-        """``feats`` (M, 50) with the cues of ``r`` (M, N) appended (M, 50 + N_CUES)."""
-        cues = np.empty((r.shape[0], N_CUES))
+    def _with_extras(self, r: np.ndarray, feats: np.ndarray) -> np.ndarray:
+        """``feats`` (M, 50) with the cues of ``r`` (M, N) appended (M, 50 + N_CUES), and
+        then its range profile when the configuration has it."""
+        parts = [feats, np.empty((r.shape[0], N_CUES))]
+        if self._sector is not None:
+            parts.append(np.empty((r.shape[0], N_PROFILE)))
         if r.shape[0]:
-            cue_kernel(r, self._cosb, self._sinb, self.range_min, self.range_max, cues)
-        return np.concatenate([feats, cues], axis=1)
+            cue_kernel(r, self._cosb, self._sinb, self.range_min, self.range_max, parts[1])
+            if self._sector is not None:
+                profile_kernel(r, self._sector, self.range_min, self.range_max, parts[2])
+        return np.concatenate(parts, axis=1)
 
     def batch(self, ranges: ArrayLike, *, parallel: bool = False) -> NDArray[np.float64]:
         """The features of every scan of ``ranges (M, N)`` (m) as an ``(M, 50)`` float64 array
@@ -174,7 +187,7 @@ class FeatureExtractor:
         elif r.shape[0]:
             work = np.empty(_kernels.work_shape(self.layout.n_beams))
             _kernels.batch_features(r, self._cosb, self._sinb, self._cyclic, self._par, work, out)
-        return out if self._n_out == N_FEATURES else self._with_cues(r, out)
+        return out if self._n_out == N_FEATURES else self._with_extras(r, out)
 
 
 def compute_features(

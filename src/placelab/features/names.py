@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from placelab.features.clearance import N_CUES
 from placelab.features.errors import FeatureError
+from placelab.features.profile import N_PROFILE
 
 #: Absolute gap thresholds of B.7 (m): 0.5, 1.0, ..., 10.0, computed as ``k / 2`` (exact).
 GAP_THRESHOLDS: tuple[float, ...] = tuple(k / 2 for k in range(1, 21))
@@ -50,19 +51,22 @@ N_B = 39
 
 #: Named feature subsets: ``"B"`` (39 beam features), ``"P"`` (11 polygon features), ``"BP"``;
 #: with the clearance cues appended (``FeatureConfig(cues=True)``) also ``"C"`` (the cues) and
-#: ``"BPC"`` (all columns).
+#: ``"BPC"`` (the 50 and the cues); with the range profile after the cues
+#: (``FeatureConfig(cues=True, profile=True)``) also ``"R"`` (the profile).
 SUBSETS: dict[str, tuple[int, ...]] = {
     "B": tuple(range(N_B)),
     "P": tuple(range(N_B, N_FEATURES)),
     "BP": tuple(range(N_FEATURES)),
     "C": tuple(range(N_FEATURES, N_FEATURES + N_CUES)),
     "BPC": tuple(range(N_FEATURES + N_CUES)),
+    "R": tuple(range(N_FEATURES + N_CUES, N_FEATURES + N_CUES + N_PROFILE)),
 }
 
 
 def subset_indices(name: str) -> NDArray[np.intp]:
     """Column indices (0-based, into the ``(M, 50)`` matrix) of subset ``"B"``, ``"P"`` or ``"BP"``
-    (``"C"``, ``"BPC"``: into the ``(M, 50 + N_CUES)`` matrix with the cues).
+    (``"C"``, ``"BPC"``: into the ``(M, 50 + N_CUES)`` matrix with the cues; ``"R"``: into
+    the ``(M, 50 + N_CUES + N_PROFILE)`` matrix with the cues and the range profile).
 
     Returns a fresh array each call, so callers may modify it.
     """

@@ -14,6 +14,7 @@ from placelab.models.base import (
     resolve_subset,
 )
 from placelab.models.dbmm import DBMMClassifier, HMMClassifier, MixtureModel, OnlineFilter
+from placelab.models.encoder import ScanEncoderClassifier
 from placelab.models.errors import ModelError
 from placelab.models.fusion import (
     FixedLagBuffer,
@@ -25,7 +26,13 @@ from placelab.models.fusion import (
 )
 from placelab.models.learned import LearnedDBMMClassifier, forward_backward
 from placelab.models.persistence import TRUSTED_TYPES, load_model, save_model
-from placelab.models.presets import CUE_PRESETS, MODEL_DESCRIPTIONS, MODEL_NAMES, make_model
+from placelab.models.presets import (
+    CUE_PRESETS,
+    MODEL_DESCRIPTIONS,
+    MODEL_NAMES,
+    PROFILE_PRESETS,
+    make_model,
+)
 from placelab.models.runtime import batch_jobs, reduced_set
 from placelab.models.scoring import RunScorer
 from placelab.models.trees import BoostedTreesClassifier
@@ -34,6 +41,7 @@ __all__ = [
     "CUE_PRESETS",
     "MODEL_DESCRIPTIONS",
     "MODEL_NAMES",
+    "PROFILE_PRESETS",
     "TRUSTED_TYPES",
     "BoostedTreesClassifier",
     "CalibratedSVC",
@@ -45,6 +53,7 @@ __all__ = [
     "ModelError",
     "OnlineFilter",
     "RunScorer",
+    "ScanEncoderClassifier",
     "SubsetClassifier",
     "align_proba",
     "batch_jobs",

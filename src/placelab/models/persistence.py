@@ -28,6 +28,7 @@ TRUSTED_TYPES: tuple[str, ...] = (
     "placelab.models.base.SubsetClassifier",
     "placelab.models.dbmm.DBMMClassifier",
     "placelab.models.dbmm.HMMClassifier",
+    "placelab.models.encoder.ScanEncoderClassifier",
     "placelab.models.learned.LearnedDBMMClassifier",
     "placelab.models.trees.BoostedTreesClassifier",
     "sklearn.calibration._CalibratedClassifier",

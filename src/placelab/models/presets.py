@@ -8,6 +8,7 @@ from sklearn.base import BaseEstimator
 
 from placelab.models.base import CalibratedSVC, SubsetClassifier, make_mlp
 from placelab.models.dbmm import DBMMClassifier, HMMClassifier
+from placelab.models.encoder import ScanEncoderClassifier
 from placelab.models.errors import ModelError
 from placelab.models.learned import LearnedDBMMClassifier
 from placelab.models.trees import BoostedTreesClassifier
@@ -26,6 +27,10 @@ MODEL_DESCRIPTIONS: dict[str, str] = {
         "features and the clearance cues, out-of-fold log-loss weights, tempered forward "
         "filter with transitions per metre, F-bar decision offsets"
     ),
+    "dbmm-learned-enc": (
+        "dbmm-learned plus a learned scan encoder (an MLP over the polar range profile) as a "
+        "fifth member"
+    ),
     "dbmm-learned-rgbd": (
         "learned RGB-D DBMM (recommended for frames): calibrated RBF-SVM + MLP as dbmm-rgbd, "
         "out-of-fold log-loss weights, tempered forward filter, F-bar decision offsets"
@@ -34,7 +39,10 @@ MODEL_DESCRIPTIONS: dict[str, str] = {
 MODEL_NAMES: tuple[str, ...] = tuple(MODEL_DESCRIPTIONS)
 #: Presets with a member on the clearance cues (``FeatureConfig(cues=True)``: the feature
 #: matrix has the 50 features and then the cues; the other members still read their subsets).
-CUE_PRESETS: frozenset[str] = frozenset({"dbmm-learned"})
+CUE_PRESETS: frozenset[str] = frozenset({"dbmm-learned", "dbmm-learned-enc"})
+#: Presets with a member on the range profile (``FeatureConfig(cues=True, profile=True)``:
+#: the profile's columns follow the cues).
+PROFILE_PRESETS: frozenset[str] = frozenset({"dbmm-learned-enc"})
 
 
 def _laser_bases(random_state: int | None) -> list[tuple[str, BaseEstimator, str]]:
@@ -77,7 +85,7 @@ def make_model(name: str, *, random_state: int | None = None, **params: Any) -> 
             time_slice=0,
             random_state=random_state,
         )
-    elif name == "dbmm-learned":
+    elif name in ("dbmm-learned", "dbmm-learned-enc"):
         # A third SVM on all 50 features: +0.4 out-of-fold F-bar points on average over 8
         # training sets (better on 5, equal on 2), at 1.6x DBMM's fit CPU (docs/models.md).
         # solver="auto": above DEFAULT_MAX_SAMPLES rows each SVM trains on evenly thinned
@@ -85,16 +93,23 @@ def make_model(name: str, *, random_state: int | None = None, **params: Any) -> 
         # point of the exact path on the same rows; docs/models.md, Fast training)
         # Gradient-boosted trees on the 50 + the clearance cues: the member that sees the
         # passage width through the robot (doorways; docs/models.md, "Clearance cues").
-        model = LearnedDBMMClassifier(
-            [
-                *(
-                    (name, CalibratedSVC(random_state=random_state, solver="auto"), subset)
-                    for name, subset in (("svm_b", "B"), ("svm_p", "P"), ("svm_bp", "BP"))
-                ),
-                ("gbt", BoostedTreesClassifier(random_state=random_state), "BPC"),
-            ],
-            random_state=random_state,
-        )
+        members: list[tuple[str, BaseEstimator, str]] = [
+            *(
+                (member, CalibratedSVC(random_state=random_state, solver="auto"), subset)
+                for member, subset in (("svm_b", "B"), ("svm_p", "P"), ("svm_bp", "BP"))
+            ),
+            ("gbt", BoostedTreesClassifier(random_state=random_state), "BPC"),
+        ]
+        if name == "dbmm-learned-enc":
+            # the scan encoder on the range profile (docs/models.md, "Scan encoder"); not in
+            # dbmm-learned because it did not help on the labelled real logs there
+            from placelab.features import PROFILE_BINS
+
+            members.append(
+                ("enc", ScanEncoderClassifier(sectors=PROFILE_BINS, random_state=random_state),
+                 "R")
+            )  # fmt: skip
+        model = LearnedDBMMClassifier(members, random_state=random_state)
     elif name == "hmm":
         model = HMMClassifier(_laser_bases(random_state), random_state=random_state)
     else:
