@@ -52,7 +52,10 @@ def sector_of_beams(angle_min: float, angle_increment: float, n_beams: int) -> n
     """The sector index (N,) of every beam of a layout (read-only int64)."""
     angles = angle_min + np.arange(n_beams, dtype=np.float64) * angle_increment
     width = 2.0 * math.pi / PROFILE_BINS
-    sector = np.rint(angles / width).astype(np.int64) % PROFILE_BINS
+    q = angles / width
+    # nearest sector centre, a beam on a boundary away from straight ahead (the 1e-9 absorbs
+    # rounding of the angles): the same rule for a beam and its mirror image
+    sector = (np.sign(q) * np.floor(np.abs(q) + 0.5 + 1e-9)).astype(np.int64) % PROFILE_BINS
     sector.flags.writeable = False
     return sector
 
@@ -64,7 +67,7 @@ def _profile_into(ranges, sector, rmin, rmax, horizon, n_bins, out):  # pragma: 
     count = np.zeros(n_bins)
     for i in range(n):
         count[sector[i]] += 1.0
-    scale = 1.0 / math.log1p(horizon)
+    denom = math.log1p(horizon)
     near = np.empty(n_bins)
     hits = np.empty(n_bins)
     for s in range(m):
@@ -79,7 +82,7 @@ def _profile_into(ranges, sector, rmin, rmax, horizon, n_bins, out):  # pragma: 
                 if r < near[k]:
                     near[k] = r
         for k in range(n_bins):
-            out[s, k] = math.log1p(near[k]) * scale
+            out[s, k] = math.log1p(near[k]) / denom  # exactly 1 at the horizon
             out[s, n_bins + k] = hits[k] / count[k] if count[k] > 0.0 else 0.0
 
 
