@@ -125,7 +125,7 @@ def halves(s: RealSet, models: list[str], rows: list[tuple[str, ...]]) -> None:
         mean = {
             "f_bar": float(np.mean(f_bars)),
             "per_class": {c: {"recall": float(np.mean(v)) if v else None}
-                          for c, v in per_class.items()},  # fmt: skip
+                          for c, v in per_class.items()},
         }
         extra = f"both ways {f_bars[0]:.1f} / {f_bars[1]:.1f}; fit {np.mean(secs):.0f} s"
         cells = _row(s.name, "halves (mean)", name, mean, extra)

@@ -11,6 +11,7 @@ from placelab.models import (
     DBMMClassifier,
     HMMClassifier,
     LearnedDBMMClassifier,
+    ScanEncoderClassifier,
     SubsetClassifier,
 )
 
@@ -23,6 +24,7 @@ def _bases():
 
 ESTIMATORS = [
     CalibratedSVC(random_state=0),
+    ScanEncoderClassifier(max_iter=50, random_state=0),
     SubsetClassifier(LogisticRegression(), None),
     DBMMClassifier(_bases(), time_slice=0, cv=3, random_state=0),
     DBMMClassifier(_bases(), time_slice=1, cv=3, random_state=0),

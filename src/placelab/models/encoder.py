@@ -179,7 +179,8 @@ class ScanEncoderClassifier(ClassifierMixin, BaseEstimator):
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Most probable class (M,) of every row."""
-        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+        proba = self.predict_proba(X)  # first: it checks that the model is fitted
+        return self.classes_[np.argmax(proba, axis=1)]
 
 
 __all__ = ["ScanEncoderClassifier", "mirror_columns", "mlp_proba"]
