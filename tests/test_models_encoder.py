@@ -32,7 +32,8 @@ def data(k: int, m: int = 400, f: int = 6, seed: int = 0) -> tuple[np.ndarray, n
 @pytest.mark.parametrize("k", [2, 3, 4])
 def test_numpy_forward_pass_equals_sklearn(k: int) -> None:
     X, y = data(k)
-    ours = ScanEncoderClassifier(hidden_layer_sizes=(8, 5), max_iter=15, random_state=0)
+    ours = ScanEncoderClassifier(hidden_layer_sizes=(8, 5), max_iter=15, min_steps=0,
+                                 random_state=0)  # fmt: skip
     ours.fit(X, y)
     Z = (X - X.mean(axis=0)) / X.std(axis=0)
     sk = MLPClassifier(hidden_layer_sizes=(8, 5), alpha=ours.alpha, batch_size=200,
@@ -62,7 +63,8 @@ def test_mirror_columns_and_the_augmentation() -> None:
     flip = mirror_columns(8, 8)
     gaps = []
     for sectors in (8, None):
-        enc = ScanEncoderClassifier(sectors=sectors, max_iter=60, random_state=0).fit(X, y)
+        enc = ScanEncoderClassifier(sectors=sectors, max_iter=60, min_steps=0, random_state=0)
+        enc.fit(X, y)
         gaps.append(np.abs(enc.predict_proba(Xq) - enc.predict_proba(Xq[:, flip])).mean())
     assert gaps[0] < 0.3 * gaps[1]
     assert enc.n_features_in_ == 8 and enc.n_iter_ == 60
@@ -70,8 +72,10 @@ def test_mirror_columns_and_the_augmentation() -> None:
 
 def test_thinning_save_load_and_bad_input(tmp_path) -> None:
     X, y = data(3)
-    est = ScanEncoderClassifier(max_iter=5, max_samples=100, random_state=0).fit(X, y)
+    est = ScanEncoderClassifier(max_iter=5, max_samples=100, min_steps=50, random_state=0)
+    est.fit(X, y)
     assert set(est.classes_) == set(y)
+    assert est.n_iter_ == 50  # 100 rows, one step per epoch: min_steps epochs
     path = save_model(est, tmp_path / "e.skops", {})
     back, _ = load_model(path)
     np.testing.assert_array_equal(back.predict_proba(X[:7]), est.predict_proba(X[:7]))
@@ -87,7 +91,8 @@ def test_member_of_dbmm_learned_enc_online_equals_batch() -> None:
     X, y = data(3, m=600)
     n = N_FEATURES + N_CUES + N_PROFILE
     X = np.column_stack([X, rng.uniform(size=(600, n - 6))])
-    model = make_model("dbmm-learned-enc", random_state=0, gbt__max_iter=10, enc__max_iter=5)
+    model = make_model("dbmm-learned-enc", random_state=0, gbt__max_iter=10, enc__max_iter=5,
+                       enc__min_steps=0)  # fmt: skip
     runs = np.repeat([0, 1, 2], 200)
     model.fit(X, y, runs=runs)
     assert model.names_[-1] == "enc"
@@ -109,7 +114,7 @@ def test_place_classifier_reads_the_profile_and_keeps_dbmm_as_it_is(tmp_path) ->
         timestamps=np.arange(m) * 0.1, labels=labels.tolist(), class_names=["corridor", "room"],
         runs=np.repeat(["a", "b", "c"], m // 3).tolist(),
     )  # fmt: skip
-    params = {"gbt__max_iter": 5, "enc__max_iter": 5}
+    params = {"gbt__max_iter": 5, "enc__max_iter": 5, "enc__min_steps": 0}
     clf = PlaceClassifier("dbmm-learned-enc", params=params, random_state=0).fit(scans)
     assert clf.feature_config.profile and clf.feature_config.cues
     X = clf.feature_matrix(scans)

@@ -24,7 +24,7 @@ def _bases():
 
 ESTIMATORS = [
     CalibratedSVC(random_state=0),
-    ScanEncoderClassifier(max_iter=50, random_state=0),
+    ScanEncoderClassifier(max_iter=50, min_steps=0, random_state=0),
     SubsetClassifier(LogisticRegression(), None),
     DBMMClassifier(_bases(), time_slice=0, cv=3, random_state=0),
     DBMMClassifier(_bases(), time_slice=1, cv=3, random_state=0),

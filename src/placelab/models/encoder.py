@@ -79,8 +79,12 @@ class ScanEncoderClassifier(ClassifierMixin, BaseEstimator):
         L2 penalty of the weights (scikit-learn's ``alpha``); larger than scikit-learn's
         default because consecutive scans are near copies.
     max_iter : int
-        Epochs of Adam (fixed: no early stopping, whose random validation rows would be
-        near copies of training rows).
+        Epochs of Adam at least (fixed: no early stopping, whose random validation rows would
+        be near copies of training rows).
+    min_steps : int
+        Adam steps at least: a small training set (a real log's half, ~1 000 scans) runs as
+        many more epochs as it needs to take as many steps as a simulated suite does in
+        ``max_iter`` epochs, so that the fit does not stop short because the data are few.
     batch_size : int
         Rows per Adam step.
     learning_rate_init : float
@@ -108,6 +112,7 @@ class ScanEncoderClassifier(ClassifierMixin, BaseEstimator):
         hidden_layer_sizes: tuple[int, ...] = (64, 32),
         alpha: float = 1e-2,
         max_iter: int = 40,
+        min_steps: int = 3000,
         batch_size: int = 200,
         learning_rate_init: float = 1e-3,
         max_samples: int = 8000,
@@ -117,6 +122,7 @@ class ScanEncoderClassifier(ClassifierMixin, BaseEstimator):
         self.hidden_layer_sizes = hidden_layer_sizes
         self.alpha = alpha
         self.max_iter = max_iter
+        self.min_steps = min_steps
         self.batch_size = batch_size
         self.learning_rate_init = learning_rate_init
         self.max_samples = max_samples
@@ -144,11 +150,13 @@ class ScanEncoderClassifier(ClassifierMixin, BaseEstimator):
         mean = X.mean(axis=0)
         scale = X.std(axis=0)
         scale[scale < 1e-12] = 1.0  # a constant column (a sector a front laser never sees)
+        batch = min(int(self.batch_size), X.shape[0])
+        steps_per_epoch = -(-X.shape[0] // batch)
+        epochs = max(int(self.max_iter), -(-int(self.min_steps) // steps_per_epoch))
         net = MLPClassifier(
             hidden_layer_sizes=tuple(self.hidden_layer_sizes), alpha=self.alpha,
-            batch_size=min(int(self.batch_size), X.shape[0]),
-            learning_rate_init=self.learning_rate_init, max_iter=self.max_iter,
-            early_stopping=False, n_iter_no_change=self.max_iter + 1, tol=0.0,
+            batch_size=batch, learning_rate_init=self.learning_rate_init, max_iter=epochs,
+            early_stopping=False, n_iter_no_change=epochs + 1, tol=0.0,
             random_state=self.random_state,
         )  # fmt: skip
         with warnings.catch_warnings():
