@@ -16,7 +16,9 @@ Paths (both unless ``--path`` is given), as ``benchmarks/bench_real.py`` runs th
   (``enc``) and the calibrated SVM on the 50 features (``svm-bp``).
 
 Prints F-bar and recall per log, path and model. ``--record FILE`` writes the table as a
-result record (``placelab results``).
+result record (``placelab results``), one row per ``LOG:PATH:MODEL``. Parts measured by
+separate runs (``--set`` / ``--path``, e.g. one sensor preset per process) are joined into
+one record by ``--merge PART.json ... --record FILE`` (nothing is measured then).
 """
 
 from __future__ import annotations
@@ -41,17 +43,23 @@ CLASSES = ("corridor", "room", "doorway")
 ALONE = ("enc", "svm-bp")
 
 
+#: Columns of the record; the row key is ``LOG:PATH:MODEL``.
+COLUMNS = ("log:path:model", "F-bar", "recall corridor", "recall room", "recall doorway", "note")
+
+
 def _row(log: str, path: str, model: str, m: dict, extra: str = "") -> tuple[str, ...]:
     from placelab.evaluation.results_page import fmt
 
     rec = {c: v["recall"] for c, v in m["per_class"].items()}
-    return (log, path, model, fmt(m["f_bar"]), *(fmt(rec.get(c)) for c in CLASSES), extra)
+    return (f"{log}:{path}:{model}", fmt(m["f_bar"]), *(fmt(rec.get(c)) for c in CLASSES),
+            extra)  # fmt: skip
 
 
 def _line(cells: tuple[str, ...]) -> str:
-    log, path, model, f, *rest = cells
+    key, f, *rest = cells
+    log, path, model = key.split(":")
     rec = " / ".join(rest[:3])
-    return f"{log:10s} {path:16s} {model:18s} F-bar {f:>5s}  recall c/r/d {rec}  {rest[3]}"
+    return f"{log:10s} {path:8s} {model:18s} F-bar {f:>5s}  recall c/r/d {rec}  {rest[3]}"
 
 
 def default_path(
@@ -128,7 +136,7 @@ def halves(s: RealSet, models: list[str], rows: list[tuple[str, ...]]) -> None:
                           for c, v in per_class.items()},
         }
         extra = f"both ways {f_bars[0]:.1f} / {f_bars[1]:.1f}; fit {np.mean(secs):.0f} s"
-        cells = _row(s.name, "halves (mean)", name, mean, extra)
+        cells = _row(s.name, "halves", name, mean, extra)
         rows.append(cells)
         print(_line(cells), flush=True)
 
@@ -141,7 +149,12 @@ def main() -> None:
                     help="comma-separated presets to compare")  # fmt: skip
     ap.add_argument("--scale", type=float, default=None, help="simulate --scale (exploring)")
     ap.add_argument("--record", type=Path, default=None, help="write the table as a record")
+    ap.add_argument("--merge", type=Path, nargs="+", default=[],
+                    help="records of this script to join into --record (no measuring)")  # fmt: skip
     args = ap.parse_args()
+    if args.merge:
+        merge(args.merge, args.record)
+        return
     import placelab
 
     models = [m.strip() for m in args.models.split(",") if m.strip()]
@@ -161,21 +174,48 @@ def main() -> None:
         from placelab.evaluation import ResultRow, ResultTable, write_result_tables
 
         scale = "" if args.scale is None else f" --scale {args.scale:g}"
+        parts = "".join(f" --set {s.name}" for s in sets) if args.set else ""
+        parts += "".join(f" --path {p}" for p in args.path)
         write_result_tables(args.record, [ResultTable(
             id="encoder",
             title="The scan encoder as a member of dbmm-learned, per labelled real log",
-            command=f"python benchmarks/bench_encoder.py{scale} --record {args.record}",
+            command=f"python benchmarks/bench_encoder.py{parts}{scale} --record {args.record}",
             measured=f"{time.strftime('%Y-%m-%d')}, placelab {__version__}, "
             f"load {os.getloadavg()[0]:.1f}",
-            columns=("log", "path", "model", "F-bar", "recall corridor", "recall room",
-                     "recall doorway", "note"),
+            columns=COLUMNS,
             rows=tuple(ResultRow(r[0], r[1:]) for r in rows),
-            notes="`dbmm-learned-enc` = `dbmm-learned` plus the scan encoder (an MLP over the "
-            "polar range profile, docs/models.md \"Scan encoder\"). Halves: mean of both "
-            "directions; `enc` and `svm-bp` are single members, per scan, no filter. intel is "
-            "validation only (never chosen by).",
+            notes=NOTES,
         )])  # fmt: skip
         print(f"wrote {args.record}")
+
+
+NOTES = (
+    "`dbmm-learned-enc` = `dbmm-learned` plus the scan encoder (an MLP over the polar range "
+    'profile, docs/models.md "Scan encoder"). Default: simulated training, the real log '
+    "classified; the note gives the train seconds. Halves: mean of both directions (each in "
+    "the note); `enc` and `svm-bp` are single members, per scan, no filter. intel is "
+    "validation only (nothing was chosen by it)."
+)
+
+
+def merge(parts: list[Path], out: Path | None) -> None:
+    """Join the rows of records of this script (separate runs) into one record ``out``."""
+    from placelab.evaluation import ResultTable, read_result_tables, write_result_tables
+
+    if out is None:
+        raise SystemExit("--merge needs --record FILE (where the joined table goes)")
+    tables = [t for p in parts for t in read_result_tables(p) if t.id == "encoder"]
+    if len(tables) != len(parts):
+        raise SystemExit(f"--merge: expected one 'encoder' table per file, got {len(tables)}")
+    write_result_tables(out, [ResultTable(
+        id="encoder", title=tables[0].title,
+        command="; ".join(t.command.rsplit(" --record ", 1)[0] + " --record PART.json"
+                          for t in tables)
+        + f"; python benchmarks/bench_encoder.py --merge PART.json ... --record {out}",
+        measured="; ".join(dict.fromkeys(t.measured for t in tables)),
+        columns=COLUMNS, rows=tuple(r for t in tables for r in t.rows), notes=NOTES,
+    )])  # fmt: skip
+    print(f"wrote {out} ({sum(len(t.rows) for t in tables)} rows from {len(parts)} records)")
 
 
 if __name__ == "__main__":
