@@ -61,7 +61,9 @@ def sector_of_beams(angle_min: float, angle_increment: float, n_beams: int) -> n
 
 
 @njit(cache=True)
-def _profile_into(ranges, sector, rmin, rmax, horizon, n_bins, out):  # pragma: no cover
+def _profile_into(  # type: ignore[no-untyped-def]
+    ranges, sector, rmin, rmax, horizon, n_bins, out
+):  # pragma: no cover
     """Profile (M, 2 * n_bins) of ranges (M, N) into ``out``; see the module docstring."""
     m, n = ranges.shape
     count = np.zeros(n_bins)
