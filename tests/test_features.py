@@ -68,7 +68,7 @@ def test_subsets():
     assert len(subset_indices("B")) == 39 and len(subset_indices("P")) == 11
     np.testing.assert_array_equal(subset_indices("BP"), np.arange(50))
     np.testing.assert_array_equal(subset_indices("P"), np.arange(39, 50))
-    assert set(SUBSETS) == {"B", "P", "BP", "C", "BPC"}  # C, BPC: the clearance cues
+    assert set(SUBSETS) == {"B", "P", "BP", "C", "BPC", "R"}  # C, BPC: cues; R: the profile
     idx = subset_indices("B")
     idx[0] = 99  # a fresh copy each call
     assert subset_indices("B")[0] == 0
@@ -85,7 +85,7 @@ def test_config_round_trip_and_validation():
     assert FeatureConfig.from_dict(cfg.to_dict()) == cfg
     assert FeatureConfig.from_dict(FeatureConfig().to_dict()) == FeatureConfig()
     assert FeatureConfig().to_dict() == {
-        "invalid_policy": "range_max", "range_cap": None, "cues": False
+        "invalid_policy": "range_max", "range_cap": None, "cues": False, "profile": False
     }
     assert FeatureConfig.from_dict({}) == FeatureConfig() == FeatureConfig.from_dict(None)
     with pytest.raises(FeatureError, match="invalid_policy: got 'drop'"):

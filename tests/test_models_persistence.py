@@ -13,6 +13,7 @@ from sklearn.linear_model import LogisticRegression
 
 from placelab.models import (
     MODEL_NAMES,
+    PROFILE_PRESETS,
     ModelError,
     load_model,
     make_model,
@@ -44,6 +45,9 @@ def test_round_trip_gives_identical_probabilities(name: str, tmp_path: Path) -> 
     params = {"cv": 2} if name in ("dbmm", "dbmm-rgbd", "hmm") else {}
     if name == "dbmm-rgbd":
         params["mlp__mlp__max_iter"] = 30
+    if name in PROFILE_PRESETS:  # + the 72 columns of the range profile (subset "R")
+        X = np.column_stack([X, np.random.default_rng(1).uniform(size=(X.shape[0], 72))])
+        params["enc__min_steps"] = 50
     model = make_model(name, random_state=0, **params)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # MLP convergence on 30 iterations
