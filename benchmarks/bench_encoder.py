@@ -163,6 +163,8 @@ def main() -> None:
     print(f"placelab from {Path(placelab.__file__).parent}; sets: "
           f"{', '.join(s.name for s in sets) or '(none on disk)'}", flush=True)  # fmt: skip
     rows: list[tuple[str, ...]] = []
+    if args.record is not None:  # rewritten after every row: a stopped run keeps its rows
+        rows = RecordedRows(args, sets)
     if "default" in paths:
         for group in groups(sets, False):
             default_path(group, models, args.scale, rows)
@@ -170,23 +172,35 @@ def main() -> None:
         for s in sets:
             halves(s, models, rows)
     if args.record is not None:
-        from placelab import __version__
-        from placelab.evaluation import ResultRow, ResultTable, write_result_tables
+        print(f"wrote {args.record}")
 
+
+class RecordedRows(list):
+    """The rows measured so far, written to ``--record`` whenever one is added."""
+
+    def __init__(self, args: argparse.Namespace, sets: list[RealSet]) -> None:
+        super().__init__()
         scale = "" if args.scale is None else f" --scale {args.scale:g}"
         parts = "".join(f" --set {s.name}" for s in sets) if args.set else ""
         parts += "".join(f" --path {p}" for p in args.path)
-        write_result_tables(args.record, [ResultTable(
+        self.command = f"python benchmarks/bench_encoder.py{parts}{scale} --record {args.record}"
+        self.path = args.record
+
+    def append(self, row: tuple[str, ...]) -> None:
+        from placelab import __version__
+        from placelab.evaluation import ResultRow, ResultTable, write_result_tables
+
+        super().append(row)
+        write_result_tables(self.path, [ResultTable(
             id="encoder",
             title="The scan encoder as a member of dbmm-learned, per labelled real log",
-            command=f"python benchmarks/bench_encoder.py{parts}{scale} --record {args.record}",
+            command=self.command,
             measured=f"{time.strftime('%Y-%m-%d')}, placelab {__version__}, "
             f"load {os.getloadavg()[0]:.1f}",
             columns=COLUMNS,
-            rows=tuple(ResultRow(r[0], r[1:]) for r in rows),
+            rows=tuple(ResultRow(r[0], r[1:]) for r in self),
             notes=NOTES,
         )])  # fmt: skip
-        print(f"wrote {args.record}")
 
 
 NOTES = (
