@@ -190,8 +190,11 @@ def main() -> None:
     for name, est in clf.estimator_.named_estimators_.items():
         if hasattr(est, "runtime"):
             print(f"  {name}: {est.runtime().folds[0].support_vectors.shape[0]} support vectors")
-        else:  # the boosted trees
+        elif hasattr(est, "trees_"):  # the boosted trees
             print(f"  {name}: {est.trees_['roots'].size} trees, {est.trees_['leaf'].size} nodes")
+        else:  # the scan encoder
+            sizes = [w.shape[0] for w in est.coefs_] + [est.coefs_[-1].shape[1]]
+            print(f"  {name}: MLP {' -> '.join(map(str, sizes))}")
     log = read_scans(args.log)
     ranges = np.asarray(log.ranges)
     print(f"log: {args.log.name}, {len(log)} scans, {ranges.shape[1]} beams")
