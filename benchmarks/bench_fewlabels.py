@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import io
 import math
+import os
 import sys
 import tempfile
 import time
@@ -122,10 +123,26 @@ def mean_sd(values: list[float]) -> str:
     return f"{a.mean():5.1f} ± {a.std(ddof=1) if a.size > 1 else 0.0:4.1f}"
 
 
-def bench_set(rs: RealSet, args: argparse.Namespace, tmp: Path) -> None:
+#: Ways of fitting the labelled real scans (``--variants``): ``BALANCE[+align]``, BALANCE one
+#: of fit_with_real's ``balance`` (``scan``: every real scan weighs the same; ``class``: each
+#: real class weighs real_share times the simulated scans of its class), ``+align``: the real
+#: log standardised onto the simulated features (fit_with_real(align="standardise")) and
+#: classified with ``align="standardise"``.
+VARIANTS = ("scan", "class", "scan+align", "class+align")
+
+
+def parse_variant(v: str) -> tuple[str, str]:
+    if v not in VARIANTS:
+        raise SystemExit(f"--variants: {v!r} is not one of {list(VARIANTS)}")
+    bal, _, al = v.partition("+")
+    return bal, "standardise" if al == "align" else "none"
+
+
+def bench_set(rs: RealSet, args: argparse.Namespace, tmp: Path) -> list[dict[str, object]]:
+    """Prints the curve of one log; returns one dict per printed row (for ``--record``)."""
     t0 = time.perf_counter()
-    sim_dir = tmp / f"sim-{rs.sensor}"
-    if not sim_dir.exists():
+    sim_dir = (args.sim_root or tmp) / f"sim-{rs.sensor}-{args.scale:g}"
+    if not sim_dir.exists() or not any(sim_dir.glob("*.npz")):
         run("simulate", "--sensor", rs.sensor, "--scale", str(args.scale), "-o", str(sim_dir))
     sim = ScanSet.concat([read_scans(p) for p in sorted(sim_dir.glob("*.npz"))])
     real_raw = read_scans(rs.log)
@@ -138,8 +155,15 @@ def bench_set(rs: RealSet, args: argparse.Namespace, tmp: Path) -> None:
     def model() -> PlaceClassifier:  # train's defaults
         return PlaceClassifier(feature_config=cfg, random_state=args.seed)
 
+    def predict(clf: PlaceClassifier, align: str) -> np.ndarray:
+        proba = clf.predict_proba(real_raw, features=xr, align=align)
+        return np.asarray(clf.decide(proba)).astype(str)
+
     base = model().fit(sim, features=xs)
-    base_pred = np.asarray(base.predict(real_raw, features=xr)).astype(str)
+    base_pred = predict(base, "none")
+    aligned_pred = (
+        predict(base, "standardise") if any("+align" in v for v in args.variants) else None
+    )
     print(
         f"\n== {rs.name}: {rs.log.name}, {len(real_raw)} scans, {int(labelled.sum())} labelled "
         f"({', '.join(f'{c} {int((truth == c).sum())}' for c in sorted(set(truth[labelled])))}); "
@@ -150,37 +174,50 @@ def bench_set(rs: RealSet, args: argparse.Namespace, tmp: Path) -> None:
     )
     classes = sorted(set(truth[labelled].tolist()))
     header = (
-        f"{'k':>4} {'weight':>6} | {'F-bar sim+real':>14} {'gain':>12} | "
+        f"{'k':>4} {'variant':>11} {'weight':>6} | {'F-bar sim+real':>14} {'gain':>12} | "
         + " ".join(f"{c[:8]:>8}" for c in classes)
         + f" | {'real only':>12} (fits)"
     )
     print(header)
     print("-" * len(header))
+    out: list[dict[str, object]] = []
     for k in args.ks:
         if k > labelled.sum() // 2:
             print(f"{k:>4}: skipped, more than half of the {int(labelled.sum())} labelled scans")
             continue
-        for w in args.weights if k > 0 else [0.0]:
+        combos = (
+            [(v, w) for v in args.variants for w in args.weights]
+            if k > 0
+            else [("scan", 0.0)] + ([("scan+align", 0.0)] if aligned_pred is not None else [])
+        )
+        for variant, w in combos:
+            balance, align = parse_variant(variant)
             rows, gains, alone = [], [], []
-            rng = np.random.default_rng(args.seed * 1000 + k)
+            rng = np.random.default_rng(args.seed * 1000 + k)  # same picks for every variant
             for _ in range(args.picks if k > 0 else 1):
                 picked, test = pick_stretches(labelled, k, rng, args.gap)
                 b = score(base_pred, truth, test, list(base.classes_))
                 if k == 0:
-                    rows.append(b)
+                    if align == "none":
+                        rows.append(b)
+                    else:
+                        assert aligned_pred is not None
+                        r = score(aligned_pred, truth, test, list(base.classes_))
+                        rows.append(r)
+                        gains.append(r.f_bar - b.f_bar)
                     continue
                 few = truth_set.with_labels(
                     np.where(picked, truth, ""), class_names=sorted(set(truth[picked]))
                 )
                 try:
                     clf, _ = fit_with_real(
-                        model(), sim, few, real_share=w, sim_features=xs, real_features=xr
-                    )
+                        model(), sim, few, real_share=w, balance=balance, align=align,
+                        sim_features=xs, real_features=xr,
+                    )  # fmt: skip
                 except ClassifierError as exc:
-                    print(f"  k={k} w={w:g}: fit failed: {exc}", flush=True)
+                    print(f"  k={k} {variant} w={w:g}: fit failed: {exc}", flush=True)
                     continue
-                pred = np.asarray(clf.predict(real_raw, features=xr)).astype(str)
-                r = score(pred, truth, test, list(clf.classes_))
+                r = score(predict(clf, align), truth, test, list(clf.classes_))
                 rows.append(r)
                 gains.append(r.f_bar - b.f_bar)
                 if args.real_only and len(set(truth[picked])) >= 2:
@@ -190,17 +227,75 @@ def bench_set(rs: RealSet, args: argparse.Namespace, tmp: Path) -> None:
                         alone.append(score(sp, truth, test, list(solo.classes_)).f_bar)
                     except ClassifierError as exc:
                         print(f"  k={k}: real-only fit failed: {exc}", flush=True)
-            recalls = " ".join(
-                f"{np.mean([r.recall.get(c, np.nan) for r in rows]):8.1f}" for c in classes
-            )
-            gain = mean_sd(gains) if k > 0 else "           "
+            rec = {c: float(np.mean([r.recall.get(c, np.nan) for r in rows])) for c in classes}
+            recalls = " ".join(f"{rec[c]:8.1f}" for c in classes)
+            gain = mean_sd(gains) if gains else "           "
             wtxt = f"{w:6g}" if k > 0 else "     -"
             print(
-                f"{k:>4} {wtxt} | {mean_sd([r.f_bar for r in rows]):>14} {gain:>12} | "
-                f"{recalls} | {mean_sd(alone):>12} ({len(alone)}/{len(rows)})",
+                f"{k:>4} {variant:>11} {wtxt} | {mean_sd([r.f_bar for r in rows]):>14} "
+                f"{gain:>12} | {recalls} | {mean_sd(alone):>12} ({len(alone)}/{len(rows)})",
                 flush=True,
             )
+            out.append({
+                "log": rs.name, "k": k, "variant": variant, "weight": w,
+                "f_bar": [r.f_bar for r in rows], "gain": gains, "recall": rec,
+                "real_only": alone,
+            })  # fmt: skip
     print(f"({rs.name}: {time.perf_counter() - t0:.0f} s)", flush=True)
+    return out
+
+
+def write_record(path: Path, results: list[dict[str, object]], argv: list[str]) -> None:
+    """The printed rows as a result table (``placelab results``): one row per log, k and
+    variant, F-bar and paired gain as mean ± sd over the picks."""
+    from placelab import __version__
+    from placelab.evaluation import ResultRow, ResultTable, write_result_tables
+
+    def ms(v: object) -> str:
+        a = np.asarray(v, dtype=float)
+        if a.size == 0:
+            return "-"
+        sd = f" ± {a.std(ddof=1):.1f}" if a.size > 1 else ""
+        return f"{a.mean():.1f}{sd}"
+
+    rows = []
+    for r in results:
+        gains = np.asarray(r["gain"], dtype=float)
+        g = (
+            "-"
+            if gains.size == 0
+            else (
+                f"{gains.mean():+.1f}" + (f" ± {gains.std(ddof=1):.1f}" if gains.size > 1 else "")
+            )
+        )
+        rec = r["recall"]
+        assert isinstance(rec, dict)
+        rows.append(ResultRow(
+            key=f"{r['log']} k={r['k']} {r['variant']}",
+            cells=(ms(r["f_bar"]), g, *(
+                "-" if np.isnan(rec.get(c, np.nan)) else f"{rec[c]:.1f}"
+                for c in ("corridor", "room", "doorway")
+            ), ms(r["real_only"])),
+        ))  # fmt: skip
+    write_result_tables(path, [ResultTable(
+        id="few-labels",
+        title="Real logs: the default path plus k labelled real scans (train --real LOG "
+        "--real-labels FEW.csv)",
+        command="python benchmarks/bench_fewlabels.py " + " ".join(argv),
+        measured=f"{time.strftime('%Y-%m-%d')}, placelab {__version__}, load "
+        f"{os.getloadavg()[0]:.1f}",
+        columns=("log, k, variant", "F-bar", "gain over the default path", "recall corridor",
+                 "recall room", "recall doorway", "real only"),
+        rows=tuple(rows),
+        notes="k scans picked as contiguous stretches (one per 50 labels), tested on the rest "
+        "of the log with 10 scans either side of each stretch left out; mean ± sd over the "
+        "picks; gain paired against the simulated model alone (the default path) on the same "
+        "test scans. Variants: scan = every real scan weighs the same (the earlier rule), "
+        "class = each real class weighs the share of the simulated scans of its class, +align "
+        "= the real log standardised onto the simulated features (train and classify). "
+        "Which labels chose what: docs/few-labels.md.",
+    )])  # fmt: skip
+    print(f"wrote {path}")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -214,16 +309,29 @@ def main(argv: list[str] | None = None) -> None:
         "--weights", default=f"{DEFAULT_REAL_SHARE:g}", help="real shares (train --real-weight)"
     )
     ap.add_argument("--no-real-only", dest="real_only", action="store_false")
+    ap.add_argument(
+        "--variants", default="scan", help=f"ways of fitting the real scans, of {list(VARIANTS)}"
+    )
+    ap.add_argument(
+        "--sim-root", type=Path, default=None, help="keep (and reuse) the simulated suites here"
+    )
+    ap.add_argument("--record", type=Path, default=None, help="write the rows as a result table")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     args.ks = [int(v) for v in args.ks.split(",")]
     args.weights = [float(v) for v in args.weights.split(",")]
+    args.variants = [v.strip() for v in args.variants.split(",")]
+    for v in args.variants:
+        parse_variant(v)
     sets = available_sets(args.set)
     if not sets:
         raise SystemExit("none of the labelled real logs is on disk (../shared/datasets-raw)")
+    results: list[dict[str, object]] = []
     with tempfile.TemporaryDirectory() as tmp:
         for rs in sets:
-            bench_set(rs, args, Path(tmp))
+            results += bench_set(rs, args, Path(tmp))
+    if args.record is not None:
+        write_record(args.record, results, sys.argv[1:] if argv is None else argv)
 
 
 if __name__ == "__main__":

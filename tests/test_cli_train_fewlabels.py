@@ -76,6 +76,9 @@ def test_the_real_weight_changes_the_model(data: dict[str, Any], tmp_path: Path)
         (["--real-labels", "FEW"], "need --real LOG"),
         (["--real", "REAL"], "--real-labels FILE"),
         (["--real", "REAL", "--real-labels", "FEW", "--real-weight", "0"], "expected a weight > 0"),
+        (["--real-balance", "class"], "need --real LOG"),
+        (["--real", "REAL", "--real-labels", "FEW", "--real-balance", "x"], "scan, class"),
+        (["--real", "REAL", "--real-labels", "FEW", "--real-align", "coral"], "none or standard"),
     ],
 )
 def test_real_options_without_their_partner_are_usage_errors(
@@ -95,3 +98,22 @@ def test_a_model_that_cannot_take_weights_is_refused(
     code = _train(data, tmp_path / "m.skops", "--model", "dbmm-learned-rgbd")
     assert code != 0
     assert "cannot take sample weights" in " ".join(capsys.readouterr().err.split())
+
+
+def test_class_balance_and_alignment_are_said_and_change_the_model(
+    data: dict[str, Any], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from placelab.classifier import PlaceClassifier
+    from placelab.io import read_scans
+
+    real = read_scans(data["real"])
+    out = tmp_path / "bal.skops"
+    assert _train(data, out, "--real-balance", "class", "--real-align", "standardise") == 0
+    err = " ".join(capsys.readouterr().err.split())
+    assert " per corridor scan" in err and "x the other scans of its class" in err
+    assert "classify it with --align standardise" in err
+    plain = tmp_path / "plain.skops"
+    assert _train(data, plain, "--real-balance", "scan", "--real-align", "none") == 0
+    a = PlaceClassifier.load(out).predict_proba(real, align="standardise")
+    b = PlaceClassifier.load(plain).predict_proba(real)
+    assert np.abs(a - b).max() > 1e-3

@@ -218,3 +218,58 @@ def test_the_learning_curve_bench_prints_a_row_per_k(
     out = capsys.readouterr().out
     assert "== intel:" in out
     assert any(line.strip().startswith("25    0.3 |") for line in out.splitlines())
+
+
+def test_class_balance_gives_each_real_class_the_share_of_its_simulated_class() -> None:
+    is_real = np.r_[np.zeros(1000, bool), np.ones(100, bool)]
+    lab = np.ones(1100, bool)
+    names = np.array(
+        ["corridor"] * 600 + ["room"] * 300 + ["doorway"] * 100  # simulated
+        + ["corridor"] * 70 + ["room"] * 28 + ["doorway"] * 2  # the stretches a user labelled
+    )  # fmt: skip
+    w, w_max = real_share_weights(is_real, lab, 0.3, names=names, balance="class")
+    for c, n_sim in (("corridor", 600), ("room", 300), ("doorway", 100)):
+        rows = is_real & (names == c)
+        assert w[rows].sum() == pytest.approx(0.3 * n_sim)  # each class its own share
+    assert w_max == pytest.approx(0.3 * 100 / 2)  # two doorway scans weigh 15 each
+    np.testing.assert_array_equal(w[~is_real], 1.0)
+    # the class prior of the weighted set is the simulated one
+    prior = {c: w[names == c].sum() / w.sum() for c in ("corridor", "room", "doorway")}
+    assert prior == pytest.approx({"corridor": 0.6, "room": 0.3, "doorway": 0.1})
+    # a real class the simulation lacks keeps the per-scan weight
+    odd = names.copy()
+    odd[-1] = "hall"
+    w2, _ = real_share_weights(is_real, lab, 0.3, names=odd, balance="class")
+    assert w2[-1] == pytest.approx(0.3 * 1000 / 100)
+    with pytest.raises(ClassifierError, match="balance"):
+        real_share_weights(is_real, lab, 0.3, names=names, balance="per-class")
+    with pytest.raises(ClassifierError, match="names"):
+        real_share_weights(is_real, lab, 0.3, balance="class")
+
+
+def test_fit_with_real_aligned_fits_the_real_scans_where_classify_aligns_them() -> None:
+    sim = _scans(400, seed=1)
+    real = _scans(200, seed=2, labelled=slice(50, 110))
+    # a real log whose ranges are all 20 % longer: the features move, the labels do not
+    real = ScanSet(
+        np.asarray(real.ranges) * 1.2, real.layout, range_min=real.range_min,
+        range_max=real.range_max * 1.2, timestamps=real.timestamps, poses=real.poses,
+        labels=real.labels, class_names=real.class_names, runs=real.runs,
+    )  # fmt: skip
+    clf, mix = fit_with_real(
+        PlaceClassifier(random_state=0), sim, real, real_share=0.5, balance="class",
+        align="standardise",
+    )  # fmt: skip
+    assert mix.align == "standardise" and mix.balance == "class"
+    assert {c for c, _ in mix.class_weights} == set(np.asarray(real.label_names)[50:110])
+    from placelab.classifier import FeatureStats, align_features
+
+    xr = clf.feature_matrix(real)
+    fitted = align_features(xr, FeatureStats.from_features(clf.feature_matrix(sim)), "standardise")
+    # the model stores the simulated statistics the real log was aligned onto: the log
+    # aligned by classify is the log the fit saw
+    np.testing.assert_allclose(clf.aligned_features(xr, "standardise"), fitted)
+    assert np.abs(fitted - xr).max() > 0.1  # and the alignment moved the features
+    assert clf.predict_proba(real, align="standardise").shape == (200, len(clf.classes_))
+    with pytest.raises(ClassifierError, match="standardise"):
+        fit_with_real(PlaceClassifier(random_state=0), sim, real, align="coral")

@@ -558,11 +558,43 @@ def test_ctrl_c_and_sigterm_stop_the_node_cleanly_within_2_s(
     assert "Traceback" not in out and "Exception" not in out
 
 
-def test_a_missing_model_says_how_to_give_one() -> None:
+def test_without_a_model_the_node_waits_for_a_scan_to_choose_a_ready_one() -> None:
+    """No ``model`` parameter: the node starts, says it will choose a ready model by the
+    first scan's layout (tests/test_ros_ready_align.py feeds it scans), and stops cleanly."""
     _rclpy()
-    res = subprocess.run(_node_cmd(), capture_output=True, text=True, timeout=120)
+    env = {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_LOCALHOST_ONLY": "1"}
+    proc = subprocess.Popen(
+        _node_cmd("--ros-args", "-p", "scan_topic:=no_model_scan"),
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+    )  # fmt: skip
+    assert proc.stdout is not None
+    lines: list[str] = []
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if not line:
+            break
+        lines.append(line)
+        if "no model parameter" in line:
+            break
+    proc.send_signal(signal.SIGINT)
+    try:
+        rest, _ = proc.communicate(timeout=10)
+    finally:
+        proc.kill()
+    out = "".join(lines) + rest
+    assert "a ready model is chosen by the first scan's beam layout" in out, out
+    assert proc.returncode == 0, out
+
+
+def test_a_bad_align_parameter_says_what_it_takes() -> None:
+    _rclpy()
+    res = subprocess.run(
+        _node_cmd("--ros-args", "-p", "align:=coral"), capture_output=True, text=True,
+        timeout=120,
+    )  # fmt: skip
     assert res.returncode == 2
-    assert "parameter 'model'" in res.stderr and "--help" in res.stderr
+    assert "parameter 'align'" in res.stderr and "standardise" in res.stderr
 
 
 def test_stream_with_an_svm_budget_uses_the_reduced_set(

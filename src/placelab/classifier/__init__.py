@@ -14,6 +14,7 @@ Sits between :mod:`placelab.models` (estimators on feature matrices) and
 
 from placelab.classifier.align import (
     ALIGN_METHODS,
+    DEFAULT_PRIOR_SCANS,
     FeatureStats,
     RunningStandardiser,
     align_features,
@@ -41,7 +42,10 @@ from placelab.classifier.frames import (
     FrameModelInfo,
 )
 from placelab.classifier.mixed import (
+    DEFAULT_REAL_ALIGN,
+    DEFAULT_REAL_BALANCE,
     DEFAULT_REAL_SHARE,
+    REAL_BALANCES,
     RealMix,
     fit_with_real,
     join_real,
@@ -72,11 +76,15 @@ __all__ = [
     "CLASSIFIER_FORMAT",
     "DEFAULT_FRAME_MODEL",
     "DEFAULT_MODEL",
+    "DEFAULT_PRIOR_SCANS",
     "DEFAULT_RANGE_CAP",
+    "DEFAULT_REAL_ALIGN",
+    "DEFAULT_REAL_BALANCE",
     "DEFAULT_REAL_SHARE",
     "FRAME_MODEL_KIND",
     "PREDICTION_COLUMNS",
     "READY_SPECS",
+    "REAL_BALANCES",
     "AdaptReport",
     "ClassScore",
     "ClassifierError",

@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from os import PathLike
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
+from placelab.classifier.align import FeatureStats, align_features, check_align
 from placelab.classifier.core import PlaceClassifier
 from placelab.classifier.errors import ClassifierError
 from placelab.features import extract_features
@@ -27,6 +28,11 @@ from placelab.scan import UNLABELED, ScanSet
 #: other than Intel's (benchmarks/bench_fewlabels.py, 0.1 / 0.3 / 1 at 50 and 100 labels:
 #: 0.3 best at 100, tied at 50); the Intel labels were not used (docs/few-labels.md).
 DEFAULT_REAL_SHARE = 0.3
+#: How the real scans' weight is shared among them (:func:`real_share_weights`).
+REAL_BALANCES = ("scan", "class")
+#: Defaults of ``train --real-balance`` / ``--real-align`` (docs/few-labels.md).
+DEFAULT_REAL_BALANCE = "scan"
+DEFAULT_REAL_ALIGN = "none"
 
 
 @dataclass(frozen=True)
@@ -40,7 +46,12 @@ class RealMix:
             silently).
         n_sim_labelled: labelled scans of the simulated (other) input.
         real_share: the real scans' total weight over the simulated scans'.
-        weight_per_real_scan: the weight of each labelled real scan (a simulated one weighs 1).
+        weight_per_real_scan: the weight of each labelled real scan (a simulated one weighs 1);
+            with ``balance="class"`` the largest of the per-class weights.
+        balance: how the weight was shared (:data:`REAL_BALANCES`).
+        class_weights: ``(class, weight of each of its real scans)`` per labelled real class.
+        align: the label-free alignment the real log's features were given before the fit
+            (``"none"`` or ``"standardise"``: classify the log with ``align="standardise"``).
     """
 
     n_real: int
@@ -49,19 +60,38 @@ class RealMix:
     n_sim_labelled: int
     real_share: float
     weight_per_real_scan: float
+    balance: str = "scan"
+    class_weights: tuple[tuple[str, float], ...] = ()
+    align: str = "none"
 
 
 def real_share_weights(
-    is_real: NDArray[np.bool_], labelled: NDArray[np.bool_], real_share: float
+    is_real: NDArray[np.bool_],
+    labelled: NDArray[np.bool_],
+    real_share: float,
+    *,
+    names: ArrayLike | None = None,
+    balance: str = "scan",
 ) -> tuple[NDArray[np.float64], float]:
-    """Per-scan weights (M,) for :meth:`PlaceClassifier.fit` and the weight of a real scan:
-    1 for every other scan, ``real_share * n_other / n_real`` for every real one (counts of
-    labelled scans), so that the labelled real scans together weigh ``real_share`` times the
-    others."""
+    """Per-scan weights (M,) for :meth:`PlaceClassifier.fit` and the largest weight of a real
+    scan (every other scan weighs 1).
+
+    ``balance="scan"``: every labelled real scan weighs ``real_share * n_other / n_real``
+    (counts of labelled scans), so that the labelled real scans together weigh ``real_share``
+    times the others. ``balance="class"`` (needs ``names`` (M,), the class name of every
+    scan): the real scans of each class c together weigh ``real_share`` times the other
+    scans of c, each ``real_share * n_other_c / n_real_c``; so the class mix of the stretches
+    a user happened to label (mostly corridor, one or two doorway scans) moves neither the
+    class prior nor the decision towards the classes they hold, and two doorway scans pull
+    the doorway class as hard as seventy corridor scans pull the corridor. A real class the
+    other scans do not have gets the ``"scan"`` weight.
+    """
     if isinstance(real_share, bool) or not (
         isinstance(real_share, int | float) and math.isfinite(real_share) and real_share > 0
     ):
         raise ClassifierError(f"real share: expected a number > 0, got {real_share!r}")
+    if balance not in REAL_BALANCES:
+        raise ClassifierError(f"balance: expected one of {list(REAL_BALANCES)}, got {balance!r}")
     real = np.asarray(is_real, dtype=bool)
     lab = np.asarray(labelled, dtype=bool)
     n_real, n_other = int((real & lab).sum()), int((~real & lab).sum())
@@ -72,8 +102,21 @@ def real_share_weights(
         )
     if n_other == 0:
         raise ClassifierError("no labelled simulated scans beside the real ones")
-    w_real = float(real_share) * n_other / n_real
-    return np.where(real, w_real, 1.0).astype(np.float64), w_real
+    w_scan = float(real_share) * n_other / n_real
+    weights = np.where(real, w_scan, 1.0).astype(np.float64)
+    if balance == "scan":
+        return weights, w_scan
+    if names is None:
+        raise ClassifierError('balance="class" needs the class name of every scan (names)')
+    cls = np.asarray(names).astype(str)
+    if cls.shape != real.shape:
+        raise ClassifierError(f"names: expected shape {real.shape}, got {cls.shape}")
+    for c in np.unique(cls[real & lab]):
+        n_o = int((~real & lab & (cls == c)).sum())
+        rows = real & lab & (cls == c)
+        if n_o:
+            weights[rows] = float(real_share) * n_o / int(rows.sum())
+    return weights, float(weights[real & lab].max())
 
 
 def _with_limits(scans: ScanSet, like: ScanSet) -> ScanSet:
@@ -114,22 +157,36 @@ def fit_with_real(
     real: ScanSet,
     *,
     real_share: float = DEFAULT_REAL_SHARE,
+    balance: str = DEFAULT_REAL_BALANCE,
+    align: str = DEFAULT_REAL_ALIGN,
     inputs: Sequence[str | PathLike[str]] = (),
     validate: bool = False,
     sim_features: NDArray[np.float64] | None = None,
     real_features: NDArray[np.float64] | None = None,
 ) -> tuple[PlaceClassifier, RealMix]:
     """Fit ``clf`` on the labelled scans of ``sim`` and ``real`` together, the real ones
-    weighted by :func:`real_share_weights`; unlabelled real scans are left out and counted.
+    weighted by :func:`real_share_weights` (``balance``); unlabelled real scans are left out
+    of the fit and counted.
+
+    ``align="standardise"``: the real log's features (all its scans, labelled or not: the
+    domain ``classify --align standardise`` aligns) are first standardised onto the
+    simulated features' statistics (:func:`~placelab.classifier.align.align_features`), so
+    that the labelled real scans are fitted where the classifier will see the aligned log;
+    classify the log with ``align="standardise"`` then. ``"none"``: as they are.
 
     ``sim_features`` / ``real_features``: the sets' feature matrices when the caller has them
     (from ``clf.feature_config``); each set's features use its own range limits, as
     ``classify`` computes them on that input. Returns the fitted ``clf`` and a
     :class:`RealMix`.
     """
+    method = check_align(align)
+    if method not in ("none", "standardise"):
+        raise ClassifierError(f'align: expected "none" or "standardise", got {align!r}')
     joined, is_real = join_real(sim, real)
     labelled = np.asarray(joined.labels) != UNLABELED
-    weights, w_real = real_share_weights(is_real, labelled, real_share)
+    weights, w_real = real_share_weights(
+        is_real, labelled, real_share, names=np.asarray(joined.label_names), balance=balance
+    )
     xs = sim_features if sim_features is not None else extract_features(sim, clf.feature_config)
     xr = real_features if real_features is not None else extract_features(real, clf.feature_config)
     if xs.shape[0] != len(sim) or xr.shape[0] != len(real):
@@ -137,11 +194,26 @@ def fit_with_real(
             f"features: expected {len(sim)} and {len(real)} rows, got {xs.shape[0]} and "
             f"{xr.shape[0]}"
         )
+    target: FeatureStats | None = None
+    if method == "standardise":
+        sim_lab = np.asarray(sim.labels) != UNLABELED
+        if len(real) < 2 or sim_lab.sum() < 2:
+            raise ClassifierError(
+                f'align="standardise": {len(real)} real and {int(sim_lab.sum())} labelled '
+                f"simulated scans; expected 2 or more of each"
+            )
+        target = FeatureStats.from_features(clf.feature_matrix(sim, xs)[sim_lab])
+        xr = align_features(clf.feature_matrix(real, xr), target, method)
     clf.fit(
         joined, features=np.vstack([xs, xr]), inputs=inputs, validate=validate,
         sample_weight=weights,
     )  # fmt: skip
+    if target is not None:
+        # the statistics the real log was aligned onto, so that classify --align standardise
+        # maps the log exactly where the fit saw its labelled scans
+        clf.metadata = replace(clf.metadata, feature_stats=target)
     n_real_lab = int((labelled & is_real).sum())
+    names = np.asarray(joined.label_names).astype(str)
     mix = RealMix(
         n_real=len(real),
         n_real_labelled=n_real_lab,
@@ -149,5 +221,11 @@ def fit_with_real(
         n_sim_labelled=int((labelled & ~is_real).sum()),
         real_share=float(real_share),
         weight_per_real_scan=w_real,
+        balance=balance,
+        class_weights=tuple(
+            (str(c), float(weights[is_real & labelled & (names == c)][0]))
+            for c in np.unique(names[is_real & labelled])
+        ),
+        align=method,
     )
     return clf, mix

@@ -10,7 +10,10 @@ import typer
 
 from placelab.classifier import (
     DEFAULT_RANGE_CAP,
+    DEFAULT_REAL_ALIGN,
+    DEFAULT_REAL_BALANCE,
     DEFAULT_REAL_SHARE,
+    REAL_BALANCES,
     PlaceClassifier,
     default_feature_config,
     fit_with_real,
@@ -120,6 +123,21 @@ def train(
         f"(default {DEFAULT_REAL_SHARE:g}, measured on the labelled real logs: "
         f"docs/few-labels.md).",
     ),
+    real_balance: str | None = typer.Option(
+        None,
+        "--real-balance",
+        help="How --real-weight is shared among the labelled --real scans: 'scan' (each the "
+        "same) or 'class' (the real scans of each class together weigh W times the other "
+        "scans of that class, so the few doorway scans of a stretch count; default "
+        f"{DEFAULT_REAL_BALANCE}, docs/few-labels.md).",
+    ),
+    real_align: str | None = typer.Option(
+        None,
+        "--real-align",
+        help="'standardise': fit the --real log's labelled scans with its features "
+        "standardised onto the simulated ones (all its scans, no labels read); classify the "
+        f"log with --align standardise then. 'none': as read (default {DEFAULT_REAL_ALIGN}).",
+    ),
 ) -> None:
     """Train a model on labelled scans; stores the feature config, beam layout, range limits,
     class names, placelab version and (unless --no-validate) an out-of-fold score with it.
@@ -127,10 +145,25 @@ def train(
     Every run of every input is used for training (a simulate folder's run 0 and run 1 alike);
     the score printed at the end comes from models fitted without the run (fold) scored."""
     _check_output(output, "--out")
-    if real is None and (real_labels is not None or real_weight is not None):
+    if real is None and (
+        real_labels is not None
+        or real_weight is not None
+        or real_balance is not None
+        or real_align is not None
+    ):
         raise typer.BadParameter(
-            "--real-labels and --real-weight need --real LOG (the real log they label)",
+            "--real-labels, --real-weight, --real-balance and --real-align need --real LOG "
+            "(the real log they label)",
             param_hint="--real",
+        )
+    if real_balance is not None and real_balance not in REAL_BALANCES:
+        raise typer.BadParameter(
+            f"{real_balance!r}: expected one of {', '.join(REAL_BALANCES)}",
+            param_hint="--real-balance",
+        )
+    if real_align is not None and real_align not in ("none", "standardise"):
+        raise typer.BadParameter(
+            f"{real_align!r}: expected none or standardise", param_hint="--real-align"
         )
     if real is not None and real_labels is None:
         raise typer.BadParameter(
@@ -187,13 +220,27 @@ def train(
         assert real is not None
         share = DEFAULT_REAL_SHARE if real_weight is None else real_weight
         clf, mix = fit_with_real(
-            clf, scans, real_scans, real_share=share, inputs=[*paths, real], validate=validate
+            clf, scans, real_scans, real_share=share,
+            balance=real_balance or DEFAULT_REAL_BALANCE, align=real_align or DEFAULT_REAL_ALIGN,
+            inputs=[*paths, real], validate=validate,
+        )  # fmt: skip
+        weighing = (
+            f"each weighing {mix.weight_per_real_scan:.3g} (together {mix.real_share:g} x the "
+            f"{mix.n_sim_labelled} other labelled scans)"
+            if mix.balance == "scan"
+            else "weighing "
+            + ", ".join(f"{w:.3g} per {c} scan" for c, w in mix.class_weights)
+            + f" (each class {mix.real_share:g} x the other scans of its class)"
         )
         err.print(
-            f"--real {real}: {mix.n_real_labelled} labelled scan(s) fitted, each weighing "
-            f"{mix.weight_per_real_scan:.3g} (together {mix.real_share:g} x the "
-            f"{mix.n_sim_labelled} other labelled scans); {mix.n_real_unlabelled} of its "
-            f"{mix.n_real} scans unlabelled and left out",
+            f"--real {real}: {mix.n_real_labelled} labelled scan(s) fitted, {weighing}; "
+            f"{mix.n_real_unlabelled} of its {mix.n_real} scans unlabelled and left out"
+            + (
+                "; its features standardised onto the simulated ones: classify it with "
+                "--align standardise"
+                if mix.align == "standardise"
+                else ""
+            ),
             markup=False,
         )
     rep = clf.fit_report_

@@ -33,12 +33,13 @@ from typing import Any
 
 import numpy as np
 
-from placelab.classifier import PlaceClassifier
+from placelab.classifier import PlaceClassifier, ready_model_for
 from placelab.exceptions import PlacelabError
 from placelab.mapping import SemanticMapAccumulator
 from placelab.ros.params import NODE_NAME, PARAMETERS, help_text, wants_help
 from placelab.ros.poses import PoseHistory, yaw_of
 from placelab.ros.stream import PlaceEstimate, ScanStream
+from placelab.scan import BeamLayout
 
 #: Separator of the class names in the posterior's dimension label.
 CLASS_SEPARATOR = ","
@@ -83,36 +84,30 @@ def make_node(classifier: PlaceClassifier | None = None, *, name: str = NODE_NAM
         def __init__(self) -> None:
             super().__init__(name)
             p = {q.name: self.declare_parameter(q.name, q.default).value for q in PARAMETERS}
-            if classifier is None:
-                if not p["model"]:
-                    raise PlacelabError(
-                        "parameter 'model': expected the path of a model file "
-                        "(-p model:=model.skops; --help lists every parameter)"
-                    )
-                clf = PlaceClassifier.load(p["model"])
-            else:
-                clf = classifier
-            self.model_name = clf.model_name
-            budget = int(p["svm_budget"])
-            lag = float(p["lag"])
-            self.stream = ScanStream(
-                clf, reset_gap=float(p["reset_gap"]), svm_budget=budget if budget > 0 else None,
-                lag_m=lag if lag > 0 else None,
-            )  # fmt: skip
-            names = self.stream.class_names
-            self._label_pub = self.create_publisher(String, p["label_topic"], 10)
-            self._post_pub = self.create_publisher(Float32MultiArray, p["posterior_topic"], 10)
-            self._dim = MultiArrayDimension(
-                label=CLASS_SEPARATOR.join(names), size=len(names), stride=len(names)
-            )
-            # the headers of the scans whose lagged posterior is still to come, by stamp
+            self._p = p
+            align = str(p["align"]) or "none"
+            if align not in ("none", "standardise"):
+                raise PlacelabError(
+                    f"parameter 'align': expected 'none' or 'standardise' (running per-domain "
+                    f"standardisation), got {align!r}"
+                )
+            self._align = align
+            self.stream: ScanStream | None = None
+            self.model_name = ""
+            self.n_errors = 0
+            self.last_error = ""
+            self._warned_no_odometry = False
+            #: scan in -> label out (s) of the last LATENCY_WINDOW scans, measured in the node
+            self.latencies: deque[float] = deque(maxlen=LATENCY_WINDOW)
+            self._scan_times: deque[float] = deque(maxlen=LATENCY_WINDOW)
+            self.step_source = "none"
+            self.map: SemanticMapAccumulator | None = None
+            self._map_queue: deque[tuple[np.ndarray, np.ndarray]] = deque()
+            self._map_pubs: list[Any] = []
             self._pending: dict[float, Any] = {}
             self._lag_label_pub = self._lag_post_pub = None
-            if self.stream.lag_m is not None:
-                self._lag_label_pub = self.create_publisher(String, p["lagged_label_topic"], 10)
-                self._lag_post_pub = self.create_publisher(
-                    Float32MultiArray, p["lagged_posterior_topic"], 10
-                )
+            self._label_pub = self.create_publisher(String, p["label_topic"], 10)
+            self._post_pub = self.create_publisher(Float32MultiArray, p["posterior_topic"], 10)
             hold = float(p["pose_hold"])
             self.odometry = PoseHistory(hold=hold)
             self.map_poses = PoseHistory(hold=hold)
@@ -128,18 +123,45 @@ def make_node(classifier: PlaceClassifier | None = None, *, name: str = NODE_NAM
                 LaserScan, p["scan_topic"], self._on_scan, qos_profile_sensor_data
             )
             self.create_subscription(Empty, "~/reset", self._on_reset, 10)
-            self.n_errors = 0
-            self.last_error = ""
-            self._warned_no_odometry = False
-            #: scan in -> label out (s) of the last LATENCY_WINDOW scans, measured in the node
-            self.latencies: deque[float] = deque(maxlen=LATENCY_WINDOW)
-            self._scan_times: deque[float] = deque(maxlen=LATENCY_WINDOW)
-            self.step_source = "none"
+            self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+            diag_rate = float(p["diagnostics_rate"])
+            if diag_rate > 0:
+                self.create_timer(1.0 / diag_rate, self.publish_diagnostics)
+            self._msgs = (OccupancyGrid, DiagnosticArray, DiagnosticStatus, KeyValue)
+            if classifier is not None:
+                self._start(classifier, resample=False)
+            elif p["model"]:
+                self._start(PlaceClassifier.load(p["model"]), resample=False)
+            else:
+                # like placelab classify without --model: the ready model is chosen by the
+                # laser's layout, which the first scan tells
+                self.get_logger().info(
+                    f"no model parameter: a ready model is chosen by the first scan's beam "
+                    f"layout on {p['scan_topic']} (placelab models lists them; -p "
+                    f"model:=model.skops for your own)"
+                )
+
+        def _start(self, clf: PlaceClassifier, *, resample: bool) -> None:
+            """The stream, the outputs that depend on the model's classes, and the log line."""
+            p = self._p
+            self.model_name = clf.model_name
+            budget = int(p["svm_budget"])
+            lag = float(p["lag"])
+            self.stream = ScanStream(
+                clf, reset_gap=float(p["reset_gap"]), svm_budget=budget if budget > 0 else None,
+                lag_m=lag if lag > 0 else None, align=self._align, resample=resample,
+            )  # fmt: skip
+            names = self.stream.class_names
+            self._dim = MultiArrayDimension(
+                label=CLASS_SEPARATOR.join(names), size=len(names), stride=len(names)
+            )
+            if self.stream.lag_m is not None:
+                self._lag_label_pub = self.create_publisher(String, p["lagged_label_topic"], 10)
+                self._lag_post_pub = self.create_publisher(
+                    Float32MultiArray, p["lagged_posterior_topic"], 10
+                )
             # live semantic map: scans are queued in the scan callback (after the label is
             # out) and voted onto the grid by the map timer, off the latency path
-            self.map: SemanticMapAccumulator | None = None
-            self._map_queue: deque[tuple[np.ndarray, np.ndarray]] = deque()
-            self._map_pubs: list[Any] = []
             rate = float(p["map_rate"])
             if rate > 0:
                 self.map = SemanticMapAccumulator(
@@ -155,20 +177,34 @@ def make_node(classifier: PlaceClassifier | None = None, *, name: str = NODE_NAM
                     for c in names
                 ]
                 self.create_timer(1.0 / rate, self.publish_map)
-            self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-            diag_rate = float(p["diagnostics_rate"])
-            if diag_rate > 0:
-                self.create_timer(1.0 / diag_rate, self.publish_diagnostics)
-            self._msgs = (OccupancyGrid, DiagnosticArray, DiagnosticStatus, KeyValue)
             self.get_logger().info(
                 f"classifying {p['scan_topic']} with {clf.model_name} ({', '.join(names)}; "
                 f"{clf.layout.describe()}); odometry from "
-                f"{p['odom_topic'] or 'nowhere'}"
+                f"{p['odom_topic'] or 'nowhere'}; alignment {self._align}"
             )
+
+        def _start_ready(self, msg: Any) -> bool:
+            """Choose, load and start the ready model for the layout of scan ``msg``; False
+            (error counted and logged) when there is none."""
+            layout = BeamLayout(
+                n_beams=len(msg.ranges), angle_min=float(msg.angle_min),
+                angle_increment=float(msg.angle_increment),
+            )  # fmt: skip
+            try:
+                clf, note = ready_model_for(layout)
+            except PlacelabError as exc:
+                self.n_errors += 1
+                self.last_error = str(exc)
+                self.get_logger().error(str(exc), throttle_duration_sec=5.0)
+                return False
+            self.get_logger().info(note.replace("no --model given", "no model parameter"))
+            self._start(clf, resample=True)
+            return True
 
         # ---------------------------------------------------------------- inputs
         def _on_reset(self, _msg: Any) -> None:
-            self.stream.reset()
+            if self.stream is not None:
+                self.stream.reset()
 
         def _on_odom(self, msg: Any) -> None:
             q = msg.pose.pose.orientation
@@ -184,6 +220,9 @@ def make_node(classifier: PlaceClassifier | None = None, *, name: str = NODE_NAM
 
         def _on_scan(self, msg: Any) -> None:
             t0 = time.perf_counter()
+            if self.stream is None and not self._start_ready(msg):
+                return
+            assert self.stream is not None
             stamp = _stamp(msg.header)
             pose = self.odometry.at(stamp) if len(self.odometry) else None
             # one warning, once the odometry had time to arrive (the first scans may come
@@ -200,6 +239,7 @@ def make_node(classifier: PlaceClassifier | None = None, *, name: str = NODE_NAM
                 est: PlaceEstimate = self.stream.update(
                     stamp, msg.ranges, angle_min=msg.angle_min,
                     angle_increment=msg.angle_increment, pose=pose,
+                    range_min=msg.range_min, range_max=msg.range_max,
                 )  # fmt: skip
             except PlacelabError as exc:  # a wrong sensor must not kill the node silently
                 self.n_errors += 1
@@ -276,18 +316,23 @@ def make_node(classifier: PlaceClassifier | None = None, *, name: str = NODE_NAM
             now = time.monotonic()
             n_recent = sum(1 for t in self._scan_times if now - t <= 1.0)
             recent = list(self.latencies)[-n_recent:] if n_recent else []
+            st = self.stream
             return {
-                "model": self.model_name,
-                "classes": CLASS_SEPARATOR.join(self.stream.class_names),
-                "layout": self.stream.classifier.layout.describe(),
+                "model": self.model_name or "(a ready model, at the first scan)",
+                "classes": "" if st is None else CLASS_SEPARATOR.join(st.class_names),
+                "layout": "" if st is None else st.classifier.layout.describe(),
+                "resampled from": ""
+                if st is None or st.source_layout is None
+                else st.source_layout.describe(),
+                "alignment": self._align,
                 "scan rate (Hz)": f"{n_recent:.1f}",
                 "latency median (ms)": f"{1e3 * float(np.median(recent)):.3f}" if recent else "",
                 "latency max (ms)": f"{1e3 * max(recent):.3f}" if recent else "",
-                "scans": str(self.stream.n_scans),
-                "runs": str(self.stream.n_resets),
+                "scans": str(0 if st is None else st.n_scans),
+                "runs": str(0 if st is None else st.n_resets),
                 "errors": str(self.n_errors),
                 "step source": self.step_source,
-                "svm budget": str(self.stream.svm_budget or "exact"),
+                "svm budget": str((st and st.svm_budget) or "exact"),
                 "map scans": str(0 if self.map is None else self.map.n_scans),
             }
 

@@ -25,7 +25,12 @@ class Parameter:
 
 
 PARAMETERS: tuple[Parameter, ...] = (
-    Parameter("model", "", "path of a model file written by `placelab train` (required)"),
+    Parameter(
+        "model",
+        "",
+        "path of a model file written by `placelab train` ('': the ready model for the first "
+        "scan's beam layout, as `placelab classify` without --model)",
+    ),
     Parameter("scan_topic", "scan", "sensor_msgs/LaserScan input (sensor-data QoS)"),
     Parameter("label_topic", "place/label", "std_msgs/String output: the class of each scan"),
     Parameter(
@@ -48,6 +53,12 @@ PARAMETERS: tuple[Parameter, ...] = (
         "lagged_posterior_topic",
         "place/posterior_lagged",
         "std_msgs/Float32MultiArray output (with lag > 0): each scan's posterior after the lag",
+    ),
+    Parameter(
+        "align",
+        "none",
+        "'standardise': align each scan's features onto the model's training statistics with "
+        "running statistics of the scans seen so far (label-free; 'none': off)",
     ),
     Parameter(
         "reset_gap", 2.0, "s; a longer pause between two scans starts a new run of the filter"
@@ -98,7 +109,7 @@ def help_text(prog: str = "placelab-ros-node") -> str:
     """What ``--help`` / ``-h`` print: the usage, every parameter with its default, the files."""
     width = max(len(p.name) for p in PARAMETERS)
     lines = [
-        f"usage: {prog} --ros-args -p model:=MODEL.skops [-p NAME:=VALUE ...]",
+        f"usage: {prog} --ros-args [-p model:=MODEL.skops] [-p NAME:=VALUE ...]",
         f"       {prog} --ros-args --params-file {share_path('placelab.yaml')}",
         "",
         "Classify every sensor_msgs/LaserScan into a place class (corridor, room, doorway, ...)",

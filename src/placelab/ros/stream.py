@@ -14,10 +14,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from placelab.classifier import ClassifierError, PlaceClassifier, StampedPosterior
+from placelab.classifier import (
+    DEFAULT_PRIOR_SCANS,
+    ClassifierError,
+    PlaceClassifier,
+    StampedPosterior,
+)
 from placelab.exceptions import PlacelabError
 from placelab.models import reduced_set
-from placelab.scan import BeamLayout
+from placelab.scan import BeamLayout, resample_ranges
 
 
 @dataclass(frozen=True)
@@ -82,6 +87,15 @@ class ScanStream:
         lag_m: also give each scan's fixed-lag posterior, conditioned on the scans of the next
             ``lag_m`` metres of its run (:meth:`PlaceClassifier.online`), in
             :attr:`PlaceEstimate.lagged` of the scan that completes it; None or 0: none.
+        align: ``"standardise"``: label-free alignment of each scan's features onto the
+            model's training statistics with running statistics of the scans seen so far
+            (:meth:`PlaceClassifier.online`; the first scans are aligned mostly by the
+            training statistics, ``prior_scans`` pseudo-scans of them; the statistics persist
+            over runs and resets); None or ``"none"``: off.
+        prior_scans: the pseudo-scans the running statistics start from (with ``align``).
+        resample: scans of another beam layout are resampled to the model's
+            (:func:`placelab.scan.resample_ranges`, as ``placelab classify`` does for a ready
+            model) instead of refused.
     """
 
     def __init__(
@@ -91,6 +105,9 @@ class ScanStream:
         reset_gap: float = 2.0,
         svm_budget: int | None = None,
         lag_m: float | None = None,
+        align: str | None = None,
+        prior_scans: int = DEFAULT_PRIOR_SCANS,
+        resample: bool = False,
     ) -> None:
         if not reset_gap > 0:
             raise ClassifierError(
@@ -107,10 +124,16 @@ class ScanStream:
         if lag_m is not None and not (math.isfinite(lag_m) and lag_m >= 0):
             raise ClassifierError(f"lag_m: expected a distance >= 0 in metres, got {lag_m}")
         self.lag_m = lag_m if lag_m else None
-        self._online = classifier.online(lag_m=self.lag_m)
+        self.align = "none" if align is None else align
+        self._online = classifier.online(
+            lag_m=self.lag_m, align=self.align, prior_scans=prior_scans
+        )
+        self.resample = bool(resample)
         self._last_stamp: float | None = None
         self._last_pose: NDArray[np.float64] | None = None
         self._checked: tuple[float, float, int] | None = None
+        #: the layout of the scans resampled to the model's (None: the model's own layout)
+        self.source_layout: BeamLayout | None = None
         self.n_scans = 0
         self.n_resets = 0
 
@@ -120,14 +143,17 @@ class ScanStream:
 
     def check_layout(self, angle_min: float, angle_increment: float, n_beams: int) -> None:
         """Raise :class:`ClassifierError` when scans of this layout cannot be classified by the
-        model (checked once per distinct layout, so the per-scan cost is a tuple compare)."""
+        model (checked once per distinct layout, so the per-scan cost is a tuple compare);
+        with ``resample``, remember the layout to resample from instead."""
         key = (float(angle_min), float(angle_increment), int(n_beams))
         if key == self._checked:
             return
         got = BeamLayout(n_beams=int(n_beams), angle_min=float(angle_min),
                          angle_increment=float(angle_increment))  # fmt: skip
         why = got.mismatch(self.classifier.layout)
-        if why is not None:
+        if why is not None and self.resample:
+            self.source_layout = got
+        elif why is not None:
             raise ClassifierError(
                 f"LaserScan layout {got.describe()} does not match the model's "
                 f"{self.classifier.layout.describe()}: {why}; the scans are not classified. "
@@ -137,6 +163,8 @@ class ScanStream:
                 f"-o sim/ && placelab train sim/ -o model.skops (or check scan_topic: another "
                 f"laser's topic?)"
             )
+        else:
+            self.source_layout = None
         self._checked = key
 
     def update(
@@ -148,6 +176,8 @@ class ScanStream:
         angle_increment: float,
         step: float | None = None,
         pose: ArrayLike | None = None,
+        range_min: float = 0.0,
+        range_max: float = math.inf,
     ) -> PlaceEstimate:
         """Classify one scan of raw ranges (N,) in metres taken at ``stamp`` (s).
 
@@ -158,11 +188,20 @@ class ScanStream:
         poses (:meth:`ScanSet.steps`; a NaN pose, or the previous one, is an unknown step:
         the model's per-scan transition, as batch does for a NaN step); with neither, the
         seconds since the previous scan times the training runs' mean speed
-        (:attr:`ModelInfo.speed`; a model without one: the per-scan transition)."""
+        (:attr:`ModelInfo.speed`; a model without one: the per-scan transition).
+
+        ``range_min``, ``range_max``: the laser's valid range limits (m; the LaserScan's), used
+        only when the scan is resampled to the model's layout (``resample``): readings outside
+        them are never interpolated."""
         r = np.asarray(ranges, dtype=np.float64)
         if r.ndim != 1:
             raise ClassifierError(f"ranges: expected one scan (N,), got shape {r.shape}")
         self.check_layout(angle_min, angle_increment, r.shape[0])
+        if self.source_layout is not None:
+            r = resample_ranges(
+                r[None, :], self.source_layout, self.classifier.layout,
+                range_min=float(range_min), range_max=float(range_max),
+            )[0]  # fmt: skip
         if not math.isfinite(stamp):
             raise ClassifierError(f"stamp: expected a finite time in seconds, got {stamp}")
         last = self._last_stamp

@@ -2,7 +2,7 @@
 # placelab-ros-node --ros-args --params-file placelab.yaml -p model:=/path/to/model.skops
 placelab:
   ros__parameters:
-    # path of a model file written by `placelab train` (required)
+    # path of a model file written by `placelab train` ('': the ready model for the first scan's beam layout, as `placelab classify` without --model)
     model: ""
     # sensor_msgs/LaserScan input (sensor-data QoS)
     scan_topic: "scan"
@@ -16,6 +16,8 @@ placelab:
     lagged_label_topic: "place/label_lagged"
     # std_msgs/Float32MultiArray output (with lag > 0): each scan's posterior after the lag
     lagged_posterior_topic: "place/posterior_lagged"
+    # 'standardise': align each scan's features onto the model's training statistics with running statistics of the scans seen so far (label-free; 'none': off)
+    align: "none"
     # s; a longer pause between two scans starts a new run of the filter
     reset_gap: 2.0
     # nav_msgs/Odometry input: the metres driven between scans ('': none)
