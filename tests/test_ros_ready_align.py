@@ -99,13 +99,21 @@ def test_node_without_a_model_uses_the_ready_model_of_the_first_scans_layout(
     run = building.by_run(building.run_names[1])
     lay = run.layout
     want_clf, note = ready_model_for(lay)
-    want = want_clf.predict_proba(run.resample(want_clf.layout))
+    n = min(len(run), 15)
+    # what classify gives for these scans, stamped 1 s apart with no poses (the node has no
+    # odometry here: its steps are the seconds between scans times the training speed), in
+    # float32 as on the wire
+    bare = ScanSet(
+        np.asarray(run.ranges, dtype=np.float32)[:n].astype(np.float64), lay,
+        range_min=run.range_min, range_max=run.range_max,
+        timestamps=np.arange(n, dtype=float),
+    )  # fmt: skip
+    want = want_clf.predict_proba(bare.resample(want_clf.layout))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("ROS_LOCALHOST_ONLY", "1")
     rclpy.init(args=["--ros-args", "-p", "scan_topic:=ready_scan", "-p", "reset_gap:=1000.0",
                      "-p", "odom_topic:=''", "-p", "map_rate:=0.0"])  # fmt: skip
     ex = SingleThreadedExecutor()
-    n = min(len(run), 15)
     try:
         node = make_node(name="placelab_ready_test")
         assert node.stream is None and node.diagnostics()["scans"] == "0"
@@ -122,6 +130,10 @@ def test_node_without_a_model_uses_the_ready_model_of_the_first_scans_layout(
             while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
                 time.sleep(0.02)
             for i in range(n):
+                if i == 1:  # the first scan loads the model; the sensor-data QoS would drop
+                    deadline = time.monotonic() + 60  # scans sent meanwhile, as on a robot
+                    while not posts and time.monotonic() < deadline:
+                        time.sleep(0.02)
                 msg = LaserScan()
                 msg.header.stamp.sec = i
                 msg.angle_min = float(lay.angle_min)
