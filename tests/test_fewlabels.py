@@ -206,7 +206,7 @@ def test_pick_stretches_leave_a_gap_around_the_picked_scans() -> None:
 @pytest.mark.slow
 @pytest.mark.shared
 def test_the_learning_curve_bench_prints_a_row_per_k(
-    datasets_raw: Path, capsys: pytest.CaptureFixture[str]
+    datasets_raw: Path, capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
     # the script of docs/few-labels.md, at a tiny scale: every row it prints comes from here
     import bench_fewlabels
@@ -214,10 +214,43 @@ def test_the_learning_curve_bench_prints_a_row_per_k(
 
     if not real_sets.REAL_SETS["intel"].available():
         pytest.skip("the Intel log or its labels are not on disk")
-    bench_fewlabels.main(["--set", "intel", "--scale", "0.05", "--ks", "0,25", "--picks", "1"])
+    rec = tmp_path / "few.json"
+    bench_fewlabels.main([
+        "--set", "intel", "--scale", "0.05", "--ks", "0,25", "--picks", "1", "--variants",
+        "scan,class+align", "--no-real-only", "--record", str(rec),
+    ])  # fmt: skip
     out = capsys.readouterr().out
     assert "== intel:" in out
-    assert any(line.strip().startswith("25    0.3 |") for line in out.splitlines())
+    rows = [line.split() for line in out.splitlines()]
+    assert any(r[:3] == ["25", "scan", "0.3"] for r in rows)
+    assert any(r[:3] == ["25", "class+align", "0.3"] for r in rows)
+    assert any(r[:2] == ["0", "scan+align"] for r in rows)
+    from placelab.evaluation.results_page import read_result_tables
+
+    (table,) = read_result_tables(rec)
+    assert [r.key for r in table.rows] == [
+        "intel k=0 scan",
+        "intel k=0 scan+align",
+        "intel k=25 scan",
+        "intel k=25 class+align",
+    ]
+
+
+@pytest.mark.slow
+@pytest.mark.shared
+def test_the_alignment_bench_prints_batch_and_online_per_log(
+    datasets_raw: Path, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    import bench_align
+    import real_sets
+
+    if not real_sets.REAL_SETS["fr101"].available():
+        pytest.skip("the fr101 log or its labels are not on disk")
+    bench_align.main(["--set", "fr101", "--record", str(tmp_path / "a.json")])
+    out = capsys.readouterr().out
+    for name in ("none", "batch standardise", "batch coral", "online standardise (100)"):
+        assert f"  {name} " in out
+    assert "online - batch" in out and "the running alignment step alone" in out
 
 
 def test_class_balance_gives_each_real_class_the_share_of_its_simulated_class() -> None:
@@ -256,9 +289,15 @@ def test_fit_with_real_aligned_fits_the_real_scans_where_classify_aligns_them() 
         range_max=real.range_max * 1.2, timestamps=real.timestamps, poses=real.poses,
         labels=real.labels, class_names=real.class_names, runs=real.runs,
     )  # fmt: skip
+    from placelab.features import FeatureConfig, extract_features
+
+    # the 50 features given, as bench_fewlabels and train give them; the model completes them
+    # with its clearance cues, and every column it fits is aligned
+    cfg = FeatureConfig(invalid_policy="range_max", range_cap=5.0)
     clf, mix = fit_with_real(
-        PlaceClassifier(random_state=0), sim, real, real_share=0.5, balance="class",
-        align="standardise",
+        PlaceClassifier(feature_config=cfg, random_state=0), sim, real, real_share=0.5,
+        balance="class", align="standardise", sim_features=extract_features(sim, cfg),
+        real_features=extract_features(real, cfg),
     )  # fmt: skip
     assert mix.align == "standardise" and mix.balance == "class"
     assert {c for c, _ in mix.class_weights} == set(np.asarray(real.label_names)[50:110])

@@ -202,7 +202,10 @@ def fit_with_real(
                 f'align="standardise": {len(real)} real and {int(sim_lab.sum())} labelled '
                 f"simulated scans; expected 2 or more of each"
             )
-        target = FeatureStats.from_features(clf.feature_matrix(sim, xs)[sim_lab])
+        # the estimator's columns (the 50 completed with the clearance cues where the model
+        # has them), so that every column it fits is aligned
+        xs = clf.feature_matrix(sim, xs)
+        target = FeatureStats.from_features(xs[sim_lab])
         xr = align_features(clf.feature_matrix(real, xr), target, method)
     clf.fit(
         joined, features=np.vstack([xs, xr]), inputs=inputs, validate=validate,
