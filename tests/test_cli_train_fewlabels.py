@@ -50,7 +50,7 @@ def test_train_with_a_few_real_labels_counts_and_weighs_them(
     data: dict[str, Any], tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "m.skops"
-    assert _train(data, out, "--real-weight", "0.5") == 0
+    assert _train(data, out, "--real-weight", "0.5", "--real-balance", "scan") == 0
     err = capsys.readouterr().err
     n_real = data["n_real"]
     assert "40 labelled scan(s) fitted, each weighing" in err

@@ -179,7 +179,9 @@ def test_fit_with_real_counts_the_left_out_real_scans() -> None:
     real = _scans(200, seed=2, labelled=slice(50, 110))
     joined, mask = join_real(sim, real)
     assert mask.sum() == len(real) and len(set(joined.runs[mask]) & set(joined.runs[~mask])) == 0
-    clf, mix = fit_with_real(PlaceClassifier(random_state=0), sim, real, real_share=0.5)
+    clf, mix = fit_with_real(
+        PlaceClassifier(random_state=0), sim, real, real_share=0.5, balance="scan"
+    )
     assert (mix.n_real, mix.n_real_labelled, mix.n_real_unlabelled) == (200, 60, 140)
     assert mix.weight_per_real_scan == pytest.approx(0.5 * int((sim.labels >= 0).sum()) / 60)
     assert clf.fit_report_.n_unlabelled == 140 + int((sim.labels < 0).sum())

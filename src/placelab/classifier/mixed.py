@@ -30,8 +30,10 @@ from placelab.scan import UNLABELED, ScanSet
 DEFAULT_REAL_SHARE = 0.3
 #: How the real scans' weight is shared among them (:func:`real_share_weights`).
 REAL_BALANCES = ("scan", "class")
-#: Defaults of ``train --real-balance`` / ``--real-align`` (docs/few-labels.md).
-DEFAULT_REAL_BALANCE = "scan"
+#: Defaults of ``train --real-balance`` / ``--real-align`` (docs/few-labels.md): the per-class
+#: share gained over the per-scan one on intel-lab and csail (+6.5, +4.9 F-bar at 100 labels)
+#: and lost 1.3 on mit-cscail (within the picks' spread); the alignment lost on all three.
+DEFAULT_REAL_BALANCE = "class"
 DEFAULT_REAL_ALIGN = "none"
 
 
