@@ -1,14 +1,15 @@
 """Every labelled real log of benchmarks/real_sets.py, on three paths, per log.
 
 Usage: python benchmarks/bench_real.py [--set NAME ...] [--path default|own-map|halves ...]
-       [--caps default,none,5,10] [--model PRESET] [--param K=V ...] [--halves-cap C]
-       [--ablate] [--scale F] [--src DIR]
+       [--caps default,none,5,10,none+r2] [--model PRESET] [--param K=V ...] [--halves-cap C]
+       [--ablate] [--scale F] [--src DIR] [--sim-cache DIR] [--record FILE]
 
 Paths (all of them unless ``--path`` is given):
 
 * ``default``: the README default path through placelab's entry point, in a temporary
   folder: ``simulate --sensor <the set's preset>``, ``train`` (its defaults, or
-  ``--range-cap C`` for each C of ``--caps`` other than ``default``), ``classify`` the real
+  ``--range-cap C`` for each C of ``--caps`` other than ``default``, ``C+rK`` adding
+  ``--relative-cap K``), ``classify`` the real
   log, ``score`` against its labels (one simulation and one model per sensor preset, shared
   by the sets of that preset);
 * ``own-map``: the same with ``simulate --map`` of the building's labelled map (sets with one;
@@ -82,28 +83,51 @@ def simulate(s: RealSet, own_map: bool, out: Path, scale: float | None) -> None:
     run(*args)
 
 
+def cap_args(choice: str) -> list[str]:
+    """``train`` options of one range choice of ``--caps``: ``default`` (train's defaults),
+    ``none`` or metres (``--range-cap``), then optionally ``+rK`` (``--relative-cap K``, ``+r0``
+    = off) and ``+tA/B/..`` (``--train-caps A,B,..``, ``+toff`` = off), e.g. ``none+r2``,
+    ``5+t3/5/10/none``."""
+    cap, *mods = choice.split("+")
+    out = []
+    if cap != "default":
+        out += ["--range-cap", "0" if cap == "none" else cap]
+    for m in mods:
+        if m.startswith("r"):
+            out += ["--relative-cap", m[1:]]
+        elif m.startswith("t"):
+            out += ["--train-caps", m[1:].replace("/", ",")]
+        else:
+            raise SystemExit(f"--caps {choice!r}: expected C[+rK][+tA/B/..]")
+    return out
+
+
 def sim_path(
-    group: list[RealSet], own_map: bool, caps: list[str], args: argparse.Namespace
-) -> None:
+    group: list[RealSet], own_map: bool, caps: list[str], args: argparse.Namespace,
+    results: list[dict],
+) -> None:  # fmt: skip
     """Simulate once for sets that share it (one sensor preset; one labelled map), then for
     each cap train once and classify / score every set of the group."""
     s0 = group[0]
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
         t0 = time.perf_counter()
-        simulate(s0, own_map, d / "sim", args.scale)
+        sim = d / "sim"
+        if args.sim_cache is not None:  # exploring: one simulation per group and scale
+            key = f"{'map-' + s0.building if own_map else s0.sensor}-{args.scale or 1}"
+            sim = args.sim_cache / key
+        if not sim.exists():
+            simulate(s0, own_map, sim, args.scale)
         t_sim = time.perf_counter() - t0
         for cap in caps:
-            train = ["train", str(d / "sim"), "-o", str(d / "m.skops"), "--no-validate"]
-            if cap != "default":
-                train += ["--range-cap", "0" if cap == "none" else cap]
+            train = ["train", str(sim), "-o", str(d / "m.skops"), "--no-validate", *cap_args(cap)]
             if args.model:
                 train += ["--model", args.model]
             for kv in args.param:
                 train += ["--param", kv]
             t0 = time.perf_counter()
             if args.default_ablation:
-                train_ablation(args.default_ablation, d / "sim", d / "m.skops", cap)
+                train_ablation(args.default_ablation, sim, d / "m.skops", cap)
             else:
                 run(*train)
             t_train = time.perf_counter() - t0
@@ -114,21 +138,83 @@ def sim_path(
                 )
                 name = "own map" if own_map else "default"
                 timing = f"(simulate {t_sim:.0f} s, train {t_train:.0f} s)"
-                row = f"{s.name:10s} {name:8s} cap {cap:7s} {summary(rep['entries'][0])}"
+                m = rep["entries"][0]
+                row = f"{s.name:10s} {name:8s} cap {cap:9s} {summary(m)}"
                 print(f"{row}   {timing}", flush=True)
+                results.append({"set": s.name, "path": "own-map" if own_map else "default",
+                                "cap": cap, "metrics": m})  # fmt: skip
+
+
+def range_table(results: list[dict], caps: list[str]) -> list[tuple[str, list[str]]]:
+    """Rows ``set:path`` -> F-bar per choice of ``caps`` ("-" where not run), the spread (max
+    - min), and for the own-map rows the worst own-map minus default difference over the
+    choices."""
+    fbar = {(r["set"], r["path"], r["cap"]): r["metrics"]["f_bar"] for r in results}
+    rows = []
+    keys = dict.fromkeys((r["set"], r["path"]) for r in results)
+    for name, path in sorted(keys, key=lambda k: (k[1] != "default", k[0])):
+        vals = [fbar.get((name, path, c)) for c in caps]
+        got = [v for v in vals if v is not None]
+        cells = [f"{v:.1f}" if v is not None else "-" for v in vals]
+        cells.append(f"{max(got) - min(got):.1f}" if len(got) > 1 else "-")
+        diffs = [
+            fbar[(name, path, c)] - fbar[(name, "default", c)]
+            for c in caps
+            if path == "own-map" and (name, path, c) in fbar and (name, "default", c) in fbar
+        ]
+        cells.append(f"{min(diffs):+.1f}" if diffs else "-")
+        rows.append((f"{name}:{path}", cells))
+    return rows
+
+
+def print_range_table(results: list[dict], caps: list[str]) -> None:
+    print(f"\nF-bar per range choice ({', '.join(caps)}), spread, own map - default (worst):")
+    for key, cells in range_table(results, caps):
+        print(f"{key:20s} " + " ".join(f"{c:>7s}" for c in cells), flush=True)
+
+
+def write_record(path: Path, results: list[dict], caps: list[str], args: argparse.Namespace):
+    """The range table as a ``placelab-results/1`` record (docs/results/10-range.json)."""
+    import os
+    import subprocess
+
+    commit = subprocess.run(
+        ["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
+    load = os.getloadavg()[0]
+    scale = "full size" if args.scale is None else f"simulate --scale {args.scale:g}"
+    cmd = "python benchmarks/bench_real.py --path default --path own-map --caps " + ",".join(caps)
+    if args.scale is not None:
+        cmd += f" --scale {args.scale:g}"
+    table = {
+        "id": "real-range",
+        "title": "Real logs, trained on simulation: F-bar against the range choice of train "
+        "(default path and own-map path)",
+        "command": cmd + f" --record {path.name}",
+        "measured": f"{time.strftime('%Y-%m-%d')}, branch commit {commit}, one seed, {scale}, "
+        f"load {load:.0f}",
+        "columns": ["log:path", *caps, "spread", "own map - default (worst)"],
+        "rows": [{"key": k, "cells": c} for k, c in range_table(results, caps)],
+        "notes": args.record_notes,
+    }
+    path.write_text(json.dumps({"format": "placelab-results/1", "tables": [table]}, indent=1)
+                    + "\n")  # fmt: skip
+    print(f"wrote {path}", flush=True)
 
 
 def train_ablation(name: str, sim: Path, out: Path, cap: str) -> None:
     """``train``'s step through the library for an ablation of dbmm-learned (not a preset):
     the same scans, seed and range cap as ``placelab train``."""
-    from placelab.classifier import DEFAULT_RANGE_CAP, PlaceClassifier
+    from placelab.classifier import DEFAULT_RANGE_CAP, DEFAULT_RELATIVE_CAP, PlaceClassifier
     from placelab.cli._inputs import expand_inputs, load_inputs
     from placelab.features import FeatureConfig
 
     scans = load_inputs(expand_inputs([sim]), quiet=True)  # what train reads
-    c = DEFAULT_RANGE_CAP if cap == "default" else (None if cap == "none" else float(cap))
-    clf = PlaceClassifier(_ablation(name), feature_config=FeatureConfig(range_cap=c),
-                          random_state=0)  # fmt: skip
+    base, _, rel = cap.partition("+r")
+    c = DEFAULT_RANGE_CAP if base == "default" else (None if base == "none" else float(base))
+    k = DEFAULT_RELATIVE_CAP if not rel else (float(rel) or None)
+    cfg = FeatureConfig(range_cap=c, relative_cap=k)
+    clf = PlaceClassifier(_ablation(name), feature_config=cfg, random_state=0)
     clf.fit(scans).save(out)
 
 
@@ -258,6 +344,21 @@ def main() -> None:
         help="default / own-map paths: train this ablation (library) instead",
     )
     ap.add_argument("--scale", type=float, default=None, help="simulate --scale (exploring)")
+    ap.add_argument(
+        "--sim-cache",
+        type=Path,
+        default=None,
+        help="default / own-map paths: keep the simulations in this folder and reuse them "
+        "(exploring; one per sensor preset or building and scale)",
+    )
+    ap.add_argument(
+        "--record",
+        type=Path,
+        default=None,
+        help="default / own-map paths: write the range table (every set x --caps choice, "
+        "F-bar and spread) as a results record to this JSON file",
+    )
+    ap.add_argument("--record-notes", default="", help="the notes of the --record table")
     ap.add_argument("--src", type=Path, default=REPO / "src", help="placelab source to measure")
     args = ap.parse_args()
     _import_placelab(args.src.resolve())
@@ -268,12 +369,17 @@ def main() -> None:
     sets = available_sets(args.set or None)
     print(f"placelab from {Path(placelab.__file__).parent}; sets: "
           f"{', '.join(s.name for s in sets) or '(none on disk)'}", flush=True)  # fmt: skip
+    results: list[dict] = []
     if "default" in paths:
         for group in groups(sets, False):
-            sim_path(group, False, caps, args)
+            sim_path(group, False, caps, args, results)
     if "own-map" in paths:
         for group in groups(sets, True):
-            sim_path(group, True, caps, args)
+            sim_path(group, True, caps, args, results)
+    if results:
+        print_range_table(results, caps)
+    if args.record is not None:
+        write_record(args.record, results, caps, args)
     if "halves" in paths:
         for s in sets:
             halves(s, args)

@@ -22,6 +22,8 @@ from placelab.classifier.align import (
 from placelab.classifier.core import (
     DEFAULT_MODEL,
     DEFAULT_RANGE_CAP,
+    DEFAULT_RELATIVE_CAP,
+    DEFAULT_TRAIN_CAPS,
     OnlineClassifier,
     OnlineStep,
     PlaceClassifier,
@@ -74,6 +76,8 @@ __all__ = [
     "DEFAULT_MODEL",
     "DEFAULT_RANGE_CAP",
     "DEFAULT_REAL_SHARE",
+    "DEFAULT_RELATIVE_CAP",
+    "DEFAULT_TRAIN_CAPS",
     "FRAME_MODEL_KIND",
     "PREDICTION_COLUMNS",
     "READY_SPECS",

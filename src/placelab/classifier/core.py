@@ -41,6 +41,7 @@ from placelab.features import (
     FeatureExtractor,
     compute_cues,
     extract_features,
+    training_features,
 )
 from placelab.models import (
     CUE_PRESETS,
@@ -64,6 +65,12 @@ DEFAULT_MODEL = "dbmm-learned"
 #: in ../shared, measured without their labels (docs/simulator.md); the Intel labels agree
 #: (docs/results.md). Real logs have rare far readings the simulator's walls do not.
 DEFAULT_RANGE_CAP = 5.0
+#: Relative cap (``FeatureConfig.relative_cap``: a factor of each scan's median valid range)
+#: stored unless told otherwise; None = off.
+DEFAULT_RELATIVE_CAP: float | None = None
+#: Range caps the training rows are drawn from (``FeatureConfig.train_caps``) unless told
+#: otherwise; empty = off (every row at the stored cap).
+DEFAULT_TRAIN_CAPS: tuple[float | None, ...] = ()
 
 
 def default_feature_config(
@@ -71,12 +78,18 @@ def default_feature_config(
     *,
     invalid_policy: str = "range_max",
     range_cap: float | None = DEFAULT_RANGE_CAP,
+    relative_cap: float | None = DEFAULT_RELATIVE_CAP,
+    train_caps: tuple[float | None, ...] = DEFAULT_TRAIN_CAPS,
 ) -> FeatureConfig:
     """The feature configuration a model is trained with unless told otherwise, the same for
-    :class:`PlaceClassifier` and ``placelab train``: the :data:`DEFAULT_RANGE_CAP`, and the
-    clearance cues for the presets whose members read them (:data:`CUE_PRESETS`)."""
+    :class:`PlaceClassifier` and ``placelab train``: the :data:`DEFAULT_RANGE_CAP`,
+    :data:`DEFAULT_RELATIVE_CAP` and :data:`DEFAULT_TRAIN_CAPS`, and the clearance cues for
+    the presets whose members read them (:data:`CUE_PRESETS`)."""
     cues = isinstance(model, str) and model in CUE_PRESETS
-    return FeatureConfig(invalid_policy=invalid_policy, range_cap=range_cap, cues=cues)
+    return FeatureConfig(
+        invalid_policy=invalid_policy, range_cap=range_cap, cues=cues, relative_cap=relative_cap,
+        train_caps=train_caps,
+    )  # fmt: skip
 
 
 def decide_by_estimator(
@@ -463,7 +476,10 @@ class PlaceClassifier:
             )
         weights = _check_weights(sample_weight, len(scans))
         est, model_name = self._make_estimator()
-        X = self._features(scans, features)
+        if features is None and self.feature_config.train_caps:  # rows at several range caps
+            X = training_features(scans, self.feature_config, seed=self.random_state)
+        else:
+            X = self._features(scans, features)
         segments = labelled_segments(scans.runs, keep)
         steps = known_steps(scans)
         try:
@@ -562,6 +578,7 @@ class PlaceClassifier:
         notes = []
         if (
             info.feature_config.range_cap is None
+            and info.feature_config.relative_cap is None  # each scan capped by its own median
             and math.isfinite(info.range_max)
             and not math.isclose(info.range_max, scans.range_max)
         ):

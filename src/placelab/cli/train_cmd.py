@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -11,6 +12,8 @@ import typer
 from placelab.classifier import (
     DEFAULT_RANGE_CAP,
     DEFAULT_REAL_SHARE,
+    DEFAULT_RELATIVE_CAP,
+    DEFAULT_TRAIN_CAPS,
     PlaceClassifier,
     default_feature_config,
     fit_with_real,
@@ -58,6 +61,33 @@ def parse_params(items: list[str] | None) -> dict[str, Any]:
     return params
 
 
+#: ``--train-caps``'s default, as it is typed.
+_TRAIN_CAPS_DEFAULT = ",".join("none" if c is None else f"{c:g}" for c in DEFAULT_TRAIN_CAPS)
+
+
+def parse_train_caps(text: str) -> tuple[float | None, ...]:
+    """``--train-caps``: comma-separated metres or ``none``; ``off`` (or nothing) = ()."""
+    if text.strip().lower() in ("", "off"):  # an empty default shows as ""
+        return ()
+    caps: list[float | None] = []
+    for item in text.split(","):
+        item = item.strip().lower()
+        if item == "none":
+            caps.append(None)
+            continue
+        try:
+            v = float(item)
+        except ValueError:
+            v = math.nan
+        if not (math.isfinite(v) and v > 0):
+            raise typer.BadParameter(
+                f"{item!r} in {text!r}: expected metres > 0 or none, e.g. 3,5,10,none (or off)",
+                param_hint="--train-caps",
+            )
+        caps.append(v)
+    return tuple(caps)
+
+
 def train(
     inputs: list[Path] = typer.Argument(
         ..., help="Labelled scan-set files, folders of them (placelab simulate), or robot logs."
@@ -75,6 +105,20 @@ def train(
         help="Cap ranges at this many metres before the features (stored in the model, applied "
         "by classify); the default is the cap with the smallest sim-to-real gap on the real "
         "logs placelab was measured on; 0 = no cap.",
+    ),
+    relative_cap: float = typer.Option(
+        DEFAULT_RELATIVE_CAP or 0.0,
+        "--relative-cap",
+        help="Also cap each scan's ranges (and its readings without a return) at this many "
+        "times the median of its own valid readings, before --range-cap (stored in the model, "
+        "applied by classify); a cap that follows the scan, not the sensor; 0 = off.",
+    ),
+    train_caps: str = typer.Option(
+        _TRAIN_CAPS_DEFAULT,
+        "--train-caps",
+        help="Fit on feature rows computed at these range caps, one drawn per scan (seeded), "
+        "e.g. 3,5,10,none: the model does not hinge on one cap; classify still applies "
+        "--range-cap. off = every row at --range-cap.",
     ),
     invalid_policy: InvalidPolicy = typer.Option(
         InvalidPolicy("range_max"), "--invalid-policy", help="What replaces invalid readings."
@@ -167,6 +211,8 @@ def train(
             model.value,
             invalid_policy=invalid_policy.value,
             range_cap=range_cap if range_cap > 0 else None,
+            relative_cap=relative_cap if relative_cap > 0 else None,
+            train_caps=parse_train_caps(train_caps),
         ),
         params=parse_params(param),
         random_state=seed,

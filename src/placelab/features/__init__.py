@@ -18,6 +18,8 @@ from placelab.features.extract import (
     compute_features,
     compute_features_one,
     extract_features,
+    relative_capped,
+    training_features,
 )
 from placelab.features.lbp import (
     LBPConfig,
@@ -57,5 +59,7 @@ __all__ = [
     "lbp_codes",
     "lbp_feature_names",
     "lbp_features",
+    "relative_capped",
     "subset_indices",
+    "training_features",
 ]

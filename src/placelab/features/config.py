@@ -23,6 +23,17 @@ class FeatureConfig:
         invalid_policy: one of :data:`INVALID_POLICIES`; default ``"range_max"`` (the spec's).
         range_cap: after the policy, ranges above this value (m) are set to it; ``None`` = no
             cap. Lets a model trained on one sensor be applied to another maximum range.
+        relative_cap: after the policy, each scan's ranges above this many times the median of
+            its own valid readings are set to that value, and so are its invalid readings
+            under the ``"range_max"`` policy (then ``range_cap`` applies as well); ``None`` =
+            off. A cap that follows the scan rather than the sensor, so the features do not
+            hinge on the maximum range or on the few far readings a real log has (docs/
+            features.md, "Range handling"). A scan without a valid reading is left to the
+            policy and ``range_cap``.
+        train_caps: range caps (m, ``None`` = no cap) that the training rows of a model are
+            computed at instead of ``range_cap``, one drawn per scan (seeded): an augmentation
+            so that a model does not hinge on one cap; classifying uses ``range_cap``. Empty
+            (the default) = off; extracting features ignores it.
         cues: also compute the clearance cues of :mod:`placelab.features.clearance` (columns
             :data:`~placelab.features.CUE_NAMES` after the 50 features); they ignore the
             invalid policy and the range cap (a beam without a return is no end point).
@@ -31,6 +42,8 @@ class FeatureConfig:
     invalid_policy: str = "range_max"
     range_cap: float | None = None
     cues: bool = False
+    relative_cap: float | None = None
+    train_caps: tuple[float | None, ...] = ()
 
     def __post_init__(self) -> None:
         if self.invalid_policy not in INVALID_POLICIES:
@@ -48,6 +61,18 @@ class FeatureConfig:
             if not (math.isfinite(cap) and cap > 0.0):
                 raise FeatureError(f"range_cap: got {cap!r} m, expected a finite value > 0")
             object.__setattr__(self, "range_cap", cap)
+        if self.relative_cap is not None:
+            try:
+                k = float(self.relative_cap)
+            except (TypeError, ValueError):
+                raise FeatureError(
+                    f"relative_cap: got {self.relative_cap!r}, expected a factor of the scan's "
+                    f"median range or None"
+                ) from None
+            if not (math.isfinite(k) and k >= 1.0):
+                raise FeatureError(f"relative_cap: got {k!r}, expected a finite factor >= 1")
+            object.__setattr__(self, "relative_cap", k)
+        object.__setattr__(self, "train_caps", _check_train_caps(self.train_caps))
         if not isinstance(self.cues, bool):
             raise FeatureError(f"cues: got {self.cues!r}, expected True or False")
 
@@ -60,10 +85,18 @@ class FeatureConfig:
         return N_FEATURES + (N_CUES if self.cues else 0)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-serialisable form, stored with every model and feature file."""
-        return {
-            "invalid_policy": self.invalid_policy, "range_cap": self.range_cap, "cues": self.cues
+        """JSON-serialisable form, stored with every model and feature file (``relative_cap``
+        only when set, so a configuration without it reads as before)."""
+        d: dict[str, Any] = {
+            "invalid_policy": self.invalid_policy,
+            "range_cap": self.range_cap,
+            "cues": self.cues,
         }
+        if self.relative_cap is not None:
+            d["relative_cap"] = self.relative_cap
+        if self.train_caps:
+            d["train_caps"] = list(self.train_caps)
+        return d
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any] | None) -> FeatureConfig:
@@ -72,18 +105,43 @@ class FeatureConfig:
             return cls()
         if not isinstance(d, Mapping):
             raise FeatureError(f"feature config: expected a mapping, got {type(d).__name__}")
-        unknown = set(d) - {"invalid_policy", "range_cap", "cues"}
+        unknown = set(d) - {"invalid_policy", "range_cap", "cues", "relative_cap", "train_caps"}
         if unknown:
             raise FeatureError(
                 f"feature config: unknown keys {sorted(unknown)}; expected 'invalid_policy', "
-                f"'range_cap' and 'cues'"
+                f"'range_cap', 'cues', 'relative_cap' and 'train_caps'"
             )
         return cls(
             invalid_policy=d.get("invalid_policy", "range_max"), range_cap=d.get("range_cap"),
-            cues=d.get("cues", False),
+            cues=d.get("cues", False), relative_cap=d.get("relative_cap"),
+            train_caps=tuple(d.get("train_caps", ())),
         )  # fmt: skip
 
     def describe(self) -> str:
         cap = "none" if self.range_cap is None else f"{self.range_cap:g} m"
+        rel = "" if self.relative_cap is None else f" and {self.relative_cap:g} x the scan's median"
+        aug = ""
+        if self.train_caps:
+            caps = ", ".join("none" if c is None else f"{c:g}" for c in self.train_caps)
+            aug = f" (trained on rows at caps {caps} m)"
         cues = ", clearance cues" if self.cues else ""
-        return f"invalid readings -> {self.invalid_policy}, range cap {cap}{cues}"
+        return f"invalid readings -> {self.invalid_policy}, range cap {cap}{rel}{aug}{cues}"
+
+
+def _check_train_caps(caps: Any) -> tuple[float | None, ...]:
+    """``train_caps`` as a tuple of caps > 0 (m) or None, or a :class:`FeatureError`."""
+    if isinstance(caps, (str, bytes)) or not hasattr(caps, "__iter__"):
+        raise FeatureError(f"train_caps: got {caps!r}, expected a sequence of metres or None")
+    out: list[float | None] = []
+    for c in caps:
+        if c is None:
+            out.append(None)
+            continue
+        try:
+            v = float(c)
+        except (TypeError, ValueError):
+            raise FeatureError(f"train_caps: got {c!r}, expected metres or None") from None
+        if not (math.isfinite(v) and v > 0.0):
+            raise FeatureError(f"train_caps: got {v!r} m, expected a finite value > 0 or None")
+        out.append(v)
+    return tuple(out)

@@ -8,6 +8,7 @@ compiles it once per process (and caches the machine code on disk, ``cache=True`
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from functools import lru_cache
 
 import numba
@@ -54,6 +55,53 @@ def _check_limits(range_min: float, range_max: float) -> tuple[float, float]:
     if rmax > _RANGE_LIMIT:  # keeps r^4 (kurtosis) and r^2 (area) far from overflow
         raise FeatureError(f"range_max: got {rmax!r} m, expected at most {_RANGE_LIMIT:g} m")
     return rmin, rmax
+
+
+@numba.njit(cache=True)
+def _relative_cap_kernel(
+    r: np.ndarray, rmin: float, rmax: float, factor: float, fill_cap: bool, out: np.ndarray
+) -> None:
+    """:func:`relative_capped` row by row (a median of a few hundred values: microseconds,
+    where NumPy's ``nanmedian`` of one scan costs half a millisecond)."""
+    n = r.shape[1]
+    buf = np.empty(n)
+    for i in range(r.shape[0]):
+        k = 0
+        for j in range(n):
+            v = r[i, j]
+            if (v > rmin) & (v < rmax):  # NaN fails both
+                buf[k] = v
+                k += 1
+        if k == 0:  # no valid reading: left to the policy and range_cap
+            out[i] = r[i]
+            continue
+        cap = factor * np.median(buf[:k])
+        for j in range(n):
+            v = r[i, j]
+            if (v > rmin) & (v < rmax):
+                out[i, j] = v if v < cap else cap
+            else:
+                out[i, j] = cap if fill_cap else v
+
+
+def relative_capped(
+    ranges: ArrayLike, range_min: float, range_max: float, factor: float, invalid_policy: str
+) -> NDArray[np.float64]:
+    """The ranges ``(M, N)`` (m) with each scan capped at ``factor`` x the median of its own
+    valid readings (``range_min < r < range_max``); under the ``"range_max"`` policy its
+    invalid readings take that cap too (under ``"zero"`` they stay invalid, for the policy).
+    A row without a valid reading is returned as it is. The first step of
+    ``FeatureConfig(relative_cap=factor)``; the rest (policy, ``range_cap``) is the kernel's.
+    """
+    r = np.ascontiguousarray(ranges, dtype=np.float64)
+    if r.ndim != 2:
+        raise FeatureError(f"ranges: expected shape (M, N), got {r.shape}")
+    out = np.empty_like(r)
+    _relative_cap_kernel(
+        _readonly(r), float(range_min), float(range_max), float(factor),
+        invalid_policy == "range_max", out,
+    )  # fmt: skip
+    return out
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -145,11 +193,21 @@ class FeatureExtractor:
         if not (type(ranges) is np.ndarray and ranges.shape == self._shape1):
             ranges = self._as_ranges(ranges, 1)
         self._scan_w[0] = ranges
+        scan = self._scan_ro
+        if self.config.relative_cap is not None:  # the cues read the raw scan, as in batch
+            scan = _readonly(self._relative(self._scan_ro))
         out = np.empty((1, N_FEATURES))
         _kernels.batch_features(
-            self._scan_ro, self._cosb, self._sinb, self._cyclic, self._par, self._work, out
+            scan, self._cosb, self._sinb, self._cyclic, self._par, self._work, out
         )
         return out[0] if self._n_out == N_FEATURES else self._with_cues(self._scan_ro, out)[0]
+
+    def _relative(self, r: np.ndarray) -> np.ndarray:
+        """``r (M, N)`` after the configuration's relative cap (:func:`relative_capped`)."""
+        assert self.config.relative_cap is not None
+        return relative_capped(
+            r, self.range_min, self.range_max, self.config.relative_cap, self.config.invalid_policy
+        )
 
     def _with_cues(self, r: np.ndarray, feats: np.ndarray) -> np.ndarray:
         """``feats`` (M, 50) with the cues of ``r`` (M, N) appended (M, 50 + N_CUES)."""
@@ -165,15 +223,21 @@ class FeatureExtractor:
         ``parallel=True`` splits large batches over numba's threads (``NUMBA_NUM_THREADS``).
         """
         r = _readonly(self._as_ranges(ranges, 2))
+        # the 50 features read the relatively capped ranges, the cues the raw ones
+        rk = (
+            r
+            if self.config.relative_cap is None or not r.shape[0]
+            else _readonly(self._relative(r))
+        )
         out = np.empty((r.shape[0], N_FEATURES))
         if parallel and r.shape[0] >= _PARALLEL_MIN_SCANS and numba.get_num_threads() > 1:
             n_chunks = min(r.shape[0], 4 * numba.get_num_threads())
             _kernels.batch_features_parallel(
-                r, self._cosb, self._sinb, self._cyclic, self._par, out, n_chunks
+                rk, self._cosb, self._sinb, self._cyclic, self._par, out, n_chunks
             )
         elif r.shape[0]:
             work = np.empty(_kernels.work_shape(self.layout.n_beams))
-            _kernels.batch_features(r, self._cosb, self._sinb, self._cyclic, self._par, work, out)
+            _kernels.batch_features(rk, self._cosb, self._sinb, self._cyclic, self._par, work, out)
         return out if self._n_out == N_FEATURES else self._with_cues(r, out)
 
 
@@ -226,3 +290,25 @@ def extract_features(
     return compute_features(
         scans.ranges, scans.layout, scans.range_min, scans.range_max, config, parallel=parallel
     )
+
+
+def training_features(
+    scans: ScanSet, config: FeatureConfig, *, seed: int | None = None
+) -> NDArray[np.float64]:
+    """The feature rows a model is fitted on: :func:`extract_features` with ``config``, or,
+    with ``config.train_caps``, each scan's row at one of those range caps drawn at random
+    (``seed``; the clearance cues do not depend on the cap)."""
+    if not config.train_caps:
+        return extract_features(scans, config)
+    if not isinstance(scans, ScanSet):
+        raise FeatureError(f"scans: expected a ScanSet, got {type(scans).__name__}")
+    pick = np.random.default_rng(seed).integers(len(config.train_caps), size=len(scans))
+    X = np.empty((len(scans), config.n_columns))
+    for j, cap in enumerate(config.train_caps):
+        rows = np.flatnonzero(pick == j)
+        if rows.size:
+            cfg = replace(config, range_cap=cap, train_caps=())
+            X[rows] = compute_features(
+                scans.ranges[rows], scans.layout, scans.range_min, scans.range_max, cfg
+            )
+    return X

@@ -34,6 +34,8 @@ def compute_features_numpy(
     """``(M, 50)`` features of ``ranges (M, N)``, as :func:`compute_features`, in NumPy."""
     fx = FeatureExtractor(layout, range_min, range_max, config)  # validation, shared with numba
     r = fx._as_ranges(ranges, 2)
+    if fx.config.relative_cap is not None and r.shape[0]:
+        r = fx._relative(r)
     out = np.empty((r.shape[0], N_FEATURES))
     for lo in range(0, r.shape[0], _CHUNK):
         out[lo : lo + _CHUNK] = _chunk(r[lo : lo + _CHUNK], fx)
