@@ -143,6 +143,8 @@ def sim_path(
                 print(f"{row}   {timing}", flush=True)
                 results.append({"set": s.name, "path": "own-map" if own_map else "default",
                                 "cap": cap, "metrics": m})  # fmt: skip
+                if args.raw is not None:  # as it goes: a long run stopped keeps its rows
+                    args.raw.write_text(json.dumps({"results": results}, indent=1) + "\n")
 
 
 def range_table(results: list[dict], caps: list[str]) -> list[tuple[str, list[str]]]:
@@ -358,6 +360,21 @@ def main() -> None:
         help="default / own-map paths: write the range table (every set x --caps choice, "
         "F-bar and spread) as a results record to this JSON file",
     )
+    ap.add_argument(
+        "--raw",
+        type=Path,
+        default=None,
+        help="default / own-map paths: also write every measured row (set, path, choice, "
+        "metrics) to this JSON file",
+    )
+    ap.add_argument(
+        "--from-raw",
+        type=Path,
+        action="append",
+        default=[],
+        help="start from the rows of a --raw file (repeatable; e.g. one run per path), "
+        "then run only the --path options given",
+    )
     ap.add_argument("--record-notes", default="", help="the notes of the --record table")
     ap.add_argument("--src", type=Path, default=REPO / "src", help="placelab source to measure")
     args = ap.parse_args()
@@ -370,12 +387,19 @@ def main() -> None:
     print(f"placelab from {Path(placelab.__file__).parent}; sets: "
           f"{', '.join(s.name for s in sets) or '(none on disk)'}", flush=True)  # fmt: skip
     results: list[dict] = []
+    for f in args.from_raw:  # rows measured by earlier runs (e.g. one process per path)
+        results += json.loads(f.read_text())["results"]
+    if args.from_raw:
+        paths = [p for p in args.path if p != "halves"]  # only the paths asked for again
+        caps = list(dict.fromkeys([*caps, *(r["cap"] for r in results)]))
     if "default" in paths:
         for group in groups(sets, False):
             sim_path(group, False, caps, args, results)
     if "own-map" in paths:
         for group in groups(sets, True):
             sim_path(group, True, caps, args, results)
+    if args.raw is not None:
+        args.raw.write_text(json.dumps({"results": results}, indent=1) + "\n")
     if results:
         print_range_table(results, caps)
     if args.record is not None:
