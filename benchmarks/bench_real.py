@@ -117,7 +117,12 @@ def sim_path(
             key = f"{'map-' + s0.building if own_map else s0.sensor}-{args.scale or 1}"
             sim = args.sim_cache / key
         if not sim.exists():
-            simulate(s0, own_map, sim, args.scale)
+            try:
+                simulate(s0, own_map, sim, args.scale)
+            except SystemExit as exc:  # said and counted, not dropped: e.g. a route too short
+                names = ", ".join(s.name for s in group)  # at a small --scale
+                print(f"{names}: {'own map' if own_map else 'default'} skipped: {exc}", flush=True)
+                return
         t_sim = time.perf_counter() - t0
         for cap in caps:
             train = ["train", str(sim), "-o", str(d / "m.skops"), "--no-validate", *cap_args(cap)]
@@ -147,18 +152,33 @@ def sim_path(
                     args.raw.write_text(json.dumps({"results": results}, indent=1) + "\n")
 
 
-def range_table(results: list[dict], caps: list[str]) -> list[tuple[str, list[str]]]:
-    """Rows ``set:path`` -> F-bar per choice of ``caps`` ("-" where not run), the spread (max
-    - min), and for the own-map rows the worst own-map minus default difference over the
+def _family(choice: str) -> str:
+    """The options of a range choice other than the cap (``none+t3/5`` -> ``+t3/5``): the
+    choices a user makes with one setting of them share it."""
+    _, _, mods = choice.partition("+")
+    return f"+{mods}" if mods else ""
+
+
+def range_table(
+    results: list[dict], caps: list[str]
+) -> tuple[list[str], list[tuple[str, list[str]]]]:
+    """Columns and rows ``set:path`` -> F-bar per choice of ``caps`` ("-" where not run), the
+    spread (max - min) over the cap choices of each family (:func:`_family`, two or more
+    choices), and for the own-map rows the worst own-map minus default difference over the
     choices."""
     fbar = {(r["set"], r["path"], r["cap"]): r["metrics"]["f_bar"] for r in results}
+    families = [f for f in dict.fromkeys(map(_family, caps))
+                if sum(_family(c) == f for c in caps) > 1]  # fmt: skip
+    columns = [*caps, *(f"spread{f or ' (cap only)'}" for f in families),
+               "own map - default (worst)"]  # fmt: skip
     rows = []
     keys = dict.fromkeys((r["set"], r["path"]) for r in results)
     for name, path in sorted(keys, key=lambda k: (k[1] != "default", k[0])):
         vals = [fbar.get((name, path, c)) for c in caps]
-        got = [v for v in vals if v is not None]
         cells = [f"{v:.1f}" if v is not None else "-" for v in vals]
-        cells.append(f"{max(got) - min(got):.1f}" if len(got) > 1 else "-")
+        for f in families:
+            got = [v for c, v in zip(caps, vals, strict=True) if v is not None and _family(c) == f]
+            cells.append(f"{max(got) - min(got):.1f}" if len(got) > 1 else "-")
         diffs = [
             fbar[(name, path, c)] - fbar[(name, "default", c)]
             for c in caps
@@ -166,12 +186,13 @@ def range_table(results: list[dict], caps: list[str]) -> list[tuple[str, list[st
         ]
         cells.append(f"{min(diffs):+.1f}" if diffs else "-")
         rows.append((f"{name}:{path}", cells))
-    return rows
+    return columns, rows
 
 
 def print_range_table(results: list[dict], caps: list[str]) -> None:
-    print(f"\nF-bar per range choice ({', '.join(caps)}), spread, own map - default (worst):")
-    for key, cells in range_table(results, caps):
+    columns, rows = range_table(results, caps)
+    print("\nF-bar per range choice:\n" + " | ".join(["log:path", *columns]))
+    for key, cells in rows:
         print(f"{key:20s} " + " ".join(f"{c:>7s}" for c in cells), flush=True)
 
 
@@ -184,6 +205,7 @@ def write_record(path: Path, results: list[dict], caps: list[str], args: argpars
         ["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"], capture_output=True, text=True
     ).stdout.strip()
     load = os.getloadavg()[0]
+    columns, rows = range_table(results, caps)
     scale = "full size" if args.scale is None else f"simulate --scale {args.scale:g}"
     cmd = "python benchmarks/bench_real.py --path default --path own-map --caps " + ",".join(caps)
     if args.scale is not None:
@@ -195,8 +217,8 @@ def write_record(path: Path, results: list[dict], caps: list[str], args: argpars
         "command": cmd + f" --record {path.name}",
         "measured": f"{time.strftime('%Y-%m-%d')}, branch commit {commit}, one seed, {scale}, "
         f"load {load:.0f}",
-        "columns": ["log:path", *caps, "spread", "own map - default (worst)"],
-        "rows": [{"key": k, "cells": c} for k, c in range_table(results, caps)],
+        "columns": ["log:path", *columns],
+        "rows": [{"key": k, "cells": c} for k, c in rows],
         "notes": args.record_notes,
     }
     path.write_text(json.dumps({"format": "placelab-results/1", "tables": [table]}, indent=1)

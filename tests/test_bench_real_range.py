@@ -1,0 +1,39 @@
+"""The range table of ``benchmarks/bench_real.py`` (``--caps`` choices, ``--record``)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
+from bench_real import cap_args, range_table
+
+
+def test_a_range_choice_is_train_options() -> None:
+    assert cap_args("default") == []
+    assert cap_args("none") == ["--range-cap", "0"]
+    assert cap_args("10+r2") == ["--range-cap", "10", "--relative-cap", "2"]
+    assert cap_args("none+t3/5/none") == ["--range-cap", "0", "--train-caps", "3,5,none"]
+    with pytest.raises(SystemExit, match="expected"):
+        cap_args("5+x1")
+
+
+def _row(name: str, path: str, cap: str, f: float) -> dict:
+    return {"set": name, "path": path, "cap": cap, "metrics": {"f_bar": f}}
+
+
+def test_the_table_has_a_spread_per_setting_and_the_own_map_margin() -> None:
+    caps = ["default", "none", "5+t3/none", "none+t3/none"]
+    results = [
+        _row("a", "default", "default", 50.0), _row("a", "default", "none", 44.0),
+        _row("a", "default", "5+t3/none", 52.0), _row("a", "default", "none+t3/none", 51.0),
+        _row("a", "own-map", "default", 49.0), _row("a", "own-map", "none", 47.5),
+    ]  # fmt: skip
+    columns, rows = range_table(results, caps)
+    assert columns == [*caps, "spread (cap only)", "spread+t3/none", "own map - default (worst)"]
+    assert rows[0] == ("a:default", ["50.0", "44.0", "52.0", "51.0", "6.0", "1.0", "-"])
+    # own map - default: 49 - 50 and 47.5 - 44; the worst is -1.0; a choice not run is "-"
+    assert rows[1] == ("a:own-map", ["49.0", "47.5", "-", "-", "1.5", "-", "-1.0"])
