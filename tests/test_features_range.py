@@ -193,3 +193,27 @@ def test_train_cli_stores_the_range_options(tmp_path: Path) -> None:
         "train", str(tmp_path / "s.npz"), "--model", "svm-b", "-o", str(out), "--train-caps", "3,x"
     ])  # fmt: skip
     assert bad != 0
+
+
+def test_fit_with_real_fits_the_training_rows_of_both_sets(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A few real labels (train --real) take the training caps too: both sets' rows come
+    from training_features, at the classifier's seed."""
+    import placelab.classifier.mixed as mixed
+    from placelab.classifier import PlaceClassifier, fit_with_real
+    from placelab.sim import simulate_building
+
+    sim = simulate_building("compact", seed=5, n_runs=1, scale=0.05, name="b1")
+    real = simulate_building("compact", seed=6, n_runs=1, scale=0.05, name="b2")
+    seen = []
+
+    def spy(scans, config, *, seed=None):
+        seen.append((len(scans), config.train_caps, seed))
+        return mixed_training(scans, config, seed=seed)
+
+    mixed_training = mixed.training_features
+    monkeypatch.setattr(mixed, "training_features", spy)
+    cfg = FeatureConfig(range_cap=5.0, train_caps=(3.0, None))
+    clf = PlaceClassifier("svm-b", feature_config=cfg, random_state=7)
+    fit_with_real(clf, sim, real, real_share=0.5)
+    assert seen == [(len(sim), (3.0, None), 7), (len(real), (3.0, None), 7)]
+    assert clf.metadata.feature_config == cfg

@@ -454,7 +454,9 @@ class PlaceClassifier:
 
         ``features`` (M, F): the scans' feature matrix when the caller has it already (it must
         come from this classifier's ``feature_config``; the 50 features alone are completed
-        with the clearance cues when the configuration has them); ``inputs``: the files the
+        with the clearance cues when the configuration has them; they are fitted as given,
+        so with ``train_caps`` pass :func:`~placelab.features.training_features` rows; without
+        ``features`` fit computes those); ``inputs``: the files the
         scans came from, recorded in :attr:`metadata`. ``validate``: also compute an
         out-of-fold score (:func:`out_of_fold`; costs one more fit per fold, 2-3 in all) and
         store it as ``metadata.validation``.

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from placelab.classifier.core import PlaceClassifier
 from placelab.classifier.errors import ClassifierError
-from placelab.features import extract_features
+from placelab.features import training_features
 from placelab.scan import UNLABELED, ScanSet
 
 #: Default ``real_share``: the labelled real scans together weigh this fraction of the
@@ -130,8 +130,10 @@ def fit_with_real(
     joined, is_real = join_real(sim, real)
     labelled = np.asarray(joined.labels) != UNLABELED
     weights, w_real = real_share_weights(is_real, labelled, real_share)
-    xs = sim_features if sim_features is not None else extract_features(sim, clf.feature_config)
-    xr = real_features if real_features is not None else extract_features(real, clf.feature_config)
+    # training rows: at the configuration's train_caps when it has them (as fit computes them)
+    cfg, seed = clf.feature_config, clf.random_state
+    xs = sim_features if sim_features is not None else training_features(sim, cfg, seed=seed)
+    xr = real_features if real_features is not None else training_features(real, cfg, seed=seed)
     if xs.shape[0] != len(sim) or xr.shape[0] != len(real):
         raise ClassifierError(
             f"features: expected {len(sim)} and {len(real)} rows, got {xs.shape[0]} and "
