@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import io
 import json
+import shutil
 import sys
 import tempfile
 import time
@@ -122,6 +123,7 @@ def sim_path(
             except SystemExit as exc:  # said and counted, not dropped: e.g. a route too short
                 names = ", ".join(s.name for s in group)  # at a small --scale
                 print(f"{names}: {'own map' if own_map else 'default'} skipped: {exc}", flush=True)
+                shutil.rmtree(sim, ignore_errors=True)  # no half simulation left in a cache
                 return
         t_sim = time.perf_counter() - t0
         for cap in caps:
