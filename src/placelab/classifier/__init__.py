@@ -23,6 +23,8 @@ from placelab.classifier.align import (
 from placelab.classifier.core import (
     DEFAULT_MODEL,
     DEFAULT_RANGE_CAP,
+    DEFAULT_RELATIVE_CAP,
+    DEFAULT_TRAIN_CAPS,
     OnlineClassifier,
     OnlineStep,
     PlaceClassifier,
@@ -80,6 +82,8 @@ __all__ = [
     "DEFAULT_REAL_ALIGN",
     "DEFAULT_REAL_BALANCE",
     "DEFAULT_REAL_SHARE",
+    "DEFAULT_RELATIVE_CAP",
+    "DEFAULT_TRAIN_CAPS",
     "FRAME_MODEL_KIND",
     "PREDICTION_COLUMNS",
     "READY_SPECS",

@@ -44,6 +44,7 @@ from placelab.features import (
     compute_cues,
     compute_profile,
     extract_features,
+    training_features,
 )
 from placelab.models import (
     CUE_PRESETS,
@@ -68,6 +69,12 @@ DEFAULT_MODEL = "dbmm-learned"
 #: in ../shared, measured without their labels (docs/simulator.md); the Intel labels agree
 #: (docs/results.md). Real logs have rare far readings the simulator's walls do not.
 DEFAULT_RANGE_CAP = 5.0
+#: Relative cap (``FeatureConfig.relative_cap``: a factor of each scan's median valid range)
+#: stored unless told otherwise; None = off.
+DEFAULT_RELATIVE_CAP: float | None = None
+#: Range caps the training rows are drawn from (``FeatureConfig.train_caps``) unless told
+#: otherwise; empty = off (every row at the stored cap).
+DEFAULT_TRAIN_CAPS: tuple[float | None, ...] = ()
 
 
 def default_feature_config(
@@ -75,16 +82,20 @@ def default_feature_config(
     *,
     invalid_policy: str = "range_max",
     range_cap: float | None = DEFAULT_RANGE_CAP,
+    relative_cap: float | None = DEFAULT_RELATIVE_CAP,
+    train_caps: tuple[float | None, ...] = DEFAULT_TRAIN_CAPS,
 ) -> FeatureConfig:
     """The feature configuration a model is trained with unless told otherwise, the same for
-    :class:`PlaceClassifier` and ``placelab train``: the :data:`DEFAULT_RANGE_CAP`, and the
-    clearance cues for the presets whose members read them (:data:`CUE_PRESETS`), the range
-    profile for those that read it (:data:`PROFILE_PRESETS`)."""
+    :class:`PlaceClassifier` and ``placelab train``: the :data:`DEFAULT_RANGE_CAP`,
+    :data:`DEFAULT_RELATIVE_CAP` and :data:`DEFAULT_TRAIN_CAPS`, and the clearance cues for
+    the presets whose members read them (:data:`CUE_PRESETS`), the range profile for those
+    that read it (:data:`PROFILE_PRESETS`)."""
     cues = isinstance(model, str) and model in CUE_PRESETS
     profile = isinstance(model, str) and model in PROFILE_PRESETS
     return FeatureConfig(
-        invalid_policy=invalid_policy, range_cap=range_cap, cues=cues, profile=profile
-    )
+        invalid_policy=invalid_policy, range_cap=range_cap, cues=cues, profile=profile,
+        relative_cap=relative_cap, train_caps=train_caps,
+    )  # fmt: skip
 
 
 def known_steps(scans: ScanSet, speed: float | None = None) -> NDArray[np.float64] | None:
@@ -254,7 +265,9 @@ class PlaceClassifier:
 
         ``features`` (M, F): the scans' feature matrix when the caller has it already (it must
         come from this classifier's ``feature_config``; the 50 features alone are completed
-        with the clearance cues when the configuration has them); ``inputs``: the files the
+        with the clearance cues when the configuration has them; they are fitted as given,
+        so with ``train_caps`` pass :func:`~placelab.features.training_features` rows; without
+        ``features`` fit computes those); ``inputs``: the files the
         scans came from, recorded in :attr:`metadata`. ``validate``: also compute an
         out-of-fold score (:func:`out_of_fold`; costs one more fit per fold, 2-3 in all) and
         store it as ``metadata.validation``.
@@ -276,7 +289,10 @@ class PlaceClassifier:
             )
         weights = _check_weights(sample_weight, len(scans))
         est, model_name = self._make_estimator()
-        X = self._features(scans, features)
+        if features is None and self.feature_config.train_caps:  # rows at several range caps
+            X = training_features(scans, self.feature_config, seed=self.random_state)
+        else:
+            X = self._features(scans, features)
         segments = labelled_segments(scans.runs, keep)
         steps = known_steps(scans)
         try:
@@ -381,6 +397,7 @@ class PlaceClassifier:
         notes = []
         if (
             info.feature_config.range_cap is None
+            and info.feature_config.relative_cap is None  # each scan capped by its own median
             and math.isfinite(info.range_max)
             and not math.isclose(info.range_max, scans.range_max)
         ):
