@@ -8,6 +8,7 @@ same floating-point numbers.
 
 from __future__ import annotations
 
+import warnings
 from collections import deque
 
 import numpy as np
@@ -173,10 +174,13 @@ def transition_generator(transmat: np.ndarray, step_length: float) -> np.ndarray
     if not (np.isfinite(step_length) and step_length > 0):
         return None
     a = np.asarray(transmat, dtype=np.float64)
-    with np.errstate(all="ignore"):
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        # scipy warns when A is nearly singular (a class almost never left, or entered,
+        # between two scans): its logarithm is then not accurate, so keep per-scan
+        warnings.simplefilter("error")
         try:
             g = np.asarray(logm(a))
-        except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - singular matrices
+        except (ValueError, np.linalg.LinAlgError, Warning):
             return None
     if not np.all(np.isfinite(g)) or np.abs(np.imag(g)).max() > 1e-9:
         return None
