@@ -84,9 +84,14 @@ def test_config_round_trip_and_validation():
     assert cfg.range_cap == 12.0 and isinstance(cfg.range_cap, float)
     assert FeatureConfig.from_dict(cfg.to_dict()) == cfg
     assert FeatureConfig.from_dict(FeatureConfig().to_dict()) == FeatureConfig()
+    # the options added since (profile, relative_cap, train_caps) are written only when set,
+    # so the configuration of an older model or feature file reads as it was written
     assert FeatureConfig().to_dict() == {
-        "invalid_policy": "range_max", "range_cap": None, "cues": False, "profile": False
+        "invalid_policy": "range_max", "range_cap": None, "cues": False
     }
+    with_profile = FeatureConfig(cues=True, profile=True)
+    assert with_profile.to_dict()["profile"] is True
+    assert FeatureConfig.from_dict(with_profile.to_dict()) == with_profile
     assert FeatureConfig.from_dict({}) == FeatureConfig() == FeatureConfig.from_dict(None)
     with pytest.raises(FeatureError, match="invalid_policy: got 'drop'"):
         FeatureConfig(invalid_policy="drop")

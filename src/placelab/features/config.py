@@ -96,14 +96,16 @@ class FeatureConfig:
         return N_FEATURES + (N_CUES if self.cues else 0) + (N_PROFILE if self.profile else 0)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-serialisable form, stored with every model and feature file (``relative_cap``
-        and ``train_caps`` only when set, so a configuration without them reads as before)."""
+        """JSON-serialisable form, stored with every model and feature file (``profile``,
+        ``relative_cap`` and ``train_caps`` only when set, so a configuration without them
+        reads as before)."""
         d: dict[str, Any] = {
             "invalid_policy": self.invalid_policy,
             "range_cap": self.range_cap,
             "cues": self.cues,
-            "profile": self.profile,
         }
+        if self.profile:
+            d["profile"] = True
         if self.relative_cap is not None:
             d["relative_cap"] = self.relative_cap
         if self.train_caps:
