@@ -129,6 +129,21 @@ def median_update_ms(clf: PlaceClassifier, ranges: np.ndarray, old: bool) -> flo
     return float(np.median(times) * 1e3)
 
 
+def median_push_ms(
+    clf: PlaceClassifier, ranges: np.ndarray, steps: np.ndarray, lag_m: float
+) -> float:
+    """Median ms per scan of the online path with everything on: running per-domain
+    standardisation (``align="standardise"``) and the fixed-lag posteriors (``push`` with
+    ``lag_m``), fed the log's own steps."""
+    online = clf.online(lag_m=lag_m, align="standardise")
+    times = np.empty(len(ranges))
+    for i, (r, d) in enumerate(zip(ranges, steps, strict=True)):
+        t0 = time.perf_counter()
+        online.push(r, None if np.isnan(d) else float(d))
+        times[i] = time.perf_counter() - t0
+    return float(np.median(times) * 1e3)
+
+
 def best_rates(fns: dict, n: int, trials: int) -> dict[str, tuple[float, float]]:
     """Scans/s (wall clock) and CPU microseconds per scan (all threads of this process) of
     each callable (n scans per call): the best of ``trials`` interleaved trials, so that load
@@ -184,6 +199,7 @@ def main() -> None:
         "--model", type=Path, default=None,
         help="model file: loaded when it exists, else trained as above and saved there",
     )  # fmt: skip
+    ap.add_argument("--lag", type=float, default=2.0, help="lag (m) of the everything-on figure")
     args = ap.parse_args()
     print(f"cores: {os.cpu_count()}, load average: {os.getloadavg()[0]:.1f}")
     clf = train_model(args.scale, args.model)
@@ -223,6 +239,9 @@ def main() -> None:
     for label, old in (("scikit-learn (old)", True), ("runtime (new)", False)):
         median_update_ms(clf, ranges[:50], old)  # warm-up (numba, caches)
         print(f"online update, {label}: median {median_update_ms(clf, ranges, old):.3f} ms/scan")
+    median_push_ms(clf, ranges[:50], steps[:50], args.lag)  # warm-up
+    print(f"online push, everything on (align standardise, lag {args.lag:g} m): median "
+          f"{median_push_ms(clf, ranges, steps, args.lag):.3f} ms/scan")  # fmt: skip
 
     big = ScanSet.concat([log.with_runs(np.full(len(log), f"copy{i}")) for i in range(args.repeat)])
     Xb = clf._features(big, None)

@@ -224,3 +224,42 @@ def test_hmm_forward_with_one_matrix_per_row_equals_the_shared_matrix() -> None:
     np.testing.assert_allclose(stacked, shared, atol=1e-14)
     with pytest.raises(ModelError, match="transmat must be"):
         hmm_forward(e, np.ones((5, 3, 3)), np.full(3, 1 / 3), runs)
+
+
+def _generator(k: int, seed: int) -> np.ndarray:
+    """A random rate matrix (K, K): off-diagonal rates >= 0, rows summing to 0."""
+    rates = np.random.default_rng(seed).uniform(0.0, 0.5, size=(k, k))
+    np.fill_diagonal(rates, 0.0)
+    return rates - np.diag(rates.sum(axis=1))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_generator_exp_equals_scipy_expm(seed: int) -> None:
+    from scipy.linalg import expm
+
+    from placelab.models.fusion import GeneratorExp
+
+    g = _generator(4, seed)
+    gexp = GeneratorExp(g)
+    assert not gexp.exact
+    d = np.array([0.0, 0.05, 0.67, 3.0, 12.0])
+    want = np.stack([expm(g * x) for x in d])
+    want = np.maximum(want, 0.0)
+    want /= want.sum(axis=2, keepdims=True)
+    np.testing.assert_allclose(gexp(d), want, atol=1e-12, rtol=0)
+    np.testing.assert_allclose(gexp(d).sum(axis=2), 1.0, atol=1e-12)
+
+
+def test_generator_exp_falls_back_to_expm_when_not_diagonalisable() -> None:
+    from scipy.linalg import expm
+
+    from placelab.models.fusion import GeneratorExp
+
+    g = np.array([[-1.0, 1.0], [0.0, 0.0]])
+    jordan = np.array([[-1.0, 1.0, 0.0], [0.0, -1.0, 1.0], [0.0, 0.0, 0.0]])
+    for gen in (g, jordan):
+        gexp = GeneratorExp(gen)
+        want = np.maximum(expm(gen * 2.5), 0.0)
+        np.testing.assert_allclose(gexp(np.array([2.5]))[0], want / want.sum(1, keepdims=True),
+                                   atol=1e-12)  # fmt: skip
+    assert GeneratorExp(jordan).exact

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from placelab.classifier.errors import ClassifierError
@@ -196,14 +197,29 @@ class RunningStandardiser:
                 f"align: one scan's {self.stats.n_features} features expected, got {row.shape}"
             )
         self.n += 1.0
-        delta = row - self._mean
-        self._mean = self._mean + delta / self.n
-        self._m2 = self._m2 + delta * (row - self._mean)
-        sd = np.sqrt(np.maximum(self._m2 / self.n, 0.0))
-        ok = sd > MIN_STD
-        z = (row - self._mean) / np.where(ok, sd, 1.0)
-        out: NDArray[np.float64] = z * np.where(ok, self.stats.std, 1.0) + self.stats.mean
+        out = np.empty_like(row)
+        _welford_standardise(
+            row, self._mean, self._m2, self.n, self.stats.mean, self.stats.std, MIN_STD, out
+        )
         return out
+
+
+@njit(cache=True)
+def _welford_standardise(row, mean, m2, n, mean_s, std_s, min_std, out):  # pragma: no cover
+    """One scan of :class:`RunningStandardiser`, in place: Welford's update of ``mean`` and
+    ``m2`` (the sum of squared deviations) with ``row`` as scan ``n``, then ``row`` standardised
+    with the statistics so far and mapped onto the training ``mean_s``, ``std_s`` into ``out``
+    (a feature with no spread yet is only shifted). One compiled pass: the online step runs
+    it on every scan."""
+    for j in range(row.size):
+        delta = row[j] - mean[j]
+        mean[j] += delta / n
+        m2[j] += delta * (row[j] - mean[j])
+        sd = np.sqrt(max(m2[j] / n, 0.0))
+        if sd > min_std:
+            out[j] = (row[j] - mean[j]) / sd * std_s[j] + mean_s[j]
+        else:
+            out[j] = (row[j] - mean[j]) + mean_s[j]
 
 
 def running_standardise(

@@ -34,6 +34,7 @@ from placelab.models.base import (
 from placelab.models.capabilities import Capabilities
 from placelab.models.errors import ModelError
 from placelab.models.fusion import (
+    GeneratorExp,
     _dbmm_step,
     _hmm_step,
     check_filter_params,
@@ -566,6 +567,8 @@ class ForwardFilterModel(MixtureModel):
             "first": True,
             "log_init": np.log(np.maximum(self.startprob_, 1e-12)),
             "transmat": np.ascontiguousarray(self.transmat_, dtype=np.float64),
+            # per-metre transitions: the generator's decomposition, built once per filter
+            "gexp": None if self.generator_ is None else GeneratorExp(self.generator_),
         }
 
     def _step(
@@ -574,8 +577,9 @@ class ForwardFilterModel(MixtureModel):
         out = np.empty(mixture_t.shape[0])
         emit = np.ascontiguousarray(self._emission(mixture_t[None, :])[0])
         trans = state["transmat"]
-        if step is not None and self.generator_ is not None:
-            trans = self.transition_matrices(np.array([float(step)]))[0]
+        if step is not None and state["gexp"] is not None:
+            # the rows of transition_matrices(steps), without its per-call checks
+            trans = np.ascontiguousarray(state["gexp"](np.array([float(step)]))[0])
         _hmm_step(emit, state["log_init"], trans, state["prev"], state["first"], out)
         state["prev"] = out
         state["first"] = False
@@ -704,11 +708,16 @@ class OnlineFilter:
                 f"update got non-finite features at columns {bad[:10].tolist()} (values "
                 f"{row[0, bad[:10]].tolist()}); the filter state is unchanged"
             )
-        return self.update_mixture(self._mixture(row)[0], step)
+        m = self._mixture(row)[0]
+        if not m.sum() > 0:  # the members' own probabilities: only an all-zero row can poison
+            m = check_mixture_row(m, len(self.classes_))
+        return self._advance(m, step)
 
     def update_mixture(self, mixture_t: np.ndarray, step: float | None = None) -> np.ndarray:
         """Posterior (K,) after one more scan whose static mixture is ``mixture_t`` (K,)."""
-        m = check_mixture_row(mixture_t, len(self.classes_))
+        return self._advance(check_mixture_row(mixture_t, len(self.classes_)), step)
+
+    def _advance(self, m: np.ndarray, step: float | None) -> np.ndarray:
         if step is not None and not (np.isfinite(step) and step >= 0):
             raise ModelError(f"step must be a distance >= 0 in metres, got {step!r}")
         post = self.model._step(self._state, m, step)

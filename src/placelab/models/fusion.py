@@ -187,20 +187,71 @@ def transition_generator(transmat: np.ndarray, step_length: float) -> np.ndarray
     return np.real(g) / float(step_length)
 
 
-def step_transmats(generator: np.ndarray, steps: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+class GeneratorExp:
+    """Transition matrices ``expm(G * d)`` (clipped at 0, rows renormalised) of one generator
+    G (K, K) per metre, for any number of distances d.
+
+    By G's eigendecomposition, ``V diag(exp(lambda d)) V^-1``: one small product per matrix
+    where scipy's ``expm`` runs a Pade approximation with scaling and squaring per call, which
+    dominated the online step. The decomposition is kept only where it reproduces ``expm``
+    to 1e-12 at distances from 1 cm to 20 m; otherwise (defective or ill-conditioned
+    eigenvectors) every call goes to ``expm``. Built once per batch call and once per online
+    filter; never stored in a model file."""
+
+    #: Distances (m) at which the decomposition is checked against ``expm``.
+    PROBES: tuple[float, ...] = (0.01, 0.3, 1.0, 4.0, 20.0)
+    #: Largest entry difference allowed against ``expm`` at the probes.
+    TOLERANCE: float = 1e-12
+
+    def __init__(self, generator: np.ndarray) -> None:
+        self.generator = np.ascontiguousarray(generator, dtype=np.float64)
+        self._eig: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        try:
+            lam, vec = np.linalg.eig(self.generator)
+            inv = np.linalg.inv(vec)
+        except np.linalg.LinAlgError:
+            return
+        if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(inv))):
+            return
+        self._eig = (lam, vec, inv)
+        probes = np.asarray(self.PROBES)
+        exact = expm(self.generator[None, :, :] * probes[:, None, None])
+        if not np.abs(self._raw(probes) - exact).max() <= self.TOLERANCE:
+            self._eig = None
+
+    @property
+    def exact(self) -> bool:
+        """True when every call goes to scipy's ``expm`` (no usable eigendecomposition)."""
+        return self._eig is None
+
+    def _raw(self, d: np.ndarray) -> np.ndarray:
+        if self._eig is None:
+            return np.asarray(expm(self.generator[None, :, :] * d[:, None, None]))
+        lam, vec, inv = self._eig
+        e = np.exp(lam[None, :] * d[:, None])  # (M, K), complex where G has complex pairs
+        return np.einsum("ij,mj,jk->mik", vec, e, inv).real
+
+    def __call__(self, steps: np.ndarray) -> np.ndarray:
+        """Matrices (M, K, K) for finite distances ``steps`` (M,) >= 0 in metres."""
+        mats = np.maximum(self._raw(np.asarray(steps, dtype=np.float64)), 0.0)
+        return mats / mats.sum(axis=2, keepdims=True)
+
+
+def step_transmats(
+    generator: np.ndarray | GeneratorExp, steps: np.ndarray, fallback: np.ndarray
+) -> np.ndarray:
     """Transition matrices (M, K, K), ``expm(G * steps[t])`` for the metres ``steps`` (M,)
-    driven into each row; rows whose step is NaN get ``fallback`` (K, K) (the per-scan
-    matrix). Entries are clipped at 0 and rows renormalised (the logarithm of a counted
-    matrix need not be an exact generator)."""
+    driven into each row (:class:`GeneratorExp`); rows whose step is NaN get ``fallback``
+    (K, K) (the per-scan matrix). Entries are clipped at 0 and rows renormalised (the
+    logarithm of a counted matrix need not be an exact generator). ``generator``: G (K, K)
+    or a :class:`GeneratorExp` of it built earlier."""
     d = np.asarray(steps, dtype=np.float64)
-    g = np.asarray(generator, dtype=np.float64)
+    gexp = generator if isinstance(generator, GeneratorExp) else GeneratorExp(generator)
     known = np.isfinite(d)
-    out = np.empty((d.shape[0], *g.shape))
+    out = np.empty((d.shape[0], *gexp.generator.shape))
     out[~known] = fallback
     if known.any():
-        mats = expm(g[None, :, :] * np.maximum(d[known], 0.0)[:, None, None])
-        mats = np.maximum(mats, 0.0)
-        out[known] = mats / mats.sum(axis=2, keepdims=True)
+        out[known] = gexp(np.maximum(d[known], 0.0))
     return np.ascontiguousarray(out)
 
 

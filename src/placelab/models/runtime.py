@@ -154,6 +154,7 @@ class SVMFold:
     _scale: np.ndarray = field(init=False, repr=False)
     _sv_aug: np.ndarray = field(init=False, repr=False)
     _pair_coef: np.ndarray = field(init=False, repr=False)
+    _pair_coef_t: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         f = self.support_vectors.shape[1]
@@ -173,6 +174,9 @@ class SVMFold:
             self, "_pair_coef",
             pair_coefficients(self.dual_coef, self.class_slices) if pc is None else pc,
         )  # fmt: skip
+        # the one-row path: n_pairs contiguous dot products (a row vector times the (S,
+        # n_pairs) matrix walks it with a stride, 4x slower at S = 2600, measured)
+        object.__setattr__(self, "_pair_coef_t", np.ascontiguousarray(self._pair_coef.T))
 
     @property
     def block_rows(self) -> int:
@@ -249,7 +253,7 @@ class SVMFold:
             np.exp(k, out=k)
             out = np.empty((1, self.n_classes))
             _row_proba(
-                k @ self._pair_coef, self.intercept, len(self.class_slices), self.calib_a,
+                self._pair_coef_t @ k, self.intercept, len(self.class_slices), self.calib_a,
                 self.calib_b, self.pos, out[0],
             )  # fmt: skip
             return out

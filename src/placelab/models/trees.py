@@ -206,9 +206,10 @@ class BoostedTreesClassifier(ClassifierMixin, BaseEstimator):
         return self
 
     def _flat(self) -> FlatTrees:
-        check_is_fitted(self)
         flat = getattr(self, "_flat_cache", None)
-        if flat is None or flat.value is not self.trees_["value"]:
+        # checked only when the cache is (re)built: this is the online filter's per-scan path
+        if flat is None or flat.value is not getattr(self, "trees_", {}).get("value"):
+            check_is_fitted(self)
             flat = FlatTrees(self.trees_)
             self._flat_cache = flat
         return flat
