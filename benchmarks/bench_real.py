@@ -68,7 +68,7 @@ def summary(m: dict) -> str:
     return f"F-bar {m['f_bar']:5.1f}  recall {recalls}"
 
 
-def simulate(s: RealSet, own_map: bool, out: Path, scale: float | None) -> None:
+def simulate(s: RealSet, own_map: bool, out: Path, scale: float | None, seed: int = 0) -> None:
     if own_map:
         assert s.own_map is not None
         om = s.own_map
@@ -81,6 +81,8 @@ def simulate(s: RealSet, own_map: bool, out: Path, scale: float | None) -> None:
         args = ["simulate", "--sensor", s.sensor, "-o", str(out)]
     if scale is not None:
         args += ["--scale", str(scale)]
+    if seed:
+        args += ["--seed", str(seed)]
     run(*args)
 
 
@@ -109,6 +111,14 @@ def sim_path(
 ) -> None:  # fmt: skip
     """Simulate once for sets that share it (one sensor preset; one labelled map), then for
     each cap train once and classify / score every set of the group."""
+    for seed in args.sim_seeds:
+        _sim_path_seed(group, own_map, caps, args, results, seed)
+
+
+def _sim_path_seed(
+    group: list[RealSet], own_map: bool, caps: list[str], args: argparse.Namespace,
+    results: list[dict], seed: int,
+) -> None:  # fmt: skip
     s0 = group[0]
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
@@ -116,10 +126,10 @@ def sim_path(
         sim = d / "sim"
         if args.sim_cache is not None:  # exploring: one simulation per group and scale
             key = f"{'map-' + s0.building if own_map else s0.sensor}-{args.scale or 1}"
-            sim = args.sim_cache / key
+            sim = args.sim_cache / (key + (f"-seed{seed}" if seed else ""))
         if not sim.exists():
             try:
-                simulate(s0, own_map, sim, args.scale)
+                simulate(s0, own_map, sim, args.scale, seed)
             except SystemExit as exc:  # said and counted, not dropped: e.g. a route too short
                 names = ", ".join(s.name for s in group)  # at a small --scale
                 print(f"{names}: {'own map' if own_map else 'default'} skipped: {exc}", flush=True)
@@ -146,10 +156,10 @@ def sim_path(
                 name = "own map" if own_map else "default"
                 timing = f"(simulate {t_sim:.0f} s, train {t_train:.0f} s)"
                 m = rep["entries"][0]
-                row = f"{s.name:10s} {name:8s} cap {cap:9s} {summary(m)}"
+                row = f"{s.name:10s} {name:8s} cap {cap:9s} seed {seed} {summary(m)}"
                 print(f"{row}   {timing}", flush=True)
                 results.append({"set": s.name, "path": "own-map" if own_map else "default",
-                                "cap": cap, "metrics": m})  # fmt: skip
+                                "cap": cap, "seed": seed, "metrics": m})  # fmt: skip
                 if args.raw is not None:  # as it goes: a long run stopped keeps its rows
                     args.raw.write_text(json.dumps({"results": results}, indent=1) + "\n")
 
@@ -168,11 +178,17 @@ def range_table(
     spread (max - min) over the cap choices of each family (:func:`_family`, two or more
     choices), and for the own-map rows the worst own-map minus default difference over the
     choices."""
-    fbar = {(r["set"], r["path"], r["cap"]): r["metrics"]["f_bar"] for r in results}
+    per_seed: dict[tuple[str, str, str], list[float]] = {}
+    for r in results:
+        per_seed.setdefault((r["set"], r["path"], r["cap"]), []).append(r["metrics"]["f_bar"])
+    fbar = {k: sum(v) / len(v) for k, v in per_seed.items()}  # mean over simulation seeds
+    seeded = any(len(v) > 1 for v in per_seed.values())
     families = [f for f in dict.fromkeys(map(_family, caps))
                 if sum(_family(c) == f for c in caps) > 1]  # fmt: skip
     columns = [*caps, *(f"spread{f or ' (cap only)'}" for f in families),
                "own map - default (worst)"]  # fmt: skip
+    if seeded:  # the same choice trained on simulations with other seeds
+        columns.append(f"seed spread ({caps[0]})")
     rows = []
     keys = dict.fromkeys((r["set"], r["path"]) for r in results)
     for name, path in sorted(keys, key=lambda k: (k[1] != "default", k[0])):
@@ -187,6 +203,9 @@ def range_table(
             if path == "own-map" and (name, path, c) in fbar and (name, "default", c) in fbar
         ]
         cells.append(f"{min(diffs):+.1f}" if diffs else "-")
+        if seeded:
+            got = per_seed.get((name, path, caps[0]), [])
+            cells.append(f"{max(got) - min(got):.1f} (n={len(got)})" if len(got) > 1 else "-")
         rows.append((f"{name}:{path}", cells))
     return columns, rows
 
@@ -209,15 +228,19 @@ def write_record(path: Path, results: list[dict], caps: list[str], args: argpars
     load = os.getloadavg()[0]
     columns, rows = range_table(results, caps)
     scale = "full size" if args.scale is None else f"simulate --scale {args.scale:g}"
+    seeds = ("simulation seeds " + ",".join(map(str, args.sim_seeds)) + " (mean)"
+             if len(args.sim_seeds) > 1 else "one seed")  # fmt: skip
     cmd = "python benchmarks/bench_real.py --path default --path own-map --caps " + ",".join(caps)
     if args.scale is not None:
         cmd += f" --scale {args.scale:g}"
+    if len(args.sim_seeds) > 1:
+        cmd += " --sim-seeds " + ",".join(map(str, args.sim_seeds))
     table = {
         "id": "real-range",
         "title": "Real logs, trained on simulation: F-bar against the range choice of train "
         "(default path and own-map path)",
         "command": cmd + f" --record {path.name}",
-        "measured": f"{time.strftime('%Y-%m-%d')}, branch commit {commit}, one seed, {scale}, "
+        "measured": f"{time.strftime('%Y-%m-%d')}, branch commit {commit}, {seeds}, {scale}, "
         f"load {load:.0f}",
         "columns": ["log:path", *columns],
         "rows": [{"key": k, "cells": c} for k, c in rows],
@@ -370,6 +393,14 @@ def main() -> None:
         help="default / own-map paths: train this ablation (library) instead",
     )
     ap.add_argument("--scale", type=float, default=None, help="simulate --scale (exploring)")
+    ap.add_argument(
+        "--sim-seeds",
+        type=lambda v: [int(x) for x in v.split(",")],
+        default=[0],
+        help="default / own-map paths: comma-separated simulate --seed values; each choice is "
+        "trained on every seed's simulation, the tables give the mean over seeds and the "
+        "seed spread (max - min) of the first choice",
+    )
     ap.add_argument(
         "--sim-cache",
         type=Path,

@@ -37,3 +37,17 @@ def test_the_table_has_a_spread_per_setting_and_the_own_map_margin() -> None:
     assert rows[0] == ("a:default", ["50.0", "44.0", "52.0", "51.0", "6.0", "1.0", "-"])
     # own map - default: 49 - 50 and 47.5 - 44; the worst is -1.0; a choice not run is "-"
     assert rows[1] == ("a:own-map", ["49.0", "47.5", "-", "-", "1.5", "-", "-1.0"])
+
+
+def test_seeds_are_averaged_and_their_spread_is_a_column() -> None:
+    caps = ["default", "none"]
+    results = [
+        {**_row("a", "default", "default", 50.0), "seed": 0},
+        {**_row("a", "default", "default", 56.0), "seed": 1},
+        {**_row("a", "default", "none", 44.0), "seed": 0},
+        {**_row("a", "default", "none", 46.0), "seed": 1},
+    ]
+    columns, rows = range_table(results, caps)
+    assert columns[-1] == "seed spread (default)"
+    # means 53 and 45: a cap spread of 8; the seeds of the first choice 6 apart
+    assert rows[0] == ("a:default", ["53.0", "45.0", "8.0", "-", "6.0 (n=2)"])
