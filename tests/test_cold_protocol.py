@@ -208,7 +208,7 @@ def test_nine_classes_with_a_class_missing_from_training() -> None:
     assert full.shape == (len(y), k) and np.all(full[:, 6] == 0.0)
     assert (full.argmax(axis=1)[train] == y[train]).mean() > 0.9
     cal = calibration(y, full)
-    assert 0.0 <= cal["ece"] <= 100.0  # percent
+    assert 0.0 <= cal.ece <= 100.0  # percent
     hmm = make_model("hmm", random_state=0).fit(X[train], y[train], runs=runs[train])
     t = np.asarray(hmm.transmat_)
     assert t.shape == (k - 1, k - 1) and np.allclose(t.sum(axis=1), 1.0)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 
 import numpy as np
@@ -129,14 +131,23 @@ def test_calibration_perfect_and_overconfident() -> None:
     y = np.array([0, 1, 0, 1])
     perfect = np.eye(2)[y]
     cal = calibration(y, perfect)
-    assert cal["ece"] == pytest.approx(0.0)
-    assert cal["brier"] == pytest.approx(0.0)
+    assert cal.ece == pytest.approx(0.0)
+    assert cal.brier == pytest.approx(0.0)
     # Always 90 % sure, right half of the time: ECE = |0.5 - 0.9| = 40 %.
     p = np.array([[0.9, 0.1]] * 4)
     cal = calibration(y, p, n_bins=10)
-    assert cal["ece"] == pytest.approx(40.0)
-    assert sum(b["count"] for b in cal["bins"]) == 4
-    assert cal["nll"] == pytest.approx(-(math.log(0.9) + math.log(0.1)) / 2)
+    assert cal.ece == pytest.approx(40.0)
+    assert sum(b.count for b in cal.bins) == 4
+    assert cal.nll == pytest.approx(-(math.log(0.9) + math.log(0.1)) / 2)
+    # the JSON form results.json stores, keys in the order it had as a dict; 0.9 is in the
+    # right-closed bin (0.8, 0.9]
+    d = cal.to_dict()
+    assert list(d) == ["ece", "brier", "nll", "n", "bins"] and d["n"] == 4
+    assert list(d["bins"][0]) == ["lo", "hi", "count", "confidence", "accuracy"]
+    assert d["bins"][8]["count"] == 4 and math.isnan(d["bins"][0]["accuracy"])
+    json.dumps(d)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cal.ece = 0.0  # type: ignore[misc]
 
 
 def test_pooled_calibration_equals_calibration_of_the_concatenation() -> None:
@@ -150,7 +161,8 @@ def test_pooled_calibration_equals_calibration_of_the_concatenation() -> None:
     whole = calibration(np.concatenate([y1, y2]), np.concatenate([p1, p2]))
     pooled = pooled_calibration([(y1, p1), (y2, p2)])
     for key in ("ece", "brier", "nll"):
-        assert pooled[key] == pytest.approx(whole[key])
+        assert getattr(pooled, key) == pytest.approx(getattr(whole, key))
+    assert [b.count for b in pooled.bins] == [b.count for b in whole.bins]
     # parts with different class counts pool too
     p3 = rng.dirichlet(np.ones(4), size=10)
-    assert pooled_calibration([(y1, p1), (rng.integers(0, 4, size=10), p3)])["n"] == 40
+    assert pooled_calibration([(y1, p1), (rng.integers(0, 4, size=10), p3)]).n == 40

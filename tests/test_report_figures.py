@@ -11,7 +11,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from placelab.evaluation import parse_experiment, run_experiment, write_report
+from placelab.evaluation import (
+    Calibration,
+    CalibrationBin,
+    parse_experiment,
+    run_experiment,
+    write_report,
+)
 from placelab.evaluation.plots import (
     LEGEND_FONTSIZE,
     plot_class_bars,
@@ -71,8 +77,10 @@ def test_run_map_and_reliability_legends_are_outside(tmp_path: Path) -> None:
     (leg,) = rec["legends"]
     assert leg["entries"] == ["corridor", "room", "unlabeled"]  # no hall: none in the run
     _legible(rec)
-    cal = {"ece": 3.0, "bins": [{"lo": k / 4, "hi": (k + 1) / 4, "confidence": k / 4 + 0.1,
-                                 "accuracy": k / 4, "count": 5} for k in range(4)]}  # fmt: skip
+    cal = Calibration(ece=3.0, brier=0.1, nll=0.3, n=20, bins=tuple(
+        CalibrationBin(lo=k / 4, hi=(k + 1) / 4, count=5, confidence=k / 4 + 0.1, accuracy=k / 4)
+        for k in range(4)
+    ))  # fmt: skip
     rec = read_figure_record(plot_reliability(tmp_path / "r.png", [("svm", cal), ("dbmm", cal)]))
     assert rec["legends"][0]["entries"] == [
         "perfectly calibrated", "accuracy per bin", "gap to the mean confidence",

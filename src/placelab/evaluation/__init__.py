@@ -1,7 +1,8 @@
 """Evaluation: the seed paper's metrics, protocols (TOML experiments), reports and the demo.
 
 - :func:`classification_metrics`, :func:`aggregate_metrics`, :func:`calibration`: metrics in
-  percent, as in the seed's tables; mean and std over repetitions; reliability of posteriors.
+  percent, as in the seed's tables; mean and std over repetitions; reliability of posteriors
+  (a :class:`Calibration` record; ``to_dict`` is its JSON form).
 - :func:`load_experiment` / :func:`parse_experiment`: an experiment file of ``experiments/``.
 - :func:`run_experiment`: fit every method on every split of every table (components injectable).
 - :func:`write_report`: report.md (seed Tables III-V layout), results.json, CSVs, figures.
@@ -43,6 +44,8 @@ from placelab.evaluation.experiment import (
 from placelab.evaluation.gap import DomainGap, domain_gap, plot_gap, scan_domain_gaps  # noqa: F401
 from placelab.evaluation.metrics import (
     AggregateMetrics,
+    Calibration,
+    CalibrationBin,
     ClassMetrics,
     ClassStats,
     Metrics,
@@ -100,6 +103,8 @@ __all__ = [
     "SUMMARY_COLUMNS",
     "SUMMARY_METHODS",
     "AggregateMetrics",
+    "Calibration",
+    "CalibrationBin",
     "ClassMetrics",
     "ClassStats",
     "ClassifyResult",

@@ -262,54 +262,140 @@ def aggregate_metrics(runs: Sequence[Metrics]) -> AggregateMetrics:
     )
 
 
+@dataclass(frozen=True)
+class CalibrationBin:
+    """One confidence bin of :func:`calibration`.
+
+    Parameters
+    ----------
+    lo, hi : float
+        The bin's edges on the top-class posterior, ``0 <= lo < hi <= 1`` (right-closed,
+        with confidence 0 in the first bin).
+    count : int
+        Labelled scans whose top-class posterior falls into the bin.
+    confidence : float
+        Their mean top-class posterior (NaN for an empty bin).
+    accuracy : float
+        The share of them whose top class is the true one, 0..1 (NaN for an empty bin).
+    """
+
+    lo: float
+    hi: float
+    count: int
+    confidence: float
+    accuracy: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form (as results.json stores it)."""
+        return {"lo": self.lo, "hi": self.hi, "count": self.count,
+                "confidence": self.confidence, "accuracy": self.accuracy}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Reliability of class posteriors (:func:`calibration`, :func:`pooled_calibration`).
+
+    Parameters
+    ----------
+    ece : float
+        Expected calibration error, percent (NaN when ``n == 0``).
+    brier : float
+        Mean squared error of the probability vector, 0..2 (NaN when ``n == 0``).
+    nll : float
+        Mean negative log-likelihood of the true class, nats, probabilities floored at
+        1e-12 (NaN when ``n == 0``).
+    n : int
+        Labelled scans counted.
+    bins : tuple of CalibrationBin
+        The equal-width confidence bins, in order.
+    """
+
+    ece: float
+    brier: float
+    nll: float
+    n: int
+    bins: tuple[CalibrationBin, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form (as results.json stores it)."""
+        return {"ece": self.ece, "brier": self.brier, "nll": self.nll, "n": self.n,
+                "bins": [b.to_dict() for b in self.bins]}  # fmt: skip
+
+
 def pooled_calibration(
     parts: Sequence[tuple[ArrayLike, ArrayLike]], *, n_bins: int = 10
-) -> dict[str, Any]:
-    """:func:`calibration` over several ``(y_true, proba)`` parts that may have different class
-    counts (splits of different buildings): the bins pool the scans; Brier score and log loss
-    are the scan-weighted means of the parts'."""
+) -> Calibration:
+    """:func:`calibration` over several parts that may have different class counts.
+
+    Parameters
+    ----------
+    parts : sequence of (y_true, proba)
+        ``(M_i,)`` true class codes and ``(M_i, K_i)`` class probabilities of each part
+        (splits of different buildings).
+    n_bins : int, default=10
+        Equal-width confidence bins on ``[0, 1]``.
+
+    Returns
+    -------
+    Calibration
+        The bins pool the scans of all parts; Brier score and log loss are the
+        scan-weighted means of the parts'.
+    """
     cals = [calibration(y, p, n_bins=n_bins) for y, p in parts]
     if not cals:
         raise EvaluationError("pooled_calibration: no parts given")
-    n = sum(c["n"] for c in cals)
+    n = sum(c.n for c in cals)
     bins = []
     ece = 0.0
     for b in range(n_bins):
-        cnt = sum(c["bins"][b]["count"] for c in cals)
-        conf = sum(c["bins"][b]["count"] * np.nan_to_num(c["bins"][b]["confidence"]) for c in cals)
-        acc = sum(c["bins"][b]["count"] * np.nan_to_num(c["bins"][b]["accuracy"]) for c in cals)
+        cnt = sum(c.bins[b].count for c in cals)
+        conf = sum(c.bins[b].count * np.nan_to_num(c.bins[b].confidence) for c in cals)
+        acc = sum(c.bins[b].count * np.nan_to_num(c.bins[b].accuracy) for c in cals)
         c_b = float(conf / cnt) if cnt else float("nan")
         a_b = float(acc / cnt) if cnt else float("nan")
         if cnt:
             ece += cnt / n * abs(a_b - c_b)
-        bins.append({**cals[0]["bins"][b], "count": int(cnt), "confidence": c_b, "accuracy": a_b})
+        bins.append(CalibrationBin(cals[0].bins[b].lo, cals[0].bins[b].hi, int(cnt), c_b, a_b))
 
     def wmean(key: str) -> float:
-        return float(sum(c[key] * c["n"] for c in cals if c["n"]) / n) if n else float("nan")
+        return (
+            float(sum(getattr(c, key) * c.n for c in cals if c.n) / n) if n else float("nan")
+        )
 
-    return {
-        "ece": 100.0 * ece if n else float("nan"),
-        "brier": wmean("brier"),
-        "nll": wmean("nll"),
-        "n": n,
-        "bins": bins,
-    }
+    return Calibration(
+        ece=100.0 * ece if n else float("nan"),
+        brier=wmean("brier"),
+        nll=wmean("nll"),
+        n=n,
+        bins=tuple(bins),
+    )
 
 
-def calibration(y_true: ArrayLike, proba: ArrayLike, *, n_bins: int = 10) -> dict[str, Any]:
+def calibration(y_true: ArrayLike, proba: ArrayLike, *, n_bins: int = 10) -> Calibration:
     """Reliability of class posteriors: expected calibration error, Brier score, log loss.
 
     The top-label confidence ``max_c p(c|x)`` of every labelled scan is binned into ``n_bins``
     equal-width bins on ``[0, 1]``; ECE = ``sum_b (n_b / n) |acc_b - conf_b|`` in percent.
 
-    Args:
-        y_true: ``(M,)`` true class codes (``-1`` = unlabeled, ignored).
-        proba: ``(M, K)`` class probabilities (rows sum to 1).
+    Parameters
+    ----------
+    y_true : array_like of int
+        ``(M,)`` true class codes (``-1`` = unlabeled, ignored).
+    proba : array_like of float
+        ``(M, K)`` class probabilities (rows sum to 1).
+    n_bins : int, default=10
+        Equal-width confidence bins on ``[0, 1]``.
 
-    Returns:
-        ``{"ece": percent, "brier": mean squared error of the probability vector (0..2),
-        "nll": mean negative log-likelihood (nats, probabilities floored at 1e-12), "n": count,
-        "bins": [{"lo", "hi", "count", "confidence", "accuracy"}]}``; empty bins carry NaN.
+    Returns
+    -------
+    Calibration
+        ECE (percent), Brier score, log loss (nats), the count and the bins; empty bins
+        carry NaN. :meth:`Calibration.to_dict` is its JSON form.
+
+    Raises
+    ------
+    EvaluationError
+        ``proba`` not 2-D, a length mismatch, an unknown class code or ``n_bins < 1``.
     """
     p = np.asarray(proba, dtype=np.float64)
     if p.ndim != 2:
@@ -336,24 +422,16 @@ def calibration(y_true: ArrayLike, proba: ArrayLike, *, n_bins: int = 10) -> dic
         a_b = float(correct[sel].mean()) if cnt else float("nan")
         if cnt:
             ece += cnt / n * abs(a_b - c_b)
-        bins.append(
-            {
-                "lo": float(edges[b]),
-                "hi": float(edges[b + 1]),
-                "count": cnt,
-                "confidence": c_b,
-                "accuracy": a_b,
-            }
-        )
+        bins.append(CalibrationBin(float(edges[b]), float(edges[b + 1]), cnt, c_b, a_b))
     onehot = np.zeros_like(p)
     if n:
         onehot[np.arange(n), t] = 1.0
-    return {
-        "ece": 100.0 * ece if n else float("nan"),
-        "brier": float(((p - onehot) ** 2).sum(axis=1).mean()) if n else float("nan"),
-        "nll": float(-np.log(np.clip(p[np.arange(n), t], 1e-12, 1.0)).mean())
+    return Calibration(
+        ece=100.0 * ece if n else float("nan"),
+        brier=float(((p - onehot) ** 2).sum(axis=1).mean()) if n else float("nan"),
+        nll=float(-np.log(np.clip(p[np.arange(n), t], 1e-12, 1.0)).mean())
         if n
         else float("nan"),
-        "n": n,
-        "bins": bins,
-    }
+        n=n,
+        bins=tuple(bins),
+    )

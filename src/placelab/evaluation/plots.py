@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from placelab.evaluation.metrics import Calibration
 from placelab.viz import draw_run, use_agg
 
 
@@ -369,7 +370,7 @@ def plot_class_bars(
 
 def plot_reliability(
     path: Path,
-    curves: Sequence[tuple[str, Mapping[str, Any]]],
+    curves: Sequence[tuple[str, Calibration]],
     *,
     title: str = "",
     ncols: int | None = None,
@@ -380,7 +381,7 @@ def plot_reliability(
     each panel the share of scans per bin.
 
     Args:
-        curves: ``(method label, calibration dict of metrics.calibration)``.
+        curves: ``(method label, Calibration of metrics.calibration)``.
         ncols: panels per row (default: up to 3).
     """
     plt = get_pyplot()
@@ -399,12 +400,11 @@ def plot_reliability(
         ax = fig.add_subplot(inner[0])
         axh = fig.add_subplot(inner[1], sharex=ax)
         first = first or ax
-        bins = cal["bins"]
-        lo = np.array([b["lo"] for b in bins], dtype=np.float64)
-        hi = np.array([b["hi"] for b in bins], dtype=np.float64)
-        conf = np.array([b["confidence"] for b in bins], dtype=np.float64)
-        acc = np.array([b["accuracy"] for b in bins], dtype=np.float64)
-        cnt = np.array([b["count"] for b in bins], dtype=np.float64)
+        lo = np.array([b.lo for b in cal.bins], dtype=np.float64)
+        hi = np.array([b.hi for b in cal.bins], dtype=np.float64)
+        conf = np.array([b.confidence for b in cal.bins], dtype=np.float64)
+        acc = np.array([b.accuracy for b in cal.bins], dtype=np.float64)
+        cnt = np.array([b.count for b in cal.bins], dtype=np.float64)
         ok = cnt > 0
         ax.plot([0, 1], [0, 1], color="grey", ls="--", lw=1,
                 label="perfectly calibrated" if k == 0 else "_")  # fmt: skip
@@ -416,7 +416,7 @@ def plot_reliability(
                label="gap to the mean confidence" if k == 0 else "_")  # fmt: skip
         ax.set_xlim(0, 1)
         ax.set_ylim(0, 1)
-        ax.set_title(f"{label}\nECE {cal['ece']:.1f} %", fontsize=9)
+        ax.set_title(f"{label}\nECE {cal.ece:.1f} %", fontsize=9)
         ax.set_ylabel("accuracy" if k % ncols == 0 else "")
         ax.tick_params(labelsize=7, labelbottom=False)  # the histogram below has the axis
         ax.grid(alpha=0.3)

@@ -522,7 +522,7 @@ def _prediction_entry(p: Prediction, rel: str) -> dict[str, Any]:
         "file": rel,
         "class_names": p.class_names,
         "metrics": None if p.metrics is None else p.metrics.to_dict(),
-        "calibration": dict(p.calibration),
+        "calibration": {} if p.calibration is None else p.calibration.to_dict(),
         "model_info": p.model_info,
         "fit_seconds": p.fit_seconds,
         "predict_seconds": p.predict_seconds,

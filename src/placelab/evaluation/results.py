@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from placelab.evaluation.experiment import Experiment, TableSpec
-from placelab.evaluation.metrics import AggregateMetrics, Metrics, Stat
+from placelab.evaluation.metrics import AggregateMetrics, Calibration, Metrics, Stat
 from placelab.viz import MapBackground
 
 
@@ -49,7 +49,8 @@ class Prediction:
     fit_seconds: float
     predict_seconds: float
     metrics: Metrics | None = None
-    calibration: dict[str, Any] = field(default_factory=dict)
+    #: reliability of ``proba`` on the labelled test scans (set by the runner)
+    calibration: Calibration | None = None
     #: what the fitted model says about itself: mixture weights and entropies (DBMM, HMM)
     model_info: dict[str, Any] = field(default_factory=dict)
     #: for a part of a method (a DBMM's base classifier or static mixture): the method it is

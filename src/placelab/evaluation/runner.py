@@ -436,7 +436,7 @@ def _aggregate(
             if reps:
                 cells[(s, m)] = replace(
                     aggregate_metrics([p.metrics for p in reps if p.metrics is not None]),
-                    ece=_mean([p.calibration["ece"] for p in reps]),
+                    ece=_mean([p.calibration.ece for p in reps if p.calibration is not None]),
                     fit_seconds=_mean([p.fit_seconds for p in reps]),
                 )
     best: dict[str, str] = {}
