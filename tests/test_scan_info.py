@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -65,3 +67,48 @@ def test_readers_and_files_carry_the_info(tmp_path: Path, small_scans) -> None:
     back = read_scanset(write_scanset(small_scans, tmp_path / "s.npz"))
     assert back.info.building == "b1" and back.info.walls == ((0.0, 0.0, 3.0, 0.0),)
     assert back.select([0, 1]).info == back.info
+
+
+def test_writing_the_info_rewrites_only_the_changed_entries(small_scans) -> None:
+    s = small_scans.select(np.arange(len(small_scans)))
+    s.meta.update({"skipped": [{"line": 4, "reason": "bad", "extra": 1}], "n_skipped": 1,
+                   "style": "compact"})  # fmt: skip
+    s.info = replace(s.info, building="fr52", sensor="front-180")
+    assert s.info.building == "fr52" and s.info.sensor == "front-180"
+    assert s.meta["building"] == "fr52" and s.meta["sensor"] == "front-180"
+    # unchanged fields keep their entries exactly (a reader's extra key, other keys)
+    assert s.meta["skipped"] == [{"line": 4, "reason": "bad", "extra": 1}]
+    assert s.meta["style"] == "compact"
+    s.info = replace(s.info, building=None, skipped=(SkippedRecord("odd", index=2),))
+    assert "building" not in s.meta and s.info.building is None
+    assert s.meta["skipped"] == [{"index": 2, "reason": "odd"}] and s.meta["n_skipped"] == 1
+    s.info = replace(s.info, skipped=())
+    assert "skipped" not in s.meta and "n_skipped" not in s.meta
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.info.building = "x"  # type: ignore[misc]
+
+
+def test_provenance_fields_read_old_meta_and_reject_junk() -> None:
+    meta = {"format": "carmen", "message": "FLASER", "layout_source": "PARAM lines",
+            "pose_source": "line", "labels_source": "a.csv", "topic": "/scan", "sensor": 7}
+    info = SetInfo.from_meta(meta)
+    assert (info.format, info.message, info.layout_source, info.pose_source) == (
+        "carmen", "FLASER", "PARAM lines", "line")  # fmt: skip
+    assert info.labels_source == "a.csv" and info.topic == "/scan" and info.sensor == "7"
+    assert SetInfo.from_meta(info.to_meta()) == info
+    with pytest.raises(ScanError, match=r"meta\['pose_source'\]"):
+        SetInfo.from_meta({"pose_source": {"odom": 1}})
+
+
+def test_the_simulator_and_readers_write_through_the_record(tmp_path: Path) -> None:
+    from placelab.sim import simulate_scans
+
+    (s,) = simulate_scans(building="compact", scale=0.05, seed=1, n_runs=1).values()
+    assert s.info.building == s.meta["building"] and s.info.walls
+    assert s.info.wall_array().shape[1] == 4
+    log = tmp_path / "x.log"
+    good = " ".join(["2"] * 180)
+    log.write_text(f"FLASER 180 {good} 1 2 0.5 1 2 0.5 0 h 0\n")
+    r = read_scans(log)
+    assert r.info.format == "carmen" and r.info.message == "FLASER"
+    assert r.info.pose_source is not None and r.meta["n_skipped"] == 0

@@ -17,7 +17,7 @@ from placelab.cli._inputs import expand_inputs, load_inputs, reader_options, rep
 from placelab.io import InputError, ReaderOptions, detect_format, iter_scans, read_scanset
 from placelab.scan import ScanSet
 
-#: meta keys printed as their own lines (when present), in this order.
+#: :class:`~placelab.scan.SetInfo` fields printed as their own lines (when set), in this order.
 _META_LINES = (
     ("format", "format"),
     ("message", "message"),
@@ -96,9 +96,10 @@ def info(
     if clock:
         out.print(f"  clock:      {clock}", markup=False)
     out.print(f"  runs:       {', '.join(runs)}", markup=False)
+    info = scans.info
     for key, title in _META_LINES:
-        if isinstance(meta.get(key), str | int | float):
-            out.print(f"  {title + ':':<11} {meta[key]}", markup=False)
+        if getattr(info, key) is not None:
+            out.print(f"  {title + ':':<11} {getattr(info, key)}", markup=False)
     if fmt == "cold":
         _print_cold_sequence(input)
     if isinstance(meta.get("counts"), dict) and meta["counts"]:
@@ -110,7 +111,7 @@ def info(
             f"{code['count']} readings read as +inf"
         )
     if "n_skipped" in meta:
-        out.print(f"  skipped:    {meta['n_skipped']}")
+        out.print(f"  skipped:    {info.n_skipped}")
     if scans.class_names:
         for run, counts in scans.class_counts().items():
             summary = ", ".join(f"{c} {n}" for c, n in counts.items())

@@ -22,7 +22,7 @@ by :func:`placelab.io.read_cold`. Either way the buildings are the four sequence
 from __future__ import annotations
 
 import zlib
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -382,7 +382,6 @@ def build_cold(
         portion, path = SAARBRUECKEN_FAMILIES[family]
         merged.meta.update(
             {
-                "building": family,
                 "portion": portion,
                 "path": path,
                 "generator": "placelab.evaluation.cold",
@@ -391,9 +390,9 @@ def build_cold(
                 "laser": las.to_dict(),
                 "conditions": {k: v.to_dict() for k, v in conds.items()},
                 "sequences": info,
-                "walls": [],
             }
         )
+        merged.info = replace(merged.info, building=family, walls=())  # no map of COLD
         out[family] = merged
     return out
 
@@ -457,7 +456,8 @@ def read_cold_root(root: Path) -> dict[str, ScanSet]:
     for fam, parts in sorted(groups.items()):
         merged = _concat_nine(parts)
         portion, path = SAARBRUECKEN_FAMILIES.get(fam, (None, None))
-        merged.meta.update({"building": fam, "portion": portion, "path": path, "source": str(root)})
+        merged.meta.update({"portion": portion, "path": path})
+        merged.info = replace(merged.info, building=fam, source=str(root))
         out[fam] = merged
     return out
 

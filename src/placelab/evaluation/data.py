@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -201,7 +202,7 @@ def load_intel_real(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
         )
     s = apply_label_csv(scans, lab_path, mapping={"unknown": None})
     s = s.with_runs(np.full(len(s), "intel/run-0"))
-    s.meta["building"] = "intel"
+    s.info = replace(s.info, building="intel")
     return {"intel": s}
 
 
@@ -259,8 +260,7 @@ def load_real_logs(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
             )
         s = apply_label_csv(scans, lab_path, mapping={"unknown": None})
         s = s.with_runs(np.full(len(s), f"{name}/run-0"))
-        s.meta["building"] = name
-        s.meta["sensor"] = str(entry["sensor"])
+        s.info = replace(s.info, building=name, sensor=str(entry["sensor"]))
         out[name] = s
     return out
 

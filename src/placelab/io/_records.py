@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from placelab.io.errors import InputError
+from placelab.scan import SkippedRecord
 
 _GZIP_MAGIC = b"\x1f\x8b"
 
@@ -47,21 +48,32 @@ class SkipLog:
         self.path = Path(path)
         self.skip_bad = skip_bad
         self.where = where
-        self.items: list[dict[str, Any]] = []
+        self.items: list[SkippedRecord] = []
 
     def bad(self, position: int, reason: str) -> None:
         """A bad record at ``position``: an :class:`InputError` unless skipping."""
         if not self.skip_bad:
             kw = {"line": position} if self.where == "line" else {"index": position}
             raise InputError(reason, path=self.path, **kw)
-        self.items.append({self.where: position, "reason": reason})
+        self.note(position, reason)
 
     def note(self, position: int, reason: str) -> None:
         """A record left out on purpose (not an error, e.g. an unpaired rear scan): recorded."""
-        self.items.append({self.where: position, "reason": reason})
+        if self.where == "line":
+            self.items.append(SkippedRecord(reason, line=position))
+        else:
+            self.items.append(SkippedRecord(reason, index=position))
+
+    def sort(self) -> None:
+        """Put the records in input order (readers that merge streams collect them out of
+        order)."""
+        self.items.sort(key=lambda r: (r.line if self.where == "line" else r.index) or 0)
 
     def to_meta(self) -> dict[str, Any]:
-        return {"skipped": list(self.items), "n_skipped": len(self.items)}
+        """The ``meta`` entries of the records, as :class:`~placelab.scan.SetInfo` reads them:
+        ``skipped`` (each a :meth:`~placelab.scan.SkippedRecord.to_dict`) and ``n_skipped``,
+        written also when none was skipped (the reader counted: ``info`` shows 0)."""
+        return {"skipped": [r.to_dict() for r in self.items], "n_skipped": len(self.items)}
 
 
 def binary_opener(path: Path) -> Any:

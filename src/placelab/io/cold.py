@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import re
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -44,7 +44,7 @@ import numpy as np
 from placelab.io._records import BadRecord, SkipLog, open_text_lines
 from placelab.io.errors import InputError
 from placelab.io.rosbag import read_rosbag
-from placelab.scan import ScanSet
+from placelab.scan import ScanSet, SetInfo
 
 #: COLD place codes -> fine class names (``classes="fine"``); None = unlabeled.
 COLD_PLACES: dict[str, str | None] = {
@@ -457,18 +457,16 @@ def read_cold(
     ok = np.abs(lt[near] - st) <= tolerance
     names = np.where(ok, ln[near], "").astype(str)
     labelled = scans.with_labels(names, class_names=sorted({s for s in names if s}))
-    meta = labelled.meta
-    meta.update(
+    labelled.meta.update(
+        bag=str(bag), label_classes=classes, label_codes=lmeta["codes"], label_tolerance=tolerance
+    )
+    info = labelled.info
+    label_skips = SetInfo.from_meta(lmeta).skipped
+    labelled.info = replace(
+        info,
         format="cold",
         source=str(path),
-        bag=str(bag),
         labels_source=str(label_file),
-        label_classes=classes,
-        label_codes=lmeta["codes"],
-        label_tolerance=tolerance,
+        skipped=info.skipped + tuple(replace(r, file=str(label_file)) for r in label_skips),
     )
-    meta["skipped"] = list(meta.get("skipped", [])) + [
-        {**item, "file": str(label_file)} for item in lmeta["skipped"]
-    ]
-    meta["n_skipped"] = len(meta["skipped"])
     return labelled

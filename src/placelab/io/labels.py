@@ -20,7 +20,7 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import StrEnum
 from pathlib import Path
 from typing import Any, Protocol
@@ -275,7 +275,7 @@ def apply_label_rows(
         out[positions] = label
         seen[positions] = True
     labelled = scans.with_labels(out.astype(str), class_names=sorted({s for s in out if s}))
-    labelled.meta["labels_source"] = path
+    labelled.info = replace(labelled.info, labels_source=str(path))
     labelled.meta["label_rows_of_skipped_records"] = rows_of_skipped
     if cut_short:
         labelled.meta["label_rows_past_damage"] = rows_past_end
@@ -377,7 +377,7 @@ def labels_from_map(
         raise InputError(
             "labels from a map need scan poses, but the input has none; give a label CSV "
             "(scan index or timestamp, label) instead",
-            path=scans.meta.get("source"),
+            path=scans.info.source,
         )
     poses = scans.poses
     ok = np.isfinite(poses[:, :2]).all(axis=1)
@@ -388,7 +388,9 @@ def labels_from_map(
     names = np.full(len(scans), "", dtype=object)
     names[ok] = [_clean("" if v is None else str(v), mapping) for v in found.tolist()]
     labelled = scans.with_labels(names.astype(str), class_names=sorted({s for s in names if s}))
-    labelled.meta["labels_source"] = str(getattr(label_map, "source", "label map"))
+    labelled.info = replace(
+        labelled.info, labels_source=str(getattr(label_map, "source", "label map"))
+    )
     return labelled
 
 
@@ -494,7 +496,7 @@ def labels_from_polygons(
         inside[ok] = shapely.contains_xy(polys[k], xy[ok, 0], xy[ok, 1])
         names[inside] = _clean(regions[k][0], mapping)
     labelled = scans.with_labels(names.astype(str), class_names=sorted({s for s in names if s}))
-    labelled.meta["labels_source"] = str(path)
+    labelled.info = replace(labelled.info, labels_source=str(path))
     return labelled
 
 

@@ -48,7 +48,7 @@ from placelab.io._records import SkipLog
 from placelab.io.errors import InputError
 from placelab.io.labels import UNLABELED_NAMES, _csv_rows
 from placelab.io.rosbag import _choose, _decode, _describe, _open, _raw_messages, _stamp, _topics
-from placelab.scan import FrameSet, ScanError, to_grey
+from placelab.scan import FrameSet, ScanError, SetInfo, to_grey
 
 IMAGE = "sensor_msgs/msg/Image"
 COLOUR_ENCODINGS = ("mono8", "rgb8", "bgr8", "rgba8", "bgra8", "mono16")
@@ -235,13 +235,9 @@ def read_frame_folder(
         times.append(t)
         poses.append(pose)
     if not greys:
-        raise InputError(f"no usable frames ({log.to_meta()['n_skipped']} skipped)", path=csv_path)
-    meta = {
-        "source": str(folder),
-        "format": "frames",
-        "labels_source": str(csv_path),
-        **log.to_meta(),
-    }
+        raise InputError(f"no usable frames ({len(log.items)} skipped)", path=csv_path)
+    info = SetInfo(source=str(folder), format="frames", labels_source=str(csv_path))
+    meta = {**info.to_meta(), **log.to_meta()}
     extra = folder / "meta.json"
     if extra.is_file():
         try:
@@ -467,12 +463,11 @@ def read_rgbd_bag(
         raise InputError(
             f"no colour/depth pairs within {max_dt} s on {c_topic!r} and {d_topic!r} "
             f"({len(images['colour'])} colour, {len(images['depth'])} depth images, "
-            f"{log.to_meta()['n_skipped']} skipped)",
+            f"{len(log.items)} skipped)",
             path=path,
         )
     meta = {
-        "source": str(path),
-        "format": "rgbd-bag",
+        **SetInfo(source=str(path), format="rgbd-bag").to_meta(),
         "colour_topic": c_topic,
         "depth_topic": d_topic,
         "topics": [list(t) for t in topics],

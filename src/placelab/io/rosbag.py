@@ -36,7 +36,7 @@ import numpy as np
 
 from placelab.io._records import SkipLog, interpolate_poses, quote
 from placelab.io.errors import InputError
-from placelab.scan import BeamLayout, ScanError, ScanSet, fmt_number
+from placelab.scan import BeamLayout, ScanError, ScanSet, SetInfo, fmt_number
 
 LASERSCAN = "sensor_msgs/msg/LaserScan"
 ODOMETRY = "nav_msgs/msg/Odometry"
@@ -239,19 +239,22 @@ def read_rosbag(
     if got is None:
         raise InputError(
             f"topic {scan_topic!r} has no usable {LASERSCAN} messages "
-            f"({log.to_meta()['n_skipped']} skipped)",
+            f"({len(log.items)} skipped)",
             path=path,
         )
     poses = interpolate_poses(pt, pp, got.times) if pt.size else None
     if poses is not None and not np.isfinite(poses).any():
         pose_src += " - no pose overlaps the scan times"
+    info = SetInfo(
+        source=str(path),
+        format=_kind(path, format),
+        topic=scan_topic,
+        pose_source=pose_src,
+    )
     meta: dict[str, Any] = {
-        "source": str(path),
-        "format": _kind(path, format),
-        "topic": scan_topic,
+        **info.to_meta(),
         "topics": [list(t) for t in topics],
         "frame_id": frame,
-        "pose_source": pose_src,
         "range_limits": got.limits,
         **log.to_meta(),
     }
@@ -370,7 +373,7 @@ def _read_scans(reader: Any, topic: str, log: SkipLog) -> _BagScans | None:
                     f"beam layout {item[3].describe()}; most messages ({len(best)}) have "
                     f"{best_lay.describe()} like message {ref[0]} ({item[3].mismatch(best_lay)})",
                 )
-        log.items.sort(key=lambda d: d.get("index", 0))
+        log.sort()
         kept = [kept[k] for k in sorted(keep)]
     rmins = np.array([item[4] for item in kept])
     rmaxs = np.array([item[5] for item in kept])

@@ -10,6 +10,7 @@ no layer parses those keys itself and a malformed entry is an error naming the k
 from __future__ import annotations
 
 import numbers
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -91,25 +92,66 @@ class SkippedRecord:
         return out
 
 
+#: The ``meta`` keys that hold a plain text field of :class:`SetInfo` (field name = key).
+TEXT_KEYS = (
+    "source",
+    "format",
+    "message",
+    "topic",
+    "layout_source",
+    "pose_source",
+    "labels_source",
+    "building",
+    "sensor",
+)
+
+
 @dataclass(frozen=True)
 class SetInfo:
     """What other layers read from a set's ``meta``, typed.
+
+    Read it as ``scans.info``; write it as ``scans.info = dataclasses.replace(scans.info,
+    building="fr52")`` (only the changed fields' entries of ``meta`` are rewritten) or pass
+    :meth:`to_meta` into a new set's ``meta``. ``meta`` keeps the JSON form, so files written
+    by earlier versions read as they are.
 
     Parameters
     ----------
     source : str or None
         The input the set was read from (``meta["source"]``).
+    format : str or None
+        The reader that read it (``"carmen"``, ``"ros1"``, ...; ``meta["format"]``).
+    message : str or None
+        The log message type the scans came from (CARMEN ``"FLASER"``, ...).
+    topic : str or None
+        The bag topic the scans came from.
+    layout_source : str or None
+        Where the beam layout came from (a message, a ``PARAM`` line, an option).
+    pose_source : str or None
+        Where the poses came from (``"ODOM (interpolated)"``, ...).
+    labels_source : str or None
+        The label file or map the labels came from.
     building : str or None
         The building the set belongs to (``meta["building"]``: simulated sets, loaders that
         know it); ``None`` when not known.
+    sensor : str or None
+        The laser family the set's scans are read as (the ``real-logs`` source's ``sensor``).
     walls : tuple of (x0, y0, x1, y1)
         Wall segments (m) of a simulated world (``meta["walls"]``), for map figures.
     skipped : tuple of SkippedRecord
-        The records the reader left out (``meta["skipped"]``), in input order.
+        The records the reader left out (``meta["skipped"]``, with their count in
+        ``meta["n_skipped"]``), in input order.
     """
 
     source: str | None = None
+    format: str | None = None
+    message: str | None = None
+    topic: str | None = None
+    layout_source: str | None = None
+    pose_source: str | None = None
+    labels_source: str | None = None
     building: str | None = None
+    sensor: str | None = None
     walls: tuple[tuple[float, float, float, float], ...] = ()
     skipped: tuple[SkippedRecord, ...] = ()
 
@@ -126,15 +168,27 @@ class SetInfo:
     def from_meta(cls, meta: Mapping[str, Any]) -> SetInfo:
         """The record of a set's ``meta`` (missing entries take their defaults).
 
+        Parameters
+        ----------
+        meta : mapping
+            A set's ``meta`` (JSON-shaped, as its files store it).
+
+        Returns
+        -------
+        SetInfo
+            The typed entries; other keys are not read.
+
         Raises
         ------
         ScanError
             An entry of the wrong shape, naming its key.
         """
-        source = meta.get("source")
-        building = meta.get("building")
-        if building is not None and not isinstance(building, str | int):
-            raise ScanError(f"meta['building']: {building!r}; expected a name")
+        text: dict[str, str | None] = {}
+        for key in TEXT_KEYS:
+            value = meta.get(key)
+            if value is not None and not isinstance(value, str | numbers.Real | os.PathLike):
+                raise ScanError(f"meta['{key}']: {str(value)[:80]}; expected a name")
+            text[key] = None if value in (None, "") else str(value)
         walls_raw = meta.get("walls")
         walls: tuple[tuple[float, float, float, float], ...] = ()
         if walls_raw is not None and len(walls_raw):
@@ -150,23 +204,50 @@ class SetInfo:
         if not isinstance(skipped_raw, list | tuple):
             raise ScanError(f"meta['skipped']: {skipped_raw!r}; expected a list of records")
         skipped = tuple(SkippedRecord.from_dict(item, k) for k, item in enumerate(skipped_raw))
-        return cls(
-            source=None if source is None else str(source),
-            building=None if building in (None, "") else str(building),
-            walls=walls,
-            skipped=skipped,
-        )
+        return cls(**text, walls=walls, skipped=skipped)
 
     def to_meta(self) -> dict[str, Any]:
-        """The JSON form: the ``meta`` entries of the fields that are set."""
+        """The JSON form: the ``meta`` entries of the fields that are set.
+
+        Returns
+        -------
+        dict
+            ``{key: value}`` for every field that is not ``None`` or empty (``skipped``
+            with ``n_skipped``).
+        """
         out: dict[str, Any] = {}
-        if self.source is not None:
-            out["source"] = self.source
-        if self.building is not None:
-            out["building"] = self.building
-        if self.walls:
-            out["walls"] = [list(w) for w in self.walls]
-        if self.skipped:
-            out["skipped"] = [s.to_dict() for s in self.skipped]
-            out["n_skipped"] = len(self.skipped)
+        for key in TEXT_KEYS:
+            out.update(self._entries(key))
+        out.update(self._entries("walls"))
+        out.update(self._entries("skipped"))
         return out
+
+    def _entries(self, field: str) -> dict[str, Any]:
+        """The ``meta`` entries of one field (none when it is unset)."""
+        value = getattr(self, field)
+        if field == "walls":
+            return {"walls": [list(w) for w in value]} if value else {}
+        if field == "skipped":
+            if not value:
+                return {}
+            return {"skipped": [s.to_dict() for s in value], "n_skipped": len(value)}
+        return {} if value is None else {field: value}
+
+    def write_into(self, meta: dict[str, Any]) -> None:
+        """Rewrite the entries of ``meta`` whose fields differ from its current record.
+
+        Entries of unchanged fields are left exactly as they are (keys a reader added to a
+        skipped record, the key order), so a round trip rewrites nothing.
+
+        Parameters
+        ----------
+        meta : dict
+            A set's ``meta``, changed in place.
+        """
+        old = SetInfo.from_meta(meta)
+        for field in (*TEXT_KEYS, "walls", "skipped"):
+            if getattr(self, field) == getattr(old, field):
+                continue
+            for key in (field, "n_skipped") if field == "skipped" else (field,):
+                meta.pop(key, None)
+            meta.update(self._entries(field))

@@ -141,9 +141,17 @@ class RecordColumns:
 
     @property
     def info(self) -> SetInfo:
-        """The entries of :attr:`meta` other layers read (source, building, walls, skipped
-        records), typed and checked: :class:`~placelab.scan.SetInfo`."""
+        """The entries of :attr:`meta` other layers read and write (provenance, building,
+        sensor, walls, skipped records), typed and checked: :class:`~placelab.scan.SetInfo`.
+
+        Set it (``s.info = dataclasses.replace(s.info, building="fr52")``) to rewrite the
+        entries of the fields that changed; the rest of :attr:`meta` is kept.
+        """
         return SetInfo.from_meta(self.meta)
+
+    @info.setter
+    def info(self, value: SetInfo) -> None:
+        value.write_into(self.meta)
 
     @property
     def is_labeled(self) -> bool:

@@ -49,7 +49,7 @@ def plot_building(
             title=f"{run}  ({len(sub)} scans)",
             marker_size=4.0,
         )
-    fig.suptitle(f"{scans.meta.get('building', '')} ({scans.meta.get('style', '')})", fontsize=10)
+    fig.suptitle(f"{scans.info.building or ''} ({scans.meta.get('style', '')})", fontsize=10)
     fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)

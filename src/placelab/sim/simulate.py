@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -106,15 +107,23 @@ def scan_world(
 ) -> ScanSet:
     """Drive ``n_runs`` runs through ``world`` and scan along them.
 
-    Args:
-        world: the world (procedural or from a map).
-        name: building name; run ids are ``"<name>/run-<k>"``.
-        seed: random seed of the routes and the sensor noise.
-        n_runs: number of runs (>= 1).
-        laser: a :class:`LaserConfig`, a preset name, or None (the 360-degree default).
-        scale: run length factor (number of place visits).
-        realism: domain randomisation (None: :class:`Realism` with every part on;
-            ``Realism.none()``: the clean simulator).
+    Parameters
+    ----------
+    world : World
+        The world (procedural or from a map).
+    name : str
+        Building name; run ids are ``"<name>/run-<k>"``.
+    seed : int
+        Random seed of the routes and the sensor noise.
+    n_runs : int, default=2
+        Number of runs (>= 1).
+    laser : LaserConfig or str or None, default=None
+        A :class:`LaserConfig`, a preset name, or None (the 360-degree default).
+    scale : float, default=1.0
+        Run length factor (number of place visits).
+    realism : Realism or None, default=None
+        Domain randomisation (None: :class:`Realism` with every part on;
+        ``Realism.none()``: the clean simulator).
     """
     if int(n_runs) != n_runs or n_runs < 1:
         raise SimError(f"n_runs must be a positive integer, got {n_runs!r}")
@@ -167,7 +176,6 @@ def scan_world(
     m.update(meta or {})
     m.update(
         {
-            "building": name,
             "seed": int(seed),
             "generator": "placelab.sim",
             "laser": las.to_dict(),
@@ -176,7 +184,7 @@ def scan_world(
             "realism": real.to_dict(),
         }
     )
-    return ScanSet(
+    scans = ScanSet(
         np.concatenate(ranges),
         las.layout,
         range_min=las.range_min,
@@ -188,6 +196,8 @@ def scan_world(
         runs=np.concatenate(runs),
         meta=m,
     )
+    scans.info = replace(scans.info, building=name)
+    return scans
 
 
 def simulate_building(
@@ -203,16 +213,25 @@ def simulate_building(
 ) -> ScanSet:
     """Scans of ``n_runs`` runs through a procedural building.
 
-    Args:
-        style: ``compact`` (FR52-like), ``long`` (FR79-like), ``hall`` (FR101-like), ``cold``
-            (COLD-like, nine classes), or the aliases ``fr52``, ``fr79``, ``fr101``.
-        seed: seed of the floor plan, the routes and the noise.
-        n_runs: runs (run 0 = training, run 1 = test).
-        laser: laser config or preset name (default: 360 beams, 1 deg, 30 m).
-        scale: run length factor (1: one tour through the building per run).
-        size: floor plan size factor (corridor lengths).
-        name: building name (default ``"<style>-<seed>"``).
-        realism: domain randomisation (None: every part on; see :class:`Realism`).
+    Parameters
+    ----------
+    style : str, default='compact'
+        ``compact`` (FR52-like), ``long`` (FR79-like), ``hall`` (FR101-like), ``cold``
+        (COLD-like, nine classes), or the aliases ``fr52``, ``fr79``, ``fr101``.
+    seed : int, default=0
+        Seed of the floor plan, the routes and the noise.
+    n_runs : int, default=2
+        Runs (run 0 = training, run 1 = test).
+    laser : LaserConfig or str or None, default=None
+        Laser config or preset name (default: 360 beams, 1 deg, 30 m).
+    scale : float, default=1.0
+        Run length factor (1: one tour through the building per run).
+    size : float, default=1.0
+        Floor plan size factor (corridor lengths).
+    name : str or None, default=None
+        Building name (default ``"<style>-<seed>"``).
+    realism : Realism or None, default=None
+        Domain randomisation (None: every part on; see :class:`Realism`).
     """
     st = get_style(style)
     real = as_realism(realism)
@@ -289,14 +308,19 @@ def simulate_map(
                              179: "doorway"}, like=occ)
         scans = simulate_map(occ, lab, laser="freiburg-front")
 
-    Args:
-        occupancy: the occupancy grid (io's ``OccupancyMap``, or :class:`OccupancyGrid` from
-            arrays); unknown cells block beams and the robot.
-        labels: per-cell classes on the same grid (io's ``LabelMap``, e.g. from a label image
-            or rasterised labelled polygons, or :class:`LabelGrid`).
-        name: building name (default: the stem of ``occupancy.source``).
-        realism: domain randomisation (None: every part on; the parts that change a floor
-            plan, ``doors`` and ``glass``, do nothing in a given map).
+    Parameters
+    ----------
+    occupancy : OccupancyGridLike
+        The occupancy grid (io's ``OccupancyMap``, or :class:`OccupancyGrid` from
+        arrays); unknown cells block beams and the robot.
+    labels : LabelGridLike
+        Per-cell classes on the same grid (io's ``LabelMap``, e.g. from a label image
+        or rasterised labelled polygons, or :class:`LabelGrid`).
+    name : str or None, default=None
+        Building name (default: the stem of ``occupancy.source``).
+    realism : Realism or None, default=None
+        Domain randomisation (None: every part on; the parts that change a floor
+        plan, ``doors`` and ``glass``, do nothing in a given map).
     """
     world = grid_world(occupancy, labels)
     src = str(occupancy.source or "map")
@@ -448,7 +472,7 @@ def simulate_scans(
     Returns
     -------
     dict of str to ScanSet
-        Building name (``meta["building"]``) -> its scans, in the suite's order.
+        Building name (``info.building``) -> its scans, in the suite's order.
 
     Raises
     ------
@@ -476,4 +500,4 @@ def simulate_scans(
             suite or "fr-synthetic", scale=scale, seed=seed, n_runs=n_runs, laser=laser,
             realism=realism,
         )  # fmt: skip
-    return {str(s.meta["building"]): s}
+    return {str(s.info.building): s}

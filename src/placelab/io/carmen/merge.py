@@ -63,7 +63,7 @@ def merge_front_rear(
     for r in sorted(set(range(len(tr))) - set(used)):
         why = f"rear scan without a front scan within {tolerance} s (merge)"
         log.note(int(rear.lines[r]), why)
-    log.items.sort(key=lambda d: d.get("line", 0))
+    log.sort()
     if keep.size == 0:
         raise InputError(
             f"cannot merge: no front scan has a rear scan within {tolerance} s", path=path

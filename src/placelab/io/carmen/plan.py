@@ -21,7 +21,7 @@ from placelab.io.carmen.codes import KeyStats
 from placelab.io.carmen.layouts import resolve_layout
 from placelab.io.carmen.lines import SCAN_TAGS, Laser
 from placelab.io.errors import InputError
-from placelab.scan import BeamLayout
+from placelab.scan import BeamLayout, SetInfo
 
 #: range_max of old-format scans (m): the SICK LMS max-range code these logs use.
 DEFAULT_RANGE_MAX = 81.91
@@ -130,15 +130,18 @@ def plan_log(
         pose_source, pose_text = "odom", "ODOM (interpolated)"
     else:
         pose_source, pose_text = "none", "none (all poses in the log are zero)"
+    info = SetInfo(
+        source=str(path),
+        format="carmen",
+        message=sides[0].tag,
+        layout_source=sides[0].layout_source,
+        pose_source=pose_text,
+    )
     meta: dict[str, Any] = {
-        "source": str(path),
-        "format": "carmen",
+        **info.to_meta(),
         "laser": laser,
-        "message": sides[0].tag,
         "counts": dict(parser.counts),
         "ignored": dict(ignored),
-        "layout_source": sides[0].layout_source,
-        "pose_source": pose_text,
         "params": {k: v for k, v in parser.params.items() if "laser" in k},
         "max_range_code": {
             s_name: s.code_meta
@@ -181,5 +184,5 @@ def _one_kind(
             )
             for line in np.concatenate(st.lines).tolist():
                 log.bad(line, reason)
-    log.items.sort(key=lambda d: d.get("line", 0))
+    log.sort()
     return keep_key, keep
