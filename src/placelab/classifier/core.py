@@ -65,9 +65,9 @@ from placelab.scan import UNLABELED, BeamLayout, ScanSet
 DEFAULT_MODEL = "dbmm-learned"
 #: Range cap (m) ``placelab train`` stores in a model unless told otherwise: of no cap, 5, 10
 #: and 20 m, 5 m gives the smallest sim-to-real domain gap (cross-validated AUC of a
-#: classifier telling the default simulated suite from real scans) on 15 of the 16 real logs
-#: in ../shared, measured without their labels (docs/simulator.md); the Intel labels agree
-#: (docs/results.md). Real logs have rare far readings the simulator's walls do not.
+#: classifier telling the default simulated suite from real scans) on nearly every real log,
+#: measured without their labels (docs/simulator.md, "Range handling measured on all real
+#: logs"). Real logs have rare far readings the simulator's walls do not.
 DEFAULT_RANGE_CAP = 5.0
 #: Relative cap (``FeatureConfig.relative_cap``: a factor of each scan's median valid range)
 #: stored unless told otherwise; None = off.
