@@ -34,7 +34,7 @@ from placelab.scan import ScanSet
 #: ``--help`` example.
 EPILOG = (
     "Example: placelab evaluate --list   |   placelab evaluate seed-tables --scale 0.3 -o"
-    " report/   |   placelab evaluate intel-real --data ../shared/datasets-raw"
+    " report/   |   placelab evaluate intel-real --data datasets-raw/"
 )
 
 

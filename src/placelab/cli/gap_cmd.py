@@ -16,9 +16,7 @@ from placelab.io import ReaderOptions
 
 #: ``--help`` example.
 EPILOG = (
-    "Example: placelab gap sim/ "
-    "../shared/datasets-raw/radish-carmen-corrected/intel-corrected.log.gz --range-cap 10 "
-    "--plot gap.png"
+    "Example: placelab gap sim/ intel-corrected.log.gz --range-cap 10 --plot gap.png"
 )
 
 

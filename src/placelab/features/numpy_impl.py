@@ -5,7 +5,8 @@ on whole ``(M, N)`` arrays. Dropped duplicate vertices are handled without compa
 are the zero-length edges of the uncompacted polygon, which add nothing to the area, perimeter
 and centroid sums, and nothing to the Fourier sum once it is written per edge,
 ``c(n) = L / (2 pi n)^2 * sum_k u_k (exp(-i w t_{k+1}) - exp(-i w t_k))`` (summation by parts of
-the spec's per-vertex closed form). About 20x slower than the compiled kernel.
+the spec's per-vertex closed form). Slower than the compiled kernel:
+``benchmarks/bench_features.py`` times both (table ``features-batch`` of docs/results.md).
 """
 
 from __future__ import annotations

@@ -31,19 +31,15 @@ from placelab.sim.world import NavGrid, Place, PolygonWorld, Region, make_navgri
 WALL = 0.15  #: wall thickness (m)
 DOOR_LEAF_P = 0.85  #: probability that a door's open leaf stands in the room
 WINDOW_P = 0.25  #: probability that a long outer wall has a window (transparent to the laser)
-#: realism ``geometry``: door openings (m) and corridor widths (m). Corridors measured on the
-#: human-labelled ipa maps of FR52, FR101 and the Intel lab (benchmarks/measure_maps.py):
-#: 1.2-3.4 m (p10-p90 without FR101's hall-like wide areas). Doors by the laser on the
-#: development logs' door passes (``benchmarks/bench_doorway.py --measure``): the narrowest
-#: passage 0.89 / 0.97 / 1.09 m (p25 / median / p75) on the flirtlib Intel log, 0.82 m on MIT
-#: CSAIL; the labelled doorway components (1.07 / 1.22 / 1.70 m) are wider than the opening.
+#: realism ``geometry``: door openings (m) and corridor widths (m). Corridors as measured on
+#: the human-labelled maps (``benchmarks/measure_maps.py``; table in docs/simulator.md), doors
+#: as the laser sees the narrowest passage of real door passes, which is narrower than the
+#: labelled doorway (``benchmarks/bench_doorway.py --measure``; figures in docs/features.md).
 FITTED_DOOR_WIDTH = (0.9, 1.3)
 #: realism ``doors``: depth (m) of a door's jambs along the passage, wall included: door
-#: frames, reveals of thick walls, cupboards beside the door. Measured on the development
-#: logs' labelled doorway scans (``benchmarks/bench_doorway.py --measure``): the side walls at
-#: the narrowest point of a pass run 0.26 m (median; p75 0.62) along the heading on the
-#: flirtlib Intel log and 0.22 m (p75 0.46) on the MIT CSAIL one, against the bare 0.15 m wall
-#: (``WALL``) of the simulated doors before.
+#: frames, reveals of thick walls, cupboards beside the door. Real doorway scans show side
+#: walls deeper than the bare ``WALL`` of the simulated doors before
+#: (``benchmarks/bench_doorway.py --measure``; figures in docs/features.md).
 REAL_JAMB_DEPTH = (0.15, 0.55)
 FITTED_CORRIDOR_WIDTH = (1.3, 3.2)
 REAL_WINDOW_P = 0.5  #: the same with the realism part ``glass`` (real offices have many)
@@ -544,18 +540,26 @@ def generate_building(
 ) -> PolygonWorld:
     """Generate a building of ``style``, deterministically from ``seed``.
 
-    Args:
-        style: a style name of :data:`~placelab.sim.rooms.STYLES` (or an alias) or a style.
-        seed: random seed of the floor plan.
-        size: scale of the corridor lengths (1 = the default, FR-like proportions).
-        name: building name recorded in ``meta``.
-        doors: door leaves at any angle up to flat against the wall (``REAL_LEAF_DEG``) and
-            jambs ``REAL_JAMB_DEPTH`` deep along the passage; False: leaves within 25 deg of
-            perpendicular and bare ``WALL``-thick jambs (the clean simulator).
-        glass: windows in ``REAL_WINDOW_P`` of the long outer walls; False: ``WINDOW_P``.
-        geometry: corridor widths from ``FITTED_CORRIDOR_WIDTH`` (except the hall style's
-            wide main corridor) and door widths from ``FITTED_DOOR_WIDTH``, measured on the
-            real labelled maps; False: the style's own ranges.
+    Parameters
+    ----------
+    style : str or BuildingStyle
+        A style name of :data:`~placelab.sim.rooms.STYLES` (or an alias) or a style.
+    seed : int, default=0
+        Random seed of the floor plan.
+    size : float, default=1.0
+        Scale of the corridor lengths (1 = the default, FR-like proportions).
+    name : str or None, default=None
+        Building name recorded in ``meta``.
+    doors : bool, default=True
+        Door leaves at any angle up to flat against the wall (``REAL_LEAF_DEG``) and
+        jambs ``REAL_JAMB_DEPTH`` deep along the passage; False: leaves within 25 deg of
+        perpendicular and bare ``WALL``-thick jambs (the clean simulator).
+    glass : bool, default=True
+        Windows in ``REAL_WINDOW_P`` of the long outer walls; False: ``WINDOW_P``.
+    geometry : bool, default=True
+        Corridor widths from ``FITTED_CORRIDOR_WIDTH`` (except the hall style's
+        wide main corridor) and door widths from ``FITTED_DOOR_WIDTH``, measured on the
+        real labelled maps; False: the style's own ranges.
     """
     st = get_style(style) if isinstance(style, str) else style
     if not (0.5 <= size <= 4.0):

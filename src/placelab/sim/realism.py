@@ -15,11 +15,11 @@ Parts, in the order they act on a run:
 * ``motion``: turns on the spot (a quarter to a full turn at 0.6 rad/s) and pauses (1-4 s,
   the pose jittering by a few mm) where the robot enters a new place and now and then on the
   way, as a driven robot does;
-* ``keyframes`` (off by default): runs logged as most real logs are: of the 16 in ../shared,
-  11 keep a scan about every 1 m or 20-30 degrees of turn (the Radish "corrected" logs; Intel
-  0.67 m), the others every 0.1-0.4 m; per run either every scan or such keyframes. Measured
-  off by default: it halves the training scans, left the domain score unchanged (Intel 0.952
-  without vs 0.959 with, FR79 0.990 both) and cost 3.4 F-bar points on the Intel labels;
+* ``keyframes`` (off by default): runs logged as most real logs are, keeping a scan about
+  every metre or 20-30 degrees of turn (the Radish "corrected" logs; the spacing of each real
+  log is in docs/simulator.md); per run either every scan or such keyframes. Off by default
+  because it halves the training scans without narrowing the domain gap, and lost accuracy
+  on the Intel labels (measured in docs/lab-notes.md, "Sim-to-real: domain gap");
 * ``people``: persons walking the robot's route ahead of or behind it, each seen as two legs
   (circles of 5-7 cm radius, 10-30 cm apart, swinging with the stride);
 * ``clutter``: per run, office things the floor plan does not have, placed where the robot's
@@ -80,35 +80,49 @@ PARTS = (
 class Realism:
     """Switches and parameters of the domain randomisation (see the module docstring).
 
-    Attributes (switches): one bool per name in :data:`PARTS`.
-
-    Attributes (parameters):
-        quanta, quanta_p: range resolutions of ``quantise`` (m) and their probabilities; each
-            run draws one. Default 1 cm: of the 16 real logs of ../shared ten store
-            centimetres, five 5 cm steps (aces, acapulco, edmonton, fhw, infinite-corridor)
-            and one millimetres (orebro); a mixture scores worse against each single log
-            (docs/simulator.md), so pass e.g. ``quanta=(0.05,)`` for a 5 cm logger.
-        clutter_per_m2: clutter objects per m^2 of free floor (before rejection near the path).
-        p_closed_door: probability that a door no pose of the run comes near is closed.
-        people_per_100m2: mean walking persons per 100 m^2 of free floor (Poisson per run).
-        turns_per_place: probability of a turn on the spot where the robot enters a place.
-        keyframe_p_all, keyframe_dist, keyframe_turn_deg: ``keyframes``: with probability
-            ``keyframe_p_all`` a run keeps every scan, else a scan is kept once the robot has
-            moved a distance drawn per run from ``keyframe_dist`` (m) or turned
-            ``keyframe_turn_deg`` since the last kept one.
-        pauses_per_100m: pauses per 100 m of path.
-        edge_jump, p_mixed: depth edge size (m) and mixed-pixel probability at an edge.
-        sigma0, sigma_rel: range noise: constant part (m), drawn per run from the range
-            ``sigma0``, and relative part. Fitted to the second differences of neighbouring
-            readings on smooth surfaces of the real logs (see docs/simulator.md).
-        p_spurious: probability of a spurious short return per beam.
-        far_start, far_end, p_far: far-range dropout ramp (m, m, probability at ``far_end``).
-        grazing_deg, p_grazing: incidence angle (deg from the normal) beyond which a beam may
-            get no return, and that probability.
-        patches_per_scan, patch_beams: no-return patches (dark or shiny surfaces, glass) per
-            scan (Poisson) and their mean length in beams (geometric); they replace the
-            laser's isolated random invalid returns (``p_invalid``). Real logs have 0.9-2.1
-            runs of max-range readings per scan, 3.4-4.5 beams long (intel, fr079, csail).
+    Parameters
+    ----------
+    geometry, motion, keyframes, people, clutter, doors : bool
+        Switches of those parts of :data:`PARTS` (on but ``keyframes`` by default).
+    glass, mixed_pixels, noise, dropouts, quantise : bool
+        Switches of the other parts (on by default).
+    quanta, quanta_p : tuple of float, default=(0.01,), (1.0,)
+        Range resolutions of ``quantise`` (m) and their probabilities; each run draws one.
+        Default 1 cm, the resolution most real logs store; a mixture scores worse against
+        each single log (both in docs/simulator.md), so pass e.g. ``quanta=(0.05,)`` for a
+        5 cm logger.
+    clutter_per_m2 : float, default=0.2
+        Clutter objects per m^2 of free floor (before rejection near the path).
+    p_closed_door : float, default=0.3
+        Probability that a door no pose of the run comes near is closed.
+    people_per_100m2 : float, default=0.4
+        Mean walking persons per 100 m^2 of free floor (Poisson per run).
+    turns_per_place : float, default=0.3
+        Probability of a turn on the spot where the robot enters a place.
+    keyframe_p_all, keyframe_dist, keyframe_turn_deg : float, (float, float), float
+        ``keyframes``: with probability ``keyframe_p_all`` a run keeps every scan, else a
+        scan is kept once the robot has moved a distance drawn per run from
+        ``keyframe_dist`` (m) or turned ``keyframe_turn_deg`` since the last kept one.
+    pauses_per_100m : float, default=4.0
+        Pauses per 100 m of path.
+    edge_jump, p_mixed : float, default=0.3, 0.3
+        Depth edge size (m) and mixed-pixel probability at an edge.
+    sigma0, sigma_rel : (float, float), float
+        Range noise: constant part (m), drawn per run from the range ``sigma0``, and
+        relative part. Fitted to the second differences of neighbouring readings on smooth
+        surfaces of the real logs (see docs/simulator.md).
+    p_spurious : float, default=0.002
+        Probability of a spurious short return per beam.
+    far_start, far_end, p_far : float, default=20.0, 50.0, 0.5
+        Far-range dropout ramp (m, m, probability at ``far_end``).
+    grazing_deg, p_grazing : float, default=80.0, 0.1
+        Incidence angle (deg from the normal) beyond which a beam may get no return, and
+        that probability.
+    patches_per_scan, patch_beams : float, default=0.5, 4.0
+        No-return patches (dark or shiny surfaces, glass) per scan (Poisson) and their
+        mean length in beams (geometric); they replace the laser's isolated random invalid
+        returns (``p_invalid``). Set from the runs of max-range readings of real logs
+        (docs/simulator.md).
     """
 
     geometry: bool = True

@@ -38,7 +38,7 @@ def generate_launch_description() -> LaunchDescription:
             ExecuteProcess(
                 cmd=["placelab-ros-node", "--ros-args", *params],
                 output="screen",
-                # SIGINT first (the node stops within 0.1 s), as ros2 launch does on Ctrl-C
+                # SIGINT first (the node stops at once, docs/ros.md), as ros2 launch does on Ctrl-C
                 sigterm_timeout="2",
             )
         ]
