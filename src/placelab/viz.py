@@ -45,7 +45,18 @@ UNLABELED_COLOUR = "#b0b0b0"
 
 
 def class_colours(class_names: Sequence[str]) -> dict[str, str]:
-    """A colour for every class: the seed's colours where they apply, then a fixed palette."""
+    """A colour for every class: the seed's colours where they apply, then a fixed palette.
+
+    Parameters
+    ----------
+    class_names : sequence of str
+        The classes.
+
+    Returns
+    -------
+    dict of str to str
+        Class name -> matplotlib colour.
+    """
     out: dict[str, str] = {}
     k = 0
     for name in class_names:
@@ -75,12 +86,21 @@ def scan_endpoints(
 ) -> NDArray[np.float64]:
     """World coordinates ``(P, 2)`` of valid beam end points, to draw a map from the scans.
 
-    Args:
-        ranges: ``(M, N)`` ranges (m); readings that are not finite or ``>= range_max`` are
-            left out (they hit nothing).
-        angles: ``(N,)`` beam angles (rad) in the robot frame.
-        poses: ``(M, 3)`` robot poses ``(x, y, theta)``; scans with a NaN pose are left out.
-        max_points: subsample to at most this many points (uniformly, seeded).
+    Parameters
+    ----------
+    ranges : ArrayLike
+        ``(M, N)`` ranges (m); readings that are not finite or ``>= range_max`` are
+        left out (they hit nothing).
+    angles : ArrayLike
+        ``(N,)`` beam angles (rad) in the robot frame.
+    poses : ArrayLike
+        ``(M, 3)`` robot poses ``(x, y, theta)``; scans with a NaN pose are left out.
+    range_max : float
+        The sensor's maximum range (m).
+    max_points : int, default=200000
+        Subsample to at most this many points (uniformly, seeded).
+    seed : int, default=0
+        Seed of the subsample.
     """
     r = np.asarray(ranges, dtype=np.float64)
     a = np.asarray(angles, dtype=np.float64)
@@ -101,7 +121,15 @@ def scan_endpoints(
 @dataclass(frozen=True)
 class MapBackground:
     """What a map figure draws behind a run: the building's wall segments ``(K, 4)`` (m) when
-    the scans know them (simulated sets), else the scans' own end points ``(P, 2)`` (m)."""
+    the scans know them (simulated sets), else the scans' own end points ``(P, 2)`` (m).
+
+    Parameters
+    ----------
+    walls : NDArray[np.float64] or None, default=None
+        ``(K, 4)`` wall segments ``x0, y0, x1, y1`` (m).
+    endpoints : NDArray[np.float64] or None, default=None
+        ``(P, 2)`` beam end points (m), drawn when there are no walls.
+    """
 
     walls: NDArray[np.float64] | None = None
     endpoints: NDArray[np.float64] | None = None
@@ -109,14 +137,28 @@ class MapBackground:
 
 def scan_walls(scans: ScanSet) -> NDArray[np.float64] | None:
     """The wall segments ``(K, 4)`` (x0, y0, x1, y1 in m) a scan set carries (``meta["walls"]``
-    of simulated sets), or None."""
+    of simulated sets), or None.
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans (walls from ``scans.info``).
+    """
     walls = scans.info.wall_array()
     return walls if len(walls) else None
 
 
 def map_background(scans: ScanSet, *, max_points: int = 80_000) -> MapBackground:
     """The one place that decides what is drawn as the map of ``scans``: their walls, else the
-    end points of their beams (needs poses; None of both without them)."""
+    end points of their beams (needs poses; None of both without them).
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans.
+    max_points : int, default=80000
+        End points kept at most (subsampled, seeded).
+    """
     walls = scan_walls(scans)
     if walls is not None:
         return MapBackground(walls=walls)
@@ -143,12 +185,27 @@ def draw_run(
 ) -> None:
     """Draw one run on ``ax``: the map, then every pose as a dot coloured by its class.
 
-    Args:
-        poses: ``(M, 3)`` or ``(M, 2)`` robot positions (m).
-        labels: ``(M,)`` integer codes into ``class_names`` (-1 = unlabeled, drawn grey).
-        walls: optional ``(K, 4)`` wall segments ``x0, y0, x1, y1`` (m), drawn black.
-        endpoints: optional ``(P, 2)`` scan end points (m), drawn as a light grey map when no
-            walls are known (see :func:`scan_endpoints`).
+    Parameters
+    ----------
+    ax : matplotlib Axes
+        The axes to draw on.
+    poses : ArrayLike
+        ``(M, 3)`` or ``(M, 2)`` robot positions (m).
+    labels : ArrayLike
+        ``(M,)`` integer codes into ``class_names`` (-1 = unlabeled, drawn grey).
+    class_names : sequence of str
+        The classes (their colours from :func:`class_colours`).
+    walls : ArrayLike or None, default=None
+        Optional ``(K, 4)`` wall segments ``x0, y0, x1, y1`` (m), drawn black.
+    endpoints : ArrayLike or None, default=None
+        Optional ``(P, 2)`` scan end points (m), drawn as a light grey map when no
+        walls are known (see :func:`scan_endpoints`).
+    title : str or None, default=None
+        Title of the axes.
+    marker_size : float, default=6.0
+        Size of the pose dots (points^2).
+    legend : bool, default=True
+        Draw a legend of the classes shown.
     """
     from matplotlib.collections import LineCollection
 

@@ -19,27 +19,34 @@ INVALID_POLICIES: tuple[str, ...] = ("range_max", "zero")
 class FeatureConfig:
     """How ranges are cleaned before the features are computed.
 
-    Attributes:
-        invalid_policy: one of :data:`INVALID_POLICIES`; default ``"range_max"`` (the spec's).
-        range_cap: after the policy, ranges above this value (m) are set to it; ``None`` = no
-            cap. Lets a model trained on one sensor be applied to another maximum range.
-        relative_cap: after the policy, each scan's ranges above this many times the median of
-            its own valid readings are set to that value, and so are its invalid readings
-            under the ``"range_max"`` policy (then ``range_cap`` applies as well); ``None`` =
-            off. A cap that follows the scan rather than the sensor, so the features do not
-            hinge on the maximum range or on the few far readings a real log has (docs/
-            features.md, "Range handling"). A scan without a valid reading is left to the
-            policy and ``range_cap``.
-        train_caps: range caps (m, ``None`` = no cap) that the training rows of a model are
-            computed at instead of ``range_cap``, one drawn per scan (seeded): an augmentation
-            so that a model does not hinge on one cap; classifying uses ``range_cap``. Empty
-            (the default) = off; extracting features ignores it.
-        cues: also compute the clearance cues of :mod:`placelab.features.clearance` (columns
-            :data:`~placelab.features.CUE_NAMES` after the 50 features); they ignore the
-            invalid policy and the range cap (a beam without a return is no end point).
-        profile: also compute the polar range profile of :mod:`placelab.features.profile`
-            (columns :data:`~placelab.features.PROFILE_NAMES` after the cues, so it needs
-            ``cues``; the scan encoder's input); it ignores the policy and the cap too.
+    Parameters
+    ----------
+    invalid_policy : str, default='range_max'
+        One of :data:`INVALID_POLICIES`; default ``"range_max"`` (the spec's).
+    range_cap : float or None, default=None
+        After the policy, ranges above this value (m) are set to it; ``None`` = no
+        cap. Lets a model trained on one sensor be applied to another maximum range.
+    relative_cap : float or None, default=None
+        After the policy, each scan's ranges above this many times the median of
+        its own valid readings are set to that value, and so are its invalid readings
+        under the ``"range_max"`` policy (then ``range_cap`` applies as well); ``None`` =
+        off. A cap that follows the scan rather than the sensor, so the features do not
+        hinge on the maximum range or on the few far readings a real log has (docs/
+        features.md, "Range handling"). A scan without a valid reading is left to the
+        policy and ``range_cap``.
+    train_caps : tuple[float or None, ...], default=()
+        Range caps (m, ``None`` = no cap) that the training rows of a model are
+        computed at instead of ``range_cap``, one drawn per scan (seeded): an augmentation
+        so that a model does not hinge on one cap; classifying uses ``range_cap``. Empty
+        (the default) = off; extracting features ignores it.
+    cues : bool, default=False
+        Also compute the clearance cues of :mod:`placelab.features.clearance` (columns
+        :data:`~placelab.features.CUE_NAMES` after the 50 features); they ignore the
+        invalid policy and the range cap (a beam without a return is no end point).
+    profile : bool, default=False
+        Also compute the polar range profile of :mod:`placelab.features.profile`
+        (columns :data:`~placelab.features.PROFILE_NAMES` after the cues, so it needs
+        ``cues``; the scan encoder's input); it ignores the policy and the cap too.
     """
 
     invalid_policy: str = "range_max"

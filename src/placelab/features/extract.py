@@ -93,6 +93,17 @@ def relative_capped(
     invalid readings take that cap too (under ``"zero"`` they stay invalid, for the policy).
     A row without a valid reading is returned as it is. The first step of
     ``FeatureConfig(relative_cap=factor)``; the rest (policy, ``range_cap``) is the kernel's.
+
+    Parameters
+    ----------
+    ranges : array_like
+        ``(M, N)`` ranges (m).
+    range_min, range_max : float
+        The sensor's valid range limits (m).
+    factor : float
+        The cap as a factor of each scan's median valid range.
+    invalid_policy : str
+        ``"range_max"`` or ``"zero"`` (:data:`INVALID_POLICIES`).
     """
     r = np.ascontiguousarray(ranges, dtype=np.float64)
     if r.ndim != 2:
@@ -121,11 +132,16 @@ class FeatureExtractor:
     the same for ``(M, N)``. One extractor must not be called from several threads at once (the
     single-scan path reuses a scratch buffer); ``batch`` is safe.
 
-    Args:
-        layout: the beam layout of the scans.
-        range_min: smallest valid range (m); readings ``<= range_min`` are invalid.
-        range_max: largest valid range (m); readings ``>= range_max`` are invalid.
-        config: invalid-reading policy and range cap (default :class:`FeatureConfig()`).
+    Parameters
+    ----------
+    layout : BeamLayout
+        The beam layout of the scans.
+    range_min : float
+        Smallest valid range (m); readings ``<= range_min`` are invalid.
+    range_max : float
+        Largest valid range (m); readings ``>= range_max`` are invalid.
+    config : FeatureConfig or None, default=None
+        Invalid-reading policy and range cap (default :class:`FeatureConfig()`).
     """
 
     __slots__ = (
@@ -266,15 +282,23 @@ def compute_features(
 ) -> NDArray[np.float64]:
     """The 50 B & P features of a batch of scans.
 
-    Args:
-        ranges: ``(M, N)`` ranges (m), ``N = layout.n_beams``; invalid readings (NaN, +/-inf,
-            ``<= range_min``, ``>= range_max``) are handled by ``config.invalid_policy``.
-        layout: the beam layout (angles) of every scan.
-        range_min, range_max: the sensor's valid range limits (m).
-        config: invalid-reading policy and range cap; default :class:`FeatureConfig()`.
-        parallel: split large batches over numba's threads (default: one thread).
+    Parameters
+    ----------
+    ranges : ArrayLike
+        ``(M, N)`` ranges (m), ``N = layout.n_beams``; invalid readings (NaN, +/-inf,
+        ``<= range_min``, ``>= range_max``) are handled by ``config.invalid_policy``.
+    layout : BeamLayout
+        The beam layout (angles) of every scan.
+    range_min, range_max : float
+        The sensor's valid range limits (m).
+    config : FeatureConfig or None, default=None
+        Invalid-reading policy and range cap; default :class:`FeatureConfig()`.
+    parallel : bool, default=False
+        Split large batches over numba's threads (default: one thread).
 
-    Returns:
+    Returns
+    -------
+    NDArray[np.float64]
         ``(M, 50)`` float64, columns in the order of :data:`FEATURE_NAMES` (with
         ``config.cues``: ``(M, 50 + N_CUES)``, then :data:`CUE_NAMES`).
     """
@@ -291,6 +315,17 @@ def compute_features_one(
     """The 50 features of one scan ``ranges (N,)`` as a ``(50,)`` float64 array.
 
     For many calls with one layout, build a :class:`FeatureExtractor` once instead.
+
+    Parameters
+    ----------
+    ranges : array_like
+        ``(N,)`` ranges (m), ``N = layout.n_beams``.
+    layout : BeamLayout
+        The beam layout of the scan.
+    range_min, range_max : float
+        The sensor's valid range limits (m).
+    config : FeatureConfig or None, default=None
+        Invalid-reading policy and range cap; default :class:`FeatureConfig()`.
     """
     return FeatureExtractor(layout, range_min, range_max, config)(ranges)
 
@@ -298,7 +333,22 @@ def compute_features_one(
 def extract_features(
     scans: ScanSet, config: FeatureConfig | None = None, *, parallel: bool = False
 ) -> NDArray[np.float64]:
-    """The ``(M, 50)`` features of every scan of a :class:`ScanSet` (its layout and limits)."""
+    """The ``(M, 50)`` features of every scan of a :class:`ScanSet` (its layout and limits).
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans.
+    config : FeatureConfig or None, default=None
+        Invalid-reading policy, range cap and extra columns (default :class:`FeatureConfig()`).
+    parallel : bool, default=False
+        Split large batches over numba's threads.
+
+    Returns
+    -------
+    NDArray[np.float64]
+        ``(M, 50)`` (more columns with ``config.cues`` / ``config.profile``).
+    """
     if not isinstance(scans, ScanSet):
         raise FeatureError(f"scans: expected a ScanSet, got {type(scans).__name__}")
     return compute_features(
@@ -311,7 +361,22 @@ def training_features(
 ) -> NDArray[np.float64]:
     """The feature rows a model is fitted on: :func:`extract_features` with ``config``, or,
     with ``config.train_caps``, each scan's row at one of those range caps drawn at random
-    (``seed``; the clearance cues do not depend on the cap)."""
+    (``seed``; the clearance cues do not depend on the cap).
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The training scans.
+    config : FeatureConfig
+        The model's feature configuration.
+    seed : int or None, default=None
+        Seed of the caps drawn per scan (with ``config.train_caps``).
+
+    Returns
+    -------
+    NDArray[np.float64]
+        ``(M, F)`` feature rows.
+    """
     if not config.train_caps:
         return extract_features(scans, config)
     if not isinstance(scans, ScanSet):

@@ -50,15 +50,23 @@ DEPTH_MISSING = ("exclude", "zero")
 class LBPConfig:
     """LBP histogram features.
 
-    Attributes:
-        P: neighbours on the circle (1..16).
-        R: circle radius (pixels, > 0).
-        theta: uniformity threshold: patterns with at most this many 0/1 transitions keep a
-            bin of their own (the seed uses 2, 4 and 8).
-        depth_min, depth_max: depth range (mm) mapped to the 8-bit values 1..255.
-        depth_missing: ``"exclude"`` (missing-depth pixels are not counted) or ``"zero"``.
-        grid: ``(rows, cols)`` cells, one histogram each (``(1, 1)`` = whole image).
-        channels: which images, in feature order: ``"grey"`` and/or ``"depth"``.
+    Parameters
+    ----------
+    P : int, default=8
+        Neighbours on the circle (1..16).
+    R : float, default=1.0
+        Circle radius (pixels, > 0).
+    theta : int, default=2
+        Uniformity threshold: patterns with at most this many 0/1 transitions keep a
+        bin of their own (the seed uses 2, 4 and 8).
+    depth_min, depth_max : float, default=500.0
+        Depth range (mm) mapped to the 8-bit values 1..255.
+    depth_missing : str, default='exclude'
+        ``"exclude"`` (missing-depth pixels are not counted) or ``"zero"``.
+    grid : tuple[int, int], default=(1, 1)
+        ``(rows, cols)`` cells, one histogram each (``(1, 1)`` = whole image).
+    channels : tuple[str, ...], default=CHANNELS
+        Which images, in feature order: ``"grey"`` and/or ``"depth"``.
     """
 
     P: int = 8
@@ -146,7 +154,13 @@ def bin_lut(P: int, theta: int) -> tuple[NDArray[np.int64], int]:
 
 
 def lbp_feature_names(config: LBPConfig | None = None) -> tuple[str, ...]:
-    """Names of the columns of :func:`lbp_features`, in order (see the module docstring)."""
+    """Names of the columns of :func:`lbp_features`, in order (see the module docstring).
+
+    Parameters
+    ----------
+    config : LBPConfig or None, default=None
+        The LBP configuration (None: :class:`LBPConfig()`).
+    """
     cfg = config or LBPConfig()
     kept = np.flatnonzero(uniformity(cfg.P) <= cfg.theta)
     width = len(str(2**cfg.P - 1))
@@ -161,7 +175,20 @@ def lbp_feature_names(config: LBPConfig | None = None) -> tuple[str, ...]:
 def depth_to_8bit(
     depth: ArrayLike, depth_min: float = 500.0, depth_max: float = 4500.0
 ) -> NDArray[np.uint8]:
-    """Depth in mm -> 8-bit image: missing (0) -> 0, else clipped and scaled to 1..255."""
+    """Depth in mm -> 8-bit image: missing (0) -> 0, else clipped and scaled to 1..255.
+
+    Parameters
+    ----------
+    depth : array_like
+        Depth image(s) in mm (0 = missing).
+    depth_min, depth_max : float, default=500.0, 4500.0
+        The depths (mm) mapped to 1 and 255.
+
+    Returns
+    -------
+    NDArray[np.uint8]
+        The 8-bit image(s), same shape.
+    """
     d = np.asarray(depth, dtype=np.float64)
     out = np.empty(d.shape, dtype=np.float64)
     _depth8(d.reshape(-1), float(depth_min), float(depth_max), out.reshape(-1))
@@ -261,7 +288,22 @@ def _histograms(  # type: ignore[no-untyped-def]
 
 
 def lbp_codes(image: ArrayLike, P: int = 8, R: float = 1.0) -> NDArray[np.int64]:
-    """LBP codes ``(H, W)`` of one 2-D image (equal to scikit-image's ``method="default"``)."""
+    """LBP codes ``(H, W)`` of one 2-D image (equal to scikit-image's ``method="default"``).
+
+    Parameters
+    ----------
+    image : array_like
+        ``(H, W)`` grey image.
+    P : int, default=8
+        Neighbours on the circle.
+    R : float, default=1.0
+        Radius of the circle (pixels).
+
+    Returns
+    -------
+    NDArray[np.int64]
+        ``(H, W)`` codes.
+    """
     img = np.asarray(image)
     if img.ndim != 2:
         raise FeatureError(f"lbp_codes: expected a 2-D image, got shape {img.shape}")
@@ -285,14 +327,19 @@ def lbp_features(
 ) -> NDArray[np.float64]:
     """LBP histogram features of RGB-D frames, ``(M, config.n_features)`` float64.
 
-    Args:
-        frames: a :class:`~placelab.scan.FrameSet`, or ``(grey, depth)`` arrays of shape
-            ``(M, H, W)`` (grey uint8; depth in mm, 0 = missing); a single ``(H, W)`` pair is
-            taken as one frame. With ``channels=("grey",)`` the depth may be ``None``, and the
-            other way round.
-        config: the LBP parameters (default :class:`LBPConfig`).
+    Parameters
+    ----------
+    frames : FrameSet or tuple[ArrayLike, ArrayLike]
+        A :class:`~placelab.scan.FrameSet`, or ``(grey, depth)`` arrays of shape
+        ``(M, H, W)`` (grey uint8; depth in mm, 0 = missing); a single ``(H, W)`` pair is
+        taken as one frame. With ``channels=("grey",)`` the depth may be ``None``, and the
+        other way round.
+    config : LBPConfig or None, default=None
+        The LBP parameters (default :class:`LBPConfig`).
 
-    Returns:
+    Returns
+    -------
+    NDArray[np.float64]
         One row per frame; columns named by :func:`lbp_feature_names`.
     """
     cfg = config or LBPConfig()

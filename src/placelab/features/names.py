@@ -69,6 +69,11 @@ def subset_indices(name: str) -> NDArray[np.intp]:
     the ``(M, 50 + N_CUES + N_PROFILE)`` matrix with the cues and the range profile).
 
     Returns a fresh array each call, so callers may modify it.
+
+    Parameters
+    ----------
+    name : str
+        ``"B"``, ``"P"``, ``"BP"``, ``"C"``, ``"BPC"`` or ``"R"``.
     """
     try:
         return np.array(SUBSETS[name], dtype=np.intp)

@@ -34,6 +34,16 @@ def detect_format(path: str | Path) -> str:
     ``.npz`` scan set; ``.log``/``.clf``/``.gz`` CARMEN; ``.bag`` ROS 1; ``.db3``/``.mcap``
     or a folder ROS 2; a folder with one bag and a COLD place-label file (``nodes.dat``,
     ``places.lst``, ...) ``"cold"``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The input file or folder.
+
+    Returns
+    -------
+    str
+        A format name of :data:`READER_OPTIONS`.
     """
     p = Path(path)
     if p.is_dir():
@@ -166,6 +176,24 @@ def iter_scans(
     :func:`read_scans`, except that a chunk is not labelled: label the chunks with
     :func:`placelab.io.labels.apply_label_rows` (``part=True``).
     ``ScanSet.concat(chunks, same_input=True)`` equals ``read_scans(path, ...)``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The input file or bag folder.
+    options : ReaderOptions or None, default=None
+        The reader options (``labels`` must be None).
+    chunk : int, default=10000
+        Scans per chunk at most.
+    format : str or None, default=None
+        Overrides ``options.format``; ``None``: from the record, else from the path.
+    **extra
+        Further reader options, as :func:`read_scans`.
+
+    Yields
+    ------
+    ScanSet
+        The chunks, in input order.
 
     Raises
     ------

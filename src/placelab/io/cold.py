@@ -157,7 +157,23 @@ _SEQ_NAME = re.compile(r"^(?P<family>.+?)_(?P<cond>cloudy|night|sunny)_?(?P<rest
 class ColdSequence:
     """What a COLD sequence name says: ``seq1_cloudy1`` = family ``seq1``, condition
     ``cloudy``, run 1; for Saarbruecken families also ``portion`` (A/B) and ``path``
-    (standard/extended); ``None`` where the name does not tell."""
+    (standard/extended); ``None`` where the name does not tell.
+
+    Attributes
+    ----------
+    name : str
+        The folder name.
+    family : str
+        The sequence family (``seq1``, ``floor4``, ...).
+    condition : str
+        The lighting condition (``cloudy``, ``night``, ``sunny``).
+    index : int or None
+        The run number within family and condition.
+    portion : str or None, default=None
+        Saarbruecken's building portion (``"A"``/``"B"``).
+    path : str or None, default=None
+        Saarbruecken's path (``"standard"``/``"extended"``).
+    """
 
     name: str
     family: str
@@ -168,7 +184,13 @@ class ColdSequence:
 
 
 def parse_sequence_name(name: str) -> ColdSequence | None:
-    """Decode a COLD sequence folder name; None when it is not one (see the module doc)."""
+    """Decode a COLD sequence folder name; None when it is not one (see the module doc).
+
+    Parameters
+    ----------
+    name : str
+        A folder name such as ``seq1_cloudy1`` or ``floor4_cloudy_a1``.
+    """
     m = _SEQ_NAME.match(name)
     if m is None:
         return None
@@ -193,8 +215,15 @@ class ColdNodes:
     Attributes
     ----------
     ids : np.ndarray
-        ``(K,)`` node ids; xy: ``(K, 2)`` node pose (m, map frame); codes: ``(K,)`` COLD
-        place codes; times: ``(K,)`` Unix time (s) of the node's virtual scan.
+        ``(K,)`` node ids.
+    xy : np.ndarray
+        ``(K, 2)`` node pose (m, map frame).
+    codes : list of str
+        ``(K,)`` COLD place codes.
+    times : np.ndarray
+        ``(K,)`` Unix time (s) of the node's virtual scan.
+    source : str, default=''
+        The file read.
     """
 
     ids: np.ndarray
@@ -205,7 +234,13 @@ class ColdNodes:
 
 
 def read_cold_nodes(path: str | Path) -> ColdNodes:
-    """The nodes of a GraphSPN ``nodes.dat`` sorted by time (the order the robot saw them)."""
+    """The nodes of a GraphSPN ``nodes.dat`` sorted by time (the order the robot saw them).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``nodes.dat`` file.
+    """
     rows: list[tuple[int, float, float, str, float]] = []
     for lineno, text in open_text_lines(path):
         parts = text.split()
@@ -239,7 +274,25 @@ def read_cold_nodes(path: str | Path) -> ColdNodes:
 @dataclass
 class ColdSequenceInfo:
     """One sequence of a COLD folder: its name decoded, its label file, whether a bag is
-    there, and its labels per code and per class (of ``classes``)."""
+    there, and its labels per code and per class (of ``classes``).
+
+    Attributes
+    ----------
+    sequence : ColdSequence
+        The folder name decoded.
+    label_file : Path
+        The place-label file.
+    bag : Path or None
+        The sequence's bag (None: not there).
+    n_labels : int
+        Label rows read.
+    codes : dict of str to int, default={}
+        Rows per COLD place code.
+    classes : dict of str to int, default={}
+        Rows per class of ``classes`` (the class set asked for).
+    unlabeled : int, default=0
+        Rows of codes without a class (unknown, occluded).
+    """
 
     sequence: ColdSequence
     label_file: Path
@@ -260,7 +313,20 @@ def describe_cold_folder(
     folder: str | Path, *, classes: Literal["coarse", "fine", "nine"] = "nine"
 ) -> list[ColdSequenceInfo]:
     """The COLD sequences under ``folder`` (itself, or its sub-folders named as COLD names
-    them), each with a place-label file; empty when there is none. Reads label files only."""
+    them), each with a place-label file; empty when there is none. Reads label files only.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A COLD sequence folder or a folder of them.
+    classes : {'coarse', 'fine', 'nine'}, default='nine'
+        The class set the labels are counted in.
+
+    Returns
+    -------
+    list of ColdSequenceInfo
+        One per sequence, in name order.
+    """
     folder = Path(folder)
     cands = [folder] if parse_sequence_name(folder.name) else []
     if not cands and folder.is_dir():
@@ -302,7 +368,13 @@ _T_IN_NAME = re.compile(r"t(\d+(?:\.\d+)?)")
 
 
 def find_cold_parts(folder: str | Path) -> tuple[Path, Path] | None:
-    """``(bag, label file)`` of a COLD sequence folder, or None when it is not one."""
+    """``(bag, label file)`` of a COLD sequence folder, or None when it is not one.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A folder that may be one COLD sequence.
+    """
     folder = Path(folder)
     if (folder / "metadata.yaml").exists():
         return None  # a plain ROS 2 bag folder

@@ -97,6 +97,18 @@ def read_label_rows(
 ) -> LabelRows:
     """Read and check the rows of a label CSV (format in the module docstring).
 
+    Parameters
+    ----------
+    path : str or Path
+        The CSV.
+    mapping : Mapping[str, str or None] or None, default=None
+        Optional renaming of labels (after lower-casing), ``None`` = unlabeled.
+
+    Returns
+    -------
+    LabelRows
+        The rows, checked.
+
     Raises
     ------
     InputError
@@ -199,6 +211,22 @@ def apply_label_rows(
     input the rows label (a chunk of ``iter_carmen_chunks``): rows whose record or time is
     not in this part belong to another part and are left alone instead of being errors (an
     index past the input's ``n_records`` still is one).
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans to label.
+    rows : LabelRows
+        The rows of a label CSV (:func:`read_label_rows`).
+    tolerance : float, default=0.05
+        Largest difference (s) between a row's timestamp and its scan's.
+    part : bool, default=False
+        The scans are one part (chunk) of the input the rows label.
+
+    Returns
+    -------
+    ScanSet
+        A labelled copy.
 
     Raises
     ------
@@ -368,6 +396,20 @@ def labels_from_map(
     names (``""``/``None`` = none) or integer codes into ``label_map.class_names`` (-1 = none).
     Scans without a pose, or whose pose falls outside the labelled area, are unlabeled.
 
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans to label (they need poses).
+    label_map : LabelLookup
+        Anything with ``lookup(xy)`` (and ``class_names`` for integer codes).
+    mapping : Mapping[str, str or None] or None, default=None
+        Optional renaming of labels (after lower-casing), ``None`` = unlabeled.
+
+    Returns
+    -------
+    ScanSet
+        A labelled copy.
+
     Raises
     ------
     InputError
@@ -407,6 +449,11 @@ def read_labelled_map(path: str | Path) -> Any:
         unknown: unlabeled           # pixel values not in `values`: error (default)/unlabeled
 
     Returns the ``placelab.io.maps.LabelMap``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML description, or a label image with a YAML of the same name beside it.
     """
     import yaml
 
@@ -510,7 +557,18 @@ class LabelFileKind(StrEnum):
 
 def label_file_kind(path: str | Path) -> LabelFileKind:
     """Decide once what the label file ``path`` is: by suffix, and by content for ``.yaml``
-    (a mapping with ``regions`` is polygons, anything else a labelled-map description)."""
+    (a mapping with ``regions`` is polygons, anything else a labelled-map description).
+
+    Parameters
+    ----------
+    path : str or Path
+        The label file.
+
+    Returns
+    -------
+    LabelFileKind
+        Polygons, a labelled map or a CSV.
+    """
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix == ".json":
@@ -531,7 +589,22 @@ def label_file_kind(path: str | Path) -> LabelFileKind:
 
 def read_labels_for(scans: ScanSet, path: str | Path, **options: Any) -> ScanSet:
     """Label ``scans`` from ``path``: labelled polygons, a labelled map (YAML / label image)
-    or a CSV, as :func:`label_file_kind` decides."""
+    or a CSV, as :func:`label_file_kind` decides.
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans to label.
+    path : str or Path
+        Labelled polygons (JSON/YAML), a labelled map (YAML / label image) or a CSV.
+    **options
+        Passed to the labeller of that kind (``mapping``, ``tolerance``, ...).
+
+    Returns
+    -------
+    ScanSet
+        A labelled copy.
+    """
     path = Path(path)
     kind = label_file_kind(path)
     if kind is LabelFileKind.POLYGONS:
@@ -547,6 +620,18 @@ def write_label_csv(scans: ScanSet, path: str | Path) -> Path:
     ``x y theta`` its pose (empty without one), ``label`` its class or ``unknown``.
 
     Written atomically (a reader never sees half a file). Returns ``path``.
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans (their labels, poses and record indices).
+    path : str or Path
+        The CSV to write.
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     from placelab.io.output import atomic_write
 

@@ -57,6 +57,8 @@ class OccupancyMap:
         World ``(x, y, yaw)`` of the lower-left corner of cell (0, 0) (m, m, rad).
     source : str
         The file read (YAML or image).
+    meta : dict[str, Any], default={}
+        What the map's YAML said besides the geometry (image, negate, thresholds).
     """
 
     occupied: NDArray[np.bool_]
@@ -304,6 +306,16 @@ def read_label_values(path: str | Path) -> dict[int, str | None]:
     Either orientation is accepted: ``{77: room, 115: corridor}`` or ``{room: 77, corridor:
     115}`` (a class may list several values: ``{room: [77, 78]}``); ``null`` marks a value
     without a label.
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML or JSON file.
+
+    Returns
+    -------
+    dict of int to str or None
+        Pixel value -> class name (None: no label).
     """
     path = Path(path)
     doc = _load_doc(path, "a YAML/JSON value -> class mapping")
@@ -313,7 +325,20 @@ def read_label_values(path: str | Path) -> dict[int, str | None]:
 
 
 def parse_label_values(doc: Mapping[Any, Any], *, source: str = "values") -> dict[int, str | None]:
-    """Normalise a value mapping (see :func:`read_label_values`) to ``{int value: name}``."""
+    """Normalise a value mapping (see :func:`read_label_values`) to ``{int value: name}``.
+
+    Parameters
+    ----------
+    doc : Mapping
+        The value mapping, in either orientation.
+    source : str, default='values'
+        What it came from, for error messages.
+
+    Returns
+    -------
+    dict of int to str or None
+        Pixel value -> class name (None: no label).
+    """
     out: dict[int, str | None] = {}
 
     def as_value(v: Any) -> int:
@@ -440,6 +465,11 @@ def read_label_polygons(path: str | Path) -> list[tuple[str, NDArray[np.float64]
       ``CODE`` (e.g. ``CR``, ``1PO``, ``DW``).
 
     Returns ``[(label, (K, 2) vertices), ...]`` in file order.
+
+    Parameters
+    ----------
+    path : str or Path
+        A JSON or YAML file in one of the two layouts.
     """
     path = Path(path)
     doc = _load_doc(path, "labelled polygons, JSON or YAML")
@@ -504,6 +534,8 @@ def label_map_from_polygons(
 ) -> LabelMap:
     """Rasterise labelled polygons onto a map's grid (a cell takes the label of its centre).
 
+    Where polygons overlap, the smaller one wins (doorways and alcoves drawn over rooms).
+
     Parameters
     ----------
     regions : Sequence[tuple[str, ArrayLike]]
@@ -513,8 +545,8 @@ def label_map_from_polygons(
         error naming the missing labels.
     like : OccupancyMap
         The occupancy map whose grid the labels go on.
-
-    Where polygons overlap, the smaller one wins (doorways and alcoves drawn over rooms).
+    source : str, default=''
+        What the polygons came from, kept as the label map's ``source``.
     """
     import shapely
 
@@ -559,6 +591,18 @@ def write_occupancy_map(occ: OccupancyMap, yaml_path: str | Path) -> Path:
     Trinary, as map_saver writes it: occupied 0, free 254, unknown 205, with
     ``occupied_thresh`` 0.65 and ``free_thresh`` 0.196, so that :func:`read_occupancy_map` (and
     map_server) read back exactly ``occ.occupied`` / ``occ.free``. Returns the YAML's path.
+
+    Parameters
+    ----------
+    occ : OccupancyMap
+        The map.
+    yaml_path : str or Path
+        The YAML to write (the PNG goes beside it, same stem).
+
+    Returns
+    -------
+    Path
+        The YAML's path.
     """
     from PIL import Image
 

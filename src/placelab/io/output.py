@@ -75,6 +75,20 @@ def atomic_write(path: str | Path, mode: str = "w", **open_kw: Any) -> Iterator[
     temporary file is removed (a killed process may leave a ``.<name>.*.tmp`` file behind, never
     a partial ``path``). The new file gets the permissions a plain ``open`` would give it.
 
+    Parameters
+    ----------
+    path : str or Path
+        The file to write.
+    mode : str, default='w'
+        ``"w"`` (text) or ``"wb"`` (binary).
+    **open_kw
+        Passed to ``open`` in text mode (``encoding``, ``newline``).
+
+    Yields
+    ------
+    IO
+        The open temporary file.
+
     Raises
     ------
     InputError

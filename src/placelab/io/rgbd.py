@@ -256,6 +256,18 @@ def write_frame_folder(frames: FrameSet, folder: str | Path) -> Path:
     columns ``frame, depth, sequence, class, timestamp, x, y, theta`` (empty class =
     unlabelled, empty pose = unknown) and ``meta.json`` (the frames' ``meta``). The folder must
     not exist or be empty.
+
+    Parameters
+    ----------
+    frames : FrameSet
+        The frames to write.
+    folder : str or Path
+        The folder (created; it must not exist or be empty).
+
+    Returns
+    -------
+    Path
+        The folder.
     """
     from PIL import Image
 
@@ -326,6 +338,18 @@ def image_from_msg(msg: Any) -> tuple[NDArray[Any], str]:
     """Pixels of a ``sensor_msgs/Image``: ``(grey uint8, "colour")`` or ``(mm uint16, "depth")``.
 
     Raises ``ValueError`` with the reason for an unknown encoding or a size that does not fit.
+
+    Parameters
+    ----------
+    msg : Any
+        A deserialised ``sensor_msgs/Image``.
+
+    Returns
+    -------
+    pixels : NDArray
+        ``(H, W)`` grey uint8 or depth uint16 (mm).
+    kind : str
+        ``"colour"`` or ``"depth"``.
     """
     enc = str(msg.encoding)
     h, w, step = int(msg.height), int(msg.width), int(msg.step)

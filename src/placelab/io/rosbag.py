@@ -82,7 +82,20 @@ def _open(path: str | Path, format: str | None = None) -> Iterator[Any]:
 
 
 def list_topics(path: str | Path, *, format: str | None = None) -> list[tuple[str, str, int]]:
-    """``(topic, message type, message count)`` of every topic in a bag, sorted by topic."""
+    """``(topic, message type, message count)`` of every topic in a bag, sorted by topic.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ROS 1 ``.bag`` or a ROS 2 bag (folder, ``.db3``, ``.mcap``).
+    format : str or None, default=None
+        ``"ros1"`` or ``"ros2"`` (None: from the path).
+
+    Returns
+    -------
+    list of (str, str, int)
+        ``(topic, message type, message count)``, sorted by topic.
+    """
     with _open(path, format) as reader:
         return _topics(reader)
 

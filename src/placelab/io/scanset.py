@@ -45,7 +45,20 @@ _MEMBERS = ("meta", "ranges", "timestamps", "poses", "labels", "runs")
 
 
 def write_scanset(scans: ScanSet, path: str | Path) -> Path:
-    """Write ``scans`` to ``path`` (the ``.npz`` suffix is added when missing); returns the path."""
+    """Write ``scans`` to ``path`` (the ``.npz`` suffix is added when missing); returns the path.
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans (``meta`` must be JSON-shaped).
+    path : str or Path
+        The file (``.npz`` is added when missing).
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     path = Path(path)
     if path.suffix != ".npz":
         path = path.with_name(path.name + ".npz")
@@ -77,6 +90,16 @@ def write_scanset(scans: ScanSet, path: str | Path) -> Path:
 
 def read_scanset(path: str | Path) -> ScanSet:
     """Read a scan-set file written by :func:`write_scanset`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.npz`` file.
+
+    Returns
+    -------
+    ScanSet
+        The scans as written, ``meta`` included.
 
     Raises
     ------

@@ -65,7 +65,16 @@ def _stamp(header: Any) -> float:
 
 def make_node(classifier: PlaceClassifier | None = None, *, name: str = NODE_NAME) -> Any:
     """Build the node (``rclpy.init()`` must have been called). ``classifier`` overrides the
-    ``model`` parameter (for tests and for programs that hold the model already)."""
+    ``model`` parameter (for tests and for programs that hold the model already).
+
+    Parameters
+    ----------
+    classifier : PlaceClassifier or None, default=None
+        Overrides the ``model`` parameter (for tests and for programs that hold the model
+        already).
+    name : str, default='placelab'
+        The node name.
+    """
     _require_rclpy()
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     from geometry_msgs.msg import PoseWithCovarianceStamped
@@ -363,7 +372,23 @@ def main(argv: list[str] | None = None, *, fast_exit: bool = True) -> int:
     ``fast_exit``: once the node, the executor and the ROS context are shut down and the
     output is flushed, end the process at once (``os._exit``) instead of letting the
     interpreter tear down the scientific stack, which takes seconds on a loaded machine
-    (2.5 s measured at load 12): the node stops within 2 s of the signal."""
+    (measured in docs/ros.md), so the node stops soon after the signal.
+
+    Parameters
+    ----------
+    argv : list of str or None, default=None
+        The command line (None: ``sys.argv``).
+    fast_exit : bool, default=True
+        Once the node, the executor and the ROS context are shut down and the output is
+        flushed, end the process at once (``os._exit``) instead of letting the interpreter
+        tear down the scientific stack, which takes seconds on a loaded machine (measured in
+        docs/ros.md), so the node stops soon after the signal.
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     args = sys.argv if argv is None else argv
     if wants_help(args):
         print(help_text())

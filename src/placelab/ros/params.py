@@ -17,7 +17,17 @@ NODE_NAME = "placelab"
 @dataclass(frozen=True)
 class Parameter:
     """One ROS parameter of the node: its name, default (its type is the default's type) and
-    what it means (units included)."""
+    what it means (units included).
+
+    Parameters
+    ----------
+    name : str
+        The ROS parameter name.
+    default : str, float, int or bool
+        Its default; its type is the parameter's type.
+    help : str
+        What it means (units included).
+    """
 
     name: str
     default: str | float | int | bool
@@ -100,13 +110,25 @@ def defaults() -> dict[str, str | float | int | bool]:
 
 def share_path(name: str) -> Path:
     """Path of a file shipped with the node: ``"placelab.launch.py"`` (launch file) or
-    ``"placelab.yaml"`` (parameters)."""
+    ``"placelab.yaml"`` (parameters).
+
+    Parameters
+    ----------
+    name : str
+        ``"placelab.launch.py"`` (launch file) or ``"placelab.yaml"`` (parameters).
+    """
     sub = "launch" if name.endswith(".launch.py") else "config"
     return Path(str(files("placelab.ros").joinpath(sub, name)))
 
 
 def help_text(prog: str = "placelab-ros-node") -> str:
-    """What ``--help`` / ``-h`` print: the usage, every parameter with its default, the files."""
+    """What ``--help`` / ``-h`` print: the usage, every parameter with its default, the files.
+
+    Parameters
+    ----------
+    prog : str, default='placelab-ros-node'
+        The program name the usage line shows.
+    """
     width = max(len(p.name) for p in PARAMETERS)
     lines = [
         f"usage: {prog} --ros-args [-p model:=MODEL.skops] [-p NAME:=VALUE ...]",

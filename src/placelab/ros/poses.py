@@ -39,11 +39,15 @@ def yaw_of(x: float, y: float, z: float, w: float) -> float:
 class PoseHistory:
     """Timed planar poses of one source, oldest first, at most ``maxlen`` of them.
 
-    Args:
-        max_gap: a stamp farther than this (s) from the nearest pose has no pose (the bag
-            reader's 1 s).
-        hold: a stamp past the newest pose by at most this (s) takes the newest pose.
-        maxlen: poses kept (the oldest are forgotten: a scan older than them has no pose).
+    Parameters
+    ----------
+    max_gap : float, default=1.0
+        A stamp farther than this (s) from the nearest pose has no pose (the bag
+        reader's 1 s).
+    hold : float, default=0.2
+        A stamp past the newest pose by at most this (s) takes the newest pose.
+    maxlen : int, default=4096
+        Poses kept (the oldest are forgotten: a scan older than them has no pose).
     """
 
     def __init__(self, *, max_gap: float = 1.0, hold: float = 0.2, maxlen: int = 4096) -> None:

@@ -29,18 +29,28 @@ from placelab.scan import BeamLayout, resample_ranges
 class PlaceEstimate:
     """The classification of one scan.
 
-    Attributes:
-        stamp: the scan's time stamp (s).
-        label: the most probable class name.
-        posterior: (K,) class probabilities in the order of ``class_names``.
-        class_names: the classifier's classes (K,).
-        reset: True when this scan started a new run (first scan, a time gap, time going
-            backwards as when a bag is replayed again, or an explicit reset).
-        step: the metres driven since the previous scan the filter used (None: not known, the
-            model's per-scan transition).
-        step_source: where ``step`` came from: ``"pose"`` (odometry or tf), ``"given"``,
-            ``"time x speed"`` (no pose source: the seconds since the previous scan times the
-            training speed) or ``"none"``.
+    Parameters
+    ----------
+    stamp : float
+        The scan's time stamp (s).
+    label : str
+        The most probable class name.
+    posterior : NDArray[np.float64]
+        (K,) class probabilities in the order of ``class_names``.
+    class_names : tuple[str, ...]
+        The classifier's classes (K,).
+    reset : bool
+        True when this scan started a new run (first scan, a time gap, time going
+        backwards as when a bag is replayed again, or an explicit reset).
+    step : float or None, default=None
+        The metres driven since the previous scan the filter used (None: not known, the
+        model's per-scan transition).
+    step_source : str, default='none'
+        Where ``step`` came from: ``"pose"`` (odometry or tf), ``"given"``,
+        ``"time x speed"`` (no pose source: the seconds since the previous scan times the
+        training speed) or ``"none"``.
+    lagged : tuple of LaggedEstimate, default=()
+        The fixed-lag posteriors this scan completed (with ``lag_m``), oldest first.
     """
 
     stamp: float
@@ -58,12 +68,17 @@ class LaggedEstimate:
     """The fixed-lag posterior of an earlier scan, final once the robot drove ``lag_m`` metres
     past it (or its run ended).
 
-    Attributes:
-        stamp: the stamp of the scan it belongs to, as that scan's ``update`` got it.
-        label: its class by the model's decision rule.
-        posterior: (K,) class probabilities in the order of ``class_names``.
-        ahead_m: metres past the scan the posterior has seen (< ``lag_m`` when a run's end
-            flushed it).
+    Parameters
+    ----------
+    stamp : float
+        The stamp of the scan it belongs to, as that scan's ``update`` got it.
+    label : str
+        Its class by the model's decision rule.
+    posterior : NDArray[np.float64]
+        (K,) class probabilities in the order of ``class_names``.
+    ahead_m : float
+        Metres past the scan the posterior has seen (< ``lag_m`` when a run's end
+        flushed it).
     """
 
     stamp: float
@@ -75,27 +90,35 @@ class LaggedEstimate:
 class ScanStream:
     """Classify a live stream of laser scans, one message at a time.
 
-    Args:
-        classifier: a fitted :class:`~placelab.classifier.PlaceClassifier`.
-        reset_gap: a pause longer than this (s) between two scans starts a new run, so the
-            temporal filter never bridges a gap in the data (as the batch path splits runs);
-            ``math.inf`` never resets on time.
-        svm_budget: evaluate the model's SVMs by their reduced-set approximation with this
-            many kernel centres per SVM (:class:`placelab.models.reduced_set`: faster, the
-            posteriors no longer equal ``placelab classify``'s; docs/ros.md has the measured
-            cost); None: exact.
-        lag_m: also give each scan's fixed-lag posterior, conditioned on the scans of the next
-            ``lag_m`` metres of its run (:meth:`PlaceClassifier.online`), in
-            :attr:`PlaceEstimate.lagged` of the scan that completes it; None or 0: none.
-        align: ``"standardise"``: label-free alignment of each scan's features onto the
-            model's training statistics with running statistics of the scans seen so far
-            (:meth:`PlaceClassifier.online`; the first scans are aligned mostly by the
-            training statistics, ``prior_scans`` pseudo-scans of them; the statistics persist
-            over runs and resets); None or ``"none"``: off.
-        prior_scans: the pseudo-scans the running statistics start from (with ``align``).
-        resample: scans of another beam layout are resampled to the model's
-            (:func:`placelab.scan.resample_ranges`, as ``placelab classify`` does for a ready
-            model) instead of refused.
+    Parameters
+    ----------
+    classifier : PlaceClassifier
+        A fitted :class:`~placelab.classifier.PlaceClassifier`.
+    reset_gap : float, default=2.0
+        A pause longer than this (s) between two scans starts a new run, so the
+        temporal filter never bridges a gap in the data (as the batch path splits runs);
+        ``math.inf`` never resets on time.
+    svm_budget : int or None, default=None
+        Evaluate the model's SVMs by their reduced-set approximation with this
+        many kernel centres per SVM (:class:`placelab.models.reduced_set`: faster, the
+        posteriors no longer equal ``placelab classify``'s; docs/ros.md has the measured
+        cost); None: exact.
+    lag_m : float or None, default=None
+        Also give each scan's fixed-lag posterior, conditioned on the scans of the next
+        ``lag_m`` metres of its run (:meth:`PlaceClassifier.online`), in
+        :attr:`PlaceEstimate.lagged` of the scan that completes it; None or 0: none.
+    align : str or None, default=None
+        ``"standardise"``: label-free alignment of each scan's features onto the
+        model's training statistics with running statistics of the scans seen so far
+        (:meth:`PlaceClassifier.online`; the first scans are aligned mostly by the
+        training statistics, ``prior_scans`` pseudo-scans of them; the statistics persist
+        over runs and resets); None or ``"none"``: off.
+    prior_scans : int, default=DEFAULT_PRIOR_SCANS
+        The pseudo-scans the running statistics start from (with ``align``).
+    resample : bool, default=False
+        Scans of another beam layout are resampled to the model's
+        (:func:`placelab.scan.resample_ranges`, as ``placelab classify`` does for a ready
+        model) instead of refused.
     """
 
     def __init__(

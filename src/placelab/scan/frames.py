@@ -30,6 +30,12 @@ def to_grey(image: ArrayLike) -> NDArray[np.uint8]:
 
     Colour is weighted with :data:`LUMA_WEIGHTS` (an alpha channel is dropped) and rounded;
     16-bit input is scaled by 1/257 to 8 bits first; float input must lie in [0, 1].
+
+    Parameters
+    ----------
+    image : array_like
+        Grey ``(..., H, W)`` or colour ``(..., H, W, 3|4)`` pixels (uint8, uint16 or float
+        in [0, 1]).
     """
     a = np.asarray(image)
     if a.dtype == np.uint16:

@@ -117,6 +117,12 @@ def resample_ranges(
 
 def layout_overlap(source: BeamLayout, target: BeamLayout) -> float:
     """Fraction (0..1) of the ``target`` beams that fall inside the ``source``'s field of view
-    (the others read no-return after :func:`resample_ranges`)."""
+    (the others read no-return after :func:`resample_ranges`).
+
+    Parameters
+    ----------
+    source, target : BeamLayout
+        The layout the ranges have and the one they would be resampled to.
+    """
     probe = np.ones((1, source.n_beams))
     return float(np.isfinite(resample_ranges(probe, source, target)).mean())

@@ -12,6 +12,13 @@ def fmt_number(value: Any, digits: int = 6) -> str:
     Integers (Python or NumPy) print in full; other numbers with ``digits`` significant digits
     (``:g`` style). Anything that is not a number prints as its ``repr`` cut to 40 characters,
     so a hostile value cannot blow up a message.
+
+    Parameters
+    ----------
+    value : Any
+        The value to print.
+    digits : int, default=6
+        Significant digits of a number that is not an integer.
     """
     if isinstance(value, bool):
         return str(value)

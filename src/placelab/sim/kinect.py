@@ -51,20 +51,34 @@ _MAX_HITS = 96
 class KinectConfig:
     """The RGB-D camera (defaults: a Kinect v1 at QVGA on a robot).
 
-    Attributes:
-        width, height: image size (pixels).
-        hfov_deg: horizontal field of view (deg).
-        camera_height: lens height above the floor (m).
-        pitch_deg: tilt of the optical axis (deg, negative = down).
-        min_range, max_range: depth readings outside this z-depth range are missing (m).
-        baseline: IR projector to IR camera distance (m).
-        focal_ir: IR camera focal length (px) that sets the disparity quantisation.
-        subpixel: disparity quantisation step (px).
-        disparity_noise: standard deviation of the disparity (px).
-        grazing_cos: no depth where the cosine of the incidence angle is below this.
-        edge_dropout: probability of a missing reading at a depth discontinuity.
-        grey_noise: standard deviation of the grey image noise (levels of 255).
-        render_distance: objects farther than this are not drawn (m).
+    Parameters
+    ----------
+    width, height : int, default=320
+        Image size (pixels).
+    hfov_deg : float, default=57.0
+        Horizontal field of view (deg).
+    camera_height : float, default=1.0
+        Lens height above the floor (m).
+    pitch_deg : float, default=-8.0
+        Tilt of the optical axis (deg, negative = down).
+    min_range, max_range : float, default=0.5
+        Depth readings outside this z-depth range are missing (m).
+    baseline : float, default=0.075
+        IR projector to IR camera distance (m).
+    focal_ir : float, default=580.0
+        IR camera focal length (px) that sets the disparity quantisation.
+    subpixel : float, default=0.125
+        Disparity quantisation step (px).
+    disparity_noise : float, default=0.07
+        Standard deviation of the disparity (px).
+    grazing_cos : float, default=0.1
+        No depth where the cosine of the incidence angle is below this.
+    edge_dropout : float, default=0.5
+        Probability of a missing reading at a depth discontinuity.
+    grey_noise : float, default=2.0
+        Standard deviation of the grey image noise (levels of 255).
+    render_distance : float, default=30.0
+        Objects farther than this are not drawn (m).
     """
 
     width: int = 320
@@ -551,14 +565,20 @@ def render_frames(
 ) -> tuple[NDArray[np.uint8], NDArray[np.uint16]]:
     """Grey ``(M, H, W)`` uint8 and depth ``(M, H, W)`` uint16 (mm, 0 = none) at robot poses.
 
-    Args:
-        scene: the building.
-        poses: ``(M, 3)`` robot poses ``(x, y, theta)`` (m, m, rad); the camera looks along
-            ``theta``.
-        camera: the camera (default :class:`KinectConfig`).
-        seed: seed of the sensor noise (frames rendered in order from one stream).
-        noise: False: exact depth (no noise, quantisation or dropouts; only the range limits)
-            and grey without noise.
+    Parameters
+    ----------
+    scene : Scene3D
+        The building.
+    poses : ArrayLike
+        ``(M, 3)`` robot poses ``(x, y, theta)`` (m, m, rad); the camera looks along
+        ``theta``.
+    camera : KinectConfig or None, default=None
+        The camera (default :class:`KinectConfig`).
+    seed : int or None, default=0
+        Seed of the sensor noise (frames rendered in order from one stream).
+    noise : bool, default=True
+        False: exact depth (no noise, quantisation or dropouts; only the range limits)
+        and grey without noise.
     """
     cam = camera or KinectConfig()
     p = np.asarray(poses, dtype=np.float64)
@@ -652,18 +672,29 @@ def simulate_rgbd(
 ) -> dict[str, FrameSet]:
     """RGB-D frames of ``n_runs`` robot runs through each of ``n_buildings`` buildings.
 
-    Args:
-        n_buildings: procedural buildings (:func:`~placelab.sim.scenes3d.generate_scene`,
-            seeds ``seed * 1000 + b``), named ``"rgbd-<seed>-<b>"``.
-        seed: seed of the buildings, routes and sensor noise.
-        n_runs: runs per building (run ids ``"<building>/run-<k>"``; 0 = training, 1 = test).
-        frames_per_run: frames kept per run, evenly spaced in time (None: every frame).
-        size: ``(width, height)`` pixels (overrides the camera's).
-        camera: the camera (default :class:`KinectConfig`).
-        scale: route length factor (number of place visits, as in the laser simulator).
-        frame_period: time between frames along the route (s).
+    Parameters
+    ----------
+    n_buildings : int, default=3
+        Procedural buildings (:func:`~placelab.sim.scenes3d.generate_scene`,
+        seeds ``seed * 1000 + b``), named ``"rgbd-<seed>-<b>"``.
+    seed : int, default=0
+        Seed of the buildings, routes and sensor noise.
+    n_runs : int, default=2
+        Runs per building (run ids ``"<building>/run-<k>"``; 0 = training, 1 = test).
+    frames_per_run : int or None, default=300
+        Frames kept per run, evenly spaced in time (None: every frame).
+    size : tuple[int, int], default=(320, 240)
+        ``(width, height)`` pixels (overrides the camera's).
+    camera : KinectConfig or None, default=None
+        The camera (default :class:`KinectConfig`).
+    scale : float, default=1.0
+        Route length factor (number of place visits, as in the laser simulator).
+    frame_period : float, default=0.5
+        Time between frames along the route (s).
 
-    Returns:
+    Returns
+    -------
+    dict[str, FrameSet]
         building name -> frames with labels (class names :data:`RGBD_CLASSES`), poses,
         timestamps and ``meta`` (building, seed, camera, walls, rooms).
     """

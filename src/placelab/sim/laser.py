@@ -28,18 +28,30 @@ from placelab.sim.errors import SimError
 class LaserConfig:
     """A 2D laser scanner.
 
-    Attributes:
-        angle_min: angle of beam 0 (rad, 0 = robot forward, counter-clockwise).
-        angle_increment: step between beams (rad).
-        n_beams: beams per scan.
-        max_range: largest range (m); beams without a hit read this value.
-        range_min: smallest valid range (m).
-        noise_std: Gaussian range noise, constant part (m).
-        noise_rel: Gaussian range noise, part proportional to the range (fraction).
-        p_invalid: probability that a beam is a random invalid return.
-        invalid_value: what an invalid return reads: ``"max"`` (``max_range``) or ``"nan"``.
-        n_people: moving people (dynamic clutter) around the robot, 0 = none.
-        person_radius: radius of a person's legs-and-body circle (m).
+    Parameters
+    ----------
+    angle_min : float, default=-math.pi
+        Angle of beam 0 (rad, 0 = robot forward, counter-clockwise).
+    angle_increment : float, default=math.radians(1.0)
+        Step between beams (rad).
+    n_beams : int, default=360
+        Beams per scan.
+    max_range : float, default=30.0
+        Largest range (m); beams without a hit read this value.
+    range_min : float, default=0.02
+        Smallest valid range (m).
+    noise_std : float, default=0.01
+        Gaussian range noise, constant part (m).
+    noise_rel : float, default=0.002
+        Gaussian range noise, part proportional to the range (fraction).
+    p_invalid : float, default=0.002
+        Probability that a beam is a random invalid return.
+    invalid_value : Literal[max, nan], default='max'
+        What an invalid return reads: ``"max"`` (``max_range``) or ``"nan"``.
+    n_people : int, default=0
+        Moving people (dynamic clutter) around the robot, 0 = none.
+    person_radius : float, default=0.2
+        Radius of a person's legs-and-body circle (m).
     """
 
     angle_min: float = -math.pi
@@ -162,7 +174,18 @@ LASER_PRESETS: dict[str, LaserConfig] = {
 
 
 def laser_preset(name: str) -> LaserConfig:
-    """The preset called ``name`` (see :data:`LASER_PRESETS`)."""
+    """The preset called ``name`` (see :data:`LASER_PRESETS`).
+
+    Parameters
+    ----------
+    name : str
+        A name of :data:`LASER_PRESETS`.
+
+    Returns
+    -------
+    LaserConfig
+        The preset's laser.
+    """
     try:
         return LASER_PRESETS[name]
     except KeyError:

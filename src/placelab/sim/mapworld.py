@@ -56,7 +56,21 @@ class LabelGridLike(Protocol):
 @dataclass(frozen=True)
 class OccupancyGrid:
     """An occupancy grid from arrays (see :class:`OccupancyGridLike`); ``free`` defaults to
-    every cell that is not occupied (no unknown cells)."""
+    every cell that is not occupied (no unknown cells).
+
+    Parameters
+    ----------
+    occupied : NDArray[np.bool_]
+        ``(H, W)`` bool, row 0 at the bottom.
+    resolution : float
+        Cell side (m).
+    origin : tuple[float, float, float], default=(0.0, 0.0, 0.0)
+        World ``(x, y, yaw)`` of the lower-left corner of cell (0, 0) (m, m, rad).
+    free : NDArray[np.bool_] or None, default=None
+        ``(H, W)`` bool; cells neither occupied nor free are unknown.
+    source : str, default='array'
+        What the grid came from, for messages and ``meta``.
+    """
 
     occupied: NDArray[np.bool_]
     resolution: float
@@ -80,7 +94,21 @@ class OccupancyGrid:
 
 @dataclass(frozen=True)
 class LabelGrid:
-    """Labels from arrays (see :class:`LabelGridLike`)."""
+    """Labels from arrays (see :class:`LabelGridLike`).
+
+    Parameters
+    ----------
+    codes : NDArray[np.int64]
+        ``(H, W)`` codes into ``class_names`` (-1 = no label), row 0 at the bottom.
+    class_names : tuple[str, ...]
+        The classes, in code order.
+    resolution : float
+        Cell side (m).
+    origin : tuple[float, float, float], default=(0.0, 0.0, 0.0)
+        World ``(x, y, yaw)`` of the lower-left corner of cell (0, 0) (m, m, rad).
+    source : str, default='array'
+        What the labels came from, for messages and ``meta``.
+    """
 
     codes: NDArray[np.int64]
     class_names: tuple[str, ...]
@@ -147,6 +175,20 @@ def grid_world(
     Unknown cells block beams and the robot (``unknown_is_occupied``), as they lie outside the
     mapped building in practice. Places: each connected component of one label is a place;
     components larger than ``AREA_M2`` (corridors, halls) are open areas.
+
+    Parameters
+    ----------
+    occ : OccupancyGridLike
+        The occupancy grid (io's ``OccupancyMap`` or :class:`OccupancyGrid`).
+    labels : LabelGridLike
+        Per-cell classes on the same grid (io's ``LabelMap`` or :class:`LabelGrid`).
+    unknown_is_occupied : bool, default=True
+        Unknown cells block beams and the robot.
+
+    Returns
+    -------
+    GridWorld
+        The world, with its places and planning grid.
     """
     occupied = np.asarray(occ.occupied, dtype=bool)
     codes = np.asarray(labels.codes, dtype=np.int64)

@@ -18,6 +18,22 @@ def plot_building(
 
     One panel per run (default: all runs), stacked for wide buildings, side by side for tall
     ones. Returns the PNG path.
+
+    Parameters
+    ----------
+    scans : ScanSet
+        Simulated scans (their walls from ``scans.info``).
+    path : str or Path
+        The PNG to write.
+    runs : list of str or None, default=None
+        The runs to draw (None: all).
+    dpi : int, default=130
+        Resolution of the PNG.
+
+    Returns
+    -------
+    Path
+        The PNG's path.
     """
     if scans.poses is None:
         raise SimError("plot: the scans have no poses to draw")

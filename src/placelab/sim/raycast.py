@@ -26,14 +26,22 @@ _EPS = 1e-12
 class SegmentIndex:
     """Segments and circles binned into a uniform grid of square cells, for :func:`cast_world`.
 
-    Attributes:
-        segments: ``(K, 4)`` segments ``x0, y0, x1, y1`` (m).
-        circles: ``(C, 3)`` circles ``cx, cy, radius`` (m).
-        origin: ``(x, y)`` of the lower-left grid corner (m).
-        cell: cell side (m).
-        shape: ``(nx, ny)`` cells.
-        start: ``(nx * ny + 1,)`` CSR offsets into ``items`` (cell ``ix + iy * nx``).
-        items: primitive ids per cell; ``< K`` a segment, ``>= K`` circle ``id - K``.
+    Parameters
+    ----------
+    segments : NDArray[np.float64]
+        ``(K, 4)`` segments ``x0, y0, x1, y1`` (m).
+    circles : NDArray[np.float64]
+        ``(C, 3)`` circles ``cx, cy, radius`` (m).
+    origin : tuple[float, float]
+        ``(x, y)`` of the lower-left grid corner (m).
+    cell : float
+        Cell side (m).
+    shape : tuple[int, int]
+        ``(nx, ny)`` cells.
+    start : NDArray[np.int64]
+        ``(nx * ny + 1,)`` CSR offsets into ``items`` (cell ``ix + iy * nx``).
+    items : NDArray[np.int64]
+        Primitive ids per cell; ``< K`` a segment, ``>= K`` circle ``id - K``.
     """
 
     segments: NDArray[np.float64]
@@ -291,13 +299,19 @@ def cast_world(
 ) -> NDArray[np.float64]:
     """Exact ranges ``(M, N)`` (m; ``inf`` = no hit within ``max_range``) from every pose.
 
-    Args:
-        index: the static world, from :func:`build_index`.
-        poses: ``(M, 3)`` sensor poses ``x, y, theta`` (m, m, rad).
-        angles: ``(N,)`` beam angles in the sensor frame (rad).
-        max_range: longest distance searched (m).
-        dynamic: optional ``(M, P, 3)`` per-scan circles ``cx, cy, r`` (moving people; r <= 0
-            marks an unused slot).
+    Parameters
+    ----------
+    index : SegmentIndex
+        The static world, from :func:`build_index`.
+    poses : ArrayLike
+        ``(M, 3)`` sensor poses ``x, y, theta`` (m, m, rad).
+    angles : ArrayLike
+        ``(N,)`` beam angles in the sensor frame (rad).
+    max_range : float
+        Longest distance searched (m).
+    dynamic : ArrayLike or None, default=None
+        Optional ``(M, P, 3)`` per-scan circles ``cx, cy, r`` (moving people; r <= 0
+        marks an unused slot).
     """
     p, a = _check_poses_angles(poses, angles)
     dyn = np.zeros((len(p), 0, 3)) if dynamic is None else np.asarray(dynamic, dtype=np.float64)
@@ -415,13 +429,18 @@ def cast_grid(
 ) -> NDArray[np.float64]:
     """Ranges ``(M, N)`` (m) to the boundary of the first occupied cell along each beam.
 
-    Args:
-        occupied: ``(H, W)`` boolean grid, row 0 at the *bottom* (``y = origin[1]``), column 0
-            at ``x = origin[0]``.
-        resolution: cell side (m).
-        origin: world ``(x, y)`` of the lower-left corner of cell ``[0, 0]`` (m).
-        poses, angles, max_range: as in :func:`cast_world`. A pose inside an occupied cell gives
-            range 0; a beam leaving the grid without a hit gives ``inf``.
+    Parameters
+    ----------
+    occupied : ArrayLike
+        ``(H, W)`` boolean grid, row 0 at the *bottom* (``y = origin[1]``), column 0
+        at ``x = origin[0]``.
+    resolution : float
+        Cell side (m).
+    origin : tuple[float, float]
+        World ``(x, y)`` of the lower-left corner of cell ``[0, 0]`` (m).
+    poses, angles, max_range : ArrayLike
+        As in :func:`cast_world`. A pose inside an occupied cell gives
+        range 0; a beam leaving the grid without a hit gives ``inf``.
     """
     p, a = _check_poses_angles(poses, angles)
     occ = np.ascontiguousarray(occupied, dtype=np.bool_)

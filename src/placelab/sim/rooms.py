@@ -26,16 +26,25 @@ class Furniture:
 class RoomKind:
     """A kind of room.
 
-    Attributes:
-        name: kind id, e.g. ``"office"``.
-        label: class label of scans taken inside (``"room"`` in the FR styles, the kind itself
-            in the COLD style).
-        width: (min, max) extent along the corridor (m).
-        depth: (min, max) extent away from the corridor (m).
-        furniture: what stands in it.
-        door: (min, max) door opening (m).
-        open_front: no door: the room opens to the corridor over most of its width.
-        skew: probability that the back wall is not parallel to the corridor.
+    Parameters
+    ----------
+    name : str
+        Kind id, e.g. ``"office"``.
+    label : str
+        Class label of scans taken inside (``"room"`` in the FR styles, the kind itself
+        in the COLD style).
+    width : tuple[float, float]
+        (min, max) extent along the corridor (m).
+    depth : tuple[float, float]
+        (min, max) extent away from the corridor (m).
+    furniture : tuple[Furniture, ...]
+        What stands in it.
+    door : tuple[float, float], default=(0.8, 1.2)
+        (min, max) door opening (m).
+    open_front : bool, default=False
+        No door: the room opens to the corridor over most of its width.
+    skew : float, default=0.3
+        Probability that the back wall is not parallel to the corridor.
     """
 
     name: str
@@ -171,15 +180,24 @@ HALL_KIND = RoomKind(
 class BuildingStyle:
     """A building style.
 
-    Attributes:
-        name: style id.
-        layout: corridor layout (``"compact"``, ``"long"``, ``"hall"``, ``"cold"``).
-        kinds: room kinds and their relative frequencies.
-        required: kinds that appear at least once (placed first).
-        doorway_label: class of the door regions, or None (doors take the room's label).
-        hall_label: class of the hall (``"hall"`` layout only).
-        hall_kind: the hall's furniture (its size comes from the layout).
-        description: one line for docs and the CLI.
+    Parameters
+    ----------
+    name : str
+        Style id.
+    layout : str
+        Corridor layout (``"compact"``, ``"long"``, ``"hall"``, ``"cold"``).
+    kinds : tuple[tuple[RoomKind, float], ...]
+        Room kinds and their relative frequencies.
+    required : tuple[RoomKind, ...], default=()
+        Kinds that appear at least once (placed first).
+    doorway_label : str or None, default='doorway'
+        Class of the door regions, or None (doors take the room's label).
+    hall_label : str, default='hall'
+        Class of the hall (``"hall"`` layout only).
+    hall_kind : RoomKind or None, default=None
+        The hall's furniture (its size comes from the layout).
+    description : str, default=''
+        One line for docs and the CLI.
     """
 
     name: str
@@ -228,7 +246,18 @@ _ALIASES = {"fr52": "compact", "fr79": "long", "fr101": "hall"}
 
 
 def get_style(name: str) -> BuildingStyle:
-    """The style called ``name`` (or one of its aliases ``fr52``, ``fr79``, ``fr101``)."""
+    """The style called ``name`` (or one of its aliases ``fr52``, ``fr79``, ``fr101``).
+
+    Parameters
+    ----------
+    name : str
+        A style name of :data:`STYLES` or an alias (``fr52``, ``fr79``, ``fr101``).
+
+    Returns
+    -------
+    BuildingStyle
+        The style.
+    """
     key = _ALIASES.get(name, name)
     if key not in STYLES:
         raise SimError(

@@ -92,16 +92,24 @@ _M = {n: i for i, n in enumerate(MATERIAL_NAMES)}
 class Scene3D:
     """A 3-D building: geometry for the camera, and the planar world for routes and labels.
 
-    Attributes:
-        boxes: ``(B, 9)`` ``cx, cy, hl, hw, angle, z0, z1, side material, top material``
-            (m, m, m, m, rad, m, m, index, index): a box of ``2 hl x 2 hw`` m rotated by
-            ``angle``.
-        cylinders: ``(C, 6)`` ``cx, cy, r, z0, z1, material``.
-        floor: ``(H, W)`` material index of the floor per :data:`NAV_RES` cell (-1 outside).
-        light: ``(H, W)`` brightness factor of the place each cell belongs to.
-        origin: world ``(x, y)`` of cell (0, 0)'s lower-left corner; resolution: cell side (m).
-        ceiling: ceiling height (m).
-        world: the planar world (routes, labels, free space).
+    Parameters
+    ----------
+    boxes : NDArray[np.float64]
+        ``(B, 9)`` ``cx, cy, hl, hw, angle, z0, z1, side material, top material``
+        (m, m, m, m, rad, m, m, index, index): a box of ``2 hl x 2 hw`` m rotated by
+        ``angle``.
+    cylinders : NDArray[np.float64]
+        ``(C, 6)`` ``cx, cy, r, z0, z1, material``.
+    floor : NDArray[np.int64]
+        ``(H, W)`` material index of the floor per :data:`NAV_RES` cell (-1 outside).
+    light : NDArray[np.float64]
+        ``(H, W)`` brightness factor of the place each cell belongs to.
+    origin : tuple[float, float]
+        World ``(x, y)`` of cell (0, 0)'s lower-left corner; resolution: cell side (m).
+    ceiling : float
+        Ceiling height (m).
+    world : PolygonWorld
+        The planar world (routes, labels, free space).
     """
 
     boxes: NDArray[np.float64]
@@ -610,10 +618,14 @@ def generate_scene(
 ) -> Scene3D:
     """A procedural 3-D building of the five RGB-D place kinds (module docstring).
 
-    Args:
-        seed: the building's random seed (the result is a function of it).
-        name: building name recorded in ``meta`` (default ``"rgbd-<seed>"``).
-        n_rooms: rooms along the corridor (default: as many as fit a 22-40 m corridor).
+    Parameters
+    ----------
+    seed : int, default=0
+        The building's random seed (the result is a function of it).
+    name : str or None, default=None
+        Building name recorded in ``meta`` (default ``"rgbd-<seed>"``).
+    n_rooms : int or None, default=None
+        Rooms along the corridor (default: as many as fit a 22-40 m corridor).
     """
     rng = np.random.default_rng([int(seed), 4242])
     bld = _Builder(rng)

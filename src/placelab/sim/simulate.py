@@ -121,6 +121,10 @@ def scan_world(
         A :class:`LaserConfig`, a preset name, or None (the 360-degree default).
     scale : float, default=1.0
         Run length factor (number of place visits).
+    drive_config : DriveConfig or None, default=None
+        Speed, scan period and clearances of the runs (None: :class:`DriveConfig()`).
+    meta : mapping or None, default=None
+        Entries added to the scans' ``meta`` (over the world's own).
     realism : Realism or None, default=None
         Domain randomisation (None: :class:`Realism` with every part on;
         ``Realism.none()``: the clean simulator).
@@ -269,6 +273,26 @@ def simulate_suite(
     """The buildings of a named suite (see :data:`SUITES`): building name -> its scans.
 
     ``realism``: domain randomisation of every building (None: every part on).
+
+    Parameters
+    ----------
+    name : str, default='fr-synthetic'
+        A suite of :data:`SUITES`.
+    scale : float, default=1.0
+        Run length factor of every building.
+    seed : int, default=0
+        Seed of the suite (each building's seed derives from it).
+    n_runs : int, default=2
+        Runs per building.
+    laser : LaserConfig or str or None, default=None
+        Laser config or preset name (default: 360 beams, 1 deg, 30 m).
+    realism : Realism or None, default=None
+        Domain randomisation of every building (None: every part on).
+
+    Returns
+    -------
+    dict of str to ScanSet
+        Building name -> its scans.
     """
     if name not in SUITES:
         raise SimError(f"unknown suite {name!r}; expected one of {sorted(SUITES)}")
@@ -316,6 +340,14 @@ def simulate_map(
     labels : LabelGridLike
         Per-cell classes on the same grid (io's ``LabelMap``, e.g. from a label image
         or rasterised labelled polygons, or :class:`LabelGrid`).
+    seed : int, default=0
+        Seed of the routes and the noise.
+    n_runs : int, default=2
+        Runs (run 0 = training, run 1 = test).
+    laser : LaserConfig or str or None, default=None
+        Laser config or preset name (default: 360 beams, 1 deg, 30 m).
+    scale : float, default=1.0
+        Run length factor.
     name : str or None, default=None
         Building name (default: the stem of ``occupancy.source``).
     realism : Realism or None, default=None

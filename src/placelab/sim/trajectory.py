@@ -30,12 +30,18 @@ from placelab.sim.world import NavGrid, Place, World
 class DriveConfig:
     """How the robot drives.
 
-    Attributes:
-        speed: (min, max) speed (m/s); the speed drifts smoothly between them.
-        scan_period: time between scans (s).
-        min_clearance: smallest distance to an obstacle the planner accepts (m).
-        visit_fraction: fraction of the rooms visited per run at scale 1.
-        waypoints: mean number of waypoints inside a visited room.
+    Parameters
+    ----------
+    speed : tuple[float, float], default=(0.3, 0.8)
+        (min, max) speed (m/s); the speed drifts smoothly between them.
+    scan_period : float, default=0.3
+        Time between scans (s).
+    min_clearance : float, default=0.25
+        Smallest distance to an obstacle the planner accepts (m).
+    visit_fraction : float, default=0.65
+        Fraction of the rooms visited per run at scale 1.
+    waypoints : float, default=5.0
+        Mean number of waypoints inside a visited room.
     """
 
     speed: tuple[float, float] = (0.3, 0.8)
@@ -221,6 +227,24 @@ def drive(
     ``(M,)`` (s, from 0).
 
     ``scale`` multiplies the number of visits (so the run length grows about linearly).
+
+    Parameters
+    ----------
+    world : World
+        The world to drive through.
+    seed : int or sequence of int
+        Seed of the route (the places visited and the path between them).
+    scale : float, default=1.0
+        Multiplies the number of visits (so the run length grows about linearly).
+    config : DriveConfig or None, default=None
+        Speed, scan period and clearances (None: :class:`DriveConfig()`).
+
+    Returns
+    -------
+    poses : NDArray[np.float64]
+        ``(M, 3)`` poses ``(x, y, theta)`` (m, m, rad).
+    times : NDArray[np.float64]
+        ``(M,)`` timestamps (s, from 0).
     """
     cfg = config or DriveConfig()
     rng = np.random.default_rng(seed)

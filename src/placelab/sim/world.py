@@ -28,14 +28,21 @@ from placelab.sim.raycast import SegmentIndex, build_index, cast_grid, cast_worl
 class Place:
     """A place the planner can send the robot to: a region of one class.
 
-    Attributes:
-        name: id, e.g. ``"room-3"``.
-        label: class name.
-        cells: ``(K, 2)`` integer ``(row, col)`` planning-grid cells inside the place.
-        weight: for an ``area`` place, how many times a run visits it at scale 1.
-        area: a large open area (corridor, hall) visited ``weight`` times with one waypoint
-            each, rather than a room entered once with a few waypoints.
-        waypoints: mean waypoints per visit (None: the drive config's, for rooms; 1 for areas).
+    Parameters
+    ----------
+    name : str
+        Id, e.g. ``"room-3"``.
+    label : str
+        Class name.
+    cells : NDArray[np.int64]
+        ``(K, 2)`` integer ``(row, col)`` planning-grid cells inside the place.
+    weight : float, default=1.0
+        For an ``area`` place, how many times a run visits it at scale 1.
+    area : bool, default=False
+        A large open area (corridor, hall) visited ``weight`` times with one waypoint
+        each, rather than a room entered once with a few waypoints.
+    waypoints : float or None, default=None
+        Mean waypoints per visit (None: the drive config's, for rooms; 1 for areas).
     """
 
     name: str
@@ -130,13 +137,27 @@ class Region:
 class PolygonWorld(World):
     """A procedural building: exact geometry for casting, polygons for labels.
 
-    Attributes:
-        segments: ``(K, 4)`` wall and furniture segments (m).
-        circles: ``(C, 3)`` round obstacles ``cx, cy, r`` (table legs, bins, pillars).
-        free_space: the navigable area (building interior minus solid furniture).
-        regions: labelled regions; a point takes the label of the *last* region containing it.
-        class_names: classes in code order.
-        nav: planning grid; places: where routes go; walls: segments for plots.
+    Parameters
+    ----------
+    segments : NDArray[np.float64]
+        ``(K, 4)`` wall and furniture segments (m).
+    circles : NDArray[np.float64]
+        ``(C, 3)`` round obstacles ``cx, cy, r`` (table legs, bins, pillars).
+    free_space : Any
+        The navigable area (building interior minus solid furniture).
+    regions : list[Region]
+        Labelled regions; a point takes the label of the *last* region containing it.
+    class_names : tuple[str, ...]
+        Classes in code order.
+    nav : NavGrid
+        Planning grid.
+    places : list[Place]
+        Where routes go.
+    meta : dict[str, Any], default={}
+        JSON-shaped description of the building (``building``, ``style``, ``walls``: segments
+        for plots, ...); it seeds the ``meta`` of the scans simulated in it.
+    index : SegmentIndex or None, default=None
+        Spatial index of ``segments`` for ray casting (None: built when first needed).
     """
 
     segments: NDArray[np.float64]
@@ -188,10 +209,27 @@ class PolygonWorld(World):
 class GridWorld(World):
     """A world from an occupancy map with a label grid of the same shape.
 
-    Attributes:
-        occupied: ``(H, W)`` bool, row 0 at the bottom (``origin[1]``).
-        labels: ``(H, W)`` int codes into ``class_names`` (-1 = no label).
-        resolution: cell side (m); origin: world ``(x, y)`` of the lower-left corner.
+    Parameters
+    ----------
+    occupied : NDArray[np.bool_]
+        ``(H, W)`` bool, row 0 at the bottom (``origin[1]``).
+    labels : NDArray[np.int64]
+        ``(H, W)`` int codes into ``class_names`` (-1 = no label).
+    class_names : tuple[str, ...]
+        Classes in code order.
+    resolution : float
+        Cell side (m).
+    origin : tuple[float, float]
+        World ``(x, y)`` of the lower-left corner of cell (0, 0) (m).
+    nav : NavGrid
+        Planning grid.
+    places : list[Place]
+        Where routes go.
+    meta : dict[str, Any], default={}
+        JSON-shaped description of the world; it seeds the ``meta`` of the scans simulated in
+        it.
+    walls : NDArray[np.float64], default=empty
+        ``(K, 4)`` wall segments ``x0, y0, x1, y1`` (m) for plots.
     """
 
     occupied: NDArray[np.bool_]

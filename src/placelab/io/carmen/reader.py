@@ -148,6 +148,20 @@ def iter_carmen_chunks(
     lines (32 bytes each), and ODOM lines (32 bytes each) only while no scan line carries a
     pose. ``laser="merge"`` is not streamed: it reads the whole log and slices it.
 
+    Parameters
+    ----------
+    path : str or Path
+        The log (``.log``, ``.clf``, ``.gz``).
+    chunk : int, default=10000
+        Scans per chunk (>= 1).
+    layout, laser, skip_bad, range_min, range_max, merge_tolerance, max_range_code, run
+        As :func:`read_carmen`.
+
+    Yields
+    ------
+    ScanSet
+        The chunks, in log order.
+
     Raises
     ------
     InputError
