@@ -59,7 +59,7 @@ class LBPConfig:
     theta : int, default=2
         Uniformity threshold: patterns with at most this many 0/1 transitions keep a
         bin of their own (the seed uses 2, 4 and 8).
-    depth_min, depth_max : float, default=500.0
+    depth_min, depth_max : float, default=500.0, 4500.0
         Depth range (mm) mapped to the 8-bit values 1..255.
     depth_missing : str, default='exclude'
         ``"exclude"`` (missing-depth pixels are not counted) or ``"zero"``.

@@ -53,7 +53,7 @@ class KinectConfig:
 
     Parameters
     ----------
-    width, height : int, default=320
+    width, height : int, default=320, 240
         Image size (pixels).
     hfov_deg : float, default=57.0
         Horizontal field of view (deg).
@@ -61,7 +61,7 @@ class KinectConfig:
         Lens height above the floor (m).
     pitch_deg : float, default=-8.0
         Tilt of the optical axis (deg, negative = down).
-    min_range, max_range : float, default=0.5
+    min_range, max_range : float, default=0.5, 4.5
         Depth readings outside this z-depth range are missing (m).
     baseline : float, default=0.075
         IR projector to IR camera distance (m).

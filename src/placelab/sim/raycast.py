@@ -438,7 +438,7 @@ def cast_grid(
         Cell side (m).
     origin : tuple[float, float]
         World ``(x, y)`` of the lower-left corner of cell ``[0, 0]`` (m).
-    poses, angles, max_range : ArrayLike
+    poses, angles, max_range : ArrayLike, ArrayLike, float
         As in :func:`cast_world`. A pose inside an occupied cell gives
         range 0; a beam leaving the grid without a hit gives ``inf``.
     """
