@@ -211,7 +211,10 @@ def test_carmen_gzip_cut_short_keeps_every_complete_line(
     strict = _only_placelab_errors(read_carmen, path)
     assert isinstance(strict, InputError)
     if last >= 2:  # at least one scan line before the cut
-        assert strict.line == last + 1 and f"the last complete line is line {last}" in str(strict)
+        # a cut inside a line's text says so as a sentence of its own ("... cut short? The
+        # last complete line ..."), a cut in the gzip stream in the damage message
+        text = str(strict).lower()
+        assert strict.line == last + 1 and f"the last complete line is line {last}" in text
     got = _only_placelab_errors(read_carmen, path, skip_bad=True)
     if last < 2:
         assert isinstance(got, InputError) and "damage" in str(got)
