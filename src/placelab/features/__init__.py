@@ -1,4 +1,4 @@
-"""The 50 B & P laser place features of ``shared/spec/features.md``.
+"""The 50 B & P laser place features of docs/features.md.
 
 ``B`` features (x1..x39) are computed on the raw beams, ``P`` features (x40..x50) on the polygon
 of the beam end points. Typical use::

@@ -1,4 +1,4 @@
-"""Compiled (numba) kernels of the 50 B & P features; see ``shared/spec/features.md``.
+"""Compiled (numba) kernels of the 50 B & P features; see docs/features.md.
 
 One scan is processed by :func:`_scan_features` in a few flat passes over its beams, so that
 LLVM can vectorise the loops; :func:`batch_features` runs it over a batch with the scratch

@@ -1,6 +1,6 @@
 """Heading-aware clearance cues: doorway geometry beside the 50 B & P features.
 
-The 50 features of ``shared/spec/features.md`` describe a scan without regard to the robot's
+The 50 features of docs/features.md describe a scan without regard to the robot's
 heading. A doorway is a narrow passage *across* the direction of travel: the robot passes
 between two door jambs 0.7-1.0 m apart, with more room ahead of and behind the frame. These
 cues measure that directly from the beam end points in the robot frame (x forward, y left):

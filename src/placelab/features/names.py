@@ -1,4 +1,4 @@
-"""Names, order and subsets of the 50 B & P features of ``shared/spec/features.md``.
+"""Names, order and subsets of the 50 B & P features of docs/features.md.
 
 The order is the spec's ``x1..x50``; the names are stable (they are CSV/Parquet column names and
 are stored with models), so never reorder or rename them.

@@ -1,6 +1,6 @@
 """A polar range profile of a scan: the input of the learned scan encoder.
 
-The 50 features of ``shared/spec/features.md`` summarise a scan by statistics; the scan
+The 50 features of docs/features.md summarise a scan by statistics; the scan
 encoder (:class:`placelab.models.ScanEncoderClassifier`) reads the scan's shape itself. Beam
 layouts differ (a front 180 deg laser at 1 or 0.5 deg, 270 deg, 360 deg), so the ranges are
 not fed beam by beam but pooled into :data:`PROFILE_BINS` fixed sectors of the robot frame
