@@ -1,4 +1,4 @@
-"""Names, order and subsets of the 50 B & P features of ``shared/spec/features.md``.
+"""Names, order and subsets of the 50 B & P features of docs/features.md.
 
 The order is the spec's ``x1..x50``; the names are stable (they are CSV/Parquet column names and
 are stored with models), so never reorder or rename them.
@@ -69,6 +69,11 @@ def subset_indices(name: str) -> NDArray[np.intp]:
     the ``(M, 50 + N_CUES + N_PROFILE)`` matrix with the cues and the range profile).
 
     Returns a fresh array each call, so callers may modify it.
+
+    Parameters
+    ----------
+    name : str
+        ``"B"``, ``"P"``, ``"BP"``, ``"C"``, ``"BPC"`` or ``"R"``.
     """
     try:
         return np.array(SUBSETS[name], dtype=np.intp)

@@ -48,7 +48,7 @@ from placelab.io._records import SkipLog
 from placelab.io.errors import InputError
 from placelab.io.labels import UNLABELED_NAMES, _csv_rows
 from placelab.io.rosbag import _choose, _decode, _describe, _open, _raw_messages, _stamp, _topics
-from placelab.scan import FrameSet, ScanError, to_grey
+from placelab.scan import FrameSet, ScanError, SetInfo, to_grey
 
 IMAGE = "sensor_msgs/msg/Image"
 COLOUR_ENCODINGS = ("mono8", "rgb8", "bgr8", "rgba8", "bgra8", "mono16")
@@ -235,13 +235,9 @@ def read_frame_folder(
         times.append(t)
         poses.append(pose)
     if not greys:
-        raise InputError(f"no usable frames ({log.to_meta()['n_skipped']} skipped)", path=csv_path)
-    meta = {
-        "source": str(folder),
-        "format": "frames",
-        "labels_source": str(csv_path),
-        **log.to_meta(),
-    }
+        raise InputError(f"no usable frames ({len(log.items)} skipped)", path=csv_path)
+    info = SetInfo(source=str(folder), format="frames", labels_source=str(csv_path))
+    meta = {**info.to_meta(), **log.to_meta()}
     extra = folder / "meta.json"
     if extra.is_file():
         try:
@@ -260,6 +256,18 @@ def write_frame_folder(frames: FrameSet, folder: str | Path) -> Path:
     columns ``frame, depth, sequence, class, timestamp, x, y, theta`` (empty class =
     unlabelled, empty pose = unknown) and ``meta.json`` (the frames' ``meta``). The folder must
     not exist or be empty.
+
+    Parameters
+    ----------
+    frames : FrameSet
+        The frames to write.
+    folder : str or Path
+        The folder (created; it must not exist or be empty).
+
+    Returns
+    -------
+    Path
+        The folder.
     """
     from PIL import Image
 
@@ -330,6 +338,18 @@ def image_from_msg(msg: Any) -> tuple[NDArray[Any], str]:
     """Pixels of a ``sensor_msgs/Image``: ``(grey uint8, "colour")`` or ``(mm uint16, "depth")``.
 
     Raises ``ValueError`` with the reason for an unknown encoding or a size that does not fit.
+
+    Parameters
+    ----------
+    msg : Any
+        A deserialised ``sensor_msgs/Image``.
+
+    Returns
+    -------
+    pixels : NDArray
+        ``(H, W)`` grey uint8 or depth uint16 (mm).
+    kind : str
+        ``"colour"`` or ``"depth"``.
     """
     enc = str(msg.encoding)
     h, w, step = int(msg.height), int(msg.width), int(msg.step)
@@ -467,12 +487,11 @@ def read_rgbd_bag(
         raise InputError(
             f"no colour/depth pairs within {max_dt} s on {c_topic!r} and {d_topic!r} "
             f"({len(images['colour'])} colour, {len(images['depth'])} depth images, "
-            f"{log.to_meta()['n_skipped']} skipped)",
+            f"{len(log.items)} skipped)",
             path=path,
         )
     meta = {
-        "source": str(path),
-        "format": "rgbd-bag",
+        **SetInfo(source=str(path), format="rgbd-bag").to_meta(),
         "colour_topic": c_topic,
         "depth_topic": d_topic,
         "topics": [list(t) for t in topics],

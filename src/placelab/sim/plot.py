@@ -18,6 +18,22 @@ def plot_building(
 
     One panel per run (default: all runs), stacked for wide buildings, side by side for tall
     ones. Returns the PNG path.
+
+    Parameters
+    ----------
+    scans : ScanSet
+        Simulated scans (their walls from ``scans.info``).
+    path : str or Path
+        The PNG to write.
+    runs : list of str or None, default=None
+        The runs to draw (None: all).
+    dpi : int, default=130
+        Resolution of the PNG.
+
+    Returns
+    -------
+    Path
+        The PNG's path.
     """
     if scans.poses is None:
         raise SimError("plot: the scans have no poses to draw")
@@ -49,7 +65,7 @@ def plot_building(
             title=f"{run}  ({len(sub)} scans)",
             marker_size=4.0,
         )
-    fig.suptitle(f"{scans.meta.get('building', '')} ({scans.meta.get('style', '')})", fontsize=10)
+    fig.suptitle(f"{scans.info.building or ''} ({scans.meta.get('style', '')})", fontsize=10)
     fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
