@@ -8,10 +8,17 @@ import typer
 
 from placelab.cli._choices import AlignMethod
 from placelab.cli._common import _check_output, err, out
-from placelab.cli._inputs import expand_inputs, load_inputs_with_sources, reader_options
+from placelab.cli._inputs import (
+    check_model_layout,
+    expand_inputs,
+    load_inputs_with_sources,
+    reader_options,
+)
 from placelab.cli._models import KeepClassesOpt, ModelOpt, ResampleOpt, model_for_input
 from placelab.evaluation import classify_scans
 from placelab.io import ReaderOptions
+from placelab.mapping import FusedModel, is_fused_model
+from placelab.scan import ScanSet
 
 #: ``--help`` example.
 EPILOG = (
@@ -88,7 +95,15 @@ def classify(
     _check_output(output, "--out")
     if plot is not None:
         _check_output(plot, "--plot")
-    scans, sources = load_inputs_with_sources(expand_inputs(list(inputs)), reader)
+    paths = expand_inputs(list(inputs))
+    scans, sources = load_inputs_with_sources(paths, reader)
+    if model is not None and is_fused_model(model):
+        _classify_fused_cli(
+            model, scans, paths, output=output, plot=plot, sources=sources.tolist(),
+            resample=resample, classes=classes, smooth=smooth, lag=lag, align=align,
+            adapt=adapt,
+        )  # fmt: skip
+        return
     clf, scans, model_name = model_for_input(model, scans, resample=resample, classes=classes)
     if plot is not None and not scans.has_poses:
         raise typer.BadParameter(
@@ -116,6 +131,46 @@ def classify(
         )
     out.print(f"{output}: {len(scans)} scans, predicted {res.predictions.counts()}", markup=False)
     if res.score is not None:  # the rule and wording of placelab score
+        m = res.score.metrics
+        out.print(
+            f"against the input's labels: accuracy {m.accuracy:.1f} %, F-bar {m.f_bar:.1f} % "
+            f"({res.score.accounting()})",
+            markup=False,
+        )
+    for png in res.plots:
+        out.print(f"map: {png}", markup=False)
+
+
+def _classify_fused_cli(
+    model: Path, scans: ScanSet, paths: list[Path], *, output: Path, plot: Path | None,
+    sources: list[str], resample: bool, classes: str | None, smooth: bool,
+    lag: float | None, align: AlignMethod, adapt: bool,
+) -> None:  # fmt: skip
+    """``classify --model FUSED.skops``: the lookup of each scan's pose in the model's map
+    (:meth:`placelab.mapping.FusedModel.feature_rows`), then the fused posteriors as for any
+    model (:func:`placelab.evaluation.classify_scans`)."""
+    for given, name in ((classes is not None, "--classes"), (adapt, "--adapt"),
+                        (align is not AlignMethod.none, "--align")):  # fmt: skip
+        if given:
+            raise typer.BadParameter(
+                f"{model} is a fused model (train --map): {name} is not supported with it",
+                param_hint=name,
+            )
+    fused = FusedModel.load(model)
+    clf = fused.classifier.classifier_
+    if not resample:
+        check_model_layout(clf.metadata.layout, scans, model=model)
+    scans = scans.resample(clf.layout)
+    rows, lookup = fused.feature_rows(scans, source=", ".join(str(p) for p in paths))
+    res = classify_scans(
+        clf, scans, output, plot=plot, sources=sources, model_name=f"fused ({model.name})",
+        smooth=smooth, lag_m=lag, features=rows,
+    )  # fmt: skip
+    for note in res.notes:
+        err.print(f"warning: {note}", markup=False)
+    out.print(lookup.describe(), markup=False)
+    out.print(f"{output}: {len(scans)} scans, predicted {res.predictions.counts()}", markup=False)
+    if res.score is not None:
         m = res.score.metrics
         out.print(
             f"against the input's labels: accuracy {m.accuracy:.1f} %, F-bar {m.f_bar:.1f} % "

@@ -23,7 +23,7 @@ from placelab.classifier import (
     fit_with_real,
 )
 from placelab.cli._choices import DEFAULT_TRAIN_MODEL, InvalidPolicy, ModelPreset
-from placelab.cli._common import _check_output, err, out
+from placelab.cli._common import _check_output, err, label_values_option, out
 from placelab.cli._inputs import (
     ClassesOpt,
     MapClassOpt,
@@ -34,7 +34,8 @@ from placelab.cli._inputs import (
     reader_options,
 )
 from placelab.evaluation import format_score, validation_report
-from placelab.io import ReaderOptions
+from placelab.io import ReaderOptions, read_label_map, read_occupancy_map
+from placelab.mapping import DEFAULT_REGION_ERROR, MapFile, train_fused
 
 #: ``--help`` example.
 EPILOG = (
@@ -171,6 +172,37 @@ def train(
         "standardised onto the simulated ones (all its scans, no labels read); classify the "
         f"log with --align standardise then. 'none': as read (default {DEFAULT_REAL_ALIGN}).",
     ),
+    map_path: Path | None = typer.Option(
+        None,
+        "--map",
+        help="Train the fused model: dbmm-learned plus the class of this segmented map at "
+        "each scan's pose as one more member, its weight learned like the others' (for a "
+        "robot whose poses are known in the map: the log's own mapbuild map.yaml). The "
+        "inputs are scans simulated in it (simulate --map); give its label image with "
+        "--map-labels. The map is stored in the model; classify LOG -m MODEL looks the "
+        "log's poses up in it.",
+    ),
+    map_labels: Path | None = typer.Option(
+        None,
+        "--map-labels",
+        help="With --map: its label image (placelab segment's labels.png), read with --values.",
+    ),
+    values: str | None = typer.Option(
+        None,
+        "--values",
+        help="With --map: label values -> classes, e.g. 77=room,115=corridor,179=doorway "
+        "(or a YAML file).",
+    ),
+    region_error: float = typer.Option(
+        DEFAULT_REGION_ERROR,
+        "--region-error",
+        min=0.0,
+        max=0.99,
+        help="With --map: share of the map's regions relabelled at random in the training "
+        "lookup (on scans simulated in the map the plain lookup equals their labels and "
+        "would take all the weight); the default is about the share of scans the lookup "
+        "of a built and segmented map gets wrong on the development logs.",
+    ),
 ) -> None:
     """Train a model on labelled scans; stores the feature config, beam layout, range limits,
     class names, placelab version and (unless --no-validate) an out-of-fold score with it.
@@ -178,6 +210,15 @@ def train(
     Every run of every input is used for training (a simulate folder's run 0 and run 1 alike);
     the score printed at the end comes from models fitted without the run (fold) scored."""
     _check_output(output, "--out")
+    if map_path is not None or map_labels is not None or values is not None:
+        _train_fused_cli(
+            inputs, output=output, model=model, map_path=map_path, map_labels=map_labels,
+            values=values, region_error=region_error, real=real, param=param,
+            range_cap=range_cap, relative_cap=relative_cap, train_caps=train_caps,
+            invalid_policy=invalid_policy, seed=seed, validate=validate, classes=classes,
+            map_class=map_class, reader=reader,
+        )  # fmt: skip
+        return
     if real is None and (
         real_labels is not None
         or real_weight is not None
@@ -290,4 +331,93 @@ def train(
         err.print(f"warning: {rep.validation_note}", markup=False)
     if v is not None:
         out.print(f"out-of-fold score ({v.protocol}):", markup=False)
+        out.print(format_score(validation_report(v)), markup=False, highlight=False)
+
+
+def _train_fused_cli(
+    inputs: list[Path], *, output: Path, model: ModelPreset, map_path: Path | None,
+    map_labels: Path | None, values: str | None, region_error: float, real: Path | None,
+    param: list[str] | None, range_cap: float, relative_cap: float, train_caps: str,
+    invalid_policy: InvalidPolicy, seed: int, validate: bool, classes: str | None,
+    map_class: list[str] | None, reader: ReaderOptions,
+) -> None:  # fmt: skip
+    """``train --map``: the options checked, then :func:`placelab.mapping.train_fused`."""
+    if map_path is None:
+        raise typer.BadParameter(
+            "--map-labels and --values belong to --map MAP.yaml (the fused model)",
+            param_hint="--map",
+        )
+    if map_labels is None or values is None:
+        raise typer.BadParameter(
+            f"--map {map_path}: give its label image with --map-labels LABELS.png and its "
+            "values with --values, e.g. 77=room,115=corridor,179=doorway",
+            param_hint="--map-labels",
+        )
+    if model.value != "dbmm-learned":
+        raise typer.BadParameter(
+            f"--model {model.value}: the fused model is dbmm-learned plus the map lookup; "
+            "drop --model (or give dbmm-learned)",
+            param_hint="--model",
+        )
+    if real is not None:
+        raise typer.BadParameter(
+            "--real cannot go with --map: the fused model is trained on scans simulated in "
+            "the map only",
+            param_hint="--real",
+        )
+    caps = parse_train_caps(train_caps)
+    if caps:
+        raise typer.BadParameter(
+            f"{train_caps!r}: the fused model computes every row at --range-cap; give "
+            "--train-caps off (the default) with --map",
+            param_hint="--train-caps",
+        )
+    occ = read_occupancy_map(map_path)
+    lab_map = read_label_map(
+        map_labels, label_values_option(values, polygons=False), like=occ, unknown="unlabeled"
+    )
+    paths = expand_inputs(list(inputs))
+    scans, n_dropped = choose_classes(load_inputs(paths, reader), classes, map_class)
+    if n_dropped:
+        err.print(
+            f"--classes: {n_dropped} labelled scan(s) of other classes are unlabelled now",
+            markup=False,
+        )
+    err.print(
+        f"fitting the fused model (dbmm-learned + the lookup in {map_labels}) on {len(scans)} "
+        f"scans ({scans.layout.describe()}); classes {', '.join(scans.class_names)} ...",
+        markup=False,
+    )
+    fused = train_fused(
+        scans, lab_map, region_error=region_error, random_state=seed,
+        feature_config=default_feature_config(
+            "dbmm-learned", invalid_policy=invalid_policy.value,
+            range_cap=range_cap if range_cap > 0 else None,
+            relative_cap=relative_cap if relative_cap > 0 else None,
+        ),
+        params=parse_params(param), validate=validate, inputs=[str(p) for p in paths],
+        map_files=[MapFile.of(map_path), MapFile.of(map_labels)],
+    )  # fmt: skip
+    clf = fused.classifier.classifier_
+    rep = clf.fit_report_
+    if rep.n_unlabelled:
+        err.print(
+            f"{rep.n_unlabelled} of {rep.n_scans} input scans are unlabelled and left out of "
+            f"training ({rep.n_segments} labelled stretch(es) in {rep.n_runs} run(s))",
+            markup=False,
+        )
+    fused.save(output)
+    w = fused.classifier.weights_.weights
+    out.print(
+        f"{output}: fused model on {rep.n_fitted} scans, {rep.n_runs} run(s), classes "
+        f"{dict(rep.class_counts)}, {rep.seconds:.1f} s; learned member weights "
+        + ", ".join(f"{k} {v:.2f}" for k, v in w.items())
+        + f" (map = the lookup, its training regions relabelled at {region_error:g})",
+        markup=False,
+    )
+    v = clf.metadata.validation
+    if rep.validation_note:
+        err.print(f"warning: {rep.validation_note}", markup=False)
+    if v is not None:
+        out.print(f"out-of-fold score ({v.protocol}, training lookup):", markup=False)
         out.print(format_score(validation_report(v)), markup=False, highlight=False)

@@ -9,6 +9,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from placelab.classifier import AdaptReport, ClassifierWarning, PlaceClassifier, ScanPredictions
 from placelab.evaluation.errors import EvaluationError
@@ -67,6 +68,7 @@ def classify_scans(
     adapt_confidence: float = 0.5,
     lag_m: float | None = None,
     align: str | None = None,
+    features: ArrayLike | None = None,
 ) -> ClassifyResult:
     """Classify every scan of ``scans`` with ``classifier``; predictions CSV to ``out``
     (:data:`placelab.classifier.PREDICTION_COLUMNS` schema; a ``source`` column when
@@ -78,7 +80,11 @@ def classify_scans(
     its unlabelled scans with ``adapt_confidence``; the input's labels are never read).
     ``lag_m``: fixed-lag posteriors (each scan conditioned on the next ``lag_m`` metres of its
     run); ``align``: label-free alignment of the input's features onto the model's training
-    statistics (:meth:`PlaceClassifier.predict_proba`)."""
+    statistics (:meth:`PlaceClassifier.predict_proba`). ``features`` (M, F): the scans'
+    feature matrix when the caller built it (a fused model's features with its map-lookup
+    columns, :mod:`placelab.mapping.fused`); not with ``adapt``, which extracts its own."""
+    if adapt and features is not None:
+        raise EvaluationError("adapt extracts the input's features itself; give no features")
     if plot is not None and not scans.has_poses:
         raise EvaluationError(f"--plot {plot}: the input has no poses, so there is no map to draw")
     report = None
@@ -87,7 +93,9 @@ def classify_scans(
         if adapt:
             classifier = classifier.adapt(scans, confidence=adapt_confidence)
             report = classifier.adapt_report_
-        preds = classifier.classify(scans, smooth=smooth, lag_m=lag_m, align=align)
+        preds = classifier.classify(
+            scans, features=features, smooth=smooth, lag_m=lag_m, align=align
+        )
     notes = tuple(str(w.message) for w in caught if issubclass(w.category, ClassifierWarning))
     src = None if sources is None else np.asarray(list(sources), dtype=np.str_)
     if src is not None and src.shape != (len(scans),):

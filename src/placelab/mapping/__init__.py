@@ -21,6 +21,9 @@ by the nearest labelled cell at its pose (what ``placelab label`` calls), and
 Fused with the lookup: :class:`LookupFusedClassifier` is the learned DBMM with the segmented
 map's class at each pose as one more member (:class:`placelab.classifier.MapLookupClassifier`),
 trained on simulated scans with a lookup whose regions :func:`flip_regions` relabelled.
+:class:`FusedModel` is such a model with its labelled map, saved to and loaded from a skops
+file; :func:`train_fused` and :meth:`FusedModel.feature_rows` are what ``placelab train --map``
+and ``placelab classify --model FUSED.skops`` call (:func:`is_fused_model` tells the files apart).
 """
 
 from placelab.mapping.build import MapBuild, mapbuild, plot_occupancy
@@ -31,6 +34,14 @@ from placelab.mapping.fused import (
     FusedWeights,
     LookupFusedClassifier,
     flip_regions,
+)
+from placelab.mapping.fused_model import (
+    FUSED_TRUSTED_TYPES,
+    FusedModel,
+    MapFile,
+    MapLookupReport,
+    is_fused_model,
+    train_fused,
 )
 from placelab.mapping.grid import MapMode, SemanticMap, build_semantic_map
 from placelab.mapping.label import (
@@ -72,14 +83,18 @@ from placelab.mapping.segment import (
 
 __all__ = [
     "DEFAULT_REGION_ERROR",
+    "FUSED_TRUSTED_TYPES",
     "IPA_VALUES",
     "SEGMENT_CLASSES",
     "ClassScore",
     "Doorway",
+    "FusedModel",
     "FusedWeights",
     "LabelledLog",
     "LookupFusedClassifier",
     "MapBuild",
+    "MapFile",
+    "MapLookupReport",
     "MapMode",
     "MappingError",
     "OccupancyGrid",
@@ -97,6 +112,7 @@ __all__ = [
     "build_occupancy",
     "build_semantic_map",
     "flip_regions",
+    "is_fused_model",
     "label_log",
     "label_poses",
     "label_scans",
@@ -115,6 +131,7 @@ __all__ = [
     "score_segmentation",
     "segment_map",
     "segments_from_drawn_borders",
+    "train_fused",
     "wall_cells",
     "write_segmentation",
     "write_semantic_map",

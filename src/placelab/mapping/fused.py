@@ -32,7 +32,7 @@ from placelab.classifier import (
     default_feature_config,
     lookup_one_hot,
 )
-from placelab.features import extract_features
+from placelab.features import FeatureConfig, extract_features
 from placelab.io import LabelMap
 from placelab.mapping.errors import MappingError
 from placelab.mapping.label import PoseLabels
@@ -112,6 +112,10 @@ class LookupFusedClassifier:
         Seed of the members and folds.
     params : dict, optional
         Parameters of the learned DBMM (``set_params``), e.g. ``{"map__smoothing": 2.0}``.
+    feature_config : FeatureConfig, optional
+        How the scan features are computed (default: ``dbmm-learned``'s,
+        :func:`placelab.classifier.default_feature_config`); training caps
+        (``train_caps``) are not supported: every row is computed at the stored cap.
 
     Attributes (after :meth:`fit`)
     ------------------------------
@@ -127,13 +131,23 @@ class LookupFusedClassifier:
         *,
         random_state: int | None = None,
         params: dict[str, Any] | None = None,
+        feature_config: FeatureConfig | None = None,
     ) -> None:
         self.lookup_classes = tuple(lookup_classes)
         self.random_state = random_state
         self.params = dict(params or {})
-        self.feature_config = default_feature_config("dbmm-learned")
+        cfg = default_feature_config("dbmm-learned") if feature_config is None else feature_config
+        if cfg.train_caps:  # fit would draw rows at other caps than feature_matrix computes
+            raise MappingError(
+                f"feature_config.train_caps {cfg.train_caps}: the fused model computes every "
+                "row at the stored range cap; expected no training caps"
+            )
+        self.feature_config = cfg
 
-    def _matrix(self, scans: ScanSet, lookup: PoseLabels) -> NDArray[np.float64]:
+    def feature_matrix(self, scans: ScanSet, lookup: PoseLabels) -> NDArray[np.float64]:
+        """The matrix ``(M, F + L)`` the fitted classifier takes: the scan features, then the
+        one-hot lookup columns (:attr:`lookup_classes` order; all zero where the lookup found
+        no class)."""
         names = np.asarray(lookup.names, dtype=str)
         if names.shape != (len(scans),):
             raise MappingError(
@@ -143,9 +157,19 @@ class LookupFusedClassifier:
         base = extract_features(scans, self.feature_config)
         return np.concatenate([base, lookup_one_hot(names, self.lookup_classes)], axis=1)
 
-    def fit(self, scans: ScanSet, lookup: PoseLabels) -> LookupFusedClassifier:
-        """Fit on the labelled scans of ``scans`` with their lookups (one per scan)."""
-        X = self._matrix(scans, lookup)
+    def fit(
+        self,
+        scans: ScanSet,
+        lookup: PoseLabels,
+        *,
+        inputs: Sequence[str] = (),
+        validate: bool = False,
+    ) -> LookupFusedClassifier:
+        """Fit on the labelled scans of ``scans`` with their lookups (one per scan).
+
+        ``inputs``: the files the scans came from (recorded in the metadata); ``validate``:
+        also an out-of-fold score of the fit (:meth:`PlaceClassifier.fit`)."""
+        X = self.feature_matrix(scans, lookup)
         n_base = X.shape[1] - len(self.lookup_classes)
         model = make_model("dbmm-learned", random_state=self.random_state)
         members = [
@@ -156,18 +180,32 @@ class LookupFusedClassifier:
         clf = PlaceClassifier(
             model, feature_config=self.feature_config, random_state=self.random_state
         )
-        clf.fit(scans, features=X)
+        clf.fit(scans, features=X, inputs=list(inputs), validate=validate)
+        self._set_classifier(clf)
+        return self
+
+    def _set_classifier(self, clf: PlaceClassifier) -> None:
+        """Take ``clf`` (fitted on :meth:`feature_matrix` rows) as the fitted state."""
         est = clf.estimator_
         self.classifier_ = clf
         self.classes_ = clf.classes_
         self.weights_ = FusedWeights(
             {str(n): float(w) for n, w in zip(est.names_, est.weights_, strict=True)}
         )
-        return self
 
-    def predict_proba(self, scans: ScanSet, lookup: PoseLabels) -> NDArray[np.float64]:
-        """Filtered posteriors ``(M, K)`` (columns :attr:`classes_`), each run on its own."""
-        return self.classifier_.predict_proba(scans, features=self._matrix(scans, lookup))
+    def predict_proba(
+        self,
+        scans: ScanSet,
+        lookup: PoseLabels,
+        *,
+        smooth: bool = False,
+        lag_m: float | None = None,
+    ) -> NDArray[np.float64]:
+        """Filtered posteriors ``(M, K)`` (columns :attr:`classes_`), each run on its own;
+        ``smooth`` / ``lag_m`` as :meth:`PlaceClassifier.predict_proba`."""
+        return self.classifier_.predict_proba(
+            scans, features=self.feature_matrix(scans, lookup), smooth=smooth, lag_m=lag_m
+        )
 
     def predict(self, scans: ScanSet, lookup: PoseLabels) -> NDArray[np.str_]:
         """Class names ``(M,)`` by the learned DBMM's decision rule."""
