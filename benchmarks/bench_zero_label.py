@@ -1,7 +1,8 @@
 """The zero-label own-building path on every labelled real log, through placelab's entry point.
 
 Usage: python benchmarks/bench_zero_label.py [--set NAME ...] [--keep DIR] [--scale S]
-       [--skip-sim] [--fused] [--src DIR] [--json-out FILE] [--before FILE] [--record FILE]
+       [--skip-sim] [--fused] [--fused-library] [--skip-trained] [--src DIR]
+       [--json-out FILE] [--before FILE] [--record FILE]
 
 For each labelled real log of ``benchmarks/real_sets.py`` (all that are on disk, or the
 ``--set`` ones), in a temporary folder (``--keep DIR`` keeps the files):
@@ -21,7 +22,13 @@ For each labelled real log of ``benchmarks/real_sets.py`` (all that are on disk,
    dbmm-learned's members plus the map lookup as a member, fitted on the simulated scans of
    (b) with a training lookup from the segmented map whose regions are relabelled at a rate of
    ``DEFAULT_REGION_ERROR`` (the lookup would be perfect on them otherwise), and applied to
-   the log with its plain lookup of (a).
+   the log with its plain lookup of (a), through the CLI: ``placelab train sim/ --map
+   map/map.yaml --map-labels seg/labels.png --values ... -o fused.skops``, ``placelab
+   classify LOG -m fused.skops -o fused-pred.csv``, ``placelab score``.
+   ``--fused-library`` also runs (c) through the library as before the CLI had it
+   (:class:`~placelab.mapping.LookupFusedClassifier` on the same files) and prints the share
+   of scans the two label alike; ``--skip-trained`` skips (b)'s train and classify (its
+   simulated scans are still made, for (c)).
 
 ``--src DIR`` runs another checkout's placelab (``/work/main/src``-like: a before figure),
 ``--json-out`` keeps the results, ``--record FILE`` writes them as a result table with the
@@ -131,11 +138,13 @@ def score_lookup(lookup: Path, truth: Path) -> dict[str, object]:
 def one_set(
     rs: RealSet,
     d: Path,
-    out: dict[str, object],
+    out: dict[str, Any],
     *,
     scale: float | None,
     sim: bool,
     fused: bool = False,
+    fused_library: bool = False,
+    trained: bool = True,
 ) -> None:
     """Both paths on one log; results go into ``out`` as they come (a failing step keeps
     what was measured before it)."""
@@ -159,30 +168,73 @@ def one_set(
         "simulate", "--map", str(map_yaml), "--labels", str(d / "seg/labels.png"),
         "--values", VALUES, *sensor_flags(log), "-o", str(d / "sim"), *extra,
     )  # fmt: skip
+    if not trained:
+        run_fused(rs, d, out, map_yaml, fused=fused, fused_library=fused_library)
+        return
     _, out["train_s"] = run("train", str(d / "sim"), "-o", str(d / "model.skops"), "--no-validate")
     _, out["classify_s"] = run("classify", log, "-m", str(d / "model.skops"), "-o",
                                str(d / "pred.csv"))  # fmt: skip
     text, _ = run("score", str(d / "pred.csv"), "--labels", str(rs.labels), "--json")
-    e = json.loads(text)["entries"][0]
-    out["sim"] = {
-        "f_bar": e["f_bar"],
-        "accuracy": e["accuracy"],
-        "recall": {c: v["recall"] for c, v in e["per_class"].items() if v["recall"] is not None},
-        "n": e["n"],
-        "left_out": e["n_excluded"],
-    }
+    out["sim"] = _score_entry(json.loads(text)["entries"][0])
+    run_fused(rs, d, out, map_yaml, fused=fused, fused_library=fused_library)
+
+
+def run_fused(
+    rs: RealSet, d: Path, out: dict[str, Any], map_yaml: Path, *, fused: bool,
+    fused_library: bool,
+) -> None:  # fmt: skip
+    """(c) the fused model through the CLI (``fused``) and/or the library (``fused_library``)
+    on the simulated scans of ``d/sim``."""
+    log = str(rs.log)
     if fused:
+        _, out["fused_train_s"] = run(
+            "train", str(d / "sim"), "--map", str(map_yaml), "--map-labels",
+            str(d / "seg/labels.png"), "--values", VALUES, "-o", str(d / "fused.skops"),
+            "--no-validate",
+        )  # fmt: skip
+        text, out["fused_classify_s"] = run(
+            "classify", log, "-m", str(d / "fused.skops"), "-o", str(d / "fused-pred.csv")
+        )
+        out["fused_lookup"] = next(ln for ln in text.splitlines() if ln.startswith("map lookup"))
+        text, _ = run("score", str(d / "fused-pred.csv"), "--labels", str(rs.labels), "--json")
+        out["fused"] = _score_entry(json.loads(text)["entries"][0])
+        from placelab.mapping import FusedModel
+
+        out["fused"]["weights"] = FusedModel.load(d / "fused.skops").classifier.weights_.weights
+    if fused_library:
         from placelab.exceptions import PlacelabError
 
         t0 = time.perf_counter()
         try:
             fused_path(log, d, map_yaml)
         except PlacelabError as exc:  # reported in the table like a failed command
-            raise StepFailed(f"fused: {exc}") from exc
-        out["fused_s"] = time.perf_counter() - t0
+            raise StepFailed(f"fused (library): {exc}") from exc
+        out["fused_lib_s"] = time.perf_counter() - t0
         scored = score_lookup(d / "fused.csv", rs.labels)
         scored["weights"] = json.loads((d / "fused.json").read_text())["weights"]
-        out["fused"] = scored
+        out["fused_lib"] = scored
+        if fused:  # the same decisions? scan by scan, the CLI's against the library's
+            a, b = _labels_by_index(d / "fused-pred.csv"), _labels_by_index(d / "fused.csv")
+            out["fused_agree"] = float(np.mean([a.get(i) == lab for i, lab in b.items()]))
+
+
+def _labels_by_index(path: Path) -> dict[str, str]:
+    """``label`` by ``scan_index`` of a predictions or labels CSV."""
+    import csv
+
+    with path.open(newline="") as fh:
+        return {row["scan_index"]: row["label"] for row in csv.DictReader(fh)}
+
+
+def _score_entry(e: dict[str, Any]) -> dict[str, Any]:
+    """The figures of one ``placelab score --json`` entry this benchmark prints."""
+    return {
+        "f_bar": e["f_bar"],
+        "accuracy": e["accuracy"],
+        "recall": {c: v["recall"] for c, v in e["per_class"].items() if v["recall"] is not None},
+        "n": e["n"],
+        "left_out": e["n_excluded"],
+    }
 
 
 def fused_path(log: str, d: Path, map_yaml: Path) -> None:
@@ -227,7 +279,22 @@ def main() -> None:
     ap.add_argument("--keep", type=Path, default=None, help="keep the files in this folder")
     ap.add_argument("--scale", type=float, default=None, help="simulate --scale (default 1)")
     ap.add_argument("--skip-sim", action="store_true", help="the map lookup (a) only")
-    ap.add_argument("--fused", action="store_true", help="also the fused model (c)")
+    ap.add_argument(
+        "--fused",
+        action="store_true",
+        help="also the fused model (c), through the CLI (train --map, classify)",
+    )
+    ap.add_argument(
+        "--fused-library",
+        action="store_true",
+        help="also the fused model (c) through the library, as before the CLI had "
+        "it: both figures and the share of scans they label alike",
+    )
+    ap.add_argument(
+        "--skip-trained",
+        action="store_true",
+        help="skip (b)'s train / classify (its simulate still runs for (c))",
+    )
     ap.add_argument("--src", type=Path, default=None, help="placelab source tree to run")
     ap.add_argument("--json-out", type=Path, default=None, help="write the results as JSON")
     ap.add_argument(
@@ -259,13 +326,14 @@ def main() -> None:
             try:
                 one_set(
                     rs, d, results[rs.name], scale=args.scale, sim=not args.skip_sim,
-                    fused=args.fused,
+                    fused=args.fused, fused_library=args.fused_library,
+                    trained=not args.skip_trained,
                 )  # fmt: skip
             except StepFailed as exc:  # reported in the table, the other logs still run
                 results[rs.name]["failed"] = str(exc)
     classes = ["corridor", "room", "doorway"]
     for r in results.values():
-        for key in ("lookup", "sim", "fused"):
+        for key in ("lookup", "sim", "fused", "fused_lib"):
             s = r.get(key)
             if isinstance(s, dict):
                 classes += [c for c in s["recall"] if c not in classes]
@@ -273,7 +341,8 @@ def main() -> None:
     head = " ".join(f"{c:>9}" for c in classes)
     print(f"{'log':14} {'path':10} | {'F-bar':>6} {'acc':>6} | {head} | {'scored':>6}")
     for name, r in results.items():
-        for key, path in (("lookup", "map lookup"), ("sim", "simulated"), ("fused", "fused")):
+        for key, path in (("lookup", "map lookup"), ("sim", "simulated"), ("fused", "fused"),
+                          ("fused_lib", "fused lib")):  # fmt: skip
             s = r.get(key)
             if isinstance(s, dict):
                 print(_row(name, path, s, classes))
@@ -290,6 +359,10 @@ def main() -> None:
         if isinstance(fz, dict):
             w = ", ".join(f"{k} {v:.2f}" for k, v in fz["weights"].items())
             steps += f"; fused member weights: {w}"
+        if "fused_lookup" in r:
+            steps += f"; fused classify: {r['fused_lookup']}"
+        if "fused_agree" in r:
+            steps += f"; fused CLI and library label {100 * r['fused_agree']:.1f} % of scans alike"
         print(f"{name}: segmentation {r['segment']}; lookup left {lk['unlabelled']} scans "
               f"unlabelled, {lk['left_out']} without a true label left out; {steps}")  # fmt: skip
     if args.json_out is not None:
@@ -351,8 +424,8 @@ def write_record(
         "map's class at its pose). Before: the same on main at 2c8b476, before this round's "
         "segmentation changes (`--src`). Simulated: the same map -> `simulate --map` -> `train` -> "
         "`classify`. Fused: dbmm-learned's members plus the lookup as a member "
-        "(placelab.mapping.LookupFusedClassifier), trained on the same simulated scans with "
-        "a lookup whose regions are relabelled at a rate of 0.3, applied with the plain "
+        "(`train --map` -> `classify -m FUSED.skops`), trained on the same simulated scans "
+        "with a lookup whose regions are relabelled at a rate of 0.3, applied with the plain "
         "lookup. fr101: `simulate --map` refuses its segmented map (no route through its labelled "
         "free space), so no simulated or fused figure. intel and intel-lab are "
         "Intel-building labels: validation only. The record is re-made from the run's "
