@@ -419,5 +419,9 @@ def _train_fused_cli(
     if rep.validation_note:
         err.print(f"warning: {rep.validation_note}", markup=False)
     if v is not None:
-        out.print(f"out-of-fold score ({v.protocol}, training lookup):", markup=False)
+        out.print(
+            f"out-of-fold score on the simulated scans, with their relabelled training lookup "
+            f"({v.protocol}):",
+            markup=False,
+        )
         out.print(format_score(validation_report(v)), markup=False, highlight=False)
