@@ -232,3 +232,25 @@ def test_classify_fused_refuses_what_it_does_not_support(
         args = ["classify", str(world["log"]), "-m", str(model), "-o", str(tmp_path / "p.csv")]
         assert main([*args, *extra]) == 2
         assert "fused model" in " ".join(capsys.readouterr().err.replace("│", " ").split())
+
+
+def test_classify_fused_smooths_and_plots(
+    world: dict[str, Path],
+    fused: tuple[Path, str],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    model, _ = fused
+    back = FusedModel.load(model)
+    log = _log(world)
+    pred, png = tmp_path / "pred.csv", tmp_path / "map.png"
+    args = ["classify", str(world["log"]), "-m", str(model), "-o", str(pred)]
+    assert main([*args, "--smooth", "--plot", str(png)]) == 0
+    assert png.stat().st_size > 0 and f"map: {png}" in capsys.readouterr().out
+    import csv
+
+    with pred.open() as fh:
+        rows = list(csv.DictReader(fh))
+    got = np.array([[float(r[f"p_{c}"]) for c in back.classes_.tolist()] for r in rows])
+    assert np.allclose(got, back.predict_proba(log, smooth=True), atol=1e-6)
+    assert not np.allclose(got, back.predict_proba(log), atol=1e-6)
