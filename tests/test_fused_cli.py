@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
+import placelab
 from placelab.cli.app import main
 from placelab.io import read_label_map, read_occupancy_map, read_scans, write_scanset
-from placelab.mapping import FusedModel, is_fused_model, train_fused
+from placelab.mapping import FusedModel, MappingError, is_fused_model, train_fused
 from placelab.scan import ScanSet
 
 VALUES = "77=room,115=corridor,179=doorway"
@@ -156,6 +157,24 @@ def test_a_plain_model_file_is_not_fused(tmp_path: Path) -> None:
     (tmp_path / "x.skops").write_bytes(b"not a zip")
     assert not is_fused_model(tmp_path / "x.skops")
     assert not is_fused_model(tmp_path / "missing.skops")
+    ready = Path(placelab.__file__).parent / "ready_models" / "front-180.skops"
+    assert ready.is_file() and not is_fused_model(ready)
+    with pytest.raises(MappingError, match="not a fused placelab model"):
+        FusedModel.load(ready)
+
+
+def test_a_fused_file_with_an_untrusted_type_is_refused(tmp_path: Path) -> None:
+    """Nothing of a type outside the trusted list is ever built from a file."""
+    import skops.io as sio
+
+    from placelab.mapping import FusedWeights
+
+    path = tmp_path / "bad.skops"
+    sio.dump({"format": "placelab-fused-model", "format_version": 1,
+              "model": FusedWeights({"map": 1.0})}, path)  # fmt: skip
+    assert is_fused_model(path)
+    with pytest.raises(MappingError, match=r"refusing to load types.*FusedWeights"):
+        FusedModel.load(path)
 
 
 def test_unknown_lookups_are_counted(
@@ -254,3 +273,20 @@ def test_classify_fused_smooths_and_plots(
     got = np.array([[float(r[f"p_{c}"]) for c in back.classes_.tolist()] for r in rows])
     assert np.allclose(got, back.predict_proba(log, smooth=True), atol=1e-6)
     assert not np.allclose(got, back.predict_proba(log), atol=1e-6)
+
+
+def test_info_describes_and_map_refuses_a_fused_model(
+    world: dict[str, Path],
+    fused: tuple[Path, str],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    model, _ = fused
+    assert main(["info", str(model)]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "fused: dbmm-learned + the map lookup" in text and "map 1.00" in text
+    assert "160 x 80 cells of 0.1 m" in text and "labels.png (sha256" in text
+    assert main(["map", str(world["log"]), "-m", str(model), "-o", str(tmp_path / "m")]) == 2
+    assert "only placelab classify applies it" in " ".join(
+        capsys.readouterr().err.replace("│", " ").split()
+    )

@@ -28,6 +28,7 @@ from placelab.classifier import (
 )
 from placelab.cli._common import err
 from placelab.cli._inputs import check_model_layout
+from placelab.mapping import is_fused_model
 from placelab.scan import ScanSet
 
 ModelOpt = Annotated[
@@ -65,6 +66,12 @@ def model_for_input(
     """The classifier to apply, the scans in its layout and a name for the model (for the
     outputs): the rules of the module doc; notes go to stderr."""
     if model is not None:
+        if is_fused_model(model):  # else: "refusing to load types ...", which says nothing
+            raise typer.BadParameter(
+                f"{model} is a fused model (train --map): only placelab classify applies it "
+                "(it looks each scan's pose up in the model's map)",
+                param_hint="--model",
+            )
         clf = PlaceClassifier.load(model)
         label = f"{clf.model_name} ({model.name})"
         if not resample:

@@ -15,6 +15,7 @@ from placelab.cli._choices import matching_sensor
 from placelab.cli._common import out
 from placelab.cli._inputs import expand_inputs, load_inputs, reader_options, report_skipped
 from placelab.io import InputError, ReaderOptions, detect_format, iter_scans, read_scanset
+from placelab.mapping import FusedModel, is_fused_model
 from placelab.scan import ScanSet
 
 #: meta keys printed as their own lines (when present), in this order.
@@ -172,8 +173,10 @@ def clock_note(times: np.ndarray) -> str:
 
 
 def _info_model(path: Path) -> None:
-    """A model file: what it classifies, what input it expects, how it was trained and scored."""
-    clf = PlaceClassifier.load(path)
+    """A model file: what it classifies, what input it expects, how it was trained and scored
+    (a fused model also its members' weights and the map it looks poses up in)."""
+    fused = FusedModel.load(path) if is_fused_model(path) else None
+    clf = PlaceClassifier.load(path) if fused is None else fused.classifier.classifier_
     m = clf.metadata
     totals: dict[str, int] = {}
     for counts in m.class_counts.values():
@@ -206,6 +209,23 @@ def _info_model(path: Path) -> None:
         )
     out.print(f"  placelab:   {m.placelab_version} (format {m.format_version}), {m.created}",
               markup=False)  # fmt: skip
+    if fused is not None:
+        lm, w = fused.label_map, fused.classifier.weights_.weights
+        h, wd = lm.shape
+        out.print(
+            "  fused:      dbmm-learned + the map lookup (train --map); learned weights "
+            + ", ".join(f"{k} {v:.2f}" for k, v in w.items())
+            + f"; training regions relabelled at {fused.region_error:g}",
+            markup=False,
+        )
+        out.print(
+            f"  map:        {wd} x {h} cells of {lm.resolution:g} m from ({lm.origin[0]:g}, "
+            f"{lm.origin[1]:g}) m, classes {', '.join(lm.class_names)}, stored in the file; "
+            f"classify looks each scan's pose up in it (within {fused.radius:g} m)",
+            markup=False,
+        )
+        for f in fused.map_files:
+            out.print(f"  from:       {f.path} (sha256 {f.sha256[:12]}...)", markup=False)
 
 
 def _info_folder(folder: Path) -> None:
