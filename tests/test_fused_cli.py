@@ -290,3 +290,22 @@ def test_info_describes_and_map_refuses_a_fused_model(
     assert "only placelab classify applies it" in " ".join(
         capsys.readouterr().err.replace("│", " ").split()
     )
+
+
+def test_classify_fused_lag_and_another_layout(
+    world: dict[str, Path],
+    fused: tuple[Path, str],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from placelab.scan import BeamLayout
+
+    model, _ = fused
+    args = ["-m", str(model), "-o", str(tmp_path / "p.csv")]
+    assert main(["classify", str(world["log"]), *args, "--lag", "2"]) == 0
+    capsys.readouterr()
+    narrow = write_scanset(_log(world).resample(BeamLayout.from_fov(180.0, 181)),
+                           tmp_path / "narrow.npz")  # fmt: skip
+    assert main(["classify", str(narrow), *args]) == 2
+    assert "--resample" in " ".join(capsys.readouterr().err.replace("│", " ").split())
+    assert main(["classify", str(narrow), *args, "--resample"]) == 0
