@@ -226,6 +226,8 @@ def test_no_poses_and_poses_off_the_map_are_refused(
     ("args", "msg"),
     [
         (["--map-labels", "x.png"], "belong to --map"),
+        (["--region-error", "0.2"], "belong to --map"),
+        (["--map", "m.yaml", "--real-labels", "few.csv"], "need --real LOG"),
         (["--map", "m.yaml"], "--map-labels"),
         (["--map", "m.yaml", "--map-labels", "l.png", "--values", VALUES, "--model", "dbmm"],
          "dbmm-learned plus the map lookup"),

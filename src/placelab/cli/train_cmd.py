@@ -193,15 +193,16 @@ def train(
         help="With --map: label values -> classes, e.g. 77=room,115=corridor,179=doorway "
         "(or a YAML file).",
     ),
-    region_error: float = typer.Option(
-        DEFAULT_REGION_ERROR,
+    region_error: float | None = typer.Option(
+        None,
         "--region-error",
         min=0.0,
         max=0.99,
         help="With --map: share of the map's regions relabelled at random in the training "
         "lookup (on scans simulated in the map the plain lookup equals their labels and "
         "would take all the weight); the default is about the share of scans the lookup "
-        "of a built and segmented map gets wrong on the development logs.",
+        f"of a built and segmented map gets wrong on the development logs (default "
+        f"{DEFAULT_REGION_ERROR:g}).",
     ),
 ) -> None:
     """Train a model on labelled scans; stores the feature config, beam layout, range limits,
@@ -210,15 +211,6 @@ def train(
     Every run of every input is used for training (a simulate folder's run 0 and run 1 alike);
     the score printed at the end comes from models fitted without the run (fold) scored."""
     _check_output(output, "--out")
-    if map_path is not None or map_labels is not None or values is not None:
-        _train_fused_cli(
-            inputs, output=output, model=model, map_path=map_path, map_labels=map_labels,
-            values=values, region_error=region_error, real=real, param=param,
-            range_cap=range_cap, relative_cap=relative_cap, train_caps=train_caps,
-            invalid_policy=invalid_policy, seed=seed, validate=validate, classes=classes,
-            map_class=map_class, reader=reader,
-        )  # fmt: skip
-        return
     if real is None and (
         real_labels is not None
         or real_weight is not None
@@ -249,6 +241,21 @@ def train(
         raise typer.BadParameter(
             f"{real_weight:g}: expected a weight > 0", param_hint="--real-weight"
         )
+    if (
+        map_path is not None
+        or map_labels is not None
+        or values is not None
+        or (region_error is not None)
+    ):
+        _train_fused_cli(
+            inputs, output=output, model=model, map_path=map_path, map_labels=map_labels,
+            values=values, real=real, param=param,
+            region_error=DEFAULT_REGION_ERROR if region_error is None else region_error,
+            range_cap=range_cap, relative_cap=relative_cap, train_caps=train_caps,
+            invalid_policy=invalid_policy, seed=seed, validate=validate, classes=classes,
+            map_class=map_class, reader=reader,
+        )  # fmt: skip
+        return
     paths = expand_inputs(list(inputs))
     scans = load_inputs(paths, reader)
     real_scans = None
@@ -344,7 +351,7 @@ def _train_fused_cli(
     """``train --map``: the options checked, then :func:`placelab.mapping.train_fused`."""
     if map_path is None:
         raise typer.BadParameter(
-            "--map-labels and --values belong to --map MAP.yaml (the fused model)",
+            "--map-labels, --values and --region-error belong to --map MAP.yaml (the fused model)",
             param_hint="--map",
         )
     if map_labels is None or values is None:
