@@ -68,7 +68,9 @@ def summary(m: dict) -> str:
     return f"F-bar {m['f_bar']:5.1f}  recall {recalls}"
 
 
-def simulate(s: RealSet, own_map: bool, out: Path, scale: float | None, seed: int = 0) -> None:
+def simulate(
+    s: RealSet, own_map: bool, out: Path, scale: float | None, seed: int = 0, plans: int = 1
+) -> None:
     if own_map:
         assert s.own_map is not None
         om = s.own_map
@@ -83,6 +85,8 @@ def simulate(s: RealSet, own_map: bool, out: Path, scale: float | None, seed: in
         args += ["--scale", str(scale)]
     if seed:
         args += ["--seed", str(seed)]
+    if plans != 1 and not own_map:
+        args += ["--plans", str(plans)]
     run(*args)
 
 
@@ -126,10 +130,11 @@ def _sim_path_seed(
         sim = d / "sim"
         if args.sim_cache is not None:  # exploring: one simulation per group and scale
             key = f"{'map-' + s0.building if own_map else s0.sensor}-{args.scale or 1}"
-            sim = args.sim_cache / (key + (f"-seed{seed}" if seed else ""))
+            plans = f"-plans{args.sim_plans}" if args.sim_plans != 1 and not own_map else ""
+            sim = args.sim_cache / (key + plans + (f"-seed{seed}" if seed else ""))
         if not sim.exists():
             try:
-                simulate(s0, own_map, sim, args.scale, seed)
+                simulate(s0, own_map, sim, args.scale, seed, args.sim_plans)
             except SystemExit as exc:  # said and counted, not dropped: e.g. a route too short
                 names = ", ".join(s.name for s in group)  # at a small --scale
                 print(f"{names}: {'own map' if own_map else 'default'} skipped: {exc}", flush=True)
@@ -235,6 +240,8 @@ def write_record(path: Path, results: list[dict], caps: list[str], args: argpars
         cmd += f" --scale {args.scale:g}"
     if len(args.sim_seeds) > 1:
         cmd += " --sim-seeds " + ",".join(map(str, args.sim_seeds))
+    if args.sim_plans != 1:
+        cmd += f" --sim-plans {args.sim_plans}"
     table = {
         "id": "real-range",
         "title": "Real logs, trained on simulation: F-bar against the range choice of train "
@@ -393,6 +400,12 @@ def main() -> None:
         help="default / own-map paths: train this ablation (library) instead",
     )
     ap.add_argument("--scale", type=float, default=None, help="simulate --scale (exploring)")
+    ap.add_argument(
+        "--sim-plans",
+        type=int,
+        default=1,
+        help="default path: simulate --plans N (floor plans per style of the suite)",
+    )
     ap.add_argument(
         "--sim-seeds",
         type=lambda v: [int(x) for x in v.split(",")],

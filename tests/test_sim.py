@@ -232,3 +232,23 @@ def test_every_room_reachable(style: str) -> None:
     reach = _reachable(cost, big[ok[big[:, 0], big[:, 1]]][0])
     assert all(reach[p.cells[:, 0], p.cells[:, 1]].any() for p in w.places)
     assert w.meta["n_rooms"] >= 8
+
+
+def test_plans_add_buildings_of_each_style_and_keep_plan_one() -> None:
+    from placelab.sim import SimError, simulate_scans, simulate_suite
+
+    one = simulate_suite(scale=0.2, laser="intel")
+    three = simulate_suite(scale=0.6, laser="intel", plans=3)
+    assert list(three) == [
+        "synth-fr52", "synth-fr52-2", "synth-fr52-3", "synth-fr79", "synth-fr79-2",
+        "synth-fr79-3", "synth-fr101", "synth-fr101-2", "synth-fr101-3",
+    ]  # fmt: skip
+    # plan 1 is the suite's own building, driven scale / plans
+    np.testing.assert_array_equal(three["synth-fr52"].ranges, one["synth-fr52"].ranges)
+    # the other plans are other floor plans (other walls), not the same plan driven again
+    assert three["synth-fr52-2"].info.walls != three["synth-fr52"].info.walls
+    assert {s.info.building for s in three.values()} == set(three)
+    with pytest.raises(SimError, match="plans"):
+        simulate_suite(plans=0)
+    with pytest.raises(SimError, match="suite"):
+        simulate_scans(building="compact", plans=2)

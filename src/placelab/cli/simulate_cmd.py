@@ -136,6 +136,12 @@ def simulate(
         help="Run length factor: the number of tours through the building per run (1: one "
         "tour; 10: ten tours, FR-sized runs; 0.3: a partial tour).",
     ),
+    plans: int = typer.Option(
+        1,
+        "--plans",
+        help="Floor plans per style of the suite, each driven --scale / --plans: the same "
+        "number of scans over more buildings (suites only; 1: the suite's own three).",
+    ),
     size: float = typer.Option(
         1.0,
         "--size",
@@ -191,6 +197,12 @@ def simulate(
         raise typer.BadParameter(f"expected at least 1 run, got {runs}", param_hint="--runs")
     if not (math.isfinite(scale) and scale > 0):
         raise typer.BadParameter(f"expected a factor > 0, got {scale:g}", param_hint="--scale")
+    if plans < 1:
+        raise typer.BadParameter(f"expected at least 1 plan, got {plans}", param_hint="--plans")
+    if plans != 1 and (building is not None or map_path is not None):
+        raise typer.BadParameter(
+            f"--plans {plans} goes with a suite (a --building or a --map is one plan)"
+        )
     if not 0.5 <= size <= 4.0:
         raise typer.BadParameter(f"expected 0.5 to 4, got {size:g}", param_hint="--size")
     if (
@@ -242,7 +254,7 @@ def simulate(
         occ, lab = _map_records(map_path, labels, values, resolution, origin, unknown_labels)
     sets = simulate_scans(
         suite=suite, building=building, occupancy=occ, labels=lab, seed=seed, n_runs=runs,
-        laser=las, scale=scale, size=size, realism=real,
+        laser=las, scale=scale, size=size, realism=real, plans=plans,
     )  # fmt: skip
     elapsed = time.perf_counter() - t0
     if classes is not None or map_class:

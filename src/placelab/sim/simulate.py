@@ -40,6 +40,10 @@ from placelab.sim.trajectory import DriveConfig, drive
 from placelab.sim.world import World
 
 #: Named suites: building name -> (style, building seed offset).
+#: Seed distance between the floor plans of one style (:func:`simulate_suite` ``plans``):
+#: far above the suite seeds' stride of 1000, so no plan repeats another seed's building.
+PLAN_SEED_STRIDE = 1_000_003
+
 SUITES: dict[str, dict[str, tuple[str, int]]] = {
     "fr-synthetic": {
         "synth-fr52": ("compact", 52),
@@ -269,10 +273,13 @@ def simulate_suite(
     n_runs: int = 2,
     laser: LaserConfig | str | None = None,
     realism: Realism | None = None,
+    plans: int = 1,
 ) -> dict[str, ScanSet]:
     """The buildings of a named suite (see :data:`SUITES`): building name -> its scans.
 
-    ``realism``: domain randomisation of every building (None: every part on).
+    ``realism``: domain randomisation of every building (None: every part on). ``plans``
+    floor plans of every style of the suite, each driven ``scale / plans``: the same number
+    of scans over more buildings (a model learns the styles, not three drawn plans).
 
     Parameters
     ----------
@@ -288,26 +295,34 @@ def simulate_suite(
         Laser config or preset name (default: 360 beams, 1 deg, 30 m).
     realism : Realism or None, default=None
         Domain randomisation of every building (None: every part on).
+    plans : int, default=1
+        Floor plans per style (>= 1); plan 1 is the suite's own building (its name and seed),
+        plan k > 1 is named ``<name>-<k>`` with a seed of its own.
 
     Returns
     -------
     dict of str to ScanSet
-        Building name -> its scans.
+        Building name -> its scans (the plans of a style together).
     """
     if name not in SUITES:
         raise SimError(f"unknown suite {name!r}; expected one of {sorted(SUITES)}")
+    if isinstance(plans, bool) or not isinstance(plans, int) or plans < 1:
+        raise SimError(f"plans must be an integer >= 1, got {plans!r}")
     out: dict[str, ScanSet] = {}
     for bname, (style, offset) in SUITES[name].items():
-        out[bname] = simulate_building(
-            style,
-            seed=int(seed) * 1000 + offset,
-            n_runs=n_runs,
-            laser=laser,
-            scale=scale,
-            name=bname,
-            realism=realism,
-        )
-        out[bname].meta["suite"] = name
+        for k in range(plans):
+            key = bname if k == 0 else f"{bname}-{k + 1}"
+            out[key] = simulate_building(
+                style,
+                # plan 1 keeps the suite's seed: plans=1 is the suite as it always was
+                seed=int(seed) * 1000 + offset + PLAN_SEED_STRIDE * k,
+                n_runs=n_runs,
+                laser=laser,
+                scale=scale / plans,
+                name=key,
+                realism=realism,
+            )
+            out[key].meta["suite"] = name
     return out
 
 
@@ -482,6 +497,7 @@ def simulate_scans(
     scale: float = 1.0,
     size: float = 1.0,
     realism: Realism | None = None,
+    plans: int = 1,
 ) -> dict[str, ScanSet]:
     """Simulated scans of a suite, one procedural building or a labelled map, by building.
 
@@ -500,6 +516,8 @@ def simulate_scans(
         As in :func:`simulate_building`.
     size : float
         Floor plan size factor; ``building`` only (suites and maps have fixed sizes).
+    plans : int
+        Floor plans per style of the suite (:func:`simulate_suite`); suites only.
 
     Returns
     -------
@@ -518,6 +536,8 @@ def simulate_scans(
         raise SimError("a map needs both occupancy and labels (a label grid of its cells)")
     if size != 1.0 and building is None:
         raise SimError(f"size={size:g} goes with building (suites and maps have fixed sizes)")
+    if plans != 1 and (building is not None or occupancy is not None):
+        raise SimError(f"plans={plans!r} goes with a suite (a building or a map is one plan)")
     if occupancy is not None and labels is not None:
         s = simulate_map(
             occupancy, labels, seed=seed, n_runs=n_runs, laser=laser, scale=scale, realism=realism
@@ -530,6 +550,6 @@ def simulate_scans(
     else:
         return simulate_suite(
             suite or "fr-synthetic", scale=scale, seed=seed, n_runs=n_runs, laser=laser,
-            realism=realism,
+            realism=realism, plans=plans,
         )  # fmt: skip
     return {str(s.info.building): s}
