@@ -177,3 +177,30 @@ def test_fr52_meets_the_targets(datasets_raw: Path) -> None:
     assert score.per_class["corridor"].f_measure >= 0.85
     assert score.per_class["doorway"].f_measure >= 0.70
     assert score.room_recall >= 0.9 and score.room_precision >= 0.9
+
+
+def crossing(plaza: float = 5.0) -> OccupancyMap:
+    """Four 2 m wide, 8 m long corridors meeting at a square plaza ``plaza`` m wide (no
+    door anywhere)."""
+    size = 2 * 8.0 + plaza + 2.0
+    n = int(size / RES)
+    free = np.zeros((n, n), dtype=bool)
+    mid = size / 2.0
+    _box(free, 1.0, size - 1.0, mid - 1.0, mid + 1.0)  # west-east corridor
+    _box(free, mid - 1.0, mid + 1.0, 1.0, size - 1.0)  # south-north corridor
+    _box(free, mid - plaza / 2, mid + plaza / 2, mid - plaza / 2, mid + plaza / 2)
+    return OccupancyMap(occupied=~free, free=free, resolution=RES, source="crossing")
+
+
+def test_a_wide_crossing_of_corridors_is_corridor_not_a_room() -> None:
+    """The plaza is much wider than the corridors, but they meet it along more than its own
+    width (four mouths of 2 m against 5 m): a place the corridor runs through, not a room off
+    it, which meets the corridor through one mouth no longer than it is wide."""
+    seg = segment_map(crossing())
+    mid = (2 * 8.0 + 5.0 + 2.0) / 2.0
+    assert _label_at(seg, mid, mid) == "corridor"
+    assert _label_at(seg, mid + 1.5, mid + 1.5) == "corridor"
+    assert [r.label for r in seg.region_info] == ["corridor"]
+    # with the mouths asked to be longer than the four of them are, it is carved as a room
+    strict = segment_map(crossing(), SegmentParams(room_opening_ratio=2.0))
+    assert _label_at(strict, mid, mid) == "room"

@@ -21,6 +21,10 @@ The method (every parameter in metres; ``docs/segmentation.md`` explains each ch
    (length over width, for a strip) is at least ``corridor_elongation``; else it is a
    **room**. Regions smaller than ``min_region_area`` take the label of the region
    around them.
+5. **Rooms off corridors.** Inside a corridor region, places wider than ``room_width_ratio``
+   x its width are rooms that open onto it without a door, grown to their mouth; a place the
+   corridor meets along more than ``room_opening_ratio`` x its own width (a junction, a
+   hall's wide end) stays corridor.
 
 The result is a :class:`Segmentation`: per-cell class codes and region ids on the map's grid,
 the doorways found, and the parameters; :meth:`Segmentation.label_image` gives the ipa value
@@ -84,6 +88,10 @@ class SegmentParams:
     room_width_ratio : float
         Within a corridor region, the cells covered by a disk wider than this times the
         corridor's mean width are a room opening onto the corridor (no door between them).
+    room_opening_ratio : float
+        Such a wide place stays corridor when its border with the corridor is at least this
+        times its own width long (a junction, the wide end of a hall): a room meets the
+        corridor through one mouth, no longer than the room is wide.
     """
 
     door_width_min: float = 0.6
@@ -96,6 +104,7 @@ class SegmentParams:
     free_width_min: float = 0.3
     clutter_area: float = 1.0
     room_width_ratio: float = 1.5
+    room_opening_ratio: float = 1.25
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
@@ -399,7 +408,9 @@ def _rooms_off_corridors(
     """Carve rooms out of corridor regions: the cells of a corridor region covered by a disk
     wider than ``room_width_ratio`` x the corridor's mean width (``4 x`` the mean clearance of
     its cells at least door-wide; disks inside the free space) are a room that opens onto the
-    corridor without a door-sized bottleneck.
+    corridor without a door-sized bottleneck. Each such place is grown to its mouth (a
+    watershed on the clearance against the corridor's own cells) and stays corridor when the
+    corridor meets it along more than ``room_opening_ratio`` x its width (:func:`_opens_onto`).
 
     Returns the new region ids, their count, and the ids of the carved rooms.
     """
@@ -410,29 +421,76 @@ def _rooms_off_corridors(
     body_clear = ndimage.sum_labels(np.where(body, clear, 0.0), reg, index=idx)
     body_cells = ndimage.sum_labels(body.astype(np.float64), reg, index=idx)
     widths = 4.0 * np.asarray(body_clear) / np.maximum(np.asarray(body_cells), 1.0)
+    from skimage.segmentation import watershed
+
     reg = reg.copy()
     carved: list[int] = []
     h, w = reg.shape
+    is_corr = np.concatenate([[False], corridor])
     for i in np.flatnonzero(corridor) + 1:
-        radius = p.room_width_ratio * float(widths[i - 1]) / 2.0
+        corr_width = float(widths[i - 1])
+        radius = p.room_width_ratio * corr_width / 2.0
         pad = int(np.ceil(radius / res)) + 2
         rows, cols = np.nonzero(reg == i)
         r0, r1 = max(int(rows.min()) - pad, 0), min(int(rows.max()) + pad + 1, h)
         c0, c1 = max(int(cols.min()) - pad, 0), min(int(cols.max()) + pad + 1, w)
         mine = reg[r0:r1, c0:c1] == i
-        centres = mine & (clear[r0:r1, c0:c1] > radius)
+        cl = clear[r0:r1, c0:c1]
+        centres = mine & (cl > radius)
         if radius <= 0.0 or not centres.any():
             continue
         wide = mine & (_edt(~centres, res) <= radius)
         pieces, n = ndimage.label(wide, structure=_FOUR)
-        for k in range(1, n + 1):
-            piece = pieces == k
-            if piece.sum() * res * res < p.min_region_area:
+        p_area = ndimage.sum_labels(np.ones_like(cl), pieces, index=np.arange(1, n + 1))
+        big = np.flatnonzero(np.asarray(p_area) * res * res >= p.min_region_area) + 1
+        if not len(big):
+            continue
+        pieces = np.where(np.isin(pieces, big), pieces, 0).astype(np.int64)
+        # the rest of the corridor, more than half a corridor's width from every wide place,
+        # seeds the corridor; a watershed on the clearance then moves each wide place's border
+        # out to the narrowest line between it and the corridor within that reach (the room's
+        # mouth, between the corridor's walls) instead of the envelope of the disks, so the
+        # room keeps its corners and the corridor its own arms
+        seed = mine & (pieces == 0) & (_edt(pieces == 0, res) > corr_width / 2.0)
+        if seed.any():
+            markers = np.where(seed, n + 1, pieces)
+            grown = np.asarray(watershed(-cl, markers=markers, mask=mine), dtype=np.int64)
+        else:
+            grown = pieces
+        rest = mine & (grown == n + 1) if seed.any() else mine & (grown == 0)
+        # a wide place meets the corridor also where it touches another corridor region
+        other = reg[r0:r1, c0:c1]
+        beside = (other > 0) & (other != i) & (other < len(is_corr))  # not a carved room
+        beside[beside] = is_corr[other[beside]]
+        rest = rest | beside
+        for k in big:
+            piece = grown == k
+            if not piece.any():
                 continue
+            if _opens_onto(piece, rest, cl, res, p):
+                continue  # a wide part of the corridor itself (a junction, a hall's end)
             n_reg += 1
             reg[r0:r1, c0:c1][piece] = n_reg
             carved.append(n_reg)
     return reg, n_reg, carved
+
+
+def _opens_onto(
+    piece: NDArray[np.bool_],
+    rest: NDArray[np.bool_],
+    clear: NDArray[np.float64],
+    res: float,
+    p: SegmentParams,
+) -> bool:
+    """True when a wide place of a corridor region is part of the corridor, not a room off
+    it: the border where it meets the corridor is longer than ``room_opening_ratio`` times
+    its own width (2 x its largest clearance). A room opens onto a corridor through one mouth
+    between the corridor's walls, at most as long as the room is wide; a place the corridor
+    meets along more than its own width is one the corridor runs into on several sides or
+    widens into (a junction, the wide end of a hall)."""
+    mouth = piece & ndimage.binary_dilation(rest, structure=_FOUR)
+    width = 2.0 * float(clear[piece].max())
+    return float(mouth.sum()) * res >= p.room_opening_ratio * width
 
 
 def _clean(
