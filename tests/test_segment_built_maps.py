@@ -69,3 +69,32 @@ def test_fans_of_rays_do_not_make_a_room_a_corridor() -> None:
     seg = segment_map(fanned_room())
     assert _label_at(seg, 5.0, 5.0) == "room"
     assert all(r.label == "room" for r in seg.region_info)
+
+
+def open_fronted_rooms(desks_in_a: bool = True) -> OccupancyMap:
+    """A 2 m x 22 m corridor with two 8 x 7 m rooms above it, each open onto it through a
+    2 m gap (no door); room A has three desks (0.8 x 1.6 m) 0.4 m from its side wall, room B
+    is empty."""
+    free = np.zeros((int(15 / RES), int(26 / RES)), dtype=bool)
+    _box(free, 2.0, 24.0, 4.0, 6.0)  # corridor
+    _box(free, 2.0, 10.0, 6.2, 13.2)  # room A
+    _box(free, 14.0, 22.0, 6.2, 13.2)  # room B
+    for x in (6.0, 18.0):
+        _box(free, x - 1.0, x + 1.0, 5.9, 6.3)  # open fronts, wider than any door
+    if desks_in_a:
+        for y in (7.0, 9.0, 11.0):
+            _box(free, 2.4, 3.2, y, y + 1.6, False)
+    return OccupancyMap(occupied=~free, free=free, resolution=RES, source="open fronts")
+
+
+def test_a_furnished_place_off_a_corridor_is_a_room_an_empty_one_circulation() -> None:
+    seg = segment_map(open_fronted_rooms())
+    assert _label_at(seg, 6.0, 9.5) == "room" and _label_at(seg, 3.6, 11.8) == "room"
+    assert _label_at(seg, 18.0, 9.5) == "corridor"  # empty, in a map that has furniture
+    assert _label_at(seg, 12.0, 5.0) == "corridor"
+
+
+def test_a_map_with_no_furniture_anywhere_keeps_its_open_rooms() -> None:
+    """A drawn plan records no furniture, so an empty room says nothing there."""
+    seg = segment_map(open_fronted_rooms(desks_in_a=False))
+    assert _label_at(seg, 6.0, 9.5) == "room" and _label_at(seg, 18.0, 9.5) == "room"

@@ -24,7 +24,9 @@ The method (every parameter in metres; ``docs/segmentation.md`` explains each ch
 5. **Rooms off corridors.** Inside a corridor region, places wider than ``room_width_ratio``
    x its width are rooms that open onto it without a door, grown to their mouth; a place the
    corridor meets along more than ``room_opening_ratio`` x its own width (a junction, a
-   hall's wide end) stays corridor.
+   hall's wide end), or one bounded almost only by walls, with no furniture in it (less than
+   ``furnished_share`` of its border on obstacles under ``furniture_extent`` across, free of
+   the walls: circulation space), stays corridor.
 
 The result is a :class:`Segmentation`: per-cell class codes and region ids on the map's grid,
 the doorways found, and the parameters; :meth:`Segmentation.label_image` gives the ipa value
@@ -92,6 +94,11 @@ class SegmentParams:
         Such a wide place stays corridor when its border with the corridor is at least this
         times its own width long (a junction, the wide end of a hall): a room meets the
         corridor through one mouth, no longer than the room is wide.
+    furniture_extent, furnished_share : float
+        An obstacle standing free of the walls and less than ``furniture_extent`` (m) across
+        is furniture; such a wide place is a room only when at least ``furnished_share`` of
+        its cells next to an obstacle are next to furniture (rooms hold desks and tables; an
+        open place with none is circulation space: a crossing, a hall).
     """
 
     door_width_min: float = 0.6
@@ -105,6 +112,8 @@ class SegmentParams:
     clutter_area: float = 1.0
     room_width_ratio: float = 1.5
     room_opening_ratio: float = 1.25
+    furniture_extent: float = 4.0
+    furnished_share: float = 0.25
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
@@ -317,7 +326,9 @@ def segment_map(occ: OccupancyMap, params: SegmentParams | None = None) -> Segme
         body = _body(clear, res, p)
         corridor = _region_stats(reg, n_reg, clear, cell_area, body)[2] >= p.corridor_elongation
         # rooms that open onto a corridor through a gap wider than a door: carved out
-        reg, n_reg, carved = _rooms_off_corridors(reg, n_reg, corridor, clear, res, p)
+        reg, n_reg, carved = _rooms_off_corridors(
+            reg, n_reg, corridor, clear, res, p, _beside_furniture(free, res, p)
+        )
         is_corr = np.zeros(n_reg + 1, dtype=bool)
         is_corr[1 : len(corridor) + 1] = corridor
         is_corr[carved] = False
@@ -404,13 +415,16 @@ def _rooms_off_corridors(
     clear: NDArray[np.float64],
     res: float,
     p: SegmentParams,
+    near: tuple[NDArray[np.bool_], NDArray[np.bool_]],
 ) -> tuple[NDArray[np.int64], int, list[int]]:
     """Carve rooms out of corridor regions: the cells of a corridor region covered by a disk
     wider than ``room_width_ratio`` x the corridor's mean width (``4 x`` the mean clearance of
     its cells at least door-wide; disks inside the free space) are a room that opens onto the
     corridor without a door-sized bottleneck. Each such place is grown to its mouth (a
     watershed on the clearance against the corridor's own cells) and stays corridor when the
-    corridor meets it along more than ``room_opening_ratio`` x its width (:func:`_opens_onto`).
+    corridor meets it along more than ``room_opening_ratio`` x its width (:func:`_opens_onto`)
+    or when it has no furniture in it (``near``: the cells next to furniture and those next
+    to any obstacle, from :func:`_beside_furniture`).
 
     Returns the new region ids, their count, and the ids of the carved rooms.
     """
@@ -426,7 +440,8 @@ def _rooms_off_corridors(
     reg = reg.copy()
     carved: list[int] = []
     h, w = reg.shape
-    is_corr = np.concatenate([[False], corridor])
+    has_furniture = bool(near[0].any())
+    travelled = np.concatenate([[False], corridor & (widths > 0)])
     for i in np.flatnonzero(corridor) + 1:
         corr_width = float(widths[i - 1])
         radius = p.room_width_ratio * corr_width / 2.0
@@ -458,10 +473,11 @@ def _rooms_off_corridors(
         else:
             grown = pieces
         rest = mine & (grown == n + 1) if seed.any() else mine & (grown == 0)
-        # a wide place meets the corridor also where it touches another corridor region
+        # a wide place meets the corridor also where it touches another corridor region (one
+        # with door-wide places: not a sliver behind furniture or a fan of rays)
         other = reg[r0:r1, c0:c1]
-        beside = (other > 0) & (other != i) & (other < len(is_corr))  # not a carved room
-        beside[beside] = is_corr[other[beside]]
+        beside = (other > 0) & (other != i) & (other < len(travelled))  # not a carved room
+        beside[beside] = travelled[other[beside]]
         rest = rest | beside
         for k in big:
             piece = grown == k
@@ -469,10 +485,56 @@ def _rooms_off_corridors(
                 continue
             if _opens_onto(piece, rest, cl, res, p):
                 continue  # a wide part of the corridor itself (a junction, a hall's end)
+            # an open place with no furniture in it is circulation space, not a room (in a
+            # map that records furniture at all: a drawn plan has none anywhere)
+            if has_furniture and _unfurnished(piece, near, (r0, r1, c0, c1), p):
+                continue
             n_reg += 1
             reg[r0:r1, c0:c1][piece] = n_reg
             carved.append(n_reg)
     return reg, n_reg, carved
+
+
+def _beside_furniture(
+    space: NDArray[np.bool_], res: float, p: SegmentParams
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """The cells of ``space`` next to furniture, and those next to any obstacle (4-neighbours).
+
+    Furniture is an obstacle piece (8-connected, after the clutter of step 0 is counted as
+    free) that stands free of the walls and the map's edge and is less than
+    ``furniture_extent`` across (the diagonal of its bounding box): desks, tables, cabinets
+    that the scans saw from around them. A wall is long or joins the building's outline.
+    """
+    obstacle = ~space
+    lab, n = ndimage.label(obstacle, structure=_EIGHT)
+    furniture = np.zeros(n + 1, dtype=bool)
+    if n:
+        boxes = ndimage.find_objects(lab)
+        extent = np.array(
+            [np.inf if b is None else np.hypot(b[0].stop - b[0].start, b[1].stop - b[1].start)
+             * res for b in boxes]
+        )  # fmt: skip
+        furniture[1:] = extent < p.furniture_extent
+        furniture[np.unique(np.concatenate([lab[0], lab[-1], lab[:, 0], lab[:, -1]]))] = False
+        furniture[0] = False
+    near_furniture = space & ndimage.binary_dilation(furniture[lab], structure=_FOUR)
+    near_obstacle = space & ndimage.binary_dilation(obstacle, structure=_FOUR)
+    return near_furniture, near_obstacle
+
+
+def _unfurnished(
+    piece: NDArray[np.bool_],
+    near: tuple[NDArray[np.bool_], NDArray[np.bool_]],
+    window: tuple[int, int, int, int],
+    p: SegmentParams,
+) -> bool:
+    """True when less than ``furnished_share`` of the place's cells next to an obstacle are
+    next to furniture (``near``: the cells next to furniture and those next to any obstacle,
+    on the whole map; ``window``: the rows and columns ``piece`` covers)."""
+    r0, r1, c0, c1 = window
+    by_furniture = float((piece & near[0][r0:r1, c0:c1]).sum())
+    by_obstacle = float((piece & near[1][r0:r1, c0:c1]).sum())
+    return by_furniture < p.furnished_share * max(by_obstacle, 1.0)
 
 
 def _opens_onto(
