@@ -163,16 +163,17 @@ def write_record(path: Path, rows: list[tuple[str, str, Any]], before: Path | No
         "room-segmentation overlap)",
         command="python benchmarks/bench_segment.py"
         + (f" --before {before}" if before else "") + f" --record {path}",
-        measured=f"{time.strftime('%Y-%m-%d')}, branch commit {commit}",
+        measured=f"{time.strftime('%Y-%m-%d')}, branch commit {commit}, "
+        f"load {os.getloadavg()[0]:.0f}",
         columns=("map", "role", "room F", "corridor F", "doorway F", "room-seg. recall",
                  "room-seg. precision"),
         rows=tuple(out),
         notes="Parameters chosen on FR52 and FR101 and on maps built from the development "
-        "logs (fr101, csail, mit-cscail); Intel is held out (its label map is where the Intel "
-        "and intel-lab scan labels came from). In brackets: the earlier record where a figure "
-        "changed. Targets (85 per class, doorway 70) met on the tuning maps, "
-        "missed on Intel: many of its rooms open onto the corridor ring through gaps wider "
-        "than a door.",
+        "logs (fr101, csail, mit-cscail, aces); Intel is held out (its label map is where the "
+        "Intel and intel-lab scan labels came from) and measured after the choices. In "
+        "brackets: the earlier record where a figure changed. Targets (85 per class, doorway "
+        "70) met on the tuning maps, missed on Intel: many of its rooms open onto the corridor "
+        "ring through gaps wider than a door and about as wide as the corridor.",
     )])  # fmt: skip
 
 
