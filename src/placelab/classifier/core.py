@@ -16,7 +16,6 @@ import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from os import PathLike
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -31,9 +30,10 @@ from placelab.classifier.align import (
     check_align,
 )
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
-from placelab.classifier.estimators import decide_by_estimator, fit_estimator, proba_for
+from placelab.classifier.estimators import fit_estimator, proba_for
+from placelab.classifier.fitted import FittedClassifier
 from placelab.classifier.predictions import ScanPredictions
-from placelab.classifier.records import AdaptReport, FitReport, ModelInfo, utc_now
+from placelab.classifier.records import AdaptReport, ModelInfo, utc_now
 from placelab.classifier.validation import labelled_segments, out_of_fold, own_out_of_fold
 from placelab.exceptions import PlacelabError
 from placelab.features import (
@@ -55,9 +55,7 @@ from placelab.models import (
     batch_jobs,
     capabilities_of,
     check_sample_weight,
-    load_model,
     make_model,
-    save_model,
 )
 from placelab.scan import UNLABELED, BeamLayout, ScanSet
 
@@ -129,8 +127,9 @@ def _fresh(model: Any) -> Any:
     return copy.deepcopy(model)
 
 
-class PlaceClassifier:
-    """A place classifier trained on laser scans.
+class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
+    """A place classifier trained on laser scans (the shared fitted state, decisions, file
+    and report: :class:`~placelab.classifier.fitted.FittedClassifier`).
 
     Parameters
     ----------
@@ -165,6 +164,8 @@ class PlaceClassifier:
         How the pseudo-labels were chosen (only on a classifier returned by :meth:`adapt`).
     """
 
+    what = "PlaceClassifier"
+    writer = "placelab train"
     adapt_report_: AdaptReport
 
     def __init__(
@@ -187,12 +188,6 @@ class PlaceClassifier:
         self.random_state = random_state
 
     # ---------------------------------------------------------------- fitted state
-    def _fitted(self) -> ModelInfo:
-        info: ModelInfo | None = getattr(self, "metadata", None)
-        if info is None:
-            raise ClassifierError("this PlaceClassifier is not fitted; call fit() or load()")
-        return info
-
     @property
     def layout(self) -> BeamLayout:
         """Beam layout the model was trained on."""
@@ -219,11 +214,7 @@ class PlaceClassifier:
         return self._fitted().placelab_version
 
     def _set_fitted(self, estimator: Any, column_names: Sequence[str], info: ModelInfo) -> None:
-        cols = np.asarray(list(column_names), dtype=str)
-        self._perm = np.argsort(cols, kind="stable")
-        self.classes_ = cols[self._perm]
-        self.estimator_ = estimator
-        self.metadata = info
+        super()._set_fitted(estimator, column_names, info)
         self.feature_config = info.feature_config
         self.params = dict(info.params)
         self.random_state = info.random_state
@@ -338,16 +329,8 @@ class PlaceClassifier:
             except ClassifierError as exc:  # the model itself is fine: say why there is no score
                 note = f"out-of-fold score not computed: {exc}"
         self._set_fitted(est, cols, info)
-        counts = {c: int((names[keep] == c).sum()) for c in self.classes_.tolist()}
-        self.fit_report_ = FitReport(
-            n_scans=len(scans),
-            n_unlabelled=int((~keep).sum()),
-            n_fitted=int(keep.sum()),
-            n_runs=len(scans.run_names),
-            n_segments=int(segments.max()) + 1,
-            class_counts=counts,
-            seconds=time.perf_counter() - t0,
-            validation_note=note,
+        self.fit_report_ = self._fit_report(
+            scans, keep, segments, names, time.perf_counter() - t0, note
         )
         return self
 
@@ -590,41 +573,7 @@ class PlaceClassifier:
             scans, features=features, classes=classes, smooth=smooth, n_jobs=n_jobs,
             lag_m=lag_m, align=align,
         )  # fmt: skip
-        names = tuple(self.classes_.tolist() if classes is None else classes)
-        lut = {c: k for k, c in enumerate(names)}
-        decided = self.decide(proba, classes=classes)
-        return ScanPredictions(
-            class_names=names,
-            proba=proba,
-            decisions=np.array([lut[str(c)] for c in decided], dtype=np.int64),
-            true_labels=np.asarray(scans.label_names, dtype=str),
-            runs=np.asarray(scans.runs, dtype=str),
-            timestamps=np.asarray(scans.timestamps, dtype=np.float64),
-            poses=None if scans.poses is None else np.asarray(scans.poses, dtype=np.float64),
-        )
-
-    def predict(self, scans: ScanSet, *, features: ArrayLike | None = None) -> NDArray[np.str_]:
-        """The class name (M,) of every scan by the model's decision rule (:meth:`decide`)."""
-        return self.decide(self.predict_proba(scans, features=features))
-
-    def decide(self, proba: ArrayLike, *, classes: Sequence[str] | None = None) -> NDArray[np.str_]:
-        """Class names (M,) for posteriors (M, K) of :meth:`predict_proba` (columns in
-        ``classes_`` order, or in ``classes`` order when given): the estimator's own decision
-        rule where it has one (``decide``: the learned DBMM's per-class F-bar offsets), else
-        the most probable class. A class of ``classes`` the model does not know is never
-        chosen."""
-        self._fitted()
-        p = np.asarray(proba, dtype=np.float64)
-        if classes is not None:  # back to the model's own columns (the others are 0)
-            pos = {str(c): k for k, c in enumerate(classes)}
-            missing = [c for c in self.classes_.tolist() if c not in pos]
-            if missing or p.ndim != 2 or p.shape[1] != len(pos):
-                raise ClassifierError(
-                    f"posteriors over {list(classes)} (shape {p.shape}): expected every class "
-                    f"of the model {self.classes_.tolist()} among them"
-                )
-            p = p[:, [pos[c] for c in self.classes_.tolist()]]
-        return decide_by_estimator(self.estimator_, p, self.classes_, self._perm)
+        return self._predictions(scans, proba, classes)
 
     def adapt(
         self,
@@ -717,32 +666,16 @@ class PlaceClassifier:
         )  # fmt: skip
 
     # ---------------------------------------------------------------- files
-    def save(self, path: str | PathLike[str]) -> Path:
-        """Write the fitted classifier to a skops file; returns the path."""
-        info = self._fitted()
-        try:
-            return save_model(self.estimator_, path, info.to_dict())
-        except ValueError as exc:
-            raise ClassifierError(str(exc)) from exc
-
     @classmethod
     def load(cls, path: str | PathLike[str]) -> PlaceClassifier:
         """Read a model file written by :meth:`save` or by an earlier ``placelab train``
         (classifier format 1, estimator fitted on integer codes: converted on load)."""
-        try:
-            est, meta = load_model(path)
-        except ValueError as exc:
-            raise ClassifierError(str(exc)) from exc
+        est, meta = cls._read(path)
         try:
             info = ModelInfo.from_dict(meta, source=str(path))
         except PlacelabError as exc:  # a tampered field (a layout of strings, ...)
             raise ClassifierError(f"{path}: bad model metadata: {exc}") from exc
-        raw = np.asarray(getattr(est, "classes_", None))
-        if raw.ndim != 1 or raw.size < 2:
-            raise ClassifierError(
-                f"{path}: the estimator has no fitted classes (classes_ = {raw.tolist()!r}); "
-                f"expected a fitted model with at least two"
-            )
+        raw = cls._fitted_classes(path, est)
         if info.format_version == 1:
             # format 1: classes_ are codes into class_names (every class of the training input,
             # also those without scans); keep the fitted ones and store them sorted
@@ -759,11 +692,7 @@ class PlaceClassifier:
             info = _replace_classes(info, sorted(cols))
         else:
             cols = [str(c) for c in raw.tolist()]
-            if sorted(cols) != list(info.class_names):
-                raise ClassifierError(
-                    f"{path}: the model's classes {cols} differ from its metadata's class_names "
-                    f"{list(info.class_names)}"
-                )
+            cls._check_columns(path, cols, info)
         # a preset stays a preset; another estimator is kept as its unfitted copy, so that
         # fit() on the loaded object trains the same kind of model again
         clf = cls(info.model_name if info.model_name in MODEL_NAMES else _fresh(est))
@@ -771,28 +700,8 @@ class PlaceClassifier:
         clf._smoke_test(path)
         return clf
 
-    def _smoke_test(self, path: str | PathLike[str]) -> None:
-        """Classify one blank feature row: a file whose trusted types were filled with a
-        broken state (tampered, or from another version) fails here with a clear error rather
-        than with a traceback in the middle of a user's run."""
-        n = getattr(self.estimator_, "n_features_in_", None)
-        if not isinstance(n, int | np.integer) or n < 1:
-            raise ClassifierError(
-                f"{path}: the estimator does not say how many features it takes "
-                f"(n_features_in_ = {n!r}); expected a fitted model"
-            )
-        try:
-            p = self.proba_from_features(np.zeros((1, int(n))))
-        except Exception as exc:  # any failure here means the file is unusable
-            raise ClassifierError(
-                f"{path}: the model cannot classify ({type(exc).__name__}: {exc}); the file is "
-                f"damaged or was not written by placelab train"
-            ) from exc
-        if p.shape != (1, len(self.classes_)) or not np.isfinite(p).all():
-            raise ClassifierError(
-                f"{path}: the model's posteriors have shape {p.shape} or are not finite; "
-                f"expected (1, {len(self.classes_)}) finite values"
-            )
+    def _smoke_proba(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.proba_from_features(X)
 
     def __repr__(self) -> str:
         info = getattr(self, "metadata", None)

@@ -12,10 +12,9 @@ from __future__ import annotations
 
 import time
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from os import PathLike
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -23,12 +22,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from placelab._version import __version__
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
-from placelab.classifier.estimators import decide_by_estimator
+from placelab.classifier.estimators import fit_estimator
+from placelab.classifier.fitted import FittedClassifier
 from placelab.classifier.predictions import ScanPredictions
 from placelab.classifier.records import utc_now
 from placelab.classifier.validation import labelled_segments
 from placelab.features import LBPConfig, lbp_feature_names, lbp_features
-from placelab.models import load_model, make_model, save_model
+from placelab.models import MODEL_NAMES, make_model
 from placelab.scan import UNLABELED, FrameSet
 
 #: Preset fitted when no model is named (``placelab rgbd train``'s default).
@@ -97,36 +97,77 @@ class FrameModelInfo:
 
 def _check_frames(frames: object) -> FrameSet:
     if not isinstance(frames, FrameSet):
-        raise ClassifierError(f"expected a FrameSet, got {type(frames).__name__}")
+        raise ClassifierError(f"frames: expected a FrameSet, got {type(frames).__name__}")
     return frames
 
 
-class FrameClassifier:
-    """A place classifier for RGB-D frames (LBP histograms of grey + depth -> a models preset).
+class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
+    """A place classifier for RGB-D frames (LBP histograms of grey + depth -> a models preset;
+    the shared fitted state, decisions, file and report:
+    :class:`~placelab.classifier.fitted.FittedClassifier`, as :class:`PlaceClassifier`).
 
     Parameters
     ----------
-    model : preset name of :data:`placelab.models.MODEL_NAMES` (default ``dbmm-learned-rgbd``).
-    lbp : the LBP configuration (theta, P, R, ...).
-    random_state : seed of the preset.
-    params : parameters set on the preset (``{"cv": 2}``).
+    model : str
+        Preset name of :data:`placelab.models.MODEL_NAMES` (default ``dbmm-learned-rgbd``).
+    lbp : LBPConfig, optional
+        The LBP configuration (theta, P, R, ...); default ``LBPConfig()``.
+    params : mapping, optional
+        Parameters set on the preset (``{"cv": 2}``).
+    random_state : int, optional
+        Seed of the preset's internal folds (None: not seeded, as :class:`PlaceClassifier`).
 
-    Attributes after :meth:`fit`: ``estimator_`` (fitted on class names), ``classes_`` (sorted
-    names, the columns of :meth:`predict_proba`), ``metadata`` (:class:`FrameModelInfo`).
+    Attributes (after :meth:`fit` or :meth:`load`)
+    ----------------------------------------------
+    classes_ : (K,) str
+        Class names, sorted; the column order of :meth:`predict_proba`.
+    estimator_ :
+        The fitted estimator (fitted on class names).
+    metadata : FrameModelInfo
+        Preset, LBP configuration, image size, classes, version.
+    fit_report_ : FitReport
+        What the fit did (frames given, unlabelled ones left out, runs, classes, seconds;
+        only after :meth:`fit`).
     """
+
+    what = "FrameClassifier"
+    writer = "placelab rgbd train"
 
     def __init__(
         self,
         model: str = DEFAULT_FRAME_MODEL,
         *,
         lbp: LBPConfig | None = None,
-        random_state: int | None = 0,
         params: Mapping[str, Any] | None = None,
+        random_state: int | None = None,
     ) -> None:
         self.model = model
         self.lbp = lbp if lbp is not None else LBPConfig()
-        self.random_state = random_state
         self.params = dict(params or {})
+        self.random_state = random_state
+
+    def _check_params(self) -> None:
+        """The constructor's parameters, checked where scikit-learn checks them (at fit)."""
+        if not isinstance(self.model, str) or self.model not in MODEL_NAMES:
+            raise ClassifierError(
+                f"model: expected a preset name, one of {sorted(MODEL_NAMES)}, got {self.model!r}"
+            )
+        if not isinstance(self.lbp, LBPConfig):
+            raise ClassifierError(
+                f"lbp: expected an LBPConfig, got {type(self.lbp).__name__} ({self.lbp!r})"
+            )
+        rs = self.random_state
+        if rs is not None and (isinstance(rs, bool) or not isinstance(rs, int | np.integer)):
+            raise ClassifierError(f"random_state: expected an integer or None, got {rs!r}")
+
+    def _set_fitted(
+        self, estimator: Any, column_names: Sequence[str], info: FrameModelInfo
+    ) -> None:
+        super()._set_fitted(estimator, column_names, info)
+        self.model = info.model_name
+        self.lbp = info.lbp
+        self.params = dict(info.params)
+        self.random_state = info.random_state
 
     # ------------------------------------------------------------------ fit / apply
     def features(self, frames: FrameSet) -> NDArray[np.float64]:
@@ -134,12 +175,19 @@ class FrameClassifier:
         return np.asarray(lbp_features(_check_frames(frames), self.lbp), dtype=np.float64)
 
     def fit(self, frames: FrameSet, *, features: ArrayLike | None = None) -> FrameClassifier:
-        """Fit on the labelled frames (unlabelled ones are left out; ``fit_seconds_`` and
-        ``n_unlabelled_`` say what happened). ``features``: the frames' (M, F) LBP matrix when
-        the caller has it already."""
+        """Fit on the labelled frames; unlabelled ones are left out and counted in
+        :attr:`fit_report_`. ``features`` (M, F): the frames' LBP matrix when the caller has it
+        already (from this classifier's ``lbp``)."""
+        self._check_params()
         _check_frames(frames)
+        t0 = time.perf_counter()
         labels = np.asarray(frames.labels)
         keep = labels != UNLABELED
+        if not keep.any():
+            raise ClassifierError(
+                f"{len(frames)} input frames, none labelled; training needs labelled frames "
+                f"(a frame folder with labels.csv)"
+            )
         names = np.asarray(frames.label_names).astype(str)
         present = sorted(set(names[keep].tolist()))
         if len(present) < 2:
@@ -147,14 +195,18 @@ class FrameClassifier:
                 f"{len(frames)} frames, {int(keep.sum())} labelled, classes {present}; training "
                 f"needs labelled frames of at least two classes"
             )
-        t0 = time.perf_counter()
         try:
             est = make_model(self.model, random_state=self.random_state, **self.params)
         except ValueError as exc:
             raise ClassifierError(str(exc)) from exc
         X = self._matrix(frames, features)
         segments = labelled_segments(frames.runs, keep)
-        est.fit(X[keep], names[keep], runs=segments[keep])
+        fit_estimator(est, X[keep], names[keep], segments[keep], np.asarray(frames.runs)[keep])
+        cols = [str(c) for c in np.asarray(est.classes_).tolist()]
+        if sorted(cols) != present:
+            raise ClassifierError(
+                f"{self.model}: fitted classes {cols}, expected the training classes {present}"
+            )
         h, w = frames.image_shape
         info = FrameModelInfo(
             model_name=self.model,
@@ -166,28 +218,11 @@ class FrameClassifier:
             class_counts={c: int((names[keep] == c).sum()) for c in present},
             created=utc_now(),
         )
-        self._set_fitted(est, info)
-        self.n_unlabelled_ = int((~keep).sum())
-        self.fit_seconds_ = time.perf_counter() - t0
+        self._set_fitted(est, cols, info)
+        self.fit_report_ = self._fit_report(
+            frames, keep, segments, names, time.perf_counter() - t0
+        )
         return self
-
-    def _set_fitted(self, est: Any, info: FrameModelInfo) -> None:
-        cols = [str(c) for c in np.asarray(est.classes_).tolist()]
-        if sorted(cols) != list(info.class_names):
-            raise ClassifierError(
-                f"the model's classes {cols} differ from the class names {list(info.class_names)}"
-            )
-        self.estimator_ = est
-        self.metadata = info
-        self.classes_ = np.asarray(info.class_names, dtype=str)
-        # estimator column of each sorted class
-        self._perm = np.array([cols.index(c) for c in info.class_names], dtype=np.int64)
-
-    def _fitted(self) -> FrameModelInfo:
-        info = getattr(self, "metadata", None)
-        if info is None:
-            raise ClassifierError("this FrameClassifier is not fitted yet; call fit() or load()")
-        return info
 
     def _matrix(self, frames: FrameSet, features: ArrayLike | None) -> NDArray[np.float64]:
         if features is None:
@@ -199,73 +234,75 @@ class FrameClassifier:
                 f"features: shape {X.shape}, expected ({len(frames)}, {n_feat}) for "
                 f"{len(frames)} frames under this LBP configuration"
             )
+        bad = int((~np.isfinite(X)).sum())
+        if bad:
+            raise ClassifierError(
+                f"features: {bad} values are not finite; expected the LBP histograms of the "
+                f"frames (finite, >= 0)"
+            )
         return X
+
+    def check_input(self, frames: FrameSet) -> list[str]:
+        """Notes about ``frames`` the model may classify worse (another image size than the
+        training frames'); :meth:`predict_proba` warns with them."""
+        info = self._fitted()
+        _check_frames(frames)
+        h, w = frames.image_shape
+        if (w, h) == info.image_size:
+            return []
+        return [
+            f"frames of {w} x {h} pixels; the model was trained on {info.image_size[0]} x "
+            f"{info.image_size[1]}: LBP at radius {info.lbp.R} px sees other structures at "
+            f"another resolution"
+        ]
 
     def predict_proba(
         self, frames: FrameSet, *, features: ArrayLike | None = None
     ) -> NDArray[np.float64]:
         """Posteriors (M, K), columns ``classes_``; the temporal terms run within each run."""
-        info = self._fitted()
-        _check_frames(frames)
-        h, w = frames.image_shape
-        if (w, h) != info.image_size:
-            warnings.warn(
-                f"frames of {w} x {h} pixels; the model was trained on {info.image_size[0]} x "
-                f"{info.image_size[1]}: LBP at radius {info.lbp.R} px sees other structures at "
-                f"another resolution",
-                ClassifierWarning,
-                stacklevel=2,
-            )
+        for note in self.check_input(frames):
+            warnings.warn(note, ClassifierWarning, stacklevel=2)
         X = self._matrix(frames, features)
-        raw = self.estimator_.predict_proba(X, runs=np.asarray(frames.runs))
+        return self.proba_from_features(X, runs=np.asarray(frames.runs))
+
+    def proba_from_features(
+        self, X: ArrayLike, *, runs: ArrayLike | None = None, method: str = "predict_proba"
+    ) -> NDArray[np.float64]:
+        """Posteriors (M, K), columns ``classes_``, of an LBP matrix (M, F); ``runs`` (M,):
+        each run filtered on its own (None: one run). ``method``: the estimator's method
+        (``"mixture_proba"``: DBMM's mixture without the temporal term)."""
+        self._fitted()
+        x = np.asarray(X, dtype=np.float64)
+        r = np.zeros(len(x), dtype=np.int64) if runs is None else np.asarray(runs)
+        if method == "predict_proba":
+            raw = self.estimator_.predict_proba(x, runs=r)
+        else:
+            fn = getattr(self.estimator_, method, None)
+            if fn is None:
+                raise ClassifierError(f"{self.metadata.model_name} has no {method}()")
+            raw = fn(x)
         return np.asarray(raw, dtype=np.float64)[:, self._perm]
 
-    def decide(self, proba: ArrayLike) -> NDArray[np.str_]:
-        """Class names (M,) for posteriors (M, K) in ``classes_`` order: the model's own
-        decision rule where it has one (the learned DBMM's F-bar offsets), else the arg-max."""
-        self._fitted()
-        p = np.asarray(proba, dtype=np.float64)
-        return decide_by_estimator(self.estimator_, p, self.classes_, self._perm)
-
-    def predict(self, frames: FrameSet, *, features: ArrayLike | None = None) -> NDArray[np.str_]:
-        """The class name (M,) of every frame by the model's decision rule."""
-        return self.decide(self.predict_proba(frames, features=features))
+    def _smoke_proba(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.proba_from_features(X)
 
     def classify(self, frames: FrameSet, *, features: ArrayLike | None = None) -> ScanPredictions:
         """Posteriors and decisions with each frame's run, time, pose and own label (the
         predictions CSV schema of ``placelab classify``; ``scan_index`` is the frame index)."""
-        proba = self.predict_proba(frames, features=features)
-        lut = {c: k for k, c in enumerate(self.classes_.tolist())}
-        return ScanPredictions(
-            class_names=tuple(self.classes_.tolist()),
-            proba=proba,
-            decisions=np.array([lut[str(c)] for c in self.decide(proba)], dtype=np.int64),
-            true_labels=np.asarray(frames.label_names, dtype=str),
-            runs=np.asarray(frames.runs, dtype=str),
-            timestamps=np.asarray(frames.timestamps, dtype=np.float64),
-            poses=None if frames.poses is None else np.asarray(frames.poses, dtype=np.float64),
-        )
+        return self._predictions(frames, self.predict_proba(frames, features=features))
 
     # ------------------------------------------------------------------ files
-    def save(self, path: str | PathLike[str]) -> Path:
-        """Write the fitted classifier to a skops file (as :class:`PlaceClassifier`)."""
-        info = self._fitted()
-        try:
-            return save_model(self.estimator_, path, info.to_dict())
-        except ValueError as exc:
-            raise ClassifierError(str(exc)) from exc
-
     @classmethod
     def load(cls, path: str | PathLike[str]) -> FrameClassifier:
         """Read a file written by :meth:`save` (refuses laser models, naming the file)."""
-        try:
-            est, meta = load_model(path)
-        except ValueError as exc:
-            raise ClassifierError(str(exc)) from exc
+        est, meta = cls._read(path)
         info = FrameModelInfo.from_dict(meta, source=str(path))
+        cols = [str(c) for c in cls._fitted_classes(path, est).tolist()]
+        cls._check_columns(path, cols, info)
         clf = cls(info.model_name, lbp=info.lbp, random_state=info.random_state,
                   params=info.params)  # fmt: skip
-        clf._set_fitted(est, info)
+        clf._set_fitted(est, cols, info)
+        clf._smoke_test(path)
         return clf
 
     def __repr__(self) -> str:

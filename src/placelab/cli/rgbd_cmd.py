@@ -116,10 +116,11 @@ def train(
     frames = load_frames(source, skip_bad=skip_bad)
     clf = FrameClassifier(model, lbp=LBPConfig(theta=theta), random_state=seed).fit(frames)
     path = clf.save(output)
-    counts = ", ".join(f"{c} {n}" for c, n in clf.metadata.class_counts.items())
+    rep = clf.fit_report_
+    counts = ", ".join(f"{c} {n}" for c, n in rep.class_counts.items())
     out.print(
-        f"{model}: {len(frames) - clf.n_unlabelled_} labelled frames ({counts}; "
-        f"{clf.n_unlabelled_} unlabelled left out), {clf.fit_seconds_:.1f} s -> {path}",
+        f"{model}: {rep.n_fitted} labelled frames ({counts}; {rep.n_unlabelled} unlabelled "
+        f"left out), {rep.seconds:.1f} s -> {path}",
         markup=False,
     )
 
