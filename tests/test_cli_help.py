@@ -9,10 +9,8 @@ import pytest
 
 from placelab.cli.app import app, main
 from placelab.evaluation import (
-    experiment_kind,
     list_experiments,
     load_experiment,
-    load_rgbd_experiment,
 )
 
 COMMANDS = sorted(c.name for c in app.registered_commands if c.name) + sorted(
@@ -61,8 +59,7 @@ def test_evaluate_list_describes_every_shipped_experiment(
     text = _flat(capsys.readouterr().out)
     assert "demo (built in" in text
     for name in list_experiments():
-        rgbd = experiment_kind(name) == "rgbd"
-        exp = load_rgbd_experiment(name) if rgbd else load_experiment(name)
+        exp = load_experiment(name)
         assert f"{name} ({name}.toml)" in text and exp.title in text
         assert " ".join(exp.description.split())[:60] in text
 

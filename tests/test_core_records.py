@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from placelab.evaluation import (
-    experiment_kind,
     group_buildings,
     list_experiments,
     load_experiment,
@@ -59,8 +58,8 @@ def test_map_background_walls_else_endpoints() -> None:
     assert bg.endpoints.shape == (5 * 8, 2)  # every beam of every scan hit something
 
 
-# kind = "rgbd" experiments have no laser tables (tests/test_rgbd_eval.py loads them)
-LASER_EXPERIMENTS = sorted(n for n in list_experiments() if experiment_kind(n) == "laser")
+# every shipped experiment, the RGB-D one too (its protocols are of the same runner)
+LASER_EXPERIMENTS = sorted(list_experiments())
 
 
 @pytest.mark.parametrize("name", LASER_EXPERIMENTS)

@@ -19,15 +19,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from placelab.evaluation import (
-    Components,
-    load_rgbd_experiment,
-    parse_experiment,
-    run_experiment,
-    run_rgbd_experiment,
-    write_report,
-    write_rgbd_report,
-)
+from placelab.evaluation import Components, parse_experiment, run_experiment, write_report
 from test_cold_protocol import SEQS, fake_family
 from test_eval_fakes import FakeModel, fake_features, fake_load
 
@@ -111,19 +103,41 @@ methods = ["dbmm"]
 best_of = ["a", "b"]
 """
 
+#: The RGB-D experiment of the pinned run (then ``kind = "rgbd"`` with its own schema and
+#: runner; ``repetitions = 2`` random splits, two buildings, thetas 2 and 8, cv = 2 on both
+#: models) in the schema of every experiment: the RGB-D protocols of the one runner.
 RGBD = """
-kind = "rgbd"
 name = "rgbd-regression"
 repetitions = 2
-protocols = ["random", "runs", "lobo"]
 [data]
-buildings = 2
-frames_per_run = 24
-size = [64, 48]
+source = "rgbd-sim"
+options = { n_buildings = 2, frames_per_run = 24, size = [64, 48] }
 [features]
 thetas = [2, 8]
-[models]
+[methods.dbmm]
+model = "dbmm-rgbd"
+label = "DBMM"
 params = { cv = 2 }
+components = true
+[methods.recommended]
+model = "dbmm-learned-rgbd"
+label = "learned DBMM"
+params = { cv = 2 }
+[[tables]]
+id = "random"
+protocol = "rgbd-random"
+methods = ["dbmm", "recommended"]
+figures = []
+[[tables]]
+id = "runs"
+protocol = "rgbd-runs"
+methods = ["dbmm", "recommended"]
+figures = []
+[[tables]]
+id = "lobo"
+protocol = "rgbd-lobo"
+methods = ["dbmm", "recommended"]
+figures = []
 """
 
 #: Keys whose values a rerun cannot repeat.
@@ -150,11 +164,8 @@ def run_all(out: Path) -> dict[str, Path]:
         res = run_experiment(parse_experiment(text), components=comp)
         write_report(res, out / name, figures=False)
         paths[name] = out / name / "results.json"
-    rgbd_toml = out / "rgbd.toml"
-    rgbd_toml.parent.mkdir(parents=True, exist_ok=True)
-    rgbd_toml.write_text(RGBD, encoding="utf-8")
-    res_rgbd = run_rgbd_experiment(load_rgbd_experiment(rgbd_toml))
-    write_rgbd_report(res_rgbd, out / "rgbd", figures=False)
+    res_rgbd = run_experiment(parse_experiment(RGBD))
+    write_report(res_rgbd, out / "rgbd", figures=False)
     paths["rgbd"] = out / "rgbd" / "results.json"
     return paths
 
@@ -196,10 +207,44 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     return run_all(tmp_path_factory.mktemp("regression"))
 
 
-@pytest.mark.parametrize("name", ["laser", "cold", "rgbd"])
+@pytest.mark.parametrize("name", ["laser", "cold"])
 def test_results_equal_the_pre_refactor_run(results: dict[str, Path], name: str) -> None:
     got = normalised(json.loads(results[name].read_text()))
     want = json.loads((EXPECTED / f"{name}.json").read_text())
+    assert _diff(got, want) is None, _diff(got, want)
+
+
+def rgbd_tables(results_json: dict[str, Any]) -> dict[str, Any]:
+    """What the pinned RGB-D run's results.json held, from a results.json of the one runner:
+    every (protocol, theta, column) cell with its per-split metrics, the features per theta and
+    the frames."""
+    (exp,) = results_json["experiments"]
+    cells = [c for t in exp["tables"] for c in t["rgbd"]]
+    data = exp["data"]["data"]
+    counts: dict[str, int] = {}
+    for b in data.values():
+        for run in b["class_counts"].values():
+            for c, n in run.items():
+                counts[c] = counts.get(c, 0) + n
+    return {
+        "data": {"n_frames": sum(b["frames"] for b in data.values()),
+                 "class_counts": dict(sorted(counts.items())), "buildings": list(data)},
+        "n_features": {str(c["theta"]): c["n_features"] for c in cells},
+        "cells": cells,
+    }  # fmt: skip
+
+
+def test_rgbd_results_equal_the_run_of_the_former_rgbd_runner(results: dict[str, Path]) -> None:
+    """The RGB-D experiment, now protocols of the one runner, gives every cell of the pinned
+    run of its former runner (``kind = "rgbd"``, evaluation/rgbd.py) to 9 digits."""
+    got = normalised(rgbd_tables(json.loads(results["rgbd"].read_text())))
+    old = json.loads((EXPECTED / "rgbd.json").read_text())
+    want = {
+        "data": {k: old["data"][k] for k in ("n_frames", "class_counts", "buildings")},
+        "n_features": old["n_features"],
+        "cells": old["cells"],
+    }
+    assert want["cells"] and len(want["cells"]) == 3 * 2 * 5  # protocols x thetas x columns
     assert _diff(got, want) is None, _diff(got, want)
 
 
@@ -215,7 +260,10 @@ if __name__ == "__main__":  # write the expected files (only with the code they 
     import tempfile
 
     with tempfile.TemporaryDirectory() as tmp:
+        # rgbd.json stays the run of the former RGB-D runner (its layout is not the runner's)
         for name, path in run_all(Path(tmp)).items():
+            if name == "rgbd":
+                continue
             js = normalised(json.loads(path.read_text()))
             (EXPECTED / f"{name}.json").write_text(json.dumps(js, indent=0, sort_keys=False))
     sys.exit(0)

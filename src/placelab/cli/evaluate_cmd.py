@@ -11,18 +11,14 @@ import typer
 
 from placelab.cli._common import RichProgress, _check_output, out
 from placelab.cli._inputs import load_inputs, reader_options
-from placelab.cli._rgbd import evaluate_rgbd
 from placelab.evaluation import (
-    RGBD_KIND,
     SCHEDULER_ENV,
     Components,
     dask_backend,
     demo_experiment,
-    experiment_kind,
     group_buildings,
     list_experiments,
     load_experiment,
-    load_rgbd_experiment,
     read_real_logs_file,
     run_experiment,
     scheduler_address,
@@ -106,21 +102,12 @@ def evaluate(
             markup=False,
         )
         for name, path in known.items():
-            exp: Any = (
-                load_rgbd_experiment(name)
-                if experiment_kind(name) == RGBD_KIND
-                else load_experiment(name)
-            )
+            exp = load_experiment(name)
             desc = " ".join(exp.description.split())
             out.print(f"{name}  ({path.name})\n    {exp.title}\n    {desc}", markup=False)
         return
     _check_output(output, "--out", folder=True)
     names = experiments or ["demo"]
-    if any(experiment_kind(n) == RGBD_KIND for n in names):  # kind = "rgbd": frames, not scans
-        evaluate_rgbd(names, output, seed=seed, scale=scale, repetitions=repetitions,
-                      figures=figures, jobs=jobs, unsupported={"--input": inputs,
-                      "--scheduler": scheduler, "--data": data, "--logs": logs})  # fmt: skip
-        return
     real_logs = None if logs is None else read_real_logs_file(logs)
     loaded = []
     for name in names:

@@ -4,7 +4,7 @@ One sub-command group rather than ``--rgbd`` flags on the laser commands: frames
 different inputs (a frame folder or an Image bag vs. a scan log), options (image size, theta vs.
 beam layout, range limits) and models, so a group keeps each command's options meaningful and
 ``placelab rgbd --help`` lists everything RGB-D in one place. ``placelab evaluate rgbd`` runs the
-experiment (dispatched on the TOML's ``kind = "rgbd"``, :func:`evaluate_rgbd`).
+experiment, an experiment file as any other (the RGB-D protocols of the one runner).
 """
 
 from __future__ import annotations

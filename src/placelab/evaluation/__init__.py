@@ -5,8 +5,9 @@
 - :func:`load_experiment` / :func:`parse_experiment`: an experiment file of ``experiments/``.
 - :func:`run_experiment`: fit every method on every split of every table (components injectable).
 - :func:`write_report`: report.md (seed Tables III-V layout), results.json, CSVs, figures.
-- :func:`run_rgbd_experiment` / :func:`write_rgbd_report`: the RGB-D experiment (``kind =
-  "rgbd"``, the seed's Table VI analogue) on frame sets.
+- the RGB-D protocols (``rgbd-random``, ``rgbd-runs``, ``rgbd-lobo``; the seed's Table VI
+  analogue on frame sets, :mod:`placelab.evaluation.protocols.rgbd`) run by the same
+  :func:`run_experiment` and written by the same :func:`write_report`.
 - :func:`run_demo`: the whole pipeline on the simulated fr-synthetic suite.
 - :func:`build_results_page`: the current results page from measured :class:`ResultTable`
   records (benchmark records or reports' results.json); :func:`figure` looks a cell up.
@@ -54,6 +55,14 @@ from placelab.evaluation.metrics import (
     metrics_from_confusion,
     pooled_calibration,
 )
+from placelab.evaluation.protocols.rgbd import (
+    PAPER_DBMM,
+    PART_COLUMNS,
+    RGBDCell,
+    lbp_configs,
+    plot_rgbd_examples,
+    rgbd_cells,
+)
 from placelab.evaluation.report import write_report
 from placelab.evaluation.results import ExperimentResult, Prediction
 from placelab.evaluation.results_page import (
@@ -65,20 +74,6 @@ from placelab.evaluation.results_page import (
     read_result_tables,
     render_results_page,
     write_result_tables,
-)
-from placelab.evaluation.rgbd import (
-    RGBD_COLUMNS,
-    RGBD_KIND,
-    RGBD_PROTOCOLS,
-    FrameSplit,
-    RGBDExperiment,
-    RGBDResult,
-    experiment_kind,
-    frame_splits,
-    load_rgbd_experiment,
-    plot_rgbd_examples,
-    run_rgbd_experiment,
-    write_rgbd_report,
 )
 from placelab.evaluation.runner import Components, run_experiment
 from placelab.evaluation.score import (
@@ -93,9 +88,8 @@ from placelab.evaluation.score import (
 
 __all__ = [
     "DEMO_SCALE",
-    "RGBD_COLUMNS",
-    "RGBD_KIND",
-    "RGBD_PROTOCOLS",
+    "PAPER_DBMM",
+    "PART_COLUMNS",
     "SCHEDULER_ENV",
     "SUMMARY_COLUMNS",
     "SUMMARY_METHODS",
@@ -108,12 +102,10 @@ __all__ = [
     "EvaluationError",
     "Experiment",
     "ExperimentResult",
-    "FrameSplit",
     "MethodSpec",
     "Metrics",
     "Prediction",
-    "RGBDExperiment",
-    "RGBDResult",
+    "RGBDCell",
     "RealismSpec",
     "ResultRow",
     "ResultTable",
@@ -132,14 +124,12 @@ __all__ = [
     "confusion_matrix",
     "dask_backend",
     "demo_experiment",
-    "experiment_kind",
     "figure",
     "format_score",
-    "frame_splits",
     "group_buildings",
+    "lbp_configs",
     "list_experiments",
     "load_experiment",
-    "load_rgbd_experiment",
     "metrics_from_confusion",
     "parse_experiment",
     "plot_rgbd_examples",
@@ -149,9 +139,9 @@ __all__ = [
     "read_real_logs_file",
     "read_result_tables",
     "render_results_page",
+    "rgbd_cells",
     "run_demo",
     "run_experiment",
-    "run_rgbd_experiment",
     "scheduler_address",
     "score_predictions",
     "score_scan_predictions",
@@ -159,6 +149,5 @@ __all__ = [
     "validation_report",
     "write_report",
     "write_result_tables",
-    "write_rgbd_report",
     "write_summary_csv",
 ]

@@ -265,14 +265,50 @@ def load_real_logs(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     return out
 
 
-#: The loader of each data source (:data:`placelab.evaluation.experiment.DATA_SOURCES`).
-LOADERS: dict[str, Callable[[DataSpec, int], dict[str, ScanSet]]] = {
+#: ``options`` of the ``rgbd-sim`` source and their defaults (``simulate_rgbd`` arguments).
+RGBD_SIM_OPTIONS: dict[str, Any] = {
+    "n_buildings": 3, "n_runs": 2, "frames_per_run": 120, "size": [320, 240],
+}  # fmt: skip
+
+
+def load_rgbd_sim(spec: DataSpec, seed: int) -> dict[str, Any]:
+    """``{building: FrameSet}`` of the Kinect-like renderer (:func:`placelab.sim.
+    simulate_rgbd`; ``scale`` multiplies the frames per run, at least 2)."""
+    from placelab.sim import simulate_rgbd
+
+    opts = {k: v for k, v in spec.options.items() if k not in GENERIC_OPTIONS}
+    bad = sorted(set(opts) - set(RGBD_SIM_OPTIONS))
+    if bad:
+        raise EvaluationError(
+            f"data.options: unknown option(s) {bad} of source 'rgbd-sim'; expected some of "
+            f"{sorted(RGBD_SIM_OPTIONS)}"
+        )
+    o = {**RGBD_SIM_OPTIONS, **opts}
+    size = [int(v) for v in o["size"]]
+    n = [int(o[k]) for k in ("n_buildings", "n_runs", "frames_per_run")]
+    if len(size) != 2 or min(size) < 8 or min(n) < 1:
+        raise EvaluationError(
+            f"data.options: {o}; expected n_buildings, n_runs, frames_per_run >= 1 and size = "
+            f"[width, height] of at least 8 pixels"
+        )
+    return dict(
+        simulate_rgbd(
+            n[0], seed=seed, n_runs=n[1], frames_per_run=max(2, round(n[2] * spec.scale)),
+            size=(size[0], size[1]),
+        )
+    )  # fmt: skip
+
+
+#: The loader of each data source (:data:`placelab.evaluation.experiment.DATA_SOURCES`);
+#: ``rgbd-sim`` gives frame sets, which only the RGB-D protocols take.
+LOADERS: dict[str, Callable[[DataSpec, int], dict[str, Any]]] = {
     "fr-synthetic": load_fr_synthetic,
     "scansets": load_scansets,
     "fr-maps": load_fr_maps,
     "intel-real": load_intel_real,
     "real-logs": load_real_logs,
     "cold": load_cold,
+    "rgbd-sim": load_rgbd_sim,
 }
 
 

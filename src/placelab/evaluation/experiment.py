@@ -97,6 +97,9 @@ DATA_SOURCES: dict[str, SourceRules] = {
     "intel-real": SourceRules(real_data=True, fixed=True),
     "real-logs": SourceRules(real_data=True, fixed=True, labelled_logs=True),
     "cold": SourceRules(scalable=True, real_data=True),
+    # RGB-D frames of the Kinect-like renderer (the RGB-D protocols): drawn once with the
+    # experiment's seed, the repetitions are the random splits of the same frames
+    "rgbd-sim": SourceRules(scalable=True, fixed=True),
 }
 #: Sources whose scans the simulator makes (``realism`` applies to them).
 SIMULATED_SOURCES = tuple(n for n, r in DATA_SOURCES.items() if r.simulated)
@@ -716,6 +719,8 @@ class Experiment:
         ids = [t.id for t in tables]
         if len(set(ids)) != len(ids):
             raise EvaluationError(f"experiment.tables: duplicate table ids {ids}")
+        for i, t in enumerate(tables):
+            protocol_rules(t.protocol).check_features(features, f"features (tables[{i}])")
         return cls(
             name=name,
             title=_get("experiment", d, "title", str, name),

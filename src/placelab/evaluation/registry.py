@@ -9,7 +9,8 @@ new protocol is one module with one registered class; nothing else switches on i
 
 from __future__ import annotations
 
-from typing import ClassVar, Protocol
+from collections.abc import Mapping
+from typing import Any, ClassVar, Protocol
 
 from placelab.evaluation.errors import EvaluationError
 
@@ -28,6 +29,10 @@ class ProtocolRules(Protocol):
     needs_train_data: ClassVar[bool]
     #: a table of the protocol may list ``variants``, ``tests`` and ``domain_score``
     takes_variants: ClassVar[bool]
+
+    def check_features(self, features: Mapping[str, Any], where: str) -> None:
+        """Raise an :class:`EvaluationError` naming ``where`` when the experiment's
+        ``[features]`` do not suit the protocol (its records' feature configuration)."""
 
 
 #: Registered protocols by name, in the order their modules registered them.

@@ -440,15 +440,8 @@ def _data_markdown(res: ExperimentResult) -> str:
             f"- {label}: source `{spec.source}`"
             + (f", scale {spec.scale:g}" if DATA_SOURCES[spec.source].simulated else "")
         )
-        for b, info in d.items():
-            counts = "; ".join(
-                f"{run}: " + ", ".join(f"{c} {n}" for c, n in cc.items())
-                for run, cc in info["class_counts"].items()
-            )
-            lines.append(
-                f"  - `{b}`: {info['scans']} scans, {info['beams']} beams over "
-                f"{info['fov_deg']:g} deg, range_max {info['range_max']:g} m ({counts})"
-            )
+        describe = protocol_for(res.experiment.tables[0].protocol).describe
+        lines += [f"  - {describe(b, info)}" for b, info in d.items()]
     return "\n".join(lines)
 
 

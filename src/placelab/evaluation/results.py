@@ -15,6 +15,7 @@ import numpy as np
 
 from placelab.evaluation.experiment import Experiment, TableSpec
 from placelab.evaluation.metrics import AggregateMetrics, Metrics, Stat
+from placelab.scan import FrameSet
 from placelab.viz import MapBackground
 
 
@@ -76,12 +77,14 @@ class TableResult:
 
 @dataclass(frozen=True)
 class SplitInfo:
-    """What a report needs about a split's test scans beyond the predictions: the buildings
-    and the map drawn behind the test run."""
+    """What a report needs about a split's test records beyond the predictions: the
+    buildings, the map drawn behind the test run, example frames."""
 
     building: str
     train_building: str
     background: MapBackground
+    #: a few test frames for the example figure (RGB-D protocols; None: scans)
+    examples: FrameSet | None = None
 
 
 @dataclass

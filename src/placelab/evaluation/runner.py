@@ -13,35 +13,33 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from joblib import Parallel, delayed
 
-from placelab.classifier import ClassifierError, PlaceClassifier, known_steps, proba_for
 from placelab.evaluation.data import is_fixed, layout_summary, load_data
 from placelab.evaluation.errors import EvaluationError
-from placelab.evaluation.experiment import DataSpec, Experiment, MethodSpec, TableSpec
+from placelab.evaluation.experiment import DataSpec, Experiment, TableSpec
 from placelab.evaluation.metrics import (
     AggregateMetrics,
     Stat,
     aggregate_metrics,
-    calibration,
-    classification_metrics,
 )
-from placelab.evaluation.protocols import Split, SplitData, protocol_for, variant_train_data
+from placelab.evaluation.protocols import (
+    Fit,
+    Split,
+    SplitData,
+    protocol_for,
+    variant_train_data,
+)
 from placelab.evaluation.results import (
     ExperimentResult,
     Prediction,
     SplitInfo,
     TableResult,
-    component_key,
 )
 from placelab.scan import UNLABELED, ScanSet
-from placelab.viz import map_background
-
-if TYPE_CHECKING:
-    from placelab.features import FeatureConfig
 
 
 class Progress(Protocol):
@@ -92,49 +90,15 @@ def _align(train: ScanSet, test: ScanSet) -> tuple[list[str], np.ndarray]:
 def _count_units(exp: Experiment, planned: list[tuple[TableSpec, list[Split]]]) -> int:
     """Progress units: one per repetition for data and features, one per domain score, one
     per fit and one per (split, method) prediction (the splits of the first repetition)."""
-    units = 0
-    fits: set[tuple[str, str]] = set()
+    units = exp.repetitions  # data and features
+    fits: dict[tuple[str, str], int] = {}  # shared between tables: counted once
     for t, splits in planned:
         keys = set(t.methods) | set(t.best_of)
-        units += len(splits) * (len(keys) + int(t.domain_score))
-        fits |= {(s.fit_key, exp.methods[k].shares_fit_with or k) for s in splits for k in keys}
-    return exp.repetitions * (1 + units + len(fits))
-
-
-def _record(
-    split: Split,
-    key: str,
-    rep: int,
-    names: list[str],
-    y_te: np.ndarray,
-    proba: np.ndarray,
-    fit_s: float,
-    pred_s: float,
-    component: str = "",
-    y_pred: np.ndarray | None = None,
-) -> Prediction:
-    """``y_pred``: the method's decisions as codes into ``names`` (default: arg-max)."""
-    if y_pred is None:
-        y_pred = proba.argmax(axis=1).astype(np.int64)
-    pred = Prediction(
-        split=split.id,
-        method=component_key(key, component) if component else key,
-        base_method=key if component else "",
-        component=component,
-        repetition=rep,
-        class_names=names,
-        y_true=y_te,
-        y_pred=y_pred,
-        proba=proba,
-        runs=np.asarray(split.test.runs),
-        timestamps=np.asarray(split.test.timestamps),
-        poses=None if split.test.poses is None else np.asarray(split.test.poses),
-        fit_seconds=fit_s,
-        predict_seconds=pred_s,
-    )
-    pred.metrics = classification_metrics(y_te, y_pred, names)
-    pred.calibration = calibration(y_te, proba)
-    return pred
+        reps = exp.repetitions if protocol_for(t.protocol).repeated else 1
+        units += reps * len(splits) * (len(keys) + int(t.domain_score))
+        for fit in {(s.fit_key, exp.methods[k].shares_fit_with or k) for s in splits for k in keys}:
+            fits[fit] = max(fits.get(fit, 0), reps)
+    return units + sum(fits.values())
 
 
 def run_experiment(
@@ -175,7 +139,7 @@ def run_experiment(
             cached[tag] = d
             return d
 
-        rd = SplitData(exp, get, comp.extract_features)
+        rd = SplitData(exp, get, comp.extract_features, rep)
         data, train_data = rd.data, rd.train_data
         # each table's splits, then its domain scores, table by table (the order of the
         # computations before the protocols were plug-ins: the pinned results depend on it
@@ -183,7 +147,9 @@ def run_experiment(
         planned: list[tuple[TableSpec, list[Split]]] = []
         scored: list[str] = []
         for tspec in exp.tables:
-            planned.append((tspec, protocol_for(tspec.protocol).splits(tspec, rd)))
+            protocol = protocol_for(tspec.protocol)
+            drawn = protocol.splits(tspec, rd) if rep == 0 or protocol.repeated else []
+            planned.append((tspec, drawn))
             if tspec.domain_score:
                 for split in planned[-1][1]:
                     # splits of one fit have the same scans (variants differing by adapt)
@@ -194,18 +160,19 @@ def run_experiment(
         if not started:
             prog.start(_count_units(exp, planned))
             started = True
+            summary = protocol_for(exp.tables[0].protocol).summary
             data_summary = {
-                "data": {b: layout_summary(s) for b, s in data.items()},
+                "data": {b: summary(s) for b, s in data.items()},
                 "train_data": None
                 if train_data is None
-                else {b: layout_summary(s) for b, s in train_data.items()},
+                else {b: summary(s) for b, s in train_data.items()},
             }
         prog.step(f"rep {rep + 1}: data and features")
         for step in scored:
             prog.step(step)
         # plan every (split, method) of this repetition first, so that the fits, the slow
         # part, can run in parallel (locally or on a Dask cluster); predictions follow in order
-        plan: list[tuple[Split, str]] = []
+        plan: list[tuple[TableSpec, Split, str]] = []
         for table, splits in planned:
             if rep == 0:
                 splits_of[table.id] = [s.id for s in splits]
@@ -218,17 +185,13 @@ def run_experiment(
                         }
             for split in splits:
                 if split.id not in test_meta:
-                    test_meta[split.id] = SplitInfo(
-                        building=split.test_building,
-                        train_building=split.train_building,
-                        background=map_background(split.test, max_points=60_000),
-                    )
+                    test_meta[split.id] = protocol_for(table.protocol).split_info(split)
                 # best_of methods must run even when the table does not list them
                 for key in dict.fromkeys([*table.methods, *table.best_of]):
-                    plan.append((split, key))
+                    plan.append((table, split, key))
         fitted = _fit_all(comp, exp, plan, seed, n_jobs, prog)
         done: set[tuple[str, str]] = set()
-        for split, key in plan:
+        for table, split, key in plan:
             if (split.id, key) in done:
                 prog.step(f"{split.id}: {key} (shared)")
                 continue
@@ -236,7 +199,9 @@ def run_experiment(
             m = exp.methods[key]
             names, y_te = _align(split.train, split.test)
             fit = fitted[(split.fit_key, m.shares_fit_with or m.key)]
-            predictions.update(_predict(fit, m, split, rep, names, y_te))
+            predictions.update(
+                protocol_for(table.protocol).predict(fit, m, split, rep, names, y_te)
+            )
             prog.step(f"{split.id}: {m.display}")
     tables = [_aggregate(t, splits_of[t.id], predictions, exp) for t in exp.tables]
     for t in tables:
@@ -275,146 +240,34 @@ def _domain_score(split: Split, seed: int) -> float:
         raise EvaluationError(f"split {split.id}: domain score: {exc}") from exc
 
 
-@dataclass
-class _Fit:
-    classifier: PlaceClassifier
-    seconds: float
-
-
 def _fit_all(
     comp: Components,
     exp: Experiment,
-    plan: list[tuple[Split, str]],
+    plan: list[tuple[TableSpec, Split, str]],
     seed: int,
     n_jobs: int,
     prog: Progress,
-) -> dict[tuple[str, str], _Fit]:
-    """Fit each classifier the plan needs once per (split, owner of the fit)."""
-    jobs: dict[tuple[str, str], Split] = {}
-    for split, key in plan:
-        jobs.setdefault((split.fit_key, exp.methods[key].shares_fit_with or key), split)
+) -> dict[tuple[str, str], Fit]:
+    """Fit each classifier the plan needs once per (split, owner of the fit), by the table's
+    protocol."""
+    jobs: dict[tuple[str, str], tuple[TableSpec, Split]] = {}
+    for table, split, key in plan:
+        jobs.setdefault((split.fit_key, exp.methods[key].shares_fit_with or key), (table, split))
+    # the preset by its name unless the runner was given another model factory
+    make = None if comp.make_model is _default_make_model else comp.make_model
     tasks = (
-        delayed(_fit_one)(
-            comp.make_model, exp.methods[owner], _feature_config(split.features or exp.features),
-            split, seed,
+        delayed(protocol_for(table.protocol).fit)(
+            make, exp.methods[owner], split, split.features or exp.features,
+            seed + split.seed_offset,
         )
-        for (_, owner), split in jobs.items()
+        for (_, owner), (table, split) in jobs.items()
     )  # fmt: skip
-    fitted: dict[tuple[str, str], _Fit] = {}
-    split_of = dict(jobs)
+    fitted: dict[tuple[str, str], Fit] = {}
     results = Parallel(n_jobs=n_jobs, return_as="generator")(tasks)
     for job, fit in zip(jobs, results, strict=True):
         fitted[job] = fit
-        prog.step(f"{split_of[job].id}: fitted {exp.methods[job[1]].display}")
+        prog.step(f"{jobs[job][1].id}: fitted {exp.methods[job[1]].display}")
     return fitted
-
-
-def _fit_one(
-    make_model: Callable[[str, Mapping[str, Any], int], Any],
-    spec: MethodSpec,
-    feature_config: FeatureConfig | None,
-    split: Split,
-    seed: int,
-) -> _Fit:
-    """The classifier of method ``spec`` fitted on the split's training scans."""
-    if make_model is _default_make_model:
-        # the preset by its name, as `placelab train` makes it, so that adapt() refits that
-        # preset with its parameters, as it does for a model file
-        params = {**spec.params, **spec.predict_params}
-        clf = PlaceClassifier(
-            spec.model, params=params, random_state=seed, feature_config=feature_config
-        )
-    else:
-        est = make_model(spec.model, spec.params, seed)
-        if spec.predict_params:
-            est.set_params(**spec.predict_params)
-        clf = PlaceClassifier(est, feature_config=feature_config)
-    t = time.perf_counter()
-    try:
-        clf.fit(split.train, features=split.X_train)
-    except ClassifierError as exc:
-        raise EvaluationError(f"split {split.id}: {exc}") from exc
-    return _Fit(clf, time.perf_counter() - t)
-
-
-def _feature_config(features: Mapping[str, Any]) -> FeatureConfig | None:
-    from placelab.features import FeatureConfig
-
-    try:
-        return FeatureConfig.from_dict(dict(features)) if features else None
-    except ValueError:  # a fake extractor's own options: not the real features' config
-        return None
-
-
-def _predict(
-    fit: _Fit, m: MethodSpec, split: Split, rep: int, names: list[str], y_te: np.ndarray
-) -> dict[tuple[str, str, int], Prediction]:
-    """Predictions of method ``m`` (and its components, if asked) on the split's test scans."""
-    clf = fit.classifier
-    try:
-        clf.check_input(split.test)
-    except ClassifierError as exc:
-        raise EvaluationError(
-            f"split {split.id}: {exc}; a model is valid only for the beam layout it was "
-            f"trained on (simulate the training data with the test layout)"
-        ) from exc
-    if m.predict_params:
-        clf.estimator_.set_params(**m.predict_params)
-    runs = np.asarray(split.test.runs)
-    t = time.perf_counter()
-    X_test = clf.feature_matrix(split.test, split.X_test)  # + the cues of a model that reads them
-    if split.adapt:
-        # self-training on the test scans' own smoothed confident predictions, as
-        # `classify --adapt` does; the test labels are never read (the fit is shared with the
-        # variant without adaptation and stays unchanged)
-        try:
-            clf = clf.adapt(split.test, features=X_test)
-        except ClassifierError as exc:
-            raise EvaluationError(f"split {split.id}: {exc}") from exc
-        if m.predict_params:
-            clf.estimator_.set_params(**m.predict_params)
-    try:
-        proba = clf.proba_from_features(
-            clf.aligned_features(X_test, split.align), runs=runs, classes=names,
-            steps=known_steps(split.test, clf.metadata.speed), lag_m=split.lag,
-        )  # fmt: skip
-    except ClassifierError as exc:  # a lag for a model without transitions, ...
-        raise EvaluationError(f"split {split.id}, {m.display}: {exc}") from exc
-    pred_s = time.perf_counter() - t
-    # the model's own decision rule (the learned DBMM's F-bar offsets), as classify applies it
-    lut = {c: k for k, c in enumerate(names)}
-    decided = np.array([lut[str(c)] for c in clf.decide(proba, classes=names)], dtype=np.int64)
-    rec = _record(split, m.key, rep, names, y_te, proba, fit.seconds, pred_s, y_pred=decided)
-    rec.model_info = _model_info(clf.estimator_)
-    out = {(split.id, m.key, rep): rec}
-    est = clf.estimator_
-    if m.components and hasattr(est, "base_proba"):
-        # The seed compares the base classifiers, the static mixture and the dynamic model on
-        # the same scans; the model exposes the first two.
-        parts = {
-            f"base-{name}": proba_for(p, clf.classes_, names)
-            for name, p in est.base_proba(X_test).items()  # {base name: (M, K)}
-        }
-        parts["static-mixture"] = clf.proba_from_features(
-            X_test, classes=names, method="mixture_proba"
-        )
-        for part, p in parts.items():
-            r = _record(split, m.key, rep, names, y_te, p, fit.seconds, 0.0, component=part)
-            out[(split.id, r.method, rep)] = r
-    return out
-
-
-def _model_info(model: Any) -> dict[str, Any]:
-    """Mixture weights ``{base name: w}`` and mean out-of-fold entropies (nats), if any."""
-    info: dict[str, Any] = {}
-    names = getattr(model, "names_", None)
-    w = getattr(model, "weights_", None)
-    if names is not None and w is not None:
-        info["weights"] = {str(n): float(v) for n, v in zip(names, w, strict=True)}
-        h = getattr(model, "entropies_", None)
-        if h is not None:
-            info["entropies"] = {str(n): float(v) for n, v in zip(names, h, strict=True)}
-    return info
 
 
 def _aggregate(

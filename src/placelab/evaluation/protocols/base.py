@@ -2,7 +2,9 @@
 protocol splits.
 
 A protocol decides which scans train and which test (:meth:`ScanProtocol.splits`); the runner
-fits and applies every method of a table on every split, the same way for every protocol. A
+fits and applies every method of a table on every split (:meth:`ScanProtocol.fit`,
+:meth:`ScanProtocol.predict`: a :class:`~placelab.classifier.PlaceClassifier` on scans by
+default, the RGB-D protocols' :class:`~placelab.classifier.FrameClassifier` on frames). A
 protocol may add tables of its own computed from the predictions (records, also written to
 results.json), a markdown section and figures (the COLD protocols' per-sequence hit rates and
 their Fig. 3 / Fig. 4 analogues). Protocols are stateless objects registered by name
@@ -14,47 +16,26 @@ from __future__ import annotations
 import json
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar, cast
 
 import numpy as np
 
+from placelab.evaluation.data import layout_summary
 from placelab.evaluation.errors import EvaluationError
-from placelab.evaluation.experiment import DataSpec, Experiment, TableSpec
+from placelab.evaluation.experiment import DataSpec, Experiment, MethodSpec, TableSpec
+from placelab.evaluation.protocols.fitting import (
+    Fit,
+    MakeModel,
+    Predictions,
+    fit_scans,
+    predict_scans,
+)
+from placelab.evaluation.protocols.split import Split
 from placelab.evaluation.registry import PROTOCOLS, protocol_rules
-from placelab.evaluation.results import ExperimentResult, TableResult
+from placelab.evaluation.results import ExperimentResult, SplitInfo, TableResult
 from placelab.scan import ScanSet
-
-
-@dataclass
-class Split:
-    """One train/test split of a protocol (``id`` e.g. ``fr52`` or ``fr52->fr101``)."""
-
-    id: str
-    train_building: str
-    test_building: str
-    train: ScanSet
-    test: ScanSet
-    X_train: np.ndarray
-    X_test: np.ndarray
-    #: the feature configuration of ``X_train``/``X_test`` (None: the experiment's)
-    features: Mapping[str, Any] | None = None
-    #: the ablation variant the split belongs to (``""``: none)
-    variant: str = ""
-    #: adapt the fitted classifier to the test scans before classifying them
-    adapt: bool = False
-    #: fixed lag (m) of the test posteriors (None: causal); label-free alignment of X_test
-    lag: float | None = None
-    align: str = "none"
-    #: splits with the same ``fit_id`` share their fits (``""``: the split's own ``id``):
-    #: variants that differ only by adaptation train the same classifier
-    fit_id: str = ""
-
-    @property
-    def fit_key(self) -> str:
-        return self.fit_id or self.id
-
+from placelab.viz import map_background
 
 #: ``(scans, feature configuration) -> (M, D)`` features (the runner's injected extractor).
 Extractor = Callable[[ScanSet, Mapping[str, Any]], np.ndarray]
@@ -91,12 +72,18 @@ class SplitData:
         exp: Experiment,
         get: Callable[[DataSpec, str], dict[str, ScanSet]],
         extract: Extractor,
+        rep: int = 0,
     ) -> None:
         self.exp = exp
+        #: the repetition (0-based; its seed is ``exp.seed + rep``)
+        self.rep = rep
         self._get = get
         self._extract = extract
         self._train: dict[str, dict[str, ScanSet]] = {}
         self._feats: dict[str, FeatureCache] = {}
+        #: what protocols compute once per repetition and share between their tables, by a
+        #: key of their own (the RGB-D protocols' labelled frames)
+        self.shared: dict[str, Any] = {}
         self.data = get(exp.data, "data")
         self.train_data = None if exp.train_data is None else self.train_for(exp.train_data)
 
@@ -106,11 +93,18 @@ class SplitData:
             self._train[key] = self._get(spec, f"train:{key}")
         return self._train[key]
 
-    def feats(self, config: Mapping[str, Any] | None = None) -> FeatureCache:
+    def feats(
+        self, config: Mapping[str, Any] | None = None, extract: Extractor | None = None
+    ) -> FeatureCache:
+        """The feature cache of ``config`` (default: the experiment's ``[features]``) under
+        the runner's extractor, or under a protocol's own ``extract`` (LBP of frames)."""
         cfg = self.exp.features if config is None else config
-        key = json.dumps(dict(cfg), sort_keys=True, default=str)
+        fn = self._extract if extract is None else extract
+        key = json.dumps(
+            [getattr(fn, "__qualname__", repr(fn)), dict(cfg)], sort_keys=True, default=str
+        )
         if key not in self._feats:
-            self._feats[key] = FeatureCache(self._extract, cfg)
+            self._feats[key] = FeatureCache(fn, cfg)
         return self._feats[key]
 
 
@@ -127,10 +121,56 @@ class ScanProtocol(ABC):
     figures: ClassVar[tuple[str, ...]] = ()
     needs_train_data: ClassVar[bool] = False
     takes_variants: ClassVar[bool] = False
+    #: the splits are drawn again in every repetition (False: once, in the first: splits
+    #: that do not depend on the seed and whose models are seeded per split)
+    repeated: ClassVar[bool] = True
 
     @abstractmethod
     def splits(self, table: TableSpec, data: SplitData) -> list[Split]:
         """The train/test splits of ``table`` over one repetition's ``data``."""
+
+    def check_features(self, features: Mapping[str, Any], where: str) -> None:
+        """Check the experiment's ``[features]`` when it is parsed; the laser protocols leave
+        them to the runner's extractor (an injected one reads options of its own)."""
+        return None
+
+    def fit(
+        self, make_model: MakeModel | None, spec: MethodSpec, split: Split,
+        features: Mapping[str, Any], seed: int,
+    ) -> Fit:  # fmt: skip
+        """Method ``spec`` fitted on the split's training records (``features``: the
+        split's feature configuration; ``make_model`` None: the preset by its name)."""
+        return fit_scans(make_model, spec, split, features, seed)
+
+    def predict(
+        self, fit: Fit, m: MethodSpec, split: Split, rep: int, names: list[str], y_te: np.ndarray
+    ) -> Predictions:
+        """The records of method ``m`` (and of its components) on the split's test records
+        (``names``: the class list, ``y_te``: the test labels as codes into it)."""
+        return predict_scans(fit, m, split, rep, names, y_te)
+
+    def split_info(self, split: Split) -> SplitInfo:
+        """What the report needs about the split's test records (the map behind them)."""
+        return SplitInfo(
+            building=split.test_building,
+            train_building=split.train_building,
+            background=map_background(split.test, max_points=60_000),
+        )
+
+    def summary(self, records: ScanSet) -> dict[str, Any]:
+        """A short JSON description of one building's records (the report's data list)."""
+        return layout_summary(records)
+
+    def describe(self, building: str, info: Mapping[str, Any]) -> str:
+        """The report's line of one building of the data (``info``: its :meth:`summary`)."""
+        counts = "; ".join(
+            f"{run}: " + ", ".join(f"{c} {n}" for c, n in cc.items())
+            for run, cc in info["class_counts"].items()
+        )
+        return (
+            f"`{building}`: {info['scans']} scans, {info['beams']} beams over "
+            f"{info['fov_deg']:g} deg, range_max {info['range_max']:g} m ({counts})"
+        )
 
     def tables(self, res: ExperimentResult, t: TableResult) -> tuple[Any, ...]:
         """Records of the protocol's own tables (computed from ``res``' predictions)."""
