@@ -129,6 +129,11 @@ def run_experiment(
     domain: dict[tuple[str, int], float] = {}
     variant_of: dict[str, str] = {}
     started = False
+    previous: SplitData | None = None
+    # every data section loaded once (no seed): the repetitions see the very same records
+    sections = [exp.data, *([exp.train_data] if exp.train_data else [])]
+    sections += [v.train_data for v in exp.variants.values()]
+    all_fixed = all(is_fixed(d) for d in sections)
     for rep in range(exp.repetitions):
         seed = exp.seed + rep
 
@@ -140,6 +145,9 @@ def run_experiment(
             return d
 
         rd = SplitData(exp, get, comp.extract_features, rep)
+        if previous is not None and all_fixed:
+            rd.keep_computed(previous)  # the same records: their features are computed already
+        previous = rd
         data, train_data = rd.data, rd.train_data
         # each table's splits, then its domain scores, table by table (the order of the
         # computations before the protocols were plug-ins: the pinned results depend on it

@@ -87,6 +87,12 @@ class SplitData:
         self.data = get(exp.data, "data")
         self.train_data = None if exp.train_data is None else self.train_for(exp.train_data)
 
+    def keep_computed(self, previous: SplitData) -> None:
+        """Take over the feature caches and shared values of ``previous``, a repetition over
+        the very same records (data that does not depend on the seed, loaded once)."""
+        self._feats.update(previous._feats)
+        self.shared.update(previous.shared)
+
     def train_for(self, spec: DataSpec) -> dict[str, ScanSet]:
         key = json.dumps(spec.to_dict(), sort_keys=True, default=str)
         if key not in self._train:
