@@ -121,3 +121,47 @@ def test_no_module_outside_the_protocols_names_a_protocol() -> None:
         ]
     assert set(PROTOCOLS) >= {"intra", "cross", "transfer", "cold-conditions", "cold-paths"}
     assert found == []
+
+
+FIXED = """
+name = "fixed"
+repetitions = 3
+[data]
+source = "scansets"
+paths = ["a.npz"]
+[methods.a]
+model = "a"
+[[tables]]
+id = "III"
+protocol = "intra"
+methods = ["a"]
+[[tables]]
+id = "L"
+protocol = "leave-one-out"
+methods = ["a"]
+"""
+
+
+def test_data_loaded_once_keeps_its_features_and_a_fixed_protocol_runs_once(
+    leave_one_out: type[ScanProtocol], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Over data that does not depend on the seed the repetitions reuse the features of the
+    first; a protocol with ``repeated = False`` draws its splits in the first repetition
+    only (its cells have one repetition, the others three)."""
+    from test_eval_fakes import fake_features
+
+    calls: list[int] = []
+
+    def counting(scans: Any, config: Any) -> Any:
+        calls.append(len(scans))
+        return fake_features(scans, config)
+
+    comp = fake_components()
+    comp.extract_features = counting
+    monkeypatch.setattr(leave_one_out, "repeated", False)
+    res = run_experiment(parse_experiment(FIXED), components=comp)
+    assert len(calls) == 2  # the two buildings, once (three repetitions)
+    intra, once = res.tables
+    assert {c.f_bar.n for c in intra.cells.values()} == {3}
+    assert {c.f_bar.n for c in once.cells.values()} == {1}
+    assert {r for (_s, _m, r) in res.predictions if _s in once.splits} == {0}
