@@ -194,6 +194,11 @@ def test_evaluate_rgbd_through_the_cli(tmp_path: Path, capsys: pytest.CaptureFix
     assert "| theta | features | SVM | ANN (MLP) | mixture (T=0) | DBMM | learned DBMM |" in md
     assert "leave one building out" in md and "split by run" in md and "91-94 %" in md
     assert "frames of 64 x 48 px" in md
+    # the split by run is drawn once: its cells show no spread over repetitions
+    runs_section = md.split("### Table runs")[1].split("### Table lobo")[0]
+    assert "theta=2:run0->run1" in runs_section and " ± " not in runs_section.replace(
+        "mean ± std", ""
+    )
     assert (out / "figures" / "tiny" / "table-random_examples.png").stat().st_size > 1000
     res = json.loads((out / "results.json").read_text(encoding="utf-8"))
     (exp,) = res["experiments"]

@@ -659,7 +659,9 @@ def _experiment_markdown(res: ExperimentResult, out: Path, *, figures: bool) -> 
         if t.spec.variants:  # an ablation: a row per variant
             md += [ablation_markdown(res, t), ""]
         else:
-            md += [table_markdown(t, res.labels, exp.repetitions, unseen), ""]
+            # a protocol whose splits are drawn once has one repetition of each cell
+            reps = exp.repetitions if protocol_for(t.spec.protocol).repeated else 1
+            md += [table_markdown(t, res.labels, reps, unseen), ""]
             if t.domain:
                 scores = ", ".join(f"`{s}` {v.mean:.3f}" for s, v in domain_rows(t))
                 md += [f"Domain score (AUC, 0.5 = no gap): {scores}.", ""]
