@@ -6,7 +6,9 @@ seed-table protocols (intra, cross), a transfer table with ablation variants and
 score, the two COLD protocols and the RGB-D experiment, on the tiny fakes of
 ``test_eval_fakes`` / ``test_cold_protocol`` (and the real LBP features and RGB-D models at a
 tiny size). What a run cannot repeat (times, dates, versions, paths) is left out of the
-comparison; numbers are compared to 9 significant digits.
+comparison; numbers are compared to 9 significant digits. ``rgbd.json`` is the results.json of
+the former RGB-D runner (its own schema, ``kind = "rgbd"``); the RGB-D protocols of the one
+runner are compared with it cell by cell (:func:`rgbd_tables`).
 """
 
 from __future__ import annotations

@@ -150,9 +150,13 @@ def test_shipped_experiment_and_field_errors() -> None:
         parse_experiment(TINY.replace('figures = ["examples"]', 'figures = ["maps-3d"]'))
 
 
-def test_unknown_data_options_are_named() -> None:
+def test_unknown_data_options_are_named_and_scale_sets_the_frames() -> None:
     from placelab.evaluation.data import load_data
 
+    small = TINY.replace("n_buildings = 2", "n_buildings = 1").replace("[64, 48]", "[32, 24]")
+    exp = parse_experiment(small).with_overrides(scale=0.25)
+    (frames,) = load_data(exp.data, 0).values()
+    assert [int((frames.runs == r).sum()) for r in frames.run_names] == [6, 6]  # 24 x 0.25
     exp = parse_experiment(TINY.replace("n_buildings = 2", "buildings_n = 2"))
     with pytest.raises(EvaluationError, match=r"unknown option\(s\) \['buildings_n'\]"):
         load_data(exp.data, 0)
