@@ -30,7 +30,7 @@ from placelab.classifier.align import (
     check_align,
 )
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
-from placelab.classifier.estimators import fit_estimator, proba_for
+from placelab.classifier.estimators import fit_estimator
 from placelab.classifier.fitted import FittedClassifier
 from placelab.classifier.predictions import ScanPredictions
 from placelab.classifier.records import AdaptReport, ModelInfo, utc_now
@@ -551,10 +551,6 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
         except ValueError as exc:  # the models package's error class
             raise ClassifierError(str(exc)) from exc
         return self._columns(raw, classes)
-
-    def _columns(self, raw: NDArray[Any], classes: Sequence[str] | None) -> NDArray[np.float64]:
-        p = np.asarray(raw, dtype=np.float64)[:, self._perm]
-        return p if classes is None else proba_for(p, self.classes_, classes)
 
     def classify(
         self,

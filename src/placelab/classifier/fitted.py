@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from placelab.classifier.errors import ClassifierError
-from placelab.classifier.estimators import decide_by_estimator
+from placelab.classifier.estimators import decide_by_estimator, proba_for
 from placelab.classifier.predictions import ScanPredictions
 from placelab.classifier.records import FitReport
 from placelab.models import load_model, save_model
@@ -104,6 +104,12 @@ class FittedClassifier(ABC, Generic[R, I]):
         self.metadata = info
 
     # ---------------------------------------------------------------- apply
+    def _columns(self, raw: NDArray[Any], classes: Sequence[str] | None) -> NDArray[np.float64]:
+        """The estimator's posteriors (M, K) in ``classes_`` order, or in the order of
+        ``classes`` (a superset of ``classes_``; unknown classes 0)."""
+        p = np.asarray(raw, dtype=np.float64)[:, self._perm]
+        return p if classes is None else proba_for(p, self.classes_, classes)
+
     @abstractmethod
     def predict_proba(
         self, records: R, *, features: ArrayLike | None = None

@@ -266,11 +266,18 @@ class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
         return self.proba_from_features(X, runs=np.asarray(frames.runs))
 
     def proba_from_features(
-        self, X: ArrayLike, *, runs: ArrayLike | None = None, method: str = "predict_proba"
+        self,
+        X: ArrayLike,
+        *,
+        runs: ArrayLike | None = None,
+        classes: Sequence[str] | None = None,
+        method: str = "predict_proba",
     ) -> NDArray[np.float64]:
-        """Posteriors (M, K), columns ``classes_``, of an LBP matrix (M, F); ``runs`` (M,):
-        each run filtered on its own (None: one run). ``method``: the estimator's method
-        (``"mixture_proba"``: DBMM's mixture without the temporal term)."""
+        """Posteriors (M, K) of an LBP matrix (M, F), columns ``classes_`` (or ``classes``, a
+        superset of them in any order, unknown classes 0, as :class:`PlaceClassifier`);
+        ``runs`` (M,): each run filtered on its own (None: one run). ``method``: the
+        estimator's method (``"mixture_proba"``: DBMM's mixture without the temporal
+        term)."""
         self._fitted()
         x = np.asarray(X, dtype=np.float64)
         r = np.zeros(len(x), dtype=np.int64) if runs is None else np.asarray(runs)
@@ -281,7 +288,7 @@ class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
             if fn is None:
                 raise ClassifierError(f"{self.metadata.model_name} has no {method}()")
             raw = fn(x)
-        return np.asarray(raw, dtype=np.float64)[:, self._perm]
+        return self._columns(raw, classes)
 
     def _smoke_proba(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
         return self.proba_from_features(X)

@@ -50,7 +50,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from placelab.classifier import ClassifierError, FrameClassifier, proba_for
+from placelab.classifier import ClassifierError, FrameClassifier
 from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import MethodSpec, TableSpec
 from placelab.evaluation.metrics import AggregateMetrics, Metrics, aggregate_metrics
@@ -290,15 +290,15 @@ class _FrameProtocol(ScanProtocol):
     ) -> Predictions:
         clf: FrameClassifier = fit.classifier
         t = time.perf_counter()
-        own = clf.proba_from_features(split.X_test, runs=np.asarray(split.test.runs))
-        proba = proba_for(own, clf.classes_, names)
+        proba = clf.proba_from_features(split.X_test, runs=np.asarray(split.test.runs),
+                                        classes=names)  # fmt: skip
         pred_s = time.perf_counter() - t
         decided = decided_codes(clf, proba, names)
         rec = make_record(split, m.key, rep, names, y_te, proba, fit.seconds, pred_s,
                           y_pred=decided)  # fmt: skip
         rec.model_info = model_info(clf.estimator_)
         out = {(split.id, m.key, rep): rec}
-        out.update(component_records(_Columns(clf), fit, m, split, rep, names, y_te, split.X_test))
+        out.update(component_records(clf, fit, m, split, rep, names, y_te, split.X_test))
         return out
 
     def split_info(self, split: Split) -> SplitInfo:
@@ -347,22 +347,6 @@ class _FrameProtocol(ScanProtocol):
         name = f"table-{t.spec.id}_examples.png"
         plot_rgbd_examples(frames, fig_dir / name, P=cfg.P, R=cfg.R)
         return [("Example frames (one per class) with their LBP code images", str(rel / name))]
-
-
-class _Columns:
-    """A :class:`FrameClassifier` seen as :func:`component_records` calls it (posteriors
-    over a class list)."""
-
-    def __init__(self, clf: FrameClassifier) -> None:
-        self.clf = clf
-        self.classes_ = clf.classes_
-        self.estimator_ = clf.estimator_
-
-    def proba_from_features(
-        self, X: np.ndarray, *, classes: list[str], method: str
-    ) -> np.ndarray:
-        own = self.clf.proba_from_features(X, method=method)
-        return proba_for(own, self.clf.classes_, classes)
 
 
 def _counts(info: Mapping[str, Any]) -> str:
