@@ -162,3 +162,20 @@ def test_a_damaged_file_is_refused_naming_it(fitted: FrameClassifier, tmp_path: 
         FrameClassifier.load(path)
     with pytest.raises(ClassifierError, match="not an RGB-D frame model"):
         FrameClassifier.load(save_model(fitted.estimator_, tmp_path / "l.skops", {"kind": "x"}))
+
+
+def test_validate_stores_an_out_of_fold_score_in_the_file(
+    frames: FrameSet, tmp_path: Path
+) -> None:
+    """``fit(validate=True)``: the learned DBMM's own out-of-fold decisions, as for scans; the
+    score goes into the file and back."""
+    clf = FrameClassifier(lbp=LBPConfig(theta=2), params={"cv": 2}, random_state=0)
+    clf.fit(frames, validate=True)
+    v = clf.metadata.validation
+    assert v is not None and v.n > 0 and 0.0 <= v.accuracy <= 100.0
+    assert clf.fit_report_.validation_note == ""
+    back = FrameClassifier.load(clf.save(tmp_path / "v.skops"))
+    assert back.metadata.validation == v
+    # without validate the file has no score and reads as one of an earlier version
+    plain = FrameClassifier(lbp=LBPConfig(theta=2), params={"cv": 2}, random_state=0).fit(frames)
+    assert plain.metadata.validation is None and "validation" not in plain.metadata.to_dict()

@@ -57,7 +57,9 @@ def test_train_then_classify(
     model = tmp_path / "m.skops"
     assert main(["rgbd", "train", str(folder), "-o", str(model), "--model", "dbmm-rgbd",
                  "--theta", "2"]) == 0  # fmt: skip
-    assert "dbmm-rgbd: 80 labelled frames" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "dbmm-rgbd: 80 labelled frames" in text
+    assert "out-of-fold score (" in text and "accuracy" in text  # --validate by default
     pred = tmp_path / "p.csv"
     assert main(["rgbd", "classify", str(folder), "--model", str(model), "-o", str(pred)]) == 0
     summary = " ".join(capsys.readouterr().out.split())

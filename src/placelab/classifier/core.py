@@ -34,7 +34,7 @@ from placelab.classifier.estimators import fit_estimator
 from placelab.classifier.fitted import FittedClassifier
 from placelab.classifier.predictions import ScanPredictions
 from placelab.classifier.records import AdaptReport, ModelInfo, utc_now
-from placelab.classifier.validation import labelled_segments, out_of_fold, own_out_of_fold
+from placelab.classifier.validation import labelled_segments
 from placelab.exceptions import PlacelabError
 from placelab.features import (
     N_FEATURES,
@@ -319,15 +319,8 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
         )
         note = ""
         if validate:
-            try:
-                v = own_out_of_fold(est, names[keep])
-                if v is None:  # refit per fold (the estimator has no out-of-fold decisions)
-                    v = out_of_fold(
-                        self._make_estimator, X, names, np.asarray(scans.runs), keep, weights
-                    )
-                info = replace(info, validation=v)
-            except ClassifierError as exc:  # the model itself is fine: say why there is no score
-                note = f"out-of-fold score not computed: {exc}"
+            v, note = self._out_of_fold(est, X, names, np.asarray(scans.runs), keep, weights)
+            info = replace(info, validation=v)
         self._set_fitted(est, cols, info)
         self.fit_report_ = self._fit_report(
             scans, keep, segments, names, time.perf_counter() - t0, note

@@ -23,7 +23,8 @@ from numpy.typing import ArrayLike, NDArray
 from placelab.classifier.errors import ClassifierError
 from placelab.classifier.estimators import decide_by_estimator, proba_for
 from placelab.classifier.predictions import ScanPredictions
-from placelab.classifier.records import FitReport
+from placelab.classifier.records import FitReport, Validation
+from placelab.classifier.validation import out_of_fold, own_out_of_fold
 from placelab.models import load_model, save_model
 
 
@@ -160,6 +161,31 @@ class FittedClassifier(ABC, Generic[R, I]):
             timestamps=np.asarray(records.timestamps, dtype=np.float64),
             poses=None if records.poses is None else np.asarray(records.poses, dtype=np.float64),
         )
+
+    @abstractmethod
+    def _make_estimator(self) -> tuple[Any, str]:
+        """A fresh unfitted estimator of this classifier's model and its name."""
+
+    def _out_of_fold(
+        self,
+        est: Any,
+        X: NDArray[np.float64],
+        names: NDArray[Any],
+        runs: NDArray[Any],
+        keep: NDArray[np.bool_],
+        weights: NDArray[np.float64] | None = None,
+    ) -> tuple[Validation | None, str]:
+        """The out-of-fold score of ``fit(validate=True)``: the fitted estimator's own
+        out-of-fold decisions where it has them, else one refit per fold
+        (:func:`~placelab.classifier.validation.out_of_fold`); with the note why there is none
+        (e.g. a fold without two classes; the model itself is fine)."""
+        try:
+            v = own_out_of_fold(est, names[keep])
+            if v is None:  # refit per fold (the estimator has no out-of-fold decisions)
+                v = out_of_fold(self._make_estimator, X, names, runs, keep, weights)
+        except ClassifierError as exc:
+            return None, f"out-of-fold score not computed: {exc}"
+        return v, ""
 
     def _fit_report(
         self,

@@ -13,7 +13,7 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from os import PathLike
 from typing import Any
 
@@ -25,7 +25,7 @@ from placelab.classifier.errors import ClassifierError, ClassifierWarning
 from placelab.classifier.estimators import fit_estimator
 from placelab.classifier.fitted import FittedClassifier
 from placelab.classifier.predictions import ScanPredictions
-from placelab.classifier.records import utc_now
+from placelab.classifier.records import Validation, utc_now
 from placelab.classifier.validation import labelled_segments
 from placelab.features import LBPConfig, lbp_feature_names, lbp_features
 from placelab.models import MODEL_NAMES, make_model
@@ -50,6 +50,8 @@ class FrameModelInfo:
         class_names: sorted classes, the column order of ``predict_proba``.
         class_counts: labelled training frames per class.
         placelab_version, created: who fitted it and when (UTC).
+        validation: the out-of-fold score of ``fit(..., validate=True)`` (None: not asked;
+            written to the file only when set, so files without it read as before).
     """
 
     model_name: str
@@ -61,15 +63,19 @@ class FrameModelInfo:
     class_counts: Mapping[str, int] = field(default_factory=dict)
     placelab_version: str = __version__
     created: str = ""
+    validation: Validation | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        d = {
             "kind": FRAME_MODEL_KIND, "model": self.model_name, "params": dict(self.params),
             "random_state": self.random_state, "lbp": self.lbp.to_dict(),
             "image_size": list(self.image_size), "class_names": list(self.class_names),
             "class_counts": dict(self.class_counts), "placelab_version": self.placelab_version,
             "created": self.created,
         }  # fmt: skip
+        if self.validation is not None:
+            d["validation"] = self.validation.to_dict()
+        return d
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], *, source: str = "<metadata>") -> FrameModelInfo:
@@ -90,6 +96,9 @@ class FrameModelInfo:
                 class_counts={str(k): int(v) for k, v in d.get("class_counts", {}).items()},
                 placelab_version=str(d.get("placelab_version", "")),
                 created=str(d.get("created", "")),
+                validation=(
+                    Validation.from_dict(d["validation"]) if d.get("validation") else None
+                ),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise ClassifierError(f"{source}: bad frame-model metadata: {exc!r}") from exc
@@ -174,10 +183,21 @@ class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
         """The LBP feature matrix (M, F) of ``frames`` under this classifier's configuration."""
         return np.asarray(lbp_features(_check_frames(frames), self.lbp), dtype=np.float64)
 
-    def fit(self, frames: FrameSet, *, features: ArrayLike | None = None) -> FrameClassifier:
+    def _make_estimator(self) -> tuple[Any, str]:
+        try:
+            return make_model(self.model, random_state=self.random_state, **self.params), self.model
+        except ValueError as exc:
+            raise ClassifierError(str(exc)) from exc
+
+    def fit(
+        self, frames: FrameSet, *, features: ArrayLike | None = None, validate: bool = False
+    ) -> FrameClassifier:
         """Fit on the labelled frames; unlabelled ones are left out and counted in
         :attr:`fit_report_`. ``features`` (M, F): the frames' LBP matrix when the caller has it
-        already (from this classifier's ``lbp``)."""
+        already (from this classifier's ``lbp``). ``validate``: also compute an out-of-fold
+        score (the learned DBMM's own out-of-fold decisions, else one refit per fold over the
+        runs, as :meth:`PlaceClassifier.fit`) and store it as ``metadata.validation``; why
+        there is none is ``fit_report_.validation_note``."""
         self._check_params()
         _check_frames(frames)
         t0 = time.perf_counter()
@@ -195,10 +215,7 @@ class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
                 f"{len(frames)} frames, {int(keep.sum())} labelled, classes {present}; training "
                 f"needs labelled frames of at least two classes"
             )
-        try:
-            est = make_model(self.model, random_state=self.random_state, **self.params)
-        except ValueError as exc:
-            raise ClassifierError(str(exc)) from exc
+        est, _ = self._make_estimator()
         X = self._matrix(frames, features)
         segments = labelled_segments(frames.runs, keep)
         fit_estimator(est, X[keep], names[keep], segments[keep], np.asarray(frames.runs)[keep])
@@ -218,9 +235,13 @@ class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
             class_counts={c: int((names[keep] == c).sum()) for c in present},
             created=utc_now(),
         )
+        note = ""
+        if validate:
+            v, note = self._out_of_fold(est, X, names, np.asarray(frames.runs), keep)
+            info = replace(info, validation=v)
         self._set_fitted(est, cols, info)
         self.fit_report_ = self._fit_report(
-            frames, keep, segments, names, time.perf_counter() - t0
+            frames, keep, segments, names, time.perf_counter() - t0, note
         )
         return self
 

@@ -109,12 +109,23 @@ def train(
     ),
     theta: int = typer.Option(2, "--theta", min=0, help="LBP uniformity threshold."),
     seed: int = typer.Option(0, "--seed", help="Random seed of the model."),
+    validate: bool = typer.Option(
+        True,
+        "--validate/--no-validate",
+        help="Score the model out of fold and store the score in the model file, as placelab "
+        "train does: the learned DBMM's own out-of-fold decisions (no extra fit), other presets "
+        "one more fit per fold of whole runs.",
+    ),
     skip_bad: bool = SkipBad,
 ) -> None:
     """Fit an RGB-D place classifier on the labelled frames and save it."""
+    from placelab.cli._common import err
+    from placelab.evaluation import format_score, validation_report
+
     _check_output(output, "--out")
     frames = load_frames(source, skip_bad=skip_bad)
-    clf = FrameClassifier(model, lbp=LBPConfig(theta=theta), random_state=seed).fit(frames)
+    clf = FrameClassifier(model, lbp=LBPConfig(theta=theta), random_state=seed)
+    clf.fit(frames, validate=validate)
     path = clf.save(output)
     rep = clf.fit_report_
     counts = ", ".join(f"{c} {n}" for c, n in rep.class_counts.items())
@@ -123,6 +134,12 @@ def train(
         f"left out), {rep.seconds:.1f} s -> {path}",
         markup=False,
     )
+    if rep.validation_note:
+        err.print(f"warning: {rep.validation_note}", markup=False)
+    v = clf.metadata.validation
+    if v is not None:
+        out.print(f"out-of-fold score ({v.protocol}):", markup=False)
+        out.print(format_score(validation_report(v)), markup=False, highlight=False)
 
 
 @app.command("classify", epilog=EPILOGS["classify"])
