@@ -25,45 +25,14 @@ from placelab.features import LBPConfig, lbp_features
 from placelab.models import make_model
 from placelab.scan import FrameSet
 from placelab.sim import simulate_rgbd
+from test_eval_regression import RGBD
 
-TABLES = """
-[[tables]]
-id = "random"
-protocol = "rgbd-random"
-methods = ["dbmm", "recommended"]
-figures = ["examples"]
-[[tables]]
-id = "runs"
-protocol = "rgbd-runs"
-methods = ["dbmm", "recommended"]
-figures = []
-[[tables]]
-id = "lobo"
-protocol = "rgbd-lobo"
-methods = ["dbmm", "recommended"]
-figures = []
-"""
-TINY = (
-    """
-name = "tiny"
-repetitions = 2
-[data]
-source = "rgbd-sim"
-options = { n_buildings = 2, frames_per_run = 24, size = [64, 48] }
-[features]
-thetas = [2, 8]
-[methods.dbmm]
-model = "dbmm-rgbd"
-label = "DBMM"
-params = { cv = 2 }
-components = true
-[methods.recommended]
-model = "dbmm-learned-rgbd"
-label = "learned DBMM"
-params = { cv = 2 }
-"""
-    + TABLES
+#: The small RGB-D experiment of the regression test (two buildings, thetas 2 and 8, three
+#: protocols), named "tiny", its random table drawing the example frames.
+TINY = RGBD.replace('name = "rgbd-regression"', 'name = "tiny"').replace(
+    "figures = []", 'figures = ["examples"]', 1
 )
+TABLES = "[[tables]]" + TINY.split("[[tables]]", 1)[1]
 
 
 @pytest.fixture(autouse=True)
