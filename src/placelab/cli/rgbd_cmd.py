@@ -4,7 +4,7 @@ One sub-command group rather than ``--rgbd`` flags on the laser commands: frames
 different inputs (a frame folder or an Image bag vs. a scan log), options (image size, theta vs.
 beam layout, range limits) and models, so a group keeps each command's options meaningful and
 ``placelab rgbd --help`` lists everything RGB-D in one place. ``placelab evaluate rgbd`` runs the
-experiment (dispatched on the TOML's ``kind = "rgbd"``, :func:`evaluate_rgbd`).
+experiment, an experiment file as any other (the RGB-D protocols of the one runner).
 """
 
 from __future__ import annotations
@@ -109,19 +109,37 @@ def train(
     ),
     theta: int = typer.Option(2, "--theta", min=0, help="LBP uniformity threshold."),
     seed: int = typer.Option(0, "--seed", help="Random seed of the model."),
+    validate: bool = typer.Option(
+        True,
+        "--validate/--no-validate",
+        help="Score the model out of fold and store the score in the model file, as placelab "
+        "train does: the learned DBMM's own out-of-fold decisions (no extra fit), other presets "
+        "one more fit per fold of whole runs.",
+    ),
     skip_bad: bool = SkipBad,
 ) -> None:
     """Fit an RGB-D place classifier on the labelled frames and save it."""
+    from placelab.cli._common import err
+    from placelab.evaluation import format_score, validation_report
+
     _check_output(output, "--out")
     frames = load_frames(source, skip_bad=skip_bad)
-    clf = FrameClassifier(model, lbp=LBPConfig(theta=theta), random_state=seed).fit(frames)
+    clf = FrameClassifier(model, lbp=LBPConfig(theta=theta), random_state=seed)
+    clf.fit(frames, validate=validate)
     path = clf.save(output)
-    counts = ", ".join(f"{c} {n}" for c, n in clf.metadata.class_counts.items())
+    rep = clf.fit_report_
+    counts = ", ".join(f"{c} {n}" for c, n in rep.class_counts.items())
     out.print(
-        f"{model}: {len(frames) - clf.n_unlabelled_} labelled frames ({counts}; "
-        f"{clf.n_unlabelled_} unlabelled left out), {clf.fit_seconds_:.1f} s -> {path}",
+        f"{model}: {rep.n_fitted} labelled frames ({counts}; {rep.n_unlabelled} unlabelled "
+        f"left out), {rep.seconds:.1f} s -> {path}",
         markup=False,
     )
+    if rep.validation_note:
+        err.print(f"warning: {rep.validation_note}", markup=False)
+    v = clf.metadata.validation
+    if v is not None:
+        out.print(f"out-of-fold score ({v.protocol}):", markup=False)
+        out.print(format_score(validation_report(v)), markup=False, highlight=False)
 
 
 @app.command("classify", epilog=EPILOGS["classify"])

@@ -440,15 +440,8 @@ def _data_markdown(res: ExperimentResult) -> str:
             f"- {label}: source `{spec.source}`"
             + (f", scale {spec.scale:g}" if DATA_SOURCES[spec.source].simulated else "")
         )
-        for b, info in d.items():
-            counts = "; ".join(
-                f"{run}: " + ", ".join(f"{c} {n}" for c, n in cc.items())
-                for run, cc in info["class_counts"].items()
-            )
-            lines.append(
-                f"  - `{b}`: {info['scans']} scans, {info['beams']} beams over "
-                f"{info['fov_deg']:g} deg, range_max {info['range_max']:g} m ({counts})"
-            )
+        describe = protocol_for(res.experiment.tables[0].protocol).describe
+        lines += [f"  - {describe(b, info)}" for b, info in d.items()]
     return "\n".join(lines)
 
 
@@ -666,7 +659,9 @@ def _experiment_markdown(res: ExperimentResult, out: Path, *, figures: bool) -> 
         if t.spec.variants:  # an ablation: a row per variant
             md += [ablation_markdown(res, t), ""]
         else:
-            md += [table_markdown(t, res.labels, exp.repetitions, unseen), ""]
+            # a protocol whose splits are drawn once has one repetition of each cell
+            reps = exp.repetitions if protocol_for(t.spec.protocol).repeated else 1
+            md += [table_markdown(t, res.labels, reps, unseen), ""]
             if t.domain:
                 scores = ", ".join(f"`{s}` {v.mean:.3f}" for s, v in domain_rows(t))
                 md += [f"Domain score (AUC, 0.5 = no gap): {scores}.", ""]
