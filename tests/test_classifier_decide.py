@@ -60,12 +60,12 @@ def test_validation_of_the_learned_dbmm_reuses_its_own_out_of_fold_decisions(
     building: ScanSet, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """No refit per fold: the learned DBMM decided every training scan out of fold already."""
-    from placelab.classifier import core
+    from placelab.classifier import fitted
 
     def no_refit(*args: object, **kwargs: object) -> None:
         raise AssertionError("the model was refitted per fold")
 
-    monkeypatch.setattr(core, "out_of_fold", no_refit)
+    monkeypatch.setattr(fitted, "out_of_fold", no_refit)
     train = building.by_run(building.run_names[0])
     clf = PlaceClassifier("dbmm-learned", params={"cv": 2}, random_state=0)
     clf.fit(train, validate=True)
