@@ -27,7 +27,7 @@ from placelab.evaluation.errors import EvaluationError
 RESULTS_FORMAT = "placelab-results/1"
 
 #: A README or docs figure tied to its source: ``51.2<!-- r:TABLE/ROW/COLUMN -->``.
-FIGURE_MARK = re.compile(r"(?P<value>[-+]?\d+(?:\.\d+)?)\**\s*<!--\s*r:(?P<key>[^\s>]+)\s*-->")
+FIGURE_MARK = re.compile(r"(?P<value>[-+]?\d+(?:\.\d+)?)\**\s*<!--\s*r:(?P<key>[^>]+?)\s*-->")
 
 
 @dataclass(frozen=True)
