@@ -502,7 +502,9 @@ class ForwardFilterModel(MixtureModel):
         """Those of :class:`MixtureModel`, plus metres per row and fixed-lag posteriors."""
         return replace(super().placelab_capabilities(), steps=True, lag=True)
 
-    def _emission(self, mixture: np.ndarray) -> np.ndarray:
+    def _emission(self, mixture: np.ndarray, steps: object = None) -> np.ndarray:
+        """Emissions (M, K) of mixture rows (M, K); ``steps`` (M,) the metres into each row
+        (NaN unknown; None: all unknown), for emissions that depend on the spacing."""
         raise NotImplementedError
 
     def _fit_steps(self, steps: object, codes: np.ndarray) -> None:
@@ -542,7 +544,7 @@ class ForwardFilterModel(MixtureModel):
 
     def _filter(self, mixture: np.ndarray, codes: np.ndarray, steps: object = None) -> np.ndarray:
         trans = self.transition_matrices(steps)
-        return hmm_forward(self._emission(mixture), trans, self.startprob_, codes)
+        return hmm_forward(self._emission(mixture, steps), trans, self.startprob_, codes)
 
     def lagged_proba(
         self, X: np.ndarray, runs: object = None, *, steps: object = None, lag_m: float
@@ -557,7 +559,7 @@ class ForwardFilterModel(MixtureModel):
         trans = self.transition_matrices(steps)
         dists = lag_distances(steps, m.shape[0], self.step_length_)
         return fixed_lag(
-            self._emission(m), trans, self.startprob_, codes, dists=dists, lag_m=lag_m
+            self._emission(m, steps), trans, self.startprob_, codes, dists=dists, lag_m=lag_m
         )
 
     def _new_state(self) -> dict[str, Any]:
@@ -572,7 +574,8 @@ class ForwardFilterModel(MixtureModel):
         self, state: dict[str, Any], mixture_t: np.ndarray, step: float | None = None
     ) -> np.ndarray:
         out = np.empty(mixture_t.shape[0])
-        emit = np.ascontiguousarray(self._emission(mixture_t[None, :])[0])
+        d = None if step is None else np.array([float(step)])
+        emit = np.ascontiguousarray(self._emission(mixture_t[None, :], d)[0])
         trans = state["transmat"]
         if step is not None and self.generator_ is not None:
             trans = self.transition_matrices(np.array([float(step)]))[0]
@@ -657,7 +660,7 @@ class HMMClassifier(ForwardFilterModel):
         self._fit_steps(steps, codes)
         return self
 
-    def _emission(self, mixture: np.ndarray) -> np.ndarray:
+    def _emission(self, mixture: np.ndarray, steps: object = None) -> np.ndarray:
         if self.emission == "scaled":
             return mixture / np.maximum(self.class_prior_, 1e-12)
         return mixture

@@ -204,6 +204,33 @@ def step_transmats(generator: np.ndarray, steps: np.ndarray, fallback: np.ndarra
     return np.ascontiguousarray(out)
 
 
+def step_tempering(tau: float, steps: object, unit: float | None, n_rows: int) -> np.ndarray:
+    """Tempering exponents (M,) that follow the metres driven: ``1 - (1 - tau) ** (d_t / unit)``
+    for the metres ``d_t`` into each row (``steps`` (M,); NaN or None: ``unit``), so a row
+    ``unit`` metres after the previous one gets ``tau``.
+
+    The exponent discounts the evidence a scan shares with the scans just before it (seen
+    from almost the same place, it repeats most of what they showed). If the shared part
+    decays with the distance between the poses as ``exp(-d / l)``, a scan brings the fraction
+    ``1 - exp(-d / l)`` of new evidence; ``tau`` fitted at the training runs' mean step
+    ``unit`` fixes ``l = -unit / log(1 - tau)``. A log with one scan per 0.67 m, filtered with
+    the ``tau`` of scans 0.14 m apart, would discount scans that share almost nothing, and a
+    class seen in one scan (a doorway passed at that spacing) could not win against the
+    transition prior. ``tau = 1`` (no tempering) stays 1; ``unit`` None (a model fitted
+    without steps): ``tau`` for every row. Rows 0 m apart get 0 (a robot standing still
+    repeats its scan)."""
+    t = float(tau)
+    if unit is None or not (np.isfinite(unit) and unit > 0) or t >= 1.0 or steps is None:
+        return np.full(n_rows, t)
+    d = np.asarray(steps, dtype=np.float64)
+    if d.shape != (n_rows,):
+        raise ModelError(f"steps must have shape ({n_rows},) like the rows, got {d.shape}")
+    if np.any(d < 0):
+        raise ModelError("steps must be >= 0 metres (or NaN for unknown)")
+    d = np.where(np.isfinite(d), d, float(unit))
+    return 1.0 - (1.0 - t) ** (d / float(unit))
+
+
 def run_codes(runs: object, n_rows: int) -> np.ndarray:
     """Integer run codes (M,) from explicit run ids (any hashable dtype); None means one run."""
     if runs is None:

@@ -47,6 +47,7 @@ from placelab.models.fusion import (
     mix,
     per_row,
     run_codes,
+    step_tempering,
     step_transmats,
     transition_generator,
 )
@@ -55,6 +56,7 @@ LEARNED_WEIGHTINGS = ("logloss", "entropy", "uniform", "fixed")
 TRANSITIONS = ("learned", "none")
 DECISIONS = ("fbar", "argmax")
 TEMPERINGS = ("fbar", "logloss")
+TEMPER_PER = ("metre", "scan")
 
 #: Exponents tried by ``tempering="fbar"``.
 TAU_GRID = np.round(np.arange(0.1, 1.01, 0.1), 2)
@@ -134,9 +136,13 @@ def static_transitions(prior: np.ndarray) -> np.ndarray:
     return np.tile(np.asarray(prior, dtype=np.float64), (prior.size, 1))
 
 
-def scaled_likelihood(mixture: np.ndarray, prior: np.ndarray, tau: float) -> np.ndarray:
-    """``(m / prior) ** tau`` (M, K): the mixture as a tempered scaled likelihood."""
-    return (mixture / np.maximum(prior, PROB_FLOOR)) ** tau
+def scaled_likelihood(
+    mixture: np.ndarray, prior: np.ndarray, tau: float | np.ndarray
+) -> np.ndarray:
+    """``(m / prior) ** tau`` (M, K): the mixture as a tempered scaled likelihood; ``tau`` a
+    number or one exponent per row (M,) (:func:`~placelab.models.fusion.step_tempering`)."""
+    t = np.asarray(tau, dtype=np.float64)
+    return (mixture / np.maximum(prior, PROB_FLOOR)) ** (t[:, None] if t.ndim == 1 else t)
 
 
 def macro_f(
@@ -367,6 +373,14 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         the decision (offsets tuned for each tau); ``"logloss"``: tau in [0.02, 1] minimising
         their log loss (best calibrated posteriors); a number in (0, 1] fixes tau (1: no
         tempering). Unused with ``transitions="none"``.
+    temper_per:
+        ``"metre"`` (default): tau is the exponent of a scan the training runs' mean step
+        after the previous one, and a scan ``d`` metres on gets ``1 - (1 - tau) ** (d /
+        step)`` (:func:`~placelab.models.fusion.step_tempering`: scans further apart share
+        less, so their evidence is discounted less), in the fit and when applied, as the
+        transitions follow the metres; ``"scan"``: the same tau for every scan, whatever the
+        spacing (models saved before this parameter existed). Needs ``steps`` at fit (else
+        per scan).
     decision:
         ``"fbar"`` (default): ``predict`` takes ``argmax(log post + offsets_)`` with per-class
         offsets tuned on the filtered out-of-fold posteriors for the average F-measure;
@@ -394,9 +408,11 @@ class LearnedDBMMClassifier(ForwardFilterModel):
     """
 
     _own_params = (
-        "weighting", "weights", "transitions", "transition_smoothing", "tempering", "decision",
-        "cv", "oof_segments", "random_state", "n_jobs",
+        "weighting", "weights", "transitions", "transition_smoothing", "tempering", "temper_per",
+        "decision", "cv", "oof_segments", "random_state", "n_jobs",
     )
+    #: What a model saved before ``temper_per`` existed does (its file has no such attribute).
+    temper_per: str = "scan"
 
     def __init__(
         self,
@@ -407,6 +423,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         transitions: str = "learned",
         transition_smoothing: float = 1.0,
         tempering: str | float = "fbar",
+        temper_per: str = "metre",
         decision: str = "fbar",
         cv: int | Any = 5,
         oof_segments: int = 8,
@@ -419,6 +436,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         self.transitions = transitions
         self.transition_smoothing = transition_smoothing
         self.tempering = tempering
+        self.temper_per = temper_per
         self.decision = decision
         self.cv = cv
         self.oof_segments = oof_segments
@@ -433,6 +451,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         "transitions": [StrOptions(set(TRANSITIONS))],
         "transition_smoothing": [Interval(Real, 0, None, closed="left")],
         "tempering": [StrOptions(set(TEMPERINGS)), Interval(Real, 0, 1, closed="right")],
+        "temper_per": [StrOptions(set(TEMPER_PER))],
         "decision": [StrOptions(set(DECISIONS))],
         "cv": ["cv_object"],
         "oof_segments": [Interval(Integral, 1, None, closed="left")],
@@ -581,7 +600,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
 
         def filtered(tau: float) -> np.ndarray:
             post = np.zeros_like(m_oof)
-            emit = scaled_likelihood(m_oof, self.class_prior_, tau)
+            emit = scaled_likelihood(m_oof, self.class_prior_, self._taus(tau, steps, m_oof))
             for (_, te), trans in zip(splits, fold_trans, strict=True):
                 post[te] = hmm_forward(emit[te], trans, self.startprob_, groups[te])
             return post
@@ -658,8 +677,14 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         )
 
     # ---- outputs ---------------------------------------------------------------------------
-    def _emission(self, mixture: np.ndarray) -> np.ndarray:
-        return scaled_likelihood(mixture, self.class_prior_, self.tau_)
+    def _taus(self, tau: float, steps: object, mixture: np.ndarray) -> float | np.ndarray:
+        """The exponent of every row (M,) of ``mixture`` (:attr:`temper_per`), or one number."""
+        if self.temper_per != "metre" or steps is None or self.step_length_ is None:
+            return tau
+        return step_tempering(tau, steps, self.step_length_, mixture.shape[0])
+
+    def _emission(self, mixture: np.ndarray, steps: object = None) -> np.ndarray:
+        return scaled_likelihood(mixture, self.class_prior_, self._taus(self.tau_, steps, mixture))
 
     def predict_proba(
         self, X: np.ndarray, runs: object = None, *, smooth: bool = False, steps: object = None
@@ -676,7 +701,7 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         codes = run_codes(runs, m.shape[0])
         if smooth:
             trans = self.transition_matrices(steps)
-            return forward_backward(self._emission(m), trans, self.startprob_, codes)
+            return forward_backward(self._emission(m, steps), trans, self.startprob_, codes)
         return self._filter(m, codes, steps)
 
     def smooth_proba(self, X: np.ndarray, runs: object = None, steps: object = None) -> np.ndarray:
