@@ -23,9 +23,10 @@ def learned(**kw) -> LearnedDBMMClassifier:
 
 
 # ---- the exponents -----------------------------------------------------------------------------
-def test_step_tempering_at_the_unit_zero_and_unknown_steps() -> None:
-    got = step_tempering(0.7, np.array([0.14, 0.0, np.nan, 0.28]), 0.14, 4)
-    np.testing.assert_allclose(got, [0.7, 0.0, 0.7, 1 - 0.3**2], atol=1e-12)
+def test_step_tempering_at_the_unit_below_it_and_unknown_steps() -> None:
+    # steps shorter than the training mean step (a turn on the spot) keep tau
+    got = step_tempering(0.7, np.array([0.14, 0.0, 0.05, np.nan, 0.28]), 0.14, 5)
+    np.testing.assert_allclose(got, [0.7, 0.7, 0.7, 0.7, 1 - 0.3**2], atol=1e-12)
     # no tempering stays none; a model without a unit (fitted without steps) keeps tau
     np.testing.assert_array_equal(step_tempering(1.0, np.array([0.0, 3.0]), 0.1, 2), [1.0, 1.0])
     np.testing.assert_array_equal(step_tempering(0.4, np.array([0.0, 3.0]), None, 2), [0.4, 0.4])
@@ -50,8 +51,10 @@ def test_step_tempering_grows_with_the_metres_and_stays_in_0_1(
     steps = np.sort(np.asarray(d))
     t = step_tempering(tau, steps, unit, steps.size)
     assert np.all(np.diff(t) >= -1e-12)
-    assert np.all((t >= 0.0) & (t <= 1.0))
-    # the shared part of two scans decays as exp(-d / l): two steps of d are one of 2 d
+    assert np.all((t >= tau - 1e-12) & (t <= 1.0))
+    # above the unit the shared part of two scans decays as exp(-d / l): two steps of d are
+    # one of 2 d
+    steps = unit + steps
     two = 1 - (1 - step_tempering(tau, steps, unit, steps.size)) ** 2
     np.testing.assert_allclose(step_tempering(tau, 2 * steps, unit, steps.size), two, atol=1e-9)
 

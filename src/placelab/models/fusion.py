@@ -206,8 +206,8 @@ def step_transmats(generator: np.ndarray, steps: np.ndarray, fallback: np.ndarra
 
 def step_tempering(tau: float, steps: object, unit: float | None, n_rows: int) -> np.ndarray:
     """Tempering exponents (M,) that follow the metres driven: ``1 - (1 - tau) ** (d_t / unit)``
-    for the metres ``d_t`` into each row (``steps`` (M,); NaN or None: ``unit``), so a row
-    ``unit`` metres after the previous one gets ``tau``.
+    for the metres ``d_t = max(steps[t], unit)`` into each row (``steps`` (M,); NaN or None:
+    ``unit``), so a row ``unit`` metres or less after the previous one gets ``tau``.
 
     The exponent discounts the evidence a scan shares with the scans just before it (seen
     from almost the same place, it repeats most of what they showed). If the shared part
@@ -216,9 +216,10 @@ def step_tempering(tau: float, steps: object, unit: float | None, n_rows: int) -
     ``unit`` fixes ``l = -unit / log(1 - tau)``. A log with one scan per 0.67 m, filtered with
     the ``tau`` of scans 0.14 m apart, would discount scans that share almost nothing, and a
     class seen in one scan (a doorway passed at that spacing) could not win against the
-    transition prior. ``tau = 1`` (no tempering) stays 1; ``unit`` None (a model fitted
-    without steps): ``tau`` for every row. Rows 0 m apart get 0 (a robot standing still
-    repeats its scan)."""
+    transition prior. Steps shorter than ``unit`` keep ``tau`` (no extrapolation below the
+    training spacing: a robot turning on the spot moves a few millimetres and still sees a
+    new view, which the distance does not measure). ``tau = 1`` (no tempering) stays 1;
+    ``unit`` None (a model fitted without steps): ``tau`` for every row."""
     t = float(tau)
     if unit is None or not (np.isfinite(unit) and unit > 0) or t >= 1.0 or steps is None:
         return np.full(n_rows, t)
@@ -227,7 +228,7 @@ def step_tempering(tau: float, steps: object, unit: float | None, n_rows: int) -
         raise ModelError(f"steps must have shape ({n_rows},) like the rows, got {d.shape}")
     if np.any(d < 0):
         raise ModelError("steps must be >= 0 metres (or NaN for unknown)")
-    d = np.where(np.isfinite(d), d, float(unit))
+    d = np.where(np.isfinite(d), np.maximum(d, float(unit)), float(unit))
     return 1.0 - (1.0 - t) ** (d / float(unit))
 
 
