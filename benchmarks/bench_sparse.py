@@ -23,6 +23,10 @@ causal filter (how much the filter takes away). Thinning keeps a run's first sca
 each scan at least ``spacing`` metres (Euclidean, from the poses) after the last one kept;
 the metres the filter sees are those between the kept poses (``ScanSet.steps``).
 
+``--transitions SIM_DIR`` checks the per-metre transition model instead: the simulated scans
+of SIM_DIR (the model's training folder) thinned to each spacing, their transitions counted
+between the kept labelled scans, against ``expm(G * mean step)`` of MODEL_INTEL's generator.
+
 ``--json OUT`` writes every row; ``--record FILE`` turns a before and an after file (the
 same sets and spacings, another model or source) into the results record ``sparse``.
 """
@@ -144,6 +148,8 @@ def main() -> None:
     ap.add_argument("--validate", action="store_true",
                     help="also the validation log intel (measured once, at the end)")  # fmt: skip
     ap.add_argument("--json", type=Path, help="write every row to this file")
+    ap.add_argument("--transitions", type=Path, metavar="SIM_DIR",
+                    help="counted vs per-metre transitions, thinned sim scans")  # fmt: skip
     ap.add_argument("--record", type=Path, help="write the results record (with --before/--after)")
     ap.add_argument("--before", type=Path)
     ap.add_argument("--after", type=Path)
@@ -153,6 +159,9 @@ def main() -> None:
         return
     if args.model_intel is None or args.model_sick is None:
         ap.error("MODEL_INTEL and MODEL_SICK are needed (or --record)")
+    if args.transitions is not None:
+        transitions(args.model_intel, args.transitions, args.spacing or [0.5, 0.65, 0.8])
+        return
     names = args.set or list(DEV_SETS)
     if args.validate and "intel" not in names:
         names.append("intel")
@@ -175,6 +184,33 @@ def main() -> None:
                 rows.append(r)
                 if args.json is not None:
                     args.json.write_text(json.dumps({**stamp, "rows": rows}, indent=1) + "\n")
+
+
+def transitions(model: Path, sim: Path, spacings: list[float]) -> None:
+    from scipy.linalg import expm
+
+    from placelab.classifier import PlaceClassifier
+    from placelab.cli._inputs import expand_inputs, load_inputs
+    from placelab.models.fusion import count_transitions, run_codes
+
+    est = PlaceClassifier.load(model).estimator_
+    names = [str(c) for c in est.classes_]
+    scans = load_inputs(expand_inputs([sim]), quiet=True)
+    print(f"classes {names}; model fitted at a mean step of {est.step_length_:.3f} m")
+    for sp in spacings:
+        t = thin(scans, sp)
+        lab = np.asarray(t.label_names, dtype=str)
+        ok = np.isin(lab, names)
+        y = np.array([names.index(v) for v in lab[ok]])
+        counted = count_transitions(y, run_codes(np.asarray(t.runs), len(t))[ok], len(names), 0.0)
+        d = float(np.nanmean(t.steps()))
+        per_metre = expm(est.generator_ * d)
+        print(f"spacing {sp:g} (mean step {d:.2f} m, {len(t)} scans):")
+        for i, c in enumerate(names):
+            row = "  ".join(
+                f"{names[j]} {counted[i, j]:.3f}/{per_metre[i, j]:.3f}" for j in range(len(names))
+            )
+            print(f"  from {c:9s} counted/per-metre: {row}")
 
 
 #: The rows of the results record (the others are printed only).
