@@ -11,7 +11,8 @@ instead of fixed by hand, all from the same out-of-fold predictions of the base 
    likelihood ``l_t = m_t / prior``, transitions ``A`` counted from the training label
    sequences with Dirichlet smoothing, and a tempering exponent ``tau`` in (0, 1] that minimises
    the log loss of the filtered out-of-fold posteriors (consecutive scans are strongly
-   correlated, so the raw product of likelihoods is overconfident);
+   correlated, so the raw product of likelihoods is overconfident), tau being the exponent at
+   the training runs' mean step and sparser scans discounted less (``temper_per="metre"``);
 3. per-class additive offsets on the log posterior, tuned on the filtered out-of-fold
    posteriors to maximise the average F-measure, applied by ``predict`` only.
 """
@@ -375,10 +376,11 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         tempering). Unused with ``transitions="none"``.
     temper_per:
         ``"metre"`` (default): tau is the exponent of a scan the training runs' mean step
-        after the previous one, and a scan ``d`` metres on gets ``1 - (1 - tau) ** (d /
-        step)`` (:func:`~placelab.models.fusion.step_tempering`: scans further apart share
-        less, so their evidence is discounted less), in the fit and when applied, as the
-        transitions follow the metres; ``"scan"``: the same tau for every scan, whatever the
+        after the previous one, and a scan ``d`` metres on, ``d`` above that step, gets
+        ``1 - (1 - tau) ** (d / step)`` (shorter steps keep tau;
+        :func:`~placelab.models.fusion.step_tempering`: scans further apart share less, so
+        their evidence is discounted less), in the fit and when applied, as the transitions
+        follow the metres; ``"scan"``: the same tau for every scan, whatever the
         spacing (models saved before this parameter existed). Needs ``steps`` at fit (else
         per scan).
     decision:
