@@ -4,7 +4,8 @@ trained model, per scan and through its temporal filter.
 
 Usage: python benchmarks/bench_sparse.py MODEL_INTEL MODEL_SICK [--set NAME ...]
                                           [--spacing M ...] [--lag M ...] [--json OUT]
-       python benchmarks/bench_sparse.py --record FILE --before B.json --after A.json
+       python benchmarks/bench_sparse.py --record FILE [--tag T] --before B.json --after A.json
+                                          [--tag T2 --before B2.json --after A2.json ...]
 
 MODEL_INTEL / MODEL_SICK: ``placelab train`` models on ``placelab simulate --sensor intel`` and
 ``--sensor sick-361`` (the README default path; the sets of each preset use that model). For
@@ -151,11 +152,14 @@ def main() -> None:
     ap.add_argument("--transitions", type=Path, metavar="SIM_DIR",
                     help="counted vs per-metre transitions, thinned sim scans")  # fmt: skip
     ap.add_argument("--record", type=Path, help="write the results record (with --before/--after)")
-    ap.add_argument("--before", type=Path)
-    ap.add_argument("--after", type=Path)
+    ap.add_argument("--before", action="append", default=[],
+                    help="--json file(s) before, comma-joined (repeatable: one per --tag)")
+    ap.add_argument("--after", action="append", default=[], help="the same, after")
+    ap.add_argument("--tag", action="append", default=[],
+                    help="the name of each before/after pair (e.g. the scale)")  # fmt: skip
     args = ap.parse_args()
     if args.record is not None:
-        write_record(args.record, args.before, args.after)
+        write_record(args.record, args.before, args.after, args.tag)
         return
     if args.model_intel is None or args.model_sick is None:
         ap.error("MODEL_INTEL and MODEL_SICK are needed (or --record)")
@@ -224,41 +228,66 @@ def _cells(r: dict) -> tuple[str, str]:
     return f"{r['f_bar']:.1f}", rec
 
 
-def write_record(path: Path, before: Path | None, after: Path | None) -> None:
-    """The results record ``sparse`` from a before and an after ``--json`` file: per log,
-    spacing and row of :data:`RECORD_ROWS`, F-bar and recall before and after."""
+def _load_rows(spec: str) -> tuple[list[dict], str]:
+    """Rows and measurement stamps of one ``--before`` / ``--after`` value: a ``--json`` file,
+    or several joined by commas (one run per preset)."""
+    rows, when = [], []
+    for f in spec.split(","):
+        js = json.loads(Path(f).read_text())
+        rows += js["rows"]
+        when.append(js["measured"])
+    return rows, ", ".join(when)
+
+
+def write_record(path: Path, before: list[str], after: list[str], tags: list[str]) -> None:
+    """The results record ``sparse`` from pairs of before and after ``--json`` files (each
+    value: one file or several joined by commas), one pair per ``tags`` entry (e.g. the scale
+    of the models; no tags: one pair, no prefix): per pair, log, spacing and row of
+    :data:`RECORD_ROWS`, F-bar and recall before and after."""
     from placelab.evaluation import ResultRow, ResultTable, write_result_tables
 
-    if before is None or after is None:
-        raise SystemExit("--record needs --before B.json and --after A.json")
-    b, a = json.loads(before.read_text()), json.loads(after.read_text())
-    old = {(r["set"], r["spacing"], r["what"]): r for r in b["rows"]}
-    rows = []
-    for r in a["rows"]:
-        key = (r["set"], r["spacing"], r["what"])
-        if r["what"] not in RECORD_ROWS or key not in old:
-            continue
-        where = "as recorded" if r["spacing"] <= 0 else f">= {r['spacing']:g} m"
-        label = f"{r['set']}:{where} (mean step {r['mean_step']:.2f} m, {r['n']} scans):{r['what']}"
-        rows.append(ResultRow(label, (*_cells(old[key]), *_cells(r))))
+    if not before or len(before) != len(after) or (tags and len(tags) != len(before)):
+        raise SystemExit(
+            f"--record needs as many --before as --after (and --tag, if any): got "
+            f"{len(before)} / {len(after)} / {len(tags)}"
+        )
+    rows, measured = [], []
+    for i, (bf, af) in enumerate(zip(before, after, strict=True)):
+        b_rows, b_when = _load_rows(bf)
+        a_rows, a_when = _load_rows(af)
+        tag = f"{tags[i]}:" if tags else ""
+        measured.append(f"{tag}before {b_when}; after {a_when}")
+        old = {(r["set"], r["spacing"], r["what"]): r for r in b_rows}
+        for r in a_rows:
+            key = (r["set"], r["spacing"], r["what"])
+            if r["what"] not in RECORD_ROWS or key not in old:
+                continue
+            where = "as recorded" if r["spacing"] <= 0 else f">= {r['spacing']:g} m"
+            label = (
+                f"{tag}{r['set']}:{where} (mean step {r['mean_step']:.2f} m, {r['n']} scans):"
+                f"{r['what']}"
+            )
+            rows.append(ResultRow(label, (*_cells(old[key]), *_cells(r))))
     write_result_tables(path, [ResultTable(
         id="sparse",
         title="Sparse scans: the development logs thinned in time, per scan and filtered, "
         "tempering per scan (before) and per metre (after)",
         command="python benchmarks/bench_sparse.py OLD_INTEL OLD_SICK --json B.json; "
-        "python benchmarks/bench_sparse.py NEW_INTEL NEW_SICK --json A.json; "
-        "python benchmarks/bench_sparse.py --record docs/results/15-sparse.json --before "
-        "B.json --after A.json (models: placelab train on placelab simulate --sensor intel / "
-        "sick-361 --scale 0.3, before and after the change)",
-        measured=f"before: {b['measured']}; after: {a['measured']}",
-        columns=("log:spacing:row", "before F-bar", "before recall corridor / room / doorway",
-                 "F-bar", "recall corridor / room / doorway"),
+        "python benchmarks/bench_sparse.py NEW_INTEL NEW_SICK --json A.json (per scale); "
+        "python benchmarks/bench_sparse.py --record docs/results/15-sparse.json --tag TAG "
+        "--before B.json --after A.json ... (models: placelab train on placelab simulate "
+        "--sensor intel / sick-361, at --scale 0.3 and full size, with the source before and "
+        "after the change)",
+        measured="; ".join(measured),
+        columns=("scale:log:spacing:row", "before F-bar",
+                 "before recall corridor / room / doorway", "F-bar",
+                 "recall corridor / room / doorway"),
         rows=tuple(rows),
         notes="Thinned: a run's first scan, then each scan at least the given metres from the "
-        "last one kept (the radish Intel log keeps one per 0.67 m). mixture: the static "
+        "last one kept (the radish Intel log keeps one per 0.55-0.67 m). mixture: the static "
         "mixture per scan by the model's decision rule; causal: the forward filter (what "
         "classify gives); lag 1: classify --lag 1. Development logs only; the validation log "
-        "intel is not in this table.",
+        "intel is not in this table. mit-cscail has 15 doorway scans, csail 3.",
     )])  # fmt: skip
     print(f"wrote {path}")
 

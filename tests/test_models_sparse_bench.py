@@ -58,7 +58,16 @@ def test_record_pairs_before_and_after_rows(tmp_path: Path) -> None:
     (tmp_path / "b.json").write_text(json.dumps({"measured": "then", "rows": rows_b}))
     (tmp_path / "a.json").write_text(json.dumps({"measured": "now", "rows": rows_a}))
     out = tmp_path / "15.json"
-    bench_sparse.write_record(out, tmp_path / "b.json", tmp_path / "a.json")
+    bench_sparse.write_record(out, [str(tmp_path / "b.json")], [str(tmp_path / "a.json")], [])
     table = json.loads(out.read_text())["tables"][0]
-    assert table["id"] == "sparse" and "before: then; after: now" in table["measured"]
+    assert table["id"] == "sparse" and table["measured"] == "before then; after now"
     assert [r["cells"] for r in table["rows"]] == [["55.5", "80 / 70 / 20", "63.6", "80 / 70 / 20"]]
+    # two pairs, one of them of two files per side: rows prefixed by their tag
+    both = f"{tmp_path / 'b.json'},{tmp_path / 'b.json'}"
+    bench_sparse.write_record(
+        out, [str(tmp_path / "b.json"), both], [str(tmp_path / "a.json")] * 2, ["s0.3", "full"]
+    )
+    keys = [r["key"] for r in json.loads(out.read_text())["tables"][0]["rows"]]
+    assert [k.split(":")[0] for k in keys] == ["s0.3", "full"]
+    with pytest.raises(SystemExit, match="as many --before as --after"):
+        bench_sparse.write_record(out, [str(tmp_path / "b.json")], [], [])
