@@ -37,6 +37,28 @@ def test_flat_trees_equal_sklearn(k: int) -> None:
     np.testing.assert_allclose(ours.predict_proba(Xq), sk.predict_proba(Xq), atol=1e-9)
 
 
+def test_class_weight_and_max_features_are_sklearns() -> None:
+    # a rare class (the doorways of a drive): "balanced" weights as the boosting's own
+    # class_weight, combined with the caller's sample weights, and feature subsampling
+    X, y = data(3, m=500)
+    y = np.where((y == "c2") & (np.arange(500) % 4 > 0), "c1", y)  # c2 rare
+    sw = np.random.default_rng(1).uniform(0.5, 2.0, size=500)
+    kw = dict(max_iter=20, max_leaf_nodes=7, min_samples_leaf=40, l2_regularization=1.0)
+    sk = HistGradientBoostingClassifier(
+        **kw, class_weight="balanced", max_features=0.5, early_stopping=False, random_state=0
+    ).fit(X, y, sample_weight=sw)
+    ours = BoostedTreesClassifier(
+        **kw, class_weight="balanced", max_features=0.5, random_state=0
+    ).fit(X, y, sample_weight=sw)
+    Xq = np.random.default_rng(5).normal(size=(50, 6))
+    np.testing.assert_allclose(ours.predict_proba(Xq), sk.predict_proba(Xq), atol=1e-9)
+    plain = BoostedTreesClassifier(**kw, random_state=0).fit(X, y)
+    rare = y == "c2"
+    assert ours.predict_proba(X)[rare, 2].mean() > plain.predict_proba(X)[rare, 2].mean()
+    with pytest.raises(ValueError, match="class_weight"):
+        BoostedTreesClassifier(class_weight="often").fit(X, y)
+
+
 def test_save_load_and_bad_input(tmp_path) -> None:
     X, y = data(3)
     est = BoostedTreesClassifier(max_iter=10).fit(X, y)

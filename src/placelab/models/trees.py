@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit
 from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.ensemble import HistGradientBoostingClassifier
+from sklearn.utils.class_weight import compute_sample_weight
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted
 
@@ -157,6 +158,13 @@ class BoostedTreesClassifier(ClassifierMixin, BaseEstimator):
         As ``HistGradientBoostingClassifier``. The defaults (150 rounds of at most 15
         leaves, 40 rows per leaf, L2 1.0) are kept small: consecutive scans are nearly
         copies, so larger trees memorise a drive rather than a building.
+    class_weight:
+        None (every class as its rows count), ``"balanced"`` (each class's rows weighted
+        inversely to its frequency, so a rare class such as doorways carries as much of the
+        loss as a common one) or a dict class -> weight; multiplies ``sample_weight``.
+    max_features:
+        Fraction of the features each split may consider (as ``HistGradientBoostingClassifier``;
+        1.0: all of them).
     random_state:
         Seed of the boosting (used only by its subsampling; fixed rounds, no early stopping).
 
@@ -174,6 +182,8 @@ class BoostedTreesClassifier(ClassifierMixin, BaseEstimator):
         max_leaf_nodes: int = 15,
         min_samples_leaf: int = 40,
         l2_regularization: float = 1.0,
+        class_weight: dict | str | None = None,
+        max_features: float = 1.0,
         random_state: int | None = None,
     ) -> None:
         self.max_iter = max_iter
@@ -181,6 +191,8 @@ class BoostedTreesClassifier(ClassifierMixin, BaseEstimator):
         self.max_leaf_nodes = max_leaf_nodes
         self.min_samples_leaf = min_samples_leaf
         self.l2_regularization = l2_regularization
+        self.class_weight = class_weight
+        self.max_features = max_features
         self.random_state = random_state
 
     def fit(
@@ -191,11 +203,21 @@ class BoostedTreesClassifier(ClassifierMixin, BaseEstimator):
         X, y = check_data(self, X, y)
         sample_weight = check_sample_weight(sample_weight, X.shape[0])
         check_classification_targets(y)
+        if self.class_weight is not None:
+            # as sample weights (the boosting's own class_weight does the same), so that they
+            # combine with the caller's
+            try:
+                cw = compute_sample_weight(self.class_weight, y)
+            except ValueError as exc:
+                raise ModelError(
+                    f"{type(self).__name__}: class_weight {self.class_weight!r}: {exc}"
+                ) from exc
+            sample_weight = cw if sample_weight is None else sample_weight * cw
         est = HistGradientBoostingClassifier(
             max_iter=self.max_iter, learning_rate=self.learning_rate,
             max_leaf_nodes=self.max_leaf_nodes, min_samples_leaf=self.min_samples_leaf,
-            l2_regularization=self.l2_regularization, early_stopping=False,
-            random_state=self.random_state,
+            l2_regularization=self.l2_regularization, max_features=self.max_features,
+            early_stopping=False, random_state=self.random_state,
         )  # fmt: skip
         try:
             est.fit(X, y, sample_weight=sample_weight)
