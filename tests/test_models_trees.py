@@ -59,6 +59,18 @@ def test_class_weight_and_max_features_are_sklearns() -> None:
         BoostedTreesClassifier(class_weight="often").fit(X, y)
 
 
+def test_a_file_written_before_class_weight_loads_with_the_defaults(tmp_path) -> None:
+    X, y = data(3)
+    est = BoostedTreesClassifier(max_iter=10).fit(X, y)
+    old = est.__getstate__()
+    del old["class_weight"], old["max_features"]  # as a model file of the previous version
+    back = BoostedTreesClassifier.__new__(BoostedTreesClassifier)
+    back.__setstate__(old)
+    assert back.get_params()["class_weight"] is None
+    assert back.get_params()["max_features"] == 1.0
+    np.testing.assert_array_equal(back.predict_proba(X[:7]), est.predict_proba(X[:7]))
+
+
 def test_save_load_and_bad_input(tmp_path) -> None:
     X, y = data(3)
     est = BoostedTreesClassifier(max_iter=10).fit(X, y)

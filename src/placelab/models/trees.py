@@ -14,7 +14,7 @@ The flat trees give the same probabilities as the fitted scikit-learn model (tes
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numba import njit
@@ -254,6 +254,14 @@ class BoostedTreesClassifier(ClassifierMixin, BaseEstimator):
         state = self.__dict__.copy()
         state.pop("_flat_cache", None)  # rebuilt from trees_ on first use
         return state
+
+    #: Parameters added after model files were first written, with the value such a file's
+    #: trees were fitted with (so that get_params and clone work on a loaded older file).
+    _ADDED_PARAMS: ClassVar[dict[str, Any]] = {"class_weight": None, "max_features": 1.0}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update({k: v for k, v in self._ADDED_PARAMS.items() if k not in state})
+        self.__dict__.update(state)
 
 
 __all__ = ["BoostedTreesClassifier", "FlatTrees", "raw_to_proba"]
