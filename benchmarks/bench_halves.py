@@ -32,7 +32,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from real_sets import RealSet, available_sets  # noqa: E402
+from real_sets import REAL_SETS, RealSet, available_sets  # noqa: E402
 
 DEV_SETS = ("intel-lab", "csail", "mit-cscail")
 
@@ -128,6 +128,13 @@ VARIANTS = {
         gbt__min_samples_leaf=20,
         gbt__l2_regularization=0.0,
     ),
+    "gbt-small-balanced": lambda: _dbmm_learned(
+        gbt__max_leaf_nodes=7,
+        gbt__min_samples_leaf=80,
+        gbt__learning_rate=0.05,
+        gbt__max_iter=300,
+        gbt__class_weight="balanced",
+    ),
     "gbt-colsample": lambda: _dbmm_learned(gbt__max_features=0.5),
     "oof-blocks": lambda: _dbmm_learned(oof_segments=1),
     "gbt-cues": lambda: _with_member("gbt_c", _gbt(), "C"),
@@ -222,6 +229,33 @@ def sim_path(sim: Path, sets: list[RealSet], variants: list[str], rows: list[dic
         rows.append(out)
 
 
+def sim_table(sims: list[dict]) -> dict:
+    """The default path (trained on simulation) of every variant measured with ``--sim``:
+    F-bar per real log and the out-of-fold F-bar on each simulation."""
+    logs = list(dict.fromkeys(k for r in sims for k in r if k in REAL_SETS))
+    cells = {}
+    for r in sims:
+        c = cells.setdefault(r["variant"], {})
+        c.update({k: f"{r[k]:.1f}" for k in logs if k in r})
+        c[f"oof {r['sim']}"] = f"{r['oof_fbar_offsets']:.1f}"
+    oof_cols = list(dict.fromkeys(f"oof {r['sim']}" for r in sims))
+    return {
+        "id": "halves-members-default-path",
+        "title": "The same members on the default path: trained on simulation (simulate "
+        "--scale 0.3), tested on the real development logs",
+        "command": "python benchmarks/bench_halves.py --sim DIR --set LOG ... --variant V "
+        "(DIR: a simulation that bench_real.py --sim-cache kept)",
+        "measured": f"{time.strftime('%Y-%m-%d %H:%M')} UTC, one seed, simulate --scale 0.3",
+        "columns": ["model", *logs, *oof_cols],
+        "rows": [
+            {"key": v, "cells": [c.get(k, "-") for k in (*logs, *oof_cols)]}
+            for v, c in cells.items()
+        ],
+        "notes": "F-bar in % on each real log (classify then score, as the README's default "
+        "path); oof: the model's own out-of-fold F-bar on the simulated runs (oof_scores_).",
+    }
+
+
 def write_record(path: Path, rows: list[dict]) -> None:
     """The halves table (per log and variant: the filter's mean F-bar over both ways, each
     way, the best single SVM, each member on the other half, the probe) as a
@@ -276,9 +310,11 @@ def write_record(path: Path, rows: list[dict]) -> None:
         "in their first time half only: trained on the second half, doorway recall is 0 and "
         "F-bar at most 66.7.",
     }
-    path.write_text(
-        json.dumps({"format": "placelab-results/1", "tables": [table]}, indent=1) + "\n"
-    )
+    tables = [table]
+    sims = [r for r in rows if "sim" in r]
+    if sims:
+        tables.append(sim_table(sims))
+    path.write_text(json.dumps({"format": "placelab-results/1", "tables": tables}, indent=1) + "\n")
     print(f"wrote {path}", flush=True)
 
 
