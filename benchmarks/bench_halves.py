@@ -92,10 +92,10 @@ def variant_model(name: str):
     return _keep_oof(VARIANTS[name]())
 
 
-def _dbmm_learned(**params):
+def _dbmm_learned(seed: int = 0, **params):
     from placelab.models import make_model
 
-    return make_model("dbmm-learned", random_state=0, **params)
+    return make_model("dbmm-learned", random_state=seed, **params)
 
 
 def _with_member(name, est, subset, **params):
@@ -136,6 +136,10 @@ VARIANTS = {
         gbt__class_weight="balanced",
     ),
     "gbt-colsample": lambda: _dbmm_learned(gbt__max_features=0.5),
+    # the seed of every member (the SVMs' calibration folds, the trees' feature draws): how
+    # far a figure moves when nothing but the seed changes
+    "dbmm-learned-seed1": lambda: _dbmm_learned(seed=1),
+    "gbt-colsample-seed1": lambda: _dbmm_learned(seed=1, gbt__max_features=0.5),
     "oof-blocks": lambda: _dbmm_learned(oof_segments=1),
     "gbt-cues": lambda: _with_member("gbt_c", _gbt(), "C"),
 }
@@ -268,7 +272,14 @@ def write_record(path: Path, rows: list[dict]) -> None:
     ).stdout.strip()
     halves = [r for r in rows if "direction" in r]
     out = []
-    for key in dict.fromkeys((r["set"], r["variant"]) for r in halves):
+    variants = list(dict.fromkeys(r["variant"] for r in halves))
+    logs = list(dict.fromkeys(r["set"] for r in halves))
+    order = {n: i for i, n in enumerate([*DEV_SETS, *logs])}
+    keys = sorted(
+        dict.fromkeys((r["set"], r["variant"]) for r in halves),
+        key=lambda k: (variants.index(k[1]), order[k[0]]),
+    )
+    for key in keys:
         rs = [r for r in halves if (r["set"], r["variant"]) == key]
 
         def mean(f, rs=rs):  # type: ignore[no-untyped-def]
@@ -291,8 +302,9 @@ def write_record(path: Path, rows: list[dict]) -> None:
         "id": "halves-members",
         "title": "Real logs, trained on one time half and tested on the other: dbmm-learned "
         "online (causal filter, no smoothing) and its members",
-        "command": "python benchmarks/bench_halves.py --probe --variant dbmm-learned "
-        f"... --record {path.name}",
+        "command": "python benchmarks/bench_halves.py --probe (the development logs), "
+        "--set intel --probe (once, validation), --variant V ... for the variants; joined "
+        f"with --from-raw ... --record {path.name}",
         "measured": f"{time.strftime('%Y-%m-%d %H:%M')} UTC, branch commit {commit}, one seed, "
         f"load {os.getloadavg()[0]:.0f}",
         "columns": [
@@ -304,7 +316,10 @@ def write_record(path: Path, rows: list[dict]) -> None:
             "probe: default boosting, per scan",
         ],
         "rows": out,
-        "notes": "Per scan = arg-max of one member, no temporal model. The probe is "
+        "notes": "Rows: log:variant (bench_halves.py VARIANTS; dbmm-learned = the library's "
+        "defaults). Best single SVM: the best of the variant's own SVM members on the other "
+        "half, which are the svm-b / svm-p / svm-bp presets except in the balanced variants. "
+        "Per scan = arg-max of one member, no temporal model. The probe is "
         "scikit-learn's HistGradientBoostingClassifier with its defaults on the same 60 "
         "columns (the 50 features and the clearance cues). csail and mit-cscail have doorways "
         "in their first time half only: trained on the second half, doorway recall is 0 and "
