@@ -140,6 +140,7 @@ VARIANTS = {
     # far a figure moves when nothing but the seed changes
     "dbmm-learned-seed1": lambda: _dbmm_learned(seed=1),
     "gbt-colsample-seed1": lambda: _dbmm_learned(seed=1, gbt__max_features=0.5),
+    "oof-blocks-seed1": lambda: _dbmm_learned(seed=1, oof_segments=1),
     "oof-blocks": lambda: _dbmm_learned(oof_segments=1),
     "gbt-cues": lambda: _with_member("gbt_c", _gbt(), "C"),
 }
