@@ -64,9 +64,10 @@ def test_fov_shorthand_and_explicit_layout(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_default_suite(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     assert main(["simulate", "-o", str(tmp_path)]) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "synth-fr101.npz", "synth-fr52.npz", "synth-fr79.npz",
-    ]  # fmt: skip
+    # three floor plans of each style by default (--plans 3)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        f"synth-{b}{k}.npz" for b in ("fr52", "fr79", "fr101") for k in ("", "-2", "-3")
+    )
     assert "synth-fr101: scans per class and run" in capsys.readouterr().out
 
 
@@ -173,3 +174,20 @@ def test_simulate_laser_is_a_deprecated_alias_of_sensor(
     for name in ("default", "freiburg-front", "intel", "sick-180", "full-720"):
         assert f"{name}:" in text
     assert "intel-corrected.log.gz" in text and "--laser" not in text.split("Presets")[0]
+
+
+def test_plans_default_to_three_for_a_suite_and_are_refused_for_one_building(
+    tmp_path: Path,
+) -> None:
+    out = tmp_path / "s"
+    assert main(["simulate", "--scale", "0.05", "--sensor", "intel", "-o", str(out)]) == 0
+    assert len(list(out.glob("*.npz"))) == 9
+    one = tmp_path / "one"
+    assert main(["simulate", "--plans", "1", "--scale", "0.05", "--sensor", "intel",
+                 "-o", str(one)]) == 0  # fmt: skip
+    assert sorted(p.name for p in one.glob("*.npz")) == [
+        "synth-fr101.npz", "synth-fr52.npz", "synth-fr79.npz",
+    ]  # fmt: skip
+    assert main(["simulate", "--building", "compact", "--plans", "2", "-o",
+                 str(tmp_path / "b")]) == 2  # fmt: skip
+    assert main(["simulate", "--plans", "0", "-o", str(tmp_path / "z")]) == 2

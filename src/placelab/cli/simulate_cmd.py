@@ -23,6 +23,7 @@ from placelab.io import (
 )
 from placelab.scan import ScanSet
 from placelab.sim import (
+    DEFAULT_PLANS,
     REALISM_BASES,
     REALISM_PARTS,
     STYLES,
@@ -136,11 +137,13 @@ def simulate(
         help="Run length factor: the number of tours through the building per run (1: one "
         "tour; 10: ten tours, FR-sized runs; 0.3: a partial tour).",
     ),
-    plans: int = typer.Option(
-        1,
+    plans: int | None = typer.Option(
+        None,
         "--plans",
-        help="Floor plans per style of the suite, each driven --scale / --plans: the same "
-        "number of scans over more buildings (suites only; 1: the suite's own three).",
+        help=f"Floor plans per style of a suite, each driven --scale / --plans (default "
+        f"{DEFAULT_PLANS} for a suite: three of each style; 1: the suite's own three "
+        f"buildings, as the experiments use it). Models trained on more plans vary less with "
+        f"the seed and score higher on real logs (docs/simulator.md).",
     ),
     size: float = typer.Option(
         1.0,
@@ -197,12 +200,14 @@ def simulate(
         raise typer.BadParameter(f"expected at least 1 run, got {runs}", param_hint="--runs")
     if not (math.isfinite(scale) and scale > 0):
         raise typer.BadParameter(f"expected a factor > 0, got {scale:g}", param_hint="--scale")
-    if plans < 1:
+    if plans is not None and plans < 1:
         raise typer.BadParameter(f"expected at least 1 plan, got {plans}", param_hint="--plans")
-    if plans != 1 and (building is not None or map_path is not None):
+    if plans is not None and (building is not None or map_path is not None):
         raise typer.BadParameter(
             f"--plans {plans} goes with a suite (a --building or a --map is one plan)"
         )
+    if plans is None:
+        plans = DEFAULT_PLANS if building is None and map_path is None else 1
     if not 0.5 <= size <= 4.0:
         raise typer.BadParameter(f"expected 0.5 to 4, got {size:g}", param_hint="--size")
     if (

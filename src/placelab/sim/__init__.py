@@ -37,6 +37,7 @@ from placelab.sim.realism import PARTS as REALISM_PARTS
 from placelab.sim.realism import Realism
 from placelab.sim.rooms import COLD_KINDS, FR_KINDS, STYLES, BuildingStyle, RoomKind, get_style
 from placelab.sim.simulate import (
+    DEFAULT_PLANS,
     REALISM_BASES,
     SUITES,
     laser_from,
@@ -52,6 +53,7 @@ from placelab.sim.world import GridWorld, PolygonWorld, World
 
 __all__ = [
     "COLD_KINDS",
+    "DEFAULT_PLANS",
     "FR_KINDS",
     "LASER_PRESETS",
     "REALISM_BASES",

@@ -40,6 +40,13 @@ from placelab.sim.trajectory import DriveConfig, drive
 from placelab.sim.world import World
 
 #: Named suites: building name -> (style, building seed offset).
+#: Floor plans per style that ``placelab simulate`` draws for a suite (its ``--plans``
+#: default): models trained on three plans of each style varied less with the simulation
+#: seed and scored higher on every labelled real log than on the suite's own three
+#: buildings (docs/simulator.md, "Default suite"). The library's ``simulate_suite`` keeps
+#: ``plans=1``: the named suites are the experiments' fixed buildings.
+DEFAULT_PLANS = 3
+
 #: Seed distance between the floor plans of one style (:func:`simulate_suite` ``plans``):
 #: far above the suite seeds' stride of 1000, so no plan repeats another seed's building.
 PLAN_SEED_STRIDE = 1_000_003
