@@ -1,0 +1,40 @@
+"""The variant comparison of ``benchmarks/compare_raw.py`` (rows of ``bench_real.py --raw``)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+
+from compare_raw import _rows, compare_table
+
+
+def _row(log: str, seed: int, f: float, door: float | None = 10.0) -> dict:
+    per = {"corridor": {"recall": 80.0}, "room": {"recall": 60.0}}
+    if door is not None:
+        per["doorway"] = {"recall": door}
+    return {"set": log, "path": "default", "cap": "default", "seed": seed,
+            "metrics": {"f_bar": f, "per_class": per}}  # fmt: skip
+
+
+def test_means_over_seeds_spreads_and_differences() -> None:
+    old = [_row("a", 0, 50.0), _row("a", 1, 40.0), _row("b", 0, 90.0, None)]
+    new = [_row("a", 0, 60.0, 30.0), _row("a", 1, 58.0, 50.0)]
+    columns, rows = compare_table([("old", old), ("new", new)])
+    assert columns[-1] == "new - old"
+    assert rows[0] == ("a", ["45.0", "10.0 (n=2)", "80 / 10 / 60",
+                             "59.0", "2.0 (n=2)", "80 / 40 / 60", "+14.0"])  # fmt: skip
+    # a log a variant did not run: "-" there and in the difference
+    assert rows[1] == ("b", ["90.0", "-", "80 / - / 60", "-", "-", "-", "-"])
+
+
+def test_a_seed_counted_twice_is_an_error(tmp_path: Path) -> None:
+    f = tmp_path / "r.json"
+    f.write_text(json.dumps({"results": [_row("a", 0, 50.0)]}))
+    assert len(_rows([f], "default")) == 1
+    with pytest.raises(SystemExit, match="two files"):
+        _rows([f, f], "default")
