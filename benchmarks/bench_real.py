@@ -284,8 +284,9 @@ def groups(sets: list[RealSet], own_map: bool) -> list[list[RealSet]]:
     return list(out.values())
 
 
-def halves(s: RealSet, args: argparse.Namespace) -> None:
-    """Train on one time half of the labelled log, score the other, both ways."""
+def halves(s: RealSet, args: argparse.Namespace) -> dict | None:
+    """Train on one time half of the labelled log, score the other, both ways; returns the
+    log's row of the halves table (:func:`halves_row`), or None when nothing was scored."""
     import numpy as np
 
     from placelab.classifier import PlaceClassifier
@@ -328,12 +329,48 @@ def halves(s: RealSet, args: argparse.Namespace) -> None:
             print(f"{s.name:10s} halves   {name:12s} {label} {summary(m)}"
                   f"   (cap {clf.feature_config.range_cap})", flush=True)  # fmt: skip
     if not scores:
-        return
-    best_svm = max(SINGLE_SVMS, key=lambda n: float(np.mean(scores[n])))
-    main_model = models[0]
-    print(f"{s.name:10s} halves   mean F-bar: {main_model} "
-          f"{np.mean(scores[main_model]):.1f}, best single SVM ({best_svm}) "
-          f"{np.mean(scores[best_svm]):.1f}", flush=True)  # fmt: skip
+        return None
+    row = halves_row(s.name, models[0], scores)
+    print(f"{s.name:10s} halves   mean F-bar: {models[0]} {row['cells'][0]}, best single SVM "
+          f"({row['cells'][3]}) {row['cells'][2]}", flush=True)  # fmt: skip
+    return row
+
+
+def halves_row(name: str, model: str, scores: dict[str, list[float]]) -> dict:
+    """One log's row of the halves record: the model's mean F-bar over both ways, both ways,
+    the best single SVM's mean and name, and the margin (percent)."""
+    mean = {k: sum(v) / len(v) for k, v in scores.items() if v}
+    best = max((n for n in SINGLE_SVMS if n in mean), key=mean.__getitem__)
+    ways = " / ".join(f"{v:.1f}" for v in scores[model])
+    return {"key": name, "cells": [f"{mean[model]:.1f}", ways, f"{mean[best]:.1f}", best,
+                                   f"{mean[model] - mean[best]:+.1f}"]}  # fmt: skip
+
+
+def write_halves_record(path: Path, rows: list[dict], model: str) -> None:
+    """The halves table as a ``placelab-results/1`` record."""
+    import os
+    import subprocess
+
+    commit = subprocess.run(
+        ["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
+    table = {
+        "id": "real-halves",
+        "title": "Real logs, trained on one time half of the log, tested on the other (mean of "
+        "both ways)",
+        "command": f"python benchmarks/bench_real.py --path halves --halves-record {path.name}",
+        "measured": f"{time.strftime('%Y-%m-%d')}, branch commit {commit}, one seed, load "
+        f"{os.getloadavg()[0]:.0f}",
+        "columns": ["log", model, "1->2 / 2->1", "best single SVM", "which", "margin"],
+        "rows": rows,
+        "notes": f"{model} online (causal filter, no smoothing) with the library's defaults, "
+        "against the best of svm-b / svm-p / svm-bp on the same halves. The logs' labelled "
+        "scans are cut at their median time. Targets of the real-buildings issue: >= 75 and "
+        ">= the best single SVM + 5.",
+    }
+    path.write_text(json.dumps({"format": "placelab-results/1", "tables": [table]}, indent=1)
+                    + "\n")  # fmt: skip
+    print(f"wrote {path}", flush=True)
 
 
 #: dbmm-learned without a part (``--ablate``, halves path): its three SVMs only (the members
@@ -444,6 +481,13 @@ def main() -> None:
         "then run only the --path options given",
     )
     ap.add_argument("--record-notes", default="", help="the notes of the --record table")
+    ap.add_argument(
+        "--halves-record",
+        type=Path,
+        default=None,
+        help="halves path: write its table (every set: the model, both ways, the best single "
+        "SVM, the margin) as a results record to this JSON file",
+    )
     ap.add_argument("--src", type=Path, default=REPO / "src", help="placelab source to measure")
     args = ap.parse_args()
     _import_placelab(args.src.resolve())
@@ -473,8 +517,9 @@ def main() -> None:
     if args.record is not None:
         write_record(args.record, results, caps, args)
     if "halves" in paths:
-        for s in sets:
-            halves(s, args)
+        rows = [r for r in (halves(s, args) for s in sets) if r is not None]
+        if args.halves_record is not None:
+            write_halves_record(args.halves_record, rows, args.model or "dbmm-learned")
 
 
 if __name__ == "__main__":

@@ -51,3 +51,13 @@ def test_seeds_are_averaged_and_their_spread_is_a_column() -> None:
     assert columns[-1] == "seed spread (default)"
     # means 53 and 45: a cap spread of 8; the seeds of the first choice 6 apart
     assert rows[0] == ("a:default", ["53.0", "45.0", "8.0", "-", "6.0 (n=2)"])
+
+
+def test_a_halves_row_has_the_mean_both_ways_and_the_margin_over_the_best_svm() -> None:
+    from bench_real import halves_row
+
+    scores = {"dbmm-learned": [60.0, 70.0], "svm-b": [50.0, 52.0], "svm-p": [55.0, 57.0],
+              "svm-bp": [40.0, 80.0]}  # fmt: skip
+    row = halves_row("a", "dbmm-learned", scores)
+    # svm-bp averages 60, above svm-p (56) and svm-b (51): the margin is 65 - 60
+    assert row == {"key": "a", "cells": ["65.0", "60.0 / 70.0", "60.0", "svm-bp", "+5.0"]}

@@ -39,7 +39,7 @@ def test_info_suggests_the_default_suite_and_its_classes(
     assert main(["info", str(_log(tmp_path / "run.log", [0.0, 0.2, 0.4]))]) == 0
     out = _flat(capsys.readouterr().out)
     assert "simulate: placelab simulate --sensor intel -o sim/ (the intel preset; the default " \
-        "suite of three buildings" in out  # fmt: skip
+        "suite of nine buildings" in out  # fmt: skip
     assert "--building" not in out  # the one-small-building path scores far lower
     assert "then placelab train sim/ -o model.skops" in out
     assert "a model of the default suite has corridor, doorway, hall and room" in out

@@ -120,11 +120,12 @@ def info(
     sensor = matching_sensor(scans.layout, scans.range_max)
     preset = sensor.split()[1] if sensor.startswith("--sensor") else None
     note = f"the {preset} preset" if preset else "no preset has this layout"
-    # the whole default suite (three buildings), not one small building: on the real Intel log
-    # it is placelab's best path without a map of the building (docs/results.md)
+    # the whole default suite (three floor plans of each style), not one small building: on
+    # the labelled real logs it is placelab's best path without a map of the building
     out.print(
         f"  simulate:   placelab simulate {sensor} -o sim/ ({note}; the default suite of "
-        "three buildings, the best-scoring training set without a map of this building), "
+        "nine buildings, three floor plans of each style: the best-scoring training set "
+        "without a map of this building), "
         "then placelab train sim/ -o model.skops",
         markup=False,
     )
