@@ -74,10 +74,18 @@ def _train(world: dict[str, Path], out: Path, *extra: str) -> int:
 def fused(world: dict[str, Path]) -> tuple[Path, str]:
     """A fused model trained with no relabelled region (the lookup is exact on the training
     scans, so it earns all the weight), and what train printed."""
+    from placelab.cli import _common
+
     path = world["dir"] / "fused.skops"
     buf = io.StringIO()
-    with redirect_stdout(buf):
-        assert _train(world, path, "--region-error", "0") == 0
+    # a module fixture runs before the per-test reset of the CLI's console (conftest): point
+    # it at the current stdout here, or it prints to the stream of an earlier test
+    kept, _common.out._file = _common.out._file, None
+    try:
+        with redirect_stdout(buf):
+            assert _train(world, path, "--region-error", "0") == 0
+    finally:
+        _common.out._file = kept
     return path, buf.getvalue()
 
 
