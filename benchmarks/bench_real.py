@@ -14,6 +14,8 @@ Paths (all of them unless ``--path`` is given):
   by the sets of that preset);
 * ``own-map``: the same with ``simulate --map`` of the building's labelled map (sets with one;
   label pixels outside its values, a few stray ones in the Fr101 map, are unlabelled);
+* ``own-map+suite`` (only when asked): ``train`` on the own map's simulation and the default
+  suite's together (``train SUITE/ SIMMAP/``), classify and score as above;
 * ``halves``: the time-half protocol through the library: the log's labelled scans cut at
   the median time of the labelled scans, a model trained on one half (``PlaceClassifier``
   with its defaults) scores the other, both ways; ``dbmm-learned`` online (causal filter, no
@@ -111,18 +113,20 @@ def cap_args(choice: str) -> list[str]:
 
 def sim_path(
     group: list[RealSet], own_map: bool, caps: list[str], args: argparse.Namespace,
-    results: list[dict],
+    results: list[dict], mix: bool = False,
 ) -> None:  # fmt: skip
     """Simulate once for sets that share it (one sensor preset; one labelled map), then for
     each cap train once and classify / score every set of the group."""
     for seed in args.sim_seeds:
-        _sim_path_seed(group, own_map, caps, args, results, seed)
+        _sim_path_seed(group, own_map, caps, args, results, seed, mix)
 
 
 def _sim_path_seed(
     group: list[RealSet], own_map: bool, caps: list[str], args: argparse.Namespace,
-    results: list[dict], seed: int,
+    results: list[dict], seed: int, mix: bool = False,
 ) -> None:  # fmt: skip
+    """One simulation seed of :func:`sim_path`; ``mix``: train on the own map's simulation
+    and the default suite's together (path ``own-map+suite``)."""
     s0 = group[0]
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
@@ -140,9 +144,19 @@ def _sim_path_seed(
                 print(f"{names}: {'own map' if own_map else 'default'} skipped: {exc}", flush=True)
                 shutil.rmtree(sim, ignore_errors=True)  # no half simulation left in a cache
                 return
+        inputs = [str(sim)]
+        if mix:  # the default suite of the same sensor, simulated (or cached) as its path does
+            suite = d / "suite"
+            if args.sim_cache is not None:
+                plans = f"-plans{args.sim_plans}" if args.sim_plans != 1 else ""
+                suite = args.sim_cache / (f"{s0.sensor}-{args.scale or 1}{plans}"
+                                          + (f"-seed{seed}" if seed else ""))  # fmt: skip
+            if not suite.exists():
+                simulate(s0, False, suite, args.scale, seed, args.sim_plans)
+            inputs.insert(0, str(suite))
         t_sim = time.perf_counter() - t0
         for cap in caps:
-            train = ["train", str(sim), "-o", str(d / "m.skops"), "--no-validate", *cap_args(cap)]
+            train = ["train", *inputs, "-o", str(d / "m.skops"), "--no-validate", *cap_args(cap)]
             if args.model:
                 train += ["--model", args.model]
             for kv in args.param:
@@ -159,11 +173,13 @@ def _sim_path_seed(
                     run("score", str(d / "pred.csv"), "--labels", str(s.labels), "--json")
                 )
                 name = "own map" if own_map else "default"
+                name = "map+suite" if mix else name
                 timing = f"(simulate {t_sim:.0f} s, train {t_train:.0f} s)"
                 m = rep["entries"][0]
                 row = f"{s.name:10s} {name:8s} cap {cap:9s} seed {seed} {summary(m)}"
                 print(f"{row}   {timing}", flush=True)
-                results.append({"set": s.name, "path": "own-map" if own_map else "default",
+                path = "own-map+suite" if mix else ("own-map" if own_map else "default")
+                results.append({"set": s.name, "path": path,
                                 "cap": cap, "seed": seed, "metrics": m})  # fmt: skip
                 if args.raw is not None:  # as it goes: a long run stopped keeps its rows
                     args.raw.write_text(json.dumps({"results": results}, indent=1) + "\n")
@@ -205,7 +221,7 @@ def range_table(
         diffs = [
             fbar[(name, path, c)] - fbar[(name, "default", c)]
             for c in caps
-            if path == "own-map" and (name, path, c) in fbar and (name, "default", c) in fbar
+            if path != "default" and (name, path, c) in fbar and (name, "default", c) in fbar
         ]
         cells.append(f"{min(diffs):+.1f}" if diffs else "-")
         if seeded:
@@ -410,7 +426,7 @@ def main() -> None:
         "--path",
         action="append",
         default=[],
-        choices=["default", "own-map", "halves"],
+        choices=["default", "own-map", "own-map+suite", "halves"],
         help="paths to run (repeatable)",
     )
     ap.add_argument(
@@ -510,6 +526,9 @@ def main() -> None:
     if "own-map" in paths:
         for group in groups(sets, True):
             sim_path(group, True, caps, args, results)
+    if "own-map+suite" in paths:
+        for group in groups(sets, True):
+            sim_path(group, True, caps, args, results, mix=True)
     if args.raw is not None:
         args.raw.write_text(json.dumps({"results": results}, indent=1) + "\n")
     if results:

@@ -61,3 +61,9 @@ def test_a_halves_row_has_the_mean_both_ways_and_the_margin_over_the_best_svm() 
     row = halves_row("a", "dbmm-learned", scores)
     # svm-bp averages 60, above svm-p (56) and svm-b (51): the margin is 65 - 60
     assert row == {"key": "a", "cells": ["65.0", "60.0 / 70.0", "60.0", "svm-bp", "+5.0"]}
+
+
+def test_the_map_plus_suite_path_is_compared_with_the_default_path_too() -> None:
+    results = [_row("a", "default", "default", 60.0), _row("a", "own-map+suite", "default", 58.5)]
+    _, rows = range_table(results, ["default"])
+    assert rows[1] == ("a:own-map+suite", ["58.5", "-1.5"])
