@@ -19,7 +19,6 @@ instead of fixed by hand, all from the same out-of-fold predictions of the base 
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import replace
 from numbers import Integral, Real
@@ -684,14 +683,6 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         """The exponent of every row (M,) of ``mixture`` (:attr:`temper_per`), or one number."""
         if self.temper_per != "metre" or steps is None or self.step_length_ is None:
             return tau
-        if mixture.shape[0] == 1 and isinstance(steps, np.ndarray) and steps.shape == (1,):
-            # the online filter's one scan: the same number as step_tempering, without its
-            # array checks (the step was checked by the filter)
-            d, unit = float(steps[0]), float(self.step_length_)
-            if tau >= 1.0 or not (math.isfinite(unit) and unit > 0):
-                return tau
-            d = max(d, unit) if math.isfinite(d) else unit
-            return 1.0 - (1.0 - float(tau)) ** (d / unit)
         return step_tempering(tau, steps, self.step_length_, mixture.shape[0])
 
     def _emission(self, mixture: np.ndarray, steps: object = None) -> np.ndarray:
