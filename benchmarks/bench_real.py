@@ -121,6 +121,18 @@ def sim_path(
         _sim_path_seed(group, own_map, caps, args, results, seed, mix)
 
 
+def _sim_dir(
+    args: argparse.Namespace, s0: RealSet, own_map: bool, seed: int, scratch: Path
+) -> Path:
+    """Where a group's simulation goes: ``scratch``, or with ``--sim-cache`` its folder there,
+    one per sensor preset (or labelled map), scale, plans and seed (exploring)."""
+    if args.sim_cache is None:
+        return scratch
+    key = f"{'map-' + s0.building if own_map else s0.sensor}-{args.scale or 1}"
+    plans = f"-plans{args.sim_plans}" if args.sim_plans != 1 and not own_map else ""
+    return args.sim_cache / (key + plans + (f"-seed{seed}" if seed else ""))
+
+
 def _sim_path_seed(
     group: list[RealSet], own_map: bool, caps: list[str], args: argparse.Namespace,
     results: list[dict], seed: int, mix: bool = False,
@@ -131,11 +143,7 @@ def _sim_path_seed(
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
         t0 = time.perf_counter()
-        sim = d / "sim"
-        if args.sim_cache is not None:  # exploring: one simulation per group and scale
-            key = f"{'map-' + s0.building if own_map else s0.sensor}-{args.scale or 1}"
-            plans = f"-plans{args.sim_plans}" if args.sim_plans != 1 and not own_map else ""
-            sim = args.sim_cache / (key + plans + (f"-seed{seed}" if seed else ""))
+        sim = _sim_dir(args, s0, own_map, seed, d / "sim")
         if not sim.exists():
             try:
                 simulate(s0, own_map, sim, args.scale, seed, args.sim_plans)
@@ -146,11 +154,7 @@ def _sim_path_seed(
                 return
         inputs = [str(sim)]
         if mix:  # the default suite of the same sensor, simulated (or cached) as its path does
-            suite = d / "suite"
-            if args.sim_cache is not None:
-                plans = f"-plans{args.sim_plans}" if args.sim_plans != 1 else ""
-                suite = args.sim_cache / (f"{s0.sensor}-{args.scale or 1}{plans}"
-                                          + (f"-seed{seed}" if seed else ""))  # fmt: skip
+            suite = _sim_dir(args, s0, False, seed, d / "suite")
             if not suite.exists():
                 simulate(s0, False, suite, args.scale, seed, args.sim_plans)
             inputs.insert(0, str(suite))

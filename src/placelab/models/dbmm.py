@@ -580,9 +580,9 @@ class ForwardFilterModel(MixtureModel):
         d = None if step is None else np.array([float(step)])
         emit = np.ascontiguousarray(self._emission(mixture_t[None, :], d)[0])
         trans = state["transmat"]
-        if step is not None and state["gexp"] is not None:
+        if d is not None and state["gexp"] is not None:
             # the rows of transition_matrices(steps), without its per-call checks
-            trans = np.ascontiguousarray(state["gexp"](np.array([float(step)]))[0])
+            trans = np.ascontiguousarray(state["gexp"](d)[0])
         _hmm_step(emit, state["log_init"], trans, state["prev"], state["first"], out)
         state["prev"] = out
         state["first"] = False
