@@ -216,14 +216,17 @@ def test_carmen_gzip_cut_short_keeps_every_complete_line(
         text = str(strict).lower()
         assert strict.line == last + 1 and f"the last complete line is line {last}" in text
     got = _only_placelab_errors(read_carmen, path, skip_bad=True)
-    if last < 2:
-        assert isinstance(got, InputError) and "damage" in str(got)
+    if last < 2:  # no scan line whole: the error says the file was cut (in the stream or a line)
+        msg = str(got).lower()
+        assert isinstance(got, InputError) and ("damage" in msg or "cut short" in msg)
         return
     assert isinstance(got, ScanSet)
     assert len(got) == last - 1 and got.meta["n_skipped"] == 1
     np.testing.assert_allclose(got.timestamps, [100.0 + k for k in range(last - 1)])
     item = got.meta["skipped"][0]
-    assert item["line"] == last + 1 and "truncated gzip stream" in item["reason"]
+    # cut in the gzip stream, or inside the text of the line after the last complete one
+    reason = item["reason"].lower()
+    assert item["line"] == last + 1 and ("truncated gzip stream" in reason or "cut short" in reason)
     assert got.meta["stream_damage"]["last_line"] == last
     chunks = list(iter_carmen_chunks(path, chunk=7, skip_bad=True))
     np.testing.assert_array_equal(ScanSet.concat(chunks, same_input=True).ranges, got.ranges)

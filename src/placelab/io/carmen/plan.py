@@ -94,7 +94,8 @@ def plan_log(
             f"(laser scans per type: {seen or 'none'}; line types: "
             f"{_few(parser.counts) or 'none'}); expected FLASER/ROBOTLASER1/RAWLASER1 (front) "
             "or RLASER/ROBOTLASER2/RAWLASER2 (rear) lines"
-            + (f"; try laser='{hint}'" if hint and seen else ""),
+            + (f"; try laser='{hint}'" if hint and seen else "")
+            + _skipped_note(parser),
             path=path,
         )
     sides: list[Side] = []
@@ -186,3 +187,14 @@ def _one_kind(
                 log.bad(line, reason)
     log.sort()
     return keep_key, keep
+
+
+def _skipped_note(parser: BlockParser) -> str:
+    """What the skipped bad lines were, for an error about what is missing (a log whose only
+    scan line was cut short says so, not only that it has no scans)."""
+    items = parser.log.items
+    if not items:
+        return ""
+    first = items[0]
+    where = f"line {first.line}" if first.line is not None else f"index {first.index}"
+    return f"; {len(items)} bad line(s) skipped, the first at {where}: {first.reason}"
