@@ -41,8 +41,25 @@ N_LASER_FEATURES = 50
 def resolve_subset(subset: FeatureSubset, n_features: int) -> np.ndarray:
     """Column indices (int64, sorted as given) of ``subset`` for a matrix with ``n_features``.
 
-    Named subsets come from :func:`placelab.features.subset_indices` and need the 50 laser
-    features; a list of indices works for any matrix; None takes every column.
+    Parameters
+    ----------
+    subset : str, sequence of int, ndarray or None
+        A named subset (``"B"``, ``"P"``, ``"BP"``, ...), which comes from
+        :func:`placelab.features.subset_indices` and needs the 50 laser features; a list of
+        indices, which works for any matrix; or None, which takes every column.
+    n_features : int
+        Number of columns of the matrix.
+
+    Returns
+    -------
+    ndarray
+        ``(k,)`` int64 column indices.
+
+    Raises
+    ------
+    ModelError
+        For an unknown name, a name whose columns ``X`` lacks, or indices outside
+        ``0..n_features - 1``.
     """
     if subset is None:
         return np.arange(n_features, dtype=np.int64)
@@ -81,7 +98,22 @@ def resolve_subset(subset: FeatureSubset, n_features: int) -> np.ndarray:
 
 def align_proba(proba: np.ndarray, est_classes: np.ndarray, classes: np.ndarray) -> np.ndarray:
     """Columns of ``proba`` (M, k) for ``est_classes`` placed into (M, K) columns of ``classes``
-    (sorted); classes the estimator never saw get probability 0."""
+    (sorted); classes the estimator never saw get probability 0.
+
+    Parameters
+    ----------
+    proba : ndarray
+        ``(M, k)`` probabilities of an estimator.
+    est_classes : ndarray
+        ``(k,)`` the estimator's classes (the columns of ``proba``).
+    classes : ndarray
+        ``(K,)`` sorted classes of the output columns; must hold every one of ``est_classes``.
+
+    Returns
+    -------
+    ndarray
+        ``(M, K)`` float64.
+    """
     if len(est_classes) == len(classes) and np.array_equal(est_classes, classes):
         return np.asarray(proba, dtype=np.float64)
     pos = np.searchsorted(classes, est_classes)
@@ -161,8 +193,26 @@ def thin_weighted_rows(
 
 
 def check_sample_weight(sample_weight: object, n_rows: int) -> np.ndarray | None:
-    """``sample_weight`` as (M,) float64, or None; a :class:`ModelError` naming what was
-    received unless it is M finite numbers > 0 (leave a row out instead of weighing it 0)."""
+    """``sample_weight`` as (M,) float64, or None.
+
+    Parameters
+    ----------
+    sample_weight : array_like or None
+        Per-row weights, or None (no weights).
+    n_rows : int
+        M, the number of rows of ``X``.
+
+    Returns
+    -------
+    ndarray or None
+        ``(M,)`` float64, or None when ``sample_weight`` is None.
+
+    Raises
+    ------
+    ModelError
+        Naming what was received unless it is M finite numbers > 0 (leave a row out instead
+        of weighing it 0).
+    """
     if sample_weight is None:
         return None
     try:
@@ -219,29 +269,38 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
 
     Parameters
     ----------
-    C, gamma, kernel, class_weight, cache_size:
-        Passed to :class:`sklearn.svm.SVC` (``cache_size`` in MB).
-    method:
+    C : float, default=1.0
+        Passed to :class:`sklearn.svm.SVC`.
+    gamma : float or str, default="scale"
+        Passed to :class:`sklearn.svm.SVC`.
+    kernel : str, default="rbf"
+        Passed to :class:`sklearn.svm.SVC`.
+    class_weight : dict, str or None, default=None
+        As :class:`sklearn.svm.SVC`'s, applied as sample weights so that the calibration
+        honours it too.
+    method : str, default="sigmoid"
         Calibration, ``"sigmoid"`` (Platt, as libsvm) or ``"isotonic"``.
-    cv:
+    cv : int, default=3
         Folds of the internal calibration split (reduced to the smallest class count; with a
         class of a single sample the SVM is calibrated on its own training data).
-    ensemble:
+    ensemble : bool, default=False
         False (default): one SVM on all data, calibrated on cross-validated decision values
         (libsvm ``-b 1``; one SVM to evaluate at prediction). True: average of ``cv`` SVMs.
-    standardize:
+    standardize : bool, default=True
         Standardise each feature (zero mean, unit variance) before the SVM.
-    random_state:
+    cache_size : float, default=500.0
+        Passed to :class:`sklearn.svm.SVC` (MB).
+    random_state : int or None, default=None
         Seed of the calibration folds' shuffling.
-    solver:
+    solver : {"exact", "subset", "auto"}, default="exact"
         ``"exact"`` (default): the SVMs on every training row. ``"subset"``: on
         ``max_samples`` rows thinned evenly in row order (consecutive scans of a run are
         near duplicates, so every s-th row keeps the class proportions and the spread over
         the drive). ``"auto"``: ``"subset"`` when there are more than ``max_samples`` rows,
         else exact. The exact SVM's cost grows about as n^2 (docs/models.md).
-    max_samples:
-        Rows of the ``"subset"`` solver (and the ``"auto"`` threshold).
-    subset_c:
+    max_samples : int, default=DEFAULT_MAX_SAMPLES
+        Rows of the ``"subset"`` solver (and the ``"auto"`` threshold); 5000, an int >= 2.
+    subset_c : {"scaled", "same"}, default="scaled"
         ``"scaled"`` (default): the subset's SVM uses ``C`` times the thinning factor
         (training rows / kept rows), so that each kept row carries the hinge loss of the rows
         it stands for and the balance of loss and margin is that of the SVM on all rows
@@ -284,11 +343,24 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
     ) -> CalibratedSVC:
         """Fit on X (M, F) and labels y (M,).
 
-        ``sample_weight`` (M,): each row counts as that many rows, in the SVM's hinge loss
-        (C per row) and in the Platt calibration (> 0). With the subset solver the rows are
-        thinned evenly in cumulative weight (:func:`thin_weighted_rows`) and each kept row
-        carries the weight of the rows it stands for: the mechanism of ``subset_c="scaled"``,
-        per row (``"same"`` divides the weights by their mean and keeps C)."""
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features.
+        y : ndarray
+            ``(M,)`` labels (at least 2 classes).
+        sample_weight : ndarray or None, default=None
+            ``(M,)``: each row counts as that many rows, in the SVM's hinge loss (C per row)
+            and in the Platt calibration (> 0). With the subset solver the rows are thinned
+            evenly in cumulative weight (:func:`thin_weighted_rows`) and each kept row carries
+            the weight of the rows it stands for: the mechanism of ``subset_c="scaled"``, per
+            row (``"same"`` divides the weights by their mean and keeps C).
+
+        Returns
+        -------
+        CalibratedSVC
+            ``self``.
+        """
         X, y = check_data(self, X, y)
         check_classification_targets(y)
         weights = check_sample_weight(sample_weight, X.shape[0])
@@ -388,7 +460,24 @@ def make_mlp(
     max_iter: int = 500,
     random_state: int | None = None,
 ) -> Pipeline:
-    """Standardised-input MLP with probabilities (the RGB-D DBMM's second base classifier)."""
+    """Standardised-input MLP with probabilities (the RGB-D DBMM's second base classifier).
+
+    Parameters
+    ----------
+    hidden_layer_sizes : tuple of int, default=(64,)
+        Passed to :class:`sklearn.neural_network.MLPClassifier`.
+    alpha : float, default=1e-3
+        L2 penalty, passed to the MLP.
+    max_iter : int, default=500
+        Passed to the MLP (no early stopping).
+    random_state : int or None, default=None
+        Seed of the MLP's initialisation and shuffling.
+
+    Returns
+    -------
+    Pipeline
+        A :class:`~sklearn.preprocessing.StandardScaler` and the MLP.
+    """
     return Pipeline(
         [
             ("scaler", StandardScaler()),
@@ -411,6 +500,13 @@ class SubsetClassifier(ClassifierMixin, BaseEstimator):
 
     ``fit(X, y, runs=None)`` / ``predict_proba(X, runs=None)``: ``runs`` is accepted for the
     common interface and ignored (the baseline has no temporal model).
+
+    Parameters
+    ----------
+    estimator : BaseEstimator
+        The classifier (it must have ``predict_proba``); a clone is fitted.
+    feature_subset : str, sequence of int, ndarray or None, default=None
+        The columns it sees (:func:`resolve_subset`; None = all).
     """
 
     def __init__(self, estimator: BaseEstimator, feature_subset: FeatureSubset = None) -> None:
@@ -428,8 +524,24 @@ class SubsetClassifier(ClassifierMixin, BaseEstimator):
         runs: object = None,
         sample_weight: np.ndarray | None = None,
     ) -> SubsetClassifier:
-        """Fit a clone of ``estimator`` on the subset's columns of X (M, F); ``sample_weight``
-        (M,) is passed to it (a :class:`ModelError` if it cannot take weights)."""
+        """Fit a clone of ``estimator`` on the subset's columns of X (M, F).
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features.
+        y : ndarray
+            ``(M,)`` labels.
+        runs : object, default=None
+            Ignored (the common interface).
+        sample_weight : ndarray or None, default=None
+            ``(M,)``, passed to the clone (a :class:`ModelError` if it cannot take weights).
+
+        Returns
+        -------
+        SubsetClassifier
+            ``self``.
+        """
         X, y = check_data(self, X, y)
         check_classification_targets(y)
         weights = check_sample_weight(sample_weight, X.shape[0])

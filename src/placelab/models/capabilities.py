@@ -107,9 +107,19 @@ class DeclaresCapabilities(Protocol):
 
 
 def capabilities_of(estimator: object) -> Capabilities:
-    """What ``estimator`` takes and offers: its own declaration, or for any other
-    scikit-learn classifier a per-scan classifier with ``sample_weight`` where its ``fit``
-    has one."""
+    """What ``estimator`` takes and offers.
+
+    Parameters
+    ----------
+    estimator : object
+        Any estimator.
+
+    Returns
+    -------
+    Capabilities
+        Its own declaration (:meth:`placelab_capabilities`), or for any other scikit-learn
+        classifier a per-scan classifier with ``sample_weight`` where its ``fit`` has one.
+    """
     if isinstance(estimator, DeclaresCapabilities):
         return estimator.placelab_capabilities()
     try:

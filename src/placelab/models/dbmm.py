@@ -307,8 +307,21 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
         return mix(list(self.base_proba(X).values()), self.weights_)
 
     def predict_proba(self, X: np.ndarray, runs: object = None) -> np.ndarray:
-        """Filtered posterior (M, K) of every row; ``runs`` (M,) gives each row's run (None: all
-        rows are one run, in row order). Causal: row t depends only on earlier rows of its run."""
+        """Filtered posterior (M, K) of every row. Causal: row t depends only on earlier rows of
+        its run.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features.
+        runs : array_like or None, default=None
+            ``(M,)`` each row's run (None: all rows are one run, in row order).
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)``, columns in ``classes_`` order.
+        """
         m = self.mixture_proba(X)
         return self._filter(m, run_codes(runs, m.shape[0]))
 
@@ -320,14 +333,42 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
     def score(
         self, X: np.ndarray, y: np.ndarray, sample_weight: object = None, runs: object = None
     ) -> float:
-        """Accuracy of :meth:`predict` with the rows' ``runs`` (M,) (None: one run in row
-        order); with metadata routing a grid search passes each test fold's runs here."""
+        """Accuracy of :meth:`predict` with the rows' runs; with metadata routing a grid search
+        passes each test fold's runs here.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features.
+        y : ndarray
+            ``(M,)`` true labels.
+        sample_weight : array_like or None, default=None
+            ``(M,)`` weights of the accuracy.
+        runs : array_like or None, default=None
+            ``(M,)`` each row's run (None: one run in row order).
+
+        Returns
+        -------
+        float
+            Accuracy (fraction).
+        """
         return float(accuracy_score(y, self.predict(X, runs), sample_weight=sample_weight))
 
     def decide(self, proba: np.ndarray) -> np.ndarray:
         """Class labels (M,) for posteriors (M, K) of :meth:`predict_proba`, by the model's
         decision rule: the arg-max here, with the learned DBMM's F-bar offsets there, so that
-        a caller holding the posteriors gets what :meth:`predict` would return."""
+        a caller holding the posteriors gets what :meth:`predict` would return.
+
+        Parameters
+        ----------
+        proba : ndarray
+            ``(M, K)`` posteriors, columns in ``classes_`` order.
+
+        Returns
+        -------
+        ndarray
+            ``(M,)`` class labels.
+        """
         check_is_fitted(self)
         p = np.asarray(proba, dtype=np.float64)
         if p.ndim != 2 or p.shape[1] != len(self.classes_):
@@ -363,34 +404,48 @@ class DBMMClassifier(MixtureModel):
 
     Parameters
     ----------
-    estimators:
+    estimators : sequence of (str, estimator, feature subset)
         ``[(name, estimator, feature_subset), ...]``: any classifiers with ``predict_proba``;
         each is cloned at fit (the given objects are never fitted). ``feature_subset`` is
         ``"B"``, ``"P"`` or ``"BP"`` for the 50 laser features, a list of column indices, or
-        None (all columns).
-    weighting:
+        None (all columns); a 2-tuple ``(name, estimator)`` means all columns.
+    weighting : {"entropy", "uniform", "fixed"}, default="entropy"
         ``"entropy"`` (eq. 4/5, from out-of-fold probabilities), ``"uniform"`` or ``"fixed"``.
-    weights:
+    weights : sequence of float or None, default=None
         The n weights for ``"fixed"`` (normalised to sum 1).
-    time_slice:
+    time_slice : int, default=1
         T >= 0, number of previous posteriors multiplied in (0: static mixture times prior).
-    alpha:
+    alpha : float, default=0.1
         Additive smoothing of previous posteriors toward uniform, in [0, 1).
-    prior:
+    prior : {"uniform", "empirical"}, default="uniform"
         ``"uniform"`` or ``"empirical"`` (training class frequencies).
-    cv:
+    cv : int or CV splitter, default=5
         Folds (int) or a splitter for the out-of-fold entropies: ``GroupKFold(min(cv, n_runs))``
         over runs when fit gets >= 2 runs, else ``StratifiedKFold(cv, shuffle=True)``.
-    random_state:
+    random_state : int or None, default=None
         Seed of the stratified (single-run) folds.
-    n_jobs:
+    n_jobs : int or None, default=None
         joblib workers for fitting base classifiers and folds.
 
     Attributes
     ----------
-    classes_, weights_ (n,), entropies_ (n,) mean out-of-fold entropies in nats (None unless
-    ``weighting="entropy"`` with n >= 2), estimators_, named_estimators_, feature_indices_,
-    class_prior_ (K,) training class frequencies, prior_ (K,) the prior used by eq. 3.
+    classes_ : ndarray
+        ``(K,)`` the class labels.
+    weights_ : ndarray
+        ``(n,)`` the mixture weights.
+    entropies_ : ndarray or None
+        ``(n,)`` mean out-of-fold entropies in nats (None unless ``weighting="entropy"`` with
+        n >= 2).
+    estimators_ : list of estimator
+        The fitted base classifiers.
+    named_estimators_ : dict
+        The same by name.
+    feature_indices_ : dict
+        The columns of each base classifier, by name.
+    class_prior_ : ndarray
+        ``(K,)`` training class frequencies.
+    prior_ : ndarray
+        ``(K,)`` the prior used by eq. 3.
     """
 
     _own_params = (
@@ -440,15 +495,29 @@ class DBMMClassifier(MixtureModel):
         *,
         X_val: np.ndarray | None = None,
     ) -> DBMMClassifier:
-        """Fit on X (M, F), labels y (M,) and the run of each row ``runs`` (M,) (None: one run).
+        """Fit on X (M, F), labels y (M,) and the run of each row.
 
-        ``sample_weight`` (M,), > 0: passed to the base classifiers (each SVM weighs its rows
-        by them); the rest of the model is the paper's as specified (the entropies of eq. 4
-        are plain means over the out-of-fold rows, the prior of eq. 3 is uniform or the plain
-        class frequencies), so the weights change DBMM only through its SVMs.
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features.
+        y : ndarray
+            ``(M,)`` labels (>= 2 classes).
+        runs : array_like or None, default=None
+            ``(M,)`` the run of each row (None: one run).
+        sample_weight : ndarray or None, default=None
+            ``(M,)``, > 0: passed to the base classifiers (each SVM weighs its rows by them);
+            the rest of the model is the paper's as specified (the entropies of eq. 4 are
+            plain means over the out-of-fold rows, the prior of eq. 3 is uniform or the plain
+            class frequencies), so the weights change DBMM only through its SVMs.
+        X_val : ndarray or None, default=None
+            ``(V, F)``, if given, replaces the out-of-fold predictions as the data on which
+            the entropies of eq. 4 are measured (the base classifiers are then fitted once).
 
-        ``X_val`` (V, F), if given, replaces the out-of-fold predictions as the data on which
-        the entropies of eq. 4 are measured (the base classifiers are then fitted once).
+        Returns
+        -------
+        DBMMClassifier
+            ``self``.
         """
         validate_params(self)
         self._fit_mixture(X, y, runs, X_val, sample_weight)
@@ -520,9 +589,20 @@ class ForwardFilterModel(MixtureModel):
             self.step_length_, self.generator_ = unit, g
 
     def transition_matrices(self, steps: object = None) -> np.ndarray:
-        """Transition matrix (K, K) per scan, or with ``steps`` (M,) (metres driven into each
-        row; NaN unknown) one matrix per row (M, K, K), ``expm(generator_ * step)``, when the
-        model was fitted with steps (else the per-scan matrix for every row)."""
+        """Transition matrix (K, K) per scan, or with ``steps`` one matrix per row (M, K, K),
+        ``expm(generator_ * step)``, when the model was fitted with steps (else the per-scan
+        matrix for every row).
+
+        Parameters
+        ----------
+        steps : array_like or None, default=None
+            ``(M,)`` metres driven into each row (NaN unknown).
+
+        Returns
+        -------
+        ndarray
+            ``(K, K)`` or ``(M, K, K)``.
+        """
         check_is_fitted(self)
         if steps is None or self.generator_ is None:
             return self.transmat_
@@ -536,10 +616,23 @@ class ForwardFilterModel(MixtureModel):
     def predict_proba(
         self, X: np.ndarray, runs: object = None, *, steps: object = None
     ) -> np.ndarray:
-        """Filtered posterior (M, K) of every row; ``runs`` (M,) as in
-        :meth:`MixtureModel.predict_proba`; ``steps`` (M,): metres driven into each row (the
-        transitions then follow the distance, not the scan count: see
-        :meth:`transition_matrices`)."""
+        """Filtered posterior (M, K) of every row.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features.
+        runs : array_like or None, default=None
+            ``(M,)``, as in :meth:`MixtureModel.predict_proba`.
+        steps : array_like or None, default=None
+            ``(M,)``: metres driven into each row (the transitions then follow the distance,
+            not the scan count: see :meth:`transition_matrices`).
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)``, columns in ``classes_`` order.
+        """
         m = self.mixture_proba(X)
         return self._filter(m, run_codes(runs, m.shape[0]), steps)
 
@@ -552,9 +645,25 @@ class ForwardFilterModel(MixtureModel):
     ) -> np.ndarray:
         """Fixed-lag posterior (M, K): each row conditioned on the rows of its run up to the
         first one ``lag_m`` metres further on (:func:`placelab.models.fusion.fixed_lag`).
-        ``steps`` (M,) as in :meth:`predict_proba`; unknown steps count as the training
-        scans' mean step (``step_length_``). ``lag_m=0`` is :meth:`predict_proba`;
-        ``lag_m=inf`` (or longer than every run) the forward-backward smoother."""
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features.
+        runs : array_like or None, default=None
+            ``(M,)``, as in :meth:`predict_proba`.
+        steps : array_like or None, default=None
+            ``(M,)`` as in :meth:`predict_proba`; unknown steps count as the training scans'
+            mean step (``step_length_``).
+        lag_m : float
+            The lag (m). ``lag_m=0`` is :meth:`predict_proba`; ``lag_m=inf`` (or longer than
+            every run) the forward-backward smoother.
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)``, columns in ``classes_`` order.
+        """
         m = self.mixture_proba(X)
         codes = run_codes(runs, m.shape[0])
         trans = self.transition_matrices(steps)
@@ -598,8 +707,25 @@ class HMMClassifier(ForwardFilterModel):
     cell. The mixture is turned into an emission either by dividing by the class prior
     (``emission="scaled"``, the hybrid-HMM scaled likelihood ``p(c|x)/p(c) ∝ p(x|c)``) or used
     as is (``"mixture"``). The initial distribution of a run is the training class prior.
-    Parameters ``estimators``, ``weighting``, ``weights``, ``cv``, ``random_state``, ``n_jobs``
-    are those of :class:`DBMMClassifier`.
+
+    Parameters
+    ----------
+    estimators : sequence of (str, estimator, feature subset)
+        As for :class:`DBMMClassifier`.
+    weighting : {"entropy", "uniform", "fixed"}, default="entropy"
+        As for :class:`DBMMClassifier`.
+    weights : sequence of float or None, default=None
+        As for :class:`DBMMClassifier`.
+    transition_smoothing : float, default=1.0
+        Pseudo-count added to every cell of the transition counts (>= 0).
+    emission : {"scaled", "mixture"}, default="scaled"
+        ``"scaled"``: the mixture divided by the class prior; ``"mixture"``: the mixture as is.
+    cv : int or CV splitter, default=5
+        As for :class:`DBMMClassifier`.
+    random_state : int or None, default=None
+        As for :class:`DBMMClassifier`.
+    n_jobs : int or None, default=None
+        As for :class:`DBMMClassifier`.
     """
 
     _own_params = (
@@ -647,12 +773,26 @@ class HMMClassifier(ForwardFilterModel):
         X_val: np.ndarray | None = None,
         steps: object = None,
     ) -> HMMClassifier:
-        """Fit base classifiers, weights and the transition matrix (see :class:`DBMMClassifier`
-        for the arguments). Transitions are counted between consecutive rows of the same run;
-        ``steps`` (M,): metres driven into each row, which makes them per metre
-        (:meth:`ForwardFilterModel.transition_matrices`). ``sample_weight`` (M,), > 0:
-        passed to the base classifiers only, as in :class:`DBMMClassifier` (the baseline's
-        entropies, prior and transitions stay unweighted)."""
+        """Fit base classifiers, weights and the transition matrix. Transitions are counted
+        between consecutive rows of the same run.
+
+        Parameters
+        ----------
+        X, y, runs, X_val
+            As for :meth:`DBMMClassifier.fit`.
+        sample_weight : ndarray or None, default=None
+            ``(M,)``, > 0: passed to the base classifiers only, as in
+            :class:`DBMMClassifier` (the baseline's entropies, prior and transitions stay
+            unweighted).
+        steps : array_like or None, default=None
+            ``(M,)``: metres driven into each row, which makes the transitions per metre
+            (:meth:`ForwardFilterModel.transition_matrices`).
+
+        Returns
+        -------
+        HMMClassifier
+            ``self``.
+        """
         validate_params(self)
         smooth = float(self.transition_smoothing)
         if not np.isfinite(smooth):
@@ -676,6 +816,11 @@ class OnlineFilter:
     ``update(x)`` takes one scan's feature vector (F,) and returns the posterior (K,) over
     ``classes_``; ``update_mixture(m)`` does the same from a mixture (K,) already computed;
     ``reset()`` starts a new run. Results equal the batch ``predict_proba`` of the same run.
+
+    Parameters
+    ----------
+    model : MixtureModel
+        The fitted model whose filter this is.
     """
 
     def __init__(self, model: MixtureModel) -> None:
@@ -693,9 +838,26 @@ class OnlineFilter:
         self.posterior: np.ndarray | None = None
 
     def update(self, x: np.ndarray, step: float | None = None) -> np.ndarray:
-        """Posterior (K,) after one more scan with features ``x`` (F,) or (1, F); ``step``:
-        metres driven since the previous scan (from odometry), for models whose transitions
-        follow the distance (None: the training scans' mean step)."""
+        """Posterior (K,) after one more scan.
+
+        Parameters
+        ----------
+        x : ndarray
+            The scan's features, ``(F,)`` or ``(1, F)`` (finite).
+        step : float or None, default=None
+            Metres driven since the previous scan (from odometry), for models whose
+            transitions follow the distance (None: the training scans' mean step).
+
+        Returns
+        -------
+        ndarray
+            ``(K,)`` over ``classes_``.
+
+        Raises
+        ------
+        ModelError
+            For a wrong shape or non-finite features (the filter state is unchanged).
+        """
         try:
             row = np.asarray(x, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -717,7 +879,20 @@ class OnlineFilter:
         return self._advance(m, step)
 
     def update_mixture(self, mixture_t: np.ndarray, step: float | None = None) -> np.ndarray:
-        """Posterior (K,) after one more scan whose static mixture is ``mixture_t`` (K,)."""
+        """Posterior (K,) after one more scan whose static mixture is ``mixture_t`` (K,).
+
+        Parameters
+        ----------
+        mixture_t : ndarray
+            ``(K,)`` finite probabilities >= 0, not all 0.
+        step : float or None, default=None
+            As for :meth:`update`.
+
+        Returns
+        -------
+        ndarray
+            ``(K,)`` over ``classes_``.
+        """
         return self._advance(check_mixture_row(mixture_t, len(self.classes_)), step)
 
     def _advance(self, m: np.ndarray, step: float | None) -> np.ndarray:

@@ -73,37 +73,43 @@ class ScanEncoderClassifier(ClassifierMixin, BaseEstimator):
 
     Parameters
     ----------
-    hidden_layer_sizes : tuple of int
+    hidden_layer_sizes : tuple of int, default=(64, 32)
         Units of the ReLU hidden layers (default two layers of 64 and 32).
-    alpha : float
+    alpha : float, default=1e-2
         L2 penalty of the weights (scikit-learn's ``alpha``); larger than scikit-learn's
         default because consecutive scans are near copies.
-    max_iter : int
+    max_iter : int, default=40
         Epochs of Adam at least (fixed: no early stopping, whose random validation rows would
         be near copies of training rows).
-    min_steps : int
+    min_steps : int, default=3000
         Adam steps at least: a small training set (a real log's half, ~1 000 scans) runs as
         many more epochs as it needs to take as many steps as a simulated suite does in
         ``max_iter`` epochs, so that the fit does not stop short because the data are few.
-    batch_size : int
+    batch_size : int, default=200
         Rows per Adam step.
-    learning_rate_init : float
+    learning_rate_init : float, default=1e-3
         Adam's step size.
-    max_samples : int
+    max_samples : int, default=8000
         At most this many training rows, thinned evenly in row order (each class kept).
-    sectors : int or None
+    sectors : int or None, default=None
         The input is a polar profile in blocks of this many sectors (the range profile:
         ``placelab.features.PROFILE_BINS``); each training row is then also used mirrored
         left-right. None: rows are used as they are (any matrix).
-    random_state : int or None
+    random_state : int or None, default=None
         Seed of the weight initialisation and the batch order.
 
     Attributes
     ----------
-    classes_ : (K,) the training classes; n_features_in_ : int;
-    mean_, scale_ : (F,) the standardisation of the inputs (a constant column: scale 1);
-    coefs_, intercepts_ : lists of float64 arrays, the layers' weights (F_in, F_out) and
-    biases (F_out,); n_iter_ : int, epochs run.
+    classes_ : ndarray
+        ``(K,)`` the training classes.
+    n_features_in_ : int
+        F, the number of input columns.
+    mean_, scale_ : ndarray
+        ``(F,)`` the standardisation of the inputs (a constant column: scale 1).
+    coefs_, intercepts_ : list of ndarray
+        float64 arrays, the layers' weights ``(F_in, F_out)`` and biases ``(F_out,)``.
+    n_iter_ : int
+        Epochs run.
     """
 
     def __init__(
@@ -132,8 +138,22 @@ class ScanEncoderClassifier(ClassifierMixin, BaseEstimator):
     def fit(
         self, X: np.ndarray, y: np.ndarray, sample_weight: np.ndarray | None = None
     ) -> ScanEncoderClassifier:
-        """Fit on rows X (M, F) and labels y (M,); ``sample_weight`` (M,) > 0, each row counts
-        as that many in the loss (None: every row once)."""
+        """Fit on rows X (M, F) and labels y (M,).
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` rows.
+        y : ndarray
+            ``(M,)`` labels.
+        sample_weight : ndarray or None, default=None
+            ``(M,)`` > 0, each row counts as that many in the loss (None: every row once).
+
+        Returns
+        -------
+        ScanEncoderClassifier
+            ``self``.
+        """
         X, y = check_data(self, X, y)
         sample_weight = check_sample_weight(sample_weight, X.shape[0])
         check_classification_targets(y)

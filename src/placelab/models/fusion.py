@@ -25,6 +25,16 @@ def mean_entropy(proba: np.ndarray) -> float:
     """Mean Shannon entropy (nats) of the rows of ``proba`` (M, K): spec eq. 4.
 
     ``H = mean_t -sum_c p log(clip(p, 1e-12, 1))``.
+
+    Parameters
+    ----------
+    proba : ndarray
+        ``(M, K)`` class probabilities, M >= 1.
+
+    Returns
+    -------
+    float
+        The mean entropy (nats).
     """
     p = np.asarray(proba, dtype=np.float64)
     if p.ndim != 2 or p.shape[0] == 0:
@@ -38,6 +48,16 @@ def entropy_weights(entropies: np.ndarray) -> np.ndarray:
 
     ``w_i = (1 - H_i / sum_j H_j) / sum_k (1 - H_k / sum_j H_j)``; one classifier gets weight 1,
     and all-zero entropies give uniform weights.
+
+    Parameters
+    ----------
+    entropies : ndarray
+        ``(n,)`` mean entropies ``H_i`` (nats, finite, >= 0), n >= 1.
+
+    Returns
+    -------
+    ndarray
+        ``(n,)`` weights summing to 1.
     """
     h = np.asarray(entropies, dtype=np.float64)
     if h.ndim != 1 or h.size == 0:
@@ -325,9 +345,27 @@ def dynamic_posterior(
     """Dynamic posterior of spec eq. 3 for every row of ``mixture`` (M, K).
 
     ``post_t ∝ prior * m_t * prod_{k=1..T} s(post_{t-k})`` with ``s(p) = (1-alpha) p + alpha/K``,
-    restarted (missing previous posteriors uniform) at the first row of every run. ``runs`` (M,)
-    gives each row's run; rows of one run are taken in their order in the array. ``prior`` (K,)
-    defaults to uniform. Computed in log space; returns (M, K) rows that sum to 1.
+    restarted (missing previous posteriors uniform) at the first row of every run. Computed in
+    log space.
+
+    Parameters
+    ----------
+    mixture : ndarray
+        ``(M, K)`` static mixtures ``m_t`` (finite, >= 0).
+    runs : array_like or None, default=None
+        ``(M,)`` each row's run (any hashable ids; None: one run); rows of one run are taken
+        in their order in the array.
+    time_slice : int, default=1
+        T, the number of previous posteriors (>= 0).
+    alpha : float, default=0.1
+        The smoothing of ``s(p)``, in [0, 1).
+    prior : ndarray or None, default=None
+        ``(K,)`` class prior; defaults to uniform.
+
+    Returns
+    -------
+    ndarray
+        ``(M, K)`` rows that sum to 1.
     """
     m = _check_mixture(mixture)
     k_cls = m.shape[1]
@@ -348,9 +386,25 @@ def hmm_forward(
     runs: object = None,
 ) -> np.ndarray:
     """Causal HMM forward filter: ``post_t ∝ e_t * (A^T post_{t-1})``, ``post_0 ∝ e_0 * init``,
-    restarted at every run. ``emission`` (M, K) are (scaled) likelihoods, ``transmat`` (K, K) has
-    rows ``A[j, c] = P(c_t = c | c_{t-1} = j)`` (or (M, K, K): row t's own matrix, into row t,
-    as :func:`step_transmats` gives), ``init`` (K,) the initial distribution."""
+    restarted at every run.
+
+    Parameters
+    ----------
+    emission : ndarray
+        ``(M, K)`` (scaled) likelihoods.
+    transmat : ndarray
+        ``(K, K)`` with rows ``A[j, c] = P(c_t = c | c_{t-1} = j)``, or ``(M, K, K)``: row t's
+        own matrix, into row t, as :func:`step_transmats` gives.
+    init : ndarray
+        ``(K,)`` the initial distribution.
+    runs : array_like or None, default=None
+        ``(M,)`` each row's run (None: one run); rows of a run in array order.
+
+    Returns
+    -------
+    ndarray
+        ``(M, K)`` filtered posteriors.
+    """
     e = _check_mixture(emission)
     k_cls = e.shape[1]
     trans = check_transmat(transmat, e.shape[0], k_cls)
@@ -588,11 +642,30 @@ def fixed_lag(
     lag_m: float,
 ) -> np.ndarray:
     """Fixed-lag smoothed posteriors (M, K): row t conditioned on the scans of its run up to
-    the first one at least ``lag_m`` metres later (the run's last scan if none is), with
-    ``dists`` (M,) the metres driven into each row (finite; see :func:`lag_distances`).
-    ``emission``, ``transmat`` (K, K) or (M, K, K), ``init`` and ``runs`` as for
-    :func:`hmm_forward`. ``lag_m = 0`` gives :func:`hmm_forward`; a lag longer than every run
-    gives the forward-backward smoother."""
+    the first one at least ``lag_m`` metres later (the run's last scan if none is).
+    ``lag_m = 0`` gives :func:`hmm_forward`; a lag longer than every run gives the
+    forward-backward smoother.
+
+    Parameters
+    ----------
+    emission : ndarray
+        ``(M, K)``, as for :func:`hmm_forward`.
+    transmat : ndarray
+        ``(K, K)`` or ``(M, K, K)``, as for :func:`hmm_forward`.
+    init : ndarray
+        ``(K,)``, as for :func:`hmm_forward`.
+    runs : array_like or None, default=None
+        ``(M,)``, as for :func:`hmm_forward`.
+    dists : ndarray
+        ``(M,)`` the metres driven into each row (finite, >= 0; see :func:`lag_distances`).
+    lag_m : float
+        The lag (m, >= 0; ``inf``: condition on the whole run).
+
+    Returns
+    -------
+    ndarray
+        ``(M, K)`` lagged posteriors.
+    """
     e = _check_mixture(emission)
     k_cls = e.shape[1]
     trans = check_transmat(transmat, e.shape[0], k_cls)
@@ -621,7 +694,17 @@ class FixedLagBuffer:
     ``(key, posterior (K,), metres of look-ahead)``; ``flush()`` returns every pending one
     (conditioned on all scans pushed) and starts a new run. ``key`` is anything the caller
     needs to tie a posterior to its scan (an index, a stamp). Same kernels as the batch, so
-    the same numbers."""
+    the same numbers.
+
+    Parameters
+    ----------
+    n_classes : int
+        K.
+    lag_m : float
+        The lag (m, >= 0; ``inf``: every scan waits for :meth:`flush`).
+    capacity : int, default=64
+        Pending scans the buffer holds before it grows (it doubles when full).
+    """
 
     def __init__(self, n_classes: int, lag_m: float, capacity: int = 64) -> None:
         self.lag_m = check_lag(lag_m)
@@ -648,7 +731,27 @@ class FixedLagBuffer:
         self, key: object, emission: np.ndarray, transmat: np.ndarray, alpha: np.ndarray,
         dist: float,
     ) -> list[tuple[object, np.ndarray, float]]:  # fmt: skip
-        """Add one scan; the scans now ``lag_m`` metres behind, oldest first."""
+        """Add one scan; the scans now ``lag_m`` metres behind, oldest first.
+
+        Parameters
+        ----------
+        key : object
+            Whatever ties the posterior to its scan (an index, a stamp).
+        emission : ndarray
+            ``(K,)`` the scan's emission.
+        transmat : ndarray
+            ``(K, K)`` the transition matrix into it.
+        alpha : ndarray
+            ``(K,)`` its filter posterior.
+        dist : float
+            Metres driven into it (ignored at a run's first scan).
+
+        Returns
+        -------
+        list of (key, ndarray, float)
+            The scans that became final, oldest first, as ``(key, posterior (K,), metres of
+            look-ahead)``.
+        """
         n = len(self._keys)
         if not self._first:  # as the batch: metres count from the run's first scan on
             self._now += float(dist)

@@ -76,10 +76,22 @@ def logloss_weights(
 ) -> np.ndarray:
     """Simplex weights (n,) minimising ``mean_t -log sum_i w_i p_i(y_t | x_t)``.
 
-    ``probas``: n arrays (M, K) of out-of-fold probabilities, ``y_idx`` (M,) true class indices,
-    ``sample_weight`` (M,): the mean over rows is weighted by them (None: plain mean).
     Softmax parametrisation (``w = softmax(theta)``, theta_0 fixed at 0), L-BFGS on the
     analytic gradient; the log loss of a mixture is convex in ``w``, so the optimum is global.
+
+    Parameters
+    ----------
+    probas : sequence of ndarray
+        n arrays (M, K) of out-of-fold probabilities.
+    y_idx : ndarray
+        ``(M,)`` true class indices.
+    sample_weight : ndarray or None, default=None
+        ``(M,)``: the mean over rows is weighted by them (None: plain mean).
+
+    Returns
+    -------
+    ndarray
+        ``(n,)`` weights summing to 1 (``[1.0]`` for one array).
     """
     n = len(probas)
     if n == 1:
@@ -149,8 +161,24 @@ def scaled_likelihood(
 def macro_f(
     y_idx: np.ndarray, pred: np.ndarray, k: int, sample_weight: np.ndarray | None = None
 ) -> float:
-    """Average F-measure (fraction, not percent) over the classes present in ``y_idx``; with
-    ``sample_weight`` (M,) every row counts as that many (weighted true/predicted counts)."""
+    """Average F-measure (fraction, not percent) over the classes present in ``y_idx``.
+
+    Parameters
+    ----------
+    y_idx : ndarray
+        ``(M,)`` true class indices.
+    pred : ndarray
+        ``(M,)`` predicted class indices.
+    k : int
+        Number of classes K.
+    sample_weight : ndarray or None, default=None
+        ``(M,)``: every row counts as that many (weighted true/predicted counts).
+
+    Returns
+    -------
+    float
+        F-bar as a fraction.
+    """
     w = None if sample_weight is None else np.asarray(sample_weight, dtype=np.float64)
     hit = pred == y_idx
     tp = np.bincount(y_idx[hit], None if w is None else w[hit], minlength=k).astype(np.float64)
@@ -167,9 +195,27 @@ def fbar_offsets(
     sample_weight: np.ndarray | None = None,
 ) -> np.ndarray:  # fmt: skip
     """Per-class additive offsets (K,) on ``log proba`` maximising the average F-measure of
-    ``argmax(log proba + offsets)`` against ``y_idx`` (weighted by ``sample_weight`` (M,)
-    when given, :func:`macro_f`): coordinate search over ``grid``, a few passes, ties kept at
-    the smaller ``|offset|`` (no change without a gain)."""
+    ``argmax(log proba + offsets)`` against ``y_idx``: coordinate search over ``grid``, a few
+    passes, ties kept at the smaller ``|offset|`` (no change without a gain).
+
+    Parameters
+    ----------
+    proba : ndarray
+        ``(M, K)`` posteriors.
+    y_idx : ndarray
+        ``(M,)`` true class indices.
+    n_passes : int, default=3
+        Most passes over the classes (fewer when a pass changes nothing).
+    grid : ndarray, default=OFFSET_GRID
+        Offsets tried per class (log units; -1..1 in steps of 0.2).
+    sample_weight : ndarray or None, default=None
+        ``(M,)``: F-measures weighted as in :func:`macro_f`.
+
+    Returns
+    -------
+    ndarray
+        ``(K,)`` offsets (log units).
+    """
     k = proba.shape[1]
     logp = np.log(np.maximum(proba, 1e-300))
     w = (
@@ -218,8 +264,28 @@ def shrink_offsets(
     found there can be large (-3.4 on a two-run simulated building): fine on held-out
     simulated runs, harmful on real scans, whose posteriors differ. Among offsets within a
     point of the best, the smallest are the ones least specific to the training runs (the
-    one-standard-error idea of model selection). ``sample_weight`` (M,): F-measures weighted
-    as in :func:`macro_f`."""
+    one-standard-error idea of model selection).
+
+    Parameters
+    ----------
+    proba : ndarray
+        ``(M, K)`` posteriors.
+    y_idx : ndarray
+        ``(M,)`` true class indices.
+    offsets : ndarray
+        ``(K,)`` the offsets to shrink (log units; :func:`fbar_offsets`).
+    tolerance : float, default=0.01
+        F-bar that may be given up, as a fraction (0.01 = one F-bar point).
+    step : float, default=0.2
+        Shrinking step (log units; the spacing of :data:`OFFSET_GRID`).
+    sample_weight : ndarray or None, default=None
+        ``(M,)``: F-measures weighted as in :func:`macro_f`.
+
+    Returns
+    -------
+    ndarray
+        ``(K,)`` shrunk offsets (rounded to 10 decimals).
+    """
     k = proba.shape[1]
     logp = np.log(np.maximum(proba, 1e-300))
     b = np.asarray(offsets, dtype=np.float64).copy()
@@ -301,7 +367,23 @@ def forward_backward(
 ) -> np.ndarray:
     """Smoothed (non-causal) posteriors (M, K): ``P(c_t | all scans of the run)``, the forward
     filter of :func:`hmm_forward` times the normalised backward messages, per run.
-    ``transmat`` (K, K), or (M, K, K) with row t's matrix into row t."""
+
+    Parameters
+    ----------
+    emission : ndarray
+        ``(M, K)`` (scaled) likelihoods.
+    transmat : ndarray
+        ``(K, K)``, or ``(M, K, K)`` with row t's matrix into row t.
+    init : ndarray
+        ``(K,)`` the initial distribution.
+    runs : array_like or None, default=None
+        ``(M,)`` each row's run (None: one run); rows of a run in array order.
+
+    Returns
+    -------
+    ndarray
+        ``(M, K)`` rows that sum to 1.
+    """
     forward = hmm_forward(emission, transmat, init, runs)
     e = _check_mixture(emission)
     codes = run_codes(runs, e.shape[0])
@@ -326,6 +408,20 @@ def oof_groups(
     over each held-out segment as over a run), unlike a shuffled split of one run, and each
     fold's training part still covers the whole drive (with ``segments=1``: one contiguous
     block per fold, the harder "unseen part of the building" estimate).
+
+    Parameters
+    ----------
+    codes : ndarray
+        ``(M,)`` integer run codes (0..n_runs - 1).
+    n_folds : int
+        Number of folds.
+    segments : int, default=8
+        Segments per fold for a single run.
+
+    Returns
+    -------
+    groups, folds : ndarray
+        ``(M,)`` each row's group and fold.
     """
     n_runs = int(codes.max()) + 1
     if n_runs >= 2:
@@ -352,29 +448,29 @@ class LearnedDBMMClassifier(ForwardFilterModel):
 
     Parameters
     ----------
-    estimators:
+    estimators : sequence of (str, estimator, feature subset)
         ``[(name, estimator, feature_subset), ...]`` as for :class:`DBMMClassifier` (the
         base set; the preset uses SVM-B, SVM-P and SVM-B+P).
-    weighting:
+    weighting : {"logloss", "entropy", "uniform", "fixed"}, default="logloss"
         ``"logloss"`` (default: weights minimising the out-of-fold log loss of the mixture),
         ``"entropy"`` (DBMM's eq. 4/5 on the same out-of-fold probabilities), ``"uniform"``
         or ``"fixed"`` (``weights``).
-    weights:
+    weights : sequence of float or None, default=None
         The n weights for ``"fixed"``.
-    transitions:
+    transitions : {"learned", "none"}, default="learned"
         ``"learned"`` (default): forward filter ``post_t ∝ (m_t / prior)^tau * (A^T
         post_{t-1})``, ``post_0 ∝ (m_0 / prior)^tau * prior``, with ``A`` counted from
         consecutive training labels within runs; ``"none"``: no temporal term (the posterior
         is the static mixture).
-    transition_smoothing:
+    transition_smoothing : float, default=1.0
         Dirichlet pseudo-count added to every cell of the transition counts (>= 0).
-    tempering:
+    tempering : {"fbar", "logloss"} or float, default="fbar"
         How the likelihood exponent tau is learned from the filtered out-of-fold posteriors:
         ``"fbar"`` (default): tau in {0.1, 0.2, ..., 1} with the best average F-measure after
         the decision (offsets tuned for each tau); ``"logloss"``: tau in [0.02, 1] minimising
         their log loss (best calibrated posteriors); a number in (0, 1] fixes tau (1: no
         tempering). Unused with ``transitions="none"``.
-    temper_per:
+    temper_per : {"metre", "scan"}, default="metre"
         ``"metre"`` (default): tau is the exponent of a scan the training runs' mean step
         after the previous one, and a scan ``d`` metres on, ``d`` above that step, gets
         ``1 - (1 - tau) ** (d / step)`` (shorter steps keep tau;
@@ -383,30 +479,50 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         follow the metres; ``"scan"``: the same tau for every scan, whatever the
         spacing (models saved before this parameter existed). Needs ``steps`` at fit (else
         per scan).
-    decision:
+    decision : {"fbar", "argmax"}, default="fbar"
         ``"fbar"`` (default): ``predict`` takes ``argmax(log post + offsets_)`` with per-class
         offsets tuned on the filtered out-of-fold posteriors for the average F-measure;
         ``"argmax"``: plain arg-max. ``predict_proba`` never includes the offsets.
-    cv:
+    cv : int or CV splitter, default=5
         Out-of-fold folds (int >= 2) or a splitter (``split(X, y, groups=runs)``). With an int:
         ``GroupKFold(min(cv, n_runs))`` over the runs when fit gets >= 2 runs (as DBMM), else
         contiguous segments of the one run dealt to ``cv`` folds in turn (:func:`oof_groups`).
-    oof_segments:
+    oof_segments : int, default=8
         Segments per fold for a single run (default 8: the run is cut into 40 segments,
         segment i held out in fold i % 5); 1 gives one contiguous block per fold.
-    random_state:
+    random_state : int or None, default=None
         Accepted for the common interface (the folds are deterministic); base classifiers
         carry their own seeds.
-    n_jobs:
+    n_jobs : int or None, default=None
         joblib workers for the base fits and the folds.
 
     Attributes
     ----------
-    classes_, weights_ (n,), entropies_ (n,) mean out-of-fold entropies (nats), estimators_,
-    named_estimators_, feature_indices_, class_prior_ (K,), transmat_ (K, K), startprob_ (K,),
-    tau_ (float), offsets_ (K,) log-space decision offsets (zeros with ``decision="argmax"``),
-    oof_scores_ dict of out-of-fold figures (log loss of the mixture and of the filter, F-bar
-    of the filter with arg-max and with the offsets).
+    classes_ : ndarray
+        ``(K,)`` the class labels.
+    weights_ : ndarray
+        ``(n,)`` the mixture weights.
+    entropies_ : ndarray
+        ``(n,)`` mean out-of-fold entropies (nats).
+    estimators_ : list of estimator
+        The base classifiers fitted on all rows.
+    named_estimators_ : dict
+        The same by name.
+    feature_indices_ : dict
+        The columns of each base classifier, by name.
+    class_prior_ : ndarray
+        ``(K,)`` class frequencies of the training rows.
+    transmat_ : ndarray
+        ``(K, K)`` transition matrix per scan.
+    startprob_ : ndarray
+        ``(K,)`` distribution at a run's start.
+    tau_ : float
+        The tempering exponent.
+    offsets_ : ndarray
+        ``(K,)`` log-space decision offsets (zeros with ``decision="argmax"``).
+    oof_scores_ : dict
+        Out-of-fold figures (log loss of the mixture and of the filter, F-bar of the filter
+        with arg-max and with the offsets).
     """
 
     _own_params = (
@@ -503,29 +619,45 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         steps: object = None,
         sample_weight: np.ndarray | None = None,
     ) -> LearnedDBMMClassifier:
-        """Fit on X (M, F), labels y (M,) and the run of each row ``runs`` (M,) (None: one run
-        in row order). Each base classifier is fitted once per fold and once on all rows.
+        """Fit on X (M, F), labels y (M,) and the run of each row.
 
-        ``drives`` (M,): what the out-of-fold split keeps together, when it is not the runs:
+        Each base classifier is fitted once per fold and once on all rows.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features.
+        y : ndarray
+            ``(M,)`` labels.
+        runs : array_like or None, default=None
+            ``(M,)`` the run of each row (None: one run in row order).
+        drives : array_like or None, default=None
+            ``(M,)``: what the out-of-fold split keeps together, when it is not the runs:
         a drive cut into runs at unlabelled stretches (``PlaceClassifier`` cuts at them, so
         that no transition bridges a gap) is still one drive, and holding out whole pieces
-        of it (a room visited once) would leave classes out of a fold's training part. The
-        filter over held-out rows still restarts at every run.
+            of it (a room visited once) would leave classes out of a fold's training part. The
+            filter over held-out rows still restarts at every run.
+        steps : array_like or None, default=None
+            ``(M,)``: metres driven into each row since the previous row of its run (NaN:
+            unknown). With them the transitions are per metre (:meth:`transition_matrices`): a
+            log with another scan spacing than the training runs (most real logs keep a scan
+            every 0.5-1 m) is filtered with the transitions of its own spacing; the
+            out-of-fold tempering and offsets are tuned with the same per-row transitions.
+        sample_weight : ndarray or None, default=None
+            ``(M,)``, > 0: a row of weight w counts as w rows everywhere the fit counts rows:
+            the base classifiers' fits (on all rows and on every fold; each SVM weighs its
+            rows, thinned ones by the weight they stand for), the log-loss mixture weights, the
+            class prior (the filter's scaled likelihood and start), the transition counts
+            (each transition by the row it leads into) and the F-bar of the tempering and the
+            decision offsets. Not weighted: the folds themselves (by drive, as without
+            weights), the mean entropies of ``weighting="entropy"`` (DBMM's own definition)
+            and the mean metres between scans of the per-metre transitions.
 
-        ``steps`` (M,): metres driven into each row since the previous row of its run (NaN:
-        unknown). With them the transitions are per metre (:meth:`transition_matrices`): a log with
-        another scan spacing than the training runs (most real logs keep a scan every 0.5-1 m)
-        is filtered with the transitions of its own spacing; the out-of-fold tempering and
-        offsets are tuned with the same per-row transitions.
-
-        ``sample_weight`` (M,), > 0: a row of weight w counts as w rows everywhere the fit
-        counts rows: the base classifiers' fits (on all rows and on every fold; each SVM
-        weighs its rows, thinned ones by the weight they stand for), the log-loss mixture
-        weights, the class prior (the filter's scaled likelihood and start), the transition
-        counts (each transition by the row it leads into) and the F-bar of the tempering and
-        the decision offsets. Not weighted: the folds themselves (by drive, as without
-        weights), the mean entropies of ``weighting="entropy"`` (DBMM's own definition) and
-        the mean metres between scans of the per-metre transitions."""
+        Returns
+        -------
+        LearnedDBMMClassifier
+            ``self``.
+        """
         self._check_params()
         data = self._prepare(X, y, runs, sample_weight)
         X, codes, sw = data.X, data.codes, data.sample_weight
@@ -691,13 +823,26 @@ class LearnedDBMMClassifier(ForwardFilterModel):
     def predict_proba(
         self, X: np.ndarray, runs: object = None, *, smooth: bool = False, steps: object = None
     ) -> np.ndarray:
-        """Calibrated posterior (M, K) of every row, without the decision offsets; ``runs``
-        (M,) gives each row's run (None: one run in row order).
+        """Calibrated posterior (M, K) of every row, without the decision offsets.
 
-        Default: the causal forward filter (row t depends only on rows <= t of its run; what
-        the online filter gives). ``smooth=True``: the NON-causal forward-backward smoother,
-        each row conditioned on its whole run, for offline labelling of recorded logs only.
-        ``steps`` (M,): metres driven into each row (see :meth:`fit`).
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features.
+        runs : array_like or None, default=None
+            ``(M,)`` each row's run (None: one run in row order).
+        smooth : bool, default=False
+            False: the causal forward filter (row t depends only on rows <= t of its run;
+            what the online filter gives). True: the NON-causal forward-backward smoother,
+            each row conditioned on its whole run, for offline labelling of recorded logs
+            only.
+        steps : array_like or None, default=None
+            ``(M,)``: metres driven into each row (see :meth:`fit`).
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)``, columns in ``classes_`` order.
         """
         m = self.mixture_proba(X)
         codes = run_codes(runs, m.shape[0])

@@ -45,9 +45,28 @@ TRUSTED_TYPES: tuple[str, ...] = (
 
 
 def save_model(model: BaseEstimator, path: str | PathLike[str], metadata: dict[str, Any]) -> Path:
-    """Write fitted ``model`` and ``metadata`` (plain dicts/lists/str/numbers: feature config,
-    beam layout, class names, placelab version, filled in by the caller) to ``path`` (.skops).
-    Returns the path."""
+    """Write fitted ``model`` and ``metadata`` to ``path`` (.skops).
+
+    Parameters
+    ----------
+    model : BaseEstimator
+        A fitted estimator.
+    path : str or PathLike
+        The file to write (.skops).
+    metadata : dict
+        Plain dicts/lists/str/numbers: feature config, beam layout, class names, placelab
+        version, filled in by the caller.
+
+    Returns
+    -------
+    Path
+        The path written.
+
+    Raises
+    ------
+    ModelError
+        For an unfitted model, metadata that is not a dict, or a file that cannot be written.
+    """
     try:
         check_is_fitted(model)
     except Exception as exc:
@@ -91,10 +110,25 @@ def _check_zip(src: Path) -> None:
 
 
 def load_model(path: str | PathLike[str]) -> tuple[BaseEstimator, dict[str, Any]]:
-    """Read a model file written by :func:`save_model`; returns ``(model, metadata)``.
+    """Read a model file written by :func:`save_model`.
 
-    Raises :class:`ModelError` for a missing, unreadable or tampered file, for types outside
-    :data:`TRUSTED_TYPES`, and for skops files that are not placelab models.
+    Parameters
+    ----------
+    path : str or PathLike
+        The model file (.skops).
+
+    Returns
+    -------
+    model : BaseEstimator
+        The fitted estimator.
+    metadata : dict
+        The metadata saved with it.
+
+    Raises
+    ------
+    ModelError
+        For a missing, unreadable or tampered file, for types outside :data:`TRUSTED_TYPES`,
+        and for skops files that are not placelab models.
     """
     src = Path(path)
     if not src.is_file():

@@ -60,12 +60,28 @@ def _rgbd_bases(random_state: int | None) -> list[tuple[str, BaseEstimator, None
 
 
 def make_model(name: str, *, random_state: int | None = None, **params: Any) -> BaseEstimator:
-    """A fresh (unfitted) model of preset ``name`` (one of :data:`MODEL_NAMES`).
+    """A fresh (unfitted) model of preset ``name``.
 
-    ``random_state`` seeds the base classifiers' calibration folds, the MLP and DBMM's
-    out-of-fold split; ``params`` are then applied with ``set_params``, so both the model's own
-    parameters (``time_slice=2``) and nested ones (``svm_b__C=10``, ``estimator__gamma=0.1``
-    for the ``svm-*`` presets) work.
+    Parameters
+    ----------
+    name : str
+        One of :data:`MODEL_NAMES` (described in :data:`MODEL_DESCRIPTIONS`).
+    random_state : int or None, default=None
+        Seeds the base classifiers' calibration folds, the MLP and DBMM's out-of-fold split.
+    **params : Any
+        Then applied with ``set_params``, so both the model's own parameters
+        (``time_slice=2``) and nested ones (``svm_b__C=10``, ``estimator__gamma=0.1`` for the
+        ``svm-*`` presets) work.
+
+    Returns
+    -------
+    BaseEstimator
+        The unfitted model.
+
+    Raises
+    ------
+    ModelError
+        For an unknown name or a parameter the model does not have.
     """
     if name == "dbmm":
         model: BaseEstimator = DBMMClassifier(_laser_bases(random_state), random_state=random_state)

@@ -81,8 +81,18 @@ def resolve_jobs(n_jobs: int | None) -> int:
 class batch_jobs:  # lower case: used like a function, ``with batch_jobs(2): ...``
     """Context manager: within it, the batch evaluation of compiled SVMs
     (``CalibratedSVC.predict_proba`` and every model built on it) splits its rows over
-    ``n_jobs`` threads (joblib's convention: None = 1, -1 = every core). The numbers do not
-    depend on it (beyond the last ulp). A bad ``n_jobs`` raises :class:`ModelError` at once."""
+    ``n_jobs`` threads. The numbers do not depend on it (beyond the last ulp).
+
+    Parameters
+    ----------
+    n_jobs : int or None
+        Threads, joblib's convention: None = 1, -1 = every core, -2 = all but one.
+
+    Raises
+    ------
+    ModelError
+        At once, for a bad ``n_jobs`` (not a non-zero int or None).
+    """
 
     def __init__(self, n_jobs: int | None) -> None:
         resolve_jobs(n_jobs)
@@ -103,8 +113,18 @@ class reduced_set:  # lower case: used like a function, ``with reduced_set(256):
     with at most ``budget`` kernel centres per calibration fold (:func:`reduce_fold`) instead
     of every support vector, for batch and online alike. The posteriors are NOT scikit-learn's
     any more (how far they move and what it costs in F-bar: ``benchmarks/bench_online.py
-    --budgets``); None: exact. A budget that is not a positive int raises
-    :class:`ModelError` at once."""
+    --budgets``).
+
+    Parameters
+    ----------
+    budget : int or None
+        Kernel centres per calibration fold; None: exact.
+
+    Raises
+    ------
+    ModelError
+        At once, for a budget that is not a positive int (or None).
+    """
 
     def __init__(self, budget: int | None) -> None:
         if budget is not None and (
@@ -127,12 +147,32 @@ class reduced_set:  # lower case: used like a function, ``with reduced_set(256):
 class SVMFold:
     """One calibrated SVM (one calibration fold) as plain arrays.
 
-    ``support_vectors`` (S, F) grouped by class (``class_slices``), ``sv_sq`` (S,) their
-    squared norms, ``dual_coef`` (n_cls - 1, S) and ``intercept`` (n_pairs,) libsvm's raw
-    one-vs-one coefficients (scikit-learn's ``_dual_coef_``, ``_intercept_``), ``gamma`` the
-    kernel width (1 / feature unit^2), ``mean``/``scale`` (F,) the standardisation (None:
-    none), ``calib_a``/``calib_b`` the sigmoid calibrators, ``pos`` (n_cal,) the column of
-    every calibrator among the K classes of the model, ``n_classes`` K.
+    Attributes
+    ----------
+    support_vectors : ndarray
+        ``(S, F)`` support vectors, grouped by class (``class_slices``).
+    sv_sq : ndarray
+        ``(S,)`` their squared norms.
+    dual_coef : ndarray
+        ``(n_cls - 1, S)`` libsvm's raw one-vs-one coefficients (scikit-learn's
+        ``_dual_coef_``).
+    intercept : ndarray
+        ``(n_pairs,)`` libsvm's raw one-vs-one intercepts (scikit-learn's ``_intercept_``).
+    gamma : float
+        The kernel width (1 / feature unit^2).
+    class_slices : tuple of (int, int)
+        ``(start, stop)`` of each class's support vectors.
+    mean, scale : ndarray or None
+        ``(F,)`` the standardisation (None: none).
+    calib_a, calib_b : ndarray
+        The sigmoid calibrators.
+    pos : ndarray
+        ``(n_cal,)`` the column of every calibrator among the K classes of the model.
+    n_classes : int
+        K.
+    pair_coef : ndarray or None, default=None
+        ``(S, n_pairs)`` kernel-row -> pair decision weights; None: from ``dual_coef`` (exact
+        libsvm); given by :func:`reduce_fold`, whose centres have no class structure.
     """
 
     support_vectors: np.ndarray

@@ -35,8 +35,14 @@ def _fbar(y_true: np.ndarray, y_pred: np.ndarray) -> float:
 class RunScorer:
     """A scorer ``(estimator, X, y, runs=None) -> float`` that predicts with the test fold's
     runs, ``metric(y, estimator.predict(X, runs=runs))``; requests ``runs`` through
-    scikit-learn's metadata routing. Default metric: the average F-measure (F-bar) over the
-    classes present, as a fraction."""
+    scikit-learn's metadata routing.
+
+    Parameters
+    ----------
+    metric : callable, default=F-bar
+        ``metric(y_true, y_pred) -> float``. Default: the average F-measure (F-bar) over the
+        classes present in ``y_true``, as a fraction.
+    """
 
     def __init__(self, metric: Callable[[np.ndarray, np.ndarray], float] = _fbar) -> None:
         self.metric = metric

@@ -154,24 +154,37 @@ class BoostedTreesClassifier(ClassifierMixin, BaseEstimator):
 
     Parameters
     ----------
-    max_iter, learning_rate, max_leaf_nodes, min_samples_leaf, l2_regularization:
-        As ``HistGradientBoostingClassifier``. The defaults (150 rounds of at most 15
-        leaves, 40 rows per leaf, L2 1.0) are kept small: consecutive scans are nearly
-        copies, so larger trees memorise a drive rather than a building.
-    class_weight:
+    max_iter : int, default=150
+        As ``HistGradientBoostingClassifier`` (boosting rounds). This default and those of
+        ``max_leaf_nodes``, ``min_samples_leaf`` and ``l2_regularization`` (150 rounds of at
+        most 15 leaves, 40 rows per leaf, L2 1.0) are kept small: consecutive scans are
+        nearly copies, so larger trees memorise a drive rather than a building.
+    learning_rate : float, default=0.1
+        As ``HistGradientBoostingClassifier``.
+    max_leaf_nodes : int, default=15
+        As ``HistGradientBoostingClassifier``.
+    min_samples_leaf : int, default=40
+        As ``HistGradientBoostingClassifier``.
+    l2_regularization : float, default=1.0
+        As ``HistGradientBoostingClassifier``.
+    class_weight : dict, "balanced" or None, default=None
         None (every class as its rows count), ``"balanced"`` (each class's rows weighted
         inversely to its frequency, so a rare class such as doorways carries as much of the
         loss as a common one) or a dict class -> weight; multiplies ``sample_weight``.
-    max_features:
+    max_features : float, default=1.0
         Fraction of the features each split may consider (as ``HistGradientBoostingClassifier``;
         1.0: all of them).
-    random_state:
+    random_state : int or None, default=None
         Seed of the boosting (used only by its subsampling; fixed rounds, no early stopping).
 
     Attributes
     ----------
-    classes_ : (K,) the training classes; n_features_in_ : int;
-    trees_ : dict of arrays (:meth:`FlatTrees.to_arrays`).
+    classes_ : ndarray
+        ``(K,)`` the training classes.
+    n_features_in_ : int
+        F, the number of input columns.
+    trees_ : dict of ndarray
+        The flat trees (:meth:`FlatTrees.to_arrays`).
     """
 
     def __init__(
@@ -198,8 +211,23 @@ class BoostedTreesClassifier(ClassifierMixin, BaseEstimator):
     def fit(
         self, X: np.ndarray, y: np.ndarray, sample_weight: np.ndarray | None = None
     ) -> BoostedTreesClassifier:
-        """Fit on rows X (M, F) and labels y (M,); ``sample_weight`` (M,) > 0, each row counts
-        as that many in the boosting's loss (None: every row once)."""
+        """Fit on rows X (M, F) and labels y (M,).
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` rows.
+        y : ndarray
+            ``(M,)`` labels.
+        sample_weight : ndarray or None, default=None
+            ``(M,)`` > 0, each row counts as that many in the boosting's loss (None: every
+            row once); multiplied by the weights of ``class_weight``.
+
+        Returns
+        -------
+        BoostedTreesClassifier
+            ``self``.
+        """
         X, y = check_data(self, X, y)
         sample_weight = check_sample_weight(sample_weight, X.shape[0])
         check_classification_targets(y)
