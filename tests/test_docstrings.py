@@ -21,6 +21,9 @@ import pytest
 import placelab
 
 PACKAGES = ("scan", "io", "sim", "features", "ros", "viz", "models")
+# Packages converted but for some files, which another change converts: both checks skip these
+# files and what the package exports from them (to be folded into PACKAGES once it is merged).
+PARTIAL = {"classifier": ("core.py", "fitted.py", "frames.py")}
 SRC = Path(placelab.__file__).parent
 
 GOOGLE = re.compile(
@@ -36,6 +39,8 @@ def _files() -> list[Path]:
     for pkg in PACKAGES:
         path = SRC / pkg
         out += sorted(path.rglob("*.py")) if path.is_dir() else [SRC / f"{pkg}.py"]
+    for pkg, left_out in PARTIAL.items():
+        out += [p for p in sorted((SRC / pkg).rglob("*.py")) if p.name not in left_out]
     return out
 
 
@@ -85,14 +90,15 @@ def _documented(body: str) -> set[str]:
 
 def _public() -> list[tuple[str, str, object]]:
     out = []
-    for pkg in PACKAGES:
+    for pkg in (*PACKAGES, *PARTIAL):
+        left_out = {f"placelab.{pkg}.{name.removesuffix('.py')}" for name in PARTIAL.get(pkg, ())}
         mod = importlib.import_module(f"placelab.{pkg}")
         names = getattr(mod, "__all__", None) or [n for n in vars(mod) if not n.startswith("_")]
         for name in names:
             obj = getattr(mod, name)
             if not (inspect.isfunction(obj) or inspect.isclass(obj)):
                 continue
-            if not obj.__module__.startswith(f"placelab.{pkg}"):
+            if not obj.__module__.startswith(f"placelab.{pkg}") or obj.__module__ in left_out:
                 continue
             if inspect.isclass(obj) and (
                 issubclass(obj, BaseException | enum.Enum) or getattr(obj, "_is_protocol", False)

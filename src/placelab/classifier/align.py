@@ -45,11 +45,16 @@ MIN_STD = 1e-9
 class FeatureStats:
     """Statistics of the training features a model stores for alignment.
 
-    Attributes:
-        n: training scans they were measured on.
-        mean: (F,) mean of each feature.
-        std: (F,) standard deviation of each feature (population, ``ddof=0``).
-        corr: (F, F) correlation matrix (features with no spread: 0 off the diagonal).
+    Attributes
+    ----------
+    n : int
+        Training scans they were measured on.
+    mean : NDArray[np.float64]
+        ``(F,)`` mean of each feature.
+    std : NDArray[np.float64]
+        ``(F,)`` standard deviation of each feature (population, ``ddof=0``).
+    corr : NDArray[np.float64]
+        ``(F, F)`` correlation matrix (features with no spread: 0 off the diagonal).
     """
 
     n: int
@@ -59,7 +64,18 @@ class FeatureStats:
 
     @classmethod
     def from_features(cls, X: ArrayLike) -> FeatureStats:
-        """The statistics of a feature matrix (M, F), M >= 2."""
+        """The statistics of a feature matrix (M, F), M >= 2.
+
+        Parameters
+        ----------
+        X : ArrayLike
+            ``(M, F)`` finite features, M >= 2.
+
+        Returns
+        -------
+        FeatureStats
+            Their statistics.
+        """
         x = np.asarray(X, dtype=np.float64)
         if x.ndim != 2 or x.shape[0] < 2 or not np.isfinite(x).all():
             raise ClassifierError(
@@ -136,8 +152,29 @@ def check_align(method: object) -> str:
 
 
 def align_features(X: ArrayLike, stats: FeatureStats, method: str) -> NDArray[np.float64]:
-    """The target features ``X`` (M, F) mapped onto the training ``stats`` by ``method``
-    (:data:`ALIGN_METHODS`; ``"none"`` returns them unchanged). Uses no labels; M >= 2."""
+    """The target features ``X`` (M, F) mapped onto the training ``stats`` by ``method``.
+    Uses no labels.
+
+    Parameters
+    ----------
+    X : ArrayLike
+        ``(M, F)`` the target's features, M >= 2 (the whole domain, e.g. the whole log).
+    stats : FeatureStats
+        The training statistics stored in the model.
+    method : str
+        One of :data:`ALIGN_METHODS`; ``"none"`` returns ``X`` unchanged.
+
+    Returns
+    -------
+    NDArray[np.float64]
+        ``(M, F)`` aligned features.
+
+    Raises
+    ------
+    ClassifierError
+        For an unknown method, a feature count other than the statistics' or fewer than 2
+        scans.
+    """
     method = check_align(method)
     x = np.asarray(X, dtype=np.float64)
     if method == "none":
@@ -175,7 +212,15 @@ class RunningStandardiser:
     started from the training statistics as ``prior_scans`` pseudo-scans) and returns them
     standardised with the statistics so far, scan included. :func:`running_standardise` is
     the same over a matrix. The statistics persist over runs (one robot in one building);
-    :meth:`reset` forgets them (another robot or building)."""
+    :meth:`reset` forgets them (another robot or building).
+
+    Parameters
+    ----------
+    stats : FeatureStats
+        The training statistics the running ones start from.
+    prior_scans : int, default=DEFAULT_PRIOR_SCANS
+        How many pseudo-scans the training statistics count as (an integer >= 1; 100).
+    """
 
     def __init__(self, stats: FeatureStats, prior_scans: int = DEFAULT_PRIOR_SCANS) -> None:
         if isinstance(prior_scans, bool) or not isinstance(prior_scans, int) or prior_scans < 1:
@@ -226,7 +271,22 @@ def running_standardise(
     X: ArrayLike, stats: FeatureStats, prior_scans: int = DEFAULT_PRIOR_SCANS
 ) -> NDArray[np.float64]:
     """What :class:`RunningStandardiser` gives for the rows of ``X`` (M, F) in order (the
-    batch form of the online alignment, for replaying a log as a robot would see it)."""
+    batch form of the online alignment, for replaying a log as a robot would see it).
+
+    Parameters
+    ----------
+    X : ArrayLike
+        ``(M, F)`` features, in the order the scans came.
+    stats : FeatureStats
+        The training statistics the running ones start from.
+    prior_scans : int, default=DEFAULT_PRIOR_SCANS
+        How many pseudo-scans the training statistics count as (100).
+
+    Returns
+    -------
+    NDArray[np.float64]
+        ``(M, F)`` standardised features.
+    """
     x = np.asarray(X, dtype=np.float64)
     run = RunningStandardiser(stats, prior_scans)
     return np.stack([run(row) for row in x]) if x.shape[0] else x.copy()

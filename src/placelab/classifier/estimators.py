@@ -19,7 +19,24 @@ def decide_by_estimator(
 ) -> NDArray[np.str_]:
     """Class names (M,) for posteriors (M, K) in the sorted ``classes`` order: the estimator's
     own decision rule where it has one (``decide``: the learned DBMM's F-bar offsets), else
-    the most probable class. ``perm`` sorts the estimator's columns into ``classes``."""
+    the most probable class.
+
+    Parameters
+    ----------
+    estimator : Any
+        The fitted estimator.
+    proba : NDArray[np.float64]
+        ``(M, K)`` posteriors, columns in ``classes`` order.
+    classes : NDArray[np.str_]
+        ``(K,)`` sorted class names.
+    perm : NDArray[Any]
+        Sorts the estimator's columns into ``classes``.
+
+    Returns
+    -------
+    NDArray[np.str_]
+        ``(M,)`` class names.
+    """
     if proba.ndim != 2 or proba.shape[1] != len(classes):
         raise ClassifierError(f"posteriors: expected shape (M, {len(classes)}), got {proba.shape}")
     if not capabilities_of(estimator).decision_rule:
@@ -31,8 +48,28 @@ def decide_by_estimator(
 
 
 def proba_for(proba: ArrayLike, classes: ArrayLike, target: Sequence[str]) -> NDArray[np.float64]:
-    """Columns of ``proba`` (M, k) over ``classes`` rearranged into (M, K) over ``target`` (any
-    order, a superset of ``classes``); target classes the model does not know get 0."""
+    """Columns of ``proba`` (M, k) over ``classes`` rearranged into (M, K) over ``target``;
+    target classes the model does not know get 0.
+
+    Parameters
+    ----------
+    proba : ArrayLike
+        ``(M, k)`` probabilities.
+    classes : ArrayLike
+        ``(k,)`` the class names of its columns.
+    target : sequence of str
+        ``K`` class names, any order, a superset of ``classes``, no repeats.
+
+    Returns
+    -------
+    NDArray[np.float64]
+        ``(M, K)``, columns in ``target`` order.
+
+    Raises
+    ------
+    ClassifierError
+        For repeated target names or a class of ``classes`` missing from ``target``.
+    """
     cls = np.asarray(classes).astype(str)
     tgt = np.asarray(list(target), dtype=str)
     order = np.argsort(tgt, kind="stable")
@@ -59,11 +96,29 @@ def fit_estimator(
     steps: NDArray[np.float64] | None = None,
     sample_weight: NDArray[np.float64] | None = None,
 ) -> None:
-    """Fit with the runs cut at unlabelled gaps (``segments``: no transition bridges one);
-    an estimator that builds out-of-fold splits over drives (``drives``) keeps each input run
-    together there; one with ``steps`` gets the metres driven into each row (transitions per
-    metre instead of per scan); ``sample_weight`` (rows,) is passed as scikit-learn's
-    ``sample_weight`` (an estimator without one is an error, never a silent unweighted fit)."""
+    """Fit ``est`` with the keyword arguments it declares it takes.
+
+    Parameters
+    ----------
+    est : Any
+        The unfitted estimator (fitted in place).
+    X : NDArray[np.float64]
+        ``(M, F)`` features.
+    y : NDArray[np.str_]
+        ``(M,)`` class names.
+    segments : NDArray[Any]
+        ``(M,)`` the runs cut at unlabelled gaps (no transition bridges one), passed as
+        ``runs`` to an estimator that takes runs.
+    runs : NDArray[Any]
+        ``(M,)`` the input runs: an estimator that builds out-of-fold splits over drives
+        (``drives``) keeps each input run together there.
+    steps : NDArray[np.float64] or None, default=None
+        ``(M,)`` metres driven into each row, for an estimator with ``steps`` (transitions
+        per metre instead of per scan).
+    sample_weight : NDArray[np.float64] or None, default=None
+        ``(M,)``, passed as scikit-learn's ``sample_weight`` (an estimator without one is an
+        error, never a silent unweighted fit).
+    """
     can = capabilities_of(est)
     extra: dict[str, Any] = {}
     if sample_weight is not None:

@@ -23,8 +23,18 @@ from placelab.classifier.errors import ClassifierError
 def lookup_one_hot(names: ArrayLike, lookup_classes: Sequence[str]) -> NDArray[np.float64]:
     """One-hot columns ``(M, L)`` of per-scan lookup classes, in ``lookup_classes`` order.
 
-    ``names`` (M,): the lookup's class per scan, ``""`` where it found none (that row is all
-    zeros). A name outside ``lookup_classes`` is an error.
+    Parameters
+    ----------
+    names : ArrayLike
+        ``(M,)``: the lookup's class per scan, ``""`` where it found none (that row is all
+        zeros). A name outside ``lookup_classes`` is an error.
+    lookup_classes : sequence of str
+        The L column classes (distinct, non-empty names).
+
+    Returns
+    -------
+    NDArray[np.float64]
+        ``(M, L)`` one-hot rows.
     """
     arr = np.asarray(names, dtype=str)
     classes = list(lookup_classes)
@@ -46,15 +56,16 @@ class MapLookupClassifier(ClassifierMixin, BaseEstimator):
 
     Parameters
     ----------
-    lookup_classes : sequence of str
+    lookup_classes : sequence of str, default=()
         The class of each input column (the one-hot lookup of :func:`lookup_one_hot`).
-    smoothing : float
+    smoothing : float, default=1.0
         Dirichlet pseudo-count added to every cell of the confusion counts (> 0, so that no
         class is ever impossible: a lookup is wrong where the segmentation is).
 
     Attributes
     ----------
     classes_ : ndarray of str, shape (K,)
+        The true classes of the training rows.
     confusion_ : ndarray, shape (L + 1, K)
         ``P(y = classes_[k] | lookup = lookup_classes[l])``, rows sum to 1; the last row is for
         scans the lookup found no class for.
@@ -82,8 +93,22 @@ class MapLookupClassifier(ClassifierMixin, BaseEstimator):
     def fit(
         self, X: ArrayLike, y: ArrayLike, sample_weight: ArrayLike | None = None
     ) -> MapLookupClassifier:
-        """Count the confusion of lookup ``X`` (M, L) against the true classes ``y`` (M,),
-        each row counted ``sample_weight`` times (default 1)."""
+        """Count the confusion of lookup ``X`` (M, L) against the true classes ``y`` (M,).
+
+        Parameters
+        ----------
+        X : ArrayLike
+            ``(M, L)`` one-hot lookup rows (at most one 1 per row).
+        y : ArrayLike
+            ``(M,)`` true classes.
+        sample_weight : ArrayLike or None, default=None
+            ``(M,)`` finite weights >= 0: each row counted that many times (default 1).
+
+        Returns
+        -------
+        MapLookupClassifier
+            ``self``.
+        """
         s = self.smoothing
         if isinstance(s, bool) or not isinstance(s, int | float) or not (np.isfinite(s) and s > 0):
             raise ClassifierError(f"smoothing must be a number > 0, got {s!r}")

@@ -41,19 +41,28 @@ DEFAULT_REAL_ALIGN = "none"
 class RealMix:
     """How the real scans took part in :func:`fit_with_real`.
 
-    Attributes:
-        n_real: scans of the real input.
-        n_real_labelled: its labelled scans, fitted.
-        n_real_unlabelled: its unlabelled scans, left out of the fit (counted, never dropped
-            silently).
-        n_sim_labelled: labelled scans of the simulated (other) input.
-        real_share: the real scans' total weight over the simulated scans'.
-        weight_per_real_scan: the weight of each labelled real scan (a simulated one weighs 1);
-            with ``balance="class"`` the largest of the per-class weights.
-        balance: how the weight was shared (:data:`REAL_BALANCES`).
-        class_weights: ``(class, weight of each of its real scans)`` per labelled real class.
-        align: the label-free alignment the real log's features were given before the fit
-            (``"none"`` or ``"standardise"``: classify the log with ``align="standardise"``).
+    Attributes
+    ----------
+    n_real : int
+        Scans of the real input.
+    n_real_labelled : int
+        Its labelled scans, fitted.
+    n_real_unlabelled : int
+        Its unlabelled scans, left out of the fit (counted, never dropped silently).
+    n_sim_labelled : int
+        Labelled scans of the simulated (other) input.
+    real_share : float
+        The real scans' total weight over the simulated scans'.
+    weight_per_real_scan : float
+        The weight of each labelled real scan (a simulated one weighs 1); with
+        ``balance="class"`` the largest of the per-class weights.
+    balance : str, default="scan"
+        How the weight was shared (:data:`REAL_BALANCES`).
+    class_weights : tuple of (str, float), default=()
+        ``(class, weight of each of its real scans)`` per labelled real class.
+    align : str, default="none"
+        The label-free alignment the real log's features were given before the fit
+        (``"none"`` or ``"standardise"``: classify the log with ``align="standardise"``).
     """
 
     n_real: int
@@ -78,15 +87,39 @@ def real_share_weights(
     """Per-scan weights (M,) for :meth:`PlaceClassifier.fit` and the largest weight of a real
     scan (every other scan weighs 1).
 
-    ``balance="scan"``: every labelled real scan weighs ``real_share * n_other / n_real``
+    Parameters
+    ----------
+    is_real : NDArray[np.bool_]
+        ``(M,)`` which scans are real.
+    labelled : NDArray[np.bool_]
+        ``(M,)`` which scans are labelled (only labelled scans are counted).
+    real_share : float
+        The real scans' total weight over the others' (a number > 0).
+    names : ArrayLike or None, default=None
+        ``(M,)`` the class name of every scan; needed by ``balance="class"``.
+    balance : {"scan", "class"}, default="scan"
+        ``"scan"``: every labelled real scan weighs ``real_share * n_other / n_real``
     (counts of labelled scans), so that the labelled real scans together weigh ``real_share``
     times the others. ``balance="class"`` (needs ``names`` (M,), the class name of every
     scan): the real scans of each class c together weigh ``real_share`` times the other
     scans of c, each ``real_share * n_other_c / n_real_c``; so the class mix of the stretches
     a user happened to label (mostly corridor, one or two doorway scans) moves neither the
     class prior nor the decision towards the classes they hold, and two doorway scans pull
-    the doorway class as hard as seventy corridor scans pull the corridor. A real class the
-    other scans do not have gets the ``"scan"`` weight.
+        the doorway class as hard as seventy corridor scans pull the corridor. A real class
+        the other scans do not have gets the ``"scan"`` weight.
+
+    Returns
+    -------
+    weights : NDArray[np.float64]
+        ``(M,)`` per-scan weights.
+    largest : float
+        The largest weight of a labelled real scan.
+
+    Raises
+    ------
+    ClassifierError
+        For a share that is not a number > 0, an unknown balance, no labelled real or no
+        labelled other scan, or ``balance="class"`` without ``names``.
     """
     if isinstance(real_share, bool) or not (
         isinstance(real_share, int | float) and math.isfinite(real_share) and real_share > 0
@@ -133,10 +166,29 @@ def _with_limits(scans: ScanSet, like: ScanSet) -> ScanSet:
 
 
 def join_real(sim: ScanSet, real: ScanSet) -> tuple[ScanSet, NDArray[np.bool_]]:
-    """The simulated and the real scans as one set (real scans last; a real run id that the
-    simulated set has too is renamed ``real/<run>``) and the mask (M,) of the real ones. The
-    set keeps the simulated set's range limits: compute features per input
-    (:func:`fit_with_real` does)."""
+    """The simulated and the real scans as one set and the mask of the real ones.
+
+    Parameters
+    ----------
+    sim : ScanSet
+        The simulated scans.
+    real : ScanSet
+        The real scans (the same beam layout as ``sim``).
+
+    Returns
+    -------
+    joined : ScanSet
+        Both sets, real scans last; a real run id that the simulated set has too is renamed
+        ``real/<run>``. The set keeps the simulated set's range limits: compute features per
+        input (:func:`fit_with_real` does).
+    is_real : NDArray[np.bool_]
+        ``(M,)`` the mask of the real scans.
+
+    Raises
+    ------
+    ClassifierError
+        When the two beam layouts differ.
+    """
     if (why := real.layout.mismatch(sim.layout)) is not None:
         raise ClassifierError(
             f"the real input has {real.layout.describe()}, the simulated one "
@@ -170,16 +222,43 @@ def fit_with_real(
     weighted by :func:`real_share_weights` (``balance``); unlabelled real scans are left out
     of the fit and counted.
 
-    ``align="standardise"``: the real log's features (all its scans, labelled or not: the
+    Parameters
+    ----------
+    clf : PlaceClassifier
+        The classifier to fit (fitted in place and returned).
+    sim : ScanSet
+        The simulated (other) scans.
+    real : ScanSet
+        The real log's scans, some of them labelled.
+    real_share : float, default=DEFAULT_REAL_SHARE
+        The labelled real scans' total weight over the simulated ones' (0.3).
+    balance : {"scan", "class"}, default=DEFAULT_REAL_BALANCE
+        How the weight is shared among the real scans (:func:`real_share_weights`;
+        ``"class"``).
+    align : {"none", "standardise"}, default=DEFAULT_REAL_ALIGN
+        ``"standardise"``: the real log's features (all its scans, labelled or not: the
     domain ``classify --align standardise`` aligns) are first standardised onto the
     simulated features' statistics (:func:`~placelab.classifier.align.align_features`), so
     that the labelled real scans are fitted where the classifier will see the aligned log;
-    classify the log with ``align="standardise"`` then. ``"none"``: as they are.
+        classify the log with ``align="standardise"`` then. ``"none"`` (the default): as they
+        are.
+    inputs : sequence of str or PathLike, default=()
+        Passed to :meth:`PlaceClassifier.fit`: the files the scans came from, recorded in
+        the model's metadata.
+    validate : bool, default=False
+        Passed to :meth:`PlaceClassifier.fit`: also compute an out-of-fold score, stored as
+        ``metadata.validation``.
+    sim_features, real_features : NDArray[np.float64] or None, default=None
+        The sets' feature matrices when the caller has them (from ``clf.feature_config``);
+        each set's features use its own range limits, as ``classify`` computes them on that
+        input.
 
-    ``sim_features`` / ``real_features``: the sets' feature matrices when the caller has them
-    (from ``clf.feature_config``); each set's features use its own range limits, as
-    ``classify`` computes them on that input. Returns the fitted ``clf`` and a
-    :class:`RealMix`.
+    Returns
+    -------
+    clf : PlaceClassifier
+        The fitted ``clf``.
+    mix : RealMix
+        How the real scans took part.
     """
     method = check_align(align)
     if method not in ("none", "standardise"):

@@ -37,21 +37,30 @@ def _fmt(v: float) -> str:
 class ScanPredictions:
     """A classifier's output on M scans.
 
-    Attributes:
-        class_names: the K classes, the column order of ``proba``.
-        proba: (M, K) posteriors.
-        true_labels: (M,) the scans' own class names, ``""`` when unlabelled.
-        runs: (M,) run id of every scan.
-        timestamps: (M,) seconds, NaN where unknown.
-        poses: (M, 3) ``x, y, theta`` (m, m, rad) or None.
-        decisions: (M,) the classifier's decisions as codes into ``class_names`` (its
-            decision rule, e.g. the learned DBMM's offsets), or None for the arg-max of
-            ``proba``.
-        sources: (M,) input file of every scan, or None (one input; no ``source`` column).
-        scan_indices: (M,) each scan's record index in the input as written
-            (``ScanSet.record_index``: what a label CSV's ``scan_index`` names, so that labels
-            by index find the same scans in ``classify --labels`` and ``score --labels`` even
-            when records were skipped), or None for ``0..M-1``. The ``scan_index`` column.
+    Attributes
+    ----------
+    class_names : tuple of str
+        The K classes, the column order of ``proba``.
+    proba : NDArray[np.float64]
+        ``(M, K)`` posteriors.
+    true_labels : NDArray[np.str_]
+        ``(M,)`` the scans' own class names, ``""`` when unlabelled.
+    runs : NDArray[np.str_]
+        ``(M,)`` run id of every scan.
+    timestamps : NDArray[np.float64]
+        ``(M,)`` seconds, NaN where unknown.
+    poses : NDArray[np.float64] or None, default=None
+        ``(M, 3)`` ``x, y, theta`` (m, m, rad) or None.
+    decisions : NDArray[np.int64] or None, default=None
+        ``(M,)`` the classifier's decisions as codes into ``class_names`` (its decision rule,
+        e.g. the learned DBMM's offsets), or None for the arg-max of ``proba``.
+    sources : NDArray[np.str_] or None, default=None
+        ``(M,)`` input file of every scan, or None (one input; no ``source`` column).
+    scan_indices : NDArray[np.int64] or None, default=None
+        ``(M,)`` each scan's record index in the input as written (``ScanSet.record_index``:
+        what a label CSV's ``scan_index`` names, so that labels by index find the same scans
+        in ``classify --labels`` and ``score --labels`` even when records were skipped), or
+        None for ``0..M-1``. The ``scan_index`` column.
     """
 
     class_names: tuple[str, ...]
@@ -131,8 +140,18 @@ class ScanPredictions:
 
     def write_csv(self, path: str | PathLike[str]) -> Path:
         """Write the predictions CSV (schema in the module docstring) atomically: a run killed
-        while writing leaves the earlier file, never a complete-looking part; returns the
-        path."""
+        while writing leaves the earlier file, never a complete-looking part.
+
+        Parameters
+        ----------
+        path : str or PathLike
+            The CSV file to write.
+
+        Returns
+        -------
+        Path
+            The path written.
+        """
         out = check_output_path(Path(path))
         labels = self.labels
         index = self.indices
@@ -155,8 +174,22 @@ class ScanPredictions:
         """Read a predictions CSV written by :meth:`write_csv` (``placelab classify``).
 
         The ``label`` column is the classifier's decision (kept as :attr:`decisions`; it must
-        name one of the ``p_<class>`` classes). Raises
-        :class:`ClassifierError` naming the file, line and column of a problem.
+        name one of the ``p_<class>`` classes).
+
+        Parameters
+        ----------
+        path : str or PathLike
+            The predictions CSV.
+
+        Returns
+        -------
+        ScanPredictions
+            Its rows, in file order.
+
+        Raises
+        ------
+        ClassifierError
+            Naming the file, line and column of a problem.
         """
         src = Path(path)
         try:

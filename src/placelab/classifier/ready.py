@@ -42,13 +42,18 @@ INDEX_NAME = "index.json"
 class ReadySpec:
     """One family of lasers served by one ready model.
 
-    Attributes:
-        name: the model's name (its file is ``<name>.skops``).
-        sensor: the ``placelab simulate --sensor`` preset it is trained with (noise, range).
-        layout: the beam layout it is trained in (``simulate --angle-min --increment --beams``
-            over the preset's): 1 deg steps for every family, the step whose models
-            classified best in benchmarks/bench_resample.py (finer steps lost 3-7 points).
-        covers: the real sensors it serves (natively or resampled), for ``placelab models``.
+    Attributes
+    ----------
+    name : str
+        The model's name (its file is ``<name>.skops``).
+    sensor : str
+        The ``placelab simulate --sensor`` preset it is trained with (noise, range).
+    layout : BeamLayout
+        The beam layout it is trained in (``simulate --angle-min --increment --beams`` over
+        the preset's): 1 deg steps for every family, the step whose models classified best
+        in benchmarks/bench_resample.py (finer steps lost 3-7 points).
+    covers : str
+        The real sensors it serves (natively or resampled), for ``placelab models``.
     """
 
     name: str
@@ -99,17 +104,28 @@ READY_SPECS: dict[str, ReadySpec] = {
 class ReadyModel:
     """A ready model on disk, as its index entry describes it.
 
-    Attributes:
-        name: family name (:data:`READY_SPECS`).
-        path: the model file.
-        sensor: simulator preset it was trained in.
-        layout: its beam layout.
-        range_max: largest range of its training scans (m).
-        classes: its classes (sorted).
-        oof_fbar: out-of-fold F-bar (percent) of the training report, None if not computed.
-        size: file size (bytes).
-        sha256: hex digest of the file.
-        record: the whole ready-model record (seed, versions, training report, build time).
+    Attributes
+    ----------
+    name : str
+        Family name (:data:`READY_SPECS`).
+    path : Path
+        The model file.
+    sensor : str
+        Simulator preset it was trained in.
+    layout : BeamLayout
+        Its beam layout.
+    range_max : float
+        Largest range of its training scans (m).
+    classes : tuple of str
+        Its classes (sorted).
+    oof_fbar : float or None
+        Out-of-fold F-bar (percent) of the training report, None if not computed.
+    size : int
+        File size (bytes).
+    sha256 : str
+        Hex digest of the file.
+    record : Mapping[str, Any]
+        The whole ready-model record (seed, versions, training report, build time).
     """
 
     name: str
@@ -162,10 +178,22 @@ def file_sha256(path: Path) -> str:
 
 
 def ready_models(folder: Path | None = None) -> list[ReadyModel]:
-    """The ready models listed in ``folder``'s index (default: the package's), in index order.
+    """The ready models listed in ``folder``'s index, in index order.
 
-    Raises :class:`ClassifierError` for an index that is unreadable or names a missing file;
-    an absent index means no ready models (empty list).
+    Parameters
+    ----------
+    folder : Path or None, default=None
+        The folder holding ``index.json`` and the model files (None: the package's).
+
+    Returns
+    -------
+    list of ReadyModel
+        An absent index means no ready models (empty list).
+
+    Raises
+    ------
+    ClassifierError
+        For an index that is unreadable or names a missing file.
     """
     root = ready_model_dir() if folder is None else Path(folder)
     index = root / INDEX_NAME
@@ -215,6 +243,25 @@ def choose_ready_model(
 
     A model of the same layout wins; otherwise the ranking of the module doc (coverage of the
     model's beams, then the widest field of view, then the nearest step).
+
+    Parameters
+    ----------
+    layout : BeamLayout
+        The beam layout of the scans to classify.
+    models : sequence of ReadyModel or None, default=None
+        The candidates (None: :func:`ready_models` of the package).
+
+    Returns
+    -------
+    model : ReadyModel
+        The chosen model.
+    note : str
+        One sentence saying which and why.
+
+    Raises
+    ------
+    ClassifierError
+        When no ready model is installed.
     """
     pool = list(ready_models() if models is None else models)
     if not pool:
@@ -239,7 +286,23 @@ def choose_ready_model(
 
 
 def load_ready_model(model: ReadyModel) -> PlaceClassifier:
-    """Load a ready model, after checking its file against the index's SHA-256."""
+    """Load a ready model, after checking its file against the index's SHA-256.
+
+    Parameters
+    ----------
+    model : ReadyModel
+        The index entry of the model.
+
+    Returns
+    -------
+    PlaceClassifier
+        The loaded classifier.
+
+    Raises
+    ------
+    ClassifierError
+        When the file's SHA-256 differs from the index's.
+    """
     digest = file_sha256(model.path)
     if digest != model.sha256:
         raise ClassifierError(
@@ -257,8 +320,26 @@ def ready_model_for(
 
     Scans of another layout must be resampled to ``classifier.layout`` first
     (``scans.resample(clf.layout)``, or :func:`placelab.scan.resample_ranges` for the raw
-    ranges of one scan in an online node). Raises :class:`ClassifierError` when no ready
-    model is installed.
+    ranges of one scan in an online node).
+
+    Parameters
+    ----------
+    layout : BeamLayout
+        The beam layout of the scans to classify.
+    models : sequence of ReadyModel or None, default=None
+        The candidates (None: :func:`ready_models` of the package).
+
+    Returns
+    -------
+    classifier : PlaceClassifier
+        The loaded ready classifier.
+    note : str
+        Which model was chosen and why.
+
+    Raises
+    ------
+    ClassifierError
+        When no ready model is installed.
     """
     chosen, note = choose_ready_model(layout, models)
     return load_ready_model(chosen), note

@@ -31,7 +31,19 @@ def utc_now() -> str:
 
 @dataclass(frozen=True)
 class ClassScore:
-    """One class's out-of-fold scores (percent) and its number of scans."""
+    """One class's out-of-fold scores (percent) and its number of scans.
+
+    Attributes
+    ----------
+    precision : float
+        Precision (percent).
+    recall : float
+        Recall (percent).
+    f_measure : float
+        F-measure (percent).
+    support : int
+        The class's number of scans.
+    """
 
     precision: float
     recall: float
@@ -47,14 +59,22 @@ class Validation:
     fold it belongs to (folds group whole runs, so a scan is never scored by a model that saw
     its neighbours), then scored as in :mod:`placelab.evaluation.metrics`.
 
-    Attributes:
-        protocol: how the folds were formed, e.g. ``"GroupKFold over runs, 2 folds"``.
-        n: scans scored.
-        class_names: the classes (rows/columns of ``confusion``).
-        per_class: ``{class: ClassScore}`` (percent).
-        f_bar: mean F-measure over the classes (percent).
-        accuracy: percent.
-        confusion: (K, K) counts as nested lists, rows true class, columns predicted.
+    Attributes
+    ----------
+    protocol : str
+        How the folds were formed, e.g. ``"GroupKFold over runs, 2 folds"``.
+    n : int
+        Scans scored.
+    class_names : tuple of str
+        The classes (rows/columns of ``confusion``).
+    per_class : Mapping[str, ClassScore]
+        ``{class: ClassScore}`` (percent).
+    f_bar : float
+        Mean F-measure over the classes (percent).
+    accuracy : float
+        Percent.
+    confusion : tuple of tuple of int
+        ``(K, K)`` counts as nested tuples, rows true class, columns predicted.
     """
 
     protocol: str
@@ -108,7 +128,24 @@ class Validation:
     ) -> Validation:
         """Score out-of-fold predictions (class names) over ``classes`` (scikit-learn's
         ``precision_recall_fscore_support``; every class has support, as each is a training
-        class, so F-bar is the macro average -- the convention of placelab.evaluation)."""
+        class, so F-bar is the macro average -- the convention of placelab.evaluation).
+
+        Parameters
+        ----------
+        protocol : str
+            How the folds were formed (stored as :attr:`protocol`).
+        y_true : sequence of str
+            ``(M,)`` true class names.
+        y_pred : sequence of str
+            ``(M,)`` out-of-fold predicted class names.
+        classes : sequence of str
+            The classes scored, in the order of the confusion matrix.
+
+        Returns
+        -------
+        Validation
+            The scores.
+        """
         from sklearn.metrics import confusion_matrix, precision_recall_fscore_support
 
         labels = list(classes)
@@ -136,28 +173,44 @@ class ModelInfo:
     """Everything needed to apply a fitted estimator to new scans correctly, and what a reader
     of a model file wants to know about it.
 
-    Attributes:
-        model_name: preset name (``"dbmm"``) or the estimator's class name.
-        params: the preset's parameters (``{"time_slice": 2}``); JSON values.
-        random_state: seed given to the preset (None: not seeded).
-        feature_config: how ranges were cleaned before the features.
-        layout: beam layout of the training scans; the features depend on it.
-        range_min, range_max: sensor range limits of the training scans (m).
-        class_names: the classes (sorted), in the order of ``predict_proba``'s columns.
-        class_counts: ``{run: {class: count}}`` of the training input (with ``"unlabeled"``).
-        placelab_version: version that fitted the model.
-        created: UTC time of the fit, ``YYYY-MM-DDTHH:MM:SSZ``.
-        inputs: the files the training scans came from (as given), if known.
-        format_version: metadata version (:data:`CLASSIFIER_FORMAT` when written now).
-        validation: the out-of-fold score computed by ``fit(..., validate=True)``; None when
-            not computed (and in files written before it existed).
-        speed: mean speed of the training runs (m/s: metres between poses over seconds
-            between timestamps); turns the time between two scans into metres driven where an
-            input has timestamps but no poses (a bag without odometry, the ROS node). None:
-            not known (no poses or times in training, or a file written before it existed).
-        feature_stats: mean, spread and correlations of the fitted scans' features, what
-            label-free alignment maps a target log onto (:mod:`placelab.classifier.align`);
-            None in files written before it existed.
+    Attributes
+    ----------
+    model_name : str
+        Preset name (``"dbmm"``) or the estimator's class name.
+    params : Mapping[str, Any]
+        The preset's parameters (``{"time_slice": 2}``); JSON values.
+    random_state : int or None
+        Seed given to the preset (None: not seeded).
+    feature_config : FeatureConfig
+        How ranges were cleaned before the features.
+    layout : BeamLayout
+        Beam layout of the training scans; the features depend on it.
+    range_min, range_max : float
+        Sensor range limits of the training scans (m).
+    class_names : tuple of str
+        The classes (sorted), in the order of ``predict_proba``'s columns.
+    placelab_version : str
+        Version that fitted the model.
+    created : str, default=""
+        UTC time of the fit, ``YYYY-MM-DDTHH:MM:SSZ``.
+    class_counts : Mapping[str, Mapping[str, int]], default={}
+        ``{run: {class: count}}`` of the training input (with ``"unlabeled"``).
+    inputs : tuple of str, default=()
+        The files the training scans came from (as given), if known.
+    format_version : int, default=CLASSIFIER_FORMAT
+        Metadata version (:data:`CLASSIFIER_FORMAT` when written now).
+    validation : Validation or None, default=None
+        The out-of-fold score computed by ``fit(..., validate=True)``; None when not computed
+        (and in files written before it existed).
+    speed : float or None, default=None
+        Mean speed of the training runs (m/s: metres between poses over seconds between
+        timestamps); turns the time between two scans into metres driven where an input has
+        timestamps but no poses (a bag without odometry, the ROS node). None: not known (no
+        poses or times in training, or a file written before it existed).
+    feature_stats : FeatureStats or None, default=None
+        Mean, spread and correlations of the fitted scans' features, what label-free
+        alignment maps a target log onto (:mod:`placelab.classifier.align`); None in files
+        written before it existed.
     """
 
     model_name: str
@@ -203,8 +256,22 @@ class ModelInfo:
     def from_dict(cls, d: Mapping[str, Any], *, source: str = "model metadata") -> ModelInfo:
         """Inverse of :meth:`to_dict`; also reads format-1 metadata (no ``classifier_format``).
 
-        Raises :class:`ClassifierError` naming ``source`` for a newer/unknown format version or
-        a missing field.
+        Parameters
+        ----------
+        d : Mapping[str, Any]
+            The metadata dict of a model file.
+        source : str, default="model metadata"
+            What the dict came from (a file name), for the error messages.
+
+        Returns
+        -------
+        ModelInfo
+            The record.
+
+        Raises
+        ------
+        ClassifierError
+            Naming ``source`` for a newer/unknown format version or a missing field.
         """
         version = d.get("classifier_format", 1)
         if version not in READABLE_FORMATS:
@@ -252,18 +319,26 @@ class ModelInfo:
 class FitReport:
     """What :meth:`PlaceClassifier.fit` did with its input.
 
-    Attributes:
-        n_scans: scans given.
-        n_unlabelled: scans without a label, left out of the fit (never silently).
-        n_fitted: scans the estimator was fitted on (``n_scans - n_unlabelled``).
-        n_runs: runs of the input.
-        n_segments: labelled stretches the estimator saw as runs (a run is split where
-            unlabelled scans were left out, so no transition joins scans that were not
-            neighbours).
-        class_counts: ``{class: labelled scans}`` of the fitted scans.
-        seconds: wall time of feature extraction and fit, with the validation when asked (s).
-        validation_note: why ``fit(..., validate=True)`` stored no out-of-fold score (e.g. a
-            fold without two classes to fit on); empty when it did or was not asked.
+    Attributes
+    ----------
+    n_scans : int
+        Scans given.
+    n_unlabelled : int
+        Scans without a label, left out of the fit (never silently).
+    n_fitted : int
+        Scans the estimator was fitted on (``n_scans - n_unlabelled``).
+    n_runs : int
+        Runs of the input.
+    n_segments : int
+        Labelled stretches the estimator saw as runs (a run is split where unlabelled scans
+        were left out, so no transition joins scans that were not neighbours).
+    class_counts : Mapping[str, int]
+        ``{class: labelled scans}`` of the fitted scans.
+    seconds : float
+        Wall time of feature extraction and fit, with the validation when asked (s).
+    validation_note : str, default=""
+        Why ``fit(..., validate=True)`` stored no out-of-fold score (e.g. a fold without two
+        classes to fit on); empty when it did or was not asked.
     """
 
     n_scans: int
@@ -280,17 +355,26 @@ class FitReport:
 class AdaptReport:
     """What :meth:`PlaceClassifier.adapt` did with the unlabelled target scans.
 
-    Attributes:
-        n_scans: target scans given.
-        n_pseudo: scans whose pseudo-label the adapted model was fitted on.
-        n_low_confidence: scans left out because their smoothed posterior's largest value was
-            below ``confidence`` (never silently: counted here).
-        n_rare_class: scans left out because their pseudo-label's class had fewer than
-            ``min_scans`` confident scans (the adapted model does not know that class).
-        class_counts: ``{class: pseudo-labelled scans}`` the adapted model was fitted on.
-        dropped_classes: classes of the source model the adapted model does not have.
-        source_classes: the classes of the source model.
-        seconds: wall time of the pseudo-labelling and the fit (s).
+    Attributes
+    ----------
+    n_scans : int
+        Target scans given.
+    n_pseudo : int
+        Scans whose pseudo-label the adapted model was fitted on.
+    n_low_confidence : int
+        Scans left out because their smoothed posterior's largest value was below
+        ``confidence`` (never silently: counted here).
+    n_rare_class : int
+        Scans left out because their pseudo-label's class had fewer than ``min_scans``
+        confident scans (the adapted model does not know that class).
+    class_counts : Mapping[str, int]
+        ``{class: pseudo-labelled scans}`` the adapted model was fitted on.
+    dropped_classes : tuple of str
+        Classes of the source model the adapted model does not have.
+    source_classes : tuple of str
+        The classes of the source model.
+    seconds : float
+        Wall time of the pseudo-labelling and the fit (s).
     """
 
     n_scans: int

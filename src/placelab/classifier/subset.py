@@ -109,10 +109,25 @@ def _masked_estimator(estimator: Any, keep_est: NDArray[np.bool_]) -> Any:
 
 class RestrictedClassifier(PlaceClassifier):
     """A fitted :class:`PlaceClassifier` applied with some of its classes only (see the module
-    doc for the rule). Built by :func:`restrict_classes`; ``classes_`` are the kept classes
-    (sorted), ``dropped_classes_`` the others, ``metadata`` is the full model's. It classifies
-    (batch, smoothed, online) and adapts like the full model; it is not saved (the subset is a
-    classification-time choice: save the full model and restrict it again)."""
+    doc for the rule). It classifies (batch, smoothed, online) and adapts like the full model;
+    it is not saved (the subset is a classification-time choice: save the full model and
+    restrict it again).
+
+    Parameters
+    ----------
+    model, feature_config, params, random_state
+        The constructor is :class:`PlaceClassifier`'s, inherited; build a restricted
+        classifier with :func:`restrict_classes` instead.
+
+    Attributes
+    ----------
+    classes_ : ndarray of str
+        ``(K_kept,)`` the kept classes (sorted).
+    dropped_classes_ : tuple of str
+        The others.
+    metadata : ModelInfo
+        The full model's.
+    """
 
     dropped_classes_: tuple[str, ...]
     _full_classes: NDArray[np.str_]

@@ -21,6 +21,18 @@ def labelled_segments(runs: ArrayLike, labelled: ArrayLike) -> NDArray[np.int64]
     Leaving unlabelled scans out of a temporal fit must not join the scans on either side of
     the gap into one sequence: each contiguous labelled stretch of a run (in stored order)
     gets its own code. Runs may be interleaved in the input.
+
+    Parameters
+    ----------
+    runs : ArrayLike
+        ``(M,)`` the run of each row.
+    labelled : ArrayLike
+        ``(M,)`` bool, which rows are labelled.
+
+    Returns
+    -------
+    NDArray[np.int64]
+        ``(M,)`` segment codes, -1 for unlabelled rows.
     """
     r = np.asarray(runs)
     keep = np.asarray(labelled, dtype=bool)
@@ -45,6 +57,25 @@ def validation_folds(runs: ArrayLike, labelled: ArrayLike) -> tuple[NDArray[np.i
     With two or more runs the folds group whole runs (scikit-learn's ``GroupKFold`` with
     ``min(3, n_runs)`` folds), so a scan is never scored by a model that saw its run. With one
     run its labelled scans are cut into 3 contiguous blocks (in stored order), each a fold.
+
+    Parameters
+    ----------
+    runs : ArrayLike
+        ``(M,)`` the run of each scan.
+    labelled : ArrayLike
+        ``(M,)`` bool, which scans are labelled.
+
+    Returns
+    -------
+    folds : NDArray[np.int64]
+        ``(M,)`` the fold of every labelled scan, -1 for unlabelled ones.
+    protocol : str
+        How the folds were formed, in words.
+
+    Raises
+    ------
+    ClassifierError
+        For one run with fewer than 3 labelled scans.
     """
     from sklearn.model_selection import GroupKFold
 
@@ -90,10 +121,37 @@ def out_of_fold(
     sample_weight: NDArray[np.float64] | None = None,
 ) -> Validation:
     """Out-of-fold score of the labelled scans: for each fold of :func:`validation_folds`, a
-    fresh estimator (``make_estimator() -> (estimator, name)``) is fitted on the other folds
-    (with their ``sample_weight`` (M,) when given) and predicts this one; each side's runs are
+    fresh estimator is fitted on the other folds and predicts this one; each side's runs are
     split where scans are missing (:func:`labelled_segments`), so no transition joins scans
-    that were not neighbours. The score counts every scan once."""
+    that were not neighbours. The score counts every scan once.
+
+    Parameters
+    ----------
+    make_estimator : callable
+        ``make_estimator() -> (estimator, name)``: a fresh unfitted estimator and its name
+        (for the error messages).
+    X : NDArray[np.float64]
+        ``(M, F)`` features.
+    names : NDArray[np.str_]
+        ``(M,)`` class names.
+    runs : NDArray[Any]
+        ``(M,)`` the run of each scan.
+    labelled : NDArray[np.bool_]
+        ``(M,)`` which scans are labelled (only they are fitted and scored).
+    sample_weight : NDArray[np.float64] or None, default=None
+        ``(M,)``: the training folds' weights are passed to each fit.
+
+    Returns
+    -------
+    Validation
+        The out-of-fold score.
+
+    Raises
+    ------
+    ClassifierError
+        When the other folds of a fold hold fewer than two classes, or a fit or prediction
+        fails.
+    """
     folds, protocol = validation_folds(runs, labelled)
     classes = sorted(set(names[labelled].tolist()))
     pred = np.empty(names.shape[0], dtype=object)
