@@ -108,6 +108,23 @@ class FeatureStats:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> FeatureStats:
+        """Inverse of :meth:`to_dict`.
+
+        Parameters
+        ----------
+        d : Mapping[str, Any]
+            ``{"n", "mean", "std", "corr"}`` as :meth:`to_dict` writes them.
+
+        Returns
+        -------
+        FeatureStats
+            The statistics.
+
+        Raises
+        ------
+        ClassifierError
+            For a missing key or shapes other than ``(F,)``, ``(F,)`` >= 0 and ``(F, F)``.
+        """
         try:
             mean = np.asarray(d["mean"], dtype=np.float64)
             std = np.asarray(d["std"], dtype=np.float64)
@@ -143,7 +160,18 @@ def _sqrtm_sym(a: NDArray[np.float64], power: float) -> NDArray[np.float64]:
 
 
 def check_align(method: object) -> str:
-    """An alignment method name of :data:`ALIGN_METHODS`, or a :class:`ClassifierError`."""
+    """An alignment method name of :data:`ALIGN_METHODS`, or a :class:`ClassifierError`.
+
+    Parameters
+    ----------
+    method : object
+        The name given; None means ``"none"``.
+
+    Returns
+    -------
+    str
+        One of :data:`ALIGN_METHODS`.
+    """
     if method is None:
         return "none"
     if not isinstance(method, str) or method not in ALIGN_METHODS:

@@ -126,10 +126,32 @@ class MapLookupClassifier(ClassifierMixin, BaseEstimator):
         return self
 
     def predict_proba(self, X: ArrayLike) -> NDArray[np.float64]:
-        """``(M, K)`` posteriors, columns in :attr:`classes_` order."""
+        """``(M, K)`` posteriors, columns in :attr:`classes_` order.
+
+        Parameters
+        ----------
+        X : ArrayLike
+            ``(M, L)`` one-hot lookup rows.
+
+        Returns
+        -------
+        NDArray[np.float64]
+            ``(M, K)`` rows of :attr:`confusion_`.
+        """
         check_is_fitted(self, "confusion_")
         return np.asarray(self.confusion_[self._rows(X)], dtype=np.float64)
 
     def predict(self, X: ArrayLike) -> NDArray[np.str_]:
-        """The most probable class per row."""
+        """The most probable class per row.
+
+        Parameters
+        ----------
+        X : ArrayLike
+            ``(M, L)`` one-hot lookup rows.
+
+        Returns
+        -------
+        NDArray[np.str_]
+            ``(M,)`` class names.
+        """
         return np.asarray(self.classes_[np.argmax(self.predict_proba(X), axis=1)])

@@ -151,7 +151,22 @@ def ready_model_dir() -> Path:
 
 
 def index_entry(path: Path, record: Mapping[str, Any], metadata: Mapping[str, Any]) -> dict:
-    """The index entry of one built model file (what :func:`ready_models` reads back)."""
+    """The index entry of one built model file (what :func:`ready_models` reads back).
+
+    Parameters
+    ----------
+    path : Path
+        The built model file.
+    record : Mapping[str, Any]
+        Its ready-model record (name, sensor, seed, versions, training report, ...).
+    metadata : Mapping[str, Any]
+        The model file's metadata (layout, range limits, class names, validation).
+
+    Returns
+    -------
+    dict
+        The JSON-like entry of ``index.json``.
+    """
     validation = metadata.get("validation") or {}
     fbar = validation.get("f_bar") if isinstance(validation, Mapping) else None
     return {
@@ -169,7 +184,18 @@ def index_entry(path: Path, record: Mapping[str, Any], metadata: Mapping[str, An
 
 
 def file_sha256(path: Path) -> str:
-    """Hex SHA-256 of a file."""
+    """Hex SHA-256 of a file.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    str
+        Its hex digest.
+    """
     h = hashlib.sha256()
     with open(path, "rb") as fh:
         for chunk in iter(lambda: fh.read(1 << 20), b""):

@@ -106,6 +106,18 @@ class Validation:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> Validation:
+        """Inverse of :meth:`to_dict`.
+
+        Parameters
+        ----------
+        d : Mapping[str, Any]
+            The dict :meth:`to_dict` writes.
+
+        Returns
+        -------
+        Validation
+            The record.
+        """
         return cls(
             protocol=str(d["protocol"]),
             n=int(d["n"]),

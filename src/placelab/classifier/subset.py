@@ -140,6 +140,21 @@ class RestrictedClassifier(PlaceClassifier):
         return p if classes is None else proba_for(p, self.classes_, classes)
 
     def decide(self, proba: ArrayLike, *, classes: Sequence[str] | None = None) -> NDArray[np.str_]:
+        """Class names (M,) for posteriors (M, K): the full model's decision rule applied with
+        the dropped classes at 0, so it chooses among the kept classes only.
+
+        Parameters
+        ----------
+        proba : ArrayLike
+            ``(M, K)`` posteriors, columns in ``classes_`` order or in ``classes`` order.
+        classes : sequence of str or None, default=None
+            The column order of ``proba``; it must hold every kept class.
+
+        Returns
+        -------
+        NDArray[np.str_]
+            ``(M,)`` kept class names.
+        """
         p = np.asarray(proba, dtype=np.float64)
         names = self.classes_.tolist() if classes is None else [str(c) for c in classes]
         pos = {c: k for k, c in enumerate(names)}
@@ -154,6 +169,18 @@ class RestrictedClassifier(PlaceClassifier):
         return decide_by_estimator(self.estimator_, full, self._full_classes, self._full_perm)
 
     def save(self, path: str | PathLike[str]) -> Path:
+        """Refused: a restricted classifier is not saved.
+
+        Parameters
+        ----------
+        path : str or PathLike
+            The file that would have been written (named in the error).
+
+        Raises
+        ------
+        ClassifierError
+            Always: the class set is chosen at classification time; save the full model.
+        """
         raise ClassifierError(
             f"{path}: a classifier restricted to {self.classes_.tolist()} is not saved (the "
             f"class set is chosen at classification time); save the full model instead"

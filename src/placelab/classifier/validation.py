@@ -98,8 +98,21 @@ def validation_folds(runs: ArrayLike, labelled: ArrayLike) -> tuple[NDArray[np.i
 
 def own_out_of_fold(est: Any, y: NDArray[np.str_]) -> Validation | None:
     """The validation score from the out-of-fold decisions an estimator made while fitting
-    (the learned DBMM's :class:`~placelab.models.OutOfFold` over its own folds), or None when
-    it makes none."""
+    (the learned DBMM's :class:`~placelab.models.OutOfFold` over its own folds).
+
+    Parameters
+    ----------
+    est : Any
+        The fitted estimator.
+    y : NDArray[np.str_]
+        ``(M,)`` the class names of its training rows.
+
+    Returns
+    -------
+    Validation or None
+        The score, or None when the estimator makes no out-of-fold decisions (or they do
+        not match ``y``'s rows).
+    """
     if not capabilities_of(est).out_of_fold:
         return None
     oof = est.out_of_fold()

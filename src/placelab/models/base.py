@@ -128,7 +128,24 @@ def check_data(est: BaseEstimator, X: object, *y: object, reset: bool = True):
     """scikit-learn's input validation (shapes, finite values, feature count against the
     fitted model; ``check_data(est, X, y)`` at fit), raising :class:`ModelError` (a ValueError,
     same message) so callers get a placelab error, e.g. "X has 39 features, but
-    DBMMClassifier is expecting 50"."""
+    DBMMClassifier is expecting 50".
+
+    Parameters
+    ----------
+    est : BaseEstimator
+        The estimator validating its input.
+    X : object
+        The feature matrix.
+    *y : object
+        The labels, at fit.
+    reset : bool, default=True
+        True at fit (records the feature count), False when predicting (checks it).
+
+    Returns
+    -------
+    ndarray or tuple of ndarray
+        ``X``, or ``(X, y)``, validated.
+    """
     try:
         return validate_data(est, X, *y, reset=reset)
     except ModelError:
@@ -151,7 +168,20 @@ DEFAULT_MAX_SAMPLES = 5000
 def thin_rows(y: np.ndarray, n: int) -> np.ndarray:
     """Indices of at most ``n`` rows spread evenly over the M rows of ``y`` (in row order),
     keeping at least one row of every class (a class thinned away entirely would vanish from
-    ``classes_``)."""
+    ``classes_``).
+
+    Parameters
+    ----------
+    y : ndarray
+        ``(M,)`` labels.
+    n : int
+        Rows to keep (a few more when a class needs its first row added).
+
+    Returns
+    -------
+    ndarray
+        Sorted row indices.
+    """
     m = y.shape[0]
     if m <= n:
         return np.arange(m)
@@ -174,6 +204,22 @@ def thin_weighted_rows(
     With unit weights the rows are those of :func:`thin_rows` and each kept row stands for
     about M / n rows (the factor of ``subset_c="scaled"``); a row heavier than the spacing
     (a real scan among many simulated ones) is always kept. Every class keeps a row.
+
+    Parameters
+    ----------
+    y : ndarray
+        ``(M,)`` labels.
+    sample_weight : ndarray
+        ``(M,)`` row weights (> 0).
+    n : int
+        Rows to keep (about).
+
+    Returns
+    -------
+    keep : ndarray
+        Sorted row indices.
+    stands : ndarray
+        The weight each kept row stands for.
     """
     w = np.asarray(sample_weight, dtype=np.float64)
     m = y.shape[0]
@@ -235,14 +281,35 @@ def check_sample_weight(sample_weight: object, n_rows: int) -> np.ndarray | None
 
 def takes_sample_weight(est: object) -> bool:
     """Whether ``est.fit`` takes ``sample_weight`` (a Pipeline has none of its own: its steps
-    take ``<step>__sample_weight``, which a member cannot know)."""
+    take ``<step>__sample_weight``, which a member cannot know).
+
+    Parameters
+    ----------
+    est : object
+        Any estimator.
+
+    Returns
+    -------
+    bool
+        Its :func:`capabilities_of` ``sample_weight``.
+    """
     return capabilities_of(est).sample_weight
 
 
 def validate_params(est: BaseEstimator) -> None:
     """Check ``est``'s parameters against its declared ``_parameter_constraints`` (as
-    scikit-learn's estimators do at the top of ``fit``); a :class:`ModelError` names the
-    parameter, what it must be and what it got."""
+    scikit-learn's estimators do at the top of ``fit``).
+
+    Parameters
+    ----------
+    est : BaseEstimator
+        An estimator with ``_parameter_constraints``.
+
+    Raises
+    ------
+    ModelError
+        Naming the parameter, what it must be and what it got.
+    """
     try:
         est._validate_params()
     except InvalidParameterError as exc:
@@ -252,8 +319,31 @@ def validate_params(est: BaseEstimator) -> None:
 def fit_weighted(
     est: BaseEstimator, X: np.ndarray, y: np.ndarray, sample_weight: np.ndarray | None, name: str
 ) -> BaseEstimator:
-    """``est.fit(X, y)``, with ``sample_weight`` when given; a :class:`ModelError` naming the
-    estimator when it cannot take weights."""
+    """``est.fit(X, y)``, with ``sample_weight`` when given.
+
+    Parameters
+    ----------
+    est : BaseEstimator
+        The estimator to fit (in place).
+    X : ndarray
+        ``(M, F)`` features.
+    y : ndarray
+        ``(M,)`` labels.
+    sample_weight : ndarray or None
+        ``(M,)`` row weights, or None.
+    name : str
+        The estimator's name in the error message.
+
+    Returns
+    -------
+    BaseEstimator
+        What ``est.fit`` returns.
+
+    Raises
+    ------
+    ModelError
+        Naming the estimator when weights are given and it cannot take them.
+    """
     if sample_weight is None:
         return est.fit(X, y)
     if not takes_sample_weight(est):
@@ -432,7 +522,18 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
 
         Evaluated by the compact runtime form (:meth:`runtime`; the same numbers to ~1e-12,
         several times faster) when the model is an RBF SVM with sigmoid calibration, else by
-        scikit-learn."""
+        scikit-learn.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features.
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)`` probabilities.
+        """
         check_is_fitted(self)
         X = check_data(self, X, reset=False)
         rt = self.runtime()
@@ -449,7 +550,18 @@ class CalibratedSVC(ClassifierMixin, BaseEstimator):
         return cached_runtime(self)
 
     def predict(self, X: np.ndarray) -> np.ndarray:
-        """Arg-max class of :meth:`predict_proba` (M,)."""
+        """Arg-max class of :meth:`predict_proba` (M,).
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features.
+
+        Returns
+        -------
+        ndarray
+            ``(M,)`` classes.
+        """
         check_is_fitted(self)
         return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
 
@@ -556,12 +668,38 @@ class SubsetClassifier(ClassifierMixin, BaseEstimator):
         return self
 
     def predict_proba(self, X: np.ndarray, runs: object = None) -> np.ndarray:
-        """Class probabilities (M, K) in ``classes_`` order; ``runs`` is ignored."""
+        """Class probabilities (M, K) in ``classes_`` order.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features (all columns; the subset is taken here).
+        runs : object, default=None
+            Ignored (the common interface).
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)`` probabilities.
+        """
         check_is_fitted(self)
         X = check_data(self, X, reset=False)
         return self.estimator_.predict_proba(X[:, self.feature_indices_])
 
     def predict(self, X: np.ndarray, runs: object = None) -> np.ndarray:
-        """Arg-max class (M,); ``runs`` is ignored."""
+        """Arg-max class (M,).
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features.
+        runs : object, default=None
+            Ignored (the common interface).
+
+        Returns
+        -------
+        ndarray
+            ``(M,)`` classes.
+        """
         check_is_fitted(self)
         return self.classes_[np.argmax(self.predict_proba(X), axis=1)]

@@ -117,8 +117,18 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
 
     # ---- parameters (nested keys like ``svm_b__C`` for grid searches) ----------------------
     def get_params(self, deep: bool = True) -> dict[str, Any]:
-        """Constructor parameters; with ``deep``, also ``<name>`` and ``<name>__<param>`` for
-        every base classifier."""
+        """Constructor parameters.
+
+        Parameters
+        ----------
+        deep : bool, default=True
+            Also ``<name>`` and ``<name>__<param>`` for every base classifier.
+
+        Returns
+        -------
+        dict
+            Parameter names to values.
+        """
         out = super().get_params(deep=False)
         if not deep or not isinstance(self.estimators, list | tuple):
             return out
@@ -133,8 +143,20 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
         return out
 
     def set_params(self, **params: Any) -> MixtureModel:
-        """Set parameters; ``<name>=est`` replaces a base classifier (in a new list, the
-        caller's list is not modified), ``<name>__<param>`` sets one of its parameters."""
+        """Set parameters.
+
+        Parameters
+        ----------
+        **params : Any
+            Constructor parameters; ``<name>=est`` replaces a base classifier (in a new list,
+            the caller's list is not modified), ``<name>__<param>`` sets one of its
+            parameters.
+
+        Returns
+        -------
+        MixtureModel
+            ``self``.
+        """
         if "estimators" in params:
             self.estimators = params.pop("estimators")
         specs = self.estimators if isinstance(self.estimators, list | tuple) else []
@@ -292,7 +314,18 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
 
     # ---- outputs -----------------------------------------------------------------------------
     def base_proba(self, X: np.ndarray) -> dict[str, np.ndarray]:
-        """Each base classifier's probabilities: name -> (M, K), columns in ``classes_`` order."""
+        """Each base classifier's probabilities.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features (all columns; each member reads its subset).
+
+        Returns
+        -------
+        dict of str to ndarray
+            Name -> ``(M, K)``, columns in ``classes_`` order.
+        """
         check_is_fitted(self)
         X = check_data(self, X, reset=False)
         return {
@@ -303,7 +336,18 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
         }
 
     def mixture_proba(self, X: np.ndarray) -> np.ndarray:
-        """Static mixture of eq. 1, ``sum_i w_i p_i`` (M, K); no temporal model."""
+        """Static mixture of eq. 1, ``sum_i w_i p_i`` (M, K); no temporal model.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features.
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)``, columns in ``classes_`` order.
+        """
         return mix(list(self.base_proba(X).values()), self.weights_)
 
     def predict_proba(self, X: np.ndarray, runs: object = None) -> np.ndarray:
@@ -326,7 +370,20 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
         return self._filter(m, run_codes(runs, m.shape[0]))
 
     def predict(self, X: np.ndarray, runs: object = None) -> np.ndarray:
-        """Arg-max class (M,) of :meth:`predict_proba`."""
+        """Arg-max class (M,) of :meth:`predict_proba`.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` features.
+        runs : array_like or None, default=None
+            ``(M,)`` each row's run (None: one run in row order).
+
+        Returns
+        -------
+        ndarray
+            ``(M,)`` classes.
+        """
         check_is_fitted(self)
         return self.classes_[self._decide(self.predict_proba(X, runs))]
 
@@ -920,9 +977,26 @@ class OnlineFilter:
 
 
 def check_mixture_row(mixture_t: object, k: int) -> np.ndarray:
-    """One scan's mixture (K,) as contiguous float64, or a :class:`ModelError` naming what was
-    received: wrong shape, NaN/inf, negative entries or an all-zero row (which would poison
-    every later posterior of a filter)."""
+    """One scan's mixture (K,) as contiguous float64.
+
+    Parameters
+    ----------
+    mixture_t : object
+        The mixture given.
+    k : int
+        K, the number of classes.
+
+    Returns
+    -------
+    ndarray
+        ``(K,)`` float64.
+
+    Raises
+    ------
+    ModelError
+        Naming what was received: wrong shape, NaN/inf, negative entries or an all-zero row
+        (which would poison every later posterior of a filter).
+    """
     try:
         m = np.ascontiguousarray(mixture_t, dtype=np.float64)
     except (TypeError, ValueError) as exc:

@@ -36,6 +36,23 @@ def mirror_columns(n_features: int, sectors: int) -> np.ndarray:
     The columns are blocks of ``sectors`` sectors (sector ``k`` at ``k * 360 / sectors`` deg,
     counter-clockwise, 0 straight ahead); mirroring maps the sector at angle ``a`` to ``-a``,
     i.e. ``k -> (-k) mod sectors`` within every block.
+
+    Parameters
+    ----------
+    n_features : int
+        Columns of the profile (a multiple of ``sectors``).
+    sectors : int
+        Sectors per block (>= 1).
+
+    Returns
+    -------
+    ndarray
+        ``(n_features,)`` column permutation.
+
+    Raises
+    ------
+    ModelError
+        When ``sectors`` does not divide ``n_features``.
     """
     if sectors < 1 or n_features % sectors:
         raise ModelError(
@@ -52,7 +69,22 @@ def mlp_proba(
     coefs: list[np.ndarray], intercepts: list[np.ndarray],
 ) -> np.ndarray:  # fmt: skip
     """Class probabilities (M, K) of an exported MLP (ReLU hidden layers, softmax output; a
-    single output column is the logistic of the second class, as scikit-learn's)."""
+    single output column is the logistic of the second class, as scikit-learn's).
+
+    Parameters
+    ----------
+    X : ndarray
+        ``(M, F)`` raw rows.
+    mean, scale : ndarray
+        ``(F,)`` the standardisation of the inputs.
+    coefs, intercepts : list of ndarray
+        The layers' weights ``(F_in, F_out)`` and biases ``(F_out,)``.
+
+    Returns
+    -------
+    ndarray
+        ``(M, K)`` probabilities.
+    """
     h = (X - mean) / scale
     last = len(coefs) - 1
     for i, (w, b) in enumerate(zip(coefs, intercepts, strict=True)):
@@ -195,18 +227,51 @@ class ScanEncoderClassifier(ClassifierMixin, BaseEstimator):
         return self
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
-        """Class probabilities (M, K) of rows X (M, F), columns in ``classes_`` order."""
+        """Class probabilities (M, K) of rows X (M, F), columns in ``classes_`` order.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` rows.
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)`` probabilities.
+        """
         check_is_fitted(self)
         X = check_data(self, X, reset=False)
         return self.proba_rows(np.asarray(X, dtype=np.float64))
 
     def proba_rows(self, X: np.ndarray) -> np.ndarray:
-        """:meth:`predict_proba` on rows the caller validated (float64, (M, F)): the per-scan
-        path of the online filter (:func:`placelab.models.runtime.compile_estimator`)."""
+        """:meth:`predict_proba` on rows the caller validated: the per-scan path of the online
+        filter (:func:`placelab.models.runtime.compile_estimator`).
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` float64 rows, validated by the caller.
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)`` probabilities.
+        """
         return mlp_proba(X, self.mean_, self.scale_, self.coefs_, self.intercepts_)
 
     def predict(self, X: np.ndarray) -> np.ndarray:
-        """Most probable class (M,) of every row."""
+        """Most probable class (M,) of every row.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` rows.
+
+        Returns
+        -------
+        ndarray
+            ``(M,)`` classes.
+        """
         proba = self.predict_proba(X)  # first: it checks that the model is fitted
         return self.classes_[np.argmax(proba, axis=1)]
 

@@ -73,7 +73,25 @@ def entropy_weights(entropies: np.ndarray) -> np.ndarray:
 
 
 def check_weights(weights: object, n: int) -> np.ndarray:
-    """Validate user weights for ``weighting="fixed"`` and normalise them to sum to 1."""
+    """Validate user weights for ``weighting="fixed"`` and normalise them to sum to 1.
+
+    Parameters
+    ----------
+    weights : object
+        The weights given (n finite numbers >= 0, not all 0).
+    n : int
+        Number of base classifiers.
+
+    Returns
+    -------
+    ndarray
+        ``(n,)`` weights summing to 1.
+
+    Raises
+    ------
+    ModelError
+        For None, a wrong count or bad values.
+    """
     if weights is None:
         raise ModelError('weighting="fixed" needs weights=[w_1, ..., w_n], got None')
     w = np.asarray(weights, dtype=np.float64)
@@ -87,7 +105,20 @@ def check_weights(weights: object, n: int) -> np.ndarray:
 
 
 def mix(probas: list[np.ndarray], weights: np.ndarray) -> np.ndarray:
-    """Static mixture of spec eq. 1: ``m = sum_i w_i p_i`` (M, K), summed in classifier order."""
+    """Static mixture of spec eq. 1: ``m = sum_i w_i p_i`` (M, K), summed in classifier order.
+
+    Parameters
+    ----------
+    probas : list of ndarray
+        n arrays ``(M, K)``, one per base classifier.
+    weights : ndarray
+        ``(n,)`` weights.
+
+    Returns
+    -------
+    ndarray
+        ``(M, K)`` mixture.
+    """
     out = weights[0] * probas[0]
     for w, p in zip(weights[1:], probas[1:], strict=True):
         out = out + w * p
@@ -190,7 +221,20 @@ def transition_generator(transmat: np.ndarray, step_length: float) -> np.ndarray
 
     Transitions are a property of the building and of the distance driven, not of how often
     the laser is logged: a model counted on scans 0.15 m apart applied per scan to a log with
-    one scan per 0.67 m (the Intel log) is far too sticky."""
+    one scan per 0.67 m (the Intel log) is far too sticky.
+
+    Parameters
+    ----------
+    transmat : ndarray
+        ``(K, K)`` per-scan transition matrix ``A``.
+    step_length : float
+        Mean metres between the scans it was counted on.
+
+    Returns
+    -------
+    ndarray or None
+        ``(K, K)`` generator per metre, or None.
+    """
     if not (np.isfinite(step_length) and step_length > 0):
         return None
     a = np.asarray(transmat, dtype=np.float64)
@@ -216,7 +260,13 @@ class GeneratorExp:
     dominated the online step. The decomposition is kept only where it reproduces ``expm``
     to 1e-12 at distances from 1 cm to 20 m; otherwise (defective or ill-conditioned
     eigenvectors) every call goes to ``expm``. Built once per batch call and once per online
-    filter; never stored in a model file."""
+    filter; never stored in a model file.
+
+    Parameters
+    ----------
+    generator : ndarray
+        G (K, K) per metre.
+    """
 
     #: Distances (m) at which the decomposition is checked against ``expm``.
     PROBES: tuple[float, ...] = (0.01, 0.3, 1.0, 4.0, 20.0)
@@ -260,11 +310,24 @@ class GeneratorExp:
 def step_transmats(
     generator: np.ndarray | GeneratorExp, steps: np.ndarray, fallback: np.ndarray
 ) -> np.ndarray:
-    """Transition matrices (M, K, K), ``expm(G * steps[t])`` for the metres ``steps`` (M,)
-    driven into each row (:class:`GeneratorExp`); rows whose step is NaN get ``fallback``
-    (K, K) (the per-scan matrix). Entries are clipped at 0 and rows renormalised (the
-    logarithm of a counted matrix need not be an exact generator). ``generator``: G (K, K)
-    or a :class:`GeneratorExp` of it built earlier."""
+    """Transition matrices (M, K, K), ``expm(G * steps[t])`` for the metres driven into each
+    row (:class:`GeneratorExp`). Entries are clipped at 0 and rows renormalised (the
+    logarithm of a counted matrix need not be an exact generator).
+
+    Parameters
+    ----------
+    generator : ndarray or GeneratorExp
+        G (K, K) or a :class:`GeneratorExp` of it built earlier.
+    steps : ndarray
+        ``(M,)`` metres driven into each row (NaN: unknown).
+    fallback : ndarray
+        ``(K, K)`` the matrix of rows whose step is NaN (the per-scan matrix).
+
+    Returns
+    -------
+    ndarray
+        ``(M, K, K)`` C-contiguous.
+    """
     d = np.asarray(steps, dtype=np.float64)
     gexp = generator if isinstance(generator, GeneratorExp) else GeneratorExp(generator)
     known = np.isfinite(d)
@@ -289,8 +352,25 @@ def step_tempering(tau: float, steps: object, unit: float | None, n_rows: int) -
     class seen in one scan (a doorway passed at that spacing) could not win against the
     transition prior. Steps shorter than ``unit`` keep ``tau`` (no extrapolation below the
     training spacing: a robot turning on the spot moves a few millimetres and still sees a
-    new view, which the distance does not measure). ``tau = 1`` (no tempering) stays 1;
-    ``unit`` None (a model fitted without steps): ``tau`` for every row."""
+    new view, which the distance does not measure). ``tau = 1`` (no tempering) stays 1.
+
+    Parameters
+    ----------
+    tau : float
+        The exponent at ``unit`` metres per scan.
+    steps : array_like or None
+        ``(M,)`` metres driven into each row (>= 0; NaN or None: ``unit``).
+    unit : float or None
+        The training runs' mean step (m); None (a model fitted without steps): ``tau`` for
+        every row.
+    n_rows : int
+        M.
+
+    Returns
+    -------
+    ndarray
+        ``(M,)`` exponents.
+    """
     t = float(tau)
     if unit is None or not (np.isfinite(unit) and unit > 0) or t >= 1.0 or steps is None:
         return np.full(n_rows, t)
@@ -304,7 +384,20 @@ def step_tempering(tau: float, steps: object, unit: float | None, n_rows: int) -
 
 
 def run_codes(runs: object, n_rows: int) -> np.ndarray:
-    """Integer run codes (M,) from explicit run ids (any hashable dtype); None means one run."""
+    """Integer run codes (M,) from explicit run ids (any hashable dtype); None means one run.
+
+    Parameters
+    ----------
+    runs : array_like or None
+        ``(M,)`` run ids, or None (one run).
+    n_rows : int
+        M.
+
+    Returns
+    -------
+    ndarray
+        ``(M,)`` int64 codes ``0..n_runs - 1``.
+    """
     if runs is None:
         return np.zeros(n_rows, dtype=np.int64)
     r = np.asarray(runs)
@@ -317,7 +410,20 @@ def run_codes(runs: object, n_rows: int) -> np.ndarray:
 def by_run(codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Row order that groups runs (stable, so each run keeps its row order) and the run-start
     flags (M,) in that order. Runs may be interleaved in the input; they are never inferred from
-    row order."""
+    row order.
+
+    Parameters
+    ----------
+    codes : ndarray
+        ``(M,)`` run codes.
+
+    Returns
+    -------
+    order : ndarray
+        ``(M,)`` row order.
+    starts : ndarray
+        ``(M,)`` bool, the first row of each run in that order.
+    """
     order = np.argsort(codes, kind="stable")
     sorted_codes = codes[order]
     starts = np.ones(codes.shape[0], dtype=np.bool_)
@@ -418,8 +524,20 @@ def hmm_forward(
 
 
 def per_row(trans: np.ndarray, order: np.ndarray) -> np.ndarray:
-    """Transition matrices (M, K, K) in row ``order``: ``trans`` (M, K, K) reordered, or
-    ``trans`` (K, K) as a broadcast view (no copy)."""
+    """Transition matrices (M, K, K) in row ``order``.
+
+    Parameters
+    ----------
+    trans : ndarray
+        ``(M, K, K)``, reordered, or ``(K, K)``, returned as a broadcast view (no copy).
+    order : ndarray
+        ``(M,)`` row order.
+
+    Returns
+    -------
+    ndarray
+        ``(M, K, K)``.
+    """
     if trans.ndim == 3:
         return np.ascontiguousarray(trans[order])
     return np.broadcast_to(trans, (order.shape[0], *trans.shape))
@@ -428,7 +546,20 @@ def per_row(trans: np.ndarray, order: np.ndarray) -> np.ndarray:
 def mean_step(steps: np.ndarray, codes: np.ndarray) -> float:
     """Mean metres (float) between consecutive rows of the same run (``codes``, rows of a run
     in array order), over the rows whose step is known; NaN if there is none. The unit of a
-    per-scan transition matrix counted over these rows."""
+    per-scan transition matrix counted over these rows.
+
+    Parameters
+    ----------
+    steps : ndarray
+        ``(M,)`` metres driven into each row (>= 0, NaN unknown).
+    codes : ndarray
+        ``(M,)`` run codes.
+
+    Returns
+    -------
+    float
+        Mean step (m), or NaN.
+    """
     d = np.asarray(steps, dtype=np.float64)
     if d.shape != codes.shape:
         raise ModelError(f"steps must have shape {codes.shape} like the rows of X, got {d.shape}")
@@ -442,7 +573,22 @@ def mean_step(steps: np.ndarray, codes: np.ndarray) -> float:
 
 
 def check_transmat(transmat: np.ndarray, n_rows: int, k_cls: int) -> np.ndarray:
-    """A transition matrix (K, K) or one per row (M, K, K), contiguous float64, >= 0."""
+    """A transition matrix (K, K) or one per row (M, K, K), contiguous float64, >= 0.
+
+    Parameters
+    ----------
+    transmat : ndarray
+        The matrix or matrices given.
+    n_rows : int
+        M.
+    k_cls : int
+        K.
+
+    Returns
+    -------
+    ndarray
+        The checked matrix or matrices.
+    """
     trans = np.ascontiguousarray(transmat, dtype=np.float64)
     if trans.shape not in ((k_cls, k_cls), (n_rows, k_cls, k_cls)):
         raise ModelError(
@@ -459,7 +605,24 @@ def count_transitions(
 ) -> np.ndarray:
     """Row-stochastic transitions (K, K), ``A[j, c] = P(c_t = c | c_{t-1} = j)``, counted over
     consecutive rows of the same run (``codes``, rows of a run in array order) plus
-    ``smoothing`` pseudo-counts per cell (a symmetric Dirichlet prior on each row)."""
+    ``smoothing`` pseudo-counts per cell (a symmetric Dirichlet prior on each row).
+
+    Parameters
+    ----------
+    y_idx : ndarray
+        ``(M,)`` class indices.
+    codes : ndarray
+        ``(M,)`` run codes.
+    k : int
+        K.
+    smoothing : float
+        Pseudo-count per cell (>= 0).
+
+    Returns
+    -------
+    ndarray
+        ``(K, K)`` row-stochastic matrix.
+    """
     order = np.argsort(codes, kind="stable")
     same = codes[order][1:] == codes[order][:-1]
     prev, nxt = y_idx[order][:-1][same], y_idx[order][1:][same]
@@ -471,7 +634,20 @@ def count_transitions(
 
 
 def check_filter_params(time_slice: object, alpha: object) -> tuple[int, float]:
-    """Validate T (int >= 0) and alpha (in [0, 1))."""
+    """Validate T (int >= 0) and alpha (in [0, 1)).
+
+    Parameters
+    ----------
+    time_slice : object
+        T given.
+    alpha : object
+        alpha given.
+
+    Returns
+    -------
+    tuple of (int, float)
+        ``(T, alpha)``.
+    """
     if isinstance(time_slice, bool) or not isinstance(time_slice, int | np.integer):
         raise ModelError(f"time_slice must be an integer >= 0, got {time_slice!r}")
     if time_slice < 0:
@@ -600,8 +776,27 @@ def _lag_batch(emission, log_init, transmats, starts, dists, lag):  # pragma: no
 
 def lag_distances(steps: object, n_rows: int, unit: float | None) -> np.ndarray:
     """Metres (M,) driven into each row for the lag: ``steps`` where known, else ``unit``
-    (the training scans' mean step, what the per-scan transition matrix stands for). A
-    :class:`ModelError` when a step is unknown and there is no unit."""
+    (the training scans' mean step, what the per-scan transition matrix stands for).
+
+    Parameters
+    ----------
+    steps : array_like or None
+        ``(M,)`` metres (>= 0, NaN unknown; None: all unknown).
+    n_rows : int
+        M.
+    unit : float or None
+        The training scans' mean step (m), or None.
+
+    Returns
+    -------
+    ndarray
+        ``(M,)`` metres.
+
+    Raises
+    ------
+    ModelError
+        When a step is unknown and there is no unit.
+    """
     if steps is None:
         d = np.full(n_rows, np.nan)
     else:
@@ -623,7 +818,18 @@ def lag_distances(steps: object, n_rows: int, unit: float | None) -> np.ndarray:
 
 
 def check_lag(lag_m: object) -> float:
-    """A lag in metres: a number >= 0 (``inf``: condition on the whole run)."""
+    """A lag in metres: a number >= 0 (``inf``: condition on the whole run).
+
+    Parameters
+    ----------
+    lag_m : object
+        The lag given.
+
+    Returns
+    -------
+    float
+        The lag (m).
+    """
     if isinstance(lag_m, bool) or not isinstance(lag_m, int | float | np.integer | np.floating):
         raise ModelError(f"lag_m must be a number of metres >= 0, got {lag_m!r}")
     lag = float(lag_m)

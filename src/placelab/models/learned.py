@@ -125,7 +125,20 @@ def weighted_transitions(
     y_idx: np.ndarray, codes: np.ndarray, k: int, smoothing: float, sample_weight: np.ndarray
 ) -> np.ndarray:
     """:func:`count_transitions` with each transition counted as the weight of the row it
-    leads into (a row of weight w counts as w rows; unit weights give the same matrix)."""
+    leads into (a row of weight w counts as w rows; unit weights give the same matrix).
+
+    Parameters
+    ----------
+    y_idx, codes, k, smoothing
+        As for :func:`count_transitions`.
+    sample_weight : ndarray
+        ``(M,)`` row weights.
+
+    Returns
+    -------
+    ndarray
+        ``(K, K)`` row-stochastic matrix.
+    """
     order = np.argsort(codes, kind="stable")
     same = codes[order][1:] == codes[order][:-1]
     prev, nxt = y_idx[order][:-1][same], y_idx[order][1:][same]
@@ -145,15 +158,40 @@ def _transitions(
 
 def static_transitions(prior: np.ndarray) -> np.ndarray:
     """The "no temporal term" transition matrix: every row is ``prior``, so ``A^T post = prior``
-    and the filter returns the mixture itself (``(m / prior) * prior``)."""
+    and the filter returns the mixture itself (``(m / prior) * prior``).
+
+    Parameters
+    ----------
+    prior : ndarray
+        ``(K,)`` class prior.
+
+    Returns
+    -------
+    ndarray
+        ``(K, K)``.
+    """
     return np.tile(np.asarray(prior, dtype=np.float64), (prior.size, 1))
 
 
 def scaled_likelihood(
     mixture: np.ndarray, prior: np.ndarray, tau: float | np.ndarray
 ) -> np.ndarray:
-    """``(m / prior) ** tau`` (M, K): the mixture as a tempered scaled likelihood; ``tau`` a
-    number or one exponent per row (M,) (:func:`~placelab.models.fusion.step_tempering`)."""
+    """``(m / prior) ** tau`` (M, K): the mixture as a tempered scaled likelihood.
+
+    Parameters
+    ----------
+    mixture : ndarray
+        ``(M, K)`` mixture ``m``.
+    prior : ndarray
+        ``(K,)`` class prior.
+    tau : float or ndarray
+        A number or one exponent per row (M,) (:func:`~placelab.models.fusion.step_tempering`).
+
+    Returns
+    -------
+    ndarray
+        ``(M, K)``.
+    """
     t = np.asarray(tau, dtype=np.float64)
     return (mixture / np.maximum(prior, PROB_FLOOR)) ** (t[:, None] if t.ndim == 1 else t)
 
@@ -852,7 +890,18 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         return self._filter(m, codes, steps)
 
     def smooth_proba(self, X: np.ndarray, runs: object = None, steps: object = None) -> np.ndarray:
-        """Non-causal smoothed posterior (M, K): ``predict_proba(X, runs, smooth=True)``."""
+        """Non-causal smoothed posterior (M, K): ``predict_proba(X, runs, smooth=True)``.
+
+        Parameters
+        ----------
+        X, runs, steps
+            As for :meth:`predict_proba`.
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)``, columns in ``classes_`` order.
+        """
         return self.predict_proba(X, runs, smooth=True, steps=steps)
 
     def _decide(self, proba: np.ndarray) -> np.ndarray:
@@ -863,7 +912,18 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         self, X: np.ndarray, runs: object = None, *, smooth: bool = False, steps: object = None
     ) -> np.ndarray:
         """Class (M,) of each row: ``argmax(log predict_proba + offsets_)``; with
-        ``decision="argmax"`` the offsets are zero (plain arg-max)."""
+        ``decision="argmax"`` the offsets are zero (plain arg-max).
+
+        Parameters
+        ----------
+        X, runs, smooth, steps
+            As for :meth:`predict_proba`.
+
+        Returns
+        -------
+        ndarray
+            ``(M,)`` classes.
+        """
         check_is_fitted(self)
         p = self.predict_proba(X, runs, smooth=smooth, steps=steps)
         return self.classes_[self._decide(p)]

@@ -68,8 +68,23 @@ _BUDGET: contextvars.ContextVar[int | None] = contextvars.ContextVar(
 
 
 def resolve_jobs(n_jobs: int | None) -> int:
-    """Threads for ``n_jobs`` as joblib counts them: None -> 1, -1 -> every core, -2 -> all
-    but one, a positive int as given; :class:`ModelError` for anything else."""
+    """Threads for ``n_jobs`` as joblib counts them.
+
+    Parameters
+    ----------
+    n_jobs : int or None
+        None -> 1, -1 -> every core, -2 -> all but one, a positive int as given.
+
+    Returns
+    -------
+    int
+        Threads (>= 1).
+
+    Raises
+    ------
+    ModelError
+        For anything else (0, a bool, a non-int).
+    """
     if n_jobs is None:
         return 1
     if isinstance(n_jobs, bool) or not isinstance(n_jobs, int | np.integer) or n_jobs == 0:
@@ -224,8 +239,18 @@ class SVMFold:
         return max(16, BLOCK_BYTES // (8 * max(self.support_vectors.shape[0], 1)))
 
     def ovo(self, X: np.ndarray) -> np.ndarray:
-        """libsvm's one-vs-one decision values (M, n_pairs), intercepts included, on raw
-        (unstandardised) rows X (M, F)."""
+        """libsvm's one-vs-one decision values (M, n_pairs), intercepts included.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` raw (unstandardised) rows.
+
+        Returns
+        -------
+        ndarray
+            ``(M, n_pairs)``.
+        """
         z, k = self._buffers(min(X.shape[0], self.block_rows))
         out = np.empty((X.shape[0], self.intercept.size))
         for s in range(0, X.shape[0], self.block_rows):
@@ -234,8 +259,18 @@ class SVMFold:
         return out
 
     def decision(self, X: np.ndarray) -> np.ndarray:
-        """scikit-learn's ``SVC.decision_function`` (M, n_cls) or (M,) for 2 classes, on raw
-        (unstandardised) rows X (M, F)."""
+        """scikit-learn's ``SVC.decision_function``.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` raw (unstandardised) rows.
+
+        Returns
+        -------
+        ndarray
+            ``(M, n_cls)``, or ``(M,)`` for 2 classes.
+        """
         dec = self.ovo(X)
         n_cls = len(self.class_slices)
         if n_cls == 2:
@@ -261,8 +296,18 @@ class SVMFold:
         return k @ self._pair_coef
 
     def proba_into(self, X: np.ndarray, out: np.ndarray, add: bool = False) -> None:
-        """``_CalibratedClassifier.predict_proba`` of this fold on raw rows X (M, F) written
-        (``add``: added) into ``out`` (M, K), block by block."""
+        """``_CalibratedClassifier.predict_proba`` of this fold written into ``out``, block by
+        block.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` raw rows.
+        out : ndarray
+            ``(M, K)`` the output.
+        add : bool, default=False
+            Add to ``out`` instead of writing it.
+        """
         rows = self.block_rows
         z, k = self._buffers(min(X.shape[0], rows))
         tmp = np.empty((min(X.shape[0], rows), self.n_classes))
@@ -278,7 +323,18 @@ class SVMFold:
                 out[s:e] += dst
 
     def proba(self, X: np.ndarray) -> np.ndarray:
-        """``_CalibratedClassifier.predict_proba`` (M, K) of this fold on raw rows X (M, F)."""
+        """``_CalibratedClassifier.predict_proba`` (M, K) of this fold.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` raw rows.
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)`` probabilities.
+        """
         if X.shape[0] == 1:
             # one row (online): the kernel row as one matrix-vector product and NumPy's
             # vectorised exp (faster than a compiled scalar loop, measured), then one
@@ -308,7 +364,20 @@ def pair_coefficients(
     """libsvm's dual coefficients (n_cls - 1, S) as an (S, n_pairs) matrix whose column p is
     pair p = (i, j) (i < j, in libsvm's order): class i's support vectors weighted by their
     coefficients in row j - 1, class j's by theirs in row i, every other support vector 0, so
-    that the kernel rows times it are the pairs' decision values (without intercepts)."""
+    that the kernel rows times it are the pairs' decision values (without intercepts).
+
+    Parameters
+    ----------
+    dual_coef : ndarray
+        ``(n_cls - 1, S)`` libsvm's dual coefficients.
+    class_slices : tuple of (int, int)
+        ``(start, stop)`` of each class's support vectors.
+
+    Returns
+    -------
+    ndarray
+        ``(S, n_pairs)``.
+    """
     n_cls = len(class_slices)
     out = np.zeros((dual_coef.shape[1], n_cls * (n_cls - 1) // 2))
     p = 0
@@ -377,7 +446,20 @@ def _row_proba(dec, intercept, n_cls, a, b, pos, out):  # pragma: no cover
 def ovr_decision(dec: np.ndarray, n_classes: int) -> np.ndarray:
     """One-vs-one decision values (M, n_pairs) in the one-vs-rest shape (M, n_classes), as
     ``SVC(decision_function_shape="ovr")``: votes (pair (i, j) votes i when its value is >= 0)
-    plus the summed confidences mapped monotonically into (-1/3, 1/3) to break ties."""
+    plus the summed confidences mapped monotonically into (-1/3, 1/3) to break ties.
+
+    Parameters
+    ----------
+    dec : ndarray
+        ``(M, n_pairs)`` one-vs-one decision values.
+    n_classes : int
+        Number of classes.
+
+    Returns
+    -------
+    ndarray
+        ``(M, n_classes)``.
+    """
     m = dec.shape[0]
     votes = np.zeros((m, n_classes))
     conf = np.zeros((m, n_classes))
@@ -404,6 +486,22 @@ def reduce_fold(fold: SVMFold, budget: int, *, ridge: float = 1e-8, seed: int = 
     decision boundary is), ``(K^T K + ridge tr(K^T K)/m I) B = K^T D`` with K the (S, m)
     kernel between support vectors and centres. Standardisation, intercepts and calibrators
     are the fold's own. A fold with at most ``budget`` support vectors is returned as it is.
+
+    Parameters
+    ----------
+    fold : SVMFold
+        The exact fold.
+    budget : int
+        Kernel centres.
+    ridge : float, default=1e-8
+        The ridge, relative to ``tr(K^T K) / m``.
+    seed : int, default=0
+        Seed of the k-means.
+
+    Returns
+    -------
+    SVMFold
+        The reduced fold.
     """
     from sklearn.cluster import KMeans
 
@@ -440,7 +538,15 @@ def reduce_fold(fold: SVMFold, budget: int, *, ridge: float = 1e-8, seed: int = 
 @dataclass(frozen=True)
 class CalibratedSVCRuntime:
     """A fitted :class:`~placelab.models.CalibratedSVC` as arrays: the mean of its folds'
-    calibrated probabilities (one fold with ``ensemble=False``)."""
+    calibrated probabilities (one fold with ``ensemble=False``).
+
+    Attributes
+    ----------
+    folds : tuple of SVMFold
+        The calibration folds.
+    n_features : int
+        F, the number of input columns.
+    """
 
     folds: tuple[SVMFold, ...]
     n_features: int
@@ -450,7 +556,18 @@ class CalibratedSVCRuntime:
 
     def reduced(self, budget: int) -> CalibratedSVCRuntime:
         """This runtime with every fold reduced to ``budget`` centres (:func:`reduce_fold`),
-        built once per budget."""
+        built once per budget.
+
+        Parameters
+        ----------
+        budget : int
+            Kernel centres per fold.
+
+        Returns
+        -------
+        CalibratedSVCRuntime
+            The reduced runtime.
+        """
         rt = self._reduced.get(budget)
         if rt is None:
             rt = CalibratedSVCRuntime(
@@ -460,9 +577,20 @@ class CalibratedSVCRuntime:
         return rt
 
     def predict_proba(self, X: np.ndarray, n_jobs: int | None = None) -> np.ndarray:
-        """Probabilities (M, K) of rows X (M, F) (float64, finite: not checked here), in
-        blocks of rows, on ``n_jobs`` threads (None: the :func:`batch_jobs` setting, else 1);
-        within :class:`reduced_set`, by its approximation.
+        """Probabilities (M, K) of rows X, in blocks of rows; within :class:`reduced_set`, by
+        its approximation.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` rows (float64, finite: not checked here).
+        n_jobs : int or None, default=None
+            Threads (None: the :func:`batch_jobs` setting, else 1).
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)`` probabilities.
         """
         budget = _BUDGET.get()
         if budget is not None and any(f.support_vectors.shape[0] > budget for f in self.folds):
@@ -548,8 +676,19 @@ def _svm_fold(svc: Any, scaler: Any, cal: Any, classes: np.ndarray) -> SVMFold |
 
 
 def compile_calibrated_svc(est: Any) -> CalibratedSVCRuntime | None:
-    """The runtime form of a fitted :class:`~placelab.models.CalibratedSVC`, or None when a
-    part of it is not compiled (isotonic calibration, a kernel other than RBF)."""
+    """The runtime form of a fitted :class:`~placelab.models.CalibratedSVC`.
+
+    Parameters
+    ----------
+    est : CalibratedSVC
+        The fitted estimator.
+
+    Returns
+    -------
+    CalibratedSVCRuntime or None
+        None when a part of it is not compiled (isotonic calibration, a kernel other than
+        RBF).
+    """
     from sklearn.calibration import CalibratedClassifierCV
     from sklearn.frozen import FrozenEstimator
     from sklearn.pipeline import Pipeline
@@ -590,7 +729,18 @@ _CACHE: weakref.WeakKeyDictionary[Any, CalibratedSVCRuntime | None] = weakref.We
 
 
 def cached_runtime(est: Any) -> CalibratedSVCRuntime | None:
-    """:func:`compile_calibrated_svc` of a fitted CalibratedSVC, compiled once per fit."""
+    """:func:`compile_calibrated_svc` of a fitted CalibratedSVC, compiled once per fit.
+
+    Parameters
+    ----------
+    est : CalibratedSVC
+        The fitted estimator.
+
+    Returns
+    -------
+    CalibratedSVCRuntime or None
+        As :func:`compile_calibrated_svc`.
+    """
     key = est.model_
     try:
         return _CACHE[key]
@@ -604,7 +754,18 @@ def compile_estimator(est: Any) -> Callable[[np.ndarray], np.ndarray]:
     runtime form of an estimator with a ``runtime()`` (a compilable
     :class:`~placelab.models.CalibratedSVC`), the estimator's
     ``proba_rows`` where it has one (:class:`~placelab.models.BoostedTreesClassifier`), else
-    its own ``predict_proba``."""
+    its own ``predict_proba``.
+
+    Parameters
+    ----------
+    est : Any
+        A fitted base classifier.
+
+    Returns
+    -------
+    callable
+        ``(M, F) rows -> (M, K)`` probabilities.
+    """
     # by what the estimator offers, not its class: base.py (CalibratedSVC) builds on this
     # module, so importing it here would close an import cycle
     runtime = getattr(est, "runtime", None)
@@ -622,14 +783,37 @@ def compile_estimator(est: Any) -> Callable[[np.ndarray], np.ndarray]:
 @dataclass(frozen=True)
 class MixtureRuntime:
     """The static mixture ``sum_i w_i p_i`` (eq. 1) of a fitted mixture model, each base
-    classifier on its feature subset, columns aligned with the model's ``classes_``."""
+    classifier on its feature subset, columns aligned with the model's ``classes_``.
+
+    Attributes
+    ----------
+    parts : tuple of (callable, ndarray, ndarray or None)
+        Per base classifier: its probabilities of validated rows
+        (:func:`compile_estimator`), its feature columns and the positions of its classes
+        among the model's (None: the same classes).
+    weights : ndarray
+        ``(n,)`` the mixture weights.
+    n_classes : int
+        K.
+    """
 
     parts: tuple[tuple[Callable[[np.ndarray], np.ndarray], np.ndarray, np.ndarray | None], ...]
     weights: np.ndarray
     n_classes: int
 
     def mixture(self, X: np.ndarray) -> np.ndarray:
-        """Mixture (M, K) of validated float64 rows X (M, F)."""
+        """Mixture (M, K) of validated float64 rows X (M, F).
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` validated float64 rows.
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)``.
+        """
         out = np.zeros((X.shape[0], self.n_classes))
         for (fn, idx, pos), w in zip(self.parts, self.weights, strict=True):
             p = fn(X[:, idx])
@@ -641,7 +825,18 @@ class MixtureRuntime:
 
 
 def compile_mixture(model: Any) -> MixtureRuntime:
-    """The runtime mixture of a fitted :class:`~placelab.models.dbmm.MixtureModel`."""
+    """The runtime mixture of a fitted :class:`~placelab.models.dbmm.MixtureModel`.
+
+    Parameters
+    ----------
+    model : MixtureModel
+        The fitted model.
+
+    Returns
+    -------
+    MixtureRuntime
+        Its base classifiers' runtime forms and weights.
+    """
     classes = np.asarray(model.classes_)
     parts = []
     for name, est in zip(model.names_, model.estimators_, strict=True):

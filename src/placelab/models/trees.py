@@ -54,6 +54,11 @@ def _raw_scores(
 class FlatTrees:
     """The trees of a fitted ``HistGradientBoostingClassifier`` as flat arrays.
 
+    Parameters
+    ----------
+    arrays : dict of str to ndarray
+        The arrays below by name (:meth:`to_arrays`; what a model file stores).
+
     Attributes
     ----------
     feature, threshold, left, right, leaf, value, missing_left : ndarray, shape (n_nodes,)
@@ -95,7 +100,23 @@ class FlatTrees:
     @classmethod
     def from_sklearn(cls, est: HistGradientBoostingClassifier) -> FlatTrees:
         """Flatten a fitted model (reads its ``_predictors`` and ``_baseline_prediction``,
-        present from scikit-learn 1.0 to at least 1.9)."""
+        present from scikit-learn 1.0 to at least 1.9).
+
+        Parameters
+        ----------
+        est : HistGradientBoostingClassifier
+            A fitted model without categorical splits.
+
+        Returns
+        -------
+        FlatTrees
+            Its trees.
+
+        Raises
+        ------
+        ModelError
+            When the trees cannot be read or have categorical splits.
+        """
         try:
             predictors = est._predictors
             baseline = np.asarray(est._baseline_prediction, dtype=np.float64).ravel()
@@ -130,7 +151,18 @@ class FlatTrees:
         return {name: getattr(self, name) for name in self.__slots__}
 
     def raw(self, X: np.ndarray) -> np.ndarray:
-        """Raw scores (M, C) of float64 rows X (M, F)."""
+        """Raw scores (M, C) of float64 rows X (M, F).
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` C-contiguous float64 rows.
+
+        Returns
+        -------
+        ndarray
+            ``(M, C)`` raw scores.
+        """
         out = np.empty((X.shape[0], self.baseline.size))
         _raw_scores(
             X, self.feature, self.threshold, self.left, self.right, self.leaf, self.value,
@@ -141,7 +173,18 @@ class FlatTrees:
 
 def raw_to_proba(raw: np.ndarray) -> np.ndarray:
     """Class probabilities (M, K) of raw scores (M, C): the logistic of one column for two
-    classes, the softmax otherwise (as scikit-learn's log loss)."""
+    classes, the softmax otherwise (as scikit-learn's log loss).
+
+    Parameters
+    ----------
+    raw : ndarray
+        ``(M, C)`` raw scores (C = 1 for two classes).
+
+    Returns
+    -------
+    ndarray
+        ``(M, K)`` probabilities.
+    """
     if raw.shape[1] == 1:
         p1 = 1.0 / (1.0 + np.exp(-raw[:, 0]))
         return np.column_stack([1.0 - p1, p1])
@@ -265,18 +308,51 @@ class BoostedTreesClassifier(ClassifierMixin, BaseEstimator):
         return flat
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
-        """Class probabilities (M, K) of rows X (M, F), columns in ``classes_`` order."""
+        """Class probabilities (M, K) of rows X (M, F), columns in ``classes_`` order.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` rows.
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)`` probabilities.
+        """
         check_is_fitted(self)
         X = check_data(self, X, reset=False)
         return self.proba_rows(np.ascontiguousarray(X, dtype=np.float64))
 
     def proba_rows(self, X: np.ndarray) -> np.ndarray:
-        """:meth:`predict_proba` on rows the caller validated (C-contiguous float64, (M, F)):
-        the per-scan path of the online filter."""
+        """:meth:`predict_proba` on rows the caller validated: the per-scan path of the online
+        filter.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` C-contiguous float64 rows, validated by the caller.
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)`` probabilities.
+        """
         return raw_to_proba(self._flat().raw(X))
 
     def predict(self, X: np.ndarray) -> np.ndarray:
-        """Most probable class (M,) of every row."""
+        """Most probable class (M,) of every row.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` rows.
+
+        Returns
+        -------
+        ndarray
+            ``(M,)`` classes.
+        """
         return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
 
     def __getstate__(self) -> dict[str, Any]:
