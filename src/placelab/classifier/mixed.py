@@ -99,14 +99,14 @@ def real_share_weights(
         ``(M,)`` the class name of every scan; needed by ``balance="class"``.
     balance : {"scan", "class"}, default="scan"
         ``"scan"``: every labelled real scan weighs ``real_share * n_other / n_real``
-    (counts of labelled scans), so that the labelled real scans together weigh ``real_share``
-    times the others. ``balance="class"`` (needs ``names`` (M,), the class name of every
-    scan): the real scans of each class c together weigh ``real_share`` times the other
-    scans of c, each ``real_share * n_other_c / n_real_c``; so the class mix of the stretches
-    a user happened to label (mostly corridor, one or two doorway scans) moves neither the
-    class prior nor the decision towards the classes they hold, and two doorway scans pull
-        the doorway class as hard as seventy corridor scans pull the corridor. A real class
-        the other scans do not have gets the ``"scan"`` weight.
+        (counts of labelled scans), so that the labelled real scans together weigh
+        ``real_share`` times the others. ``"class"`` (needs ``names`` (M,), the class name of
+        every scan): the real scans of each class c together weigh ``real_share`` times the
+        other scans of c, each ``real_share * n_other_c / n_real_c``; so the class mix of the
+        stretches a user happened to label (mostly corridor, one or two doorway scans) moves
+        neither the class prior nor the decision towards the classes they hold, and two
+        doorway scans pull the doorway class as hard as seventy corridor scans pull the
+        corridor. A real class the other scans do not have gets the ``"scan"`` weight.
 
     Returns
     -------
@@ -237,11 +237,11 @@ def fit_with_real(
         ``"class"``).
     align : {"none", "standardise"}, default=DEFAULT_REAL_ALIGN
         ``"standardise"``: the real log's features (all its scans, labelled or not: the
-    domain ``classify --align standardise`` aligns) are first standardised onto the
-    simulated features' statistics (:func:`~placelab.classifier.align.align_features`), so
-    that the labelled real scans are fitted where the classifier will see the aligned log;
-        classify the log with ``align="standardise"`` then. ``"none"`` (the default): as they
-        are.
+        domain ``classify --align standardise`` aligns) are first standardised onto the
+        simulated features' statistics (:func:`~placelab.classifier.align.align_features`),
+        so that the labelled real scans are fitted where the classifier will see the aligned
+        log; classify the log with ``align="standardise"`` then. ``"none"`` (the default): as
+        they are.
     inputs : sequence of str or PathLike, default=()
         Passed to :meth:`PlaceClassifier.fit`: the files the scans came from, recorded in
         the model's metadata.

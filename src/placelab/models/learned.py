@@ -670,11 +670,11 @@ class LearnedDBMMClassifier(ForwardFilterModel):
         runs : array_like or None, default=None
             ``(M,)`` the run of each row (None: one run in row order).
         drives : array_like or None, default=None
-            ``(M,)``: what the out-of-fold split keeps together, when it is not the runs:
-        a drive cut into runs at unlabelled stretches (``PlaceClassifier`` cuts at them, so
-        that no transition bridges a gap) is still one drive, and holding out whole pieces
-            of it (a room visited once) would leave classes out of a fold's training part. The
-            filter over held-out rows still restarts at every run.
+            ``(M,)``: what the out-of-fold split keeps together, when it is not the runs: a
+            drive cut into runs at unlabelled stretches (``PlaceClassifier`` cuts at them, so
+            that no transition bridges a gap) is still one drive, and holding out whole
+            pieces of it (a room visited once) would leave classes out of a fold's training
+            part. The filter over held-out rows still restarts at every run.
         steps : array_like or None, default=None
             ``(M,)``: metres driven into each row since the previous row of its run (NaN:
             unknown). With them the transitions are per metre (:meth:`transition_matrices`): a
