@@ -1,9 +1,11 @@
 """One docstring style, numpydoc (as scikit-learn), in the packages converted to it.
 
-Two checks: no docstring of these packages has a Google-style section (``Args:``,
-``Returns:``, ...), and every public function or class they export that takes parameters has
-a numpydoc ``Parameters`` section naming each of them (``Attributes`` for a dataclass, whose
-fields are its parameters). Exceptions, enums and protocols are left out.
+Three checks: no docstring of these packages has a Google-style section (``Args:``,
+``Returns:``, ...); every entry of a ``Parameters`` / ``Attributes`` section is a
+``name : type`` line (its description indented under it); and every public function or class
+they export that takes parameters has a numpydoc ``Parameters`` section naming each of them
+(``Attributes`` for a dataclass, whose fields are its parameters). Exceptions, enums and
+protocols are left out.
 """
 
 from __future__ import annotations
@@ -32,6 +34,8 @@ GOOGLE = re.compile(
     re.M,
 )
 SECTION = re.compile(r"^(\w[\w ]*)\n-{3,}\n", re.M)
+#: One numpydoc entry line: ``name``, ``a, b`` or ``**kwargs``, then optionally `` : type``.
+ENTRY = re.compile(r"^\*{0,2}\w+(, \*{0,2}\w+)*( : .+)?$")
 
 
 def _files() -> list[Path]:
@@ -74,18 +78,38 @@ def _sections(doc: str) -> dict[str, str]:
     }
 
 
-def _documented(body: str) -> set[str]:
-    """The names a Parameters/Attributes section documents (its least indented lines)."""
+def _entries(body: str) -> list[str]:
+    """The entry lines of a Parameters/Attributes section (its least indented lines)."""
     lines = [line for line in body.splitlines() if line.strip()]
     if not lines:
-        return set()
+        return []
     ind = min(len(line) - len(line.lstrip()) for line in lines)
+    return [line.strip() for line in lines if len(line) - len(line.lstrip()) == ind]
+
+
+def _documented(body: str) -> set[str]:
+    """The names a Parameters/Attributes section documents."""
     names: set[str] = set()
-    for line in lines:
-        if len(line) - len(line.lstrip()) == ind:
-            head = line.strip().split(" : ")[0]
-            names.update(n.strip().lstrip("*") for n in head.split(","))
+    for line in _entries(body):
+        head = line.split(" : ")[0]
+        names.update(n.strip().lstrip("*") for n in head.split(","))
     return names
+
+
+def test_section_entries_are_names() -> None:
+    # a description line at its entry's indentation would be read as more parameter names
+    bad = [
+        f"{path.relative_to(SRC)}: {name}: {title}: {line!r}"
+        for path in _files()
+        for name, doc in _docstrings(path)
+        for title, body in _sections(doc).items()
+        if title in ("Parameters", "Attributes")
+        for line in _entries(body)
+        if not ENTRY.match(line)
+    ]
+    assert not bad, "entries that are not `name : type` (indent the description):\n" + "\n".join(
+        bad
+    )
 
 
 def _public() -> list[tuple[str, str, object]]:
@@ -154,3 +178,11 @@ def test_the_check_reads_numpydoc_and_rejects_google(doc: str, expected: set[str
     body = _sections(doc).get("Parameters")
     assert (None if body is None else _documented(body)) == expected
     assert bool(GOOGLE.search(doc)) == (expected is None)
+
+
+@pytest.mark.parametrize(
+    ("line", "ok"),
+    [("a, b : int", True), ("**params : Any", True), ("c", True), ("(counts of rows), so", False)],
+)
+def test_the_entry_check_tells_names_from_prose(line: str, ok: bool) -> None:
+    assert bool(ENTRY.match(line)) == ok
