@@ -1,9 +1,11 @@
 """One docstring style, numpydoc (as scikit-learn), in the packages converted to it.
 
-Two checks: no docstring of these packages has a Google-style section (``Args:``,
-``Returns:``, ...), and every public function or class they export that takes parameters has
-a numpydoc ``Parameters`` section naming each of them (``Attributes`` for a dataclass, whose
-fields are its parameters). Exceptions, enums and protocols are left out.
+Three checks: no docstring of these packages has a Google-style section (``Args:``,
+``Returns:``, ...); every entry of a ``Parameters`` / ``Attributes`` section is a
+``name : type`` line (its description indented under it); and every public function or class
+they export that takes parameters has a numpydoc ``Parameters`` section naming each of them
+(``Attributes`` for a dataclass, whose fields are its parameters). Exceptions, enums and
+protocols are left out.
 """
 
 from __future__ import annotations
@@ -20,7 +22,10 @@ import pytest
 
 import placelab
 
-PACKAGES = ("scan", "io", "sim", "features", "ros", "viz")
+PACKAGES = ("scan", "io", "sim", "features", "ros", "viz", "models")
+# Packages converted but for some files, which another change converts: both checks skip these
+# files and what the package exports from them (to be folded into PACKAGES once it is merged).
+PARTIAL = {"classifier": ("core.py", "fitted.py", "frames.py")}
 SRC = Path(placelab.__file__).parent
 
 GOOGLE = re.compile(
@@ -29,12 +34,17 @@ GOOGLE = re.compile(
     re.M,
 )
 SECTION = re.compile(r"^(\w[\w ]*)\n-{3,}\n", re.M)
+#: One numpydoc entry line: ``name``, ``a, b`` or ``**kwargs``, then optionally `` : type``.
+ENTRY = re.compile(r"^\*{0,2}\w+(, \*{0,2}\w+)*( : .+)?$")
+
 
 def _files() -> list[Path]:
     out: list[Path] = []
     for pkg in PACKAGES:
         path = SRC / pkg
         out += sorted(path.rglob("*.py")) if path.is_dir() else [SRC / f"{pkg}.py"]
+    for pkg, left_out in PARTIAL.items():
+        out += [p for p in sorted((SRC / pkg).rglob("*.py")) if p.name not in left_out]
     return out
 
 
@@ -68,30 +78,51 @@ def _sections(doc: str) -> dict[str, str]:
     }
 
 
-def _documented(body: str) -> set[str]:
-    """The names a Parameters/Attributes section documents (its least indented lines)."""
+def _entries(body: str) -> list[str]:
+    """The entry lines of a Parameters/Attributes section (its least indented lines)."""
     lines = [line for line in body.splitlines() if line.strip()]
     if not lines:
-        return set()
+        return []
     ind = min(len(line) - len(line.lstrip()) for line in lines)
+    return [line.strip() for line in lines if len(line) - len(line.lstrip()) == ind]
+
+
+def _documented(body: str) -> set[str]:
+    """The names a Parameters/Attributes section documents."""
     names: set[str] = set()
-    for line in lines:
-        if len(line) - len(line.lstrip()) == ind:
-            head = line.strip().split(" : ")[0]
-            names.update(n.strip().lstrip("*") for n in head.split(","))
+    for line in _entries(body):
+        head = line.split(" : ")[0]
+        names.update(n.strip().lstrip("*") for n in head.split(","))
     return names
+
+
+def test_section_entries_are_names() -> None:
+    # a description line at its entry's indentation would be read as more parameter names
+    bad = [
+        f"{path.relative_to(SRC)}: {name}: {title}: {line!r}"
+        for path in _files()
+        for name, doc in _docstrings(path)
+        for title, body in _sections(doc).items()
+        if title in ("Parameters", "Attributes")
+        for line in _entries(body)
+        if not ENTRY.match(line)
+    ]
+    assert not bad, "entries that are not `name : type` (indent the description):\n" + "\n".join(
+        bad
+    )
 
 
 def _public() -> list[tuple[str, str, object]]:
     out = []
-    for pkg in PACKAGES:
+    for pkg in (*PACKAGES, *PARTIAL):
+        left_out = {f"placelab.{pkg}.{name.removesuffix('.py')}" for name in PARTIAL.get(pkg, ())}
         mod = importlib.import_module(f"placelab.{pkg}")
         names = getattr(mod, "__all__", None) or [n for n in vars(mod) if not n.startswith("_")]
         for name in names:
             obj = getattr(mod, name)
             if not (inspect.isfunction(obj) or inspect.isclass(obj)):
                 continue
-            if not obj.__module__.startswith(f"placelab.{pkg}"):
+            if not obj.__module__.startswith(f"placelab.{pkg}") or obj.__module__ in left_out:
                 continue
             if inspect.isclass(obj) and (
                 issubclass(obj, BaseException | enum.Enum) or getattr(obj, "_is_protocol", False)
@@ -147,3 +178,11 @@ def test_the_check_reads_numpydoc_and_rejects_google(doc: str, expected: set[str
     body = _sections(doc).get("Parameters")
     assert (None if body is None else _documented(body)) == expected
     assert bool(GOOGLE.search(doc)) == (expected is None)
+
+
+@pytest.mark.parametrize(
+    ("line", "ok"),
+    [("a, b : int", True), ("**params : Any", True), ("c", True), ("(counts of rows), so", False)],
+)
+def test_the_entry_check_tells_names_from_prose(line: str, ok: bool) -> None:
+    assert bool(ENTRY.match(line)) == ok

@@ -54,6 +54,11 @@ def _raw_scores(
 class FlatTrees:
     """The trees of a fitted ``HistGradientBoostingClassifier`` as flat arrays.
 
+    Parameters
+    ----------
+    arrays : dict of str to ndarray
+        The arrays below by name (:meth:`to_arrays`; what a model file stores).
+
     Attributes
     ----------
     feature, threshold, left, right, leaf, value, missing_left : ndarray, shape (n_nodes,)
@@ -95,7 +100,23 @@ class FlatTrees:
     @classmethod
     def from_sklearn(cls, est: HistGradientBoostingClassifier) -> FlatTrees:
         """Flatten a fitted model (reads its ``_predictors`` and ``_baseline_prediction``,
-        present from scikit-learn 1.0 to at least 1.9)."""
+        present from scikit-learn 1.0 to at least 1.9).
+
+        Parameters
+        ----------
+        est : HistGradientBoostingClassifier
+            A fitted model without categorical splits.
+
+        Returns
+        -------
+        FlatTrees
+            Its trees.
+
+        Raises
+        ------
+        ModelError
+            When the trees cannot be read or have categorical splits.
+        """
         try:
             predictors = est._predictors
             baseline = np.asarray(est._baseline_prediction, dtype=np.float64).ravel()
@@ -130,7 +151,18 @@ class FlatTrees:
         return {name: getattr(self, name) for name in self.__slots__}
 
     def raw(self, X: np.ndarray) -> np.ndarray:
-        """Raw scores (M, C) of float64 rows X (M, F)."""
+        """Raw scores (M, C) of float64 rows X (M, F).
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` C-contiguous float64 rows.
+
+        Returns
+        -------
+        ndarray
+            ``(M, C)`` raw scores.
+        """
         out = np.empty((X.shape[0], self.baseline.size))
         _raw_scores(
             X, self.feature, self.threshold, self.left, self.right, self.leaf, self.value,
@@ -141,7 +173,18 @@ class FlatTrees:
 
 def raw_to_proba(raw: np.ndarray) -> np.ndarray:
     """Class probabilities (M, K) of raw scores (M, C): the logistic of one column for two
-    classes, the softmax otherwise (as scikit-learn's log loss)."""
+    classes, the softmax otherwise (as scikit-learn's log loss).
+
+    Parameters
+    ----------
+    raw : ndarray
+        ``(M, C)`` raw scores (C = 1 for two classes).
+
+    Returns
+    -------
+    ndarray
+        ``(M, K)`` probabilities.
+    """
     if raw.shape[1] == 1:
         p1 = 1.0 / (1.0 + np.exp(-raw[:, 0]))
         return np.column_stack([1.0 - p1, p1])
@@ -154,24 +197,37 @@ class BoostedTreesClassifier(ClassifierMixin, BaseEstimator):
 
     Parameters
     ----------
-    max_iter, learning_rate, max_leaf_nodes, min_samples_leaf, l2_regularization:
-        As ``HistGradientBoostingClassifier``. The defaults (150 rounds of at most 15
-        leaves, 40 rows per leaf, L2 1.0) are kept small: consecutive scans are nearly
-        copies, so larger trees memorise a drive rather than a building.
-    class_weight:
+    max_iter : int, default=150
+        As ``HistGradientBoostingClassifier`` (boosting rounds). This default and those of
+        ``max_leaf_nodes``, ``min_samples_leaf`` and ``l2_regularization`` (150 rounds of at
+        most 15 leaves, 40 rows per leaf, L2 1.0) are kept small: consecutive scans are
+        nearly copies, so larger trees memorise a drive rather than a building.
+    learning_rate : float, default=0.1
+        As ``HistGradientBoostingClassifier``.
+    max_leaf_nodes : int, default=15
+        As ``HistGradientBoostingClassifier``.
+    min_samples_leaf : int, default=40
+        As ``HistGradientBoostingClassifier``.
+    l2_regularization : float, default=1.0
+        As ``HistGradientBoostingClassifier``.
+    class_weight : dict, "balanced" or None, default=None
         None (every class as its rows count), ``"balanced"`` (each class's rows weighted
         inversely to its frequency, so a rare class such as doorways carries as much of the
         loss as a common one) or a dict class -> weight; multiplies ``sample_weight``.
-    max_features:
+    max_features : float, default=1.0
         Fraction of the features each split may consider (as ``HistGradientBoostingClassifier``;
         1.0: all of them).
-    random_state:
+    random_state : int or None, default=None
         Seed of the boosting (used only by its subsampling; fixed rounds, no early stopping).
 
     Attributes
     ----------
-    classes_ : (K,) the training classes; n_features_in_ : int;
-    trees_ : dict of arrays (:meth:`FlatTrees.to_arrays`).
+    classes_ : ndarray
+        ``(K,)`` the training classes.
+    n_features_in_ : int
+        F, the number of input columns.
+    trees_ : dict of ndarray
+        The flat trees (:meth:`FlatTrees.to_arrays`).
     """
 
     def __init__(
@@ -198,8 +254,23 @@ class BoostedTreesClassifier(ClassifierMixin, BaseEstimator):
     def fit(
         self, X: np.ndarray, y: np.ndarray, sample_weight: np.ndarray | None = None
     ) -> BoostedTreesClassifier:
-        """Fit on rows X (M, F) and labels y (M,); ``sample_weight`` (M,) > 0, each row counts
-        as that many in the boosting's loss (None: every row once)."""
+        """Fit on rows X (M, F) and labels y (M,).
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` rows.
+        y : ndarray
+            ``(M,)`` labels.
+        sample_weight : ndarray or None, default=None
+            ``(M,)`` > 0, each row counts as that many in the boosting's loss (None: every
+            row once); multiplied by the weights of ``class_weight``.
+
+        Returns
+        -------
+        BoostedTreesClassifier
+            ``self``.
+        """
         X, y = check_data(self, X, y)
         sample_weight = check_sample_weight(sample_weight, X.shape[0])
         check_classification_targets(y)
@@ -237,18 +308,51 @@ class BoostedTreesClassifier(ClassifierMixin, BaseEstimator):
         return flat
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
-        """Class probabilities (M, K) of rows X (M, F), columns in ``classes_`` order."""
+        """Class probabilities (M, K) of rows X (M, F), columns in ``classes_`` order.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` rows.
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)`` probabilities.
+        """
         check_is_fitted(self)
         X = check_data(self, X, reset=False)
         return self.proba_rows(np.ascontiguousarray(X, dtype=np.float64))
 
     def proba_rows(self, X: np.ndarray) -> np.ndarray:
-        """:meth:`predict_proba` on rows the caller validated (C-contiguous float64, (M, F)):
-        the per-scan path of the online filter."""
+        """:meth:`predict_proba` on rows the caller validated: the per-scan path of the online
+        filter.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` C-contiguous float64 rows, validated by the caller.
+
+        Returns
+        -------
+        ndarray
+            ``(M, K)`` probabilities.
+        """
         return raw_to_proba(self._flat().raw(X))
 
     def predict(self, X: np.ndarray) -> np.ndarray:
-        """Most probable class (M,) of every row."""
+        """Most probable class (M,) of every row.
+
+        Parameters
+        ----------
+        X : ndarray
+            ``(M, F)`` rows.
+
+        Returns
+        -------
+        ndarray
+            ``(M,)`` classes.
+        """
         return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
 
     def __getstate__(self) -> dict[str, Any]:
