@@ -17,11 +17,16 @@ from placelab.mapping.occupancy import OccupancyGrid, OccupancyParams, build_occ
 class MapBuild:
     """What :func:`mapbuild` made.
 
-    Attributes:
-        grid: the log-odds grid.
-        yaml: the ROS map_server YAML written (the PNG beside it has the same stem).
-        figure: the figure (map + trajectory), or None.
-        poses: ``(M, 3)`` poses of the scans mapped (for plots).
+    Attributes
+    ----------
+    grid : OccupancyGrid
+        The log-odds grid.
+    yaml : Path
+        The ROS map_server YAML written (the PNG beside it has the same stem).
+    figure : Path or None
+        The figure (map + trajectory), or None.
+    poses : ndarray of float64, shape (M, 3)
+        Poses of the scans mapped (for plots).
     """
 
     grid: OccupancyGrid
@@ -44,8 +49,28 @@ def mapbuild(
     and write ``<out_dir>/<name>.yaml`` + ``.png`` (ROS map_server, trinary) and, given
     ``figure``, a figure of the map with the trajectory.
 
-    ``reader_options`` go to :func:`placelab.io.iter_scans` (``layout``, ``laser``,
-    ``range_max``, ``topic``, ``odom_topic``, ``skip_bad``, ...).
+    Parameters
+    ----------
+    path : str or Path
+        The log, with poses.
+    out_dir : str or Path
+        Folder of the map files.
+    params : OccupancyParams or None, default=None
+        How to build the grid (None: the defaults of :class:`OccupancyParams`).
+    name : str, default="map"
+        Stem of the map files.
+    figure : str, Path or None, default=None
+        Where to write the figure of the map with the trajectory (None: no figure).
+    chunk : int, default=500
+        Scans read at a time.
+    **reader_options : Any
+        Go to :func:`placelab.io.iter_scans` (``layout``, ``laser``, ``range_max``,
+        ``topic``, ``odom_topic``, ``skip_bad``, ...).
+
+    Returns
+    -------
+    MapBuild
+        The grid, the files written and the poses.
     """
     poses: list[NDArray[np.float64]] = []
 
@@ -72,7 +97,24 @@ def plot_occupancy(
     *,
     title: str = "",
 ) -> Path:
-    """A PNG of ``occ`` (occupied black, free white, unknown grey) with the trajectory."""
+    """A PNG of ``occ`` (occupied black, free white, unknown grey) with the trajectory.
+
+    Parameters
+    ----------
+    occ : OccupancyMap
+        The map.
+    poses : ndarray of float64 of shape (M, 3), or None
+        The trajectory's poses (None or empty: no trajectory).
+    path : str or Path
+        The PNG to write (its folder is made).
+    title : str, default=""
+        Title of the figure (empty: none).
+
+    Returns
+    -------
+    Path
+        The PNG written.
+    """
     from placelab.viz import use_agg
 
     use_agg()

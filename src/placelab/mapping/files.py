@@ -20,14 +20,39 @@ UNKNOWN_VALUE = 0
 
 
 def label_values(class_names: tuple[str, ...]) -> dict[int, str]:
-    """``{grey value: class name}`` of the label image: evenly spread, 0 kept for unknown."""
+    """``{grey value: class name}`` of the label image: evenly spread, 0 kept for unknown.
+
+    Parameters
+    ----------
+    class_names : tuple[str, ...]
+        The K classes, in code order.
+
+    Returns
+    -------
+    dict[int, str]
+        Class ``k`` at grey value ``(k + 1) * (255 // (K + 1))``.
+    """
     step = 255 // (len(class_names) + 1)
     return {step * (k + 1): c for k, c in enumerate(class_names)}
 
 
 @dataclass(frozen=True)
 class SemanticMapFiles:
-    """The files :func:`write_semantic_map` wrote."""
+    """The files :func:`write_semantic_map` wrote.
+
+    Attributes
+    ----------
+    yaml : Path
+        The map_server YAML (``<name>.yaml``).
+    image : Path
+        The RGB image coloured by class (``<name>.png``).
+    labels : Path
+        The grey label image (``<name>_labels.png``).
+    layers : Path
+        The per-class probability layers (``<name>_layers.npz``).
+    figure : Path or None
+        The figure (``<name>_figure.png``), or None (``figure=False``).
+    """
 
     yaml: Path
     image: Path
@@ -63,6 +88,28 @@ def write_semantic_map(
       over the occupancy of ``background`` (the building's walls, else the scans' end points:
       :func:`placelab.viz.map_background`) so that it can be compared with the building, and,
       given ``poses`` (M, 3), the trajectory.
+
+    Parameters
+    ----------
+    smap : SemanticMap
+        The map.
+    out_dir : str or Path
+        Folder of the files (created if missing).
+    name : str, default="semantic_map"
+        Stem of the files.
+    poses : array-like of shape (M, 3), or None, default=None
+        The trajectory drawn on the figure (None: none).
+    title : str, default=""
+        The figure's title (empty: "semantic map: most probable class per cell").
+    figure : bool, default=True
+        Write the figure.
+    background : MapBackground or None, default=None
+        The occupancy drawn under the figure's class colours (None: none).
+
+    Returns
+    -------
+    SemanticMapFiles
+        The files written.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

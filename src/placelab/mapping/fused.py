@@ -57,13 +57,18 @@ def flip_regions(label_map: LabelMap, error: float, *, seed: int = 0) -> LabelMa
         A segmentation's labelled map (codes ``(H, W)``, -1 = none).
     error : float
         Probability in [0, 1) that a region's class is replaced.
-    seed : int
+    seed : int, default=0
         Seed of the draws.
 
     Returns
     -------
     LabelMap
         The same grid; cells without a label keep none.
+
+    Raises
+    ------
+    MappingError
+        ``error`` is not a probability in [0, 1).
     """
     if not (isinstance(error, int | float) and 0.0 <= float(error) < 1.0):
         raise MappingError(f"region error {error!r}: expected a probability in [0, 1)")
@@ -91,7 +96,13 @@ def flip_regions(label_map: LabelMap, error: float, *, seed: int = 0) -> LabelMa
 @dataclass(frozen=True)
 class FusedWeights:
     """The learned mixture weights of a fused model's members (sum 1), the map lookup's
-    under ``"map"``."""
+    under ``"map"``.
+
+    Attributes
+    ----------
+    weights : dict[str, float]
+        Weight of each member, by member name (the map lookup's under ``"map"``).
+    """
 
     weights: dict[str, float]
 
@@ -106,23 +117,30 @@ class LookupFusedClassifier:
 
     Parameters
     ----------
-    lookup_classes : sequence of str
+    lookup_classes : sequence of str, default=("room", "corridor", "doorway")
         The classes a lookup can give (the segmentation's: room, corridor, doorway).
-    random_state : int, optional
+    random_state : int or None, default=None
         Seed of the members and folds.
-    params : dict, optional
+    params : dict or None, default=None
         Parameters of the learned DBMM (``set_params``), e.g. ``{"map__smoothing": 2.0}``.
-    feature_config : FeatureConfig, optional
+    feature_config : FeatureConfig or None, default=None
         How the scan features are computed (default: ``dbmm-learned``'s,
         :func:`placelab.classifier.default_feature_config`); training caps
         (``train_caps``) are not supported: every row is computed at the stored cap.
 
-    Attributes (after :meth:`fit`)
-    ------------------------------
+    Attributes
+    ----------
     classes_ : ndarray of str, shape (K,)
+        The classes (set by :meth:`fit`).
     classifier_ : PlaceClassifier
-        The fitted classifier on ``[scan features | one-hot lookup]``.
+        The fitted classifier on ``[scan features | one-hot lookup]`` (set by :meth:`fit`).
     weights_ : FusedWeights
+        The learned member weights (set by :meth:`fit`).
+
+    Raises
+    ------
+    MappingError
+        ``feature_config`` has training caps.
     """
 
     def __init__(
@@ -167,8 +185,22 @@ class LookupFusedClassifier:
     ) -> LookupFusedClassifier:
         """Fit on the labelled scans of ``scans`` with their lookups (one per scan).
 
-        ``inputs``: the files the scans came from (recorded in the metadata); ``validate``:
-        also an out-of-fold score of the fit (:meth:`PlaceClassifier.fit`)."""
+        Parameters
+        ----------
+        scans : ScanSet
+            The training scans, labelled.
+        lookup : PoseLabels
+            The map lookup at each scan's pose, one per scan.
+        inputs : sequence of str, default=()
+            The files the scans came from (recorded in the metadata).
+        validate : bool, default=False
+            Also an out-of-fold score of the fit (:meth:`PlaceClassifier.fit`).
+
+        Returns
+        -------
+        LookupFusedClassifier
+            ``self``, fitted.
+        """
         X = self.feature_matrix(scans, lookup)
         n_base = X.shape[1] - len(self.lookup_classes)
         model = make_model("dbmm-learned", random_state=self.random_state)

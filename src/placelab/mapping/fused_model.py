@@ -68,7 +68,15 @@ def file_sha256(path: str | PathLike[str]) -> str:
 
 @dataclass(frozen=True)
 class MapFile:
-    """A file a fused model's map came from: its path as given and its SHA-256."""
+    """A file a fused model's map came from: its path as given and its SHA-256.
+
+    Attributes
+    ----------
+    path : str
+        The file's path as given.
+    sha256 : str
+        Hex SHA-256 of its bytes.
+    """
 
     path: str
     sha256: str
@@ -83,13 +91,19 @@ class MapFile:
 class MapLookupReport:
     """How the scans of one input were looked up in a fused model's map.
 
-    Attributes:
-        found: the per-scan lookup (``""`` where none).
-        n_scans: scans of the input.
-        n_no_pose: scans without a finite pose (no lookup).
-        n_unknown: scans with a pose whose lookup found no class: no labelled cell within
-            the radius (a wall, unexplored space) or two classes equally near.
-        radius: the lookup radius (m).
+    Attributes
+    ----------
+    found : PoseLabels
+        The per-scan lookup (``""`` where none).
+    n_scans : int
+        Scans of the input.
+    n_no_pose : int
+        Scans without a finite pose (no lookup).
+    n_unknown : int
+        Scans with a pose whose lookup found no class: no labelled cell within the radius (a
+        wall, unexplored space) or two classes equally near.
+    radius : float
+        The lookup radius (m).
     """
 
     found: PoseLabels
@@ -113,12 +127,18 @@ class MapLookupReport:
 class FusedModel:
     """A fitted fused model and the labelled map it looks poses up in.
 
-    Attributes:
-        classifier: the fitted :class:`LookupFusedClassifier`.
-        label_map: the segmentation's labelled map (the log's own built map's frame).
-        radius: lookup radius (m).
-        region_error: the rate at which regions were relabelled for the training lookup.
-        map_files: the map and label files the map came from (for the record).
+    Attributes
+    ----------
+    classifier : LookupFusedClassifier
+        The fitted :class:`LookupFusedClassifier`.
+    label_map : LabelMap
+        The segmentation's labelled map (the log's own built map's frame).
+    radius : float, default=DEFAULT_LOOKUP_RADIUS
+        Lookup radius (m).
+    region_error : float, default=DEFAULT_REGION_ERROR
+        The rate at which regions were relabelled for the training lookup.
+    map_files : tuple[MapFile, ...], default=()
+        The map and label files the map came from (for the record).
     """
 
     classifier: LookupFusedClassifier
@@ -135,9 +155,23 @@ class FusedModel:
     def lookup(self, scans: ScanSet, *, source: str = "") -> MapLookupReport:
         """Look every scan of ``scans`` up in the map by its pose.
 
-        Raises:
-            MappingError: the scans have no poses, or a finite pose lies outside the map's
-                grid (the log is not in the map's frame); the message names ``source``.
+        Parameters
+        ----------
+        scans : ScanSet
+            The scans, with poses in the map's frame.
+        source : str, default=""
+            What the scans are, for messages (default: the scans' own source).
+
+        Returns
+        -------
+        MapLookupReport
+            The lookup of every scan and its counts.
+
+        Raises
+        ------
+        MappingError
+            The scans have no poses, or a finite pose lies outside the map's grid (the log is
+            not in the map's frame); the message names ``source``.
         """
         return _lookup(self.label_map, scans, self.radius, source=source)
 
@@ -148,8 +182,24 @@ class FusedModel:
         for ``scans``: their features and the one-hot lookup at their poses (what
         ``classify`` hands to :func:`placelab.evaluation.classify_scans`), and the lookup.
 
-        Raises:
-            MappingError: as :meth:`lookup`.
+        Parameters
+        ----------
+        scans : ScanSet
+            The scans, with poses in the map's frame.
+        source : str, default=""
+            What the scans are, for messages.
+
+        Returns
+        -------
+        rows : ndarray of float64
+            ``(M, F + L)`` features and one-hot lookup of each scan.
+        report : MapLookupReport
+            The lookup.
+
+        Raises
+        ------
+        MappingError
+            As :meth:`lookup`.
         """
         rep = self.lookup(scans, source=source)
         return self.classifier.feature_matrix(scans, rep.found), rep
@@ -205,9 +255,21 @@ class FusedModel:
     def load(cls, path: str | PathLike[str]) -> FusedModel:
         """Read a file written by :meth:`save` (types checked before anything is built).
 
-        Raises:
-            MappingError: a missing or unreadable file, types outside
-                :data:`FUSED_TRUSTED_TYPES`, or a file that is not a fused model.
+        Parameters
+        ----------
+        path : str or PathLike
+            The skops file.
+
+        Returns
+        -------
+        FusedModel
+            The model, fitted, with its labelled map.
+
+        Raises
+        ------
+        MappingError
+            A missing or unreadable file, types outside :data:`FUSED_TRUSTED_TYPES`, or a
+            file that is not a fused model.
         """
         src = Path(path)
         payload = _load_payload(src)
@@ -332,7 +394,18 @@ def _from_payload(payload: Mapping[str, Any], src: Path) -> FusedModel:
 
 def is_fused_model(path: str | PathLike[str]) -> bool:
     """Whether ``path`` is a fused model file (read from its skops schema's header alone,
-    nothing built); False for anything else, a plain model file included."""
+    nothing built); False for anything else, a plain model file included.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file.
+
+    Returns
+    -------
+    bool
+        True for a fused model file.
+    """
     try:
         with zipfile.ZipFile(path) as zf:
             if zf.getinfo("schema.json").file_size > _MAX_SCHEMA_BYTES:
@@ -363,8 +436,40 @@ def train_fused(
     (seeded by ``random_state``, as the members' folds): on scans simulated in the map the
     plain lookup equals their labels and would earn all the weight.
 
-    Raises:
-        MappingError: the scans have no poses or poses off the map.
+    Parameters
+    ----------
+    scans : ScanSet
+        Labelled scans simulated in ``label_map``, poses in its frame.
+    label_map : LabelMap
+        The segmentation's labelled map.
+    region_error : float, default=DEFAULT_REGION_ERROR
+        The rate at which whole regions are relabelled for the training lookup
+        (:func:`~placelab.mapping.fused.flip_regions`).
+    radius : float, default=DEFAULT_LOOKUP_RADIUS
+        Lookup radius (m).
+    random_state : int, default=0
+        Seed of the relabelling and of the members and folds.
+    feature_config : FeatureConfig or None, default=None
+        How the scan features are computed (None: ``dbmm-learned``'s, as
+        :class:`~placelab.mapping.fused.LookupFusedClassifier`).
+    params : Mapping[str, Any] or None, default=None
+        Parameters of the learned DBMM (``set_params``).
+    validate : bool, default=False
+        Also an out-of-fold score of the fit (:meth:`PlaceClassifier.fit`).
+    inputs : sequence of str, default=()
+        The files the scans came from (recorded in the metadata, named in messages).
+    map_files : sequence of MapFile, default=()
+        The map and label files the map came from (for the record).
+
+    Returns
+    -------
+    FusedModel
+        The fitted model with ``label_map``.
+
+    Raises
+    ------
+    MappingError
+        The scans have no poses or poses off the map.
     """
     source = ", ".join(str(p) for p in inputs) or "the training scans"
     _lookup(label_map, scans, radius, source=source)  # the poses lie on the map

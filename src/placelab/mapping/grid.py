@@ -31,13 +31,18 @@ MapMode = Literal["trajectory", "view"]
 class SemanticMap:
     """Per-cell class beliefs.
 
-    Attributes:
-        class_names: the K classes.
-        belief: (K, H, W) float32, the mean posterior of the scans that voted for each cell
-            (all zero where none did).
-        weight: (H, W) float32, the summed vote weight of each cell (0 = no information).
-        resolution: cell side (m).
-        origin: world (x, y) of the lower-left corner of cell (0, 0) (m).
+    Attributes
+    ----------
+    class_names : tuple[str, ...]
+        The K classes.
+    belief : ndarray of float32, shape (K, H, W)
+        The mean posterior of the scans that voted for each cell (all zero where none did).
+    weight : ndarray of float32, shape (H, W)
+        The summed vote weight of each cell (0 = no information).
+    resolution : float
+        Cell side (m).
+    origin : tuple[float, float]
+        World (x, y) of the lower-left corner of cell (0, 0) (m).
     """
 
     class_names: tuple[str, ...]
@@ -109,21 +114,47 @@ def build_semantic_map(
 ) -> SemanticMap:
     """Accumulate the posteriors of a classified run onto a grid.
 
-    Args:
-        poses: (M, 3) robot poses x, y, theta (m, m, rad); scans with a NaN pose are left out
-            (they cannot be placed).
-        proba: (M, K) posteriors, columns in ``class_names`` order.
-        class_names: the K classes.
-        resolution: cell side (m).
-        radius: cells within this distance (m) of a pose get the scan's vote.
-        mode: ``"trajectory"`` (only around the poses) or ``"view"`` (also the cells the beams
-            cross, which needs ``ranges`` and ``layout``).
-        ranges: (M, N) ranges (m) for ``mode="view"``; readings that are not finite or
-            ``>= range_max`` count as ``view_range`` (the beam saw free space that far).
-        layout: beam layout of ``ranges``.
-        view_range: seen cells farther than this (m) from the pose are not voted for.
-        view_weight: weight of a seen cell's vote (a trajectory cell weighs 1).
-        margin: free border around what was voted for (m).
+    Parameters
+    ----------
+    poses : array-like, shape (M, 3)
+        Robot poses x, y, theta (m, m, rad); scans with a NaN pose are left out (they cannot
+        be placed).
+    proba : array-like, shape (M, K)
+        Posteriors, columns in ``class_names`` order.
+    class_names : sequence of str
+        The K classes.
+    resolution : float, default=0.1
+        Cell side (m).
+    radius : float, default=0.5
+        Cells within this distance (m) of a pose get the scan's vote.
+    mode : {"trajectory", "view"}, default="trajectory"
+        ``"trajectory"`` (only around the poses) or ``"view"`` (also the cells the beams
+        cross, which needs ``ranges`` and ``layout``).
+    ranges : array-like of shape (M, N) or None, default=None
+        Ranges (m) for ``mode="view"``; readings that are not finite or ``>= range_max``
+        count as ``view_range`` (the beam saw free space that far).
+    layout : BeamLayout or None, default=None
+        Beam layout of ``ranges``.
+    range_max : float, default=inf
+        The sensor's maximum range (m): readings at or beyond it are no return.
+    view_range : float, default=4.0
+        Seen cells farther than this (m) from the pose are not voted for.
+    view_weight : float, default=0.25
+        Weight of a seen cell's vote (a trajectory cell weighs 1).
+    margin : float, default=1.0
+        Free border around what was voted for (m).
+
+    Returns
+    -------
+    SemanticMap
+        The per-cell beliefs.
+
+    Raises
+    ------
+    MappingError
+        Shapes that do not match, posteriors not finite or negative, no scan with a pose, a
+        bad ``resolution``, ``radius`` or ``mode``, or ``mode="view"`` without ``ranges``
+        and ``layout``.
     """
     p, q = _check(poses, proba, class_names)
     if not resolution > 0 or not radius >= 0:

@@ -27,13 +27,19 @@ from placelab.scan import ScanSet, world_to_cells
 class PoseLabels:
     """Labels of poses looked up in a labelled map.
 
-    Attributes:
-        names: ``(M,)`` class per pose, ``""`` = unknown.
-        distance: ``(M,)`` distance (log m) from the pose to the nearest cell of its class
-            (``inf`` where unknown).
-        n_outside: poses outside the labelled map's grid.
-        n_ties: poses with two classes equally near.
-        n_far: poses with no labelled cell within the radius (outside or not).
+    Attributes
+    ----------
+    names : ndarray of str, shape (M,)
+        Class per pose, ``""`` = unknown.
+    distance : ndarray of float64, shape (M,)
+        Distance (log m) from the pose to the nearest cell of its class (``inf`` where
+        unknown).
+    n_outside : int
+        Poses outside the labelled map's grid.
+    n_ties : int
+        Poses with two classes equally near.
+    n_far : int
+        Poses with no labelled cell within the radius (outside or not).
     """
 
     names: NDArray[np.str_]
@@ -53,11 +59,26 @@ def label_poses(
     """Class of the nearest labelled cell within ``radius`` of each point (rules in the module
     docstring).
 
-    Args:
-        label_map: the labelled map.
-        xy: ``(M, 2)`` positions in the log frame (m); NaN rows are unknown.
-        radius: largest distance (log m) to a labelled cell.
-        transform: log frame -> map frame; None = the same frame.
+    Parameters
+    ----------
+    label_map : LabelMap
+        The labelled map.
+    xy : ndarray of float64, shape (M, 2)
+        Positions in the log frame (m); NaN rows are unknown.
+    radius : float, default=0.3
+        Largest distance (log m) to a labelled cell.
+    transform : Similarity2D or None, default=None
+        Log frame -> map frame; None = the same frame.
+
+    Returns
+    -------
+    PoseLabels
+        The class of each point and the lookup's counts.
+
+    Raises
+    ------
+    MappingError
+        ``radius`` is not a distance >= 0.
     """
     from scipy import ndimage
 
@@ -105,8 +126,28 @@ def label_scans(
     """A copy of ``scans`` labelled by pose from ``label_map`` (:func:`label_poses`), and the
     lookup's details.
 
-    Raises:
-        MappingError: the scans have no poses.
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans, with poses.
+    label_map : LabelMap
+        The labelled map.
+    radius : float, default=0.3
+        Largest distance (log m) to a labelled cell.
+    transform : Similarity2D or None, default=None
+        Log frame -> map frame; None = the same frame.
+
+    Returns
+    -------
+    scans : ScanSet
+        The labelled copy (its labels replace the old ones).
+    found : PoseLabels
+        The lookup's details.
+
+    Raises
+    ------
+    MappingError
+        The scans have no poses.
     """
     if scans.poses is None or not scans.has_poses:
         raise MappingError(
@@ -125,10 +166,14 @@ def label_scans(
 class LabelledLog:
     """What :func:`label_log` made.
 
-    Attributes:
-        scans: the scans, labelled.
-        found: the lookup's details (distances, ties, poses far from any label).
-        registration: the log -> map fit, or None (the map is in the log's frame).
+    Attributes
+    ----------
+    scans : ScanSet
+        The scans, labelled.
+    found : PoseLabels
+        The lookup's details (distances, ties, poses far from any label).
+    registration : Registration or None
+        The log -> map fit, or None (the map is in the log's frame).
     """
 
     scans: ScanSet
@@ -147,11 +192,32 @@ def label_log(
 ) -> LabelledLog:
     """Label a log by pose from ``label_map``; with ``register``, first fit the similarity
     transform from the log's frame to the map's by registering the scans onto ``occupancy``
-    (:func:`placelab.mapping.register_scans`; ``register_options`` go to it), which refuses a
-    poor fit.
+    (:func:`placelab.mapping.register_scans`), which refuses a poor fit.
 
-    Raises:
-        MappingError: no poses, ``register`` without ``occupancy``, or a poor fit.
+    Parameters
+    ----------
+    scans : ScanSet
+        The log's scans, with poses.
+    label_map : LabelMap
+        The labelled map.
+    occupancy : OccupancyMap or None, default=None
+        The occupancy map the labels belong to (needed with ``register``).
+    register : bool, default=False
+        First register the scans onto ``occupancy``.
+    radius : float, default=0.3
+        Largest distance (log m) to a labelled cell.
+    **register_options : Any
+        Go to :func:`placelab.mapping.register_scans`.
+
+    Returns
+    -------
+    LabelledLog
+        The labelled scans, the lookup's details and the registration.
+
+    Raises
+    ------
+    MappingError
+        No poses, ``register`` without ``occupancy``, or a poor fit.
     """
     reg = None
     if register:
@@ -177,16 +243,30 @@ def plot_labelled_trajectory(
     colours of every placelab figure; unknown grey), over the map (walls black, unknown grey)
     and, faintly, the labelled map's classes.
 
-    Args:
-        scans: labelled scans with poses (``label_scans`` / ``label_log`` output).
-        path: the PNG to write.
-        occupancy: the map drawn underneath (its frame: the labelled map's).
-        label_map: the labelled map, drawn faintly under the poses.
-        transform: log frame -> map frame (a registration's); None = the same frame.
-        title: the figure's title.
+    Parameters
+    ----------
+    scans : ScanSet
+        Labelled scans with poses (``label_scans`` / ``label_log`` output).
+    path : str or Path
+        The PNG to write.
+    occupancy : OccupancyMap or None, default=None
+        The map drawn underneath (its frame: the labelled map's).
+    label_map : LabelMap or None, default=None
+        The labelled map, drawn faintly under the poses.
+    transform : Similarity2D or None, default=None
+        Log frame -> map frame (a registration's); None = the same frame.
+    title : str, default=""
+        The figure's title (empty: the number of scans labelled by pose).
 
-    Raises:
-        MappingError: the scans have no poses.
+    Returns
+    -------
+    Path
+        The PNG written.
+
+    Raises
+    ------
+    MappingError
+        The scans have no poses.
     """
     from placelab.io import atomic_write
     from placelab.viz import class_colours, use_agg

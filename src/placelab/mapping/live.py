@@ -31,14 +31,44 @@ from placelab.scan import BeamLayout
 class SemanticMapAccumulator:
     """Accumulate the class beliefs of scans onto a growing grid, one scan at a time.
 
-    Args:
-        class_names: the K classes (columns of every posterior).
-        resolution, radius, mode, layout, range_max, view_range, view_weight, margin: as in
-            :func:`~placelab.mapping.build_semantic_map` (``mode="view"`` needs ``layout``
-            and each scan's ranges).
-        origin: world (x, y) (m) of a cell corner of the grid's lattice (None: the first
-            pose minus the reach, as the batch map of a run starting there).
-        grow: metres added beyond the needed area when the grid grows (fewer copies).
+    Parameters
+    ----------
+    class_names : sequence of str
+        The K classes (columns of every posterior).
+    resolution : float, default=0.1
+        Cell side (m), as in :func:`~placelab.mapping.build_semantic_map`.
+    radius : float, default=0.5
+        Cells within this distance (m) of a pose get the scan's vote (as there).
+    mode : {"trajectory", "view"}, default="trajectory"
+        As there; ``mode="view"`` needs ``layout`` and each scan's ranges.
+    layout : BeamLayout or None, default=None
+        Beam layout of the scans' ranges (``mode="view"``).
+    range_max : float, default=inf
+        The sensor's maximum range (m), as there.
+    view_range : float, default=4.0
+        Seen cells farther than this (m) from the pose are not voted for (as there).
+    view_weight : float, default=0.25
+        Weight of a seen cell's vote (as there).
+    margin : float, default=1.0
+        Free border around what was voted for (m), as there.
+    origin : tuple[float, float] or None, default=None
+        World (x, y) (m) of a cell corner of the grid's lattice (None: the first pose minus
+        the reach, as the batch map of a run starting there).
+    grow : float, default=10.0
+        Metres added beyond the needed area when the grid grows (fewer copies).
+
+    Attributes
+    ----------
+    n_scans : int
+        Scans placed so far.
+    n_skipped : int
+        Scans left out because their pose was unknown (NaN).
+
+    Raises
+    ------
+    MappingError
+        A bad ``resolution``, ``radius`` or ``mode``, ``mode="view"`` without ``layout``, or
+        no class.
     """
 
     def __init__(

@@ -34,14 +34,34 @@ from placelab.scan import ScanSet
 class OccupancyParams:
     """Parameters of :func:`build_occupancy`.
 
-    Attributes:
-        resolution: cell side (m).
-        max_range: valid readings longer than this (m) mark free space only (no endpoint).
-        free_cap: how far (m) no-return and too-long readings mark cells free.
-        l_occ, l_free: log-odds added at the endpoint / along the beam.
-        l_min, l_max: log-odds clamp.
-        occupied_p, free_p: probability thresholds of occupied / free cells.
-        margin: the grid grows by at least this much (m) when a scan leaves it.
+    Attributes
+    ----------
+    resolution : float, default=0.05
+        Cell side (m).
+    max_range : float, default=30.0
+        Valid readings longer than this (m) mark free space only (no endpoint).
+    free_cap : float, default=10.0
+        How far (m) no-return and too-long readings mark cells free.
+    l_occ : float, default=0.85
+        Log-odds added at the endpoint.
+    l_free : float, default=-0.4
+        Log-odds added along the beam.
+    l_min : float, default=-2.0
+        Log-odds clamp, low end.
+    l_max : float, default=3.5
+        Log-odds clamp, high end.
+    occupied_p : float, default=0.65
+        Probability threshold of occupied cells (at least).
+    free_p : float, default=0.35
+        Probability threshold of free cells (at most).
+    margin : float, default=10.0
+        The grid grows by at least this much (m) when a scan leaves it.
+
+    Raises
+    ------
+    MappingError
+        A length that is not a positive number, log-odds not ``l_free < 0 < l_occ`` and
+        ``l_min < 0 < l_max``, or thresholds not ``0 < free_p < 0.5 < occupied_p < 1``.
     """
 
     resolution: float = 0.05
@@ -76,15 +96,24 @@ class OccupancyParams:
 class OccupancyGrid:
     """A log-odds occupancy grid, row 0 at the bottom (as the grids of :mod:`placelab.io`).
 
-    Attributes:
-        log_odds: ``(H, W)`` float32 log-odds of occupancy (0 = never observed, or balanced).
-        observed: ``(H, W)`` bool, cells some beam reached.
-        resolution: cell side (m).
-        origin: world ``(x, y)`` of the lower-left corner of cell (0, 0) (m).
-        params: the parameters it was built with.
-        n_scans: scans integrated.
-        n_beams: readings integrated (with an endpoint or free only).
-        n_skipped_scans: scans without a finite pose, left out.
+    Attributes
+    ----------
+    log_odds : ndarray of float32, shape (H, W)
+        Log-odds of occupancy (0 = never observed, or balanced).
+    observed : ndarray of bool, shape (H, W)
+        Cells some beam reached.
+    resolution : float
+        Cell side (m).
+    origin : tuple[float, float]
+        World ``(x, y)`` of the lower-left corner of cell (0, 0) (m).
+    params : OccupancyParams
+        The parameters it was built with.
+    n_scans : int
+        Scans integrated.
+    n_beams : int
+        Readings integrated (with an endpoint or free only).
+    n_skipped_scans : int
+        Scans without a finite pose, left out.
     """
 
     log_odds: NDArray[np.float32]
@@ -171,8 +200,22 @@ def build_occupancy(
     """Integrate scans with poses (in chunks, e.g. :func:`placelab.io.iter_scans`) into a
     log-odds grid (method in the module docstring).
 
-    Raises:
-        MappingError: the scans have no poses, or no scan has a finite pose.
+    Parameters
+    ----------
+    chunks : iterable of ScanSet
+        The log's scans with poses, in chunks.
+    params : OccupancyParams or None, default=None
+        How to build it (None: the defaults of :class:`OccupancyParams`).
+
+    Returns
+    -------
+    OccupancyGrid
+        The grid, cropped to the observed cells plus one metre.
+
+    Raises
+    ------
+    MappingError
+        The scans have no poses, or no scan has a finite pose.
     """
     prm = params or OccupancyParams()
     grid = _Grid(prm.resolution)

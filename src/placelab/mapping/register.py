@@ -37,10 +37,14 @@ from placelab.scan import ScanSet
 class Similarity2D:
     """``q = scale * R(theta) @ p + (tx, ty)``: log world frame -> map frame (m).
 
-    Attributes:
-        scale: map metres per log metre.
-        theta: rotation (rad, counter-clockwise).
-        tx, ty: translation (map m).
+    Attributes
+    ----------
+    scale : float, default=1.0
+        Map metres per log metre.
+    theta : float, default=0.0
+        Rotation (rad, counter-clockwise).
+    tx, ty : float, default=0.0
+        Translation (map m).
     """
 
     scale: float = 1.0
@@ -86,18 +90,27 @@ class Similarity2D:
 class Registration:
     """A fitted log -> map transform and how well it fits.
 
-    Attributes:
-        transform: the similarity transform (log frame -> map frame).
-        inlier_fraction: fraction of the endpoints within ``inlier_distance`` of a map wall.
-        rms: RMS distance (log m) of the inlier endpoints to the nearest wall.
-        inlier_distance: the inlier distance used (log m).
-        n_points: endpoints used.
-        map_resolution: the map's resolution in log metres per cell (its nominal resolution
-            divided by ``scale``): what the map's cells measure if the log's metres are right.
-        runner_up_fraction: inlier fraction of the best refined candidate that is a different
-            pose (over 5 deg or 1 m from the fit): near ``inlier_fraction`` = ambiguous.
-        scale_interval: the scales whose best rigid fit has an inlier fraction within 0.01 of
-            the best (how well the scale is fixed).
+    Attributes
+    ----------
+    transform : Similarity2D
+        The similarity transform (log frame -> map frame).
+    inlier_fraction : float
+        Fraction of the endpoints within ``inlier_distance`` of a map wall.
+    rms : float
+        RMS distance (log m) of the inlier endpoints to the nearest wall.
+    inlier_distance : float
+        The inlier distance used (log m).
+    n_points : int
+        Endpoints used.
+    map_resolution : float
+        The map's resolution in log metres per cell (its nominal resolution divided by
+        ``scale``): what the map's cells measure if the log's metres are right.
+    runner_up_fraction : float, default=0.0
+        Inlier fraction of the best refined candidate that is a different pose (over 5 deg
+        or 1 m from the fit): near ``inlier_fraction`` = ambiguous.
+    scale_interval : tuple[float, float], default=(1.0, 1.0)
+        The scales whose best rigid fit has an inlier fraction within 0.01 of the best (how
+        well the scale is fixed).
     """
 
     transform: Similarity2D
@@ -132,8 +145,26 @@ def scan_endpoints(
     or beyond ``max_range`` (long readings carry the most angular error) are left out; at most
     ``max_points`` endpoints are kept, an evenly random subset (``seed``).
 
-    Raises:
-        MappingError: the scans have no poses, or no valid reading.
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans, with poses.
+    max_range : float, default=20.0
+        Readings beyond this (m) are left out.
+    max_points : int, default=40_000
+        At most this many endpoints are kept.
+    seed : int, default=0
+        Seed of the random subset.
+
+    Returns
+    -------
+    ndarray of float64
+        ``(K, 2)`` world endpoints (m).
+
+    Raises
+    ------
+    MappingError
+        The scans have no poses, or no valid reading.
     """
     if scans.poses is None or not scans.has_poses:
         raise MappingError(
@@ -155,7 +186,23 @@ def scan_endpoints(
 
 
 def wall_cells(occ: OccupancyMap) -> NDArray[np.bool_]:
-    """``(H, W)`` occupied cells with a free 8-neighbour: the cells a beam can end in."""
+    """``(H, W)`` occupied cells with a free 8-neighbour: the cells a beam can end in.
+
+    Parameters
+    ----------
+    occ : OccupancyMap
+        The map.
+
+    Returns
+    -------
+    ndarray of bool
+        ``(H, W)`` wall mask.
+
+    Raises
+    ------
+    MappingError
+        The map has no occupied cell next to a free one.
+    """
     from scipy import ndimage
 
     near_free = ndimage.binary_dilation(occ.free, structure=np.ones((3, 3), dtype=bool))
@@ -184,22 +231,41 @@ def register_points(
 ) -> Registration:
     """Register world points (log m) onto the walls of ``occ`` (method in the module docstring).
 
-    Args:
-        points: ``(K, 2)`` scan endpoints in the log frame (m), e.g. :func:`scan_endpoints`.
-        occ: the map; its resolution is taken as nominal (the fitted scale corrects it).
-        scale_range: searched scales (map m per log m), ``lo <= hi``, both > 0.
-        scale_step: relative step of the coarse scale search.
-        rotation_step_deg: step of the coarse rotation search (deg, full circle).
-        coarse_resolution: cell of the coarse search (map m).
-        inlier_distance: endpoints closer to a wall than this (log m) are inliers.
-        n_candidates: coarse poses refined.
-        scale_sweep: relative half-width of the scale sweep around the refined fit.
-        coarse_points: endpoints (an even subset) used by the coarse search.
-        min_inlier_fraction: fits with fewer inliers are refused.
+    Parameters
+    ----------
+    points : array-like
+        ``(K, 2)`` scan endpoints in the log frame (m), e.g. :func:`scan_endpoints`.
+    occ : OccupancyMap
+        The map; its resolution is taken as nominal (the fitted scale corrects it).
+    scale_range : tuple[float, float], default=(0.85, 1.2)
+        Searched scales (map m per log m), ``lo <= hi``, both > 0.
+    scale_step : float, default=0.03
+        Relative step of the coarse scale search.
+    rotation_step_deg : float, default=2.0
+        Step of the coarse rotation search (deg, full circle).
+    coarse_resolution : float, default=0.5
+        Cell of the coarse search (map m).
+    inlier_distance : float, default=0.2
+        Endpoints closer to a wall than this (log m) are inliers.
+    n_candidates : int, default=8
+        Coarse poses refined.
+    min_inlier_fraction : float, default=0.35
+        Fits with fewer inliers are refused.
+    scale_sweep : float, default=0.08
+        Relative half-width of the scale sweep around the refined fit.
+    coarse_points : int, default=6000
+        Endpoints (an even subset) used by the coarse search.
 
-    Raises:
-        MappingError: bad arguments, or the best fit's inlier fraction is below
-            ``min_inlier_fraction`` (the message gives the measured fit and the threshold).
+    Returns
+    -------
+    Registration
+        The fit and how well it fits.
+
+    Raises
+    ------
+    MappingError
+        Bad arguments, or the best fit's inlier fraction is below ``min_inlier_fraction``
+        (the message gives the measured fit and the threshold).
     """
     from scipy import ndimage
 
@@ -332,7 +398,22 @@ def register_points(
 
 def register_scans(scans: ScanSet, occ: OccupancyMap, **options: float) -> Registration:
     """Register a log (scans with poses) onto ``occ``: :func:`scan_endpoints` then
-    :func:`register_points` (``options`` go to it)."""
+    :func:`register_points`.
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The log's scans, with poses.
+    occ : OccupancyMap
+        The map.
+    **options : float
+        Keyword arguments of :func:`register_points`.
+
+    Returns
+    -------
+    Registration
+        The fit (see :func:`register_points`, which also says what it raises).
+    """
     return register_points(scan_endpoints(scans), occ, **options)  # type: ignore[arg-type]
 
 

@@ -27,9 +27,37 @@ def map_run(
 ) -> SemanticMapFiles:
     """Build and write the semantic map of ``predictions`` (which need poses).
 
-    ``scans``: the classified scans themselves, needed for ``mode="view"`` (their ranges and
-    layout); their count must equal the predictions'. Given them, the figure draws their walls
-    (simulated sets) or laser hits under the class colours.
+    Parameters
+    ----------
+    predictions : ScanPredictions
+        The classified run, with poses.
+    out_dir : str or Path
+        Folder of the files (:func:`write_semantic_map`).
+    scans : ScanSet or None, default=None
+        The classified scans themselves, needed for ``mode="view"`` (their ranges and
+        layout); their count must equal the predictions'. Given them, the figure draws their
+        walls (simulated sets) or laser hits under the class colours.
+    resolution : float, default=0.1
+        Cell side (m).
+    radius : float, default=0.5
+        Cells within this distance (m) of a pose get the scan's vote.
+    mode : {"trajectory", "view"}, default="trajectory"
+        As :func:`build_semantic_map`.
+    view_range : float, default=4.0
+        Seen cells farther than this (m) from the pose are not voted for (``mode="view"``).
+    title : str, default=""
+        The figure's title.
+
+    Returns
+    -------
+    SemanticMapFiles
+        The files written.
+
+    Raises
+    ------
+    MappingError
+        The predictions have no poses, or ``mode="view"`` without ``scans`` or with a
+        different number of them.
     """
     if predictions.poses is None:
         raise MappingError(
@@ -75,9 +103,43 @@ def map_scans(
     align: str | None = None,
 ) -> SemanticMapFiles:
     """Classify ``scans`` (which need poses) with ``classifier`` and write their semantic map
-    (see :func:`map_run`). ``smooth``, ``lag_m``, ``align``: as for
-    :meth:`PlaceClassifier.predict_proba` (the whole run, a fixed lag in metres, label-free
-    feature alignment)."""
+    (see :func:`map_run`).
+
+    Parameters
+    ----------
+    classifier : PlaceClassifier
+        The fitted classifier.
+    scans : ScanSet
+        The scans, with poses.
+    out_dir : str or Path
+        Folder of the files.
+    resolution : float, default=0.1
+        Cell side (m).
+    radius : float, default=0.5
+        Cells within this distance (m) of a pose get the scan's vote.
+    mode : {"trajectory", "view"}, default="trajectory"
+        As :func:`build_semantic_map`.
+    view_range : float, default=4.0
+        Seen cells farther than this (m) from the pose are not voted for (``mode="view"``).
+    title : str, default=""
+        The figure's title (empty: the model's name and "most probable class").
+    smooth : bool, default=False
+        As for :meth:`PlaceClassifier.predict_proba`: smooth over the whole run.
+    lag_m : float or None, default=None
+        As there: a fixed lag in metres.
+    align : str or None, default=None
+        As there: label-free feature alignment.
+
+    Returns
+    -------
+    SemanticMapFiles
+        The files written.
+
+    Raises
+    ------
+    MappingError
+        The scans have no poses.
+    """
     if not scans.has_poses:
         raise MappingError(
             "the scans have no poses (x, y, theta); a semantic map needs a log with odometry "
