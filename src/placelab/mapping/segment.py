@@ -197,9 +197,12 @@ class Segmentation:
     origin : tuple of float
         World ``(x, y, yaw)`` of the lower-left corner of cell (0, 0).
     doorways : tuple of Doorway
+        The doorways found (their bands' region ids R+1.. in this order).
     region_info : tuple of RegionInfo
+        The rooms and corridors, region ids 1..R in order.
     params : SegmentParams
-    source : str
+        The parameters it was segmented with.
+    source : str, default=""
         The map file segmented.
     """
 
@@ -271,12 +274,13 @@ def segment_map(occ: OccupancyMap, params: SegmentParams | None = None) -> Segme
     occ : OccupancyMap
         The map (:func:`placelab.io.read_occupancy_map`); its free cells are segmented,
         occupied and unknown cells bound them.
-    params : SegmentParams, optional
-        The method's parameters (m); defaults :class:`SegmentParams()`.
+    params : SegmentParams or None, default=None
+        The method's parameters (m); None: :class:`SegmentParams()`.
 
     Returns
     -------
     Segmentation
+        The per-cell classes and regions, the doorways and the parameters.
 
     Raises
     ------
@@ -694,7 +698,19 @@ def _relabel(reg: NDArray[np.int64]) -> tuple[NDArray[np.int64], int]:
 
 @dataclass(frozen=True)
 class ClassScore:
-    """Pixel precision, recall and F-measure (0-1) of one class, with its true cells."""
+    """Pixel precision, recall and F-measure (0-1) of one class, with its true cells.
+
+    Attributes
+    ----------
+    precision : float
+        Share of the cells found as the class that the truth labels so (0-1).
+    recall : float
+        Share of the class's true cells found as it (0-1).
+    f_measure : float
+        Harmonic mean of precision and recall (0-1).
+    support : int
+        The class's true cells.
+    """
 
     precision: float
     recall: float
@@ -711,12 +727,12 @@ class SegmentScore:
     per_class : dict of str to ClassScore
         Pixel scores per class, over the cells the truth labels (its unlabelled cells are left
         out: walls, unknown, stray values).
-    room_recall, room_precision : float
+    room_recall, room_precision : float, default=nan
         Room-segmentation quality (Bormann et al. 2016): the mean over true segments of the
         largest share of it that one found segment covers, and the mean over found segments
         of the largest share of it that one true segment covers (0-1); NaN when no true
         segmentation was given.
-    n_true_segments, n_found_segments : int
+    n_true_segments, n_found_segments : int, default=0
         Segments compared (true ones of at least ``min_segment_area``).
     """
 
@@ -730,8 +746,29 @@ class SegmentScore:
 def pixel_scores(
     found: NDArray[np.int64], truth: NDArray[np.int64], class_names: tuple[str, ...]
 ) -> dict[str, ClassScore]:
-    """Per-class pixel scores of ``found`` codes against ``truth`` codes (both ``(H, W)``,
-    -1 = no label); cells where the truth has no label are left out."""
+    """Per-class pixel scores of ``found`` codes against ``truth`` codes; cells where the
+    truth has no label are left out.
+
+    Parameters
+    ----------
+    found : ndarray of int64, shape (H, W)
+        Class codes found into ``class_names``, -1 = no label.
+    truth : ndarray of int64, shape (H, W)
+        True class codes into ``class_names``, -1 = no label.
+    class_names : tuple[str, ...]
+        The classes, in code order.
+
+    Returns
+    -------
+    dict[str, ClassScore]
+        The scores of each class (precision 0 where no cell was found as the class, recall
+        0 where it has no true cell).
+
+    Raises
+    ------
+    MappingError
+        The two grids differ in shape.
+    """
     if found.shape != truth.shape:
         raise MappingError(
             f"segmentation is {found.shape[1]} x {found.shape[0]} cells, the labelled map "
@@ -756,8 +793,26 @@ def room_overlap(
 
     Both are ``(H, W)`` segment ids (0 = none), compared on the cells where both have one.
     Recall: mean over true segments of ``max_j |T_i & F_j| / |T_i|``; precision: mean over
-    found segments of ``max_i |T_i & F_j| / |F_j|`` (Bormann et al. 2016). Returns
-    ``(recall, precision, n_true, n_found)``.
+    found segments of ``max_i |T_i & F_j| / |F_j|`` (Bormann et al. 2016).
+
+    Parameters
+    ----------
+    found : ndarray of int64, shape (H, W)
+        Segment ids found, 0 = none.
+    truth : ndarray of int64, shape (H, W)
+        True segment ids, 0 = none.
+
+    Returns
+    -------
+    recall, precision : float
+        Room-segmentation recall and precision (0-1).
+    n_true, n_found : int
+        True and found segments compared.
+
+    Raises
+    ------
+    MappingError
+        The two grids differ in shape, or share no cell with a segment in both.
     """
     if found.shape != truth.shape:
         raise MappingError(
@@ -782,8 +837,20 @@ def segments_from_drawn_borders(
     with the borders between rooms drawn in black; each 4-connected white area of at least
     ``min_segment_area`` (m^2) is one segment.
 
-    ``image`` is ``(H, W)`` or ``(H, W, C)``, row 0 at the top; the result has row 0 at the
-    bottom (the grids of :mod:`placelab.io`), 0 = no segment.
+    Parameters
+    ----------
+    image : ndarray of uint8, shape (H, W) or (H, W, C)
+        The ground-truth image, row 0 at the top.
+    resolution : float
+        Cell side (m).
+    min_segment_area : float, default=0.5
+        Smallest area (m^2) of a segment.
+
+    Returns
+    -------
+    ndarray of int64, shape (H, W)
+        Segment ids 1..S, row 0 at the bottom (the grids of :mod:`placelab.io`), 0 = no
+        segment.
     """
     a = np.asarray(image)
     white = (a > 250) if a.ndim == 2 else (a[..., :3] > 250).all(axis=-1)
@@ -803,8 +870,28 @@ def score_segmentation(
     true_segments: NDArray[np.int64] | None = None,
 ) -> SegmentScore:
     """Score ``seg`` against a labelled map (:class:`placelab.io.LabelMap` on the same grid,
-    classes named as :data:`SEGMENT_CLASSES`) and, optionally, true room segments (ids per
-    cell, row 0 at the bottom, e.g. from :func:`segments_from_drawn_borders`)."""
+    classes named as :data:`SEGMENT_CLASSES`) and, optionally, true room segments.
+
+    Parameters
+    ----------
+    seg : Segmentation
+        The segmentation.
+    truth : LabelMap
+        The labelled map, on the same grid.
+    true_segments : ndarray of int64 of shape (H, W), or None, default=None
+        True room segments (ids per cell, row 0 at the bottom, 0 = none, e.g. from
+        :func:`segments_from_drawn_borders`); None: no room-segmentation scores.
+
+    Returns
+    -------
+    SegmentScore
+        Pixel scores per class and, given ``true_segments``, the room-segmentation scores.
+
+    Raises
+    ------
+    MappingError
+        The labelled map has classes a segmentation does not have, or another grid.
+    """
     names = tuple(truth.class_names)
     unknown = sorted(set(names) - set(seg.class_names))
     if unknown:
@@ -837,7 +924,24 @@ def write_segmentation(
     A ``<stem>.yaml`` beside the PNG gives its geometry (resolution, origin) and the value ->
     class mapping in the labelled-map YAML of :func:`placelab.io.read_labelled_map`, so the
     PNG can be given wherever placelab takes a labelled map (``classify --labels``).
-    Returns the PNG's path.
+
+    Parameters
+    ----------
+    seg : Segmentation
+        The segmentation.
+    path : str or Path
+        The PNG to write (ipa values: 77 room, 115 corridor, 179 doorway, 0 none).
+    plot : str, Path or None, default=None
+        Where to write the figure (:func:`plot_segmentation`); None: no figure.
+    background : OccupancyMap or None, default=None
+        The map drawn under the figure.
+    title : str, default=""
+        The figure's title.
+
+    Returns
+    -------
+    Path
+        The PNG's path.
     """
     from placelab.io import atomic_write
 
@@ -870,7 +974,23 @@ def plot_segmentation(
 ) -> Any:
     """The segmentation over the map (a matplotlib Figure): classes coloured as everywhere in
     placelab (``viz.class_colours``), walls black, unknown grey, doorway widths marked, the
-    legend below the map."""
+    legend below the map.
+
+    Parameters
+    ----------
+    seg : Segmentation
+        The segmentation.
+    background : OccupancyMap or None, default=None
+        The map: its walls black, its unknown cells grey (used when it has the
+        segmentation's grid; else the cells without a class are black).
+    title : str, default=""
+        The figure's title (empty: the numbers of rooms, corridors and doorways).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (the caller closes it).
+    """
     use_agg()
     import matplotlib.pyplot as plt
     from matplotlib.patches import Patch
