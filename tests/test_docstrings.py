@@ -4,6 +4,12 @@ Two checks: no docstring of these packages has a Google-style section (``Args:``
 ``Returns:``, ...), and every public function or class they export that takes parameters has
 a numpydoc ``Parameters`` section naming each of them (``Attributes`` for a dataclass, whose
 fields are its parameters). Exceptions, enums and protocols are left out.
+
+``cli`` exports only the app and its entry point, so there the check also covers the public
+names of each of its modules (the helpers the commands share: ``_inputs``, ``_common``, ...),
+except the functions registered as typer commands: a command's docstring is its ``--help``
+text and its parameters take their help from ``typer.Option(help=...)``, so a numpydoc section
+there would be printed by ``--help``; those docstrings must have no section at all.
 """
 
 from __future__ import annotations
@@ -13,6 +19,7 @@ import dataclasses
 import enum
 import importlib
 import inspect
+import pkgutil
 import re
 from pathlib import Path
 
@@ -20,7 +27,7 @@ import pytest
 
 import placelab
 
-PACKAGES = ("scan", "io", "sim", "features", "ros", "viz")
+PACKAGES = ("scan", "io", "sim", "features", "ros", "viz", "mapping", "cli")
 SRC = Path(placelab.__file__).parent
 
 GOOGLE = re.compile(
@@ -29,6 +36,7 @@ GOOGLE = re.compile(
     re.M,
 )
 SECTION = re.compile(r"^(\w[\w ]*)\n-{3,}\n", re.M)
+
 
 def _files() -> list[Path]:
     out: list[Path] = []
@@ -82,13 +90,43 @@ def _documented(body: str) -> set[str]:
     return names
 
 
-def _public() -> list[tuple[str, str, object]]:
-    out = []
+def _typer_commands() -> list[object]:
+    """The functions the ``placelab`` typer app registers: commands and group callbacks."""
+    from placelab.cli.app import app
+
+    found: list[object] = []
+    apps = [app]
+    while apps:
+        typer_app = apps.pop()
+        if typer_app.registered_callback is not None:
+            found.append(typer_app.registered_callback.callback)
+        found += [c.callback for c in typer_app.registered_commands]
+        apps += [g.typer_instance for g in typer_app.registered_groups]
+    return found
+
+
+def _names(pkg: str) -> list[tuple[str, object]]:
+    """``(qualified name, object)`` of what ``pkg`` exports (for ``cli``: and its modules)."""
+    mod = importlib.import_module(f"placelab.{pkg}")
+    names = getattr(mod, "__all__", None) or [n for n in vars(mod) if not n.startswith("_")]
+    out = [(f"placelab.{pkg}.{n}", getattr(mod, n)) for n in names]
+    if pkg == "cli":
+        for info in pkgutil.iter_modules(mod.__path__):
+            sub = importlib.import_module(f"placelab.cli.{info.name}")
+            out += [
+                (f"{sub.__name__}.{n}", obj)
+                for n, obj in vars(sub).items()
+                if not n.startswith("_") and getattr(obj, "__module__", None) == sub.__name__
+            ]
+    return out
+
+
+def _public() -> list[tuple[str, object]]:
+    commands = _typer_commands()
+    out: list[tuple[str, object]] = []
+    seen: list[object] = []
     for pkg in PACKAGES:
-        mod = importlib.import_module(f"placelab.{pkg}")
-        names = getattr(mod, "__all__", None) or [n for n in vars(mod) if not n.startswith("_")]
-        for name in names:
-            obj = getattr(mod, name)
+        for name, obj in _names(pkg):
             if not (inspect.isfunction(obj) or inspect.isclass(obj)):
                 continue
             if not obj.__module__.startswith(f"placelab.{pkg}"):
@@ -97,7 +135,12 @@ def _public() -> list[tuple[str, str, object]]:
                 issubclass(obj, BaseException | enum.Enum) or getattr(obj, "_is_protocol", False)
             ):
                 continue  # exceptions, enums and protocols take no documented parameters
-            out.append((pkg, name, obj))
+            if any(obj is c for c in commands):
+                continue  # a typer command: its docstring is its --help (see the module doc)
+            if any(obj is s for s in seen):
+                continue  # exported twice (``placelab.cli.main`` is ``placelab.cli.app.main``)
+            seen.append(obj)
+            out.append((name, obj))
     return out
 
 
@@ -127,13 +170,28 @@ def test_public_callables_document_their_parameters() -> None:
     public = _public()
     assert len(public) > 50  # the packages' exports were found
     bad = []
-    for pkg, name, obj in public:
+    for name, obj in public:
         missing = _missing(obj)
         if missing is None:
-            bad.append(f"placelab.{pkg}.{name}: no numpydoc Parameters section")
+            bad.append(f"{name}: no numpydoc Parameters section")
         elif missing:
-            bad.append(f"placelab.{pkg}.{name}: parameters not documented: {missing}")
+            bad.append(f"{name}: parameters not documented: {missing}")
     assert not bad, "\n".join(bad)
+
+
+def test_typer_commands_keep_plain_help_texts() -> None:
+    """A command's docstring is what ``--help`` prints: no numpydoc (or Google) section."""
+    commands = _typer_commands()
+    assert len(commands) > 15  # the commands were found
+    bad = [
+        f"{getattr(c, '__module__', '?')}.{getattr(c, '__name__', '?')}: {m.group(0).strip()!r}"
+        for c in commands
+        for m in [
+            *SECTION.finditer(inspect.getdoc(c) or ""),
+            *GOOGLE.finditer(inspect.getdoc(c) or ""),
+        ]
+    ]
+    assert not bad, "sections in a command's --help text:\n" + "\n".join(bad)
 
 
 @pytest.mark.parametrize(

@@ -96,7 +96,20 @@ def sensor_lines() -> list[str]:
 def matching_sensor(layout: BeamLayout, range_max: float) -> str:
     """The ``placelab simulate`` sensor options that reproduce ``layout`` and ``range_max``:
     ``--sensor PRESET`` when a preset has the layout (plus ``--max-range`` when only the range
-    differs), else explicit ``--angle-min/--increment/--beams/--max-range``."""
+    differs), else explicit ``--angle-min/--increment/--beams/--max-range``.
+
+    Parameters
+    ----------
+    layout : BeamLayout
+        The beam layout to reproduce.
+    range_max : float
+        The largest range (m); not finite: no ``--max-range``.
+
+    Returns
+    -------
+    str
+        The options, e.g. ``--sensor intel``.
+    """
     rng = f" --max-range {range_max:g}" if math.isfinite(range_max) else ""
     for name, cfg in LASER_PRESETS.items():
         if cfg.layout.matches(layout):

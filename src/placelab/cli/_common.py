@@ -46,7 +46,13 @@ err = Console(stderr=True, highlight=False, soft_wrap=True)  # error lines stay 
 
 
 class RichProgress:
-    """A rich progress bar on stderr for :func:`placelab.evaluation.run_experiment`."""
+    """A rich progress bar on stderr for :func:`placelab.evaluation.run_experiment`.
+
+    Parameters
+    ----------
+    label : str
+        The bar's label, in bold before it.
+    """
 
     def __init__(self, label: str) -> None:
         self.label = label
@@ -86,14 +92,28 @@ def _check_output(path: Path, option: str, *, folder: bool = False) -> Path:
         raise typer.BadParameter(str(exc), param_hint=option) from None
 
 
-
-
 #: Output table formats by file suffix (``placelab features``, ``placelab rgbd features``).
 TABLE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 
 
 def table_kind(path: Path) -> str:
-    """``"csv"`` or ``"parquet"`` from the suffix of ``path``; a usage error otherwise."""
+    """``"csv"`` or ``"parquet"`` from the suffix of ``path``; a usage error otherwise.
+
+    Parameters
+    ----------
+    path : Path
+        The output table (:data:`TABLE_SUFFIXES`).
+
+    Returns
+    -------
+    str
+        ``"csv"`` or ``"parquet"``.
+
+    Raises
+    ------
+    typer.BadParameter
+        Another suffix (a usage error on ``--out``).
+    """
     kind = TABLE_SUFFIXES.get(path.suffix.lower())
     if kind is None:
         raise typer.BadParameter(
@@ -107,7 +127,17 @@ def table_kind(path: Path) -> str:
 def write_table(table: Any, path: Path, metadata: dict[str, Any]) -> None:
     """A pyarrow table as CSV or Parquet by the suffix of ``path``, written atomically (a
     killed run leaves the earlier file, not a header without rows); Parquet keeps
-    ``metadata`` (JSON, key ``placelab``) in its schema."""
+    ``metadata`` (JSON, key ``placelab``) in its schema.
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+        The table.
+    path : Path
+        The file, ``.csv``, ``.parquet`` or ``.pq`` (:func:`table_kind`).
+    metadata : dict[str, Any]
+        Kept in a Parquet file's schema (a CSV has none).
+    """
     import pyarrow.csv as pa_csv
     import pyarrow.parquet as pq
 
@@ -124,7 +154,23 @@ def label_values_option(spec: str, *, polygons: bool) -> dict[Any, str | None]:
     """``--values`` of ``simulate`` and ``label``: a YAML/JSON file, or inline
     ``77=room,115=corridor,179=doorway``.
 
-    For labelled polygons (``polygons``) the keys are polygon labels (``CR=corridor,...``).
+    Parameters
+    ----------
+    spec : str
+        The option's value: a file, or inline ``VALUE=CLASS`` pairs, comma separated.
+    polygons : bool
+        For labelled polygons: the keys are polygon labels (``CR=corridor,...``), not grey
+        values.
+
+    Returns
+    -------
+    dict
+        ``{value or polygon label: class}`` (a class of None: unlabelled).
+
+    Raises
+    ------
+    typer.BadParameter
+        Neither a file nor ``VALUE=CLASS`` pairs (a usage error on ``--values``).
     """
     if "=" not in spec and ":" in spec and not Path(spec).is_file():
         raise typer.BadParameter(

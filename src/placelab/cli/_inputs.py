@@ -108,10 +108,20 @@ def reader_options(
 
     Parameters
     ----------
-    only : sequence of str or None
+    only : sequence of str or None, default=None
         The options to offer (names of :data:`READER_PARAMETERS`); ``None``: all.
-    leave_out : sequence of str
+    leave_out : sequence of str, default=()
         Options not to offer (the record keeps their defaults).
+
+    Returns
+    -------
+    callable
+        The decorator.
+
+    Raises
+    ------
+    ValueError
+        A name in ``only`` or ``leave_out`` that is not a reader option.
     """
     names = [n for n in READER_PARAMETERS if (only is None or n in only) and n not in leave_out]
     unknown = sorted(set(only or ()).union(leave_out) - set(READER_PARAMETERS))
@@ -166,9 +176,30 @@ def choose_classes(
     scans: ScanSet, classes: str | None, map_class: Sequence[str] | None
 ) -> tuple[ScanSet, int]:
     """``--map-class OLD=NEW`` merges, then ``--classes A,B`` keeps (others unlabelled), both
-    through :meth:`ScanSet.map_classes`. Returns the scans and how many labelled scans became
-    unlabelled. A class named that the input does not have is a usage error listing those it
-    has."""
+    through :meth:`ScanSet.map_classes`.
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The labelled scans.
+    classes : str or None
+        ``--classes``: the classes to keep, comma separated (None: all).
+    map_class : sequence of str or None
+        ``--map-class``: ``OLD=NEW`` renamings or merges (None: none).
+
+    Returns
+    -------
+    scans : ScanSet
+        The scans with the classes chosen.
+    n_unlabelled : int
+        How many labelled scans became unlabelled.
+
+    Raises
+    ------
+    typer.BadParameter
+        A usage error: a class named that the input does not have (listing those it has),
+        or a ``--map-class`` item that is not ``OLD=NEW``.
+    """
     (out,), n = choose_classes_of([scans], classes, map_class)
     return out, n
 
@@ -178,7 +209,28 @@ def choose_classes_of(
 ) -> tuple[list[ScanSet], int]:
     """:func:`choose_classes` on several inputs at once (the simulated scans and a real log):
     the same renaming and choice for each; a class name must be a class of one of them.
-    Returns the sets and how many labelled scans of all of them became unlabelled."""
+
+    Parameters
+    ----------
+    sets : sequence of ScanSet
+        The labelled inputs.
+    classes : str or None
+        ``--classes``: the classes to keep, comma separated (None: all).
+    map_class : sequence of str or None
+        ``--map-class``: ``OLD=NEW`` renamings or merges (None: none).
+
+    Returns
+    -------
+    sets : list of ScanSet
+        The inputs with the classes chosen, in the order given.
+    n_unlabelled : int
+        How many labelled scans of all of them became unlabelled.
+
+    Raises
+    ------
+    typer.BadParameter
+        As :func:`choose_classes`.
+    """
     have = list(dict.fromkeys(c for s in sets for c in s.class_names))
     mapping: dict[str, str | None] = {}
     for item in map_class or []:
@@ -224,6 +276,25 @@ def load_inputs(
     concatenated scans: scan indices count through all inputs in the order given. Inputs keep
     their runs apart: a run id that an earlier input has already is renamed
     ``<file stem>/<run>``, so no sequence joins scans of two files.
+
+    Parameters
+    ----------
+    paths : sequence of Path
+        The inputs (files or bag folders), at least one.
+    reader : ReaderOptions or None, default=None
+        The reader options (None: the defaults of :class:`ReaderOptions`).
+    quiet : bool, default=False
+        Do not report left-out records on stderr.
+
+    Returns
+    -------
+    ScanSet
+        The scans of all inputs, in the order given.
+
+    Raises
+    ------
+    typer.BadParameter
+        No input given.
     """
     return load_inputs_with_sources(paths, reader, quiet=quiet)[0]
 
@@ -231,7 +302,24 @@ def load_inputs(
 def load_inputs_with_sources(
     paths: Sequence[Path], reader: ReaderOptions | None = None, *, quiet: bool = False
 ) -> tuple[ScanSet, NDArray[np.str_]]:
-    """:func:`load_inputs`, also returning the input file of every scan, (M,) strings."""
+    """:func:`load_inputs`, also returning the input file of every scan.
+
+    Parameters
+    ----------
+    paths : sequence of Path
+        The inputs (files or bag folders), at least one.
+    reader : ReaderOptions or None, default=None
+        The reader options (None: the defaults of :class:`ReaderOptions`).
+    quiet : bool, default=False
+        Do not report left-out records on stderr.
+
+    Returns
+    -------
+    scans : ScanSet
+        The scans of all inputs, in the order given.
+    sources : ndarray of str, shape (M,)
+        The input file of every scan.
+    """
     if not paths:
         raise typer.BadParameter("no input given; expected at least one file or bag")
     reader = reader or ReaderOptions()
@@ -259,7 +347,18 @@ def load_inputs_with_sources(
 
 def expand_inputs(paths: Sequence[Path]) -> list[Path]:
     """Folders of scan-set files (what ``placelab simulate`` writes) become their ``.npz``
-    files, sorted; other paths (files, bag folders) stay as they are."""
+    files, sorted; other paths (files, bag folders) stay as they are.
+
+    Parameters
+    ----------
+    paths : sequence of Path
+        The inputs as given.
+
+    Returns
+    -------
+    list of Path
+        The inputs, folders expanded.
+    """
     outp: list[Path] = []
     for p in paths:
         npz = sorted(p.glob("*.npz")) if p.is_dir() else []
@@ -268,7 +367,15 @@ def expand_inputs(paths: Sequence[Path]) -> list[Path]:
 
 
 def report_skipped(path: Path, scans: ScanSet) -> None:
-    """One stderr line per input with left-out records: how many and where (first few)."""
+    """One stderr line per input with left-out records: how many and where (first few).
+
+    Parameters
+    ----------
+    path : Path
+        The input, named in the line.
+    scans : ScanSet
+        Its scans (their ``info.skipped`` records; nothing is printed when there are none).
+    """
     skipped = scans.info.skipped
     if not skipped:
         return
@@ -286,7 +393,22 @@ def check_model_layout(model_layout: BeamLayout, scans: ScanSet, *, model: Path)
     """The model's beam layout against the input's, before classifying: a mismatch is a usage
     error naming the value that differs (received vs expected) and the options that fix it:
     ``--layout`` when the input's angles were read wrong (any CARMEN log), else a model
-    trained in the input's layout (the ``simulate`` options that reproduce it)."""
+    trained in the input's layout (the ``simulate`` options that reproduce it).
+
+    Parameters
+    ----------
+    model_layout : BeamLayout
+        The model's beam layout.
+    scans : ScanSet
+        The input's scans.
+    model : Path
+        The model file, named in the message.
+
+    Raises
+    ------
+    typer.BadParameter
+        The layouts differ (a usage error on ``--model``).
+    """
     why = scans.layout.mismatch(model_layout)
     if why is None:
         return
@@ -314,4 +436,3 @@ def check_model_layout(model_layout: BeamLayout, scans: ScanSet, *, model: Path)
         + ".",
         param_hint="--model",
     )
-

@@ -64,7 +64,36 @@ def model_for_input(
     model: Path | None, scans: ScanSet, *, resample: bool, classes: str | None
 ) -> tuple[PlaceClassifier, ScanSet, str]:
     """The classifier to apply, the scans in its layout and a name for the model (for the
-    outputs): the rules of the module doc; notes go to stderr."""
+    outputs): the rules of the module doc; notes go to stderr.
+
+    Parameters
+    ----------
+    model : Path or None
+        ``--model``: a model file written by ``train`` (None: the ready model for the
+        input's layout).
+    scans : ScanSet
+        The input's scans.
+    resample : bool
+        ``--resample``: with ``model``, resample an input of another layout instead of
+        refusing it.
+    classes : str or None
+        ``--classes``: classify with these of the model's classes only, comma separated
+        (None: all).
+
+    Returns
+    -------
+    classifier : PlaceClassifier
+        The classifier to apply.
+    scans : ScanSet
+        The scans in its layout.
+    name : str
+        A name for the model, for the outputs.
+
+    Raises
+    ------
+    typer.BadParameter
+        ``model`` is a fused model, or (without ``resample``) of another beam layout.
+    """
     if model is not None:
         if is_fused_model(model):  # else: "refusing to load types ...", which says nothing
             raise typer.BadParameter(

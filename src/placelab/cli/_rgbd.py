@@ -9,7 +9,20 @@ from placelab.scan import FrameSet
 
 
 def load_frames(path: Path, *, skip_bad: bool = False) -> FrameSet:
-    """A frame folder (labels.csv + PNGs) or a ROS bag of Image topics -> FrameSet."""
+    """A frame folder (labels.csv + PNGs) or a ROS bag of Image topics -> FrameSet.
+
+    Parameters
+    ----------
+    path : Path
+        The frame folder, or the bag (a folder with ``metadata.yaml``, or a file).
+    skip_bad : bool, default=False
+        Skip bad frames instead of stopping.
+
+    Returns
+    -------
+    FrameSet
+        The frames.
+    """
     from placelab.io import read_frame_folder, read_rgbd_bag
 
     if path.is_dir() and not (path / "metadata.yaml").exists():

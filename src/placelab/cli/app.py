@@ -81,6 +81,16 @@ def main(argv: list[str] | None = None) -> int:
 
     Placelab's own errors become one line on stderr instead of a traceback; anything else is a
     bug and keeps its traceback.
+
+    Parameters
+    ----------
+    argv : list of str or None, default=None
+        The arguments after the program name (None: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit code.
     """
     try:
         app(args=argv, prog_name="placelab", standalone_mode=True)

@@ -35,7 +35,23 @@ def feature_table(scans: ScanSet, x: np.ndarray, columns: np.ndarray) -> pa.Tabl
     """One row per scan: scan_index (the scan's record index in the input as written, as in
     a predictions CSV and what a label CSV's scan_index names), run, timestamp (s, null if
     unknown), label (when the scans carry class names; null if unlabeled), then the chosen
-    feature columns."""
+    feature columns.
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans.
+    x : ndarray, shape (M, F)
+        Their features.
+    columns : ndarray of int
+        The chosen feature columns (indices into ``x`` and :data:`FEATURE_NAMES`), in table
+        order.
+
+    Returns
+    -------
+    pyarrow.Table
+        The table, one row per scan.
+    """
     ts = np.asarray(scans.timestamps, dtype=np.float64)
     data: dict[str, pa.Array] = {
         "scan_index": pa.array(np.asarray(scans.record_index, dtype=np.int64)),
@@ -147,4 +163,3 @@ def _stream_features(
     if first is None:
         raise typer.BadParameter(f"{path}: no scans", param_hint="INPUTS")
     return n, seconds, first
-

@@ -149,7 +149,18 @@ def clock_note(times: np.ndarray) -> str:
     """A warning when the scans' timestamps cannot be a clock: missing, constant, or so
     coarse that consecutive scans share a value (then "duration" and the seconds between
     scans, which a model without poses turns into metres, mean little); "" when they look
-    fine. ``times``: (M,) seconds in scan order."""
+    fine.
+
+    Parameters
+    ----------
+    times : ndarray, shape (M,)
+        The scans' timestamps (s), in scan order.
+
+    Returns
+    -------
+    str
+        The warning, or ``""``.
+    """
     t = times[np.isfinite(times)]
     if times.size < 2:
         return ""

@@ -45,7 +45,23 @@ EPILOG = (
 
 
 def parse_params(items: list[str] | None) -> dict[str, Any]:
-    """``--param key=value`` pairs; values are JSON when they parse (numbers, true, lists)."""
+    """``--param key=value`` pairs; values are JSON when they parse (numbers, true, lists).
+
+    Parameters
+    ----------
+    items : list of str or None
+        The ``--param`` values as given (None: none).
+
+    Returns
+    -------
+    dict[str, Any]
+        ``{key: value}``; a value that is not JSON stays a string.
+
+    Raises
+    ------
+    typer.BadParameter
+        An item that is not ``key=value`` (a usage error on ``--param``).
+    """
     params: dict[str, Any] = {}
     for item in items or []:
         key, sep, value = item.partition("=")
@@ -65,7 +81,23 @@ _TRAIN_CAPS_DEFAULT = ",".join("none" if c is None else f"{c:g}" for c in DEFAUL
 
 
 def parse_train_caps(text: str) -> tuple[float | None, ...]:
-    """``--train-caps``: comma-separated metres or ``none``; ``off`` (or nothing) = ()."""
+    """``--train-caps``: comma-separated metres or ``none``; ``off`` (or nothing) = ().
+
+    Parameters
+    ----------
+    text : str
+        The option's value as given.
+
+    Returns
+    -------
+    tuple of (float or None)
+        The caps (m), None for ``none``.
+
+    Raises
+    ------
+    typer.BadParameter
+        An item that is neither metres > 0 nor ``none`` (a usage error on ``--train-caps``).
+    """
     if text.strip().lower() in ("", "off"):  # an empty default shows as ""
         return ()
     caps: list[float | None] = []

@@ -179,8 +179,7 @@ def scan_endpoints(
                              max_points=max_points, seed=seed)  # fmt: skip
     if not len(pts):
         raise MappingError(
-            f"{scans.info.source or 'the input'}: no valid reading within {max_range} m "
-            "to register"
+            f"{scans.info.source or 'the input'}: no valid reading within {max_range} m to register"
         )
     return pts
 
