@@ -75,9 +75,11 @@ class RichProgress:
         self._bar.stop()
 
     def start(self, total: int) -> None:
+        """Show the bar for ``total`` units (once, before the first step)."""
         self._task = self._bar.add_task("", total=total, label=self.label)
 
     def step(self, description: str) -> None:
+        """Advance the bar by one finished unit, ``description`` beside it."""
         if self._task is not None:
             self._bar.update(self._task, advance=1, description=description)
 

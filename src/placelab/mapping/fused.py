@@ -163,9 +163,27 @@ class LookupFusedClassifier:
         self.feature_config = cfg
 
     def feature_matrix(self, scans: ScanSet, lookup: PoseLabels) -> NDArray[np.float64]:
-        """The matrix ``(M, F + L)`` the fitted classifier takes: the scan features, then the
-        one-hot lookup columns (:attr:`lookup_classes` order; all zero where the lookup found
-        no class)."""
+        """The matrix the fitted classifier takes: the scan features, then the one-hot
+        lookup columns.
+
+        Parameters
+        ----------
+        scans : ScanSet
+            The scans.
+        lookup : PoseLabels
+            The map lookup at each scan's pose, one per scan.
+
+        Returns
+        -------
+        ndarray of float64, shape (M, F + L)
+            The features, then the lookup columns (:attr:`lookup_classes` order; all zero
+            where the lookup found no class).
+
+        Raises
+        ------
+        MappingError
+            Not one lookup per scan.
+        """
         names = np.asarray(lookup.names, dtype=str)
         if names.shape != (len(scans),):
             raise MappingError(
@@ -233,8 +251,24 @@ class LookupFusedClassifier:
         smooth: bool = False,
         lag_m: float | None = None,
     ) -> NDArray[np.float64]:
-        """Filtered posteriors ``(M, K)`` (columns :attr:`classes_`), each run on its own;
-        ``smooth`` / ``lag_m`` as :meth:`PlaceClassifier.predict_proba`."""
+        """Filtered posteriors, each run on its own.
+
+        Parameters
+        ----------
+        scans : ScanSet
+            The scans.
+        lookup : PoseLabels
+            The map lookup at each scan's pose, one per scan.
+        smooth : bool, default=False
+            As :meth:`PlaceClassifier.predict_proba`.
+        lag_m : float or None, default=None
+            As :meth:`PlaceClassifier.predict_proba`.
+
+        Returns
+        -------
+        ndarray of float64, shape (M, K)
+            Columns :attr:`classes_`.
+        """
         return self.classifier_.predict_proba(
             scans, features=self.feature_matrix(scans, lookup), smooth=smooth, lag_m=lag_m
         )

@@ -208,14 +208,52 @@ class FusedModel:
         self, scans: ScanSet, *, smooth: bool = False, lag_m: float | None = None,
         source: str = "",
     ) -> NDArray[np.float64]:  # fmt: skip
-        """Posteriors ``(M, K)`` of ``scans`` with the lookup at their poses (columns
-        :attr:`classes_`)."""
+        """Posteriors of ``scans`` with the lookup at their poses.
+
+        Parameters
+        ----------
+        scans : ScanSet
+            The scans, with poses in the map's frame.
+        smooth : bool, default=False
+            As :meth:`PlaceClassifier.predict_proba`.
+        lag_m : float or None, default=None
+            As :meth:`PlaceClassifier.predict_proba`.
+        source : str, default=""
+            What the scans are, for messages.
+
+        Returns
+        -------
+        ndarray of float64, shape (M, K)
+            Columns :attr:`classes_`.
+
+        Raises
+        ------
+        MappingError
+            As :meth:`lookup`.
+        """
         rep = self.lookup(scans, source=source)
         return self.classifier.predict_proba(scans, rep.found, smooth=smooth, lag_m=lag_m)
 
     # ------------------------------------------------------------------ file
     def save(self, path: str | PathLike[str]) -> Path:
-        """Write the model, its metadata and its labelled map to a skops file."""
+        """Write the model, its metadata and its labelled map to a skops file.
+
+        Parameters
+        ----------
+        path : str or PathLike
+            The file.
+
+        Returns
+        -------
+        Path
+            The file written.
+
+        Raises
+        ------
+        MappingError
+            The model is not fitted, its label map has codes outside its classes, or the
+            file cannot be written.
+        """
         clf = self.classifier
         inner = getattr(clf, "classifier_", None)
         if inner is None:

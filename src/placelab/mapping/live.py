@@ -159,9 +159,29 @@ class SemanticMapAccumulator:
         self._acc, self._wsum, self._r0, self._c0 = acc, wsum, r0, c0
 
     def add(self, pose: ArrayLike, posterior: ArrayLike, ranges: ArrayLike | None = None) -> bool:
-        """Add one scan: its pose (3,) x, y, theta (m, m, rad), posterior (K,) and, for
-        ``mode="view"``, its ranges (N,) (m). Returns False (and counts it in
-        :attr:`n_skipped`) when the pose is not finite: the scan cannot be placed."""
+        """Add one scan.
+
+        Parameters
+        ----------
+        pose : array-like, shape (3,)
+            x, y, theta (m, m, rad).
+        posterior : array-like, shape (K,)
+            The scan's posterior, columns :attr:`class_names`.
+        ranges : array-like of shape (N,), or None, default=None
+            Its ranges (m), for ``mode="view"``.
+
+        Returns
+        -------
+        bool
+            False (and counted in :attr:`n_skipped`) when the pose is not finite: the scan
+            cannot be placed.
+
+        Raises
+        ------
+        MappingError
+            A pose, posterior or ranges of the wrong shape, a posterior that is not finite
+            probabilities >= 0, or ``mode="view"`` without ranges.
+        """
         p = np.asarray(pose, dtype=np.float64).reshape(-1)
         q = np.asarray(posterior, dtype=np.float64).reshape(-1)
         if p.shape != (3,):
@@ -209,8 +229,22 @@ class SemanticMapAccumulator:
         return True
 
     def add_many(self, poses: ArrayLike, proba: ArrayLike, ranges: ArrayLike | None = None) -> int:
-        """:meth:`add` every row of poses (M, 3), proba (M, K) (and ranges (M, N)); returns
-        the number of scans placed."""
+        """:meth:`add` every row.
+
+        Parameters
+        ----------
+        poses : array-like, shape (M, 3)
+            x, y, theta (m, m, rad) of each scan.
+        proba : array-like, shape (M, K)
+            Their posteriors.
+        ranges : array-like of shape (M, N), or None, default=None
+            Their ranges (m), for ``mode="view"``.
+
+        Returns
+        -------
+        int
+            The number of scans placed.
+        """
         p = np.asarray(poses, dtype=np.float64)
         q = np.asarray(proba, dtype=np.float64)
         if p.ndim != 2 or q.ndim != 2 or p.shape[0] != q.shape[0]:
@@ -222,7 +256,18 @@ class SemanticMapAccumulator:
 
     def snapshot(self) -> SemanticMap:
         """The semantic map of the scans so far, on the box of their poses plus the reach
-        (the batch map's extent); :class:`MappingError` before the first placed scan."""
+        (the batch map's extent).
+
+        Returns
+        -------
+        SemanticMap
+            The map.
+
+        Raises
+        ------
+        MappingError
+            Before the first placed scan.
+        """
         if self.n_scans == 0 or self._anchor is None:
             raise MappingError("no scan with a pose has been added yet; the map is empty")
         res = self.resolution

@@ -127,6 +127,7 @@ class OccupancyGrid:
 
     @property
     def shape(self) -> tuple[int, int]:
+        """``(H, W)`` cells."""
         return (int(self.log_odds.shape[0]), int(self.log_odds.shape[1]))
 
     @property

@@ -80,6 +80,7 @@ class Similarity2D:
         return Similarity2D(s, -self.theta, tx, ty)
 
     def describe(self) -> str:
+        """One line: the scale, the rotation (deg) and the translation (m)."""
         return (
             f"scale {self.scale:.4f}, rotation {math.degrees(self.theta):.2f} deg, "
             f"translation ({self.tx:.3f}, {self.ty:.3f}) m"
@@ -123,6 +124,8 @@ class Registration:
     scale_interval: tuple[float, float] = (1.0, 1.0)
 
     def describe(self) -> str:
+        """One line: the transform, the inliers and their RMS, the map cell, the scale
+        interval and the next distinct candidate's inlier fraction."""
         return (
             f"{self.transform.describe()}; {100 * self.inlier_fraction:.1f} % of "
             f"{self.n_points} endpoints within {self.inlier_distance:g} m of a wall, "

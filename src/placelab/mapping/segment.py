@@ -226,9 +226,18 @@ class Segmentation:
         return {c: int((self.codes == k).sum()) for k, c in enumerate(self.class_names)}
 
     def label_image(self, values: dict[str, int] | None = None) -> NDArray[np.uint8]:
-        """The label image, ``(H, W)`` uint8, row 0 at the *top* (as written to a PNG).
+        """The label image, row 0 at the *top* (as written to a PNG).
 
-        ``values`` maps class -> grey value (default :data:`IPA_VALUES`); other cells are 0.
+        Parameters
+        ----------
+        values : dict[str, int] or None, default=None
+            Class -> grey value (None: :data:`IPA_VALUES`, 77 room, 115 corridor, 179
+            doorway).
+
+        Returns
+        -------
+        ndarray of uint8, shape (H, W)
+            The grey value of each cell's class; other cells are 0.
         """
         vals = IPA_VALUES if values is None else values
         lut = np.zeros(len(self.class_names) + 1, dtype=np.uint8)
