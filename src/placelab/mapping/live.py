@@ -164,7 +164,7 @@ class SemanticMapAccumulator:
         Parameters
         ----------
         pose : array-like, shape (3,)
-            x, y, theta (m, m, rad).
+            The scan's pose x, y, theta (m, m, rad).
         posterior : array-like, shape (K,)
             The scan's posterior, columns :attr:`class_names`.
         ranges : array-like of shape (N,), or None, default=None
@@ -234,7 +234,7 @@ class SemanticMapAccumulator:
         Parameters
         ----------
         poses : array-like, shape (M, 3)
-            x, y, theta (m, m, rad) of each scan.
+            The pose x, y, theta (m, m, rad) of each scan.
         proba : array-like, shape (M, K)
             Their posteriors.
         ranges : array-like of shape (M, N), or None, default=None

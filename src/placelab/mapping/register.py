@@ -125,7 +125,8 @@ class Registration:
 
     def describe(self) -> str:
         """One line: the transform, the inliers and their RMS, the map cell, the scale
-        interval and the next distinct candidate's inlier fraction."""
+        interval and the next distinct candidate's inlier fraction.
+        """
         return (
             f"{self.transform.describe()}; {100 * self.inlier_fraction:.1f} % of "
             f"{self.n_points} endpoints within {self.inlier_distance:g} m of a wall, "
