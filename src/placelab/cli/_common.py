@@ -167,12 +167,16 @@ def label_values_option(spec: str, *, polygons: bool) -> dict[Any, str | None]:
     Returns
     -------
     dict
-        ``{value or polygon label: class}`` (a class of None: unlabelled).
+        ``{grey value or polygon label: class}`` (a class of None: no label).
 
     Raises
     ------
     typer.BadParameter
-        Neither a file nor ``VALUE=CLASS`` pairs (a usage error on ``--values``).
+        A usage error on ``--values``: neither a file nor ``VALUE=CLASS`` pairs, a pair
+        that is not ``VALUE=CLASS``, or (``polygons``) no such file or no mapping in it.
+    InputError
+        A grey value that is not an integer 0..255, or a bad values file
+        (:func:`placelab.io.parse_label_values`, :func:`placelab.io.read_label_values`).
     """
     if "=" not in spec and ":" in spec and not Path(spec).is_file():
         raise typer.BadParameter(
