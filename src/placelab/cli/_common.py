@@ -46,7 +46,13 @@ err = Console(stderr=True, highlight=False, soft_wrap=True)  # error lines stay 
 
 
 class RichProgress:
-    """A rich progress bar on stderr for :func:`placelab.evaluation.run_experiment`."""
+    """A rich progress bar on stderr for :func:`placelab.evaluation.run_experiment`.
+
+    Parameters
+    ----------
+    label : str
+        The bar's label, in bold before it.
+    """
 
     def __init__(self, label: str) -> None:
         self.label = label
@@ -69,9 +75,11 @@ class RichProgress:
         self._bar.stop()
 
     def start(self, total: int) -> None:
+        """Show the bar for ``total`` units (once, before the first step)."""
         self._task = self._bar.add_task("", total=total, label=self.label)
 
     def step(self, description: str) -> None:
+        """Advance the bar by one finished unit, ``description`` beside it."""
         if self._task is not None:
             self._bar.update(self._task, advance=1, description=description)
 
@@ -86,14 +94,28 @@ def _check_output(path: Path, option: str, *, folder: bool = False) -> Path:
         raise typer.BadParameter(str(exc), param_hint=option) from None
 
 
-
-
 #: Output table formats by file suffix (``placelab features``, ``placelab rgbd features``).
 TABLE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 
 
 def table_kind(path: Path) -> str:
-    """``"csv"`` or ``"parquet"`` from the suffix of ``path``; a usage error otherwise."""
+    """``"csv"`` or ``"parquet"`` from the suffix of ``path``; a usage error otherwise.
+
+    Parameters
+    ----------
+    path : Path
+        The output table (:data:`TABLE_SUFFIXES`).
+
+    Returns
+    -------
+    str
+        ``"csv"`` or ``"parquet"``.
+
+    Raises
+    ------
+    typer.BadParameter
+        Another suffix (a usage error on ``--out``).
+    """
     kind = TABLE_SUFFIXES.get(path.suffix.lower())
     if kind is None:
         raise typer.BadParameter(
@@ -107,7 +129,17 @@ def table_kind(path: Path) -> str:
 def write_table(table: Any, path: Path, metadata: dict[str, Any]) -> None:
     """A pyarrow table as CSV or Parquet by the suffix of ``path``, written atomically (a
     killed run leaves the earlier file, not a header without rows); Parquet keeps
-    ``metadata`` (JSON, key ``placelab``) in its schema."""
+    ``metadata`` (JSON, key ``placelab``) in its schema.
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+        The table.
+    path : Path
+        The file, ``.csv``, ``.parquet`` or ``.pq`` (:func:`table_kind`).
+    metadata : dict[str, Any]
+        Kept in a Parquet file's schema (a CSV has none).
+    """
     import pyarrow.csv as pa_csv
     import pyarrow.parquet as pq
 
@@ -124,7 +156,27 @@ def label_values_option(spec: str, *, polygons: bool) -> dict[Any, str | None]:
     """``--values`` of ``simulate`` and ``label``: a YAML/JSON file, or inline
     ``77=room,115=corridor,179=doorway``.
 
-    For labelled polygons (``polygons``) the keys are polygon labels (``CR=corridor,...``).
+    Parameters
+    ----------
+    spec : str
+        The option's value: a file, or inline ``VALUE=CLASS`` pairs, comma separated.
+    polygons : bool
+        For labelled polygons: the keys are polygon labels (``CR=corridor,...``), not grey
+        values.
+
+    Returns
+    -------
+    dict
+        ``{grey value or polygon label: class}`` (a class of None: no label).
+
+    Raises
+    ------
+    typer.BadParameter
+        A usage error on ``--values``: neither a file nor ``VALUE=CLASS`` pairs, a pair
+        that is not ``VALUE=CLASS``, or (``polygons``) no such file or no mapping in it.
+    InputError
+        A grey value that is not an integer 0..255, or a bad values file
+        (:func:`placelab.io.parse_label_values`, :func:`placelab.io.read_label_values`).
     """
     if "=" not in spec and ":" in spec and not Path(spec).is_file():
         raise typer.BadParameter(
