@@ -204,3 +204,18 @@ def test_a_wide_crossing_of_corridors_is_corridor_not_a_room() -> None:
     # with the mouths asked to be longer than the four of them are, it is carved as a room
     strict = segment_map(crossing(), SegmentParams(room_opening_ratio=2.0))
     assert _label_at(strict, mid, mid) == "room"
+
+
+def test_the_figure_writes_each_doorway_width_at_its_gap() -> None:
+    from placelab.mapping import plot_segmentation
+
+    seg = segment_map(building())
+    fig = plot_segmentation(seg, background=building())
+    try:
+        notes = sorted((t.xy, t.get_text()) for t in fig.axes[0].texts)
+        assert len(notes) == len(seg.doorways) == 2
+        assert notes == sorted((d.centre, f"{d.width:.2f}") for d in seg.doorways)
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)

@@ -982,8 +982,8 @@ def plot_segmentation(
     seg: Segmentation, *, background: OccupancyMap | None = None, title: str = ""
 ) -> Any:
     """The segmentation over the map (a matplotlib Figure): classes coloured as everywhere in
-    placelab (``viz.class_colours``), walls black, unknown grey, doorway widths marked, the
-    legend below the map.
+    placelab (``viz.class_colours``), walls black, unknown grey, each doorway's width (m)
+    written at the middle of its gap, the legend below the map.
 
     Parameters
     ----------
@@ -1025,6 +1025,11 @@ def plot_segmentation(
         Patch(color=colours[c], label=f"{c} ({counts[c] * seg.resolution**2:.0f} m²)")
         for c in seg.class_names
     ]
+    for door in seg.doorways:  # each door's width (m) at the middle of its gap
+        ax.annotate(
+            f"{door.width:.2f}", door.centre, fontsize=6, ha="center", va="bottom",
+            xytext=(0, 2), textcoords="offset points",
+        )  # fmt: skip
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal")
