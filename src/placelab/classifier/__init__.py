@@ -9,7 +9,8 @@ Sits between :mod:`placelab.models` (estimators on feature matrices) and
     clf.save("model.skops"); clf = PlaceClassifier.load("model.skops")
     live = clf.online(); live.reset(); p = live.update(ranges)   # one scan (N,) -> (K,)
 
-:class:`FrameClassifier` is the same for RGB-D frames (LBP features, ``FrameSet``).
+:class:`FrameClassifier` is the same for RGB-D frames (LBP features, ``FrameSet``; its
+``online()`` takes one frame's grey and depth images).
 """
 
 from placelab.classifier.align import (
@@ -28,17 +29,18 @@ from placelab.classifier.core import (
     OnlineClassifier,
     OnlineStep,
     PlaceClassifier,
-    StampedPosterior,
     default_feature_config,
     known_steps,
 )
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
 from placelab.classifier.estimators import proba_for
+from placelab.classifier.fitted import StampedPosterior
 from placelab.classifier.frames import (
     DEFAULT_FRAME_MODEL,
     FRAME_MODEL_KIND,
     FrameClassifier,
     FrameModelInfo,
+    FrameOnlineClassifier,
 )
 from placelab.classifier.lookup import MapLookupClassifier, lookup_one_hot
 from placelab.classifier.mixed import (
@@ -96,6 +98,7 @@ __all__ = [
     "FitReport",
     "FrameClassifier",
     "FrameModelInfo",
+    "FrameOnlineClassifier",
     "MapLookupClassifier",
     "ModelInfo",
     "OnlineClassifier",

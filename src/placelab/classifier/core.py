@@ -14,7 +14,7 @@ import math
 import time
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from os import PathLike
 from typing import Any
 
@@ -31,9 +31,9 @@ from placelab.classifier.align import (
 )
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
 from placelab.classifier.estimators import fit_estimator
-from placelab.classifier.fitted import FittedClassifier
+from placelab.classifier.fitted import FittedClassifier, OnlineBase, StampedPosterior
 from placelab.classifier.predictions import ScanPredictions
-from placelab.classifier.records import AdaptReport, ModelInfo, utc_now
+from placelab.classifier.records import ModelInfo, utc_now
 from placelab.classifier.validation import labelled_segments
 from placelab.exceptions import PlacelabError
 from placelab.features import (
@@ -83,11 +83,31 @@ def default_feature_config(
     relative_cap: float | None = DEFAULT_RELATIVE_CAP,
     train_caps: tuple[float | None, ...] = DEFAULT_TRAIN_CAPS,
 ) -> FeatureConfig:
-    """The feature configuration a model is trained with unless told otherwise, the same for
-    :class:`PlaceClassifier` and ``placelab train``: the :data:`DEFAULT_RANGE_CAP`,
-    :data:`DEFAULT_RELATIVE_CAP` and :data:`DEFAULT_TRAIN_CAPS`, and the clearance cues for
-    the presets whose members read them (:data:`CUE_PRESETS`), the range profile for those
-    that read it (:data:`PROFILE_PRESETS`)."""
+    """The feature configuration a model is trained with unless told otherwise.
+
+    The same for :class:`PlaceClassifier` and ``placelab train``: the
+    :data:`DEFAULT_RANGE_CAP`, :data:`DEFAULT_RELATIVE_CAP` and :data:`DEFAULT_TRAIN_CAPS`,
+    and the clearance cues for the presets whose members read them (:data:`CUE_PRESETS`),
+    the range profile for those that read it (:data:`PROFILE_PRESETS`).
+
+    Parameters
+    ----------
+    model : str or estimator, default=DEFAULT_MODEL
+        The preset name (an estimator gets neither cues nor profile).
+    invalid_policy : str, default="range_max"
+        What an invalid reading becomes (:class:`~placelab.features.FeatureConfig`).
+    range_cap : float or None, default=DEFAULT_RANGE_CAP
+        Ranges beyond it are capped (m); None: no cap.
+    relative_cap : float or None, default=DEFAULT_RELATIVE_CAP
+        A cap as a factor of each scan's median valid range; None: off.
+    train_caps : tuple of float or None, default=DEFAULT_TRAIN_CAPS
+        Range caps the training rows are drawn from; empty: every row at ``range_cap``.
+
+    Returns
+    -------
+    FeatureConfig
+        The configuration.
+    """
     cues = isinstance(model, str) and model in CUE_PRESETS
     profile = isinstance(model, str) and model in PROFILE_PRESETS
     return FeatureConfig(
@@ -97,10 +117,25 @@ def default_feature_config(
 
 
 def known_steps(scans: ScanSet, speed: float | None = None) -> NDArray[np.float64] | None:
-    """Metres driven into each scan (M,), what the estimators' ``steps`` take: from the poses
-    (:meth:`ScanSet.steps`); for an input without poses, with a ``speed`` (m/s, the training
-    runs' :attr:`ModelInfo.speed`), the seconds since the previous scan of the run times that
-    speed; None when neither is known."""
+    """Metres driven into each scan, what the estimators' ``steps`` take.
+
+    From the poses (:meth:`ScanSet.steps`); for an input without poses, with a ``speed``,
+    the seconds since the previous scan of the run times that speed.
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans, in stored order within each run.
+    speed : float, optional
+        Metres per second (the training runs' :attr:`ModelInfo.speed`), for scans without
+        poses.
+
+    Returns
+    -------
+    ndarray of shape (M,) or None
+        Metres into each scan (NaN where unknown, e.g. a run's first scan); None when
+        neither poses nor a speed are known.
+    """
     steps = scans.steps()
     if np.isfinite(steps).any():
         return steps
@@ -110,7 +145,8 @@ def known_steps(scans: ScanSet, speed: float | None = None) -> NDArray[np.float6
 
 
 def mean_speed(scans: ScanSet) -> float | None:
-    """Mean speed (m/s) over the consecutive scans of each run with a known step and time."""
+    """Mean speed (m/s) over the consecutive scans of each run with a known step and time
+    (None when there is none)."""
     steps, dt = scans.steps(), scans.intervals()
     ok = np.isfinite(steps) & np.isfinite(dt)
     if not ok.any() or dt[ok].sum() <= 0 or steps[ok].sum() <= 0:
@@ -133,28 +169,30 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
 
     Parameters
     ----------
-    model:
-        A preset name of :data:`placelab.models.MODEL_NAMES` (default ``"dbmm"``) or an unfitted
-        estimator with ``fit(X, y, runs=)`` / ``predict_proba(X, runs=)`` (a copy is fitted);
-        one without ``runs`` (any scikit-learn classifier) classifies each scan on its own.
-    feature_config:
+    model : str or estimator, default="dbmm-learned"
+        A preset name of :data:`placelab.models.MODEL_NAMES` (:data:`DEFAULT_MODEL`) or an
+        unfitted estimator with ``fit(X, y, runs=)`` / ``predict_proba(X, runs=)`` (a copy is
+        fitted); one without ``runs`` (any scikit-learn classifier) classifies each scan on
+        its own.
+    feature_config : FeatureConfig, optional
         How ranges are cleaned before the 50 features; default
         :func:`default_feature_config` (the :data:`DEFAULT_RANGE_CAP` of ``placelab train``,
         so both give the same model from the same scans). A preset whose members read the
         clearance cues (:data:`~placelab.models.CUE_PRESETS`) always gets them
         (``cues=True``), whatever the given configuration says; one whose members read the
         range profile (:data:`~placelab.models.PROFILE_PRESETS`) the profile too.
-    params:
+    params : mapping, optional
         Parameters of the preset (``{"time_slice": 2, "svm_b__C": 10}``); with an estimator
         they are applied by ``set_params`` to the copy.
-    random_state:
-        Seed of the preset's internal folds.
+    random_state : int, optional
+        Seed of the preset's internal folds (None: not seeded).
 
-    Attributes (after :meth:`fit` or :meth:`load`)
-    ----------------------------------------------
-    classes_ : (K,) str
-        Class names, sorted; the column order of :meth:`predict_proba`.
-    estimator_ :
+    Attributes
+    ----------
+    classes_ : ndarray of str, shape (K,)
+        Class names, sorted; the column order of :meth:`predict_proba` (after :meth:`fit`
+        or :meth:`load`).
+    estimator_ : object
         The fitted estimator (fitted on class names).
     metadata : ModelInfo
         Layout, range limits, feature configuration, preset, version, ...
@@ -166,7 +204,7 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
 
     what = "PlaceClassifier"
     writer = "placelab train"
-    adapt_report_: AdaptReport
+    noun = "scans"
 
     def __init__(
         self,
@@ -246,22 +284,33 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
         validate: bool = False,
         sample_weight: ArrayLike | None = None,
     ) -> PlaceClassifier:
-        """Fit on the labelled scans of ``scans``; unlabelled ones are left out and counted in
-        :attr:`fit_report_`.
+        """Fit on the labelled scans; unlabelled ones are left out and counted.
 
-        ``sample_weight`` (M,): one weight per scan of ``scans`` (unlabelled ones included,
-        their weights unused), finite and > 0; a scan of weight w counts as w scans in the
-        estimator's fit (scikit-learn's ``sample_weight``; what each preset weighs:
-        docs/few-labels.md). A model whose ``fit`` takes no ``sample_weight`` is an error.
+        Parameters
+        ----------
+        scans : ScanSet
+            The training scans (labelled scans of at least two classes).
+        features : array-like of shape (M, F), optional
+            The scans' feature matrix when the caller has it already (it must come from this
+            classifier's ``feature_config``; the 50 features alone are completed with the
+            clearance cues when the configuration has them; they are fitted as given, so with
+            ``train_caps`` pass :func:`~placelab.features.training_features` rows; without
+            ``features`` fit computes those).
+        inputs : sequence of str or PathLike, default=()
+            The files the scans came from, recorded in :attr:`metadata`.
+        validate : bool, default=False
+            Also compute an out-of-fold score (:func:`out_of_fold`; costs one more fit per
+            fold, 2-3 in all) and store it as ``metadata.validation``.
+        sample_weight : array-like of shape (M,), optional
+            One weight per scan of ``scans`` (unlabelled ones included, their weights unused),
+            finite and > 0; a scan of weight w counts as w scans in the estimator's fit
+            (scikit-learn's ``sample_weight``; what each preset weighs: docs/few-labels.md). A
+            model whose ``fit`` takes no ``sample_weight`` is an error.
 
-        ``features`` (M, F): the scans' feature matrix when the caller has it already (it must
-        come from this classifier's ``feature_config``; the 50 features alone are completed
-        with the clearance cues when the configuration has them; they are fitted as given,
-        so with ``train_caps`` pass :func:`~placelab.features.training_features` rows; without
-        ``features`` fit computes those); ``inputs``: the files the
-        scans came from, recorded in :attr:`metadata`. ``validate``: also compute an
-        out-of-fold score (:func:`out_of_fold`; costs one more fit per fold, 2-3 in all) and
-        store it as ``metadata.validation``.
+        Returns
+        -------
+        PlaceClassifier
+            ``self``, fitted, with :attr:`fit_report_`.
         """
         _check_scans(scans)
         t0 = time.perf_counter()
@@ -330,10 +379,22 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
     def feature_matrix(
         self, scans: ScanSet, features: ArrayLike | None = None
     ) -> NDArray[np.float64]:
-        """The feature matrix (M, F) this classifier's estimator takes for ``scans``: extracted
-        with :attr:`feature_config`, or ``features`` (M, F) as given, the 50 features alone
-        completed with the clearance cues (and the range profile) when the configuration has
-        them."""
+        """The feature matrix this classifier's estimator takes for ``scans``.
+
+        Parameters
+        ----------
+        scans : ScanSet
+            The scans.
+        features : array-like of shape (M, F), optional
+            Their features as given (the 50 features alone are completed with the clearance
+            cues and the range profile when the configuration has them); None: extracted
+            with :attr:`feature_config`.
+
+        Returns
+        -------
+        ndarray of shape (M, F)
+            The estimator's input rows.
+        """
         _check_scans(scans)
         return self._features(scans, features)
 
@@ -359,8 +420,24 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
 
     # ---------------------------------------------------------------- apply
     def check_input(self, scans: ScanSet) -> list[str]:
-        """Raise :class:`ClassifierError` if the model cannot be applied to ``scans`` (another
-        beam layout); return warnings about input it can be applied to with care."""
+        """Whether the model can be applied to ``scans``, and with what care.
+
+        Parameters
+        ----------
+        scans : ScanSet
+            The scans to be classified.
+
+        Returns
+        -------
+        list of str
+            Warnings about input the model can be applied to with care (another range limit
+            without a range cap); empty when there is none.
+
+        Raises
+        ------
+        ClassifierError
+            When the model cannot be applied (another beam layout).
+        """
         info = self._fitted()
         _check_scans(scans)
         if not info.layout.matches(scans.layout):
@@ -385,11 +462,23 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
         return notes
 
     def steps_note(self, scans: ScanSet) -> str | None:
-        """A note for input without poses (a bag without odometry) given to a model that
-        filters over the metres driven (DBMM, HMM, learned DBMM): where those metres come from
-        (:func:`known_steps`: seconds x the training speed), since its labels then differ from
-        those of the same run with poses; None when the input has poses or the model does not
-        filter over distance. The CLI prints it once per command."""
+        """A note for input without poses given to a model that filters over metres driven.
+
+        For a bag without odometry and a DBMM, HMM or learned DBMM: where those metres come
+        from (:func:`known_steps`: seconds x the training speed), since its labels then differ
+        from those of the same run with poses. The CLI prints it once per command.
+
+        Parameters
+        ----------
+        scans : ScanSet
+            The scans to be classified.
+
+        Returns
+        -------
+        str or None
+            The note; None when the input has poses or the model does not filter over
+            distance.
+        """
         info = self._fitted()
         if not capabilities_of(self.estimator_).steps or len(scans) < 2:
             return None
@@ -418,22 +507,43 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
         lag_m: float | None = None,
         align: str | None = None,
     ) -> NDArray[np.float64]:
-        """Posterior (M, K) of every scan, columns in ``classes_`` order (or in the order of
-        ``classes``, a superset of ``classes_``, unknown classes 0). Each run of ``scans`` is
-        filtered on its own, in stored order, with the metres between its poses where it has
-        them (:meth:`ScanSet.steps`). ``smooth=True``: each scan conditioned on its whole run
-        (forward-backward; offline labelling of recorded logs, not what a robot has online),
-        for estimators that have a smoother or a forward filter (the learned DBMM, the HMM).
-        ``n_jobs``: threads of the base classifiers' batch evaluation (joblib's convention,
-        None = 1; the numbers do not depend on it). ``lag_m``: fixed-lag smoothing, each scan
-        conditioned on the scans of its run up to the first one ``lag_m`` metres further on
-        (what a robot knows ``lag_m`` metres later; :meth:`online` with the same ``lag_m``
-        gives the same numbers); 0 is the causal filter, ``inf`` the whole run (``smooth``);
-        models with transitions only (the learned DBMM, the HMM). ``align``: label-free
-        alignment of the input's features onto the training statistics first
-        (:meth:`aligned_features`: ``"standardise"``, ``"coral"``; None or ``"none"``: off);
-        the input as a whole is the domain. Warns (:class:`ClassifierWarning`) for input that
-        :meth:`check_input` has notes about."""
+        """Posterior of every scan.
+
+        Each run of ``scans`` is filtered on its own, in stored order, with the metres between
+        its poses where it has them (:meth:`ScanSet.steps`). Warns
+        (:class:`ClassifierWarning`) for input that :meth:`check_input` has notes about.
+
+        Parameters
+        ----------
+        scans : ScanSet
+            The scans to classify.
+        features : array-like of shape (M, F), optional
+            Their feature matrix when the caller has it already (:meth:`feature_matrix`).
+        classes : sequence of str, optional
+            Column order of the result: a superset of ``classes_`` (unknown classes 0).
+        smooth : bool, default=False
+            Each scan conditioned on its whole run (forward-backward; offline labelling of
+            recorded logs, not what a robot has online), for estimators that have a smoother
+            or a forward filter (the learned DBMM, the HMM).
+        n_jobs : int, optional
+            Threads of the base classifiers' batch evaluation (joblib's convention, None = 1;
+            the numbers do not depend on it).
+        lag_m : float, optional
+            Fixed-lag smoothing, each scan conditioned on the scans of its run up to the first
+            one ``lag_m`` metres further on (what a robot knows ``lag_m`` metres later;
+            :meth:`online` with the same ``lag_m`` gives the same numbers); 0 is the causal
+            filter, ``inf`` the whole run (``smooth``); models with transitions only (the
+            learned DBMM, the HMM).
+        align : str, optional
+            Label-free alignment of the input's features onto the training statistics first
+            (:meth:`aligned_features`: ``"standardise"``, ``"coral"``; None or ``"none"``:
+            off); the input as a whole is the domain.
+
+        Returns
+        -------
+        ndarray of shape (M, K)
+            Posteriors, columns in ``classes_`` order (or ``classes``).
+        """
         for note in self.check_input(scans):
             warnings.warn(note, ClassifierWarning, stacklevel=2)
         X = self.aligned_features(self._features(scans, features), align)
@@ -455,13 +565,29 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
         n_jobs: int | None = None,
         lag_m: float | None = None,
     ) -> NDArray[np.float64]:
-        """Like :meth:`predict_proba` on a feature matrix (M, F) the caller checked itself.
+        """Like :meth:`predict_proba` on a feature matrix the caller checked itself.
 
-        ``method`` names another estimator output with the same columns (the DBMM's
-        ``mixture_proba``; ``base_proba`` returns a dict and is not accepted here).
-        ``steps`` (M,): metres driven into each row (:meth:`ScanSet.steps`), for estimators
-        whose transitions follow the distance (ignored by the others). ``smooth``, ``lag_m``:
-        see :meth:`predict_proba`.
+        Parameters
+        ----------
+        X : array-like of shape (M, F)
+            The estimator's input rows.
+        runs : array-like of shape (M,), optional
+            Run of each row (None: one run).
+        classes : sequence of str, optional
+            Column order of the result (a superset of ``classes_``).
+        method : str, default="predict_proba"
+            Another estimator output with the same columns (the DBMM's ``mixture_proba``;
+            ``base_proba`` returns a dict and is not accepted here).
+        steps : array-like of shape (M,), optional
+            Metres driven into each row (:meth:`ScanSet.steps`), for estimators whose
+            transitions follow the distance (ignored by the others).
+        smooth, n_jobs, lag_m
+            See :meth:`predict_proba`.
+
+        Returns
+        -------
+        ndarray of shape (M, K)
+            Posteriors, columns in ``classes_`` order (or ``classes``).
         """
         self._fitted()
         if lag_m is not None:
@@ -496,10 +622,22 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
         return self._columns(raw, classes)
 
     def aligned_features(self, X: ArrayLike, align: str | None) -> NDArray[np.float64]:
-        """The feature matrix (M, F) of one target domain (a log) mapped onto the training
-        features' statistics stored in the model (:func:`placelab.classifier.align.
-        align_features`; ``align`` of :data:`~placelab.classifier.align.ALIGN_METHODS`, None
-        = ``"none"``). Reads no label."""
+        """The feature matrix of one target domain (a log) mapped onto the training features'
+        statistics stored in the model (:func:`placelab.classifier.align.align_features`).
+        Reads no label.
+
+        Parameters
+        ----------
+        X : array-like of shape (M, F)
+            The domain's feature rows.
+        align : str or None
+            One of :data:`~placelab.classifier.align.ALIGN_METHODS`; None = ``"none"``.
+
+        Returns
+        -------
+        ndarray of shape (M, F)
+            The aligned rows (``X`` itself for ``"none"``).
+        """
         method = check_align(align)
         x = np.asarray(X, dtype=np.float64)
         if method == "none":
@@ -556,81 +694,40 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
         lag_m: float | None = None,
         align: str | None = None,
     ) -> ScanPredictions:
-        """:meth:`predict_proba` with each scan's run, time, pose and own label: the record
-        the predictions CSV is written from (:meth:`ScanPredictions.write_csv`)."""
+        """:meth:`predict_proba` with each scan's run, time, pose and own label.
+
+        The record the predictions CSV is written from (:meth:`ScanPredictions.write_csv`).
+
+        Parameters
+        ----------
+        scans : ScanSet
+            The scans to classify.
+        features, classes, smooth, n_jobs, lag_m, align
+            As for :meth:`predict_proba`.
+
+        Returns
+        -------
+        ScanPredictions
+            The predictions record.
+        """
         proba = self.predict_proba(
             scans, features=features, classes=classes, smooth=smooth, n_jobs=n_jobs,
             lag_m=lag_m, align=align,
         )  # fmt: skip
         return self._predictions(scans, proba, classes)
 
-    def adapt(
-        self,
-        scans: ScanSet,
-        *,
-        features: ArrayLike | None = None,
-        confidence: float = 0.5,
-        min_scans: int = 10,
-    ) -> PlaceClassifier:
-        """A classifier adapted to the unlabelled ``scans`` of one robot and building:
-        self-training on this model's temporally smoothed confident predictions. Never reads
-        the scans' own labels.
+    # ---------------------------------------------------------------- hooks of the base
+    def _check_records(self, records: object) -> None:
+        _check_scans(records)
 
-        1. Posteriors of every scan, smoothed over its whole run (``smooth=True`` where the
-           estimator has a smoother, else the causal filter), with the metres between poses.
-        2. Pseudo-labels: the most probable class of every scan whose largest smoothed
-           posterior is at least ``confidence``; a class with fewer than
-           ``min_scans`` such scans is left out (the adapted model cannot learn it).
-        3. A new classifier of the same preset, parameters, seed and feature configuration,
-           fitted on the target scans and their pseudo-labels only: its base classifiers see
-           the features of this laser in this building, its transitions are counted at this
-           log's spacing.
-
-        Returns the fitted classifier, with :attr:`adapt_report_` (:class:`AdaptReport`);
-        ``self`` is unchanged. Raises :class:`ClassifierError` when fewer than two classes
-        keep ``min_scans`` confident scans.
-        """
-        self._fitted()
-        _check_scans(scans)
-        if isinstance(confidence, bool) or not 0.0 <= float(confidence) < 1.0:
-            raise ClassifierError(f"confidence: expected a number in [0, 1), got {confidence!r}")
-        if isinstance(min_scans, bool) or not isinstance(min_scans, int) or min_scans < 1:
-            raise ClassifierError(f"min_scans: expected an integer >= 1, got {min_scans!r}")
-        t0 = time.perf_counter()
-        X = self._features(scans, features)
-        can_smooth = capabilities_of(self.estimator_).smooth
-        proba = self.predict_proba(scans, features=X, smooth=can_smooth)
-        # the most probable class, not decide(): decision offsets are tuned for F-bar on the
-        # causal posteriors of labelled runs, not for the sharper smoothed ones
-        decided = self.classes_[np.argmax(proba, axis=1)].astype(str)
-        sure = proba.max(axis=1) >= confidence
-        counts = {c: int(((decided == c) & sure).sum()) for c in self.classes_.tolist()}
-        kept = sorted(c for c, n in counts.items() if n >= min_scans)
-        if len(kept) < 2:
-            raise ClassifierError(
-                f"adapt: {int(sure.sum())} of {len(scans)} scans have a smoothed posterior >= "
-                f"{confidence:g}, by class {counts}; at least two classes need {min_scans} "
-                f"such scans (lower confidence or min_scans)"
-            )
-        use = sure & np.isin(decided, kept)
-        codes = np.where(use, np.searchsorted(np.asarray(kept), decided), UNLABELED)
-        target = scans.with_labels(codes.astype(np.int64), kept)
-        adapted = PlaceClassifier(
+    def _clone(self) -> PlaceClassifier:
+        return PlaceClassifier(
             self.model, feature_config=self.feature_config, params=self.params,
             random_state=self.random_state,
         )  # fmt: skip
-        adapted.fit(target, features=X, inputs=self._fitted().inputs)
-        adapted.adapt_report_ = AdaptReport(
-            n_scans=len(scans),
-            n_pseudo=int(use.sum()),
-            n_low_confidence=int((~sure).sum()),
-            n_rare_class=int((sure & ~use).sum()),
-            class_counts={c: counts[c] for c in kept},
-            dropped_classes=tuple(c for c in self.classes_.tolist() if c not in kept),
-            source_classes=tuple(self.classes_.tolist()),
-            seconds=time.perf_counter() - t0,
-        )
-        return adapted
+
+    def _refit(self, adapted: PlaceClassifier, records: ScanSet, X: NDArray[np.float64]) -> None:
+        adapted.fit(records, features=X, inputs=self._fitted().inputs)
 
     def online(
         self, *, lag_m: float | None = None, align: str | None = None,
@@ -639,15 +736,30 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
     ) -> OnlineClassifier:  # fmt: skip
         """A filter that takes one scan's raw ranges at a time (same numbers as batch).
 
-        ``lag_m``: also the fixed-lag posterior of every scan, once the robot has driven
-        ``lag_m`` metres past it (:meth:`OnlineClassifier.push`; the numbers of
-        ``predict_proba(lag_m=...)``). ``align="standardise"``: per-domain standardisation
-        with running statistics of the scans seen so far (started from the training
-        statistics as ``prior_scans`` pseudo-scans; :class:`~placelab.classifier.align.
-        RunningStandardiser`). ``range_min``, ``range_max``, ``layout``: the input sensor's
-        valid range limits (m) and beam angles, what batch :meth:`predict_proba` takes from the
-        scans (default: the training scans'; give the sensor's own to get the batch numbers on
-        its log; a layout must match the model's, :meth:`BeamLayout.matches`)."""
+        Parameters
+        ----------
+        lag_m : float, optional
+            Also the fixed-lag posterior of every scan, once the robot has driven ``lag_m``
+            metres past it (:meth:`OnlineClassifier.push`; the numbers of
+            ``predict_proba(lag_m=...)``).
+        align : str, optional
+            ``"standardise"``: per-domain standardisation with running statistics of the scans
+            seen so far (:class:`~placelab.classifier.align.RunningStandardiser`).
+        prior_scans : int, default=DEFAULT_PRIOR_SCANS
+            The training statistics the running ones start from, as this many pseudo-scans.
+        range_min, range_max : float, optional
+            The input sensor's valid range limits (m), what batch :meth:`predict_proba`
+            takes from the scans (default: the training scans'; give the sensor's own to get
+            the batch numbers on its log).
+        layout : BeamLayout, optional
+            The input sensor's beam angles (default: the training scans'; must match the
+            model's, :meth:`BeamLayout.matches`).
+
+        Returns
+        -------
+        OnlineClassifier
+            The filter, at the start of a run.
+        """
         self._fitted()
         return OnlineClassifier(
             self, lag_m=lag_m, align=align, prior_scans=prior_scans, range_min=range_min,
@@ -657,8 +769,26 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
     # ---------------------------------------------------------------- files
     @classmethod
     def load(cls, path: str | PathLike[str]) -> PlaceClassifier:
-        """Read a model file written by :meth:`save` or by an earlier ``placelab train``
-        (classifier format 1, estimator fitted on integer codes: converted on load)."""
+        """Read a model file written by :meth:`save` or by an earlier ``placelab train``.
+
+        Classifier format 1 (the estimator fitted on integer codes) is converted on load.
+
+        Parameters
+        ----------
+        path : str or PathLike
+            The model file.
+
+        Returns
+        -------
+        PlaceClassifier
+            The fitted classifier.
+
+        Raises
+        ------
+        ClassifierError
+            Naming the file, for metadata that does not match the estimator or an estimator
+            that cannot classify.
+        """
         est, meta = cls._read(path)
         try:
             info = ModelInfo.from_dict(meta, source=str(path))
@@ -703,8 +833,23 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
 
 
 def check_lag_m(lag_m: object) -> float:
-    """A fixed lag in metres (a number >= 0, ``inf`` for the whole run), or a
-    :class:`ClassifierError` naming what was received."""
+    """A fixed lag in metres, checked.
+
+    Parameters
+    ----------
+    lag_m : object
+        A number >= 0 (``inf`` for the whole run).
+
+    Returns
+    -------
+    float
+        The lag.
+
+    Raises
+    ------
+    ClassifierError
+        Naming what was received, for anything else.
+    """
     if isinstance(lag_m, bool) or not isinstance(lag_m, int | float | np.integer | np.floating):
         raise ClassifierError(f"lag_m: expected a number of metres >= 0, got {lag_m!r}")
     lag = float(lag_m)
@@ -732,62 +877,57 @@ def _check_scans(scans: object) -> None:
 
 
 @dataclass(frozen=True)
-class StampedPosterior:
-    """One scan's posterior from :meth:`OnlineClassifier.push`, tied to its scan.
-
-    Attributes:
-        index: the scan's number, counted from 0 over every scan pushed into this
-            :class:`OnlineClassifier` (runs and resets do not restart it; pushing the scans of
-            a ScanSet in stored order makes it the row index).
-        stamp: what the caller passed with the scan (a ROS header stamp, a time), unchanged.
-        proba: (K,) posterior in ``classes_`` order.
-        ahead_m: metres driven past the scan that the posterior has seen: 0 for the
-            immediate one, >= the lag for a lagged one, less when a run's end flushed it.
-        label: (property) the class by the model's decision rule
-            (:meth:`PlaceClassifier.decide`), computed when asked for.
-    """
-
-    index: int
-    stamp: Any
-    proba: NDArray[np.float64]
-    ahead_m: float
-    _classifier: PlaceClassifier = field(repr=False, compare=False)
-
-    @property
-    def label(self) -> str:
-        """The class by the model's decision rule (the learned DBMM's F-bar offsets)."""
-        return str(self._classifier.decide(self.proba[None, :])[0])
-
-
-@dataclass(frozen=True)
 class OnlineStep:
     """What :meth:`OnlineClassifier.push` returns for one scan.
 
-    Attributes:
-        immediate: the new scan's causal posterior (what the filter knows now).
-        lagged: the scans that became final with this one, oldest first: each scan's
-            posterior conditioned on the scans up to the first one ``lag_m`` metres past it
-            (the new scan itself when ``lag_m`` is 0); empty without a lag.
+    Attributes
+    ----------
+    immediate : StampedPosterior
+        The new scan's causal posterior (what the filter knows now).
+    lagged : tuple of StampedPosterior
+        The scans that became final with this one, oldest first: each scan's posterior
+        conditioned on the scans up to the first one ``lag_m`` metres past it (the new scan
+        itself when ``lag_m`` is 0); empty without a lag.
     """
 
     immediate: StampedPosterior
     lagged: tuple[StampedPosterior, ...]
 
 
-class OnlineClassifier:
-    """One scan at a time: ``update(ranges)`` with one scan's raw ranges (N,) returns its
-    posterior (K,) in ``classes_`` order; ``reset()`` at the start of every run.
+class OnlineClassifier(OnlineBase):
+    """One scan at a time, with the posteriors of batch :meth:`PlaceClassifier.predict_proba`.
 
-    Built by :meth:`PlaceClassifier.online`. The features come from a
-    :class:`~placelab.features.FeatureExtractor` set up once; temporal estimators (DBMM, HMM)
-    filter with their own online filter, others classify each scan on its own. The posteriors
-    equal :meth:`PlaceClassifier.predict_proba` on the same run.
+    ``update(ranges)`` with one scan's raw ranges (N,) returns its posterior (K,) in
+    ``classes_`` order; ``reset()`` at the start of every run. Built by
+    :meth:`PlaceClassifier.online`. The features come from a
+    :class:`~placelab.features.FeatureExtractor` set up once (the per-input part); the
+    estimator's stepping, the reset and the stamped posteriors are the shared
+    :class:`~placelab.classifier.fitted.OnlineBase` (as the RGB-D frames' filter). The
+    posteriors equal :meth:`PlaceClassifier.predict_proba` on the same run.
 
     With ``lag_m`` (metres >= 0) use :meth:`push`, which returns the scan's immediate
     posterior and the lagged posteriors of the earlier scans the robot has now driven
     ``lag_m`` metres past (each with the index and stamp of its own scan); :meth:`reset`
     at a run's end returns the scans still pending. They equal
     ``predict_proba(scans, lag_m=lag_m)`` on the same run.
+
+    Parameters
+    ----------
+    classifier : PlaceClassifier
+        The fitted classifier.
+    lag_m : float, optional
+        Fixed lag in metres (>= 0, ``inf`` for the whole run); None: no lagged posteriors.
+    align : str, optional
+        ``"standardise"``: per-domain standardisation with running statistics of the scans
+        seen so far; None or ``"none"``: off (``"coral"`` needs the whole log).
+    prior_scans : int, default=DEFAULT_PRIOR_SCANS
+        Weight of the training statistics, in pseudo-scans, that the running statistics
+        start from.
+    range_min, range_max : float, optional
+        The input sensor's valid range limits in metres (default: the training scans').
+    layout : BeamLayout, optional
+        The input sensor's beam angles (default: the training scans'; must match the
+        model's, :meth:`BeamLayout.matches`).
     """
 
     def __init__(
@@ -797,8 +937,6 @@ class OnlineClassifier:
         layout: BeamLayout | None = None,
     ) -> None:  # fmt: skip
         info = classifier._fitted()
-        self.classes_ = classifier.classes_
-        self._clf = classifier
         if layout is not None and not info.layout.matches(layout):
             raise ClassifierError(
                 f"the model was trained on scans with {info.layout.describe()}, the sensor has "
@@ -810,22 +948,18 @@ class OnlineClassifier:
             info.range_max if range_max is None else float(range_max),
             info.feature_config,
         )
-        est = classifier.estimator_
-        can = capabilities_of(est)
-        self._filter = est.online() if can.online else None
+        super().__init__(classifier)
         self.lag_m = None if lag_m is None else check_lag_m(lag_m)
         self._buffer: FixedLagBuffer | None = None
         if self.lag_m is not None and self.lag_m > 0:
-            if not can.lag or self._filter is None:
+            if not self._can.lag or self._filter is None:
                 raise ClassifierError(
                     f"{classifier.model_name} has no transitions to smooth with (lag_m="
                     f"{lag_m!r}); a fixed lag needs a model with a forward filter, such as "
                     f"dbmm-learned or hmm"
                 )
             self._buffer = FixedLagBuffer(len(self.classes_), self.lag_m)
-            self._unit = getattr(est, "step_length_", None)
-        self.n_steps = 0
-        self._count = 0
+            self._unit = getattr(classifier.estimator_, "step_length_", None)
         method = check_align(align)
         self._align: RunningStandardiser | None = None
         if method == "coral":
@@ -842,50 +976,76 @@ class OnlineClassifier:
             self._align = RunningStandardiser(info.feature_stats, prior_scans)
 
     def reset(self) -> tuple[StampedPosterior, ...]:
-        """Forget the past: the next scan starts a new run. Returns the scans of the run that
-        were still waiting for their lag (oldest first; each conditioned on every scan of the
-        run): call it at a run's end too."""
+        """Forget the past: the next scan starts a new run.
+
+        Call it at a run's end too.
+
+        Returns
+        -------
+        tuple of StampedPosterior
+            The scans of the run that were still waiting for their lag (oldest first; each
+            conditioned on every scan of the run); empty without a lag.
+        """
         pending = () if self._buffer is None else self._stamped(self._buffer.flush())
-        if self._filter is not None:
-            self._filter.reset()
-        self.n_steps = 0
+        super().reset()
         return pending
 
     def update(self, ranges: ArrayLike, step: float | None = None) -> NDArray[np.float64]:
-        """Posterior (K,) after one more scan of raw ranges (N,) in metres; ``step``: metres
-        driven since the previous scan (odometry), for models whose transitions follow the
-        distance (None: as if the robot moved the training scans' mean step). Batch
-        :meth:`predict_proba` uses the poses of the scans, so feed the same steps to get its
-        numbers. With ``lag_m`` use :meth:`push` (this would drop the lagged posteriors)."""
+        """The posterior after one more scan.
+
+        Batch :meth:`PlaceClassifier.predict_proba` uses the poses of the scans, so feed the
+        same steps to get its numbers. With ``lag_m`` use :meth:`push` (this would drop the
+        lagged posteriors).
+
+        Parameters
+        ----------
+        ranges : array-like of shape (N,)
+            One scan's raw ranges in metres.
+        step : float, optional
+            Metres driven since the previous scan (odometry), for models whose transitions
+            follow the distance (None: as if the robot moved the training scans' mean step).
+
+        Returns
+        -------
+        ndarray of shape (K,)
+            The scan's causal posterior in ``classes_`` order.
+        """
         if self.lag_m is not None:
             raise ClassifierError(
                 f"this online classifier has lag_m={self.lag_m:g}: call push(ranges, step, "
                 f"stamp=...), which returns the lagged posteriors too"
             )
-        return self._clf._columns(self._immediate(ranges, step)[None, :], None)[0]
+        return self._in_classes(self._immediate(ranges, step))
 
     def _immediate(self, ranges: ArrayLike, step: float | None) -> NDArray[np.float64]:
         """The estimator's posterior (K,) of one more scan, in the estimator's column order."""
         x = self._extractor(ranges)
         if self._align is not None:  # running statistics persist over runs and resets
             x = self._align(x)
-        if self._filter is not None:
-            raw = np.asarray(self._filter.update(x, step))
-        else:
-            raw = np.asarray(self._clf.estimator_.predict_proba(np.asarray(x)[None, :]))[0]
-        self.n_steps += 1
-        return raw
+        return self._advance(x, step)
 
     def push(
         self, ranges: ArrayLike, step: float | None = None, *, stamp: Any = None
     ) -> OnlineStep:
-        """One more scan of raw ranges (N,): its immediate posterior and the lagged posteriors
-        that became final (:class:`OnlineStep`). ``step``: metres driven since the previous
-        scan (odometry; None: the training scans' mean step, also for the lag's distance);
-        ``stamp``: anything that identifies the scan (returned with its posteriors)."""
-        index = self._count
+        """One more scan: its immediate posterior and the lagged posteriors that became final.
+
+        Parameters
+        ----------
+        ranges : array-like of shape (N,)
+            One scan's raw ranges in metres.
+        step : float, optional
+            Metres driven since the previous scan (odometry; None: the training scans' mean
+            step, also for the lag's distance).
+        stamp : object, optional
+            Anything that identifies the scan (returned with its posteriors).
+
+        Returns
+        -------
+        OnlineStep
+            The immediate posterior and the lagged ones (oldest first).
+        """
         raw = self._immediate(ranges, step)
-        self._count += 1
+        index = self._next_index()
         immediate = self._stamped([((index, stamp), raw, 0.0)])[0]
         if self.lag_m is None:
             return OnlineStep(immediate, ())
@@ -907,15 +1067,3 @@ class OnlineClassifier:
             )
         done = self._buffer.push((index, stamp), terms[0], terms[1], raw, dist)
         return OnlineStep(immediate, self._stamped(done))
-
-    def _stamped(
-        self, items: Sequence[tuple[Any, NDArray[np.float64], float]]
-    ) -> tuple[StampedPosterior, ...]:
-        """Posteriors in the estimator's columns with their (index, stamp) keys -> records."""
-        if not items:
-            return ()
-        perm = self._clf._perm  # estimator columns -> classes_ order, as _columns does
-        return tuple(
-            StampedPosterior(int(key[0]), key[1], np.asarray(p)[perm], float(ahead), self._clf)
-            for key, p, ahead in items
-        )

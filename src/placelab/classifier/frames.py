@@ -6,6 +6,8 @@ class names, fitted and applied on :class:`~placelab.scan.FrameSet`s (the frame 
     proba = clf.predict_proba(test_frames)    # (M, K), columns clf.classes_ (names)
     clf.classify(test_frames).write_csv("predictions.csv")
     clf.save("model.skops"); clf = FrameClassifier.load("model.skops")
+    mine = clf.adapt(unlabelled_frames)       # self-training on the target frames
+    live = clf.online(); p = live.update(grey, depth)   # one frame (H, W) x 2 -> (K,)
 """
 
 from __future__ import annotations
@@ -23,12 +25,12 @@ from numpy.typing import ArrayLike, NDArray
 from placelab._version import __version__
 from placelab.classifier.errors import ClassifierError, ClassifierWarning
 from placelab.classifier.estimators import fit_estimator
-from placelab.classifier.fitted import FittedClassifier
+from placelab.classifier.fitted import FittedClassifier, OnlineBase, StampedPosterior
 from placelab.classifier.predictions import ScanPredictions
 from placelab.classifier.records import Validation, utc_now
 from placelab.classifier.validation import labelled_segments
-from placelab.features import LBPConfig, lbp_feature_names, lbp_features
-from placelab.models import MODEL_NAMES, make_model
+from placelab.features import FeatureError, LBPConfig, lbp_feature_names, lbp_features
+from placelab.models import MODEL_NAMES, capabilities_of, make_model
 from placelab.scan import UNLABELED, FrameSet
 
 #: Preset fitted when no model is named (``placelab rgbd train``'s default).
@@ -41,17 +43,27 @@ FRAME_MODEL_KIND = "rgbd-frames"
 class FrameModelInfo:
     """What applying a fitted frame model needs, and what its file says about it.
 
-    Attributes:
-        model_name: preset name (``"dbmm-learned-rgbd"``).
-        params: the preset's parameters (JSON values).
-        random_state: seed given to the preset.
-        lbp: the LBP configuration of the features.
-        image_size: ``(width, height)`` of the training frames (pixels).
-        class_names: sorted classes, the column order of ``predict_proba``.
-        class_counts: labelled training frames per class.
-        placelab_version, created: who fitted it and when (UTC).
-        validation: the out-of-fold score of ``fit(..., validate=True)`` (None: not asked;
-            written to the file only when set, so files without it read as before).
+    Attributes
+    ----------
+    model_name : str
+        Preset name (``"dbmm-learned-rgbd"``).
+    params : mapping
+        The preset's parameters (JSON values).
+    random_state : int or None
+        Seed given to the preset.
+    lbp : LBPConfig
+        The LBP configuration of the features.
+    image_size : tuple of int
+        ``(width, height)`` of the training frames in pixels.
+    class_names : tuple of str
+        Sorted classes, the column order of ``predict_proba``.
+    class_counts : mapping of str to int
+        Labelled training frames per class.
+    placelab_version, created : str
+        Who fitted it and when (UTC, ``YYYY-MM-DDTHH:MM:SSZ``).
+    validation : Validation or None
+        The out-of-fold score of ``fit(..., validate=True)`` (None: not asked; written to the
+        file only when set, so files without it read as before).
     """
 
     model_name: str
@@ -66,6 +78,13 @@ class FrameModelInfo:
     validation: Validation | None = None
 
     def to_dict(self) -> dict[str, Any]:
+        """The metadata as JSON values (what the model file stores).
+
+        Returns
+        -------
+        dict
+            The fields by their file keys, with ``kind`` = :data:`FRAME_MODEL_KIND`.
+        """
         d = {
             "kind": FRAME_MODEL_KIND, "model": self.model_name, "params": dict(self.params),
             "random_state": self.random_state, "lbp": self.lbp.to_dict(),
@@ -79,6 +98,25 @@ class FrameModelInfo:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], *, source: str = "<metadata>") -> FrameModelInfo:
+        """The metadata of a model file's JSON values.
+
+        Parameters
+        ----------
+        d : mapping
+            What :meth:`to_dict` wrote.
+        source : str, default="<metadata>"
+            The file, named in errors.
+
+        Returns
+        -------
+        FrameModelInfo
+            The record.
+
+        Raises
+        ------
+        ClassifierError
+            For a laser model's metadata or a missing or malformed field.
+        """
         if d.get("kind") != FRAME_MODEL_KIND:
             raise ClassifierError(
                 f"{source}: not an RGB-D frame model (metadata kind {d.get('kind')!r}, expected "
@@ -96,9 +134,7 @@ class FrameModelInfo:
                 class_counts={str(k): int(v) for k, v in d.get("class_counts", {}).items()},
                 placelab_version=str(d.get("placelab_version", "")),
                 created=str(d.get("created", "")),
-                validation=(
-                    Validation.from_dict(d["validation"]) if d.get("validation") else None
-                ),
+                validation=(Validation.from_dict(d["validation"]) if d.get("validation") else None),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise ClassifierError(f"{source}: bad frame-model metadata: {exc!r}") from exc
@@ -111,14 +147,17 @@ def _check_frames(frames: object) -> FrameSet:
 
 
 class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
-    """A place classifier for RGB-D frames (LBP histograms of grey + depth -> a models preset;
-    the shared fitted state, decisions, file and report:
-    :class:`~placelab.classifier.fitted.FittedClassifier`, as :class:`PlaceClassifier`).
+    """A place classifier for RGB-D frames: LBP histograms of grey + depth -> a models preset.
+
+    The shared fitted state, decisions, file, report, :meth:`adapt` and online stepping are
+    :class:`~placelab.classifier.fitted.FittedClassifier`'s, as for
+    :class:`~placelab.classifier.PlaceClassifier`; the same defaults (``random_state=None``)
+    and the same column order (``classes_``: sorted class names).
 
     Parameters
     ----------
-    model : str
-        Preset name of :data:`placelab.models.MODEL_NAMES` (default ``dbmm-learned-rgbd``).
+    model : str, default="dbmm-learned-rgbd"
+        Preset name of :data:`placelab.models.MODEL_NAMES`.
     lbp : LBPConfig, optional
         The LBP configuration (theta, P, R, ...); default ``LBPConfig()``.
     params : mapping, optional
@@ -126,21 +165,26 @@ class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
     random_state : int, optional
         Seed of the preset's internal folds (None: not seeded, as :class:`PlaceClassifier`).
 
-    Attributes (after :meth:`fit` or :meth:`load`)
-    ----------------------------------------------
-    classes_ : (K,) str
-        Class names, sorted; the column order of :meth:`predict_proba`.
-    estimator_ :
+    Attributes
+    ----------
+    classes_ : ndarray of str, shape (K,)
+        Class names, sorted; the column order of :meth:`predict_proba` (after :meth:`fit`
+        or :meth:`load`).
+    estimator_ : object
         The fitted estimator (fitted on class names).
     metadata : FrameModelInfo
         Preset, LBP configuration, image size, classes, version.
     fit_report_ : FitReport
         What the fit did (frames given, unlabelled ones left out, runs, classes, seconds;
         only after :meth:`fit`).
+    adapt_report_ : AdaptReport
+        How the pseudo-labels were chosen (only on a classifier returned by :meth:`adapt`;
+        its ``n_scans`` counts frames).
     """
 
     what = "FrameClassifier"
     writer = "placelab rgbd train"
+    noun = "frames"
 
     def __init__(
         self,
@@ -178,9 +222,33 @@ class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
         self.params = dict(info.params)
         self.random_state = info.random_state
 
+    # ------------------------------------------------------------------ hooks of the base
+    def _check_records(self, records: object) -> None:
+        _check_frames(records)
+
+    def _clone(self) -> FrameClassifier:
+        return FrameClassifier(
+            self.model, lbp=self.lbp, params=self.params, random_state=self.random_state
+        )
+
+    def _refit(self, adapted: FrameClassifier, records: FrameSet, X: NDArray[np.float64]) -> None:
+        adapted.fit(records, features=X)
+
     # ------------------------------------------------------------------ fit / apply
     def features(self, frames: FrameSet) -> NDArray[np.float64]:
-        """The LBP feature matrix (M, F) of ``frames`` under this classifier's configuration."""
+        """The LBP feature matrix of frames under this classifier's configuration.
+
+        Parameters
+        ----------
+        frames : FrameSet
+            The frames.
+
+        Returns
+        -------
+        ndarray of shape (M, F)
+            One row of LBP histograms per frame (columns: :func:`placelab.features.
+            lbp_feature_names` of :attr:`lbp`).
+        """
         return np.asarray(lbp_features(_check_frames(frames), self.lbp), dtype=np.float64)
 
     def _make_estimator(self) -> tuple[Any, str]:
@@ -192,12 +260,26 @@ class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
     def fit(
         self, frames: FrameSet, *, features: ArrayLike | None = None, validate: bool = False
     ) -> FrameClassifier:
-        """Fit on the labelled frames; unlabelled ones are left out and counted in
-        :attr:`fit_report_`. ``features`` (M, F): the frames' LBP matrix when the caller has it
-        already (from this classifier's ``lbp``). ``validate``: also compute an out-of-fold
-        score (the learned DBMM's own out-of-fold decisions, else one refit per fold over the
-        runs, as :meth:`PlaceClassifier.fit`) and store it as ``metadata.validation``; why
-        there is none is ``fit_report_.validation_note``."""
+        """Fit on the labelled frames; unlabelled ones are left out and counted.
+
+        Parameters
+        ----------
+        frames : FrameSet
+            The training frames (at least two labelled classes).
+        features : array-like of shape (M, F), optional
+            The frames' LBP matrix when the caller has it already (from this classifier's
+            ``lbp``).
+        validate : bool, default=False
+            Also compute an out-of-fold score (the learned DBMM's own out-of-fold decisions,
+            else one refit per fold over the runs, as :meth:`PlaceClassifier.fit`) and store
+            it as ``metadata.validation``; why there is none is
+            ``fit_report_.validation_note``.
+
+        Returns
+        -------
+        FrameClassifier
+            ``self``, fitted, with :attr:`fit_report_`.
+        """
         self._check_params()
         _check_frames(frames)
         t0 = time.perf_counter()
@@ -216,7 +298,7 @@ class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
                 f"needs labelled frames of at least two classes"
             )
         est, _ = self._make_estimator()
-        X = self._matrix(frames, features)
+        X = self._features(frames, features)
         segments = labelled_segments(frames.runs, keep)
         fit_estimator(est, X[keep], names[keep], segments[keep], np.asarray(frames.runs)[keep])
         cols = [str(c) for c in np.asarray(est.classes_).tolist()]
@@ -245,7 +327,7 @@ class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
         )
         return self
 
-    def _matrix(self, frames: FrameSet, features: ArrayLike | None) -> NDArray[np.float64]:
+    def _features(self, frames: FrameSet, features: ArrayLike | None) -> NDArray[np.float64]:
         if features is None:
             return self.features(frames)
         X = np.asarray(features, dtype=np.float64)
@@ -264,11 +346,26 @@ class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
         return X
 
     def check_input(self, frames: FrameSet) -> list[str]:
-        """Notes about ``frames`` the model may classify worse (another image size than the
-        training frames'); :meth:`predict_proba` warns with them."""
-        info = self._fitted()
+        """Notes about frames the model may classify worse.
+
+        Parameters
+        ----------
+        frames : FrameSet
+            The frames to be classified.
+
+        Returns
+        -------
+        list of str
+            One note per concern (another image size than the training frames'); empty when
+            there is none. :meth:`predict_proba` warns with them.
+        """
+        self._fitted()
         _check_frames(frames)
         h, w = frames.image_shape
+        return self._size_notes(int(w), int(h))
+
+    def _size_notes(self, w: int, h: int) -> list[str]:
+        info = self._fitted()
         if (w, h) == info.image_size:
             return []
         return [
@@ -278,13 +375,42 @@ class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
         ]
 
     def predict_proba(
-        self, frames: FrameSet, *, features: ArrayLike | None = None
+        self,
+        frames: FrameSet,
+        *,
+        features: ArrayLike | None = None,
+        classes: Sequence[str] | None = None,
+        smooth: bool = False,
     ) -> NDArray[np.float64]:
-        """Posteriors (M, K), columns ``classes_``; the temporal terms run within each run."""
+        """Posterior of every frame; the temporal terms run within each run, in stored order.
+
+        Warns (:class:`ClassifierWarning`) with the notes of :meth:`check_input`.
+
+        Parameters
+        ----------
+        frames : FrameSet
+            The frames to classify.
+        features : array-like of shape (M, F), optional
+            Their LBP matrix when the caller has it already.
+        classes : sequence of str, optional
+            Column order of the result: a superset of ``classes_`` in any order (unknown
+            classes 0), as :meth:`PlaceClassifier.predict_proba`.
+        smooth : bool, default=False
+            Each frame conditioned on its whole run (forward-backward; offline labelling of
+            recorded runs), for estimators with a smoother (the learned DBMM; the HMM's
+            longest-lag fallback of the laser side needs odometry, which frames lack).
+
+        Returns
+        -------
+        ndarray of shape (M, K)
+            Posteriors, columns ``classes_`` (or ``classes``).
+        """
         for note in self.check_input(frames):
             warnings.warn(note, ClassifierWarning, stacklevel=2)
-        X = self._matrix(frames, features)
-        return self.proba_from_features(X, runs=np.asarray(frames.runs))
+        X = self._features(frames, features)
+        return self.proba_from_features(
+            X, runs=np.asarray(frames.runs), classes=classes, smooth=smooth
+        )
 
     def proba_from_features(
         self,
@@ -293,36 +419,120 @@ class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
         runs: ArrayLike | None = None,
         classes: Sequence[str] | None = None,
         method: str = "predict_proba",
+        smooth: bool = False,
     ) -> NDArray[np.float64]:
-        """Posteriors (M, K) of an LBP matrix (M, F), columns ``classes_`` (or ``classes``, a
-        superset of them in any order, unknown classes 0, as :class:`PlaceClassifier`);
-        ``runs`` (M,): each run filtered on its own (None: one run). ``method``: the
-        estimator's method (``"mixture_proba"``: DBMM's mixture without the temporal
-        term)."""
+        """Posteriors of an LBP matrix the caller checked itself.
+
+        Parameters
+        ----------
+        X : array-like of shape (M, F)
+            LBP rows (this classifier's ``lbp``).
+        runs : array-like of shape (M,), optional
+            Run of each row: each run filtered on its own (None: one run).
+        classes : sequence of str, optional
+            Column order of the result, a superset of ``classes_`` in any order (unknown
+            classes 0).
+        method : str, default="predict_proba"
+            The estimator's method (``"mixture_proba"``: DBMM's mixture without the temporal
+            term).
+        smooth : bool, default=False
+            See :meth:`predict_proba` (``method="predict_proba"`` only).
+
+        Returns
+        -------
+        ndarray of shape (M, K)
+            Posteriors, columns ``classes_`` (or ``classes``).
+        """
         self._fitted()
         x = np.asarray(X, dtype=np.float64)
         r = np.zeros(len(x), dtype=np.int64) if runs is None else np.asarray(runs)
-        if method == "predict_proba":
-            raw = self.estimator_.predict_proba(x, runs=r)
-        else:
+        if method != "predict_proba":
             fn = getattr(self.estimator_, method, None)
             if fn is None:
                 raise ClassifierError(f"{self.metadata.model_name} has no {method}()")
-            raw = fn(x)
-        return self._columns(raw, classes)
+            if smooth:
+                raise ClassifierError(f"smooth=True goes with predict_proba, not {method}")
+            return self._columns(fn(x), classes)
+        can = capabilities_of(self.estimator_)
+        kwargs: dict[str, Any] = {"runs": r} if can.runs else {}
+        if smooth:
+            if not can.smooth:
+                # the laser side falls back to the longest fixed lag, which is counted in
+                # metres: frames are fitted and filtered without odometry
+                raise ClassifierError(
+                    f"{self.metadata.model_name} has no smoother (smooth=True); it needs a "
+                    f"model with a forward-backward pass, such as dbmm-learned-rgbd"
+                )
+            kwargs["smooth"] = True
+        return self._columns(self.estimator_.predict_proba(x, **kwargs), classes)
 
     def _smoke_proba(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
         return self.proba_from_features(X)
 
-    def classify(self, frames: FrameSet, *, features: ArrayLike | None = None) -> ScanPredictions:
-        """Posteriors and decisions with each frame's run, time, pose and own label (the
-        predictions CSV schema of ``placelab classify``; ``scan_index`` is the frame index)."""
-        return self._predictions(frames, self.predict_proba(frames, features=features))
+    def classify(
+        self,
+        frames: FrameSet,
+        *,
+        features: ArrayLike | None = None,
+        classes: Sequence[str] | None = None,
+        smooth: bool = False,
+    ) -> ScanPredictions:
+        """Posteriors and decisions with each frame's run, time, pose and own label.
+
+        The predictions CSV schema of ``placelab classify`` (``scan_index`` is the frame
+        index).
+
+        Parameters
+        ----------
+        frames : FrameSet
+            The frames to classify.
+        features : array-like of shape (M, F), optional
+            Their LBP matrix when the caller has it already.
+        classes : sequence of str, optional
+            Column order of the posteriors (a superset of ``classes_``).
+        smooth : bool, default=False
+            Posteriors smoothed over each whole run (:meth:`predict_proba`).
+
+        Returns
+        -------
+        ScanPredictions
+            The predictions record.
+        """
+        proba = self.predict_proba(frames, features=features, classes=classes, smooth=smooth)
+        return self._predictions(frames, proba, classes)
+
+    def online(self) -> FrameOnlineClassifier:
+        """A filter that takes one frame at a time, with the numbers of batch
+        :meth:`predict_proba` on the run.
+
+        Returns
+        -------
+        FrameOnlineClassifier
+            The filter, at the start of a run.
+        """
+        return FrameOnlineClassifier(self)
 
     # ------------------------------------------------------------------ files
     @classmethod
     def load(cls, path: str | PathLike[str]) -> FrameClassifier:
-        """Read a file written by :meth:`save` (refuses laser models, naming the file)."""
+        """Read a file written by :meth:`save`.
+
+        Parameters
+        ----------
+        path : str or PathLike
+            The model file.
+
+        Returns
+        -------
+        FrameClassifier
+            The fitted classifier.
+
+        Raises
+        ------
+        ClassifierError
+            Naming the file, for a laser model, metadata that does not match the estimator,
+            or an estimator that cannot classify.
+        """
         est, meta = cls._read(path)
         info = FrameModelInfo.from_dict(meta, source=str(path))
         cols = [str(c) for c in cls._fitted_classes(path, est).tolist()]
@@ -341,3 +551,85 @@ class FrameClassifier(FittedClassifier[FrameSet, FrameModelInfo]):
             f"FrameClassifier({info.model_name}, theta={info.lbp.theta}, classes="
             f"{self.classes_.tolist()}, {info.image_size[0]} x {info.image_size[1]})"
         )
+
+
+class FrameOnlineClassifier(OnlineBase):
+    """One RGB-D frame at a time, with the posteriors of batch
+    :meth:`FrameClassifier.predict_proba` on the same run.
+
+    ``update(grey, depth)`` with one frame's images (as a :class:`~placelab.scan.FrameSet`
+    row holds them) returns its posterior (K,) in ``classes_`` order; ``reset()`` at the start
+    of every run. The LBP histograms of the frame are the per-input part; the estimator's
+    stepping, the reset and the stamped posteriors are the shared
+    :class:`~placelab.classifier.fitted.OnlineBase` (as the laser
+    :class:`~placelab.classifier.OnlineClassifier`). The batch path steps the filter by the
+    frames' order alone (no odometry), and so does this one.
+
+    Parameters
+    ----------
+    classifier : FrameClassifier
+        The fitted classifier (built by :meth:`FrameClassifier.online`).
+    """
+
+    def __init__(self, classifier: FrameClassifier) -> None:
+        self._info = classifier._fitted()
+        super().__init__(classifier)
+        self._sizes_noted: set[tuple[int, int]] = set()
+
+    def _row(self, grey: ArrayLike, depth: ArrayLike) -> NDArray[np.float64]:
+        """The LBP row (F,) of one frame, with the batch path's size note (once per size)."""
+        g, d = np.asarray(grey), np.asarray(depth)
+        if g.ndim != 2 or d.shape != g.shape:
+            raise ClassifierError(
+                f"one frame: expected grey and depth images of one shape (H, W), got "
+                f"{g.shape} and {d.shape}"
+            )
+        h, w = g.shape
+        if (w, h) not in self._sizes_noted:
+            self._sizes_noted.add((w, h))
+            clf = self._clf
+            assert isinstance(clf, FrameClassifier)
+            for note in clf._size_notes(w, h):
+                warnings.warn(note, ClassifierWarning, stacklevel=3)
+        try:
+            x = lbp_features((g, d), self._info.lbp)[0]
+        except FeatureError as exc:
+            raise ClassifierError(f"one frame: {exc}") from exc
+        return np.asarray(x, dtype=np.float64)
+
+    def update(self, grey: ArrayLike, depth: ArrayLike) -> NDArray[np.float64]:
+        """The posterior after one more frame of the run.
+
+        Parameters
+        ----------
+        grey : array-like of shape (H, W)
+            The frame's grey image (uint8).
+        depth : array-like of shape (H, W)
+            Its depth image in millimetres (0 = missing).
+
+        Returns
+        -------
+        ndarray of shape (K,)
+            The frame's causal posterior in ``classes_`` order.
+        """
+        return self._in_classes(self._advance(self._row(grey, depth), None))
+
+    def push(self, grey: ArrayLike, depth: ArrayLike, *, stamp: Any = None) -> StampedPosterior:
+        """:meth:`update` with the frame's number and stamp (what a stream publishes).
+
+        Parameters
+        ----------
+        grey : array-like of shape (H, W)
+            The frame's grey image (uint8).
+        depth : array-like of shape (H, W)
+            Its depth image in millimetres (0 = missing).
+        stamp : object, optional
+            Anything that identifies the frame (returned with its posterior).
+
+        Returns
+        -------
+        StampedPosterior
+            The posterior with the frame's index (counted over every frame pushed) and stamp.
+        """
+        raw = self._advance(self._row(grey, depth), None)
+        return self._stamped([((self._next_index(), stamp), raw, 0.0)])[0]
