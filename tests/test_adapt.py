@@ -100,3 +100,27 @@ def test_classify_adapt_and_smooth_through_the_cli(
                  "--smooth"])  # fmt: skip
     assert code != 0 and not out2.exists()
     assert "no smoother" in capsys.readouterr().err
+
+
+def test_the_adapted_model_is_a_fresh_fit_on_the_confident_smoothed_arg_max(
+    learned: PlaceClassifier, data: tuple[ScanSet, ScanSet]
+) -> None:
+    """An independent computation of adapt (one implementation for scans and frames, in the
+    shared base): pseudo-labels are the arg-max of the posteriors smoothed over each run where
+    the largest is at least ``confidence``, in classes with ``min_scans`` of them; the adapted
+    model is a classifier of the same configuration fitted on them."""
+    target, conf, least = data[1], 0.4, 10
+    smooth = learned.predict_proba(target, smooth=True)
+    best = learned.classes_[smooth.argmax(axis=1)]
+    sure = smooth.max(axis=1) >= conf
+    counts = {c: int(((best == c) & sure).sum()) for c in learned.classes_.tolist()}
+    kept = sorted(c for c, n in counts.items() if n >= least)
+    codes = np.array([kept.index(c) if s and c in kept else UNLABELED
+                      for c, s in zip(best.tolist(), sure.tolist(), strict=True)])  # fmt: skip
+    fresh = PlaceClassifier(
+        learned.model, feature_config=learned.feature_config, params=learned.params,
+        random_state=learned.random_state,
+    ).fit(target.with_labels(codes, kept))  # fmt: skip
+    a = learned.adapt(target, confidence=conf, min_scans=least)
+    assert a.adapt_report_.class_counts == {c: counts[c] for c in kept}
+    np.testing.assert_allclose(a.predict_proba(target), fresh.predict_proba(target), atol=1e-12)

@@ -67,6 +67,14 @@ def test_the_pseudo_labels_are_the_confident_smoothed_arg_max(
     assert a.adapt_report_.class_counts == {c: counts[c] for c in sorted(kept)}
     assert a.adapt_report_.n_low_confidence == int((~sure).sum())
     assert a.fit_report_.class_counts == {c: counts[c] for c in sorted(kept)}
+    # the adapted model is a classifier of the same configuration fitted on those labels
+    names = sorted(kept)
+    codes = np.array([names.index(c) if s and c in kept else UNLABELED
+                      for c, s in zip(best.tolist(), sure.tolist(), strict=True)])  # fmt: skip
+    fresh = FrameClassifier(
+        learned.model, lbp=learned.lbp, params=learned.params, random_state=learned.random_state
+    ).fit(target.with_labels(codes, names))
+    np.testing.assert_allclose(a.predict_proba(target), fresh.predict_proba(target), atol=1e-12)
 
 
 def test_adapt_rejects_bad_settings_naming_frames(
