@@ -29,10 +29,7 @@ import pytest
 
 import placelab
 
-PACKAGES = ("scan", "io", "sim", "features", "ros", "viz", "models", "mapping", "cli")
-# Packages converted but for some files, which another change converts: both checks skip these
-# files and what the package exports from them (to be folded into PACKAGES once it is merged).
-PARTIAL = {"classifier": ("core.py", "fitted.py", "frames.py")}
+PACKAGES = ("scan", "io", "sim", "features", "ros", "viz", "models", "classifier", "mapping", "cli")
 SRC = Path(placelab.__file__).parent
 
 GOOGLE = re.compile(
@@ -50,8 +47,6 @@ def _files() -> list[Path]:
     for pkg in PACKAGES:
         path = SRC / pkg
         out += sorted(path.rglob("*.py")) if path.is_dir() else [SRC / f"{pkg}.py"]
-    for pkg, left_out in PARTIAL.items():
-        out += [p for p in sorted((SRC / pkg).rglob("*.py")) if p.name not in left_out]
     return out
 
 
@@ -154,12 +149,11 @@ def _public() -> list[tuple[str, object]]:
     commands = _typer_commands()
     out: list[tuple[str, object]] = []
     seen: list[object] = []
-    for pkg in (*PACKAGES, *PARTIAL):
-        left_out = {f"placelab.{pkg}.{name.removesuffix('.py')}" for name in PARTIAL.get(pkg, ())}
+    for pkg in PACKAGES:
         for name, obj in _names(pkg):
             if not (inspect.isfunction(obj) or inspect.isclass(obj)):
                 continue
-            if not obj.__module__.startswith(f"placelab.{pkg}") or obj.__module__ in left_out:
+            if not obj.__module__.startswith(f"placelab.{pkg}"):
                 continue
             if inspect.isclass(obj) and (
                 issubclass(obj, BaseException | enum.Enum) or getattr(obj, "_is_protocol", False)
