@@ -329,12 +329,13 @@ class ModelInfo:
 
 @dataclass(frozen=True)
 class FitReport:
-    """What :meth:`PlaceClassifier.fit` did with its input.
+    """What ``fit`` did with its input (:meth:`PlaceClassifier.fit`, and
+    :meth:`FrameClassifier.fit`, where "scans" below means frames; the field names are shared).
 
     Attributes
     ----------
     n_scans : int
-        Scans given.
+        Scans (or frames) given.
     n_unlabelled : int
         Scans without a label, left out of the fit (never silently).
     n_fitted : int
@@ -365,12 +366,15 @@ class FitReport:
 
 @dataclass(frozen=True)
 class AdaptReport:
-    """What :meth:`PlaceClassifier.adapt` did with the unlabelled target scans.
+    """What ``adapt`` did with the unlabelled target records: the scans of
+    :meth:`PlaceClassifier.adapt` or the frames of :meth:`FrameClassifier.adapt` (one
+    implementation, :meth:`~placelab.classifier.fitted.FittedClassifier.adapt`; "scans" below
+    means frames on the RGB-D side, the field names are shared).
 
     Attributes
     ----------
     n_scans : int
-        Target scans given.
+        Target scans (or frames) given.
     n_pseudo : int
         Scans whose pseudo-label the adapted model was fitted on.
     n_low_confidence : int

@@ -73,15 +73,17 @@ def read_carmen(
         ``laser``, ``counts`` (lines per message type), ``layout_source``, ``pose_source``,
         ``params``, ``skipped`` / ``n_skipped``.
 
-    The file is read in blocks of 4 MB, tokenized and parsed to float64 straight into arrays
-    (lines over :data:`MAX_LINE_BYTES` are bad records). :func:`iter_carmen_chunks` reads a
-    log of any length in bounded memory.
-
     Raises
     ------
     InputError
         A bad line (file, line number, what was expected) unless ``skip_bad``; an
         empty file; a log without scans of the chosen laser; a corrupt gzip stream.
+
+    Notes
+    -----
+    The file is read in blocks of 4 MB, tokenized and parsed to float64 straight into arrays
+    (lines over :data:`MAX_LINE_BYTES` are bad records). :func:`iter_carmen_chunks` reads a
+    log of any length in bounded memory.
     """
     path = Path(path)
     opts = _check_options(path, laser, max_range_code)
