@@ -23,16 +23,23 @@ from placelab.scan import ScanSet
 class ClassifyResult:
     """What :func:`classify_scans` did.
 
-    Attributes:
-        predictions: per-scan posteriors and labels (written to ``csv``).
-        csv: the predictions CSV.
-        score: the predictions scored against the input's labels by the rule of ``placelab
-            score`` (:func:`placelab.evaluation.score.score_scan_predictions`: scans without a
-            label left out and counted, classes the model does not know scored as errors), or
-            None when the input has no label.
-        plots: the map PNGs (one per run), if asked for.
-        notes: warnings about the input (e.g. another maximum range than in training).
-        adapt: how the model was adapted to the input (``adapt=True``), else None.
+    Attributes
+    ----------
+    predictions : ScanPredictions
+        Per-scan posteriors and labels (written to ``csv``).
+    csv : Path
+        The predictions CSV.
+    score : ScoreEntry or None
+        The predictions scored against the input's labels by the rule of ``placelab score``
+        (:func:`placelab.evaluation.score.score_scan_predictions`: scans without a label
+        left out and counted, classes the model does not know scored as errors), or None
+        when the input has no label.
+    plots : tuple of Path
+        The map PNGs (one per run), if asked for.
+    notes : tuple of str
+        Warnings about the input (e.g. another maximum range than in training).
+    adapt : AdaptReport or None
+        How the model was adapted to the input (``adapt=True``), else None.
     """
 
     predictions: ScanPredictions
@@ -70,19 +77,47 @@ def classify_scans(
     align: str | None = None,
     features: ArrayLike | None = None,
 ) -> ClassifyResult:
-    """Classify every scan of ``scans`` with ``classifier``; predictions CSV to ``out``
-    (:data:`placelab.classifier.PREDICTION_COLUMNS` schema; a ``source`` column when
-    ``sources``, the input file of each scan, names more than one file), the map of each run
-    coloured by the predicted class to ``plot`` (one file per run, see :func:`run_map_paths`;
-    needs poses), titled with ``model_name`` (default: the model's preset) and the input.
-    ``smooth``: posteriors conditioned on the whole run (:meth:`PlaceClassifier.predict_proba`);
-    ``adapt``: classify with :meth:`PlaceClassifier.adapt` to the input first (self-training on
-    its unlabelled scans with ``adapt_confidence``; the input's labels are never read).
-    ``lag_m``: fixed-lag posteriors (each scan conditioned on the next ``lag_m`` metres of its
-    run); ``align``: label-free alignment of the input's features onto the model's training
-    statistics (:meth:`PlaceClassifier.predict_proba`). ``features`` (M, F): the scans'
-    feature matrix when the caller built it (a fused model's features with its map-lookup
-    columns, :mod:`placelab.mapping.fused`); not with ``adapt``, which extracts its own."""
+    """Classify every scan of ``scans`` with ``classifier`` and write the predictions CSV.
+
+    Parameters
+    ----------
+    classifier : PlaceClassifier
+        The trained classifier.
+    scans : ScanSet
+        The scans to classify.
+    out : Path
+        The predictions CSV (:data:`placelab.classifier.PREDICTION_COLUMNS` schema).
+    plot : Path or None
+        The map of each run coloured by the predicted class (one file per run, see
+        :func:`run_map_paths`; needs poses); None: no map.
+    sources : sequence of str or None
+        The input file of each scan; a ``source`` column is written when it names more
+        than one file.
+    model_name : str
+        The maps' title (default ``""``: the model's preset), with the input.
+    smooth : bool
+        Posteriors conditioned on the whole run (:meth:`PlaceClassifier.predict_proba`).
+    adapt : bool
+        Classify with :meth:`PlaceClassifier.adapt` to the input first (self-training on
+        its unlabelled scans with ``adapt_confidence``; the input's labels are never read).
+    adapt_confidence : float, default=0.5
+        The confidence of ``adapt``'s self-training.
+    lag_m : float or None
+        Fixed-lag posteriors: each scan conditioned on the next ``lag_m`` metres of its run.
+    align : str or None
+        Label-free alignment of the input's features onto the model's training statistics
+        (:meth:`PlaceClassifier.predict_proba`).
+    features : array_like or None
+        ``(M, F)`` the scans' feature matrix when the caller built it (a fused model's
+        features with its map-lookup columns, :mod:`placelab.mapping.fused`); not with
+        ``adapt``, which extracts its own.
+
+    Returns
+    -------
+    ClassifyResult
+        The predictions, the CSV, their score against the input's labels, the maps drawn
+        and the warnings about the input.
+    """
     if adapt and features is not None:
         raise EvaluationError("adapt extracts the input's features itself; give no features")
     if plot is not None and not scans.has_poses:

@@ -30,7 +30,19 @@ from placelab.evaluation.errors import EvaluationError
 
 @dataclass(frozen=True)
 class ClassMetrics:
-    """One class's scores (percent); ``recall``/``f_measure`` are None without support."""
+    """One class's scores (percent); ``recall``/``f_measure`` are None without support.
+
+    Attributes
+    ----------
+    precision : float
+        Percent of the scans predicted as the class that are of it (0 when never predicted).
+    recall : float or None
+        Percent of the class's scans predicted as it; None without support.
+    f_measure : float or None
+        ``2 P R / (P + R)`` in percent (0 when ``P + R = 0``); None without support.
+    support : int
+        Labelled scans of the class.
+    """
 
     precision: float
     recall: float | None
@@ -45,12 +57,18 @@ class ClassMetrics:
 class Metrics:
     """The seed's metrics of one prediction (see the module docstring for the conventions).
 
-    Attributes:
-        class_names: the K classes (order of ``confusion``).
-        n: labelled scans counted.
-        accuracy, f_bar: percent (NaN when ``n == 0``).
-        per_class: ``{class: ClassMetrics}``.
-        confusion: (K, K) counts, rows true class, columns predicted.
+    Attributes
+    ----------
+    class_names : tuple of str
+        The K classes (order of ``confusion``).
+    n : int
+        Labelled scans counted.
+    accuracy, f_bar : float
+        Percent (NaN when ``n == 0``).
+    per_class : dict of str to ClassMetrics
+        ``{class: ClassMetrics}``.
+    confusion : NDArray[np.int64]
+        ``(K, K)`` counts, rows true class, columns predicted.
     """
 
     class_names: tuple[str, ...]
@@ -74,7 +92,17 @@ class Metrics:
 
 @dataclass(frozen=True)
 class Stat:
-    """Mean and sample standard deviation (``ddof=1``; 0 for one value) of ``n`` values."""
+    """Mean and sample standard deviation (``ddof=1``; 0 for one value) of ``n`` values.
+
+    Attributes
+    ----------
+    mean : float
+        The mean (NaN without any value).
+    std : float
+        The sample standard deviation (``ddof=1``; 0 for one value, NaN without any).
+    n : int
+        The finite values counted.
+    """
 
     mean: float
     std: float
@@ -86,7 +114,14 @@ class Stat:
 
 @dataclass(frozen=True)
 class ClassStats:
-    """One class's scores over repetitions."""
+    """One class's scores over repetitions.
+
+    Attributes
+    ----------
+    precision, recall, f_measure : Stat
+        The class's :class:`ClassMetrics` values over the repetitions (percent); a
+        repetition without support is left out of ``recall`` and ``f_measure``.
+    """
 
     precision: Stat
     recall: Stat
@@ -102,6 +137,24 @@ class AggregateMetrics:
 
     ``ece`` (percent) and ``fit_seconds`` are filled in by the runner from the predictions'
     calibration and fit times.
+
+    Attributes
+    ----------
+    class_names : tuple of str
+        The K classes (order of ``confusion``).
+    repetitions : int
+        The repetitions aggregated.
+    accuracy, f_bar : Stat
+        Percent, over the repetitions.
+    per_class : dict of str to ClassStats
+        ``{class: ClassStats}``.
+    confusion : NDArray[np.int64]
+        ``(K, K)`` counts summed over the repetitions, rows true class, columns predicted.
+    ece : Stat or None
+        Expected calibration error (percent) over the repetitions; None until the runner
+        fills it in.
+    fit_seconds : Stat or None
+        Fit wall time (s) over the repetitions; None until the runner fills it in.
     """
 
     class_names: tuple[str, ...]
@@ -160,6 +213,15 @@ def confusion_matrix(y_true: ArrayLike, y_pred: ArrayLike, n_classes: int) -> ND
     """Counts ``C[i, j]`` of scans of true class ``i`` predicted as ``j``, shape ``(K, K)``.
 
     Scans with ``y_true == -1`` (unlabeled) are not counted.
+
+    Parameters
+    ----------
+    y_true : array_like of int
+        ``(M,)`` true class codes in ``0..K-1``; ``-1`` = unlabeled (not counted).
+    y_pred : array_like of int
+        ``(M,)`` predicted class codes in ``0..K-1``.
+    n_classes : int
+        ``K``, the number of classes.
     """
     t = _codes("y_true", y_true, n_classes, allow_unlabeled=True)
     p = _codes("y_pred", y_pred, n_classes, allow_unlabeled=False)
@@ -176,6 +238,13 @@ def metrics_from_confusion(cm: ArrayLike, class_names: Sequence[str]) -> Metrics
     """The seed's metrics from a confusion matrix (rows = true class, columns = predicted).
 
     ``recall`` and ``f_measure`` of a class with no support are None; see :class:`Metrics`.
+
+    Parameters
+    ----------
+    cm : array_like of int
+        ``(K, K)`` counts, rows true class, columns predicted.
+    class_names : sequence of str
+        The ``K`` class names, in the order of ``cm``'s rows and columns.
     """
     c = np.asarray(cm, dtype=np.int64)
     k = len(class_names)
@@ -214,10 +283,14 @@ def classification_metrics(
 ) -> Metrics:
     """Per-class precision/recall/F-measure, F-bar, accuracy and confusion matrix (percent).
 
-    Args:
-        y_true: ``(M,)`` true class codes into ``class_names``; ``-1`` = unlabeled (ignored).
-        y_pred: ``(M,)`` predicted class codes into ``class_names``.
-        class_names: the ``K`` class names (the order of the confusion matrix).
+    Parameters
+    ----------
+    y_true : array_like of int
+        ``(M,)`` true class codes into ``class_names``; ``-1`` = unlabeled (ignored).
+    y_pred : array_like of int
+        ``(M,)`` predicted class codes into ``class_names``.
+    class_names : sequence of str
+        The ``K`` class names (the order of the confusion matrix).
     """
     return metrics_from_confusion(confusion_matrix(y_true, y_pred, len(class_names)), class_names)
 
@@ -236,6 +309,11 @@ def aggregate_metrics(runs: Sequence[Metrics]) -> AggregateMetrics:
 
     Per-class values that are undefined in a repetition (no support) are left out of that
     class's mean; the confusion matrices are summed.
+
+    Parameters
+    ----------
+    runs : sequence of Metrics
+        One :class:`Metrics` per repetition, all over the same classes.
     """
     if not runs:
         raise EvaluationError("aggregate_metrics: no repetitions given")
@@ -358,9 +436,7 @@ def pooled_calibration(
         bins.append(CalibrationBin(cals[0].bins[b].lo, cals[0].bins[b].hi, int(cnt), c_b, a_b))
 
     def wmean(key: str) -> float:
-        return (
-            float(sum(getattr(c, key) * c.n for c in cals if c.n) / n) if n else float("nan")
-        )
+        return float(sum(getattr(c, key) * c.n for c in cals if c.n) / n) if n else float("nan")
 
     return Calibration(
         ece=100.0 * ece if n else float("nan"),
@@ -429,9 +505,7 @@ def calibration(y_true: ArrayLike, proba: ArrayLike, *, n_bins: int = 10) -> Cal
     return Calibration(
         ece=100.0 * ece if n else float("nan"),
         brier=float(((p - onehot) ** 2).sum(axis=1).mean()) if n else float("nan"),
-        nll=float(-np.log(np.clip(p[np.arange(n), t], 1e-12, 1.0)).mean())
-        if n
-        else float("nan"),
+        nll=float(-np.log(np.clip(p[np.arange(n), t], 1e-12, 1.0)).mean()) if n else float("nan"),
         n=n,
         bins=tuple(bins),
     )

@@ -30,11 +30,47 @@ def component_key(method: str, component: str) -> str:
     parts stay in :attr:`Prediction.base_method` / :attr:`Prediction.component`."""
     return f"{method}:{component}"
 
+
 @dataclass
 class Prediction:
     """A method's output on a split's test scans (one repetition).
 
-    ``y_true``/``y_pred`` are codes into ``class_names``; ``proba`` is ``(M, K)``.
+    Attributes
+    ----------
+    split : str
+        The split id.
+    method : str
+        The method key (:func:`component_key` of ``base_method`` and ``component`` for a
+        part of a method).
+    repetition : int
+        The repetition (0-based).
+    class_names : list of str
+        The ``K`` classes the codes index.
+    y_true : np.ndarray
+        ``(M,)`` true class codes into ``class_names`` (``-1`` = unlabeled).
+    y_pred : np.ndarray
+        ``(M,)`` predicted class codes into ``class_names``.
+    proba : np.ndarray
+        ``(M, K)`` class posteriors.
+    runs : np.ndarray
+        ``(M,)`` run id of each test scan.
+    timestamps : np.ndarray
+        ``(M,)`` seconds.
+    poses : np.ndarray or None
+        ``(M, 3)`` poses ``(x, y, theta)`` (m, m, rad); None when the test scans have none.
+    fit_seconds : float
+        Wall time of the fit (s).
+    predict_seconds : float
+        Wall time of the prediction (s).
+    metrics : Metrics or None
+        The seed's metrics of ``y_pred`` against ``y_true``.
+    calibration : Calibration or None
+        Reliability of ``proba`` on the labelled test scans (set by the runner).
+    model_info : dict of str to Any
+        What the fitted model says about itself: mixture weights and entropies (DBMM, HMM).
+    base_method, component : str
+        For a part of a method (a DBMM's base classifier or static mixture): the method it
+        is part of and which part (``"base-svm_b"``, ``"static-mixture"``); ``""`` otherwise.
     """
 
     split: str
@@ -50,13 +86,8 @@ class Prediction:
     fit_seconds: float
     predict_seconds: float
     metrics: Metrics | None = None
-    #: reliability of ``proba`` on the labelled test scans (set by the runner)
     calibration: Calibration | None = None
-    #: what the fitted model says about itself: mixture weights and entropies (DBMM, HMM)
     model_info: dict[str, Any] = field(default_factory=dict)
-    #: for a part of a method (a DBMM's base classifier or static mixture): the method it is
-    #: part of and which part (``"base-svm_b"``, ``"static-mixture"``); ``method`` is then
-    #: :func:`component_key` of the two
     base_method: str = ""
     component: str = ""
 
@@ -90,11 +121,30 @@ class SplitInfo:
 
 @dataclass
 class ExperimentResult:
+    """Everything a run of an experiment produced (:func:`~placelab.evaluation.run_experiment`).
+
+    Attributes
+    ----------
+    experiment : Experiment
+        The experiment that ran.
+    predictions : dict of (str, str, int) to Prediction
+        ``(split id, method key, repetition) -> Prediction``.
+    tables : list of TableResult
+        The aggregated cells of each table, in the experiment's order.
+    labels : dict of str to str
+        Method key -> display label.
+    data_summary : dict of str to Any
+        The JSON description of the data (results.json's ``data``).
+    seconds : float
+        Wall time of the run (s).
+    test_meta : dict of str to SplitInfo
+        Split id -> what a map figure needs about its test building.
+    """
+
     experiment: Experiment
     predictions: dict[tuple[str, str, int], Prediction]
     tables: list[TableResult]
-    labels: dict[str, str]  # method key -> display label
+    labels: dict[str, str]
     data_summary: dict[str, Any]
     seconds: float
-    # split id -> what a map figure needs about its test building
     test_meta: dict[str, SplitInfo] = field(default_factory=dict)

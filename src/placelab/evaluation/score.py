@@ -33,15 +33,24 @@ from placelab.scan import BeamLayout, ScanSet
 class ScoreEntry:
     """The score of one predictions file (or of one run of it).
 
-    Attributes:
-        source: the predictions CSV.
-        run: the run scored, or None for all runs of the file.
-        model_classes: the classes the model predicts (its ``p_<class>`` columns).
-        metrics: percent; over :attr:`ScoreReport.class_names`.
-        n_scans: scans in the file (or run).
-        n_excluded: scans without a true label, left out of ``metrics``.
-        unseen_classes: true classes the model has no column for (always wrong).
-        n_unseen: scans of ``unseen_classes``: scored (as errors), not left out.
+    Attributes
+    ----------
+    source : str
+        The predictions CSV.
+    run : str or None
+        The run scored, or None for all runs of the file.
+    model_classes : tuple of str
+        The classes the model predicts (its ``p_<class>`` columns).
+    metrics : Metrics
+        Percent; over :attr:`ScoreReport.class_names`.
+    n_scans : int
+        Scans in the file (or run).
+    n_excluded : int
+        Scans without a true label, left out of ``metrics``.
+    unseen_classes : tuple of str
+        True classes the model has no column for (always wrong).
+    n_unseen : int
+        Scans of ``unseen_classes``: scored (as errors), not left out.
     """
 
     source: str
@@ -91,11 +100,15 @@ class ScoreEntry:
 class ScoreReport:
     """:func:`score_predictions`' result: one entry per file (per run with ``by_run``).
 
-    Attributes:
-        labels: where the true labels came from (a file, or ``"true_label column"``).
-        class_names: every class of the entries (the model classes, then true classes no model
-            knows), the row order of every entry's metrics.
-        entries: in the order of the files (and runs).
+    Attributes
+    ----------
+    labels : str
+        Where the true labels came from (a file, or ``"true_label column"``).
+    class_names : tuple of str
+        Every class of the entries (the model classes, then true classes no model knows),
+        the row order of every entry's metrics.
+    entries : tuple of ScoreEntry
+        In the order of the files (and runs).
     """
 
     labels: str
@@ -146,12 +159,19 @@ def score_predictions(
 ) -> ScoreReport:
     """Score predictions CSVs (``placelab classify`` output) against true labels.
 
-    Args:
-        paths: one or more predictions CSVs (several: models compared on the same scans).
-        labels: a label file; None = each file's ``true_label`` column.
-        by_run: one entry per run of each file instead of one per file.
+    Parameters
+    ----------
+    paths : sequence of path-like
+        One or more predictions CSVs (several: models compared on the same scans).
+    labels : path-like or None
+        A label file; None = each file's ``true_label`` column.
+    by_run : bool
+        One entry per run of each file instead of one per file.
 
-    Raises :class:`EvaluationError` when a file has no labelled scan at all.
+    Raises
+    ------
+    EvaluationError
+        A file has no labelled scan at all.
     """
     if not paths:
         raise EvaluationError("no predictions file given")
@@ -182,11 +202,15 @@ def score_scan_predictions(
     true class the model does not know are kept and scored as errors (the model cannot get
     them right), counted in ``n_unseen`` and their classes named.
 
-    Args:
-        items: ``(source, predictions, truth)`` per predictions set; ``truth`` (M,) true class
-            names (``""`` = no label), None for the predictions' own ``true_labels``.
-        labels: where the true labels came from (shown in the report).
-        by_run: one entry per run of each set instead of one per set.
+    Parameters
+    ----------
+    items : sequence of (str, ScanPredictions, NDArray[np.str_] or None)
+        ``(source, predictions, truth)`` per predictions set; ``truth`` ``(M,)`` true class
+        names (``""`` = no label), None for the predictions' own ``true_labels``.
+    labels : str, default="true_label column"
+        Where the true labels came from (shown in the report).
+    by_run : bool
+        One entry per run of each set instead of one per set.
     """
     loaded = [
         (src, preds, np.asarray(preds.true_labels if t is None else t, dtype=np.str_))
@@ -238,7 +262,13 @@ def format_score(report: ScoreReport) -> str:
     """The report as text, laid out like scikit-learn's ``classification_report``: a row per
     class, one block of precision / recall / F-measure / support columns per entry (side by
     side to compare models), then F-bar and accuracy; percent. Below it each entry's scans
-    left out and its confusion matrix."""
+    left out and its confusion matrix.
+
+    Parameters
+    ----------
+    report : ScoreReport
+        The score (:func:`score_predictions`).
+    """
     w = 9
     cw = max(10, *(len(c) for c in report.class_names), len("accuracy"))
     blocks = report.entries
@@ -260,9 +290,11 @@ def format_score(report: ScoreReport) -> str:
         for e in blocks:
             m = e.metrics.per_class[c]
             prec = m.precision if (m.support or c in e.model_classes) else None
-            row += " |" + "".join(
-                f" {s}" for s in (_num(prec, w), _num(m.recall, w), _num(m.f_measure, w))
-            ) + f" {m.support:>{w}}"
+            row += (
+                " |"
+                + "".join(f" {s}" for s in (_num(prec, w), _num(m.recall, w), _num(m.f_measure, w)))
+                + f" {m.support:>{w}}"
+            )
         lines.append(row)
     lines.append("-" * len(head2))
     for label, key in (("F-bar", "f_bar"), ("accuracy", "accuracy")):
@@ -299,7 +331,20 @@ def _confusion_lines(m: Metrics) -> list[str]:
 
 
 def plot_score(report: ScoreReport, path: str | PathLike[str]) -> Path:
-    """The entries' confusion matrices side by side (row-normalised percent and counts)."""
+    """The entries' confusion matrices side by side (row-normalised percent and counts).
+
+    Parameters
+    ----------
+    report : ScoreReport
+        The score (:func:`score_predictions`).
+    path : path-like
+        The PNG to write.
+
+    Returns
+    -------
+    Path
+        The figure written.
+    """
     from placelab.evaluation.plots import plot_confusions
 
     cells = [
@@ -317,7 +362,13 @@ def plot_score(report: ScoreReport, path: str | PathLike[str]) -> Path:
 
 def validation_report(v: Validation) -> ScoreReport:
     """A model's stored out-of-fold score (``ModelInfo.validation``) as a one-entry
-    :class:`ScoreReport`, so that ``train`` and ``info`` print it as ``score`` does."""
+    :class:`ScoreReport`, so that ``train`` and ``info`` print it as ``score`` does.
+
+    Parameters
+    ----------
+    v : Validation
+        The model's stored out-of-fold validation.
+    """
     metrics = metrics_from_confusion(np.asarray(v.confusion, dtype=np.int64), v.class_names)
     entry = ScoreEntry(
         source="out-of-fold", run=None, model_classes=v.class_names, metrics=metrics,
