@@ -18,18 +18,39 @@ SCHEDULER_ENV = "PLACELAB_DASK_SCHEDULER"
 
 
 def scheduler_address(option: str | None) -> str | None:
-    """The scheduler to use: the option, else ``$PLACELAB_DASK_SCHEDULER``, else None (local)."""
+    """The scheduler to use: the option, else ``$PLACELAB_DASK_SCHEDULER``, else None (local).
+
+    Parameters
+    ----------
+    option : str or None
+        The ``--scheduler`` option (None or ``""``: not given).
+    """
     addr = option or os.environ.get(SCHEDULER_ENV) or None
     return addr.strip() if addr else None
 
 
 @contextmanager
 def dask_backend(address: str, *, timeout: float = 10.0) -> Iterator[int]:
-    """Connect to the Dask scheduler at ``address`` (``tcp://host:8786``) and make joblib run
-    on it while the context is open; yields the ``n_jobs`` to give the runner (all workers).
+    """Connect to the Dask scheduler at ``address`` and make joblib run on it while the
+    context is open.
 
-    Raises :class:`EvaluationError` when dask.distributed is not installed or the scheduler
-    cannot be reached within ``timeout`` seconds.
+    Parameters
+    ----------
+    address : str
+        The scheduler's address (``tcp://host:8786``).
+    timeout : float, default=10.0
+        Seconds to wait for the scheduler.
+
+    Yields
+    ------
+    int
+        The ``n_jobs`` to give the runner (-1: all workers).
+
+    Raises
+    ------
+    EvaluationError
+        dask.distributed is not installed or the scheduler cannot be reached within
+        ``timeout`` seconds.
     """
     try:
         from distributed import Client

@@ -118,13 +118,27 @@ def load_fr_synthetic(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
 
 def building_name(scans: ScanSet, fallback: str) -> str:
     """The building a scan set belongs to: its ``meta["building"]`` (simulated sets, loaders
-    that know it), else ``fallback`` (e.g. the file stem)."""
+    that know it), else ``fallback`` (e.g. the file stem).
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The scan set.
+    fallback : str
+        The name when the set does not know its building.
+    """
     return scans.info.building or fallback
 
 
 def group_buildings(items: Iterable[tuple[ScanSet, str]]) -> dict[str, ScanSet]:
     """``{building: ScanSet}`` from ``(scans, fallback name)`` pairs: sets of the same building
-    (:func:`building_name`) are concatenated in the order given (their runs stay apart)."""
+    (:func:`building_name`) are concatenated in the order given (their runs stay apart).
+
+    Parameters
+    ----------
+    items : iterable of (ScanSet, str)
+        Scan sets with the name to use when a set does not know its building.
+    """
     groups: dict[str, list[ScanSet]] = {}
     for scans, fallback in items:
         groups.setdefault(building_name(scans, fallback), []).append(scans)

@@ -49,10 +49,19 @@ def seed_tables() -> Experiment:
 def demo_experiment(
     *, seed: int = 0, scale: float | None = None, quick: bool = False
 ) -> Experiment:
-    """The demo experiment: :func:`seed_tables` with one repetition at :data:`DEMO_SCALE`
-    (``scale`` replaces it, ``quick`` shrinks it), every SVM trained on at most
-    :data:`DEMO_MAX_SAMPLES` rows and fewer figures; methods, tables and features otherwise
-    as shipped."""
+    """The demo experiment: :func:`seed_tables` with one repetition at :data:`DEMO_SCALE`,
+    every SVM trained on at most :data:`DEMO_MAX_SAMPLES` rows and fewer figures; methods,
+    tables and features otherwise as shipped.
+
+    Parameters
+    ----------
+    seed : int, default=0
+        The experiment's seed.
+    scale : float or None
+        Replaces :data:`DEMO_SCALE` (the simulator's run length factor).
+    quick : bool
+        Shrink the scale by :data:`QUICK_FACTOR`.
+    """
     exp = seed_tables()
     s = DEMO_SCALE if scale is None else float(scale)
     if quick:
@@ -97,8 +106,22 @@ SUMMARY_COLUMNS: tuple[str, ...] = ("protocol", "split", "method", "fbar", "door
 class SummaryRow:
     """One method on one split of the demo's summary (F-bar and doorway recall in percent).
 
-    ``method`` is the preset name (``svm-b``, ``dbmm``, ``dbmm-learned``, ...); ``best_svm``
-    marks the best single SVM of the split; ``doorway_recall`` is None without doorways.
+    Attributes
+    ----------
+    protocol : str
+        The table's protocol (``intra``, ``cross``).
+    split : str
+        The split id.
+    method : str
+        The preset name (``svm-b``, ``dbmm``, ``dbmm-learned``, ...).
+    label : str
+        The method's display label.
+    fbar : float
+        F-bar, percent.
+    doorway_recall : float or None
+        Doorway recall, percent; None without doorways.
+    best_svm : bool
+        Marks the best single SVM of the split.
     """
 
     protocol: str
@@ -112,7 +135,13 @@ class SummaryRow:
 
 def summary_rows(res: ExperimentResult) -> list[SummaryRow]:
     """The best single SVM, the paper's DBMM, the HMM and the learned DBMM on every split of
-    the tables that compare them (Tables IV and V)."""
+    the tables that compare them (Tables IV and V).
+
+    Parameters
+    ----------
+    res : ExperimentResult
+        The demo's results.
+    """
     rows: list[SummaryRow] = []
     methods = res.experiment.methods
     for t in res.tables:
@@ -143,7 +172,20 @@ def summary_rows(res: ExperimentResult) -> list[SummaryRow]:
 
 
 def write_summary_csv(rows: Sequence[SummaryRow], path: str | Path) -> Path:
-    """``summary.csv``: one row per split and method (:data:`SUMMARY_COLUMNS`)."""
+    """``summary.csv``: one row per split and method (:data:`SUMMARY_COLUMNS`).
+
+    Parameters
+    ----------
+    rows : sequence of SummaryRow
+        The rows (:func:`summary_rows`).
+    path : str or Path
+        The CSV file to write.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     out = Path(path)
     with out.open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
@@ -165,8 +207,28 @@ def run_demo(
     command: Sequence[str] | None = None,
 ) -> tuple[ExperimentResult, Path]:
     """Simulate fr-synthetic, extract features, train the SVMs, DBMMs and the HMM, run Tables
-    III-V and write the report to ``out_dir`` (with ``summary.csv``, see
-    :func:`summary_rows`). Returns the results and the path of report.md."""
+    III-V and write the report to ``out_dir`` (with ``summary.csv``, see :func:`summary_rows`).
+
+    Parameters
+    ----------
+    out_dir : str or Path, default="placelab-report"
+        The report's folder.
+    seed, scale, quick
+        The experiment's seed, scale and size (:func:`demo_experiment`).
+    progress : Progress or None
+        Progress hook of :func:`run_experiment`.
+    components : Components or None
+        What the runner calls (default: the real packages).
+    command : sequence of str or None
+        The command line the report states (:func:`write_report`).
+
+    Returns
+    -------
+    results : ExperimentResult
+        The results.
+    report : Path
+        The path of report.md.
+    """
     exp = demo_experiment(seed=seed, scale=scale, quick=quick)
     res = run_experiment(exp, components=components, progress=progress)
     path = write_report(res, out_dir, command=command)

@@ -141,10 +141,13 @@ class RealismSpec:
     In the TOML either a base name, ``realism = "none"``, or a table
     ``realism = { base = "default", without = ["people", "clutter"] }``.
 
-    Attributes:
-        base: ``default`` (``placelab.sim.Realism()``), ``none`` (the clean simulator) or
-            ``all`` (every part on).
-        without: parts (names of ``placelab.sim.REALISM_PARTS``) switched off from the base.
+    Attributes
+    ----------
+    base : str, default="default"
+        ``default`` (``placelab.sim.Realism()``), ``none`` (the clean simulator) or ``all``
+        (every part on).
+    without : tuple of str
+        Parts (names of ``placelab.sim.REALISM_PARTS``) switched off from the base.
     """
 
     base: str = "default"
@@ -224,7 +227,13 @@ def read_real_logs_file(path: str | Path) -> list[dict[str, Any]]:
     """The ``[[logs]]`` entries of a TOML file listing labelled real logs (``placelab
     evaluate --logs FILE``): the keys of :func:`check_real_log_entry`; ``log`` and ``labels``
     are relative to the real data folder (``--data``), ``own_labels`` to the folder of
-    placelab's own label CSVs (``--real-labels``)."""
+    placelab's own label CSVs (``--real-labels``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file (``[[logs]]`` entries, unique names).
+    """
     p = Path(path)
     try:
         d = tomllib.loads(p.read_text(encoding="utf-8"))
@@ -254,20 +263,29 @@ def _features_section(d: Mapping[str, Any], where: str = "features") -> dict[str
 class DataSpec:
     """Where the scans of an experiment come from.
 
-    Attributes:
-        source: ``fr-synthetic`` (the simulator's suite), ``scansets`` (scan-set files; each
-            file's ``meta["building"]`` or its stem names its building), ``fr-maps`` (scans
-            ray-cast from the labelled Freiburg maps) or ``intel-real`` (the real Intel lab log
-            with per-scan labels).
-        suite: simulator suite name (``fr-synthetic``).
-        scale: size factor of simulated data (1.0 = the suite's default size).
-        laser: simulator laser preset (name in ``placelab.sim.LASER_PRESETS``), ``None`` = default.
-        paths: scan-set files (``scansets``).
-        root: folder of the real data (``fr-maps``/``intel-real``); ``None`` = the default
-            ``../shared/datasets-raw`` next to the working directory or the source tree.
-        options: further source-specific options (e.g. buildings, poses per map).
-        realism: the simulator's domain randomisation (simulated sources only); ``None`` =
-            the simulator's default.
+    Attributes
+    ----------
+    source : str, default="fr-synthetic"
+        A name of :data:`DATA_SOURCES`, e.g. ``fr-synthetic`` (the simulator's suite),
+        ``scansets`` (scan-set files; each file's ``meta["building"]`` or its stem names its
+        building), ``fr-maps`` (scans ray-cast from the labelled Freiburg maps) or
+        ``intel-real`` (the real Intel lab log with per-scan labels).
+    suite : str, default="fr-synthetic"
+        Simulator suite name.
+    scale : float, default=1.0
+        Size factor of simulated data (1.0 = the suite's default size).
+    laser : str or None
+        Simulator laser preset (name in ``placelab.sim.LASER_PRESETS``), ``None`` = default.
+    paths : tuple of str
+        Scan-set files (``scansets``).
+    root : str or None
+        Folder of the real data (``fr-maps``/``intel-real``); ``None`` = the default
+        ``../shared/datasets-raw`` next to the working directory or the source tree.
+    options : dict of str to Any
+        Further source-specific options (e.g. buildings, poses per map).
+    realism : RealismSpec or None
+        The simulator's domain randomisation (simulated sources only); ``None`` = the
+        simulator's default.
     """
 
     source: str = "fr-synthetic"
@@ -336,17 +354,31 @@ class MethodSpec:
     ``<key>[T=1,alpha=0.1]``. With ``fit_once = true`` the variants share one fit and differ
     only by ``set_params`` before prediction: valid only for parameters the model reads at
     prediction time (DBMM's time slice and smoothing), which saves the base classifiers' fits.
+
+    Attributes
+    ----------
+    key : str
+        The method's key in ``[methods]`` (``<key>[T=1,alpha=0.1]`` for a swept variant).
+    model : str
+        The ``placelab.models.make_model`` preset.
+    params : dict of str to Any
+        The preset's parameters.
+    label : str
+        The name in the report (default ``""``: the key).
+    shares_fit_with : str or None
+        The key of the method whose fit this one reuses (``fit_once`` sweeps), else ``None``.
+    predict_params : dict of str to Any
+        Parameters set after fitting (``fit_once`` sweeps).
+    components : bool
+        Also report the DBMM's base classifiers and static mixture on the same data.
     """
 
     key: str
     model: str
     params: dict[str, Any] = field(default_factory=dict)
     label: str = ""
-    #: the key of the method whose fit this one reuses (``fit_once`` sweeps), else ``None``
     shares_fit_with: str | None = None
-    #: parameters set after fitting (``fit_once`` sweeps)
     predict_params: dict[str, Any] = field(default_factory=dict)
-    #: also report the DBMM's base classifiers and static mixture on the same data
     components: bool = False
 
     @property
@@ -414,22 +446,29 @@ class VariantSpec:
     A transfer table that lists variants runs once per variant (its splits are named
     ``<variant id>:<train source>-><test building>``).
 
-    Attributes:
-        id: short id (``[A-Za-z0-9_.-]``), used in split ids and file names.
-        label: row name in the report (default: the id).
-        train_data: the variant's training data, resolved: the experiment's ``[train_data]``
-            with the variant's ``realism`` (which replaces the section's own), or the
-            variant's own ``train_data`` table (e.g. scans simulated from a labelled map).
-        features: the feature configuration, resolved: ``[features]`` with the variant's
-            ``range_cap`` (metres, ``"default"`` or ``"none"``).
-        adapt: adapt each fitted classifier to the (unlabelled) test scans before
-            classifying them (:meth:`placelab.PlaceClassifier.adapt` with its defaults, as
-            ``placelab classify --adapt``); a variant that differs from another only by
-            ``adapt`` shares its fit.
-        lag: fixed lag in metres (``classify --lag``; ``inf`` = the whole run, ``--smooth``),
-            None = causal. Like ``adapt``, an apply-time switch: the fit is shared.
-        align: label-free alignment of the test features (``classify --align``), ``"none"``
-            by default; an apply-time switch.
+    Attributes
+    ----------
+    id : str
+        Short id (``[A-Za-z0-9_.-]``), used in split ids and file names.
+    label : str
+        Row name in the report (default: the id).
+    train_data : DataSpec
+        The variant's training data, resolved: the experiment's ``[train_data]`` with the
+        variant's ``realism`` (which replaces the section's own), or the variant's own
+        ``train_data`` table (e.g. scans simulated from a labelled map).
+    features : dict of str to Any
+        The feature configuration, resolved: ``[features]`` with the variant's
+        ``range_cap`` (metres, ``"default"`` or ``"none"``).
+    adapt : bool
+        Adapt each fitted classifier to the (unlabelled) test scans before classifying them
+        (:meth:`placelab.PlaceClassifier.adapt` with its defaults, as ``placelab classify
+        --adapt``); a variant that differs from another only by ``adapt`` shares its fit.
+    lag : float or None
+        Fixed lag in metres (``classify --lag``; ``inf`` = the whole run, ``--smooth``),
+        None = causal. Like ``adapt``, an apply-time switch: the fit is shared.
+    align : str, default="none"
+        Label-free alignment of the test features (``classify --align``); an apply-time
+        switch.
 
     A further apply-time switch is one more field here, one key in :meth:`from_dict` and
     one argument where the runner applies the fitted classifier (``_predict``).
@@ -524,22 +563,46 @@ class VariantSpec:
 class TableSpec:
     """One table of the report: a protocol over the data and the methods it compares.
 
-    Attributes:
-        id: short id (e.g. ``"III"``), used in file names.
-        title: heading in report.md.
-        protocol: the name of a registered protocol (:mod:`placelab.evaluation.protocols`:
-            ``intra``, ``cross``, ``transfer``, ``cold-conditions``, ``cold-paths``), which
-            gives the table's splits.
-        methods: method keys (after sweep expansion, a swept key stands for all its variants).
-        best_of: optional method keys; adds a column "best of" per split, the one with the
-            highest test F-bar (an oracle choice that favours the baseline).
-        figures: which figures to draw (:data:`COMMON_FIGURES` and the protocol's own).
-        map_method: the method whose predictions the map figure shows (default: last method).
-        variants: ids of ``[[variants]]`` (transfer tables): the table runs once per variant
-            and the report shows one row per variant (an ablation table).
-        domain_score: also compute, per split, the domain score (cross-validated AUC of a
-            classifier telling the training scans from the test scans by their features,
-            :func:`placelab.evaluation.domain_gap`) and show it beside F-bar (transfer tables).
+    Attributes
+    ----------
+    id : str
+        Short id (e.g. ``"III"``), used in file names.
+    title : str
+        Heading in report.md.
+    protocol : str
+        The name of a registered protocol (:mod:`placelab.evaluation.protocols`: ``intra``,
+        ``cross``, ``transfer``, ``cold-conditions``, ``cold-paths``, ...), which gives the
+        table's splits.
+    methods : tuple of str
+        Method keys (after sweep expansion, a swept key stands for all its variants).
+    best_of : tuple of str
+        Optional method keys; adds a column "best of" per split, the one with the highest
+        test F-bar (an oracle choice that favours the baseline).
+    best_label : str, default="best single SVM"
+        The heading of the "best of" column.
+    figures : tuple of str, default=("maps", "confusion", "bars")
+        Which figures to draw (:data:`COMMON_FIGURES` and the protocol's own).
+    map_method : str or None
+        The method whose predictions the map figure shows (default: last method).
+    note : str
+        A note shown under the table's heading in report.md.
+    figure_methods : tuple of str
+        Methods shown in the confusion and bar figures (default: all); ``"best"`` = the
+        best_of choice of each split (keeps figures of wide tables readable).
+    show_best_of : bool, default=True
+        False: the best_of methods appear only through the "best" column (e.g. Table IV,
+        whose single SVMs Table III already shows); they are still in results.json and
+        metrics.csv.
+    variants : tuple of str
+        Ids of ``[[variants]]`` (transfer tables): the table runs once per variant and the
+        report shows one row per variant (an ablation table).
+    domain_score : bool
+        Also compute, per split, the domain score (cross-validated AUC of a classifier
+        telling the training scans from the test scans by their features,
+        :func:`placelab.evaluation.domain_gap`) and show it beside F-bar (transfer tables).
+    tests : tuple of str
+        Test buildings of a transfer table with variants (default: every building of
+        [data]), e.g. the own-map path of one real log among several.
     """
 
     id: str
@@ -551,16 +614,10 @@ class TableSpec:
     figures: tuple[str, ...] = ("maps", "confusion", "bars")
     map_method: str | None = None
     note: str = ""
-    #: methods shown in the confusion and bar figures (default: all); ``"best"`` = the
-    #: best_of choice of each split (keeps figures of wide tables readable)
     figure_methods: tuple[str, ...] = ()
-    #: False: the best_of methods appear only through the "best" column (e.g. Table IV, whose
-    #: single SVMs Table III already shows); they are still in results.json and metrics.csv
     show_best_of: bool = True
     variants: tuple[str, ...] = ()
     domain_score: bool = False
-    #: test buildings of a transfer table with variants (default: every building of [data]),
-    #: e.g. the own-map path of one real log among several
     tests: tuple[str, ...] = ()
 
     @classmethod
@@ -596,9 +653,7 @@ class TableSpec:
             takers = " or ".join(repr(n) for n, r in PROTOCOLS.items() if r.takes_variants)
             raise EvaluationError(f"{where}.{what}: goes with protocol {takers}, got {protocol!r}")
         if rules.needs_train_data and not has_train_data and not var:
-            raise EvaluationError(
-                f"{where}.protocol: {protocol!r} needs a [train_data] section"
-            )
+            raise EvaluationError(f"{where}.protocol: {protocol!r} needs a [train_data] section")
         keys = [
             k for m in _get(where, t, "methods", list) for k in _resolve_method(where, methods, m)
         ]
@@ -649,7 +704,39 @@ class TableSpec:
 
 @dataclass(frozen=True)
 class Experiment:
-    """A parsed experiment file (see the module docstring and docs/evaluation.md)."""
+    """A parsed experiment file (see the module docstring and docs/evaluation.md).
+
+    Attributes
+    ----------
+    name : str
+        The experiment's name (file names, the report).
+    title : str
+        Heading in report.md (default: the name).
+    description : str
+        Text shown under the heading.
+    seed : int
+        Seed of repetition 0 (repetition ``r`` uses ``seed + r``).
+    repetitions : int
+        Repetitions (at least 1).
+    data : DataSpec
+        The evaluation data (``[data]``).
+    train_data : DataSpec or None
+        The training data of the protocols that need it (``[train_data]``).
+    features : dict of str to Any
+        The feature configuration (``[features]``, ``range_cap`` resolved to metres or None).
+    methods : dict of str to MethodSpec
+        The methods by key (after sweep expansion).
+    tables : tuple of TableSpec
+        The report's tables, in order.
+    train_run, test_run : int
+        Position of the training and the test run among a building's runs (default 0, 1).
+    variants : dict of str to VariantSpec
+        ``[[variants]]`` by id (ablation rows of the tables that list them).
+    raw : dict of str to Any
+        The file's mapping as read (overrides re-validate it).
+    source_path : str or None
+        The file it came from (None: not from a file).
+    """
 
     name: str
     title: str
@@ -663,7 +750,6 @@ class Experiment:
     tables: tuple[TableSpec, ...]
     train_run: int = 0
     test_run: int = 1
-    #: ``[[variants]]`` by id (ablation rows of the tables that list them)
     variants: dict[str, VariantSpec] = field(default_factory=dict)
     raw: dict[str, Any] = field(default_factory=dict, compare=False)
     source_path: str | None = field(default=None, compare=False)
@@ -840,7 +926,15 @@ def _resolve_method(where: str, methods: Mapping[str, MethodSpec], key: Any) -> 
 
 
 def parse_experiment(text: str, *, source: str = "<string>") -> Experiment:
-    """Parse the TOML text of an experiment (``source`` names it in error messages)."""
+    """Parse the TOML text of an experiment.
+
+    Parameters
+    ----------
+    text : str
+        The TOML text.
+    source : str, default="<string>"
+        Names it in error messages (and becomes the experiment's ``source_path``).
+    """
     try:
         d = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -874,7 +968,13 @@ def list_experiments() -> dict[str, Path]:
 
 
 def load_experiment(name_or_path: str | Path) -> Experiment:
-    """An experiment from a TOML path, or by name from :func:`experiment_dirs`."""
+    """An experiment from a TOML path, or by name from :func:`experiment_dirs`.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A ``.toml`` file, or the name of an experiment found by :func:`list_experiments`.
+    """
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.exists():
         if not p.is_file():

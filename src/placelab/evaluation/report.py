@@ -465,7 +465,23 @@ def write_report(
 
     Each file has its own writer (:func:`write_predictions`, :func:`write_results_json`,
     :func:`write_metrics_csv`, :func:`write_markdown`); they read the same results, so their
-    numbers agree. Returns the path of report.md.
+    numbers agree.
+
+    Parameters
+    ----------
+    results : ExperimentResult or sequence of ExperimentResult
+        The results of one or more experiments (one report).
+    out_dir : str or Path
+        The report's folder (created if needed).
+    figures : bool, default=True
+        Draw the figures the tables name.
+    command : sequence of str or None
+        The command line the report states (None: not stated).
+
+    Returns
+    -------
+    Path
+        The path of report.md.
     """
     res_list = [results] if isinstance(results, ExperimentResult) else list(results)
     out = Path(out_dir)

@@ -72,7 +72,17 @@ def _default_make_model(name: str, params: Mapping[str, Any], seed: int) -> Any:
 
 @dataclass
 class Components:
-    """What the runner calls; defaults are the real packages."""
+    """What the runner calls; defaults are the real packages.
+
+    Attributes
+    ----------
+    load_data : callable
+        ``(data section, seed) -> {building: ScanSet}``.
+    extract_features : callable
+        ``(scans, feature configuration) -> (M, D)`` features.
+    make_model : callable
+        ``(preset name, parameters, seed) -> unfitted model``.
+    """
 
     load_data: Callable[[DataSpec, int], dict[str, ScanSet]] = load_data
     extract_features: Callable[[ScanSet, Mapping[str, Any]], np.ndarray] = _default_features
@@ -110,13 +120,27 @@ def run_experiment(
 ) -> ExperimentResult:
     """Run every table of ``exp`` for every repetition; returns predictions and aggregates.
 
-    ``n_jobs``: fits run in parallel through joblib (``1`` in this process, ``-1`` one per
-    core); inside ``joblib.parallel_config(backend="dask")`` (see :func:`dask_backend`) they
-    run on a Dask cluster. Every fit is seeded, so the results do not depend on where it ran.
-
     Repetition ``r`` uses seed ``exp.seed + r`` for the simulated data. Data that does not
     depend on the seed (files, real logs) is loaded once and the repetitions differ only by
     the models' seeds, if any.
+
+    Parameters
+    ----------
+    exp : Experiment
+        The experiment.
+    components : Components or None
+        What the runner calls (default: the real packages).
+    progress : Progress or None
+        Progress hook: ``start(total)`` once, then ``step(description)`` per finished unit.
+    n_jobs : int, default=1
+        Fits run in parallel through joblib (``1`` in this process, ``-1`` one per core);
+        inside ``joblib.parallel_config(backend="dask")`` (see :func:`dask_backend`) they run
+        on a Dask cluster. Every fit is seeded, so the results do not depend on where it ran.
+
+    Returns
+    -------
+    ExperimentResult
+        The predictions, the tables' aggregated cells and the data summary.
     """
     comp = components or Components()
     prog = progress or _NoProgress()

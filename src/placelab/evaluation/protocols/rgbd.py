@@ -84,7 +84,16 @@ THETAS_KEY = "thetas"
 
 def lbp_configs(features: Mapping[str, Any], where: str = "features") -> dict[int, LBPConfig]:
     """The :class:`LBPConfig` of each theta of an experiment's ``[features]`` (its LBP fields
-    and ``thetas = [...]``; an error naming the field)."""
+    and ``thetas = [...]``; an error naming the field).
+
+    Parameters
+    ----------
+    features : mapping of str to Any
+        The ``[features]`` section: :class:`LBPConfig` fields and ``thetas`` (a list of
+        integers; default: its ``theta``, else LBPConfig's).
+    where : str, default="features"
+        Names the section in error messages.
+    """
     allowed = {f.name for f in fields(LBPConfig)} | {THETAS_KEY}
     bad = sorted(set(features) - allowed)
     if bad:
@@ -167,7 +176,27 @@ def split_theta(split_id: str) -> tuple[int, str]:
 @dataclass(frozen=True)
 class RGBDCell:
     """One cell of a protocol's Table VI: the metrics of one column (method or part) over
-    the protocol's splits at one theta."""
+    the protocol's splits at one theta.
+
+    Attributes
+    ----------
+    protocol : str
+        The protocol's name without ``rgbd-`` (``random``, ``runs``, ``lobo``).
+    theta : int
+        The LBP theta of the cell's row.
+    column : str
+        The column key (a method, or a part of :data:`PART_COLUMNS`).
+    label : str
+        The column's header.
+    n_features : int
+        Features per frame at this theta.
+    metrics : AggregateMetrics
+        The metrics of every split and repetition of the theta aggregated (percent).
+    per_split : tuple of Metrics
+        The metrics of each split and repetition, in split order.
+    fit_seconds : float
+        Mean over the splits of the fit that produced the column (s).
+    """
 
     protocol: str
     theta: int
@@ -176,7 +205,6 @@ class RGBDCell:
     n_features: int
     metrics: AggregateMetrics
     per_split: tuple[Metrics, ...]
-    #: mean over the splits of the fit that produced the column (s)
     fit_seconds: float
 
     def to_dict(self) -> dict[str, Any]:
@@ -197,7 +225,15 @@ def _column(res: ExperimentResult, method: str) -> tuple[str, str]:
 
 def rgbd_cells(res: ExperimentResult, t: TableResult) -> list[RGBDCell]:
     """The table's cells by (theta, column): the metrics of every split and repetition of
-    the theta aggregated (rows in theta order, columns parts first, then the methods)."""
+    the theta aggregated (rows in theta order, columns parts first, then the methods).
+
+    Parameters
+    ----------
+    res : ExperimentResult
+        The experiment's results.
+    t : TableResult
+        One table of an RGB-D protocol.
+    """
     configs = lbp_configs(res.experiment.features)
     preds = [p for (s, _m, _r), p in res.predictions.items() if s in t.splits]
     order = [m for m in t.methods if ":" in m] + [m for m in t.methods if ":" not in m]
@@ -438,7 +474,24 @@ def _examples(fs: FrameSet) -> FrameSet:
 
 def plot_rgbd_examples(frames: FrameSet, path: Path, *, P: int = 8, R: float = 1.0) -> Path:
     """A figure of frames with their LBP images: one row per frame (grey, depth in m, LBP codes
-    of the grey image, LBP codes of the depth image as the features see it)."""
+    of the grey image, LBP codes of the depth image as the features see it).
+
+    Parameters
+    ----------
+    frames : FrameSet
+        The frames (at least one); a labelled set's classes label the rows.
+    path : Path
+        The PNG to write.
+    P : int, default=8
+        LBP sampling points.
+    R : float, default=1.0
+        LBP radius (pixels).
+
+    Returns
+    -------
+    Path
+        The figure written.
+    """
     from placelab.evaluation.plots import get_pyplot, save_figure, set_suptitle
     from placelab.features import depth_to_8bit, lbp_codes
 
