@@ -20,7 +20,7 @@ import pytest
 
 import placelab
 
-PACKAGES = ("scan", "io", "sim", "features", "ros", "viz")
+PACKAGES = ("scan", "io", "sim", "features", "ros", "viz", "evaluation")
 SRC = Path(placelab.__file__).parent
 
 GOOGLE = re.compile(
@@ -29,6 +29,7 @@ GOOGLE = re.compile(
     re.M,
 )
 SECTION = re.compile(r"^(\w[\w ]*)\n-{3,}\n", re.M)
+
 
 def _files() -> list[Path]:
     out: list[Path] = []

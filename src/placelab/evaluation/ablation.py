@@ -32,16 +32,27 @@ ABLATION_FIGURE = "ablation"
 class AblationRow:
     """One variant x method x test building of an ablation table (percent; AUC in [0, 1]).
 
-    Attributes:
-        variant, label: the variant's id and row name.
-        method, method_label: the method key and its display label.
-        split: the split id; ``test``: the test building.
-        train_scans: scans of the variant's training data (repetition 0).
-        f_bar, accuracy: over repetitions.
-        delta_f_bar: ``f_bar.mean`` minus that of the table's first variant (same method and
-            test building); 0 for the first variant itself.
-        domain_auc: the domain score of the split (None: the table has no ``domain_score``).
-        recall: class -> recall, for the classes of the test data.
+    Attributes
+    ----------
+    variant, label : str
+        The variant's id and row name.
+    method, method_label : str
+        The method key and its display label.
+    split : str
+        The split id.
+    test : str
+        The test building.
+    train_scans : int
+        Scans of the variant's training data (repetition 0).
+    f_bar, accuracy : Stat
+        Over repetitions.
+    delta_f_bar : float
+        ``f_bar.mean`` minus that of the table's first variant (same method and test
+        building); 0 for the first variant itself.
+    domain_auc : Stat or None
+        The domain score of the split (None: the table has no ``domain_score``).
+    recall : dict of str to Stat
+        Class -> recall, for the classes of the test data.
     """
 
     variant: str

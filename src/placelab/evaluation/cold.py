@@ -51,15 +51,22 @@ class ColdCondition:
     """What changes for a laser between the days and times of COLD (illumination itself
     does not): people, door states and movable furniture.
 
-    Attributes:
-        name: ``cloudy``, ``night`` or ``sunny``.
-        people_per_100m2: people standing or walking in the free space (re-placed every
-            ``people_period`` s of the sequence), per 100 m^2 of free floor.
-        people_period: time (s) after which the people have moved on.
-        door_closed: probability that a doorway the robot does not pass through is closed.
-        furniture_per_100m2: movable obstacles (chairs, boxes, trolleys) per 100 m^2, placed
-            anew for every sequence (so they are shifted between sequences).
-        furniture_radius: ``(min, max)`` radius of one (m).
+    Attributes
+    ----------
+    name : str
+        ``cloudy``, ``night`` or ``sunny``.
+    people_per_100m2 : float
+        People standing or walking in the free space (re-placed every ``people_period`` s
+        of the sequence), per 100 m^2 of free floor.
+    people_period : float, default=4.0
+        Time (s) after which the people have moved on.
+    door_closed : float, default=0.2
+        Probability that a doorway the robot does not pass through is closed.
+    furniture_per_100m2 : float, default=4.0
+        Movable obstacles (chairs, boxes, trolleys) per 100 m^2, placed anew for every
+        sequence (so they are shifted between sequences).
+    furniture_radius : tuple of float, default=(0.15, 0.35)
+        ``(min, max)`` radius of one (m).
     """
 
     name: str
@@ -274,17 +281,27 @@ def build_cold(
 ) -> dict[str, ScanSet]:
     """The COLD-Saarbruecken sequences ray-cast from the real maps (see the module doc).
 
-    Args:
-        root: the ``datasets-raw`` folder (holding ``cold-graphspn-annotations/``).
-        spacing: distance between scans along the path (m), see :data:`DEFAULT_SPACING`.
-        seed: seed of the people, doors and furniture (and the laser noise).
-        laser: a :data:`placelab.sim.LASER_PRESETS` name (default ``sick-180``).
-        families: which families (``seq1`` A-standard, ``seq2`` A-extended, ``seq3``
-            B-standard, ``seq4`` B-extended).
-        conditions: the condition model (default :data:`CONDITIONS`).
-        max_sequences: keep at most this many sequences per condition (None = all).
+    Parameters
+    ----------
+    root : str or Path
+        The ``datasets-raw`` folder (holding ``cold-graphspn-annotations/``).
+    spacing : float, default=DEFAULT_SPACING
+        Distance between scans along the path (m), see :data:`DEFAULT_SPACING`.
+    seed : int, default=0
+        Seed of the people, doors and furniture (and the laser noise).
+    laser : str or None
+        A :data:`placelab.sim.LASER_PRESETS` name (default ``sick-180``).
+    families : tuple of str, default=("seq1", "seq2", "seq3", "seq4")
+        Which families (``seq1`` A-standard, ``seq2`` A-extended, ``seq3`` B-standard,
+        ``seq4`` B-extended).
+    conditions : dict of str to ColdCondition or None
+        The condition model (default :data:`CONDITIONS`).
+    max_sequences : int or None
+        Keep at most this many sequences per condition (None = all).
 
-    Returns:
+    Returns
+    -------
+    dict of str to ScanSet
         ``{family: ScanSet}``; runs are the COLD sequence names, in name order; classes the
         nine classes present. ``meta`` holds ``portion``, ``path``, ``sequences`` (per
         sequence: condition, scans, unlabeled counts, doors closed, furniture, agreement of

@@ -37,11 +37,15 @@ MAX_PER_DOMAIN = 4000
 class FeatureDifference:
     """One feature's standardised mean difference between the real and the simulated scans.
 
-    Attributes:
-        name: feature name (e.g. ``"B.15 rel_gaps tau=1.0"``, see ``FEATURE_NAMES``).
-        d: ``(mean_real - mean_sim) / sqrt((var_real + var_sim) / 2)``; 0 when both sets
-            are constant and equal.
-        mean_sim, mean_real, std_sim, std_real: the per-domain statistics (feature units).
+    Attributes
+    ----------
+    name : str
+        Feature name (e.g. ``"B.15 rel_gaps tau=1.0"``, see ``FEATURE_NAMES``).
+    d : float
+        ``(mean_real - mean_sim) / sqrt((var_real + var_sim) / 2)``; 0 when both sets are
+        constant and equal.
+    mean_sim, mean_real, std_sim, std_real : float
+        The per-domain statistics (feature units).
     """
 
     name: str
@@ -66,12 +70,20 @@ class FeatureDifference:
 class DomainGap:
     """The sim-to-real gap of one simulated set against one real set.
 
-    Attributes:
-        auc: mean cross-validated ROC AUC of the sim-vs-real classifier (0.5 = no gap).
-        auc_folds: the AUC of each fold.
-        n_sim, n_real: scans of each domain the classifier saw (after subsampling).
-        differences: every feature's :class:`FeatureDifference`, largest ``|d|`` first
-            (computed on all scans, not the subsample).
+    Attributes
+    ----------
+    auc : float
+        Mean cross-validated ROC AUC of the sim-vs-real classifier (0.5 = no gap).
+    auc_folds : tuple of float
+        The AUC of each fold.
+    n_sim, n_real : int
+        Scans of each domain the classifier saw (after subsampling).
+    differences : tuple of FeatureDifference
+        Every feature's :class:`FeatureDifference`, largest ``|d|`` first (computed on all
+        scans, not the subsample).
+    meta : dict of str to Any
+        How it was computed (``cv``, ``random_state``; :func:`scan_domain_gaps` adds the
+        real input's name, feature configuration, layout and both maximum ranges).
     """
 
     auc: float
@@ -115,10 +127,14 @@ def standardised_differences(
 ) -> tuple[FeatureDifference, ...]:
     """Every feature's :class:`FeatureDifference`, sorted by ``|d|`` (largest first).
 
-    Args:
-        sim_features: ``(M_sim, F)`` simulated feature vectors.
-        real_features: ``(M_real, F)`` real feature vectors.
-        feature_names: ``F`` names.
+    Parameters
+    ----------
+    sim_features : array_like
+        ``(M_sim, F)`` simulated feature vectors.
+    real_features : array_like
+        ``(M_real, F)`` real feature vectors.
+    feature_names : sequence of str
+        ``F`` names.
     """
     names = list(feature_names)
     s = _as_features(sim_features, "sim_features", len(names))
@@ -148,17 +164,26 @@ def domain_gap(
 ) -> DomainGap:
     """Domain score and feature differences of simulated vs real feature vectors.
 
-    Args:
-        sim_features: ``(M_sim, F)`` features of the simulated scans.
-        real_features: ``(M_real, F)`` features of the real scans.
-        feature_names: the ``F`` column names (default: the 50 B & P features).
-        cv: folds of the stratified cross-validation (>= 2).
-        random_state: seed of the subsample, the folds and the classifier.
-        max_per_domain: at most this many scans per domain enter the classifier (a random
-            subsample; None = all). The differences always use every scan.
+    Parameters
+    ----------
+    sim_features : array_like
+        ``(M_sim, F)`` features of the simulated scans.
+    real_features : array_like
+        ``(M_real, F)`` features of the real scans.
+    feature_names : sequence of str
+        The ``F`` column names (default: the 50 B & P features).
+    cv : int, default=5
+        Folds of the stratified cross-validation (>= 2).
+    random_state : int, default=0
+        Seed of the subsample, the folds and the classifier.
+    max_per_domain : int or None, default=MAX_PER_DOMAIN
+        At most this many scans per domain enter the classifier (a random subsample;
+        None = all). The differences always use every scan.
 
-    Returns:
-        A :class:`DomainGap`; ``auc`` is the mean over folds of the ROC AUC of a
+    Returns
+    -------
+    DomainGap
+        ``auc`` is the mean over folds of the ROC AUC of a
         ``HistGradientBoostingClassifier`` predicting "real" (0.5 = indistinguishable).
     """
     from sklearn.ensemble import HistGradientBoostingClassifier

@@ -183,12 +183,25 @@ def plot_run_map(
 ) -> Path:
     """Ground truth (left) next to the predicted classes (right) of one run (seed Fig. 2).
 
-    Args:
-        poses: ``(M, 3)`` robot poses (m, m, rad); scans without a finite pose are not drawn.
-        y_true: ``(M,)`` true class codes into ``class_names`` (-1 = unlabeled, grey), or
-            ``None`` for unlabeled input (then only the predictions are drawn).
-        y_pred: ``(M,)`` predicted class codes.
-        walls: ``(K, 4)`` wall segments (m), or ``endpoints`` ``(P, 2)`` scan end points.
+    Parameters
+    ----------
+    path : Path
+        The PNG to write.
+    poses : array_like
+        ``(M, 3)`` robot poses (m, m, rad); scans without a finite pose are not drawn.
+    y_true : array_like or None
+        ``(M,)`` true class codes into ``class_names`` (-1 = unlabeled, grey), or ``None``
+        for unlabeled input (then only the predictions are drawn).
+    y_pred : array_like
+        ``(M,)`` predicted class codes.
+    class_names : sequence of str
+        The classes the codes index.
+    walls, endpoints : array_like or None
+        ``(K, 4)`` wall segments (m), or ``(P, 2)`` scan end points, drawn behind.
+    title : str
+        The figure's title.
+    pred_title : str, default="predicted"
+        The title of the predictions' panel.
     """
     plt = get_pyplot()
     p = np.asarray(poses, dtype=np.float64)
@@ -328,9 +341,18 @@ def plot_class_bars(
     data) gets no slot in that panel. One legend (the methods, same colour in every panel)
     below the panels.
 
-    Args:
-        groups: ``(split label, {method label: {class: value or None}})`` per panel.
-        class_names: the order of the classes.
+    Parameters
+    ----------
+    path : Path
+        The PNG to write.
+    groups : sequence of (str, mapping)
+        ``(split label, {method label: {class: value or None}})`` per panel.
+    class_names : sequence of str
+        The order of the classes.
+    metric : str, default="recall"
+        The metric's name (the y axis).
+    title : str
+        The figure's title.
     """
     plt = get_pyplot()
     n = len(groups)
@@ -380,9 +402,16 @@ def plot_reliability(
     perfect calibration, the gap to it shaded, the method's ECE in the panel title, and below
     each panel the share of scans per bin.
 
-    Args:
-        curves: ``(method label, Calibration of metrics.calibration)``.
-        ncols: panels per row (default: up to 3).
+    Parameters
+    ----------
+    path : Path
+        The PNG to write.
+    curves : sequence of (str, Calibration)
+        ``(method label, Calibration of metrics.calibration)``.
+    title : str
+        The figure's title.
+    ncols : int or None
+        Panels per row (default: up to 4).
     """
     plt = get_pyplot()
     n = max(1, len(curves))

@@ -449,9 +449,7 @@ def _fig_conditions(rows: list[ConditionRow], png: Path, *, title: str = "") -> 
             for ci, c in enumerate(conds):
                 x = gi + (ci - (len(conds) - 1) / 2) * width
                 get = {
-                    r.method: r.hit_rate
-                    for r in fr
-                    if r.train == train and r.test_condition == c
+                    r.method: r.hit_rate for r in fr if r.train == train and r.test_condition == c
                 }
                 col = _COND_COLOURS.get(c, "grey")
                 w_main = width * (0.6 if others else 0.9)

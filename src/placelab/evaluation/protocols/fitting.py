@@ -120,9 +120,7 @@ def component_records(
         f"base-{name}": proba_for(p, clf.classes_, names)
         for name, p in est.base_proba(X_test).items()  # {base name: (M, K)}
     }
-    parts["static-mixture"] = clf.proba_from_features(
-        X_test, classes=names, method="mixture_proba"
-    )
+    parts["static-mixture"] = clf.proba_from_features(X_test, classes=names, method="mixture_proba")
     out: Predictions = {}
     for part, p in parts.items():
         r = make_record(split, m.key, rep, names, y_te, p, fit.seconds, 0.0, component=part)

@@ -63,8 +63,7 @@ class IntraProtocol(_RunProtocol):
 
     name = "intra"
     text = (
-        "intra-building: train on one run of the building, test on another run of the same "
-        "building"
+        "intra-building: train on one run of the building, test on another run of the same building"
     )
 
     def pairs(self, buildings: list[str], table: TableSpec) -> list[tuple[str, str]]:
