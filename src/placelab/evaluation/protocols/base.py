@@ -42,7 +42,15 @@ Extractor = Callable[[ScanSet, Mapping[str, Any]], np.ndarray]
 
 
 class FeatureCache:
-    """Features of scan sets under one configuration, each scan set computed once."""
+    """Features of scan sets under one configuration, each scan set computed once.
+
+    Parameters
+    ----------
+    extract : callable
+        ``(scans, feature configuration) -> (M, D)`` features.
+    config : mapping of str to Any
+        The feature configuration.
+    """
 
     def __init__(self, extract: Extractor, config: Mapping[str, Any]) -> None:
         self.extract = extract
@@ -65,7 +73,20 @@ class FeatureCache:
 class SplitData:
     """One repetition's data, what the protocols split: the evaluation data, each distinct
     training data (a variant's or the experiment's) loaded once, and a feature cache per
-    feature configuration."""
+    feature configuration.
+
+    Parameters
+    ----------
+    exp : Experiment
+        The experiment.
+    get : callable
+        ``(data section, tag) -> {building: ScanSet}``: the runner's loader (``tag`` names
+        the section; data that does not depend on the seed is loaded once per tag).
+    extract : callable
+        ``(scans, feature configuration) -> (M, D)`` features (the runner's extractor).
+    rep : int, default=0
+        The repetition (0-based; its seed is ``exp.seed + rep``).
+    """
 
     def __init__(
         self,
@@ -210,5 +231,11 @@ def register_protocol(cls: P) -> P:
 
 
 def protocol_for(name: str) -> ScanProtocol:
-    """The registered protocol ``name``."""
+    """The registered protocol ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The ``protocol`` of a ``[[tables]]`` entry (an error names the known ones).
+    """
     return cast(ScanProtocol, protocol_rules(name))

@@ -35,7 +35,15 @@ Predictions = dict[tuple[str, str, int], Prediction]
 
 @dataclass
 class Fit:
-    """A fitted classifier of one method on one split, and the fit's wall time (s)."""
+    """A fitted classifier of one method on one split, and the fit's wall time (s).
+
+    Attributes
+    ----------
+    classifier : Any
+        The fitted classifier (a ``PlaceClassifier``, or a protocol's own).
+    seconds : float
+        Wall time of the fit (s).
+    """
 
     classifier: Any
     seconds: float
@@ -54,8 +62,29 @@ def make_record(
     y_pred: np.ndarray | None = None,
 ) -> Prediction:
     """The :class:`Prediction` of a method (or of a ``component`` of it) on the split's test
-    records, with its metrics and calibration. ``y_pred``: the method's decisions as codes
-    into ``names`` (default: arg-max of ``proba``)."""
+    records, with its metrics and calibration.
+
+    Parameters
+    ----------
+    split : Split
+        The split (its id and test records' runs, times and poses).
+    key : str
+        The method key.
+    rep : int
+        The repetition.
+    names : list of str
+        The ``K`` classes the codes index.
+    y_te : np.ndarray
+        ``(M,)`` test labels as codes into ``names`` (``-1`` = unlabeled).
+    proba : np.ndarray
+        ``(M, K)`` posteriors over ``names``.
+    fit_s, pred_s : float
+        Wall time of the fit and of the prediction (s).
+    component : str
+        The part of the method (``"base-svm_b"``, ``"static-mixture"``; ``""``: the method).
+    y_pred : np.ndarray or None
+        The method's decisions as codes into ``names`` (default: arg-max of ``proba``).
+    """
     if y_pred is None:
         y_pred = proba.argmax(axis=1).astype(np.int64)
     pred = Prediction(

@@ -29,7 +29,15 @@ MATCH_LASER = "match"
 
 def matched_train_specs(spec: DataSpec, data: Mapping[str, ScanSet]) -> dict[str, DataSpec]:
     """The training data of each test building: ``spec`` itself, or with ``laser =
-    "match"`` the building's own laser preset (an error when a building names none)."""
+    "match"`` the building's own laser preset (an error when a building names none).
+
+    Parameters
+    ----------
+    spec : DataSpec
+        The training data section.
+    data : mapping of str to ScanSet
+        The test buildings (a ``real-logs`` source sets each one's ``meta["sensor"]``).
+    """
     if spec.laser != MATCH_LASER:
         return {b: spec for b in data}
     out = {}
@@ -88,7 +96,17 @@ def tested_buildings(table: TableSpec, data: SplitData) -> dict[str, ScanSet]:
 
 def variant_train_data(table: TableSpec, data: SplitData, variant: str) -> dict[str, ScanSet]:
     """Every training building of ``variant`` over the table's test buildings (for the
-    data summary)."""
+    data summary).
+
+    Parameters
+    ----------
+    table : TableSpec
+        A table that lists ``variant``.
+    data : SplitData
+        The repetition's data.
+    variant : str
+        The variant's id.
+    """
     spec = data.exp.variants[variant].train_data
     specs = matched_train_specs(spec, tested_buildings(table, data))
     unique = {json.dumps(sp.to_dict(), sort_keys=True): sp for sp in specs.values()}
