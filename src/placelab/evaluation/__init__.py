@@ -67,7 +67,7 @@ from placelab.evaluation.protocols.rgbd import (
     rgbd_cells,
 )
 from placelab.evaluation.report import write_report
-from placelab.evaluation.results import ExperimentResult, Prediction
+from placelab.evaluation.results import ExperimentResult, MixtureInfo, Prediction
 from placelab.evaluation.results_page import (
     ResultRow,
     ResultTable,
@@ -109,6 +109,7 @@ __all__ = [
     "ExperimentResult",
     "MethodSpec",
     "Metrics",
+    "MixtureInfo",
     "Prediction",
     "RGBDCell",
     "RealismSpec",

@@ -102,7 +102,7 @@ def ablation_rows(res: ExperimentResult, t: TableResult) -> list[AblationRow]:
     if not t.spec.variants:
         return []
     classes = _test_classes(res, t)
-    summary = res.data_summary.get("variants", {})
+    summary = res.data_summary.variants
     exp = res.experiment
     rows: list[AblationRow] = []
     tests = list(dict.fromkeys(res.test_meta[s].building for s in t.splits))
@@ -130,7 +130,7 @@ def ablation_rows(res: ExperimentResult, t: TableResult) -> list[AblationRow]:
                         method_label=res.labels.get(m, m),
                         split=split,
                         test=test,
-                        train_scans=sum(int(b["scans"]) for b in summary.get(vid, {}).values()),
+                        train_scans=sum(b.scans for b in summary.get(vid, {}).values()),
                         f_bar=c.f_bar,
                         delta_f_bar=c.f_bar.mean - ref,
                         domain_auc=t.domain.get(split),

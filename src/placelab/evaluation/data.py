@@ -23,6 +23,7 @@ from placelab.evaluation.experiment import (
     check_real_log_entry,
     default_data_root,
 )
+from placelab.evaluation.results import LayoutSummary
 from placelab.scan import ScanSet
 
 if TYPE_CHECKING:
@@ -361,12 +362,18 @@ def is_fixed(spec: DataSpec) -> bool:
     return DATA_SOURCES[spec.source].fixed
 
 
-def layout_summary(s: ScanSet) -> dict[str, Any]:
-    """A short JSON description of a scan set: scans, beams, classes per run."""
-    return {
-        "scans": len(s),
-        "beams": s.layout.n_beams,
-        "fov_deg": round(math.degrees(s.layout.fov), 3),
-        "range_max": s.range_max,
-        "class_counts": s.class_counts(),
-    }
+def layout_summary(s: ScanSet) -> LayoutSummary:
+    """A short description of a scan set: scans, beams, field of view, range, classes per run.
+
+    Parameters
+    ----------
+    s : ScanSet
+        The scans of one building.
+    """
+    return LayoutSummary(
+        scans=len(s),
+        beams=s.layout.n_beams,
+        fov_deg=round(math.degrees(s.layout.fov), 3),
+        range_max=s.range_max,
+        class_counts=s.class_counts(),
+    )

@@ -387,11 +387,11 @@ def _weights_markdown(res: ExperimentResult, t: TableResult) -> str:
     for s in t.splits:
         for m in t.spec.methods:
             p = res.predictions.get((s, m, 0))
-            info = p.model_info if p is not None else {}
-            if "weights" not in info:
+            info = p.model_info if p is not None else None
+            if info is None or info.weights is None:
                 continue
-            w = " / ".join(f"{n} {v:.2f}" for n, v in info["weights"].items())
-            h = info.get("entropies")
+            w = " / ".join(f"{n} {v:.2f}" for n, v in info.weights.items())
+            h = info.entropies
             hs = f" (H {' / '.join(f'{v:.2f}' for v in h.values())} nats)" if h else ""
             parts.append(f"{s} {res.labels.get(m, m)}: {w}{hs}")
     if not parts:
@@ -429,12 +429,12 @@ def _figure_cells(t: TableResult, labels: dict[str, str]) -> list[tuple[str, str
 
 def _data_markdown(res: ExperimentResult) -> str:
     lines = []
-    for part, label in (("train_data", "training data"), ("data", "evaluation data")):
-        d = res.data_summary.get(part)
-        if not d:
-            continue
-        spec = res.experiment.train_data if part == "train_data" else res.experiment.data
-        if spec is None:
+    exp, summary = res.experiment, res.data_summary
+    for d, spec, label in (
+        (summary.train_data, exp.train_data, "training data"),
+        (summary.data, exp.data, "evaluation data"),
+    ):
+        if not d or spec is None:
             continue
         lines.append(
             f"- {label}: source `{spec.source}`"
@@ -532,7 +532,7 @@ def _prediction_entry(p: Prediction, rel: str) -> dict[str, Any]:
         "class_names": p.class_names,
         "metrics": None if p.metrics is None else p.metrics.to_dict(),
         "calibration": {} if p.calibration is None else p.calibration.to_dict(),
-        "model_info": p.model_info,
+        "model_info": p.model_info.to_dict(),
         "fit_seconds": p.fit_seconds,
         "predict_seconds": p.predict_seconds,
     }
@@ -578,7 +578,7 @@ def write_results_json(
                 "seconds": res.seconds,
                 "config": exp.to_dict(),
                 "config_raw": exp.raw,
-                "data": res.data_summary,
+                "data": res.data_summary.to_dict(),
                 "labels": res.labels,
                 "tables": [_table_entry(res, t) for t in res.tables],
                 "predictions": [

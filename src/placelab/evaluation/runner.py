@@ -34,7 +34,9 @@ from placelab.evaluation.protocols import (
     variant_train_data,
 )
 from placelab.evaluation.results import (
+    DataSummary,
     ExperimentResult,
+    LayoutSummary,
     Prediction,
     SplitInfo,
     TableResult,
@@ -147,7 +149,8 @@ def run_experiment(
     t0 = time.perf_counter()
     predictions: dict[tuple[str, str, int], Prediction] = {}
     splits_of: dict[str, list[str]] = {t.id: [] for t in exp.tables}
-    data_summary: dict[str, Any] = {}
+    data_summary = DataSummary(data={})
+    variant_summary: dict[str, dict[str, LayoutSummary]] = {}
     test_meta: dict[str, SplitInfo] = {}
     cached: dict[str, dict[str, ScanSet]] = {}
     domain: dict[tuple[str, int], float] = {}
@@ -193,12 +196,12 @@ def run_experiment(
             prog.start(_count_units(exp, planned))
             started = True
             summary = protocol_for(exp.tables[0].protocol).summary
-            data_summary = {
-                "data": {b: summary(s) for b, s in data.items()},
-                "train_data": None
+            data_summary = DataSummary(
+                data={b: summary(s) for b, s in data.items()},
+                train_data=None
                 if train_data is None
                 else {b: summary(s) for b, s in train_data.items()},
-            }
+            )
         prog.step(f"rep {rep + 1}: data and features")
         for step in scored:
             prog.step(step)
@@ -210,8 +213,8 @@ def run_experiment(
                 splits_of[table.id] = [s.id for s in splits]
                 variant_of.update({s.id: s.variant for s in splits if s.variant})
                 for v in table.variants:
-                    if v not in data_summary.setdefault("variants", {}):
-                        data_summary["variants"][v] = {
+                    if v not in variant_summary:
+                        variant_summary[v] = {
                             b: layout_summary(s)
                             for b, s in variant_train_data(table, rd, v).items()
                         }
@@ -251,7 +254,7 @@ def run_experiment(
         predictions=predictions,
         tables=tables,
         labels=labels,
-        data_summary=data_summary,
+        data_summary=replace(data_summary, variants=variant_summary),
         seconds=time.perf_counter() - t0,
         test_meta=test_meta,
     )

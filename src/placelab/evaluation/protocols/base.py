@@ -33,7 +33,7 @@ from placelab.evaluation.protocols.fitting import (
 )
 from placelab.evaluation.protocols.split import Split
 from placelab.evaluation.registry import PROTOCOLS, protocol_rules
-from placelab.evaluation.results import ExperimentResult, SplitInfo, TableResult
+from placelab.evaluation.results import ExperimentResult, RecordSummary, SplitInfo, TableResult
 from placelab.scan import ScanSet
 from placelab.viz import map_background
 
@@ -184,20 +184,13 @@ class ScanProtocol(ABC):
             background=map_background(split.test, max_points=60_000),
         )
 
-    def summary(self, records: ScanSet) -> dict[str, Any]:
-        """A short JSON description of one building's records (the report's data list)."""
+    def summary(self, records: ScanSet) -> RecordSummary:
+        """A short description of one building's records (the report's data list)."""
         return layout_summary(records)
 
-    def describe(self, building: str, info: Mapping[str, Any]) -> str:
+    def describe(self, building: str, info: RecordSummary) -> str:
         """The report's line of one building of the data (``info``: its :meth:`summary`)."""
-        counts = "; ".join(
-            f"{run}: " + ", ".join(f"{c} {n}" for c, n in cc.items())
-            for run, cc in info["class_counts"].items()
-        )
-        return (
-            f"`{building}`: {info['scans']} scans, {info['beams']} beams over "
-            f"{info['fov_deg']:g} deg, range_max {info['range_max']:g} m ({counts})"
-        )
+        return info.line(building)
 
     def tables(self, res: ExperimentResult, t: TableResult) -> tuple[Any, ...]:
         """Records of the protocol's own tables (computed from ``res``' predictions)."""

@@ -22,7 +22,7 @@ from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import MethodSpec
 from placelab.evaluation.metrics import calibration, classification_metrics
 from placelab.evaluation.protocols.split import Split
-from placelab.evaluation.results import Prediction, component_key
+from placelab.evaluation.results import MixtureInfo, Prediction, component_key
 
 if TYPE_CHECKING:
     from placelab.features import FeatureConfig
@@ -115,17 +115,17 @@ def decided_codes(clf: Any, proba: np.ndarray, names: list[str]) -> np.ndarray:
     return np.array([lut[str(c)] for c in clf.decide(proba, classes=names)], dtype=np.int64)
 
 
-def model_info(model: Any) -> dict[str, Any]:
+def model_info(model: Any) -> MixtureInfo:
     """Mixture weights ``{base name: w}`` and mean out-of-fold entropies (nats), if any."""
-    info: dict[str, Any] = {}
     names = getattr(model, "names_", None)
     w = getattr(model, "weights_", None)
-    if names is not None and w is not None:
-        info["weights"] = {str(n): float(v) for n, v in zip(names, w, strict=True)}
-        h = getattr(model, "entropies_", None)
-        if h is not None:
-            info["entropies"] = {str(n): float(v) for n, v in zip(names, h, strict=True)}
-    return info
+    if names is None or w is None:
+        return MixtureInfo()
+    h = getattr(model, "entropies_", None)
+    return MixtureInfo(
+        weights={str(n): float(v) for n, v in zip(names, w, strict=True)},
+        entropies=None if h is None else {str(n): float(v) for n, v in zip(names, h, strict=True)},
+    )
 
 
 def component_records(

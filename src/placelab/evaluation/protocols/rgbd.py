@@ -64,7 +64,7 @@ from placelab.evaluation.protocols.fitting import (
     make_record,
     model_info,
 )
-from placelab.evaluation.results import ExperimentResult, SplitInfo, TableResult
+from placelab.evaluation.results import ExperimentResult, FrameSummary, SplitInfo, TableResult
 from placelab.features import FeatureError, LBPConfig, lbp_feature_names, lbp_features
 from placelab.scan import FrameSet
 from placelab.viz import MapBackground
@@ -341,14 +341,9 @@ class _FrameProtocol(ScanProtocol):
         return SplitInfo(split.test_building, split.train_building, MapBackground(),
                          examples=_examples(split.test))  # type: ignore[arg-type]  # fmt: skip
 
-    def summary(self, records: Any) -> dict[str, Any]:
+    def summary(self, records: Any) -> FrameSummary:
         h, w = records.image_shape
-        return {"frames": len(records), "image_size": [int(w), int(h)],
-                "class_counts": records.class_counts()}  # fmt: skip
-
-    def describe(self, building: str, info: Mapping[str, Any]) -> str:
-        w, h = info["image_size"]
-        return f"`{building}`: {info['frames']} frames of {w} x {h} px ({_counts(info)})"
+        return FrameSummary(len(records), (int(w), int(h)), records.class_counts())
 
     def tables(self, res: ExperimentResult, t: TableResult) -> tuple[RGBDCell, ...]:
         return tuple(rgbd_cells(res, t))
@@ -383,13 +378,6 @@ class _FrameProtocol(ScanProtocol):
         name = f"table-{t.spec.id}_examples.png"
         plot_rgbd_examples(frames, fig_dir / name, P=cfg.P, R=cfg.R)
         return [("Example frames (one per class) with their LBP code images", str(rel / name))]
-
-
-def _counts(info: Mapping[str, Any]) -> str:
-    return "; ".join(
-        f"{run}: " + ", ".join(f"{c} {n}" for c, n in cc.items())
-        for run, cc in info["class_counts"].items()
-    )
 
 
 @register_protocol
