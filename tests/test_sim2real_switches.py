@@ -4,6 +4,7 @@ data source."""
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -17,6 +18,7 @@ from placelab.evaluation import (
     DataSpec,
     EvaluationError,
     Experiment,
+    RealLogEntry,
     load_experiment,
     read_real_logs_file,
     run_experiment,
@@ -97,9 +99,7 @@ def test_switches_share_the_fit_of_each_log_and_change_its_posteriors() -> None:
         for v in ("lag-2", "smooth", "std"):
             assert np.abs(p[f"{v}:fr-synthetic->{b}"] - off).max() > 1e-6, v
     rows = ablation_rows(res, t)
-    assert [(r.test, r.variant) for r in rows] == [
-        (b, v) for b in "ab" for v in t.spec.variants
-    ]
+    assert [(r.test, r.variant) for r in rows] == [(b, v) for b in "ab" for v in t.spec.variants]
 
 
 def test_a_table_can_name_its_test_logs() -> None:
@@ -195,12 +195,14 @@ def test_the_benchmarks_logs_file_lists_the_real_sets(monkeypatch: pytest.Monkey
     """benchmarks/real-logs.toml (``evaluate --logs``) is benchmarks/real_sets.py's list."""
     real_sets = _bench_real_sets(monkeypatch)
     entries = read_real_logs_file(BENCH / "real-logs.toml")
-    assert [e["name"] for e in entries] == list(real_sets.REAL_SETS)
+    assert [e.name for e in entries] == list(real_sets.REAL_SETS)
     for e in entries:
-        s = real_sets.REAL_SETS[e["name"]]
-        assert real_sets.RAW / e["log"] == s.log and e["sensor"] == s.sensor
+        s = real_sets.REAL_SETS[e.name]
+        assert real_sets.RAW / e.log == s.log and e.sensor == s.sensor
         labels = (
-            real_sets.RAW / e["labels"] if "labels" in e else real_sets.LABELS_DIR / e["own_labels"]
+            real_sets.RAW / e.labels
+            if e.labels is not None
+            else real_sets.LABELS_DIR / str(e.own_labels)
         )
         assert labels == s.labels
 
@@ -209,9 +211,11 @@ def test_a_logs_file_replaces_the_experiments_logs(tmp_path: Path) -> None:
     f = tmp_path / "logs.toml"
     f.write_text('[[logs]]\nname = "x"\nlog = "x.log"\nown_labels = "x.csv"\nsensor = "intel"\n')
     exp = load_experiment("sim2real").with_overrides(logs=read_real_logs_file(f))
-    assert exp.data.options["logs"] == [
-        {"name": "x", "log": "x.log", "own_labels": "x.csv", "sensor": "intel"}
-    ]
+    assert read_real_logs_file(f) == [RealLogEntry("x", "x.log", "intel", own_labels="x.csv")]
+    # the experiment's configuration (results.json's) holds the entry as the file wrote it
+    assert json.dumps(exp.data.options["logs"]) == json.dumps(
+        [{"name": "x", "log": "x.log", "own_labels": "x.csv", "sensor": "intel"}]
+    )
     assert exp.variants["real-default"].train_data.laser == "match"  # the rest unchanged
     f.write_text('[[logs]]\nname = "x"\nlog = "x.log"\nsensor = "intel"\n')
     with pytest.raises(EvaluationError, match=r"logs\[0\]: .*one of labels / own_labels"):

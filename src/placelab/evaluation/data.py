@@ -20,7 +20,7 @@ from placelab.evaluation.experiment import (
     DATA_SOURCES,
     GENERIC_OPTIONS,
     DataSpec,
-    check_real_log_entry,
+    RealLogEntry,
     default_data_root,
 )
 from placelab.evaluation.results import LayoutSummary
@@ -252,20 +252,20 @@ def load_real_logs(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     out: dict[str, ScanSet] = {}
     for i, entry in enumerate(logs):
         where = f"data.options.logs[{i}]"
-        entry = check_real_log_entry(entry, where)
-        name = str(entry["name"])
-        log = _need(root, str(entry["log"]), "real-logs")
-        if "labels" in entry:
-            lab_path = _need(root, str(entry["labels"]), "real-logs")
+        e = RealLogEntry.from_mapping(entry, where)
+        name = e.name
+        log = _need(root, e.log, "real-logs")
+        if e.labels is not None:
+            lab_path = _need(root, e.labels, "real-logs")
         else:
-            lab_path = own_root / str(entry["own_labels"])
+            lab_path = own_root / str(e.own_labels)
             if not lab_path.is_file():
                 raise EvaluationError(
                     f"{where}: label file {lab_path} is absent; give the folder of placelab's "
                     f"own label CSVs with --real-labels DIR (benchmarks/real-labels of the "
                     f"source tree)"
                 )
-        scans = read_scans(log, format=entry.get("format"))
+        scans = read_scans(log, format=e.format)
         with lab_path.open(encoding="utf-8") as fh:
             n_rows = sum(1 for line in fh if line.strip()) - 1  # minus the header
         if n_rows != len(scans):
@@ -275,7 +275,7 @@ def load_real_logs(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
             )
         s = apply_label_csv(scans, lab_path, mapping={"unknown": None})
         s = s.with_runs(np.full(len(s), f"{name}/run-0"))
-        s.info = replace(s.info, building=name, sensor=str(entry["sensor"]))
+        s.info = replace(s.info, building=name, sensor=e.sensor)
         out[name] = s
     return out
 

@@ -43,7 +43,7 @@ import copy
 import itertools
 import os
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -208,24 +208,75 @@ def resolve_range_cap(value: Any, where: str) -> float | None:
 REAL_LOG_KEYS = frozenset({"name", "log", "labels", "own_labels", "sensor", "format"})
 
 
-def check_real_log_entry(entry: Any, where: str) -> dict[str, Any]:
-    """A labelled real log entry ``{name, log, labels | own_labels, sensor, format?}``
-    (an error naming ``where`` otherwise)."""
-    if not isinstance(entry, Mapping):
-        raise EvaluationError(f"{where}: expected a table, got {entry!r}")
-    unknown = set(entry) - REAL_LOG_KEYS
-    need = {"name", "log", "sensor"} - set(entry)
-    if unknown or need or ("labels" in entry) == ("own_labels" in entry):
-        raise EvaluationError(
-            f"{where}: keys {sorted(entry)}; expected name, log, sensor, one of labels / "
-            f"own_labels, and optionally format"
+@dataclass(frozen=True)
+class RealLogEntry:
+    """One labelled real log of a ``real-logs`` source (``options.logs``) or of a logs file.
+
+    Attributes
+    ----------
+    name : str
+        The building it becomes.
+    log : str
+        The log, relative to the real data folder (``--data``).
+    sensor : str
+        The simulator laser preset of the log's beam layout (what a ``train_data.laser =
+        "match"`` variant simulates for this log).
+    labels : str or None
+        The label CSV, relative to the real data folder; exactly one of ``labels`` and
+        ``own_labels`` is set.
+    own_labels : str or None
+        The label CSV, relative to the folder of placelab's own label CSVs
+        (``--real-labels``).
+    format : str or None
+        The reader format of the log (None: found from the file).
+    """
+
+    name: str
+    log: str
+    sensor: str
+    labels: str | None = None
+    own_labels: str | None = None
+    format: str | None = None
+
+    @classmethod
+    def from_mapping(cls, entry: Any, where: str) -> RealLogEntry:
+        """An entry ``{name, log, labels | own_labels, sensor, format?}`` of a file (an error
+        naming ``where`` otherwise)."""
+        if not isinstance(entry, Mapping):
+            raise EvaluationError(f"{where}: expected a table, got {entry!r}")
+        unknown = set(entry) - REAL_LOG_KEYS
+        need = {"name", "log", "sensor"} - set(entry)
+        if unknown or need or ("labels" in entry) == ("own_labels" in entry):
+            raise EvaluationError(
+                f"{where}: keys {sorted(entry)}; expected name, log, sensor, one of labels / "
+                f"own_labels, and optionally format"
+            )
+        fmt = entry.get("format")
+        return cls(
+            name=str(entry["name"]),
+            log=str(entry["log"]),
+            sensor=str(entry["sensor"]),
+            labels=None if "labels" not in entry else str(entry["labels"]),
+            own_labels=None if "own_labels" not in entry else str(entry["own_labels"]),
+            format=None if fmt is None else str(fmt),
         )
-    return dict(entry)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The entry as an experiment file writes it (the keys that are set)."""
+        out = {"name": self.name, "log": self.log}
+        if self.labels is not None:
+            out["labels"] = self.labels
+        if self.own_labels is not None:
+            out["own_labels"] = self.own_labels
+        out["sensor"] = self.sensor
+        if self.format is not None:
+            out["format"] = self.format
+        return out
 
 
-def read_real_logs_file(path: str | Path) -> list[dict[str, Any]]:
+def read_real_logs_file(path: str | Path) -> list[RealLogEntry]:
     """The ``[[logs]]`` entries of a TOML file listing labelled real logs (``placelab
-    evaluate --logs FILE``): the keys of :func:`check_real_log_entry`; ``log`` and ``labels``
+    evaluate --logs FILE``): the fields of :class:`RealLogEntry`; ``log`` and ``labels``
     are relative to the real data folder (``--data``), ``own_labels`` to the folder of
     placelab's own label CSVs (``--real-labels``).
 
@@ -243,8 +294,8 @@ def read_real_logs_file(path: str | Path) -> list[dict[str, Any]]:
     logs = d.get("logs")
     if not isinstance(logs, list) or not logs:
         raise EvaluationError(f"{p}: expected [[logs]] entries, got {logs!r}")
-    entries = [check_real_log_entry(e, f"{p}: logs[{i}]") for i, e in enumerate(logs)]
-    names = [e["name"] for e in entries]
+    entries = [RealLogEntry.from_mapping(e, f"{p}: logs[{i}]") for i, e in enumerate(logs)]
+    names = [e.name for e in entries]
     if len(set(names)) != len(names):
         raise EvaluationError(f"{p}: duplicate log names {names}")
     return entries
@@ -834,7 +885,7 @@ class Experiment:
         data_root: str | None = None,
         paths: list[str] | None = None,
         labels_root: str | None = None,
-        logs: list[dict[str, Any]] | None = None,
+        logs: Sequence[RealLogEntry] | None = None,
     ) -> Experiment:
         """A copy with command-line overrides applied to the raw configuration (re-validated).
 
@@ -868,7 +919,7 @@ class Experiment:
             if labels_root is not None and rules.labelled_logs:
                 sec.setdefault("options", {})["labels_root"] = str(labels_root)
             if logs is not None and rules.labelled_logs:
-                sec.setdefault("options", {})["logs"] = copy.deepcopy(logs)
+                sec.setdefault("options", {})["logs"] = [e.to_dict() for e in logs]
         if paths:
             raw["data"] = {"source": "scansets", "paths": [str(p) for p in paths]}
         return Experiment.from_dict(raw, source_path=self.source_path)
