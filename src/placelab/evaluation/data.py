@@ -24,7 +24,7 @@ from placelab.evaluation.experiment import (
     default_data_root,
 )
 from placelab.evaluation.results import LayoutSummary
-from placelab.scan import ScanSet
+from placelab.scan import FrameSet, ScanSet
 
 if TYPE_CHECKING:
     from placelab.sim import Realism
@@ -286,7 +286,7 @@ RGBD_SIM_OPTIONS: dict[str, Any] = {
 }  # fmt: skip
 
 
-def load_rgbd_sim(spec: DataSpec, seed: int) -> dict[str, Any]:
+def load_rgbd_sim(spec: DataSpec, seed: int) -> dict[str, FrameSet]:
     """``{building: FrameSet}`` of the Kinect-like renderer (:func:`placelab.sim.
     simulate_rgbd`; ``scale`` multiplies the frames per run, at least 2)."""
     from placelab.sim import simulate_rgbd
