@@ -12,14 +12,16 @@ import numpy as np
 import pytest
 
 from placelab.evaluation import (
+    Components,
     EvaluationError,
+    MixtureInfo,
     aggregate_metrics,
     classification_metrics,
     parse_experiment,
     run_experiment,
     write_report,
 )
-from test_eval_fakes import FAKE_TOML, fake_components
+from test_eval_fakes import FAKE_TOML, FakeModel, fake_components, fake_features, fake_load
 
 
 @pytest.fixture(scope="module")
@@ -260,3 +262,59 @@ def test_cross_cells_with_classes_the_training_never_had_are_flagged(tmp_path: P
     cells = header.split(" | ")
     assert all(("†" in c) == c.startswith("a->b") for c in cells[1:])
     assert "† the test data has classes the training data never had (a->b: hall)" in md
+
+
+MIXTURE_TOML = """
+name = "mixture"
+seed = 1
+[data]
+source = "fr-synthetic"
+[methods.lr]
+model = "svm-b"
+[methods.mix]
+model = "dbmm"
+label = "MIX"
+[[tables]]
+id = "M"
+protocol = "intra"
+methods = ["lr", "mix"]
+figures = []
+"""
+
+
+def test_a_mixtures_weights_reach_results_json_and_the_report(tmp_path: Path) -> None:
+    """What a fitted mixture says about itself (``names_``, ``weights_``, ``entropies_``) is a
+    :class:`MixtureInfo` on its predictions, written as results.json's ``model_info`` and as
+    the report's weights line; a model without weights writes ``{}``."""
+
+    class Mixture(FakeModel):
+        names_ = ("svm_b", "svm_p")
+
+        def fit(self, X: np.ndarray, y: np.ndarray, runs: Any = None) -> Mixture:
+            super().fit(X, y, runs)
+            self.weights_ = np.array([0.25, 0.75])
+            self.entropies_ = np.array([0.5, 1.0])
+            return self
+
+    comps = Components(
+        load_data=fake_load,
+        extract_features=fake_features,
+        make_model=lambda name, params, seed: Mixture() if name == "dbmm" else FakeModel(),
+    )
+    res = run_experiment(parse_experiment(MIXTURE_TOML), components=comps)
+    info = {m: p.model_info for (_s, m, _r), p in res.predictions.items()}
+    assert info == {
+        "lr": MixtureInfo(),
+        "mix": MixtureInfo({"svm_b": 0.25, "svm_p": 0.75}, {"svm_b": 0.5, "svm_p": 1.0}),
+    }
+    write_report(res, tmp_path, figures=False)
+    preds = json.loads((tmp_path / "results.json").read_text())["experiments"][0]["predictions"]
+    written = {p["method"]: json.dumps(p["model_info"]) for p in preds}
+    assert written == {
+        "lr": "{}",
+        "mix": '{"weights": {"svm_b": 0.25, "svm_p": 0.75}, '
+        '"entropies": {"svm_b": 0.5, "svm_p": 1.0}}',
+    }
+    md = (tmp_path / "report.md").read_text()
+    assert "Mixture weights (repetition 0): " in md
+    assert "MIX: svm_b 0.25 / svm_p 0.75 (H 0.50 / 1.00 nats)" in md
