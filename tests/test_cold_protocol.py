@@ -231,5 +231,5 @@ def test_evaluate_cold_through_the_cli(datasets_raw: Path, tmp_path: Path) -> No
     js = json.loads((out / "results.json").read_text())
     f3 = js["experiments"][0]["tables"][0]
     assert len(f3["splits"]) == 10  # 2 + 2 + 3 + 3 training conditions
-    assert {r.tag for r in f3["cold"]} == {"StdA", "ExtA", "StdB", "ExtB"}
+    assert {r["tag"] for r in f3["cold"]} == {"StdA", "ExtA", "StdB", "ExtB"}
     assert js["experiments"][0]["config"]["data"]["options"] == {"spacing": 0.15}
