@@ -4,7 +4,9 @@
   percent, as in the seed's tables; mean and std over repetitions; reliability of posteriors
   (a :class:`Calibration` record; ``to_dict`` is its JSON form).
 - :func:`load_experiment` / :func:`parse_experiment`: an experiment file of ``experiments/``.
-- :func:`run_experiment`: fit every method on every split of every table (components injectable).
+- :func:`run_experiment`: fit every method on every split of every table (components injectable);
+  an :class:`ExperimentResult` holds the predictions (each with its :class:`MixtureInfo`), the
+  tables and a :class:`DataSummary` of the data (records; ``to_dict`` is their JSON form).
 - :func:`write_report`: report.md (seed Tables III-V layout), results.json, CSVs, figures.
 - the RGB-D protocols (``rgbd-random``, ``rgbd-runs``, ``rgbd-lobo``; the seed's Table VI
   analogue on frame sets, :mod:`placelab.evaluation.protocols.rgbd`) run by the same
@@ -68,7 +70,14 @@ from placelab.evaluation.protocols.rgbd import (
     rgbd_cells,
 )
 from placelab.evaluation.report import write_report
-from placelab.evaluation.results import ExperimentResult, MixtureInfo, Prediction
+from placelab.evaluation.results import (
+    DataSummary,
+    ExperimentResult,
+    FrameSummary,
+    LayoutSummary,
+    MixtureInfo,
+    Prediction,
+)
 from placelab.evaluation.results_page import (
     ResultRow,
     ResultTable,
@@ -105,9 +114,12 @@ __all__ = [
     "ClassifyResult",
     "Components",
     "DataSpec",
+    "DataSummary",
     "EvaluationError",
     "Experiment",
     "ExperimentResult",
+    "FrameSummary",
+    "LayoutSummary",
     "MethodSpec",
     "Metrics",
     "MixtureInfo",
