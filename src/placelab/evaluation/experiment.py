@@ -228,7 +228,8 @@ class RealLogEntry:
         The label CSV, relative to the folder of placelab's own label CSVs
         (``--real-labels``).
     format : str or None
-        The reader format of the log (None: found from the file).
+        The reader format of the log (:func:`placelab.io.read_scans`' ``format``; None:
+        detected from the path).
     """
 
     name: str
