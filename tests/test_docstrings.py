@@ -29,7 +29,10 @@ import pytest
 
 import placelab
 
-PACKAGES = ("scan", "io", "sim", "features", "ros", "viz", "models", "classifier", "mapping", "cli")
+PACKAGES = (
+    "scan", "io", "sim", "features", "models", "classifier", "evaluation", "mapping", "cli",
+    "ros", "viz",
+)  # fmt: skip
 SRC = Path(placelab.__file__).parent
 
 GOOGLE = re.compile(

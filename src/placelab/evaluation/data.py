@@ -20,10 +20,11 @@ from placelab.evaluation.experiment import (
     DATA_SOURCES,
     GENERIC_OPTIONS,
     DataSpec,
-    check_real_log_entry,
+    RealLogEntry,
     default_data_root,
 )
-from placelab.scan import ScanSet
+from placelab.evaluation.results import LayoutSummary
+from placelab.scan import FrameSet, ScanSet
 
 if TYPE_CHECKING:
     from placelab.sim import Realism
@@ -118,13 +119,27 @@ def load_fr_synthetic(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
 
 def building_name(scans: ScanSet, fallback: str) -> str:
     """The building a scan set belongs to: its ``meta["building"]`` (simulated sets, loaders
-    that know it), else ``fallback`` (e.g. the file stem)."""
+    that know it), else ``fallback`` (e.g. the file stem).
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The scan set.
+    fallback : str
+        The name when the set does not know its building.
+    """
     return scans.info.building or fallback
 
 
 def group_buildings(items: Iterable[tuple[ScanSet, str]]) -> dict[str, ScanSet]:
     """``{building: ScanSet}`` from ``(scans, fallback name)`` pairs: sets of the same building
-    (:func:`building_name`) are concatenated in the order given (their runs stay apart)."""
+    (:func:`building_name`) are concatenated in the order given (their runs stay apart).
+
+    Parameters
+    ----------
+    items : iterable of (ScanSet, str)
+        Scan sets with the name to use when a set does not know its building.
+    """
     groups: dict[str, list[ScanSet]] = {}
     for scans, fallback in items:
         groups.setdefault(building_name(scans, fallback), []).append(scans)
@@ -237,20 +252,20 @@ def load_real_logs(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
     out: dict[str, ScanSet] = {}
     for i, entry in enumerate(logs):
         where = f"data.options.logs[{i}]"
-        entry = check_real_log_entry(entry, where)
-        name = str(entry["name"])
-        log = _need(root, str(entry["log"]), "real-logs")
-        if "labels" in entry:
-            lab_path = _need(root, str(entry["labels"]), "real-logs")
+        e = RealLogEntry.from_mapping(entry, where)
+        name = e.name
+        log = _need(root, e.log, "real-logs")
+        if e.labels is not None:
+            lab_path = _need(root, e.labels, "real-logs")
         else:
-            lab_path = own_root / str(entry["own_labels"])
+            lab_path = own_root / str(e.own_labels)
             if not lab_path.is_file():
                 raise EvaluationError(
                     f"{where}: label file {lab_path} is absent; give the folder of placelab's "
                     f"own label CSVs with --real-labels DIR (benchmarks/real-labels of the "
                     f"source tree)"
                 )
-        scans = read_scans(log, format=entry.get("format"))
+        scans = read_scans(log, format=e.format)
         with lab_path.open(encoding="utf-8") as fh:
             n_rows = sum(1 for line in fh if line.strip()) - 1  # minus the header
         if n_rows != len(scans):
@@ -260,7 +275,7 @@ def load_real_logs(spec: DataSpec, seed: int) -> dict[str, ScanSet]:
             )
         s = apply_label_csv(scans, lab_path, mapping={"unknown": None})
         s = s.with_runs(np.full(len(s), f"{name}/run-0"))
-        s.info = replace(s.info, building=name, sensor=str(entry["sensor"]))
+        s.info = replace(s.info, building=name, sensor=e.sensor)
         out[name] = s
     return out
 
@@ -271,7 +286,7 @@ RGBD_SIM_OPTIONS: dict[str, Any] = {
 }  # fmt: skip
 
 
-def load_rgbd_sim(spec: DataSpec, seed: int) -> dict[str, Any]:
+def load_rgbd_sim(spec: DataSpec, seed: int) -> dict[str, FrameSet]:
     """``{building: FrameSet}`` of the Kinect-like renderer (:func:`placelab.sim.
     simulate_rgbd`; ``scale`` multiplies the frames per run, at least 2)."""
     from placelab.sim import simulate_rgbd
@@ -347,12 +362,18 @@ def is_fixed(spec: DataSpec) -> bool:
     return DATA_SOURCES[spec.source].fixed
 
 
-def layout_summary(s: ScanSet) -> dict[str, Any]:
-    """A short JSON description of a scan set: scans, beams, classes per run."""
-    return {
-        "scans": len(s),
-        "beams": s.layout.n_beams,
-        "fov_deg": round(math.degrees(s.layout.fov), 3),
-        "range_max": s.range_max,
-        "class_counts": s.class_counts(),
-    }
+def layout_summary(s: ScanSet) -> LayoutSummary:
+    """A short description of a scan set: scans, beams, field of view, range, classes per run.
+
+    Parameters
+    ----------
+    s : ScanSet
+        The scans of one building.
+    """
+    return LayoutSummary(
+        scans=len(s),
+        beams=s.layout.n_beams,
+        fov_deg=round(math.degrees(s.layout.fov), 3),
+        range_max=s.range_max,
+        class_counts=s.class_counts(),
+    )

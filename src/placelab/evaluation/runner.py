@@ -34,7 +34,9 @@ from placelab.evaluation.protocols import (
     variant_train_data,
 )
 from placelab.evaluation.results import (
+    DataSummary,
     ExperimentResult,
+    LayoutSummary,
     Prediction,
     SplitInfo,
     TableResult,
@@ -72,7 +74,17 @@ def _default_make_model(name: str, params: Mapping[str, Any], seed: int) -> Any:
 
 @dataclass
 class Components:
-    """What the runner calls; defaults are the real packages."""
+    """What the runner calls; defaults are the real packages.
+
+    Attributes
+    ----------
+    load_data : callable
+        ``(data section, seed) -> {building: ScanSet}``.
+    extract_features : callable
+        ``(scans, feature configuration) -> (M, D)`` features.
+    make_model : callable
+        ``(preset name, parameters, seed) -> unfitted model``.
+    """
 
     load_data: Callable[[DataSpec, int], dict[str, ScanSet]] = load_data
     extract_features: Callable[[ScanSet, Mapping[str, Any]], np.ndarray] = _default_features
@@ -110,20 +122,35 @@ def run_experiment(
 ) -> ExperimentResult:
     """Run every table of ``exp`` for every repetition; returns predictions and aggregates.
 
-    ``n_jobs``: fits run in parallel through joblib (``1`` in this process, ``-1`` one per
-    core); inside ``joblib.parallel_config(backend="dask")`` (see :func:`dask_backend`) they
-    run on a Dask cluster. Every fit is seeded, so the results do not depend on where it ran.
-
     Repetition ``r`` uses seed ``exp.seed + r`` for the simulated data. Data that does not
     depend on the seed (files, real logs) is loaded once and the repetitions differ only by
     the models' seeds, if any.
+
+    Parameters
+    ----------
+    exp : Experiment
+        The experiment.
+    components : Components or None
+        What the runner calls (default: the real packages).
+    progress : Progress or None
+        Progress hook: ``start(total)`` once, then ``step(description)`` per finished unit.
+    n_jobs : int, default=1
+        Fits run in parallel through joblib (``1`` in this process, ``-1`` one per core);
+        inside ``joblib.parallel_config(backend="dask")`` (see :func:`dask_backend`) they run
+        on a Dask cluster. Every fit is seeded, so the results do not depend on where it ran.
+
+    Returns
+    -------
+    ExperimentResult
+        The predictions, the tables' aggregated cells and the data summary.
     """
     comp = components or Components()
     prog = progress or _NoProgress()
     t0 = time.perf_counter()
     predictions: dict[tuple[str, str, int], Prediction] = {}
     splits_of: dict[str, list[str]] = {t.id: [] for t in exp.tables}
-    data_summary: dict[str, Any] = {}
+    data_summary = DataSummary(data={})
+    variant_summary: dict[str, dict[str, LayoutSummary]] = {}
     test_meta: dict[str, SplitInfo] = {}
     cached: dict[str, dict[str, ScanSet]] = {}
     domain: dict[tuple[str, int], float] = {}
@@ -169,12 +196,12 @@ def run_experiment(
             prog.start(_count_units(exp, planned))
             started = True
             summary = protocol_for(exp.tables[0].protocol).summary
-            data_summary = {
-                "data": {b: summary(s) for b, s in data.items()},
-                "train_data": None
+            data_summary = DataSummary(
+                data={b: summary(s) for b, s in data.items()},
+                train_data=None
                 if train_data is None
                 else {b: summary(s) for b, s in train_data.items()},
-            }
+            )
         prog.step(f"rep {rep + 1}: data and features")
         for step in scored:
             prog.step(step)
@@ -186,8 +213,8 @@ def run_experiment(
                 splits_of[table.id] = [s.id for s in splits]
                 variant_of.update({s.id: s.variant for s in splits if s.variant})
                 for v in table.variants:
-                    if v not in data_summary.setdefault("variants", {}):
-                        data_summary["variants"][v] = {
+                    if v not in variant_summary:
+                        variant_summary[v] = {
                             b: layout_summary(s)
                             for b, s in variant_train_data(table, rd, v).items()
                         }
@@ -227,7 +254,7 @@ def run_experiment(
         predictions=predictions,
         tables=tables,
         labels=labels,
-        data_summary=data_summary,
+        data_summary=replace(data_summary, variants=variant_summary),
         seconds=time.perf_counter() - t0,
         test_meta=test_meta,
     )

@@ -33,7 +33,7 @@ from placelab.evaluation.protocols.fitting import (
 )
 from placelab.evaluation.protocols.split import Split
 from placelab.evaluation.registry import PROTOCOLS, protocol_rules
-from placelab.evaluation.results import ExperimentResult, SplitInfo, TableResult
+from placelab.evaluation.results import ExperimentResult, RecordSummary, SplitInfo, TableResult
 from placelab.scan import ScanSet
 from placelab.viz import map_background
 
@@ -42,7 +42,15 @@ Extractor = Callable[[ScanSet, Mapping[str, Any]], np.ndarray]
 
 
 class FeatureCache:
-    """Features of scan sets under one configuration, each scan set computed once."""
+    """Features of scan sets under one configuration, each scan set computed once.
+
+    Parameters
+    ----------
+    extract : callable
+        ``(scans, feature configuration) -> (M, D)`` features.
+    config : mapping of str to Any
+        The feature configuration.
+    """
 
     def __init__(self, extract: Extractor, config: Mapping[str, Any]) -> None:
         self.extract = extract
@@ -65,7 +73,20 @@ class FeatureCache:
 class SplitData:
     """One repetition's data, what the protocols split: the evaluation data, each distinct
     training data (a variant's or the experiment's) loaded once, and a feature cache per
-    feature configuration."""
+    feature configuration.
+
+    Parameters
+    ----------
+    exp : Experiment
+        The experiment.
+    get : callable
+        ``(data section, tag) -> {building: ScanSet}``: the runner's loader (``tag`` names
+        the section; data that does not depend on the seed is loaded once per tag).
+    extract : callable
+        ``(scans, feature configuration) -> (M, D)`` features (the runner's extractor).
+    rep : int, default=0
+        The repetition (0-based; its seed is ``exp.seed + rep``).
+    """
 
     def __init__(
         self,
@@ -163,20 +184,13 @@ class ScanProtocol(ABC):
             background=map_background(split.test, max_points=60_000),
         )
 
-    def summary(self, records: ScanSet) -> dict[str, Any]:
-        """A short JSON description of one building's records (the report's data list)."""
+    def summary(self, records: ScanSet) -> RecordSummary:
+        """A short description of one building's records (the report's data list)."""
         return layout_summary(records)
 
-    def describe(self, building: str, info: Mapping[str, Any]) -> str:
+    def describe(self, building: str, info: RecordSummary) -> str:
         """The report's line of one building of the data (``info``: its :meth:`summary`)."""
-        counts = "; ".join(
-            f"{run}: " + ", ".join(f"{c} {n}" for c, n in cc.items())
-            for run, cc in info["class_counts"].items()
-        )
-        return (
-            f"`{building}`: {info['scans']} scans, {info['beams']} beams over "
-            f"{info['fov_deg']:g} deg, range_max {info['range_max']:g} m ({counts})"
-        )
+        return info.line(building)
 
     def tables(self, res: ExperimentResult, t: TableResult) -> tuple[Any, ...]:
         """Records of the protocol's own tables (computed from ``res``' predictions)."""
@@ -210,5 +224,11 @@ def register_protocol(cls: P) -> P:
 
 
 def protocol_for(name: str) -> ScanProtocol:
-    """The registered protocol ``name``."""
+    """The registered protocol ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The ``protocol`` of a ``[[tables]]`` entry (an error names the known ones).
+    """
     return cast(ScanProtocol, protocol_rules(name))

@@ -22,7 +22,7 @@ from placelab.evaluation.errors import EvaluationError
 from placelab.evaluation.experiment import MethodSpec
 from placelab.evaluation.metrics import calibration, classification_metrics
 from placelab.evaluation.protocols.split import Split
-from placelab.evaluation.results import Prediction, component_key
+from placelab.evaluation.results import MixtureInfo, Prediction, component_key
 
 if TYPE_CHECKING:
     from placelab.features import FeatureConfig
@@ -35,7 +35,15 @@ Predictions = dict[tuple[str, str, int], Prediction]
 
 @dataclass
 class Fit:
-    """A fitted classifier of one method on one split, and the fit's wall time (s)."""
+    """A fitted classifier of one method on one split, and the fit's wall time (s).
+
+    Attributes
+    ----------
+    classifier : Any
+        The fitted classifier (a ``PlaceClassifier``, or a protocol's own).
+    seconds : float
+        Wall time of the fit (s).
+    """
 
     classifier: Any
     seconds: float
@@ -54,8 +62,29 @@ def make_record(
     y_pred: np.ndarray | None = None,
 ) -> Prediction:
     """The :class:`Prediction` of a method (or of a ``component`` of it) on the split's test
-    records, with its metrics and calibration. ``y_pred``: the method's decisions as codes
-    into ``names`` (default: arg-max of ``proba``)."""
+    records, with its metrics and calibration.
+
+    Parameters
+    ----------
+    split : Split
+        The split (its id and test records' runs, times and poses).
+    key : str
+        The method key.
+    rep : int
+        The repetition.
+    names : list of str
+        The ``K`` classes the codes index.
+    y_te : np.ndarray
+        ``(M,)`` test labels as codes into ``names`` (``-1`` = unlabeled).
+    proba : np.ndarray
+        ``(M, K)`` posteriors over ``names``.
+    fit_s, pred_s : float
+        Wall time of the fit and of the prediction (s).
+    component : str
+        The part of the method (``"base-svm_b"``, ``"static-mixture"``; ``""``: the method).
+    y_pred : np.ndarray or None
+        The method's decisions as codes into ``names`` (default: arg-max of ``proba``).
+    """
     if y_pred is None:
         y_pred = proba.argmax(axis=1).astype(np.int64)
     pred = Prediction(
@@ -86,17 +115,17 @@ def decided_codes(clf: Any, proba: np.ndarray, names: list[str]) -> np.ndarray:
     return np.array([lut[str(c)] for c in clf.decide(proba, classes=names)], dtype=np.int64)
 
 
-def model_info(model: Any) -> dict[str, Any]:
+def model_info(model: Any) -> MixtureInfo:
     """Mixture weights ``{base name: w}`` and mean out-of-fold entropies (nats), if any."""
-    info: dict[str, Any] = {}
     names = getattr(model, "names_", None)
     w = getattr(model, "weights_", None)
-    if names is not None and w is not None:
-        info["weights"] = {str(n): float(v) for n, v in zip(names, w, strict=True)}
-        h = getattr(model, "entropies_", None)
-        if h is not None:
-            info["entropies"] = {str(n): float(v) for n, v in zip(names, h, strict=True)}
-    return info
+    if names is None or w is None:
+        return MixtureInfo()
+    h = getattr(model, "entropies_", None)
+    return MixtureInfo(
+        weights={str(n): float(v) for n, v in zip(names, w, strict=True)},
+        entropies=None if h is None else {str(n): float(v) for n, v in zip(names, h, strict=True)},
+    )
 
 
 def component_records(
@@ -120,9 +149,7 @@ def component_records(
         f"base-{name}": proba_for(p, clf.classes_, names)
         for name, p in est.base_proba(X_test).items()  # {base name: (M, K)}
     }
-    parts["static-mixture"] = clf.proba_from_features(
-        X_test, classes=names, method="mixture_proba"
-    )
+    parts["static-mixture"] = clf.proba_from_features(X_test, classes=names, method="mixture_proba")
     out: Predictions = {}
     for part, p in parts.items():
         r = make_record(split, m.key, rep, names, y_te, p, fit.seconds, 0.0, component=part)
