@@ -69,6 +69,11 @@ def test_quoted_figures_find_marked_values(value: float, digits: int) -> None:
     assert quoted_figures(text) == [(1, f"{value:.{digits}f}", "real/intel/F-bar")]
 
 
+def test_quoted_figures_take_a_mean_and_its_spread_whole() -> None:
+    text = "gain +1.2 ± 1.3<!-- r:few/k=100/gain --> and 4.0 ± 2.6 unmarked, 7<!-- r:a/b/c -->"
+    assert quoted_figures(text) == [(1, "+1.2 ± 1.3", "few/k=100/gain"), (1, "7", "a/b/c")]
+
+
 def test_page_from_a_report_results_json(tmp_path: Path) -> None:
     """A report's results.json (the structure write_results_json writes) becomes a table per
     experiment table, a row per split and method."""

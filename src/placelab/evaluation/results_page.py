@@ -26,8 +26,11 @@ from placelab.evaluation.errors import EvaluationError
 #: Format marker of a file of result tables written by :func:`write_result_tables`.
 RESULTS_FORMAT = "placelab-results/1"
 
-#: A README or docs figure tied to its source: ``51.2<!-- r:TABLE/ROW/COLUMN -->``.
-FIGURE_MARK = re.compile(r"(?P<value>[-+]?\d+(?:\.\d+)?)\**\s*<!--\s*r:(?P<key>[^>]+?)\s*-->")
+#: A README or docs figure tied to its source: ``51.2<!-- r:TABLE/ROW/COLUMN -->``; the value
+#: is a number or ``MEAN ± SD`` (a cell of mean and spread over picks or seeds).
+FIGURE_MARK = re.compile(
+    r"(?P<value>[-+]?\d+(?:\.\d+)?(?: ± \d+(?:\.\d+)?)?)\**\s*<!--\s*r:(?P<key>[^>]+?)\s*-->"
+)
 
 
 @dataclass(frozen=True)
