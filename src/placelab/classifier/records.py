@@ -362,6 +362,17 @@ class FitReport:
     seconds: float
     validation_note: str = ""
 
+    @property
+    def unlabelled_note(self) -> str:
+        """The note that counts the input scans left out for want of a label ("" when every
+        scan was labelled): a scan that does not take part must never vanish silently."""
+        if not self.n_unlabelled:
+            return ""
+        return (
+            f"{self.n_unlabelled} of {self.n_scans} input scans are unlabelled and left out "
+            f"of training ({self.n_segments} labelled stretch(es) in {self.n_runs} run(s))"
+        )
+
 
 @dataclass(frozen=True)
 class AdaptReport:

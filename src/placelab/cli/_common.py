@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +45,40 @@ _hide_flag_type()
 out = Console(highlight=False, soft_wrap=True)
 #: Progress bars, warnings and errors go to stderr.
 err = Console(stderr=True, highlight=False, soft_wrap=True)  # error lines stay whole
+
+
+def note(line: str) -> None:
+    """Print one note of a library call (progress, counts, warnings) on stderr, as it is.
+
+    Parameters
+    ----------
+    line : str
+        The note (no markup is read in it).
+    """
+    err.print(line, markup=False)
+
+
+@contextmanager
+def usage_errors() -> Iterator[None]:
+    """Within it, an :class:`~placelab.io.InputError` about an option's value (its
+    ``option`` set) becomes a usage error on that option, as the command's own checks are.
+
+    Yields
+    ------
+    None
+        Nothing; the body runs inside.
+
+    Raises
+    ------
+    typer.BadParameter
+        For an ``InputError`` with an ``option``; others pass unchanged.
+    """
+    try:
+        yield
+    except InputError as exc:
+        if exc.option is None:
+            raise
+        raise typer.BadParameter(str(exc), param_hint=exc.option) from None
 
 
 class RichProgress:

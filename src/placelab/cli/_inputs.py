@@ -16,7 +16,6 @@ itself with :func:`reader_options`, which puts the reader options (``--format``,
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import inspect
 from collections.abc import Callable, Sequence
@@ -28,8 +27,15 @@ import typer
 from numpy.typing import NDArray
 
 from placelab.cli._choices import CarmenLaser, matching_sensor
-from placelab.cli._common import err
-from placelab.io import ReaderOptions, read_labels_for, read_scans
+from placelab.cli._common import note, usage_errors
+from placelab.io import (
+    ClassChoice,
+    ReaderOptions,
+    read_inputs,
+    skipped_note,
+)
+from placelab.io import choose_classes as io_choose_classes
+from placelab.io import expand_inputs as expand_inputs  # the commands' import of it
 from placelab.scan import BeamLayout, ScanSet
 
 FormatOpt = Annotated[
@@ -172,11 +178,45 @@ MapClassOpt = Annotated[
 ]
 
 
+def class_choice(classes: str | None, map_class: Sequence[str] | None) -> ClassChoice:
+    """``--map-class OLD=NEW`` (merges) and ``--classes A,B`` (kept) as a :class:`ClassChoice`.
+
+    Parameters
+    ----------
+    classes : str or None
+        ``--classes``: the classes to keep, comma separated (None: all).
+    map_class : sequence of str or None
+        ``--map-class``: ``OLD=NEW`` renamings or merges (None: none).
+
+    Returns
+    -------
+    ClassChoice
+        The choice, names in lower case.
+
+    Raises
+    ------
+    typer.BadParameter
+        A ``--map-class`` item that is not ``OLD=NEW`` (a usage error).
+    """
+    rename = []
+    for item in map_class or []:
+        old, sep, new = (p.strip().lower() for p in item.partition("="))
+        if not sep or not old or not new:
+            raise typer.BadParameter(
+                f"{item!r}: expected OLD=NEW, e.g. hall=room", param_hint="--map-class"
+            )
+        rename.append((old, new))
+    keep = None
+    if classes is not None:
+        keep = tuple(c.strip().lower() for c in classes.split(",") if c.strip())
+    return ClassChoice(rename=tuple(rename), keep=keep)
+
+
 def choose_classes(
     scans: ScanSet, classes: str | None, map_class: Sequence[str] | None
 ) -> tuple[ScanSet, int]:
     """``--map-class OLD=NEW`` merges, then ``--classes A,B`` keeps (others unlabelled), both
-    through :meth:`ScanSet.map_classes`.
+    through :func:`placelab.io.choose_classes`.
 
     Parameters
     ----------
@@ -231,51 +271,17 @@ def choose_classes_of(
     typer.BadParameter
         As :func:`choose_classes`.
     """
-    have = list(dict.fromkeys(c for s in sets for c in s.class_names))
-    mapping: dict[str, str | None] = {}
-    for item in map_class or []:
-        old, sep, new = (p.strip().lower() for p in item.partition("="))
-        if not sep or not old or not new:
-            raise typer.BadParameter(
-                f"{item!r}: expected OLD=NEW, e.g. hall=room", param_hint="--map-class"
-            )
-        if old not in have:
-            raise typer.BadParameter(
-                f"{old!r} is not a class of the input; its classes are {', '.join(have)}",
-                param_hint="--map-class",
-            )
-        mapping[old] = new
-    out = [s.map_classes(mapping) for s in sets] if mapping else list(sets)
-    before = sum(int((s.labels >= 0).sum()) for s in out)
-    if classes is not None:
-        have = list(dict.fromkeys(c for s in out for c in s.class_names))
-        keep = [c.strip().lower() for c in classes.split(",") if c.strip()]
-        unknown = [c for c in keep if c not in have]
-        if not keep or unknown:
-            raise typer.BadParameter(
-                f"{', '.join(unknown) or repr(classes)}: not a class of the input (after "
-                f"--map-class); its classes are {', '.join(have)}",
-                param_hint="--classes",
-            )
-        out = [s.map_classes({c: None for c in s.class_names if c not in keep}) for s in out]
-    return out, before - sum(int((s.labels >= 0).sum()) for s in out)
-
-
-#: How many skipped records are listed on stderr per input (all are in meta["skipped"]).
-_SHOW_SKIPPED = 10
+    choice = class_choice(classes, map_class)
+    with usage_errors():
+        return io_choose_classes(sets, choice)
 
 
 def load_inputs(
     paths: Sequence[Path], reader: ReaderOptions | None = None, *, quiet: bool = False
 ) -> ScanSet:
-    """Read every path and concatenate them (they must share one beam layout).
-
-    Reader options apply to the inputs whose format takes them. Records left out (bad ones
-    with ``skip_bad``, unpaired front/rear scans) are counted on stderr with their first
-    positions unless ``quiet``. ``reader.labels`` (CSV or labelled map) is applied to the
-    concatenated scans: scan indices count through all inputs in the order given. Inputs keep
-    their runs apart: a run id that an earlier input has already is renamed
-    ``<file stem>/<run>``, so no sequence joins scans of two files.
+    """Read every path and concatenate them (:func:`placelab.io.read_inputs`): records left
+    out (bad ones with ``skip_bad``, unpaired front/rear scans) are counted on stderr with
+    their first positions unless ``quiet``.
 
     Parameters
     ----------
@@ -319,55 +325,20 @@ def load_inputs_with_sources(
         The scans of all inputs, in the order given.
     sources : ndarray of str, shape (M,)
         The input file of every scan.
+
+    Raises
+    ------
+    typer.BadParameter
+        No input given.
     """
     if not paths:
         raise typer.BadParameter("no input given; expected at least one file or bag")
-    reader = reader or ReaderOptions()
-    each = dataclasses.replace(reader, labels=None)  # labels count through all inputs
-    sets = []
-    seen: set[str] = set()
-    for p in paths:
-        scans = read_scans(p, each)
-        if not quiet:
-            report_skipped(p, scans)
-        runs = np.asarray(scans.runs).astype(str)
-        clash = {r for r in runs.tolist() if r in seen}
-        if clash:  # the same run id in two inputs: keep them two runs
-            scans = scans.with_runs(
-                np.array([f"{Path(p).stem}/{r}" if r in clash else r for r in runs.tolist()])
-            )
-        seen.update(np.asarray(scans.runs).astype(str).tolist())
-        sets.append(scans)
-    sources = np.concatenate([np.full(len(s), str(p)) for s, p in zip(sets, paths, strict=True)])
-    scans = sets[0] if len(sets) == 1 else ScanSet.concat(sets)
-    if reader.labels is not None:
-        scans = read_labels_for(scans, reader.labels)
-    return scans, sources.astype(np.str_)
-
-
-def expand_inputs(paths: Sequence[Path]) -> list[Path]:
-    """Folders of scan-set files (what ``placelab simulate`` writes) become their ``.npz``
-    files, sorted; other paths (files, bag folders) stay as they are.
-
-    Parameters
-    ----------
-    paths : sequence of Path
-        The inputs as given.
-
-    Returns
-    -------
-    list of Path
-        The inputs, folders expanded.
-    """
-    outp: list[Path] = []
-    for p in paths:
-        npz = sorted(p.glob("*.npz")) if p.is_dir() else []
-        outp.extend(npz or [p])
-    return outp
+    return read_inputs(paths, reader, notify=None if quiet else note)
 
 
 def report_skipped(path: Path, scans: ScanSet) -> None:
-    """One stderr line per input with left-out records: how many and where (first few).
+    """One stderr line per input with left-out records: how many and where (first few,
+    :func:`placelab.io.skipped_note`).
 
     Parameters
     ----------
@@ -376,17 +347,9 @@ def report_skipped(path: Path, scans: ScanSet) -> None:
     scans : ScanSet
         Its scans (their ``info.skipped`` records; nothing is printed when there are none).
     """
-    skipped = scans.info.skipped
-    if not skipped:
-        return
-    where = [f"{item.where} ({item.reason})" for item in skipped[:_SHOW_SKIPPED]]
-    more = f"; and {len(skipped) - _SHOW_SKIPPED} more" if len(skipped) > _SHOW_SKIPPED else ""
-    err.print(
-        f"{path}: skipped {len(skipped)} record(s): " + "; ".join(where) + more,
-        markup=False,
-        highlight=False,
-        soft_wrap=True,
-    )
+    line = skipped_note(path, scans)
+    if line is not None:
+        note(line)
 
 
 def check_model_layout(model_layout: BeamLayout, scans: ScanSet, *, model: Path) -> None:

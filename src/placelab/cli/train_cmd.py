@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -18,24 +17,19 @@ from placelab.classifier import (
     DEFAULT_RELATIVE_CAP,
     DEFAULT_TRAIN_CAPS,
     REAL_BALANCES,
-    PlaceClassifier,
-    default_feature_config,
-    fit_with_real,
 )
 from placelab.cli._choices import DEFAULT_TRAIN_MODEL, InvalidPolicy, ModelPreset
-from placelab.cli._common import _check_output, err, label_values_option, out
-from placelab.cli._inputs import (
-    ClassesOpt,
-    MapClassOpt,
-    choose_classes,
-    choose_classes_of,
-    expand_inputs,
-    load_inputs,
-    reader_options,
+from placelab.cli._common import _check_output, label_values_option, note, out, usage_errors
+from placelab.cli._inputs import ClassesOpt, MapClassOpt, class_choice, reader_options
+from placelab.evaluation import (
+    RealLogOptions,
+    TrainRequest,
+    format_score,
+    train_model,
+    validation_report,
 )
-from placelab.evaluation import format_score, validation_report
-from placelab.io import ReaderOptions, read_label_map, read_occupancy_map
-from placelab.mapping import DEFAULT_REGION_ERROR, MapFile, train_fused
+from placelab.io import ReaderOptions
+from placelab.mapping import DEFAULT_REGION_ERROR, FusedTrainRequest, train_fused_model
 
 #: ``--help`` example.
 EPILOG = (
@@ -273,6 +267,18 @@ def train(
         raise typer.BadParameter(
             f"{real_weight:g}: expected a weight > 0", param_hint="--real-weight"
         )
+    request = TrainRequest(
+        inputs=tuple(inputs), output=output, model=model.value, params=parse_params(param),
+        reader=reader, invalid_policy=invalid_policy.value,
+        range_cap=range_cap if range_cap > 0 else None,
+        relative_cap=relative_cap if relative_cap > 0 else None,
+        train_caps=parse_train_caps(train_caps), classes=class_choice(classes, map_class),
+        seed=seed, validate=validate,
+        real=None if real is None or real_labels is None else RealLogOptions(
+            real, real_labels, weight=DEFAULT_REAL_SHARE if real_weight is None else real_weight,
+            balance=real_balance or DEFAULT_REAL_BALANCE, align=real_align or DEFAULT_REAL_ALIGN,
+        ),
+    )  # fmt: skip
     if (
         map_path is not None
         or map_labels is not None
@@ -280,107 +286,25 @@ def train(
         or (region_error is not None)
     ):
         _train_fused_cli(
-            inputs, output=output, model=model, map_path=map_path, map_labels=map_labels,
-            values=values, real=real, param=param,
+            request, map_path=map_path, map_labels=map_labels, values=values,
+            train_caps=train_caps,
             region_error=DEFAULT_REGION_ERROR if region_error is None else region_error,
-            range_cap=range_cap, relative_cap=relative_cap, train_caps=train_caps,
-            invalid_policy=invalid_policy, seed=seed, validate=validate, classes=classes,
-            map_class=map_class, reader=reader,
         )  # fmt: skip
         return
-    paths = expand_inputs(list(inputs))
-    scans = load_inputs(paths, reader)
-    real_scans = None
-    if real is None:
-        scans, n_dropped = choose_classes(scans, classes, map_class)
-    else:
-        real_scans = load_inputs([real], replace(reader, format=None, labels=real_labels))
-        (scans, real_scans), n_dropped = choose_classes_of([scans, real_scans], classes, map_class)
-    if n_dropped:
-        err.print(
-            f"--classes: {n_dropped} labelled scan(s) of other classes are unlabelled now",
-            markup=False,
-        )
-    clf = PlaceClassifier(
-        model.value,
-        feature_config=default_feature_config(
-            model.value,
-            invalid_policy=invalid_policy.value,
-            range_cap=range_cap if range_cap > 0 else None,
-            relative_cap=relative_cap if relative_cap > 0 else None,
-            train_caps=parse_train_caps(train_caps),
-        ),
-        params=parse_params(param),
-        random_state=seed,
-    )
-    n_in = len(scans) + (0 if real_scans is None else len(real_scans))
-    err.print(
-        f"fitting {model.value} on {n_in} scans ({scans.layout.describe()}) ...", markup=False
-    )
-    # the model answers only its classes, on any building: say which, and how to choose them
-    err.print(
-        f"classes: the model will have {', '.join(scans.class_names)} (choose with --classes "
-        "A,B,... or --map-class OLD=NEW, e.g. hall=room for a building without a hall)",
-        markup=False,
-    )
-    if real_scans is None:
-        clf.fit(scans, inputs=paths, validate=validate)
-    else:
-        assert real is not None
-        share = DEFAULT_REAL_SHARE if real_weight is None else real_weight
-        clf, mix = fit_with_real(
-            clf, scans, real_scans, real_share=share,
-            balance=real_balance or DEFAULT_REAL_BALANCE, align=real_align or DEFAULT_REAL_ALIGN,
-            inputs=[*paths, real], validate=validate,
-        )  # fmt: skip
-        weighing = (
-            f"each weighing {mix.weight_per_real_scan:.3g} (together {mix.real_share:g} x the "
-            f"{mix.n_sim_labelled} other labelled scans)"
-            if mix.balance == "scan"
-            else "weighing "
-            + ", ".join(f"{w:.3g} per {c} scan" for c, w in mix.class_weights)
-            + f" (each class {mix.real_share:g} x the other scans of its class)"
-        )
-        err.print(
-            f"--real {real}: {mix.n_real_labelled} labelled scan(s) fitted, {weighing}; "
-            f"{mix.n_real_unlabelled} of its {mix.n_real} scans unlabelled and left out"
-            + (
-                "; its features standardised onto the simulated ones: classify it with "
-                "--align standardise"
-                if mix.align == "standardise"
-                else ""
-            ),
-            markup=False,
-        )
-    rep = clf.fit_report_
-    if rep.n_unlabelled:  # say so: a scan that does not take part must never vanish silently
-        err.print(
-            f"{rep.n_unlabelled} of {rep.n_scans} input scans are unlabelled and left out of "
-            f"training ({rep.n_segments} labelled stretch(es) in {rep.n_runs} run(s))",
-            markup=False,
-        )
-    clf.save(output)
-    out.print(
-        f"{output}: {model.value} on {rep.n_fitted} scans, {rep.n_runs} run(s), "
-        f"classes {dict(rep.class_counts)}, {rep.seconds:.1f} s",
-        markup=False,
-    )
-    v = clf.metadata.validation
-    if rep.validation_note:
-        err.print(f"warning: {rep.validation_note}", markup=False)
-    if v is not None:
+    with usage_errors():
+        res = train_model(request, notify=note)
+    out.print(res.summary, markup=False)
+    if (v := res.validation) is not None:
         out.print(f"out-of-fold score ({v.protocol}):", markup=False)
         out.print(format_score(validation_report(v)), markup=False, highlight=False)
 
 
 def _train_fused_cli(
-    inputs: list[Path], *, output: Path, model: ModelPreset, map_path: Path | None,
-    map_labels: Path | None, values: str | None, region_error: float, real: Path | None,
-    param: list[str] | None, range_cap: float, relative_cap: float, train_caps: str,
-    invalid_policy: InvalidPolicy, seed: int, validate: bool, classes: str | None,
-    map_class: list[str] | None, reader: ReaderOptions,
+    request: TrainRequest, *, map_path: Path | None, map_labels: Path | None,
+    values: str | None, region_error: float, train_caps: str,
 ) -> None:  # fmt: skip
-    """``train --map``: the options checked, then :func:`placelab.mapping.train_fused`."""
+    """``train --map``: the options checked, then :func:`placelab.mapping.train_fused_model`
+    (the options of ``request`` that the fused model takes, with the map's)."""
     if map_path is None:
         raise typer.BadParameter(
             "--map-labels, --values and --region-error belong to --map MAP.yaml (the fused model)",
@@ -392,72 +316,35 @@ def _train_fused_cli(
             "values with --values, e.g. 77=room,115=corridor,179=doorway",
             param_hint="--map-labels",
         )
-    if model.value != "dbmm-learned":
+    if request.model != "dbmm-learned":
         raise typer.BadParameter(
-            f"--model {model.value}: the fused model is dbmm-learned plus the map lookup; "
+            f"--model {request.model}: the fused model is dbmm-learned plus the map lookup; "
             "drop --model (or give dbmm-learned)",
             param_hint="--model",
         )
-    if real is not None:
+    if request.real is not None:
         raise typer.BadParameter(
             "--real cannot go with --map: the fused model is trained on scans simulated in "
             "the map only",
             param_hint="--real",
         )
-    caps = parse_train_caps(train_caps)
-    if caps:
+    if request.train_caps:
         raise typer.BadParameter(
             f"{train_caps!r}: the fused model computes every row at --range-cap; give "
             "--train-caps off (the default) with --map",
             param_hint="--train-caps",
         )
-    occ = read_occupancy_map(map_path)
-    lab_map = read_label_map(
-        map_labels, label_values_option(values, polygons=False), like=occ, unknown="unlabeled"
-    )
-    paths = expand_inputs(list(inputs))
-    scans, n_dropped = choose_classes(load_inputs(paths, reader), classes, map_class)
-    if n_dropped:
-        err.print(
-            f"--classes: {n_dropped} labelled scan(s) of other classes are unlabelled now",
-            markup=False,
-        )
-    err.print(
-        f"fitting the fused model (dbmm-learned + the lookup in {map_labels}) on {len(scans)} "
-        f"scans ({scans.layout.describe()}); classes {', '.join(scans.class_names)} ...",
-        markup=False,
-    )
-    fused = train_fused(
-        scans, lab_map, region_error=region_error, random_state=seed,
-        feature_config=default_feature_config(
-            "dbmm-learned", invalid_policy=invalid_policy.value,
-            range_cap=range_cap if range_cap > 0 else None,
-            relative_cap=relative_cap if relative_cap > 0 else None,
-        ),
-        params=parse_params(param), validate=validate, inputs=[str(p) for p in paths],
-        map_files=[MapFile.of(map_path), MapFile.of(map_labels)],
+    fused = FusedTrainRequest(
+        inputs=request.inputs, output=request.output, map_path=map_path, map_labels=map_labels,
+        values=label_values_option(values, polygons=False), region_error=region_error,
+        params=request.params, reader=request.reader, invalid_policy=request.invalid_policy,
+        range_cap=request.range_cap, relative_cap=request.relative_cap,
+        classes=request.classes, seed=request.seed, validate=request.validate,
     )  # fmt: skip
-    clf = fused.classifier.classifier_
-    rep = clf.fit_report_
-    if rep.n_unlabelled:
-        err.print(
-            f"{rep.n_unlabelled} of {rep.n_scans} input scans are unlabelled and left out of "
-            f"training ({rep.n_segments} labelled stretch(es) in {rep.n_runs} run(s))",
-            markup=False,
-        )
-    fused.save(output)
-    w = fused.classifier.weights_.weights
-    out.print(
-        f"{output}: fused model on {rep.n_fitted} scans, {rep.n_runs} run(s), classes "
-        f"{dict(rep.class_counts)}, {rep.seconds:.1f} s; learned member weights "
-        + ", ".join(f"{k} {v:.2f}" for k, v in w.items())
-        + f" (map = the lookup, its training regions relabelled at {region_error:g})",
-        markup=False,
-    )
-    v = clf.metadata.validation
-    if rep.validation_note:
-        err.print(f"warning: {rep.validation_note}", markup=False)
-    if v is not None:
+    with usage_errors():
+        res = train_fused_model(fused, notify=note)
+    out.print(res.summary, markup=False)
+    if (v := res.validation) is not None:
         out.print(
             f"out-of-fold score on the simulated scans, with their relabelled training lookup "
             f"({v.protocol}):",

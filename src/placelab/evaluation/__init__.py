@@ -12,6 +12,8 @@
 - :func:`run_demo`: the whole pipeline on the simulated fr-synthetic suite.
 - :func:`build_results_page`: the current results page from measured :class:`ResultTable`
   records (benchmark records or reports' results.json); :func:`figure` looks a cell up.
+- :func:`train_model`: ``placelab train`` from files (a :class:`TrainRequest` in, a
+  :class:`TrainResult` out), beside :func:`classify_scans`, ``placelab classify``'s.
 - :func:`score_predictions`: predictions CSVs against true labels (``placelab score``);
   :func:`score_scan_predictions`, the same rule on predictions in memory (``classify``).
 """
@@ -88,6 +90,13 @@ from placelab.evaluation.score import (
     score_scan_predictions,
     validation_report,
 )
+from placelab.evaluation.training import (
+    RealLogOptions,
+    TrainRequest,
+    TrainResult,
+    real_mix_note,
+    train_model,
+)
 
 __all__ = [
     "DEMO_SCALE",
@@ -111,6 +120,7 @@ __all__ = [
     "Metrics",
     "Prediction",
     "RGBDCell",
+    "RealLogOptions",
     "RealismSpec",
     "ResultRow",
     "ResultTable",
@@ -119,6 +129,8 @@ __all__ = [
     "Stat",
     "SummaryRow",
     "TableSpec",
+    "TrainRequest",
+    "TrainResult",
     "VariantSpec",
     "aggregate_metrics",
     "build_results_page",
@@ -143,6 +155,7 @@ __all__ = [
     "quoted_figures",
     "read_real_logs_file",
     "read_result_tables",
+    "real_mix_note",
     "render_results_page",
     "rgbd_cells",
     "run_demo",
@@ -151,6 +164,7 @@ __all__ = [
     "score_predictions",
     "score_scan_predictions",
     "summary_rows",
+    "train_model",
     "validation_report",
     "write_report",
     "write_result_tables",

@@ -25,6 +25,13 @@ from placelab.io.cold import (
     read_cold_nodes,
 )
 from placelab.io.errors import InputError
+from placelab.io.inputs import (
+    ClassChoice,
+    choose_classes,
+    expand_inputs,
+    read_inputs,
+    skipped_note,
+)
 from placelab.io.labels import (
     UNLABELED_NAMES,
     LabelFileKind,
@@ -68,6 +75,7 @@ __all__ = [
     "SAARBRUECKEN_FAMILIES",
     "SCANSET_FORMAT_VERSION",
     "UNLABELED_NAMES",
+    "ClassChoice",
     "ColdNodes",
     "ColdSequence",
     "ColdSequenceInfo",
@@ -81,8 +89,10 @@ __all__ = [
     "apply_label_rows",
     "atomic_write",
     "check_output_path",
+    "choose_classes",
     "describe_cold_folder",
     "detect_format",
+    "expand_inputs",
     "find_cold_parts",
     "image_from_msg",
     "iter_carmen_chunks",
@@ -97,6 +107,7 @@ __all__ = [
     "read_cold",
     "read_cold_nodes",
     "read_frame_folder",
+    "read_inputs",
     "read_label_map",
     "read_label_polygons",
     "read_label_rows",
@@ -108,6 +119,7 @@ __all__ = [
     "read_rosbag",
     "read_scans",
     "read_scanset",
+    "skipped_note",
     "write_frame_folder",
     "write_label_csv",
     "write_occupancy_map",

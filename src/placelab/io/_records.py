@@ -53,8 +53,8 @@ class SkipLog:
     def bad(self, position: int, reason: str) -> None:
         """A bad record at ``position``: an :class:`InputError` unless skipping."""
         if not self.skip_bad:
-            kw = {"line": position} if self.where == "line" else {"index": position}
-            raise InputError(reason, path=self.path, **kw)
+            line, index = (position, None) if self.where == "line" else (None, position)
+            raise InputError(reason, path=self.path, line=line, index=index)
         self.note(position, reason)
 
     def note(self, position: int, reason: str) -> None:

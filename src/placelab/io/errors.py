@@ -11,7 +11,8 @@ class InputError(PlacelabError, ValueError):
     """A file that cannot be read as what it claims to be.
 
     The message names the file and, where it applies, the line (1-based) or message index, and
-    says what was expected.
+    says what was expected. ``option`` names the command-line option a bad value came from,
+    when it came from one (the CLI shows the error as a usage error on that option).
     """
 
     def __init__(
@@ -21,7 +22,9 @@ class InputError(PlacelabError, ValueError):
         path: str | Path | None = None,
         line: int | None = None,
         index: int | None = None,
+        option: str | None = None,
     ) -> None:
+        self.option = option
         self.path = None if path is None else str(path)
         self.line = line
         self.index = index

@@ -23,7 +23,9 @@ map's class at each pose as one more member (:class:`placelab.classifier.MapLook
 trained on simulated scans with a lookup whose regions :func:`flip_regions` relabelled.
 :class:`FusedModel` is such a model with its labelled map, saved to and loaded from a skops
 file; :func:`train_fused` and :meth:`FusedModel.feature_rows` are what ``placelab train --map``
-and ``placelab classify --model FUSED.skops`` call (:func:`is_fused_model` tells the files apart).
+and ``placelab classify --model FUSED.skops`` call (:func:`is_fused_model` tells the files apart);
+:func:`train_fused_model` is ``train --map`` from files (a :class:`FusedTrainRequest` in, a
+:class:`FusedTrainResult` out).
 """
 
 from placelab.mapping.build import MapBuild, mapbuild, plot_occupancy
@@ -42,6 +44,11 @@ from placelab.mapping.fused_model import (
     MapLookupReport,
     is_fused_model,
     train_fused,
+)
+from placelab.mapping.fused_training import (
+    FusedTrainRequest,
+    FusedTrainResult,
+    train_fused_model,
 )
 from placelab.mapping.grid import MapMode, SemanticMap, build_semantic_map
 from placelab.mapping.label import (
@@ -89,6 +96,8 @@ __all__ = [
     "ClassScore",
     "Doorway",
     "FusedModel",
+    "FusedTrainRequest",
+    "FusedTrainResult",
     "FusedWeights",
     "LabelledLog",
     "LookupFusedClassifier",
@@ -132,6 +141,7 @@ __all__ = [
     "segment_map",
     "segments_from_drawn_borders",
     "train_fused",
+    "train_fused_model",
     "wall_cells",
     "write_segmentation",
     "write_semantic_map",
