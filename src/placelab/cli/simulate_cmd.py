@@ -3,24 +3,16 @@
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import typer
 from rich.table import Table
 
 from placelab.cli._choices import LaserPreset, UnknownLabels, sensor_lines
-from placelab.cli._common import _check_output, err, label_values_option, out
-from placelab.cli._inputs import ClassesOpt, MapClassOpt, choose_classes
-from placelab.io import (
-    LabelFileKind,
-    label_file_kind,
-    label_map_from_polygons,
-    read_label_map,
-    read_label_polygons,
-    read_occupancy_map,
-    write_scanset,
-)
+from placelab.cli._common import _check_output, err, label_values_option, note, out, usage_errors
+from placelab.cli._inputs import ClassesOpt, MapClassOpt, class_choice
+from placelab.evaluation import MapSource, SimulateRequest, simulate_sets
+from placelab.io import LabelFileKind, label_file_kind
 from placelab.scan import ScanSet
 from placelab.sim import (
     DEFAULT_PLANS,
@@ -28,12 +20,9 @@ from placelab.sim import (
     REALISM_PARTS,
     STYLES,
     SUITES,
-    LabelGridLike,
-    OccupancyGridLike,
     SimError,
     laser_from,
     realism_from,
-    simulate_scans,
 )
 
 
@@ -49,31 +38,24 @@ def _origin(spec: str | None) -> tuple[float, float, float] | None:
     return (parts[0], parts[1], parts[2] if len(parts) == 3 else 0.0)
 
 
-def _map_records(
+def _map_source(
     map_path: Path,
     labels: Path | None,
     values: str | None,
     resolution: float | None,
     origin: str | None,
     unknown_labels: UnknownLabels,
-) -> tuple[OccupancyGridLike, LabelGridLike]:
-    """``--map``, ``--labels`` and ``--values`` read into the simulator's two grid records."""
+) -> MapSource:
+    """``--map``, ``--labels``, ``--values``, ``--resolution``, ``--origin`` and
+    ``--unknown-labels`` as the request's map record."""
     if labels is None or values is None:
         raise typer.BadParameter("--map needs --labels (label image) and --values (value -> class)")
     polygons = label_file_kind(labels) is LabelFileKind.POLYGONS
-    vals = label_values_option(values, polygons=polygons)
-    occ = read_occupancy_map(map_path, resolution=resolution, origin=_origin(origin))
-    if polygons:  # labelled polygons (COLD labels.json) rasterised on the map's grid
-        regions = read_label_polygons(labels)
-        lab = label_map_from_polygons(
-            regions, {str(k): v for k, v in vals.items()}, like=occ, source=str(labels)
-        )
-    else:
-        lab = read_label_map(
-            labels, vals, like=occ,
-            unknown="error" if unknown_labels is UnknownLabels.error else "unlabeled",
-        )  # fmt: skip
-    return occ, lab
+    return MapSource(
+        map_path, labels, label_values_option(values, polygons=polygons),
+        resolution=resolution, origin=_origin(origin),
+        unknown="error" if unknown_labels is UnknownLabels.error else "unlabeled",
+    )  # fmt: skip
 
 
 def _tables(sets: dict[str, ScanSet]) -> list[Table]:
@@ -252,35 +234,16 @@ def simulate(
         real = realism_from(realism, parts)
     except SimError as exc:  # the message names the valid parts
         raise typer.BadParameter(str(exc), param_hint="--without") from None
-    t0 = time.perf_counter()
-    occ: OccupancyGridLike | None = None
-    lab: LabelGridLike | None = None
-    if map_path is not None:
-        occ, lab = _map_records(map_path, labels, values, resolution, origin, unknown_labels)
-    sets = simulate_scans(
-        suite=suite, building=building, occupancy=occ, labels=lab, seed=seed, n_runs=runs,
-        laser=las, scale=scale, size=size, realism=real, plans=plans,
+    request = SimulateRequest(
+        output=output, suite=suite, building=building, seed=seed, n_runs=runs, laser=las,
+        scale=scale, size=size, realism=real, plans=plans, plot=plot,
+        map=None if map_path is None else _map_source(
+            map_path, labels, values, resolution, origin, unknown_labels
+        ),
+        classes=class_choice(classes, map_class),
     )  # fmt: skip
-    elapsed = time.perf_counter() - t0
-    if classes is not None or map_class:
-        for name in list(sets):
-            sets[name], n_dropped = choose_classes(sets[name], classes, map_class)
-            if n_dropped:
-                err.print(
-                    f"{name}: --classes: {n_dropped} labelled scan(s) of other classes are "
-                    f"unlabelled now",
-                    markup=False,
-                )
-    output.mkdir(parents=True, exist_ok=True)
-    for name, s in sets.items():
-        path = write_scanset(s, output / f"{name.replace('/', '_')}.npz")
-        err.print(f"wrote {path}")
-        if plot:
-            from placelab.sim import plot_building
-
-            png = plot_building(s, output / f"{name.replace('/', '_')}.png")
-            err.print(f"wrote {png}")
-    for table in _tables(sets):
+    with usage_errors():
+        res = simulate_sets(request, notify=note)
+    for table in _tables(dict(res.sets)):
         out.print(table)
-    total = sum(len(s) for s in sets.values())
-    err.print(f"{total} scans ({las.layout.describe()}) in {elapsed:.1f} s")
+    err.print(res.summary)

@@ -13,7 +13,9 @@
 - :func:`build_results_page`: the current results page from measured :class:`ResultTable`
   records (benchmark records or reports' results.json); :func:`figure` looks a cell up.
 - :func:`train_model`: ``placelab train`` from files (a :class:`TrainRequest` in, a
-  :class:`TrainResult` out), beside :func:`classify_scans`, ``placelab classify``'s.
+  :class:`TrainResult` out), beside :func:`classify_scans`, ``placelab classify``'s;
+  :func:`simulate_sets`: ``placelab simulate`` (a :class:`SimulateRequest` in, the files
+  written and a :class:`SimulateResult` out).
 - :func:`score_predictions`: predictions CSVs against true labels (``placelab score``);
   :func:`score_scan_predictions`, the same rule on predictions in memory (``classify``).
 """
@@ -90,6 +92,13 @@ from placelab.evaluation.score import (
     score_scan_predictions,
     validation_report,
 )
+from placelab.evaluation.simulation import (
+    MapSource,
+    SimulateRequest,
+    SimulateResult,
+    read_map_source,
+    simulate_sets,
+)
 from placelab.evaluation.training import (
     RealLogOptions,
     TrainRequest,
@@ -116,6 +125,7 @@ __all__ = [
     "EvaluationError",
     "Experiment",
     "ExperimentResult",
+    "MapSource",
     "MethodSpec",
     "Metrics",
     "Prediction",
@@ -126,6 +136,8 @@ __all__ = [
     "ResultTable",
     "ScoreEntry",
     "ScoreReport",
+    "SimulateRequest",
+    "SimulateResult",
     "Stat",
     "SummaryRow",
     "TableSpec",
@@ -153,6 +165,7 @@ __all__ = [
     "plot_score",
     "pooled_calibration",
     "quoted_figures",
+    "read_map_source",
     "read_real_logs_file",
     "read_result_tables",
     "real_mix_note",
@@ -163,6 +176,7 @@ __all__ = [
     "scheduler_address",
     "score_predictions",
     "score_scan_predictions",
+    "simulate_sets",
     "summary_rows",
     "train_model",
     "validation_report",

@@ -1,0 +1,252 @@
+"""Simulating labelled scan sets and writing them, as ``placelab simulate`` promises: a suite,
+one building or runs through a labelled map read from files, the classes chosen, one scan-set
+file (and optionally a PNG) per building.
+
+:func:`simulate_sets` takes a :class:`SimulateRequest` (what the command line says, typed) and
+returns a :class:`SimulateResult`; the command only parses its options and prints the result.
+It sits here, not in ``placelab.sim``, because it reads map files and writes scan sets
+(``sim`` depends on ``scan`` only).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from placelab.io import (
+    ClassChoice,
+    LabelFileKind,
+    choose_classes,
+    label_file_kind,
+    label_map_from_polygons,
+    read_label_map,
+    read_label_polygons,
+    read_occupancy_map,
+    write_scanset,
+)
+from placelab.scan import ScanSet
+from placelab.sim import (
+    LabelGridLike,
+    LaserConfig,
+    OccupancyGridLike,
+    Realism,
+    laser_from,
+    plot_building,
+    simulate_scans,
+)
+
+
+@dataclass(frozen=True)
+class MapSource:
+    """A labelled occupancy map to simulate runs through.
+
+    Attributes
+    ----------
+    path : Path
+        The occupancy map: a ROS map YAML, or an image (with ``resolution``).
+    labels : Path
+        Its label image (of the map's size) or labelled polygons (.json/.yaml,
+        :func:`placelab.io.label_file_kind`).
+    values : Mapping[Any, str or None]
+        Label value -> class: grey values (int) for an image, polygon labels (str) for
+        polygons; a class of None: no label.
+    resolution : float or None, default=None
+        Metres per pixel of an image map (None: from the YAML).
+    origin : tuple of float or None, default=None
+        ``(x, y, theta)`` of the lower-left pixel (m, rad) of an image map.
+    unknown : str, default="error"
+        What a label value not in ``values`` becomes: ``"error"`` or ``"unlabeled"``.
+    """
+
+    path: Path
+    labels: Path
+    values: Mapping[Any, str | None]
+    resolution: float | None = None
+    origin: tuple[float, float, float] | None = None
+    unknown: Literal["error", "unlabeled"] = "error"
+
+
+@dataclass(frozen=True)
+class SimulateRequest:
+    """What to simulate and where to write it (the options of ``placelab simulate``, typed).
+    At most one of ``suite``, ``building`` and ``map`` (none: the default suite).
+
+    Attributes
+    ----------
+    output : Path
+        The folder written to (created): one ``<building>.npz`` per building.
+    suite : str or None, default=None
+        A named suite (:data:`placelab.sim.SUITES`).
+    building : str or None, default=None
+        One procedural building (a style or fr52, fr79, fr101).
+    map : MapSource or None, default=None
+        A labelled map to simulate runs through.
+    seed : int, default=0
+        Random seed (floor plans, routes, noise).
+    n_runs : int, default=2
+        Runs per building.
+    laser : LaserConfig or None, default=None
+        The simulated laser (None: the default preset).
+    scale : float, default=1.0
+        Run length factor (tours through the building per run).
+    size : float, default=1.0
+        Floor plan size factor (``building`` only).
+    realism : Realism or None, default=None
+        Domain randomisation (None: the simulator's default).
+    plans : int, default=1
+        Floor plans per style of a suite.
+    classes : ClassChoice, default=ClassChoice()
+        The classes the sets keep (renamed, merged, kept), chosen per building.
+    plot : bool, default=False
+        Also write a PNG per building.
+    """
+
+    output: Path
+    suite: str | None = None
+    building: str | None = None
+    map: MapSource | None = None
+    seed: int = 0
+    n_runs: int = 2
+    laser: LaserConfig | None = None
+    scale: float = 1.0
+    size: float = 1.0
+    realism: Realism | None = None
+    plans: int = 1
+    classes: ClassChoice = field(default_factory=ClassChoice)
+    plot: bool = False
+
+
+@dataclass(frozen=True)
+class SimulateResult:
+    """What :func:`simulate_sets` simulated and wrote.
+
+    Attributes
+    ----------
+    sets : Mapping[str, ScanSet]
+        The scans of each building, by name, the classes chosen.
+    files : tuple of Path
+        The scan-set files written, one per building, in the order of ``sets``.
+    plots : tuple of Path
+        The PNGs written (``plot``), one per building.
+    n_class_dropped : Mapping[str, int]
+        Labelled scans of each building that became unlabelled by the class choice.
+    seconds : float
+        Wall time of reading the map and simulating (s), not of writing.
+    notes : tuple of str
+        The notes of the run, in order (class-choice counts, files written): what the
+        command prints on stderr.
+    summary : str
+        One line: the scans in all, their beam layout and the time.
+    """
+
+    sets: Mapping[str, ScanSet]
+    files: tuple[Path, ...]
+    plots: tuple[Path, ...]
+    n_class_dropped: Mapping[str, int]
+    seconds: float
+    notes: tuple[str, ...]
+    summary: str
+
+
+def read_map_source(source: MapSource) -> tuple[OccupancyGridLike, LabelGridLike]:
+    """A labelled map read into the simulator's two grid records.
+
+    Parameters
+    ----------
+    source : MapSource
+        The map, its labels and their values.
+
+    Returns
+    -------
+    occupancy : OccupancyGridLike
+        The occupancy map.
+    labels : LabelGridLike
+        Its labels on the same grid (polygons rasterised onto it).
+
+    Raises
+    ------
+    placelab.io.InputError
+        A file that cannot be read, or (``unknown="error"``) a label value not in
+        ``source.values``.
+    """
+    occ = read_occupancy_map(source.path, resolution=source.resolution, origin=source.origin)
+    if label_file_kind(source.labels) is LabelFileKind.POLYGONS:
+        regions = read_label_polygons(source.labels)
+        classes = {str(k): v for k, v in source.values.items()}
+        return occ, label_map_from_polygons(regions, classes, like=occ, source=str(source.labels))
+    return occ, read_label_map(source.labels, source.values, like=occ, unknown=source.unknown)
+
+
+def simulate_sets(
+    request: SimulateRequest, *, notify: Callable[[str], None] | None = None
+) -> SimulateResult:
+    """Simulate the buildings (or the map's runs), choose the classes, write one scan-set
+    file (and PNG) per building and say what was written.
+
+    Parameters
+    ----------
+    request : SimulateRequest
+        What to simulate and where to write it.
+    notify : callable or None, default=None
+        Called with each note as it happens; the notes are in the result too.
+
+    Returns
+    -------
+    SimulateResult
+        The sets, the files written and the notes.
+
+    Raises
+    ------
+    placelab.io.InputError
+        A map file that cannot be read, or a class chosen that a building does not have (its
+        ``option`` names ``--classes`` or ``--map-class``).
+    placelab.sim.SimError
+        Options the simulator refuses (an unknown suite or building, ...).
+    """
+    notes: list[str] = []
+
+    def say(line: str) -> None:
+        notes.append(line)
+        if notify is not None:
+            notify(line)
+
+    t0 = time.perf_counter()
+    occ: OccupancyGridLike | None = None
+    lab: LabelGridLike | None = None
+    if request.map is not None:
+        occ, lab = read_map_source(request.map)
+    laser = request.laser or laser_from()
+    sets = simulate_scans(
+        suite=request.suite, building=request.building, occupancy=occ, labels=lab,
+        seed=request.seed, n_runs=request.n_runs, laser=laser, scale=request.scale,
+        size=request.size, realism=request.realism, plans=request.plans,
+    )  # fmt: skip
+    elapsed = time.perf_counter() - t0
+    dropped: dict[str, int] = {}
+    if not request.classes.is_all:
+        for name in list(sets):
+            (sets[name],), dropped[name] = choose_classes([sets[name]], request.classes)
+            if dropped[name]:
+                say(
+                    f"{name}: --classes: {dropped[name]} labelled scan(s) of other classes are "
+                    f"unlabelled now"
+                )
+    request.output.mkdir(parents=True, exist_ok=True)
+    files: list[Path] = []
+    plots: list[Path] = []
+    for name, s in sets.items():
+        stem = name.replace("/", "_")
+        files.append(write_scanset(s, request.output / f"{stem}.npz"))
+        say(f"wrote {files[-1]}")
+        if request.plot:
+            plots.append(plot_building(s, request.output / f"{stem}.png"))
+            say(f"wrote {plots[-1]}")
+    total = sum(len(s) for s in sets.values())
+    return SimulateResult(
+        sets=sets, files=tuple(files), plots=tuple(plots), n_class_dropped=dropped,
+        seconds=elapsed, notes=tuple(notes),
+        summary=f"{total} scans ({laser.layout.describe()}) in {elapsed:.1f} s",
+    )  # fmt: skip
