@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -15,11 +14,12 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from placelab.io import (
     InputError,
-    atomic_write,
     check_output_path,
     parse_label_values,
     read_label_values,
 )
+from placelab.io import table_kind as io_table_kind
+from placelab.io import write_table as write_table  # the commands' import of it
 
 
 def _hide_flag_type() -> None:
@@ -130,17 +130,14 @@ def _check_output(path: Path, option: str, *, folder: bool = False) -> Path:
         raise typer.BadParameter(str(exc), param_hint=option) from None
 
 
-#: Output table formats by file suffix (``placelab features``, ``placelab rgbd features``).
-TABLE_SUFFIXES = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
-
-
 def table_kind(path: Path) -> str:
-    """``"csv"`` or ``"parquet"`` from the suffix of ``path``; a usage error otherwise.
+    """``"csv"`` or ``"parquet"`` from the suffix of ``path`` (:func:`placelab.io.table_kind`);
+    a usage error otherwise.
 
     Parameters
     ----------
     path : Path
-        The output table (:data:`TABLE_SUFFIXES`).
+        The output table (:data:`placelab.io.TABLE_SUFFIXES`).
 
     Returns
     -------
@@ -152,40 +149,8 @@ def table_kind(path: Path) -> str:
     typer.BadParameter
         Another suffix (a usage error on ``--out``).
     """
-    kind = TABLE_SUFFIXES.get(path.suffix.lower())
-    if kind is None:
-        raise typer.BadParameter(
-            f"{path}: cannot tell the output format from the suffix {path.suffix!r}; expected "
-            f"one of {sorted(TABLE_SUFFIXES)}",
-            param_hint="--out",
-        )
-    return kind
-
-
-def write_table(table: Any, path: Path, metadata: dict[str, Any]) -> None:
-    """A pyarrow table as CSV or Parquet by the suffix of ``path``, written atomically (a
-    killed run leaves the earlier file, not a header without rows); Parquet keeps
-    ``metadata`` (JSON, key ``placelab``) in its schema.
-
-    Parameters
-    ----------
-    table : pyarrow.Table
-        The table.
-    path : Path
-        The file, ``.csv``, ``.parquet`` or ``.pq`` (:func:`table_kind`).
-    metadata : dict[str, Any]
-        Kept in a Parquet file's schema (a CSV has none).
-    """
-    import pyarrow.csv as pa_csv
-    import pyarrow.parquet as pq
-
-    kind = table_kind(path)
-    with atomic_write(check_output_path(path), "wb") as fh:
-        if kind == "csv":
-            pa_csv.write_csv(table, fh)
-        else:
-            schema_meta = {b"placelab": json.dumps(metadata).encode()}
-            pq.write_table(table.replace_schema_metadata(schema_meta), fh)
+    with usage_errors():
+        return io_table_kind(path)
 
 
 def label_values_option(spec: str, *, polygons: bool) -> dict[Any, str | None]:

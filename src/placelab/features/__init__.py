@@ -9,6 +9,9 @@ of the beam end points. Typical use::
     x = fx(ranges)                                   # (50,)
     FeatureConfig(cues=True)                         # + the clearance cues (CUE_NAMES)
     FeatureConfig(cues=True, profile=True)           # + the range profile (PROFILE_NAMES)
+
+:func:`write_feature_table` is ``placelab features``: the features of every scan of some files
+written as a table (a :class:`FeatureTableRequest` in, a :class:`FeatureTableResult` out).
 """
 
 from placelab.features.clearance import CUE_HORIZON, CUE_NAMES, N_CUES, compute_cues
@@ -44,6 +47,13 @@ from placelab.features.profile import (
     PROFILE_NAMES,
     compute_profile,
 )
+from placelab.features.tables import (
+    STREAM_CHUNK,
+    FeatureTableRequest,
+    FeatureTableResult,
+    feature_table,
+    write_feature_table,
+)
 
 __all__ = [
     "CUE_HORIZON",
@@ -58,10 +68,13 @@ __all__ = [
     "PROFILE_HORIZON",
     "PROFILE_NAMES",
     "REL_GAP_THRESHOLDS",
+    "STREAM_CHUNK",
     "SUBSETS",
     "FeatureConfig",
     "FeatureError",
     "FeatureExtractor",
+    "FeatureTableRequest",
+    "FeatureTableResult",
     "LBPConfig",
     "compute_cues",
     "compute_features",
@@ -69,10 +82,12 @@ __all__ = [
     "compute_profile",
     "depth_to_8bit",
     "extract_features",
+    "feature_table",
     "lbp_codes",
     "lbp_feature_names",
     "lbp_features",
     "relative_capped",
     "subset_indices",
     "training_features",
+    "write_feature_table",
 ]

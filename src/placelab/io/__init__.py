@@ -61,6 +61,7 @@ from placelab.io.output import atomic_write, check_output_path
 from placelab.io.rgbd import image_from_msg, read_frame_folder, read_rgbd_bag, write_frame_folder
 from placelab.io.rosbag import list_topics, read_rosbag
 from placelab.io.scanset import SCANSET_FORMAT_VERSION, read_scanset, write_scanset
+from placelab.io.tables import TABLE_SUFFIXES, table_kind, write_table
 
 __all__ = [
     "COLD_COARSE",
@@ -74,6 +75,7 @@ __all__ = [
     "NINE_CLASS_TITLES",
     "SAARBRUECKEN_FAMILIES",
     "SCANSET_FORMAT_VERSION",
+    "TABLE_SUFFIXES",
     "UNLABELED_NAMES",
     "ClassChoice",
     "ColdNodes",
@@ -120,8 +122,10 @@ __all__ = [
     "read_scans",
     "read_scanset",
     "skipped_note",
+    "table_kind",
     "write_frame_folder",
     "write_label_csv",
     "write_occupancy_map",
     "write_scanset",
+    "write_table",
 ]
