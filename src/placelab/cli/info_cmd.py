@@ -3,20 +3,17 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 import typer
 
 from placelab.classifier import PlaceClassifier
 from placelab.cli._choices import matching_sensor
-from placelab.cli._common import out
-from placelab.cli._inputs import expand_inputs, load_inputs, reader_options, report_skipped
-from placelab.io import InputError, ReaderOptions, detect_format, iter_scans, read_scanset
+from placelab.cli._common import note, out, usage_errors
+from placelab.cli._inputs import expand_inputs, reader_options
+from placelab.io import InputError, ReaderOptions, detect_format, read_scanset, summarize_input
 from placelab.mapping import FusedModel, is_fused_model
-from placelab.scan import ScanSet
 
 #: :class:`~placelab.scan.SetInfo` fields printed as their own lines (when set), in this order.
 _META_LINES = (
@@ -61,31 +58,10 @@ def info(
     out.print(f"[bold]{input}[/bold]")
     if fmt in ("ros1", "ros2", "cold"):
         _print_topics(input, fmt)
-    if fmt == "carmen" and reader.labels is None:
-        # streamed chunk by chunk: memory does not grow with the log
-        chunks: Iterable[ScanSet] = iter_scans(input, reader, format=fmt)
-    else:
-        chunks = [load_inputs([input], replace(reader, format=fmt))]
-    n, n_pose, t_lo, t_hi = 0, 0, math.inf, -math.inf
-    runs: dict[str, None] = {}
-    first: ScanSet | None = None
-    times: list[np.ndarray] = []  # 8 bytes a scan, for the clock check
-    for part in chunks:
-        first = first or part
-        n += len(part)
-        if part.poses is not None:
-            n_pose += int(np.isfinite(part.poses).all(axis=1).sum())
-        times.append(np.asarray(part.timestamps, dtype=np.float64))
-        ts = part.timestamps[np.isfinite(part.timestamps)]
-        if ts.size:
-            t_lo, t_hi = min(t_lo, float(ts.min())), max(t_hi, float(ts.max()))
-        runs.update(dict.fromkeys(part.run_names))
-    if first is None:
-        raise typer.BadParameter(f"{input}: no scans", param_hint="INPUT")
-    if fmt == "carmen" and reader.labels is None:
-        report_skipped(input, first)  # load_inputs says it for the other inputs
-    scans = first  # layout, range limits and meta are the whole log's in every chunk
-    duration = f"{t_hi - t_lo:.1f} s" if t_hi > t_lo else "unknown"
+    with usage_errors():
+        summary = summarize_input(input, replace(reader, format=fmt), notify=note)
+    n, n_pose, scans = summary.n_scans, summary.n_poses, summary.scans
+    duration = "unknown" if summary.duration is None else f"{summary.duration:.1f} s"
     meta = scans.meta
     out.print(f"  scans:      {n}")
     out.print(f"  beams:      {scans.layout.describe()}")
@@ -93,10 +69,9 @@ def info(
     out.print(f"  range:      {scans.range_min:g} .. {scans.range_max:g} m")
     out.print(f"  poses:      {'yes' if n_pose else 'no'} ({n_pose} of {n})")
     out.print(f"  duration:   {duration}")
-    clock = clock_note(np.concatenate(times) if times else np.empty(0))
-    if clock:
-        out.print(f"  clock:      {clock}", markup=False)
-    out.print(f"  runs:       {', '.join(runs)}", markup=False)
+    if summary.clock:
+        out.print(f"  clock:      {summary.clock}", markup=False)
+    out.print(f"  runs:       {', '.join(summary.runs)}", markup=False)
     info = scans.info
     for key, title in _META_LINES:
         if getattr(info, key) is not None:
@@ -104,8 +79,8 @@ def info(
     if fmt == "cold":
         _print_cold_sequence(input)
     if isinstance(meta.get("counts"), dict) and meta["counts"]:
-        summary = ", ".join(f"{k} {v}" for k, v in meta["counts"].items())
-        out.print(f"  records:    {summary}", markup=False)
+        records = ", ".join(f"{k} {v}" for k, v in meta["counts"].items())
+        out.print(f"  records:    {records}", markup=False)
     for side, code in (meta.get("max_range_code") or {}).items():
         out.print(
             f"  no return:  {side} laser code {code['value']:g} m, "
@@ -115,15 +90,15 @@ def info(
         out.print(f"  skipped:    {info.n_skipped}")
     if scans.class_names:
         for run, counts in scans.class_counts().items():
-            summary = ", ".join(f"{c} {n}" for c, n in counts.items())
-            out.print(f"  labels {run}: {summary}", markup=False)
+            per_class = ", ".join(f"{c} {k}" for c, k in counts.items())
+            out.print(f"  labels {run}: {per_class}", markup=False)
     sensor = matching_sensor(scans.layout, scans.range_max)
     preset = sensor.split()[1] if sensor.startswith("--sensor") else None
-    note = f"the {preset} preset" if preset else "no preset has this layout"
+    which = f"the {preset} preset" if preset else "no preset has this layout"
     # the whole default suite (three floor plans of each style), not one small building: on
     # the labelled real logs it is placelab's best path without a map of the building
     out.print(
-        f"  simulate:   placelab simulate {sensor} -o sim/ ({note}; the default suite of "
+        f"  simulate:   placelab simulate {sensor} -o sim/ ({which}; the default suite of "
         "nine buildings, three floor plans of each style: the best-scoring training set "
         "without a map of this building), "
         "then placelab train sim/ -o model.skops",
@@ -143,46 +118,6 @@ CHOOSE_NOTE = (
     "choose the classes a model will have with train --classes A,B,... (keep those; simulate "
     "takes it too) or --map-class OLD=NEW (merge, e.g. hall=room)"
 )
-
-
-def clock_note(times: np.ndarray) -> str:
-    """A warning when the scans' timestamps cannot be a clock: missing, constant, or so
-    coarse that consecutive scans share a value (then "duration" and the seconds between
-    scans, which a model without poses turns into metres, mean little); "" when they look
-    fine.
-
-    Parameters
-    ----------
-    times : ndarray, shape (M,)
-        The scans' timestamps (s), in scan order.
-
-    Returns
-    -------
-    str
-        The warning, or ``""``.
-    """
-    t = times[np.isfinite(times)]
-    if times.size < 2:
-        return ""
-    if t.size < times.size:
-        return f"{times.size - t.size} of {times.size} scans have no timestamp"
-    dt = np.diff(t)
-    if np.all(dt == 0):
-        return (
-            f"all {t.size} timestamps are {t[0]:g} s: the log has no usable clock (the "
-            "duration and the time between scans are unknown)"
-        )
-    n_same = int((dt == 0).sum())
-    if n_same * 10 >= dt.size:  # a tenth or more of consecutive scans share their time
-        step = float(np.min(dt[dt > 0]))
-        return (
-            f"timestamps quantised: {n_same} of {dt.size} consecutive scans share a timestamp "
-            f"(smallest step {step:g} s), so the duration and the time between scans are "
-            "approximate"
-        )
-    if np.any(dt < 0):
-        return f"timestamps go back {int((dt < 0).sum())} time(s): not in time order"
-    return ""
 
 
 def _info_model(path: Path) -> None:

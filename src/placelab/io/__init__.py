@@ -61,6 +61,7 @@ from placelab.io.output import atomic_write, check_output_path
 from placelab.io.rgbd import image_from_msg, read_frame_folder, read_rgbd_bag, write_frame_folder
 from placelab.io.rosbag import list_topics, read_rosbag
 from placelab.io.scanset import SCANSET_FORMAT_VERSION, read_scanset, write_scanset
+from placelab.io.summary import InputSummary, clock_note, summarize_input
 from placelab.io.tables import TABLE_SUFFIXES, table_kind, write_table
 
 __all__ = [
@@ -82,6 +83,7 @@ __all__ = [
     "ColdSequence",
     "ColdSequenceInfo",
     "InputError",
+    "InputSummary",
     "LabelFileKind",
     "LabelMap",
     "LabelRows",
@@ -92,6 +94,7 @@ __all__ = [
     "atomic_write",
     "check_output_path",
     "choose_classes",
+    "clock_note",
     "describe_cold_folder",
     "detect_format",
     "expand_inputs",
@@ -122,6 +125,7 @@ __all__ = [
     "read_scans",
     "read_scanset",
     "skipped_note",
+    "summarize_input",
     "table_kind",
     "write_frame_folder",
     "write_label_csv",
