@@ -12,10 +12,6 @@
 - :func:`run_demo`: the whole pipeline on the simulated fr-synthetic suite.
 - :func:`build_results_page`: the current results page from measured :class:`ResultTable`
   records (benchmark records or reports' results.json); :func:`figure` looks a cell up.
-- :func:`train_model`: ``placelab train`` from files (a :class:`TrainRequest` in, a
-  :class:`TrainResult` out), beside :func:`classify_scans`, ``placelab classify``'s;
-  :func:`simulate_sets`: ``placelab simulate`` (a :class:`SimulateRequest` in, the files
-  written and a :class:`SimulateResult` out).
 - :func:`score_predictions`: predictions CSVs against true labels (``placelab score``);
   :func:`score_scan_predictions`, the same rule on predictions in memory (``classify``).
 """
