@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from placelab.evaluation import MapSource, SimulateRequest, read_map_source, simulate_sets
-from placelab.io import ClassChoice, InputError, read_scanset
+from placelab.evaluation import SimulateRequest, simulate_sets
+from placelab.io import ClassChoice, InputError, MapSource, read_map_source, read_scanset
 from placelab.sim import laser_from, simulate_scans
 
 
@@ -55,3 +55,6 @@ def test_simulate_sets_through_a_labelled_map(tmp_path: Path) -> None:
     assert res.n_class_dropped == {}
     with pytest.raises(InputError, match="not in"):
         read_map_source(MapSource(yml, labels, {77: "room"}))
+    with pytest.raises(InputError, match="needs --values") as info:
+        read_map_source(MapSource(yml, labels))
+    assert info.value.option == "--values"

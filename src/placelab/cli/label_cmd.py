@@ -2,24 +2,14 @@
 
 from __future__ import annotations
 
-from collections import Counter
 from pathlib import Path
 
 import typer
 
-from placelab.cli._common import _check_output, label_values_option, out
-from placelab.cli._inputs import load_inputs, reader_options
-from placelab.io import (
-    LabelFileKind,
-    ReaderOptions,
-    label_file_kind,
-    label_map_from_polygons,
-    read_label_map,
-    read_label_polygons,
-    read_occupancy_map,
-    write_label_csv,
-)
-from placelab.mapping import label_log, plot_labelled_trajectory
+from placelab.cli._common import _check_output, label_values_option, note, out, usage_errors
+from placelab.cli._inputs import reader_options
+from placelab.io import LabelFileKind, MapSource, ReaderOptions, label_file_kind
+from placelab.mapping import LabelRequest, label_log_files
 
 #: ``--help`` example.
 EPILOG = (
@@ -88,38 +78,18 @@ def label(
     _check_output(output, "--out")
     if plot is not None:
         _check_output(plot, "--plot")
-    occ = read_occupancy_map(map_path, resolution=resolution)
-    if label_file_kind(labels) is LabelFileKind.POLYGONS:
-        regions = read_label_polygons(labels)
-        classes: dict[str, str | None] = (
-            label_values_option(values, polygons=True)
-            if values
-            else {lab: lab for lab, _ in regions}
-        )
-        lab_map = label_map_from_polygons(regions, classes, like=occ, source=str(labels))
-    else:
-        if values is None:
-            raise typer.BadParameter("a label image needs --values (e.g. 77=room,...)")
-        vals = label_values_option(values, polygons=False)
-        lab_map = read_label_map(labels, vals, like=occ, unknown="unlabeled")
-    scans = load_inputs([log], reader)
-    options = {"scale_range": scales, "min_inlier_fraction": min_inliers} if register else {}
-    done = label_log(scans, lab_map, occupancy=occ, register=register, radius=radius, **options)
-    write_label_csv(done.scans, output)
-    if plot is not None:
-        plot_labelled_trajectory(
-            done.scans, plot, occupancy=occ, label_map=lab_map,
-            transform=None if done.registration is None else done.registration.transform,
-            title=f"{log.name}: scans labelled by pose in {labels.name}",
-        )  # fmt: skip
-        out.print(f"figure {plot}", markup=False)
-    if done.registration is not None:
-        out.print(f"registration: {done.registration.describe()}", markup=False)
-    counts = Counter(str(n) or "unknown" for n in done.scans.label_names)
-    f = done.found
-    out.print(
-        f"{output}: {len(scans)} scans; "
-        + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
-        + f" (unknown: {f.n_far} with no labelled cell within {radius:g} m, {f.n_ties} ties)",
-        markup=False,
-    )
+    polygons = label_file_kind(labels) is LabelFileKind.POLYGONS
+    if not polygons and values is None:
+        raise typer.BadParameter("a label image needs --values (e.g. 77=room,...)")
+    source = MapSource(
+        map_path, labels, resolution=resolution, unknown="unlabeled",
+        values=label_values_option(values, polygons=polygons) if values else None,
+    )  # fmt: skip
+    request = LabelRequest(
+        log, source, output, plot=plot, reader=reader, register=register, radius=radius,
+        min_inliers=min_inliers, scale_range=scales,
+    )  # fmt: skip
+    with usage_errors():
+        res = label_log_files(request, notify=note)
+    for line in res.lines:
+        out.print(line, markup=False)

@@ -11,8 +11,8 @@ from rich.table import Table
 from placelab.cli._choices import LaserPreset, UnknownLabels, sensor_lines
 from placelab.cli._common import _check_output, err, label_values_option, note, out, usage_errors
 from placelab.cli._inputs import ClassesOpt, MapClassOpt, class_choice
-from placelab.evaluation import MapSource, SimulateRequest, simulate_sets
-from placelab.io import LabelFileKind, label_file_kind
+from placelab.evaluation import SimulateRequest, simulate_sets
+from placelab.io import LabelFileKind, MapSource, label_file_kind
 from placelab.scan import ScanSet
 from placelab.sim import (
     DEFAULT_PLANS,

@@ -88,13 +88,7 @@ from placelab.evaluation.score import (
     score_scan_predictions,
     validation_report,
 )
-from placelab.evaluation.simulation import (
-    MapSource,
-    SimulateRequest,
-    SimulateResult,
-    read_map_source,
-    simulate_sets,
-)
+from placelab.evaluation.simulation import SimulateRequest, SimulateResult, simulate_sets
 from placelab.evaluation.training import (
     RealLogOptions,
     TrainRequest,
@@ -121,7 +115,6 @@ __all__ = [
     "EvaluationError",
     "Experiment",
     "ExperimentResult",
-    "MapSource",
     "MethodSpec",
     "Metrics",
     "Prediction",
@@ -161,7 +154,6 @@ __all__ = [
     "plot_score",
     "pooled_calibration",
     "quoted_figures",
-    "read_map_source",
     "read_real_logs_file",
     "read_result_tables",
     "real_mix_note",

@@ -14,19 +14,8 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
 
-from placelab.io import (
-    ClassChoice,
-    LabelFileKind,
-    choose_classes,
-    label_file_kind,
-    label_map_from_polygons,
-    read_label_map,
-    read_label_polygons,
-    read_occupancy_map,
-    write_scanset,
-)
+from placelab.io import ClassChoice, MapSource, choose_classes, read_map_source, write_scanset
 from placelab.scan import ScanSet
 from placelab.sim import (
     LabelGridLike,
@@ -37,36 +26,6 @@ from placelab.sim import (
     plot_building,
     simulate_scans,
 )
-
-
-@dataclass(frozen=True)
-class MapSource:
-    """A labelled occupancy map to simulate runs through.
-
-    Attributes
-    ----------
-    path : Path
-        The occupancy map: a ROS map YAML, or an image (with ``resolution``).
-    labels : Path
-        Its label image (of the map's size) or labelled polygons (.json/.yaml,
-        :func:`placelab.io.label_file_kind`).
-    values : Mapping[Any, str or None]
-        Label value -> class: grey values (int) for an image, polygon labels (str) for
-        polygons; a class of None: no label.
-    resolution : float or None, default=None
-        Metres per pixel of an image map (None: from the YAML).
-    origin : tuple of float or None, default=None
-        ``(x, y, theta)`` of the lower-left pixel (m, rad) of an image map.
-    unknown : str, default="error"
-        What a label value not in ``values`` becomes: ``"error"`` or ``"unlabeled"``.
-    """
-
-    path: Path
-    labels: Path
-    values: Mapping[Any, str | None]
-    resolution: float | None = None
-    origin: tuple[float, float, float] | None = None
-    unknown: Literal["error", "unlabeled"] = "error"
 
 
 @dataclass(frozen=True)
@@ -149,35 +108,6 @@ class SimulateResult:
     seconds: float
     notes: tuple[str, ...]
     summary: str
-
-
-def read_map_source(source: MapSource) -> tuple[OccupancyGridLike, LabelGridLike]:
-    """A labelled map read into the simulator's two grid records.
-
-    Parameters
-    ----------
-    source : MapSource
-        The map, its labels and their values.
-
-    Returns
-    -------
-    occupancy : OccupancyGridLike
-        The occupancy map.
-    labels : LabelGridLike
-        Its labels on the same grid (polygons rasterised onto it).
-
-    Raises
-    ------
-    placelab.io.InputError
-        A file that cannot be read, or (``unknown="error"``) a label value not in
-        ``source.values``.
-    """
-    occ = read_occupancy_map(source.path, resolution=source.resolution, origin=source.origin)
-    if label_file_kind(source.labels) is LabelFileKind.POLYGONS:
-        regions = read_label_polygons(source.labels)
-        classes = {str(k): v for k, v in source.values.items()}
-        return occ, label_map_from_polygons(regions, classes, like=occ, source=str(source.labels))
-    return occ, read_label_map(source.labels, source.values, like=occ, unknown=source.unknown)
 
 
 def simulate_sets(

@@ -45,6 +45,7 @@ from placelab.io.labels import (
     read_labels_for,
     write_label_csv,
 )
+from placelab.io.map_source import MapSource, read_map_source
 from placelab.io.maps import (
     LabelMap,
     OccupancyMap,
@@ -87,6 +88,7 @@ __all__ = [
     "LabelFileKind",
     "LabelMap",
     "LabelRows",
+    "MapSource",
     "OccupancyMap",
     "ReaderOptions",
     "apply_label_csv",
@@ -119,6 +121,7 @@ __all__ = [
     "read_label_values",
     "read_labelled_map",
     "read_labels_for",
+    "read_map_source",
     "read_occupancy_map",
     "read_rgbd_bag",
     "read_rosbag",

@@ -15,7 +15,8 @@ Occupancy maps and labels by pose: :func:`build_occupancy` ray-casts a log with 
 log-odds :class:`OccupancyGrid` (streamed); :func:`mapbuild` writes it as map_server files (what
 ``placelab mapbuild`` calls). :func:`register_scans` fits the similarity transform that lays a
 log onto a map (:class:`Registration`); :func:`label_scans` / :func:`label_log` label each scan
-by the nearest labelled cell at its pose (what ``placelab label`` calls), and
+by the nearest labelled cell at its pose (:func:`label_log_files` is ``placelab label`` from
+files: a :class:`LabelRequest` in, a :class:`LabelResult` out), and
 :func:`plot_labelled_trajectory` draws them (``label --plot``).
 
 Fused with the lookup: :class:`LookupFusedClassifier` is the learned DBMM with the segmented
@@ -59,6 +60,7 @@ from placelab.mapping.label import (
     label_scans,
     plot_labelled_trajectory,
 )
+from placelab.mapping.label_files import LabelRequest, LabelResult, label_log_files
 from placelab.mapping.live import SemanticMapAccumulator
 from placelab.mapping.occupancy import OccupancyGrid, OccupancyParams, build_occupancy
 from placelab.mapping.register import (
@@ -99,6 +101,8 @@ __all__ = [
     "FusedTrainRequest",
     "FusedTrainResult",
     "FusedWeights",
+    "LabelRequest",
+    "LabelResult",
     "LabelledLog",
     "LookupFusedClassifier",
     "MapBuild",
@@ -123,6 +127,7 @@ __all__ = [
     "flip_regions",
     "is_fused_model",
     "label_log",
+    "label_log_files",
     "label_poses",
     "label_scans",
     "label_values",
