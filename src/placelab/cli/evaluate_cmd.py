@@ -3,45 +3,26 @@
 from __future__ import annotations
 
 import sys
-from contextlib import nullcontext
 from pathlib import Path
-from typing import Any
 
 import typer
 
-from placelab.cli._common import RichProgress, _check_output, out
-from placelab.cli._inputs import load_inputs, reader_options
+from placelab.cli._common import RichProgress, _check_output, note, out
+from placelab.cli._inputs import reader_options
 from placelab.evaluation import (
     SCHEDULER_ENV,
-    Components,
-    dask_backend,
-    demo_experiment,
-    group_buildings,
+    EvaluateRequest,
+    evaluate_experiments,
     list_experiments,
     load_experiment,
-    read_real_logs_file,
-    run_experiment,
-    scheduler_address,
-    write_report,
 )
 from placelab.io import ReaderOptions
-from placelab.scan import ScanSet
 
 #: ``--help`` example.
 EPILOG = (
     "Example: placelab evaluate --list   |   placelab evaluate seed-tables --scale 0.3 -o"
     " report/   |   placelab evaluate intel-real --data datasets-raw/"
 )
-
-
-def _input_loader(paths: list[Path], reader: ReaderOptions) -> Any:
-    """A data loader for the runner: every input file is one building (its meta or stem)."""
-    data = group_buildings((load_inputs([p], reader), p.stem) for p in paths)
-
-    def load(spec: Any, seed: int) -> dict[str, ScanSet]:
-        return data
-
-    return load
 
 
 @reader_options(only=("format", "labels", "skip_bad", "range_max"))
@@ -107,61 +88,16 @@ def evaluate(
             out.print(f"{name}  ({path.name})\n    {exp.title}\n    {desc}", markup=False)
         return
     _check_output(output, "--out", folder=True)
-    names = experiments or ["demo"]
-    real_logs = None if logs is None else read_real_logs_file(logs)
-    loaded = []
-    for name in names:
-        exp = (
-            demo_experiment()
-            if name == "demo" and name not in known and not Path(name).exists()
-            else load_experiment(name)
-        )
-        exp = exp.with_overrides(
-            seed=seed,
-            scale=scale,
-            repetitions=repetitions,
-            data_root=None if data is None else str(data),
-            paths=[str(p) for p in inputs] if inputs else None,
-            labels_root=None if real_labels is None else str(real_labels),
-            logs=None if logs is None else real_logs,
-        )
-        loaded.append(exp)
-    components = Components()
-    if inputs:
-        components.load_data = _wrap_inputs(
-            components.load_data,
-            _input_loader(list(inputs), reader),
-        )
     if jobs == 0 or jobs < -1:
         raise typer.BadParameter(
             f"expected a positive number or -1, got {jobs}", param_hint="--jobs"
         )
-    address = scheduler_address(scheduler)
-    results = []
-    with dask_backend(address) if address else nullcontext(jobs) as n_jobs:
-        for exp in loaded:
-            with RichProgress(exp.name) as prog:
-                results.append(
-                    run_experiment(exp, components=components, progress=prog, n_jobs=n_jobs)
-                )
-    report = write_report(results, output, figures=figures, command=["placelab", *sys.argv[1:]])
-    for res in results:
-        for t in res.tables:
-            best = max(t.cells.items(), key=lambda kv: kv[1].f_bar.mean, default=None)
-            if best is not None:
-                (s, m), c = best
-                out.print(
-                    f"{res.experiment.name} table {t.spec.id}: best F-bar "
-                    f"{c.f_bar.mean:.1f} % ({res.labels.get(m, m)} on {s})",
-                    markup=False,
-                )
-    out.print(f"report: {report}", markup=False)
-
-
-def _wrap_inputs(default: Any, inputs_loader: Any) -> Any:
-    """Evaluation data from the --input files; [train_data] still from the experiment."""
-
-    def load(spec: Any, seed: int) -> dict[str, ScanSet]:
-        return inputs_loader(spec, seed) if spec.source == "scansets" else default(spec, seed)
-
-    return load
+    request = EvaluateRequest(
+        experiments=tuple(experiments or ["demo"]), output=output, data=data,
+        real_labels=real_labels, logs=logs, inputs=tuple(inputs or ()), reader=reader,
+        seed=seed, scale=scale, repetitions=repetitions, figures=figures, jobs=jobs,
+        scheduler=scheduler, command=("placelab", *sys.argv[1:]),
+    )  # fmt: skip
+    res = evaluate_experiments(request, progress=RichProgress, notify=note)
+    for line in res.lines:
+        out.print(line, markup=False)

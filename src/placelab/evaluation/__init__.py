@@ -30,6 +30,7 @@ from placelab.evaluation.demo import (
     write_summary_csv,
 )
 from placelab.evaluation.errors import EvaluationError
+from placelab.evaluation.evaluate import EvaluateRequest, EvaluateResult, evaluate_experiments
 from placelab.evaluation.experiment import (
     DataSpec,
     Experiment,
@@ -112,6 +113,8 @@ __all__ = [
     "ClassifyResult",
     "Components",
     "DataSpec",
+    "EvaluateRequest",
+    "EvaluateResult",
     "EvaluationError",
     "Experiment",
     "ExperimentResult",
@@ -142,6 +145,7 @@ __all__ = [
     "confusion_matrix",
     "dask_backend",
     "demo_experiment",
+    "evaluate_experiments",
     "figure",
     "format_score",
     "group_buildings",
