@@ -2,22 +2,19 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import typer
 
 from placelab.cli._choices import InvalidPolicy
-from placelab.cli._common import _check_output, out
-from placelab.cli._inputs import expand_inputs, load_inputs, reader_options
-from placelab.evaluation import plot_gap, scan_domain_gaps
+from placelab.cli._common import _check_output, note, out
+from placelab.cli._inputs import reader_options
+from placelab.evaluation import GapRequest, measure_gap_files
 from placelab.features import FeatureConfig
 from placelab.io import ReaderOptions
 
 #: ``--help`` example.
-EPILOG = (
-    "Example: placelab gap sim/ intel-corrected.log.gz --range-cap 10 --plot gap.png"
-)
+EPILOG = "Example: placelab gap sim/ intel-corrected.log.gz --range-cap 10 --plot gap.png"
 
 
 @reader_options(only=("format", "skip_bad", "layout", "laser", "range_max"))
@@ -49,24 +46,10 @@ def gap(
         _check_output(output, "--out")
     if plot is not None:
         _check_output(plot, "--plot")
-    sim_scans = load_inputs(expand_inputs([sim]))
-    reals = {str(p): load_inputs([p], reader) for p in real}
-    config = FeatureConfig(invalid_policy=invalid_policy.value, range_cap=range_cap)
-    gaps = scan_domain_gaps(sim_scans, reals, config=config, cv=cv, random_state=seed)
-    for name, g in gaps.items():
-        feats = ", ".join(f"{f.name} {f.d:+.2f}" for f in g.top(top))
-        out.print(f"{name}: AUC {g.auc:.3f} ({g.n_sim} sim, {g.n_real} real); {feats}",
-                  markup=False)  # fmt: skip
-    if output is not None:
-        output.write_text(json.dumps({k: g.to_dict() for k, g in gaps.items()}, indent=1))
-    if plot is not None:
-        for name, g in gaps.items():
-            png = plot if len(gaps) == 1 else plot.with_name(f"{plot.stem}-{_stem(name)}.png")
-            plot_gap(g, png, title=f"{Path(name).name}: domain AUC {g.auc:.3f}")
-
-
-def _stem(path: str) -> str:
-    name = Path(path).name
-    for ext in (".gz", ".log", ".npz"):
-        name = name.removesuffix(ext)
-    return name
+    request = GapRequest(
+        sim, tuple(real), output=output, plot=plot, top=top, cv=cv, seed=seed, reader=reader,
+        config=FeatureConfig(invalid_policy=invalid_policy.value, range_cap=range_cap),
+    )  # fmt: skip
+    res = measure_gap_files(request, notify=note)
+    for line in res.lines:
+        out.print(line, markup=False)

@@ -44,6 +44,7 @@ from placelab.evaluation.experiment import (
     read_real_logs_file,
 )
 from placelab.evaluation.gap import DomainGap, domain_gap, plot_gap, scan_domain_gaps  # noqa: F401
+from placelab.evaluation.gap_files import GapRequest, GapResult, measure_gap_files
 from placelab.evaluation.metrics import (
     AggregateMetrics,
     Calibration,
@@ -118,6 +119,8 @@ __all__ = [
     "EvaluationError",
     "Experiment",
     "ExperimentResult",
+    "GapRequest",
+    "GapResult",
     "MethodSpec",
     "Metrics",
     "Prediction",
@@ -152,6 +155,7 @@ __all__ = [
     "lbp_configs",
     "list_experiments",
     "load_experiment",
+    "measure_gap_files",
     "metrics_from_confusion",
     "parse_experiment",
     "plot_rgbd_examples",
