@@ -8,8 +8,7 @@ from pathlib import Path
 import typer
 
 from placelab.cli._common import _check_output, out
-from placelab.io import read_occupancy_map
-from placelab.mapping import IPA_VALUES, SegmentParams, segment_map, write_segmentation
+from placelab.mapping import SegmentParams, SegmentRequest, segment_map_file
 
 #: ``--help`` example.
 EPILOG = (
@@ -43,10 +42,6 @@ def _params(specs: list[str]) -> SegmentParams:
                 f"{spec!r}: {value!r} is not a number (m)", param_hint="--param"
             ) from None
     return SegmentParams(**values)
-
-
-def _n(n: int, what: str) -> str:
-    return f"{n} {what}{'' if n == 1 else 's'}"
 
 
 def segment(
@@ -87,19 +82,8 @@ def segment(
     _check_output(output, "--out")
     if plot is not None:
         _check_output(plot, "--plot")
-    occ = read_occupancy_map(map_path, resolution=resolution)
-    seg = segment_map(occ, params)
-    write_segmentation(seg, output, plot=plot, background=occ)
-    counts = seg.counts()
-    area = {c: counts[c] * seg.resolution**2 for c in seg.class_names}
-    n_rooms = sum(r.label == "room" for r in seg.region_info)
-    n_corr = len(seg.region_info) - n_rooms
-    n_door = len(seg.doorways)
-    out.print(
-        f"{output}: {_n(n_rooms, 'room')} ({area['room']:.0f} m²), "
-        f"{_n(n_corr, 'corridor')} ({area['corridor']:.0f} m²), "
-        f"{_n(n_door, 'doorway')} ({area['doorway']:.1f} m²)",
-        markup=False,
+    res = segment_map_file(
+        SegmentRequest(map_path, output, plot=plot, resolution=resolution, params=params)
     )
-    values = ",".join(f"{v}={c}" for c, v in IPA_VALUES.items())
-    out.print(f"values: {values}{f'; figure {plot}' if plot else ''}", markup=False)
+    for line in res.lines:
+        out.print(line, markup=False)

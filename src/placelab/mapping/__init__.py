@@ -7,7 +7,8 @@ coloured by class, a label image, per-class probability layers and a figure; :fu
 does both for a :class:`~placelab.classifier.ScanPredictions` (what ``placelab map`` calls);
 :class:`SemanticMapAccumulator` builds the same map one scan at a time (the ROS node's live map).
 :func:`segment_map` segments an occupancy map into rooms, corridors and doorways with no labels
-(:class:`Segmentation`, what ``placelab segment`` calls); :func:`score_segmentation` scores it
+(:class:`Segmentation`; :func:`segment_map_file` is ``placelab segment`` from a map file, a
+:class:`SegmentRequest` in, a :class:`SegmentResult` out); :func:`score_segmentation` scores it
 against a labelled map. Sits above the classifier layer (it maps what a classifier said),
 beside ``evaluation``.
 
@@ -89,6 +90,7 @@ from placelab.mapping.segment import (
     segments_from_drawn_borders,
     write_segmentation,
 )
+from placelab.mapping.segment_files import SegmentRequest, SegmentResult, segment_map_file
 
 __all__ = [
     "DEFAULT_REGION_ERROR",
@@ -116,6 +118,8 @@ __all__ = [
     "RegionInfo",
     "Registration",
     "SegmentParams",
+    "SegmentRequest",
+    "SegmentResult",
     "SegmentScore",
     "Segmentation",
     "SemanticMap",
@@ -144,6 +148,7 @@ __all__ = [
     "scan_endpoints",
     "score_segmentation",
     "segment_map",
+    "segment_map_file",
     "segments_from_drawn_borders",
     "train_fused",
     "train_fused_model",
