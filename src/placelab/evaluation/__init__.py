@@ -32,6 +32,7 @@ from placelab.evaluation.demo import (
     write_summary_csv,
 )
 from placelab.evaluation.errors import EvaluationError
+from placelab.evaluation.evaluate import EvaluateRequest, EvaluateResult, evaluate_experiments
 from placelab.evaluation.experiment import (
     DataSpec,
     Experiment,
@@ -46,6 +47,7 @@ from placelab.evaluation.experiment import (
     read_real_logs_file,
 )
 from placelab.evaluation.gap import DomainGap, domain_gap, plot_gap, scan_domain_gaps  # noqa: F401
+from placelab.evaluation.gap_files import GapRequest, GapResult, measure_gap_files
 from placelab.evaluation.metrics import (
     AggregateMetrics,
     Calibration,
@@ -98,6 +100,14 @@ from placelab.evaluation.score import (
     score_scan_predictions,
     validation_report,
 )
+from placelab.evaluation.simulation import SimulateRequest, SimulateResult, simulate_sets
+from placelab.evaluation.training import (
+    RealLogOptions,
+    TrainRequest,
+    TrainResult,
+    real_mix_note,
+    train_model,
+)
 
 __all__ = [
     "DEMO_SCALE",
@@ -120,20 +130,29 @@ __all__ = [
     "ExperimentResult",
     "FrameSummary",
     "LayoutSummary",
+    "EvaluateRequest",
+    "EvaluateResult",
+    "GapRequest",
+    "GapResult",
     "MethodSpec",
     "Metrics",
     "MixtureInfo",
     "Prediction",
     "RGBDCell",
     "RealLogEntry",
+    "RealLogOptions",
     "RealismSpec",
     "ResultRow",
     "ResultTable",
     "ScoreEntry",
     "ScoreReport",
+    "SimulateRequest",
+    "SimulateResult",
     "Stat",
     "SummaryRow",
     "TableSpec",
+    "TrainRequest",
+    "TrainResult",
     "VariantSpec",
     "aggregate_metrics",
     "build_results_page",
@@ -144,12 +163,14 @@ __all__ = [
     "confusion_matrix",
     "dask_backend",
     "demo_experiment",
+    "evaluate_experiments",
     "figure",
     "format_score",
     "group_buildings",
     "lbp_configs",
     "list_experiments",
     "load_experiment",
+    "measure_gap_files",
     "metrics_from_confusion",
     "parse_experiment",
     "plot_rgbd_examples",
@@ -158,6 +179,7 @@ __all__ = [
     "quoted_figures",
     "read_real_logs_file",
     "read_result_tables",
+    "real_mix_note",
     "render_results_page",
     "rgbd_cells",
     "run_demo",
@@ -165,7 +187,9 @@ __all__ = [
     "scheduler_address",
     "score_predictions",
     "score_scan_predictions",
+    "simulate_sets",
     "summary_rows",
+    "train_model",
     "validation_report",
     "write_report",
     "write_result_tables",

@@ -25,6 +25,13 @@ from placelab.io.cold import (
     read_cold_nodes,
 )
 from placelab.io.errors import InputError
+from placelab.io.inputs import (
+    ClassChoice,
+    choose_classes,
+    expand_inputs,
+    read_inputs,
+    skipped_note,
+)
 from placelab.io.labels import (
     UNLABELED_NAMES,
     LabelFileKind,
@@ -38,6 +45,7 @@ from placelab.io.labels import (
     read_labels_for,
     write_label_csv,
 )
+from placelab.io.map_source import MapSource, read_map_source
 from placelab.io.maps import (
     LabelMap,
     OccupancyMap,
@@ -54,6 +62,8 @@ from placelab.io.output import atomic_write, check_output_path
 from placelab.io.rgbd import image_from_msg, read_frame_folder, read_rgbd_bag, write_frame_folder
 from placelab.io.rosbag import list_topics, read_rosbag
 from placelab.io.scanset import SCANSET_FORMAT_VERSION, read_scanset, write_scanset
+from placelab.io.summary import InputSummary, clock_note, summarize_input
+from placelab.io.tables import TABLE_SUFFIXES, table_kind, write_table
 
 __all__ = [
     "COLD_COARSE",
@@ -67,22 +77,29 @@ __all__ = [
     "NINE_CLASS_TITLES",
     "SAARBRUECKEN_FAMILIES",
     "SCANSET_FORMAT_VERSION",
+    "TABLE_SUFFIXES",
     "UNLABELED_NAMES",
+    "ClassChoice",
     "ColdNodes",
     "ColdSequence",
     "ColdSequenceInfo",
     "InputError",
+    "InputSummary",
     "LabelFileKind",
     "LabelMap",
     "LabelRows",
+    "MapSource",
     "OccupancyMap",
     "ReaderOptions",
     "apply_label_csv",
     "apply_label_rows",
     "atomic_write",
     "check_output_path",
+    "choose_classes",
+    "clock_note",
     "describe_cold_folder",
     "detect_format",
+    "expand_inputs",
     "find_cold_parts",
     "image_from_msg",
     "iter_carmen_chunks",
@@ -97,19 +114,25 @@ __all__ = [
     "read_cold",
     "read_cold_nodes",
     "read_frame_folder",
+    "read_inputs",
     "read_label_map",
     "read_label_polygons",
     "read_label_rows",
     "read_label_values",
     "read_labelled_map",
     "read_labels_for",
+    "read_map_source",
     "read_occupancy_map",
     "read_rgbd_bag",
     "read_rosbag",
     "read_scans",
     "read_scanset",
+    "skipped_note",
+    "summarize_input",
+    "table_kind",
     "write_frame_folder",
     "write_label_csv",
     "write_occupancy_map",
     "write_scanset",
+    "write_table",
 ]

@@ -7,7 +7,8 @@ coloured by class, a label image, per-class probability layers and a figure; :fu
 does both for a :class:`~placelab.classifier.ScanPredictions` (what ``placelab map`` calls);
 :class:`SemanticMapAccumulator` builds the same map one scan at a time (the ROS node's live map).
 :func:`segment_map` segments an occupancy map into rooms, corridors and doorways with no labels
-(:class:`Segmentation`, what ``placelab segment`` calls); :func:`score_segmentation` scores it
+(:class:`Segmentation`; :func:`segment_map_file` is ``placelab segment`` from a map file, a
+:class:`SegmentRequest` in, a :class:`SegmentResult` out); :func:`score_segmentation` scores it
 against a labelled map. Sits above the classifier layer (it maps what a classifier said),
 beside ``evaluation``.
 
@@ -15,7 +16,8 @@ Occupancy maps and labels by pose: :func:`build_occupancy` ray-casts a log with 
 log-odds :class:`OccupancyGrid` (streamed); :func:`mapbuild` writes it as map_server files (what
 ``placelab mapbuild`` calls). :func:`register_scans` fits the similarity transform that lays a
 log onto a map (:class:`Registration`); :func:`label_scans` / :func:`label_log` label each scan
-by the nearest labelled cell at its pose (what ``placelab label`` calls), and
+by the nearest labelled cell at its pose (:func:`label_log_files` is ``placelab label`` from
+files: a :class:`LabelRequest` in, a :class:`LabelResult` out), and
 :func:`plot_labelled_trajectory` draws them (``label --plot``).
 
 Fused with the lookup: :class:`LookupFusedClassifier` is the learned DBMM with the segmented
@@ -23,7 +25,9 @@ map's class at each pose as one more member (:class:`placelab.classifier.MapLook
 trained on simulated scans with a lookup whose regions :func:`flip_regions` relabelled.
 :class:`FusedModel` is such a model with its labelled map, saved to and loaded from a skops
 file; :func:`train_fused` and :meth:`FusedModel.feature_rows` are what ``placelab train --map``
-and ``placelab classify --model FUSED.skops`` call (:func:`is_fused_model` tells the files apart).
+and ``placelab classify --model FUSED.skops`` call (:func:`is_fused_model` tells the files apart);
+:func:`train_fused_model` is ``train --map`` from files (a :class:`FusedTrainRequest` in, a
+:class:`FusedTrainResult` out).
 """
 
 from placelab.mapping.build import MapBuild, mapbuild, plot_occupancy
@@ -43,6 +47,11 @@ from placelab.mapping.fused_model import (
     is_fused_model,
     train_fused,
 )
+from placelab.mapping.fused_training import (
+    FusedTrainRequest,
+    FusedTrainResult,
+    train_fused_model,
+)
 from placelab.mapping.grid import MapMode, SemanticMap, build_semantic_map
 from placelab.mapping.label import (
     LabelledLog,
@@ -52,6 +61,7 @@ from placelab.mapping.label import (
     label_scans,
     plot_labelled_trajectory,
 )
+from placelab.mapping.label_files import LabelRequest, LabelResult, label_log_files
 from placelab.mapping.live import SemanticMapAccumulator
 from placelab.mapping.occupancy import OccupancyGrid, OccupancyParams, build_occupancy
 from placelab.mapping.register import (
@@ -80,6 +90,7 @@ from placelab.mapping.segment import (
     segments_from_drawn_borders,
     write_segmentation,
 )
+from placelab.mapping.segment_files import SegmentRequest, SegmentResult, segment_map_file
 
 __all__ = [
     "DEFAULT_REGION_ERROR",
@@ -89,7 +100,11 @@ __all__ = [
     "ClassScore",
     "Doorway",
     "FusedModel",
+    "FusedTrainRequest",
+    "FusedTrainResult",
     "FusedWeights",
+    "LabelRequest",
+    "LabelResult",
     "LabelledLog",
     "LookupFusedClassifier",
     "MapBuild",
@@ -103,6 +118,8 @@ __all__ = [
     "RegionInfo",
     "Registration",
     "SegmentParams",
+    "SegmentRequest",
+    "SegmentResult",
     "SegmentScore",
     "Segmentation",
     "SemanticMap",
@@ -114,6 +131,7 @@ __all__ = [
     "flip_regions",
     "is_fused_model",
     "label_log",
+    "label_log_files",
     "label_poses",
     "label_scans",
     "label_values",
@@ -130,8 +148,10 @@ __all__ = [
     "scan_endpoints",
     "score_segmentation",
     "segment_map",
+    "segment_map_file",
     "segments_from_drawn_borders",
     "train_fused",
+    "train_fused_model",
     "wall_cells",
     "write_segmentation",
     "write_semantic_map",
