@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -66,6 +67,31 @@ def test_motion_turns_on_the_spot_and_pauses() -> None:
     assert on_spot.sum() > 20  # turning in place
     assert (np.diff(s.timestamps) > 0).all()
     assert dth.max() < math.radians(60)  # turns are driven, not jumps (as the planner)
+
+
+def test_corridor_turns_face_the_corridor_walls_and_default_to_none() -> None:
+    base = Realism().only("motion")
+    plain = simulate_building("long", seed=4, n_runs=1, realism=base)
+    same = simulate_building(
+        "long", seed=4, n_runs=1, realism=replace(base, corridor_turns_per_m=0.0)
+    )
+    assert np.array_equal(plain.poses, same.poses)  # 0 (the default) draws nothing
+    more = simulate_building(
+        "long", seed=4, n_runs=1, realism=replace(base, corridor_turns_per_m=0.2)
+    )
+
+    def corridor_turning(s):  # type: ignore[no-untyped-def]
+        p = s.poses
+        step = np.hypot(*np.diff(p[:, :2], axis=0).T)
+        dth = np.abs(np.angle(np.exp(1j * np.diff(p[:, 2]))))
+        lab = np.asarray(s.label_names)[1:]
+        return int(((step < 0.02) & (dth > 0.1) & (lab == "corridor")).sum())
+
+    # the added scans turn on the spot in corridors: a corridor drive of ~100 m gains ~20 turns
+    assert corridor_turning(more) > corridor_turning(plain) + 50
+    assert len(more) > len(plain)
+    with pytest.raises(SimError, match="corridor_turns_per_m"):
+        Realism(corridor_turns_per_m=-1.0)
 
 
 def test_sensor_model_parts() -> None:

@@ -99,6 +99,11 @@ class Realism:
         Mean walking persons per 100 m^2 of free floor (Poisson per run).
     turns_per_place : float, default=0.3
         Probability of a turn on the spot where the robot enters a place.
+    corridor_turns_per_m : float, default=0.0
+        ``motion``: turns on the spot in corridors, per metre of corridor driven (Poisson per
+        run): towards one side by 60-120 degrees and back, so the robot faces a corridor wall
+        a metre or two away, as real robots do at junctions and doors. Off by default (0:
+        the same scans as without it); measured in docs/simulator.md.
     keyframe_p_all, keyframe_dist, keyframe_turn_deg : float, (float, float), float
         ``keyframes``: with probability ``keyframe_p_all`` a run keeps every scan, else a
         scan is kept once the robot has moved a distance drawn per run from
@@ -142,6 +147,7 @@ class Realism:
     p_closed_door: float = 0.3
     people_per_100m2: float = 0.4
     turns_per_place: float = 0.3
+    corridor_turns_per_m: float = 0.0
     keyframe_p_all: float = 0.3
     keyframe_dist: tuple[float, float] = (0.3, 1.0)
     keyframe_turn_deg: float = 25.0
@@ -260,15 +266,12 @@ def robot_motion(
     n_pause = int(rng.poisson(cfg.pauses_per_100m * length / 100.0))
     pauses = rng.integers(0, len(poses), size=n_pause)
     inserts: dict[int, list[NDArray[np.float64]]] = {}
+    if cfg.corridor_turns_per_m > 0:  # no draw at 0: the runs stay as they were
+        for i, angle in _corridor_turns(poses, codes, world.class_names, cfg, rng):
+            inserts.setdefault(i, []).append(_turn_block(poses[i], angle))
     for i in turns.tolist():
         angle = rng.uniform(0.5 * math.pi, 2.0 * math.pi) * (1 if rng.random() < 0.5 else -1)
-        n = max(int(abs(angle) / (_TURN_RATE * _SCAN_PERIOD)), 1)
-        th = poses[i, 2] + angle * np.arange(1, n + 1) / n
-        # turn and turn back, so the robot leaves on its way
-        th = np.concatenate([th, th[::-1][1:], [poses[i, 2]]])
-        block = np.repeat(poses[i : i + 1], len(th), axis=0)
-        block[:, 2] = th
-        inserts.setdefault(i, []).append(block)
+        inserts.setdefault(i, []).append(_turn_block(poses[i], angle))
     for i in pauses.tolist():
         n = int(rng.integers(3, 14))
         block = np.repeat(poses[i : i + 1], n, axis=0)
@@ -295,6 +298,39 @@ def robot_motion(
     out[bad, :2] = ref[bad, :2]
     out[:, 2] = (out[:, 2] + math.pi) % (2 * math.pi) - math.pi
     return out, np.arange(len(out), dtype=np.float64) * _SCAN_PERIOD
+
+
+def _corridor_turns(
+    poses: NDArray[np.float64],
+    codes: NDArray[np.int64],
+    class_names: tuple[str, ...] | list[str],
+    cfg: Realism,
+    rng: np.random.Generator,
+) -> list[tuple[int, float]]:
+    """``(pose index, angle)`` of the turns on the spot of ``corridor_turns_per_m``: Poisson
+    in the metres driven in corridors, at poses drawn among the corridor poses, each towards a
+    random side by 60-120 degrees."""
+    corridor = [k for k, c in enumerate(class_names) if c == "corridor"]
+    inside = np.flatnonzero(np.isin(codes, corridor))
+    if inside.size == 0:
+        return []
+    step = np.r_[0.0, np.hypot(*np.diff(poses[:, :2], axis=0).T)]
+    n = min(int(rng.poisson(cfg.corridor_turns_per_m * float(step[inside].sum()))), inside.size)
+    at = np.sort(rng.choice(inside, size=n, replace=False))
+    angles = rng.uniform(math.radians(60.0), math.radians(120.0), size=n)
+    sides = np.where(rng.random(n) < 0.5, 1.0, -1.0)
+    return [(int(i), float(a * sd)) for i, a, sd in zip(at, angles, sides, strict=True)]
+
+
+def _turn_block(pose: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
+    """Poses (K, 3) of a turn on the spot by ``angle`` (rad) at 0.6 rad/s, and back, so the
+    robot leaves on its way."""
+    n = max(int(abs(angle) / (_TURN_RATE * _SCAN_PERIOD)), 1)
+    th = pose[2] + angle * np.arange(1, n + 1) / n
+    th = np.concatenate([th, th[::-1][1:], [pose[2]]])
+    block = np.repeat(pose[None, :], len(th), axis=0)
+    block[:, 2] = th
+    return block
 
 
 def keyframes(
