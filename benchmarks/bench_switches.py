@@ -37,12 +37,11 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from placelab import __version__  # noqa: E402
-from placelab.classifier import PlaceClassifier, choose_ready_model, load_ready_model  # noqa: E402
+from placelab.classifier import PlaceClassifier  # noqa: E402
 from placelab.evaluation import ResultRow, ResultTable, write_result_tables  # noqa: E402
 from placelab.evaluation.results_page import fmt  # noqa: E402
 from placelab.evaluation.score import score_scan_predictions  # noqa: E402
-from placelab.io import read_labels_for, read_scans  # noqa: E402
-from real_sets import available_sets  # noqa: E402
+from real_sets import available_sets, ready_scans  # noqa: E402
 
 CLASSES = ("corridor", "room", "doorway")
 
@@ -92,12 +91,7 @@ def main() -> None:
     models: dict[str, str] = {}
     for s in sets:
         t0 = time.perf_counter()
-        scans = read_labels_for(read_scans(s.log), s.labels)
-        ready, _why = choose_ready_model(scans.layout)
-        clf = load_ready_model(ready)
-        if not clf.layout.matches(scans.layout):
-            scans = scans.resample(clf.layout)
-        models[s.name] = ready.name
+        models[s.name], clf, scans = ready_scans(s)
         truth = np.asarray(scans.label_names, dtype=np.str_)
         got: dict[str, tuple[float, dict]] = {}
         for label, sw in switches:
@@ -107,7 +101,7 @@ def main() -> None:
             got["adapt"] = score(s.name, adapted, scans, truth)
         table[s.name] = got
         base = got["causal"][0]
-        print(f"{s.name} ({len(scans)} scans, ready model {ready.name}, "
+        print(f"{s.name} ({len(scans)} scans, ready model {models[s.name]}, "
               f"{time.perf_counter() - t0:.0f} s):")  # fmt: skip
         for label, (f, rec) in got.items():
             delta = "" if label == "causal" else f" ({f - base:+.1f})"

@@ -28,11 +28,9 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 from placelab import __version__  # noqa: E402
-from placelab.classifier import choose_ready_model, load_ready_model  # noqa: E402
 from placelab.evaluation import ResultRow, ResultTable, write_result_tables  # noqa: E402
 from placelab.evaluation.results_page import fmt  # noqa: E402
-from placelab.io import read_labels_for, read_scans  # noqa: E402
-from real_sets import available_sets  # noqa: E402
+from real_sets import available_sets, ready_scans  # noqa: E402
 
 CLASSES = ("corridor", "room", "doorway")
 MIN_STEP = 0.05  # m: a turn on the spot still has a rate
@@ -96,11 +94,7 @@ def main() -> None:
         if args.set is not None and s.name not in args.set:
             continue
         t0 = time.perf_counter()
-        scans = read_labels_for(read_scans(s.log), s.labels)
-        ready, _why = choose_ready_model(scans.layout)
-        clf = load_ready_model(ready)
-        if not clf.layout.matches(scans.layout):
-            scans = scans.resample(clf.layout)
+        _name, clf, scans = ready_scans(s)
         truth = np.asarray(scans.label_names, dtype=np.str_)
         pred = np.asarray(clf.predict(scans), dtype=np.str_)
         turn = turning(scans.poses, np.asarray(scans.runs), args.deg_per_m)

@@ -160,3 +160,18 @@ def available_sets(names: list[str] | None = None) -> list[RealSet]:
     """The sets named (all when ``names`` is None or empty) whose files are on disk."""
     chosen = [REAL_SETS[n] for n in names] if names else list(REAL_SETS.values())
     return [s for s in chosen if s.available()]
+
+
+def ready_scans(s: RealSet):  # type: ignore[no-untyped-def]
+    """``(ready model name, classifier, labelled scans)`` of set ``s``: the ready model
+    ``placelab classify LOG`` picks for the log's layout, and the log with its labels,
+    resampled to that model's layout where they differ (as ``classify`` does)."""
+    from placelab.classifier import choose_ready_model, load_ready_model
+    from placelab.io import read_labels_for, read_scans
+
+    scans = read_labels_for(read_scans(s.log), s.labels)
+    ready, _why = choose_ready_model(scans.layout)
+    clf = load_ready_model(ready)
+    if not clf.layout.matches(scans.layout):
+        scans = scans.resample(clf.layout)
+    return ready.name, clf, scans
