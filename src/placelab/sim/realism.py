@@ -103,7 +103,7 @@ class Realism:
         ``motion``: turns on the spot in corridors, per metre of corridor driven (Poisson per
         run): towards one side by 60-120 degrees and back, so the robot faces a corridor wall
         a metre or two away, as real robots do at junctions and doors. Off by default (0:
-        the same scans as without it); measured in docs/simulator.md.
+        the same scans as without it); why, in docs/simulator.md.
     keyframe_p_all, keyframe_dist, keyframe_turn_deg : float, (float, float), float
         ``keyframes``: with probability ``keyframe_p_all`` a run keeps every scan, else a
         scan is kept once the robot has moved a distance drawn per run from
