@@ -166,10 +166,16 @@ def _sim_path_seed(
             for kv in args.param:
                 train += ["--param", kv]
             t0 = time.perf_counter()
-            if args.default_ablation:
-                train_ablation(args.default_ablation, sim, d / "m.skops", cap)
-            else:
-                run(*train)
+            try:
+                if args.default_ablation:
+                    train_ablation(args.default_ablation, sim, d / "m.skops", cap)
+                else:
+                    run(*train)
+            except SystemExit as exc:  # said and counted, not dropped: e.g. the aces map is
+                names = ", ".join(s.name for s in group)  # corridor only, nothing to train
+                print(f"{names}: {'own map' if own_map else 'default'} cap {cap} skipped: "
+                      f"{exc}", flush=True)  # fmt: skip
+                continue
             t_train = time.perf_counter() - t0
             for s in group:
                 run("classify", str(s.log), "-m", str(d / "m.skops"), "-o", str(d / "pred.csv"))
