@@ -71,7 +71,8 @@ def summary(m: dict) -> str:
 
 
 def simulate(
-    s: RealSet, own_map: bool, out: Path, scale: float | None, seed: int = 0, plans: int = 1
+    s: RealSet, own_map: bool, out: Path, scale: float | None, seed: int = 0, plans: int = 1,
+    extra: tuple[str, ...] = (),
 ) -> None:
     if own_map:
         assert s.own_map is not None
@@ -89,7 +90,7 @@ def simulate(
         args += ["--seed", str(seed)]
     if plans != 1 and not own_map:
         args += ["--plans", str(plans)]
-    run(*args)
+    run(*args, *extra)
 
 
 def cap_args(choice: str) -> list[str]:
@@ -130,7 +131,8 @@ def _sim_dir(
         return scratch
     key = f"{'map-' + s0.building if own_map else s0.sensor}-{args.scale or 1}"
     plans = f"-plans{args.sim_plans}" if args.sim_plans != 1 and not own_map else ""
-    return args.sim_cache / (key + plans + (f"-seed{seed}" if seed else ""))
+    extra = "".join(a.strip("-").replace("=", "") for a in args.sim_arg)  # its own cache
+    return args.sim_cache / (key + plans + extra + (f"-seed{seed}" if seed else ""))
 
 
 def _sim_path_seed(
@@ -146,7 +148,7 @@ def _sim_path_seed(
         sim = _sim_dir(args, s0, own_map, seed, d / "sim")
         if not sim.exists():
             try:
-                simulate(s0, own_map, sim, args.scale, seed, args.sim_plans)
+                simulate(s0, own_map, sim, args.scale, seed, args.sim_plans, tuple(args.sim_arg))
             except SystemExit as exc:  # said and counted, not dropped: e.g. a route too short
                 names = ", ".join(s.name for s in group)  # at a small --scale
                 print(f"{names}: {'own map' if own_map else 'default'} skipped: {exc}", flush=True)
@@ -156,7 +158,7 @@ def _sim_path_seed(
         if mix:  # the default suite of the same sensor, simulated (or cached) as its path does
             suite = _sim_dir(args, s0, False, seed, d / "suite")
             if not suite.exists():
-                simulate(s0, False, suite, args.scale, seed, args.sim_plans)
+                simulate(s0, False, suite, args.scale, seed, args.sim_plans, tuple(args.sim_arg))
             inputs.insert(0, str(suite))
         t_sim = time.perf_counter() - t0
         for cap in caps:
@@ -476,6 +478,13 @@ def main() -> None:
         help="default / own-map paths: comma-separated simulate --seed values; each choice is "
         "trained on every seed's simulation, the tables give the mean over seeds and the "
         "seed spread (max - min) of the first choice",
+    )
+    ap.add_argument(
+        "--sim-arg",
+        action="append",
+        default=[],
+        help="default / own-map paths: one more simulate option, as --sim-arg=--OPT=VALUE "
+        "(repeatable; e.g. --sim-arg=--corridor-turns=0.1)",
     )
     ap.add_argument(
         "--sim-cache",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -58,12 +59,24 @@ def test_without_switches_the_named_parts_off(tmp_path: Path) -> None:
     assert _switches(every.meta) == _on(Realism.all().without("people"))
 
 
+def test_corridor_turns_sets_the_realism_rate(tmp_path: Path) -> None:
+    s = read_scanset(_sim(tmp_path, "turns", "--corridor-turns", "0.4"))
+    real = replace(Realism(), corridor_turns_per_m=0.4)
+    ref = simulate_building("fr52", n_runs=1, laser="intel", scale=0.05, realism=real)
+    np.testing.assert_array_equal(s.ranges, ref.ranges)
+    assert s.meta["realism"]["corridor_turns_per_m"] == 0.4
+    off = read_scanset(_sim(tmp_path, "off", "--corridor-turns", "0"))
+    assert off.meta["realism"]["corridor_turns_per_m"] == 0.0
+    assert len(off) < len(s)  # the turns are scans of their own
+
+
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
         (["--without", "people,furniture"], "furniture"),
         (["--realism", "some"], "default, none, all"),
         (["--realism", "none", "--without", "people"], "every part off already"),
+        (["--corridor-turns", "-0.5"], "--corridor-turns"),
     ],
 )
 def test_bad_realism_options_name_the_valid_ones(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import typer
@@ -170,6 +171,12 @@ def simulate(
         help=f"Realism parts to switch off, comma separated: {', '.join(REALISM_PARTS)}; "
         "e.g. --without people,clutter.",
     ),
+    corridor_turns: float | None = typer.Option(
+        None,
+        "--corridor-turns",
+        help="Turns on the spot in corridors per metre of corridor driven, towards a side "
+        "wall and back (default: the realism's own).",
+    ),
     classes: ClassesOpt = None,
     map_class: MapClassOpt = None,
     plot: bool = typer.Option(False, "--plot", help="Also write a PNG per building."),
@@ -234,6 +241,13 @@ def simulate(
         real = realism_from(realism, parts)
     except SimError as exc:  # the message names the valid parts
         raise typer.BadParameter(str(exc), param_hint="--without") from None
+    if corridor_turns is not None:
+        if not (math.isfinite(corridor_turns) and corridor_turns >= 0):
+            raise typer.BadParameter(
+                f"expected turns per metre >= 0, got {corridor_turns:g}",
+                param_hint="--corridor-turns",
+            )
+        real = replace(real, corridor_turns_per_m=corridor_turns)
     request = SimulateRequest(
         output=output, suite=suite, building=building, seed=seed, n_runs=runs, laser=las,
         scale=scale, size=size, realism=real, plans=plans, plot=plot,
