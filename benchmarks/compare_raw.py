@@ -4,7 +4,8 @@ seed spread (max - min) and the mean per-class recall; the difference of every v
 to the first variant's.
 
 Usage: python benchmarks/compare_raw.py --variant NAME RAW.json [RAW.json ...] [--variant ...]
-       [--path default] [--record FILE --id ID --title TEXT --command TEXT --notes TEXT]
+       [--path default [--path own-map]]
+       [--record FILE --id ID --title TEXT --command TEXT --notes TEXT]
 
 Each ``--variant`` takes a name and the ``--raw`` files of its runs (one per seed or set
 group); rows of one log with the same seed in two files of a variant are an error (counted
@@ -79,7 +80,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--variant", nargs="+", action="append", required=True, metavar="ARG",
                     help="NAME RAW.json [RAW.json ...]: a variant and its --raw files")  # fmt: skip
-    ap.add_argument("--path", default="default", help="the path of the rows (default, own-map)")
+    ap.add_argument("--path", action="append", default=[],
+                    help="the path of the rows (default, own-map; repeatable: one table each, "
+                    "the later ones with id ID-PATH; default: default)")  # fmt: skip
     ap.add_argument("--record", type=Path, default=None, help="write a results record here")
     ap.add_argument("--id", default="compare")
     ap.add_argument("--title", default="")
@@ -87,25 +90,29 @@ def main() -> None:
     ap.add_argument("--measured", default="", help="what the runs were measured on")
     ap.add_argument("--notes", default="")
     args = ap.parse_args()
-    variants = []
-    for name, *files in args.variant:
-        if not files:
-            raise SystemExit(f"--variant {name}: give at least one --raw file")
-        variants.append((name, _rows([Path(f) for f in files], args.path)))
-    columns, rows = compare_table(variants)
-    print(" | ".join(["log", *columns]))
-    for log, cells in rows:
-        print(f"{log:12s} " + " | ".join(cells), flush=True)
-    if args.record is not None:
-        table = {
-            "id": args.id, "title": args.title, "command": args.command,
+    tables = []
+    for k, path in enumerate(args.path or ["default"]):
+        variants = []
+        for name, *files in args.variant:
+            if not files:
+                raise SystemExit(f"--variant {name}: give at least one --raw file")
+            variants.append((name, _rows([Path(f) for f in files], path)))
+        columns, rows = compare_table(variants)
+        print(f"path {path}:\n" + " | ".join(["log", *columns]))
+        for log, cells in rows:
+            print(f"{log:12s} " + " | ".join(cells), flush=True)
+        tables.append({
+            "id": args.id if k == 0 else f"{args.id}-{path}",
+            "title": args.title if k == 0 else f"{args.title} ({path} path)",
+            "command": args.command,
             "measured": args.measured or time.strftime("%Y-%m-%d"),
             "columns": ["log", *columns],
             "rows": [{"key": k, "cells": c} for k, c in rows],
             "notes": args.notes,
-        }  # fmt: skip
+        })  # fmt: skip
+    if args.record is not None:
         args.record.write_text(
-            json.dumps({"format": "placelab-results/1", "tables": [table]}, indent=1) + "\n"
+            json.dumps({"format": "placelab-results/1", "tables": tables}, indent=1) + "\n"
         )
         print(f"wrote {args.record}")
 

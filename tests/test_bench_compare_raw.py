@@ -38,3 +38,20 @@ def test_a_seed_counted_twice_is_an_error(tmp_path: Path) -> None:
     assert len(_rows([f], "default")) == 1
     with pytest.raises(SystemExit, match="two files"):
         _rows([f, f], "default")
+
+
+def test_one_table_per_path_in_the_record(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import compare_raw
+
+    own = {**_row("a", 0, 70.0), "path": "own-map"}
+    f = tmp_path / "r.json"
+    f.write_text(json.dumps({"results": [_row("a", 0, 50.0), own]}))
+    rec = tmp_path / "rec.json"
+    argv = ["compare_raw.py", "--variant", "v", str(f), "--path", "default", "--path",
+            "own-map", "--record", str(rec), "--id", "cmp", "--title", "T"]  # fmt: skip
+    monkeypatch.setattr(sys, "argv", argv)
+    compare_raw.main()
+    tables = json.loads(rec.read_text())["tables"]
+    assert [t["id"] for t in tables] == ["cmp", "cmp-own-map"]
+    assert [t["rows"][0]["cells"][0] for t in tables] == ["50.0", "70.0"]
+    assert tables[1]["title"] == "T (own-map path)"
