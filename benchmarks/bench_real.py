@@ -2,7 +2,8 @@
 
 Usage: python benchmarks/bench_real.py [--set NAME ...] [--path default|own-map|halves ...]
        [--caps default,none,5,10,none+r2] [--model PRESET] [--param K=V ...] [--halves-cap C]
-       [--ablate] [--scale F] [--src DIR] [--sim-cache DIR] [--record FILE]
+       [--ablate] [--scale F] [--sim-seeds 0,1,2] [--sim-arg=--OPT=VALUE ...] [--src DIR]
+       [--sim-cache DIR] [--record FILE] [--raw FILE]
 
 Paths (all of them unless ``--path`` is given):
 
