@@ -223,3 +223,15 @@ def test_every_writing_command_checks_its_output_first(
     assert main([a.format(**names) for a in argv]) == 2
     err = " ".join(capsys.readouterr().err.replace("│", " ").split())
     assert option in err and "missing.npz" not in err, err
+
+
+def test_train_drops_a_member_by_param(sim_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "no-trees.skops"
+    code = main([
+        "train", str(sim_dir / "b1-run0.npz"), "--param", "gbt=drop", "--param", "cv=2",
+        "--no-validate", "-o", str(out),
+    ])  # fmt: skip
+    assert code == 0
+    model, meta = load_model(out)
+    assert meta["model"] == "dbmm-learned" and meta["params"]["gbt"] == "drop"
+    assert model.names_ == ["svm_b", "svm_p", "svm_bp"]

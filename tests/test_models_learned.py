@@ -439,3 +439,16 @@ def test_transitions_per_metre_follow_the_log_spacing() -> None:
     np.testing.assert_array_equal(
         plain.predict_proba(X, runs, steps=steps), plain.predict_proba(X, runs)
     )
+
+
+def test_a_member_set_to_drop_is_left_out_of_the_fit() -> None:
+    X, y, runs = markov_runs(seed=2)
+    full = learned(random_state=0).fit(X, y, runs=runs)
+    one = learned(random_state=0).set_params(nb_b="drop").fit(X, y, runs=runs)
+    assert full.names_ == ["lr_a", "nb_b"] and one.names_ == ["lr_a"]
+    assert len(one.weights_) == 1
+    assert one.predict_proba(X, runs=runs).shape == full.predict_proba(X, runs=runs).shape
+    # dropping is a parameter like any other: the estimator list itself is kept
+    assert one.get_params()["nb_b"] == "drop"
+    with pytest.raises(ModelError, match="expected at least one"):
+        learned().set_params(lr_a="drop", nb_b="drop").fit(X, y, runs=runs)

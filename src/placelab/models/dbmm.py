@@ -149,8 +149,8 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
         ----------
         **params : Any
             Constructor parameters; ``<name>=est`` replaces a base classifier (in a new list,
-            the caller's list is not modified), ``<name>__<param>`` sets one of its
-            parameters.
+            the caller's list is not modified), ``<name>="drop"`` leaves it out of the fit
+            (as in scikit-learn's ensembles), ``<name>__<param>`` sets one of its parameters.
 
         Returns
         -------
@@ -185,6 +185,8 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
                     f"each estimator must be (name, estimator, feature_subset), got {spec!r}"
                 )
             name, est = spec[0], spec[1]
+            if isinstance(est, str) and est == "drop":  # scikit-learn's ensembles' convention
+                continue
             subset = spec[2] if len(spec) == 3 else None
             if not isinstance(name, str) or not name or "__" in name:
                 raise ModelError(f"estimator name must be a non-empty str without '__': {name!r}")
@@ -196,6 +198,10 @@ class MixtureModel(ClassifierMixin, BaseEstimator):
                 )
             specs.append((name, est, subset))
         names = [s[0] for s in specs]
+        if not specs:
+            raise ModelError(
+                f"every base classifier is 'drop' ({[s[0] for s in ests]}); expected at least one"
+            )
         if len(set(names)) != len(names):
             raise ModelError(f"estimator names must be unique, got {names}")
         return specs
