@@ -15,7 +15,7 @@ from placelab.cli._inputs import (
     reader_options,
 )
 from placelab.cli._models import KeepClassesOpt, ModelOpt, ResampleOpt, model_for_input
-from placelab.evaluation import classify_scans
+from placelab.evaluation import ClassifyResult, classify_scans
 from placelab.io import ReaderOptions
 from placelab.mapping import FusedModel, is_fused_model
 from placelab.scan import ScanSet
@@ -129,16 +129,7 @@ def classify(
             f"--adapt-confidence, {a.n_rare_class} in a class too rare to learn{dropped}",
             markup=False,
         )
-    out.print(f"{output}: {len(scans)} scans, predicted {res.predictions.counts()}", markup=False)
-    if res.score is not None:  # the rule and wording of placelab score
-        m = res.score.metrics
-        out.print(
-            f"against the input's labels: accuracy {m.accuracy:.1f} %, F-bar {m.f_bar:.1f} % "
-            f"({res.score.accounting()})",
-            markup=False,
-        )
-    for png in res.plots:
-        out.print(f"map: {png}", markup=False)
+    _print_result(res, output, len(scans))
 
 
 def _classify_fused_cli(
@@ -169,7 +160,13 @@ def _classify_fused_cli(
     for note in res.notes:
         err.print(f"warning: {note}", markup=False)
     out.print(lookup.describe(), markup=False)
-    out.print(f"{output}: {len(scans)} scans, predicted {res.predictions.counts()}", markup=False)
+    _print_result(res, output, len(scans))
+
+
+def _print_result(res: ClassifyResult, output: Path, n_scans: int) -> None:
+    """What ``classify`` prints on stdout after either branch: the predicted counts, the score
+    against the input's own labels (the rule and wording of ``placelab score``), the maps."""
+    out.print(f"{output}: {n_scans} scans, predicted {res.predictions.counts()}", markup=False)
     if res.score is not None:
         m = res.score.metrics
         out.print(
