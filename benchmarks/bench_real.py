@@ -3,7 +3,7 @@
 Usage: python benchmarks/bench_real.py [--set NAME ...] [--path default|own-map|halves ...]
        [--caps default,none,5,10,none+r2] [--model PRESET] [--param K=V ...] [--halves-cap C]
        [--ablate] [--scale F] [--sim-seeds 0,1,2] [--sim-arg=--OPT=VALUE ...] [--src DIR]
-       [--sim-cache DIR] [--record FILE] [--raw FILE]
+       [--sim-cache DIR] [--no-hall] [--record FILE] [--raw FILE]
 
 Paths (all of them unless ``--path`` is given):
 
@@ -180,22 +180,28 @@ def _sim_path_seed(
                       f"{exc}", flush=True)  # fmt: skip
                 continue
             t_train = time.perf_counter() - t0
+            path = "own-map+suite" if mix else ("own-map" if own_map else "default")
+            # with --no-hall the same model classifies once more without the hall class (a
+            # model of the default suite knows halls; the real labels have none)
+            ways = [(path, [])] + [(f"{path}:no-hall", ["--classes", "corridor,room,doorway"])
+                                   ] * (args.no_hall and not own_map)  # fmt: skip
             for s in group:
-                run("classify", str(s.log), "-m", str(d / "m.skops"), "-o", str(d / "pred.csv"))
-                rep = json.loads(
-                    run("score", str(d / "pred.csv"), "--labels", str(s.labels), "--json")
-                )
-                name = "own map" if own_map else "default"
-                name = "map+suite" if mix else name
-                timing = f"(simulate {t_sim:.0f} s, train {t_train:.0f} s)"
-                m = rep["entries"][0]
-                row = f"{s.name:10s} {name:8s} cap {cap:9s} seed {seed} {summary(m)}"
-                print(f"{row}   {timing}", flush=True)
-                path = "own-map+suite" if mix else ("own-map" if own_map else "default")
-                results.append({"set": s.name, "path": path,
-                                "cap": cap, "seed": seed, "metrics": m})  # fmt: skip
-                if args.raw is not None:  # as it goes: a long run stopped keeps its rows
-                    args.raw.write_text(json.dumps({"results": results}, indent=1) + "\n")
+                for way, extra in ways:
+                    run("classify", str(s.log), "-m", str(d / "m.skops"), "-o",
+                        str(d / "pred.csv"), *extra)  # fmt: skip
+                    rep = json.loads(
+                        run("score", str(d / "pred.csv"), "--labels", str(s.labels), "--json")
+                    )
+                    name = "own map" if own_map else "default"
+                    name = ("map+suite" if mix else name) + (":no-hall" if extra else "")
+                    timing = f"(simulate {t_sim:.0f} s, train {t_train:.0f} s)"
+                    m = rep["entries"][0]
+                    row = f"{s.name:10s} {name:8s} cap {cap:9s} seed {seed} {summary(m)}"
+                    print(f"{row}   {timing}", flush=True)
+                    results.append({"set": s.name, "path": way,
+                                    "cap": cap, "seed": seed, "metrics": m})  # fmt: skip
+                    if args.raw is not None:  # as it goes: a long run stopped keeps its rows
+                        args.raw.write_text(json.dumps({"results": results}, indent=1) + "\n")
 
 
 def _family(choice: str) -> str:
@@ -479,6 +485,12 @@ def main() -> None:
         help="default / own-map paths: comma-separated simulate --seed values; each choice is "
         "trained on every seed's simulation, the tables give the mean over seeds and the "
         "seed spread (max - min) of the first choice",
+    )
+    ap.add_argument(
+        "--no-hall",
+        action="store_true",
+        help="default path: also classify with --classes corridor,room,doorway (rows of path "
+        "default:no-hall; the real labels have no hall class)",
     )
     ap.add_argument(
         "--sim-arg",
