@@ -9,7 +9,9 @@ Usage: python benchmarks/compare_raw.py --variant NAME RAW.json [RAW.json ...] [
 
 Each ``--variant`` takes a name and the ``--raw`` files of its runs (one per seed or set
 group); rows of one log with the same seed in two files of a variant are an error (counted
-twice).
+twice). ``NAME@PATH`` takes that variant's rows of ``PATH`` instead of ``--path`` (e.g.
+``--variant hall@default RAW.json --variant no-hall@default:no-hall RAW.json``: two ways
+of classifying with the same fits).
 """
 
 from __future__ import annotations
@@ -93,10 +95,11 @@ def main() -> None:
     tables = []
     for k, path in enumerate(args.path or ["default"]):
         variants = []
-        for name, *files in args.variant:
+        for spec, *files in args.variant:
             if not files:
-                raise SystemExit(f"--variant {name}: give at least one --raw file")
-            variants.append((name, _rows([Path(f) for f in files], path)))
+                raise SystemExit(f"--variant {spec}: give at least one --raw file")
+            name, _, own = spec.partition("@")  # NAME@PATH: this variant's rows of PATH
+            variants.append((name, _rows([Path(f) for f in files], own or path)))
         columns, rows = compare_table(variants)
         print(f"path {path}:\n" + " | ".join(["log", *columns]))
         for log, cells in rows:

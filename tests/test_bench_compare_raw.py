@@ -55,3 +55,21 @@ def test_one_table_per_path_in_the_record(tmp_path: Path, monkeypatch: pytest.Mo
     assert [t["id"] for t in tables] == ["cmp", "cmp-own-map"]
     assert [t["rows"][0]["cells"][0] for t in tables] == ["50.0", "70.0"]
     assert tables[1]["title"] == "T (own-map path)"
+
+
+def test_a_variant_may_take_the_rows_of_another_path(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import compare_raw
+
+    other = {**_row("a", 0, 80.0), "path": "default:no-hall"}
+    f = tmp_path / "r.json"
+    f.write_text(json.dumps({"results": [_row("a", 0, 50.0), other]}))
+    rec = tmp_path / "rec.json"
+    argv = ["compare_raw.py", "--variant", "hall", str(f), "--variant",
+            "no-hall@default:no-hall", str(f), "--record", str(rec)]  # fmt: skip
+    monkeypatch.setattr(sys, "argv", argv)
+    compare_raw.main()
+    (table,) = json.loads(rec.read_text())["tables"]
+    assert table["columns"][-1] == "no-hall - hall"
+    assert table["rows"][0]["cells"][-1] == "+30.0"
