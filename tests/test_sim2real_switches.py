@@ -168,7 +168,9 @@ def test_the_shipped_s3_covers_every_listed_log_with_the_switches() -> None:
     assert {v.align for v in rows} == {"none", "standardise", "coral"}
     assert {v.features["range_cap"] for v in rows} == {DEFAULT_RANGE_CAP, None, 10.0}
     # lag rows need a forward filter: the paper's DBMM has none
-    assert {exp.methods[m].model for m in s3.methods} == {"dbmm-learned", "hmm"}
+    assert {exp.methods[m].model for m in s3.methods} == {"dbmm-learned", "dbmm-learned-enc", "hmm"}
+    # the members on and off: the learned DBMM without its trees (its doorway cues)
+    assert [exp.methods[m].params for m in s3.methods].count({"gbt": "drop"}) == 1
     # the switches differ from the first row by the switch alone
     first = rows[0]
     assert first.lag is None and first.align == "none"
