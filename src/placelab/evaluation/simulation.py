@@ -15,7 +15,14 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from placelab.io import ClassChoice, MapSource, choose_classes, read_map_source, write_scanset
+from placelab.io import (
+    ClassChoice,
+    MapSource,
+    NoteLog,
+    choose_classes,
+    read_map_source,
+    write_scanset,
+)
 from placelab.scan import ScanSet
 from placelab.sim import (
     LabelGridLike,
@@ -136,12 +143,8 @@ def simulate_sets(
     placelab.sim.SimError
         Options the simulator refuses (an unknown suite or building, ...).
     """
-    notes: list[str] = []
-
-    def say(line: str) -> None:
-        notes.append(line)
-        if notify is not None:
-            notify(line)
+    log = NoteLog(notify)
+    say = log.say
 
     t0 = time.perf_counter()
     occ: OccupancyGridLike | None = None
@@ -177,6 +180,6 @@ def simulate_sets(
     total = sum(len(s) for s in sets.values())
     return SimulateResult(
         sets=sets, files=tuple(files), plots=tuple(plots), n_class_dropped=dropped,
-        seconds=elapsed, notes=tuple(notes),
+        seconds=elapsed, notes=tuple(log.lines),
         summary=f"{total} scans ({laser.layout.describe()}) in {elapsed:.1f} s",
     )  # fmt: skip

@@ -30,7 +30,14 @@ from placelab.classifier import (
     default_feature_config,
     fit_with_real,
 )
-from placelab.io import ClassChoice, ReaderOptions, choose_classes, expand_inputs, read_inputs
+from placelab.io import (
+    ClassChoice,
+    NoteLog,
+    ReaderOptions,
+    choose_classes,
+    expand_inputs,
+    read_inputs,
+)
 
 
 @dataclass(frozen=True)
@@ -207,14 +214,8 @@ def train_model(
         An input that cannot be read, or a class chosen that the inputs do not have (its
         ``option`` names ``--classes`` or ``--map-class``).
     """
-    notes: list[str] = []
-
-    def say(line: str) -> None:
-        if not line:
-            return
-        notes.append(line)
-        if notify is not None:
-            notify(line)
+    log = NoteLog(notify)
+    say = log.say
 
     paths = expand_inputs(list(request.inputs))
     sets = [read_inputs(paths, request.reader, notify=say)[0]]
@@ -265,5 +266,5 @@ def train_model(
     )
     return TrainResult(
         output=Path(request.output), classifier=clf, report=rep, real_mix=mix,
-        n_class_dropped=n_dropped, notes=tuple(notes), summary=summary,
+        n_class_dropped=n_dropped, notes=tuple(log.lines), summary=summary,
     )  # fmt: skip

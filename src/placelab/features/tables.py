@@ -25,6 +25,7 @@ from placelab.features.extract import extract_features
 from placelab.features.names import FEATURE_NAMES, subset_indices
 from placelab.io import (
     InputError,
+    NoteLog,
     ReaderOptions,
     atomic_write,
     check_output_path,
@@ -179,12 +180,8 @@ def write_feature_table(
         An output suffix that is no table format (``option`` ``--out``), an input that
         cannot be read, or a streamed log without scans (``option`` ``INPUTS``).
     """
-    notes: list[str] = []
-
-    def say(line: str) -> None:
-        notes.append(line)
-        if notify is not None:
-            notify(line)
+    log = NoteLog(notify)
+    say = log.say
 
     table_kind(request.output)
     columns = subset_indices(request.subset)
@@ -206,7 +203,7 @@ def write_feature_table(
     )
     return FeatureTableResult(
         output=request.output, n_scans=n, n_features=len(columns), seconds=seconds,
-        layout=first.layout, streamed=streamed, notes=tuple(notes),
+        layout=first.layout, streamed=streamed, notes=tuple(log.lines),
         summary=f"{request.output}: {n} rows, {len(columns)} features",
     )  # fmt: skip
 

@@ -57,6 +57,7 @@ from placelab.io.maps import (
     read_occupancy_map,
     write_occupancy_map,
 )
+from placelab.io.notes import NoteLog
 from placelab.io.options import ReaderOptions
 from placelab.io.output import atomic_write, check_output_path
 from placelab.io.rgbd import image_from_msg, read_frame_folder, read_rgbd_bag, write_frame_folder
@@ -89,6 +90,7 @@ __all__ = [
     "LabelMap",
     "LabelRows",
     "MapSource",
+    "NoteLog",
     "OccupancyMap",
     "ReaderOptions",
     "apply_label_csv",

@@ -18,6 +18,7 @@ from placelab.classifier import DEFAULT_RANGE_CAP, DEFAULT_RELATIVE_CAP, FitRepo
 from placelab.classifier import default_feature_config as feature_config_of
 from placelab.io import (
     ClassChoice,
+    NoteLog,
     ReaderOptions,
     choose_classes,
     expand_inputs,
@@ -141,14 +142,8 @@ def train_fused_model(
         A map, label image or input that cannot be read, or a class chosen that the inputs
         do not have (its ``option`` names ``--classes`` or ``--map-class``).
     """
-    notes: list[str] = []
-
-    def say(line: str) -> None:
-        if not line:
-            return
-        notes.append(line)
-        if notify is not None:
-            notify(line)
+    log = NoteLog(notify)
+    say = log.say
 
     occ = read_occupancy_map(request.map_path)
     lab_map = read_label_map(request.map_labels, request.values, like=occ, unknown="unlabeled")
@@ -187,5 +182,5 @@ def train_fused_model(
     )
     return FusedTrainResult(
         output=Path(request.output), model=fused, report=rep, n_class_dropped=n_dropped,
-        notes=tuple(notes), summary=summary,
+        notes=tuple(log.lines), summary=summary,
     )  # fmt: skip
