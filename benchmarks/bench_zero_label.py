@@ -277,7 +277,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--set", action="append", choices=sorted(REAL_SETS), default=None)
     ap.add_argument("--keep", type=Path, default=None, help="keep the files in this folder")
-    ap.add_argument("--scale", type=float, default=None, help="simulate --scale (default 1)")
+    ap.add_argument("--scale", type=float, default=None, help="simulate --scale (default: its own)")
     ap.add_argument("--skip-sim", action="store_true", help="the map lookup (a) only")
     ap.add_argument(
         "--fused",

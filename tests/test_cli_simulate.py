@@ -11,6 +11,7 @@ from PIL import Image
 
 from placelab.cli.app import main
 from placelab.io import read_scanset
+from placelab.sim import MAP_TOURS
 
 
 @pytest.fixture(autouse=True)
@@ -88,6 +89,7 @@ def test_map_with_inline_values(tmp_path: Path, capsys: pytest.CaptureFixture) -
     assert main([*args, "--values", "77=room,115=corridor,179=doorway"]) == 0
     s = read_scanset(tmp_path / "out" / "occ.npz")
     assert set(s.class_names) == {"room", "corridor", "doorway"}
+    assert s.meta["scale"] == MAP_TOURS  # a map's own default run length
     (tmp_path / "v.yaml").write_text("77: room\n115: corridor\n")
     assert main([*args, "--values", str(tmp_path / "v.yaml")]) == 2
     err = capsys.readouterr().err

@@ -15,14 +15,25 @@ from placelab.io import (
     read_label_polygons,
     read_occupancy_map,
 )
-from placelab.sim import LabelGrid, LaserConfig, OccupancyGrid, Realism, SimError, simulate_map
+from placelab.sim import (
+    MAP_TOURS,
+    LabelGrid,
+    LaserConfig,
+    OccupancyGrid,
+    Realism,
+    SimError,
+    simulate_map,
+    simulate_scans,
+)
 
 FR = {77: "room", 115: "corridor", 179: "doorway"}
 IPA = "ipa-freiburg-labeled-maps/training_maps/voronoi_random_field_training"
 
 
 def _sim(map_path, label_path, values, *, resolution=None, origin=None, unknown="error", **kw):
-    """The caller's side: read the map and its labels with placelab.io, then simulate."""
+    """The caller's side: read the map and its labels with placelab.io, then simulate (one
+    tour a run unless ``scale`` is given: these tests are about the map, not the run length)."""
+    kw.setdefault("scale", 1.0)
     occ = read_occupancy_map(map_path, resolution=resolution, origin=origin)
     if Path(label_path).suffix in (".json", ".yaml"):
         regions = read_label_polygons(label_path)
@@ -84,6 +95,25 @@ def test_same_seed_same_map_scans(tmp_path: Path) -> None:
     a = _sim(yaml_path, lab, FR, seed=4, n_runs=1)
     b = _sim(yaml_path, lab, FR, seed=4, n_runs=1)
     assert np.array_equal(a.ranges, b.ranges) and np.array_equal(a.labels, b.labels)
+
+
+def test_a_map_is_driven_map_tours_by_default(tmp_path: Path) -> None:
+    # one tour of a real map is a few thousand scans: a map's default run is MAP_TOURS tours,
+    # a suite's and a building's stays one (simulate_scans chooses per source)
+    yaml_path, lab = _toy_map(tmp_path)
+    default = _sim(yaml_path, lab, FR, seed=2, n_runs=1, scale=None)
+    one = _sim(yaml_path, lab, FR, seed=2, n_runs=1, scale=1.0)
+    explicit = _sim(yaml_path, lab, FR, seed=2, n_runs=1, scale=MAP_TOURS)
+    assert MAP_TOURS > 1
+    assert default.meta["scale"] == MAP_TOURS and one.meta["scale"] == 1.0
+    assert np.array_equal(default.ranges, explicit.ranges)
+    assert len(default) > 2 * len(one)
+    occ = read_occupancy_map(yaml_path)
+    grid = read_label_map(lab, FR, like=occ)
+    (via,) = simulate_scans(occupancy=occ, labels=grid, seed=2, n_runs=1).values()
+    assert np.array_equal(via.ranges, default.ranges)
+    (b,) = simulate_scans(building="compact", seed=2, n_runs=1, laser="intel").values()
+    assert b.meta["scale"] == 1.0
 
 
 def test_map_errors(tmp_path: Path) -> None:
@@ -184,6 +214,22 @@ def test_realism_in_a_map_adds_clutter_and_quantises(tmp_path: Path) -> None:
     fin = q.ranges < q.range_max
     np.testing.assert_allclose(q.ranges[fin] * 100, np.round(q.ranges[fin] * 100), atol=1e-6)
     assert np.abs(q.ranges - clean.ranges)[fin].max() <= 0.005 + 1e-9
+
+
+def test_clutter_is_drawn_per_tour_so_a_long_run_keeps_it(tmp_path: Path) -> None:
+    # clutter must clear every pose it is drawn for: one draw for a run of many tours kept
+    # none in this small map (the tours pass everywhere); a draw per tour keeps some in every
+    # stretch of the run
+    yaml_path, lab = _toy_map(tmp_path)
+    las = LaserConfig(noise_std=0.0, noise_rel=0.0, p_invalid=0.0)
+    kw = {"seed": 1, "n_runs": 1, "laser": las, "scale": MAP_TOURS}
+    clean = _sim(yaml_path, lab, FR, realism=Realism.none(), **kw)
+    cl = _sim(yaml_path, lab, FR, realism=Realism().only("clutter"), **kw)
+    assert np.array_equal(clean.poses, cl.poses)
+    hit = (cl.ranges < clean.ranges - 1e-9).any(axis=1)
+    for stretch in np.array_split(hit, int(MAP_TOURS)):
+        assert stretch.any()
+    assert not (cl.ranges > clean.ranges + 1e-9).any()
 
 
 def test_the_simulator_imports_no_file_reader() -> None:

@@ -17,6 +17,7 @@ from placelab.io import LabelFileKind, MapSource, label_file_kind
 from placelab.scan import ScanSet
 from placelab.sim import (
     DEFAULT_PLANS,
+    MAP_TOURS,
     REALISM_BASES,
     REALISM_PARTS,
     STYLES,
@@ -114,11 +115,12 @@ def simulate(
         UnknownLabels.error, "--unknown-labels", help="What label values not in --values become."
     ),
     seed: int = typer.Option(0, "--seed", help="Random seed (floor plans, routes, noise)."),
-    scale: float = typer.Option(
-        1.0,
+    scale: float | None = typer.Option(
+        None,
         "--scale",
         help="Run length factor: the number of tours through the building per run (1: one "
-        "tour; 10: ten tours, FR-sized runs; 0.3: a partial tour).",
+        "tour; 10: ten tours, FR-sized runs; 0.3: a partial tour). Default: 1, and "
+        f"{MAP_TOURS:g} for a --map (one tour of a real map is too few scans to learn from).",
     ),
     plans: int | None = typer.Option(
         None,
@@ -187,7 +189,7 @@ def simulate(
     # first so that the message names the option
     if runs < 1:
         raise typer.BadParameter(f"expected at least 1 run, got {runs}", param_hint="--runs")
-    if not (math.isfinite(scale) and scale > 0):
+    if scale is not None and not (math.isfinite(scale) and scale > 0):
         raise typer.BadParameter(f"expected a factor > 0, got {scale:g}", param_hint="--scale")
     if plans is not None and plans < 1:
         raise typer.BadParameter(f"expected at least 1 plan, got {plans}", param_hint="--plans")

@@ -56,8 +56,9 @@ class SimulateRequest:
         Runs per building.
     laser : LaserConfig or None, default=None
         The simulated laser (None: the default preset).
-    scale : float, default=1.0
-        Run length factor (tours through the building per run).
+    scale : float or None, default=None
+        Run length factor (tours through the building per run; None: 1, or
+        :data:`placelab.sim.MAP_TOURS` for a map).
     size : float, default=1.0
         Floor plan size factor (``building`` only).
     realism : Realism or None, default=None
@@ -77,7 +78,7 @@ class SimulateRequest:
     seed: int = 0
     n_runs: int = 2
     laser: LaserConfig | None = None
-    scale: float = 1.0
+    scale: float | None = None
     size: float = 1.0
     realism: Realism | None = None
     plans: int = 1

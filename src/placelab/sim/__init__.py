@@ -38,6 +38,7 @@ from placelab.sim.realism import Realism
 from placelab.sim.rooms import COLD_KINDS, FR_KINDS, STYLES, BuildingStyle, RoomKind, get_style
 from placelab.sim.simulate import (
     DEFAULT_PLANS,
+    MAP_TOURS,
     REALISM_BASES,
     SUITES,
     laser_from,
@@ -56,6 +57,7 @@ __all__ = [
     "DEFAULT_PLANS",
     "FR_KINDS",
     "LASER_PRESETS",
+    "MAP_TOURS",
     "REALISM_BASES",
     "REALISM_PARTS",
     "STYLES",

@@ -11,6 +11,7 @@ from plain options.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
@@ -46,6 +47,14 @@ from placelab.sim.world import World
 #: buildings (docs/simulator.md, "Default suite"). The library's ``simulate_suite`` keeps
 #: ``plans=1``: the named suites are the experiments' fixed buildings.
 DEFAULT_PLANS = 3
+
+#: Tours per run through a labelled map when no ``scale`` is given (:func:`simulate_map`,
+#: ``placelab simulate --map``). One tour of a real map (a random share of its rooms and the
+#: open areas) is 1,000-3,000 scans on the labelled real buildings, a few dozen of them in
+#: doorways: too few for the learned models, which then called most real rooms corridor and
+#: swung by up to 19 F-bar points with the seed. Chosen over seeds 0-4 on the development
+#: logs' own maps (docs/simulator.md, "Map runs"); suites and buildings keep one tour.
+MAP_TOURS = 8.0
 
 #: Seed distance between the floor plans of one style (:func:`simulate_suite` ``plans``):
 #: far above the suite seeds' stride of 1000, so no plan repeats another seed's building.
@@ -102,6 +111,18 @@ def _people(
         out[:, k, :2] = xy
         out[:, k, 2] = np.where(ok, laser.person_radius, 0.0)
     return out
+
+
+def _tour_stretches(poses: NDArray[np.float64], scale: float) -> list[slice]:
+    """The run cut into ``ceil(scale)`` stretches of equal path length (one per tour of
+    :func:`~placelab.sim.drive`; the whole run when ``scale <= 1``)."""
+    n = max(math.ceil(scale - 1e-9), 1)
+    if n == 1 or len(poses) < 2 * n:
+        return [slice(0, len(poses))]
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(poses[:, :2], axis=0).T))])
+    cuts = np.searchsorted(s, s[-1] * np.arange(1, n) / n)
+    edges = [0, *cuts.tolist(), len(poses)]
+    return [slice(a, b) for a, b in itertools.pairwise(edges) if b > a]
 
 
 def scan_world(
@@ -167,10 +188,16 @@ def scan_world(
                 dyn = legs if dyn is None else np.concatenate([dyn, legs], axis=1)
         exact = world.cast(p, angles, max_range=las.max_range, dynamic=dyn)
         if real.clutter:
-            segs, circ = clutter(p, world, real, rrng)
-            if len(segs) or len(circ):
-                idx = build_index(segs, circ, cell=0.5, allow_empty=True)
-                exact = np.minimum(exact, cast_world(idx, p, angles, max_range=las.max_range))
+            # one arrangement of the clutter per tour's length of path: clutter must clear
+            # every pose it is drawn for, so one draw for a run of many tours would keep only
+            # what no tour passes and empty the building as the run grows
+            for part in _tour_stretches(p, scale):
+                segs, circ = clutter(p[part], world, real, rrng)
+                if len(segs) or len(circ):
+                    idx = build_index(segs, circ, cell=0.5, allow_empty=True)
+                    exact[part] = np.minimum(
+                        exact[part], cast_world(idx, p[part], angles, max_range=las.max_range)
+                    )
         ranges.append(sensor_model(exact, las, real, rng))
         poses.append(p)
         times.append(t + t0)
@@ -340,7 +367,7 @@ def simulate_map(
     seed: int = 0,
     n_runs: int = 2,
     laser: LaserConfig | str | None = None,
-    scale: float = 1.0,
+    scale: float | None = None,
     name: str | None = None,
     realism: Realism | None = None,
 ) -> ScanSet:
@@ -368,8 +395,8 @@ def simulate_map(
         Runs (run 0 = training, run 1 = test).
     laser : LaserConfig or str or None, default=None
         Laser config or preset name (default: 360 beams, 1 deg, 30 m).
-    scale : float, default=1.0
-        Run length factor.
+    scale : float or None, default=None
+        Run length factor: tours through the map per run (None: :data:`MAP_TOURS`).
     name : str or None, default=None
         Building name (default: the stem of ``occupancy.source``).
     realism : Realism or None, default=None
@@ -385,7 +412,7 @@ def simulate_map(
         seed=seed,
         n_runs=n_runs,
         laser=laser,
-        scale=scale,
+        scale=MAP_TOURS if scale is None else scale,
         meta={"style": "map", "map": src, "label_image": str(labels.source)},
         realism=realism,
     )
@@ -501,7 +528,7 @@ def simulate_scans(
     seed: int = 0,
     n_runs: int = 2,
     laser: LaserConfig | str | None = None,
-    scale: float = 1.0,
+    scale: float | None = None,
     size: float = 1.0,
     realism: Realism | None = None,
     plans: int = 1,
@@ -519,8 +546,10 @@ def simulate_scans(
         A style or alias of :func:`simulate_building`.
     occupancy, labels : grid records or None
         A map and its label grid on the same cells (:func:`simulate_map`); both or neither.
-    seed, n_runs, laser, scale, realism
+    seed, n_runs, laser, realism
         As in :func:`simulate_building`.
+    scale : float or None
+        Run length factor (None: 1 for a suite or a building, :data:`MAP_TOURS` for a map).
     size : float
         Floor plan size factor; ``building`` only (suites and maps have fixed sizes).
     plans : int
@@ -545,18 +574,20 @@ def simulate_scans(
         raise SimError(f"size={size:g} goes with building (suites and maps have fixed sizes)")
     if plans != 1 and (building is not None or occupancy is not None):
         raise SimError(f"plans={plans!r} goes with a suite (a building or a map is one plan)")
-    if occupancy is not None and labels is not None:
+    if occupancy is not None and labels is not None:  # None: the map's own MAP_TOURS
         s = simulate_map(
             occupancy, labels, seed=seed, n_runs=n_runs, laser=laser, scale=scale, realism=realism
         )
-    elif building is not None:
+        return {str(s.info.building): s}
+    tours = 1.0 if scale is None else scale
+    if building is not None:
         s = simulate_building(
-            building, seed=seed, n_runs=n_runs, laser=laser, scale=scale, size=size,
+            building, seed=seed, n_runs=n_runs, laser=laser, scale=tours, size=size,
             realism=realism,
         )  # fmt: skip
     else:
         return simulate_suite(
-            suite or "fr-synthetic", scale=scale, seed=seed, n_runs=n_runs, laser=laser,
+            suite or "fr-synthetic", scale=tours, seed=seed, n_runs=n_runs, laser=laser,
             realism=realism, plans=plans,
         )  # fmt: skip
     return {str(s.info.building): s}
