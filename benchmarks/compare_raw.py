@@ -4,7 +4,7 @@ seed spread (max - min) and the mean per-class recall; the difference of every v
 to the first variant's.
 
 Usage: python benchmarks/compare_raw.py --variant NAME RAW.json [RAW.json ...] [--variant ...]
-       [--path default [--path own-map]]
+       [--path default [--path own-map]] [--diff NAME:BASE ...]
        [--record FILE --id ID --title TEXT --command TEXT --notes TEXT]
 
 Each ``--variant`` takes a name and the ``--raw`` files of its runs (one per seed or set
@@ -41,15 +41,24 @@ def _rows(files: list[Path], path: str) -> list[dict]:
 
 def compare_table(
     variants: list[tuple[str, list[dict]]],
+    diffs: list[tuple[str, str]] | None = None,
 ) -> tuple[list[str], list[tuple[str, list[str]]]]:
     """Columns and rows (log -> cells) of the comparison: per variant the mean F-bar over
-    seeds, its seed spread and mean recall corridor / doorway / room; then each later
-    variant's mean minus the first's."""
+    seeds, its seed spread and mean recall corridor / doorway / room; then the differences
+    of the means, ``(name, base)`` pairs of ``diffs`` (default: each later variant minus the
+    first)."""
+    names = [name for name, _ in variants]
+    if diffs is None:
+        diffs = [(name, names[0]) for name in names[1:]]
+    for pair in diffs:
+        for n in pair:
+            if n not in names:
+                raise SystemExit(f"--diff {pair[0]}-{pair[1]}: no variant {n!r} ({names})")
     columns: list[str] = []
     for name, _ in variants:
         columns += [f"{name}: F-bar", f"{name}: seed spread",
                     f"{name}: recall corridor / doorway / room"]  # fmt: skip
-    columns += [f"{name} - {variants[0][0]}" for name, _ in variants[1:]]
+    columns += [f"{a} - {b}" for a, b in diffs]
     logs = sorted({r["set"] for _, rows in variants for r in rows})
     table = []
     for log in logs:
@@ -71,9 +80,9 @@ def compare_table(
                 got = [g for g in got if g is not None]
                 rec.append(f"{sum(got) / len(got):.0f}" if got else "-")
             cells.append(" / ".join(rec))
-        for m in means[1:]:
-            ok = m is not None and means[0] is not None
-            cells.append(f"{m - means[0]:+.1f}" if ok else "-")  # type: ignore[operator]
+        for a, b in diffs:
+            ma, mb = means[names.index(a)], means[names.index(b)]
+            cells.append(f"{ma - mb:+.1f}" if ma is not None and mb is not None else "-")
         table.append((log, cells))
     return columns, table
 
@@ -85,6 +94,9 @@ def main() -> None:
     ap.add_argument("--path", action="append", default=[],
                     help="the path of the rows (default, own-map; repeatable: one table each, "
                     "the later ones with id ID-PATH; default: default)")  # fmt: skip
+    ap.add_argument("--diff", action="append", default=None, metavar="NAME:BASE",
+                    help="a difference column, variant NAME's mean minus BASE's (repeatable; "
+                    "default: each later variant minus the first)")  # fmt: skip
     ap.add_argument("--record", type=Path, default=None, help="write a results record here")
     ap.add_argument("--id", default="compare")
     ap.add_argument("--title", default="")
@@ -92,6 +104,14 @@ def main() -> None:
     ap.add_argument("--measured", default="", help="what the runs were measured on")
     ap.add_argument("--notes", default="")
     args = ap.parse_args()
+    diffs = None
+    if args.diff is not None:
+        diffs = []
+        for d in args.diff:
+            a, sep, b = d.partition(":")
+            if not (sep and a and b):
+                raise SystemExit(f"--diff {d!r}: expected NAME:BASE")
+            diffs.append((a, b))
     tables = []
     for k, path in enumerate(args.path or ["default"]):
         variants = []
@@ -100,7 +120,7 @@ def main() -> None:
                 raise SystemExit(f"--variant {spec}: give at least one --raw file")
             name, _, own = spec.partition("@")  # NAME@PATH: this variant's rows of PATH
             variants.append((name, _rows([Path(f) for f in files], own or path)))
-        columns, rows = compare_table(variants)
+        columns, rows = compare_table(variants, diffs)
         print(f"path {path}:\n" + " | ".join(["log", *columns]))
         for log, cells in rows:
             print(f"{log:12s} " + " | ".join(cells), flush=True)

@@ -73,3 +73,16 @@ def test_a_variant_may_take_the_rows_of_another_path(
     (table,) = json.loads(rec.read_text())["tables"]
     assert table["columns"][-1] == "no-hall - hall"
     assert table["rows"][0]["cells"][-1] == "+30.0"
+
+
+def test_chosen_difference_columns() -> None:
+    one = [_row("a", 0, 40.0)]
+    two = [_row("a", 0, 55.0)]
+    ref = [_row("a", 0, 50.0)]
+    columns, rows = compare_table(
+        [("one", one), ("two", two), ("ref", ref)], [("two", "one"), ("two", "ref")]
+    )
+    assert columns[-2:] == ["two - one", "two - ref"]
+    assert rows[0][1][-2:] == ["+15.0", "+5.0"]
+    with pytest.raises(SystemExit, match="no variant 'three'"):
+        compare_table([("one", one)], [("three", "one")])
