@@ -1,8 +1,8 @@
 """The zero-label own-building path on every labelled real log, through placelab's entry point.
 
 Usage: python benchmarks/bench_zero_label.py [--set NAME ...] [--keep DIR] [--scale S]
-       [--skip-sim] [--fused] [--fused-library] [--skip-trained] [--src DIR]
-       [--json-out FILE] [--before FILE] [--record FILE]
+       [--sim-arg=--OPT=VALUE ...] [--skip-sim] [--fused] [--fused-library] [--skip-trained]
+       [--src DIR] [--json-out FILE] [--before FILE] [--record FILE]
 
 For each labelled real log of ``benchmarks/real_sets.py`` (all that are on disk, or the
 ``--set`` ones), in a temporary folder (``--keep DIR`` keeps the files):
@@ -142,6 +142,7 @@ def one_set(
     *,
     scale: float | None,
     sim: bool,
+    sim_args: tuple[str, ...] = (),
     fused: bool = False,
     fused_library: bool = False,
     trained: bool = True,
@@ -163,7 +164,7 @@ def one_set(
     out["lookup"] = score_lookup(d / "lookup.csv", rs.labels)
     if not sim:
         return
-    extra = ["--scale", str(scale)] if scale is not None else []
+    extra = [*(["--scale", str(scale)] if scale is not None else []), *sim_args]
     _, out["simulate_s"] = run(
         "simulate", "--map", str(map_yaml), "--labels", str(d / "seg/labels.png"),
         "--values", VALUES, *sensor_flags(log), "-o", str(d / "sim"), *extra,
@@ -278,6 +279,8 @@ def main() -> None:
     ap.add_argument("--set", action="append", choices=sorted(REAL_SETS), default=None)
     ap.add_argument("--keep", type=Path, default=None, help="keep the files in this folder")
     ap.add_argument("--scale", type=float, default=None, help="simulate --scale (default: its own)")
+    ap.add_argument("--sim-arg", action="append", default=[], metavar="--OPT=VALUE",
+                    help="one more simulate option (repeatable), e.g. --sim-arg=--without=clutter")
     ap.add_argument("--skip-sim", action="store_true", help="the map lookup (a) only")
     ap.add_argument(
         "--fused",
@@ -326,8 +329,8 @@ def main() -> None:
             try:
                 one_set(
                     rs, d, results[rs.name], scale=args.scale, sim=not args.skip_sim,
-                    fused=args.fused, fused_library=args.fused_library,
-                    trained=not args.skip_trained,
+                    sim_args=tuple(args.sim_arg), fused=args.fused,
+                    fused_library=args.fused_library, trained=not args.skip_trained,
                 )  # fmt: skip
             except StepFailed as exc:  # reported in the table, the other logs still run
                 results[rs.name]["failed"] = str(exc)
@@ -421,15 +424,18 @@ def write_record(
                  "fused: lookup weight"),
         rows=tuple(rows),
         notes="Lookup: `mapbuild` -> `segment` -> `label` (each scan takes the segmented "
-        "map's class at its pose). Before: the same on main at 2c8b476, before this round's "
-        "segmentation changes (`--src`). Simulated: the same map -> `simulate --map` -> `train` -> "
-        "`classify`. Fused: dbmm-learned's members plus the lookup as a member "
+        "map's class at its pose). Before: the `--before` run, the same chain on main at "
+        "4e57e9f (`--src`), whose `simulate --map` drove one tour a run; now 8 tours "
+        "(MAP_TOURS) with the clutter drawn per tour, docs/simulator.md 'Map runs' (the lookup "
+        "does not simulate: the same figures). Simulated: the same map -> `simulate --map` -> "
+        "`train` -> `classify`. Fused: dbmm-learned's members plus the lookup as a member "
         "(`train --map` -> `classify -m FUSED.skops`), trained on the same simulated scans "
         "with a lookup whose regions are relabelled at a rate of 0.3, applied with the plain "
-        "lookup. fr101: `simulate --map` refuses its segmented map (no route through its labelled "
-        "free space), so no simulated or fused figure. intel and intel-lab are "
-        "Intel-building labels: validation only. The record is re-made from the run's "
-        "--json-out with --results; the before figures from --src /work/main/src runs.",
+        "lookup. fr101: its segmented map is almost all corridor, so `simulate --map` gives "
+        "scans of one class and `train` refuses them: no simulated or fused figure. The "
+        "segmentation's parameters were chosen on fr101, csail, mit-cscail and aces; intel and "
+        "intel-lab are Intel-building labels: validation only. The record is re-made from "
+        "the run's --json-out with --results.",
     )])  # fmt: skip
 
 
