@@ -53,7 +53,7 @@ def compare_table(
     for pair in diffs:
         for n in pair:
             if n not in names:
-                raise SystemExit(f"--diff {pair[0]}-{pair[1]}: no variant {n!r} ({names})")
+                raise SystemExit(f"--diff {pair[0]}:{pair[1]}: no variant {n!r} ({names})")
     columns: list[str] = []
     for name, _ in variants:
         columns += [f"{name}: F-bar", f"{name}: seed spread",

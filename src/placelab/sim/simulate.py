@@ -152,7 +152,8 @@ def scan_world(
     laser : LaserConfig or str or None, default=None
         A :class:`LaserConfig`, a preset name, or None (the 360-degree default).
     scale : float, default=1.0
-        Run length factor (number of place visits).
+        Run length factor (number of place visits); the clutter is drawn once per tour,
+        ``ceil(scale)`` stretches of equal path length.
     drive_config : DriveConfig or None, default=None
         Speed, scan period and clearances of the runs (None: :class:`DriveConfig()`).
     meta : mapping or None, default=None
