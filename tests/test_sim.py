@@ -223,13 +223,11 @@ def test_bad_requests() -> None:
 
 @pytest.mark.parametrize("style", ["compact", "long", "hall", "cold"])
 def test_every_room_reachable(style: str) -> None:
-    from placelab.sim.trajectory import _reachable, cost_grid
+    from placelab.sim.trajectory import _drivable, cost_grid
 
     w = generate_building(style, seed=3)  # seed 3 once needed a second cold layout
     cost = cost_grid(w.nav, 0.25)
-    ok = np.isfinite(cost)
-    big = max(w.places, key=lambda p: ok[p.cells[:, 0], p.cells[:, 1]].sum()).cells
-    reach = _reachable(cost, big[ok[big[:, 0], big[:, 1]]][0])
+    reach = _drivable(cost, w.places)
     assert all(reach[p.cells[:, 0], p.cells[:, 1]].any() for p in w.places)
     assert w.meta["n_rooms"] >= 8
 

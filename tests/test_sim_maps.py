@@ -232,6 +232,31 @@ def test_clutter_is_drawn_per_tour_so_a_long_run_keeps_it(tmp_path: Path) -> Non
     assert not (cl.ranges > clean.ranges + 1e-9).any()
 
 
+def test_runs_cover_the_main_free_area_when_a_place_starts_in_a_pocket() -> None:
+    # maps built from logs have pockets: free cells joined to a large place through a neck
+    # narrower than the robot may pass. The corridor's first drivable cell (lowest row,
+    # then column) lies in such an alcove; runs confined to it (the FR101 log's own map gave
+    # 78 scans a run, all corridor) must instead drive the corridor and enter the room.
+    h, w = 60, 120  # 0.1 m cells: 6 x 12 m
+    occ = np.zeros((h, w), bool)
+    occ[[0, -1], :] = occ[:, [0, -1]] = True
+    occ[15, :] = True  # room (rows 1-14) below, corridor (rows 16-58) above
+    occ[15, 60:70] = False  # a 1 m door
+    occ[27, 1:13] = occ[16:28, 12] = True  # the alcove's walls, in the corridor's corner
+    occ[20:23, 12] = False  # its neck: 0.3 m, free but below the 0.25 m clearance each side
+    codes = np.full((h, w), -1)
+    codes[1:15, 1:-1] = 0
+    codes[16:-1, 1:-1] = 1
+    codes[occ] = -1
+    grid = OccupancyGrid(occ, 0.1)
+    labels = LabelGrid(codes, ("room", "corridor"), 0.1)
+    s = simulate_map(grid, labels, seed=0, n_runs=1, scale=1.0, realism=Realism.none())
+    assert set(s.label_names) == {"room", "corridor"}
+    corr = s.poses[s.label_names == "corridor"]
+    in_alcove = (corr[:, 0] < 1.2) & (corr[:, 1] < 2.7)
+    assert len(corr) > 20 and in_alcove.mean() < 0.2
+
+
 def test_the_simulator_imports_no_file_reader() -> None:
     import os
     import subprocess

@@ -128,11 +128,23 @@ def plan_path(
     return path
 
 
-def _reachable(cost: NDArray[np.float64], seed_cell: NDArray[np.int64]) -> NDArray[np.bool_]:
+def _drivable(cost: NDArray[np.float64], places: list[Place]) -> NDArray[np.bool_]:
+    """The cells the robot can reach: of the 8-connected areas of finite ``cost`` (the planner's
+    moves), the one that holds the most cells of ``places``.
+
+    Not the area around some cell of the largest place: in a map built from a log, unseen
+    cells and furniture specks cut small pockets out of the free space, and a large corridor
+    has cells in many of them; starting in one confined every run to a pocket of a few
+    decimetres (the FR101 log's own map: 78 scans a run)."""
     from scipy import ndimage
 
-    lab, _ = ndimage.label(np.isfinite(cost), structure=np.ones((3, 3)))
-    return lab == lab[seed_cell[0], seed_cell[1]]
+    lab, n = ndimage.label(np.isfinite(cost), structure=np.ones((3, 3)))
+    in_place = np.zeros(cost.shape, dtype=bool)
+    for p in places:
+        in_place[p.cells[:, 0], p.cells[:, 1]] = True
+    counts = np.bincount(lab[in_place], minlength=n + 1)
+    counts[0] = 0  # blocked cells
+    return np.asarray(lab == int(np.argmax(counts)), dtype=bool)
 
 
 def _pick_rooms(rooms: list[Place], k: int, rng: np.random.Generator) -> list[Place]:
@@ -181,10 +193,8 @@ def _route(
     places = [p for p in world.places if ok[p.cells[:, 0], p.cells[:, 1]].any()]
     if not places:
         raise SimError("trajectory: no place with enough clearance to drive to")
-    # keep only what is reachable from the largest connected free area
-    sizes = [int(ok[p.cells[:, 0], p.cells[:, 1]].sum()) for p in places]
-    biggest = places[int(np.argmax(sizes))].cells
-    reach = _reachable(cost, biggest[ok[biggest[:, 0], biggest[:, 1]]][0])
+    # keep only what is reachable in the main drivable area
+    reach = _drivable(cost, places)
     places = [p for p in places if reach[p.cells[:, 0], p.cells[:, 1]].any()]
     rooms = [p for p in places if not p.area]
     big = [p for p in places if p.area]
