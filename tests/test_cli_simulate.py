@@ -96,6 +96,33 @@ def test_map_with_inline_values(tmp_path: Path, capsys: pytest.CaptureFixture) -
     assert "lab.png" in err and "179" in err
 
 
+def test_a_slam_map_is_simulated_without_clutter_unless_bare(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    # a trinary map (unknown cells 205, as map_saver and mapbuild write) holds its furniture
+    occ = np.full((40, 60), 254, dtype=np.uint8)
+    occ[:4] = 205
+    occ[[4, -1], :] = 0
+    occ[4:, [0, -1]] = 0
+    Image.fromarray(occ).save(tmp_path / "m.png")
+    (tmp_path / "m.yaml").write_text(
+        "image: m.png\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
+    Image.fromarray(np.where(occ == 254, 77, 0).astype(np.uint8)).save(tmp_path / "lab.png")
+    args = ["simulate", "--map", str(tmp_path / "m.yaml"), "--labels", str(tmp_path / "lab.png"),
+            "--values", "77=room", "--scale", "1"]  # fmt: skip
+    assert main([*args, "-o", str(tmp_path / "a")]) == 0
+    err = " ".join(capsys.readouterr().err.split())
+    assert "10% of its cells unknown" in err and "no clutter is simulated" in err
+    a = read_scanset(tmp_path / "a" / "m.npz")
+    assert a.meta["furnished"] is True and a.meta["realism"]["clutter"] is False
+    assert main([*args, "--bare", "-o", str(tmp_path / "b")]) == 0
+    assert "no clutter" not in capsys.readouterr().err
+    b = read_scanset(tmp_path / "b" / "m.npz")
+    assert b.meta["furnished"] is False and b.meta["realism"]["clutter"] is True
+
+
 @pytest.mark.parametrize(
     ("args", "msg"),
     [
@@ -107,6 +134,7 @@ def test_map_with_inline_values(tmp_path: Path, capsys: pytest.CaptureFixture) -
         (["--fov", "180", "--increment", "1"], "--fov cannot"),
         (["--building", "compact", "--beams", "800"], "cover more than 360"),
         (["--size", "2"], "--size 2 goes with --building"),
+        (["--building", "compact", "--bare"], "--bare goes with --map"),
     ],
 )
 def test_bad_options(

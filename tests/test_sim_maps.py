@@ -22,6 +22,8 @@ from placelab.sim import (
     OccupancyGrid,
     Realism,
     SimError,
+    map_is_furnished,
+    map_unknown_share,
     simulate_map,
     simulate_scans,
 )
@@ -230,6 +232,53 @@ def test_clutter_is_drawn_per_tour_so_a_long_run_keeps_it(tmp_path: Path) -> Non
     for stretch in np.array_split(hit, int(MAP_TOURS)):
         assert stretch.any()
     assert not (cl.ranges > clean.ranges + 1e-9).any()
+
+
+def _with_unknown(yaml_path: Path, rows: int) -> Path:
+    """The toy map with its top ``rows`` image rows unknown (205), as a SLAM map's unseen
+    cells are; written beside it as ``slam.yaml``."""
+    img = np.array(Image.open(yaml_path.parent / "occ.png"))
+    img[:rows] = 205
+    Image.fromarray(img).save(yaml_path.parent / "slam.png")
+    text = yaml_path.read_text().replace("image: occ.png", "image: slam.png")
+    out = yaml_path.parent / "slam.yaml"
+    out.write_text(text)
+    return out
+
+
+def test_a_map_with_unknown_cells_is_taken_as_furnished(tmp_path: Path) -> None:
+    yaml_path, _lab = _toy_map(tmp_path)
+    plan = read_occupancy_map(yaml_path)
+    assert map_unknown_share(plan) == 0.0 and not map_is_furnished(plan)
+    # the toy map is 60 rows: 1 unknown row is 1.7 % of its cells, above the 1 % share
+    slam = read_occupancy_map(_with_unknown(yaml_path, 1))
+    assert map_unknown_share(slam) == pytest.approx(1 / 60)
+    assert map_is_furnished(slam)
+    grid = OccupancyGrid(np.zeros((200, 1), bool), 0.1, free=np.arange(200)[:, None] > 0)
+    assert map_unknown_share(grid) == pytest.approx(0.005) and not map_is_furnished(grid)
+
+
+def test_a_furnished_map_gets_no_clutter_on_top(tmp_path: Path) -> None:
+    # a map built from laser scans holds the furniture already: clutter drawn into it would
+    # furnish its rooms twice, so a furnished map (by default: one with unknown cells) gets none
+    yaml_path, lab = _toy_map(tmp_path)
+    slam = _with_unknown(yaml_path, 1)
+    las = LaserConfig(noise_std=0.0, noise_rel=0.0, p_invalid=0.0)
+    kw = {"seed": 1, "n_runs": 1, "laser": las, "realism": Realism().only("clutter")}
+    clean = _sim(slam, lab, FR, seed=1, n_runs=1, laser=las, realism=Realism.none())
+    auto = _sim(slam, lab, FR, **kw)
+    assert auto.meta["furnished"] is True and auto.meta["realism"]["clutter"] is False
+    np.testing.assert_array_equal(auto.ranges, clean.ranges)
+    bare = _sim(slam, lab, FR, furnished=False, **kw)
+    assert bare.meta["furnished"] is False and bare.meta["realism"]["clutter"] is True
+    assert (bare.ranges < clean.ranges - 1e-9).any()
+    # a plan of free and occupied cells keeps its clutter unless told it is furnished
+    plan = _sim(yaml_path, lab, FR, **kw)
+    assert plan.meta["furnished"] is False and (plan.ranges < clean.ranges - 1e-9).any()
+    told = _sim(yaml_path, lab, FR, furnished=True, **kw)
+    assert told.meta["realism"]["clutter"] is False
+    with pytest.raises(SimError, match="furnished=True goes with a map"):
+        simulate_scans(building="compact", furnished=True)
 
 
 def test_runs_cover_the_main_free_area_when_a_place_starts_in_a_pocket() -> None:

@@ -179,6 +179,15 @@ def simulate(
         help="Turns on the spot in corridors per metre of corridor driven, towards a side "
         "wall and back (default: the realism's own).",
     ),
+    furnished: bool | None = typer.Option(
+        None,
+        "--furnished/--bare",
+        help="--map: the map's cells already hold the furniture (built from laser scans), so "
+        "no clutter is simulated on top; --bare: a floor plan without furniture, clutter "
+        "added (default: furnished when >= 1 % of its cells are unknown, as in a SLAM or "
+        "mapbuild map).",
+        show_default=False,
+    ),
     classes: ClassesOpt = None,
     map_class: MapClassOpt = None,
     plot: bool = typer.Option(False, "--plot", help="Also write a PNG per building."),
@@ -216,6 +225,9 @@ def simulate(
         raise typer.BadParameter("give one of --suite, --building or --map")
     if (labels is not None or values is not None) and map_path is None:
         raise typer.BadParameter("--labels and --values go with --map")
+    if furnished is not None and map_path is None:
+        flag = "--furnished" if furnished else "--bare"
+        raise typer.BadParameter(f"{flag} goes with --map (a suite or a building is a bare plan)")
     if size != 1.0 and building is None:
         raise typer.BadParameter(
             f"--size {size:g} goes with --building (suites and maps have fixed sizes)"
@@ -252,7 +264,7 @@ def simulate(
         real = replace(real, corridor_turns_per_m=corridor_turns)
     request = SimulateRequest(
         output=output, suite=suite, building=building, seed=seed, n_runs=runs, laser=las,
-        scale=scale, size=size, realism=real, plans=plans, plot=plot,
+        scale=scale, size=size, realism=real, plans=plans, plot=plot, furnished=furnished,
         map=None if map_path is None else _map_source(
             map_path, labels, values, resolution, origin, unknown_labels
         ),

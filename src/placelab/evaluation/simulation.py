@@ -30,6 +30,7 @@ from placelab.sim import (
     OccupancyGridLike,
     Realism,
     laser_from,
+    map_unknown_share,
     plot_building,
     simulate_scans,
 )
@@ -69,6 +70,9 @@ class SimulateRequest:
         The classes the sets keep (renamed, merged, kept), chosen per building.
     plot : bool, default=False
         Also write a PNG per building.
+    furnished : bool or None, default=None
+        Whether the map already holds its furniture, so no clutter is simulated on top
+        (``map`` only; None: decided from the map, :func:`placelab.sim.map_is_furnished`).
     """
 
     output: Path
@@ -84,6 +88,7 @@ class SimulateRequest:
     plans: int = 1
     classes: ClassChoice = field(default_factory=ClassChoice)
     plot: bool = False
+    furnished: bool | None = None
 
 
 @dataclass(frozen=True)
@@ -157,8 +162,18 @@ def simulate_sets(
         suite=request.suite, building=request.building, occupancy=occ, labels=lab,
         seed=request.seed, n_runs=request.n_runs, laser=laser, scale=request.scale,
         size=request.size, realism=request.realism, plans=request.plans,
+        furnished=request.furnished,
     )  # fmt: skip
     elapsed = time.perf_counter() - t0
+    if occ is not None and any(s.meta.get("furnished") for s in sets.values()):
+        why = (
+            "--furnished" if request.furnished else
+            f"{map_unknown_share(occ):.0%} of its cells unknown, taken as built from laser scans"
+        )  # fmt: skip
+        say(
+            f"{occ.source}: {why}: its cells hold the furniture, so no clutter is simulated on "
+            f"top (--bare adds it)"
+        )
     dropped: dict[str, int] = {}
     if not request.classes.is_all:
         for name in list(sets):

@@ -31,6 +31,8 @@ from placelab.sim.mapworld import (
     OccupancyGrid,
     OccupancyGridLike,
     grid_world,
+    map_is_furnished,
+    map_unknown_share,
 )
 from placelab.sim.plot import plot_building
 from placelab.sim.realism import PARTS as REALISM_PARTS
@@ -81,6 +83,8 @@ __all__ = [
     "grid_world",
     "laser_from",
     "laser_preset",
+    "map_is_furnished",
+    "map_unknown_share",
     "plot_building",
     "realism_from",
     "scan_world",

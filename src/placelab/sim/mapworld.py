@@ -167,6 +167,50 @@ def _boundary_segments(occ: NDArray[np.bool_], res: float, x0: float, y0: float)
     return np.asarray(segs, dtype=np.float64).reshape(-1, 4)
 
 
+#: Share of a map's cells that must be unknown for :func:`map_is_furnished` to take it as
+#: built from laser scans. Every SLAM map (and every ``placelab mapbuild`` map) of the real logs
+#: here is 70-80 % unknown (the cells no beam reached); the ipa floor plans, redrawn by hand
+#: without furniture, have none. A few stray grey pixels of a drawn plan stay below it.
+FURNISHED_UNKNOWN_SHARE = 0.01
+
+
+def map_unknown_share(occ: OccupancyGridLike) -> float:
+    """Share of the cells of ``occ`` that are neither free nor occupied.
+
+    Parameters
+    ----------
+    occ : OccupancyGridLike
+        The occupancy grid.
+
+    Returns
+    -------
+    float
+        Unknown cells / all cells, in [0, 1] (0 for an empty grid).
+    """
+    occupied = np.asarray(occ.occupied, dtype=bool)
+    unknown = ~(occupied | np.asarray(occ.free, dtype=bool))
+    return float(unknown.mean()) if unknown.size else 0.0
+
+
+def map_is_furnished(occ: OccupancyGridLike) -> bool:
+    """Whether ``occ`` looks built from laser scans, so that its occupied cells already hold
+    the furniture the laser saw: at least :data:`FURNISHED_UNKNOWN_SHARE` of its cells are
+    unknown (neither free nor occupied), as in the trinary maps SLAM and ``map_saver`` write.
+    A floor plan of free and occupied cells only (a drawn or cleaned plan) is not.
+
+    Parameters
+    ----------
+    occ : OccupancyGridLike
+        The occupancy grid.
+
+    Returns
+    -------
+    bool
+        True for a map with that share of unknown cells.
+    """
+    return map_unknown_share(occ) >= FURNISHED_UNKNOWN_SHARE
+
+
 def grid_world(
     occ: OccupancyGridLike, labels: LabelGridLike, *, unknown_is_occupied: bool = True
 ) -> GridWorld:

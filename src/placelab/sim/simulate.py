@@ -25,7 +25,12 @@ from placelab.scan import ScanSet
 from placelab.sim.buildings import CANONICAL_ORDER, generate_building
 from placelab.sim.errors import SimError
 from placelab.sim.laser import LaserConfig, laser_preset
-from placelab.sim.mapworld import LabelGridLike, OccupancyGridLike, grid_world
+from placelab.sim.mapworld import (
+    LabelGridLike,
+    OccupancyGridLike,
+    grid_world,
+    map_is_furnished,
+)
 from placelab.sim.raycast import build_index, cast_world
 from placelab.sim.realism import (
     Realism,
@@ -371,6 +376,7 @@ def simulate_map(
     scale: float | None = None,
     name: str | None = None,
     realism: Realism | None = None,
+    furnished: bool | None = None,
 ) -> ScanSet:
     """Scans of runs through a real occupancy map with a label grid of the same cells.
 
@@ -403,10 +409,22 @@ def simulate_map(
     realism : Realism or None, default=None
         Domain randomisation (None: every part on; the parts that change a floor
         plan, ``doors`` and ``glass``, do nothing in a given map).
+    furnished : bool or None, default=None
+        Whether the map's occupied cells already hold the furniture (a map built from laser
+        scans). A furnished map gets no simulated clutter on top, whatever ``realism``
+        says; a bare floor plan gets it as ``realism`` says. None: :func:`map_is_furnished`
+        decides (True for a map with unknown cells, as SLAM and ``placelab mapbuild`` build
+        them; False for a plan of free and occupied cells only). Why: clutter drawn into a map
+        that has its furniture already fills its rooms twice over (docs/simulator.md, "Map
+        runs"). The scans' ``meta["furnished"]`` says what was used.
     """
     world = grid_world(occupancy, labels)
     src = str(occupancy.source or "map")
     bname = name or Path(src).stem
+    furn = map_is_furnished(occupancy) if furnished is None else bool(furnished)
+    real = as_realism(realism)
+    if furn and real.clutter:
+        real = replace(real, clutter=False)
     return scan_world(
         world,
         name=bname,
@@ -414,8 +432,8 @@ def simulate_map(
         n_runs=n_runs,
         laser=laser,
         scale=MAP_TOURS if scale is None else scale,
-        meta={"style": "map", "map": src, "label_image": str(labels.source)},
-        realism=realism,
+        meta={"style": "map", "map": src, "label_image": str(labels.source), "furnished": furn},
+        realism=real,
     )
 
 
@@ -533,6 +551,7 @@ def simulate_scans(
     size: float = 1.0,
     realism: Realism | None = None,
     plans: int = 1,
+    furnished: bool | None = None,
 ) -> dict[str, ScanSet]:
     """Simulated scans of a suite, one procedural building or a labelled map, by building.
 
@@ -555,6 +574,8 @@ def simulate_scans(
         Floor plan size factor; ``building`` only (suites and maps have fixed sizes).
     plans : int
         Floor plans per style of the suite (:func:`simulate_suite`); suites only.
+    furnished : bool or None
+        Whether the map already holds its furniture (:func:`simulate_map`); maps only.
 
     Returns
     -------
@@ -565,7 +586,8 @@ def simulate_scans(
     ------
     SimError
         More than one source, ``labels`` without ``occupancy`` (or the reverse), ``size`` other
-        than 1 without ``building``, or what the simulator refuses.
+        than 1 without ``building``, ``furnished`` without a map, or what the simulator
+        refuses.
     """
     if sum(x is not None for x in (suite, building, occupancy)) > 1:
         raise SimError("give one of suite, building or occupancy (a map)")
@@ -575,10 +597,15 @@ def simulate_scans(
         raise SimError(f"size={size:g} goes with building (suites and maps have fixed sizes)")
     if plans != 1 and (building is not None or occupancy is not None):
         raise SimError(f"plans={plans!r} goes with a suite (a building or a map is one plan)")
+    if furnished is not None and occupancy is None:
+        raise SimError(
+            f"furnished={furnished!r} goes with a map; a suite or a building is a bare plan"
+        )
     if occupancy is not None and labels is not None:  # None: the map's own MAP_TOURS
         s = simulate_map(
-            occupancy, labels, seed=seed, n_runs=n_runs, laser=laser, scale=scale, realism=realism
-        )
+            occupancy, labels, seed=seed, n_runs=n_runs, laser=laser, scale=scale,
+            realism=realism, furnished=furnished,
+        )  # fmt: skip
         return {str(s.info.building): s}
     tours = 1.0 if scale is None else scale
     if building is not None:
