@@ -34,6 +34,11 @@ For each labelled real log of ``benchmarks/real_sets.py`` (all that are on disk,
 ``--json-out`` keeps the results, ``--record FILE`` writes them as a result table with the
 lookup F-bar of ``--before FILE`` (a ``--json-out``) beside this run's.
 
+``--variant NAME FILE [FILE ...]`` (repeatable; runs nothing) compares ``--json-out`` files of
+several runs, one file per ``simulate --seed``: per log and variant the simulated path's F-bar
+mean over the files, its spread (max - min) and the mean recall per class, and the last
+variant minus the first; ``--seed-record FILE`` writes that table.
+
 Prints per log and path F-bar, accuracy and per-class recall (percent), the scans scored and
 the seconds each step took. The lookup is scored like ``placelab score`` scores predictions:
 scans whose true label is unknown are left out (counted), a scan the lookup leaves unlabelled
@@ -313,7 +318,16 @@ def main() -> None:
         default=None,
         help="a --json-out of an earlier run: print and record it, run nothing",
     )
+    ap.add_argument("--variant", nargs="+", action="append", default=[],
+                    metavar=("NAME", "FILE"),
+                    help="compare --json-out files (one per seed) by variant; runs nothing")
+    ap.add_argument("--seed-record", type=Path, default=None,
+                    help="with --variant: write the comparison as a result table (JSON)")
+    ap.add_argument("--seed-notes", default="", help="with --seed-record: the table's notes")
     args = ap.parse_args()
+    if args.variant:
+        compare_variants(args)
+        return
     sets = [] if args.results else available_sets(args.set)
     if not sets and not args.results:
         raise SystemExit("no labelled real log on disk (see benchmarks/real_sets.py)")
@@ -376,6 +390,83 @@ def main() -> None:
         print(f"wrote {args.record}")
 
 
+RECALL_CLASSES = ("corridor", "room", "doorway")
+
+
+def seed_rows(
+    variants: dict[str, list[dict[str, Any]]], key: str = "sim"
+) -> list[tuple[str, list[str]]]:
+    """Per log, for each variant (name -> ``--json-out`` results, one per seed) the ``key``
+    path's F-bar mean, its spread ``max - min (n=...)`` and the mean recall corridor / room /
+    doorway ("-" where no run of the variant scored it), then the last variant's mean minus
+    the first's. Logs in the order they first occur."""
+    logs: list[str] = []
+    for runs in variants.values():
+        for res in runs:
+            logs += [n for n in res if n not in logs]
+
+    def scores(runs: list[dict[str, Any]], log: str) -> list[dict[str, Any]]:
+        return [r[log][key] for r in runs if isinstance(r.get(log, {}).get(key), dict)]
+
+    rows = []
+    for log in logs:
+        cells: list[str] = []
+        means: list[float | None] = []
+        for runs in variants.values():
+            got = scores(runs, log)
+            if not got:
+                cells += ["-", "-", "-"]
+                means.append(None)
+                continue
+            f = [float(g["f_bar"]) for g in got]
+            means.append(float(np.mean(f)))
+            rec = [
+                f"{np.mean([g['recall'][c] for g in got]):.0f}"
+                if all(c in g["recall"] for g in got) else "-"
+                for c in RECALL_CLASSES
+            ]  # fmt: skip
+            cells += [f"{means[-1]:.1f}", f"{max(f) - min(f):.1f} (n={len(f)})", " / ".join(rec)]
+        first, last = means[0], means[-1]
+        diff = "-" if first is None or last is None else f"{last - first:+.1f}"
+        rows.append((log, [*cells, diff]))
+    return rows
+
+
+def compare_variants(args: argparse.Namespace) -> None:
+    """``--variant``: print (and with ``--seed-record`` write) :func:`seed_rows`."""
+    if any(len(v) < 2 for v in args.variant):
+        raise SystemExit("--variant NAME FILE [FILE ...]: each variant needs a file")
+    variants = {v[0]: [json.loads(Path(f).read_text()) for f in v[1:]] for v in args.variant}
+    names = list(variants)
+    cols = [f"{n}: {c}" for n in names for c in ("F-bar", "seed spread",
+                                                  "recall corridor / room / doorway")]
+    cols.append(f"{names[-1]} - {names[0]}")
+    rows = seed_rows(variants)
+    print("zero-label path, simulated: F-bar mean over the runs given (seed spread)")
+    print(" | ".join(["log", *cols]))
+    for log, cells in rows:
+        print(" | ".join([log, *cells]))
+    if args.seed_record is not None:
+        import subprocess
+
+        from placelab.evaluation import ResultRow, ResultTable, write_result_tables
+
+        commit = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+                                capture_output=True, text=True).stdout.strip()  # fmt: skip
+        files = " ".join(f"--variant {v[0]!r} " + " ".join(v[1:]) for v in args.variant)
+        write_result_tables(args.seed_record, [ResultTable(
+            id=args.seed_record.stem.split("-", 1)[-1],
+            title="Real logs, zero-label path: the simulated model over simulation seeds",
+            command="python benchmarks/bench_zero_label.py --sim-arg=--seed=N --json-out RUN.json "
+            f"(one run per seed and variant); python benchmarks/bench_zero_label.py {files} "
+            f"--seed-record {args.seed_record}",
+            measured=f"{time.strftime('%Y-%m-%d')}, branch commit {commit}",
+            columns=("log", *cols), rows=tuple(ResultRow(k, tuple(c)) for k, c in rows),
+            notes=args.seed_notes,
+        )])  # fmt: skip
+        print(f"wrote {args.seed_record}")
+
+
 def write_record(
     path: Path, results: dict[str, dict[str, object]], before: dict[str, Any], argv: str
 ) -> None:
@@ -425,14 +516,16 @@ def write_record(
         rows=tuple(rows),
         notes="Lookup: `mapbuild` -> `segment` -> `label` (each scan takes the segmented "
         "map's class at its pose). Before: the `--before` run, the same chain on main at "
-        "4e57e9f (`--src`), whose `simulate --map` drove one tour a run; now 8 tours "
-        "(MAP_TOURS) with the clutter drawn per tour, docs/simulator.md 'Map runs' (the lookup "
-        "does not simulate: the same figures). Simulated: the same map -> `simulate --map` -> "
-        "`train` -> `classify`. Fused: dbmm-learned's members plus the lookup as a member "
+        "2e3124d (`--src`), whose `simulate --map` put the simulator's clutter into every map "
+        "and, on the FR101 log's built map, started its runs in a pocket of 0.34 m^2 (78 scans a "
+        "run, all corridor, so `train` refused them: no simulated or fused figure); now a map "
+        "built from a log is furnished (no clutter on top) and runs drive the main drivable "
+        "area, docs/simulator.md 'Map runs' (the lookup does not simulate: the same figures). "
+        "Simulated: the same map -> `simulate --map` (8 tours a run) -> `train` -> `classify`. "
+        "Fused: dbmm-learned's members plus the lookup as a member "
         "(`train --map` -> `classify -m FUSED.skops`), trained on the same simulated scans "
         "with a lookup whose regions are relabelled at a rate of 0.3, applied with the plain "
-        "lookup. fr101: its segmented map is almost all corridor, so `simulate --map` gives "
-        "scans of one class and `train` refuses them: no simulated or fused figure. The "
+        "lookup. One simulation seed (0); seeds 0-2 in table `furnished-zero-label`. The "
         "segmentation's parameters were chosen on fr101, csail, mit-cscail and aces; intel and "
         "intel-lab are Intel-building labels: validation only. The record is re-made from "
         "the run's --json-out with --results.",
