@@ -99,11 +99,13 @@ def test_map_with_inline_values(tmp_path: Path, capsys: pytest.CaptureFixture) -
 def test_a_slam_map_is_simulated_without_clutter_unless_bare(
     tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
-    # a trinary map (unknown cells 205, as map_saver and mapbuild write) holds its furniture
+    # a map speckled with small obstacles (chair legs, broken walls: what a real robot's laser
+    # maps) holds its furniture; trinary, as map_saver and mapbuild write it
     occ = np.full((40, 60), 254, dtype=np.uint8)
     occ[:4] = 205
     occ[[4, -1], :] = 0
     occ[4:, [0, -1]] = 0
+    occ[10:31:5, 10:51:10] = 0  # 25 one-cell specks on about 19 m^2 of free floor
     Image.fromarray(occ).save(tmp_path / "m.png")
     (tmp_path / "m.yaml").write_text(
         "image: m.png\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
@@ -114,7 +116,8 @@ def test_a_slam_map_is_simulated_without_clutter_unless_bare(
             "--values", "77=room", "--scale", "1"]  # fmt: skip
     assert main([*args, "-o", str(tmp_path / "a")]) == 0
     err = " ".join(capsys.readouterr().err.split())
-    assert "10% of its cells unknown" in err and "no clutter is simulated" in err
+    assert "specks (occupied pieces under 0.5 m^2) per 100 m^2" in err
+    assert "no clutter is simulated" in err
     a = read_scanset(tmp_path / "a" / "m.npz")
     assert a.meta["furnished"] is True and a.meta["realism"]["clutter"] is False
     assert main([*args, "--bare", "-o", str(tmp_path / "b")]) == 0

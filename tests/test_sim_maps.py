@@ -16,6 +16,7 @@ from placelab.io import (
     read_occupancy_map,
 )
 from placelab.sim import (
+    FURNISHED_SPECKS,
     MAP_TOURS,
     LabelGrid,
     LaserConfig,
@@ -23,7 +24,7 @@ from placelab.sim import (
     Realism,
     SimError,
     map_is_furnished,
-    map_unknown_share,
+    map_specks,
     simulate_map,
     simulate_scans,
 )
@@ -234,35 +235,43 @@ def test_clutter_is_drawn_per_tour_so_a_long_run_keeps_it(tmp_path: Path) -> Non
     assert not (cl.ranges > clean.ranges + 1e-9).any()
 
 
-def _with_unknown(yaml_path: Path, rows: int) -> Path:
-    """The toy map with its top ``rows`` image rows unknown (205), as a SLAM map's unseen
-    cells are; written beside it as ``slam.yaml``."""
+def _variant(yaml_path: Path, name: str, *, specks: int = 0, unknown_rows: int = 0) -> Path:
+    """The toy map with ``specks`` one-cell obstacles in its left room (as a real laser map
+    has chair legs and broken walls) and its top ``unknown_rows`` image rows unknown (205, as
+    a SLAM map's unseen cells are); written beside it as ``<name>.yaml``."""
     img = np.array(Image.open(yaml_path.parent / "occ.png"))
-    img[:rows] = 205
-    Image.fromarray(img).save(yaml_path.parent / "slam.png")
-    text = yaml_path.read_text().replace("image: occ.png", "image: slam.png")
-    out = yaml_path.parent / "slam.yaml"
-    out.write_text(text)
+    spots = [(r, c) for r in range(4, 31, 4) for c in range(4, 57, 4)]
+    for r, c in spots[:specks]:
+        img[r, c] = 0
+    img[:unknown_rows] = 205
+    Image.fromarray(img).save(yaml_path.parent / f"{name}.png")
+    out = yaml_path.parent / f"{name}.yaml"
+    out.write_text(yaml_path.read_text().replace("image: occ.png", f"image: {name}.png"))
     return out
 
 
-def test_a_map_with_unknown_cells_is_taken_as_furnished(tmp_path: Path) -> None:
+def test_a_speckled_map_is_taken_as_furnished(tmp_path: Path) -> None:
     yaml_path, _lab = _toy_map(tmp_path)
     plan = read_occupancy_map(yaml_path)
-    assert map_unknown_share(plan) == 0.0 and not map_is_furnished(plan)
-    # the toy map is 60 rows: 1 unknown row is 1.7 % of its cells, above the 1 % share
-    slam = read_occupancy_map(_with_unknown(yaml_path, 1))
-    assert map_unknown_share(slam) == pytest.approx(1 / 60)
-    assert map_is_furnished(slam)
-    grid = OccupancyGrid(np.zeros((200, 1), bool), 0.1, free=np.arange(200)[:, None] > 0)
-    assert map_unknown_share(grid) == pytest.approx(0.005) and not map_is_furnished(grid)
+    assert map_specks(plan) == 0.0 and not map_is_furnished(plan)
+    free_m2 = plan.free.sum() * 0.01
+    # 30 one-cell specks are above 40 per 100 m^2 of the toy map's free floor, 20 below
+    slam = read_occupancy_map(_variant(yaml_path, "slam", specks=30, unknown_rows=3))
+    assert map_specks(slam) == pytest.approx(30 / (slam.free.sum() * 0.01) * 100)
+    assert map_specks(slam) >= FURNISHED_SPECKS and map_is_furnished(slam)
+    few = read_occupancy_map(_variant(yaml_path, "few", specks=20))
+    assert 20 / free_m2 * 100 < FURNISHED_SPECKS and not map_is_furnished(few)
+    # a SLAM map cleaned by hand keeps its unknown cells but loses its specks: a bare plan
+    cleaned = read_occupancy_map(_variant(yaml_path, "cleaned", unknown_rows=10))
+    assert cleaned.unknown.any() and not map_is_furnished(cleaned)
+    assert map_specks(OccupancyGrid(np.ones((3, 3), bool), 0.1)) == 0.0  # no free floor
 
 
 def test_a_furnished_map_gets_no_clutter_on_top(tmp_path: Path) -> None:
     # a map built from laser scans holds the furniture already: clutter drawn into it would
     # furnish its rooms twice, so a furnished map (by default: one with unknown cells) gets none
     yaml_path, lab = _toy_map(tmp_path)
-    slam = _with_unknown(yaml_path, 1)
+    slam = _variant(yaml_path, "slam", specks=30, unknown_rows=3)
     las = LaserConfig(noise_std=0.0, noise_rel=0.0, p_invalid=0.0)
     kw = {"seed": 1, "n_runs": 1, "laser": las, "realism": Realism().only("clutter")}
     clean = _sim(slam, lab, FR, seed=1, n_runs=1, laser=las, realism=Realism.none())
@@ -274,7 +283,8 @@ def test_a_furnished_map_gets_no_clutter_on_top(tmp_path: Path) -> None:
     assert (bare.ranges < clean.ranges - 1e-9).any()
     # a plan of free and occupied cells keeps its clutter unless told it is furnished
     plan = _sim(yaml_path, lab, FR, **kw)
-    assert plan.meta["furnished"] is False and (plan.ranges < clean.ranges - 1e-9).any()
+    plan_clean = _sim(yaml_path, lab, FR, seed=1, n_runs=1, laser=las, realism=Realism.none())
+    assert plan.meta["furnished"] is False and (plan.ranges < plan_clean.ranges - 1e-9).any()
     told = _sim(yaml_path, lab, FR, furnished=True, **kw)
     assert told.meta["realism"]["clutter"] is False
     with pytest.raises(SimError, match="furnished=True goes with a map"):

@@ -184,8 +184,8 @@ def simulate(
         "--furnished/--bare",
         help="--map: the map's cells already hold the furniture (built from laser scans), so "
         "no clutter is simulated on top; --bare: a floor plan without furniture, clutter "
-        "added (default: furnished when >= 1 % of its cells are unknown, as in a SLAM or "
-        "mapbuild map).",
+        "added (default: furnished when speckled with small occupied pieces, as a SLAM or "
+        "mapbuild map of a real robot's scans is).",
         show_default=False,
     ),
     classes: ClassesOpt = None,

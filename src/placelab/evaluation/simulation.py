@@ -30,7 +30,7 @@ from placelab.sim import (
     OccupancyGridLike,
     Realism,
     laser_from,
-    map_unknown_share,
+    map_specks,
     plot_building,
     simulate_scans,
 )
@@ -168,7 +168,8 @@ def simulate_sets(
     if occ is not None and any(s.meta.get("furnished") for s in sets.values()):
         why = (
             "--furnished" if request.furnished else
-            f"{map_unknown_share(occ):.0%} of its cells unknown, taken as built from laser scans"
+            f"{map_specks(occ):.0f} specks (occupied pieces under 0.5 m^2) per 100 m^2 of free "
+            f"floor, taken as built from a robot's laser scans"
         )  # fmt: skip
         say(
             f"{occ.source}: {why}: its cells hold the furniture, so no clutter is simulated on "

@@ -26,13 +26,14 @@ from placelab.sim.kinect import render_frames as render_frames
 from placelab.sim.kinect import simulate_rgbd as simulate_rgbd
 from placelab.sim.laser import LASER_PRESETS, LaserConfig, laser_preset
 from placelab.sim.mapworld import (
+    FURNISHED_SPECKS,
     LabelGrid,
     LabelGridLike,
     OccupancyGrid,
     OccupancyGridLike,
     grid_world,
     map_is_furnished,
-    map_unknown_share,
+    map_specks,
 )
 from placelab.sim.plot import plot_building
 from placelab.sim.realism import PARTS as REALISM_PARTS
@@ -58,6 +59,7 @@ __all__ = [
     "COLD_KINDS",
     "DEFAULT_PLANS",
     "FR_KINDS",
+    "FURNISHED_SPECKS",
     "LASER_PRESETS",
     "MAP_TOURS",
     "REALISM_BASES",
@@ -84,7 +86,7 @@ __all__ = [
     "laser_from",
     "laser_preset",
     "map_is_furnished",
-    "map_unknown_share",
+    "map_specks",
     "plot_building",
     "realism_from",
     "scan_world",

@@ -167,15 +167,24 @@ def _boundary_segments(occ: NDArray[np.bool_], res: float, x0: float, y0: float)
     return np.asarray(segs, dtype=np.float64).reshape(-1, 4)
 
 
-#: Share of a map's cells that must be unknown for :func:`map_is_furnished` to take it as
-#: built from laser scans. Every SLAM map (and every ``placelab mapbuild`` map) of the real logs
-#: here is 70-80 % unknown (the cells no beam reached); the ipa floor plans, redrawn by hand
-#: without furniture, have none. A few stray grey pixels of a drawn plan stay below it.
-FURNISHED_UNKNOWN_SHARE = 0.01
+#: Occupied pieces smaller than this (m^2, 8-connected cells) count as specks in
+#: :func:`map_specks`: chair and table legs, furniture edges, walls broken where a beam grazed
+#: them.
+SPECK_M2 = 0.5
+
+#: Specks per 100 m^2 of free floor from which :func:`map_is_furnished` takes a map as built
+#: from a real robot's laser scans. The real laser maps here have 72-359 (ipa's SLAM maps of
+#: FR52 and FR101, the maps ``placelab mapbuild`` builds from the intel, intel-lab, fr101,
+#: csail, mit-cscail and aces logs); the ipa plans redrawn by hand 0-2.3, and the ipa plans
+#: mapped in simulation (unknown outside; their variants with drawn furniture and trash bins
+#: too, which this rule therefore calls bare) 1.0-18.3. The Freiburg 079 maps were left out
+#: (that building is an independent test).
+FURNISHED_SPECKS = 40.0
 
 
-def map_unknown_share(occ: OccupancyGridLike) -> float:
-    """Share of the cells of ``occ`` that are neither free nor occupied.
+def map_specks(occ: OccupancyGridLike) -> float:
+    """Specks of ``occ`` per 100 m^2 of its free cells: 8-connected pieces of occupied cells
+    smaller than :data:`SPECK_M2`.
 
     Parameters
     ----------
@@ -185,18 +194,23 @@ def map_unknown_share(occ: OccupancyGridLike) -> float:
     Returns
     -------
     float
-        Unknown cells / all cells, in [0, 1] (0 for an empty grid).
+        Pieces per 100 m^2 of free floor (0 for a grid without free cells).
     """
     occupied = np.asarray(occ.occupied, dtype=bool)
-    unknown = ~(occupied | np.asarray(occ.free, dtype=bool))
-    return float(unknown.mean()) if unknown.size else 0.0
+    free_m2 = float(np.asarray(occ.free, dtype=bool).sum()) * occ.resolution**2
+    if free_m2 <= 0.0:
+        return 0.0
+    lab, n = ndimage.label(occupied, structure=np.ones((3, 3)))
+    area = np.bincount(lab.ravel(), minlength=n + 1)[1:] * occ.resolution**2
+    return float((area < SPECK_M2).sum()) / free_m2 * 100.0
 
 
 def map_is_furnished(occ: OccupancyGridLike) -> bool:
-    """Whether ``occ`` looks built from laser scans, so that its occupied cells already hold
-    the furniture the laser saw: at least :data:`FURNISHED_UNKNOWN_SHARE` of its cells are
-    unknown (neither free nor occupied), as in the trinary maps SLAM and ``map_saver`` write.
-    A floor plan of free and occupied cells only (a drawn or cleaned plan) is not.
+    """Whether ``occ`` looks built from a real robot's laser scans, so that its occupied cells
+    already hold the furniture the laser saw: at least :data:`FURNISHED_SPECKS` specks (small
+    occupied pieces, :func:`map_specks`) per 100 m^2 of free floor. A plan drawn or cleaned by
+    hand, or mapped in simulation from such a plan, has few, whether or not it has unknown
+    cells.
 
     Parameters
     ----------
@@ -206,9 +220,9 @@ def map_is_furnished(occ: OccupancyGridLike) -> bool:
     Returns
     -------
     bool
-        True for a map with that share of unknown cells.
+        True for a map that speckled.
     """
-    return map_unknown_share(occ) >= FURNISHED_UNKNOWN_SHARE
+    return map_specks(occ) >= FURNISHED_SPECKS
 
 
 def grid_world(

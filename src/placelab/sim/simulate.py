@@ -413,8 +413,9 @@ def simulate_map(
         Whether the map's occupied cells already hold the furniture (a map built from laser
         scans). A furnished map gets no simulated clutter on top, whatever ``realism``
         says; a bare floor plan gets it as ``realism`` says. None: :func:`map_is_furnished`
-        decides (True for a map with unknown cells, as SLAM and ``placelab mapbuild`` build
-        them; False for a plan of free and occupied cells only). Why: clutter drawn into a map
+        decides (True for a map speckled with small occupied pieces, as SLAM and
+        ``placelab mapbuild`` build them from a real robot's scans; False for a plan drawn or
+        cleaned by hand). Why: clutter drawn into a map
         that has its furniture already fills its rooms twice over (docs/simulator.md, "Map
         runs"). The scans' ``meta["furnished"]`` says what was used.
     """
