@@ -124,6 +124,13 @@ def test_a_slam_map_is_simulated_without_clutter_unless_bare(
     assert "no clutter" not in capsys.readouterr().err
     b = read_scanset(tmp_path / "b" / "m.npz")
     assert b.meta["furnished"] is False and b.meta["realism"]["clutter"] is True
+    # the same map cleaned of its specks keeps its unknown cells: taken as a plan, and said so
+    occ[10:31:5, 10:51:10] = 254
+    Image.fromarray(occ).save(tmp_path / "m.png")
+    assert main([*args, "-o", str(tmp_path / "c")]) == 0
+    err = " ".join(capsys.readouterr().err.split())
+    assert "0 specks" in err and "taken as a plan without furniture" in err and "--furnished" in err
+    assert read_scanset(tmp_path / "c" / "m.npz").meta["realism"]["clutter"] is True
 
 
 @pytest.mark.parametrize(

@@ -175,6 +175,14 @@ def simulate_sets(
             f"{occ.source}: {why}: its cells hold the furniture, so no clutter is simulated on "
             f"top (--bare adds it)"
         )
+    elif occ is not None and request.furnished is None and bool((~(occ.occupied | occ.free)).any()):
+        # unknown cells but few specks: a cleaned or simulated mapping, or a real one whose
+        # coarse cells merged its specks into the walls; say which way it was taken
+        say(
+            f"{occ.source}: {map_specks(occ):.0f} specks (occupied pieces under 0.5 m^2) per "
+            f"100 m^2 of free floor, taken as a plan without furniture: clutter is simulated "
+            f"in it (--furnished if its cells hold a real robot's scans of the furniture)"
+        )
     dropped: dict[str, int] = {}
     if not request.classes.is_all:
         for name in list(sets):
