@@ -277,6 +277,7 @@ def test_a_furnished_map_gets_no_clutter_on_top(tmp_path: Path) -> None:
     clean = _sim(slam, lab, FR, seed=1, n_runs=1, laser=las, realism=Realism.none())
     auto = _sim(slam, lab, FR, **kw)
     assert auto.meta["furnished"] is True and auto.meta["realism"]["clutter"] is False
+    assert auto.meta["map_specks"] == map_specks(read_occupancy_map(slam)) >= FURNISHED_SPECKS
     np.testing.assert_array_equal(auto.ranges, clean.ranges)
     bare = _sim(slam, lab, FR, furnished=False, **kw)
     assert bare.meta["furnished"] is False and bare.meta["realism"]["clutter"] is True

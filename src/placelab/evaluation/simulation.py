@@ -30,7 +30,6 @@ from placelab.sim import (
     OccupancyGridLike,
     Realism,
     laser_from,
-    map_specks,
     plot_building,
     simulate_scans,
 )
@@ -165,24 +164,28 @@ def simulate_sets(
         furnished=request.furnished,
     )  # fmt: skip
     elapsed = time.perf_counter() - t0
-    if occ is not None and any(s.meta.get("furnished") for s in sets.values()):
-        why = (
-            "--furnished" if request.furnished else
-            f"{map_specks(occ):.0f} specks (occupied pieces under 0.5 m^2) per 100 m^2 of free "
-            f"floor, taken as built from a robot's laser scans"
-        )  # fmt: skip
-        say(
-            f"{occ.source}: {why}: its cells hold the furniture, so no clutter is simulated on "
-            f"top (--bare adds it)"
+    if occ is not None:
+        (meta,) = [s.meta for s in sets.values()]  # a map is one building
+        specks = (
+            f"{meta['map_specks']:.0f} specks (occupied pieces under 0.5 m^2) per 100 m^2 of "
+            f"free floor"
         )
-    elif occ is not None and request.furnished is None and bool((~(occ.occupied | occ.free)).any()):
-        # unknown cells but few specks: a cleaned or simulated mapping, or a real one whose
-        # coarse cells merged its specks into the walls; say which way it was taken
-        say(
-            f"{occ.source}: {map_specks(occ):.0f} specks (occupied pieces under 0.5 m^2) per "
-            f"100 m^2 of free floor, taken as a plan without furniture: clutter is simulated "
-            f"in it (--furnished if its cells hold a real robot's scans of the furniture)"
-        )
+        if meta["furnished"]:
+            why = "--furnished" if request.furnished else (
+                f"{specks}, taken as built from a robot's laser scans"
+            )  # fmt: skip
+            say(
+                f"{occ.source}: {why}: its cells hold the furniture, so no clutter is simulated "
+                f"on top (--bare adds it)"
+            )
+        elif request.furnished is None and bool((~(occ.occupied | occ.free)).any()):
+            # unknown cells but few specks: a cleaned or simulated mapping, or a real one whose
+            # coarse cells merged its specks into the walls; say which way it was taken
+            say(
+                f"{occ.source}: {specks}, taken as a plan without furniture: clutter is "
+                f"simulated in it (--furnished if its cells hold a real robot's scans of the "
+                f"furniture)"
+            )
     dropped: dict[str, int] = {}
     if not request.classes.is_all:
         for name in list(sets):

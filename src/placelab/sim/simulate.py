@@ -26,10 +26,11 @@ from placelab.sim.buildings import CANONICAL_ORDER, generate_building
 from placelab.sim.errors import SimError
 from placelab.sim.laser import LaserConfig, laser_preset
 from placelab.sim.mapworld import (
+    FURNISHED_SPECKS,
     LabelGridLike,
     OccupancyGridLike,
     grid_world,
-    map_is_furnished,
+    map_specks,
 )
 from placelab.sim.raycast import build_index, cast_world
 from placelab.sim.realism import (
@@ -415,14 +416,15 @@ def simulate_map(
         says; a bare floor plan gets it as ``realism`` says. None: :func:`map_is_furnished`
         decides (True for a map speckled with small occupied pieces, as SLAM and
         ``placelab mapbuild`` build them from a real robot's scans; False for a plan drawn or
-        cleaned by hand). Why: clutter drawn into a map
-        that has its furniture already fills its rooms twice over (docs/simulator.md, "Map
-        runs"). The scans' ``meta["furnished"]`` says what was used.
+        cleaned by hand). Why: clutter drawn into a map that has its furniture already fills
+        its rooms twice over (docs/simulator.md, "Map runs"). The scans' ``meta["furnished"]``
+        says what was used, ``meta["map_specks"]`` the map's :func:`map_specks`.
     """
     world = grid_world(occupancy, labels)
     src = str(occupancy.source or "map")
     bname = name or Path(src).stem
-    furn = map_is_furnished(occupancy) if furnished is None else bool(furnished)
+    specks = map_specks(occupancy)
+    furn = specks >= FURNISHED_SPECKS if furnished is None else bool(furnished)
     real = as_realism(realism)
     if furn and real.clutter:
         real = replace(real, clutter=False)
@@ -433,7 +435,13 @@ def simulate_map(
         n_runs=n_runs,
         laser=laser,
         scale=MAP_TOURS if scale is None else scale,
-        meta={"style": "map", "map": src, "label_image": str(labels.source), "furnished": furn},
+        meta={
+            "style": "map",
+            "map": src,
+            "label_image": str(labels.source),
+            "furnished": furn,
+            "map_specks": specks,
+        },
         realism=real,
     )
 
