@@ -10,7 +10,8 @@ import pytest
 from PIL import Image
 
 from placelab.cli.app import main
-from placelab.io import read_scanset
+from placelab.io import read_scanset, write_scanset
+from placelab.scan import BeamLayout, ScanSet
 from placelab.sim import MAP_TOURS
 
 
@@ -133,6 +134,72 @@ def test_a_slam_map_is_simulated_without_clutter_unless_bare(
     assert read_scanset(tmp_path / "c" / "m.npz").meta["realism"]["clutter"] is True
 
 
+def _corridor_and_two_rooms(d: Path) -> list[str]:
+    """A 16 x 8 m map (0.1 m cells, written as map_server files): a corridor along the bottom,
+    rooms west and east above it; the ``simulate`` arguments for it."""
+    occ = np.full((80, 160), 254, dtype=np.uint8)
+    occ[[0, -1], :] = occ[:, [0, -1]] = 0
+    occ[-31, :] = 0  # image row 0 is the map's top: the wall at y = 3 m
+    occ[:-31, 80] = 0
+    occ[-31, 35:45] = occ[-31, 115:125] = 254
+    Image.fromarray(occ).save(d / "m.png")
+    (d / "m.yaml").write_text(
+        "image: m.png\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
+    lab = np.where(occ == 254, 77, 0).astype(np.uint8)
+    lab[-30:][occ[-30:] == 254] = 115
+    Image.fromarray(lab).save(d / "lab.png")
+    return ["simulate", "--map", str(d / "m.yaml"), "--labels", str(d / "lab.png"),
+            "--values", "77=room,115=corridor", "--scale", "2", "--runs", "1",
+            "--bare"]  # fmt: skip
+
+
+def _log_with_poses(path: Path, xy: np.ndarray | None) -> Path:
+    n = 40 if xy is None else len(xy)
+    poses = None if xy is None else np.column_stack([xy, np.zeros(len(xy))])
+    write_scanset(ScanSet(np.ones((n, 4)), BeamLayout.from_fov(180.0, 4), range_max=5.0,
+                          poses=poses), path)  # fmt: skip
+    return path
+
+
+def test_near_keeps_the_runs_near_the_log_and_refuses_one_in_another_frame(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    args = _corridor_and_two_rooms(tmp_path)
+    # the robot drove the corridor's west half and into the west room only
+    xy = np.vstack([np.column_stack([np.linspace(0.5, 7.5, 30), np.full(30, 1.5)]),
+                    np.column_stack([np.full(20, 4.0), np.linspace(1.5, 6.5, 20)])])  # fmt: skip
+    log = _log_with_poses(tmp_path / "run.npz", xy)
+    assert main([*args, "-o", str(tmp_path / "any")]) == 0
+    anywhere = read_scanset(tmp_path / "any" / "m.npz")
+    assert anywhere.poses[:, 0].max() > 12.0 and "near_path" not in anywhere.meta
+    capsys.readouterr()
+    assert main([*args, "--near", str(log), "-o", str(tmp_path / "near")]) == 0
+    err = " ".join(capsys.readouterr().err.split())
+    assert "keep their waypoints within 1 m of its 50 poses" in err
+    near = read_scanset(tmp_path / "near" / "m.npz")
+    assert near.meta["near_path"] == str(log) and near.poses[:, 0].max() < 9.0
+    # a scan without a pose is left out of the path, and counted
+    holed = xy.copy()
+    holed[3] = np.nan
+    log2 = _log_with_poses(tmp_path / "holed.npz", holed)
+    assert main([*args, "--near", str(log2), "-o", str(tmp_path / "holed")]) == 0
+    err = " ".join(capsys.readouterr().err.split())
+    assert "its 49 poses (1 scan(s) without a pose left out)" in err
+    # --near-m widens it
+    assert main([*args, "--near", str(log), "--near-m", "3", "-o", str(tmp_path / "w")]) == 0
+    assert read_scanset(tmp_path / "w" / "m.npz").meta["near_m"] == 3.0
+    # a log in another frame, and one without poses, are refused with the file named
+    far = _log_with_poses(tmp_path / "far.npz", xy + 50.0)
+    assert main([*args, "--near", str(far), "-o", str(tmp_path / "far")]) == 2
+    assert "map's frame" in " ".join(capsys.readouterr().err.replace("│", " ").split())
+    bare = _log_with_poses(tmp_path / "bare.npz", None)
+    assert main([*args, "--near", str(bare), "-o", str(tmp_path / "bare")]) == 2
+    err = " ".join(capsys.readouterr().err.replace("│", " ").split())
+    assert "bare.npz" in err and "has no poses" in err
+
+
 @pytest.mark.parametrize(
     ("args", "msg"),
     [
@@ -145,6 +212,8 @@ def test_a_slam_map_is_simulated_without_clutter_unless_bare(
         (["--building", "compact", "--beams", "800"], "cover more than 360"),
         (["--size", "2"], "--size 2 goes with --building"),
         (["--building", "compact", "--bare"], "--bare goes with --map"),
+        (["--near", "x.log"], "--near goes with --map"),
+        (["--building", "compact", "--near-m", "0"], "expected metres > 0"),
     ],
 )
 def test_bad_options(

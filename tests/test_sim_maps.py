@@ -18,8 +18,10 @@ from placelab.io import (
 from placelab.sim import (
     FURNISHED_SPECKS,
     MAP_TOURS,
+    NEAR_PATH_M,
     LabelGrid,
     LaserConfig,
+    NearPath,
     OccupancyGrid,
     Realism,
     SimError,
@@ -315,6 +317,55 @@ def test_runs_cover_the_main_free_area_when_a_place_starts_in_a_pocket() -> None
     corr = s.poses[s.label_names == "corridor"]
     in_alcove = (corr[:, 0] < 1.2) & (corr[:, 1] < 2.7)
     assert len(corr) > 20 and in_alcove.mean() < 0.2
+
+
+def _two_rooms() -> tuple[OccupancyGrid, LabelGrid]:
+    """A 16 x 8 m floor (0.1 m cells): a corridor along the bottom (y < 3 m), rooms A (x < 8
+    m) and B (x > 8 m) above it, each with a 1 m door."""
+    h, w = 80, 160
+    occ = np.zeros((h, w), bool)
+    occ[[0, -1], :] = occ[:, [0, -1]] = True
+    occ[30, :] = True
+    occ[30:, 80] = True
+    occ[30, 35:45] = occ[30, 115:125] = False
+    codes = np.full((h, w), 0)
+    codes[:30] = 1
+    codes[occ] = -1
+    return OccupancyGrid(occ, 0.1), LabelGrid(codes, ("room", "corridor"), 0.1)
+
+
+def test_near_path_keeps_the_waypoints_near_a_real_robots_path() -> None:
+    grid, labels = _two_rooms()
+    # the real robot drove the corridor's west half and into room A, never east of x = 7.5 m
+    xy = np.vstack([np.column_stack([np.linspace(0.5, 7.5, 30), np.full(30, 1.5)]),
+                    np.column_stack([np.full(20, 4.0), np.linspace(1.5, 6.5, 20)])])  # fmt: skip
+    near = NearPath(xy, source="test.log")
+    assert near.radius == NEAR_PATH_M
+    kw = {"seed": 0, "n_runs": 1, "scale": 2.0, "realism": Realism.none()}
+    anywhere = simulate_map(grid, labels, **kw)
+    assert anywhere.poses[:, 0].max() > 12.0  # the east half and room B are driven
+    s = simulate_map(grid, labels, near=near, **kw)
+    assert s.meta["near_path"] == "test.log" and s.meta["near_m"] == NEAR_PATH_M
+    assert set(s.label_names) == {"room", "corridor"}
+    # waypoints lie within 1 m of the path; the smoothed route between them stays close too
+    assert s.poses[:, 0].max() < 8.5 + 0.5
+    in_b = (s.poses[:, 0] > 8.1) & (s.poses[:, 1] > 3.1)
+    assert not in_b.any() and len(s) > 100
+
+
+def test_near_path_in_another_frame_and_bad_input_are_refused() -> None:
+    grid, labels = _two_rooms()
+    xy = np.column_stack([np.linspace(0.5, 7.5, 30), np.full(30, 1.5)])
+    with pytest.raises(SimError, match=r"0 % of its 30 positions .* map's frame"):
+        simulate_map(grid, labels, near=NearPath(xy + 100.0), n_runs=1, scale=1.0)
+    with pytest.raises(SimError, match=r"expected positions of shape \(N, 2\)"):
+        NearPath(np.zeros((3, 3)))
+    with pytest.raises(SimError, match="not finite"):
+        NearPath(np.array([[0.0, np.nan]]))
+    with pytest.raises(SimError, match="radius must be > 0"):
+        NearPath(xy, radius=0.0)
+    with pytest.raises(SimError, match="near= goes with a map"):
+        simulate_scans(building="compact", near=NearPath(xy))
 
 
 def test_the_simulator_imports_no_file_reader() -> None:

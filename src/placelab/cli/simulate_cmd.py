@@ -18,6 +18,7 @@ from placelab.scan import ScanSet
 from placelab.sim import (
     DEFAULT_PLANS,
     MAP_TOURS,
+    NEAR_PATH_M,
     REALISM_BASES,
     REALISM_PARTS,
     STYLES,
@@ -188,6 +189,17 @@ def simulate(
         "mapbuild map of a real robot's scans is).",
         show_default=False,
     ),
+    near: Path | None = typer.Option(
+        None,
+        "--near",
+        help="--map: a log of a real robot in the map's frame (a map mapbuild built from it "
+        "is): the runs' waypoints stay within --near-m of its poses, where a robot of this "
+        "building drives, not in the free space its laser only saw.",
+        show_default=False,
+    ),
+    near_m: float = typer.Option(
+        NEAR_PATH_M, "--near-m", help="--near: how far from the log's poses a waypoint may lie (m)."
+    ),
     classes: ClassesOpt = None,
     map_class: MapClassOpt = None,
     plot: bool = typer.Option(False, "--plot", help="Also write a PNG per building."),
@@ -228,6 +240,10 @@ def simulate(
     if furnished is not None and map_path is None:
         flag = "--furnished" if furnished else "--bare"
         raise typer.BadParameter(f"{flag} goes with --map (a suite or a building is a bare plan)")
+    if near is not None and map_path is None:
+        raise typer.BadParameter("--near goes with --map (a log's poses in that map's frame)")
+    if not (math.isfinite(near_m) and near_m > 0):
+        raise typer.BadParameter(f"expected metres > 0, got {near_m:g}", param_hint="--near-m")
     if size != 1.0 and building is None:
         raise typer.BadParameter(
             f"--size {size:g} goes with --building (suites and maps have fixed sizes)"
@@ -265,6 +281,7 @@ def simulate(
     request = SimulateRequest(
         output=output, suite=suite, building=building, seed=seed, n_runs=runs, laser=las,
         scale=scale, size=size, realism=real, plans=plans, plot=plot, furnished=furnished,
+        near=near, near_m=near_m,
         map=None if map_path is None else _map_source(
             map_path, labels, values, resolution, origin, unknown_labels
         ),

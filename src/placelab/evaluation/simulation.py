@@ -15,18 +15,24 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from placelab.io import (
     ClassChoice,
+    InputError,
     MapSource,
     NoteLog,
     choose_classes,
     read_map_source,
+    read_scans,
     write_scanset,
 )
 from placelab.scan import ScanSet
 from placelab.sim import (
+    NEAR_PATH_M,
     LabelGridLike,
     LaserConfig,
+    NearPath,
     OccupancyGridLike,
     Realism,
     laser_from,
@@ -72,6 +78,12 @@ class SimulateRequest:
     furnished : bool or None, default=None
         Whether the map already holds its furniture, so no clutter is simulated on top
         (``map`` only; None: decided from the map, :func:`placelab.sim.map_is_furnished`).
+    near : Path or None, default=None
+        A log of a real robot in the map's frame (``map`` only; a map ``placelab mapbuild``
+        built from that log is in it): the runs' waypoints stay within ``near_m`` of its poses
+        (:class:`placelab.sim.NearPath`). Read with the readers' default options.
+    near_m : float, default=NEAR_PATH_M
+        How far from those poses a waypoint may lie (m).
     """
 
     output: Path
@@ -88,6 +100,29 @@ class SimulateRequest:
     classes: ClassChoice = field(default_factory=ClassChoice)
     plot: bool = False
     furnished: bool | None = None
+    near: Path | None = None
+    near_m: float = NEAR_PATH_M
+
+
+def read_near_path(path: Path, radius: float = NEAR_PATH_M) -> tuple[NearPath, int]:
+    """The positions of a log's scans as a :class:`placelab.sim.NearPath`, and how many of its
+    scans had no finite pose (left out of it).
+
+    Raises
+    ------
+    placelab.io.InputError
+        A log that cannot be read, or one without poses (its ``option`` is ``--near``).
+    """
+    scans = read_scans(path)
+    if scans.poses is None or not scans.has_poses:
+        raise InputError(
+            "the log has no poses; --near needs a log with poses in the map's frame (a "
+            "corrected CARMEN log, a bag with odometry or tf)",
+            path=path, option="--near",
+        )  # fmt: skip
+    xy = np.asarray(scans.poses, dtype=np.float64)[:, :2]
+    ok = np.isfinite(xy).all(axis=1)
+    return NearPath(xy[ok], radius=radius, source=str(path)), int((~ok).sum())
 
 
 @dataclass(frozen=True)
@@ -156,14 +191,23 @@ def simulate_sets(
     lab: LabelGridLike | None = None
     if request.map is not None:
         occ, lab = read_map_source(request.map)
+    near, no_pose = (None, 0) if request.near is None else read_near_path(
+        request.near, request.near_m
+    )  # fmt: skip
     laser = request.laser or laser_from()
     sets = simulate_scans(
         suite=request.suite, building=request.building, occupancy=occ, labels=lab,
         seed=request.seed, n_runs=request.n_runs, laser=laser, scale=request.scale,
         size=request.size, realism=request.realism, plans=request.plans,
-        furnished=request.furnished,
+        furnished=request.furnished, near=near,
     )  # fmt: skip
     elapsed = time.perf_counter() - t0
+    if near is not None:
+        say(
+            f"{request.near}: runs keep their waypoints within {near.radius:g} m of its "
+            f"{len(near.xy)} poses" + (f" ({no_pose} scan(s) without a pose left out)"
+                                      if no_pose else "")
+        )  # fmt: skip
     if occ is not None:
         (meta,) = [s.meta for s in sets.values()]  # a map is one building
         specks = (

@@ -42,6 +42,7 @@ from placelab.sim.rooms import COLD_KINDS, FR_KINDS, STYLES, BuildingStyle, Room
 from placelab.sim.simulate import (
     DEFAULT_PLANS,
     MAP_TOURS,
+    NEAR_MIN_SHARE,
     REALISM_BASES,
     SUITES,
     laser_from,
@@ -52,7 +53,7 @@ from placelab.sim.simulate import (
     simulate_scans,
     simulate_suite,
 )
-from placelab.sim.trajectory import DriveConfig, drive
+from placelab.sim.trajectory import NEAR_PATH_M, DriveConfig, NearPath, drive
 from placelab.sim.world import GridWorld, PolygonWorld, World
 
 __all__ = [
@@ -62,6 +63,8 @@ __all__ = [
     "FURNISHED_SPECKS",
     "LASER_PRESETS",
     "MAP_TOURS",
+    "NEAR_MIN_SHARE",
+    "NEAR_PATH_M",
     "REALISM_BASES",
     "REALISM_PARTS",
     "STYLES",
@@ -72,6 +75,7 @@ __all__ = [
     "LabelGrid",
     "LabelGridLike",
     "LaserConfig",
+    "NearPath",
     "OccupancyGrid",
     "OccupancyGridLike",
     "PolygonWorld",

@@ -43,7 +43,7 @@ from placelab.sim.realism import (
     walking_legs,
 )
 from placelab.sim.rooms import get_style
-from placelab.sim.trajectory import DriveConfig, drive
+from placelab.sim.trajectory import DriveConfig, NearPath, drive
 from placelab.sim.world import World
 
 #: Named suites: building name -> (style, building seed offset).
@@ -61,6 +61,11 @@ DEFAULT_PLANS = 3
 #: swung by up to 19 F-bar points with the seed. Chosen over seeds 0-4 on the development
 #: logs' own maps (docs/simulator.md, "Map runs"); suites and buildings keep one tour.
 MAP_TOURS = 8.0
+
+#: Smallest share of a near path's positions (:class:`NearPath`) that must lie near the map's
+#: free space: a log in its own map's frame has nearly all of them there (the robot drove
+#: there), one in another frame few.
+NEAR_MIN_SHARE = 0.5
 
 #: Seed distance between the floor plans of one style (:func:`simulate_suite` ``plans``):
 #: far above the suite seeds' stride of 1000, so no plan repeats another seed's building.
@@ -142,6 +147,7 @@ def scan_world(
     drive_config: DriveConfig | None = None,
     meta: Mapping[str, Any] | None = None,
     realism: Realism | None = None,
+    near: NearPath | None = None,
 ) -> ScanSet:
     """Drive ``n_runs`` runs through ``world`` and scan along them.
 
@@ -167,6 +173,8 @@ def scan_world(
     realism : Realism or None, default=None
         Domain randomisation (None: :class:`Realism` with every part on;
         ``Realism.none()``: the clean simulator).
+    near : NearPath or None, default=None
+        Keep every waypoint near a real robot's path (:func:`drive`).
     """
     if int(n_runs) != n_runs or n_runs < 1:
         raise SimError(f"n_runs must be a positive integer, got {n_runs!r}")
@@ -178,7 +186,7 @@ def scan_world(
     ranges, poses, times, runs, codes = [], [], [], [], []
     t0 = 0.0
     for k in range(int(n_runs)):
-        p, t = drive(world, seed=[int(seed), k, 1], scale=scale, config=drive_config)
+        p, t = drive(world, seed=[int(seed), k, 1], scale=scale, config=drive_config, near=near)
         rng = np.random.default_rng([int(seed), k, 2])
         # the domain randomisation draws from its own stream, so Realism.none() keeps the
         # clean simulator's numbers bit for bit
@@ -378,6 +386,7 @@ def simulate_map(
     name: str | None = None,
     realism: Realism | None = None,
     furnished: bool | None = None,
+    near: NearPath | None = None,
 ) -> ScanSet:
     """Scans of runs through a real occupancy map with a label grid of the same cells.
 
@@ -419,8 +428,29 @@ def simulate_map(
         cleaned by hand). Why: clutter drawn into a map that has its furniture already fills
         its rooms twice over (docs/simulator.md, "Map runs"). The scans' ``meta["furnished"]``
         says what was used, ``meta["map_specks"]`` the map's :func:`map_specks`.
+    near : NearPath or None, default=None
+        The path a real robot took through this map (its poses in the map's frame): every
+        waypoint of the runs lies within ``near.radius`` of it, so that the simulated scans
+        come from where a robot of this building drives, not from the free space its laser
+        only saw (docs/simulator.md, "Map runs"). None: anywhere drivable. The scans'
+        ``meta["near_path"]`` names its source, ``meta["near_m"]`` the radius.
+
+    Raises
+    ------
+    SimError
+        With ``near``, when fewer than :data:`NEAR_MIN_SHARE` of its positions lie within
+        its radius of the map's free space (a log in another frame than the map's).
     """
     world = grid_world(occupancy, labels)
+    if near is not None:
+        share = near.share_on_free(world.nav)
+        if share < NEAR_MIN_SHARE:
+            raise SimError(
+                f"near path {near.source or ''}: {100 * share:.0f} % of its {len(near.xy)} "
+                f"positions lie within {near.radius:g} m of the map's free space, expected at "
+                f"least {100 * NEAR_MIN_SHARE:.0f} %: is the log in the map's frame (a map "
+                f"built from it is)?"
+            )
     src = str(occupancy.source or "map")
     bname = name or Path(src).stem
     specks = map_specks(occupancy)
@@ -441,8 +471,10 @@ def simulate_map(
             "label_image": str(labels.source),
             "furnished": furn,
             "map_specks": specks,
+            **({} if near is None else {"near_path": near.source, "near_m": near.radius}),
         },
         realism=real,
+        near=near,
     )
 
 
@@ -561,6 +593,7 @@ def simulate_scans(
     realism: Realism | None = None,
     plans: int = 1,
     furnished: bool | None = None,
+    near: NearPath | None = None,
 ) -> dict[str, ScanSet]:
     """Simulated scans of a suite, one procedural building or a labelled map, by building.
 
@@ -585,6 +618,9 @@ def simulate_scans(
         Floor plans per style of the suite (:func:`simulate_suite`); suites only.
     furnished : bool or None
         Whether the map already holds its furniture (:func:`simulate_map`); maps only.
+    near : NearPath or None
+        A real robot's path through the map to keep the runs near (:func:`simulate_map`);
+        maps only.
 
     Returns
     -------
@@ -595,8 +631,8 @@ def simulate_scans(
     ------
     SimError
         More than one source, ``labels`` without ``occupancy`` (or the reverse), ``size`` other
-        than 1 without ``building``, ``furnished`` without a map, or what the simulator
-        refuses.
+        than 1 without ``building``, ``furnished`` or ``near`` without a map, or what the
+        simulator refuses.
     """
     if sum(x is not None for x in (suite, building, occupancy)) > 1:
         raise SimError("give one of suite, building or occupancy (a map)")
@@ -610,10 +646,12 @@ def simulate_scans(
         raise SimError(
             f"furnished={furnished!r} goes with a map; a suite or a building is a bare plan"
         )
+    if near is not None and occupancy is None:
+        raise SimError("near= goes with a map: a suite or a building has no real robot's path")
     if occupancy is not None and labels is not None:  # None: the map's own MAP_TOURS
         s = simulate_map(
             occupancy, labels, seed=seed, n_runs=n_runs, laser=laser, scale=scale,
-            realism=realism, furnished=furnished,
+            realism=realism, furnished=furnished, near=near,
         )  # fmt: skip
         return {str(s.info.building): s}
     tours = 1.0 if scale is None else scale

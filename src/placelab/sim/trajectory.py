@@ -51,6 +51,81 @@ class DriveConfig:
     waypoints: float = 5.0
 
 
+#: Metres from a real robot's poses within which :class:`NearPath` keeps a run's waypoints:
+#: about a robot's width either side of its path, chosen before any run was scored.
+NEAR_PATH_M = 1.0
+
+
+@dataclass(frozen=True, eq=False)
+class NearPath:
+    """Where a run's waypoints may lie: within ``radius`` of the poses a real robot took.
+
+    A map built from a log also holds what its laser only saw: free space through windows and
+    the rooms it only looked into. Runs through such a map drive there as readily as along the
+    corridors the robot used, so a share of the simulated scans come from poses no robot of
+    that building takes (up to 40 % of them on the labelled logs' own maps; docs/simulator.md,
+    "Map runs"). With a ``NearPath`` every waypoint lies near the real path; the path between
+    two waypoints is still planned through the whole map.
+
+    Parameters
+    ----------
+    xy : ndarray of shape (N, 2)
+        The real robot's positions (m), in the world's frame (a map built from the same log
+        is in it).
+    radius : float, default=NEAR_PATH_M
+        How far from them a waypoint may lie (m, > 0).
+    source : str, default=""
+        Where the poses came from (a log's path), for messages.
+    """
+
+    xy: NDArray[np.float64]
+    radius: float = NEAR_PATH_M
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        xy = np.asarray(self.xy, dtype=np.float64)
+        if xy.ndim != 2 or xy.shape[1] != 2 or len(xy) == 0:
+            raise SimError(f"near path: expected positions of shape (N, 2), N >= 1, got {xy.shape}")
+        if not np.isfinite(xy).all():
+            raise SimError(f"near path: {int((~np.isfinite(xy)).any(axis=1).sum())} position(s) "
+                           f"are not finite")  # fmt: skip
+        if not (math.isfinite(self.radius) and self.radius > 0):
+            raise SimError(f"near path: radius must be > 0 m, got {self.radius!r}")
+        object.__setattr__(self, "xy", xy)
+
+    def _cells(
+        self, nav: NavGrid
+    ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:
+        """Row and column of each position on ``nav``, and whether it lies on the grid."""
+        h, w = nav.free.shape
+        col = np.floor((self.xy[:, 0] - nav.origin[0]) / nav.resolution).astype(np.int64)
+        row = np.floor((self.xy[:, 1] - nav.origin[1]) / nav.resolution).astype(np.int64)
+        return row, col, (row >= 0) & (row < h) & (col >= 0) & (col < w)
+
+    def mask(self, nav: NavGrid) -> NDArray[np.bool_]:
+        """``(H, W)`` cells of ``nav`` whose centre lies within :attr:`radius` of a position
+        (positions outside the grid mark nothing)."""
+        from scipy import ndimage
+
+        row, col, inside = self._cells(nav)
+        if not inside.any():
+            return np.zeros(nav.free.shape, dtype=bool)
+        away = np.ones(nav.free.shape, dtype=bool)
+        away[row[inside], col[inside]] = False
+        return np.asarray(ndimage.distance_transform_edt(away) * nav.resolution <= self.radius)
+
+    def share_on_free(self, nav: NavGrid) -> float:
+        """Fraction of the positions within :attr:`radius` of a free cell of ``nav``: near 1 for
+        a log in its own map's frame, low when the frames differ."""
+        from scipy import ndimage
+
+        row, col, inside = self._cells(nav)
+        dist = ndimage.distance_transform_edt(~np.asarray(nav.free, dtype=bool)) * nav.resolution
+        near = np.zeros(len(self.xy), dtype=bool)
+        near[inside] = dist[row[inside], col[inside]] <= self.radius
+        return float(near.mean())
+
+
 @nb.njit(cache=True)
 def _astar(cost, sr, sc, gr, gc):  # pragma: no cover - numba
     h, w = cost.shape
@@ -186,15 +261,25 @@ def _tour(
 
 
 def _route(
-    world: World, rng: np.random.Generator, cfg: DriveConfig, scale: float, cost: NDArray
+    world: World, rng: np.random.Generator, cfg: DriveConfig, scale: float, cost: NDArray,
+    near: NearPath | None = None,
 ) -> list[NDArray[np.int64]]:
-    """Waypoint cells of one run, in visiting order."""
+    """Waypoint cells of one run, in visiting order (with ``near``, only cells near its
+    path)."""
     ok = np.isfinite(cost)
     places = [p for p in world.places if ok[p.cells[:, 0], p.cells[:, 1]].any()]
     if not places:
         raise SimError("trajectory: no place with enough clearance to drive to")
     # keep only what is reachable in the main drivable area
     reach = _drivable(cost, places)
+    if near is not None:
+        reach &= near.mask(world.nav)
+        if not reach.any():
+            raise SimError(
+                f"trajectory: no drivable cell lies within {near.radius:g} m of the "
+                f"{len(near.xy)} poses of {near.source or 'the near path'}; are they in the "
+                f"map's frame?"
+            )
     places = [p for p in places if reach[p.cells[:, 0], p.cells[:, 1]].any()]
     rooms = [p for p in places if not p.area]
     big = [p for p in places if p.area]
@@ -232,6 +317,7 @@ def drive(
     seed: int | tuple[int, ...] | list[int],
     scale: float = 1.0,
     config: DriveConfig | None = None,
+    near: NearPath | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """One run through ``world``: poses ``(M, 3)`` (x, y, theta; m, m, rad) and timestamps
     ``(M,)`` (s, from 0).
@@ -248,6 +334,8 @@ def drive(
         Multiplies the number of visits (so the run length grows about linearly).
     config : DriveConfig or None, default=None
         Speed, scan period and clearances (None: :class:`DriveConfig()`).
+    near : NearPath or None, default=None
+        Keep every waypoint near a real robot's path (None: anywhere drivable).
 
     Returns
     -------
@@ -260,7 +348,7 @@ def drive(
     rng = np.random.default_rng(seed)
     nav = world.nav
     cost = cost_grid(nav, cfg.min_clearance)
-    wps = _route(world, rng, cfg, scale, cost)
+    wps = _route(world, rng, cfg, scale, cost, near)
     pieces = [plan_path(nav, cost, a, b) for a, b in itertools.pairwise(wps)]
     cells = np.concatenate(pieces) if pieces else np.asarray(wps[:1])
     raw = nav.centre_of(cells)
