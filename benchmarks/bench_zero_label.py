@@ -1,6 +1,6 @@
 """The zero-label own-building path on every labelled real log, through placelab's entry point.
 
-Usage: python benchmarks/bench_zero_label.py [--set NAME ...] [--keep DIR] [--scale S]
+Usage: python benchmarks/bench_zero_label.py [--set NAME ...] [--keep DIR] [--scale S] [--near]
        [--sim-arg=--OPT=VALUE ...] [--skip-sim] [--fused] [--fused-library] [--skip-trained]
        [--src DIR] [--json-out FILE] [--before FILE] [--record FILE]
 
@@ -15,7 +15,8 @@ For each labelled real log of ``benchmarks/real_sets.py`` (all that are on disk,
    its own segmented map; scored against the log's hand labels;
    (b) **zero-label simulation**: ``placelab simulate --map map/map.yaml --labels
    seg/labels.png --values 77=room,115=corridor,179=doorway --sensor SENSOR -o sim/`` (the
-   sensor options that ``placelab info LOG`` suggests for the log's beam layout),
+   sensor options that ``placelab info LOG`` suggests for the log's beam layout; with
+   ``--near``, also ``--near LOG``: the runs' waypoints near the log's own path),
    ``placelab train sim/ -o model.skops``, ``placelab classify LOG -m model.skops -o
    pred.csv`` and ``placelab score pred.csv --labels LABELS --json``;
    (c) with ``--fused``, **the fused model** (:class:`placelab.mapping.LookupFusedClassifier`):
@@ -151,6 +152,7 @@ def one_set(
     fused: bool = False,
     fused_library: bool = False,
     trained: bool = True,
+    near: bool = False,
 ) -> None:
     """Both paths on one log; results go into ``out`` as they come (a failing step keeps
     what was measured before it)."""
@@ -170,6 +172,8 @@ def one_set(
     if not sim:
         return
     extra = [*(["--scale", str(scale)] if scale is not None else []), *sim_args]
+    if near:  # the map is built from this log, so its poses are in the map's frame
+        extra += ["--near", log]
     _, out["simulate_s"] = run(
         "simulate", "--map", str(map_yaml), "--labels", str(d / "seg/labels.png"),
         "--values", VALUES, *sensor_flags(log), "-o", str(d / "sim"), *extra,
@@ -287,6 +291,10 @@ def main() -> None:
     ap.add_argument("--sim-arg", action="append", default=[], metavar="--OPT=VALUE",
                     help="one more simulate option (repeatable), e.g. --sim-arg=--without=clutter")
     ap.add_argument("--skip-sim", action="store_true", help="the map lookup (a) only")
+    ap.add_argument("--near", action="store_true",
+                    help="simulate --near LOG: the runs' waypoints within --near-m (give it "
+                    "with --sim-arg) of the log's own poses, in whose frame its map is "
+                    "built")  # fmt: skip
     ap.add_argument(
         "--fused",
         action="store_true",
@@ -345,6 +353,7 @@ def main() -> None:
                     rs, d, results[rs.name], scale=args.scale, sim=not args.skip_sim,
                     sim_args=tuple(args.sim_arg), fused=args.fused,
                     fused_library=args.fused_library, trained=not args.skip_trained,
+                    near=args.near,
                 )  # fmt: skip
             except StepFailed as exc:  # reported in the table, the other logs still run
                 results[rs.name]["failed"] = str(exc)
