@@ -62,10 +62,10 @@ class NearPath:
 
     A map built from a log also holds what its laser only saw: free space through windows and
     the rooms it only looked into. Runs through such a map drive there as readily as along the
-    corridors the robot used, so a share of the simulated scans come from poses no robot of
-    that building takes (up to 40 % of them on the labelled logs' own maps; docs/simulator.md,
-    "Map runs"). With a ``NearPath`` every waypoint lies near the real path; the path between
-    two waypoints is still planned through the whole map.
+    corridors the robot used, so a share of the simulated scans come from where the robot never
+    went (up to 40 % of them on the labelled logs' own maps; docs/simulator.md, "Map runs").
+    With a ``NearPath`` every waypoint lies near the real path; the path between two
+    waypoints is still planned through the whole map.
 
     Parameters
     ----------
@@ -103,8 +103,8 @@ class NearPath:
         return row, col, (row >= 0) & (row < h) & (col >= 0) & (col < w)
 
     def mask(self, nav: NavGrid) -> NDArray[np.bool_]:
-        """``(H, W)`` cells of ``nav`` whose centre lies within :attr:`radius` of a position
-        (positions outside the grid mark nothing)."""
+        """``(H, W)`` cells of ``nav`` within :attr:`radius` of a cell that holds a position,
+        centre to centre (positions outside the grid mark nothing)."""
         from scipy import ndimage
 
         row, col, inside = self._cells(nav)
