@@ -220,7 +220,7 @@ def map_is_furnished(occ: OccupancyGridLike) -> bool:
     Returns
     -------
     bool
-        True for a map that speckled.
+        True for a map that is speckled.
     """
     return map_specks(occ) >= FURNISHED_SPECKS
 

@@ -446,10 +446,10 @@ def simulate_map(
         share = near.share_on_free(world.nav)
         if share < NEAR_MIN_SHARE:
             raise SimError(
-                f"near path {near.source or ''}: {100 * share:.0f} % of its {len(near.xy)} "
-                f"positions lie within {near.radius:g} m of the map's free space, expected at "
-                f"least {100 * NEAR_MIN_SHARE:.0f} %: is the log in the map's frame (a map "
-                f"built from it is)?"
+                f"near path{' ' + near.source if near.source else ''}: {100 * share:.0f} % of "
+                f"its {len(near.xy)} positions lie within {near.radius:g} m of the map's free "
+                f"space, expected at least {100 * NEAR_MIN_SHARE:.0f} %: is the log in the map's "
+                f"frame (a map built from it is)?"
             )
     src = str(occupancy.source or "map")
     bname = name or Path(src).stem
