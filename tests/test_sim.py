@@ -18,7 +18,7 @@ from placelab.sim import (
     simulate_building,
     simulate_suite,
 )
-from placelab.sim.buildings import DOORWAY_DEPTH
+from placelab.sim.buildings import DOORWAY_DEPTH, FITTED_CORRIDOR_WIDTH, WIDE_CORRIDOR_WIDTH
 
 
 @pytest.fixture(scope="module")
@@ -149,6 +149,30 @@ def test_hall_label_inside_the_hall() -> None:
     assert hall.area > 80.0
     # the corridor side is an open front: no doorway on the way in
     assert not (names == "doorway").any()
+
+
+def _main_corridor_width(w) -> float:
+    spine = next(r.polygon for r in w.regions if r.name == "corridor-0")
+    rect = spine.minimum_rotated_rectangle.exterior.coords
+    sides = [math.dist(rect[i], rect[i + 1]) for i in range(2)]
+    return min(sides)
+
+
+def test_hall_style_main_corridor_as_wide_as_fr101s() -> None:
+    # FR101's labelled corridors open into areas 5-9 m wide; the other styles keep the
+    # Intel / FR52 widths, and the clean simulator (geometry off) the style's own range
+    hall = [_main_corridor_width(generate_building("hall", seed=s)) for s in range(12)]
+    lo, hi = WIDE_CORRIDOR_WIDTH
+    assert all(lo - 1e-9 <= w <= hi + 1e-9 for w in hall)
+    assert sum(w > 4.0 for w in hall) >= 4  # wider than the style's own range ever was
+    for style in ("compact", "long"):
+        for s in range(6):
+            w = _main_corridor_width(generate_building(style, seed=s))
+            assert FITTED_CORRIDOR_WIDTH[0] - 1e-9 <= w <= FITTED_CORRIDOR_WIDTH[1] + 1e-9
+    clean = [
+        _main_corridor_width(generate_building("hall", seed=s, geometry=False)) for s in range(6)
+    ]
+    assert all(2.6 - 1e-9 <= w <= 4.0 + 1e-9 for w in clean)
 
 
 def test_scan_labels_match_pose_regions(suite) -> None:

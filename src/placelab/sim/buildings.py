@@ -41,7 +41,13 @@ FITTED_DOOR_WIDTH = (0.9, 1.3)
 #: walls deeper than the bare ``WALL`` of the simulated doors before
 #: (``benchmarks/bench_doorway.py --measure``; figures in docs/features.md).
 REAL_JAMB_DEPTH = (0.15, 0.55)
+#: realism ``geometry``: corridor widths (m), the Intel and FR52 labelled maps' p10-p90.
 FITTED_CORRIDOR_WIDTH = (1.3, 3.2)
+#: realism ``geometry``: width (m) of the hall style's main corridor. The FR101 labelled map's
+#: corridors are 1.4 / 5.5 / 9.5 m wide (p10 / median / p90) where it opens into wide areas
+#: its labels call corridor; this range runs from the pooled median to the pooled p90 of the
+#: three labelled maps (``benchmarks/measure_maps.py``, docs/simulator.md). It was 2.6-4.0 m.
+WIDE_CORRIDOR_WIDTH = (2.6, 7.5)
 REAL_WINDOW_P = 0.5  #: the same with the realism part ``glass`` (real offices have many)
 REAL_LEAF_DEG = 85.0  #: door leaves up to this far from perpendicular (realism ``doors``)
 DOORWAY_DEPTH = 0.5  #: doorway region reaches this far from the opening on either side (m)
@@ -557,9 +563,9 @@ def generate_building(
     glass : bool, default=True
         Windows in ``REAL_WINDOW_P`` of the long outer walls; False: ``WINDOW_P``.
     geometry : bool, default=True
-        Corridor widths from ``FITTED_CORRIDOR_WIDTH`` (except the hall style's
-        wide main corridor) and door widths from ``FITTED_DOOR_WIDTH``, measured on the
-        real labelled maps; False: the style's own ranges.
+        Corridor widths from ``FITTED_CORRIDOR_WIDTH`` (the hall style's main corridor
+        from ``WIDE_CORRIDOR_WIDTH``) and door widths from ``FITTED_DOOR_WIDTH``, measured
+        on the real labelled maps; False: the style's own ranges.
     """
     st = get_style(style) if isinstance(style, str) else style
     if not (0.5 <= size <= 4.0):
@@ -572,10 +578,11 @@ def generate_building(
         plan.spines, extra = _layout(st.layout, rng, size)
         if geometry:
             main = plan.spines[0]
-            if st.layout != "hall":  # the hall style's main corridor is wide on purpose
-                w_old, main.width = main.width, _u(rng, FITTED_CORRIDOR_WIDTH)
-                for sp in plan.spines[1:]:  # branches start at the main corridor's edge
-                    sp.origin = sp.origin + sp.d * (main.width - w_old) / 2
+            # the hall style's main corridor is as wide as FR101's; the others as Intel's, FR52's
+            wide = WIDE_CORRIDOR_WIDTH if st.layout == "hall" else FITTED_CORRIDOR_WIDTH
+            w_old, main.width = main.width, _u(rng, wide)
+            for sp in plan.spines[1:]:  # branches start at the main corridor's edge
+                sp.origin = sp.origin + sp.d * (main.width - w_old) / 2
             for sp in plan.spines[1:]:
                 sp.width = _u(rng, FITTED_CORRIDOR_WIDTH)
         taken: list[Polygon] = [sp.polygon() for sp in plan.spines]
