@@ -342,16 +342,16 @@ def test_validation_of_one_run_uses_three_blocks_and_old_files_have_none(
 
 def test_library_and_cli_defaults_are_one_configuration() -> None:
     """PlaceClassifier() stores what placelab train stores: the default range cap, and the
-    clearance cues for the presets that read them (also when a configuration without them
-    is given)."""
+    clearance cues and the horizon block for the presets that read them (also when a
+    configuration without them is given)."""
     from placelab.classifier import default_feature_config
 
     assert PlaceClassifier().feature_config == default_feature_config() == FeatureConfig(
-        range_cap=DEFAULT_RANGE_CAP, cues=True
+        range_cap=DEFAULT_RANGE_CAP, cues=True, horizon=True
     )
     assert PlaceClassifier("dbmm").feature_config == FeatureConfig(range_cap=DEFAULT_RANGE_CAP)
     given = PlaceClassifier("dbmm-learned", feature_config=FeatureConfig(range_cap=None))
-    assert given.feature_config == FeatureConfig(range_cap=None, cues=True)
+    assert given.feature_config == FeatureConfig(range_cap=None, cues=True, horizon=True)
 
 
 def test_given_50_features_are_completed_with_the_cues(train: ScanSet) -> None:

@@ -35,7 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 def _data(m: int = 480, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     rng = np.random.default_rng(seed)
-    X = rng.normal(size=(m, 60))  # the 50 features and the 10 clearance cues (dbmm-learned)
+    X = rng.normal(size=(m, 110))  # the 50 features, the 10 cues, the horizon 50 (dbmm-learned)
     y = np.where(X[:, 0] + 0.5 * rng.normal(size=m) > 0, "corridor", "room")
     y[X[:, 1] > 1.3] = "doorway"
     runs = np.repeat(np.arange(4), m // 4)

@@ -98,6 +98,12 @@ def test_the_fused_model_learns_a_weight_for_the_lookup() -> None:
     assert set(w) == {"svm_b", "svm_p", "svm_bp", "gbt", "map"}
     assert sum(w.values()) == pytest.approx(1.0)
     assert model.weights_.lookup > 0.05
+    # the trees read the horizon block and the cues of the scan features, never the lookup's
+    # one-hot columns that follow them
+    cols = model.classifier_.estimator_.feature_indices_
+    n_scan = model.feature_config.n_columns
+    assert cols["gbt"].tolist() == [*range(n_scan - 50, n_scan), *range(50, 60)]
+    assert cols["map"].tolist() == list(range(n_scan, n_scan + len(classes)))
     pred = model.predict(scans, record)
     assert pred.shape == (len(scans),)
     assert set(pred.tolist()) <= set(model.classes_.tolist())

@@ -235,14 +235,14 @@ def test_calibrated_svc_probabilities() -> None:
 @pytest.mark.parametrize("name", MODEL_NAMES)
 def test_presets_fit_on_50_features(name: str) -> None:
     """Every preset fits on the feature matrix it reads: the 50 B & P features, plus the 10
-    clearance cues for the presets with a member on them (CUE_PRESETS) and the range profile
-    for those with the scan encoder (PROFILE_PRESETS)."""
+    clearance cues and the horizon block for the presets with a member on them (CUE_PRESETS)
+    and the range profile for those with the scan encoder (PROFILE_PRESETS)."""
     from placelab.features import N_CUES, N_PROFILE
     from placelab.models import CUE_PRESETS, PROFILE_PRESETS
 
     X, y, runs = markov_runs(length=40)
     rng = np.random.default_rng(3)
-    width = 50 + (N_CUES if name in CUE_PRESETS else 0)
+    width = 50 + (N_CUES + 50 if name in CUE_PRESETS else 0)
     width += N_PROFILE if name in PROFILE_PRESETS else 0
     X50 = np.hstack([X, rng.normal(size=(X.shape[0], width - X.shape[1]))])
     params = {"cv": 2} if name in ("dbmm", "dbmm-rgbd", "hmm") else {}

@@ -116,10 +116,11 @@ def test_place_classifier_reads_the_profile_and_keeps_dbmm_as_it_is(tmp_path) ->
     )  # fmt: skip
     params = {"gbt__max_iter": 5, "enc__max_iter": 5, "enc__min_steps": 0}
     clf = PlaceClassifier("dbmm-learned-enc", params=params, random_state=0).fit(scans)
-    assert clf.feature_config.profile and clf.feature_config.cues
+    assert clf.feature_config.profile and clf.feature_config.cues and clf.feature_config.horizon
     X = clf.feature_matrix(scans)
-    assert X.shape == (m, N_FEATURES + N_CUES + N_PROFILE)
-    # the 50 features alone (the evaluation runner's cache) are completed with cues and profile
+    assert X.shape == (m, N_FEATURES + N_CUES + N_PROFILE + N_FEATURES)
+    # the 50 features alone (the evaluation runner's cache) are completed with cues, profile
+    # and the horizon block
     np.testing.assert_array_equal(clf.feature_matrix(scans, X[:, :N_FEATURES]), X)
     clf.save(tmp_path / "m.skops")
     back = PlaceClassifier.load(tmp_path / "m.skops")

@@ -316,15 +316,15 @@ def test_smoother_is_opt_in_and_non_causal() -> None:
     assert model.predict(X, runs, smooth=True).shape == (X.shape[0],)
 
 
-def test_preset_has_three_svms_and_trees_and_fits_on_50_features_and_cues() -> None:
+def test_preset_has_three_svms_and_trees_and_fits_on_50_features_cues_and_horizon() -> None:
     rng = np.random.default_rng(0)
     y = np.repeat(np.array(["corridor", "doorway", "room"]), 40)
-    X = rng.normal(size=(y.size, 60)) + (y == "room")[:, None] * 1.0
+    X = rng.normal(size=(y.size, 110)) + (y == "room")[:, None] * 1.0
     X[:, 45] += (y == "doorway") * 2.0
     runs = np.repeat(["a", "b", "c"], 40)
     model = make_model("dbmm-learned", random_state=0)
     assert [(s[0], s[2]) for s in model.estimators] == [
-        ("svm_b", "B"), ("svm_p", "P"), ("svm_bp", "BP"), ("gbt", "BPC"),
+        ("svm_b", "B"), ("svm_p", "P"), ("svm_bp", "BP"), ("gbt", "HC"),
     ]  # fmt: skip
     model.fit(X, y, runs)
     assert model.predict(X, runs).shape == (y.size,)

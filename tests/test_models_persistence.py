@@ -24,7 +24,7 @@ from placelab.models import (
 def _data(seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     rng = np.random.default_rng(seed)
     y = np.repeat(np.array(["corridor", "room", "doorway"]), 30)
-    X = rng.normal(size=(y.size, 60))  # the 50 features and the 10 clearance cues
+    X = rng.normal(size=(y.size, 110))  # the 50 features, the 10 cues, the horizon 50
     X[:, 0] += (y == "room") * 2.0
     X[:, 40] += (y == "doorway") * 2.0
     runs = np.tile(np.array(["a/run-0", "a/run-1"]), y.size // 2)

@@ -124,7 +124,7 @@ def test_mixture_runtime_equals_mixture_proba() -> None:
     """The learned DBMM's runtime mixture (SVMs and trees) equals its batch mixture, and
     online = batch."""
     rng = np.random.default_rng(2)
-    X = rng.normal(size=(240, 60))  # the 50 features and the 10 clearance cues
+    X = rng.normal(size=(240, 110))  # the 50 features, the 10 cues, the horizon block
     y = np.arange(240) % 4
     X[:, :5] += y[:, None]
     model = make_model("dbmm-learned", random_state=0, cv=2).fit(X, y)

@@ -84,7 +84,7 @@ def test_save_load_and_bad_input(tmp_path) -> None:
 def test_member_of_the_learned_dbmm_online_equals_batch() -> None:
     rng = np.random.default_rng(2)
     X, y = data(3, m=600)
-    X = np.column_stack([X, rng.normal(size=(600, 54))])  # 60 columns: the 50 + 10 cues
+    X = np.column_stack([X, rng.normal(size=(600, 104))])  # the 50, 10 cues, the horizon 50
     model = make_model("dbmm-learned", random_state=0, gbt__max_iter=15)
     runs = np.repeat([0, 1, 2], 200)
     model.fit(X, y, runs=runs)

@@ -112,7 +112,7 @@ def test_classifier_n_jobs_equals_one_thread() -> None:
 def test_mixture_runtime_uses_the_batch_path() -> None:
     """The compiled mixture of a learned DBMM is the batch mixture (threads included)."""
     rng = np.random.default_rng(4)
-    X = rng.normal(size=(1200, 60))  # the 50 features and the 10 clearance cues
+    X = rng.normal(size=(1200, 110))  # the 50 features, the 10 cues, the horizon block
     y = np.arange(1200) % 3
     X[:, :4] += y[:, None]
     model = make_model("dbmm-learned", random_state=0, cv=2).fit(X, y)

@@ -37,13 +37,14 @@ from placelab.classifier.records import ModelInfo, utc_now
 from placelab.classifier.validation import labelled_segments
 from placelab.exceptions import PlacelabError
 from placelab.features import (
+    N_CUES,
     N_FEATURES,
-    N_PROFILE,
     FeatureConfig,
     FeatureExtractor,
     compute_cues,
     compute_profile,
     extract_features,
+    horizon_features,
     training_features,
 )
 from placelab.models import (
@@ -87,8 +88,8 @@ def default_feature_config(
 
     The same for :class:`PlaceClassifier` and ``placelab train``: the
     :data:`DEFAULT_RANGE_CAP`, :data:`DEFAULT_RELATIVE_CAP` and :data:`DEFAULT_TRAIN_CAPS`,
-    and the clearance cues for the presets whose members read them (:data:`CUE_PRESETS`),
-    the range profile for those that read it (:data:`PROFILE_PRESETS`).
+    and the clearance cues and the horizon block for the presets whose members read them
+    (:data:`CUE_PRESETS`), the range profile for those that read it (:data:`PROFILE_PRESETS`).
 
     Parameters
     ----------
@@ -112,7 +113,7 @@ def default_feature_config(
     profile = isinstance(model, str) and model in PROFILE_PRESETS
     return FeatureConfig(
         invalid_policy=invalid_policy, range_cap=range_cap, cues=cues, profile=profile,
-        relative_cap=relative_cap, train_caps=train_caps,
+        relative_cap=relative_cap, train_caps=train_caps, horizon=cues,
     )  # fmt: skip
 
 
@@ -178,9 +179,10 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
         How ranges are cleaned before the 50 features; default
         :func:`default_feature_config` (the :data:`DEFAULT_RANGE_CAP` of ``placelab train``,
         so both give the same model from the same scans). A preset whose members read the
-        clearance cues (:data:`~placelab.models.CUE_PRESETS`) always gets them
-        (``cues=True``), whatever the given configuration says; one whose members read the
-        range profile (:data:`~placelab.models.PROFILE_PRESETS`) the profile too.
+        clearance cues (:data:`~placelab.models.CUE_PRESETS`) always gets them and the
+        horizon block its trees read (``cues=True, horizon=True``), whatever the given
+        configuration says; one whose members read the range profile
+        (:data:`~placelab.models.PROFILE_PRESETS`) the profile too.
     params : mapping, optional
         Parameters of the preset (``{"time_slice": 2, "svm_b__C": 10}``); with an estimator
         they are applied by ``set_params`` to the copy.
@@ -217,8 +219,10 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
         self.model = model
         if feature_config is None:
             feature_config = default_feature_config(model)
-        elif isinstance(model, str) and model in CUE_PRESETS and not feature_config.cues:
-            feature_config = replace(feature_config, cues=True)
+        elif isinstance(model, str) and model in CUE_PRESETS and not (
+            feature_config.cues and feature_config.horizon
+        ):
+            feature_config = replace(feature_config, cues=True, horizon=True)
         if isinstance(model, str) and model in PROFILE_PRESETS and not feature_config.profile:
             feature_config = replace(feature_config, profile=True)
         self.feature_config = feature_config
@@ -406,16 +410,19 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
             raise ClassifierError(
                 f"features: expected shape ({len(scans)}, F) for {len(scans)} scans, got {X.shape}"
             )
-        if self.feature_config.cues and X.shape[1] == N_FEATURES:
+        cfg = self.feature_config
+        if cfg.cues and X.shape[1] == N_FEATURES:
             # the 50 features of a caller that computed them without the cues (the evaluation
             # runner's cache): the cues come from the scans, as the extractor appends them
             cues = compute_cues(scans.ranges, scans.layout.angles, scans.range_min, scans.range_max)
             X = np.concatenate([X, cues], axis=1)
-        if self.feature_config.profile and X.shape[1] == self.feature_config.n_columns - N_PROFILE:
+        if cfg.profile and X.shape[1] == N_FEATURES + N_CUES:
             profile = compute_profile(
                 scans.ranges, scans.layout.angles, scans.range_min, scans.range_max
             )
             X = np.concatenate([X, profile], axis=1)
+        if cfg.horizon and X.shape[1] == cfg.n_columns - N_FEATURES:
+            X = np.concatenate([X, horizon_features(scans, cfg)], axis=1)
         return X
 
     # ---------------------------------------------------------------- apply

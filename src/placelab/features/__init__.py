@@ -9,19 +9,21 @@ of the beam end points. Typical use::
     x = fx(ranges)                                   # (50,)
     FeatureConfig(cues=True)                         # + the clearance cues (CUE_NAMES)
     FeatureConfig(cues=True, profile=True)           # + the range profile (PROFILE_NAMES)
+    FeatureConfig(cues=True, horizon=True)           # + the 50 again at HORIZON_CAP (5 m)
 
 :func:`write_feature_table` is ``placelab features``: the features of every scan of some files
 written as a table (a :class:`FeatureTableRequest` in, a :class:`FeatureTableResult` out).
 """
 
 from placelab.features.clearance import CUE_HORIZON, CUE_NAMES, N_CUES, compute_cues
-from placelab.features.config import INVALID_POLICIES, FeatureConfig
+from placelab.features.config import HORIZON_CAP, INVALID_POLICIES, FeatureConfig
 from placelab.features.errors import FeatureError
 from placelab.features.extract import (
     FeatureExtractor,
     compute_features,
     compute_features_one,
     extract_features,
+    horizon_features,
     relative_capped,
     training_features,
 )
@@ -35,6 +37,7 @@ from placelab.features.lbp import (
 from placelab.features.names import (
     FEATURE_NAMES,
     GAP_THRESHOLDS,
+    HORIZON_SUBSETS,
     N_FEATURES,
     REL_GAP_THRESHOLDS,
     SUBSETS,
@@ -60,6 +63,8 @@ __all__ = [
     "CUE_NAMES",
     "FEATURE_NAMES",
     "GAP_THRESHOLDS",
+    "HORIZON_CAP",
+    "HORIZON_SUBSETS",
     "INVALID_POLICIES",
     "N_CUES",
     "N_FEATURES",
@@ -83,6 +88,7 @@ __all__ = [
     "depth_to_8bit",
     "extract_features",
     "feature_table",
+    "horizon_features",
     "lbp_codes",
     "lbp_feature_names",
     "lbp_features",

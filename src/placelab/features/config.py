@@ -14,6 +14,12 @@ from placelab.features.errors import FeatureError
 #: puts them at the sensor (0 m), so their polygon vertices collapse onto the origin.
 INVALID_POLICIES: tuple[str, ...] = ("range_max", "zero")
 
+#: Range cap (m) of the horizon block (``FeatureConfig(horizon=True)``): the 50 features at a
+#: fixed 5 m, whatever ``range_cap``, ``relative_cap`` and ``train_caps`` say. 5 m is the
+#: clearance cues' horizon and ``placelab train``'s default cap, so at that cap the block
+#: repeats the 50 features column for column.
+HORIZON_CAP = 5.0
+
 
 @dataclass(frozen=True)
 class FeatureConfig:
@@ -47,6 +53,12 @@ class FeatureConfig:
         Also compute the polar range profile of :mod:`placelab.features.profile`
         (columns :data:`~placelab.features.PROFILE_NAMES` after the cues, so it needs
         ``cues``; the scan encoder's input); it ignores the policy and the cap too.
+    horizon : bool, default=False
+        Also compute the 50 features once more at the fixed cap :data:`HORIZON_CAP` (5 m),
+        under the same invalid policy but ignoring ``range_cap``, ``relative_cap`` and
+        ``train_caps``: the last 50 columns (after the cues and the profile; needs ``cues``).
+        A member that reads them (subset ``"HC"``) does not depend on the range choice of
+        the model (docs/features.md, "Range handling").
     """
 
     invalid_policy: str = "range_max"
@@ -55,6 +67,7 @@ class FeatureConfig:
     profile: bool = False
     relative_cap: float | None = None
     train_caps: tuple[float | None, ...] = ()
+    horizon: bool = False
 
     def __post_init__(self) -> None:
         if self.invalid_policy not in INVALID_POLICIES:
@@ -91,21 +104,31 @@ class FeatureConfig:
         if self.profile and not self.cues:
             # the profile's columns follow the cues' (fixed subset indices "R")
             raise FeatureError("profile=True needs cues=True (its columns follow the cues)")
+        if not isinstance(self.horizon, bool):
+            raise FeatureError(f"horizon: got {self.horizon!r}, expected True or False")
+        if self.horizon and not self.cues:
+            # its members read it with the cues (subset "HC"), which sit before it
+            raise FeatureError("horizon=True needs cues=True (its columns follow the cues)")
 
     @property
     def n_columns(self) -> int:
         """Columns of the feature matrix: 50, plus the cues when ``cues``, plus the profile
-        when ``profile``."""
+        when ``profile``, plus 50 when ``horizon``."""
         from placelab.features.clearance import N_CUES
         from placelab.features.names import N_FEATURES
         from placelab.features.profile import N_PROFILE
 
-        return N_FEATURES + (N_CUES if self.cues else 0) + (N_PROFILE if self.profile else 0)
+        return (
+            N_FEATURES
+            + (N_CUES if self.cues else 0)
+            + (N_PROFILE if self.profile else 0)
+            + (N_FEATURES if self.horizon else 0)
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form, stored with every model and feature file (``profile``,
         ``relative_cap`` and ``train_caps`` only when set, so a configuration without them
-        reads as before)."""
+        reads as before; ``horizon`` likewise)."""
         d: dict[str, Any] = {
             "invalid_policy": self.invalid_policy,
             "range_cap": self.range_cap,
@@ -117,6 +140,8 @@ class FeatureConfig:
             d["relative_cap"] = self.relative_cap
         if self.train_caps:
             d["train_caps"] = list(self.train_caps)
+        if self.horizon:
+            d["horizon"] = True
         return d
 
     @classmethod
@@ -126,17 +151,21 @@ class FeatureConfig:
             return cls()
         if not isinstance(d, Mapping):
             raise FeatureError(f"feature config: expected a mapping, got {type(d).__name__}")
-        keys = {"invalid_policy", "range_cap", "cues", "profile", "relative_cap", "train_caps"}
+        keys = {
+            "invalid_policy", "range_cap", "cues", "profile", "relative_cap", "train_caps",
+            "horizon",
+        }  # fmt: skip
         unknown = set(d) - keys
         if unknown:
             raise FeatureError(
                 f"feature config: unknown keys {sorted(unknown)}; expected 'invalid_policy', "
-                f"'range_cap', 'cues', 'profile', 'relative_cap' and 'train_caps'"
+                f"'range_cap', 'cues', 'profile', 'relative_cap', 'train_caps' and 'horizon'"
             )
         return cls(
             invalid_policy=d.get("invalid_policy", "range_max"), range_cap=d.get("range_cap"),
             cues=d.get("cues", False), profile=d.get("profile", False),
             relative_cap=d.get("relative_cap"), train_caps=tuple(d.get("train_caps", ())),
+            horizon=d.get("horizon", False),
         )  # fmt: skip
 
     def describe(self) -> str:

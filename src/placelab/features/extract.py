@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from placelab.features import _kernels
 from placelab.features.clearance import N_CUES, cue_kernel
-from placelab.features.config import FeatureConfig
+from placelab.features.config import HORIZON_CAP, FeatureConfig
 from placelab.features.errors import FeatureError
 from placelab.features.names import N_FEATURES
 from placelab.features.profile import N_PROFILE, profile_kernel, sector_of_beams
@@ -147,8 +147,10 @@ class FeatureExtractor:
     __slots__ = (
         "_cosb",
         "_cyclic",
+        "_h_copy",
         "_n_out",
         "_par",
+        "_par_h",
         "_scan_ro",
         "_scan_w",
         "_sector",
@@ -192,6 +194,14 @@ class FeatureExtractor:
         )
         spread = 1.0 if layout.angle_increment >= 1e-6 else 0.0
         self._par = np.array([self.range_min, self.range_max, repl, cap, spread])
+        # the horizon block: the 50 at HORIZON_CAP from the raw scan; a copy of the 50 when
+        # they were computed that way already (no relative cap, the cap equal to it)
+        self._par_h = (
+            np.array([self.range_min, self.range_max, repl, HORIZON_CAP, spread])
+            if config.horizon
+            else None
+        )
+        self._h_copy = config.relative_cap is None and cap == HORIZON_CAP
         # scratch of the single-scan path (so one scan costs no allocation; not thread-safe)
         self._work = np.empty(_kernels.work_shape(layout.n_beams))
         self._scan_w = np.empty((1, layout.n_beams))  # the single scan, written here ...
@@ -211,7 +221,8 @@ class FeatureExtractor:
     def __call__(self, ranges: ArrayLike) -> NDArray[np.float64]:
         """The 50 features of one scan ``ranges (N,)`` (m) as a ``(50,)`` float64 array
         (``(50 + N_CUES,)`` with ``config.cues``, the cues last; then the ``N_PROFILE``
-        profile columns with ``config.profile``)."""
+        profile columns with ``config.profile``; then the 50 at the horizon cap with
+        ``config.horizon``)."""
         # an ndarray of the right shape is copied into the scan buffer as it is (any float
         # dtype, any strides); anything else is validated first
         if not (type(ranges) is np.ndarray and ranges.shape == self._shape1):
@@ -234,9 +245,11 @@ class FeatureExtractor:
             return r
         return relative_capped(r, self.range_min, self.range_max, k, self.config.invalid_policy)
 
-    def _with_extras(self, r: np.ndarray, feats: np.ndarray) -> np.ndarray:
-        """``feats`` (M, 50) with the cues of ``r`` (M, N) appended (M, 50 + N_CUES), and
-        then its range profile when the configuration has it."""
+    def _with_extras(
+        self, r: np.ndarray, feats: np.ndarray, parallel: bool = False
+    ) -> np.ndarray:
+        """``feats`` (M, 50) with the cues of ``r`` (M, N) appended (M, 50 + N_CUES), then
+        its range profile and its horizon block when the configuration has them."""
         parts = [feats, np.empty((r.shape[0], N_CUES))]
         if self._sector is not None:
             parts.append(np.empty((r.shape[0], N_PROFILE)))
@@ -244,11 +257,28 @@ class FeatureExtractor:
             cue_kernel(r, self._cosb, self._sinb, self.range_min, self.range_max, parts[1])
             if self._sector is not None:
                 profile_kernel(r, self._sector, self.range_min, self.range_max, parts[2])
+        if self._par_h is not None:
+            parts.append(feats if self._h_copy else self._fifty(r, self._par_h, parallel))
         return np.concatenate(parts, axis=1)
+
+    def _fifty(self, r: np.ndarray, par: np.ndarray, parallel: bool) -> np.ndarray:
+        """The 50 features (M, 50) of the read-only ranges ``r`` (M, N) under ``par``."""
+        out = np.empty((r.shape[0], N_FEATURES))
+        if parallel and r.shape[0] >= _PARALLEL_MIN_SCANS and numba.get_num_threads() > 1:
+            n_chunks = min(r.shape[0], 4 * numba.get_num_threads())
+            _kernels.batch_features_parallel(
+                r, self._cosb, self._sinb, self._cyclic, par, out, n_chunks
+            )
+        elif r.shape[0]:
+            # one scan (the online path) reuses the scratch; a batch gets its own
+            work = self._work if r.shape[0] == 1 else np.empty(self._work.shape)
+            _kernels.batch_features(r, self._cosb, self._sinb, self._cyclic, par, work, out)
+        return out
 
     def batch(self, ranges: ArrayLike, *, parallel: bool = False) -> NDArray[np.float64]:
         """The features of every scan of ``ranges (M, N)`` (m) as an ``(M, 50)`` float64 array
-        (``(M, 50 + N_CUES)`` with ``config.cues``).
+        (``(M, 50 + N_CUES)`` with ``config.cues``, then the profile and the horizon block
+        when the configuration has them).
 
         ``parallel=True`` splits large batches over numba's threads (``NUMBA_NUM_THREADS``).
         """
@@ -259,16 +289,8 @@ class FeatureExtractor:
             if self.config.relative_cap is None or not r.shape[0]
             else _readonly(self._relative(r))
         )
-        out = np.empty((r.shape[0], N_FEATURES))
-        if parallel and r.shape[0] >= _PARALLEL_MIN_SCANS and numba.get_num_threads() > 1:
-            n_chunks = min(r.shape[0], 4 * numba.get_num_threads())
-            _kernels.batch_features_parallel(
-                rk, self._cosb, self._sinb, self._cyclic, self._par, out, n_chunks
-            )
-        elif r.shape[0]:
-            work = np.empty(_kernels.work_shape(self.layout.n_beams))
-            _kernels.batch_features(rk, self._cosb, self._sinb, self._cyclic, self._par, work, out)
-        return out if self._n_out == N_FEATURES else self._with_extras(r, out)
+        out = self._fifty(rk, self._par, parallel)
+        return out if self._n_out == N_FEATURES else self._with_extras(r, out, parallel)
 
 
 def compute_features(
@@ -356,12 +378,35 @@ def extract_features(
     )
 
 
+def horizon_features(scans: ScanSet, config: FeatureConfig) -> NDArray[np.float64]:
+    """The horizon block alone: the ``(M, 50)`` features of every scan at
+    :data:`~placelab.features.config.HORIZON_CAP` under ``config``'s invalid policy (its range
+    cap, relative cap and training caps do not apply), the last 50 columns that
+    ``extract_features`` gives with ``config.horizon``.
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans.
+    config : FeatureConfig
+        The configuration whose invalid policy applies.
+
+    Returns
+    -------
+    NDArray[np.float64]
+        ``(M, 50)``, columns in the order of :data:`FEATURE_NAMES`.
+    """
+    return extract_features(
+        scans, FeatureConfig(invalid_policy=config.invalid_policy, range_cap=HORIZON_CAP)
+    )
+
+
 def training_features(
     scans: ScanSet, config: FeatureConfig, *, seed: int | None = None
 ) -> NDArray[np.float64]:
     """The feature rows a model is fitted on: :func:`extract_features` with ``config``, or,
     with ``config.train_caps``, each scan's row at one of those range caps drawn at random
-    (``seed``; the clearance cues do not depend on the cap).
+    (``seed``; the clearance cues and the horizon block do not depend on the cap).
 
     Parameters
     ----------

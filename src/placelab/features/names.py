@@ -62,22 +62,43 @@ SUBSETS: dict[str, tuple[int, ...]] = {
     "R": tuple(range(N_FEATURES + N_CUES, N_FEATURES + N_CUES + N_PROFILE)),
 }
 
+#: Subsets of the horizon block (``FeatureConfig(horizon=True)``), the matrix's last 50
+#: columns wherever the profile puts them: ``"H"`` (the 50 at the fixed 5 m cap) and ``"HC"``
+#: (those and the cues, in the order of ``"BPC"``, so at a 5 m cap ``"HC"`` reads the same
+#: values as ``"BPC"``).
+HORIZON_SUBSETS: tuple[str, ...] = ("H", "HC")
 
-def subset_indices(name: str) -> NDArray[np.intp]:
+
+def subset_indices(name: str, n_columns: int | None = None) -> NDArray[np.intp]:
     """Column indices (0-based, into the ``(M, 50)`` matrix) of subset ``"B"``, ``"P"`` or ``"BP"``
     (``"C"``, ``"BPC"``: into the ``(M, 50 + N_CUES)`` matrix with the cues; ``"R"``: into
-    the ``(M, 50 + N_CUES + N_PROFILE)`` matrix with the cues and the range profile).
+    the ``(M, 50 + N_CUES + N_PROFILE)`` matrix with the cues and the range profile; ``"H"``,
+    ``"HC"``: into a matrix of ``n_columns`` whose last 50 are the horizon block).
 
     Returns a fresh array each call, so callers may modify it.
 
     Parameters
     ----------
     name : str
-        ``"B"``, ``"P"``, ``"BP"``, ``"C"``, ``"BPC"`` or ``"R"``.
+        ``"B"``, ``"P"``, ``"BP"``, ``"C"``, ``"BPC"``, ``"R"``, ``"H"`` or ``"HC"``.
+    n_columns : int or None, default=None
+        Columns of the matrix; needed by ``"H"`` and ``"HC"`` (>= 50 + N_CUES + 50).
     """
+    if name in HORIZON_SUBSETS:
+        need = 2 * N_FEATURES + N_CUES
+        if n_columns is None or n_columns < need:
+            raise FeatureError(
+                f"feature subset {name!r} reads the horizon block, the last {N_FEATURES} of "
+                f"a matrix with the cues (>= {need} columns, FeatureConfig(cues=True, "
+                f"horizon=True)); got {n_columns} columns"
+            )
+        tail = range(n_columns - N_FEATURES, n_columns)
+        cues = range(N_FEATURES, N_FEATURES + N_CUES) if name == "HC" else range(0)
+        return np.array([*tail, *cues], dtype=np.intp)
     try:
         return np.array(SUBSETS[name], dtype=np.intp)
     except (KeyError, TypeError):
         raise FeatureError(
-            f"unknown feature subset {name!r}; expected one of {list(SUBSETS)}"
+            f"unknown feature subset {name!r}; expected one of "
+            f"{[*SUBSETS, *HORIZON_SUBSETS]}"
         ) from None

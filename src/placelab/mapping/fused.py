@@ -36,7 +36,7 @@ from placelab.features import FeatureConfig, extract_features
 from placelab.io import LabelMap
 from placelab.mapping.errors import MappingError
 from placelab.mapping.label import PoseLabels
-from placelab.models import make_model
+from placelab.models import make_model, resolve_subset
 from placelab.scan import ScanSet
 
 #: Share of regions relabelled in the training lookup by default: about the share of scans
@@ -222,10 +222,13 @@ class LookupFusedClassifier:
         X = self.feature_matrix(scans, lookup)
         n_base = X.shape[1] - len(self.lookup_classes)
         model = make_model("dbmm-learned", random_state=self.random_state)
+        # named subsets resolved on the scan features: the lookup columns come after them
+        # (the horizon block of "HC" is the last 50 of the scan features, not of X)
         members = [
-            *model.estimators,
+            *((name, est, resolve_subset(sub, n_base).tolist()) for name, est, sub in
+              model.estimators),
             ("map", MapLookupClassifier(self.lookup_classes), list(range(n_base, X.shape[1]))),
-        ]
+        ]  # fmt: skip
         model.set_params(estimators=members, **self.params)
         clf = PlaceClassifier(
             model, feature_config=self.feature_config, random_state=self.random_state

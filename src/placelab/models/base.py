@@ -74,9 +74,9 @@ def resolve_subset(subset: FeatureSubset, n_features: int) -> np.ndarray:
         from placelab.features import subset_indices
 
         try:
-            named = np.asarray(subset_indices(subset), dtype=np.int64)
+            named = np.asarray(subset_indices(subset, n_features), dtype=np.int64)
         except Exception as exc:  # the features package raises its own error class
-            raise ModelError(f"unknown feature subset {subset!r}: {exc}") from exc
+            raise ModelError(str(exc)) from exc
         if named.max() >= n_features:
             raise ModelError(
                 f"feature subset {subset!r} needs {named.max() + 1} columns (the 50 features "

@@ -37,8 +37,9 @@ MODEL_DESCRIPTIONS: dict[str, str] = {
     ),
 }
 MODEL_NAMES: tuple[str, ...] = tuple(MODEL_DESCRIPTIONS)
-#: Presets with a member on the clearance cues (``FeatureConfig(cues=True)``: the feature
-#: matrix has the 50 features and then the cues; the other members still read their subsets).
+#: Presets with a member on the clearance cues and the horizon block (``FeatureConfig(cues=True,
+#: horizon=True)``: the feature matrix has the 50 features, then the cues, then the 50 at the
+#: fixed 5 m horizon; the other members still read their subsets).
 CUE_PRESETS: frozenset[str] = frozenset({"dbmm-learned", "dbmm-learned-enc"})
 #: Presets with a member on the range profile (``FeatureConfig(cues=True, profile=True)``:
 #: the profile's columns follow the cues).
@@ -108,13 +109,16 @@ def make_model(name: str, *, random_state: int | None = None, **params: Any) -> 
         # rows with C scaled by the thinning factor (70k scans in < 60 s, within 1 F-bar
         # point of the exact path on the same rows; docs/models.md, Fast training)
         # Gradient-boosted trees on the 50 + the clearance cues: the member that sees the
-        # passage width through the robot (doorways; docs/models.md, "Clearance cues").
+        # passage width through the robot (doorways; docs/models.md, "Clearance cues"). It
+        # reads the 50 at the fixed 5 m horizon ("HC"), not at the model's range cap: the
+        # member with most of the weight then does not swing with the range choice
+        # (docs/features.md, "Range handling"); at the default 5 m cap it is "BPC".
         members: list[tuple[str, BaseEstimator, str]] = [
             *(
                 (member, CalibratedSVC(random_state=random_state, solver="auto"), subset)
                 for member, subset in (("svm_b", "B"), ("svm_p", "P"), ("svm_bp", "BP"))
             ),
-            ("gbt", BoostedTreesClassifier(random_state=random_state), "BPC"),
+            ("gbt", BoostedTreesClassifier(random_state=random_state), "HC"),
         ]
         if name == "dbmm-learned-enc":
             # the scan encoder on the range profile (docs/models.md, "Scan encoder"); not in
