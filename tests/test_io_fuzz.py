@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from placelab.exceptions import PlacelabError
@@ -187,6 +187,7 @@ _GZ_HEAD = "PARAM laser_front_laser_resolution 1.0 nohost 0\n"
 
 @FUZZ
 @given(n=st.integers(1, 60), where=st.floats(0.0, 1.0), members=st.integers(1, 3))
+@example(n=25, where=0.517578125, members=2)  # cut exactly where the first member ends
 def test_carmen_gzip_cut_short_keeps_every_complete_line(
     tmp_path_factory: pytest.TempPathFactory, n: int, where: float, members: int
 ) -> None:
@@ -227,7 +228,12 @@ def test_carmen_gzip_cut_short_keeps_every_complete_line(
     # cut in the gzip stream, or inside the text of the line after the last complete one
     reason = item["reason"].lower()
     assert item["line"] == last + 1 and ("truncated gzip stream" in reason or "cut short" in reason)
-    assert got.meta["stream_damage"]["last_line"] == last
+    if "truncated gzip stream" in reason:
+        assert got.meta["stream_damage"]["last_line"] == last
+    else:
+        # cut exactly at the end of a gzip member: the stream is whole, its text ends inside
+        # a line, which is the one bad record (no stream damage to report)
+        assert "stream_damage" not in got.meta
     chunks = list(iter_carmen_chunks(path, chunk=7, skip_bad=True))
     np.testing.assert_array_equal(ScanSet.concat(chunks, same_input=True).ranges, got.ranges)
 
