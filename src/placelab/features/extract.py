@@ -235,7 +235,9 @@ class FeatureExtractor:
         _kernels.batch_features(
             scan, self._cosb, self._sinb, self._cyclic, self._par, self._work, out
         )
-        return out[0] if self._n_out == N_FEATURES else self._with_extras(self._scan_ro, out)[0]
+        if self._n_out == N_FEATURES:
+            return out[0]
+        return self._with_extras(self._scan_ro, out, work=self._work)[0]
 
     def _relative(self, r: np.ndarray) -> np.ndarray:
         """``r (M, N)`` after the configuration's relative cap (:func:`relative_capped`); as
@@ -246,10 +248,15 @@ class FeatureExtractor:
         return relative_capped(r, self.range_min, self.range_max, k, self.config.invalid_policy)
 
     def _with_extras(
-        self, r: np.ndarray, feats: np.ndarray, parallel: bool = False
+        self,
+        r: np.ndarray,
+        feats: np.ndarray,
+        parallel: bool = False,
+        work: np.ndarray | None = None,
     ) -> np.ndarray:
         """``feats`` (M, 50) with the cues of ``r`` (M, N) appended (M, 50 + N_CUES), then
-        its range profile and its horizon block when the configuration has them."""
+        its range profile and its horizon block when the configuration has them (``work``:
+        the kernel's scratch, the single-scan path's own; None: a fresh one)."""
         parts = [feats, np.empty((r.shape[0], N_CUES))]
         if self._sector is not None:
             parts.append(np.empty((r.shape[0], N_PROFILE)))
@@ -258,11 +265,14 @@ class FeatureExtractor:
             if self._sector is not None:
                 profile_kernel(r, self._sector, self.range_min, self.range_max, parts[2])
         if self._par_h is not None:
-            parts.append(feats if self._h_copy else self._fifty(r, self._par_h, parallel))
+            parts.append(feats if self._h_copy else self._fifty(r, self._par_h, parallel, work))
         return np.concatenate(parts, axis=1)
 
-    def _fifty(self, r: np.ndarray, par: np.ndarray, parallel: bool) -> np.ndarray:
-        """The 50 features (M, 50) of the read-only ranges ``r`` (M, N) under ``par``."""
+    def _fifty(
+        self, r: np.ndarray, par: np.ndarray, parallel: bool, work: np.ndarray | None = None
+    ) -> np.ndarray:
+        """The 50 features (M, 50) of the read-only ranges ``r`` (M, N) under ``par``
+        (``work``: the kernel's scratch; None: a fresh one, so batches share no state)."""
         out = np.empty((r.shape[0], N_FEATURES))
         if parallel and r.shape[0] >= _PARALLEL_MIN_SCANS and numba.get_num_threads() > 1:
             n_chunks = min(r.shape[0], 4 * numba.get_num_threads())
@@ -270,8 +280,8 @@ class FeatureExtractor:
                 r, self._cosb, self._sinb, self._cyclic, par, out, n_chunks
             )
         elif r.shape[0]:
-            # one scan (the online path) reuses the scratch; a batch gets its own
-            work = self._work if r.shape[0] == 1 else np.empty(self._work.shape)
+            if work is None:
+                work = np.empty(self._work.shape)
             _kernels.batch_features(r, self._cosb, self._sinb, self._cyclic, par, work, out)
         return out
 
