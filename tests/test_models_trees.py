@@ -93,3 +93,32 @@ def test_member_of_the_learned_dbmm_online_equals_batch() -> None:
     live = model.online()
     online = np.array([live.update(x) for x in X[:30]])
     np.testing.assert_allclose(online, batch, atol=1e-10)
+
+
+def test_the_boosting_fits_on_one_openmp_thread_and_gives_the_same_trees(monkeypatch) -> None:
+    # HGB spins its OpenMP threads while it waits, so on a machine with busy cores a fit on
+    # every core took 2.5-4x as long (benchmarks/bench_trees_threads.py); the fit runs on
+    # FIT_THREADS and the limit ends with it
+    from threadpoolctl import threadpool_info
+
+    from placelab.models import trees
+
+    seen: list[list[int]] = []
+
+    class Spy(HistGradientBoostingClassifier):
+        def fit(self, X, y, sample_weight=None):  # type: ignore[no-untyped-def]
+            seen.append([i["num_threads"] for i in threadpool_info() if i["user_api"] == "openmp"])
+            return super().fit(X, y, sample_weight=sample_weight)
+
+    X, y = data(3)
+    before = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "openmp"]
+    monkeypatch.setattr(trees, "HistGradientBoostingClassifier", Spy)
+    one = BoostedTreesClassifier(max_iter=20, random_state=0).fit(X, y)
+    assert seen and seen[0] and all(n == trees.FIT_THREADS == 1 for n in seen[0])
+    assert [i["num_threads"] for i in threadpool_info() if i["user_api"] == "openmp"] == before
+    monkeypatch.setattr(trees, "FIT_THREADS", None)  # OpenMP's own number of threads
+    every = BoostedTreesClassifier(max_iter=20, random_state=0).fit(X, y)
+    assert seen[1] == before
+    assert one.trees_.keys() == every.trees_.keys()
+    for name, arr in one.trees_.items():
+        np.testing.assert_array_equal(arr, every.trees_[name])

@@ -10,10 +10,17 @@ keeps only its trees, flattened into a few NumPy arrays (:class:`FlatTrees`). Tw
   loading (``placelab.models.persistence``).
 
 The flat trees give the same probabilities as the fitted scikit-learn model (tested to 1e-9).
+
+The boosting's fit runs on one OpenMP thread (:data:`FIT_THREADS`): scikit-learn's histogram
+trees spin their OpenMP threads while they wait for each other, so with another process on one
+of two cores a dbmm-learned fit on the default path's scans took 139 s instead of 79 s; on an
+idle machine one thread costs 81 s against 70 s. The trees are the same bit for bit
+(``benchmarks/bench_trees_threads.py``, docs/models.md).
 """
 
 from __future__ import annotations
 
+import functools
 from typing import Any, ClassVar
 
 import numpy as np
@@ -23,6 +30,7 @@ from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.utils.class_weight import compute_sample_weight
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted
+from threadpoolctl import ThreadpoolController  # type: ignore[import-untyped]
 
 from placelab.models.base import check_data, check_sample_weight
 from placelab.models.errors import ModelError
@@ -171,6 +179,18 @@ class FlatTrees:
         return out
 
 
+#: OpenMP threads of the boosting's fit (the module docstring says why one; None: OpenMP's own
+#: number, every core).
+FIT_THREADS: int | None = 1
+
+
+@functools.cache
+def _openmp_controller() -> ThreadpoolController:
+    # threadpoolctl comes with scikit-learn; one controller, built once (it inspects the loaded
+    # libraries)
+    return ThreadpoolController()
+
+
 def raw_to_proba(raw: np.ndarray) -> np.ndarray:
     """Class probabilities (M, K) of raw scores (M, C): the logistic of one column for two
     classes, the softmax otherwise (as scikit-learn's log loss).
@@ -291,7 +311,8 @@ class BoostedTreesClassifier(ClassifierMixin, BaseEstimator):
             early_stopping=False, random_state=self.random_state,
         )  # fmt: skip
         try:
-            est.fit(X, y, sample_weight=sample_weight)
+            with _openmp_controller().limit(limits=FIT_THREADS, user_api="openmp"):
+                est.fit(X, y, sample_weight=sample_weight)
         except ValueError as exc:
             raise ModelError(f"{type(self).__name__}: {exc}") from exc
         self.classes_ = est.classes_
