@@ -5,6 +5,12 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+# Benchmark scripts that tests import set NUMBA_NUM_THREADS=1 (setdefault) when imported, for
+# their own timings, so the suite has run numba on one thread since. Set mid-run, after numba's
+# threads had started (kernels loaded from numba's cache do not reload the setting), numba
+# refused it at the next compile; set here, before numba is imported, it holds from the start.
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
 import numpy as np
 import pytest
 

@@ -14,6 +14,7 @@ runner are compared with it cell by cell (:func:`rgbd_tables`).
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -201,6 +202,12 @@ def _diff(a: Any, b: Any, where: str = "") -> str | None:
             if d:
                 return d
         return None
+    if isinstance(a, float) and isinstance(b, float):
+        # to 1e-8 relative, not the rounded digits alone: a value on a rounding boundary of its
+        # ninth digit flips with the last bit a new NumPy or BLAS gives it (a Brier score of
+        # 0.00347454271 against the stored ...72 after a package update)
+        same = math.isclose(a, b, rel_tol=1e-8, abs_tol=1e-12)
+        return None if same else f"{where}: {a!r} != {b!r}"
     return None if a == b else f"{where}: {a!r} != {b!r}"
 
 
