@@ -11,7 +11,8 @@ Python process, the load generator of ``bench_demo.py``) and each thread setting
 core) prints the median wall time of ``--repeat`` fits of ``BoostedTreesClassifier`` with
 its defaults, and whether every fit gave the same trees. With ``--whole`` it also times one
 ``PlaceClassifier("dbmm-learned").fit`` on the same scans per condition and setting (its
-members are fitted six times each: five folds and all rows). ``os.cpu_count()`` and the load
+members are fitted six times each: five folds and all rows) and compares the trees of its
+``gbt`` member with the first setting's. ``os.cpu_count()`` and the load
 average are printed with the figures: they are what the figures depend on.
 """
 
@@ -123,6 +124,7 @@ def measure(
 
     out: list[Timing] = []
     reference: dict[str, np.ndarray] | None = None
+    whole_ref: dict[str, np.ndarray] | None = None  # the whole fit's trees member, first setting
     for busy in busy_conditions:
         name = "one core busy" if busy else "idle"
         for threads in SETTINGS:
@@ -135,8 +137,12 @@ def measure(
                 out.append(Timing(name, threads, "trees member", sec, ok))
                 if scans is not None:
                     t0 = time.perf_counter()
-                    PlaceClassifier("dbmm-learned", random_state=0).fit(scans)  # type: ignore[arg-type]
-                    out.append(Timing(name, threads, "dbmm-learned", time.perf_counter() - t0, ok))
+                    clf = PlaceClassifier("dbmm-learned", random_state=0).fit(scans)  # type: ignore[arg-type]
+                    sec = time.perf_counter() - t0
+                    est = clf.estimator_
+                    member = est.estimators_[list(est.names_).index("gbt")].trees_
+                    whole_ref = member if whole_ref is None else whole_ref
+                    out.append(Timing(name, threads, "dbmm-learned", sec, same(whole_ref, member)))
     return out
 
 
