@@ -2,7 +2,8 @@
 
 Usage: python benchmarks/bench_real.py [--set NAME ...] [--path default|own-map|halves ...]
        [--caps default,none,5,10,none+r2] [--model PRESET] [--param K=V ...] [--halves-cap C]
-       [--ablate] [--scale F] [--sim-seeds 0,1,2] [--sim-arg=--OPT=VALUE ...] [--src DIR]
+       [--ablate] [--scale F] [--sim-seeds 0,1,2] [--sim-arg=--OPT=VALUE ...]
+       [--train-arg=--OPT=VALUE ...] [--src DIR]
        [--sim-cache DIR] [--no-hall] [--record FILE] [--raw FILE]
 
 Paths (all of them unless ``--path`` is given):
@@ -168,6 +169,7 @@ def _sim_path_seed(
                 train += ["--model", args.model]
             for kv in args.param:
                 train += ["--param", kv]
+            train += args.train_arg
             t0 = time.perf_counter()
             try:
                 if args.default_ablation:
@@ -498,6 +500,13 @@ def main() -> None:
         default=[],
         help="default / own-map paths: one more simulate option, as --sim-arg=--OPT=VALUE "
         "(repeatable; e.g. --sim-arg=--corridor-turns=0.1)",
+    )
+    ap.add_argument(
+        "--train-arg",
+        action="append",
+        default=[],
+        help="default / own-map paths: one more train option, as --train-arg=--OPT=VALUE "
+        "(repeatable; e.g. --train-arg=--map-class=hall=corridor)",
     )
     ap.add_argument(
         "--sim-cache",

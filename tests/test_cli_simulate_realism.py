@@ -95,3 +95,16 @@ def test_help_shows_the_switch(capsys: pytest.CaptureFixture) -> None:
     assert main(["simulate", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
     assert "--realism" in text and "--without" in text and "--without people,clutter" in text
+
+
+def test_open_halls_switches_the_part_on(tmp_path: Path) -> None:
+    out = tmp_path / "open"
+    args = ["simulate", "--building", "fr101", "--scale", "0.1", "--runs", "1", "--sensor",
+            "intel", "--open-halls", "-o", str(out)]  # fmt: skip
+    assert main(args) == 0
+    s = read_scanset(out / "hall-0.npz")
+    assert _switches(s.meta) == _on(Realism(open_halls=True))
+    ref = simulate_building(
+        "fr101", n_runs=1, laser="intel", scale=0.1, realism=Realism(open_halls=True)
+    )
+    np.testing.assert_array_equal(s.ranges, ref.ranges)

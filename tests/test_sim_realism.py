@@ -16,7 +16,9 @@ EXACT = LaserConfig(noise_std=0.0, noise_rel=0.0, p_invalid=0.0)
 
 def test_switches() -> None:
     assert Realism.all().enabled == REALISM_PARTS
-    assert Realism().enabled == tuple(p for p in REALISM_PARTS if p != "keyframes")
+    assert Realism().enabled == tuple(
+        p for p in REALISM_PARTS if p not in ("keyframes", "open_halls")
+    )
     assert Realism.none().enabled == ()
     assert Realism.all().without("people", "clutter").enabled == tuple(
         p for p in REALISM_PARTS if p not in ("people", "clutter")
@@ -130,3 +132,42 @@ def test_keyframes_keep_a_scan_per_distance_or_turn() -> None:
     # the kept scans are scans of the full run (same poses, same order)
     idx = [int(np.flatnonzero((every.poses == p).all(axis=1))[0]) for p in s.poses[:50]]
     assert idx == sorted(idx)
+
+
+def test_open_halls_clear_the_hall_and_open_its_view() -> None:
+    """``open_halls``: the hall keeps its pillars only (no furniture, no open-space clutter),
+    so a robot in it sees farther ahead; off by default, where nothing changes."""
+    import math
+
+    from shapely.geometry import Point
+
+    from placelab.sim import generate_building
+
+    assert not Realism().open_halls and Realism.all().open_halls
+
+    def inside(world, inner) -> tuple[int, list[float]]:  # type: ignore[no-untyped-def]
+        """Wall segments wholly inside the hall, and the radii of circles centred in it."""
+        segs = sum(
+            inner.contains(Point(x0, y0)) and inner.contains(Point(x1, y1))
+            for x0, y0, x1, y1 in world.segments
+        )
+        return int(segs), [r for x, y, r in world.circles if inner.contains(Point(x, y))]
+
+    for seed in (0, 1):
+        furnished = generate_building("hall", seed=seed)
+        opened = generate_building("hall", seed=seed, open_halls=True)
+        inner = next(r for r in opened.regions if r.name == "hall").polygon.buffer(-0.05)
+        segs, radii = inside(opened, inner)
+        assert segs == 0  # no shelf, cabinet or machine
+        assert all(0.15 <= r <= 0.3 for r in radii)  # pillars, no table legs or chairs
+        segs_f, radii_f = inside(furnished, inner)
+        assert segs_f + sum(r < 0.15 for r in radii_f) > 0  # the default hall is furnished
+
+    def view(realism: Realism) -> float:
+        s = simulate_building("hall", seed=0, n_runs=1, laser="intel", realism=realism)
+        r = np.where(np.asarray(s.ranges) < s.range_max, np.asarray(s.ranges), np.inf)
+        hall = np.asarray(s.label_names) == "hall"
+        return float(np.percentile(r[hall].min(axis=1), 90))
+
+    clear, furnished_view = view(Realism(open_halls=True)), view(Realism())
+    assert math.isfinite(clear) and clear > furnished_view + 1.0

@@ -166,7 +166,7 @@ def simulate(
         "default",
         "--realism",
         help=f"Domain randomisation: {', '.join(REALISM_BASES)} (default: every part but "
-        "keyframes; none: the clean simulator).",
+        "keyframes and open_halls; none: the clean simulator).",
     ),
     without: str | None = typer.Option(
         None,
@@ -179,6 +179,12 @@ def simulate(
         "--corridor-turns",
         help="Turns on the spot in corridors per metre of corridor driven, towards a side "
         "wall and back (default: the realism's own).",
+    ),
+    open_halls: bool = typer.Option(
+        False,
+        "--open-halls",
+        help="Halls as open as real open areas: pillars, no furniture, no clutter in their "
+        "open space (the realism part open_halls; off by default, docs/simulator.md).",
     ),
     furnished: bool | None = typer.Option(
         None,
@@ -278,6 +284,8 @@ def simulate(
                 param_hint="--corridor-turns",
             )
         real = replace(real, corridor_turns_per_m=corridor_turns)
+    if open_halls:
+        real = replace(real, open_halls=True)
     request = SimulateRequest(
         output=output, suite=suite, building=building, seed=seed, n_runs=runs, laser=las,
         scale=scale, size=size, realism=real, plans=plans, plot=plot, furnished=furnished,

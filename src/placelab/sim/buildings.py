@@ -543,6 +543,7 @@ def generate_building(
     doors: bool = True,
     glass: bool = True,
     geometry: bool = True,
+    open_halls: bool = False,
 ) -> PolygonWorld:
     """Generate a building of ``style``, deterministically from ``seed``.
 
@@ -566,6 +567,9 @@ def generate_building(
         Corridor widths from ``FITTED_CORRIDOR_WIDTH`` (the hall style's main corridor
         from ``WIDE_CORRIDOR_WIDTH``) and door widths from ``FITTED_DOOR_WIDTH``, measured
         on the real labelled maps; False: the style's own ranges.
+    open_halls : bool, default=False
+        The hall keeps its pillars but gets none of the style's hall furniture (realism
+        ``open_halls``); False: furnished from the style's ``hall_kind``.
     """
     st = get_style(style) if isinstance(style, str) else style
     if not (0.5 <= size <= 4.0):
@@ -587,7 +591,9 @@ def generate_building(
                 sp.width = _u(rng, FITTED_CORRIDOR_WIDTH)
         taken: list[Polygon] = [sp.polygon() for sp in plan.spines]
         if "hall" in extra:
-            _add_hall(plan, plan.spines[0], extra["hall"], rng, st.hall_kind)
+            _add_hall(
+                plan, plan.spines[0], extra["hall"], rng, None if open_halls else st.hall_kind
+            )
             assert plan.hall is not None
             taken.append(plan.hall)
         try:

@@ -1,7 +1,7 @@
 """Domain randomisation: what makes simulated scans look like a real robot's.
 
 :class:`Realism` is a set of switches (one per part, for ablations) and their parameters.
-``Realism()`` (every part on but ``keyframes``) is the default of
+``Realism()`` (every part on but ``keyframes`` and ``open_halls``) is the default of
 :func:`~placelab.sim.simulate_suite`, :func:`~placelab.sim.simulate_building` and
 :func:`~placelab.sim.simulate_map`; ``Realism.all()`` switches on every part;
 ``Realism.none()`` gives the clean simulator of before, bit for bit; ``Realism().without("people",
@@ -30,6 +30,11 @@ Parts, in the order they act on a run:
   against the wall instead of near perpendicular, and door jambs as deep as real ones
   (0.15-0.55 m along the passage) instead of the bare wall;
 * ``glass`` (procedural buildings): windows in half of the long outer walls instead of a quarter;
+* ``open_halls`` (off by default): a hall as open as the real logs' open areas (the
+  label-free open view of ``benchmarks/bench_open_view.py``): the hall keeps its pillars but
+  no furniture of its own, and ``clutter`` puts nothing in its open space (along its walls
+  still). Off by default because a real building's open areas that its labels call corridor
+  are then answered hall (measured in docs/simulator.md, "Open halls");
 * ``mixed_pixels``: at a depth edge (neighbouring exact ranges more than ``edge_jump`` apart)
   the far beam returns, with probability ``p_mixed``, a range between the two surfaces;
 * ``noise``: range noise ``sigma = s0 + sigma_rel * r`` with ``s0`` drawn per run from
@@ -69,6 +74,7 @@ PARTS = (
     "clutter",
     "doors",
     "glass",
+    "open_halls",
     "mixed_pixels",
     "noise",
     "dropouts",
@@ -86,6 +92,9 @@ class Realism:
         Switches of those parts of :data:`PARTS` (on but ``keyframes`` by default).
     glass, mixed_pixels, noise, dropouts, quantise : bool
         Switches of the other parts (on by default).
+    open_halls : bool, default=False
+        The part ``open_halls``: no furniture in a procedural building's hall but its
+        pillars, and no ``clutter`` in the open space of any cell labelled ``hall``.
     quanta, quanta_p : tuple of float, default=(0.01,), (1.0,)
         Range resolutions of ``quantise`` (m) and their probabilities; each run draws one.
         Default 1 cm, the resolution most real logs store; a mixture scores worse against
@@ -137,6 +146,7 @@ class Realism:
     clutter: bool = True
     doors: bool = True
     glass: bool = True
+    open_halls: bool = False
     mixed_pixels: bool = True
     noise: bool = True
     dropouts: bool = True
@@ -416,6 +426,8 @@ def clutter(
     circles: list[list[float]] = []
     tree = cKDTree(poses[:, :2])
     doorway = [k for k, c in enumerate(world.class_names) if c == "doorway"]
+    # open_halls: a hall's open space stays clear (its walls still get the wall kinds)
+    hall = [k for k, c in enumerate(world.class_names) if c == "hall"] if cfg.open_halls else []
     grad = np.gradient(nav.clearance)
     gy, gx = np.asarray(grad[0]), np.asarray(grad[1])
     near = np.argwhere(nav.free & (nav.clearance > 0.15) & (nav.clearance < 0.6))
@@ -460,6 +472,8 @@ def clutter(
                     circles.append([px, py, r])
         else:
             kind = rng.choice(["table", "chair", "stool"], p=[0.4, 0.45, 0.15])
+            if hall and np.isin(world.label_codes(np.array([[cx, cy]])), hall).any():
+                continue
             ang = rng.uniform(0, math.pi)
             if kind == "table":
                 w, d = rng.uniform(0.6, 1.6), rng.uniform(0.5, 0.9)

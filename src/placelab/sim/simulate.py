@@ -300,6 +300,7 @@ def simulate_building(
         doors=real.doors,
         glass=real.glass,
         geometry=real.geometry,
+        open_halls=real.open_halls,
     )
     bname = name or f"{st.name}-{seed}"
     return scan_world(
@@ -492,7 +493,8 @@ def realism_from(base: str = "default", without: Sequence[str] = ()) -> Realism:
     Parameters
     ----------
     base : str
-        ``"default"`` (every part but keyframes), ``"none"`` (the clean simulator) or ``"all"``.
+        ``"default"`` (every part but keyframes and open_halls), ``"none"`` (the clean
+        simulator) or ``"all"``.
     without : sequence of str
         Parts of :data:`placelab.sim.realism.PARTS` to switch off.
 
