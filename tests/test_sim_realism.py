@@ -136,7 +136,7 @@ def test_keyframes_keep_a_scan_per_distance_or_turn() -> None:
 
 def test_open_halls_clear_the_hall_and_open_its_view() -> None:
     """``open_halls``: the hall keeps its pillars only (no furniture, no open-space clutter),
-    so a robot in it sees farther ahead; off by default, where nothing changes."""
+    so a robot in it sees farther ahead; off by default."""
     import math
 
     from shapely.geometry import Point
