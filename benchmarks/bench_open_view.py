@@ -34,39 +34,14 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "benchmarks"))
 
+from placelab.features import OPEN_VIEW_M, open_view  # noqa: E402
 from real_sets import RAW, available_sets  # noqa: E402
 
 LOGS = ("acapulco", "aces", "belgioioso", "csail", "edmonton", "fhw", "freiburg-101",
         "infinite-corridor", "intel", "orebro", "seattle")  # fmt: skip
 QUANTILES = (50, 75, 90)
 #: Metres of open view that no corridor narrower than twice this allows.
-OPEN_M = 3.5
-
-
-def open_view(
-    ranges: np.ndarray, angles: np.ndarray, range_min: float, range_max: float
-) -> np.ndarray:
-    """Nearest valid return (m) per scan among the beams within 90 deg of the heading.
-
-    Parameters
-    ----------
-    ranges : ndarray, shape (M, N)
-        Ranges in metres.
-    angles : ndarray, shape (N,)
-        Beam angles in radians (0 = straight ahead).
-    range_min, range_max : float
-        The valid range limits (m); a reading outside them is no return.
-
-    Returns
-    -------
-    ndarray, shape (M,)
-        Metres; inf for a scan without a valid return in front.
-    """
-    r = np.asarray(ranges, dtype=np.float64)
-    front = np.abs(np.asarray(angles, dtype=np.float64)) <= math.pi / 2 + 1e-9
-    r = r[:, front]
-    valid = (r > range_min) & (r < range_max)  # NaN compares False: no return
-    return np.where(valid, r, np.inf).min(axis=1)
+OPEN_M = OPEN_VIEW_M
 
 
 def summary(view: np.ndarray) -> tuple[int, list[float], float]:

@@ -4,7 +4,7 @@ Usage: python benchmarks/bench_real.py [--set NAME ...] [--path default|own-map|
        [--caps default,none,5,10,none+r2] [--model PRESET] [--param K=V ...] [--halves-cap C]
        [--ablate] [--scale F] [--sim-seeds 0,1,2] [--sim-arg=--OPT=VALUE ...]
        [--train-arg=--OPT=VALUE ...] [--src DIR]
-       [--sim-cache DIR] [--no-hall] [--record FILE] [--raw FILE]
+       [--sim-cache DIR] [--no-hall] [--auto-classes] [--record FILE] [--raw FILE]
 
 Paths (all of them unless ``--path`` is given):
 
@@ -185,8 +185,10 @@ def _sim_path_seed(
             path = "own-map+suite" if mix else ("own-map" if own_map else "default")
             # with --no-hall the same model classifies once more without the hall class (a
             # model of the default suite knows halls; the real labels have none)
+            # and with --auto-classes once more with --classes auto (the scans choose)
             ways = [(path, [])] + [(f"{path}:no-hall", ["--classes", "corridor,room,doorway"])
                                    ] * (args.no_hall and not own_map)  # fmt: skip
+            ways += [(f"{path}:auto", ["--classes", "auto"])] * args.auto_classes
             for s in group:
                 for way, extra in ways:
                     run("classify", str(s.log), "-m", str(d / "m.skops"), "-o",
@@ -195,7 +197,7 @@ def _sim_path_seed(
                         run("score", str(d / "pred.csv"), "--labels", str(s.labels), "--json")
                     )
                     name = "own map" if own_map else "default"
-                    name = ("map+suite" if mix else name) + (":no-hall" if extra else "")
+                    name = ("map+suite" if mix else name) + way[len(path):]
                     timing = f"(simulate {t_sim:.0f} s, train {t_train:.0f} s)"
                     m = rep["entries"][0]
                     row = f"{s.name:10s} {name:8s} cap {cap:9s} seed {seed} {summary(m)}"
@@ -493,6 +495,12 @@ def main() -> None:
         action="store_true",
         help="default path: also classify with --classes corridor,room,doorway (rows of path "
         "default:no-hall; the real labels have no hall class)",
+    )
+    ap.add_argument(
+        "--auto-classes",
+        action="store_true",
+        help="default / own-map paths: also classify with --classes auto (rows of path "
+        "PATH:auto; the scans choose the class set, docs/sensors.md)",
     )
     ap.add_argument(
         "--sim-arg",

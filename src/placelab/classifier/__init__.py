@@ -71,7 +71,14 @@ from placelab.classifier.records import (
     ModelInfo,
     Validation,
 )
-from placelab.classifier.subset import RestrictedClassifier, restrict_classes
+from placelab.classifier.subset import (
+    HALL_CLASS,
+    OPEN_SHARE_MIN,
+    ClassChoice,
+    RestrictedClassifier,
+    choose_classes,
+    restrict_classes,
+)
 from placelab.classifier.validation import labelled_segments, out_of_fold, validation_folds
 
 __all__ = [
@@ -87,10 +94,13 @@ __all__ = [
     "DEFAULT_RELATIVE_CAP",
     "DEFAULT_TRAIN_CAPS",
     "FRAME_MODEL_KIND",
+    "HALL_CLASS",
+    "OPEN_SHARE_MIN",
     "PREDICTION_COLUMNS",
     "READY_SPECS",
     "REAL_BALANCES",
     "AdaptReport",
+    "ClassChoice",
     "ClassScore",
     "ClassifierError",
     "ClassifierWarning",
@@ -113,6 +123,7 @@ __all__ = [
     "StampedPosterior",
     "Validation",
     "align_features",
+    "choose_classes",
     "choose_ready_model",
     "default_feature_config",
     "fit_with_real",

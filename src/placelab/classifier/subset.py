@@ -14,12 +14,18 @@ column per kept class (each row sums to 1), and the decision rule (the learned D
 offsets included) chooses among the kept classes only. A model without a mixture (any
 scikit-learn classifier, which classifies each scan on its own) has its posteriors
 renormalised over the kept classes, which is the same rule without a filter.
+
+:func:`choose_classes` chooses the set from the scans themselves, without labels
+(``placelab classify --classes auto``): a hall is an open area, so a log in which the robot
+hardly ever sees :data:`~placelab.features.OPEN_VIEW_M` clear ahead is classified without the
+hall class (docs/sensors.md "Which classes").
 """
 
 from __future__ import annotations
 
 import copy
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -30,7 +36,18 @@ from numpy.typing import ArrayLike, NDArray
 from placelab.classifier.core import PlaceClassifier
 from placelab.classifier.errors import ClassifierError
 from placelab.classifier.estimators import decide_by_estimator, proba_for
+from placelab.features import OPEN_VIEW_M, open_view
 from placelab.models import capabilities_of
+from placelab.scan import ScanSet
+
+#: :func:`choose_classes`: the class that needs an open area.
+HALL_CLASS = "hall"
+#: :func:`choose_classes`: the smallest share of a log's scans that must see
+#: :data:`~placelab.features.OPEN_VIEW_M` clear ahead for the hall class to stay. The real
+#: logs with open areas reach 13.8-22.2 % (freiburg-101, edmonton, acapulco), the office logs
+#: 0-1.0 % (intel, csail, aces, fhw, ... ; ``benchmarks/bench_open_view.py``): a factor of
+#: about seven either side.
+OPEN_SHARE_MIN = 0.02
 
 
 def _renormalise(p: NDArray[np.float64], keep: NDArray[np.bool_]) -> NDArray[np.float64]:
@@ -234,3 +251,92 @@ def restrict_classes(classifier: PlaceClassifier, classes: Sequence[str]) -> Pla
     out.estimator_ = _masked_estimator(classifier.estimator_, np.isin(est_cols, want))
     out.metadata = info
     return out
+
+
+@dataclass(frozen=True)
+class ClassChoice:
+    """The class set :func:`choose_classes` chose for some scans, and why.
+
+    Attributes
+    ----------
+    classes : tuple of str
+        The classes to classify with (the model's, in its order, without ``dropped``).
+    dropped : tuple of str
+        The model's classes left out (empty: every class kept).
+    n_scans : int
+        Scans looked at.
+    n_open : int
+        Of them, the scans that see :data:`~placelab.features.OPEN_VIEW_M` clear ahead.
+    reason : str
+        One sentence for the user (what was measured, what follows).
+    """
+
+    classes: tuple[str, ...]
+    dropped: tuple[str, ...]
+    n_scans: int
+    n_open: int
+    reason: str
+
+    @property
+    def open_share(self) -> float:
+        """``n_open / n_scans`` (0 for no scans)."""
+        return self.n_open / self.n_scans if self.n_scans else 0.0
+
+
+def choose_classes(
+    classifier: PlaceClassifier, scans: ScanSet, *, open_share_min: float = OPEN_SHARE_MIN
+) -> ClassChoice:
+    """The classes to classify ``scans`` with, from the scans alone (no label is read).
+
+    A hall is an open area: a robot in it sees :data:`~placelab.features.OPEN_VIEW_M` (3.5 m)
+    clear ahead now and then, which no office corridor (narrower than 7 m) and no furnished
+    room allows. So when fewer than ``open_share_min`` of the scans do, the building the log
+    went through has no hall, and the model's :data:`HALL_CLASS` is left out: any hall answer
+    there would be an error (the model learnt the simulator's halls, which are furnished, so
+    it answers hall in large real rooms). Every other class is kept, and so is the hall when
+    the log has open areas.
+
+    Parameters
+    ----------
+    classifier : PlaceClassifier
+        A fitted (or loaded) classifier.
+    scans : ScanSet
+        The scans to classify (any beam layout; nothing is resampled).
+    open_share_min : float, default=OPEN_SHARE_MIN
+        The smallest share of open scans (in ``[0, 1]``) that keeps the hall.
+
+    Returns
+    -------
+    ClassChoice
+        The classes, and the measurement behind them.
+
+    Raises
+    ------
+    ClassifierError
+        ``open_share_min`` outside ``[0, 1]``.
+    """
+    if not 0.0 <= open_share_min <= 1.0:
+        raise ClassifierError(
+            f"open_share_min: expected a share in [0, 1], got {open_share_min!r}"
+        )
+    full = tuple(str(c) for c in classifier.classes_.tolist())
+    view = open_view(scans.ranges, scans.layout.angles, scans.range_min, scans.range_max)
+    n, n_open = int(view.size), int(np.sum(view >= OPEN_VIEW_M))
+    seen = (
+        f"{n_open} of {n} scans ({100.0 * n_open / max(n, 1):.1f} %) see {OPEN_VIEW_M:g} m "
+        f"clear ahead"
+    )
+    if HALL_CLASS not in full or len(full) <= 2:
+        why = "the model has no hall class" if HALL_CLASS not in full else "two classes only"
+        return ClassChoice(full, (), n, n_open, f"{seen}; every class kept ({why})")
+    if n == 0 or n_open >= open_share_min * n:
+        return ClassChoice(
+            full, (), n, n_open,
+            f"{seen}: open areas, so the hall class stays",
+        )  # fmt: skip
+    kept = tuple(c for c in full if c != HALL_CLASS)
+    return ClassChoice(
+        kept, (HALL_CLASS,), n, n_open,
+        f"{seen} (a hall needs at least {100.0 * open_share_min:g} %): no open area, so no "
+        f"hall",
+    )  # fmt: skip

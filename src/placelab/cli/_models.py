@@ -10,7 +10,9 @@ Rules (docs/sensors.md):
   (:func:`placelab.classifier.ready_model_for`); an input of another layout is always resampled
   to it, and one line on stderr says which model and whether the input was resampled.
 * ``--classes a,b,c`` restricts the model to those classes at classification time
-  (:func:`placelab.classifier.restrict_classes`).
+  (:func:`placelab.classifier.restrict_classes`); ``--classes auto`` lets the scans choose
+  (:func:`placelab.classifier.choose_classes`: no hall in a log without open areas), and
+  ``--classes all`` (the same as leaving it out) keeps every class.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import typer
 
 from placelab.classifier import (
     PlaceClassifier,
+    choose_classes,
     choose_ready_model,
     load_ready_model,
     restrict_classes,
@@ -55,7 +58,9 @@ KeepClassesOpt = Annotated[
         "--classes",
         help="Classify with these of the model's classes only, comma separated (e.g. "
         "corridor,room,doorway for a building without halls): the others are conditioned "
-        "away at every scan, the temporal filter included (docs/sensors.md).",
+        "away at every scan, the temporal filter included. 'auto': no hall class when "
+        "hardly any scan sees 3.5 m clear ahead (a log without open areas); 'all': every "
+        "class (the default). docs/sensors.md.",
     ),
 ]
 
@@ -77,8 +82,9 @@ def model_for_input(
         ``--resample``: with ``model``, resample an input of another layout instead of
         refusing it.
     classes : str or None
-        ``--classes``: classify with these of the model's classes only, comma separated
-        (None: all).
+        ``--classes``: classify with these of the model's classes only, comma separated;
+        ``"auto"``: the classes :func:`~placelab.classifier.choose_classes` chooses from the
+        scans; None or ``"all"``: every class.
 
     Returns
     -------
@@ -117,7 +123,11 @@ def model_for_input(
         clf = load_ready_model(chosen)
         label = f"{clf.model_name} (ready model {chosen.name})"
     scans = scans.resample(clf.layout)
-    if classes is not None:
+    if classes is not None and classes.strip() == "auto":
+        choice = choose_classes(clf, scans)
+        err.print(f"--classes auto: {choice.reason}", markup=False)
+        clf = restrict_classes(clf, choice.classes)
+    elif classes is not None and classes.strip() != "all":
         keep = [c.strip() for c in classes.split(",") if c.strip()]
         clf = restrict_classes(clf, keep)
         dropped = getattr(clf, "dropped_classes_", ())

@@ -10,12 +10,20 @@ of the beam end points. Typical use::
     FeatureConfig(cues=True)                         # + the clearance cues (CUE_NAMES)
     FeatureConfig(cues=True, profile=True)           # + the range profile (PROFILE_NAMES)
     FeatureConfig(cues=True, horizon=True)           # + the 50 again at HORIZON_CAP (5 m)
+    open_view(R, angles, rmin, rmax)                 # (M,) m clear ahead (OPEN_VIEW_M: open)
 
 :func:`write_feature_table` is ``placelab features``: the features of every scan of some files
 written as a table (a :class:`FeatureTableRequest` in, a :class:`FeatureTableResult` out).
 """
 
-from placelab.features.clearance import CUE_HORIZON, CUE_NAMES, N_CUES, compute_cues
+from placelab.features.clearance import (
+    CUE_HORIZON,
+    CUE_NAMES,
+    N_CUES,
+    OPEN_VIEW_M,
+    compute_cues,
+    open_view,
+)
 from placelab.features.config import HORIZON_CAP, INVALID_POLICIES, FeatureConfig
 from placelab.features.errors import FeatureError
 from placelab.features.extract import (
@@ -69,6 +77,7 @@ __all__ = [
     "N_CUES",
     "N_FEATURES",
     "N_PROFILE",
+    "OPEN_VIEW_M",
     "PROFILE_BINS",
     "PROFILE_HORIZON",
     "PROFILE_NAMES",
@@ -92,6 +101,7 @@ __all__ = [
     "lbp_codes",
     "lbp_feature_names",
     "lbp_features",
+    "open_view",
     "relative_capped",
     "subset_indices",
     "training_features",

@@ -161,6 +161,49 @@ def compute_cues(
     return out
 
 
+#: Metres of clear view ahead that no corridor narrower than twice this allows: a scan whose
+#: :func:`open_view` is at least this long was taken in an open area (a hall, an atrium, a
+#: wide crossing), never in an office corridor or a furnished room.
+OPEN_VIEW_M = 3.5
+
+
+def open_view(
+    ranges: ArrayLike, angles: ArrayLike, range_min: float, range_max: float
+) -> NDArray[np.float64]:
+    """How far each scan sees clear ahead: its nearest valid return among the beams within
+    90 degrees of the heading (a front laser's whole field of view, a 360-degree laser's
+    front half).
+
+    A robot in the middle of a hall 10 m across sees about 5 m, one in a corridor or a
+    furnished room about a metre (``benchmarks/bench_open_view.py`` prints it for the real
+    logs and the simulator). Unlike the cues it has no horizon.
+
+    Parameters
+    ----------
+    ranges : array_like, shape (M, N)
+        Ranges in metres; NaN, inf, values ``<= range_min`` or ``>= range_max`` are beams
+        without a return and are left out.
+    angles : array_like, shape (N,)
+        Beam angles in radians (0 = straight ahead).
+    range_min, range_max : float
+        The sensor's valid range limits (m).
+
+    Returns
+    -------
+    ndarray, shape (M,)
+        Metres; inf for a scan without a valid return in front.
+    """
+    r = np.asarray(ranges, dtype=np.float64)
+    a = np.asarray(angles, dtype=np.float64)
+    if r.ndim != 2 or a.ndim != 1 or r.shape[1] != a.shape[0]:
+        raise FeatureError(
+            f"open view: ranges {r.shape} and angles {a.shape} must be (M, N) and (N,)"
+        )
+    r = r[:, np.abs(a) <= math.pi / 2 + 1e-9]
+    valid = (r > range_min) & (r < range_max)  # NaN compares False: no return
+    return np.where(valid, r, np.inf).min(axis=1, initial=np.inf)
+
+
 def cue_kernel(
     ranges: np.ndarray,
     cosb: np.ndarray,
@@ -182,8 +225,10 @@ __all__ = [
     "CUE_HORIZON",
     "CUE_NAMES",
     "N_CUES",
+    "OPEN_VIEW_M",
     "STRIP_HALF",
     "WIDTH_WINDOWS",
     "compute_cues",
     "cue_kernel",
+    "open_view",
 ]
