@@ -108,3 +108,18 @@ def test_open_halls_switches_the_part_on(tmp_path: Path) -> None:
         "fr101", n_runs=1, laser="intel", scale=0.1, realism=Realism(open_halls=True)
     )
     np.testing.assert_array_equal(s.ranges, ref.ranges)
+
+
+def test_corridor_corners_switches_the_part_on(tmp_path: Path) -> None:
+    out = tmp_path / "corners"
+    args = ["simulate", "--building", "fr52", "--scale", "0.1", "--runs", "1", "--sensor",
+            "intel", "--corridor-corners", "-o", str(out)]  # fmt: skip
+    assert main(args) == 0
+    s = read_scanset(next(out.glob("*.npz")))
+    assert _switches(s.meta) == _on(Realism(corridor_corners=True))
+    ref = simulate_building(
+        "fr52", n_runs=1, laser="intel", scale=0.1, realism=Realism(corridor_corners=True)
+    )
+    np.testing.assert_array_equal(s.ranges, ref.ranges)
+    plain = simulate_building("fr52", n_runs=1, laser="intel", scale=0.1)
+    assert plain.ranges.shape != s.ranges.shape or not np.array_equal(plain.ranges, s.ranges)

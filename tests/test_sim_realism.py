@@ -17,7 +17,7 @@ EXACT = LaserConfig(noise_std=0.0, noise_rel=0.0, p_invalid=0.0)
 def test_switches() -> None:
     assert Realism.all().enabled == REALISM_PARTS
     assert Realism().enabled == tuple(
-        p for p in REALISM_PARTS if p not in ("keyframes", "open_halls")
+        p for p in REALISM_PARTS if p not in ("keyframes", "open_halls", "corridor_corners")
     )
     assert Realism.none().enabled == ()
     assert Realism.all().without("people", "clutter").enabled == tuple(
@@ -132,6 +132,42 @@ def test_keyframes_keep_a_scan_per_distance_or_turn() -> None:
     # the kept scans are scans of the full run (same poses, same order)
     idx = [int(np.flatnonzero((every.poses == p).all(axis=1))[0]) for p in s.poses[:50]]
     assert idx == sorted(idx)
+
+
+def test_corridor_corners_turn_the_main_corridor_at_its_free_ends() -> None:
+    """``corridor_corners``: each further corridor starts flush with a free end of the main
+    corridor and runs away from it at a right angle; the layout's own corridors and every
+    other draw of the plan before it stay as they are; off by default."""
+    from placelab.sim import generate_building
+    from placelab.sim.buildings import CORNER_LENGTH
+
+    assert not Realism().corridor_corners and Realism.all().corridor_corners
+    added = 0
+    for style in ("fr52", "fr79", "fr101"):
+        for seed in range(4):
+            plain = generate_building(style, seed=seed)
+            turned = generate_building(style, seed=seed, corners=True)
+            assert turned.free_space.is_valid
+            old = [r.polygon for r in plain.regions if r.name.startswith("corridor")]
+            new = [r.polygon for r in turned.regions if r.name.startswith("corridor")]
+            assert len(old) == 2 and len(new) >= 2
+            for a, b in zip(old, new[: len(old)], strict=True):  # the layout's corridors
+                assert a.equals(b) or a.symmetric_difference(b).area < 1e-6
+            main = new[0]
+            for corner in new[len(old) :]:
+                added += 1
+                assert corner.intersection(main).area < 0.1  # they meet along an edge
+                assert corner.distance(main) < 1e-6
+                x0, y0, x1, y1 = corner.bounds
+                length = max(x1 - x0, y1 - y0)
+                assert CORNER_LENGTH[0] - 0.01 <= length <= CORNER_LENGTH[1] + 0.01
+                # flush with an end of the main corridor (which lies along x)
+                mx0, _, mx1, _ = main.bounds
+                assert min(abs(x0 - mx0), abs(x1 - mx1)) < 1e-6
+            if style == "fr101":  # the hall stays on its side: no corner runs into it
+                hall = next(r.polygon for r in turned.regions if r.name == "hall")
+                assert all(hall.distance(c) > 0.1 for c in new[len(old) :])
+    assert added >= 12  # at least one corner per plan on average
 
 
 def test_open_halls_clear_the_hall_and_open_its_view() -> None:

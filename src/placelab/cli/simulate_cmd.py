@@ -166,7 +166,7 @@ def simulate(
         "default",
         "--realism",
         help=f"Domain randomisation: {', '.join(REALISM_BASES)} (default: every part but "
-        "keyframes and open_halls; none: the clean simulator).",
+        "keyframes, open_halls and corridor_corners; none: the clean simulator).",
     ),
     without: str | None = typer.Option(
         None,
@@ -185,6 +185,12 @@ def simulate(
         "--open-halls",
         help="Halls as open as real open areas: pillars, no furniture, no clutter in their "
         "open space (the realism part open_halls; off by default, docs/simulator.md).",
+    ),
+    corridor_corners: bool = typer.Option(
+        False,
+        "--corridor-corners",
+        help="Procedural buildings: corridors that turn the corner at the main corridor's free "
+        "ends (the realism part corridor_corners; off by default, docs/simulator.md).",
     ),
     furnished: bool | None = typer.Option(
         None,
@@ -286,6 +292,8 @@ def simulate(
         real = replace(real, corridor_turns_per_m=corridor_turns)
     if open_halls:
         real = replace(real, open_halls=True)
+    if corridor_corners:
+        real = replace(real, corridor_corners=True)
     request = SimulateRequest(
         output=output, suite=suite, building=building, seed=seed, n_runs=runs, laser=las,
         scale=scale, size=size, realism=real, plans=plans, plot=plot, furnished=furnished,

@@ -11,7 +11,8 @@ Public API (see ``docs/simulator.md``):
   with :func:`laser_from` / :func:`realism_from` building the sensor and the randomisation;
 * :class:`LaserConfig`, :data:`LASER_PRESETS` - the sensor model;
 * :class:`Realism` - domain randomisation (clutter, people, doors, glass, sensor effects,
-  robot motion), on by default (but keyframes and open_halls), each part switchable;
+  robot motion), on by default (but keyframes, open_halls and corridor_corners), each part
+  switchable;
 * :func:`generate_building`, :func:`scan_world`, :func:`drive` - the steps, for custom use;
 * :func:`plot_building` - a PNG of a building with its runs coloured by class.
 """

@@ -55,6 +55,13 @@ ROBOT_RADIUS = 0.25  #: the planner keeps this clearance from obstacles (m)
 NAV_RES = 0.1  #: planning grid resolution (m)
 _LAYOUT_ATTEMPTS = 8
 AREA_PER_VISIT = 120.0  #: a corridor or hall is visited once per this many m^2 at scale 1
+#: realism ``corridor_corners``: probability that a free end of the main corridor (one no
+#: other corridor starts at) turns a corner into a further corridor, and that corridor's
+#: length (m, times the building size). Real office corridors face a wall or a corner
+#: within 2.5 m in 36-37 % of their labelled scans, the two-corridor plans' in 14-38 %
+#: (median 22 %); docs/simulator.md "Corridor corners".
+CORNER_P = 0.75
+CORNER_LENGTH = (6.0, 14.0)
 CANONICAL_ORDER = ("corridor", "room", "doorway", "hall")
 
 
@@ -162,6 +169,32 @@ def _layout(name: str, rng: np.random.Generator, size: float) -> tuple[list[_Spi
         b = _Spine(np.array([la - wb / 2, wa / 2 - 0.01]), ey, _u(rng, (12.0, 16.0)) * size, wb)
         return [a, b], extra
     raise SimError(f"unknown corridor layout {name!r}")
+
+
+def _add_corners(
+    spines: list[_Spine], layout: str, rng: np.random.Generator, size: float,
+    width: tuple[float, float],
+) -> None:  # fmt: skip
+    """Realism ``corridor_corners``: at each free end of the main corridor ``spines[0]`` (no
+    other corridor starts within 3 m of it) a corridor that turns the corner, with
+    probability :data:`CORNER_P`: flush with the end, towards a random side (away from the
+    hall in the ``hall`` layout, whose hall lies on the main corridor's left), ``width`` wide
+    and :data:`CORNER_LENGTH` long. Appended to ``spines``; the widths must be final (the
+    corner is placed by them)."""
+    a = spines[0]
+    free = [
+        u_end
+        for u_end in (0.0, a.length)
+        if not any(abs(float(np.dot(sp.origin - a.origin, a.d)) - u_end) < 3.0 for sp in spines[1:])
+    ]
+    for u_end in free:
+        if rng.random() >= CORNER_P:
+            continue
+        wc = _u(rng, width)
+        side = -1.0 if layout == "hall" or rng.random() < 0.5 else 1.0
+        u = wc / 2 if u_end == 0.0 else a.length - wc / 2
+        origin = a.origin + u * a.d + side * (a.width / 2 - 0.01) * a.n
+        spines.append(_Spine(origin, side * a.n, _u(rng, CORNER_LENGTH) * size, wc))
 
 
 # ----------------------------------------------------------------------------- rooms
@@ -544,6 +577,7 @@ def generate_building(
     glass: bool = True,
     geometry: bool = True,
     open_halls: bool = False,
+    corners: bool = False,
 ) -> PolygonWorld:
     """Generate a building of ``style``, deterministically from ``seed``.
 
@@ -570,6 +604,9 @@ def generate_building(
     open_halls : bool, default=False
         The hall keeps its pillars but gets none of the style's hall furniture (realism
         ``open_halls``); False: furnished from the style's ``hall_kind``.
+    corners : bool, default=False
+        Corridors that turn the corner at the main corridor's free ends (realism
+        ``corridor_corners``, :data:`CORNER_P`); False: the layout's corridors only.
     """
     st = get_style(style) if isinstance(style, str) else style
     if not (0.5 <= size <= 4.0):
@@ -589,6 +626,11 @@ def generate_building(
                 sp.origin = sp.origin + sp.d * (main.width - w_old) / 2
             for sp in plan.spines[1:]:
                 sp.width = _u(rng, FITTED_CORRIDOR_WIDTH)
+        if corners:  # its own stream: the layout's draws above stay those without it
+            _add_corners(
+                plan.spines, st.layout, np.random.default_rng([int(seed), 7919, 43, attempt]),
+                size, FITTED_CORRIDOR_WIDTH if geometry else (1.5, 2.2),
+            )  # fmt: skip
         taken: list[Polygon] = [sp.polygon() for sp in plan.spines]
         if "hall" in extra:
             _add_hall(

@@ -1,9 +1,9 @@
 """Domain randomisation: what makes simulated scans look like a real robot's.
 
 :class:`Realism` is a set of switches (one per part, for ablations) and their parameters.
-``Realism()`` (every part on but ``keyframes`` and ``open_halls``) is the default of
-:func:`~placelab.sim.simulate_suite`, :func:`~placelab.sim.simulate_building` and
-:func:`~placelab.sim.simulate_map`; ``Realism.all()`` switches on every part;
+``Realism()`` (every part on but ``keyframes``, ``open_halls`` and ``corridor_corners``) is
+the default of :func:`~placelab.sim.simulate_suite`, :func:`~placelab.sim.simulate_building`
+and :func:`~placelab.sim.simulate_map`; ``Realism.all()`` switches on every part;
 ``Realism.none()`` gives the clean simulator of before, bit for bit; ``Realism().without("people",
 "clutter")`` switches parts off.
 
@@ -12,6 +12,10 @@ Parts, in the order they act on a run:
 * ``geometry`` (procedural buildings): corridor widths measured on the real labelled maps
   (``benchmarks/measure_maps.py``) and door openings measured on real door passes
   (``benchmarks/bench_doorway.py --measure``) instead of the hand-set ones;
+* ``corridor_corners`` (off by default; procedural buildings): a corridor that turns the
+  corner at a free end of the main corridor (probability ``CORNER_P`` per end), so that the
+  robot drives up to corridor corners and faces their walls as often as in real offices
+  (measured in docs/simulator.md, "Corridor corners");
 * ``motion``: turns on the spot (a quarter to a full turn at 0.6 rad/s) and pauses (1-4 s,
   the pose jittering by a few mm) where the robot enters a new place and now and then on the
   way, as a driven robot does;
@@ -68,6 +72,7 @@ from placelab.sim.world import PolygonWorld, World
 #: The switchable parts, in the order they act (see the module docstring).
 PARTS = (
     "geometry",
+    "corridor_corners",
     "motion",
     "keyframes",
     "people",
@@ -92,6 +97,9 @@ class Realism:
         Switches of those parts of :data:`PARTS` (on but ``keyframes`` by default).
     glass, mixed_pixels, noise, dropouts, quantise : bool
         Switches of the other parts (on by default).
+    corridor_corners : bool, default=False
+        The part ``corridor_corners``: procedural buildings get corridors that turn the
+        corner at the main corridor's free ends.
     open_halls : bool, default=False
         The part ``open_halls``: no furniture in a procedural building's hall but its
         pillars, and no ``clutter`` in the open space of any cell labelled ``hall``.
@@ -140,6 +148,7 @@ class Realism:
     """
 
     geometry: bool = True
+    corridor_corners: bool = False
     motion: bool = True
     keyframes: bool = False
     people: bool = True

@@ -301,6 +301,7 @@ def simulate_building(
         glass=real.glass,
         geometry=real.geometry,
         open_halls=real.open_halls,
+        corners=real.corridor_corners,
     )
     bname = name or f"{st.name}-{seed}"
     return scan_world(
@@ -493,8 +494,8 @@ def realism_from(base: str = "default", without: Sequence[str] = ()) -> Realism:
     Parameters
     ----------
     base : str
-        ``"default"`` (every part but keyframes and open_halls), ``"none"`` (the clean
-        simulator) or ``"all"``.
+        ``"default"`` (every part but keyframes, open_halls and corridor_corners), ``"none"``
+        (the clean simulator) or ``"all"``.
     without : sequence of str
         Parts of :data:`placelab.sim.realism.PARTS` to switch off.
 
