@@ -9,7 +9,7 @@ when given) for every log of ``radish-carmen-corrected/`` and ``flirtlib-robotla
 (the Freiburg 079 logs included: classified unlabelled, never scored), prints per log the
 model note classify wrote to stderr, the scans, the predicted class counts and the wall time,
 and for the labelled real logs of ``benchmarks/real_sets.py`` the ``placelab score`` F-bar
-against their labels (with and without ``--classes corridor,room,doorway``). ``--real-sets``
+against their labels (also with ``--classes corridor,room,doorway`` and ``--classes auto``). ``--real-sets``
 reads the registry from another ``real_sets.py`` (e.g. one with label files not merged here
 yet). ``--record FILE`` also writes the scores as a result table (``placelab results``: the
 README and docs/results.md quote them from it). The no-model figures of docs/sensors.md come
@@ -97,7 +97,9 @@ def main() -> None:
             s = labelled.get(log.resolve())
             if s is not None:
                 scores = []
-                for classes in ([], ["--classes", NO_HALL]):
+                ways = (([], ""), (["--classes", NO_HALL], ":no-hall"),
+                        (["--classes", "auto"], ":auto"))  # fmt: skip
+                for classes, tag in ways:
                     if classes and args.classes:
                         continue
                     run("classify", str(log), "-o", str(pred), *extra, *classes)
@@ -106,10 +108,10 @@ def main() -> None:
                     )
                     entry = rep["entries"][0]
                     f = entry["f_bar"]
-                    scores.append(f"F-bar {f:.1f}" + (f" (--classes {NO_HALL})" if classes else ""))
+                    scores.append(f"F-bar {f:.1f}" + (f" ({' '.join(classes)})" if classes else ""))
                     recall = {c: m["recall"] for c, m in entry["per_class"].items()}
                     rows.append(ResultRow(
-                        f"{s.name}" + (":no-hall" if classes else ""),
+                        f"{s.name}{tag}",
                         (model, fmt(f), *(fmt(recall.get(c)) for c in ("corridor", "room",
                                                                        "doorway"))),
                     ))  # fmt: skip
@@ -125,7 +127,9 @@ def main() -> None:
                      "recall doorway"),
             rows=tuple(rows),
             notes="Rows `LOG:no-hall` add `--classes corridor,room,doorway` (these buildings "
-            "have no hall class in their labels). The labels: benchmarks/real-labels/README.md.",
+            "have no hall class in their labels); rows `LOG:auto` add `--classes auto` (the "
+            "hall left out when fewer than 2 % of the log's scans see 3.5 m clear ahead; "
+            "docs/sensors.md). The labels: benchmarks/real-labels/README.md.",
         )])  # fmt: skip
         print(f"wrote {args.record}")
 
