@@ -9,11 +9,11 @@ when given) for every log of ``radish-carmen-corrected/`` and ``flirtlib-robotla
 (the Freiburg 079 logs included: classified unlabelled, never scored), prints per log the
 model note classify wrote to stderr, the scans, the predicted class counts and the wall time,
 and for the labelled real logs of ``benchmarks/real_sets.py`` the ``placelab score`` F-bar
-against their labels (also with ``--classes corridor,room,doorway`` and ``--classes auto``). ``--real-sets``
-reads the registry from another ``real_sets.py`` (e.g. one with label files not merged here
-yet). ``--record FILE`` also writes the scores as a result table (``placelab results``: the
-README and docs/results.md quote them from it). The no-model figures of docs/sensors.md come
-from this script.
+against their labels (also with ``--classes corridor,room,doorway`` and with ``--classes
+auto``). ``--real-sets`` reads the registry from another ``real_sets.py`` (e.g. one with
+label files not merged here yet). ``--record FILE`` also writes the scores as a result table
+(``placelab results``: the README and docs/results.md quote them from it). The no-model
+figures of docs/sensors.md come from this script.
 """
 
 from __future__ import annotations
