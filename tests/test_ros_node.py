@@ -587,6 +587,46 @@ def test_without_a_model_the_node_waits_for_a_scan_to_choose_a_ready_one() -> No
     assert proc.returncode == 0, out
 
 
+def test_node_with_a_class_set_equals_placelab_classify_with_it_on_the_bag(
+    hmm_model: PlaceClassifier, test_run: ScanSet, tmp_path: Path
+) -> None:
+    """``classes``: the node classifies with the given classes only, and its posteriors equal
+    those of ``placelab classify --classes`` on a bag of the same scans and odometry."""
+    _rclpy()
+    import csv
+
+    from placelab.cli.app import main as placelab
+
+    keep = [c for c in hmm_model.classes_.tolist() if c != "doorway"]
+    assert len(keep) >= 2 and len(keep) < len(hmm_model.classes_)
+    n = min(len(test_run), 40)
+    run = test_run.select(np.arange(n))
+    bag = _write_bag(tmp_path / "bag", run)
+    model_path = hmm_model.save(tmp_path / "m.skops")
+    out = tmp_path / "pred.csv"
+    args = ["classify", str(bag), "--model", str(model_path), "-o", str(out)]
+    assert placelab([*args, "--classes", ",".join(keep)]) == 0
+    with out.open() as f:
+        rows = list(csv.DictReader(f))
+    want = np.array([[float(r[f"p_{c}"]) for c in sorted(keep)] for r in rows])
+    with _running(hmm_model, [f"classes:={','.join(keep)}"]) as (node, peer):
+        posts = _play(node, peer, run, n, odometry=True)
+    assert posts[0].layout.dim[0].label.split(CLASS_SEPARATOR) == sorted(keep)
+    got = np.array([p.data for p in posts], dtype=float)
+    np.testing.assert_allclose(got, want, atol=1e-5)
+
+
+@pytest.mark.parametrize("value", ["auto", "corridor,all"])
+def test_a_whole_log_class_choice_is_refused_by_the_node(value: str) -> None:
+    _rclpy()
+    res = subprocess.run(
+        _node_cmd("--ros-args", "-p", f"classes:={value}"), capture_output=True, text=True,
+        timeout=120,
+    )  # fmt: skip
+    assert res.returncode == 2
+    assert "parameter 'classes'" in res.stderr and "one scan at a time" in res.stderr
+
+
 def test_a_bad_align_parameter_says_what_it_takes() -> None:
     _rclpy()
     res = subprocess.run(

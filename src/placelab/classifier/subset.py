@@ -18,7 +18,7 @@ renormalised over the kept classes, which is the same rule without a filter.
 :func:`choose_classes` chooses the set from the scans themselves, without labels
 (``placelab classify --classes auto``): a hall is an open area, so a log in which the robot
 hardly ever sees :data:`~placelab.features.OPEN_VIEW_M` clear ahead is classified without the
-hall class (docs/sensors.md "Which classes").
+hall class (docs/sensors.md, "Letting the scans choose").
 """
 
 from __future__ import annotations
@@ -292,9 +292,9 @@ def choose_classes(
     clear ahead now and then, which no office corridor (narrower than 7 m) and no furnished
     room allows. So when fewer than ``open_share_min`` of the scans do, the building the log
     went through has no hall, and the model's :data:`HALL_CLASS` is left out: any hall answer
-    there would be an error (the model learnt the simulator's halls, which are furnished, so
-    it answers hall in large real rooms). Every other class is kept, and so is the hall when
-    the log has open areas.
+    there would be an error (a model of the default simulator learnt furnished halls and
+    answers hall in large real rooms). Every other class is kept, and so is the hall when the
+    log has open areas.
 
     Parameters
     ----------

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from placelab.classifier import PlaceClassifier, ready_model_for
+from placelab.classifier import PlaceClassifier, ready_model_for, restrict_classes
 from placelab.exceptions import PlacelabError
 from placelab.mapping import SemanticMapAccumulator
 from placelab.ros.params import NODE_NAME, PARAMETERS, help_text, wants_help
@@ -92,7 +92,9 @@ def make_node(classifier: PlaceClassifier | None = None, *, name: str = NODE_NAM
     class PlaceNode(Node):
         def __init__(self) -> None:
             super().__init__(name)
-            p = {q.name: self.declare_parameter(q.name, q.default).value for q in PARAMETERS}
+            p: dict[str, Any] = {
+                q.name: self.declare_parameter(q.name, q.default).value for q in PARAMETERS
+            }
             self._p = p
             align = str(p["align"]) or "none"
             if align not in ("none", "standardise"):
@@ -101,6 +103,14 @@ def make_node(classifier: PlaceClassifier | None = None, *, name: str = NODE_NAM
                     f"standardisation), got {align!r}"
                 )
             self._align = align
+            self._classes = [c.strip() for c in str(p["classes"]).split(",") if c.strip()]
+            if any(c in ("auto", "all") for c in self._classes):
+                raise PlacelabError(
+                    f"parameter 'classes': expected the model's class names, comma separated "
+                    f"('' for every class), got {p['classes']!r}; 'auto' is a whole-log "
+                    f"choice of placelab classify, which the node, seeing one scan at a time, "
+                    f"cannot make"
+                )
             self.stream: ScanStream | None = None
             self.model_name = ""
             self.n_errors = 0
@@ -114,7 +124,8 @@ def make_node(classifier: PlaceClassifier | None = None, *, name: str = NODE_NAM
             self._map_queue: deque[tuple[np.ndarray, np.ndarray]] = deque()
             self._map_pubs: list[Any] = []
             self._pending: dict[float, Any] = {}
-            self._lag_label_pub = self._lag_post_pub = None
+            self._lag_label_pub: Any = None
+            self._lag_post_pub: Any = None
             self._label_pub = self.create_publisher(String, p["label_topic"], 10)
             self._post_pub = self.create_publisher(Float32MultiArray, p["posterior_topic"], 10)
             hold = float(p["pose_hold"])
@@ -154,6 +165,8 @@ def make_node(classifier: PlaceClassifier | None = None, *, name: str = NODE_NAM
             """The stream, the outputs that depend on the model's classes, and the log line."""
             p = self._p
             self.model_name = clf.model_name
+            if self._classes:  # a ClassifierError names the model's classes when one is unknown
+                clf = restrict_classes(clf, self._classes)
             budget = int(p["svm_budget"])
             lag = float(p["lag"])
             self.stream = ScanStream(

@@ -71,6 +71,13 @@ PARAMETERS: tuple[Parameter, ...] = (
         "running statistics of the scans seen so far (label-free; 'none': off)",
     ),
     Parameter(
+        "classes",
+        "",
+        "comma-separated classes of the model to classify with, e.g. corridor,room,doorway for "
+        "a building without halls: the others are conditioned away at every scan, the filter "
+        "included, as `placelab classify --classes` ('': every class)",
+    ),
+    Parameter(
         "reset_gap", 2.0, "s; a longer pause between two scans starts a new run of the filter"
     ),
     Parameter(

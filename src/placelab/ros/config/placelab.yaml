@@ -18,6 +18,8 @@ placelab:
     lagged_posterior_topic: "place/posterior_lagged"
     # 'standardise': align each scan's features onto the model's training statistics with running statistics of the scans seen so far (label-free; 'none': off)
     align: "none"
+    # comma-separated classes of the model to classify with, e.g. corridor,room,doorway for a building without halls: the others are conditioned away at every scan, the filter included, as `placelab classify --classes` ('': every class)
+    classes: ""
     # s; a longer pause between two scans starts a new run of the filter
     reset_gap: 2.0
     # nav_msgs/Odometry input: the metres driven between scans ('': none)
