@@ -143,3 +143,17 @@ def test_classify_classes_auto_through_the_entry_point(
     assert main(["classify", str(log), "-o", str(every), "--classes", "all"]) == 0
     with every.open() as fh:
         assert "p_hall" in next(csv.reader(fh))
+
+
+@pytest.mark.shared
+def test_map_classes_auto_through_the_entry_point(
+    datasets_raw: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``placelab map`` takes ``--classes auto`` as ``classify`` does: the semantic map of the
+    Intel log has no hall layer."""
+    log = datasets_raw / "radish-carmen-corrected" / "intel-corrected.log.gz"
+    capsys.readouterr()
+    assert main(["map", str(log), "-o", str(tmp_path / "m"), "--classes", "auto"]) == 0
+    got = capsys.readouterr()
+    assert "no open area, so no hall" in got.err
+    assert "(corridor, doorway, room)" in got.out
