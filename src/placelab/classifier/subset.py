@@ -44,9 +44,9 @@ from placelab.scan import ScanSet
 HALL_CLASS = "hall"
 #: :func:`choose_classes`: the smallest share of a log's scans that must see
 #: :data:`~placelab.features.OPEN_VIEW_M` clear ahead for the hall class to stay. The real
-#: logs with open areas reach 13.8-22.2 % (freiburg-101, edmonton, acapulco), the office logs
+#: logs with open areas reach 13.8-22.2 % (freiburg-101, edmonton, acapulco), the others
 #: 0-1.0 % (intel, csail, aces, fhw, ... ; ``benchmarks/bench_open_view.py``): a factor of
-#: about seven either side.
+#: seven below the first group, twice the most open of the second.
 OPEN_SHARE_MIN = 0.02
 
 
