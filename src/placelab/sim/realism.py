@@ -14,7 +14,7 @@ Parts, in the order they act on a run:
   (``benchmarks/bench_doorway.py --measure``) instead of the hand-set ones;
 * ``corridor_corners`` (off by default; procedural buildings): a corridor that turns the
   corner at a free end of the main corridor (probability ``CORNER_P`` per end), so that the
-  robot drives up to corridor corners and faces their walls as often as in real offices
+  robot drives up to corridor corners and faces their walls more often, as in real offices
   (measured in docs/simulator.md, "Corridor corners");
 * ``motion``: turns on the spot (a quarter to a full turn at 0.6 rad/s) and pauses (1-4 s,
   the pose jittering by a few mm) where the robot enters a new place and now and then on the
