@@ -59,7 +59,7 @@ AREA_PER_VISIT = 120.0  #: a corridor or hall is visited once per this many m^2 
 #: other corridor starts at) turns a corner into a further corridor, and that corridor's
 #: length (m, times the building size). Real office corridors face a wall or a corner
 #: within 2.5 m in 36-37 % of their labelled scans, the two-corridor plans' in 14-38 %
-#: (median 22 %); docs/simulator.md "Corridor corners".
+#: (median 22 %; ``benchmarks/bench_corners.py``, docs/simulator.md "Corridor corners").
 CORNER_P = 0.75
 CORNER_LENGTH = (6.0, 14.0)
 CANONICAL_ORDER = ("corridor", "room", "doorway", "hall")
