@@ -19,7 +19,12 @@ Lab log (../shared/datasets-raw/radish-carmen-corrected/intel-corrected.log.gz).
   mixture of the three SVMs alone is also given for scikit-learn, the previous evaluation
   and the current one.
 
+With ``--trail`` the model's trees also read the trail block (``train --trail``): every
+online path is fed the log's poses, which the trail places the last metres' scans by (the
+other models ignore them).
+
 Run: python benchmarks/bench_online.py [--scale 0.3] [--repeat 20] [--jobs 2] [--trials 5]
+     [--trail]
 """
 
 from __future__ import annotations
@@ -35,8 +40,9 @@ from joblib import Parallel, delayed
 from scipy.special import expit
 from threadpoolctl import threadpool_limits
 
-from placelab.classifier import PlaceClassifier, known_steps
+from placelab.classifier import PlaceClassifier, default_feature_config, known_steps
 from placelab.evaluation import classification_metrics
+from placelab.features import trail_poses
 from placelab.io import read_scans
 from placelab.models import batch_jobs, reduced_set
 from placelab.models.base import align_proba, check_data
@@ -116,30 +122,38 @@ def previous_mixture(model, X: np.ndarray) -> np.ndarray:
     return mix(probas, model.weights_)
 
 
-def median_update_ms(clf: PlaceClassifier, ranges: np.ndarray, old: bool) -> float:
+def median_update_ms(
+    clf: PlaceClassifier, ranges: np.ndarray, old: bool, poses: np.ndarray | None = None
+) -> float:
     online = clf.online()
     if old:
         filt = online._filter
         filt._mixture = lambda row: sklearn_mixture(filt.model, row)
     times = np.empty(len(ranges))
     for i, r in enumerate(ranges):
+        pose = None if poses is None else poses[i]
         t0 = time.perf_counter()
-        online.update(r)
+        online.update(r, pose=pose)
         times[i] = time.perf_counter() - t0
     return float(np.median(times) * 1e3)
 
 
 def median_push_ms(
-    clf: PlaceClassifier, ranges: np.ndarray, steps: np.ndarray, lag_m: float
+    clf: PlaceClassifier,
+    ranges: np.ndarray,
+    steps: np.ndarray,
+    lag_m: float,
+    poses: np.ndarray | None = None,
 ) -> float:
     """Median ms per scan of the online path with everything on: running per-domain
     standardisation (``align="standardise"``) and the fixed-lag posteriors (``push`` with
-    ``lag_m``), fed the log's own steps."""
+    ``lag_m``), fed the log's own steps (and poses, for a model with the trail)."""
     online = clf.online(lag_m=lag_m, align="standardise")
     times = np.empty(len(ranges))
     for i, (r, d) in enumerate(zip(ranges, steps, strict=True)):
+        pose = None if poses is None else poses[i]
         t0 = time.perf_counter()
-        online.push(r, None if np.isnan(d) else float(d))
+        online.push(r, None if np.isnan(d) else float(d), pose=pose)
         times[i] = time.perf_counter() - t0
     return float(np.median(times) * 1e3)
 
@@ -160,17 +174,21 @@ def best_rates(fns: dict, n: int, trials: int) -> dict[str, tuple[float, float]]
     return best
 
 
-def train_model(scale: float, path: Path | None = None, laser: str = "intel") -> PlaceClassifier:
+def train_model(
+    scale: float, path: Path | None = None, laser: str = "intel", trail: bool = False
+) -> PlaceClassifier:
     """dbmm-learned on the simulated fr-synthetic suite in the layout of ``laser`` (a
-    ``placelab simulate --sensor`` preset), or the model file ``path`` when it exists (a
-    trained model is saved there)."""
+    ``placelab simulate --sensor`` preset; with ``trail``, its trees on the trail block too),
+    or the model file ``path`` when it exists (a trained model is saved there)."""
     if path is not None and path.exists():
         print(f"model: {path} (loaded)")
         return PlaceClassifier.load(path)
     train = ScanSet.concat(simulate_suite("fr-synthetic", laser=laser, scale=scale).values())
     t0 = time.perf_counter()
-    clf = PlaceClassifier("dbmm-learned", random_state=0).fit(train)
-    print(f"trained dbmm-learned on {len(train)} simulated scans (scale {scale}) in "
+    cfg = default_feature_config("dbmm-learned", trail=trail)
+    clf = PlaceClassifier("dbmm-learned", feature_config=cfg, random_state=0).fit(train)
+    what = "dbmm-learned with the trail" if trail else "dbmm-learned"
+    print(f"trained {what} on {len(train)} simulated scans (scale {scale}) in "
           f"{time.perf_counter() - t0:.1f} s")  # fmt: skip
     if path is not None:
         clf.save(path)
@@ -200,9 +218,11 @@ def main() -> None:
         help="model file: loaded when it exists, else trained as above and saved there",
     )  # fmt: skip
     ap.add_argument("--lag", type=float, default=2.0, help="lag (m) of the everything-on figure")
+    ap.add_argument("--trail", action="store_true", help="the model's trees read the trail too")
     args = ap.parse_args()
     print(f"cores: {os.cpu_count()}, load average: {os.getloadavg()[0]:.1f}")
-    clf = train_model(args.scale, args.model)
+    clf = train_model(args.scale, args.model, trail=args.trail)
+    print(f"features: {clf.feature_config.describe()}")
     for name, est in clf.estimator_.named_estimators_.items():
         if hasattr(est, "runtime"):
             print(f"  {name}: {est.runtime().folds[0].support_vectors.shape[0]} support vectors")
@@ -219,10 +239,11 @@ def main() -> None:
     # gets the metres between scans the batch path uses (from the log's poses, else time x
     # the training speed), so that like is compared with like.
     steps = _steps(clf, log)
+    poses = trail_poses(log)
     online = clf.online()
     post = np.vstack([
-        online.update(r, None if np.isnan(d) else float(d))
-        for r, d in zip(ranges, steps, strict=True)
+        online.update(r, None if np.isnan(d) else float(d), pose=None if poses is None else p)
+        for r, d, p in zip(ranges, steps, poses if poses is not None else steps, strict=True)
     ])  # fmt: skip
     batch = clf.predict_proba(log)
     X = clf._features(log, None)
@@ -237,11 +258,12 @@ def main() -> None:
           f"(metres between scans from {_step_source(log)})")  # fmt: skip
 
     for label, old in (("scikit-learn (old)", True), ("runtime (new)", False)):
-        median_update_ms(clf, ranges[:50], old)  # warm-up (numba, caches)
-        print(f"online update, {label}: median {median_update_ms(clf, ranges, old):.3f} ms/scan")
-    median_push_ms(clf, ranges[:50], steps[:50], args.lag)  # warm-up
+        median_update_ms(clf, ranges[:50], old, poses)  # warm-up (numba, caches)
+        ms = median_update_ms(clf, ranges, old, poses)
+        print(f"online update, {label}: median {ms:.3f} ms/scan")
+    median_push_ms(clf, ranges[:50], steps[:50], args.lag, poses)  # warm-up
     print(f"online push, everything on (align standardise, lag {args.lag:g} m): median "
-          f"{median_push_ms(clf, ranges, steps, args.lag):.3f} ms/scan")  # fmt: skip
+          f"{median_push_ms(clf, ranges, steps, args.lag, poses):.3f} ms/scan")  # fmt: skip
 
     big = ScanSet.concat([log.with_runs(np.full(len(log), f"copy{i}")) for i in range(args.repeat)])
     Xb = clf._features(big, None)

@@ -2,6 +2,7 @@
 
 Usage: python benchmarks/bench_real.py [--set NAME ...] [--path default|own-map|halves ...]
        [--caps default,none,5,10,none+r2] [--model PRESET] [--param K=V ...] [--halves-cap C]
+       [--halves-trail]
        [--ablate] [--scale F] [--sim-seeds 0,1,2] [--sim-arg=--OPT=VALUE ...]
        [--train-arg=--OPT=VALUE ...] [--src DIR]
        [--sim-cache DIR] [--no-hall] [--auto-classes] [--record FILE] [--raw FILE]
@@ -343,18 +344,29 @@ def halves(s: RealSet, args: argparse.Namespace) -> dict | None:
         mid = int(np.flatnonzero(lab)[lab.sum() // 2])
         first, second = np.arange(mid), np.arange(mid, len(scans))
         print(f"{s.name:10s} halves   the log's times do not split it; cut at scan {mid}")
-    models = [args.model or "dbmm-learned", *SINGLE_SVMS, *ABLATIONS * args.ablate]
+    base = args.model or "dbmm-learned"
+    models = [base, *[base + TRAIL_SUFFIX] * args.halves_trail, *SINGLE_SVMS,
+              *ABLATIONS * args.ablate]  # fmt: skip
     scores: dict[str, list[float]] = {}
     for name in models:
         for tr, te, label in ((first, second, "1->2"), (second, first, "2->1")):
-            params = {} if name != (args.model or "dbmm-learned") else _params(args.param)
+            params = {} if name.removesuffix(TRAIL_SUFFIX) != base else _params(args.param)
             kw = {}
             if args.halves_cap is not None:  # the library default otherwise
                 from placelab.features import FeatureConfig
 
                 cap = None if args.halves_cap == "none" else float(args.halves_cap)
                 kw["feature_config"] = FeatureConfig(range_cap=cap)
-            clf = PlaceClassifier(_ablation(name), params=params, random_state=0, **kw)
+            if name.endswith(TRAIL_SUFFIX):  # the model with the trail block
+                from dataclasses import replace
+
+                from placelab.classifier import default_feature_config
+
+                cfg = kw.get("feature_config") or default_feature_config(base)
+                kw["feature_config"] = replace(cfg, cues=True, horizon=True, trail=True)
+            clf = PlaceClassifier(
+                _ablation(name.removesuffix(TRAIL_SUFFIX)), params=params, random_state=0, **kw
+            )
             part = scans.select(tr)
             n_cls = len(set(part.label_names.tolist()) - {""})
             if n_cls < 2:  # said, not dropped: this direction has nothing to learn
@@ -375,18 +387,29 @@ def halves(s: RealSet, args: argparse.Namespace) -> dict | None:
     return row
 
 
+#: The halves path's name of the model with the trail block (``--halves-trail``).
+TRAIL_SUFFIX = "+trail"
+
+
 def halves_row(name: str, model: str, scores: dict[str, list[float]]) -> dict:
     """One log's row of the halves record: the model's mean F-bar over both ways, both ways,
-    the best single SVM's mean and name, and the margin (percent)."""
+    the best single SVM's mean and name, and the margin (percent); with the model's trail
+    variant (``--halves-trail``) its mean, both ways and margin after them."""
     mean = {k: sum(v) / len(v) for k, v in scores.items() if v}
     best = max((n for n in SINGLE_SVMS if n in mean), key=mean.__getitem__)
     ways = " / ".join(f"{v:.1f}" for v in scores[model])
-    return {"key": name, "cells": [f"{mean[model]:.1f}", ways, f"{mean[best]:.1f}", best,
-                                   f"{mean[model] - mean[best]:+.1f}"]}  # fmt: skip
+    cells = [f"{mean[model]:.1f}", ways, f"{mean[best]:.1f}", best,
+             f"{mean[model] - mean[best]:+.1f}"]  # fmt: skip
+    trail = model + TRAIL_SUFFIX
+    if trail in mean:
+        cells += [f"{mean[trail]:.1f}", " / ".join(f"{v:.1f}" for v in scores[trail]),
+                  f"{mean[trail] - mean[best]:+.1f}"]  # fmt: skip
+    return {"key": name, "cells": cells}
 
 
-def write_halves_record(path: Path, rows: list[dict], model: str) -> None:
-    """The halves table as a ``placelab-results/1`` record."""
+def write_halves_record(path: Path, rows: list[dict], model: str, trail: bool = False) -> None:
+    """The halves table as a ``placelab-results/1`` record (with ``trail``, the columns of
+    the model's trail variant after the others)."""
     import os
     import subprocess
 
@@ -397,10 +420,12 @@ def write_halves_record(path: Path, rows: list[dict], model: str) -> None:
         "id": "real-halves",
         "title": "Real logs, trained on one time half of the log, tested on the other (mean of "
         "both ways)",
-        "command": f"python benchmarks/bench_real.py --path halves --halves-record {path.name}",
+        "command": "python benchmarks/bench_real.py --path halves "
+        + ("--halves-trail " if trail else "") + f"--halves-record {path.name}",
         "measured": f"{time.strftime('%Y-%m-%d')}, branch commit {commit}, one seed, load "
         f"{os.getloadavg()[0]:.0f}",
-        "columns": ["log", model, "1->2 / 2->1", "best single SVM", "which", "margin"],
+        "columns": ["log", model, "1->2 / 2->1", "best single SVM", "which", "margin"]
+        + [f"{model} + trail", "trail: 1->2 / 2->1", "trail margin"] * trail,
         "rows": rows,
         "notes": f"{model} online (causal filter, no smoothing) with the library's defaults, "
         "against the best of svm-b / svm-p / svm-bp on the same halves. The logs' labelled "
@@ -463,6 +488,12 @@ def main() -> None:
         "--halves-cap",
         default=None,
         help="range cap of the halves path (none or metres; default: the library's)",
+    )
+    ap.add_argument(
+        "--halves-trail",
+        action="store_true",
+        help="halves path: the model (not the single SVMs) with the trail block "
+        "(FeatureConfig(trail=True))",
     )
     ap.add_argument(
         "--ablate",
@@ -587,7 +618,9 @@ def main() -> None:
     if "halves" in paths:
         rows = [r for r in (halves(s, args) for s in sets) if r is not None]
         if args.halves_record is not None:
-            write_halves_record(args.halves_record, rows, args.model or "dbmm-learned")
+            write_halves_record(
+                args.halves_record, rows, args.model or "dbmm-learned", args.halves_trail
+            )
 
 
 if __name__ == "__main__":

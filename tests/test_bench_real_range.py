@@ -61,6 +61,21 @@ def test_a_halves_row_has_the_mean_both_ways_and_the_margin_over_the_best_svm() 
     row = halves_row("a", "dbmm-learned", scores)
     # svm-bp averages 60, above svm-p (56) and svm-b (51): the margin is 65 - 60
     assert row == {"key": "a", "cells": ["65.0", "60.0 / 70.0", "60.0", "svm-bp", "+5.0"]}
+    # the model with the trail (--halves-trail): its mean, both ways and margin after them
+    row = halves_row("a", "dbmm-learned", {**scores, "dbmm-learned+trail": [66.0, 72.0]})
+    assert row["cells"][5:] == ["69.0", "66.0 / 72.0", "+9.0"]
+
+
+def test_the_halves_record_names_the_trail_columns(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    import json
+
+    from bench_real import write_halves_record
+
+    path = tmp_path / "h.json"
+    write_halves_record(path, [{"key": "a", "cells": ["1"] * 8}], "dbmm-learned", trail=True)
+    table = json.loads(path.read_text())["tables"][0]
+    assert table["columns"][-3:] == ["dbmm-learned + trail", "trail: 1->2 / 2->1", "trail margin"]
+    assert "--halves-trail" in table["command"]
 
 
 def test_the_map_plus_suite_path_is_compared_with_the_default_path_too() -> None:

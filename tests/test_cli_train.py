@@ -235,3 +235,25 @@ def test_train_drops_a_member_by_param(sim_dir: Path, tmp_path: Path) -> None:
     model, meta = load_model(out)
     assert meta["model"] == "dbmm-learned" and meta["params"]["gbt"] == "drop"
     assert model.names_ == ["svm_b", "svm_p", "svm_bp"]
+
+
+def test_train_with_the_trail_stores_it_and_classify_applies_it(
+    sim_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "trail.skops"
+    code = main([
+        "train", str(sim_dir / "b1-run0.npz"), "--trail", "--param", "cv=2",
+        "--param", "gbt__max_iter=10", "--no-validate", "-o", str(out),
+    ])  # fmt: skip
+    assert code == 0
+    _, meta = load_model(out)
+    assert meta["feature_config"]["trail"] is True
+    pred = tmp_path / "pred.csv"
+    assert main(["classify", str(sim_dir / "b1-run1.npz"), "-m", str(out), "-o", str(pred)]) == 0
+    with pred.open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == len(read_scanset(sim_dir / "b1-run1.npz"))
+    # a preset without trees has no member to read it; the fused model neither
+    capsys.readouterr()
+    assert main(["train", str(sim_dir), "--trail", "--model", "svm-b", "-o", str(out)]) != 0
+    assert "trail" in capsys.readouterr().err

@@ -45,6 +45,7 @@ from placelab.features import (
     compute_profile,
     extract_features,
     horizon_features,
+    trail_features,
     training_features,
 )
 from placelab.models import (
@@ -83,6 +84,7 @@ def default_feature_config(
     range_cap: float | None = DEFAULT_RANGE_CAP,
     relative_cap: float | None = DEFAULT_RELATIVE_CAP,
     train_caps: tuple[float | None, ...] = DEFAULT_TRAIN_CAPS,
+    trail: bool = False,
 ) -> FeatureConfig:
     """The feature configuration a model is trained with unless told otherwise.
 
@@ -103,6 +105,9 @@ def default_feature_config(
         A cap as a factor of each scan's median valid range; None: off.
     train_caps : tuple of float or None, default=DEFAULT_TRAIN_CAPS
         Range caps the training rows are drawn from; empty: every row at ``range_cap``.
+    trail : bool, default=False
+        The trail block for the trees (``FeatureConfig(trail=True)``; presets of
+        :data:`CUE_PRESETS` only, an error for the others).
 
     Returns
     -------
@@ -111,10 +116,20 @@ def default_feature_config(
     """
     cues = isinstance(model, str) and model in CUE_PRESETS
     profile = isinstance(model, str) and model in PROFILE_PRESETS
+    if trail and not cues:
+        raise ClassifierError(_no_trail_member(model))
     return FeatureConfig(
         invalid_policy=invalid_policy, range_cap=range_cap, cues=cues, profile=profile,
-        relative_cap=relative_cap, train_caps=train_caps, horizon=cues,
+        relative_cap=relative_cap, train_caps=train_caps, horizon=cues, trail=trail,
     )  # fmt: skip
+
+
+def _no_trail_member(model: str | Any) -> str:
+    name = model if isinstance(model, str) else type(model).__name__
+    return (
+        f"the trail block (FeatureConfig(trail=True)) is read by the trees of "
+        f"{sorted(CUE_PRESETS)}; model {name!r} has no member that reads it"
+    )
 
 
 def known_steps(scans: ScanSet, speed: float | None = None) -> NDArray[np.float64] | None:
@@ -225,6 +240,8 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
             feature_config = replace(feature_config, cues=True, horizon=True)
         if isinstance(model, str) and model in PROFILE_PRESETS and not feature_config.profile:
             feature_config = replace(feature_config, profile=True)
+        if feature_config.trail and isinstance(model, str) and model not in CUE_PRESETS:
+            raise ClassifierError(_no_trail_member(model))
         self.feature_config = feature_config
         self.params = dict(params or {})
         self.random_state = random_state
@@ -265,7 +282,10 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
     def _make_estimator(self) -> tuple[Any, str]:
         if isinstance(self.model, str):
             try:
-                est = make_model(self.model, random_state=self.random_state, **self.params)
+                est = make_model(
+                    self.model, random_state=self.random_state,
+                    trail=self.feature_config.trail, **self.params,
+                )  # fmt: skip
             except ValueError as exc:
                 raise ClassifierError(str(exc)) from exc
             return est, self.model
@@ -421,8 +441,11 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
                 scans.ranges, scans.layout.angles, scans.range_min, scans.range_max
             )
             X = np.concatenate([X, profile], axis=1)
-        if cfg.horizon and X.shape[1] == cfg.n_columns - N_FEATURES:
-            X = np.concatenate([X, horizon_features(scans, cfg)], axis=1)
+        blocks = N_FEATURES * (int(cfg.trail) + int(cfg.horizon))
+        if blocks and X.shape[1] == cfg.n_columns - blocks:  # the trail, then the horizon
+            extra = [trail_features(scans, cfg)] if cfg.trail else []
+            extra += [horizon_features(scans, cfg)] if cfg.horizon else []
+            X = np.concatenate([X, *extra], axis=1)
         return X
 
     # ---------------------------------------------------------------- apply
@@ -956,6 +979,7 @@ class OnlineClassifier(OnlineBase):
             info.feature_config,
         )
         super().__init__(classifier)
+        self._warned_pose = False
         self.lag_m = None if lag_m is None else check_lag_m(lag_m)
         self._buffer: FixedLagBuffer | None = None
         if self.lag_m is not None and self.lag_m > 0:
@@ -995,14 +1019,17 @@ class OnlineClassifier(OnlineBase):
         """
         pending = () if self._buffer is None else self._stamped(self._buffer.flush())
         super().reset()
+        self._extractor.reset()  # the trail restarts with the run
         return pending
 
-    def update(self, ranges: ArrayLike, step: float | None = None) -> NDArray[np.float64]:
+    def update(
+        self, ranges: ArrayLike, step: float | None = None, *, pose: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
         """The posterior after one more scan.
 
         Batch :meth:`PlaceClassifier.predict_proba` uses the poses of the scans, so feed the
-        same steps to get its numbers. With ``lag_m`` use :meth:`push` (this would drop the
-        lagged posteriors).
+        same steps (and, for a model with the trail block, the same poses) to get its
+        numbers. With ``lag_m`` use :meth:`push` (this would drop the lagged posteriors).
 
         Parameters
         ----------
@@ -1011,6 +1038,11 @@ class OnlineClassifier(OnlineBase):
         step : float, optional
             Metres driven since the previous scan (odometry), for models whose transitions
             follow the distance (None: as if the robot moved the training scans' mean step).
+        pose : array-like of shape (3,), optional
+            The scan's ``x, y`` (m) and heading (rad) in any fixed frame (odometry), for a
+            model whose features include the trail (``feature_config.trail``): the scans of
+            the last metres are placed by them. None: the trail restarts at this scan, which
+            a model with a trail reads as a scan seen alone (warned once).
 
         Returns
         -------
@@ -1022,17 +1054,33 @@ class OnlineClassifier(OnlineBase):
                 f"this online classifier has lag_m={self.lag_m:g}: call push(ranges, step, "
                 f"stamp=...), which returns the lagged posteriors too"
             )
-        return self._in_classes(self._immediate(ranges, step))
+        return self._in_classes(self._immediate(ranges, step, pose))
 
-    def _immediate(self, ranges: ArrayLike, step: float | None) -> NDArray[np.float64]:
+    def _immediate(
+        self, ranges: ArrayLike, step: float | None, pose: ArrayLike | None = None
+    ) -> NDArray[np.float64]:
         """The estimator's posterior (K,) of one more scan, in the estimator's column order."""
-        x = self._extractor(ranges)
+        if pose is None and self._extractor.config.trail and not self._warned_pose:
+            self._warned_pose = True
+            warnings.warn(
+                "this model's features include the trail of the last metres, which needs the "
+                "scans' poses: pass pose=(x, y, theta) from odometry; without one each scan's "
+                "trail is the scan alone",
+                ClassifierWarning,
+                stacklevel=3,
+            )
+        x = self._extractor(ranges, pose)
         if self._align is not None:  # running statistics persist over runs and resets
             x = self._align(x)
         return self._advance(x, step)
 
     def push(
-        self, ranges: ArrayLike, step: float | None = None, *, stamp: Any = None
+        self,
+        ranges: ArrayLike,
+        step: float | None = None,
+        *,
+        stamp: Any = None,
+        pose: ArrayLike | None = None,
     ) -> OnlineStep:
         """One more scan: its immediate posterior and the lagged posteriors that became final.
 
@@ -1045,13 +1093,15 @@ class OnlineClassifier(OnlineBase):
             step, also for the lag's distance).
         stamp : object, optional
             Anything that identifies the scan (returned with its posteriors).
+        pose : array-like of shape (3,), optional
+            The scan's pose, for the trail (:meth:`update`).
 
         Returns
         -------
         OnlineStep
             The immediate posterior and the lagged ones (oldest first).
         """
-        raw = self._immediate(ranges, step)
+        raw = self._immediate(ranges, step, pose)
         index = self._next_index()
         immediate = self._stamped([((index, stamp), raw, 0.0)])[0]
         if self.lag_m is None:

@@ -149,6 +149,14 @@ def train(
     invalid_policy: InvalidPolicy = typer.Option(
         InvalidPolicy("range_max"), "--invalid-policy", help="What replaces invalid readings."
     ),
+    trail: bool = typer.Option(
+        False,
+        "--trail/--no-trail",
+        help="The trees also read the trail: the scans of the last 1.5 m of driving, placed by "
+        "their poses, as one full circle around the robot (what a front laser saw beside and "
+        "behind it; stored in the model, applied by classify; needs poses in the logs it "
+        "classifies, or each scan is its own trail). dbmm-learned presets only.",
+    ),
     seed: int = typer.Option(0, "--seed", help="Seed of the model's internal folds."),
     validate: bool = typer.Option(
         True,
@@ -273,7 +281,7 @@ def train(
         range_cap=range_cap if range_cap > 0 else None,
         relative_cap=relative_cap if relative_cap > 0 else None,
         train_caps=parse_train_caps(train_caps), classes=class_choice(classes, map_class),
-        seed=seed, validate=validate,
+        seed=seed, validate=validate, trail=trail,
         real=None if real is None or real_labels is None else RealLogOptions(
             real, real_labels, weight=DEFAULT_REAL_SHARE if real_weight is None else real_weight,
             balance=real_balance or DEFAULT_REAL_BALANCE, align=real_align or DEFAULT_REAL_ALIGN,
@@ -333,6 +341,12 @@ def _train_fused_cli(
             f"{train_caps!r}: the fused model computes every row at --range-cap; give "
             "--train-caps off (the default) with --map",
             param_hint="--train-caps",
+        )
+    if request.trail:
+        raise typer.BadParameter(
+            "--trail cannot go with --map: the fused model's members read the features without "
+            "the trail",
+            param_hint="--trail",
         )
     fused = FusedTrainRequest(
         inputs=request.inputs, output=request.output, map_path=map_path, map_labels=map_labels,

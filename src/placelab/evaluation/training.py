@@ -100,6 +100,9 @@ class TrainRequest:
         Score the model out of fold and store the score in it.
     real : RealLogOptions or None, default=None
         A real log whose labelled scans join the training scans.
+    trail : bool, default=False
+        The trees also read the trail block (``FeatureConfig(trail=True)``: the last metres'
+        scans as one full circle, placed by the poses).
     """
 
     inputs: tuple[Path, ...]
@@ -115,6 +118,7 @@ class TrainRequest:
     seed: int = 0
     validate: bool = True
     real: RealLogOptions | None = None
+    trail: bool = False
 
 
 @dataclass(frozen=True)
@@ -235,6 +239,7 @@ def train_model(
             range_cap=request.range_cap,
             relative_cap=request.relative_cap,
             train_caps=request.train_caps,
+            trail=request.trail,
         ),
         params=dict(request.params),
         random_state=request.seed,

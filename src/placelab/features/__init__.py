@@ -10,6 +10,7 @@ of the beam end points. Typical use::
     FeatureConfig(cues=True)                         # + the clearance cues (CUE_NAMES)
     FeatureConfig(cues=True, profile=True)           # + the range profile (PROFILE_NAMES)
     FeatureConfig(cues=True, horizon=True)           # + the 50 again at HORIZON_CAP (5 m)
+    FeatureConfig(cues=True, horizon=True, trail=True)  # + the 50 of the last metres' circle
     open_view(R, angles, rmin, rmax)                 # (M,) m clear ahead (OPEN_VIEW_M: open)
 
 :func:`write_feature_table` is ``placelab features``: the features of every scan of some files
@@ -33,6 +34,8 @@ from placelab.features.extract import (
     extract_features,
     horizon_features,
     relative_capped,
+    trail_features,
+    trail_poses,
     training_features,
 )
 from placelab.features.lbp import (
@@ -65,6 +68,15 @@ from placelab.features.tables import (
     feature_table,
     write_feature_table,
 )
+from placelab.features.trail import (
+    TRAIL_BINS,
+    TRAIL_GAP,
+    TRAIL_LAYOUT,
+    TRAIL_M,
+    TRAIL_SCANS,
+    TrailBuffer,
+    trail_scans,
+)
 
 __all__ = [
     "CUE_HORIZON",
@@ -84,12 +96,18 @@ __all__ = [
     "REL_GAP_THRESHOLDS",
     "STREAM_CHUNK",
     "SUBSETS",
+    "TRAIL_BINS",
+    "TRAIL_GAP",
+    "TRAIL_LAYOUT",
+    "TRAIL_M",
+    "TRAIL_SCANS",
     "FeatureConfig",
     "FeatureError",
     "FeatureExtractor",
     "FeatureTableRequest",
     "FeatureTableResult",
     "LBPConfig",
+    "TrailBuffer",
     "compute_cues",
     "compute_features",
     "compute_features_one",
@@ -104,6 +122,9 @@ __all__ = [
     "open_view",
     "relative_capped",
     "subset_indices",
+    "trail_features",
+    "trail_poses",
+    "trail_scans",
     "training_features",
     "write_feature_table",
 ]

@@ -59,6 +59,13 @@ class FeatureConfig:
         ``train_caps``: the last 50 columns (after the cues and the profile; needs ``cues``).
         A member that reads them (subset ``"HC"``) does not depend on the range choice of
         the model (docs/features.md, "Range handling").
+    trail : bool, default=False
+        Also compute the 50 features of the trail (:mod:`placelab.features.trail`: a full
+        circle of the end points of the last :data:`~placelab.features.trail.TRAIL_M` metres
+        of scans, placed by the poses) at the fixed cap :data:`HORIZON_CAP`, under the same
+        invalid policy: 50 columns between the profile and the horizon block (needs
+        ``horizon``, so the horizon block stays the last 50). A member that reads them
+        (subset ``"HCT"``) sees the place behind and beside a front laser.
     """
 
     invalid_policy: str = "range_max"
@@ -68,6 +75,7 @@ class FeatureConfig:
     relative_cap: float | None = None
     train_caps: tuple[float | None, ...] = ()
     horizon: bool = False
+    trail: bool = False
 
     def __post_init__(self) -> None:
         if self.invalid_policy not in INVALID_POLICIES:
@@ -109,11 +117,16 @@ class FeatureConfig:
         if self.horizon and not self.cues:
             # its members read it with the cues (subset "HC"), which sit before it
             raise FeatureError("horizon=True needs cues=True (its columns follow the cues)")
+        if not isinstance(self.trail, bool):
+            raise FeatureError(f"trail: got {self.trail!r}, expected True or False")
+        if self.trail and not self.horizon:
+            # its members read it with the horizon block and the cues (subset "HCT")
+            raise FeatureError("trail=True needs horizon=True (its columns precede the horizon's)")
 
     @property
     def n_columns(self) -> int:
         """Columns of the feature matrix: 50, plus the cues when ``cues``, plus the profile
-        when ``profile``, plus 50 when ``horizon``."""
+        when ``profile``, plus 50 when ``trail``, plus 50 when ``horizon``."""
         from placelab.features.clearance import N_CUES
         from placelab.features.names import N_FEATURES
         from placelab.features.profile import N_PROFILE
@@ -122,13 +135,14 @@ class FeatureConfig:
             N_FEATURES
             + (N_CUES if self.cues else 0)
             + (N_PROFILE if self.profile else 0)
+            + (N_FEATURES if self.trail else 0)
             + (N_FEATURES if self.horizon else 0)
         )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form, stored with every model and feature file (``profile``,
         ``relative_cap`` and ``train_caps`` only when set, so a configuration without them
-        reads as before; ``horizon`` likewise)."""
+        reads as before; ``horizon`` and ``trail`` likewise)."""
         d: dict[str, Any] = {
             "invalid_policy": self.invalid_policy,
             "range_cap": self.range_cap,
@@ -142,6 +156,8 @@ class FeatureConfig:
             d["train_caps"] = list(self.train_caps)
         if self.horizon:
             d["horizon"] = True
+        if self.trail:
+            d["trail"] = True
         return d
 
     @classmethod
@@ -153,19 +169,20 @@ class FeatureConfig:
             raise FeatureError(f"feature config: expected a mapping, got {type(d).__name__}")
         keys = {
             "invalid_policy", "range_cap", "cues", "profile", "relative_cap", "train_caps",
-            "horizon",
+            "horizon", "trail",
         }  # fmt: skip
         unknown = set(d) - keys
         if unknown:
             raise FeatureError(
                 f"feature config: unknown keys {sorted(unknown)}; expected 'invalid_policy', "
-                f"'range_cap', 'cues', 'profile', 'relative_cap', 'train_caps' and 'horizon'"
+                f"'range_cap', 'cues', 'profile', 'relative_cap', 'train_caps', 'horizon' and "
+                f"'trail'"
             )
         return cls(
             invalid_policy=d.get("invalid_policy", "range_max"), range_cap=d.get("range_cap"),
             cues=d.get("cues", False), profile=d.get("profile", False),
             relative_cap=d.get("relative_cap"), train_caps=tuple(d.get("train_caps", ())),
-            horizon=d.get("horizon", False),
+            horizon=d.get("horizon", False), trail=d.get("trail", False),
         )  # fmt: skip
 
     def describe(self) -> str:
@@ -177,8 +194,10 @@ class FeatureConfig:
             aug = f" (trained on rows at caps {caps} m)"
         cues = ", clearance cues" if self.cues else ""
         profile = ", range profile" if self.profile else ""
+        trail = ", trail" if self.trail else ""
         return (
             f"invalid readings -> {self.invalid_policy}, range cap {cap}{rel}{aug}{cues}{profile}"
+            f"{trail}"
         )
 
 

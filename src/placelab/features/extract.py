@@ -21,12 +21,22 @@ from placelab.features.config import HORIZON_CAP, FeatureConfig
 from placelab.features.errors import FeatureError
 from placelab.features.names import N_FEATURES
 from placelab.features.profile import N_PROFILE, profile_kernel, sector_of_beams
+from placelab.features.trail import (
+    TRAIL_GAP,
+    TRAIL_LAYOUT,
+    TRAIL_M,
+    TrailBuffer,
+    trail_scans,
+)
 from placelab.scan import BeamLayout, ScanSet
 
 #: Largest accepted range_max (m).
 _RANGE_LIMIT = 1e15
 # Below this many scans a parallel batch is not worth waking the threads.
 _PARALLEL_MIN_SCANS = 2048
+# range_max of the trail's virtual scans: above any distance one can hold (a bin without an
+# end point is inf, an invalid reading; the block is capped at HORIZON_CAP)
+_TRAIL_RANGE_MAX = 1e3
 
 
 @lru_cache(maxsize=32)
@@ -142,6 +152,11 @@ class FeatureExtractor:
         Largest valid range (m); readings ``>= range_max`` are invalid.
     config : FeatureConfig or None, default=None
         Invalid-reading policy and range cap (default :class:`FeatureConfig()`).
+
+    With ``config.trail`` the extractor needs the scans' poses for the trail block
+    (:mod:`placelab.features.trail`): ``batch(ranges, poses=..., runs=...)``, and one scan at
+    a time ``extractor(ranges, pose=...)`` in driving order, which keeps the last scans
+    (:meth:`reset` at a run's start); without poses each scan's trail is the scan alone.
     """
 
     __slots__ = (
@@ -156,6 +171,8 @@ class FeatureExtractor:
         "_sector",
         "_shape1",
         "_sinb",
+        "_trail_buf",
+        "_trail_fx",
         "_work",
         "config",
         "layout",
@@ -202,6 +219,11 @@ class FeatureExtractor:
             else None
         )
         self._h_copy = config.relative_cap is None and cap == HORIZON_CAP
+        # the trail block: the 50 of each scan's virtual full circle at HORIZON_CAP
+        self._trail_fx = _trail_extractor(config.invalid_policy) if config.trail else None
+        self._trail_buf = (
+            TrailBuffer(layout, self.range_min, self.range_max) if config.trail else None
+        )
         # scratch of the single-scan path (so one scan costs no allocation; not thread-safe)
         self._work = np.empty(_kernels.work_shape(layout.n_beams))
         self._scan_w = np.empty((1, layout.n_beams))  # the single scan, written here ...
@@ -218,11 +240,19 @@ class FeatureExtractor:
             )
         return r
 
-    def __call__(self, ranges: ArrayLike) -> NDArray[np.float64]:
+    def reset(self) -> None:
+        """Forget the scans of the trail (a new run starts); nothing to do without one."""
+        if self._trail_buf is not None:
+            self._trail_buf.reset()
+
+    def __call__(self, ranges: ArrayLike, pose: ArrayLike | None = None) -> NDArray[np.float64]:
         """The 50 features of one scan ``ranges (N,)`` (m) as a ``(50,)`` float64 array
         (``(50 + N_CUES,)`` with ``config.cues``, the cues last; then the ``N_PROFILE``
-        profile columns with ``config.profile``; then the 50 at the horizon cap with
-        ``config.horizon``)."""
+        profile columns with ``config.profile``; then the trail's 50 with ``config.trail``;
+        then the 50 at the horizon cap with ``config.horizon``).
+
+        ``pose`` ``(3,)``: the scan's ``x, y`` (m) and ``theta`` (rad), for the trail (None or
+        not finite: the trail restarts at this scan); unused without ``config.trail``."""
         # an ndarray of the right shape is copied into the scan buffer as it is (any float
         # dtype, any strides); anything else is validated first
         if not (type(ranges) is np.ndarray and ranges.shape == self._shape1):
@@ -237,7 +267,10 @@ class FeatureExtractor:
         )
         if self._n_out == N_FEATURES:
             return out[0]
-        return self._with_extras(self._scan_ro, out, work=self._work)[0]
+        trail = None
+        if self._trail_buf is not None and self._trail_fx is not None:
+            trail = self._trail_fx(self._trail_buf.push(self._scan_w[0], pose))[None, :]
+        return self._with_extras(self._scan_ro, out, work=self._work, trail=trail)[0]
 
     def _relative(self, r: np.ndarray) -> np.ndarray:
         """``r (M, N)`` after the configuration's relative cap (:func:`relative_capped`); as
@@ -253,10 +286,12 @@ class FeatureExtractor:
         feats: np.ndarray,
         parallel: bool = False,
         work: np.ndarray | None = None,
+        trail: np.ndarray | None = None,
     ) -> np.ndarray:
         """``feats`` (M, 50) with the cues of ``r`` (M, N) appended (M, 50 + N_CUES), then
-        its range profile and its horizon block when the configuration has them (``work``:
-        the kernel's scratch, the single-scan path's own; None: a fresh one)."""
+        its range profile, the trail block ``trail`` (M, 50) and its horizon block when the
+        configuration has them (``work``: the kernel's scratch, the single-scan path's own;
+        None: a fresh one)."""
         parts = [feats, np.empty((r.shape[0], N_CUES))]
         if self._sector is not None:
             parts.append(np.empty((r.shape[0], N_PROFILE)))
@@ -264,6 +299,10 @@ class FeatureExtractor:
             cue_kernel(r, self._cosb, self._sinb, self.range_min, self.range_max, parts[1])
             if self._sector is not None:
                 profile_kernel(r, self._sector, self.range_min, self.range_max, parts[2])
+        if self.config.trail:
+            if trail is None:
+                raise FeatureError("internal: the trail block was not computed")
+            parts.append(trail)
         if self._par_h is not None:
             parts.append(feats if self._h_copy else self._fifty(r, self._par_h, parallel, work))
         return np.concatenate(parts, axis=1)
@@ -285,12 +324,22 @@ class FeatureExtractor:
             _kernels.batch_features(r, self._cosb, self._sinb, self._cyclic, par, work, out)
         return out
 
-    def batch(self, ranges: ArrayLike, *, parallel: bool = False) -> NDArray[np.float64]:
+    def batch(
+        self,
+        ranges: ArrayLike,
+        *,
+        parallel: bool = False,
+        poses: ArrayLike | None = None,
+        runs: ArrayLike | None = None,
+    ) -> NDArray[np.float64]:
         """The features of every scan of ``ranges (M, N)`` (m) as an ``(M, 50)`` float64 array
-        (``(M, 50 + N_CUES)`` with ``config.cues``, then the profile and the horizon block
-        when the configuration has them).
+        (``(M, 50 + N_CUES)`` with ``config.cues``, then the profile, the trail and the
+        horizon block when the configuration has them).
 
         ``parallel=True`` splits large batches over numba's threads (``NUMBA_NUM_THREADS``).
+        ``poses`` ``(M, 3)`` (``x, y`` m, ``theta`` rad) and ``runs`` ``(M,)`` place the
+        trail's scans (:func:`~placelab.features.trail.trail_scans`; rows of a run in driving
+        order); unused without ``config.trail``, and without them each trail is its scan.
         """
         r = _readonly(self._as_ranges(ranges, 2))
         # the 50 features read the relatively capped ranges, the cues the raw ones
@@ -300,7 +349,13 @@ class FeatureExtractor:
             else _readonly(self._relative(r))
         )
         out = self._fifty(rk, self._par, parallel)
-        return out if self._n_out == N_FEATURES else self._with_extras(r, out, parallel)
+        if self._n_out == N_FEATURES:
+            return out
+        trail = None
+        if self._trail_fx is not None:
+            virtual = trail_scans(r, self.layout, self.range_min, self.range_max, poses, runs)
+            trail = self._trail_fx.batch(virtual, parallel=parallel)
+        return self._with_extras(r, out, parallel, trail=trail)
 
 
 def compute_features(
@@ -311,6 +366,8 @@ def compute_features(
     config: FeatureConfig | None = None,
     *,
     parallel: bool = False,
+    poses: ArrayLike | None = None,
+    runs: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
     """The 50 B & P features of a batch of scans.
 
@@ -327,6 +384,9 @@ def compute_features(
         Invalid-reading policy and range cap; default :class:`FeatureConfig()`.
     parallel : bool, default=False
         Split large batches over numba's threads (default: one thread).
+    poses, runs : array_like or None, default=None
+        ``(M, 3)`` poses and ``(M,)`` runs of the scans for the trail block
+        (``config.trail``; :meth:`FeatureExtractor.batch`).
 
     Returns
     -------
@@ -334,7 +394,9 @@ def compute_features(
         ``(M, 50)`` float64, columns in the order of :data:`FEATURE_NAMES` (with
         ``config.cues``: ``(M, 50 + N_CUES)``, then :data:`CUE_NAMES`).
     """
-    return FeatureExtractor(layout, range_min, range_max, config).batch(ranges, parallel=parallel)
+    return FeatureExtractor(layout, range_min, range_max, config).batch(
+        ranges, parallel=parallel, poses=poses, runs=runs
+    )
 
 
 def compute_features_one(
@@ -383,9 +445,72 @@ def extract_features(
     """
     if not isinstance(scans, ScanSet):
         raise FeatureError(f"scans: expected a ScanSet, got {type(scans).__name__}")
+    trail = config is not None and config.trail
     return compute_features(
-        scans.ranges, scans.layout, scans.range_min, scans.range_max, config, parallel=parallel
-    )
+        scans.ranges, scans.layout, scans.range_min, scans.range_max, config, parallel=parallel,
+        poses=trail_poses(scans) if trail else None, runs=scans.runs if trail else None,
+    )  # fmt: skip
+
+
+def trail_poses(scans: ScanSet) -> NDArray[np.float64] | None:
+    """The poses ``(M, 3)`` the trail block places ``scans`` by: the stored ones, NaN for
+    every scan of a run that never moves (a log whose poses are all zero has no odometry,
+    :meth:`ScanSet.steps`); None when the scans have no poses."""
+    if not scans.has_poses:
+        return None
+    poses = np.array(scans.poses, dtype=np.float64)
+    steps = scans.steps()
+    runs = np.asarray(scans.runs)
+    for run in scans.run_names:
+        rows = runs == run
+        if not np.isfinite(steps[rows]).any():
+            poses[rows] = np.nan
+    return poses
+
+
+def trail_features(
+    scans: ScanSet,
+    config: FeatureConfig | None = None,
+    *,
+    d_max: float = TRAIL_M,
+    gap: float = TRAIL_GAP,
+) -> NDArray[np.float64]:
+    """The trail block alone: the ``(M, 50)`` features of every scan's trail
+    (:mod:`placelab.features.trail`) at :data:`~placelab.features.config.HORIZON_CAP` under
+    ``config``'s invalid policy (default ``"range_max"``), the 50 columns before the horizon
+    block that ``extract_features`` gives with ``config.trail``.
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans (each run in driving order).
+    config : FeatureConfig or None, default=None
+        The configuration whose invalid policy applies.
+    d_max, gap : float
+        Metres of driving back and between the scans taken (:func:`trail_scans`; the
+        feature block of a model uses the defaults, other values are for exploring).
+
+    Returns
+    -------
+    NDArray[np.float64]
+        ``(M, 50)``, columns in the order of :data:`FEATURE_NAMES`.
+    """
+    if not isinstance(scans, ScanSet):
+        raise FeatureError(f"scans: expected a ScanSet, got {type(scans).__name__}")
+    policy = "range_max" if config is None else config.invalid_policy
+    virtual = trail_scans(
+        scans.ranges, scans.layout, scans.range_min, scans.range_max, trail_poses(scans),
+        scans.runs, d_max=d_max, gap=gap,
+    )  # fmt: skip
+    return _trail_extractor(policy).batch(virtual)
+
+
+def _trail_extractor(invalid_policy: str) -> FeatureExtractor:
+    """The extractor of the trail block: the 50 of the virtual scans at HORIZON_CAP."""
+    return FeatureExtractor(
+        TRAIL_LAYOUT, 0.0, _TRAIL_RANGE_MAX,
+        FeatureConfig(invalid_policy=invalid_policy, range_cap=HORIZON_CAP),
+    )  # fmt: skip
 
 
 def horizon_features(scans: ScanSet, config: FeatureConfig) -> NDArray[np.float64]:
@@ -416,7 +541,7 @@ def training_features(
 ) -> NDArray[np.float64]:
     """The feature rows a model is fitted on: :func:`extract_features` with ``config``, or,
     with ``config.train_caps``, each scan's row at one of those range caps drawn at random
-    (``seed``; the clearance cues and the horizon block do not depend on the cap).
+    (``seed``; the clearance cues, the trail and the horizon block do not depend on the cap).
 
     Parameters
     ----------
@@ -445,4 +570,7 @@ def training_features(
             X[rows] = compute_features(
                 scans.ranges[rows], scans.layout, scans.range_min, scans.range_max, cfg
             )
+    if config.trail:  # a trail reads the scans before it, so not from a subset of the rows
+        end = config.n_columns - N_FEATURES
+        X[:, end - N_FEATURES : end] = trail_features(scans, config)
     return X

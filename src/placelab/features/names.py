@@ -65,24 +65,38 @@ SUBSETS: dict[str, tuple[int, ...]] = {
 #: Subsets of the horizon block (``FeatureConfig(horizon=True)``), the matrix's last 50
 #: columns wherever the profile puts them: ``"H"`` (the 50 at the fixed 5 m cap) and ``"HC"``
 #: (those and the cues, in the order of ``"BPC"``, so at a 5 m cap ``"HC"`` reads the same
-#: values as ``"BPC"``).
-HORIZON_SUBSETS: tuple[str, ...] = ("H", "HC")
+#: values as ``"BPC"``); with the trail block before it (``FeatureConfig(trail=True)``)
+#: also ``"T"`` (the trail's 50) and ``"HCT"`` (``"HC"`` and the trail).
+HORIZON_SUBSETS: tuple[str, ...] = ("H", "HC", "T", "HCT")
+
+
+def _trail_widths() -> tuple[int, ...]:
+    """The column counts of the matrices with a trail block: the 50, the cues, the profile
+    or not, the trail and the horizon block (every other configuration has another count)."""
+    from placelab.features.profile import N_PROFILE
+
+    base = 3 * N_FEATURES + N_CUES
+    return (base, base + N_PROFILE)
 
 
 def subset_indices(name: str, n_columns: int | None = None) -> NDArray[np.intp]:
     """Column indices (0-based, into the ``(M, 50)`` matrix) of subset ``"B"``, ``"P"`` or ``"BP"``
     (``"C"``, ``"BPC"``: into the ``(M, 50 + N_CUES)`` matrix with the cues; ``"R"``: into
     the ``(M, 50 + N_CUES + N_PROFILE)`` matrix with the cues and the range profile; ``"H"``,
-    ``"HC"``: into a matrix of ``n_columns`` whose last 50 are the horizon block).
+    ``"HC"``: into a matrix of ``n_columns`` whose last 50 are the horizon block; ``"T"``,
+    ``"HCT"``: into a matrix with the trail block too, the 50 before the horizon block).
 
     Returns a fresh array each call, so callers may modify it.
 
     Parameters
     ----------
     name : str
-        ``"B"``, ``"P"``, ``"BP"``, ``"C"``, ``"BPC"``, ``"R"``, ``"H"`` or ``"HC"``.
+        ``"B"``, ``"P"``, ``"BP"``, ``"C"``, ``"BPC"``, ``"R"``, ``"H"``, ``"HC"``, ``"T"``
+        or ``"HCT"``.
     n_columns : int or None, default=None
-        Columns of the matrix; needed by ``"H"`` and ``"HC"`` (>= 50 + N_CUES + 50).
+        Columns of the matrix; needed by ``"H"``, ``"HC"`` (>= 50 + N_CUES + 50), ``"T"``
+        and ``"HCT"`` (the count of ``FeatureConfig(trail=True)``'s matrix, with or without
+        the profile).
     """
     if name in HORIZON_SUBSETS:
         need = 2 * N_FEATURES + N_CUES
@@ -93,8 +107,16 @@ def subset_indices(name: str, n_columns: int | None = None) -> NDArray[np.intp]:
                 f"horizon=True)); got {n_columns} columns"
             )
         tail = range(n_columns - N_FEATURES, n_columns)
-        cues = range(N_FEATURES, N_FEATURES + N_CUES) if name == "HC" else range(0)
-        return np.array([*tail, *cues], dtype=np.intp)
+        cues = range(N_FEATURES, N_FEATURES + N_CUES)
+        trail = range(n_columns - 2 * N_FEATURES, n_columns - N_FEATURES)
+        if name in ("T", "HCT") and n_columns not in _trail_widths():
+            raise FeatureError(
+                f"feature subset {name!r} reads the trail block (FeatureConfig(trail=True): "
+                f"{' or '.join(str(w) for w in _trail_widths())} columns); got {n_columns} "
+                f"columns"
+            )
+        blocks = {"H": (tail,), "HC": (tail, cues), "T": (trail,), "HCT": (tail, cues, trail)}
+        return np.array([i for block in blocks[name] for i in block], dtype=np.intp)
     try:
         return np.array(SUBSETS[name], dtype=np.intp)
     except (KeyError, TypeError):

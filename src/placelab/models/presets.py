@@ -60,7 +60,9 @@ def _rgbd_bases(random_state: int | None) -> list[tuple[str, BaseEstimator, None
     ]
 
 
-def make_model(name: str, *, random_state: int | None = None, **params: Any) -> BaseEstimator:
+def make_model(
+    name: str, *, random_state: int | None = None, trail: bool = False, **params: Any
+) -> BaseEstimator:
     """A fresh (unfitted) model of preset ``name``.
 
     Parameters
@@ -69,6 +71,10 @@ def make_model(name: str, *, random_state: int | None = None, **params: Any) -> 
         One of :data:`MODEL_NAMES` (described in :data:`MODEL_DESCRIPTIONS`).
     random_state : int or None, default=None
         Seeds the base classifiers' calibration folds, the MLP and DBMM's out-of-fold split.
+    trail : bool, default=False
+        The trees of :data:`CUE_PRESETS` also read the trail block (subset ``"HCT"``, the
+        matrix of ``FeatureConfig(trail=True)``); an error for the other presets, which have
+        no member to read it.
     **params : Any
         Then applied with ``set_params``, so both the model's own parameters
         (``time_slice=2``) and nested ones (``svm_b__C=10``, ``estimator__gamma=0.1`` for the
@@ -84,6 +90,11 @@ def make_model(name: str, *, random_state: int | None = None, **params: Any) -> 
     ModelError
         For an unknown name or a parameter the model does not have.
     """
+    if trail and name not in CUE_PRESETS:
+        raise ModelError(
+            f"model {name!r} has no member that reads the trail block; expected one of "
+            f"{sorted(CUE_PRESETS)}"
+        )
     if name == "dbmm":
         model: BaseEstimator = DBMMClassifier(_laser_bases(random_state), random_state=random_state)
     elif name == "dbmm-rgbd":
@@ -118,7 +129,8 @@ def make_model(name: str, *, random_state: int | None = None, **params: Any) -> 
                 (member, CalibratedSVC(random_state=random_state, solver="auto"), subset)
                 for member, subset in (("svm_b", "B"), ("svm_p", "P"), ("svm_bp", "BP"))
             ),
-            ("gbt", BoostedTreesClassifier(random_state=random_state), "HC"),
+            # with the trail, also the 50 of the last metres' full circle ("HCT")
+            ("gbt", BoostedTreesClassifier(random_state=random_state), "HCT" if trail else "HC"),
         ]
         if name == "dbmm-learned-enc":
             # the scan encoder on the range profile (docs/models.md, "Scan encoder"); not in

@@ -211,7 +211,9 @@ class ScanStream:
         poses (:meth:`ScanSet.steps`; a NaN pose, or the previous one, is an unknown step:
         the model's per-scan transition, as batch does for a NaN step); with neither, the
         seconds since the previous scan times the training runs' mean speed
-        (:attr:`ModelInfo.speed`; a model without one: the per-scan transition).
+        (:attr:`ModelInfo.speed`; a model without one: the per-scan transition). A model with
+        the trail block (``feature_config.trail``) also places the last metres' scans by
+        ``pose``.
 
         ``range_min``, ``range_max``: the laser's valid range limits (m; the LaserScan's), used
         only when the scan is resampled to the model's layout (``resample``): readings outside
@@ -234,6 +236,7 @@ class ScanStream:
             flushed = self._lagged(self._online.reset())  # the previous run's pending scans
             self.n_resets += 1
         source = "given" if step is not None else "none"
+        p: NDArray[np.float64] | None = None
         if pose is not None:
             p = np.asarray(pose, dtype=np.float64).reshape(3)
             prev = self._last_pose
@@ -250,9 +253,9 @@ class ScanStream:
             step, source = None, "none"
         with self._budget:
             if self.lag_m is None:
-                post = self._online.update(r, step)
+                post = self._online.update(r, step, pose=p)
             else:
-                res = self._online.push(r, step, stamp=float(stamp))
+                res = self._online.push(r, step, stamp=float(stamp), pose=p)
                 post = res.immediate.proba
                 flushed += self._lagged(res.lagged)
         self._last_stamp = float(stamp)
