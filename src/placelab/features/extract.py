@@ -151,12 +151,12 @@ class FeatureExtractor:
     range_max : float
         Largest valid range (m); readings ``>= range_max`` are invalid.
     config : FeatureConfig or None, default=None
-        Invalid-reading policy and range cap (default :class:`FeatureConfig()`).
-
-    With ``config.trail`` the extractor needs the scans' poses for the trail block
-    (:mod:`placelab.features.trail`): ``batch(ranges, poses=..., runs=...)``, and one scan at
-    a time ``extractor(ranges, pose=...)`` in driving order, which keeps the last scans
-    (:meth:`reset` at a run's start); without poses each scan's trail is the scan alone.
+        Invalid-reading policy and range cap (default :class:`FeatureConfig()`). With
+        ``config.trail`` the extractor needs the scans' poses for the trail block
+        (:mod:`placelab.features.trail`): ``batch(ranges, poses=..., runs=...)``, and one
+        scan at a time ``extractor(ranges, pose=...)`` in driving order, which keeps the
+        last scans (:meth:`reset` at a run's start); without poses each scan's trail is the
+        scan alone.
     """
 
     __slots__ = (
@@ -453,9 +453,20 @@ def extract_features(
 
 
 def trail_poses(scans: ScanSet) -> NDArray[np.float64] | None:
-    """The poses ``(M, 3)`` the trail block places ``scans`` by: the stored ones, NaN for
-    every scan of a run that never moves (a log whose poses are all zero has no odometry,
-    :meth:`ScanSet.steps`); None when the scans have no poses."""
+    """The poses the trail block places ``scans`` by.
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The scans.
+
+    Returns
+    -------
+    ndarray or None
+        ``(M, 3)``: the stored poses, NaN for every scan of a run that never moves (a log
+        whose poses are all zero has no odometry, :meth:`ScanSet.steps`); None when the
+        scans have no poses.
+    """
     if not scans.has_poses:
         return None
     poses = np.array(scans.poses, dtype=np.float64)
