@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -19,6 +20,7 @@ from placelab.features import (
     N_FEATURES,
     TRAIL_BINS,
     TRAIL_LAYOUT,
+    TRAIL_TRAIN_GAPS,
     FeatureConfig,
     FeatureError,
     FeatureExtractor,
@@ -191,11 +193,31 @@ def test_the_block_sits_before_the_horizon(building: ScanSet) -> None:
     )  # fmt: skip
     fifty = FeatureExtractor(TRAIL_LAYOUT, 0.0, 1e3, FeatureConfig(range_cap=HORIZON_CAP))
     np.testing.assert_array_equal(block, fifty.batch(virtual))
-    # and the training rows' block does not depend on the caps drawn per row
-    aug = training_features(building, FeatureConfig(
-        range_cap=5.0, cues=True, horizon=True, trail=True, train_caps=(3.0, None)
-    ), seed=0)  # fmt: skip
-    np.testing.assert_array_equal(aug[:, N_FEATURES + N_CUES : -N_FEATURES], block)
+
+
+def test_training_rows_draw_the_trail_gap_per_scan(building: ScanSet) -> None:
+    """Training rows take each scan's trail at one of TRAIL_TRAIN_GAPS (seeded), whatever
+    the caps drawn per row; the rest of the row is what extract_features gives."""
+    cols = slice(N_FEATURES + N_CUES, -N_FEATURES)
+    at = [trail_features(building, gap=g) for g in TRAIL_TRAIN_GAPS]
+    assert TRAIL_TRAIN_GAPS[0] == 0.0 and len(TRAIL_TRAIN_GAPS) > 1
+    X = training_features(building, CFG, seed=0)
+    block = X[:, cols]
+    hits = np.stack([(block == a).all(axis=1) for a in at])
+    assert hits.any(axis=0).all()  # every row is one of the gaps' blocks
+    assert (hits.sum(axis=1) < len(building)).all()  # and not all rows the same gap
+    idx = np.arange(X.shape[1])[cols]
+    np.testing.assert_array_equal(
+        np.delete(X, idx, axis=1), np.delete(extract_features(building, CFG), idx, axis=1)
+    )
+    np.testing.assert_array_equal(training_features(building, CFG, seed=0), X)  # seeded
+    # with caps drawn per row too, the caps are those of the same seed without the trail
+    caps = FeatureConfig(range_cap=5.0, cues=True, horizon=True, train_caps=(3.0, None))
+    both = training_features(building, replace(caps, trail=True), seed=0)
+    np.testing.assert_array_equal(
+        both[:, :N_FEATURES], training_features(building, caps, seed=0)[:, :N_FEATURES]
+    )
+    np.testing.assert_array_equal(both[:, cols], block)
 
 
 def test_the_extractor_one_scan_at_a_time_gives_the_batch_rows(building: ScanSet) -> None:

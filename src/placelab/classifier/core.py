@@ -318,7 +318,8 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
             The scans' feature matrix when the caller has it already (it must come from this
             classifier's ``feature_config``; the 50 features alone are completed with the
             clearance cues when the configuration has them; they are fitted as given, so with
-            ``train_caps`` pass :func:`~placelab.features.training_features` rows; without
+            ``train_caps`` or ``trail`` pass :func:`~placelab.features.training_features`
+            rows; without
             ``features`` fit computes those).
         inputs : sequence of str or PathLike, default=()
             The files the scans came from, recorded in :attr:`metadata`.
@@ -353,8 +354,9 @@ class PlaceClassifier(FittedClassifier[ScanSet, ModelInfo]):
             )
         weights = _check_weights(sample_weight, len(scans))
         est, model_name = self._make_estimator()
-        if features is None and self.feature_config.train_caps:  # rows at several range caps
-            X = training_features(scans, self.feature_config, seed=self.random_state)
+        cfg = self.feature_config
+        if features is None and (cfg.train_caps or cfg.trail):  # rows at several caps / gaps
+            X = training_features(scans, cfg, seed=self.random_state)
         else:
             X = self._features(scans, features)
         segments = labelled_segments(scans.runs, keep)

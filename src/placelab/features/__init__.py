@@ -37,6 +37,7 @@ from placelab.features.extract import (
     trail_features,
     trail_poses,
     training_features,
+    training_trail,
 )
 from placelab.features.lbp import (
     LBPConfig,
@@ -74,6 +75,7 @@ from placelab.features.trail import (
     TRAIL_LAYOUT,
     TRAIL_M,
     TRAIL_SCANS,
+    TRAIL_TRAIN_GAPS,
     TrailBuffer,
     trail_scans,
 )
@@ -101,6 +103,7 @@ __all__ = [
     "TRAIL_LAYOUT",
     "TRAIL_M",
     "TRAIL_SCANS",
+    "TRAIL_TRAIN_GAPS",
     "FeatureConfig",
     "FeatureError",
     "FeatureExtractor",
@@ -126,5 +129,6 @@ __all__ = [
     "trail_poses",
     "trail_scans",
     "training_features",
+    "training_trail",
     "write_feature_table",
 ]

@@ -25,6 +25,7 @@ from placelab.features.trail import (
     TRAIL_GAP,
     TRAIL_LAYOUT,
     TRAIL_M,
+    TRAIL_TRAIN_GAPS,
     TrailBuffer,
     trail_scans,
 )
@@ -550,9 +551,13 @@ def horizon_features(scans: ScanSet, config: FeatureConfig) -> NDArray[np.float6
 def training_features(
     scans: ScanSet, config: FeatureConfig, *, seed: int | None = None
 ) -> NDArray[np.float64]:
-    """The feature rows a model is fitted on: :func:`extract_features` with ``config``, or,
-    with ``config.train_caps``, each scan's row at one of those range caps drawn at random
-    (``seed``; the clearance cues, the trail and the horizon block do not depend on the cap).
+    """The feature rows a model is fitted on: :func:`extract_features` with ``config``, but
+    with ``config.train_caps`` each scan's row at one of those range caps drawn at random
+    (the clearance cues, the trail and the horizon block do not depend on the cap), and with
+    ``config.trail`` each scan's trail block from the scans at least one of
+    :data:`~placelab.features.trail.TRAIL_TRAIN_GAPS` metres apart, drawn at random (logs
+    keep a scan every 0.15-1 m, so a model must not hinge on how many scans its trails
+    hold; applying a model takes every scan, gap 0).
 
     Parameters
     ----------
@@ -561,27 +566,61 @@ def training_features(
     config : FeatureConfig
         The model's feature configuration.
     seed : int or None, default=None
-        Seed of the caps drawn per scan (with ``config.train_caps``).
+        Seed of the caps and the trail gaps drawn per scan (two streams of it).
 
     Returns
     -------
     NDArray[np.float64]
         ``(M, F)`` feature rows.
     """
-    if not config.train_caps:
+    if not (config.train_caps or config.trail):
         return extract_features(scans, config)
     if not isinstance(scans, ScanSet):
         raise FeatureError(f"scans: expected a ScanSet, got {type(scans).__name__}")
-    pick = np.random.default_rng(seed).integers(len(config.train_caps), size=len(scans))
-    X = np.empty((len(scans), config.n_columns))
-    for j, cap in enumerate(config.train_caps):
-        rows = np.flatnonzero(pick == j)
-        if rows.size:
-            cfg = replace(config, range_cap=cap, train_caps=())
-            X[rows] = compute_features(
-                scans.ranges[rows], scans.layout, scans.range_min, scans.range_max, cfg
-            )
+    if not config.train_caps:
+        X = extract_features(scans, config)
+    else:
+        pick = np.random.default_rng(seed).integers(len(config.train_caps), size=len(scans))
+        X = np.empty((len(scans), config.n_columns))
+        for j, cap in enumerate(config.train_caps):
+            rows = np.flatnonzero(pick == j)
+            if rows.size:
+                cfg = replace(config, range_cap=cap, train_caps=())
+                X[rows] = compute_features(
+                    scans.ranges[rows], scans.layout, scans.range_min, scans.range_max, cfg
+                )
     if config.trail:  # a trail reads the scans before it, so not from a subset of the rows
         end = config.n_columns - N_FEATURES
-        X[:, end - N_FEATURES : end] = trail_features(scans, config)
+        X[:, end - N_FEATURES : end] = training_trail(scans, config, seed=seed)
     return X
+
+
+def training_trail(
+    scans: ScanSet, config: FeatureConfig | None = None, *, seed: int | None = None
+) -> NDArray[np.float64]:
+    """The trail block of training rows: each scan's :func:`trail_features` at one of
+    :data:`~placelab.features.trail.TRAIL_TRAIN_GAPS` drawn at random.
+
+    Parameters
+    ----------
+    scans : ScanSet
+        The training scans (each run in driving order).
+    config : FeatureConfig or None, default=None
+        The configuration whose invalid policy applies.
+    seed : int or None, default=None
+        Seed of the gaps (a stream of its own: ``[seed, 1]``, so the caps of ``train_caps``
+        drawn from ``seed`` stay what they were).
+
+    Returns
+    -------
+    NDArray[np.float64]
+        ``(M, 50)``.
+    """
+    rng = np.random.default_rng(None if seed is None else [seed, 1])
+    pick = rng.integers(len(TRAIL_TRAIN_GAPS), size=len(scans))
+    out = np.empty((len(scans), N_FEATURES))
+    for j, gap in enumerate(TRAIL_TRAIN_GAPS):
+        rows = pick == j
+        if rows.any():
+            out[rows] = trail_features(scans, config, gap=gap)[rows]
+    return out

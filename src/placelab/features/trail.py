@@ -41,6 +41,11 @@ TRAIL_SCANS = 40
 #: and one with a scan every metre build trails of alike density (and the kernel's cost stays
 #: bounded).
 TRAIL_GAP = 0.0
+#: Gaps (m) the training rows' trails are drawn from, one per scan
+#: (:func:`~placelab.features.training_features`): real logs keep a scan every 0.15-1 m (the
+#: simulator every 0.15 m), so a model sees trails of every density it may be applied to;
+#: applying it takes every scan (:data:`TRAIL_GAP`).
+TRAIL_TRAIN_GAPS: tuple[float, ...] = (0.0, 0.5, 1.0)
 #: Bearing bins of the virtual scan (one degree each, from -180 deg).
 TRAIL_BINS = 360
 #: End points farther than this (m) from the scan that saw them are left out (far readings
