@@ -11,7 +11,10 @@ percent):
 * ``HC``: the 50 features at the fixed 5 m cap and the clearance cues (what ``gbt`` reads
   without the trail);
 * ``HCT``: the same and the trail block, the 50 features of the trail (the last ``--d-max``
-  metres of scans as one full circle, :mod:`placelab.features.trail`) at 5 m.
+  metres of scans as one full circle, :mod:`placelab.features.trail`) at 5 m;
+* ``HCTg``: the same, but the training rows' trails drawn per scan from scans 0, 0.5 or 1 m
+  apart (:func:`~placelab.features.training_trail`, what ``train --trail`` fits on at
+  ``--d-max`` 1.5), the tested rows as for ``HCT`` (with ``--gap`` 0 the product's).
 
 Two protocols: *sim*: trained on the README default path's simulation of the log's sensor
 preset (``placelab simulate --sensor PRESET [--seed S] [--scale F]``, hall scans left out:
@@ -37,7 +40,7 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 from real_sets import RealSet, available_sets  # noqa: E402
 
 DEV_SETS = ("intel-lab", "csail", "mit-cscail", "aces", "fr101")
-INPUTS = ("HC", "HCT")
+INPUTS = ("HC", "HCT", "HCTg")
 
 
 def fit_predict(X_train, y_train, X_test, seed: int = 0):  # type: ignore[no-untyped-def]
@@ -66,13 +69,23 @@ def score(truth: np.ndarray, pred: np.ndarray) -> tuple[float, dict[str, float]]
     return float(m.f_bar), {c: float(v.recall) for c, v in m.per_class.items() if c in lut}
 
 
-def matrices(scans, d_max: float, gap: float):  # type: ignore[no-untyped-def]
-    """``{"HC": (M, 60), "HCT": (M, 110)}`` of a scan set."""
-    from placelab.features import HORIZON_CAP, FeatureConfig, extract_features, trail_features
+def matrices(scans, d_max: float, gap: float, train: bool = False):  # type: ignore[no-untyped-def]
+    """``{"HC": (M, 60), "HCT": (M, 110), "HCTg": (M, 110)}`` of a scan set (``HCTg``: the
+    training rows' trails with ``train``, else the same rows as ``HCT``)."""
+    from placelab.features import (
+        HORIZON_CAP,
+        FeatureConfig,
+        extract_features,
+        trail_features,
+        training_trail,
+    )
 
     hc = extract_features(scans, FeatureConfig(range_cap=HORIZON_CAP, cues=True))
     block = trail_features(scans, d_max=d_max, gap=gap)
-    return {"HC": hc, "HCT": np.concatenate([hc, block], axis=1)}
+    out = {"HC": hc, "HCT": np.concatenate([hc, block], axis=1)}
+    drawn = training_trail(scans, seed=0, d_max=d_max) if train else block
+    out["HCTg"] = np.concatenate([hc, drawn], axis=1)
+    return out
 
 
 def _line(name: str, proto: str, d_max: float, gap: float, res: dict) -> str:
@@ -81,9 +94,9 @@ def _line(name: str, proto: str, d_max: float, gap: float, res: dict) -> str:
         f, rec = res[key]
         recall = " / ".join(f"{c} {v:.0f}" for c, v in sorted(rec.items()))
         parts.append(f"{key} {f:5.1f} ({recall})")
-    gain = res["HCT"][0] - res["HC"][0]
+    gains = "   ".join(f"{k} - HC {res[k][0] - res['HC'][0]:+.1f}" for k in INPUTS[1:])
     return f"{name:10s} {proto:8s} d_max {d_max:g} gap {gap:g}: " + "   ".join(parts) + (
-        f"   HCT - HC {gain:+.1f}"
+        f"   {gains}"
     )
 
 
@@ -109,13 +122,14 @@ def run_set(s: RealSet, args: argparse.Namespace, tmp: Path, sims: dict) -> list
     lines = []
     for d_max in args.d_max:
         Xr = matrices(real, d_max, args.gap)
+        Xt = matrices(real, d_max, args.gap, train=True) if args.halves else Xr
         if args.sim:
             if s.sensor not in sims:
                 sims[s.sensor] = sim_scans(s, args, tmp)
             sim = sims[s.sensor]
             ys = np.asarray(sim.label_names).astype(str)
             keep = (np.asarray(sim.labels) != UNLABELED) & (ys != "hall")
-            Xs = matrices(sim, d_max, args.gap)
+            Xs = matrices(sim, d_max, args.gap, train=True)
             res = {
                 k: score(truth[lab], fit_predict(Xs[k][keep], ys[keep], Xr[k], args.seed)[lab])
                 for k in INPUTS
@@ -134,7 +148,7 @@ def run_set(s: RealSet, args: argparse.Namespace, tmp: Path, sims: dict) -> list
                     lines.append(f"{s.name:10s} {way:8s} skipped: the training half has one class")
                     continue
                 res = {
-                    k: score(truth[te], fit_predict(Xr[k][tr], truth[tr], Xr[k][te], args.seed))
+                    k: score(truth[te], fit_predict(Xt[k][tr], truth[tr], Xr[k][te], args.seed))
                     for k in INPUTS
                 }
                 lines.append(_line(s.name, way, d_max, args.gap, res))

@@ -27,5 +27,6 @@ def test_prints_both_inputs_per_log_and_protocol(datasets_raw: Path, capsys) -> 
     protos = [ln.split()[1] for ln in lines]
     assert protos == ["sim", "1->2", "2->1"]
     for ln in lines:
-        assert "HC " in ln and "HCT " in ln and "HCT - HC" in ln
+        assert "HC " in ln and "HCT " in ln and "HCTg " in ln
+        assert "HCT - HC" in ln and "HCTg - HC" in ln
         assert "d_max 1.5 gap 0" in ln

@@ -596,7 +596,11 @@ def training_features(
 
 
 def training_trail(
-    scans: ScanSet, config: FeatureConfig | None = None, *, seed: int | None = None
+    scans: ScanSet,
+    config: FeatureConfig | None = None,
+    *,
+    seed: int | None = None,
+    d_max: float = TRAIL_M,
 ) -> NDArray[np.float64]:
     """The trail block of training rows: each scan's :func:`trail_features` at one of
     :data:`~placelab.features.trail.TRAIL_TRAIN_GAPS` drawn at random.
@@ -610,6 +614,8 @@ def training_trail(
     seed : int or None, default=None
         Seed of the gaps (a stream of its own: ``[seed, 1]``, so the caps of ``train_caps``
         drawn from ``seed`` stay what they were).
+    d_max : float, default=TRAIL_M
+        Metres of driving back (a model's block uses the default; others are for exploring).
 
     Returns
     -------
@@ -622,5 +628,5 @@ def training_trail(
     for j, gap in enumerate(TRAIL_TRAIN_GAPS):
         rows = pick == j
         if rows.any():
-            out[rows] = trail_features(scans, config, gap=gap)[rows]
+            out[rows] = trail_features(scans, config, d_max=d_max, gap=gap)[rows]
     return out
