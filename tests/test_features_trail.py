@@ -158,6 +158,14 @@ def test_the_buffer_gives_the_batch_rows() -> None:
     buf = TrailBuffer(LAYOUT, 0.02, 30.0)
     online = np.stack([buf.push(r, p) for r, p in zip(ranges, poses, strict=True)])
     np.testing.assert_array_equal(online, batch)
+    # near the origin too, where an unknown pose stored as zeros would look close by
+    near = poses - poses[18]
+    near[17] = np.nan
+    buf.reset()
+    online = np.stack([buf.push(r, p) for r, p in zip(ranges, near, strict=True)])
+    np.testing.assert_array_equal(online, trail_scans(ranges, LAYOUT, 0.02, 30.0, near))
+    alone = trail_scans(ranges[18:19], LAYOUT, 0.02, 30.0, None)[0]
+    np.testing.assert_array_equal(online[18], alone)  # the scan after the unknown pose
 
 
 # ---- the feature block ---------------------------------------------------------------------

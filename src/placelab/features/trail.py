@@ -5,7 +5,7 @@ the last metres of its drive: a robot that has just come through a door saw the 
 and the corridor behind it, one that drives down a corridor saw its walls run on behind it.
 The trail is a virtual 360 deg scan in the current scan's frame: the end points of the
 current scan and of the scans of the same run up to :data:`TRAIL_M` metres of driving back
-(at most :data:`TRAIL_SCANS` scans), moved into the current frame with the poses, binned by
+(at most :data:`TRAIL_SCANS` rows back), moved into the current frame with the poses, binned by
 bearing into :data:`TRAIL_BINS` one-degree bins, each bin the nearest end point in it (a
 bin without one is a beam without a return). Its 50 B & P features at the fixed 5 m cap
 (:data:`~placelab.features.config.HORIZON_CAP`) are the trail block of
@@ -37,9 +37,8 @@ TRAIL_M = 1.5
 #: Rows looked back at most (the current one included): a robot that turns on the spot or
 #: stands still would otherwise collect its scans without end.
 TRAIL_SCANS = 40
-#: Metres of driving between the scans a trail takes, so that a log with a scan every 0.15 m
-#: and one with a scan every metre build trails of alike density (and the kernel's cost stays
-#: bounded).
+#: Metres of driving between the scans a trail takes when a model is applied: 0, every scan
+#: (the densest trail the log has; the training rows draw sparser ones too).
 TRAIL_GAP = 0.0
 #: Gaps (m) the training rows' trails are drawn from, one per scan
 #: (:func:`~placelab.features.training_features`): real logs keep a scan every 0.15-1 m (the
@@ -266,6 +265,7 @@ class TrailBuffer:
         self._start = np.zeros(2 * self.k_max, dtype=np.bool_)  # a view's row 0 stops anyway
         self._t = 0
         self._n = 0
+        self._after_unknown = False
 
     def reset(self) -> None:
         """Forget every scan (a new run)."""
@@ -284,8 +284,11 @@ class TrailBuffer:
         p = None if pose is None else np.asarray(pose, dtype=np.float64)
         if p is not None and p.shape != (3,):
             raise FeatureError(f"pose: expected (x, y, theta), got shape {p.shape}")
-        if p is None or not np.isfinite(p).all():
-            self.reset()  # no link back: the trail restarts at this scan
+        unknown = p is None or not bool(np.isfinite(p).all())
+        if unknown or self._after_unknown:  # no link back: the trail restarts at this scan
+            self.reset()
+        self._after_unknown = unknown  # ... and the next scan has no link to this one
+        if unknown:
             p = np.zeros(3)
         if self._t == self._ranges.shape[0]:  # full: keep the last k_max - 1 rows
             keep = self.k_max - 1
