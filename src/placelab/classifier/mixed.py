@@ -268,7 +268,7 @@ def fit_with_real(
     weights, w_real = real_share_weights(
         is_real, labelled, real_share, names=np.asarray(joined.label_names), balance=balance
     )
-    # training rows: at the configuration's train_caps when it has them (as fit computes them)
+    # training rows: at the configuration's train_caps and trail gaps (as fit computes them)
     cfg, seed = clf.feature_config, clf.random_state
     xs = sim_features if sim_features is not None else training_features(sim, cfg, seed=seed)
     xr = real_features if real_features is not None else training_features(real, cfg, seed=seed)
