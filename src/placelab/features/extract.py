@@ -577,22 +577,25 @@ def training_features(
         return extract_features(scans, config)
     if not isinstance(scans, ScanSet):
         raise FeatureError(f"scans: expected a ScanSet, got {type(scans).__name__}")
-    if not config.train_caps:
-        X = extract_features(scans, config)
+    # every column but the trail's: a trail reads the scans before it, so it is not computed
+    # from a subset of the rows (the caps' groups), and its gaps are drawn once below
+    rest = replace(config, trail=False)
+    if not rest.train_caps:
+        X = extract_features(scans, rest)
     else:
-        pick = np.random.default_rng(seed).integers(len(config.train_caps), size=len(scans))
-        X = np.empty((len(scans), config.n_columns))
-        for j, cap in enumerate(config.train_caps):
+        pick = np.random.default_rng(seed).integers(len(rest.train_caps), size=len(scans))
+        X = np.empty((len(scans), rest.n_columns))
+        for j, cap in enumerate(rest.train_caps):
             rows = np.flatnonzero(pick == j)
             if rows.size:
-                cfg = replace(config, range_cap=cap, train_caps=())
+                cfg = replace(rest, range_cap=cap, train_caps=())
                 X[rows] = compute_features(
                     scans.ranges[rows], scans.layout, scans.range_min, scans.range_max, cfg
                 )
-    if config.trail:  # a trail reads the scans before it, so not from a subset of the rows
-        end = config.n_columns - N_FEATURES
-        X[:, end - N_FEATURES : end] = training_trail(scans, config, seed=seed)
-    return X
+    if not config.trail:
+        return X
+    at = rest.n_columns - N_FEATURES  # the trail block precedes the horizon block
+    return np.concatenate([X[:, :at], training_trail(scans, config, seed=seed), X[:, at:]], axis=1)
 
 
 def training_trail(
